@@ -1,4 +1,40 @@
 """SkillForge Arena: blinded paired human evaluation of Minecraft agents.
 
-``create_app`` is the Flask application factory (flaskr style).
+``create_app`` is the Flask application factory (flaskr style): configuration from the instance
+folder, each subsystem hooked in by its ``init_app``, blueprints imported inside the factory.
 """
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Mapping, Optional
+
+from flask import Flask
+
+PROJECT_ROOT = Path(__file__).resolve().parent.parent
+
+
+def create_app(test_config: Optional[Mapping[str, Any]] = None) -> Flask:
+    from . import config, store
+
+    folder = Path((test_config or {}).get("INSTANCE") or config.instance_path())
+    app = Flask(
+        __name__,
+        instance_path=str(folder),
+        template_folder=str(PROJECT_ROOT / "templates"),
+        static_folder=str(PROJECT_ROOT / "static"),
+    )
+    app.config.update(config.default_config(folder))
+    if test_config is not None:
+        app.config.update(test_config)
+    if not app.config.get("SECRET_KEY"):
+        app.config["SECRET_KEY"] = config.load_secret_key(folder)
+    Path(app.config["VIDEO_DIR"]).mkdir(parents=True, exist_ok=True)
+
+    store.init_app(app)
+    try:  # the web layer registers its blueprints, error handlers and CSRF protection
+        from . import web
+    except ImportError:  # pragma: no cover - only while the web package is being built
+        web = None
+    if web is not None and hasattr(web, "init_app"):
+        web.init_app(app)
+    return app

@@ -1,0 +1,37 @@
+# The two set-up commands (see README.md):  `make run`  and  `make test`.
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+HOST ?= 127.0.0.1
+PORT ?= 5000
+
+.PHONY: run test test-slow install install-test chromium bench
+
+$(VENV)/.base: pyproject.toml
+	test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	$(BIN)/pip install -q -e .
+	touch $@
+
+$(VENV)/.test: $(VENV)/.base
+	$(BIN)/pip install -q -e '.[test]'
+	touch $@
+
+install: $(VENV)/.base
+install-test: $(VENV)/.test
+
+# Debian's chromium for the browser tests (never `playwright install`).
+chromium:
+	@command -v chromium >/dev/null 2>&1 || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
+
+# Create/upgrade the database, make demo videos if there are none, start the worker, serve the app.
+run: $(VENV)/.base
+	$(BIN)/evalapp up --host $(HOST) --port $(PORT)
+
+test: $(VENV)/.test chromium
+	$(BIN)/pytest -n 2 -q
+
+test-slow: $(VENV)/.test chromium
+	$(BIN)/pytest -n 2 -q -m slow
+
+bench: $(VENV)/.test
+	for b in benchmarks/*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done

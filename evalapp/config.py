@@ -1,0 +1,41 @@
+"""Where an instance lives and what it is configured with.
+
+An *instance folder* holds everything that is this installation's own: the SQLite database,
+the video store and a secret key generated on first run. ``EVALAPP_INSTANCE`` (or the CLI's
+``--instance``) picks another folder; ``EVALAPP_DATABASE_URL`` another database.
+"""
+from __future__ import annotations
+
+import os
+import secrets
+from pathlib import Path
+
+DEFAULT_INSTANCE = Path.cwd() / "instance"
+
+
+def instance_path() -> Path:
+    return Path(os.environ.get("EVALAPP_INSTANCE") or DEFAULT_INSTANCE).resolve()
+
+
+def load_secret_key(folder: Path) -> str:
+    """Read the instance's secret key, creating a random one (mode 600) on first run."""
+    path = folder / "secret_key"
+    if not path.exists():
+        folder.mkdir(parents=True, exist_ok=True)
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        with os.fdopen(fd, "w") as f:
+            f.write(secrets.token_hex(32))
+    return path.read_text().strip()
+
+
+def default_config(folder: Path) -> dict:
+    return {
+        "INSTANCE": str(folder),
+        "DATABASE_URL": os.environ.get("EVALAPP_DATABASE_URL") or f"sqlite:///{folder / 'evalapp.db'}",
+        "VIDEO_DIR": str(folder / "videos"),
+        "ANCHOR": "VPT(bc)",  # the paper anchors VPT(bc) at 1500
+        "ANCHOR_RATING": 1500.0,
+        "ELO_K": 8.0,  # the paper's update factor
+        "ASSIGNMENT_TTL_S": 1800,  # an unanswered pair expires after 30 minutes (as BASALT's server)
+        "TASK_FILES": [],  # extra task registry files (researchers' own tasks)
+    }

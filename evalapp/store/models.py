@@ -1,0 +1,189 @@
+"""The database schema: thin SQLAlchemy 2 typed models.
+
+Why these tables: a *video* belongs to one *agent* and one *task*; a *study* fixes which
+agents and tasks compete and the judging protocol; an *assignment* is one blinded pair served
+to one *annotator* (sides fixed when served); a *judgment* is the annotator's answer to it
+(at most one per assignment, which makes POSTs idempotent). *Jobs* are persisted background
+work (rollouts) so that a restart resumes them.
+
+Only ``evalapp.store`` talks SQL; these classes carry no behaviour beyond small derived values.
+"""
+from __future__ import annotations
+
+from datetime import datetime, timezone
+from typing import Any, Optional
+
+from sqlalchemy import JSON, Boolean, DateTime, Float, ForeignKey, Integer, String, Text, UniqueConstraint
+from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
+
+
+def utcnow() -> datetime:
+    """Timezone-aware UTC now (stored as naive UTC by SQLite; always UTC)."""
+    return datetime.now(timezone.utc)
+
+
+class Base(DeclarativeBase):
+    type_annotation_map = {dict[str, Any]: JSON, list[Any]: JSON}
+
+
+class Task(Base):
+    """A SkillForge task (or a researcher's own), mirrored from the registry file by `evalapp init`."""
+
+    __tablename__ = "task"
+
+    id: Mapped[str] = mapped_column(String(80), primary_key=True)  # slug, e.g. "build_snow_golems"
+    group: Mapped[str] = mapped_column(String(20), index=True)
+    title: Mapped[str] = mapped_column(String(200))
+    description: Mapped[str] = mapped_column(Text)
+    precondition: Mapped[str] = mapped_column(Text, default="")
+    skill_assessed: Mapped[str] = mapped_column(Text, default="")
+    rubric: Mapped[list[Any]] = mapped_column(JSON)  # evaluation ladder, worst -> best
+    source: Mapped[str] = mapped_column(String(200), default="skillforge")  # registry file it came from
+    updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow, onupdate=utcnow)
+
+
+class Agent(Base):
+    """Who made videos: imported (videos only) or a runnable kind (groot, scripted, random, noop)."""
+
+    __tablename__ = "agent"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    name: Mapped[str] = mapped_column(String(120), unique=True)  # what researchers call it: "GROOT", "VPT(bc)"
+    kind: Mapped[str] = mapped_column(String(20), default="imported")
+    settings: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+    videos: Mapped[list["Video"]] = relationship(back_populates="agent")
+
+
+class Video(Base):
+    """One playable H.264 file in the content-addressed store (``<store>/<sha[:2]>/<sha>.mp4``)."""
+
+    __tablename__ = "video"
+    __table_args__ = (UniqueConstraint("agent_id", "task_id", "sha256", name="uq_video_agent_task_sha"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    sha256: Mapped[str] = mapped_column(String(64), index=True)  # of the stored (stripped/transcoded) file
+    source_sha256: Mapped[str] = mapped_column(String(64), index=True)  # of the file as imported
+    agent_id: Mapped[int] = mapped_column(ForeignKey("agent.id"), index=True)
+    task_id: Mapped[str] = mapped_column(ForeignKey("task.id"), index=True)
+    original_name: Mapped[str] = mapped_column(String(500), default="")  # admin-only; never shown to annotators
+    duration_s: Mapped[float] = mapped_column(Float, default=0.0)
+    frames: Mapped[int] = mapped_column(Integer, default=0)
+    width: Mapped[int] = mapped_column(Integer, default=0)
+    height: Mapped[int] = mapped_column(Integer, default=0)
+    codec: Mapped[str] = mapped_column(String(40), default="")
+    size_bytes: Mapped[int] = mapped_column(Integer, default=0)
+    origin: Mapped[str] = mapped_column(String(20), default="import")  # import | rollout | demo
+    seed: Mapped[Optional[int]] = mapped_column(Integer, nullable=True, index=True)  # world seed, pairs may share it
+    episode: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)
+    level: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)  # programmatic rubric level, if known
+    success: Mapped[Optional[bool]] = mapped_column(Boolean, nullable=True)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+    agent: Mapped[Agent] = relationship(back_populates="videos")
+    task: Mapped[Task] = relationship()
+
+
+class Study(Base):
+    """Which agents and tasks compete, and the protocol. ``None`` lists mean "all"."""
+
+    __tablename__ = "study"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    name: Mapped[str] = mapped_column(String(120), unique=True)
+    agents: Mapped[Optional[list[Any]]] = mapped_column(JSON, nullable=True)  # agent names, None = all
+    tasks: Mapped[Optional[list[Any]]] = mapped_column(JSON, nullable=True)  # task ids, None = all
+    allow_ties: Mapped[bool] = mapped_column(Boolean, default=False)  # the paper: forced choice
+    ask_levels: Mapped[bool] = mapped_column(Boolean, default=False)  # also mark each video's rubric level
+    scheduler: Mapped[str] = mapped_column(String(20), default="uniform")  # uniform | balanced | active
+    repeat_fraction: Mapped[float] = mapped_column(Float, default=0.0)  # share of pairs re-served for agreement
+    active: Mapped[bool] = mapped_column(Boolean, default=True)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+
+class Annotator(Base):
+    """A person who judges. The sign-in token is stored only as its SHA-256."""
+
+    __tablename__ = "annotator"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    name: Mapped[str] = mapped_column(String(120), unique=True)
+    token_hash: Mapped[str] = mapped_column(String(64), unique=True)
+    is_admin: Mapped[bool] = mapped_column(Boolean, default=False)
+    excluded: Mapped[bool] = mapped_column(Boolean, default=False)  # judgments kept, left out of leaderboards
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+
+class Assignment(Base):
+    """One blinded pair served to one annotator. Video URLs use the opaque per-side tokens."""
+
+    __tablename__ = "assignment"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    study_id: Mapped[int] = mapped_column(ForeignKey("study.id"), index=True)
+    annotator_id: Mapped[int] = mapped_column(ForeignKey("annotator.id"), index=True)
+    task_id: Mapped[str] = mapped_column(ForeignKey("task.id"), index=True)
+    left_video_id: Mapped[int] = mapped_column(ForeignKey("video.id"), index=True)
+    right_video_id: Mapped[int] = mapped_column(ForeignKey("video.id"), index=True)
+    left_token: Mapped[str] = mapped_column(String(64), unique=True)
+    right_token: Mapped[str] = mapped_column(String(64), unique=True)
+    repeat_of_id: Mapped[Optional[int]] = mapped_column(ForeignKey("assignment.id"), nullable=True, index=True)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    expires_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+
+    left_video: Mapped[Video] = relationship(foreign_keys=[left_video_id])
+    right_video: Mapped[Video] = relationship(foreign_keys=[right_video_id])
+    task: Mapped[Task] = relationship()
+    judgment: Mapped[Optional["Judgment"]] = relationship(back_populates="assignment", uselist=False)
+
+
+class Judgment(Base):
+    """An annotator's answer to one assignment (unique per assignment: resubmits are idempotent)."""
+
+    __tablename__ = "judgment"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    assignment_id: Mapped[int] = mapped_column(ForeignKey("assignment.id"), unique=True)
+    study_id: Mapped[int] = mapped_column(ForeignKey("study.id"), index=True)
+    annotator_id: Mapped[int] = mapped_column(ForeignKey("annotator.id"), index=True)
+    outcome: Mapped[str] = mapped_column(String(8))  # left | right | tie
+    left_level: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)
+    right_level: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)
+    left_watched_ms: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)
+    right_watched_ms: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow, index=True)
+
+    assignment: Mapped[Assignment] = relationship(back_populates="judgment")
+
+
+class GoldPair(Base):
+    """An admin-marked pair with a known answer, to measure each annotator's accuracy."""
+
+    __tablename__ = "gold_pair"
+    __table_args__ = (UniqueConstraint("video_a_id", "video_b_id", name="uq_gold_pair"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    video_a_id: Mapped[int] = mapped_column(ForeignKey("video.id"), index=True)
+    video_b_id: Mapped[int] = mapped_column(ForeignKey("video.id"), index=True)
+    expected: Mapped[str] = mapped_column(String(8))  # a | b | tie
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+
+class Job(Base):
+    """Persisted background work (rollouts), run by `evalapp worker`; survives restarts."""
+
+    __tablename__ = "job"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    kind: Mapped[str] = mapped_column(String(20), default="rollout")
+    params: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)
+    status: Mapped[str] = mapped_column(String(20), default="queued", index=True)  # queued|running|done|failed|cancelled
+    done: Mapped[int] = mapped_column(Integer, default=0)
+    total: Mapped[int] = mapped_column(Integer, default=0)
+    error: Mapped[str] = mapped_column(Text, default="")
+    cancel_requested: Mapped[bool] = mapped_column(Boolean, default=False)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    started_at: Mapped[Optional[datetime]] = mapped_column(DateTime(timezone=True), nullable=True)
+    finished_at: Mapped[Optional[datetime]] = mapped_column(DateTime(timezone=True), nullable=True)
+    heartbeat_at: Mapped[Optional[datetime]] = mapped_column(DateTime(timezone=True), nullable=True)
