@@ -1,0 +1,291 @@
+"""Bradley-Terry maximum likelihood on the Elo scale, with bootstrap intervals, rank intervals and a position term.
+
+Model: P(i beats j) = 1 / (1 + 10^((R_j - R_i - h)/400)) where h is the left/right advantage in Elo points (only when
+fitted with sides; i is then the agent shown on the left). A tie counts as half a win and half a loss (FastChat).
+The likelihood depends only on (ordered pair, outcome) counts, so judgments are aggregated ONCE
+(``aggregate_pairs``: bincount over at most n_agents^2 * 3 cells) and every fit, bootstrap round included,
+works on those few cells - that is what makes 1e6 judgments cheap.
+
+Fitting, in natural logit units theta = R * ln(10) / 400:
+  loss(theta) = -sum_c n_c [s_c log p_c + (1 - s_c) log(1 - p_c)] + l2/2 |theta|^2 + 1/(2K) (sum theta)^2
+The likelihood is shift-invariant; the last term fixes the gauge at mean zero without changing any difference, and the
+tiny ridge (l2, default 1e-3, a N(0, 1000) prior in logits) keeps the optimum finite when an agent won or lost everything (it moves ordinary
+estimates by far less than a rating point). The point fit is L-BFGS with the analytic gradient (scipy), polished
+by two Newton steps; bootstrap rounds are fitted all at once by batched Newton warm-started from the point fit
+(a K-dimensional problem, so one K x K solve per round per step).
+
+Bootstrap: multinomial resampling of the aggregated (pair, outcome) cells, ``rounds`` = 1000 and 95% by default.
+Each round is put in the mean-zero gauge; reported ratings are then shifted by ONE constant so that the anchor's
+point estimate sits at exactly ``anchor_value``. (FastChat instead anchors every round, which gives the anchor a
+zero-width interval and piles its uncertainty onto everyone else.)
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from ._validate import check_judgments
+
+__all__ = ["PairCounts", "aggregate_pairs", "fit_bt", "bootstrap_bt", "bt_with_intervals", "BTResult",
+           "rank_intervals", "predicted_win_matrix", "observed_win_matrix", "ALPHA", "bt_log_likelihood"]
+
+ALPHA = np.log(10.0) / 400.0  # Elo points -> natural logit
+
+
+@dataclass(frozen=True)
+class PairCounts:
+    """Judgments aggregated by (first agent, second agent, outcome).
+
+    i, j: int64[C] agents of each cell (i = agent a, or the LEFT agent when ``sided``); outcome: int64[C] in
+    {0: j won, 1: tie, 2: i won}; count: float64[C] judgments in the cell; n_agents; sided: whether i is the left agent.
+    When not sided, pairs are stored with i < j (a judgment of (j, i) is flipped), which halves the cells.
+    """
+
+    i: np.ndarray
+    j: np.ndarray
+    outcome: np.ndarray
+    count: np.ndarray
+    n_agents: int
+    sided: bool
+
+    @property
+    def score(self) -> np.ndarray:
+        """float64[C]: the score of agent i in each cell (0, 0.5, 1)."""
+        return self.outcome * 0.5
+
+    @property
+    def total(self) -> float:
+        return float(self.count.sum())
+
+
+def aggregate_pairs(a, b, score, n_agents: int, left=None) -> PairCounts:
+    """Aggregate judgments into (pair, outcome) cells, vectorised (bincount, or np.unique for very many agents).
+
+    a, b: int64[n]; score: float64[n] in {0, 0.5, 1}; left: optional bool[n], True where a was shown on the left.
+    With ``left`` the cells keep sides (i = left agent), as the position term needs.
+    """
+    a, b, score, n_agents = check_judgments(a, b, score, n_agents)
+    out = np.rint(score * 2.0).astype(np.int64)  # 2 = a won, 1 = tie, 0 = b won
+    if not np.allclose(out * 0.5, score):
+        raise ValueError("Bradley-Terry counts need outcomes: score must be 1.0, 0.0 or 0.5")
+    if left is not None:
+        left = np.asarray(left, dtype=bool).reshape(-1)
+        if left.shape != a.shape:
+            raise ValueError(f"left must have one entry per judgment ({a.shape[0]}), got {left.shape[0]}")
+        flip = ~left
+    else:
+        flip = a > b
+    i = np.where(flip, b, a)
+    j = np.where(flip, a, b)
+    out = np.where(flip, 2 - out, out)
+    key = (i * n_agents + j) * 3 + out
+    n_cells = n_agents * n_agents * 3
+    if n_cells <= 4_000_000:
+        counts = np.bincount(key, minlength=n_cells)
+        cells = np.flatnonzero(counts)
+        cnt = counts[cells]
+    else:
+        cells, cnt = np.unique(key, return_counts=True)
+    pair, o = np.divmod(cells, 3)
+    ci, cj = np.divmod(pair, n_agents)
+    return PairCounts(ci.astype(np.int64), cj.astype(np.int64), o.astype(np.int64), cnt.astype(np.float64),
+                      n_agents, left is not None)
+
+
+def _design(pc: PairCounts, position: bool) -> np.ndarray:
+    """Dense design X: float64[C, P], logit_c = X[c] @ theta; P = K (+1 for the position term)."""
+    C, K = pc.i.shape[0], pc.n_agents
+    X = np.zeros((C, K + int(position)))
+    rows = np.arange(C)
+    X[rows, pc.i] = 1.0
+    X[rows, pc.j] -= 1.0
+    if position:
+        X[:, K] = 1.0
+    return X
+
+
+def _loss_grad(theta, X, cnt, s_cnt, l2, K):
+    z = X @ theta
+    # -[s log sig(z) + (1-s) log sig(-z)] summed with weights: cnt*log(1+e^-z) + (cnt - s_cnt) * z
+    loss = np.sum(cnt * np.logaddexp(0.0, -z) + (cnt - s_cnt) * z)
+    p = 0.5 * (1.0 + np.tanh(0.5 * z))  # stable sigmoid
+    g = X.T @ (cnt * p - s_cnt)
+    sk = theta[:K].sum()
+    loss += 0.5 * l2 * theta @ theta + 0.5 * sk * sk / K
+    g = g + l2 * theta
+    g[:K] += sk / K
+    return loss, g
+
+
+def bt_log_likelihood(ratings, pc: PairCounts, position_effect: float = 0.0) -> float:
+    """Log-likelihood (natural log) of Elo-scale ratings float64[K] (and h in Elo points) on aggregated counts."""
+    r = np.asarray(ratings, dtype=np.float64)
+    z = ALPHA * (r[pc.i] - r[pc.j] + (position_effect if pc.sided else 0.0))
+    s = pc.score
+    return float(np.sum(pc.count * (s * -np.logaddexp(0.0, -z) + (1.0 - s) * -np.logaddexp(0.0, z))))
+
+
+def _newton_batch(theta, X, cnt, s_cnt, l2, K, iters=30, tol=1e-10, max_step=2.0):
+    """Batched damped Newton. theta: (R, P) start; cnt, s_cnt: (R, C). Returns (R, P)."""
+    R, P = theta.shape
+    C = X.shape[0]
+    # H_r = X^T diag(w_r) X: (R, P*P) = w (R, C) @ XX (C, P*P)
+    XX = (X[:, :, None] * X[:, None, :]).reshape(C, P * P)
+    reg = l2 * np.eye(P)
+    reg[:K, :K] += 1.0 / K
+    active = np.ones(R, dtype=bool)
+    for _ in range(iters):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        th = theta[idx]
+        z = th @ X.T  # (r, C)
+        p = 0.5 * (1.0 + np.tanh(0.5 * z))
+        c = cnt[idx]
+        g = (c * p - s_cnt[idx]) @ X + th @ reg  # (r, P)
+        H = ((c * p * (1.0 - p)) @ XX).reshape(-1, P, P) + reg
+        step = np.linalg.solve(H, g[:, :, None])[:, :, 0]
+        big = np.abs(step).max(axis=1)
+        scale = np.minimum(1.0, max_step / np.maximum(big, 1e-300))
+        theta[idx] = th - step * scale[:, None]
+        active[idx] = big * scale > tol
+    return theta
+
+
+def fit_bt(pc: PairCounts, position: bool = False, l2: float = 1e-3, init=None):
+    """Maximum-likelihood BT ratings in Elo points, mean zero (not anchored).
+
+    Returns (ratings float64[K], position_effect float Elo points or None). ``position`` needs sided counts.
+    """
+    if position and not pc.sided:
+        raise ValueError("the position term needs sided counts (aggregate_pairs(..., left=...))")
+    K = pc.n_agents
+    X = _design(pc, position)
+    cnt = pc.count
+    s_cnt = pc.count * pc.score
+    P = X.shape[1]
+    x0 = np.zeros(P) if init is None else np.asarray(init, dtype=np.float64) * ALPHA
+    if cnt.size:
+        res = minimize(_loss_grad, x0, args=(X, cnt, s_cnt, l2, K), jac=True, method="L-BFGS-B",
+                       options={"maxiter": 2000, "gtol": 1e-10, "ftol": 1e-15})
+        theta = _newton_batch(res.x[None, :].copy(), X, cnt[None, :], s_cnt[None, :], l2, K, iters=3)[0]
+    else:
+        theta = x0
+    ratings = theta[:K] / ALPHA
+    return ratings, (float(theta[K] / ALPHA) if position else None)
+
+
+def bootstrap_bt(pc: PairCounts, rounds: int, rng: np.random.Generator, position: bool = False,
+                 l2: float = 1e-3, point=None, batch: int = 250) -> np.ndarray:
+    """BT refitted on ``rounds`` multinomial resamples of the aggregated cells (total fixed).
+
+    Returns float64[rounds, K (+1 position term)] in Elo points, each round mean zero over the K agents.
+    """
+    K = pc.n_agents
+    X = _design(pc, position)
+    total = int(round(pc.total))
+    if total == 0 or rounds <= 0:
+        return np.zeros((max(int(rounds), 0), X.shape[1]))
+    pvals = pc.count / pc.count.sum()
+    if point is None:
+        r0, h0 = fit_bt(pc, position, l2)
+        point = np.concatenate([r0, [h0]]) if position else r0
+    theta0 = np.asarray(point, dtype=np.float64) * ALPHA
+    out = np.empty((int(rounds), X.shape[1]))
+    score = pc.score
+    for start in range(0, int(rounds), batch):
+        stop = min(int(rounds), start + batch)
+        cnt = rng.multinomial(total, pvals, size=stop - start).astype(np.float64)
+        theta = np.repeat(theta0[None, :], stop - start, axis=0)
+        out[start:stop] = _newton_batch(theta, X, cnt, cnt * score[None, :], l2, K) / ALPHA
+    return out
+
+
+def rank_intervals(lo, hi):
+    """Rank intervals from rating intervals lo, hi: float64[K] -> (rank_low int64[K], rank_high int64[K]).
+
+    rank_low (best possible) = 1 + #agents whose lower bound is above this agent's upper bound (FastChat's rank);
+    rank_high (worst possible) = K - #agents whose upper bound is below this agent's lower bound.
+    """
+    lo = np.asarray(lo, dtype=np.float64)
+    hi = np.asarray(hi, dtype=np.float64)
+    better = (lo[None, :] > hi[:, None]).sum(axis=1)
+    worse = (hi[None, :] < lo[:, None]).sum(axis=1)
+    return (1 + better).astype(np.int64), (lo.shape[0] - worse).astype(np.int64)
+
+
+@dataclass(frozen=True)
+class BTResult:
+    """BT point estimates and intervals, anchored. ratings, ci_low, ci_high: float64[K] Elo points;
+    rank_low, rank_high: int64[K]; position_effect / position_ci: Elo points (None without sides);
+    boot: float64[rounds, K] anchored bootstrap ratings; games: int64[K]."""
+
+    ratings: np.ndarray
+    ci_low: np.ndarray
+    ci_high: np.ndarray
+    rank_low: np.ndarray
+    rank_high: np.ndarray
+    position_effect: float | None
+    position_ci: tuple[float, float] | None
+    boot: np.ndarray
+    games: np.ndarray
+
+
+def bt_with_intervals(a, b, score, n_agents: int, rng: np.random.Generator | None = None, rounds: int = 1000,
+                      level: float = 0.95, anchor_index: int | None = None, anchor_value: float = 1500.0,
+                      left=None, l2: float = 1e-3) -> BTResult:
+    """Aggregate, fit, bootstrap, anchor: the whole BT column of a leaderboard in one call.
+
+    a, b: int64[n]; score: float64[n]; left: optional bool[n] (a shown on the left) -> fits the position term.
+    anchor_index None -> mean-zero ratings shifted to mean ``anchor_value``. rng: seeded Generator (default seed 0).
+    """
+    rng = np.random.default_rng(0) if rng is None else rng
+    pc = aggregate_pairs(a, b, score, n_agents, left=left)
+    position = left is not None
+    r, h = fit_bt(pc, position, l2)
+    point = np.concatenate([r, [h]]) if position else r
+    boot = bootstrap_bt(pc, rounds, rng, position, l2, point=point)
+    shift = anchor_value - (r[anchor_index] if anchor_index is not None else 0.0)
+    ratings = r + shift
+    if anchor_index is not None:
+        ratings[anchor_index] = anchor_value
+    games = np.bincount(pc.i, weights=pc.count, minlength=n_agents) + np.bincount(pc.j, weights=pc.count,
+                                                                                    minlength=n_agents)
+    q = [(1.0 - level) / 2.0, 1.0 - (1.0 - level) / 2.0]
+    if rounds > 0:
+        lo, hi = np.quantile(boot[:, :n_agents] + shift, q, axis=0)
+    else:
+        lo, hi = ratings.copy(), ratings.copy()
+    rl, rh = rank_intervals(lo, hi)
+    pos_ci = None
+    if position and rounds > 0:
+        plo, phi = np.quantile(boot[:, n_agents], q)
+        pos_ci = (float(plo), float(phi))
+    return BTResult(ratings, lo, hi, rl, rh, h, pos_ci, boot[:, :n_agents] + shift, games.astype(np.int64))
+
+
+def predicted_win_matrix(ratings) -> np.ndarray:
+    """float64[K, K]: P(row beats column) from Elo-scale ratings; diagonal NaN."""
+    r = np.asarray(ratings, dtype=np.float64)
+    m = 1.0 / (1.0 + 10.0 ** ((r[None, :] - r[:, None]) / 400.0))
+    np.fill_diagonal(m, np.nan)
+    return m
+
+
+def observed_win_matrix(a, b, score, n_agents: int) -> tuple[np.ndarray, np.ndarray]:
+    """Observed win rate (ties as half) of row against column, and the games behind it.
+
+    Returns (rate float64[K, K], NaN where the pair never met; games int64[K, K], symmetric).
+    """
+    a, b, score, n_agents = check_judgments(a, b, score, n_agents)
+    K = n_agents
+    games = np.bincount(a * K + b, minlength=K * K) + np.bincount(b * K + a, minlength=K * K)
+    pts = np.bincount(a * K + b, weights=score, minlength=K * K) + np.bincount(b * K + a, weights=1.0 - score,
+                                                                                   minlength=K * K)
+    games = games.reshape(K, K)
+    pts = pts.reshape(K, K)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rate = np.where(games > 0, pts / np.maximum(games, 1), np.nan)
+    return rate, games.astype(np.int64)
