@@ -57,7 +57,7 @@ class Agent(Base):
 
 
 class Video(Base):
-    """One playable H.264 file in the content-addressed store (``<store>/<sha[:2]>/<sha>.mp4``)."""
+    """One playable file (H.264/VP8/VP9/AV1) in the content-addressed store (``<store>/<sha[:2]>/<sha>.<ext>``)."""
 
     __tablename__ = "video"
     __table_args__ = (UniqueConstraint("agent_id", "task_id", "sha256", name="uq_video_agent_task_sha"),)
@@ -74,6 +74,7 @@ class Video(Base):
     height: Mapped[int] = mapped_column(Integer, default=0)
     codec: Mapped[str] = mapped_column(String(40), default="")
     size_bytes: Mapped[int] = mapped_column(Integer, default=0)
+    path: Mapped[str] = mapped_column(String(200), default="")  # under VIDEO_DIR: "<sha[:2]>/<sha>.mp4|webm"
     origin: Mapped[str] = mapped_column(String(20), default="import")  # import | rollout | demo
     seed: Mapped[Optional[int]] = mapped_column(Integer, nullable=True, index=True)  # world seed, pairs may share it
     episode: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)

@@ -1,0 +1,443 @@
+"""The ``evalapp`` command: thin click wrappers over plain functions in ``evalapp.store`` & co.
+
+Every command finds its instance the same way as the web app (``--instance`` or
+``EVALAPP_INSTANCE``, else ``./instance``). Errors a user can cause (a bad file, an unknown task,
+an uninitialised database) end as a one-line ``Error: ...`` naming the file and the problem,
+never a traceback.
+"""
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Optional
+
+import click
+from flask import Flask
+from flask.cli import ScriptInfo
+
+EPILOG_INIT = "Example: evalapp init --tasks my_tasks.json"
+
+
+# ---------------------------------------------------------------------------------------------- plumbing
+
+def _app(ctx: Optional[click.Context] = None) -> Flask:
+    """The app for this invocation: the test runner's (Flask ``ScriptInfo``) or one from the instance."""
+    ctx = ctx or click.get_current_context()
+    root = ctx.find_root()
+    if isinstance(root.obj, ScriptInfo):
+        return root.obj.load_app()
+    if "evalapp.app" not in root.meta:
+        from . import create_app
+
+        try:
+            root.meta["evalapp.app"] = create_app()
+        except OSError as e:
+            raise click.ClickException(f"cannot open the instance folder: {e}") from None
+    return root.meta["evalapp.app"]
+
+
+def _db(ctx: Optional[click.Context] = None, require_schema: bool = True):
+    """The app's :class:`~evalapp.store.db.Database`; with ``require_schema``, refuses an uninitialised one."""
+    from .store import schema
+
+    app = _app(ctx)
+    db = app.extensions["evalapp.db"]
+    if require_schema:
+        try:
+            current = schema.current_revision(db)
+        except Exception as e:  # noqa: BLE001 - any driver error means "cannot open"
+            raise click.ClickException(f"cannot open the database {app.config['DATABASE_URL']}: {e}") from None
+        if current != schema.head_revision():
+            state = "is empty" if current is None else f"is at revision {current}, not the newest"
+            raise click.ClickException(
+                f"the database {app.config['DATABASE_URL']} {state}; run `evalapp init` first")
+    return db
+
+
+def _base_url(host: str, port: int) -> str:
+    shown = "127.0.0.1" if host in ("0.0.0.0", "") else host
+    return f"http://{shown}:{port}"
+
+
+def login_link(base_url: str, token: str) -> str:
+    """The sign-in link for ``token`` (the web layer's ``/login/<token>`` route)."""
+    return f"{base_url.rstrip('/')}/login/{token}"
+
+
+def _echo_table(rows: list[dict], columns: list[str]) -> None:
+    if not rows:
+        click.echo("(none)")
+        return
+    widths = {c: max(len(c), *(len(str(r.get(c, ""))) for r in rows)) for c in columns}
+    click.echo("  ".join(c.ljust(widths[c]) for c in columns))
+    click.echo("  ".join("-" * widths[c] for c in columns))
+    for r in rows:
+        click.echo("  ".join(str(r.get(c, "")).ljust(widths[c]) for c in columns))
+
+
+# ---------------------------------------------------------------------------------------------- the group
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.option("--instance", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Instance folder (database, videos, secret key). Default: $EVALAPP_INSTANCE or ./instance.")
+@click.pass_context
+def main(ctx: click.Context, instance: Optional[Path]) -> None:
+    """SkillForge Arena: blinded paired human evaluation of Minecraft agents.
+
+    \b
+    Quick start:
+      evalapp up                      # init + demo videos + admin link + serve
+      evalapp import videos/          # <agent>/<task>/<file>.mp4
+      evalapp annotator add alice     # prints a sign-in link
+      evalapp leaderboard --format markdown
+    """
+    if instance is not None:
+        os.environ["EVALAPP_INSTANCE"] = str(instance.resolve())
+
+
+# ---------------------------------------------------------------------------------------------- init
+
+def run_init(app: Flask, task_files: tuple[Path, ...] = ()) -> str:
+    from .store.setup import init_db
+    from .tasks import TaskFileError
+
+    files = [*app.config.get("TASK_FILES", []), *task_files]
+    try:
+        report = init_db(app.extensions["evalapp.db"], files)
+    except TaskFileError as e:
+        raise click.ClickException(str(e)) from None
+    return report.summary()
+
+
+@main.command("init", epilog=EPILOG_INIT)
+@click.option("--tasks", "task_files", multiple=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="A JSON file of your own tasks (same fields as evalapp/tasks/skillforge.json). Repeatable.")
+@click.pass_context
+def init_cmd(ctx: click.Context, task_files: tuple[Path, ...]) -> None:
+    """Create or upgrade the database, load the tasks, create the study "default". Safe to re-run."""
+    click.echo(run_init(_app(ctx), task_files))
+
+
+# ---------------------------------------------------------------------------------------------- import
+
+@main.command("import", epilog="Examples: evalapp import rollouts/  |  evalapp import a.mp4 --agent GROOT --task collect_wood")
+@click.argument("path", type=click.Path(path_type=Path))
+@click.option("--agent", default=None, help="Agent name (required for a single file; overrides the folder's).")
+@click.option("--task", "task_id", default=None, help="Task id (required for a single file; overrides the folder's).")
+@click.option("--no-transcode", is_flag=True, help="Reject files Chromium cannot play instead of transcoding them to H.264.")
+@click.pass_context
+def import_cmd(ctx: click.Context, path: Path, agent: Optional[str], task_id: Optional[str], no_transcode: bool) -> None:
+    """Import videos: one file, or a folder laid out <agent>/<task>/<file>.mp4|webm|mov.
+
+    Files are probed, made playable (remuxed without metadata, or transcoded to H.264) and
+    stored content-addressed; importing the same file again stores nothing new. An unreadable
+    file is rejected by name and the rest goes on. Exit status 1 when nothing could be stored
+    and at least one file was rejected (or nothing was found at all).
+    """
+    from .store.importer import ImportError_, import_path
+
+    app = _app(ctx)
+    db = _db(ctx)
+    try:
+        report = import_path(db, app.config["VIDEO_DIR"], path, agent=agent, task_id=task_id,
+                             transcode=not no_transcode, progress=lambda msg: click.echo(msg))
+    except ImportError_ as e:
+        raise click.ClickException(str(e)) from None
+    click.echo(report.summary())
+    if report.failed:
+        raise click.exceptions.Exit(1)
+
+
+# ---------------------------------------------------------------------------------------------- listings
+
+@main.group("agents")
+def agents_group() -> None:
+    """Agents and their videos."""
+
+
+@agents_group.command("list")
+@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table")
+@click.pass_context
+def agents_list_cmd(ctx: click.Context, fmt: str) -> None:
+    """List agents with their kind and number of videos."""
+    from .store.catalog import list_agents
+
+    rows = list_agents(_db(ctx))
+    if fmt == "json":
+        click.echo(json.dumps(rows, indent=2, default=str))
+    else:
+        _echo_table(rows, ["id", "name", "kind", "videos", "tasks"])
+
+
+@main.group("videos")
+def videos_group() -> None:
+    """The video store."""
+
+
+@videos_group.command("list")
+@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table")
+@click.option("--agent", default=None, help="Only this agent's videos.")
+@click.option("--task", "task_id", default=None, help="Only this task's videos.")
+@click.pass_context
+def videos_list_cmd(ctx: click.Context, fmt: str, agent: Optional[str], task_id: Optional[str]) -> None:
+    """List stored videos (agent, task, duration, frames, size, codec, file)."""
+    from .store.catalog import list_videos
+
+    rows = list_videos(_db(ctx), agent=agent, task_id=task_id)
+    if fmt == "json":
+        click.echo(json.dumps(rows, indent=2, default=str))
+    else:
+        _echo_table(rows, ["id", "agent", "task", "episode", "duration_s", "frames", "width", "height", "codec",
+                           "size_bytes", "path"])
+
+
+# ---------------------------------------------------------------------------------------------- annotators
+
+@main.group("annotator")
+def annotator_group() -> None:
+    """Annotators (the people who judge)."""
+
+
+def add_annotator(db, name: str, is_admin: bool, base_url: str) -> str:  # noqa: ANN001
+    from .store.annotators import AnnotatorExists, create_annotator
+
+    try:
+        _, token = create_annotator(db, name, is_admin)
+    except (AnnotatorExists, ValueError) as e:
+        raise click.ClickException(str(e)) from None
+    return login_link(base_url, token)
+
+
+@annotator_group.command("add", epilog="Example: evalapp annotator add alice --url https://arena.example.org")
+@click.argument("name")
+@click.option("--admin", is_flag=True, help="May see leaderboards, exports and admin pages.")
+@click.option("--url", "base_url", default=None, help="Base URL of the app for the link (default http://127.0.0.1:5000).")
+@click.pass_context
+def annotator_add_cmd(ctx: click.Context, name: str, admin: bool, base_url: Optional[str]) -> None:
+    """Register an annotator and print their sign-in link (the token is shown only now)."""
+    link = add_annotator(_db(ctx), name, admin, base_url or _base_url("127.0.0.1", 5000))
+    click.echo(f"{'admin' if admin else 'annotator'} {name!r} created; sign-in link (keep it private):")
+    click.echo(link)
+
+
+# ---------------------------------------------------------------------------------------------- leaderboard
+
+FORMATS = ["table", "json", "csv", "markdown", "latex"]
+
+
+@main.command("leaderboard", epilog="Example: evalapp leaderboard --group build --format markdown")
+@click.option("--study", default=None, help="Only this study's judgments (default: all studies).")
+@click.option("--group", "group", default=None, help="Only tasks of this group (collect, explore, craft, tool, survive, build).")
+@click.option("--anchor", default=None, help="Agent pinned at 1500 Elo (default: the instance's ANCHOR, VPT(bc)).")
+@click.option("--bootstrap", default=1000, show_default=True, type=click.IntRange(0, 100_000),
+              help="Bootstrap rounds for the Bradley-Terry intervals.")
+@click.option("--include-excluded", is_flag=True, help="Also count judgments of annotators marked excluded.")
+@click.option("--format", "fmt", type=click.Choice(FORMATS), default="table")
+@click.pass_context
+def leaderboard_cmd(ctx: click.Context, study: Optional[str], group: Optional[str], anchor: Optional[str],
+                    bootstrap: int, include_excluded: bool, fmt: str) -> None:
+    """Elo (K=8, anchored at 1500), TrueSkill and Bradley-Terry ratings from the judgments."""
+    from .store.judgments import LeaderboardError, leaderboard
+
+    app = _app(ctx)
+    try:
+        board = leaderboard(_db(ctx), study=study, group=group, anchor=anchor or app.config.get("ANCHOR", "VPT(bc)"),
+                            bootstrap=bootstrap, include_excluded=include_excluded,
+                            anchor_value=app.config.get("ANCHOR_RATING", 1500.0),
+                            elo_k=app.config.get("ELO_K", 8.0))
+    except LeaderboardError as e:
+        raise click.ClickException(str(e)) from None
+    from .ratings.leaderboard import format_leaderboard
+
+    if fmt == "json":
+        click.echo(json.dumps(board, indent=2, default=str))
+    else:
+        click.echo(format_leaderboard(board, fmt), nl=False)
+
+
+# ---------------------------------------------------------------------------------------------- export
+
+@main.group("export")
+def export_group() -> None:
+    """De-blinded exports (for researchers)."""
+
+
+@export_group.command("judgments", epilog="Example: evalapp export judgments --format jsonl --out judgments.jsonl")
+@click.option("--format", "fmt", type=click.Choice(["csv", "jsonl"]), default="csv")
+@click.option("--study", default=None, help="Only this study.")
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=None, help="File to write (default: stdout).")
+@click.pass_context
+def export_judgments_cmd(ctx: click.Context, fmt: str, study: Optional[str], out: Optional[Path]) -> None:
+    """Every judgment in the order judged, with agents, task, videos, sides, outcome, levels, annotator, times."""
+    from .store.judgments import LeaderboardError, export_judgments
+
+    try:
+        text = export_judgments(_db(ctx), fmt, study=study)
+    except LeaderboardError as e:
+        raise click.ClickException(str(e)) from None
+    if out is None:
+        click.echo(text, nl=False)
+        return
+    _write_text(out, text)
+    click.echo(f"wrote {text.count(chr(10)) - (1 if fmt == 'csv' else 0)} judgments to {out}", err=True)
+
+
+def _write_text(out: Path, text: str) -> None:
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = out.with_name(f".{out.name}.tmp")
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, out)
+    except OSError as e:
+        raise click.ClickException(f"cannot write {out}: {e.strerror or e}") from None
+
+
+# ---------------------------------------------------------------------------------------------- plots
+
+@main.command("plot", epilog="Example: evalapp plot --out plots/")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True, help="Folder for the PNG files.")
+@click.option("--study", default=None)
+@click.option("--group", "group", default=None)
+@click.pass_context
+def plot_cmd(ctx: click.Context, out: Path, study: Optional[str], group: Optional[str]) -> None:
+    """Write ratings.png, win_rates.png and elo_history.png (as on the /leaderboard page)."""
+    from .plots import write_plots
+    from .store.judgments import LeaderboardError
+
+    app = _app(ctx)
+    try:
+        paths = write_plots(_db(ctx), out, study=study, group=group, anchor=app.config.get("ANCHOR", "VPT(bc)"))
+    except LeaderboardError as e:
+        raise click.ClickException(str(e)) from None
+    except OSError as e:
+        raise click.ClickException(f"cannot write plots to {out}: {e.strerror or e}") from None
+    for p in paths:
+        click.echo(str(p))
+
+
+# ---------------------------------------------------------------------------------------------- db
+
+@main.group("db")
+def db_group() -> None:
+    """Database maintenance."""
+
+
+@db_group.command("backup", epilog="Example: evalapp db backup backups/evalapp-$(date +%F).db")
+@click.argument("file", type=click.Path(dir_okay=False, path_type=Path))
+@click.pass_context
+def db_backup_cmd(ctx: click.Context, file: Path) -> None:
+    """Copy the SQLite database with SQLite's online backup (safe while the app is serving)."""
+    from .store.backup import BackupError, backup_database
+
+    app = _app(ctx)
+    try:
+        pages = backup_database(app.config["DATABASE_URL"], file)
+    except BackupError as e:
+        raise click.ClickException(str(e)) from None
+    click.echo(f"backed up {app.config['DATABASE_URL']} to {file} ({pages} pages)")
+
+
+# ---------------------------------------------------------------------------------------------- serving
+
+def serve_app(app: Flask, host: str, port: int, threads: int = 8) -> None:
+    import waitress
+
+    click.echo(f"serving on {_base_url(host, port)} (waitress, {threads} threads; Ctrl+C stops)")
+    waitress.serve(app, host=host, port=port, threads=threads, ident="evalapp")
+
+
+@main.command("serve", epilog="Example: evalapp serve --host 0.0.0.0 --port 8080")
+@click.option("--host", default="127.0.0.1", show_default=True)
+@click.option("--port", default=5000, show_default=True, type=click.IntRange(1, 65535))
+@click.option("--threads", default=8, show_default=True, type=click.IntRange(1, 256))
+@click.pass_context
+def serve_cmd(ctx: click.Context, host: str, port: int, threads: int) -> None:
+    """Serve the app with waitress (a production WSGI server)."""
+    _db(ctx)
+    serve_app(_app(ctx), host, port, threads)
+
+
+def make_demo(app: Flask, progress=None) -> str:  # noqa: ANN001
+    from .demo import make_and_import_demo
+
+    report = make_and_import_demo(app.extensions["evalapp.db"], app.config["VIDEO_DIR"],
+                                  Path(app.config["INSTANCE"]) / "demo-src", progress=progress)
+    return report.summary()
+
+
+@main.command("demo")
+@click.pass_context
+def demo_cmd(ctx: click.Context) -> None:
+    """Make the demo videos (synthetic, labelled DEMO DATA) and import them through the real import path."""
+    app = _app(ctx)
+    _db(ctx)
+    click.echo(make_demo(app, progress=click.echo))
+
+
+def admin_link(app: Flask, base_url: str) -> str:
+    """A fresh admin sign-in link: a new admin annotator "admin", "admin-2", ... each time."""
+    from .store.annotators import AnnotatorExists, create_annotator
+
+    db = app.extensions["evalapp.db"]
+    for n in range(1, 1000):
+        name = "admin" if n == 1 else f"admin-{n}"
+        try:
+            _, token = create_annotator(db, name, True)
+        except AnnotatorExists:
+            continue
+        return login_link(base_url, token)
+    raise click.ClickException("too many admin annotators; add one with `evalapp annotator add NAME --admin`")
+
+
+@main.command("up", epilog="Example: evalapp up --port 8080")
+@click.option("--host", default="127.0.0.1", show_default=True)
+@click.option("--port", default=5000, show_default=True, type=click.IntRange(1, 65535))
+@click.option("--no-serve", is_flag=True, help="Prepare everything and print the link, but do not serve.")
+@click.pass_context
+def up_cmd(ctx: click.Context, host: str, port: int, no_serve: bool) -> None:
+    """Init, make demo videos if there are none, print an admin sign-in link, serve. (`make run`.)"""
+    from .store.catalog import count_videos
+
+    app = _app(ctx)
+    click.echo(run_init(app))
+    db = app.extensions["evalapp.db"]
+    if count_videos(db) == 0:
+        click.echo("no videos yet: making demo videos (synthetic, labelled DEMO DATA) ...")
+        click.echo(make_demo(app))
+    click.echo("admin sign-in link (keep it private):")
+    click.echo(admin_link(app, _base_url(host, port)))
+    if not no_serve:
+        serve_app(app, host, port)
+
+
+# ---------------------------------------------------------------------------------------------- other helpers' commands
+
+def _register_optional() -> None:
+    """Commands written in other packages; registered when those packages are importable."""
+    try:
+        from .ratings.cli import ratings_cmd
+    except ImportError:
+        ratings_cmd = None
+    if ratings_cmd is not None:
+        main.add_command(ratings_cmd, "ratings")
+    try:
+        from .ratings.cli import simulate_cmd
+    except ImportError:
+        simulate_cmd = None
+    if simulate_cmd is not None:
+        main.add_command(simulate_cmd, "simulate")
+    try:
+        from .sim.cli import sim_group
+    except ImportError:
+        sim_group = None
+    if sim_group is not None:
+        main.add_command(sim_group, "sim")
+
+
+_register_optional()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

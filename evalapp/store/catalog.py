@@ -1,0 +1,66 @@
+"""Agents, videos and studies as plain dicts for listings (CLI, admin pages), with explicit select()."""
+from __future__ import annotations
+
+from typing import Optional
+
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from .db import Database
+from .models import Agent, Study, Task, Video
+
+
+def get_or_create_agent(s: Session, name: str, kind: str = "imported") -> Agent:
+    """The agent called ``name``, created (with ``kind``) if new. Call inside ``db.write()``."""
+    agent = s.scalar(select(Agent).where(Agent.name == name))
+    if agent is None:
+        agent = Agent(name=name, kind=kind)
+        s.add(agent)
+        s.flush()
+    return agent
+
+
+def list_agents(db: Database) -> list[dict]:
+    """Every agent with its kind, number of videos and number of tasks it has videos for."""
+    with db.session() as s:
+        counts = {aid: (n, t) for aid, n, t in s.execute(
+            select(Video.agent_id, func.count(Video.id), func.count(func.distinct(Video.task_id)))
+            .group_by(Video.agent_id))}
+        return [{"id": a.id, "name": a.name, "kind": a.kind, "videos": counts.get(a.id, (0, 0))[0],
+                 "tasks": counts.get(a.id, (0, 0))[1], "created_at": a.created_at}
+                for a in s.scalars(select(Agent).order_by(Agent.name))]
+
+
+def video_row(v: Video, agent_name: str) -> dict:
+    return {"id": v.id, "agent": agent_name, "task": v.task_id, "episode": v.episode, "duration_s": round(v.duration_s, 3),
+            "frames": v.frames, "width": v.width, "height": v.height, "codec": v.codec, "size_bytes": v.size_bytes,
+            "sha256": v.sha256, "source_sha256": v.source_sha256, "path": v.path, "original_name": v.original_name,
+            "origin": v.origin, "created_at": v.created_at}
+
+
+def list_videos(db: Database, agent: Optional[str] = None, task_id: Optional[str] = None) -> list[dict]:
+    """Stored videos (admin view: names the agent), by agent, task, id."""
+    q = select(Video, Agent.name).join(Agent, Video.agent_id == Agent.id)
+    if agent is not None:
+        q = q.where(Agent.name == agent)
+    if task_id is not None:
+        q = q.where(Video.task_id == task_id)
+    with db.session() as s:
+        return [video_row(v, name) for v, name in s.execute(q.order_by(Agent.name, Video.task_id, Video.id))]
+
+
+def count_videos(db: Database) -> int:
+    with db.session() as s:
+        return int(s.scalar(select(func.count(Video.id))) or 0)
+
+
+def task_ids(db: Database) -> list[str]:
+    with db.session() as s:
+        return list(s.scalars(select(Task.id).order_by(Task.id)))
+
+
+def list_studies(db: Database) -> list[dict]:
+    with db.session() as s:
+        return [{"id": st.id, "name": st.name, "agents": st.agents, "tasks": st.tasks, "allow_ties": st.allow_ties,
+                 "ask_levels": st.ask_levels, "scheduler": st.scheduler, "active": st.active}
+                for st in s.scalars(select(Study).order_by(Study.id))]
