@@ -29,7 +29,8 @@ from scipy.optimize import minimize
 from ._validate import check_judgments
 
 __all__ = ["PairCounts", "aggregate_pairs", "fit_bt", "bootstrap_bt", "bt_with_intervals", "BTResult",
-           "rank_intervals", "predicted_win_matrix", "observed_win_matrix", "ALPHA", "bt_log_likelihood"]
+           "rank_intervals", "predicted_win_matrix", "observed_win_matrix", "ALPHA", "bt_log_likelihood",
+           "fit_bt_matrix", "count_matrices"]
 
 ALPHA = np.log(10.0) / 400.0  # Elo points -> natural logit
 
@@ -289,3 +290,48 @@ def observed_win_matrix(a, b, score, n_agents: int) -> tuple[np.ndarray, np.ndar
     with np.errstate(invalid="ignore", divide="ignore"):
         rate = np.where(games > 0, pts / np.maximum(games, 1), np.nan)
     return rate, games.astype(np.int64)
+
+
+def fit_bt_matrix(points, games, theta0=None, l2: float = 1e-3, iters: int = 50, tol: float = 1e-9):
+    """BT by Newton directly on K x K count matrices (no position term): the incremental refit used by live
+    ratings and the simulator, warm-started from the previous fit.
+
+    points: float64[K, K], points[i, j] = wins of i over j + half the ties; games: float64[K, K] symmetric.
+    theta0: optional float64[K] start in Elo points. Returns (ratings float64[K] Elo points, mean zero;
+    cov float64[K, K], inverse Fisher information of the mean-zero ratings, Elo points^2).
+    Same optimum as ``fit_bt`` on the same judgments.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    games = np.asarray(games, dtype=np.float64)
+    K = games.shape[0]
+    theta = np.zeros(K) if theta0 is None else np.asarray(theta0, dtype=np.float64) * ALPHA
+    reg = l2 * np.eye(K) + 1.0 / K
+    for _ in range(iters):
+        z = theta[:, None] - theta[None, :]
+        p = 0.5 * (1.0 + np.tanh(0.5 * z))
+        g = (games * p - points).sum(axis=1) + reg @ theta
+        w = games * p * (1.0 - p)
+        H = np.diag(w.sum(axis=1)) - w + reg
+        step = np.linalg.solve(H, g)
+        big = np.abs(step).max()
+        if big > 2.0:
+            step *= 2.0 / big
+        theta -= step
+        if big < tol:
+            break
+    z = theta[:, None] - theta[None, :]
+    p = 0.5 * (1.0 + np.tanh(0.5 * z))
+    w = games * p * (1.0 - p)
+    H = np.diag(w.sum(axis=1)) - w + reg
+    P = np.eye(K) - 1.0 / K  # covariance of the mean-zero ratings (the gauge direction projected out)
+    cov = P @ np.linalg.inv(H) @ P / (ALPHA * ALPHA)
+    return theta / ALPHA, cov
+
+
+def count_matrices(a, b, score, n_agents: int) -> tuple[np.ndarray, np.ndarray]:
+    """(points float64[K, K], games float64[K, K]) for ``fit_bt_matrix``; vectorised bincount."""
+    a, b, score, K = check_judgments(a, b, score, n_agents)
+    pts = np.bincount(a * K + b, weights=score, minlength=K * K) + np.bincount(b * K + a, weights=1.0 - score,
+                                                                                   minlength=K * K)
+    g = np.bincount(a * K + b, minlength=K * K) + np.bincount(b * K + a, minlength=K * K)
+    return pts.reshape(K, K), g.reshape(K, K).astype(np.float64)
