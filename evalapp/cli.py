@@ -10,50 +10,91 @@ from __future__ import annotations
 import json
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
+from typing import Any, Mapping, Optional
 
 import click
 from flask import Flask
 from flask.cli import ScriptInfo
+
+from .store.db import Database
 
 EPILOG_INIT = "Example: evalapp init --tasks my_tasks.json"
 
 
 # ---------------------------------------------------------------------------------------------- plumbing
 
-def _app(ctx: Optional[click.Context] = None) -> Flask:
-    """The app for this invocation: the test runner's (Flask ``ScriptInfo``) or one from the instance."""
+@dataclass
+class Instance:
+    """What a command works on: the instance's configuration and its database."""
+
+    config: Mapping[str, Any]
+    db: Database
+    app: Optional[Flask] = None  # only when given by a Flask test runner or made for serving
+
+
+def _instance(ctx: Optional[click.Context] = None) -> Instance:
+    """This invocation's instance: the Flask test runner's app, or the instance folder's settings.
+
+    Commands other than ``serve``/``up`` do not build the web app (they need neither Flask
+    blueprints nor templates), so they work even while the web layer cannot be imported.
+    """
     ctx = ctx or click.get_current_context()
     root = ctx.find_root()
-    if isinstance(root.obj, ScriptInfo):
-        return root.obj.load_app()
-    if "evalapp.app" not in root.meta:
+    if "evalapp.instance" not in root.meta:
+        if isinstance(root.obj, ScriptInfo):
+            app = root.obj.load_app()
+            inst = Instance(app.config, app.extensions["evalapp.db"], app)
+        else:
+            from . import config
+
+            folder = config.instance_path()
+            cfg = config.default_config(folder)
+            try:
+                Path(cfg["VIDEO_DIR"]).mkdir(parents=True, exist_ok=True)
+            except OSError as e:
+                raise click.ClickException(f"cannot create the instance folder {folder}: {e.strerror or e}") from None
+            inst = Instance(cfg, Database(cfg["DATABASE_URL"]))
+        root.meta["evalapp.instance"] = inst
+        if inst.app is None:
+            root.call_on_close(inst.db.dispose)
+    return root.meta["evalapp.instance"]
+
+
+def _app(ctx: Optional[click.Context] = None) -> Flask:
+    """The Flask app (for serving): the runner's, or one made from the instance folder."""
+    inst = _instance(ctx)
+    if inst.app is None:
         from . import create_app
 
         try:
-            root.meta["evalapp.app"] = create_app()
+            inst.app = create_app()
         except OSError as e:
             raise click.ClickException(f"cannot open the instance folder: {e}") from None
-    return root.meta["evalapp.app"]
+    return inst.app
 
 
-def _db(ctx: Optional[click.Context] = None, require_schema: bool = True):
-    """The app's :class:`~evalapp.store.db.Database`; with ``require_schema``, refuses an uninitialised one."""
+def _db(ctx: Optional[click.Context] = None, require_schema: bool = True) -> Database:
+    """The instance's :class:`Database`; with ``require_schema``, refuses an uninitialised one."""
     from .store import schema
 
-    app = _app(ctx)
-    db = app.extensions["evalapp.db"]
+    inst = _instance(ctx)
+    db = inst.db
     if require_schema:
         try:
             current = schema.current_revision(db)
         except Exception as e:  # noqa: BLE001 - any driver error means "cannot open"
-            raise click.ClickException(f"cannot open the database {app.config['DATABASE_URL']}: {e}") from None
+            raise click.ClickException(f"cannot open the database {inst.config['DATABASE_URL']}: {e}") from None
         if current != schema.head_revision():
             state = "is empty" if current is None else f"is at revision {current}, not the newest"
             raise click.ClickException(
-                f"the database {app.config['DATABASE_URL']} {state}; run `evalapp init` first")
+                f"the database {inst.config['DATABASE_URL']} {state}; run `evalapp init` first")
     return db
+
+
+def _cfg(ctx: Optional[click.Context] = None) -> Mapping[str, Any]:
+    return _instance(ctx).config
 
 
 def _base_url(host: str, port: int) -> str:
@@ -99,13 +140,13 @@ def main(ctx: click.Context, instance: Optional[Path]) -> None:
 
 # ---------------------------------------------------------------------------------------------- init
 
-def run_init(app: Flask, task_files: tuple[Path, ...] = ()) -> str:
+def run_init(inst: Instance, task_files: tuple[Path, ...] = ()) -> str:
     from .store.setup import init_db
     from .tasks import TaskFileError
 
-    files = [*app.config.get("TASK_FILES", []), *task_files]
+    files = [*inst.config.get("TASK_FILES", []), *task_files]
     try:
-        report = init_db(app.extensions["evalapp.db"], files)
+        report = init_db(inst.db, files)
     except TaskFileError as e:
         raise click.ClickException(str(e)) from None
     return report.summary()
@@ -117,7 +158,7 @@ def run_init(app: Flask, task_files: tuple[Path, ...] = ()) -> str:
 @click.pass_context
 def init_cmd(ctx: click.Context, task_files: tuple[Path, ...]) -> None:
     """Create or upgrade the database, load the tasks, create the study "default". Safe to re-run."""
-    click.echo(run_init(_app(ctx), task_files))
+    click.echo(run_init(_instance(ctx), task_files))
 
 
 # ---------------------------------------------------------------------------------------------- import
@@ -138,10 +179,9 @@ def import_cmd(ctx: click.Context, path: Path, agent: Optional[str], task_id: Op
     """
     from .store.importer import ImportError_, import_path
 
-    app = _app(ctx)
     db = _db(ctx)
     try:
-        report = import_path(db, app.config["VIDEO_DIR"], path, agent=agent, task_id=task_id,
+        report = import_path(db, _cfg(ctx)["VIDEO_DIR"], path, agent=agent, task_id=task_id,
                              transcode=not no_transcode, progress=lambda msg: click.echo(msg))
     except ImportError_ as e:
         raise click.ClickException(str(e)) from None
@@ -241,12 +281,11 @@ def leaderboard_cmd(ctx: click.Context, study: Optional[str], group: Optional[st
     """Elo (K=8, anchored at 1500), TrueSkill and Bradley-Terry ratings from the judgments."""
     from .store.judgments import LeaderboardError, leaderboard
 
-    app = _app(ctx)
+    cfg = _cfg(ctx)
     try:
-        board = leaderboard(_db(ctx), study=study, group=group, anchor=anchor or app.config.get("ANCHOR", "VPT(bc)"),
+        board = leaderboard(_db(ctx), study=study, group=group, anchor=anchor or cfg.get("ANCHOR", "VPT(bc)"),
                             bootstrap=bootstrap, include_excluded=include_excluded,
-                            anchor_value=app.config.get("ANCHOR_RATING", 1500.0),
-                            elo_k=app.config.get("ELO_K", 8.0))
+                            anchor_value=cfg.get("ANCHOR_RATING", 1500.0), elo_k=cfg.get("ELO_K", 8.0))
     except LeaderboardError as e:
         raise click.ClickException(str(e)) from None
     from .ratings.leaderboard import format_leaderboard
@@ -306,9 +345,8 @@ def plot_cmd(ctx: click.Context, out: Path, study: Optional[str], group: Optiona
     from .plots import write_plots
     from .store.judgments import LeaderboardError
 
-    app = _app(ctx)
     try:
-        paths = write_plots(_db(ctx), out, study=study, group=group, anchor=app.config.get("ANCHOR", "VPT(bc)"))
+        paths = write_plots(_db(ctx), out, study=study, group=group, anchor=_cfg(ctx).get("ANCHOR", "VPT(bc)"))
     except LeaderboardError as e:
         raise click.ClickException(str(e)) from None
     except OSError as e:
@@ -331,12 +369,12 @@ def db_backup_cmd(ctx: click.Context, file: Path) -> None:
     """Copy the SQLite database with SQLite's online backup (safe while the app is serving)."""
     from .store.backup import BackupError, backup_database
 
-    app = _app(ctx)
+    url = _cfg(ctx)["DATABASE_URL"]
     try:
-        pages = backup_database(app.config["DATABASE_URL"], file)
+        pages = backup_database(url, file)
     except BackupError as e:
         raise click.ClickException(str(e)) from None
-    click.echo(f"backed up {app.config['DATABASE_URL']} to {file} ({pages} pages)")
+    click.echo(f"backed up {url} to {file} ({pages} pages)")
 
 
 # ---------------------------------------------------------------------------------------------- serving
@@ -359,11 +397,11 @@ def serve_cmd(ctx: click.Context, host: str, port: int, threads: int) -> None:
     serve_app(_app(ctx), host, port, threads)
 
 
-def make_demo(app: Flask, progress=None) -> str:  # noqa: ANN001
+def make_demo(inst: Instance, progress=None) -> str:  # noqa: ANN001
     from .demo import make_and_import_demo
 
-    report = make_and_import_demo(app.extensions["evalapp.db"], app.config["VIDEO_DIR"],
-                                  Path(app.config["INSTANCE"]) / "demo-src", progress=progress)
+    report = make_and_import_demo(inst.db, inst.config["VIDEO_DIR"], Path(inst.config["INSTANCE"]) / "demo-src",
+                                  progress=progress)
     return report.summary()
 
 
@@ -371,16 +409,14 @@ def make_demo(app: Flask, progress=None) -> str:  # noqa: ANN001
 @click.pass_context
 def demo_cmd(ctx: click.Context) -> None:
     """Make the demo videos (synthetic, labelled DEMO DATA) and import them through the real import path."""
-    app = _app(ctx)
     _db(ctx)
-    click.echo(make_demo(app, progress=click.echo))
+    click.echo(make_demo(_instance(ctx), progress=click.echo))
 
 
-def admin_link(app: Flask, base_url: str) -> str:
+def admin_link(db: Database, base_url: str) -> str:
     """A fresh admin sign-in link: a new admin annotator "admin", "admin-2", ... each time."""
     from .store.annotators import AnnotatorExists, create_annotator
 
-    db = app.extensions["evalapp.db"]
     for n in range(1, 1000):
         name = "admin" if n == 1 else f"admin-{n}"
         try:
@@ -400,16 +436,15 @@ def up_cmd(ctx: click.Context, host: str, port: int, no_serve: bool) -> None:
     """Init, make demo videos if there are none, print an admin sign-in link, serve. (`make run`.)"""
     from .store.catalog import count_videos
 
-    app = _app(ctx)
-    click.echo(run_init(app))
-    db = app.extensions["evalapp.db"]
-    if count_videos(db) == 0:
+    inst = _instance(ctx)
+    click.echo(run_init(inst))
+    if count_videos(inst.db) == 0:
         click.echo("no videos yet: making demo videos (synthetic, labelled DEMO DATA) ...")
-        click.echo(make_demo(app))
+        click.echo(make_demo(inst))
     click.echo("admin sign-in link (keep it private):")
-    click.echo(admin_link(app, _base_url(host, port)))
+    click.echo(admin_link(inst.db, _base_url(host, port)))
     if not no_serve:
-        serve_app(app, host, port)
+        serve_app(_app(ctx), host, port)
 
 
 # ---------------------------------------------------------------------------------------------- other helpers' commands

@@ -1,0 +1,199 @@
+"""`evalapp import`: agents' videos from a file or a folder into the store and the database.
+
+Layout of a folder: ``<agent>/<task>/<file>.mp4|webm|mov`` (MineStudio's ``episode_<n>.mp4``
+names give the episode number). ``--agent``/``--task`` may stand for the missing levels when the
+folder is an agent's folder or a task folder. Each file is handled on its own: a bad file is
+rejected by name with the reason and the rest goes on. A file already imported for the same
+agent and task (same source SHA-256, or the same content after stripping) is skipped, so an
+import can be re-run after fixing a problem.
+
+Exit rule (documented in docs/app-data.md): the import *fails* when at least one file was
+rejected and none was imported or already present; otherwise it succeeds and the summary lists
+what was rejected.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable, Optional
+
+from sqlalchemy import select
+
+from ..tasks import suggest
+from .catalog import get_or_create_agent
+from .db import Database
+from .models import Agent, Task, Video
+from .videos import VideoError, probe, sha256_file, store_video
+
+IMPORTABLE = {".mp4", ".webm", ".mov"}
+EPISODE = re.compile(r"(?:^|[_\-])episode[_\-]?(\d+)$", re.IGNORECASE)
+MAX_AGENT_NAME = 120
+
+
+class ImportError_(ValueError):  # noqa: N801 - not the builtin ImportError
+    """The import as a whole cannot start (bad path, missing --agent/--task, unknown task for one file)."""
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One file to import, with the agent and task it belongs to."""
+
+    file: Path
+    agent: str
+    task: str
+    label: str  # how the file is named in messages: relative to the imported folder
+    episode: Optional[int] = None
+
+
+@dataclass
+class ImportReport:
+    imported: list[tuple[str, int, str]] = field(default_factory=list)  # (label, video id, action)
+    skipped: list[tuple[str, int]] = field(default_factory=list)  # (label, existing video id)
+    rejected: list[tuple[str, str]] = field(default_factory=list)  # (label, reason)
+    ignored: list[str] = field(default_factory=list)  # files that are not videos
+
+    @property
+    def failed(self) -> bool:
+        return bool(self.rejected) and not self.imported and not self.skipped
+
+    def summary(self) -> str:
+        lines = [f"imported {len(self.imported)}, skipped {len(self.skipped)} already present, "
+                 f"rejected {len(self.rejected)}" + (f", ignored {len(self.ignored)} non-video files" if self.ignored else "")]
+        lines += [f"  rejected {label}: {reason}" for label, reason in self.rejected]
+        return "\n".join(lines)
+
+
+def parse_episode(stem: str) -> Optional[int]:
+    """``episode_12`` -> 12 (MineStudio's RecordCallback names); None for other names."""
+    m = EPISODE.search(stem)
+    return int(m.group(1)) if m else None
+
+
+def _check_agent(name: str) -> Optional[str]:
+    if not name or not name.strip():
+        return "empty agent name"
+    if len(name) > MAX_AGENT_NAME:
+        return f"agent name longer than {MAX_AGENT_NAME} characters"
+    return None
+
+
+def _depth(agent: Optional[str], task_id: Optional[str]) -> int:
+    return 1 if (agent and task_id) else 2 if agent else 3
+
+
+def discover(path: Path, agent: Optional[str] = None, task_id: Optional[str] = None
+             ) -> tuple[list[Candidate], list[str]]:
+    """The candidate files under ``path`` and the files ignored (not .mp4/.webm/.mov)."""
+    if not path.exists():
+        raise ImportError_(f"{path}: no such file or folder")
+    if path.is_file():
+        if not agent or not task_id:
+            raise ImportError_(f"{path}: importing one file needs --agent and --task")
+        if path.suffix.lower() not in IMPORTABLE:
+            raise ImportError_(f"{path}: not a .mp4, .webm or .mov file")
+        return [Candidate(path, agent, task_id, path.name, parse_episode(path.stem))], []
+    # levels below the folder: <agent>/<task>/<file>; an agent's folder with --agent; a task folder with both
+    depth = _depth(agent, task_id)
+    candidates, ignored = [], []
+    for f in sorted(p for p in path.rglob("*") if p.is_file()):
+        rel = f.relative_to(path)
+        if any(part.startswith(".") for part in rel.parts):
+            continue  # hidden files and folders (.DS_Store, the store's own .tmp)
+        if f.suffix.lower() not in IMPORTABLE:
+            ignored.append(str(rel))
+            continue
+        parts = rel.parts
+        if len(parts) != depth:  # kept as a candidate without agent/task: rejected with the layout reason
+            candidates.append(Candidate(f, "", "", str(rel), None))
+            continue
+        folder_agent = parts[0] if depth == 3 else None
+        folder_task = parts[-2] if depth >= 2 else None
+        candidates.append(Candidate(f, agent or folder_agent, task_id or folder_task, str(rel), parse_episode(f.stem)))
+    return candidates, ignored
+
+
+def import_path(db: Database, video_dir: str | Path, path: str | Path, agent: Optional[str] = None,
+                task_id: Optional[str] = None, transcode: bool = True, origin: str = "import",
+                progress: Optional[Callable[[str], None]] = None) -> ImportReport:
+    """Import one file or a folder; returns what was imported, skipped and rejected (with reasons)."""
+    path = Path(path)
+    candidates, ignored = discover(path, agent, task_id)
+    with db.session() as s:
+        known_tasks = set(s.scalars(select(Task.id)))
+    if path.is_file() and task_id not in known_tasks:
+        raise ImportError_(f"{path}: {_unknown_task(task_id, known_tasks)}")
+    if not candidates:
+        raise ImportError_(f"{path}: no .mp4, .webm or .mov files laid out as <agent>/<task>/<file>"
+                           + (f" ({len(ignored)} other files ignored)" if ignored else ""))
+    report = ImportReport(ignored=ignored)
+    for c in candidates:
+        layout = {3: "<agent>/<task>/<file>", 2: "<task>/<file> (with --agent)", 1: "<file> (with --agent and --task)"}
+        reason = (f"not laid out as {layout[_depth(agent, task_id)]}" if not c.agent and not c.task else None) or _check_agent(c.agent) or (None if c.task in known_tasks else _unknown_task(c.task, known_tasks))
+        if reason:
+            report.rejected.append((c.label, reason))
+            continue
+        outcome = import_file(db, video_dir, c, transcode=transcode, origin=origin)
+        kind, value = outcome
+        if kind == "imported":
+            report.imported.append((c.label, *value))
+        elif kind == "skipped":
+            report.skipped.append((c.label, value))
+        else:
+            report.rejected.append((c.label, value))
+        if progress is not None:
+            progress(_progress_line(c.label, kind, value))
+    return report
+
+
+def _progress_line(label: str, kind: str, value) -> str:  # noqa: ANN001
+    if kind == "imported":
+        return f"  {label}: {value[1]} as video {value[0]}"
+    if kind == "skipped":
+        return f"  {label}: already present (video {value})"
+    return f"  {label}: REJECTED: {value}"
+
+
+def _unknown_task(task_id: Optional[str], known: Iterable[str]) -> str:
+    close = suggest(task_id or "", known)
+    hint = f"; did you mean {', '.join(repr(s) for s in close)}?" if close else ""
+    return f"unknown task {task_id!r}{hint}"
+
+
+def _existing(db: Database, agent: str, task: str, column, value: str) -> Optional[int]:  # noqa: ANN001
+    with db.session() as s:
+        return s.scalar(select(Video.id).join(Agent, Video.agent_id == Agent.id)
+                        .where(Agent.name == agent, Video.task_id == task, column == value))
+
+
+def import_file(db: Database, video_dir: str | Path, c: Candidate, transcode: bool = True,
+                origin: str = "import") -> tuple[str, object]:
+    """One file: ("imported", (video id, action)) | ("skipped", existing id) | ("rejected", reason)."""
+    try:
+        source_sha = sha256_file(c.file)
+    except OSError as e:
+        return "rejected", f"cannot read: {e.strerror or e}"
+    found = _existing(db, c.agent, c.task, Video.source_sha256, source_sha)
+    if found is not None:
+        return "skipped", found
+    try:
+        info = probe(c.file)
+        stored = store_video(c.file, video_dir, transcode=transcode, source_probe=info)
+    except VideoError as e:
+        return "rejected", str(e)
+    except OSError as e:
+        return "rejected", f"cannot store: {e.strerror or e}"
+    found = _existing(db, c.agent, c.task, Video.sha256, stored.sha256)  # same content, other metadata
+    if found is not None:
+        return "skipped", found
+    p = stored.probe
+    with db.write() as s:
+        agent = get_or_create_agent(s, c.agent, "imported")
+        video = Video(sha256=stored.sha256, source_sha256=source_sha, agent_id=agent.id, task_id=c.task,
+                      original_name=c.label[:500], duration_s=p.duration_s, frames=p.frames, width=p.width,
+                      height=p.height, codec=p.codec, size_bytes=p.size_bytes, path=stored.path, origin=origin,
+                      episode=c.episode)
+        s.add(video)
+        s.flush()
+        video_id = video.id
+    return "imported", (video_id, stored.action)
