@@ -1,0 +1,557 @@
+"""Blinded pair serving and judgment recording: the service functions behind /judge and the JSON API.
+
+Why it looks like this:
+
+* **Pluggable pair choice.** A *scheduler* is a plain function ``(PairContext) -> PairChoice | None``.
+  ``uniform`` is the paper's rule (a task, two different agents with videos for it, one random video
+  of each). Studies name their scheduler; names other than the built-in ones are looked up in
+  ``evalapp.ratings.scheduling`` (issue 6: balanced / active) via :func:`get_scheduler`.
+* **Cheap /api/next.** The judgeable videos of a study (task -> agent -> video ids) are cached in
+  memory and rebuilt only when the video table changes (its row count / max id) or the study's
+  definition changes; what is left per request are a few indexed lookups on the annotator's own rows.
+* **Never the same pair twice.** Every pair ever served to an annotator (answered, pending or
+  expired, in either order) is excluded; an unanswered, unexpired assignment is re-served instead
+  of a new one being made, so reloading the page does not burn pairs.
+* **Race-safe judgments.** The judgment is written in one ``BEGIN IMMEDIATE`` transaction that
+  re-reads the assignment; the unique constraint on ``judgment.assignment_id`` backs it up on
+  databases without SQLite's write lock. A second POST for the same assignment returns the first
+  judgment and stores nothing.
+* **Blinding.** Nothing returned for annotators (:class:`ServedPair`, :func:`judgment_view`) carries
+  an agent name or id; videos are addressed by the assignment's per-side random tokens.
+"""
+from __future__ import annotations
+
+import random
+import secrets
+import threading
+from dataclasses import dataclass, field
+from datetime import datetime, timedelta, timezone
+from pathlib import Path
+from typing import Any, Callable, Optional
+
+from sqlalchemy import and_, func, or_, select
+from sqlalchemy.exc import IntegrityError
+
+from .db import Database
+from .models import Agent, Annotator, Assignment, Judgment, Study, Task, Video, utcnow
+
+__all__ = [
+    "JudgingError", "NotFound", "NotYours", "Expired", "InvalidJudgment", "NoStudy",
+    "PairChoice", "PairContext", "Scheduler", "SCHEDULERS", "register_scheduler", "get_scheduler",
+    "uniform_scheduler", "current_study", "ensure_default_study", "ServedPair", "next_assignment",
+    "submit_judgment", "judgment_view", "count_judgments", "VideoFile", "video_for_token",
+    "video_path", "catalog_overview", "DEFAULT_STUDY",
+]
+
+DEFAULT_STUDY = "default"
+OUTCOMES = ("left", "right", "tie")
+MAX_WATCHED_MS = 24 * 3600 * 1000  # a day; anything above is a client bug, not a viewing time
+
+
+# --------------------------------------------------------------------------- errors
+
+class JudgingError(Exception):
+    """A request an annotator made that cannot be honoured; ``status`` is the HTTP status to answer."""
+
+    status = 400
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
+        self.message = message
+
+
+class NotFound(JudgingError):
+    status = 404
+
+
+class NotYours(JudgingError):
+    status = 403
+
+
+class Expired(JudgingError):
+    status = 410
+
+
+class InvalidJudgment(JudgingError):
+    status = 400
+
+
+class NoStudy(JudgingError):
+    status = 404
+
+
+# --------------------------------------------------------------------------- schedulers
+
+@dataclass(frozen=True)
+class PairChoice:
+    """What a scheduler decides: a task and two videos, already placed on their sides."""
+
+    task_id: str
+    left_video_id: int
+    right_video_id: int
+
+
+@dataclass
+class PairContext:
+    """Everything a scheduler may look at, with no database handle in it (schedulers stay pure).
+
+    ``videos``: task id -> agent id -> tuple of video ids (only the study's agents and tasks, only
+    tasks where at least two agents have videos). ``seen``: the unordered video pairs already served
+    to this annotator. ``pair_counts`` (filled lazily by :func:`next_assignment` when a scheduler sets
+    ``needs_counts``): (task id, agent a, agent b) with a < b -> judgments stored so far in the study.
+    """
+
+    study_id: int
+    annotator_id: int
+    videos: dict[str, dict[int, tuple[int, ...]]]
+    seen: set[frozenset]
+    rng: random.Random
+    agent_names: dict[int, str] = field(default_factory=dict)
+    pair_counts: Optional[dict[tuple[str, int, int], int]] = None
+
+    def is_seen(self, a: int, b: int) -> bool:
+        return frozenset((a, b)) in self.seen
+
+    def place(self, task_id: str, a: int, b: int) -> PairChoice:
+        """Randomise left/right (the paper's counterbalancing)."""
+        if self.rng.random() < 0.5:
+            a, b = b, a
+        return PairChoice(task_id, a, b)
+
+
+Scheduler = Callable[[PairContext], Optional[PairChoice]]
+
+
+def _unseen_pairs(ctx: PairContext, task_id: str) -> list[tuple[int, int]]:
+    by_agent = ctx.videos[task_id]
+    agents = sorted(by_agent)
+    out = []
+    for i, a in enumerate(agents):
+        for b in agents[i + 1:]:
+            for va in by_agent[a]:
+                for vb in by_agent[b]:
+                    if frozenset((va, vb)) not in ctx.seen:
+                        out.append((va, vb))
+    return out
+
+
+def uniform_scheduler(ctx: PairContext) -> Optional[PairChoice]:
+    """The paper's rule: a uniformly random task, two different agents, one random video of each.
+
+    Rejection sampling keeps the paper's distribution while few pairs are seen; when it keeps
+    hitting seen pairs (an annotator near the end of the pool) it falls back to enumerating the
+    unseen pairs of tasks in random order, so "nothing left" is exact, not a guess.
+    """
+    rng = ctx.rng
+    tasks = sorted(ctx.videos)
+    if not tasks:
+        return None
+    for _ in range(32):
+        t = rng.choice(tasks)
+        by_agent = ctx.videos[t]
+        a, b = rng.sample(sorted(by_agent), 2)
+        va, vb = rng.choice(by_agent[a]), rng.choice(by_agent[b])
+        if not ctx.is_seen(va, vb):
+            return ctx.place(t, va, vb)
+    rng.shuffle(tasks)
+    for t in tasks:
+        pairs = _unseen_pairs(ctx, t)
+        if pairs:
+            va, vb = rng.choice(pairs)
+            return ctx.place(t, va, vb)
+    return None
+
+
+SCHEDULERS: dict[str, Scheduler] = {"uniform": uniform_scheduler}
+_scheduler_lock = threading.Lock()
+
+
+def register_scheduler(name: str, scheduler: Scheduler) -> None:
+    """Make ``scheduler`` available to studies whose ``scheduler`` column is ``name``."""
+    with _scheduler_lock:
+        SCHEDULERS[name] = scheduler
+
+
+def get_scheduler(name: Optional[str]) -> Scheduler:
+    """The scheduler called ``name``: built-in, registered, or ``evalapp.ratings.scheduling.scheduler(name)``.
+
+    An unknown name falls back to ``uniform`` (a study must never stop serving because of a typo);
+    the admin overview shows which scheduler is really in use.
+    """
+    name = name or "uniform"
+    if name in SCHEDULERS:
+        return SCHEDULERS[name]
+    try:
+        from evalapp.ratings import scheduling  # issue 6: balanced / active
+    except ImportError:
+        return uniform_scheduler
+    factory = getattr(scheduling, "scheduler", None)
+    found = factory(name) if callable(factory) else None
+    if found is None:
+        return uniform_scheduler
+    register_scheduler(name, found)
+    return found
+
+
+# --------------------------------------------------------------------------- studies
+
+def ensure_default_study(db: Database) -> Study:
+    """The study called ``default`` (all agents, all tasks, forced choice), created if missing."""
+    with db.session() as s:
+        study = s.scalar(select(Study).where(Study.name == DEFAULT_STUDY))
+        if study is not None:
+            return study
+    try:
+        with db.write() as s:
+            study = s.scalar(select(Study).where(Study.name == DEFAULT_STUDY))
+            if study is None:
+                study = Study(name=DEFAULT_STUDY, agents=None, tasks=None, allow_ties=False, ask_levels=False,
+                              scheduler="uniform", active=True)
+                s.add(study)
+                s.flush()
+            return study
+    except IntegrityError:  # created concurrently
+        with db.session() as s:
+            return s.scalar(select(Study).where(Study.name == DEFAULT_STUDY))
+
+
+def current_study(db: Database, name: Optional[str] = None) -> Study:
+    """The study to judge in: ``name`` if given, else the first active one (``default`` if there is none)."""
+    with db.session() as s:
+        if name:
+            study = s.scalar(select(Study).where(Study.name == name))
+            if study is None:
+                raise NoStudy(f"there is no study called {name!r}")
+            if not study.active:
+                raise NoStudy(f"the study {name!r} is closed")
+            return study
+        study = s.scalar(select(Study).where(Study.active.is_(True)).order_by(Study.id).limit(1))
+        if study is not None:
+            return study
+        if s.scalar(select(func.count()).select_from(Study)):
+            raise NoStudy("no study is open for judging")
+    return ensure_default_study(db)
+
+
+# --------------------------------------------------------------------------- candidate cache
+
+@dataclass
+class _Candidates:
+    key: tuple
+    videos: dict[str, dict[int, tuple[int, ...]]]
+    agent_names: dict[int, str]
+
+
+_cache: dict[tuple[int, int], _Candidates] = {}
+_cache_lock = threading.Lock()
+
+
+def _study_key(study: Study) -> tuple:
+    return (tuple(study.agents) if study.agents is not None else None,
+            tuple(study.tasks) if study.tasks is not None else None)
+
+
+def _candidates(db: Database, s, study: Study) -> _Candidates:
+    """The study's judgeable videos, rebuilt only when the video table or the study changed."""
+    count, max_id = s.execute(select(func.count(Video.id), func.max(Video.id))).one()
+    key = (count, max_id, _study_key(study))
+    ck = (id(db), study.id)
+    cached = _cache.get(ck)
+    if cached is not None and cached.key == key:
+        return cached
+    q = select(Video.id, Video.agent_id, Video.task_id, Agent.name).join(Agent, Agent.id == Video.agent_id)
+    if study.agents is not None:
+        q = q.where(Agent.name.in_(list(study.agents)))
+    if study.tasks is not None:
+        q = q.where(Video.task_id.in_(list(study.tasks)))
+    by_task: dict[str, dict[int, list[int]]] = {}
+    names: dict[int, str] = {}
+    for vid, aid, tid, aname in s.execute(q.order_by(Video.id)):
+        by_task.setdefault(tid, {}).setdefault(aid, []).append(vid)
+        names[aid] = aname
+    videos = {t: {a: tuple(v) for a, v in ag.items()} for t, ag in by_task.items() if len(ag) >= 2}
+    fresh = _Candidates(key, videos, names)
+    with _cache_lock:
+        _cache[ck] = fresh
+    return fresh
+
+
+# --------------------------------------------------------------------------- serving pairs
+
+@dataclass(frozen=True)
+class ServedPair:
+    """One blinded pair as an annotator may see it: no agent, no video id, only opaque tokens."""
+
+    assignment_id: int
+    task: dict[str, Any]
+    left_token: str
+    right_token: str
+    allow_ties: bool
+    ask_levels: bool
+    study: str
+    expires_at: datetime
+    done: int
+
+
+def _aware(dt: Optional[datetime]) -> Optional[datetime]:
+    """SQLite returns naive datetimes; everything stored here is UTC."""
+    if dt is not None and dt.tzinfo is None:
+        return dt.replace(tzinfo=timezone.utc)
+    return dt
+
+
+def _task_dict(task: Task) -> dict[str, Any]:
+    return {"id": task.id, "group": task.group, "title": task.title, "description": task.description,
+            "rubric": list(task.rubric or [])}
+
+
+def count_judgments(db: Database, annotator_id: int) -> int:
+    """How many judgments this annotator has made (all studies)."""
+    with db.session() as s:
+        return int(s.scalar(select(func.count(Judgment.id)).where(Judgment.annotator_id == annotator_id)) or 0)
+
+
+def _pending(s, annotator_id: int, study_id: int, now: datetime) -> Optional[Assignment]:
+    # Walks the annotator's assignments newest first and stops at the first unanswered, unexpired one.
+    return s.scalar(
+        select(Assignment)
+        .outerjoin(Judgment, Judgment.assignment_id == Assignment.id)
+        .where(Assignment.annotator_id == annotator_id, Assignment.study_id == study_id,
+               Judgment.id.is_(None), Assignment.expires_at > now)
+        .order_by(Assignment.id.desc()).limit(1)
+    )
+
+
+def _served(s, a: Assignment, study: Study, done: int) -> ServedPair:
+    task = s.get(Task, a.task_id)
+    return ServedPair(a.id, _task_dict(task), a.left_token, a.right_token, bool(study.allow_ties),
+                      bool(study.ask_levels), study.name, _aware(a.expires_at), done)
+
+
+def _pair_counts(s, study_id: int) -> dict[tuple[str, int, int], int]:
+    lv, rv = Video.__table__.alias("lv"), Video.__table__.alias("rv")
+    rows = s.execute(
+        select(Assignment.task_id, lv.c.agent_id, rv.c.agent_id, func.count(Judgment.id))
+        .join(Judgment, Judgment.assignment_id == Assignment.id)
+        .join(lv, lv.c.id == Assignment.left_video_id).join(rv, rv.c.id == Assignment.right_video_id)
+        .where(Assignment.study_id == study_id)
+        .group_by(Assignment.task_id, lv.c.agent_id, rv.c.agent_id)
+    ).all()
+    out: dict[tuple[str, int, int], int] = {}
+    for t, a, b, n in rows:
+        k = (t, min(a, b), max(a, b))
+        out[k] = out.get(k, 0) + int(n)
+    return out
+
+
+def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, study: Optional[str] = None,
+                    rng: Optional[random.Random] = None) -> Optional[ServedPair]:
+    """The pair this annotator should judge next, or None when none is left for them.
+
+    Re-serves the annotator's unanswered, unexpired assignment if there is one; otherwise asks the
+    study's scheduler for a pair never served to this annotator and stores it as a new assignment
+    (sides and per-side video tokens fixed now). Raises :class:`NoStudy` when no study is open.
+    """
+    st = current_study(db, study)
+    rng = rng or random.Random(secrets.randbits(64))
+    now = utcnow()
+    with db.session() as s:
+        done = int(s.scalar(select(func.count(Judgment.id)).where(Judgment.annotator_id == annotator_id)) or 0)
+        pending = _pending(s, annotator_id, st.id, now)
+        if pending is not None:
+            return _served(s, pending, st, done)
+        cands = _candidates(db, s, st)
+        seen = {frozenset(p) for p in s.execute(
+            select(Assignment.left_video_id, Assignment.right_video_id).where(Assignment.annotator_id == annotator_id))}
+        scheduler = get_scheduler(st.scheduler)
+        ctx = PairContext(st.id, annotator_id, cands.videos, seen, rng, dict(cands.agent_names))
+        if getattr(scheduler, "needs_counts", False):
+            ctx.pair_counts = _pair_counts(s, st.id)
+    for _attempt in range(3):
+        choice = scheduler(ctx)
+        if choice is None:
+            return None
+        with db.write() as s:
+            pending = _pending(s, annotator_id, st.id, now)  # a concurrent request of the same annotator
+            if pending is not None:
+                return _served(s, pending, st, done)
+            a, b = choice.left_video_id, choice.right_video_id
+            clash = s.scalar(select(Assignment.id).where(
+                Assignment.annotator_id == annotator_id,
+                or_(and_(Assignment.left_video_id == a, Assignment.right_video_id == b),
+                    and_(Assignment.left_video_id == b, Assignment.right_video_id == a))).limit(1))
+            if clash is not None:
+                ctx.seen.add(frozenset((a, b)))
+                continue
+            assignment = Assignment(
+                study_id=st.id, annotator_id=annotator_id, task_id=choice.task_id,
+                left_video_id=a, right_video_id=b,
+                left_token=secrets.token_urlsafe(24), right_token=secrets.token_urlsafe(24),
+                created_at=now, expires_at=now + timedelta(seconds=ttl_s),
+            )
+            s.add(assignment)
+            s.flush()
+            return _served(s, assignment, st, done)
+    return None
+
+
+# --------------------------------------------------------------------------- judgments
+
+def judgment_view(j: Judgment) -> dict[str, Any]:
+    """A stored judgment as its annotator may see it (no agents, no video ids)."""
+    created = _aware(j.created_at)
+    return {
+        "id": j.id, "assignment": j.assignment_id, "outcome": j.outcome,
+        "levels": {"left": j.left_level, "right": j.right_level},
+        "watched_ms": {"left": j.left_watched_ms, "right": j.right_watched_ms},
+        "created_at": created.isoformat() if created else None,
+    }
+
+
+def _check_level(side: str, value: Any, n_levels: int) -> Optional[int]:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise InvalidJudgment(f"levels.{side} must be an integer rubric level, not {type(value).__name__}")
+    if not 0 <= value < n_levels:
+        raise InvalidJudgment(f"levels.{side} must be between 0 and {n_levels - 1} (this task's rubric has "
+                              f"{n_levels} levels), got {value}")
+    return value
+
+
+def _check_watched(side: str, value: Any) -> Optional[int]:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
+        raise InvalidJudgment(f"watched_ms.{side} must be a number of milliseconds")
+    if not 0 <= value <= MAX_WATCHED_MS:
+        raise InvalidJudgment(f"watched_ms.{side} must be between 0 and {MAX_WATCHED_MS}, got {value}")
+    return int(value)
+
+
+def submit_judgment(db: Database, annotator_id: int, assignment_id: int, outcome: str,
+                    levels: Optional[dict[str, Any]] = None,
+                    watched_ms: Optional[dict[str, Any]] = None) -> tuple[dict[str, Any], bool]:
+    """Store the annotator's answer to ``assignment_id``; return ``(judgment_view, created)``.
+
+    The same assignment judged again returns the first judgment with ``created=False`` and stores
+    nothing. Raises :class:`NotFound` (no such assignment), :class:`NotYours` (served to someone
+    else), :class:`Expired` (past its expiry, unanswered), :class:`InvalidJudgment` (a value the
+    study or the task's rubric does not allow).
+    """
+    if outcome not in OUTCOMES:
+        raise InvalidJudgment(f"outcome must be one of {', '.join(OUTCOMES)}, got {outcome!r}")
+    levels = levels or {}
+    watched_ms = watched_ms or {}
+    try:
+        with db.write() as s:
+            a = s.get(Assignment, assignment_id)
+            if a is None:
+                raise NotFound(f"there is no assignment {assignment_id}")
+            if a.annotator_id != annotator_id:
+                raise NotYours(f"assignment {assignment_id} was served to another annotator")
+            existing = s.scalar(select(Judgment).where(Judgment.assignment_id == a.id))
+            if existing is not None:
+                return judgment_view(existing), False
+            if _aware(a.expires_at) <= utcnow():
+                raise Expired(f"assignment {assignment_id} expired at {_aware(a.expires_at).isoformat()}; "
+                              "fetch a new pair from /api/next")
+            study = s.get(Study, a.study_id)
+            if outcome == "tie" and not study.allow_ties:
+                raise InvalidJudgment("this study is forced choice: the outcome must be left or right")
+            n_levels = len(s.get(Task, a.task_id).rubric or [])
+            left_level = _check_level("left", levels.get("left"), n_levels)
+            right_level = _check_level("right", levels.get("right"), n_levels)
+            if study.ask_levels and (left_level is None or right_level is None):
+                raise InvalidJudgment("this study asks for the rubric level each video reached: "
+                                      "send levels.left and levels.right")
+            j = Judgment(assignment_id=a.id, study_id=a.study_id, annotator_id=annotator_id, outcome=outcome,
+                         left_level=left_level, right_level=right_level,
+                         left_watched_ms=_check_watched("left", watched_ms.get("left")),
+                         right_watched_ms=_check_watched("right", watched_ms.get("right")),
+                         created_at=utcnow())
+            s.add(j)
+            s.flush()
+            return judgment_view(j), True
+    except IntegrityError:  # lost a race on the unique assignment_id (databases without BEGIN IMMEDIATE)
+        with db.session() as s:
+            existing = s.scalar(select(Judgment).where(Judgment.assignment_id == assignment_id))
+            if existing is None:
+                raise
+            return judgment_view(existing), False
+
+
+# --------------------------------------------------------------------------- videos
+
+@dataclass(frozen=True)
+class VideoFile:
+    """Where the bytes behind an opaque video token are, and what may be said about them.
+
+    ``path`` is the stored file (``Video.path`` under the video store; older rows without it use the
+    content-addressed ``<sha[:2]>/<sha>.mp4``). The file name is a content hash, never shown to anyone.
+    """
+
+    path: Path
+    side: str
+    served_at: datetime
+
+
+def video_path(video_dir: str | Path, sha256: str) -> Path:
+    """The content-addressed location of a stored video (``<store>/<sha[:2]>/<sha>.mp4``)."""
+    return Path(video_dir) / sha256[:2] / f"{sha256}.mp4"
+
+
+def video_for_token(db: Database, token: str, annotator_id: Optional[int], video_dir: str | Path) -> Optional[VideoFile]:
+    """The file behind ``token`` if it was served to ``annotator_id``; None otherwise (the caller answers 404)."""
+    if not token or annotator_id is None or len(token) > 64:
+        return None
+    with db.session() as s:
+        a = s.scalar(select(Assignment).where(or_(Assignment.left_token == token, Assignment.right_token == token)))
+        if a is None or a.annotator_id != annotator_id:
+            return None
+        side = "left" if a.left_token == token else "right"
+        vid = a.left_video_id if side == "left" else a.right_video_id
+        row = s.execute(select(Video.sha256, Video.path).where(Video.id == vid)).first()
+    if row is None:
+        return None
+    sha, rel = row
+    path = (Path(video_dir) / rel) if rel else video_path(video_dir, sha)
+    return VideoFile(path, side, _aware(a.created_at))
+
+
+# --------------------------------------------------------------------------- admin overview
+
+def catalog_overview(db: Database) -> dict[str, Any]:
+    """Agents, tasks with video counts, studies and totals, for the admin home page."""
+    with db.session() as s:
+        agents = [
+            {"id": i, "name": n, "kind": k, "videos": int(c)}
+            for i, n, k, c in s.execute(
+                select(Agent.id, Agent.name, Agent.kind, func.count(Video.id))
+                .outerjoin(Video, Video.agent_id == Agent.id).group_by(Agent.id).order_by(Agent.name))
+        ]
+        per_task: dict[str, dict[str, int]] = {}
+        for tid, aname, c in s.execute(
+                select(Video.task_id, Agent.name, func.count(Video.id)).join(Agent, Agent.id == Video.agent_id)
+                .group_by(Video.task_id, Agent.name)):
+            per_task.setdefault(tid, {})[aname] = int(c)
+        tasks = [
+            {"id": t.id, "group": t.group, "title": t.title, "videos": sum(per_task.get(t.id, {}).values()),
+             "by_agent": per_task.get(t.id, {}),
+             "judgeable": sum(1 for c in per_task.get(t.id, {}).values() if c) >= 2}
+            for t in s.scalars(select(Task).order_by(Task.group, Task.id))
+        ]
+        studies = [
+            {"id": st.id, "name": st.name, "agents": st.agents, "tasks": st.tasks, "allow_ties": st.allow_ties,
+             "ask_levels": st.ask_levels, "scheduler": st.scheduler,
+             "scheduler_in_use": st.scheduler if get_scheduler(st.scheduler) is not uniform_scheduler else "uniform",
+             "active": st.active}
+            for st in s.scalars(select(Study).order_by(Study.id))
+        ]
+        totals = {
+            "judgments": int(s.scalar(select(func.count(Judgment.id))) or 0),
+            "assignments": int(s.scalar(select(func.count(Assignment.id))) or 0),
+            "annotators": int(s.scalar(select(func.count(Annotator.id))) or 0),
+            "videos": int(s.scalar(select(func.count(Video.id))) or 0),
+        }
+    return {"agents": agents, "tasks": tasks, "studies": studies, "totals": totals}

@@ -1,0 +1,57 @@
+"""The web layer: sign-in, the judging page and its JSON API, the admin pages.
+
+``init_app(app)`` is called by :func:`evalapp.create_app`. It sets the session-cookie policy,
+installs CSRF protection, registers the blueprints (imported here, inside the function, flaskr
+style) and the error handlers that turn every failure into a 4xx/5xx with a message (JSON for
+the API and video URLs, a small HTML page otherwise).
+
+CSRF, deliberately: every state-changing request authenticated by the *session cookie* must
+carry the CSRF token (``X-CSRFToken`` header from the page's meta tag, or a ``csrf_token`` form
+field). A request that carries ``Authorization: Bearer <token>`` is authenticated by that header
+*only* (the cookie is ignored, see :mod:`evalapp.web.auth`), and a browser never attaches such
+a header to a cross-site request on its own, so there is nothing to forge: those are exempt.
+"""
+from __future__ import annotations
+
+from flask import Flask, request
+from flask_wtf.csrf import CSRFProtect
+
+csrf = CSRFProtect()
+
+UNSAFE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+
+
+def init_app(app: Flask) -> None:
+    from . import admin, auth, errors, judge
+
+    # Flask's defaults already hold keys for these, so setdefault would not apply: set them unless
+    # a deployment chose a stricter value itself.
+    app.config["SESSION_COOKIE_HTTPONLY"] = True
+    if app.config.get("SESSION_COOKIE_SAMESITE") not in ("Lax", "Strict"):
+        app.config["SESSION_COOKIE_SAMESITE"] = "Lax"
+    # A judging session can last hours: the token lives as long as the session cookie.
+    app.config.setdefault("WTF_CSRF_TIME_LIMIT", None)
+    # We call csrf.protect() ourselves, so that Bearer-token requests can be exempt (see above).
+    app.config["WTF_CSRF_CHECK_DEFAULT"] = False
+    app.config.setdefault("MAX_JUDGMENT_BYTES", 16 * 1024)
+    csrf.init_app(app)
+
+    @app.before_request
+    def _csrf_for_cookie_sessions():
+        if request.method in UNSAFE_METHODS and not auth.bearer_token():
+            csrf.protect()
+
+    @app.after_request
+    def _privacy_headers(response):
+        # Sign-in links carry the token in the URL: never leak it (or anything else) in a Referer.
+        response.headers.setdefault("Referrer-Policy", "no-referrer")
+        response.headers.setdefault("X-Content-Type-Options", "nosniff")
+        response.headers.setdefault("X-Frame-Options", "DENY")
+        if request.path.startswith("/api/"):
+            response.headers.setdefault("Cache-Control", "no-store")
+        return response
+
+    app.register_blueprint(auth.bp)
+    app.register_blueprint(judge.bp)
+    app.register_blueprint(admin.bp)
+    errors.init_app(app)

@@ -1,0 +1,136 @@
+"""Admin pages: the overview (agents, tasks with video counts, annotators), the leaderboard with its
+plots and downloads, and the de-blinded judgments export. Everything here requires ``is_admin``.
+
+The numbers come from the same functions the CLI uses (``evalapp.store.judgments`` adapts rows to
+arrays, ``evalapp.ratings.leaderboard`` rates them, ``evalapp.plots`` draws them), so the page, the
+downloads and ``evalapp leaderboard`` always agree.
+"""
+from __future__ import annotations
+
+import importlib
+from typing import Any, Optional
+
+from flask import Blueprint, Response, abort, current_app, render_template, request, url_for
+
+from ..store import get_db
+from ..store.annotators import AnnotatorExists, create_annotator, list_annotators
+from ..store.judging import catalog_overview
+from .auth import admin_required
+
+bp = Blueprint("admin", __name__)
+
+LEADERBOARD_FORMATS = {"json": "application/json", "csv": "text/csv", "markdown": "text/markdown",
+                       "latex": "application/x-latex"}
+LEADERBOARD_EXT = {"json": "json", "csv": "csv", "markdown": "md", "latex": "tex"}
+EXPORT_FORMATS = {"csv": "text/csv", "jsonl": "application/x-ndjson"}
+PLOTS = {"ratings": "Ratings (Elo)", "winrate": "Win rate, agent against agent", "history": "Elo after each judgment"}
+
+
+def _optional(module: str):
+    """A module of another part of the project that may not have landed yet (None if absent)."""
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        return None
+
+
+def _study_arg() -> Optional[str]:
+    study = request.args.get("study") or None
+    if study is not None and len(study) > 120:
+        abort(400, description="study must be a study name")
+    return study
+
+
+def _group_arg() -> Optional[str]:
+    group = request.args.get("group") or None
+    if group is not None and len(group) > 40:
+        abort(400, description="group must be a task group")
+    return group
+
+
+def compute_leaderboard(study: Optional[str] = None, group: Optional[str] = None) -> Optional[dict[str, Any]]:
+    """The leaderboard dict (see ``evalapp.ratings.leaderboard.build_leaderboard``), or None if unavailable."""
+    js = _optional("evalapp.store.judgments")
+    if js is None or not hasattr(js, "leaderboard"):
+        return None
+    try:
+        return js.leaderboard(get_db(), study=study, group=group, anchor=current_app.config["ANCHOR"],
+                              anchor_value=float(current_app.config["ANCHOR_RATING"]),
+                              elo_k=float(current_app.config["ELO_K"]))
+    except LookupError as e:  # unknown study / group
+        abort(404, description=str(e.args[0] if e.args else e))
+    except ValueError as e:
+        abort(400, description=str(e))
+
+
+@bp.get("/admin")
+@admin_required
+def home():
+    return render_template("admin/home.html", overview=catalog_overview(get_db()),
+                           annotators=list_annotators(get_db()), new_link=None)
+
+
+@bp.post("/admin/annotators")
+@admin_required
+def add_annotator():
+    name = (request.form.get("name") or "").strip()
+    is_admin = request.form.get("is_admin") == "on"
+    error, link = None, None
+    try:
+        a, token = create_annotator(get_db(), name, is_admin=is_admin)
+        link = {"name": a.name, "url": url_for("auth.login", token=token, _external=True)}
+    except (AnnotatorExists, ValueError) as e:
+        error = str(e)
+    status = 201 if link else 400
+    return render_template("admin/home.html", overview=catalog_overview(get_db()),
+                           annotators=list_annotators(get_db()), new_link=link, error=error), status
+
+
+@bp.get("/leaderboard")
+@admin_required
+def leaderboard():
+    study, group = _study_arg(), _group_arg()
+    board = compute_leaderboard(study, group)
+    return render_template("admin/leaderboard.html", board=board, study=study, group=group, plots=PLOTS,
+                           formats=list(LEADERBOARD_FORMATS), exports=list(EXPORT_FORMATS),
+                           plots_available=_optional("evalapp.plots") is not None)
+
+
+@bp.get("/leaderboard.<fmt>")
+@admin_required
+def leaderboard_download(fmt: str):
+    if fmt not in LEADERBOARD_FORMATS:
+        abort(404, description=f"unknown format {fmt!r}; choose one of {', '.join(LEADERBOARD_FORMATS)}")
+    board = compute_leaderboard(_study_arg(), _group_arg())
+    lb = _optional("evalapp.ratings.leaderboard")
+    if board is None or lb is None:
+        abort(503, description="the leaderboard is not available yet")
+    text = lb.format_leaderboard(board, fmt)
+    return Response(text, mimetype=LEADERBOARD_FORMATS[fmt], headers={
+        "Content-Disposition": f'attachment; filename="leaderboard.{LEADERBOARD_EXT[fmt]}"'})
+
+
+@bp.get("/leaderboard/plots/<name>.png")
+@admin_required
+def plot(name: str):
+    if name not in PLOTS:
+        abort(404, description=f"unknown plot {name!r}; choose one of {', '.join(PLOTS)}")
+    plots = _optional("evalapp.plots")
+    board = compute_leaderboard(_study_arg(), _group_arg())
+    if plots is None or board is None:
+        abort(503, description="plots are not available yet")
+    png = plots.render(name, board, get_db(), study=_study_arg())
+    return Response(png, mimetype="image/png", headers={"Cache-Control": "private, no-cache"})
+
+
+@bp.get("/admin/export/judgments.<fmt>")
+@admin_required
+def export_judgments(fmt: str):
+    if fmt not in EXPORT_FORMATS:
+        abort(404, description=f"unknown format {fmt!r}; choose one of {', '.join(EXPORT_FORMATS)}")
+    js = _optional("evalapp.store.judgments")
+    if js is None or not hasattr(js, "export_judgments"):
+        abort(503, description="the judgments export is not available yet")
+    text = js.export_judgments(get_db(), fmt=fmt, study=_study_arg())
+    return Response(text, mimetype=EXPORT_FORMATS[fmt], headers={
+        "Content-Disposition": f'attachment; filename="judgments.{fmt}"'})

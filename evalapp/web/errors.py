@@ -1,0 +1,38 @@
+"""Every failure answers with a status and a sentence: JSON for the API and video URLs, HTML for pages.
+
+Why a catch-all: the house rule is that nothing an annotator sends produces a traceback; an
+unexpected exception is logged with its traceback on the server and answered with a plain 500.
+"""
+from __future__ import annotations
+
+from flask import Flask, jsonify, make_response, render_template, request
+from werkzeug.exceptions import HTTPException, InternalServerError
+
+
+def wants_json() -> bool:
+    if request.path.startswith(("/api/", "/v/")):
+        return True
+    best = request.accept_mimetypes.best_match(["text/html", "application/json"])
+    return best == "application/json" and request.accept_mimetypes[best] > request.accept_mimetypes["text/html"]
+
+
+def _respond(code: int, title: str, message: str):
+    if wants_json():
+        return make_response(jsonify({"error": code, "message": message}), code)
+    return make_response(render_template("error.html", code=code, title=title, message=message), code)
+
+
+def init_app(app: Flask) -> None:
+    @app.errorhandler(HTTPException)
+    def _http_error(e: HTTPException):
+        response = _respond(e.code or 500, e.name, e.description or e.name)
+        if e.code == 405 and e.valid_methods:
+            response.headers["Allow"] = ", ".join(e.valid_methods)
+        return response
+
+    @app.errorhandler(Exception)
+    def _unexpected(e: Exception):
+        if isinstance(e, HTTPException):  # pragma: no cover - routed above
+            return _http_error(e)
+        app.logger.exception("unexpected error on %s %s", request.method, request.path)
+        return _respond(500, InternalServerError.name, "something went wrong on the server; it has been logged")

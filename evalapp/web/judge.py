@@ -1,0 +1,165 @@
+"""The judging page, its JSON API and the blinded video URLs.
+
+``GET /api/next``        the next pair (re-serves an unanswered one), or ``{"assignment": null}``
+``POST /api/judgments``  one answer; 201 first time, 200 with the same judgment on a repeat
+``GET /v/<token>``       the video behind an opaque per-side token; only for its annotator
+
+Request bodies are parsed here into plain values (types, shape, unknown keys); what a value may be
+for this study and task (ties, rubric levels) is checked by :mod:`evalapp.store.judging`.
+"""
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from flask import Blueprint, abort, current_app, jsonify, render_template, request, send_file, url_for
+
+from ..store import get_db
+from ..store import judging
+from .auth import current_user, login_required
+
+bp = Blueprint("judge", __name__)
+
+BODY_KEYS = {"assignment", "outcome", "levels", "watched_ms"}
+SIDE_KEYS = {"left", "right"}
+MAX_ID = 2**62
+
+
+class BadRequest(Exception):
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
+        self.message = message
+
+
+def _error(status: int, message: str, **extra: Any):
+    body = {"error": status, "message": message}
+    body.update(extra)
+    return jsonify(body), status
+
+
+@bp.errorhandler(judging.JudgingError)
+def _judging_error(e: judging.JudgingError):
+    return _error(e.status, e.message)
+
+
+@bp.errorhandler(BadRequest)
+def _bad_request(e: BadRequest):
+    return _error(400, e.message)
+
+
+@bp.get("/")
+def index():
+    user = current_user()
+    if user is None:
+        return render_template("error.html", code=200, title="SkillForge Arena",
+                               message="Open the sign-in link you were given to start judging.")
+    return render_template("home.html")
+
+
+@bp.get("/judge")
+@login_required
+def page():
+    return render_template("judge.html", done=judging.count_judgments(get_db(), current_user().id))
+
+
+def _served_json(p: judging.ServedPair) -> dict[str, Any]:
+    return {
+        "assignment": p.assignment_id,
+        "task": {"id": p.task["id"], "title": p.task["title"], "description": p.task["description"],
+                 "rubric": p.task["rubric"]},
+        "left": {"url": url_for("judge.video", token=p.left_token)},
+        "right": {"url": url_for("judge.video", token=p.right_token)},
+        "study": {"allow_ties": p.allow_ties, "ask_levels": p.ask_levels},
+        "expires_at": p.expires_at.isoformat(),
+        "done": p.done,
+    }
+
+
+@bp.get("/api/next")
+@login_required
+def api_next():
+    study = request.args.get("study") or None
+    if study is not None and len(study) > 120:
+        raise BadRequest("study must be a study name (at most 120 characters)")
+    user = current_user()
+    db = get_db()
+    p = judging.next_assignment(db, user.id, ttl_s=float(current_app.config["ASSIGNMENT_TTL_S"]), study=study)
+    if p is None:
+        return jsonify({"assignment": None, "done": judging.count_judgments(db, user.id),
+                        "message": "There are no more pairs for you to judge right now. Thank you!"})
+    return jsonify(_served_json(p))
+
+
+def _parse_sides(body: dict, key: str) -> dict[str, Any]:
+    value = body.get(key)
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise BadRequest(f"{key} must be an object like {{\"left\": ..., \"right\": ...}}")
+    unknown = set(value) - SIDE_KEYS
+    if unknown:
+        raise BadRequest(f"{key} may only have the keys left and right, not {', '.join(sorted(map(str, unknown)))}")
+    return value
+
+
+def parse_judgment_body(raw: bytes) -> dict[str, Any]:
+    """Parse a POST /api/judgments body into the arguments of :func:`judging.submit_judgment`."""
+    if not raw.strip():
+        raise BadRequest("send a JSON object: {\"assignment\": ID, \"outcome\": \"left\"|\"right\"|\"tie\"}")
+    try:
+        body = json.loads(raw)
+    except (ValueError, RecursionError) as e:
+        raise BadRequest(f"the body is not valid JSON ({type(e).__name__}: {str(e)[:120]})") from None
+    if not isinstance(body, dict):
+        raise BadRequest(f"the body must be a JSON object, not a {type(body).__name__}")
+    unknown = set(body) - BODY_KEYS
+    if unknown:
+        raise BadRequest(f"unknown keys: {', '.join(sorted(unknown))} (allowed: {', '.join(sorted(BODY_KEYS))})")
+    aid = body.get("assignment")
+    if isinstance(aid, bool) or not isinstance(aid, int):
+        raise BadRequest("assignment must be the integer id returned by /api/next")
+    if not 0 < aid < MAX_ID:
+        raise BadRequest(f"there is no assignment {aid}")
+    outcome = body.get("outcome")
+    if not isinstance(outcome, str) or outcome not in judging.OUTCOMES:
+        raise BadRequest(f"outcome must be one of {', '.join(judging.OUTCOMES)}")
+    return {"assignment_id": aid, "outcome": outcome, "levels": _parse_sides(body, "levels"),
+            "watched_ms": _parse_sides(body, "watched_ms")}
+
+
+@bp.post("/api/judgments")
+@login_required
+def api_judgments():
+    if (request.content_length or 0) > current_app.config["MAX_JUDGMENT_BYTES"]:
+        return _error(413, "the body is too large for a judgment")
+    args = parse_judgment_body(request.get_data(cache=False))
+    view, created = judging.submit_judgment(get_db(), current_user().id, **args)
+    view["done"] = judging.count_judgments(get_db(), current_user().id)
+    return jsonify({"judgment": view, "created": created, "done": view["done"]}), (201 if created else 200)
+
+
+_MIMETYPES = {".mp4": "video/mp4", ".webm": "video/webm", ".mov": "video/mp4", ".m4v": "video/mp4"}
+
+
+@bp.get("/v/<token>")
+def video(token: str):
+    """Serve a blinded video: 404 for anyone but the annotator it was served to.
+
+    Only what cannot identify the agent goes out: no file name (the download name is the side),
+    an ETag made of the opaque token and Last-Modified = when the pair was served (a file's own
+    mtime would group videos by import batch, i.e. by agent).
+    """
+    user = current_user()
+    vf = judging.video_for_token(get_db(), token, user.id if user else None, current_app.config["VIDEO_DIR"])
+    if vf is None:
+        abort(404, description="no such video")
+    if not vf.path.is_file():
+        current_app.logger.error("video file missing from the store: %s", vf.path)
+        abort(404, description="no such video")
+    mimetype = _MIMETYPES.get(vf.path.suffix.lower(), "application/octet-stream")
+    ext = ".webm" if mimetype == "video/webm" else ".mp4"
+    resp = send_file(vf.path, mimetype=mimetype, conditional=True, etag=token, last_modified=vf.served_at,
+                     download_name=f"{vf.side}{ext}", max_age=3600)
+    resp.headers["Cache-Control"] = "private, max-age=3600"
+    resp.headers["Accept-Ranges"] = "bytes"
+    return resp
