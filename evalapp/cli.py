@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import os
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Optional
 
@@ -25,13 +24,37 @@ EPILOG_INIT = "Example: evalapp init --tasks my_tasks.json"
 
 # ---------------------------------------------------------------------------------------------- plumbing
 
-@dataclass
 class Instance:
-    """What a command works on: the instance's configuration and its database."""
+    """What a command works on: the instance's configuration and (opened on first use) its database."""
 
-    config: Mapping[str, Any]
-    db: Database
-    app: Optional[Flask] = None  # only when given by a Flask test runner or made for serving
+    def __init__(self, config: Mapping[str, Any], db: Optional[Database] = None, app: Optional[Flask] = None):
+        self.config = config
+        self.app = app  # only when given by a Flask test runner or made for serving
+        self._db = db
+
+    @property
+    def db(self) -> Database:
+        if self._db is None:
+            url = self.config["DATABASE_URL"]
+            try:
+                self._db = Database(url)
+            except Exception as e:  # noqa: BLE001 - a missing driver or a malformed URL
+                raise click.ClickException(f"cannot open the database {_safe_url(url)}: {e}") from None
+        return self._db
+
+    def close(self) -> None:
+        if self._db is not None and self.app is None:
+            self._db.dispose()
+
+
+def _safe_url(url: str) -> str:
+    """The URL with any password masked (for messages)."""
+    try:
+        from sqlalchemy.engine import make_url
+
+        return make_url(url).render_as_string(hide_password=True)
+    except Exception:  # noqa: BLE001
+        return "<unparseable database URL>"
 
 
 def _instance(ctx: Optional[click.Context] = None) -> Instance:
@@ -55,10 +78,9 @@ def _instance(ctx: Optional[click.Context] = None) -> Instance:
                 Path(cfg["VIDEO_DIR"]).mkdir(parents=True, exist_ok=True)
             except OSError as e:
                 raise click.ClickException(f"cannot create the instance folder {folder}: {e.strerror or e}") from None
-            inst = Instance(cfg, Database(cfg["DATABASE_URL"]))
+            inst = Instance(cfg)
         root.meta["evalapp.instance"] = inst
-        if inst.app is None:
-            root.call_on_close(inst.db.dispose)
+        root.call_on_close(inst.close)
     return root.meta["evalapp.instance"]
 
 
@@ -85,11 +107,11 @@ def _db(ctx: Optional[click.Context] = None, require_schema: bool = True) -> Dat
         try:
             current = schema.current_revision(db)
         except Exception as e:  # noqa: BLE001 - any driver error means "cannot open"
-            raise click.ClickException(f"cannot open the database {inst.config['DATABASE_URL']}: {e}") from None
+            raise click.ClickException(f"cannot open the database {_safe_url(inst.config['DATABASE_URL'])}: {e}") from None
         if current != schema.head_revision():
             state = "is empty" if current is None else f"is at revision {current}, not the newest"
             raise click.ClickException(
-                f"the database {inst.config['DATABASE_URL']} {state}; run `evalapp init` first")
+                f"the database {_safe_url(inst.config['DATABASE_URL'])} {state}; run `evalapp init` first")
     return db
 
 
@@ -374,7 +396,7 @@ def db_backup_cmd(ctx: click.Context, file: Path) -> None:
         pages = backup_database(url, file)
     except BackupError as e:
         raise click.ClickException(str(e)) from None
-    click.echo(f"backed up {url} to {file} ({pages} pages)")
+    click.echo(f"backed up {_safe_url(url)} to {file} ({pages} pages)")
 
 
 # ---------------------------------------------------------------------------------------------- serving

@@ -1,0 +1,145 @@
+"""Leaderboard plots as PNG bytes (matplotlib, Agg): ratings bars, win-rate heatmap, Elo over judgments.
+
+Why bytes and ``Figure`` objects instead of pyplot: the web layer serves these from request
+threads, and pyplot's global state is not thread-safe; a ``Figure`` with its own Agg canvas is.
+The same functions feed ``evalapp plot --out DIR`` and the admin ``/leaderboard`` page.
+"""
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+from typing import Optional
+
+import matplotlib
+
+matplotlib.use("Agg")  # no display here or on servers; must precede any pyplot import elsewhere
+
+import numpy as np  # noqa: E402
+from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+PLOT_FILES = ("ratings.png", "win_rates.png", "elo_history.png")
+DPI = 100
+
+
+def _png(fig: Figure) -> bytes:
+    FigureCanvasAgg(fig)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=DPI, bbox_inches="tight")
+    return buf.getvalue()
+
+
+def _empty(fig: Figure, ax, message: str) -> bytes:  # noqa: ANN001
+    ax.text(0.5, 0.5, message, ha="center", va="center", fontsize=12, transform=ax.transAxes)
+    ax.set_axis_off()
+    return _png(fig)
+
+
+def ratings_bar_png(board: dict) -> bytes:
+    """Elo (anchored) and TrueSkill mu ± sigma per agent, best on top, side by side."""
+    rows = [r for r in board["agents"] if r.get("games")]
+    fig = Figure(figsize=(10, 0.5 * max(len(rows), 2) + 1.6))
+    ax_elo, ax_ts = fig.subplots(1, 2, sharey=True)
+    if not rows:
+        ax_ts.set_axis_off()
+        return _empty(fig, ax_elo, "no judgments yet")
+    rows = sorted(rows, key=lambda r: r["elo"])
+    names = [r["name"] for r in rows]
+    y = np.arange(len(rows))
+    anchor = board.get("anchor") or {}
+    base = float(anchor.get("rating") or 1500.0)
+    elo = np.array([r["elo"] for r in rows], dtype=float)
+    colors = ["#c44e52" if n == anchor.get("agent") else "#4c72b0" for n in names]
+    ax_elo.barh(y, elo - base, left=base, color=colors)
+    ax_elo.axvline(base, color="black", lw=0.8)
+    for yi, v in zip(y, elo):
+        ax_elo.text(v, yi, f" {v:.0f} ", va="center", ha="left" if v >= base else "right", fontsize=9)
+    span = max(float(np.max(np.abs(elo - base))), 10.0) * 1.35
+    ax_elo.set_xlim(base - span, base + span)
+    ax_elo.set_yticks(y, names)
+    ax_elo.set_xlabel(f"Elo (K=8, {anchor.get('agent')} = {base:g})")
+    mu = np.array([r["trueskill_mu"] for r in rows], dtype=float)
+    sig = np.array([r["trueskill_sigma"] for r in rows], dtype=float)
+    ax_ts.errorbar(mu, y, xerr=sig, fmt="o", color="#55a868", capsize=4)
+    for yi, m, s in zip(y, mu, sig):
+        ax_ts.text(m, yi + 0.18, f"{m:.1f}±{s:.1f}", ha="center", fontsize=8)
+    ax_ts.set_xlabel("TrueSkill μ ± σ")
+    fig.suptitle(f"Ratings from {board.get('judgments', 0)} judgments")
+    return _png(fig)
+
+
+def win_rate_heatmap_png(board: dict, group: Optional[str] = None) -> bytes:
+    """Observed win rate of the row agent against the column agent (ties as half), with game counts."""
+    wm = board["win_rate_matrix"]
+    names = list(wm["agents"])
+    matrix = wm["by_group"].get(group) if group is not None else wm["overall"]
+    fig = Figure(figsize=(1.1 * max(len(names), 3) + 2.5, 0.9 * max(len(names), 3) + 1.5))
+    ax = fig.subplots()
+    if not names or matrix is None or all(v is None for row in matrix for v in row):
+        return _empty(fig, ax, "no judgments yet")
+    m = np.array([[np.nan if v is None else v for v in row] for row in matrix], dtype=float)
+    games = np.asarray(wm.get("games") or np.zeros_like(m), dtype=float) if group is None else None
+    cmap = matplotlib.colormaps["RdYlGn"].copy()
+    cmap.set_bad("#eeeeee")
+    im = ax.imshow(np.ma.masked_invalid(m), cmap=cmap, vmin=0.0, vmax=1.0)
+    ax.set_xticks(range(len(names)), names, rotation=35, ha="right")
+    ax.set_yticks(range(len(names)), names)
+    for i in range(len(names)):
+        for j in range(len(names)):
+            if not math.isnan(m[i, j]):
+                label = f"{m[i, j]:.2f}" + (f"\n({int(games[i, j])})" if games is not None else "")
+                ax.text(j, i, label, ha="center", va="center", fontsize=8)
+    fig.colorbar(im, ax=ax, label="win rate (row vs column)")
+    ax.set_title("Win rate" + (f" — {group}" if group else " — all tasks"))
+    return _png(fig)
+
+
+def elo_history_png(agent_names: list[str], history: np.ndarray, anchor: Optional[str],
+                    anchor_value: float = 1500.0) -> bytes:
+    """Elo of each agent after each judgment (``history``: (n, K)), the anchor held at ``anchor_value``."""
+    fig = Figure(figsize=(10, 5))
+    ax = fig.subplots()
+    if history.shape[0] == 0:
+        return _empty(fig, ax, "no judgments yet")
+    x = np.arange(1, history.shape[0] + 1)
+    for k, name in enumerate(agent_names):
+        ax.plot(x, history[:, k], label=name, lw=2.0 if name == anchor else 1.4,
+                ls="--" if name == anchor else "-")
+    ax.set_xlabel("judgments (in the order made)")
+    ax.set_ylabel(f"Elo ({anchor} = {anchor_value:g})")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=9)
+    ax.set_title("Elo after each judgment")
+    return _png(fig)
+
+
+def leaderboard_plots(db, study: Optional[str] = None, group: Optional[str] = None,  # noqa: ANN001
+                      anchor: Optional[str] = "VPT(bc)", board: Optional[dict] = None,
+                      bootstrap: int = 0) -> dict[str, bytes]:
+    """All three plots for a leaderboard: {"ratings.png", "win_rates.png", "elo_history.png"} -> PNG bytes.
+
+    Pass ``board`` (from :func:`evalapp.store.judgments.leaderboard`) to reuse it; otherwise one is
+    built without bootstrap (the plots show no intervals).
+    """
+    from .store.judgments import elo_over_time, leaderboard
+
+    if board is None:
+        board = leaderboard(db, study=study, group=group, anchor=anchor, bootstrap=bootstrap)
+    names, hist, used = elo_over_time(db, study=study, group=group, anchor=anchor,
+                                      anchor_value=float(board["anchor"]["rating"]))
+    return {"ratings.png": ratings_bar_png(board), "win_rates.png": win_rate_heatmap_png(board),
+            "elo_history.png": elo_history_png(names, hist, used, float(board["anchor"]["rating"]))}
+
+
+def write_plots(db, out: str | Path, study: Optional[str] = None, group: Optional[str] = None,  # noqa: ANN001
+                anchor: Optional[str] = "VPT(bc)") -> list[Path]:
+    """``evalapp plot --out DIR``: write the three PNG files; returns their paths."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, data in leaderboard_plots(db, study=study, group=group, anchor=anchor).items():
+        p = out / name
+        p.write_bytes(data)
+        paths.append(p)
+    return paths
