@@ -132,6 +132,28 @@ def leaderboard_plots(db, study: Optional[str] = None, group: Optional[str] = No
             "elo_history.png": elo_history_png(names, hist, used, float(board["anchor"]["rating"]))}
 
 
+RENDERERS = {"ratings": "ratings.png", "winrate": "win_rates.png", "history": "elo_history.png"}
+
+
+def render(name: str, board: dict, db, study: Optional[str] = None, group: Optional[str] = None) -> bytes:  # noqa: ANN001
+    """One plot by its short name ("ratings" | "winrate" | "history"), for the web's /leaderboard/plots/<name>.png.
+
+    ``board`` is the leaderboard dict already computed for the page (same study/group filters).
+    """
+    if name == "ratings":
+        return ratings_bar_png(board)
+    if name == "winrate":
+        return win_rate_heatmap_png(board)
+    if name == "history":
+        from .store.judgments import elo_over_time
+
+        value = float(board["anchor"]["rating"])
+        names, hist, used = elo_over_time(db, study=study, group=group, anchor=board["anchor"].get("requested"),
+                                          anchor_value=value)
+        return elo_history_png(names, hist, used, value)
+    raise ValueError(f"unknown plot {name!r}; choose one of {', '.join(RENDERERS)}")
+
+
 def write_plots(db, out: str | Path, study: Optional[str] = None, group: Optional[str] = None,  # noqa: ANN001
                 anchor: Optional[str] = "VPT(bc)") -> list[Path]:
     """``evalapp plot --out DIR``: write the three PNG files; returns their paths."""

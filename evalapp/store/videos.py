@@ -4,9 +4,9 @@ Why each step:
 - *probe by decoding* (PyAV): a file that opens but cannot be decoded would break the judging
   page for whoever is served it, so every frame is decoded once at import; the frame count and
   duration shown to admins are then the decoder's, not the container's guess.
-- *playable in Chromium*: H.264 (8-bit 4:2:0), VP8, VP9 and AV1 play; MPEG-4 part 2 (OpenCV's
-  ``mp4v``) and the rest do not, so they are transcoded to H.264 yuv420p (or rejected with
-  ``transcode=False``).
+- *playable in Chromium*: H.264 (8-bit 4:2:0), VP9 and AV1 play from MP4; MPEG-4 part 2 (OpenCV's
+  ``mp4v``), VP8 (WebM-only) and the rest are transcoded to H.264 yuv420p (or rejected with
+  ``transcode=False``). Every stored file is an MP4.
 - *remux, never copy*: a playable file is remuxed (packets copied, no re-encode) into a fresh
   container with no metadata: titles, comments, encoder tags and handler names could name the
   agent and break the blinding. ``fflags=+bitexact`` keeps the muxer from writing its own encoder
@@ -29,7 +29,7 @@ from typing import Optional
 
 import av
 
-PLAYABLE_CODECS = {"h264", "vp8", "vp9", "av1"}  # what Debian's Chromium plays
+PLAYABLE_CODECS = {"h264", "vp9", "av1"}  # what Debian's Chromium plays *in MP4* (VP8 only in WebM: transcoded)
 H264_PIX_FMTS = {"yuv420p", "yuvj420p"}  # Chromium decodes 8-bit 4:2:0 H.264 only
 VIDEO_EXTENSIONS = {".mp4", ".webm", ".mov", ".mkv", ".avi", ".m4v"}
 TRANSCODE_CRF = 20  # visually lossless enough for judging; agents' pixel-level details stay visible
@@ -133,8 +133,9 @@ def _short(e: Exception) -> str:
 
 
 def output_format(codec: str) -> tuple[str, str]:
-    """(muxer, extension) for a playable codec: VP8/VP9 go into WebM, H.264/AV1 into MP4."""
-    return ("webm", ".webm") if codec in ("vp8", "vp9") else ("mp4", ".mp4")
+    """(muxer, extension) for a playable codec. Always MP4 (H.264, VP9 and AV1 all play from MP4 in
+    Chromium), so every stored file is ``<sha[:2]>/<sha>.mp4``; ``Video.path`` records it either way."""
+    return "mp4", ".mp4"
 
 
 def _container_options(fmt: str) -> dict[str, str]:

@@ -1,4 +1,4 @@
-"""Add video.path: where the stored file lives under VIDEO_DIR (WebM files are stored too, not only MP4).
+"""Add video.path: where the stored file lives under VIDEO_DIR, recorded rather than guessed from the hash.
 
 Revision ID: 0002
 Revises: 0001

@@ -1,0 +1,69 @@
+"""The video store: transcode what Chromium cannot play, strip metadata, store content-addressed."""
+from __future__ import annotations
+
+import pytest
+from storehelp_videos import corrupt, decode, h264_with_metadata, opencv_mp4v, vp9_webm
+
+from evalapp.store.videos import VideoError, probe, sha256_file, store_video
+
+
+def test_opencv_mp4v_is_transcoded_to_h264(tmp_path):
+    src = opencv_mp4v(tmp_path / "cv.mp4", frames=20)
+    assert probe(src).codec == "mpeg4" and not probe(src).playable
+    stored = store_video(src, tmp_path / "store")
+    assert stored.action == "transcoded"
+    f = tmp_path / "store" / stored.path
+    codec, frames, _, _ = decode(f)
+    assert codec == "h264" and frames == 20
+    assert stored.probe.pix_fmt == "yuv420p" and stored.probe.frames == 20
+    data = f.read_bytes()
+    assert data.find(b"moov") < data.find(b"mdat")  # faststart: the index first
+
+
+def test_mp4v_rejected_without_transcode(tmp_path):
+    src = opencv_mp4v(tmp_path / "cv.mp4")
+    with pytest.raises(VideoError, match=r"mpeg4.*does not play in Chromium.*--no-transcode"):
+        store_video(src, tmp_path / "store", transcode=False)
+    assert not any((tmp_path / "store").rglob("*.mp4"))  # nothing left behind
+
+
+def test_metadata_naming_the_agent_is_stripped_by_remux(tmp_path):
+    src = h264_with_metadata(tmp_path / "g.mp4", "GROOT", frames=15, audio=True)
+    _, _, cmeta, smeta = decode(src)
+    assert "GROOT" in cmeta["title"] + cmeta["comment"] and "GROOT" in smeta["handler_name"]  # the test is real
+    stored = store_video(src, tmp_path / "store")
+    assert stored.action == "remuxed"
+    f = tmp_path / "store" / stored.path
+    codec, frames, cmeta, smeta = decode(f)
+    assert codec == "h264" and frames == 15
+    assert not ({"title", "comment", "encoder"} & set(cmeta)), cmeta
+    assert all("GROOT" not in str(v) for v in [*cmeta.values(), *smeta.values()])
+    assert b"GROOT" not in f.read_bytes()
+    import av
+
+    with av.open(str(f)) as c:
+        assert len(c.streams) == 1 and not c.streams.audio  # audio dropped
+    # content-addressed, deterministic: the same input gives the same file
+    assert f.name == f"{stored.sha256}.mp4" and f.parent.name == stored.sha256[:2] and sha256_file(f) == stored.sha256
+    again = store_video(src, tmp_path / "store")
+    assert again.path == stored.path
+    assert sorted(p.name for p in (tmp_path / "store").rglob("*.mp4")) == [f.name]
+
+
+def test_vp9_webm_is_remuxed_into_mp4(tmp_path):
+    stored = store_video(vp9_webm(tmp_path / "v.webm"), tmp_path / "store")
+    assert stored.action == "remuxed" and stored.path.endswith(".mp4")
+    codec, frames, cmeta, _ = decode(tmp_path / "store" / stored.path)
+    assert codec == "vp9" and frames == 20 and "title" not in cmeta
+
+
+def test_corrupt_and_truncated_files_are_rejected(tmp_path):
+    with pytest.raises(VideoError, match="not a decodable video"):
+        probe(corrupt(tmp_path / "bad.mp4"))
+    (tmp_path / "empty.mp4").write_bytes(b"")
+    with pytest.raises(VideoError, match="empty file"):
+        probe(tmp_path / "empty.mp4")
+    good = h264_with_metadata(tmp_path / "g.mp4", "X", frames=20).read_bytes()
+    (tmp_path / "half.mp4").write_bytes(good[: len(good) // 2])
+    with pytest.raises(VideoError):
+        probe(tmp_path / "half.mp4")
