@@ -1,0 +1,202 @@
+"""Pair schedulers for a study: which task and which two agents to show next, and who goes on the left.
+
+All three are pure functions of a ``SchedulerState`` (availability, coverage counts, live ratings) and a seeded rng,
+returning ``[(task, left_agent, right_agent), ...]``. The web layer asks for a few at a time to fill a small queue.
+
+* ``uniform``  - the paper's rule: a random task, then two different agents that both have videos for it; sides random.
+* ``balanced`` - the least-covered agent pair first, then its least-covered task (ties: least-covered task group);
+  sides counterbalanced per pair.
+* ``active``   - the pair whose judgment is expected to remove the most expected discordant pairs
+  sum_{k<l} Phi(-|R_k - R_l| / sd(R_k - R_l)) of the current BT fit (the expected number of wrongly ordered pairs,
+  i.e. what Kendall tau counts), computed from the BT covariance with a rank-one Fisher update per candidate.
+  Every pair is a target, not only neighbours in the estimated order, and an exploration floor serves any pair whose
+  count falls below ``floor`` x the mean pair count (plus a warm-up of ``warmup`` judgments per pair) - the two
+  guards against BASALT's failure, where a greedy rule stops showing pairs across a misplaced group and the wrong
+  order freezes (REFERENCE.md). Batches use "fantasy" covariance updates, which need no outcome.
+"""
+from __future__ import annotations
+
+import difflib
+
+import numpy as np
+from scipy.special import ndtr
+
+from .bradley_terry import ALPHA
+from .live import LiveRatings
+
+__all__ = ["SchedulerState", "uniform", "balanced", "active", "choose_pairs", "SCHEDULERS", "get_scheduler"]
+
+
+class SchedulerState:
+    """What a scheduler may look at.
+
+    has_video: bool[T, K], agent k has at least one video for task t; task_group: int64[T] group index per task
+    (default: all one group); live: the study's ``LiveRatings`` (created without TrueSkill if not given).
+    Kept up to date by ``record``: pair_task int64[K, K, T] judgments per (pair, task), symmetric;
+    pair_left int64[K, K], [i, j] = times i was shown on the left against j.
+    """
+
+    def __init__(self, has_video, task_group=None, live: LiveRatings | None = None, refit_every: int = 10):
+        hv = np.asarray(has_video, dtype=bool)
+        if hv.ndim != 2:
+            raise ValueError("has_video must be bool[T, K]")
+        self.has_video = hv
+        T, K = hv.shape
+        self.n_tasks, self.n_agents = T, K
+        self.task_group = np.zeros(T, dtype=np.int64) if task_group is None else np.asarray(task_group, np.int64)
+        if self.task_group.shape != (T,):
+            raise ValueError(f"task_group must have one entry per task ({T})")
+        self.n_groups = int(self.task_group.max()) + 1 if T else 0
+        self.live = LiveRatings(K, trueskill=False, refit_every=refit_every) if live is None else live
+        self.pair_task = np.zeros((K, K, T), dtype=np.int64)
+        self.pair_left = np.zeros((K, K), dtype=np.int64)
+        both = hv[:, :, None] & hv[:, None, :]  # (T, K, K)
+        self.pair_tasks_ok = np.transpose(both, (1, 2, 0)).copy()  # (K, K, T)
+        iu, ju = np.triu_indices(K, 1)
+        ok = self.pair_tasks_ok[iu, ju].any(axis=1)
+        self.pairs = np.stack([iu[ok], ju[ok]], axis=1)  # (m, 2) valid pairs i < j
+        self.tasks_ok = hv.sum(axis=1) >= 2  # tasks with videos of at least two agents
+        if self.pairs.shape[0] == 0:
+            raise ValueError("no task has videos of two different agents")
+
+    @property
+    def pair_counts(self) -> np.ndarray:
+        """int64[m]: judgments so far for each valid pair (rows of ``pairs``)."""
+        return self.pair_task[self.pairs[:, 0], self.pairs[:, 1]].sum(axis=1)
+
+    def record(self, task: int, left: int, right: int, score_left: float) -> None:
+        """A judgment came back: score_left 1.0 = left won, 0.0 = right won, 0.5 = tie."""
+        self.pair_task[left, right, task] += 1
+        self.pair_task[right, left, task] += 1
+        self.pair_left[left, right] += 1
+        self.live.add(left, right, score_left, a_left=True)
+
+
+def _pick_min(values, rng):
+    """Index of a minimum, ties broken at random."""
+    values = np.asarray(values)
+    idx = np.flatnonzero(values == values.min())
+    return int(idx[rng.integers(idx.size)]) if idx.size > 1 else int(idx[0])
+
+
+def _task_for(state, i, j, pair_task, rng):
+    ok = state.pair_tasks_ok[i, j]
+    cnt = pair_task[i, j].astype(np.float64)
+    # least-covered task of this pair; ties -> the group this pair has seen least; then random
+    gcnt = np.bincount(state.task_group, weights=cnt, minlength=state.n_groups)[state.task_group]
+    key = np.where(ok, cnt * 1e6 + gcnt, np.inf)
+    return _pick_min(key, rng)
+
+
+def _sides(state, i, j, pair_left, rng):
+    li, lj = pair_left[i, j], pair_left[j, i]
+    if li == lj:
+        return (i, j) if rng.random() < 0.5 else (j, i)
+    return (i, j) if li < lj else (j, i)
+
+
+def uniform(state: SchedulerState, n: int, rng: np.random.Generator):
+    """The paper's rule: a uniformly random task (with >= 2 agents), two different agents with videos for it,
+    sides at random."""
+    tasks = np.flatnonzero(state.tasks_ok)
+    out = []
+    for _ in range(int(n)):
+        t = int(tasks[rng.integers(tasks.size)])
+        agents = np.flatnonzero(state.has_video[t])
+        i, j = rng.choice(agents, size=2, replace=False)
+        out.append((t, int(i), int(j)))
+    return out
+
+
+def balanced(state: SchedulerState, n: int, rng: np.random.Generator):
+    """Least-covered pair first, then its least-covered task; sides counterbalanced."""
+    pair_task = state.pair_task.copy()
+    pair_left = state.pair_left.copy()
+    out = []
+    for _ in range(int(n)):
+        counts = pair_task[state.pairs[:, 0], state.pairs[:, 1]].sum(axis=1)
+        e = _pick_min(counts, rng)
+        out.append(_commit(state, e, pair_task, pair_left, rng))
+    return out
+
+
+def _commit(state, e, pair_task, pair_left, rng):
+    i, j = (int(x) for x in state.pairs[e])
+    t = _task_for(state, i, j, pair_task, rng)
+    left, right = _sides(state, i, j, pair_left, rng)
+    pair_task[i, j, t] += 1
+    pair_task[j, i, t] += 1
+    pair_left[left, right] += 1
+    return (t, left, right)
+
+
+def expected_discordance_gain(ratings, cov, pairs, kappa: float = 1.0, criterion: str = "sign"):
+    """For each candidate pair (rows of ``pairs``, int64[m, 2]), how much one more judgment of it is expected to
+    lower sum_{targets} Phi(-|dR| / sd(dR)) (targets = the same pairs). ratings float64[K], cov float64[K, K]
+    in Elo points. Returns (gain float64[m], the current expected discordance float)."""
+    r = np.asarray(ratings, dtype=np.float64)
+    i, j = pairs[:, 0], pairs[:, 1]
+    delta = np.abs(r[i] - r[j])
+    SB = cov[:, i] - cov[:, j]  # (K, m): Sigma b_e
+    T = SB[i, :] - SB[j, :]  # (m_target, m_cand): c_kl' Sigma b_e
+    q = np.diag(T).copy()  # b_e' Sigma b_e
+    v = np.maximum(q, 1e-12)
+    p = 1.0 / (1.0 + 10.0 ** (-(r[i] - r[j]) / 400.0))
+    w = ALPHA * ALPHA * p * (1.0 - p)  # Fisher information of one judgment, per Elo point^2
+    v_new = np.maximum(v[:, None] - w[None, :] * T * T / (1.0 + w * q)[None, :], 1e-12)
+    now = ndtr(-delta / (kappa * np.sqrt(v)))
+    if criterion == "sign":
+        # phi(z) * information gained about the difference: largest for undecided pairs (z ~ 0), zero once decided
+        z = delta / (kappa * np.sqrt(v))
+        gain = (np.exp(-0.5 * z * z)[:, None] * 0.5 * np.log(v[:, None] / v_new)).sum(axis=0)
+        return gain, float(now.sum())
+    after = ndtr(-delta[:, None] / (kappa * np.sqrt(v_new)))
+    return now.sum() - after.sum(axis=0), float(now.sum())
+
+
+def active(state: SchedulerState, n: int, rng: np.random.Generator, floor: float = 0.25, warmup: int = 2,
+           kappa: float = 1.0, criterion: str = "sign"):
+    """Uncertainty-driven pairs with an exploration floor (module doc). floor: every pair keeps at least this
+    share of the mean pair count; warmup: judgments per pair before the rule starts; kappa: inflates the standard
+    deviations in the criterion (> 1 hedges against an over-confident plug-in estimate)."""
+    pair_task = state.pair_task.copy()
+    pair_left = state.pair_left.copy()
+    live = state.live
+    ratings = live.bt
+    cov = live.bt_cov.copy()
+    pairs = state.pairs
+    out = []
+    for _ in range(int(n)):
+        counts = pair_task[pairs[:, 0], pairs[:, 1]].sum(axis=1)
+        if counts.min() < warmup or counts.min() < floor * counts.mean():
+            e = _pick_min(counts, rng)
+        else:
+            gain, _ = expected_discordance_gain(ratings, cov, pairs, kappa, criterion)
+            best = np.flatnonzero(gain >= gain.max() * (1 - 1e-9))
+            e = int(best[rng.integers(best.size)])
+        i, j = pairs[e]
+        # fantasy update: one more judgment of (i, j) shrinks the covariance whatever its outcome
+        p = 1.0 / (1.0 + 10.0 ** (-(ratings[i] - ratings[j]) / 400.0))
+        w = ALPHA * ALPHA * p * (1.0 - p)
+        sb = cov[:, i] - cov[:, j]
+        cov -= w * np.outer(sb, sb) / (1.0 + w * (sb[i] - sb[j]))
+        out.append(_commit(state, e, pair_task, pair_left, rng))
+    return out
+
+
+SCHEDULERS = {"uniform": uniform, "balanced": balanced, "active": active}
+
+
+def get_scheduler(name: str):
+    """The scheduler function by name, with a "did you mean" on a typo."""
+    try:
+        return SCHEDULERS[name]
+    except KeyError:
+        close = difflib.get_close_matches(name, SCHEDULERS, n=1)
+        hint = f'; did you mean "{close[0]}"?' if close else ""
+        raise ValueError(f'unknown scheduler "{name}" (choose {", ".join(SCHEDULERS)}){hint}') from None
+
+
+def choose_pairs(state: SchedulerState, n: int, rng: np.random.Generator, scheduler: str = "active"):
+    """The next ``n`` assignments as [(task, left_agent, right_agent)] from the named scheduler."""
+    return get_scheduler(scheduler)(state, n, rng)

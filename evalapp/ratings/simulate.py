@@ -1,0 +1,184 @@
+"""Simulated studies with known truth: judgments drawn from known Bradley-Terry strengths, through the real
+scheduler (``scheduling``), the real live ratings (``LiveRatings``) and the real BT + bootstrap code.
+
+Annotator model per judgment: with probability ``position_bias`` the annotator answers "left" whatever the videos;
+otherwise with probability ``annotator_noise`` a random side; otherwise the BT outcome
+P(left wins) = 1 / (1 + 10^((s_right - s_left)/400)). Forced choice (the paper's protocol): no ties.
+
+Studies run in batches of ``batch`` judgments (the web's precomputed queue): the scheduler picks a batch, outcomes are
+drawn, BT is refitted once (warm-started Newton), and Kendall tau to the truth is recorded at that checkpoint.
+"Judgments needed" is the first checkpoint from which tau >= ``tau_target`` at EVERY later checkpoint up to the
+horizon (reach AND hold); a study that is below the target at the horizon failed (None).
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from scipy.stats import kendalltau
+
+from .bradley_terry import bt_with_intervals
+from .scheduling import SchedulerState, get_scheduler
+
+__all__ = ["SimConfig", "StudyResult", "simulate_study", "simulate_studies", "compare_schedulers", "strengths_between",
+           "reach_and_hold"]
+
+
+def strengths_between(top: float, bottom: float, k: int) -> np.ndarray:
+    """k equally spaced Elo strengths from top down to bottom: float64[k]."""
+    return np.linspace(float(top), float(bottom), int(k))
+
+
+@dataclass
+class SimConfig:
+    """One simulated study. strengths: true Elo-scale strengths float64[K]."""
+
+    strengths: np.ndarray
+    judgments: int = 3000            # horizon: judgments per study
+    scheduler: str = "uniform"
+    n_tasks: int = 30                # tasks, spread over n_groups groups (all agents have videos for all)
+    n_groups: int = 6
+    annotator_noise: float = 0.0     # chance of a random answer
+    position_bias: float = 0.0       # extra chance of answering "left"
+    batch: int = 10                  # queue size = judgments between BT refits = checkpoint spacing
+    tau_target: float = 0.9
+    bootstrap: int = 1000            # rounds for the final BT intervals (0: skip intervals)
+    level: float = 0.95
+    scheduler_options: dict = field(default_factory=dict)
+
+
+@dataclass
+class StudyResult:
+    """checkpoints int64[c] (judgments so far), taus float64[c]; needed: judgments to reach and hold the target
+    (None = failed); final_tau (scipy kendalltau of the final BT fit vs truth); covered bool[K] (truth inside the
+    final 95% BT interval, both in the mean-zero gauge); bt, ci_low, ci_high float64[K] (mean zero)."""
+
+    checkpoints: np.ndarray
+    taus: np.ndarray
+    needed: int | None
+    final_tau: float
+    covered: np.ndarray | None
+    bt: np.ndarray
+    ci_low: np.ndarray | None
+    ci_high: np.ndarray | None
+    left_share: float
+
+
+def _tau_fast(est, truth_sign, iu, ju):
+    """Kendall tau (no ties in the truth) from the sign of estimated differences; equals scipy's tau-b there."""
+    d = np.sign(est[iu] - est[ju])
+    return float(np.mean(d * truth_sign))
+
+
+def reach_and_hold(checkpoints, taus, target: float = 0.9):
+    """First checkpoint from which every later tau >= target; None if the last one is below."""
+    ok = np.asarray(taus) >= target
+    if ok.size == 0 or not ok[-1]:
+        return None
+    bad = np.flatnonzero(~ok)
+    return int(checkpoints[0] if bad.size == 0 else checkpoints[bad[-1] + 1])
+
+
+def simulate_study(cfg: SimConfig, rng: np.random.Generator) -> StudyResult:
+    """Run one study (module doc)."""
+    s = np.asarray(cfg.strengths, dtype=np.float64)
+    K = s.shape[0]
+    T = int(cfg.n_tasks)
+    state = SchedulerState(np.ones((T, K), dtype=bool), np.arange(T) % max(1, int(cfg.n_groups)),
+                           refit_every=cfg.batch)
+    sched = get_scheduler(cfg.scheduler)
+    iu, ju = np.triu_indices(K, 1)
+    truth_sign = np.sign(s[iu] - s[ju])
+    n_batches = -(-int(cfg.judgments) // int(cfg.batch))
+    A = np.empty(n_batches * cfg.batch, dtype=np.int64)
+    B = np.empty_like(A)
+    S = np.empty(n_batches * cfg.batch)
+    checkpoints = np.empty(n_batches, dtype=np.int64)
+    taus = np.empty(n_batches)
+    pos = 0
+    for c in range(n_batches):
+        m = min(int(cfg.batch), int(cfg.judgments) - pos)
+        picks = sched(state, m, rng, **cfg.scheduler_options)
+        left = np.array([p[1] for p in picks], dtype=np.int64)
+        right = np.array([p[2] for p in picks], dtype=np.int64)
+        p_left = 1.0 / (1.0 + 10.0 ** ((s[right] - s[left]) / 400.0))
+        u = rng.random(m)
+        coin = rng.random(m) < 0.5
+        bt_win = rng.random(m) < p_left
+        left_won = np.where(u < cfg.position_bias, True,
+                            np.where(u < cfg.position_bias + cfg.annotator_noise, coin, bt_win))
+        score = left_won.astype(np.float64)
+        for q, (t, l, r) in enumerate(picks):
+            state.record(t, l, r, score[q])
+        A[pos:pos + m], B[pos:pos + m], S[pos:pos + m] = left, right, score
+        pos += m
+        state.live.refit()
+        checkpoints[c] = pos
+        taus[c] = _tau_fast(state.live.bt, truth_sign, iu, ju)
+    A, B, S = A[:pos], B[:pos], S[:pos]
+    final = state.live.bt
+    final_tau = float(kendalltau(final, s).statistic)
+    covered = lo = hi = None
+    bt = final
+    if cfg.bootstrap > 0:
+        res = bt_with_intervals(A, B, S, K, rng=rng, rounds=cfg.bootstrap, level=cfg.level, anchor_index=None,
+                                anchor_value=0.0)
+        truth = s - s.mean()
+        bt, lo, hi = res.ratings, res.ci_low, res.ci_high
+        covered = (lo <= truth) & (truth <= hi)
+    return StudyResult(checkpoints, taus, reach_and_hold(checkpoints, taus, cfg.tau_target), final_tau, covered,
+                       bt, lo, hi, float(S.mean()) if pos else float("nan"))
+
+
+def _summary(results: list[StudyResult], horizon: int) -> dict:
+    needed = np.array([np.inf if r.needed is None else r.needed for r in results], dtype=np.float64)
+    ok = np.isfinite(needed)
+    cov = [r.covered for r in results if r.covered is not None]
+    return {
+        "studies": len(results),
+        "reached_and_held": int(ok.sum()),
+        "failed": int((~ok).sum()),
+        # failures count as "more than the horizon" in the quantiles (reported as None when the quantile is one)
+        "needed_median": _q(needed, 0.5),
+        "needed_p90": _q(needed, 0.9),
+        "needed": [None if not np.isfinite(x) else int(x) for x in needed],
+        "final_tau_mean": float(np.mean([r.final_tau for r in results])),
+        "coverage": float(np.mean(np.concatenate(cov))) if cov else None,
+        "left_share_mean": float(np.mean([r.left_share for r in results])),
+        "horizon": int(horizon),
+    }
+
+
+def _q(x, q):
+    v = float(np.quantile(x, q, method="higher"))
+    return None if not np.isfinite(v) else v
+
+
+def simulate_studies(cfg: SimConfig, studies: int, seed: int = 0) -> dict:
+    """``studies`` independent studies (study m uses seed [seed, m]); returns a JSON-ready summary."""
+    results = [simulate_study(cfg, np.random.default_rng([int(seed), m])) for m in range(int(studies))]
+    out = _summary(results, cfg.judgments)
+    out["config"] = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(cfg).items()}
+    return out
+
+
+def compare_schedulers(strengths, studies: int, judgments: int, seed: int = 0, schedulers=("uniform", "active"),
+                       **cfg_kw) -> dict:
+    """Run the same number of studies per scheduler (study m seeded [seed, m] for each) and compare with the first:
+    ratios of median and 90th-percentile judgments needed, and studies where the first succeeded but another failed.
+    """
+    out = {"schedulers": {}}
+    for name in schedulers:
+        cfg = SimConfig(strengths=np.asarray(strengths, dtype=np.float64), judgments=judgments, scheduler=name,
+                        **cfg_kw)
+        out["schedulers"][name] = simulate_studies(cfg, studies, seed)
+    base = out["schedulers"][schedulers[0]]
+    for name in schedulers[1:]:
+        cur = out["schedulers"][name]
+        cur["ratio_median"] = (cur["needed_median"] / base["needed_median"]
+                               if cur["needed_median"] is not None and base["needed_median"] else None)
+        cur["ratio_p90"] = (cur["needed_p90"] / base["needed_p90"]
+                            if cur["needed_p90"] is not None and base["needed_p90"] else None)
+        cur["fails_where_baseline_succeeds"] = int(sum(1 for x, y in zip(base["needed"], cur["needed"])
+                                                       if x is not None and y is None))
+    return out
