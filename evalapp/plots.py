@@ -80,8 +80,7 @@ def win_rate_heatmap_png(board: dict, group: Optional[str] = None) -> bytes:
         return _empty(fig, ax, "no judgments yet")
     m = np.array([[np.nan if v is None else v for v in row] for row in matrix], dtype=float)
     games = np.asarray(wm.get("games") or np.zeros_like(m), dtype=float) if group is None else None
-    cmap = matplotlib.colormaps["RdYlGn"].copy()
-    cmap.set_bad("#eeeeee")
+    cmap = matplotlib.colormaps["RdYlGn"].with_extremes(bad="#eeeeee")
     im = ax.imshow(np.ma.masked_invalid(m), cmap=cmap, vmin=0.0, vmax=1.0)
     ax.set_xticks(range(len(names)), names, rotation=35, ha="right")
     ax.set_yticks(range(len(names)), names)

@@ -1,0 +1,197 @@
+"""The `evalapp` command end to end on real instance folders: errors are one line, never a traceback."""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import sqlite3
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "store"))
+from storehelp_rows import add_judgments  # noqa: E402
+from storehelp_videos import corrupt, decode, h264_with_metadata, opencv_mp4v  # noqa: E402
+
+from evalapp.cli import main  # noqa: E402
+from evalapp.store.db import Database  # noqa: E402
+
+
+@pytest.fixture
+def inst(tmp_path, monkeypatch):
+    folder = tmp_path / "inst"
+    monkeypatch.setenv("EVALAPP_INSTANCE", str(folder))  # restored after the test, whatever --instance sets
+    monkeypatch.delenv("EVALAPP_DATABASE_URL", raising=False)
+    return folder
+
+
+def run(*args, ok=True):
+    res = CliRunner().invoke(main, list(args), catch_exceptions=False)
+    assert "Traceback" not in res.output
+    if ok is True:
+        assert res.exit_code == 0, res.output
+    elif ok is False:
+        assert res.exit_code != 0, res.output
+    return res
+
+
+def _db(inst):
+    return Database(f"sqlite:///{inst / 'evalapp.db'}")
+
+
+def test_init_twice_and_bad_task_file(inst, tmp_path):
+    out = run("--instance", str(inst), "init").output
+    assert "30 tasks (30 added" in out and "study 'default' created" in out
+    out = run("--instance", str(inst), "init").output
+    assert "30 tasks (0 added, 0 updated)" in out and "study 'default' present" in out
+    bad = tmp_path / "mine.json"
+    bad.write_text(json.dumps({"tasks": [{"id": "ride_pig", "group": "tools", "title": "Ride", "description": "D",
+                                          "rubric": ["a", "b"]}]}))
+    res = run("init", "--tasks", str(bad), ok=False)
+    assert f"Error: {bad}: task 'ride_pig': field 'group'" in res.output and "did you mean 'tool'" in res.output
+    bad.write_text(json.dumps({"tasks": [{"id": "ride_pig", "group": "tool", "title": "Ride", "description": "D",
+                                          "rubric": ["a", "b"]}]}))
+    assert "31 tasks (1 added" in run("init", "--tasks", str(bad)).output
+
+
+def test_commands_refuse_an_uninitialised_database(inst):
+    res = run("agents", "list", ok=False)
+    assert "is empty; run `evalapp init` first" in res.output
+
+
+def test_import_list_and_errors(inst, tmp_path):
+    run("init")
+    src = tmp_path / "src"
+    h264_with_metadata(src / "GROOT" / "collect_wood" / "episode_1.mp4", "GROOT", seed=1)
+    opencv_mp4v(src / "VPT(bc)" / "collect_wood" / "episode_1.mp4")
+    corrupt(src / "VPT(bc)" / "collect_wood" / "episode_2.mp4")
+    out = run("import", str(src)).output  # some rejected, some imported: success
+    assert "imported 2, skipped 0 already present, rejected 1" in out
+    assert "rejected VPT(bc)/collect_wood/episode_2.mp4: not a decodable video" in out
+    files = sorted(p for p in (inst / "videos").rglob("*.mp4"))
+    out = run("import", str(src)).output
+    assert "imported 0, skipped 2 already present, rejected 1" in out
+    assert sorted(p for p in (inst / "videos").rglob("*.mp4")) == files
+
+    vids = json.loads(run("videos", "list", "--format", "json").output)
+    assert {(v["agent"], v["codec"], v["frames"], v["episode"]) for v in vids} == {
+        ("GROOT", "h264", 20, 1), ("VPT(bc)", "h264", 20, 1)}
+    table = run("agents", "list").output
+    assert "GROOT" in table and "imported" in table
+
+    res = run("import", str(src / "GROOT" / "collect_wood" / "episode_1.mp4"), "--agent", "X", "--task", "colect_wood",
+              ok=False)
+    assert "unknown task 'colect_wood'; did you mean 'collect_wood'" in res.output
+    res = run("import", str(tmp_path / "nothing-here"), ok=False)
+    assert f"Error: {tmp_path / 'nothing-here'}: no such file or folder" in res.output
+    res = run("import", str(src / "VPT(bc)" / "collect_wood" / "episode_2.mp4"), "--agent", "A", "--task",
+              "collect_wood", ok=False)  # everything failed -> exit 1
+    assert "rejected 1" in res.output and "episode_2.mp4" in res.output
+    mp4v = opencv_mp4v(tmp_path / "cv.mp4", seed=9)
+    res = run("import", str(mp4v), "--agent", "A", "--task", "collect_dirt", "--no-transcode", ok=False)
+    assert "cv.mp4: codec mpeg4 (yuv420p) does not play in Chromium" in res.output
+
+
+def test_leaderboard_export_plot_backup(inst, tmp_path):
+    run("init")
+    db = _db(inst)
+    seq = [("VPT(bc)", "GROOT", "right", "collect_wood"), ("STEVE-1(visual)", "VPT(bc)", "left", "build_pillar"),
+           ("GROOT", "STEVE-1(visual)", "tie", "build_pillar"), ("GROOT", "VPT(bc)", "left", "collect_dirt"),
+           ("STEVE-1(visual)", "GROOT", "right", "collect_wood")]
+    ids = add_judgments(db, seq)
+    board = json.loads(run("leaderboard", "--format", "json", "--bootstrap", "50").output)
+    assert board["anchor"] == {**board["anchor"], "agent": "VPT(bc)", "rating": 1500.0}
+    for row in board["agents"]:
+        assert {"name", "elo", "trueskill_mu", "trueskill_sigma", "games", "wins", "losses", "ties"} <= set(row)
+    assert {r["name"]: r["elo"] for r in board["agents"]}["VPT(bc)"] == 1500.0
+    assert {r["name"]: r["games"] for r in board["agents"]} == {"GROOT": 4, "VPT(bc)": 3, "STEVE-1(visual)": 3}
+    for fmt, marker in [("table", "Anchor: VPT(bc) = 1500"), ("markdown", "| GROOT |"), ("csv", "name,elo"),
+                        ("latex", r"\begin{tabular}")]:
+        assert marker in run("leaderboard", "--format", fmt, "--bootstrap", "0").output
+    g = json.loads(run("leaderboard", "--group", "build", "--format", "json", "--bootstrap", "0").output)
+    assert g["judgments"] == 2
+    assert "unknown task group 'bild'; did you mean 'build'" in run("leaderboard", "--group", "bild", ok=False).output
+    assert "unknown study 'nope'" in run("leaderboard", "--study", "nope", ok=False).output
+    gone = json.loads(run("leaderboard", "--anchor", "HUMAN", "--format", "json", "--bootstrap", "0").output)
+    assert "HUMAN" in gone["anchor"]["note"] and gone["anchor"]["agent"] != "HUMAN"
+
+    out = tmp_path / "exp" / "j.csv"
+    run("export", "judgments", "--out", str(out))
+    rows = list(csv.DictReader(io.StringIO(out.read_text())))
+    assert [int(r["judgment_id"]) for r in rows] == ids
+    assert [r["agent_left"] for r in rows] == [s[0] for s in seq] and rows[0]["winner"] == "GROOT"
+    jl = run("export", "judgments", "--format", "jsonl").output.splitlines()
+    assert [json.loads(x)["agent_right"] for x in jl] == [s[1] for s in seq]
+
+    pdir = tmp_path / "plots"
+    listed = run("plot", "--out", str(pdir)).output.split()
+    assert sorted(Path(p).name for p in listed) == ["elo_history.png", "ratings.png", "win_rates.png"]
+    import matplotlib.image as mpimg
+
+    for p in listed:
+        assert Path(p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        img = mpimg.imread(p)
+        assert img.shape[0] > 100 and img.shape[1] > 100 and img.std() > 0.01  # not blank
+
+    backup = tmp_path / "bk" / "copy.db"
+    assert "pages" in run("db", "backup", str(backup)).output
+    with sqlite3.connect(backup) as c:
+        assert c.execute("select count(*) from judgment").fetchone()[0] == 5
+        assert c.execute("select count(*) from task").fetchone()[0] == 30
+        assert c.execute("pragma integrity_check").fetchone()[0] == "ok"
+    db.dispose()
+
+
+def test_backup_refuses_non_sqlite(inst, monkeypatch, tmp_path):
+    monkeypatch.setenv("EVALAPP_DATABASE_URL", "postgresql://u:secret@db.example/arena")
+    res = run("db", "backup", str(tmp_path / "x.db"), ok=False)
+    assert "copies SQLite databases only" in res.output and "secret" not in res.output
+    assert not (tmp_path / "x.db").exists()
+
+
+def test_annotator_add_prints_a_working_link(inst):
+    from evalapp.store.annotators import find_by_token
+
+    run("init")
+    out = run("annotator", "add", "alice", "--admin").output
+    link = [w for w in out.split() if w.startswith("http://")][0]
+    assert link.startswith("http://127.0.0.1:5000/login/")
+    a = find_by_token(_db(inst), link.rsplit("/", 1)[1])
+    assert a is not None and a.name == "alice" and a.is_admin
+    assert "already exists" in run("annotator", "add", "alice", ok=False).output
+
+
+def test_up_makes_demo_data_once(inst):
+    out = run("up", "--no-serve").output
+    assert "imported 24, skipped 0 already present, rejected 0" in out
+    assert "/login/" in out
+    vids = json.loads(run("videos", "list", "--format", "json").output)
+    assert {v["agent"] for v in vids} == {"VPT(bc)", "GROOT", "STEVE-1(visual)"} and len(vids) == 24
+    names = ("VPT", "GROOT", "STEVE")
+    for v in vids[:6]:
+        codec, frames, cmeta, smeta = decode(inst / "videos" / v["path"])
+        assert codec == "h264" and frames == 60 and v["duration_s"] == pytest.approx(3.0, abs=0.06)
+        assert not any(n in str(x) for n in names for x in [*cmeta.values(), *smeta.values()])
+        assert not any(n.encode() in (inst / "videos" / v["path"]).read_bytes() for n in names)
+    out = run("up", "--no-serve").output  # videos exist: no new demo, a fresh admin link
+    assert "making demo videos" not in out and "/login/" in out
+    assert "imported 0, skipped 24" in run("demo").output
+
+
+def test_flask_runner_uses_the_apps_instance(app, runner):
+    res = runner.invoke(main, ["init"])
+    assert res.exit_code == 0 and "30 tasks" in res.output
+    res = runner.invoke(main, ["agents", "list", "--format", "json"])
+    assert res.exit_code == 0 and json.loads(res.output) == []
+    assert Path(app.config["INSTANCE"], "evalapp.db").exists()
+
+
+def test_other_helpers_commands_are_registered_when_present():
+    import importlib.util
+
+    if importlib.util.find_spec("evalapp.ratings.cli") is not None:
+        assert "ratings" in main.commands
+    assert {"init", "import", "agents", "videos", "annotator", "leaderboard", "export", "plot", "db", "serve", "up",
+            "demo"} <= set(main.commands)
