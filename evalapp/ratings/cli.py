@@ -1,0 +1,143 @@
+"""``evalapp ratings FILE`` and ``evalapp simulate``: thin click wrappers over the plain functions of this package.
+
+The lead registers both on the main ``evalapp`` group with ``add_command``. Errors are ``click.ClickException``
+naming the file (and line), never a traceback.
+"""
+from __future__ import annotations
+
+import json
+import math
+
+import click
+import numpy as np
+
+from .io import JudgmentFileError, judgment_mask, read_judgments
+from .leaderboard import FORMATS, build_leaderboard, format_leaderboard
+from .scheduling import SCHEDULERS
+from .simulate import SimConfig, simulate_studies, strengths_between
+
+__all__ = ["ratings_cmd", "simulate_cmd", "parse_anchor", "skillforge_groups"]
+
+
+def parse_anchor(text: str) -> tuple[str, float]:
+    """"NAME=1500" -> (NAME, 1500.0); "NAME" -> (NAME, 1500.0). Splits at the LAST "=" (names may hold "=")."""
+    if "=" in text:
+        name, _, value = text.rpartition("=")
+        try:
+            v = float(value)
+        except ValueError:
+            raise click.BadParameter(f"{text!r}: the rating after '=' must be a number, e.g. VPT(bc)=1500") from None
+        if not math.isfinite(v):
+            raise click.BadParameter(f"{text!r}: the anchor rating must be finite")
+        if not name:
+            raise click.BadParameter(f"{text!r}: no agent name before '='")
+        return name, v
+    return text, 1500.0
+
+
+def skillforge_groups() -> dict[str, str]:
+    """{task id: group} from the bundled SkillForge registry (data file), or {} if it cannot be read."""
+    import importlib.resources
+
+    try:
+        data = json.loads(importlib.resources.files("evalapp.tasks").joinpath("skillforge.json").read_text("utf-8"))
+        return {t["id"]: t["group"] for t in data["tasks"]}
+    except (OSError, ValueError, KeyError, TypeError, ModuleNotFoundError):
+        return {}
+
+
+def rate_file(path, anchor: str, anchor_value: float, bootstrap: int, seed: int, tasks=(), exclude_annotators=()):
+    """Read, filter, rate: returns the leaderboard dict extended with "source" (file, rows used, bad rows)."""
+    try:
+        j = read_judgments(path)
+    except JudgmentFileError as e:
+        raise click.ClickException(str(e)) from None
+    if tasks or exclude_annotators:
+        j = j.subset(judgment_mask(len(j), task=j.task, tasks=set(tasks) if tasks else None,
+                                   annotator=j.annotator, exclude_annotators=set(exclude_annotators)))
+    if len(j) == 0:
+        detail = "; ".join(f"line {b.line}: {b.reason}" for b in j.bad[:5])
+        more = f" (and {len(j.bad) - 5} more)" if len(j.bad) > 5 else ""
+        raise click.ClickException(f"{path}: no valid judgments to rate" + (f" - {detail}{more}" if detail else ""))
+    groups = None
+    reg = skillforge_groups()
+    if all(t is not None for t in j.task):
+        # SkillForge task ids group by the registry's task group; other task names are their own group
+        groups = [reg.get(t, t) for t in j.task]
+    board = build_leaderboard(j.agents, j.a, j.b, j.score, anchor=anchor, groups=groups, bootstrap=bootstrap,
+                              rng=np.random.default_rng(seed), anchor_value=anchor_value, left=j.left)
+    board["source"] = {"file": str(path), "judgments": len(j), "seed": seed,
+                       "bad_rows": [{"line": b.line, "reason": b.reason} for b in j.bad]}
+    return board
+
+
+@click.command("ratings")
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--anchor", default="VPT(bc)=1500", show_default=True, metavar="NAME[=RATING]",
+              help="Agent whose Elo and BT are shifted to RATING (default 1500).")
+@click.option("--bootstrap", default=1000, show_default=True, type=click.IntRange(0, 100_000),
+              help="Bootstrap rounds for the BT intervals (0: none).")
+@click.option("--seed", default=0, show_default=True, type=int, help="Seed of the bootstrap.")
+@click.option("--format", "fmt", default="table", show_default=True, type=click.Choice(FORMATS))
+@click.option("--task", "tasks", multiple=True, help="Only judgments of this task (repeatable).")
+@click.option("--exclude-annotator", "exclude", multiple=True, help="Drop this annotator's judgments (repeatable).")
+def ratings_cmd(file, anchor, bootstrap, seed, fmt, tasks, exclude):
+    """Leaderboard (Elo, TrueSkill, Bradley-Terry with intervals) from a judgments FILE (CSV or JSONL).
+
+    Columns: agent_a, agent_b, outcome (a|b|tie); optional task, annotator, left (agent on the left), time.
+    Bad rows are reported by line number and skipped.
+
+    Example: evalapp ratings judgments.csv --anchor "VPT(bc)=1500" --format markdown
+    """
+    name, value = parse_anchor(anchor)
+    board = rate_file(file, name, value, bootstrap, seed, tasks, exclude)
+    for b in board["source"]["bad_rows"] if fmt != "json" else []:
+        click.echo(f"{file}: line {b['line']}: {b['reason']} (skipped)", err=True)
+    click.echo(format_leaderboard(board, fmt), nl=False)
+
+
+@click.command("simulate")
+@click.option("--agents", "k", default=7, show_default=True, type=click.IntRange(2, 200))
+@click.option("--tasks", "t", default=30, show_default=True, type=click.IntRange(1, 10_000))
+@click.option("--judgments", "n", default=3000, show_default=True, type=click.IntRange(1, 10_000_000),
+              help="Judgments per study (the horizon).")
+@click.option("--scheduler", default="active", show_default=True, type=click.Choice(sorted(SCHEDULERS)))
+@click.option("--annotator-noise", default=0.0, show_default=True, type=click.FloatRange(0, 1),
+              help="Chance of a random answer.")
+@click.option("--position-bias", default=0.0, show_default=True, type=click.FloatRange(0, 1),
+              help="Extra chance of answering 'left'.")
+@click.option("--seed", default=0, show_default=True, type=int)
+@click.option("--studies", default=1, show_default=True, type=click.IntRange(1, 100_000))
+@click.option("--top", default=1800.0, show_default=True, help="True Elo of the strongest agent.")
+@click.option("--bottom", default=1420.0, show_default=True, help="True Elo of the weakest agent.")
+@click.option("--batch", default=10, show_default=True, type=click.IntRange(1, 10_000),
+              help="Queue size: judgments between BT refits and tau checkpoints.")
+@click.option("--bootstrap", default=1000, show_default=True, type=click.IntRange(0, 100_000),
+              help="Bootstrap rounds for the final intervals (interval coverage).")
+@click.option("--json", "as_json", is_flag=True, help="Print the full summary as JSON.")
+def simulate_cmd(k, t, n, scheduler, annotator_noise, position_bias, seed, studies, top, bottom, batch, bootstrap,
+                 as_json):
+    """Simulated studies with known Bradley-Terry strengths through the real scheduler and rating code.
+
+    Reports Kendall tau to the truth, 95% interval coverage and the judgments needed to reach and then hold
+    tau >= 0.9. Example: evalapp simulate --agents 7 --judgments 2000 --scheduler active --studies 20
+    """
+    if annotator_noise + position_bias > 1.0:
+        raise click.BadParameter("annotator noise + position bias must not exceed 1")
+    cfg = SimConfig(strengths=strengths_between(top, bottom, k), judgments=n, scheduler=scheduler, n_tasks=t,
+                    n_groups=min(6, t), annotator_noise=annotator_noise, position_bias=position_bias, batch=batch,
+                    bootstrap=bootstrap)
+    out = simulate_studies(cfg, studies, seed)
+    if as_json:
+        click.echo(json.dumps(out, indent=2))
+        return
+    med = out["needed_median"]
+    p90 = out["needed_p90"]
+    click.echo(f"{studies} stud{'y' if studies == 1 else 'ies'} of {k} agents ({top:g}..{bottom:g}), {n} judgments, "
+               f"scheduler {scheduler}, noise {annotator_noise:g}, position bias {position_bias:g}")
+    click.echo(f"final Kendall tau (mean): {out['final_tau_mean']:.3f}")
+    if out["coverage"] is not None:
+        click.echo(f"95% BT interval coverage of the true ratings: {out['coverage']:.1%}")
+    click.echo(f"reached and held tau >= 0.9: {out['reached_and_held']} of {studies}; judgments needed: median "
+               f"{'-' if med is None else int(med)}, 90th percentile {'-' if p90 is None else int(p90)}")
+    click.echo(f"share of 'left' answers: {out['left_share_mean']:.3f}")
