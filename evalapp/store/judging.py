@@ -29,7 +29,7 @@ from datetime import datetime, timedelta, timezone
 from pathlib import Path
 from typing import Any, Callable, Optional
 
-from sqlalchemy import and_, func, or_, select
+from sqlalchemy import and_, bindparam, func, or_, select
 from sqlalchemy.exc import IntegrityError
 
 from .db import Database
@@ -215,22 +215,65 @@ def ensure_default_study(db: Database) -> Study:
             return s.scalar(select(Study).where(Study.name == DEFAULT_STUDY))
 
 
+def _find_study(s, name: Optional[str]) -> Optional[Study]:
+    """``name``'s study, else the first active one; None when no study exists at all."""
+    if name:
+        study = s.scalar(select(Study).where(Study.name == name))
+        if study is None:
+            raise NoStudy(f"there is no study called {name!r}")
+        if not study.active:
+            raise NoStudy(f"the study {name!r} is closed")
+        return study
+    study = s.scalar(_Q_FIRST_ACTIVE)
+    if study is None and s.scalar(select(func.count(Study.id))):
+        raise NoStudy("no study is open for judging")
+    return study
+
+
 def current_study(db: Database, name: Optional[str] = None) -> Study:
     """The study to judge in: ``name`` if given, else the first active one (``default`` if there is none)."""
     with db.session() as s:
-        if name:
-            study = s.scalar(select(Study).where(Study.name == name))
-            if study is None:
-                raise NoStudy(f"there is no study called {name!r}")
-            if not study.active:
-                raise NoStudy(f"the study {name!r} is closed")
-            return study
-        study = s.scalar(select(Study).where(Study.active.is_(True)).order_by(Study.id).limit(1))
-        if study is not None:
-            return study
-        if s.scalar(select(func.count()).select_from(Study)):
-            raise NoStudy("no study is open for judging")
-    return ensure_default_study(db)
+        study = _find_study(s, name)
+    return study if study is not None else ensure_default_study(db)
+
+
+# --------------------------------------------------------------------------- prepared statements
+# The hot path (/api/next, /api/judgments) runs these statements, built once with bind parameters:
+# building a SQLAlchemy expression per request costs more than SQLite takes to answer it.
+
+_Q_FIRST_ACTIVE = select(Study).where(Study.active.is_(True)).order_by(Study.id).limit(1)
+_Q_VIDEO_STAMP = select(func.count(Video.id), func.max(Video.id))
+_Q_TASK_STAMP = select(func.count(Task.id), func.max(Task.updated_at))
+_Q_DONE = select(func.count(Judgment.id)).where(Judgment.annotator_id == bindparam("annotator"))
+_PENDING_COLS = (Assignment.id, Assignment.task_id, Assignment.left_token, Assignment.right_token,
+                 Assignment.expires_at)
+# Walks the annotator's assignments newest first (``ix_assignment_annotator_id`` holds the rowid, so
+# this is an index walk that stops at the first hit). ``study_id + 0`` keeps SQLite from choosing
+# ``ix_assignment_study_id`` instead, which would scan the whole study.
+_Q_PENDING = (
+    select(*_PENDING_COLS)
+    .outerjoin(Judgment, Judgment.assignment_id == Assignment.id)
+    .where(Assignment.annotator_id == bindparam("annotator"), Assignment.study_id + 0 == bindparam("study"),
+           Judgment.id.is_(None), Assignment.expires_at > bindparam("now", type_=Assignment.expires_at.type))
+    .order_by(Assignment.id.desc()).limit(1)
+)
+_Q_SEEN = select(Assignment.left_video_id, Assignment.right_video_id).where(
+    Assignment.annotator_id == bindparam("annotator"))
+_Q_CLASH = select(Assignment.id).where(
+    Assignment.annotator_id == bindparam("annotator"),
+    or_(and_(Assignment.left_video_id == bindparam("a"), Assignment.right_video_id == bindparam("b")),
+        and_(Assignment.left_video_id == bindparam("b"), Assignment.right_video_id == bindparam("a")))).limit(1)
+_Q_SUBMIT = (
+    select(Assignment.annotator_id, Assignment.study_id, Assignment.expires_at, Study.allow_ties,
+           Study.ask_levels, Task.rubric, Judgment)
+    .join(Study, Study.id == Assignment.study_id).join(Task, Task.id == Assignment.task_id)
+    .outerjoin(Judgment, Judgment.assignment_id == Assignment.id)
+    .where(Assignment.id == bindparam("assignment"))
+)
+_Q_BY_TOKEN = select(Assignment.annotator_id, Assignment.left_token, Assignment.left_video_id,
+                     Assignment.right_video_id, Assignment.created_at).where(
+    or_(Assignment.left_token == bindparam("token"), Assignment.right_token == bindparam("token")))
+_Q_VIDEO_FILE = select(Video.sha256, Video.path).where(Video.id == bindparam("video"))
 
 
 # --------------------------------------------------------------------------- candidate cache
@@ -240,6 +283,7 @@ class _Candidates:
     key: tuple
     videos: dict[str, dict[int, tuple[int, ...]]]
     agent_names: dict[int, str]
+    tasks: dict[str, dict[str, Any]]
 
 
 _cache: dict[tuple[int, int], _Candidates] = {}
@@ -253,8 +297,9 @@ def _study_key(study: Study) -> tuple:
 
 def _candidates(db: Database, s, study: Study) -> _Candidates:
     """The study's judgeable videos, rebuilt only when the video table or the study changed."""
-    count, max_id = s.execute(select(func.count(Video.id), func.max(Video.id))).one()
-    key = (count, max_id, _study_key(study))
+    count, max_id = s.execute(_Q_VIDEO_STAMP).one()
+    n_tasks, task_stamp = s.execute(_Q_TASK_STAMP).one()
+    key = (count, max_id, n_tasks, task_stamp, _study_key(study))
     ck = (id(db), study.id)
     cached = _cache.get(ck)
     if cached is not None and cached.key == key:
@@ -270,7 +315,8 @@ def _candidates(db: Database, s, study: Study) -> _Candidates:
         by_task.setdefault(tid, {}).setdefault(aid, []).append(vid)
         names[aid] = aname
     videos = {t: {a: tuple(v) for a, v in ag.items()} for t, ag in by_task.items() if len(ag) >= 2}
-    fresh = _Candidates(key, videos, names)
+    tasks = {t.id: _task_dict(t) for t in s.scalars(select(Task))}
+    fresh = _Candidates(key, videos, names, tasks)
     with _cache_lock:
         _cache[ck] = fresh
     return fresh
@@ -308,24 +354,18 @@ def _task_dict(task: Task) -> dict[str, Any]:
 def count_judgments(db: Database, annotator_id: int) -> int:
     """How many judgments this annotator has made (all studies)."""
     with db.session() as s:
-        return int(s.scalar(select(func.count(Judgment.id)).where(Judgment.annotator_id == annotator_id)) or 0)
+        return int(s.scalar(_Q_DONE, {"annotator": annotator_id}) or 0)
 
 
-def _pending(s, annotator_id: int, study_id: int, now: datetime) -> Optional[Assignment]:
-    # Walks the annotator's assignments newest first and stops at the first unanswered, unexpired one.
-    return s.scalar(
-        select(Assignment)
-        .outerjoin(Judgment, Judgment.assignment_id == Assignment.id)
-        .where(Assignment.annotator_id == annotator_id, Assignment.study_id == study_id,
-               Judgment.id.is_(None), Assignment.expires_at > now)
-        .order_by(Assignment.id.desc()).limit(1)
-    )
+def _pending(s, annotator_id: int, study_id: int, now: datetime):
+    """The annotator's newest unanswered, unexpired assignment in the study (a row of ``_PENDING_COLS``)."""
+    return s.execute(_Q_PENDING, {"annotator": annotator_id, "study": study_id, "now": now}).first()
 
 
-def _served(s, a: Assignment, study: Study, done: int) -> ServedPair:
-    task = s.get(Task, a.task_id)
-    return ServedPair(a.id, _task_dict(task), a.left_token, a.right_token, bool(study.allow_ties),
-                      bool(study.ask_levels), study.name, _aware(a.expires_at), done)
+def _served(row, tasks: dict[str, dict[str, Any]], study: Study, done: int) -> ServedPair:
+    aid, task_id, left_token, right_token, expires_at = row
+    return ServedPair(aid, tasks[task_id], left_token, right_token, bool(study.allow_ties),
+                      bool(study.ask_levels), study.name, _aware(expires_at), done)
 
 
 def _pair_counts(s, study_id: int) -> dict[tuple[str, int, int], int]:
@@ -351,18 +391,22 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
     Re-serves the annotator's unanswered, unexpired assignment if there is one; otherwise asks the
     study's scheduler for a pair never served to this annotator and stores it as a new assignment
     (sides and per-side video tokens fixed now). Raises :class:`NoStudy` when no study is open.
+
+    Cost: one read transaction of five indexed queries; a new pair adds one short ``BEGIN
+    IMMEDIATE`` transaction (re-check, insert). The scheduler runs outside the write lock.
     """
-    st = current_study(db, study)
     rng = rng or random.Random(secrets.randbits(64))
     now = utcnow()
     with db.session() as s:
-        done = int(s.scalar(select(func.count(Judgment.id)).where(Judgment.annotator_id == annotator_id)) or 0)
-        pending = _pending(s, annotator_id, st.id, now)
-        if pending is not None:
-            return _served(s, pending, st, done)
+        st = _find_study(s, study)
+        if st is None:
+            st = ensure_default_study(db)
         cands = _candidates(db, s, st)
-        seen = {frozenset(p) for p in s.execute(
-            select(Assignment.left_video_id, Assignment.right_video_id).where(Assignment.annotator_id == annotator_id))}
+        done = int(s.scalar(_Q_DONE, {"annotator": annotator_id}) or 0)
+        pending = _pending(s, annotator_id, st.id, now)
+        if pending is not None and pending[1] in cands.tasks:
+            return _served(pending, cands.tasks, st, done)
+        seen = {frozenset(p) for p in s.execute(_Q_SEEN, {"annotator": annotator_id})}
         scheduler = get_scheduler(st.scheduler)
         ctx = PairContext(st.id, annotator_id, cands.videos, seen, rng, dict(cands.agent_names))
         if getattr(scheduler, "needs_counts", False):
@@ -371,27 +415,23 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
         choice = scheduler(ctx)
         if choice is None:
             return None
+        a, b = choice.left_video_id, choice.right_video_id
+        left_token, right_token = secrets.token_urlsafe(24), secrets.token_urlsafe(24)
         with db.write() as s:
             pending = _pending(s, annotator_id, st.id, now)  # a concurrent request of the same annotator
             if pending is not None:
-                return _served(s, pending, st, done)
-            a, b = choice.left_video_id, choice.right_video_id
-            clash = s.scalar(select(Assignment.id).where(
-                Assignment.annotator_id == annotator_id,
-                or_(and_(Assignment.left_video_id == a, Assignment.right_video_id == b),
-                    and_(Assignment.left_video_id == b, Assignment.right_video_id == a))).limit(1))
+                return _served(pending, cands.tasks, st, done)
+            clash = s.scalar(_Q_CLASH, {"annotator": annotator_id, "a": a, "b": b})
             if clash is not None:
                 ctx.seen.add(frozenset((a, b)))
                 continue
-            assignment = Assignment(
+            expires = now + timedelta(seconds=ttl_s)
+            new_id = s.execute(Assignment.__table__.insert().values(
                 study_id=st.id, annotator_id=annotator_id, task_id=choice.task_id,
-                left_video_id=a, right_video_id=b,
-                left_token=secrets.token_urlsafe(24), right_token=secrets.token_urlsafe(24),
-                created_at=now, expires_at=now + timedelta(seconds=ttl_s),
-            )
-            s.add(assignment)
-            s.flush()
-            return _served(s, assignment, st, done)
+                left_video_id=a, right_video_id=b, left_token=left_token, right_token=right_token,
+                created_at=now, expires_at=expires,
+            )).inserted_primary_key[0]
+        return _served((new_id, choice.task_id, left_token, right_token, expires), cands.tasks, st, done)
     return None
 
 
@@ -434,51 +474,55 @@ def submit_judgment(db: Database, annotator_id: int, assignment_id: int, outcome
                     watched_ms: Optional[dict[str, Any]] = None) -> tuple[dict[str, Any], bool]:
     """Store the annotator's answer to ``assignment_id``; return ``(judgment_view, created)``.
 
-    The same assignment judged again returns the first judgment with ``created=False`` and stores
-    nothing. Raises :class:`NotFound` (no such assignment), :class:`NotYours` (served to someone
-    else), :class:`Expired` (past its expiry, unanswered), :class:`InvalidJudgment` (a value the
-    study or the task's rubric does not allow).
+    ``judgment_view`` includes ``done``, the annotator's number of judgments afterwards. The same
+    assignment judged again returns the first judgment with ``created=False`` and stores nothing.
+    Raises :class:`NotFound` (no such assignment), :class:`NotYours` (served to someone else),
+    :class:`Expired` (past its expiry, unanswered), :class:`InvalidJudgment` (a value the study or
+    the task's rubric does not allow).
     """
     if outcome not in OUTCOMES:
         raise InvalidJudgment(f"outcome must be one of {', '.join(OUTCOMES)}, got {outcome!r}")
     levels = levels or {}
     watched_ms = watched_ms or {}
+
+    def done(s) -> int:
+        return int(s.scalar(_Q_DONE, {"annotator": annotator_id}) or 0)
+
     try:
         with db.write() as s:
-            a = s.get(Assignment, assignment_id)
-            if a is None:
+            row = s.execute(_Q_SUBMIT, {"assignment": assignment_id}).first()
+            if row is None:
                 raise NotFound(f"there is no assignment {assignment_id}")
-            if a.annotator_id != annotator_id:
+            owner, study_id, expires_at, allow_ties, ask_levels, rubric, existing = row
+            if owner != annotator_id:
                 raise NotYours(f"assignment {assignment_id} was served to another annotator")
-            existing = s.scalar(select(Judgment).where(Judgment.assignment_id == a.id))
             if existing is not None:
-                return judgment_view(existing), False
-            if _aware(a.expires_at) <= utcnow():
-                raise Expired(f"assignment {assignment_id} expired at {_aware(a.expires_at).isoformat()}; "
+                return dict(judgment_view(existing), done=done(s)), False
+            if _aware(expires_at) <= utcnow():
+                raise Expired(f"assignment {assignment_id} expired at {_aware(expires_at).isoformat()}; "
                               "fetch a new pair from /api/next")
-            study = s.get(Study, a.study_id)
-            if outcome == "tie" and not study.allow_ties:
+            if outcome == "tie" and not allow_ties:
                 raise InvalidJudgment("this study is forced choice: the outcome must be left or right")
-            n_levels = len(s.get(Task, a.task_id).rubric or [])
+            n_levels = len(rubric or [])
             left_level = _check_level("left", levels.get("left"), n_levels)
             right_level = _check_level("right", levels.get("right"), n_levels)
-            if study.ask_levels and (left_level is None or right_level is None):
+            if ask_levels and (left_level is None or right_level is None):
                 raise InvalidJudgment("this study asks for the rubric level each video reached: "
                                       "send levels.left and levels.right")
-            j = Judgment(assignment_id=a.id, study_id=a.study_id, annotator_id=annotator_id, outcome=outcome,
+            j = Judgment(assignment_id=assignment_id, study_id=study_id, annotator_id=annotator_id, outcome=outcome,
                          left_level=left_level, right_level=right_level,
                          left_watched_ms=_check_watched("left", watched_ms.get("left")),
                          right_watched_ms=_check_watched("right", watched_ms.get("right")),
                          created_at=utcnow())
             s.add(j)
             s.flush()
-            return judgment_view(j), True
+            return dict(judgment_view(j), done=done(s)), True
     except IntegrityError:  # lost a race on the unique assignment_id (databases without BEGIN IMMEDIATE)
         with db.session() as s:
             existing = s.scalar(select(Judgment).where(Judgment.assignment_id == assignment_id))
             if existing is None:
                 raise
-            return judgment_view(existing), False
+            return dict(judgment_view(existing), done=done(s)), False
 
 
 # --------------------------------------------------------------------------- videos
@@ -506,12 +550,12 @@ def video_for_token(db: Database, token: str, annotator_id: Optional[int], video
     if not token or annotator_id is None or len(token) > 64:
         return None
     with db.session() as s:
-        a = s.scalar(select(Assignment).where(or_(Assignment.left_token == token, Assignment.right_token == token)))
+        a = s.execute(_Q_BY_TOKEN, {"token": token}).first()
         if a is None or a.annotator_id != annotator_id:
             return None
         side = "left" if a.left_token == token else "right"
         vid = a.left_video_id if side == "left" else a.right_video_id
-        row = s.execute(select(Video.sha256, Video.path).where(Video.id == vid)).first()
+        row = s.execute(_Q_VIDEO_FILE, {"video": vid}).first()
     if row is None:
         return None
     sha, rel = row

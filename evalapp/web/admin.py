@@ -57,10 +57,8 @@ def compute_leaderboard(study: Optional[str] = None, group: Optional[str] = None
         return js.leaderboard(get_db(), study=study, group=group, anchor=current_app.config["ANCHOR"],
                               anchor_value=float(current_app.config["ANCHOR_RATING"]),
                               elo_k=float(current_app.config["ELO_K"]))
-    except LookupError as e:  # unknown study / group
+    except (LookupError, getattr(js, "LeaderboardError", LookupError)) as e:  # unknown study / group
         abort(404, description=str(e.args[0] if e.args else e))
-    except ValueError as e:
-        abort(400, description=str(e))
 
 
 @bp.get("/admin")

@@ -8,13 +8,14 @@ instead. When that header is present it is the *only* credential looked at (an i
 from __future__ import annotations
 
 import functools
+import time
 from dataclasses import dataclass
 from typing import Callable, Optional
 
 from flask import Blueprint, abort, current_app, g, redirect, render_template, request, session, url_for
 
 from ..store import get_db
-from ..store.annotators import find_by_token, get_annotator
+from ..store.annotators import find_by_token, get_annotator, hash_token
 
 bp = Blueprint("auth", __name__)
 
@@ -36,23 +37,46 @@ def bearer_token() -> Optional[str]:
     return value.strip() or ""
 
 
+# Who a token / session id belongs to, remembered for a few seconds: /api/next and the video
+# Range requests come in bursts, and the lookup would otherwise be a database round trip each.
+# Only hits are remembered, so a new annotator works at once; a removed one within CACHE_TTL_S.
+CACHE_TTL_S = 10.0
+_known: dict[tuple, tuple[float, User]] = {}
+
+
+def _lookup(key: tuple, load: Callable[[], Optional[User]]) -> Optional[User]:
+    now = time.monotonic()
+    hit = _known.get(key)
+    if hit is not None and hit[0] > now:
+        return hit[1]
+    user = load()
+    if user is not None:
+        if len(_known) > 10_000:
+            _known.clear()
+        _known[key] = (now + CACHE_TTL_S, user)
+    return user
+
+
 def current_user() -> Optional[User]:
     """The signed-in annotator (cached on ``g`` for the request), or None."""
     if "user" in g:
         return g.user
     user = None
+    db = get_db()
     token = bearer_token()
     if token is not None:
-        a = find_by_token(get_db(), token)
-        if a is not None:
-            user = User(a.id, a.name, bool(a.is_admin), "bearer")
+        def by_token() -> Optional[User]:
+            a = find_by_token(db, token)
+            return User(a.id, a.name, bool(a.is_admin), "bearer") if a is not None else None
+        user = _lookup((id(db), "token", hash_token(token)), by_token) if token else None
     else:
         aid = session.get("annotator_id")
         if isinstance(aid, int):
-            a = get_annotator(get_db(), aid)
-            if a is not None:
-                user = User(a.id, a.name, bool(a.is_admin), "session")
-            else:  # the annotator was removed: forget the stale cookie
+            def by_id() -> Optional[User]:
+                a = get_annotator(db, aid)
+                return User(a.id, a.name, bool(a.is_admin), "session") if a is not None else None
+            user = _lookup((id(db), "id", aid), by_id)
+            if user is None:  # the annotator was removed: forget the stale cookie
                 session.pop("annotator_id", None)
     g.user = user
     return user

@@ -134,8 +134,8 @@ def api_judgments():
         return _error(413, "the body is too large for a judgment")
     args = parse_judgment_body(request.get_data(cache=False))
     view, created = judging.submit_judgment(get_db(), current_user().id, **args)
-    view["done"] = judging.count_judgments(get_db(), current_user().id)
-    return jsonify({"judgment": view, "created": created, "done": view["done"]}), (201 if created else 200)
+    done = view.pop("done")
+    return jsonify({"judgment": view, "created": created, "done": done}), (201 if created else 200)
 
 
 _MIMETYPES = {".mp4": "video/mp4", ".webm": "video/webm", ".mov": "video/mp4", ".m4v": "video/mp4"}

@@ -20,12 +20,21 @@ AGENTS = ("GROOT", "VPT(bc)", "STEVE-1")
 TASKS = ("collect_wood", "build_snow_golems")
 
 
-def make_mp4(path: Path, seed: int, seconds: float = 1.5, fps: int = 10, size: int = 64) -> Path:
-    """Encode a small H.264 (yuv420p, faststart) clip: a moving square on a seeded background."""
+def make_mp4(path: Path, seed: int, seconds: float = 1.5, fps: int = 10, size: int = 64,
+             title: str | None = None) -> Path:
+    """Encode a small H.264 (yuv420p, faststart) clip: a moving square on a seeded background.
+
+    ``title`` goes into the container metadata (title and comment), as a recording tool might
+    write an agent's name there: the import must strip it.
+    """
     rng = np.random.default_rng(seed)
     bg = rng.integers(0, 255, 3, dtype=np.uint8)
     fg = 255 - bg
+    path.parent.mkdir(parents=True, exist_ok=True)
     with av.open(str(path), "w", format="mp4", options={"movflags": "+faststart"}) as out:
+        if title:
+            out.metadata["title"] = title
+            out.metadata["comment"] = f"recorded by {title}"
         stream = out.add_stream("libx264", rate=fps, options={"preset": "ultrafast", "tune": "zerolatency"})
         stream.width = stream.height = size
         stream.pix_fmt = "yuv420p"
@@ -93,6 +102,26 @@ class Arena:
                         self.videos.setdefault((agent, task), []).append(v.id)
         return i
 
+    def import_videos(self, folder: Path, agents=AGENTS, tasks=TASKS, per=1, seed=1000):
+        """Write <agent>/<task>/episode_<n>.mp4 files that name their agent in their metadata and
+        import them with the real importer (probe, remux without metadata, content-addressed store)."""
+        from evalapp.store.importer import import_path
+        n = seed
+        for agent in agents:
+            for task in tasks:
+                for e in range(per):
+                    make_mp4(folder / agent / task / f"episode_{e}.mp4", seed=n, title=agent)
+                    n += 1
+        report = import_path(self.db, self.video_dir, folder)
+        assert not report.rejected, report.rejected
+        from sqlalchemy import select
+        from evalapp.store.models import Agent, Video
+        with self.db.session() as s:
+            for vid, name, task in s.execute(select(Video.id, Agent.name, Video.task_id).join(Agent)):
+                if vid not in sum(self.videos.values(), []):
+                    self.videos.setdefault((name, task), []).append(vid)
+        return report
+
     def annotator(self, name, is_admin=False):
         from evalapp.store.annotators import create_annotator
         a, token = create_annotator(self.db, name, is_admin=is_admin)
@@ -110,11 +139,18 @@ class Arena:
 
 
 @pytest.fixture
-def arena(app, video_pool):
+def empty_arena(app):
+    """Schema and tasks, no videos yet."""
     init_database(app)
-    arena = Arena(app, Path(app.config["VIDEO_DIR"]))
-    arena.add_videos(video_pool)
-    return arena
+    return Arena(app, Path(app.config["VIDEO_DIR"]))
+
+
+@pytest.fixture
+def arena(empty_arena, tmp_path):
+    """3 agents x 2 tasks x 2 videos, imported by the real importer from files that carry the
+    agent's name in their metadata (12 videos, 24 distinct pairs)."""
+    empty_arena.import_videos(tmp_path / "incoming", per=2)
+    return empty_arena
 
 
 CSRF_META = re.compile(r'<meta name="csrf-token" content="([^"]+)"')

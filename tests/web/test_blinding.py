@@ -1,0 +1,135 @@
+"""Blinding and access: nothing an annotator can reach names an agent; videos only for their annotator."""
+from __future__ import annotations
+
+import io
+import re
+
+import av
+from sqlalchemy import select
+
+from evalapp.store.models import Agent, Assignment, Video
+from conftest import AGENTS, bearer, signed_in
+
+
+def agent_leaks(text: str, names=AGENTS) -> list[str]:
+    low = text.lower()
+    return [n for n in names if n.lower() in low]
+
+
+def test_video_urls_answer_range_only_for_their_annotator(arena):
+    _, ta = arena.annotator("a")
+    _, tb = arena.annotator("b")
+    ca, cb = signed_in(arena.app, ta), signed_in(arena.app, tb)
+    pair = ca.get("/api/next").get_json()
+    url = pair["left"]["url"]
+
+    full = ca.get(url)
+    assert full.status_code == 200 and full.mimetype == "video/mp4"
+    size = len(full.data)
+    part = ca.get(url, headers={"Range": "bytes=100-299"})
+    assert part.status_code == 206
+    assert part.headers["Content-Range"] == f"bytes 100-299/{size}"
+    assert part.data == full.data[100:300]
+    tail = ca.get(url, headers={"Range": f"bytes={size - 10}-"})
+    assert tail.status_code == 206 and tail.data == full.data[-10:]
+    assert "private" in full.headers["Cache-Control"]
+    assert full.headers["Accept-Ranges"] == "bytes"
+
+    # the same URL for someone else, anonymous, or a made-up token: 404, nothing said about why
+    assert cb.get(url).status_code == 404
+    assert cb.get(url, headers={"Range": "bytes=0-10"}).status_code == 404
+    assert arena.app.test_client().get(url).status_code == 404
+    assert arena.app.test_client().get(url, headers=bearer(tb)).status_code == 404
+    assert ca.get("/v/" + "A" * 32).status_code == 404
+    assert ca.get("/v/" + "A" * 500).status_code == 404
+    # the other annotator's own pair works for them with Bearer too
+    pb = cb.get("/api/next").get_json()
+    assert arena.app.test_client().get(pb["right"]["url"], headers=bearer(tb)).status_code == 200
+
+
+def test_served_video_decodes_and_carries_no_agent_metadata(arena):
+    _, token = arena.annotator("a")
+    c = signed_in(arena.app, token)
+    pair = c.get("/api/next").get_json()
+    for side in ("left", "right"):
+        data = c.get(pair[side]["url"]).data
+        assert not agent_leaks(data.decode("latin-1")), f"agent name in the {side} video's bytes"
+        with av.open(io.BytesIO(data)) as f:
+            meta = dict(f.metadata)
+            s = f.streams.video[0]
+            meta.update(s.metadata)
+            assert s.codec_context.name == "h264"
+            frames = [fr for fr in f.decode(video=0)]
+            assert len(frames) >= 10 and frames[0].width == 64
+        assert not agent_leaks(" ".join(f"{k}={v}" for k, v in meta.items())), meta
+
+
+def test_no_agent_name_or_id_in_anything_an_annotator_can_reach(arena):
+    """Walk every route an annotator can call (pages, API, videos, errors, static files) and look at
+    bodies, headers and URLs for the agents' names; the JSON must not carry agent or video ids."""
+    _, token = arena.annotator("a")
+    c = signed_in(arena.app, token)
+    seen = []
+
+    def fetch(method, url, **kw):
+        r = c.open(url, method=method, **kw)
+        seen.append((url, r))
+        return r
+
+    fetch("GET", "/")
+    fetch("GET", "/judge")
+    fetch("GET", "/static/judge.js")
+    fetch("GET", "/static/app.css")
+    for _ in range(6):
+        pair = fetch("GET", "/api/next").get_json()
+        fetch("GET", "/api/next")
+        for side in ("left", "right"):
+            fetch("GET", pair[side]["url"])
+            fetch("GET", pair[side]["url"], headers={"Range": "bytes=0-1023"})
+        fetch("POST", "/api/judgments", json={"assignment": pair["assignment"], "outcome": "right",
+                                              "watched_ms": {"left": 10, "right": 20}},
+              headers={"X-CSRFToken": c.csrf})
+        fetch("POST", "/api/judgments", json={"assignment": pair["assignment"], "outcome": "right"},
+              headers={"X-CSRFToken": c.csrf})
+    fetch("POST", "/api/judgments", json={"assignment": 10**6, "outcome": "left"}, headers={"X-CSRFToken": c.csrf})
+    fetch("POST", "/api/judgments", data=b"{", content_type="application/json", headers={"X-CSRFToken": c.csrf})
+    fetch("GET", "/admin")
+    fetch("GET", "/leaderboard")
+    fetch("GET", "/no/such/page")
+
+    with arena.db.session() as s:
+        video_ids = {str(v) for v in s.scalars(select(Video.id))}
+        shas = list(s.scalars(select(Video.sha256)))
+        originals = [o for o in s.scalars(select(Video.original_name)) if o]
+
+    for url, r in seen:
+        assert r.status_code < 500, url
+        assert not agent_leaks(url)
+        headers = "\n".join(f"{k}: {v}" for k, v in r.headers.items())
+        assert not agent_leaks(headers), (url, headers)
+        assert not any(sha in headers for sha in shas), (url, headers)  # no file names (content hashes) either
+        body = r.get_data().decode("latin-1")
+        assert not agent_leaks(body), (url, agent_leaks(body))
+        assert not any(sha in body for sha in shas), url
+        assert not any(o in body for o in originals), url
+        if r.is_json:
+            def walk(obj, path=""):
+                if isinstance(obj, dict):
+                    for k, v in obj.items():
+                        assert "agent" not in k.lower() and "video" not in k.lower(), (url, path + k)
+                        walk(v, path + k + ".")
+                elif isinstance(obj, list):
+                    for v in obj:
+                        walk(v, path)
+            walk(r.get_json())
+            for k in ("left", "right"):
+                side = (r.get_json() or {}).get(k)
+                if isinstance(side, dict) and "url" in side:
+                    assert set(side) == {"url"}
+                    assert re.fullmatch(r"/v/[A-Za-z0-9_-]{20,64}", side["url"])
+                    assert side["url"].rsplit("/", 1)[1] not in video_ids
+    # and the pairs really were of different agents (the walk above was not vacuous)
+    with arena.db.session() as s:
+        a = s.scalar(select(Assignment).limit(1))
+        names = {s.get(Agent, s.get(Video, v).agent_id).name for v in (a.left_video_id, a.right_video_id)}
+    assert len(names) == 2 and names <= set(AGENTS)
