@@ -154,7 +154,7 @@ def expected_discordance_gain(ratings, cov, pairs, kappa: float = 1.0, criterion
     return now.sum() - after.sum(axis=0), float(now.sum())
 
 
-def active(state: SchedulerState, n: int, rng: np.random.Generator, floor: float = 0.25, warmup: int = 2,
+def active(state: SchedulerState, n: int, rng: np.random.Generator, floor: float = 0.10, warmup: int = 2,
            kappa: float = 1.0, criterion: str = "sign"):
     """Uncertainty-driven pairs with an exploration floor (module doc). floor: every pair keeps at least this
     share of the mean pair count; warmup: judgments per pair before the rule starts; kappa: inflates the standard
