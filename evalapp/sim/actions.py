@@ -1,0 +1,64 @@
+"""MineRL action dicts: the key set, the no-op, and validation with clear messages."""
+from __future__ import annotations
+
+import math
+from numbers import Integral, Real
+
+import numpy as np
+
+BUTTONS = ("ESC", "attack", "back", "drop", "forward", "hotbar.1", "hotbar.2", "hotbar.3", "hotbar.4",
+           "hotbar.5", "hotbar.6", "hotbar.7", "hotbar.8", "hotbar.9", "inventory", "jump", "left",
+           "pickItem", "right", "sneak", "sprint", "swapHands", "use")
+KEYS = tuple(sorted(BUTTONS + ("camera",)))
+CAMERA_LIMIT = 180.0
+
+
+def noop() -> dict:
+    """MineRL's no-op: every button 0, camera [0, 0]."""
+    a = dict.fromkeys(BUTTONS, 0)
+    a["camera"] = np.zeros(2, np.float64)
+    return a
+
+
+def validate(action) -> tuple[dict, float, float]:
+    """Check a MineRL action dict; returns (buttons as 0/1 ints, pitch delta, yaw delta).
+
+    Missing keys are 0 (MineRL's no-op). Unknown keys, non-0/1 buttons, and cameras that are not two
+    finite numbers in [-180, 180] raise ValueError naming the key.
+    """
+    if not isinstance(action, dict):
+        raise ValueError(f"action must be a dict of MineRL keys, got {type(action).__name__}")
+    buttons = dict.fromkeys(BUTTONS, 0)
+    pitch = yaw = 0.0
+    for k, v in action.items():
+        if k == "camera":
+            try:
+                arr = np.asarray(v, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"action key 'camera' must be two numbers [pitch, yaw] in degrees, got {v!r}") from None
+            if arr.shape != (2,):
+                raise ValueError(f"action key 'camera' must have shape (2,) = [pitch, yaw], got shape {arr.shape}")
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"action key 'camera' must be finite, got {arr.tolist()}")
+            if np.any(np.abs(arr) > CAMERA_LIMIT):
+                raise ValueError(f"action key 'camera' must lie in [-180, 180] degrees, got {arr.tolist()}")
+            pitch, yaw = float(arr[0]), float(arr[1])
+        elif k in buttons:
+            if isinstance(v, np.ndarray):
+                if v.size != 1:
+                    raise ValueError(f"action key {k!r} must be 0 or 1, got an array of shape {v.shape}")
+                v = v.reshape(()).item()
+            if isinstance(v, (bool, np.bool_)):
+                buttons[k] = int(v)
+            elif isinstance(v, Integral) or (isinstance(v, Real) and not math.isnan(v) and float(v).is_integer()):
+                if int(v) not in (0, 1):
+                    raise ValueError(f"action key {k!r} must be 0 or 1, got {v!r}")
+                buttons[k] = int(v)
+            else:
+                raise ValueError(f"action key {k!r} must be 0 or 1, got {v!r} ({type(v).__name__})")
+        else:
+            import difflib
+            close = difflib.get_close_matches(str(k), KEYS, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ValueError(f"unknown action key {k!r}{hint} (MineRL keys: {', '.join(KEYS)})")
+    return buttons, pitch, yaw

@@ -1,0 +1,538 @@
+"""First-person voxel ray caster (numba, parallel over rows, cached compilation).
+
+One ray per pixel walks the grid with a DDA (Amanatides & Woo). Cubes, cut-out cubes (leaves),
+cross sprites (grass, flowers, seagrass, fire), small boxes (farmland, bed, door, chest) and
+translucent water are handled in the walk; entities are yaw-rotated textured boxes tested per pixel
+inside their projected screen rectangle. Shading: Minecraft's fixed face brightness, sky light from
+the height map (caves are dim), day/night brightness, night vision, distance fog and underwater fog.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .blocks import SHAPE, WATER, LAVA, BLOCKS, N_BLOCKS
+from .physics import BOX_LUT
+from .textures import ATLAS, FACE_TEX
+
+SHAPE_LUT = np.zeros(256, np.uint8)
+SHAPE_LUT[:N_BLOCKS] = SHAPE
+FACE_LUT = np.zeros((256, 7), np.int32)
+FACE_LUT[:N_BLOCKS] = FACE_TEX
+WATERLOGGED = np.zeros(256, np.bool_)
+WATERLOGGED[WATER] = True
+WATERLOGGED[BLOCKS["seagrass"]] = True
+FACING_LUT = np.zeros(256, np.bool_)
+for _n in ("pumpkin", "carved_pumpkin", "chest"):
+    FACING_LUT[BLOCKS[_n]] = True
+ATLAS_F = ATLAS.astype(np.float32)
+FACE_SHADE = np.array([0.62, 0.62, 0.5, 1.0, 0.8, 0.8], np.float32)
+
+# params vector layout (float32), filled by Camera.params()
+P_SUN, P_CAVE, P_NV, P_FOG0, P_FOG1, P_UNDER, P_RAIN, P_TIME = 0, 1, 2, 3, 4, 5, 6, 7
+P_SKY_TOP, P_SKY_HOR = 8, 11          # 3 floats each
+P_SUNX, P_SUNY, P_SUNZ = 14, 15, 16
+N_PARAMS = 17
+# entity box record layout (float32)
+E_CX, E_CY, E_CZ, E_HX, E_HY, E_HZ, E_YAW, E_TSIDE, E_TTOP, E_TFRONT, E_TR, E_TG, E_TB, E_FLASH, E_TBOT = range(15)
+E_SIZE = 16
+
+
+@njit(cache=True, inline="always")
+def _tex(atlas, t, u, v):
+    iu = int(u * 16.0)
+    iv = int(v * 16.0)
+    iu = 0 if iu < 0 else (15 if iu > 15 else iu)
+    iv = 0 if iv < 0 else (15 if iv > 15 else iv)
+    return atlas[t, iv, iu, 0], atlas[t, iv, iu, 1], atlas[t, iv, iu, 2], atlas[t, iv, iu, 3]
+
+
+@njit(cache=True, inline="always")
+def _light(blocks, heightmap, x, y, z, sun, cave, nv):
+    mx = blocks.shape[0] - 1
+    mz = blocks.shape[2] - 1
+    if y >= heightmap[x & mx, z & mz]:
+        l = sun
+    else:
+        l = cave if cave < sun else sun
+    return l if l > nv else nv
+
+
+@njit(cache=True, parallel=True)
+def render_kernel(out, blocks, meta, heightmap, atlas, face_lut, shape_lut, box_lut, waterlogged, facing_lut,
+                  cam, params, ents, rects, n_ents, target, max_y):
+    """Render into ``out`` (H, W, 3) uint8.
+
+    cam: float64[13] = eye x, y, z, forward(3), right(3), up(3), unused; scaled so that pixel (i, j) looks
+    along forward + sx * right + sy * up with sx, sy in [-1, 1] times tan(half fov) already folded in.
+    target: int64[5] = x, y, z of the looked-at block, crack stage 0..10, outline flag.
+    """
+    H, W = out.shape[0], out.shape[1]
+    SY = blocks.shape[1]
+    mx = blocks.shape[0] - 1
+    mz = blocks.shape[2] - 1
+    ox, oy, oz = cam[0], cam[1], cam[2]
+    sun = params[P_SUN]
+    cave = params[P_CAVE]
+    nv = params[P_NV]
+    fog0 = params[P_FOG0]
+    fog1 = params[P_FOG1]
+    under = params[P_UNDER] > 0.5
+    for py in prange(H):
+        sy_ = 1.0 - 2.0 * (py + 0.5) / H
+        for px in range(W):
+            sx_ = 2.0 * (px + 0.5) / W - 1.0
+            dx = cam[3] + sx_ * cam[6] + sy_ * cam[9]
+            dy = cam[4] + sx_ * cam[7] + sy_ * cam[10]
+            dz = cam[5] + sx_ * cam[8] + sy_ * cam[11]
+            inv = 1.0 / math.sqrt(dx * dx + dy * dy + dz * dz)
+            dx *= inv
+            dy *= inv
+            dz *= inv
+            # ---- entities: nearest box hit -------------------------------------------------------
+            ebest = 1e30
+            er = 0.0
+            eg = 0.0
+            eb = 0.0
+            for k in range(n_ents):
+                if px < rects[k, 0] or px > rects[k, 2] or py < rects[k, 1] or py > rects[k, 3]:
+                    continue
+                e = ents[k]
+                cy_ = math.cos(e[E_YAW])
+                sy2 = math.sin(e[E_YAW])
+                vx = ox - e[E_CX]
+                vy = oy - e[E_CY]
+                vz = oz - e[E_CZ]
+                lox = cy_ * vx + sy2 * vz
+                loz = -sy2 * vx + cy_ * vz
+                loy = vy
+                ldx = cy_ * dx + sy2 * dz
+                ldz = -sy2 * dx + cy_ * dz
+                ldy = dy
+                tn = -1e30
+                tf = 1e30
+                axis = -1
+                sgn = 0.0
+                ok = True
+                for a in range(3):
+                    o_ = lox if a == 0 else (loy if a == 1 else loz)
+                    d_ = ldx if a == 0 else (ldy if a == 1 else ldz)
+                    h_ = e[E_HX + a]
+                    if abs(d_) < 1e-12:
+                        if o_ < -h_ or o_ > h_:
+                            ok = False
+                        continue
+                    t1 = (-h_ - o_) / d_
+                    t2 = (h_ - o_) / d_
+                    s = -1.0
+                    if t1 > t2:
+                        t1, t2 = t2, t1
+                        s = 1.0
+                    if t1 > tn:
+                        tn = t1
+                        axis = a
+                        sgn = s
+                    if t2 < tf:
+                        tf = t2
+                if not ok or tn > tf or tf < 0 or tn < 0.05 or tn >= ebest or axis < 0:
+                    continue
+                hx_ = lox + ldx * tn
+                hy_ = loy + ldy * tn
+                hz_ = loz + ldz * tn
+                if axis == 1:
+                    t_id = int(e[E_TTOP]) if sgn > 0 else int(e[E_TBOT])
+                    u = (hx_ / e[E_HX] + 1) * 0.5
+                    v = (hz_ / e[E_HZ] + 1) * 0.5
+                    shade = 1.0 if sgn > 0 else 0.5
+                else:
+                    if axis == 2 and sgn > 0:
+                        t_id = int(e[E_TFRONT])
+                    else:
+                        t_id = int(e[E_TSIDE])
+                    if axis == 0:
+                        u = (hz_ / e[E_HZ] + 1) * 0.5
+                        shade = 0.65
+                    else:
+                        u = (hx_ / e[E_HX] + 1) * 0.5
+                        shade = 0.85
+                    v = (1 - hy_ / e[E_HY]) * 0.5
+                r_, g_, b_, a_ = _tex(atlas, t_id, u, v)
+                lt = _light(blocks, heightmap, int(math.floor(e[E_CX])), int(math.floor(e[E_CY] + e[E_HY])),
+                            int(math.floor(e[E_CZ])), sun, cave, nv)
+                f = shade * lt / 255.0
+                ebest = tn
+                er = r_ * e[E_TR] * f
+                eg = g_ * e[E_TG] * f
+                eb = b_ * e[E_TB] * f
+                if e[E_FLASH] > 0.5:
+                    er = er * 0.5 + 160 * lt
+                    eg *= 0.5
+                    eb *= 0.5
+            # ---- voxel DDA -------------------------------------------------------------------------
+            ix = int(math.floor(ox))
+            iy = int(math.floor(oy))
+            iz = int(math.floor(oz))
+            stx = 1 if dx > 0 else -1
+            sty = 1 if dy > 0 else -1
+            stz = 1 if dz > 0 else -1
+            tdx = abs(1.0 / dx) if dx != 0 else 1e30
+            tdy = abs(1.0 / dy) if dy != 0 else 1e30
+            tdz = abs(1.0 / dz) if dz != 0 else 1e30
+            tmx = ((ix + 1 - ox) if dx > 0 else (ox - ix)) * tdx
+            tmy = ((iy + 1 - oy) if dy > 0 else (oy - iy)) * tdy
+            tmz = ((iz + 1 - oz) if dz > 0 else (oz - iz)) * tdz
+            t = 0.0
+            face = -1
+            hit = False
+            cr = 0.0
+            cg = 0.0
+            cb = 0.0
+            thit = 1e30
+            water_len = 0.0
+            surf_t = -1.0
+            surf_face = 3
+            tmax = fog1 if fog1 < ebest else ebest
+            for _ in range(400):
+                if t > tmax:
+                    break
+                tnext = tmx
+                if tmy < tnext:
+                    tnext = tmy
+                if tmz < tnext:
+                    tnext = tmz
+                if iy >= max_y and dy >= 0:
+                    break
+                if iy < 0 and dy <= 0:
+                    break
+                if 0 <= iy < SY:
+                    b = blocks[ix & mx, iy, iz & mz]
+                    if b != 0:
+                        sh = shape_lut[b]
+                        if waterlogged[b]:
+                            seg = (tnext if tnext < tmax else tmax) - t
+                            if seg > 0:
+                                water_len += seg
+                            if surf_t < 0 and not under:
+                                surf_t = t
+                                surf_face = face
+                        if sh == 1 or (sh == 4 and b == LAVA):
+                            hx = ox + dx * t - ix
+                            hy = oy + dy * t - iy
+                            hz = oz + dz * t - iz
+                            f = face if face >= 0 else 3
+                            if f <= 1:
+                                u = hz
+                                v = 1 - hy
+                            elif f <= 3:
+                                u = hx
+                                v = hz
+                            else:
+                                u = hx
+                                v = 1 - hy
+                            tid = face_lut[b, f]
+                            if facing_lut[b] and meta[ix & mx, iy, iz & mz] == f:
+                                tid = face_lut[b, 6]
+                            r_, g_, b_, a_ = _tex(atlas, tid, u, v)
+                            if a_ > 0:
+                                nx = ix + (-1 if f == 0 else (1 if f == 1 else 0))
+                                ny = iy + (-1 if f == 2 else (1 if f == 3 else 0))
+                                nz = iz + (-1 if f == 4 else (1 if f == 5 else 0))
+                                lt = 1.0 if b == LAVA else _light(blocks, heightmap, nx, ny, nz, sun, cave, nv)
+                                s = FACE_SHADE_K(f) * lt
+                                cr, cg, cb = r_ * s, g_ * s, b_ * s
+                                if ix == target[0] and iy == target[1] and iz == target[2]:
+                                    if target[3] > 0:
+                                        hsh = ((int(u * 16) * 7 + int(v * 16) * 13 + int(u * 16) * int(v * 16)) % 11)
+                                        if hsh < target[3]:
+                                            cr *= 0.35
+                                            cg *= 0.35
+                                            cb *= 0.35
+                                    if target[4] > 0:
+                                        eu = u if u < 1 - u else 1 - u
+                                        ev = v if v < 1 - v else 1 - v
+                                        if eu < 0.025 or ev < 0.025:
+                                            cr = cg = cb = 10.0
+                                hit = True
+                                thit = t
+                                break
+                        elif sh == 2:
+                            # two diagonal planes in the cell
+                            lx0 = ox - ix
+                            lz0 = oz - iz
+                            best = 1e30
+                            for plane in range(2):
+                                if plane == 0:
+                                    den = dx - dz
+                                    if abs(den) < 1e-9:
+                                        continue
+                                    tp = (lz0 - lx0) / den
+                                else:
+                                    den = dx + dz
+                                    if abs(den) < 1e-9:
+                                        continue
+                                    tp = (1 - lx0 - lz0) / den
+                                if tp < t - 1e-6 or tp > tnext + 1e-6 or tp >= best or tp < 0:
+                                    continue
+                                hx = lx0 + dx * tp
+                                hy = oy + dy * tp - iy
+                                if hx < 0 or hx > 1 or hy < 0 or hy > 1:
+                                    continue
+                                r_, g_, b_, a_ = _tex(atlas, face_lut[b, 0], hx, 1 - hy)
+                                if a_ > 0:
+                                    best = tp
+                                    lt = 1.0 if b == BLOCKS_FIRE else _light(blocks, heightmap, ix, iy, iz, sun, cave, nv)
+                                    s = 0.9 * lt
+                                    cr, cg, cb = r_ * s, g_ * s, b_ * s
+                            if best < 1e29:
+                                hit = True
+                                thit = best
+                                break
+                        elif sh == 3:
+                            lx0 = ox - ix
+                            ly0 = oy - iy
+                            lz0 = oz - iz
+                            tn = -1e30
+                            tf = 1e30
+                            fa = -1
+                            okb = True
+                            for a in range(3):
+                                o_ = lx0 if a == 0 else (ly0 if a == 1 else lz0)
+                                d_ = dx if a == 0 else (dy if a == 1 else dz)
+                                lo = box_lut[b, a]
+                                hi = box_lut[b, a + 3]
+                                if abs(d_) < 1e-12:
+                                    if o_ < lo or o_ > hi:
+                                        okb = False
+                                    continue
+                                t1 = (lo - o_) / d_
+                                t2 = (hi - o_) / d_
+                                ff = 2 * a
+                                if t1 > t2:
+                                    t1, t2 = t2, t1
+                                    ff = 2 * a + 1
+                                if t1 > tn:
+                                    tn = t1
+                                    fa = ff
+                                if t2 < tf:
+                                    tf = t2
+                            if okb and tn <= tf and tf > 0 and fa >= 0:
+                                tt = tn if tn > 0 else 0.0
+                                hx = lx0 + dx * tt
+                                hy = ly0 + dy * tt
+                                hz = lz0 + dz * tt
+                                if fa <= 1:
+                                    u = hz
+                                    v = 1 - hy
+                                elif fa <= 3:
+                                    u = hx
+                                    v = hz
+                                else:
+                                    u = hx
+                                    v = 1 - hy
+                                tid = face_lut[b, fa]
+                                if facing_lut[b] and meta[ix & mx, iy, iz & mz] == fa:
+                                    tid = face_lut[b, 6]
+                                r_, g_, b_, a_ = _tex(atlas, tid, u, v)
+                                lt = _light(blocks, heightmap, ix, iy + 1, iz, sun, cave, nv)
+                                s = FACE_SHADE_K(fa) * lt
+                                cr, cg, cb = r_ * s, g_ * s, b_ * s
+                                if ix == target[0] and iy == target[1] and iz == target[2] and target[3] > 0:
+                                    if ((int(u * 16) * 7 + int(v * 16) * 13) % 11) < target[3]:
+                                        cr *= 0.35
+                                        cg *= 0.35
+                                        cb *= 0.35
+                                hit = True
+                                thit = tt
+                                break
+                # step to the next cell
+                if tmx < tmy:
+                    if tmx < tmz:
+                        ix += stx
+                        t = tmx
+                        tmx += tdx
+                        face = 0 if stx > 0 else 1
+                    else:
+                        iz += stz
+                        t = tmz
+                        tmz += tdz
+                        face = 4 if stz > 0 else 5
+                else:
+                    if tmy < tmz:
+                        iy += sty
+                        t = tmy
+                        tmy += tdy
+                        face = 2 if sty > 0 else 3
+                    else:
+                        iz += stz
+                        t = tmz
+                        tmz += tdz
+                        face = 4 if stz > 0 else 5
+            # ---- compose -------------------------------------------------------------------------
+            if ebest < 1e29 and ebest <= thit:
+                cr, cg, cb = er, eg, eb
+                hit = True
+                thit = ebest
+            # sky colour for this direction
+            hz_ = dy if dy > 0 else 0.0
+            skr = params[P_SKY_HOR] + (params[P_SKY_TOP] - params[P_SKY_HOR]) * hz_
+            skg = params[P_SKY_HOR + 1] + (params[P_SKY_TOP + 1] - params[P_SKY_HOR + 1]) * hz_
+            skb = params[P_SKY_HOR + 2] + (params[P_SKY_TOP + 2] - params[P_SKY_HOR + 2]) * hz_
+            if not hit:
+                cr, cg, cb = skr, skg, skb
+                # sun and moon: squares on the celestial circle
+                sdot = dx * params[P_SUNX] + dy * params[P_SUNY] + dz * params[P_SUNZ]
+                if sdot > 0.99 and abs(dz) < 0.09:
+                    cr, cg, cb = 255.0, 250.0, 200.0
+                elif sdot < -0.993 and abs(dz) < 0.07:
+                    cr, cg, cb = 220.0, 225.0, 240.0
+                thit = fog1
+            else:
+                fr = (thit - fog0) / (fog1 - fog0)
+                fr = 0.0 if fr < 0 else (1.0 if fr > 1 else fr)
+                cr = cr + (params[P_SKY_HOR] - cr) * fr
+                cg = cg + (params[P_SKY_HOR + 1] - cg) * fr
+                cb = cb + (params[P_SKY_HOR + 2] - cb) * fr
+            if water_len > 0 or under:
+                lw = sun if sun > nv else nv
+                wl = water_len if not under else (thit if thit < 24 else 24.0)
+                a = 1.0 - math.exp(-wl * 0.22)
+                if surf_t >= 0:
+                    a = 0.35 + 0.65 * a
+                if a > 0.88:
+                    a = 0.88
+                wr, wg, wb = 40.0 * lw, 70.0 * lw, 200.0 * lw
+                cr = cr + (wr - cr) * a
+                cg = cg + (wg - cg) * a
+                cb = cb + (wb - cb) * a
+            out[py, px, 0] = min(255.0, max(0.0, cr))
+            out[py, px, 1] = min(255.0, max(0.0, cg))
+            out[py, px, 2] = min(255.0, max(0.0, cb))
+
+
+BLOCKS_FIRE = BLOCKS["fire"]
+
+
+@njit(cache=True, inline="always")
+def FACE_SHADE_K(f):
+    if f == 3:
+        return 1.0
+    if f == 2:
+        return 0.5
+    if f <= 1:
+        return 0.62
+    return 0.8
+
+
+@njit(cache=True, parallel=True)
+def rain_kernel(out, tick, strength):
+    """Thin falling streaks (deterministic in ``tick``)."""
+    H, W = out.shape[0], out.shape[1]
+    for px in prange(W):
+        h = (px * 2654435761) & 0xFFFF
+        if h % 7 != 0:
+            continue
+        speed = 3 + h % 5
+        length = max(2, H // 30)
+        y0 = (h * 13 + tick * speed * max(1, H // 60)) % (H + length)
+        for y in range(max(0, y0 - length), min(H, y0)):
+            for c in range(3):
+                out[y, px, c] = int(out[y, px, c] * (1 - strength) + 200 * strength)
+            y0 += 0
+
+
+@njit(cache=True)
+def composite_kernel(dst, src, x0, y0):
+    """Alpha-blend an RGBA sprite ``src`` onto ``dst`` at (x0, y0)."""
+    H, W = dst.shape[0], dst.shape[1]
+    h, w = src.shape[0], src.shape[1]
+    for y in range(h):
+        yy = y0 + y
+        if yy < 0 or yy >= H:
+            continue
+        for x in range(w):
+            xx = x0 + x
+            if xx < 0 or xx >= W:
+                continue
+            a = src[y, x, 3]
+            if a == 0:
+                continue
+            if a == 255:
+                dst[yy, xx, 0] = src[y, x, 0]
+                dst[yy, xx, 1] = src[y, x, 1]
+                dst[yy, xx, 2] = src[y, x, 2]
+            else:
+                for c in range(3):
+                    dst[yy, xx, c] = (src[y, x, c] * a + dst[yy, xx, c] * (255 - a)) // 255
+
+
+class Camera:
+    """A first-person camera: eye position, yaw/pitch in Minecraft degrees (yaw 0 looks +z, pitch + looks down)."""
+
+    def __init__(self, fov_y_deg: float = 70.0, aspect: float = 16 / 9):
+        self.fov_y = fov_y_deg
+        self.aspect = aspect
+
+    def basis(self, yaw: float, pitch: float):
+        y, p = math.radians(yaw), math.radians(pitch)
+        fwd = np.array([-math.sin(y) * math.cos(p), -math.sin(p), math.cos(y) * math.cos(p)])
+        right = np.array([-math.cos(y), 0.0, -math.sin(y)])
+        up = np.cross(right, fwd)
+        return fwd, right, up
+
+    def vector(self, eye, yaw, pitch) -> np.ndarray:
+        fwd, right, up = self.basis(yaw, pitch)
+        ty = math.tan(math.radians(self.fov_y) / 2)
+        tx = ty * self.aspect
+        return np.concatenate([np.asarray(eye, np.float64), fwd, right * tx, up * ty, [0.0]])
+
+    def project(self, eye, yaw, pitch, pts: np.ndarray, W: int, H: int):
+        """Project world points (N, 3) to pixel coords; returns (N, 2) and a mask of points in front."""
+        fwd, right, up = self.basis(yaw, pitch)
+        ty = math.tan(math.radians(self.fov_y) / 2)
+        tx = ty * self.aspect
+        v = pts - np.asarray(eye)[None, :]
+        z = v @ fwd
+        front = z > 0.05
+        zs = np.where(front, z, 0.05)
+        sx = (v @ right) / (zs * tx)
+        sy = (v @ up) / (zs * ty)
+        px = (sx + 1) * 0.5 * W
+        py = (1 - sy) * 0.5 * H
+        return np.stack([px, py], 1), front
+
+
+def sky_params(world, eyes_in_water: bool, night_vision: bool, fog_end: float = 56.0) -> np.ndarray:
+    """The lighting/fog vector for the kernel from the world's clock and weather."""
+    p = np.zeros(N_PARAMS, np.float32)
+    sun = world.sun_brightness()
+    p[P_SUN] = sun
+    p[P_CAVE] = 0.42
+    p[P_NV] = 1.0 if night_vision else 0.0
+    p[P_FOG0] = fog_end * 0.55
+    p[P_FOG1] = fog_end
+    p[P_UNDER] = 1.0 if eyes_in_water else 0.0
+    p[P_RAIN] = 1.0 if world.raining else 0.0
+    p[P_TIME] = world.time
+    day_top, day_hor = np.array([110, 155, 255.0]), np.array([180, 210, 255.0])
+    night_top, night_hor = np.array([5, 6, 18.0]), np.array([18, 22, 45.0])
+    k = (sun - 0.2) / 0.8
+    top = night_top + (day_top - night_top) * k
+    hor = night_hor + (day_hor - night_hor) * k
+    if world.raining:
+        grey = np.array([1.0, 1.0, 1.0]) * top.mean()
+        top = top * 0.4 + grey * 0.6
+        hor = hor * 0.4 + np.array([1.0, 1.0, 1.0]) * hor.mean() * 0.6
+    if night_vision:
+        top = np.maximum(top, day_top * 0.55)
+        hor = np.maximum(hor, day_hor * 0.55)
+    if eyes_in_water:
+        p[P_FOG0], p[P_FOG1] = 2.0, 20.0
+        hor = np.array([30, 60, 170.0]) * max(sun, p[P_NV])
+        top = hor
+    p[P_SKY_TOP:P_SKY_TOP + 3] = top
+    p[P_SKY_HOR:P_SKY_HOR + 3] = hor
+    a = world.sun_angle()
+    p[P_SUNX], p[P_SUNY], p[P_SUNZ] = math.cos(a), math.sin(a), 0.0
+    return p
