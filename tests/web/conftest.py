@@ -1,53 +1,12 @@
-"""Fixtures for the web layer: a real SQLite instance with tasks, agents and real H.264 videos.
-
-Videos are encoded with PyAV once per test session (tiny: 64x64, 1.5 s, 10 fps, each a different
-colour and motion so that every file has its own content hash) and copied into each test's
-content-addressed video store.
-"""
+"""Fixtures for the web layer: a real SQLite instance with tasks, agents and real H.264 videos
+(see arena_helpers.py, shared with tests/e2e)."""
 from __future__ import annotations
 
-import hashlib
-import re
-import shutil
-from dataclasses import dataclass, field
 from pathlib import Path
 
-import av
-import numpy as np
 import pytest
 
-AGENTS = ("GROOT", "VPT(bc)", "STEVE-1")
-TASKS = ("collect_wood", "build_snow_golems")
-
-
-def make_mp4(path: Path, seed: int, seconds: float = 1.5, fps: int = 10, size: int = 64,
-             title: str | None = None) -> Path:
-    """Encode a small H.264 (yuv420p, faststart) clip: a moving square on a seeded background.
-
-    ``title`` goes into the container metadata (title and comment), as a recording tool might
-    write an agent's name there: the import must strip it.
-    """
-    rng = np.random.default_rng(seed)
-    bg = rng.integers(0, 255, 3, dtype=np.uint8)
-    fg = 255 - bg
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with av.open(str(path), "w", format="mp4", options={"movflags": "+faststart"}) as out:
-        if title:
-            out.metadata["title"] = title
-            out.metadata["comment"] = f"recorded by {title}"
-        stream = out.add_stream("libx264", rate=fps, options={"preset": "ultrafast", "tune": "zerolatency"})
-        stream.width = stream.height = size
-        stream.pix_fmt = "yuv420p"
-        for i in range(int(seconds * fps)):
-            img = np.empty((size, size, 3), np.uint8)
-            img[:] = bg
-            x = (i * 4 + seed * 7) % (size - 16)
-            img[20:36, x:x + 16] = fg
-            for packet in stream.encode(av.VideoFrame.from_ndarray(img, format="rgb24")):
-                out.mux(packet)
-        for packet in stream.encode():
-            out.mux(packet)
-    return path
+from arena_helpers import Arena, init_database, make_mp4
 
 
 @pytest.fixture(scope="session")
@@ -55,87 +14,6 @@ def video_pool(tmp_path_factory):
     """64 distinct tiny H.264 files, made once per session."""
     folder = tmp_path_factory.mktemp("video_pool")
     return [make_mp4(folder / f"clip{i:02d}.mp4", seed=i) for i in range(64)]
-
-
-def init_database(app):
-    """Create the schema and load the SkillForge tasks exactly as `evalapp init` does."""
-    from evalapp.store import get_db
-    from evalapp.store.setup import init_db
-    with app.app_context():
-        init_db(get_db())
-
-
-@dataclass
-class Arena:
-    """A populated instance: agents with videos for tasks, and helpers to add annotators."""
-
-    app: object
-    video_dir: Path
-    videos: dict = field(default_factory=dict)  # (agent, task) -> [video ids]
-
-    @property
-    def db(self):
-        return self.app.extensions["evalapp.db"]
-
-    def add_videos(self, pool, agents=AGENTS, tasks=TASKS, per=2, start=0):
-        from evalapp.store.models import Agent, Video
-        from evalapp.store.catalog import get_or_create_agent
-        i = start
-        with self.db.write() as s:
-            for agent in agents:
-                a = get_or_create_agent(s, agent)
-                for task in tasks:
-                    for _ in range(per):
-                        src = pool[i % len(pool)]
-                        i += 1
-                        data = src.read_bytes()
-                        sha = hashlib.sha256(data).hexdigest()
-                        rel = f"{sha[:2]}/{sha}.mp4"
-                        dest = self.video_dir / rel
-                        dest.parent.mkdir(parents=True, exist_ok=True)
-                        shutil.copyfile(src, dest)
-                        v = Video(sha256=sha, source_sha256=sha, agent_id=a.id, task_id=task, path=rel,
-                                  original_name=f"{agent}/{task}/episode_{i}.mp4", duration_s=1.5, frames=15,
-                                  width=64, height=64, codec="h264", size_bytes=len(data), origin="demo")
-                        s.add(v)
-                        s.flush()
-                        self.videos.setdefault((agent, task), []).append(v.id)
-        return i
-
-    def import_videos(self, folder: Path, agents=AGENTS, tasks=TASKS, per=1, seed=1000):
-        """Write <agent>/<task>/episode_<n>.mp4 files that name their agent in their metadata and
-        import them with the real importer (probe, remux without metadata, content-addressed store)."""
-        from evalapp.store.importer import import_path
-        n = seed
-        for agent in agents:
-            for task in tasks:
-                for e in range(per):
-                    make_mp4(folder / agent / task / f"episode_{e}.mp4", seed=n, title=agent)
-                    n += 1
-        report = import_path(self.db, self.video_dir, folder)
-        assert not report.rejected, report.rejected
-        from sqlalchemy import select
-        from evalapp.store.models import Agent, Video
-        with self.db.session() as s:
-            for vid, name, task in s.execute(select(Video.id, Agent.name, Video.task_id).join(Agent)):
-                if vid not in sum(self.videos.values(), []):
-                    self.videos.setdefault((name, task), []).append(vid)
-        return report
-
-    def annotator(self, name, is_admin=False):
-        from evalapp.store.annotators import create_annotator
-        a, token = create_annotator(self.db, name, is_admin=is_admin)
-        return a.id, token
-
-    def set_study(self, **values):
-        from sqlalchemy import select
-        from evalapp.store.judging import ensure_default_study
-        from evalapp.store.models import Study
-        ensure_default_study(self.db)
-        with self.db.write() as s:
-            st = s.scalar(select(Study).where(Study.name == "default"))
-            for k, v in values.items():
-                setattr(st, k, v)
 
 
 @pytest.fixture
@@ -153,19 +31,3 @@ def arena(empty_arena, tmp_path):
     return empty_arena
 
 
-CSRF_META = re.compile(r'<meta name="csrf-token" content="([^"]+)"')
-
-
-def signed_in(app, token):
-    """A test client signed in through the sign-in link, with the page's CSRF token."""
-    c = app.test_client()
-    r = c.get(f"/login/{token}")
-    assert r.status_code == 302 and r.headers["Location"].endswith("/judge")
-    page = c.get("/judge")
-    assert page.status_code == 200
-    c.csrf = CSRF_META.search(page.get_data(as_text=True)).group(1)
-    return c
-
-
-def bearer(token):
-    return {"Authorization": f"Bearer {token}"}
