@@ -310,6 +310,8 @@ def leaderboard_cmd(ctx: click.Context, study: Optional[str], group: Optional[st
                             anchor_value=cfg.get("ANCHOR_RATING", 1500.0), elo_k=cfg.get("ELO_K", 8.0))
     except LeaderboardError as e:
         raise click.ClickException(str(e)) from None
+    except ValueError as e:  # the rating code refusing its input: say so in one line
+        raise click.ClickException(f"cannot compute the leaderboard: {e}") from None
     from .ratings.leaderboard import format_leaderboard
 
     if fmt == "json":
@@ -373,6 +375,8 @@ def plot_cmd(ctx: click.Context, out: Path, study: Optional[str], group: Optiona
         raise click.ClickException(str(e)) from None
     except OSError as e:
         raise click.ClickException(f"cannot write plots to {out}: {e.strerror or e}") from None
+    except ValueError as e:
+        raise click.ClickException(f"cannot compute the leaderboard for the plots: {e}") from None
     for p in paths:
         click.echo(str(p))
 

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Callable, Iterable, Optional
 
 from sqlalchemy import select
+from sqlalchemy.exc import IntegrityError
 
 from ..tasks import suggest
 from .catalog import get_or_create_agent
@@ -187,13 +188,19 @@ def import_file(db: Database, video_dir: str | Path, c: Candidate, transcode: bo
     if found is not None:
         return "skipped", found
     p = stored.probe
-    with db.write() as s:
-        agent = get_or_create_agent(s, c.agent, "imported")
-        video = Video(sha256=stored.sha256, source_sha256=source_sha, agent_id=agent.id, task_id=c.task,
-                      original_name=c.label[:500], duration_s=p.duration_s, frames=p.frames, width=p.width,
-                      height=p.height, codec=p.codec, size_bytes=p.size_bytes, path=stored.path, origin=origin,
-                      episode=c.episode)
-        s.add(video)
-        s.flush()
-        video_id = video.id
+    try:
+        with db.write() as s:
+            agent = get_or_create_agent(s, c.agent, "imported")
+            video = Video(sha256=stored.sha256, source_sha256=source_sha, agent_id=agent.id, task_id=c.task,
+                          original_name=c.label[:500], duration_s=p.duration_s, frames=p.frames, width=p.width,
+                          height=p.height, codec=p.codec, size_bytes=p.size_bytes, path=stored.path, origin=origin,
+                          episode=c.episode)
+            s.add(video)
+            s.flush()
+            video_id = video.id
+    except IntegrityError:  # the same video stored by a concurrent import a moment ago
+        found = _existing(db, c.agent, c.task, Video.sha256, stored.sha256)
+        if found is None:
+            raise
+        return "skipped", found
     return "imported", (video_id, stored.action)

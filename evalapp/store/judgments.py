@@ -217,11 +217,24 @@ def leaderboard(db: Database, study: Optional[str] = None, group: Optional[str] 
     from ..ratings.leaderboard import build_leaderboard
 
     arr = leaderboard_arrays(db, study, group, include_excluded)
+    if not arr.agent_names:  # a fresh instance: nothing to rate yet, same shape as a real board
+        return empty_leaderboard(anchor, anchor_value, bootstrap, study, group, include_excluded)
     board = build_leaderboard(arr.agent_names, arr.a, arr.b, arr.score, anchor=anchor, groups=arr.groups,
                               bootstrap=bootstrap, rng=np.random.default_rng(seed), anchor_value=anchor_value,
                               left=arr.left, elo_k=elo_k)
     board["filters"] = {"study": study, "group": group, "include_excluded": include_excluded}
     return board
+
+
+def empty_leaderboard(anchor: Optional[str], anchor_value: float, bootstrap: int, study: Optional[str] = None,
+                      group: Optional[str] = None, include_excluded: bool = False) -> dict:
+    """The leaderboard of an instance without agents (no videos, no judgments)."""
+    return {"anchor": {"agent": None, "rating": float(anchor_value), "requested": anchor,
+                       "note": "no agents yet: import videos (`evalapp import`) or run `evalapp demo`"},
+            "agents": [], "groups": {},
+            "win_rate_matrix": {"agents": [], "overall": [], "predicted": [], "games": [], "by_group": {}},
+            "position_effect": None, "settled": False, "judgments": 0, "bootstrap": int(bootstrap),
+            "filters": {"study": study, "group": group, "include_excluded": include_excluded}}
 
 
 def elo_over_time(db: Database, study: Optional[str] = None, group: Optional[str] = None,

@@ -61,6 +61,15 @@ def test_commands_refuse_an_uninitialised_database(inst):
     assert "is empty; run `evalapp init` first" in res.output
 
 
+def test_fresh_instance_has_an_empty_leaderboard_and_plots(inst, tmp_path):
+    run("init")
+    board = json.loads(run("leaderboard", "--format", "json").output)
+    assert board["agents"] == [] and board["judgments"] == 0 and "no agents yet" in board["anchor"]["note"]
+    assert "no agents yet" in run("leaderboard").output
+    assert len(run("plot", "--out", str(tmp_path / "p")).output.split()) == 3
+    assert run("export", "judgments").output.startswith("judgment_id,assignment_id,study,task")
+
+
 def test_import_list_and_errors(inst, tmp_path):
     run("init")
     src = tmp_path / "src"
