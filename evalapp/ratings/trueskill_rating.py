@@ -29,7 +29,7 @@ from ._validate import check_judgments
 __all__ = ["trueskill_ratings", "trueskill_ratings_detail", "win_probability", "make_env", "rate_1vs1_safe",
            "TrueSkillResult", "AUTO_LIBRARY_MAX"]
 
-AUTO_LIBRARY_MAX = 20_000
+AUTO_LIBRARY_MAX = 2_000
 
 
 @dataclass(frozen=True)
