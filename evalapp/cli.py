@@ -167,10 +167,17 @@ def run_init(inst: Instance, task_files: tuple[Path, ...] = ()) -> str:
     from .tasks import TaskFileError
 
     files = [*inst.config.get("TASK_FILES", []), *task_files]
+    from sqlalchemy.exc import SQLAlchemyError
+
+    from .store.schema import SchemaError
+
     try:
         report = init_db(inst.db, files)
-    except TaskFileError as e:
+    except (TaskFileError, SchemaError) as e:
         raise click.ClickException(str(e)) from None
+    except SQLAlchemyError as e:  # e.g. a database made outside the migrations, or a locked/read-only file
+        raise click.ClickException(f"cannot create or upgrade the database {_safe_url(inst.config['DATABASE_URL'])}: "
+                                   f"{getattr(e, 'orig', None) or e}") from None
     return report.summary()
 
 

@@ -10,11 +10,15 @@ from pathlib import Path
 from typing import Optional
 
 from alembic import command
+from alembic.autogenerate import compare_metadata
 from alembic.config import Config
 from alembic.migration import MigrationContext
 from alembic.script import ScriptDirectory
 
+from sqlalchemy import inspect
+
 from .db import Database
+from .models import Base
 
 MIGRATIONS_DIR = Path(__file__).with_name("migrations")
 
@@ -26,11 +30,29 @@ def alembic_config(db: Database) -> Config:
     return cfg
 
 
+class SchemaError(RuntimeError):
+    """A database whose tables were not made by these migrations and differ from the models."""
+
+
 def upgrade(db: Database, revision: str = "head") -> None:
-    """Create or upgrade the database to ``revision`` (default: the newest). Harmless when current."""
+    """Create or upgrade the database to ``revision`` (default: the newest). Harmless when current.
+
+    A database made with ``Base.metadata.create_all`` (no Alembic version, tables present) is
+    adopted when its schema equals the models' (stamped at head); otherwise :class:`SchemaError`.
+    """
     cfg = alembic_config(db)
     with db.engine.begin() as conn:
         cfg.attributes["connection"] = conn
+        ctx = MigrationContext.configure(conn, opts={"compare_type": True})
+        if ctx.get_current_revision() is None and inspect(conn).get_table_names():
+            tables = set(inspect(conn).get_table_names())
+            if tables & set(Base.metadata.tables):
+                diff = compare_metadata(ctx, Base.metadata)
+                if diff:
+                    raise SchemaError(f"the database has tables not made by `evalapp init` that differ from the "
+                                      f"models ({len(diff)} differences, first: {diff[0]!r}); use a fresh database")
+                command.stamp(cfg, "head")
+                return
         command.upgrade(cfg, revision)
 
 

@@ -68,3 +68,11 @@ def test_init_with_bad_task_file_changes_nothing(tmp_path):
         init_db(db, [bad])
     assert schema.current_revision(db) is None  # validated before anything was written
     db.dispose()
+
+
+def test_a_create_all_database_is_adopted(tmp_path):
+    db = Database(f"sqlite:///{tmp_path / 'c.db'}")
+    Base.metadata.create_all(db.engine)
+    report = init_db(db)
+    assert report.revision == schema.head_revision() and len(report.tasks_added) == 30
+    db.dispose()

@@ -67,3 +67,37 @@ def test_corrupt_and_truncated_files_are_rejected(tmp_path):
     (tmp_path / "half.mp4").write_bytes(good[: len(good) // 2])
     with pytest.raises(VideoError):
         probe(tmp_path / "half.mp4")
+
+
+def test_mov_h264_is_remuxed_into_mp4(tmp_path):
+    import av
+    import numpy as np
+
+    src = tmp_path / "clip.mov"
+    with av.open(str(src), "w", format="mov") as c:
+        c.metadata["title"] = "GROOT take 1"
+        st = c.add_stream("libx264", rate=20)
+        st.width, st.height, st.pix_fmt = 64, 48, "yuv420p"
+        for i in range(10):
+            for p in st.encode(av.VideoFrame.from_ndarray(np.full((48, 64, 3), i * 20, np.uint8), format="rgb24")):
+                c.mux(p)
+        for p in st.encode():
+            c.mux(p)
+    stored = store_video(src, tmp_path / "store")
+    assert stored.action == "remuxed" and stored.path.endswith(".mp4")
+    codec, frames, cmeta, _ = decode(tmp_path / "store" / stored.path)
+    assert codec == "h264" and frames == 10 and "title" not in cmeta
+
+
+def test_odd_sized_unplayable_video_gets_even_h264(tmp_path):
+    import cv2
+    import numpy as np
+
+    src = tmp_path / "odd.avi"
+    w = cv2.VideoWriter(str(src), cv2.VideoWriter_fourcc(*"MJPG"), 20, (63, 47))
+    for i in range(8):
+        w.write(np.full((47, 63, 3), i * 25, np.uint8))
+    w.release()
+    stored = store_video(src, tmp_path / "store")
+    assert stored.action == "transcoded" and (stored.probe.width, stored.probe.height) == (62, 46)
+    assert decode(tmp_path / "store" / stored.path)[:2] == ("h264", 8)
