@@ -1,0 +1,137 @@
+"""Schedulers (uniform, balanced, active) and the live incremental ratings they read."""
+import numpy as np
+import pytest
+
+from evalapp.ratings.bradley_terry import aggregate_pairs, fit_bt
+from evalapp.ratings.elo import online_elo
+from evalapp.ratings.live import LiveRatings
+from evalapp.ratings.scheduling import SchedulerState, choose_pairs, get_scheduler
+from evalapp.ratings.trueskill_rating import trueskill_ratings
+
+TRUTH = np.linspace(1800, 1420, 7)
+
+
+def answer(left, right, rng):
+    p = 1 / (1 + 10 ** ((TRUTH[right] - TRUTH[left]) / 400))
+    return float(rng.random() < p)
+
+
+def test_uniform_only_offers_agents_with_videos_for_the_task():
+    rng = np.random.default_rng(0)
+    hv = np.ones((6, 4), dtype=bool)
+    hv[0, :3] = False  # task 0: only agent 3 -> never offered
+    hv[1, 0] = False
+    state = SchedulerState(hv)
+    picks = choose_pairs(state, 3000, rng, "uniform")
+    tasks = np.array([t for t, _, _ in picks])
+    assert 0 not in tasks
+    for t, i, j in picks:
+        assert i != j and hv[t, i] and hv[t, j]
+    counts = np.bincount(tasks, minlength=6)[1:]
+    assert counts.min() > 500 and counts.max() < 700  # a uniformly random task
+    assert not any(t == 1 and 0 in (i, j) for t, i, j in picks)
+
+
+def test_balanced_covers_pairs_tasks_groups_and_sides_evenly():
+    rng = np.random.default_rng(1)
+    state = SchedulerState(np.ones((30, 7), dtype=bool), np.arange(30) % 6)
+    picks = choose_pairs(state, 21 * 6, rng, "balanced")
+    for t, l, r in picks:
+        state.record(t, l, r, 1.0)
+    counts = state.pair_counts
+    assert counts.min() == counts.max() == 6
+    for i, j in state.pairs:
+        groups = {int(state.task_group[t]) for t in np.flatnonzero(state.pair_task[i, j])}
+        assert len(groups) == 6  # the 6 judgments of a pair fall in 6 different task groups
+        assert state.pair_left[i, j] == state.pair_left[j, i] == 3  # counterbalanced sides
+
+
+def run(scheduler, n, rng, state=None, batch=10, **kw):
+    state = state or SchedulerState(np.ones((12, 7), dtype=bool), np.arange(12) % 6, refit_every=batch)
+    mins = []
+    while state.live.n < n:
+        for t, l, r in choose_pairs(state, batch, rng, scheduler, **kw) if kw else choose_pairs(state, batch, rng, scheduler):
+            state.record(t, l, r, answer(l, r, rng))
+        c = state.pair_counts
+        mins.append(c.min() / c.mean())
+    return state, np.array(mins)
+
+
+def test_active_keeps_every_pair_covered_and_sides_balanced():
+    rng = np.random.default_rng(2)
+    state, mins = run("active", 2000, rng)
+    c = state.pair_counts
+    assert c.sum() == 2000
+    assert mins[10:].min() >= 0.09  # the exploration floor (10% of the mean pair count) holds throughout
+    assert c.max() > 2 * c.mean() * 0.9 or c.std() > 0.3 * c.mean()  # ... and it does concentrate
+    # adjacent pairs (in the true order) get more than far ones
+    near = np.mean([state.pair_task[i, i + 1].sum() for i in range(6)])
+    far = np.mean([state.pair_task[i, j].sum() for i in range(7) for j in range(i + 3, 7)])
+    assert near > 2 * far
+    left = state.pair_left
+    assert np.abs(left - left.T).max() <= 1
+    tasks = state.pair_task.sum(axis=(0, 1)) // 2
+    assert tasks.min() > 0.8 * tasks.mean()  # tasks (and so task groups) stay covered
+
+
+def test_active_recovers_from_a_planted_wrong_order():
+    """BASALT's greedy rule can freeze a wrong order; here the study starts from 140 misleading judgments in which
+    the weakest agent beat everyone and the strongest lost to everyone, and active must still find the truth."""
+    rng = np.random.default_rng(3)
+    state = SchedulerState(np.ones((6, 7), dtype=bool), refit_every=10)
+    for rep in range(10):
+        for i in range(7):
+            for j in range(i + 1, 7):
+                state.record(rep % 6, j, i, 1.0 if (i == 0 or j == 6) else answer(j, i, rng))
+    assert np.argmax(state.live.bt) != 0
+    state, _ = run("active", 140 + 3000, rng, state=state)
+    est = state.live.bt
+    assert list(np.argsort(-est)) == list(range(7))
+
+
+def test_active_batch_is_spread_by_fantasy_updates():
+    rng = np.random.default_rng(4)
+    state, _ = run("balanced", 210, rng)
+    picks = choose_pairs(state, 10, rng, "active")
+    assert len({(min(l, r), max(l, r)) for _, l, r in picks}) >= 2  # not ten copies of one pair
+    assert all(isinstance(x, int) for p in picks for x in p)
+
+
+def test_unknown_scheduler_says_did_you_mean():
+    with pytest.raises(ValueError, match='did you mean "active"'):
+        get_scheduler("activ")
+
+
+def test_no_task_with_two_agents_is_an_error():
+    with pytest.raises(ValueError, match="no task"):
+        SchedulerState(np.eye(3, dtype=bool))
+
+
+def test_live_ratings_equal_the_batch_raters():
+    rng = np.random.default_rng(5)
+    n = 600
+    a = rng.integers(0, 5, n)
+    b = (a + rng.integers(1, 5, n)) % 5
+    s = rng.choice([0.0, 0.5, 1.0], n)
+    live = LiveRatings.from_judgments(a, b, s, 5, left=np.ones(n, dtype=bool), refit_every=50)
+    np.testing.assert_allclose(live.elo, online_elo(a, b, s, 5), atol=1e-9)
+    mu, sig = trueskill_ratings(a, b, s, 5, method="library")
+    np.testing.assert_allclose(live.ts_mu, mu, atol=1e-9)
+    np.testing.assert_allclose(live.ts_sigma, sig, atol=1e-9)
+    live.refit()
+    np.testing.assert_allclose(live.bt, fit_bt(aggregate_pairs(a, b, s, 5))[0], atol=1e-6)
+    assert live.left_games == n and abs(live.left_wins - s.sum()) < 1e-9
+    with pytest.raises(ValueError):
+        live.add(0, 0, 1.0)
+
+
+def test_live_bt_is_refitted_every_k_judgments():
+    live = LiveRatings(3, refit_every=5, trueskill=False)
+    live.add(0, 1, 1.0)
+    first = live.bt.copy()  # first read fits
+    for _ in range(3):
+        live.add(0, 1, 1.0)
+    np.testing.assert_array_equal(live.bt, first)  # 4 judgments since: still the old fit
+    live.add(0, 2, 1.0)
+    live.add(0, 2, 1.0)
+    assert not np.array_equal(live.bt, first)
