@@ -82,8 +82,12 @@ def sha256_file(path: str | Path, chunk: int = 1 << 20) -> str:
     return h.hexdigest()
 
 
-def probe(path: str | Path) -> Probe:
-    """Decode every frame of the first video stream; raises :class:`VideoError` naming the problem."""
+def probe(path: str | Path, decode_all: bool = True) -> Probe:
+    """Decode every frame of the first video stream; raises :class:`VideoError` naming the problem.
+
+    ``decode_all=False`` (for files this module just wrote) decodes the first frame only and counts
+    packets (one per video frame) for the frame count and duration.
+    """
     path = Path(path)
     try:
         size = path.stat().st_size
@@ -96,16 +100,39 @@ def probe(path: str | Path) -> Probe:
             if not c.streams.video:
                 raise VideoError("no video stream")
             st = c.streams.video[0]
+            st.thread_type = "AUTO"  # frame + slice threads: several times faster on long H.264 files
             cc = st.codec_context
             frames, first, last = 0, None, None
             width, height, pix_fmt = cc.width, cc.height, cc.format.name if cc.format else ""
-            for frame in c.decode(st):
-                frames += 1
-                t = frame.time
-                if t is not None:
-                    first = t if first is None else min(first, t)
-                    last = t if last is None else max(last, t)
-                width, height, pix_fmt = frame.width, frame.height, frame.format.name
+            if decode_all:
+                for frame in c.decode(st):
+                    frames += 1
+                    t = frame.time
+                    if t is not None:
+                        first = t if first is None else min(first, t)
+                        last = t if last is None else max(last, t)
+                    width, height, pix_fmt = frame.width, frame.height, frame.format.name
+            else:
+                decoded = False
+                for pkt in c.demux(st):
+                    if pkt.size == 0:
+                        continue
+                    frames += 1
+                    if pkt.pts is not None and pkt.time_base is not None:
+                        t = float(pkt.pts * pkt.time_base)
+                        first = t if first is None else min(first, t)
+                        last = t if last is None else max(last, t)
+                    if not decoded:
+                        for frame in pkt.decode():
+                            width, height, pix_fmt = frame.width, frame.height, frame.format.name
+                            decoded = True
+                if not decoded:  # the first frame may come out only when the decoder is flushed
+                    for frame in cc.decode(None):
+                        width, height, pix_fmt = frame.width, frame.height, frame.format.name
+                        decoded = True
+                        break
+                if not decoded:
+                    frames = 0
             rate = st.average_rate or st.guessed_rate or Fraction(DEFAULT_FPS)
             fps = float(rate) if rate else float(DEFAULT_FPS)
             has_audio = bool(c.streams.audio)
@@ -165,6 +192,7 @@ def transcode_h264(src: str | Path, dst: str | Path, fps: float) -> None:
     rate = Fraction(fps).limit_denominator(1001) if fps > 0 else Fraction(DEFAULT_FPS)
     with av.open(str(src), metadata_errors="replace") as inp:
         ist = inp.streams.video[0]
+        ist.thread_type = "AUTO"
         with av.open(str(dst), "w", format="mp4", container_options=_container_options("mp4")) as out:
             ost = None
             n = 0
@@ -220,9 +248,11 @@ def store_video(src: str | Path, video_dir: str | Path, transcode: bool = True,
             raise
         except (av.error.FFmpegError, ValueError) as e:
             raise VideoError(f"cannot {action[:-1]} ({_short(e)})") from None
-        stored = probe(tmp)  # what annotators will get: decodes, and its own frame count / size
+        stored = probe(tmp, decode_all=False)  # what annotators get opens and decodes; its own size
         if not stored.playable:
             raise VideoError(f"the stored file is {stored.codec}, which does not play in Chromium")
+        if stored.frames != info.frames:  # a remux/transcode that lost frames must not pass silently
+            raise VideoError(f"the stored copy has {stored.frames} frames, the source {info.frames}")
         sha = sha256_file(tmp)
         rel = f"{sha[:2]}/{sha}{ext}"
         final = video_dir / rel
