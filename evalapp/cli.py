@@ -142,7 +142,20 @@ def _echo_table(rows: list[dict], columns: list[str]) -> None:
 
 # ---------------------------------------------------------------------------------------------- the group
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Group(click.Group):
+    """Turns database trouble that no command expects (locked past the busy timeout, disk full,
+    read-only file) into a one-line error instead of a traceback."""
+
+    def invoke(self, ctx: click.Context):  # noqa: ANN201
+        from sqlalchemy.exc import OperationalError
+
+        try:
+            return super().invoke(ctx)
+        except OperationalError as e:
+            raise click.ClickException(f"database error: {getattr(e, 'orig', None) or e}") from None
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.option("--instance", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Instance folder (database, videos, secret key). Default: $EVALAPP_INSTANCE or ./instance.")
 @click.pass_context

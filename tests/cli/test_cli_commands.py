@@ -184,6 +184,12 @@ def test_up_makes_demo_data_once(inst):
         assert codec == "h264" and frames == 60 and v["duration_s"] == pytest.approx(3.0, abs=0.06)
         assert not any(n in str(x) for n in names for x in [*cmeta.values(), *smeta.values()])
         assert not any(n.encode() in (inst / "videos" / v["path"]).read_bytes() for n in names)
+    import av
+
+    with av.open(str(inst / "videos" / vids[0]["path"])) as c:  # the red "DEMO DATA" label, top left
+        first = next(c.decode(video=0)).to_ndarray(format="rgb24")
+    label = first[4:16, 5:80].reshape(-1, 3).mean(axis=0)
+    assert label[0] > 120 and label[1] < 90 and label[2] < 90, label
     out = run("up", "--no-serve").output  # videos exist: no new demo, a fresh admin link
     assert "making demo videos" not in out and "/login/" in out
     assert "imported 0, skipped 24" in run("demo").output
