@@ -7,6 +7,7 @@ never a traceback.
 """
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import sys
@@ -142,9 +143,38 @@ def _echo_table(rows: list[dict], columns: list[str]) -> None:
 
 # ---------------------------------------------------------------------------------------------- the group
 
+# Commands written in other packages, loaded only when asked for (the ratings and the world import
+# NumPy/SciPy/numba, which `evalapp init` has no need to wait for). Absent packages are skipped.
+LAZY_COMMANDS = {
+    "ratings": ("evalapp.ratings.cli", "ratings_cmd"),
+    "simulate": ("evalapp.ratings.cli", "simulate_cmd"),
+    "sim": ("evalapp.sim.cli", "sim_group"),
+}
+
+
+def _lazy_present(module: str) -> bool:
+    rel = module.split(".", 1)[1].replace(".", "/") + ".py"
+    return (Path(__file__).parent / rel).exists()
+
+
 class _Group(click.Group):
-    """Turns database trouble that no command expects (locked past the busy timeout, disk full,
-    read-only file) into a one-line error instead of a traceback."""
+    """The ``evalapp`` group: lazily loaded commands of other packages, and database trouble that no
+    command expects (locked past the busy timeout, disk full, read-only file) as a one-line error."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        names = set(super().list_commands(ctx))
+        names |= {n for n, (mod, _) in LAZY_COMMANDS.items() if _lazy_present(mod)}
+        return sorted(names)
+
+    def get_command(self, ctx: click.Context, name: str):  # noqa: ANN201
+        cmd = super().get_command(ctx, name)
+        if cmd is None and name in LAZY_COMMANDS:
+            module, attr = LAZY_COMMANDS[name]
+            try:
+                cmd = getattr(importlib.import_module(module), attr)
+            except (ImportError, AttributeError):  # that package is not there (yet)
+                return None
+        return cmd
 
     def invoke(self, ctx: click.Context):  # noqa: ANN201
         from sqlalchemy.exc import OperationalError
@@ -491,33 +521,6 @@ def up_cmd(ctx: click.Context, host: str, port: int, no_serve: bool) -> None:
     click.echo(admin_link(inst.db, _base_url(host, port)))
     if not no_serve:
         serve_app(_app(ctx), host, port)
-
-
-# ---------------------------------------------------------------------------------------------- other helpers' commands
-
-def _register_optional() -> None:
-    """Commands written in other packages; registered when those packages are importable."""
-    try:
-        from .ratings.cli import ratings_cmd
-    except ImportError:
-        ratings_cmd = None
-    if ratings_cmd is not None:
-        main.add_command(ratings_cmd, "ratings")
-    try:
-        from .ratings.cli import simulate_cmd
-    except ImportError:
-        simulate_cmd = None
-    if simulate_cmd is not None:
-        main.add_command(simulate_cmd, "simulate")
-    try:
-        from .sim.cli import sim_group
-    except ImportError:
-        sim_group = None
-    if sim_group is not None:
-        main.add_command(sim_group, "sim")
-
-
-_register_optional()
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -206,7 +206,14 @@ def test_flask_runner_uses_the_apps_instance(app, runner):
 def test_other_helpers_commands_are_registered_when_present():
     import importlib.util
 
-    if importlib.util.find_spec("evalapp.ratings.cli") is not None:
-        assert "ratings" in main.commands
+    import click
+
+    ctx = click.Context(main)
+    listed = main.list_commands(ctx)
     assert {"init", "import", "agents", "videos", "annotator", "leaderboard", "export", "plot", "db", "serve", "up",
-            "demo"} <= set(main.commands)
+            "demo"} <= set(listed)
+    for name, module in [("ratings", "evalapp.ratings.cli"), ("simulate", "evalapp.ratings.cli"),
+                         ("sim", "evalapp.sim.cli")]:
+        if importlib.util.find_spec(module) is not None:
+            assert name in listed and main.get_command(ctx, name) is not None
+    assert main.get_command(ctx, "no-such-command") is None
