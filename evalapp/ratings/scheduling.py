@@ -17,7 +17,9 @@ returning ``[(task, left_agent, right_agent), ...]``. The web layer asks for a f
 from __future__ import annotations
 
 import difflib
+import math
 
+import numba
 import numpy as np
 from scipy.special import ndtr
 
@@ -47,6 +49,7 @@ class SchedulerState:
         if self.task_group.shape != (T,):
             raise ValueError(f"task_group must have one entry per task ({T})")
         self.n_groups = int(self.task_group.max()) + 1 if T else 0
+        self.group_onehot = (self.task_group[None, :] == np.arange(self.n_groups)[:, None]).astype(np.int64)
         self.live = LiveRatings(K, trueskill=False, refit_every=refit_every) if live is None else live
         self.pair_task = np.zeros((K, K, T), dtype=np.int64)
         self.pair_left = np.zeros((K, K), dtype=np.int64)
@@ -56,6 +59,7 @@ class SchedulerState:
         ok = self.pair_tasks_ok[iu, ju].any(axis=1)
         self.pairs = np.stack([iu[ok], ju[ok]], axis=1)  # (m, 2) valid pairs i < j
         self.tasks_ok = hv.sum(axis=1) >= 2  # tasks with videos of at least two agents
+        self.agents_of_task = [np.flatnonzero(hv[t]) for t in range(T)]
         if self.pairs.shape[0] == 0:
             raise ValueError("no task has videos of two different agents")
 
@@ -76,15 +80,14 @@ def _pick_min(values, rng):
     """Index of a minimum, ties broken at random."""
     values = np.asarray(values)
     idx = np.flatnonzero(values == values.min())
-    return int(idx[rng.integers(idx.size)]) if idx.size > 1 else int(idx[0])
+    return int(idx[int(rng.random() * idx.size)]) if idx.size > 1 else int(idx[0])
 
 
 def _task_for(state, i, j, pair_task, rng):
-    ok = state.pair_tasks_ok[i, j]
-    cnt = pair_task[i, j].astype(np.float64)
+    cnt = pair_task[i, j]
     # least-covered task of this pair; ties -> the group this pair has seen least; then random
-    gcnt = np.bincount(state.task_group, weights=cnt, minlength=state.n_groups)[state.task_group]
-    key = np.where(ok, cnt * 1e6 + gcnt, np.inf)
+    gcnt = state.group_onehot @ cnt  # (G,)
+    key = np.where(state.pair_tasks_ok[i, j], cnt * 1e6 + gcnt[state.task_group], np.inf)
     return _pick_min(key, rng)
 
 
@@ -100,11 +103,15 @@ def uniform(state: SchedulerState, n: int, rng: np.random.Generator):
     sides at random."""
     tasks = np.flatnonzero(state.tasks_ok)
     out = []
-    for _ in range(int(n)):
-        t = int(tasks[rng.integers(tasks.size)])
-        agents = np.flatnonzero(state.has_video[t])
-        i, j = rng.choice(agents, size=2, replace=False)
-        out.append((t, int(i), int(j)))
+    ts = tasks[rng.integers(tasks.size, size=int(n))]
+    u = rng.random((int(n), 2))
+    for q in range(int(n)):
+        t = int(ts[q])
+        agents = state.agents_of_task[t]
+        x = int(u[q, 0] * agents.size)
+        y = int(u[q, 1] * (agents.size - 1))
+        y += y >= x  # a second, different agent, uniformly
+        out.append((t, int(agents[x]), int(agents[y])))
     return out
 
 
@@ -154,34 +161,94 @@ def expected_discordance_gain(ratings, cov, pairs, kappa: float = 1.0, criterion
     return now.sum() - after.sum(axis=0), float(now.sum())
 
 
+@numba.njit(cache=True)
+def _active_kernel(r, cov, pi, pj, counts, n, floor, warmup, kappa, sign_criterion, u):  # pragma: no cover
+    """Pick n candidate indices (rows of pairs pi, pj) in sequence with fantasy updates; the compiled twin of
+    ``expected_discordance_gain`` + the floor rule (the tests check they agree). u: float64[n] for tie-breaking."""
+    m = pi.shape[0]
+    K = r.shape[0]
+    cov = cov.copy()
+    counts = counts.astype(np.float64).copy()
+    out = np.empty(n, dtype=np.int64)
+    alpha2 = (math.log(10.0) / 400.0) ** 2
+    v = np.empty(m)
+    weight = np.empty(m)
+    sb = np.empty(K)
+    for step in range(n):
+        cmin = counts.min()
+        if cmin < warmup or cmin < floor * counts.mean():
+            n_min = 0
+            for e in range(m):
+                if counts[e] == cmin:
+                    n_min += 1
+            pick = int(u[step] * n_min)
+            for e in range(m):
+                if counts[e] == cmin:
+                    if pick == 0:
+                        best = e
+                        break
+                    pick -= 1
+        else:
+            for t in range(m):
+                vt = cov[pi[t], pi[t]] + cov[pj[t], pj[t]] - 2.0 * cov[pi[t], pj[t]]
+                v[t] = max(vt, 1e-12)
+                z = abs(r[pi[t]] - r[pj[t]]) / (kappa * math.sqrt(v[t]))
+                weight[t] = math.exp(-0.5 * z * z) if sign_criterion else z
+            best = 0
+            best_gain = -1.0
+            for e in range(m):
+                i = pi[e]
+                j = pj[e]
+                for k in range(K):
+                    sb[k] = cov[k, i] - cov[k, j]
+                q = sb[i] - sb[j]
+                p = 1.0 / (1.0 + 10.0 ** (-(r[i] - r[j]) / 400.0))
+                w = alpha2 * p * (1.0 - p)
+                g = 0.0
+                for t in range(m):
+                    c = sb[pi[t]] - sb[pj[t]]
+                    vn = max(v[t] - w * c * c / (1.0 + w * q), 1e-12)
+                    if sign_criterion:
+                        g += weight[t] * 0.5 * math.log(v[t] / vn)
+                    else:
+                        zt = weight[t]
+                        zn = abs(r[pi[t]] - r[pj[t]]) / (kappa * math.sqrt(vn))
+                        g += 0.5 * (math.erfc(zt / math.sqrt(2.0)) - math.erfc(zn / math.sqrt(2.0)))
+                if g > best_gain * (1.0 + 1e-12):
+                    best_gain = g
+                    best = e
+        i = pi[best]
+        j = pj[best]
+        p = 1.0 / (1.0 + 10.0 ** (-(r[i] - r[j]) / 400.0))
+        w = alpha2 * p * (1.0 - p)
+        for k in range(K):
+            sb[k] = cov[k, i] - cov[k, j]
+        q = sb[i] - sb[j]
+        for k in range(K):
+            for l in range(K):
+                cov[k, l] -= w * sb[k] * sb[l] / (1.0 + w * q)
+        counts[best] += 1.0
+        out[step] = best
+    return out
+
+
 def active(state: SchedulerState, n: int, rng: np.random.Generator, floor: float = 0.10, warmup: int = 2,
            kappa: float = 1.0, criterion: str = "sign"):
     """Uncertainty-driven pairs with an exploration floor (module doc). floor: every pair keeps at least this
     share of the mean pair count; warmup: judgments per pair before the rule starts; kappa: inflates the standard
-    deviations in the criterion (> 1 hedges against an over-confident plug-in estimate)."""
+    deviations in the criterion (> 1 hedges against an over-confident plug-in estimate); criterion: "sign"
+    (default: phi(z)-weighted information about each pair's difference) or "discordance" (plug-in expected
+    discordant pairs, which gives no credit for resolving a pair whose estimate is exactly tied)."""
+    if criterion not in ("sign", "discordance"):
+        raise ValueError(f"criterion must be 'sign' or 'discordance', got {criterion!r}")
+    live = state.live
+    pairs = state.pairs
+    picks = _active_kernel(np.ascontiguousarray(live.bt), np.ascontiguousarray(live.bt_cov), pairs[:, 0].copy(),
+                           pairs[:, 1].copy(), state.pair_counts, int(n), float(floor), float(warmup), float(kappa),
+                           criterion == "sign", rng.random(int(n)))
     pair_task = state.pair_task.copy()
     pair_left = state.pair_left.copy()
-    live = state.live
-    ratings = live.bt
-    cov = live.bt_cov.copy()
-    pairs = state.pairs
-    out = []
-    for _ in range(int(n)):
-        counts = pair_task[pairs[:, 0], pairs[:, 1]].sum(axis=1)
-        if counts.min() < warmup or counts.min() < floor * counts.mean():
-            e = _pick_min(counts, rng)
-        else:
-            gain, _ = expected_discordance_gain(ratings, cov, pairs, kappa, criterion)
-            best = np.flatnonzero(gain >= gain.max() * (1 - 1e-9))
-            e = int(best[rng.integers(best.size)])
-        i, j = pairs[e]
-        # fantasy update: one more judgment of (i, j) shrinks the covariance whatever its outcome
-        p = 1.0 / (1.0 + 10.0 ** (-(ratings[i] - ratings[j]) / 400.0))
-        w = ALPHA * ALPHA * p * (1.0 - p)
-        sb = cov[:, i] - cov[:, j]
-        cov -= w * np.outer(sb, sb) / (1.0 + w * (sb[i] - sb[j]))
-        out.append(_commit(state, e, pair_task, pair_left, rng))
-    return out
+    return [_commit(state, int(e), pair_task, pair_left, rng) for e in picks]
 
 
 SCHEDULERS = {"uniform": uniform, "balanced": balanced, "active": active}

@@ -135,3 +135,16 @@ def test_live_bt_is_refitted_every_k_judgments():
     live.add(0, 2, 1.0)
     live.add(0, 2, 1.0)
     assert not np.array_equal(live.bt, first)
+
+
+@pytest.mark.parametrize("criterion", ["sign", "discordance"])
+def test_compiled_active_rule_matches_the_numpy_criterion(criterion):
+    from evalapp.ratings.scheduling import _active_kernel, expected_discordance_gain
+
+    rng = np.random.default_rng(6)
+    state, _ = run("balanced", 300, rng)
+    live = state.live
+    gain, _ = expected_discordance_gain(live.bt, live.bt_cov, state.pairs, 1.0, criterion)
+    e = _active_kernel(live.bt, live.bt_cov, state.pairs[:, 0].copy(), state.pairs[:, 1].copy(), state.pair_counts,
+                       1, 0.0, 0.0, 1.0, criterion == "sign", np.zeros(1))
+    assert e[0] == int(np.argmax(gain))

@@ -1,0 +1,79 @@
+"""Simulated studies with known truth (the real scheduler and rating code).
+
+Default suite: a smaller variant (30 studies, short horizon). The issue's full check (100 studies, spread wide and
+close, uniform vs active) is marked slow: `.venv/bin/pytest tests/ratings -m slow -s` (a few minutes on 2 cores);
+it prints the measured ratios and writes them to $RATINGS_SIM_REPORT if set.
+"""
+import json
+import os
+
+import numpy as np
+import pytest
+from scipy.stats import kendalltau
+
+from evalapp.ratings.simulate import (SimConfig, _tau_fast, compare_schedulers, reach_and_hold, simulate_study,
+                                      strengths_between)
+
+WIDE = strengths_between(1800, 1420, 7)
+CLOSE = strengths_between(1550, 1450, 7)
+
+
+def test_fast_tau_equals_scipy():
+    rng = np.random.default_rng(0)
+    truth = np.linspace(1, 0, 7)
+    iu, ju = np.triu_indices(7, 1)
+    for _ in range(50):
+        est = rng.normal(size=7)
+        assert abs(_tau_fast(est, np.sign(truth[iu] - truth[ju]), iu, ju) - kendalltau(est, truth).statistic) < 1e-12
+
+
+def test_reach_and_hold():
+    cp = np.array([10, 20, 30, 40, 50])
+    assert reach_and_hold(cp, [0.5, 0.95, 0.8, 0.9, 1.0]) == 40  # reached at 20, but only held from 40
+    assert reach_and_hold(cp, [1, 1, 1, 1, 0.8]) is None
+    assert reach_and_hold(cp, [1, 1, 1, 1, 1]) == 10
+
+
+def test_noise_and_position_bias_enter_the_judgments():
+    base = dict(strengths=WIDE, judgments=1000, scheduler="uniform", bootstrap=0)
+    clean = simulate_study(SimConfig(**base), np.random.default_rng(1))
+    biased = simulate_study(SimConfig(**base, position_bias=0.4), np.random.default_rng(1))
+    noisy = simulate_study(SimConfig(**base, annotator_noise=0.9), np.random.default_rng(1))
+    assert abs(clean.left_share - 0.5) < 0.05 and abs(biased.left_share - 0.7) < 0.05
+    assert clean.final_tau > 0.9 and noisy.final_tau < clean.final_tau
+
+
+def _report(name, out):
+    u, a = out["schedulers"]["uniform"], out["schedulers"]["active"]
+    line = (f"{name}: uniform median {u['needed_median']} p90 {u['needed_p90']} (held in {u['reached_and_held']}"
+            f"/{u['studies']}, coverage {u['coverage']:.3f}); active median {a['needed_median']} p90 {a['needed_p90']}"
+            f" (held in {a['reached_and_held']}/{a['studies']}, coverage {a['coverage']:.3f}); ratio median "
+            f"{a['ratio_median']}, p90 {a['ratio_p90']}; active failed where uniform held: "
+            f"{a['fails_where_baseline_succeeds']}")
+    print(line)
+    path = os.environ.get("RATINGS_SIM_REPORT")
+    if path:
+        with open(path, "a") as f:
+            f.write(json.dumps({"name": name, "summary": line,
+                                "uniform": {k: v for k, v in u.items() if k != "config"},
+                                "active": {k: v for k, v in a.items() if k != "config"}}) + "\n")
+    return u, a
+
+
+def test_small_study_active_beats_uniform_and_intervals_cover():
+    out = compare_schedulers(WIDE, studies=30, judgments=1500, seed=7, bootstrap=300)
+    u, a = _report("fast wide (30 studies, 1500 judgments)", out)
+    assert u["coverage"] >= 0.88 and a["coverage"] >= 0.88
+    assert a["fails_where_baseline_succeeds"] == 0
+    assert a["ratio_median"] <= 0.8 and a["ratio_p90"] <= 0.85
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name,strengths,horizon", [("wide 1800..1420", WIDE, 3000), ("close 1550..1450", CLOSE, 10000)])
+def test_active_needs_at_most_70_percent_of_uniform(name, strengths, horizon):
+    out = compare_schedulers(strengths, studies=100, judgments=horizon, seed=2026, bootstrap=1000)
+    u, a = _report(f"{name} (100 studies, horizon {horizon})", out)
+    assert u["coverage"] >= 0.90 and a["coverage"] >= 0.90  # 95% BT intervals cover the truth for >= 90% of agents
+    assert a["fails_where_baseline_succeeds"] == 0
+    assert a["ratio_median"] is not None and a["ratio_median"] <= 0.70
+    assert a["ratio_p90"] is not None and a["ratio_p90"] <= 0.70
