@@ -1,0 +1,169 @@
+"""Inference: encode a reference video once, then act step by step with a recurrent K/V memory.
+
+    agent = GrootAgent.load("groot_small.pt", seed=0)
+    agent.reset(reference_video, bias_video=travel_video, cond_scale=1.5)   # videos: (T, H, W, 3) uint8
+    action = agent.act({"pov": frame})                                      # a MineRL action dict
+
+Batched episodes: pass a list of B reference videos (or ``batch_size=B``) to ``reset`` and a list of B
+observations to ``act``; you get a list of B action dicts. Each step costs the same at step 600 as at step 10:
+the decoder keeps only the last ``memory`` (128) keys/values per layer.
+
+Condition scale (paper appendix "Inference", from STEVE-1): two branches with separate memories see the same
+observations, one conditioned on the task video and one on a 128-frame free-travel video; their log-softmax
+logits are combined as (1 + lambda) * f(o, g_goal) - lambda * f(o, g_bias), divided by the temperature and sampled
+with the Gumbel-max trick. Both branches run in one batched decoder call and share the frame embedding.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional, Sequence, Union
+
+import numpy as np
+import torch
+from torch.nn import functional as F
+
+from . import actions as A
+from .data import resize_frames
+from .model import Groot
+from .train import load_checkpoint
+
+VideoLike = Union[np.ndarray, Sequence[np.ndarray]]
+
+
+def combine_logits(logp_goal: torch.Tensor, logp_bias: Optional[torch.Tensor], cond_scale: float) -> torch.Tensor:
+    """(1 + lambda) * logp_goal - lambda * logp_bias (any shape); with no bias branch, logp_goal itself."""
+    if logp_bias is None or cond_scale == 0:
+        return logp_goal
+    return (1.0 + cond_scale) * logp_goal - cond_scale * logp_bias
+
+
+def gumbel_max(logits: torch.Tensor, generator: torch.Generator, temperature: float = 1.0) -> torch.Tensor:
+    """Sample argmax(logits / T + Gumbel noise) along the last dim (exact categorical sampling). T = 0: argmax."""
+    if temperature == 0:
+        return logits.argmax(-1)
+    u = torch.rand(logits.shape, generator=generator, dtype=torch.float64).clamp_(1e-12, 1 - 1e-12)
+    gumbel = -torch.log(-torch.log(u))
+    return (logits.double() / temperature + gumbel).argmax(-1)
+
+
+class GrootAgent:
+    """A GROOT policy driven by a reference video; keeps per-episode recurrent state between ``act`` calls."""
+
+    def __init__(self, model: Groot, device: Union[str, torch.device] = "cpu", seed: int = 0,
+                 temperature: Optional[float] = None):
+        self.model = model.to(device).eval()
+        self.config = model.config
+        self.device = torch.device(device)
+        self.temperature = self.config.temperature if temperature is None else float(temperature)
+        self.generator = torch.Generator().manual_seed(seed)
+        self.goal: Optional[torch.Tensor] = None
+        self.cond_scale = 0.0
+
+    @classmethod
+    def load(cls, ckpt: Union[str, Path], device: Union[str, torch.device] = "cpu", seed: int = 0,
+             temperature: Optional[float] = None) -> "GrootAgent":
+        model, _ = load_checkpoint(ckpt, map_location=device)
+        return cls(model, device=device, seed=seed, temperature=temperature)
+
+    # ------------------------------------------------------------------ episodes
+    def _videos(self, video: VideoLike, batch_size: Optional[int]) -> torch.Tensor:
+        if isinstance(video, np.ndarray) and video.ndim == 4:
+            videos = [video] * (batch_size or 1)
+        else:
+            videos = list(video)
+            if batch_size is not None and len(videos) != batch_size:
+                raise ValueError(f"{len(videos)} reference videos for batch_size {batch_size}")
+        n = self.config.max_video_len
+        clips = [resize_frames(np.asarray(v)[:n], self.config.image_size) for v in videos]
+        length = min(len(c) for c in clips)
+        if length == 0:
+            raise ValueError("empty reference video")
+        return torch.from_numpy(np.stack([c[:length] for c in clips])).to(self.device)  # (B, T, S, S, 3)
+
+    @torch.no_grad()
+    def reset(self, reference_video: VideoLike, bias_video: Optional[VideoLike] = None,
+              cond_scale: Optional[float] = None, batch_size: Optional[int] = None,
+              seed: Optional[int] = None) -> None:
+        """Start new episode(s): encode the reference video(s) once (first 128 frames; goal = mu) and clear memory.
+
+        reference_video: (T, H, W, 3) uint8 for one goal (repeated ``batch_size`` times), or a list of B videos.
+        bias_video: same forms; enables the condition scale. cond_scale: lambda (default 1.5, the paper's value,
+        when a bias video is given). seed: reseed the sampler (same seed -> same actions).
+        """
+        if seed is not None:
+            self.generator.manual_seed(seed)
+        self.goal = self.model.encode_video(self._videos(reference_video, batch_size))  # (B, N, d)
+        B = self.goal.shape[0]
+        self.bias_goal = None
+        self.cond_scale = 0.0
+        if bias_video is not None:
+            self.cond_scale = 1.5 if cond_scale is None else float(cond_scale)
+            bias = self.model.encode_video(self._videos(bias_video, None))
+            if bias.shape[0] == 1 and B > 1:
+                bias = bias.expand(B, -1, -1)
+            if bias.shape[0] != B:
+                raise ValueError(f"{bias.shape[0]} bias videos for {B} episodes")
+            self.bias_goal = bias
+        elif cond_scale:
+            raise ValueError("cond_scale needs a bias_video (the free-travel reference)")
+        self.batch_size = B
+        n_branches = 2 if self._two_branches else 1
+        self.state = self.model.initial_state(B * n_branches, self.device)
+        self.first = torch.ones(B * n_branches, 1, dtype=torch.bool, device=self.device)
+        self.prev_button = torch.full((B, 1), A.NULL_BUTTON, dtype=torch.long, device=self.device)
+        self.prev_camera = torch.full((B, 1), A.NULL_CAMERA, dtype=torch.long, device=self.device)
+        self.steps = 0
+
+    @property
+    def _two_branches(self) -> bool:
+        return self.bias_goal is not None and self.cond_scale != 0
+
+    # ------------------------------------------------------------------ stepping
+    def _povs(self, obs) -> tuple[np.ndarray, bool]:
+        single = isinstance(obs, dict)
+        items = [obs] if single else list(obs)
+        if len(items) != self.batch_size:
+            raise ValueError(f"got {len(items)} observations for {self.batch_size} episodes")
+        povs = []
+        for o in items:
+            pov = o["pov"] if isinstance(o, dict) else o
+            pov = np.asarray(pov)
+            if pov.ndim != 3 or pov.shape[-1] != 3 or pov.dtype != np.uint8:
+                raise ValueError(f"obs['pov'] must be HxWx3 uint8, got {pov.shape} {pov.dtype}")
+            povs.append(resize_frames(pov[None], self.config.image_size)[0])
+        return np.stack(povs), single
+
+    @torch.no_grad()
+    def action_logits(self, obs) -> tuple[torch.Tensor, torch.Tensor]:
+        """Advance the memory by one step and return the combined log-probs ((B, 8641), (B, 121)) before
+        temperature and sampling. ``act`` = this + sampling + bookkeeping of the previous action."""
+        if self.goal is None:
+            raise RuntimeError("call reset(reference_video) before act()")
+        povs, _ = self._povs(obs)
+        frames = torch.from_numpy(povs).to(self.device)[:, None]  # (B, 1, S, S, 3)
+        x = self.model.embed_frames(frames)  # (B, 1, d), shared by both branches
+        goal, pb, pc = self.goal, self.prev_button, self.prev_camera
+        if self._two_branches:
+            x, goal = torch.cat([x, x]), torch.cat([self.goal, self.bias_goal])
+            pb, pc = torch.cat([pb, pb]), torch.cat([pc, pc])
+        (lb, lc), self.state = self.model.policy(x, pb, pc, self.first, goal, self.state)
+        self.first = torch.zeros_like(self.first)
+        lb, lc = F.log_softmax(lb[:, 0].float(), -1), F.log_softmax(lc[:, 0].float(), -1)  # (B*, 8641), (B*, 121)
+        if self._two_branches:
+            B = self.batch_size
+            lb = combine_logits(lb[:B], lb[B:], self.cond_scale)
+            lc = combine_logits(lc[:B], lc[B:], self.cond_scale)
+        return lb, lc
+
+    @torch.no_grad()
+    def act(self, obs):
+        """obs: {"pov": HxWx3 uint8} (one episode) or a list of B such dicts -> MineRL action dict(s)."""
+        single = isinstance(obs, dict)
+        lb, lc = self.action_logits(obs)
+        button = gumbel_max(lb, self.generator, self.temperature)  # (B,)
+        camera = gumbel_max(lc, self.generator, self.temperature)
+        self.prev_button = button.to(self.device)[:, None]
+        self.prev_camera = camera.to(self.device)[:, None]
+        self.steps += 1
+        out = A.agent_to_env_batch(button.numpy(), camera.numpy())
+        return out[0] if single else out

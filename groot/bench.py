@@ -1,0 +1,93 @@
+"""Inference speed of a GROOT agent per preset: parameters, ms per step at batch 1 and 8, and the ratio of the
+step time around step 600 to the step time around step 10 (constant-cost memory => about 1).
+
+Each measured step is a full ``GrootAgent.act``: resize, CNN, pooling, both condition-scale branches (a bias
+video is set, lambda = 1.5), sampling, conversion to MineRL dicts. Randomly initialised weights (speed does not
+depend on them); the gates are set non-zero so the cross-attention does real work.
+"""
+from __future__ import annotations
+
+import time
+from typing import Optional
+
+import numpy as np
+import torch
+
+from .agent import GrootAgent
+from .config import get_preset
+from .model import Groot
+
+
+def _one_step_ms(agent: GrootAgent, obs) -> float:
+    t0 = time.perf_counter()
+    agent.act(obs)
+    return (time.perf_counter() - t0) * 1000.0
+
+
+def _steady_ms(agent: GrootAgent, obs, reps: int) -> float:
+    return float(np.median([_one_step_ms(agent, obs) for _ in range(reps)]))
+
+
+def bench_preset(name: str, threads: Optional[int] = 2, ratio_batch: int = 1, reps: int = 20,
+                 ref_len: int = 128, seed: int = 0) -> dict:
+    """Measure one preset. The ratio interleaves an agent at steps 10.. and one at steps 600.. step by step (the
+    same moments of machine load) and compares medians."""
+    if threads:
+        torch.set_num_threads(threads)
+    torch.manual_seed(seed)
+    config = get_preset(name)
+    model = Groot(config).eval()
+    with torch.no_grad():
+        for layer in model.decoder.xattn:
+            layer.attn_gate.fill_(0.5)
+            layer.ffw_gate.fill_(0.5)
+    rng = np.random.default_rng(seed)
+    ref = rng.integers(0, 256, (ref_len, 360, 640, 3), dtype=np.uint8)
+    bias = rng.integers(0, 256, (ref_len, 360, 640, 3), dtype=np.uint8)
+    pov = rng.integers(0, 256, (360, 640, 3), dtype=np.uint8)
+    result = {"preset": name, "params": model.num_params(), "params_inference": model.num_params(False),
+              "threads": torch.get_num_threads(), "cond_scale_branches": 2}
+    late, early = GrootAgent(model, seed=seed), GrootAgent(model, seed=seed + 1)
+    t0 = time.perf_counter()
+    late.reset(ref, bias_video=bias, cond_scale=1.5, batch_size=ratio_batch)
+    result["reset_ms"] = round((time.perf_counter() - t0) * 1000.0, 1)
+    obs_r = [{"pov": pov}] * ratio_batch
+    while late.steps < 600:
+        late.act(obs_r)
+    early.reset(ref, bias_video=bias, cond_scale=1.5, batch_size=ratio_batch)
+    for _ in range(10):
+        early.act(obs_r)
+    t_early, t_late = [], []
+    for _ in range(reps):
+        t_early.append(_one_step_ms(early, obs_r))
+        t_late.append(_one_step_ms(late, obs_r))
+    m_early, m_late = float(np.median(t_early)), float(np.median(t_late))
+    result["ratio_batch"] = ratio_batch
+    result["step_ms_at_10"], result["step_ms_at_600"] = round(m_early, 2), round(m_late, 2)
+    result["ratio_600_10"] = round(m_late / m_early, 3)
+    # steady state (memory full) at batch 1 and 8
+    agent = GrootAgent(model, seed=seed)
+    if ratio_batch == 1:
+        result["step_ms_b1"] = round(_steady_ms(late, obs_r, reps), 2)
+    else:
+        agent.reset(ref, bias_video=bias, cond_scale=1.5, batch_size=1)
+        for _ in range(130):
+            agent.act({"pov": pov})
+        result["step_ms_b1"] = round(_steady_ms(agent, {"pov": pov}, reps), 2)
+    if ratio_batch == 8:
+        result["step_ms_b8"] = round(_steady_ms(late, obs_r, reps), 2)
+    else:  # the ratio above shows the cost is flat, so a few steps after reset are the steady cost
+        obs8 = [{"pov": pov}] * 8
+        agent.reset(ref, bias_video=bias, cond_scale=1.5, batch_size=8)
+        agent.act(obs8)
+        result["step_ms_b8"] = round(_steady_ms(agent, obs8, max(3, reps // 2)), 2)
+    result["env_steps_per_s_b8"] = round(8 * 1000.0 / result["step_ms_b8"], 1)
+    return result
+
+
+def run_bench(presets=("small", "paper"), threads: Optional[int] = 2) -> list[dict]:
+    out = []
+    for name in presets:
+        out.append(bench_preset(name, threads=threads, reps=30 if name == "small" else 8,
+                                ratio_batch=8 if name == "small" else 1))
+    return out

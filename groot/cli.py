@@ -1,0 +1,127 @@
+"""The ``groot`` command: thin click wrappers over groot.train / groot.bench."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+
+from .config import PRESETS
+
+
+@click.group()
+def main() -> None:
+    """GROOT: train the video-instructed policy on episode folders, export it, benchmark its speed.
+
+    \b
+    Examples:
+      groot train --data episodes/ --preset small --out groot_small.pt --steps 2000
+      groot export groot_small.pt groot_small_bf16.pt
+      groot bench --json
+    """
+
+
+@main.command()
+@click.option("--data", "data", required=True, type=click.Path(file_okay=False, path_type=Path),
+              help="Folder of episode folders (frames.npy or video.mp4 + actions.jsonl; see docs/groot.md).")
+@click.option("--preset", default="small", show_default=True, help=f"Model preset: {', '.join(PRESETS)}.")
+@click.option("--out", required=True, type=click.Path(dir_okay=False, path_type=Path), help="Checkpoint to write.")
+@click.option("--steps", default=1000, show_default=True, type=click.IntRange(min=1), help="Optimizer steps.")
+@click.option("--batch-size", default=8, show_default=True, type=click.IntRange(min=1), help="Segments per micro-batch.")
+@click.option("--accumulate", default=1, show_default=True, type=click.IntRange(min=1),
+              help="Micro-batches per optimizer step (gradient accumulation).")
+@click.option("--lr", default=3e-4, show_default=True, type=click.FloatRange(min=0, min_open=True), help="Peak learning rate.")
+@click.option("--warmup", default=100, show_default=True, type=click.IntRange(min=1), help="Linear warm-up steps.")
+@click.option("--kl-weight", default=0.01, show_default=True, type=float, help="lambda_KL (paper: 0.01).")
+@click.option("--precision", default="auto", show_default=True, type=click.Choice(["auto", "bf16", "fp32"]),
+              help="auto = bf16 autocast where the device supports it, else fp32.")
+@click.option("--device", default="auto", show_default=True, help="auto, cpu, cuda, cuda:1, ...")
+@click.option("--keep-null/--drop-null", default=False, show_default=True,
+              help="Keep null-action steps (VPT's BC drops them).")
+@click.option("--resume", is_flag=True, help="Continue from --out if it exists (weights, optimizer, step).")
+@click.option("--save-every", default=500, show_default=True, type=click.IntRange(min=1))
+@click.option("--log-every", default=10, show_default=True, type=click.IntRange(min=1))
+@click.option("--seed", default=0, show_default=True, type=int)
+@click.option("--threads", default=None, type=click.IntRange(min=1), help="torch CPU threads.")
+def train(data, preset, out, steps, batch_size, accumulate, lr, warmup, kl_weight, precision, device, keep_null,
+          resume, save_every, log_every, seed, threads):
+    """Train GROOT (BC + KL) on a folder of episodes and write a self-describing checkpoint.
+
+    \b
+    Example:
+      groot train --data episodes/ --preset small --out groot_small.pt --steps 2000 --accumulate 2
+    """
+    import torch
+
+    from .config import get_preset
+    from .data import EpisodeFormatError
+    from .train import CheckpointError, TrainArgs, train as run_train
+
+    if threads:
+        torch.set_num_threads(threads)
+    try:
+        get_preset(preset)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--preset")
+    args = TrainArgs(data=str(data), out=str(out), preset=preset, steps=steps, batch_size=batch_size,
+                     accumulate=accumulate, lr=lr, warmup=warmup, kl_weight=kl_weight, precision=precision,
+                     device=device, drop_null=not keep_null, resume=resume, save_every=save_every,
+                     log_every=log_every, seed=seed)
+    try:
+        summary = run_train(args, log=click.echo)
+    except (EpisodeFormatError, CheckpointError) as exc:
+        raise click.ClickException(str(exc))
+    click.echo(json.dumps({"out": str(out), "step": summary["step"], "loss": summary["loss"],
+                           "bc": summary["bc"], "kl": summary["kl"]}))
+
+
+@main.command()
+@click.argument("src", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("dst", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--dtype", default="bfloat16", show_default=True, type=click.Choice(["bfloat16", "float16", "float32"]))
+@click.option("--with-prior", is_flag=True, help="Keep the prior encoder (only needed to train further).")
+def export(src, dst, dtype, with_prior):
+    """Write a slim inference checkpoint (no optimizer, weights in DTYPE, no prior encoder).
+
+    \b
+    Example:
+      groot export groot_small.pt groot/assets/groot_small.pt --dtype bfloat16
+    """
+    from .train import CheckpointError, export as run_export
+
+    try:
+        path = run_export(src, dst, dtype, include_prior=with_prior)
+    except CheckpointError as exc:
+        raise click.ClickException(str(exc))
+    click.echo(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
+
+
+@main.command()
+@click.option("--json", "as_json", is_flag=True, help="One JSON object per preset, one per line.")
+@click.option("--preset", "presets", multiple=True, type=click.Choice(list(PRESETS)),
+              help="Presets to measure (default: all).")
+@click.option("--threads", default=2, show_default=True, type=click.IntRange(min=1), help="torch CPU threads.")
+def bench(as_json, presets, threads):
+    """Per preset: parameters, ms per agent step at batch 1 and 8, and step-600 / step-10 time ratio.
+
+    \b
+    Example:
+      groot bench --json --preset small
+    """
+    from .bench import bench_preset
+
+    for name in presets or tuple(PRESETS):
+        r = bench_preset(name, threads=threads, reps=30 if name == "small" else 8,
+                         ratio_batch=8 if name == "small" else 1)
+        if as_json:
+            click.echo(json.dumps(r))
+        else:
+            click.echo(f"{r['preset']:>6}: {r['params'] / 1e6:.1f}M params, {r['step_ms_b1']:.1f} ms/step at "
+                       f"batch 1, {r['step_ms_b8']:.1f} ms/step at batch 8 ({r['env_steps_per_s_b8']:.0f} env "
+                       f"steps/s), step 600 / step 10 = {r['ratio_600_10']:.2f}")
+        sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,243 @@
+"""Training: behaviour cloning under a KL constraint (paper eq. 3), AdamW with warm-up, gradient accumulation,
+bf16 autocast where the device has it, resumable, self-describing checkpoints.
+
+    from groot.train import TrainArgs, train
+    train(TrainArgs(data="DATA", out="ckpt.pt", preset="small", steps=2000))
+
+Checkpoint (``torch.save`` dict, loaded with ``weights_only=True``):
+    format "groot-checkpoint", version, action_space (groot.actions.ACTION_SPACE_VERSION), config (GrootConfig as a
+    dict), weights_dtype, model (state dict), and for resuming: step, train_args, optimizer, rng.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Optional, Union
+
+import numpy as np
+import torch
+
+from . import actions as A
+from .config import GrootConfig, get_preset
+from .model import Groot
+
+CHECKPOINT_FORMAT = "groot-checkpoint"
+CHECKPOINT_VERSION = 1
+
+
+class CheckpointError(ValueError):
+    """A file that is not a usable GROOT checkpoint (the message names the file and the problem)."""
+
+
+@dataclass
+class TrainArgs:
+    data: str                      # folder of episodes (groot/data.py)
+    out: str                       # checkpoint written here (every save_every steps and at the end)
+    preset: str = "small"          # model preset (ignored when resuming: the checkpoint's config wins)
+    steps: int = 1000              # optimizer steps
+    batch_size: int = 8            # segments per micro-batch
+    accumulate: int = 1            # micro-batches per optimizer step (paper: 8)
+    lr: float = 3e-4               # peak learning rate (paper: 1.81e-5 at batch 128 for a 300M model)
+    weight_decay: float = 0.001    # paper
+    warmup: int = 100              # linear warm-up steps (paper: 2000)
+    bc_weight: float = 1.0         # paper lambda_BC
+    kl_weight: float = 0.01        # paper lambda_KL
+    grad_clip: float = 1.0         # keeps early steps of a from-scratch policy stable
+    precision: str = "auto"        # "auto" (bf16 on CUDA with bf16 support, else fp32) | "bf16" | "fp32"
+    device: str = "auto"           # "auto" | "cpu" | "cuda"
+    seed: int = 0
+    drop_null: bool = True         # drop null-action steps, as VPT BC
+    save_every: int = 500
+    log_every: int = 10
+    resume: bool = False           # continue from ``out`` if it exists
+    weights_dtype: str = "float32"  # stored weights: "float32" | "bfloat16" | "float16" (smaller files)
+    config_overrides: Optional[dict] = None  # GrootConfig fields to change from the preset (tests, experiments)
+
+
+def resolve_device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+def autocast_dtype(precision: str, device: torch.device) -> Optional[torch.dtype]:
+    if precision == "fp32":
+        return None
+    if precision == "bf16":
+        return torch.bfloat16
+    if device.type == "cuda" and torch.cuda.is_bf16_supported():
+        return torch.bfloat16
+    return None
+
+
+def lr_at(step: int, args: TrainArgs) -> float:
+    """Linear warm-up to ``lr``, then cosine decay to lr / 10 at ``steps``."""
+    if step < args.warmup:
+        return args.lr * (step + 1) / args.warmup
+    progress = min(1.0, (step - args.warmup) / max(1, args.steps - args.warmup))
+    return args.lr * (0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * progress)))
+
+
+def make_optimizer(model: Groot, args: TrainArgs) -> torch.optim.AdamW:
+    """AdamW; no weight decay on biases, norms, gates, embeddings-like parameters (1-D or positional)."""
+    decay, no_decay = [], []
+    for name, p in model.named_parameters():
+        (decay if p.dim() >= 2 and "pos" not in name and "slots" not in name else no_decay).append(p)
+    return torch.optim.AdamW([{"params": decay, "weight_decay": args.weight_decay},
+                              {"params": no_decay, "weight_decay": 0.0}], lr=args.lr, betas=(0.9, 0.95))
+
+
+# ------------------------------------------------------------------------------------------ checkpoints
+_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16, "float16": torch.float16}
+
+
+def save_checkpoint(path: Union[str, Path], model: Groot, weights_dtype: str = "float32", step: int = 0,
+                    optimizer=None, train_args: Optional[TrainArgs] = None, extra: Optional[dict] = None,
+                    include_prior: bool = True) -> Path:
+    """Write a self-describing checkpoint atomically (tmp file + rename, so a crash never leaves half a file).
+
+    ``include_prior=False`` drops the prior encoder (used only by the training loss): an inference checkpoint.
+    """
+    if weights_dtype not in _DTYPES:
+        raise ValueError(f"weights_dtype {weights_dtype!r}: choose from {', '.join(_DTYPES)}")
+    state = {k: (v.to(_DTYPES[weights_dtype]) if v.is_floating_point() else v)
+             for k, v in model.state_dict().items() if include_prior or not k.startswith("prior.")}
+    ckpt = {
+        "format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION, "action_space": A.ACTION_SPACE_VERSION,
+        "n_buttons": A.N_BUTTONS, "n_camera": A.N_CAMERA, "config": model.config.to_dict(),
+        "weights_dtype": weights_dtype, "has_prior": include_prior, "model": state, "step": step,
+        "params": model.num_params(),
+    }
+    if optimizer is not None:
+        ckpt["optimizer"] = optimizer.state_dict()
+        ckpt["rng"] = torch.get_rng_state()
+    if train_args is not None:
+        ckpt["train_args"] = dataclasses.asdict(train_args)
+    if extra:
+        ckpt.update(extra)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(ckpt, tmp)
+    os.replace(tmp, path)
+    return path
+
+
+def read_checkpoint(path: Union[str, Path], map_location="cpu") -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"{path}: no such checkpoint file")
+    try:
+        ckpt = torch.load(path, map_location=map_location, weights_only=True)
+    except Exception as exc:  # torch raises many types for a corrupt / foreign file
+        raise CheckpointError(f"{path}: not a readable torch checkpoint ({type(exc).__name__}: {exc})") from exc
+    if not isinstance(ckpt, dict) or ckpt.get("format") != CHECKPOINT_FORMAT:
+        raise CheckpointError(f"{path}: not a GROOT checkpoint (no format={CHECKPOINT_FORMAT!r})")
+    if ckpt.get("action_space") != A.ACTION_SPACE_VERSION:
+        raise CheckpointError(f"{path}: action space {ckpt.get('action_space')!r}, this code speaks "
+                              f"{A.ACTION_SPACE_VERSION!r}")
+    if ckpt.get("version", 0) > CHECKPOINT_VERSION:
+        raise CheckpointError(f"{path}: checkpoint version {ckpt['version']} is newer than this code "
+                              f"({CHECKPOINT_VERSION})")
+    return ckpt
+
+
+def load_checkpoint(path: Union[str, Path], map_location="cpu") -> tuple[Groot, dict]:
+    """-> (model in fp32, eval mode, on map_location; the raw checkpoint dict)."""
+    ckpt = read_checkpoint(path, map_location)
+    model = Groot(GrootConfig.from_dict(ckpt["config"]))
+    state = {k: v.float() if v.is_floating_point() else v for k, v in ckpt["model"].items()}
+    missing, unexpected = model.load_state_dict(state, strict=False)
+    missing = [k for k in missing if not (k.startswith("prior.") and not ckpt.get("has_prior", True))]
+    if missing or unexpected:
+        raise CheckpointError(f"{path}: weights do not match the config (missing {missing[:3]}, "
+                              f"unexpected {unexpected[:3]})")
+    return model.to(map_location).eval(), ckpt
+
+
+# ------------------------------------------------------------------------------------------ the loop
+def _to_device(batch: dict, device) -> dict:
+    return {k: torch.from_numpy(np.ascontiguousarray(v)).to(device) for k, v in batch.items()}
+
+
+def train(args: TrainArgs, log: Callable[[str], None] = print, dataset=None) -> dict:
+    """Train (or resume) and write ``args.out``. Returns a summary: {"step", "loss", "bc", "kl", "history"}."""
+    from .data import EpisodeDataset
+
+    device = resolve_device(args.device)
+    torch.manual_seed(args.seed)
+    out = Path(args.out)
+    start_step, optimizer_state = 0, None
+    if args.resume and out.is_file():
+        model, ckpt = load_checkpoint(out, map_location=device)
+        if not ckpt.get("has_prior", True):
+            raise CheckpointError(f"{out}: an inference checkpoint (no prior encoder) cannot be resumed")
+        start_step, optimizer_state = int(ckpt.get("step", 0)), ckpt.get("optimizer")
+        if "rng" in ckpt:
+            torch.set_rng_state(ckpt["rng"].cpu())
+        log(f"resuming {out} at step {start_step}")
+    else:
+        config = get_preset(args.preset)
+        if args.config_overrides:
+            config = config.replace(**args.config_overrides)
+        model = Groot(config).to(device)
+    config = model.config
+    if dataset is None:
+        dataset = EpisodeDataset(args.data, config.image_size, config.chunk, drop_null=args.drop_null)
+    log(f"{len(dataset)} segments of {config.chunk} steps from {len(dataset.episodes)} episodes; "
+        f"{model.num_params() / 1e6:.2f}M parameters; device {device}")
+    optimizer = make_optimizer(model, args)
+    if optimizer_state is not None:
+        optimizer.load_state_dict(optimizer_state)
+    amp = autocast_dtype(args.precision, device)
+    rng = np.random.default_rng(args.seed + start_step)
+    gen = torch.Generator(device=device).manual_seed(args.seed + start_step)
+    model.train()
+    history: list[dict] = []
+    t0 = time.perf_counter()
+    step = start_step
+    for step in range(start_step, args.steps):
+        for g in optimizer.param_groups:
+            g["lr"] = lr_at(step, args)
+        totals = {"loss": 0.0, "bc": 0.0, "kl": 0.0}
+        for _ in range(args.accumulate):
+            idx = rng.choice(len(dataset), size=args.batch_size, replace=len(dataset) < args.batch_size)
+            b = _to_device(dataset.batch(idx), device)
+            with torch.autocast(device.type, dtype=amp or torch.float32, enabled=amp is not None):
+                outputs, loss = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"],
+                                      b["button"], b["camera"], b["mask"], bc_weight=args.bc_weight,
+                                      kl_weight=args.kl_weight, generator=gen)
+            (loss / args.accumulate).backward()
+            totals["loss"] += loss.item() / args.accumulate
+            totals["bc"] += outputs["bc"].item() / args.accumulate
+            totals["kl"] += outputs["kl"].item() / args.accumulate
+        torch.nn.utils.clip_grad_norm_(model.parameters(), args.grad_clip)
+        optimizer.step()
+        optimizer.zero_grad(set_to_none=True)
+        history.append({"step": step + 1, **totals})
+        if (step + 1) % args.log_every == 0 or step == start_step:
+            rate = (step + 1 - start_step) / (time.perf_counter() - t0)
+            log(f"step {step + 1}/{args.steps} loss {totals['loss']:.4f} bc {totals['bc']:.4f} "
+                f"kl {totals['kl']:.4f} lr {lr_at(step, args):.2e} ({rate:.2f} steps/s)")
+        if (step + 1) % args.save_every == 0 and step + 1 < args.steps:
+            save_checkpoint(out, model, "float32", step + 1, optimizer, args)
+    final_step = max(step + 1, start_step) if args.steps > start_step else start_step
+    save_checkpoint(out, model, args.weights_dtype if args.weights_dtype else "float32", final_step,
+                    optimizer if args.weights_dtype == "float32" else None, args)
+    log(f"wrote {out} (step {final_step})")
+    model.eval()
+    last = history[-1] if history else {}
+    return {"step": final_step, "loss": last.get("loss"), "bc": last.get("bc"), "kl": last.get("kl"),
+            "history": history, "model": model}
+
+
+def export(src: Union[str, Path], dst: Union[str, Path], weights_dtype: str = "bfloat16",
+           include_prior: bool = False) -> Path:
+    """Slim inference checkpoint: weights in ``weights_dtype``, no optimizer, no prior encoder by default."""
+    model, ckpt = load_checkpoint(src)
+    return save_checkpoint(dst, model, weights_dtype, int(ckpt.get("step", 0)), include_prior=include_prior,
+                           extra={"exported_from": Path(src).name})

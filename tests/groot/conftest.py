@@ -1,0 +1,35 @@
+"""Fixtures for the GROOT tests: tiny configs (seconds on 2 cores), one torch thread."""
+from __future__ import annotations
+
+import pytest
+import torch
+
+from groot.config import GrootConfig
+
+torch.set_num_threads(1)
+
+
+@pytest.fixture
+def tiny_config() -> GrootConfig:
+    # 32x32 frames, 2x2 feature cells, d = 32; memory 20 < the 300-step tests so the window clipping is exercised
+    return GrootConfig(image_size=32, backbone="impala", cnn_widths=(8, 16, 16), cnn_stem=4, d_model=32, n_heads=4,
+                       mlp_ratio=2, n_pool_layers=2, n_encoder_layers=1, n_slots=1, max_video_len=64,
+                       n_decoder_layers=2, memory=20, chunk=32, temperature=1.0, action_embed_dim=8)
+
+
+@pytest.fixture
+def tiny_model(tiny_config):
+    from groot.model import Groot
+
+    torch.manual_seed(0)
+    return Groot(tiny_config).eval()
+
+
+def open_gates(model, value: float = 0.8) -> None:
+    """Make the cross-attention matter (the gates start at exactly 0) and give the relative bias some shape."""
+    with torch.no_grad():
+        for layer in model.decoder.xattn:
+            layer.attn_gate.fill_(value)
+            layer.ffw_gate.fill_(-value / 2)
+        for layer in model.decoder.xl:
+            layer.rel_bias.normal_(0, 0.5)
