@@ -215,25 +215,25 @@ def ensure_default_study(db: Database) -> Study:
             return s.scalar(select(Study).where(Study.name == DEFAULT_STUDY))
 
 
-def _find_study(s, name: Optional[str]) -> Optional[Study]:
-    """``name``'s study, else the first active one; None when no study exists at all."""
+def _find_study(conn, name: Optional[str]):
+    """``name``'s study, else the first active one (a row with Study's columns); None when no study exists."""
     if name:
-        study = s.scalar(select(Study).where(Study.name == name))
+        study = conn.execute(_Q_STUDY_BY_NAME, {"name": name}).first()
         if study is None:
             raise NoStudy(f"there is no study called {name!r}")
         if not study.active:
             raise NoStudy(f"the study {name!r} is closed")
         return study
-    study = s.scalar(_Q_FIRST_ACTIVE)
-    if study is None and s.scalar(select(func.count(Study.id))):
+    study = conn.execute(_Q_FIRST_ACTIVE).first()
+    if study is None and conn.scalar(select(func.count(Study.id))):
         raise NoStudy("no study is open for judging")
     return study
 
 
 def current_study(db: Database, name: Optional[str] = None) -> Study:
     """The study to judge in: ``name`` if given, else the first active one (``default`` if there is none)."""
-    with db.session() as s:
-        study = _find_study(s, name)
+    with db.engine.connect() as conn:
+        study = _find_study(conn, name)
     return study if study is not None else ensure_default_study(db)
 
 
@@ -241,9 +241,16 @@ def current_study(db: Database, name: Optional[str] = None) -> Study:
 # The hot path (/api/next, /api/judgments) runs these statements, built once with bind parameters:
 # building a SQLAlchemy expression per request costs more than SQLite takes to answer it.
 
-_Q_FIRST_ACTIVE = select(Study).where(Study.active.is_(True)).order_by(Study.id).limit(1)
-_Q_VIDEO_STAMP = select(func.count(Video.id), func.max(Video.id))
-_Q_TASK_STAMP = select(func.count(Task.id), func.max(Task.updated_at))
+# The hot path reads through a plain Core connection (no ORM identity map, no object loading) and
+# writes under one process-wide lock before ``BEGIN IMMEDIATE``: threads of one server then queue in
+# Python instead of in SQLite's busy handler, whose back-off sleeps (up to 100 ms) ruin tail latency.
+_WRITE_LOCK = threading.Lock()
+_STUDY_COLS = tuple(Study.__table__.c)
+_Q_STUDY_BY_NAME = select(*_STUDY_COLS).where(Study.name == bindparam("name"))
+_Q_FIRST_ACTIVE = select(*_STUDY_COLS).where(Study.active.is_(True)).order_by(Study.id).limit(1)
+_Q_TASKS = select(Task.id, Task.group, Task.title, Task.description, Task.rubric)
+_Q_STAMP = select(select(func.count(Video.id)).scalar_subquery(), select(func.max(Video.id)).scalar_subquery(),
+                 select(func.count(Task.id)).scalar_subquery(), select(func.max(Task.updated_at)).scalar_subquery())
 _Q_DONE = select(func.count(Judgment.id)).where(Judgment.annotator_id == bindparam("annotator"))
 _PENDING_COLS = (Assignment.id, Assignment.task_id, Assignment.left_token, Assignment.right_token,
                  Assignment.expires_at)
@@ -263,9 +270,12 @@ _Q_CLASH = select(Assignment.id).where(
     Assignment.annotator_id == bindparam("annotator"),
     or_(and_(Assignment.left_video_id == bindparam("a"), Assignment.right_video_id == bindparam("b")),
         and_(Assignment.left_video_id == bindparam("b"), Assignment.right_video_id == bindparam("a")))).limit(1)
+_JUDGMENT_COLS = (Judgment.id, Judgment.assignment_id, Judgment.outcome, Judgment.left_level, Judgment.right_level,
+                  Judgment.left_watched_ms, Judgment.right_watched_ms, Judgment.created_at)
+_Q_JUDGMENT = select(*_JUDGMENT_COLS).where(Judgment.assignment_id == bindparam("assignment"))
 _Q_SUBMIT = (
     select(Assignment.annotator_id, Assignment.study_id, Assignment.expires_at, Study.allow_ties,
-           Study.ask_levels, Task.rubric, Judgment)
+           Study.ask_levels, Task.rubric, *_JUDGMENT_COLS)
     .join(Study, Study.id == Assignment.study_id).join(Task, Task.id == Assignment.task_id)
     .outerjoin(Judgment, Judgment.assignment_id == Assignment.id)
     .where(Assignment.id == bindparam("assignment"))
@@ -286,8 +296,51 @@ class _Candidates:
     tasks: dict[str, dict[str, Any]]
 
 
-_cache: dict[tuple[int, int], _Candidates] = {}
-_cache_lock = threading.Lock()
+@dataclass
+class _State:
+    """What this process remembers about one database (attached to its :class:`Database` object).
+
+    ``candidates``: study id -> the judgeable videos. ``seen``: annotator id -> the pairs served to
+    them, loaded with one query over the annotator's rows on first use and extended as pairs are
+    served. ``seen`` is only a hint for the scheduler: the write transaction re-checks the chosen
+    pair against the database, so pairs served by another process are caught there (and added).
+    """
+
+    candidates: dict[int, "_Candidates"] = field(default_factory=dict)
+    seen: dict[int, set[frozenset]] = field(default_factory=dict)
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+
+_state_lock = threading.Lock()
+
+
+def _state(db: Database) -> _State:
+    st = getattr(db, "_judging_state", None)
+    if st is None:
+        with _state_lock:
+            st = getattr(db, "_judging_state", None)
+            if st is None:
+                st = _State()
+                db._judging_state = st
+    return st
+
+
+def _seen_pairs(db: Database, conn, annotator_id: int) -> set[frozenset]:
+    state = _state(db)
+    pairs = state.seen.get(annotator_id)
+    if pairs is None:
+        pairs = {frozenset(p) for p in conn.execute(_Q_SEEN, {"annotator": annotator_id})}
+        with state.lock:
+            if len(state.seen) > 100_000:
+                state.seen.clear()
+            state.seen[annotator_id] = pairs
+    return pairs
+
+
+def _remember_seen(db: Database, annotator_id: int, a: int, b: int) -> None:
+    pairs = _state(db).seen.get(annotator_id)
+    if pairs is not None:
+        pairs.add(frozenset((a, b)))
 
 
 def _study_key(study: Study) -> tuple:
@@ -295,13 +348,11 @@ def _study_key(study: Study) -> tuple:
             tuple(study.tasks) if study.tasks is not None else None)
 
 
-def _candidates(db: Database, s, study: Study) -> _Candidates:
+def _candidates(db: Database, s, study) -> _Candidates:
     """The study's judgeable videos, rebuilt only when the video table or the study changed."""
-    count, max_id = s.execute(_Q_VIDEO_STAMP).one()
-    n_tasks, task_stamp = s.execute(_Q_TASK_STAMP).one()
-    key = (count, max_id, n_tasks, task_stamp, _study_key(study))
-    ck = (id(db), study.id)
-    cached = _cache.get(ck)
+    key = (*s.execute(_Q_STAMP).one(), _study_key(study))
+    state = _state(db)
+    cached = state.candidates.get(study.id)
     if cached is not None and cached.key == key:
         return cached
     q = select(Video.id, Video.agent_id, Video.task_id, Agent.name).join(Agent, Agent.id == Video.agent_id)
@@ -315,10 +366,11 @@ def _candidates(db: Database, s, study: Study) -> _Candidates:
         by_task.setdefault(tid, {}).setdefault(aid, []).append(vid)
         names[aid] = aname
     videos = {t: {a: tuple(v) for a, v in ag.items()} for t, ag in by_task.items() if len(ag) >= 2}
-    tasks = {t.id: _task_dict(t) for t in s.scalars(select(Task))}
+    tasks = {tid: {"id": tid, "group": grp, "title": title, "description": desc, "rubric": list(rubric or [])}
+             for tid, grp, title, desc, rubric in s.execute(_Q_TASKS)}
     fresh = _Candidates(key, videos, names, tasks)
-    with _cache_lock:
-        _cache[ck] = fresh
+    with state.lock:
+        state.candidates[study.id] = fresh
     return fresh
 
 
@@ -353,7 +405,7 @@ def _task_dict(task: Task) -> dict[str, Any]:
 
 def count_judgments(db: Database, annotator_id: int) -> int:
     """How many judgments this annotator has made (all studies)."""
-    with db.session() as s:
+    with db.engine.connect() as s:
         return int(s.scalar(_Q_DONE, {"annotator": annotator_id}) or 0)
 
 
@@ -397,7 +449,7 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
     """
     rng = rng or random.Random(secrets.randbits(64))
     now = utcnow()
-    with db.session() as s:
+    with db.engine.connect() as s:
         st = _find_study(s, study)
         if st is None:
             st = ensure_default_study(db)
@@ -406,7 +458,7 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
         pending = _pending(s, annotator_id, st.id, now)
         if pending is not None and pending[1] in cands.tasks:
             return _served(pending, cands.tasks, st, done)
-        seen = {frozenset(p) for p in s.execute(_Q_SEEN, {"annotator": annotator_id})}
+        seen = set(_seen_pairs(db, s, annotator_id))
         scheduler = get_scheduler(st.scheduler)
         ctx = PairContext(st.id, annotator_id, cands.videos, seen, rng, dict(cands.agent_names))
         if getattr(scheduler, "needs_counts", False):
@@ -417,13 +469,15 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
             return None
         a, b = choice.left_video_id, choice.right_video_id
         left_token, right_token = secrets.token_urlsafe(24), secrets.token_urlsafe(24)
-        with db.write() as s:
+        with _WRITE_LOCK, db.write() as session:
+            s = session.connection()
             pending = _pending(s, annotator_id, st.id, now)  # a concurrent request of the same annotator
             if pending is not None:
                 return _served(pending, cands.tasks, st, done)
             clash = s.scalar(_Q_CLASH, {"annotator": annotator_id, "a": a, "b": b})
             if clash is not None:
                 ctx.seen.add(frozenset((a, b)))
+                _remember_seen(db, annotator_id, a, b)
                 continue
             expires = now + timedelta(seconds=ttl_s)
             new_id = s.execute(Assignment.__table__.insert().values(
@@ -431,21 +485,27 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
                 left_video_id=a, right_video_id=b, left_token=left_token, right_token=right_token,
                 created_at=now, expires_at=expires,
             )).inserted_primary_key[0]
+        _remember_seen(db, annotator_id, a, b)
         return _served((new_id, choice.task_id, left_token, right_token, expires), cands.tasks, st, done)
     return None
 
 
 # --------------------------------------------------------------------------- judgments
 
-def judgment_view(j: Judgment) -> dict[str, Any]:
-    """A stored judgment as its annotator may see it (no agents, no video ids)."""
-    created = _aware(j.created_at)
+def _view(jid, assignment_id, outcome, left_level, right_level, left_ms, right_ms, created_at) -> dict[str, Any]:
+    created = _aware(created_at)
     return {
-        "id": j.id, "assignment": j.assignment_id, "outcome": j.outcome,
-        "levels": {"left": j.left_level, "right": j.right_level},
-        "watched_ms": {"left": j.left_watched_ms, "right": j.right_watched_ms},
+        "id": jid, "assignment": assignment_id, "outcome": outcome,
+        "levels": {"left": left_level, "right": right_level},
+        "watched_ms": {"left": left_ms, "right": right_ms},
         "created_at": created.isoformat() if created else None,
     }
+
+
+def judgment_view(j: Judgment) -> dict[str, Any]:
+    """A stored judgment as its annotator may see it (no agents, no video ids)."""
+    return _view(j.id, j.assignment_id, j.outcome, j.left_level, j.right_level, j.left_watched_ms,
+                 j.right_watched_ms, j.created_at)
 
 
 def _check_level(side: str, value: Any, n_levels: int) -> Optional[int]:
@@ -489,15 +549,16 @@ def submit_judgment(db: Database, annotator_id: int, assignment_id: int, outcome
         return int(s.scalar(_Q_DONE, {"annotator": annotator_id}) or 0)
 
     try:
-        with db.write() as s:
+        with _WRITE_LOCK, db.write() as session:
+            s = session.connection()
             row = s.execute(_Q_SUBMIT, {"assignment": assignment_id}).first()
             if row is None:
                 raise NotFound(f"there is no assignment {assignment_id}")
-            owner, study_id, expires_at, allow_ties, ask_levels, rubric, existing = row
+            owner, study_id, expires_at, allow_ties, ask_levels, rubric = row[:6]
             if owner != annotator_id:
                 raise NotYours(f"assignment {assignment_id} was served to another annotator")
-            if existing is not None:
-                return dict(judgment_view(existing), done=done(s)), False
+            if row[6] is not None:
+                return dict(_view(*row[6:]), done=done(s)), False
             if _aware(expires_at) <= utcnow():
                 raise Expired(f"assignment {assignment_id} expired at {_aware(expires_at).isoformat()}; "
                               "fetch a new pair from /api/next")
@@ -509,20 +570,20 @@ def submit_judgment(db: Database, annotator_id: int, assignment_id: int, outcome
             if ask_levels and (left_level is None or right_level is None):
                 raise InvalidJudgment("this study asks for the rubric level each video reached: "
                                       "send levels.left and levels.right")
-            j = Judgment(assignment_id=assignment_id, study_id=study_id, annotator_id=annotator_id, outcome=outcome,
-                         left_level=left_level, right_level=right_level,
-                         left_watched_ms=_check_watched("left", watched_ms.get("left")),
-                         right_watched_ms=_check_watched("right", watched_ms.get("right")),
-                         created_at=utcnow())
-            s.add(j)
-            s.flush()
-            return dict(judgment_view(j), done=done(s)), True
+            values = dict(assignment_id=assignment_id, study_id=study_id, annotator_id=annotator_id, outcome=outcome,
+                          left_level=left_level, right_level=right_level,
+                          left_watched_ms=_check_watched("left", watched_ms.get("left")),
+                          right_watched_ms=_check_watched("right", watched_ms.get("right")),
+                          created_at=utcnow())
+            jid = s.execute(Judgment.__table__.insert().values(**values)).inserted_primary_key[0]
+            return dict(_view(jid, assignment_id, outcome, left_level, right_level, values["left_watched_ms"],
+                              values["right_watched_ms"], values["created_at"]), done=done(s)), True
     except IntegrityError:  # lost a race on the unique assignment_id (databases without BEGIN IMMEDIATE)
-        with db.session() as s:
-            existing = s.scalar(select(Judgment).where(Judgment.assignment_id == assignment_id))
+        with db.engine.connect() as s:
+            existing = s.execute(_Q_JUDGMENT, {"assignment": assignment_id}).first()
             if existing is None:
                 raise
-            return dict(judgment_view(existing), done=done(s)), False
+            return dict(_view(*existing), done=done(s)), False
 
 
 # --------------------------------------------------------------------------- videos
@@ -549,7 +610,7 @@ def video_for_token(db: Database, token: str, annotator_id: Optional[int], video
     """The file behind ``token`` if it was served to ``annotator_id``; None otherwise (the caller answers 404)."""
     if not token or annotator_id is None or len(token) > 64:
         return None
-    with db.session() as s:
+    with db.engine.connect() as s:
         a = s.execute(_Q_BY_TOKEN, {"token": token}).first()
         if a is None or a.annotator_id != annotator_id:
             return None

@@ -1,0 +1,325 @@
+"""The judging API under load: N concurrent simulated annotators against the app served by waitress.
+
+Each simulated annotator (a thread with its own keep-alive HTTP connection and Bearer token) loops:
+GET /api/next, fetch the first 64 KiB of both videos (Range, as a browser starts playback), wait
+``--think`` seconds (watching; a real annotator takes 10-60 s), POST /api/judgments; every tenth
+judgment is POSTed twice (the retry must return the same judgment). The server runs in its own
+process (waitress, ``--threads`` worker threads) so that client threads do not steal its GIL.
+
+Prints judgments/s, p50/p99 latency of /api/next and /api/judgments, and lost judgments (a 201
+the database does not hold) and duplicated ones (two judgments for one assignment, or a retry that
+answered a different judgment), which must both be 0. Target: p99 < 100 ms.
+
+``--preload N`` first stores N judgments by other annotators (bulk insert), to check that
+/api/next does not slow down as judgments accumulate (issue 6: report at 1k and 100k).
+
+    .venv/bin/python benchmarks/app.py                      # 50 annotators, 60 s
+    .venv/bin/python benchmarks/app.py --seconds 10 --preload 100000
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import http.client
+import json
+import os
+import random
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from datetime import timedelta
+from pathlib import Path
+
+import numpy as np
+
+AGENTS = ("GROOT", "VPT(bc)", "STEVE-1", "random", "scripted")
+VIDEOS_PER_AGENT_TASK = 3
+
+
+def make_clip(path: Path, seed: int, seconds: float = 2.0, fps: int = 10, size: int = 64) -> None:
+    import av
+
+    rng = np.random.default_rng(seed)
+    bg = rng.integers(0, 255, 3, dtype=np.uint8)
+    with av.open(str(path), "w", format="mp4", options={"movflags": "+faststart"}) as out:
+        s = out.add_stream("libx264", rate=fps, options={"preset": "ultrafast"})
+        s.width = s.height = size
+        s.pix_fmt = "yuv420p"
+        for i in range(int(seconds * fps)):
+            img = np.empty((size, size, 3), np.uint8)
+            img[:] = bg
+            img[20:36, (i * 3) % 48:(i * 3) % 48 + 16] = 255 - bg
+            for p in s.encode(av.VideoFrame.from_ndarray(img, format="rgb24")):
+                out.mux(p)
+        for p in s.encode():
+            out.mux(p)
+
+
+def prepare(instance: Path, annotators: int, preload: int) -> list[str]:
+    """A fresh instance: 30 tasks x 5 agents x 3 videos, ``annotators`` tokens, ``preload`` judgments."""
+    from sqlalchemy import insert, select
+
+    from evalapp import config
+    from evalapp.store.annotators import create_annotator
+    from evalapp.store.catalog import get_or_create_agent
+    from evalapp.store.db import Database
+    from evalapp.store.judging import ensure_default_study
+    from evalapp.store.models import Annotator, Assignment, Judgment, Task, Video, utcnow
+    from evalapp.store.setup import init_db
+
+    cfg = config.default_config(instance)
+    video_dir = Path(cfg["VIDEO_DIR"])
+    video_dir.mkdir(parents=True, exist_ok=True)
+    db = Database(cfg["DATABASE_URL"])
+    init_db(db)
+    study = ensure_default_study(db)
+    # a few real H.264 files, shared by many rows (unique per agent and task is all the schema asks)
+    files = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(VIDEOS_PER_AGENT_TASK):
+            src = Path(tmp) / f"clip{i}.mp4"
+            make_clip(src, i)
+            sha = hashlib.sha256(src.read_bytes()).hexdigest()
+            rel = f"{sha[:2]}/{sha}.mp4"
+            (video_dir / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(src, video_dir / rel)
+            files.append((sha, rel, (video_dir / rel).stat().st_size))
+    with db.write() as s:
+        tasks = list(s.scalars(select(Task.id)))
+        for name in AGENTS:
+            agent = get_or_create_agent(s, name)
+            for t in tasks:
+                for sha, rel, size in files:
+                    s.add(Video(sha256=sha, source_sha256=sha, agent_id=agent.id, task_id=t, path=rel, duration_s=2.0,
+                                frames=20, width=64, height=64, codec="h264", size_bytes=size, origin="demo"))
+    tokens = [create_annotator(db, f"bench{i:02d}")[1] for i in range(annotators)]
+    if preload:
+        rng = random.Random(0)
+        others = [create_annotator(db, f"preload{i:02d}")[0].id for i in range(20)]
+        with db.session() as s:
+            by_task: dict[str, list[tuple[int, int]]] = {}
+            for vid, aid, tid in s.execute(select(Video.id, Video.agent_id, Video.task_id)):
+                by_task.setdefault(tid, []).append((vid, aid))
+        now = utcnow()
+        done = 0
+        while done < preload:
+            n = min(20000, preload - done)
+            assignments, judgments = [], []
+            with db.write() as s:
+                base = (s.scalar(select(Assignment.id).order_by(Assignment.id.desc()).limit(1)) or 0) + 1
+                for k in range(n):
+                    t = rng.choice(tasks)
+                    (va, aa), (vb, ab) = rng.sample(by_task[t], 2)
+                    while aa == ab:
+                        (va, aa), (vb, ab) = rng.sample(by_task[t], 2)
+                    aid = base + k
+                    who = others[k % len(others)]
+                    assignments.append(dict(id=aid, study_id=study.id, annotator_id=who, task_id=t, left_video_id=va,
+                                            right_video_id=vb, left_token=f"p{aid}l", right_token=f"p{aid}r",
+                                            created_at=now, expires_at=now + timedelta(hours=1)))
+                    judgments.append(dict(assignment_id=aid, study_id=study.id, annotator_id=who,
+                                          outcome=rng.choice(("left", "right")), created_at=now))
+                s.execute(insert(Assignment), assignments)
+                s.execute(insert(Judgment), judgments)
+            done += n
+    db.dispose()
+    return tokens
+
+
+def serve(instance: str, port: int, threads: int) -> None:
+    """The server process: the real app factory on the benchmark's instance, served by waitress."""
+    os.environ["EVALAPP_INSTANCE"] = instance
+    import logging
+
+    from waitress import serve as waitress_serve
+
+    from evalapp import create_app
+
+    logging.getLogger("waitress.queue").setLevel(logging.ERROR)  # "task queue depth" warnings are the point here
+    app = create_app()
+    waitress_serve(app, host="127.0.0.1", port=port, threads=threads, connection_limit=1000, channel_timeout=120,
+                   ident="")
+
+
+def free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Annotator(threading.Thread):
+    def __init__(self, port: int, token: str, until: float, think: float, seed: int) -> None:
+        super().__init__(daemon=True)
+        self.port, self.until, self.think = port, until, think
+        self.headers = {"Authorization": f"Bearer {token}", "Content-Type": "application/json"}
+        self.rng = random.Random(seed)
+        self.next_ms: list[float] = []
+        self.post_ms: list[float] = []
+        self.confirmed: dict[int, int] = {}  # assignment -> judgment id (201s)
+        self.errors: list[str] = []
+        self.mismatched_retries = 0
+        self.exhausted = False
+
+    def request(self, method, path, body=None, headers=None):
+        for attempt in range(2):
+            try:
+                self.conn.request(method, path, body=body, headers=headers or self.headers)
+                r = self.conn.getresponse()
+                return r.status, r.read()
+            except (http.client.HTTPException, OSError):
+                self.conn.close()
+                self.conn = http.client.HTTPConnection("127.0.0.1", self.port, timeout=60)
+                if attempt:
+                    raise
+
+    def run(self) -> None:
+        self.conn = http.client.HTTPConnection("127.0.0.1", self.port, timeout=60)
+        n = 0
+        try:
+            while time.perf_counter() < self.until:
+                t0 = time.perf_counter()
+                status, data = self.request("GET", "/api/next")
+                self.next_ms.append((time.perf_counter() - t0) * 1000)
+                if status != 200:
+                    self.errors.append(f"next {status} {data[:100]!r}")
+                    return
+                pair = json.loads(data)
+                if pair["assignment"] is None:
+                    self.exhausted = True
+                    return
+                for side in ("left", "right"):
+                    st, _ = self.request("GET", pair[side]["url"], headers=dict(self.headers, Range="bytes=0-65535"))
+                    if st not in (200, 206):
+                        self.errors.append(f"video {st}")
+                if self.think:
+                    time.sleep(self.rng.uniform(0.5, 1.5) * self.think)
+                body = json.dumps({"assignment": pair["assignment"], "outcome": self.rng.choice(("left", "right")),
+                                   "watched_ms": {"left": 2000, "right": 2000}})
+                t0 = time.perf_counter()
+                status, data = self.request("POST", "/api/judgments", body=body)
+                self.post_ms.append((time.perf_counter() - t0) * 1000)
+                if status != 201:
+                    self.errors.append(f"post {status} {data[:100]!r}")
+                    continue
+                jid = json.loads(data)["judgment"]["id"]
+                self.confirmed[pair["assignment"]] = jid
+                n += 1
+                if n % 10 == 0:
+                    status, data = self.request("POST", "/api/judgments", body=body)
+                    if status != 200 or json.loads(data)["judgment"]["id"] != jid:
+                        self.mismatched_retries += 1
+        except Exception as e:  # noqa: BLE001 - reported below
+            self.errors.append(repr(e))
+        finally:
+            self.conn.close()
+
+
+def check_database(instance: Path, confirmed: dict[int, int]) -> tuple[int, int, int]:
+    """(lost, duplicated, stored) for the benchmark annotators' judgments."""
+    from sqlalchemy import func, select
+
+    from evalapp import config
+    from evalapp.store.db import Database
+    from evalapp.store.models import Annotator, Judgment
+
+    db = Database(config.default_config(instance)["DATABASE_URL"])
+    with db.session() as s:
+        rows = s.execute(select(Judgment.assignment_id, Judgment.id).join(Annotator, Annotator.id == Judgment.annotator_id)
+                         .where(Annotator.name.like("bench%"))).all()
+        dup = s.scalar(select(func.count()).select_from(
+            select(Judgment.assignment_id).group_by(Judgment.assignment_id).having(func.count() > 1).subquery()))
+    db.dispose()
+    stored = dict(rows)
+    lost = sum(1 for a, j in confirmed.items() if stored.get(a) != j)
+    return lost, int(dup or 0), len(stored)
+
+
+def pct(xs: list[float], q: float) -> float:
+    return float(np.percentile(np.asarray(xs), q)) if xs else float("nan")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--annotators", type=int, default=50)
+    ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--think", type=float, default=1.0,
+                    help="mean seconds between getting a pair and judging it (0 = flat out; default 1)")
+    ap.add_argument("--threads", type=int, default=8, help="waitress worker threads")
+    ap.add_argument("--preload", type=int, default=0, help="judgments stored beforehand by other annotators")
+    ap.add_argument("--instance", type=Path, default=None, help="instance folder (default: a temporary one)")
+    ap.add_argument("--serve", nargs=3, metavar=("INSTANCE", "PORT", "THREADS"), help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.serve:
+        serve(args.serve[0], int(args.serve[1]), int(args.serve[2]))
+        return 0
+
+    tmp = None
+    if args.instance is None:
+        tmp = tempfile.TemporaryDirectory(prefix="evalapp-bench-")
+        instance = Path(tmp.name)
+    else:
+        instance = args.instance.resolve()
+        instance.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    tokens = prepare(instance, args.annotators, args.preload)
+    print(f"prepared {instance} in {time.perf_counter() - t0:.1f} s: 30 tasks x {len(AGENTS)} agents x "
+          f"{VIDEOS_PER_AGENT_TASK} videos, {args.annotators} annotators, {args.preload} preloaded judgments")
+
+    port = free_port()
+    server = subprocess.Popen([sys.executable, __file__, "--serve", str(instance), str(port), str(args.threads)])
+    try:
+        deadline = time.time() + 30
+        while True:
+            try:
+                c = http.client.HTTPConnection("127.0.0.1", port, timeout=2)
+                c.request("GET", "/api/next")
+                c.getresponse().read()
+                break
+            except OSError:
+                if time.time() > deadline or server.poll() is not None:
+                    print("the server did not start", file=sys.stderr)
+                    return 1
+                time.sleep(0.2)
+        start = time.perf_counter()
+        until = start + args.seconds
+        workers = [Annotator(port, tok, until, args.think, seed=i) for i, tok in enumerate(tokens)]
+        for w in workers:
+            w.start()
+        for w in workers:
+            w.join()
+        elapsed = time.perf_counter() - start
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
+
+    confirmed = {a: j for w in workers for a, j in w.confirmed.items()}
+    lost, dup, stored = check_database(instance, confirmed)
+    dup += sum(w.mismatched_retries for w in workers)
+    nexts = [x for w in workers for x in w.next_ms]
+    posts = [x for w in workers for x in w.post_ms]
+    errors = [e for w in workers for e in w.errors]
+    print(f"{args.annotators} annotators, {elapsed:.1f} s, think {args.think:g} s, waitress threads {args.threads}")
+    print(f"judgments/s        {len(confirmed) / elapsed:8.1f}   ({len(confirmed)} judgments, {stored} stored)")
+    print(f"/api/next      p50 {pct(nexts, 50):6.1f} ms   p99 {pct(nexts, 99):6.1f} ms   ({len(nexts)} requests)")
+    print(f"/api/judgments p50 {pct(posts, 50):6.1f} ms   p99 {pct(posts, 99):6.1f} ms   ({len(posts)} requests)")
+    print(f"lost judgments     {lost}")
+    print(f"duplicated         {dup}")
+    if errors:
+        print(f"errors             {len(errors)} (first: {errors[0]})")
+    if any(w.exhausted for w in workers):
+        print("note: some annotators ran out of pairs")
+    ok = lost == 0 and dup == 0 and not errors
+    p99 = max(pct(nexts, 99), pct(posts, 99))
+    print(f"target p99 < 100 ms: {'met' if p99 < 100 else 'NOT met'} (worst p99 {p99:.1f} ms)")
+    if tmp is not None:
+        tmp.cleanup()
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
