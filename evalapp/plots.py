@@ -161,6 +161,8 @@ def write_plots(db, out: str | Path, study: Optional[str] = None, group: Optiona
     paths = []
     for name, data in leaderboard_plots(db, study=study, group=group, anchor=anchor).items():
         p = out / name
-        p.write_bytes(data)
+        tmp = out / f".{name}.partial"
+        tmp.write_bytes(data)
+        tmp.replace(p)  # a viewer never sees half a PNG
         paths.append(p)
     return paths
