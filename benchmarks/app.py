@@ -153,9 +153,10 @@ def free_port() -> int:
 
 
 class Annotator(threading.Thread):
-    def __init__(self, port: int, token: str, until: float, think: float, seed: int) -> None:
+    def __init__(self, port: int, token: str, start: float, measure_from: float, until: float, think: float,
+                 seed: int) -> None:
         super().__init__(daemon=True)
-        self.port, self.until, self.think = port, until, think
+        self.port, self.start_at, self.measure_from, self.until, self.think = port, start, measure_from, until, think
         self.headers = {"Authorization": f"Bearer {token}", "Content-Type": "application/json"}
         self.rng = random.Random(seed)
         self.next_ms: list[float] = []
@@ -180,11 +181,14 @@ class Annotator(threading.Thread):
     def run(self) -> None:
         self.conn = http.client.HTTPConnection("127.0.0.1", self.port, timeout=60)
         n = 0
+        time.sleep(max(0.0, self.start_at - time.perf_counter()))  # annotators arrive spread out
         try:
             while time.perf_counter() < self.until:
                 t0 = time.perf_counter()
+                measured = t0 >= self.measure_from
                 status, data = self.request("GET", "/api/next")
-                self.next_ms.append((time.perf_counter() - t0) * 1000)
+                if measured:
+                    self.next_ms.append((time.perf_counter() - t0) * 1000)
                 if status != 200:
                     self.errors.append(f"next {status} {data[:100]!r}")
                     return
@@ -202,7 +206,8 @@ class Annotator(threading.Thread):
                                    "watched_ms": {"left": 2000, "right": 2000}})
                 t0 = time.perf_counter()
                 status, data = self.request("POST", "/api/judgments", body=body)
-                self.post_ms.append((time.perf_counter() - t0) * 1000)
+                if measured:
+                    self.post_ms.append((time.perf_counter() - t0) * 1000)
                 if status != 201:
                     self.errors.append(f"post {status} {data[:100]!r}")
                     continue
@@ -250,6 +255,8 @@ def main() -> int:
     ap.add_argument("--think", type=float, default=1.0,
                     help="mean seconds between getting a pair and judging it (0 = flat out; default 1)")
     ap.add_argument("--threads", type=int, default=8, help="waitress worker threads")
+    ap.add_argument("--warmup", type=float, default=3.0,
+                    help="seconds at the start (annotators arriving, caches filling) left out of the latencies")
     ap.add_argument("--preload", type=int, default=0, help="judgments stored beforehand by other annotators")
     ap.add_argument("--instance", type=Path, default=None, help="instance folder (default: a temporary one)")
     ap.add_argument("--serve", nargs=3, metavar=("INSTANCE", "PORT", "THREADS"), help=argparse.SUPPRESS)
@@ -286,25 +293,30 @@ def main() -> int:
                     return 1
                 time.sleep(0.2)
         start = time.perf_counter()
-        until = start + args.seconds
-        workers = [Annotator(port, tok, until, args.think, seed=i) for i, tok in enumerate(tokens)]
+        until = start + args.warmup + args.seconds
+        spread = min(args.warmup, max(args.think, 0.5))
+        workers = [Annotator(port, tok, start + spread * i / len(tokens), start + args.warmup, until, args.think, seed=i)
+                   for i, tok in enumerate(tokens)]
         for w in workers:
             w.start()
         for w in workers:
             w.join()
-        elapsed = time.perf_counter() - start
+        elapsed = time.perf_counter() - start - args.warmup
     finally:
         server.terminate()
         server.wait(timeout=10)
 
     confirmed = {a: j for w in workers for a, j in w.confirmed.items()}
+    measured_judgments = sum(len(w.post_ms) for w in workers)
     lost, dup, stored = check_database(instance, confirmed)
     dup += sum(w.mismatched_retries for w in workers)
     nexts = [x for w in workers for x in w.next_ms]
     posts = [x for w in workers for x in w.post_ms]
     errors = [e for w in workers for e in w.errors]
-    print(f"{args.annotators} annotators, {elapsed:.1f} s, think {args.think:g} s, waitress threads {args.threads}")
-    print(f"judgments/s        {len(confirmed) / elapsed:8.1f}   ({len(confirmed)} judgments, {stored} stored)")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"{args.annotators} annotators, {elapsed:.1f} s measured after {args.warmup:g} s warm-up, think {args.think:g} s, "
+          f"waitress threads {args.threads}, {os.cpu_count()} CPUs, load average {load:.1f}")
+    print(f"judgments/s        {measured_judgments / elapsed:8.1f}   ({len(confirmed)} judgments in all, {stored} stored)")
     print(f"/api/next      p50 {pct(nexts, 50):6.1f} ms   p99 {pct(nexts, 99):6.1f} ms   ({len(nexts)} requests)")
     print(f"/api/judgments p50 {pct(posts, 50):6.1f} ms   p99 {pct(posts, 99):6.1f} ms   ({len(posts)} requests)")
     print(f"lost judgments     {lost}")

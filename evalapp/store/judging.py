@@ -40,7 +40,7 @@ __all__ = [
     "PairChoice", "PairContext", "Scheduler", "SCHEDULERS", "register_scheduler", "get_scheduler",
     "uniform_scheduler", "current_study", "ensure_default_study", "ServedPair", "next_assignment",
     "submit_judgment", "judgment_view", "count_judgments", "VideoFile", "video_for_token",
-    "video_path", "catalog_overview", "DEFAULT_STUDY",
+    "video_path", "catalog_overview", "judgment_stamp", "DEFAULT_STUDY",
 ]
 
 DEFAULT_STUDY = "default"
@@ -625,6 +625,15 @@ def video_for_token(db: Database, token: str, annotator_id: Optional[int], video
 
 
 # --------------------------------------------------------------------------- admin overview
+
+def judgment_stamp(db: Database) -> tuple:
+    """Changes whenever a judgment is stored or an annotator is (un)excluded: a cache key for leaderboards."""
+    with db.engine.connect() as conn:
+        return tuple(conn.execute(select(
+            select(func.count(Judgment.id)).scalar_subquery(), select(func.max(Judgment.id)).scalar_subquery(),
+            select(func.count(Annotator.id)).where(Annotator.excluded.is_(True)).scalar_subquery(),
+            select(func.sum(Annotator.id)).where(Annotator.excluded.is_(True)).scalar_subquery())).one())
+
 
 def catalog_overview(db: Database) -> dict[str, Any]:
     """Agents, tasks with video counts, studies and totals, for the admin home page."""

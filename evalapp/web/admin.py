@@ -14,7 +14,7 @@ from flask import Blueprint, Response, abort, current_app, render_template, requ
 
 from ..store import get_db
 from ..store.annotators import AnnotatorExists, create_annotator, list_annotators
-from ..store.judging import catalog_overview
+from ..store.judging import catalog_overview, judgment_stamp
 from .auth import admin_required
 
 bp = Blueprint("admin", __name__)
@@ -48,15 +48,29 @@ def _group_arg() -> Optional[str]:
     return group
 
 
+_boards: dict[tuple, dict[str, Any]] = {}
+
+
 def compute_leaderboard(study: Optional[str] = None, group: Optional[str] = None) -> Optional[dict[str, Any]]:
-    """The leaderboard dict (see ``evalapp.ratings.leaderboard.build_leaderboard``), or None if unavailable."""
+    """The leaderboard dict (see ``evalapp.ratings.leaderboard.build_leaderboard``), or None if unavailable.
+
+    Remembered until a judgment is added or an annotator is excluded: the page and its three plot
+    images would otherwise each refit Bradley-Terry with 1000 bootstrap rounds.
+    """
     js = _optional("evalapp.store.judgments")
     if js is None or not hasattr(js, "leaderboard"):
         return None
+    cfg = current_app.config
+    key = (id(get_db()), study, group, cfg["ANCHOR"], cfg["ANCHOR_RATING"], cfg["ELO_K"], judgment_stamp(get_db()))
+    if key in _boards:
+        return _boards[key]
     try:
-        return js.leaderboard(get_db(), study=study, group=group, anchor=current_app.config["ANCHOR"],
-                              anchor_value=float(current_app.config["ANCHOR_RATING"]),
-                              elo_k=float(current_app.config["ELO_K"]))
+        board = js.leaderboard(get_db(), study=study, group=group, anchor=cfg["ANCHOR"],
+                               anchor_value=float(cfg["ANCHOR_RATING"]), elo_k=float(cfg["ELO_K"]))
+        if len(_boards) > 64:
+            _boards.clear()
+        _boards[key] = board
+        return board
     except (LookupError, getattr(js, "LeaderboardError", LookupError)) as e:  # unknown study / group
         abort(404, description=str(e.args[0] if e.args else e))
 
@@ -117,7 +131,7 @@ def plot(name: str):
     board = compute_leaderboard(_study_arg(), _group_arg())
     if plots is None or board is None:
         abort(503, description="plots are not available yet")
-    png = plots.render(name, board, get_db(), study=_study_arg())
+    png = plots.render(name, board, get_db(), study=_study_arg(), group=_group_arg())
     return Response(png, mimetype="image/png", headers={"Cache-Control": "private, no-cache"})
 
 

@@ -1,0 +1,92 @@
+"""Admin pages: overview, annotators, the leaderboard with plots and downloads, the de-blinded export."""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import re
+
+from arena_helpers import AGENTS, bearer, signed_in
+
+
+def judge_some(arena, n=12):
+    """n judgments by one annotator over the API; the agent whose name sorts first always wins."""
+    from sqlalchemy import select
+    from evalapp.store.models import Agent, Assignment, Video
+
+    _, token = arena.annotator("judge")
+    c = arena.app.test_client()
+    for _ in range(n):
+        pair = c.get("/api/next", headers=bearer(token)).get_json()
+        with arena.db.session() as s:
+            a = s.get(Assignment, pair["assignment"])
+            left = s.get(Agent, s.get(Video, a.left_video_id).agent_id).name
+            right = s.get(Agent, s.get(Video, a.right_video_id).agent_id).name
+        outcome = "left" if left < right else "right"
+        r = c.post("/api/judgments", json={"assignment": pair["assignment"], "outcome": outcome}, headers=bearer(token))
+        assert r.status_code == 201
+
+
+def test_admin_home_lists_agents_tasks_annotators_and_adds_one(arena):
+    _, token = arena.annotator("boss", is_admin=True)
+    c = signed_in(arena.app, token)
+    html = c.get("/admin").get_data(as_text=True)
+    for name in AGENTS:
+        assert name.replace("(", "(") in html
+    assert "Collect wood" in html and "boss" in html
+    # the form is CSRF-protected
+    assert c.post("/admin/annotators", data={"name": "carol"}).status_code == 400
+    r = c.post("/admin/annotators", data={"name": "carol", "csrf_token": c.csrf})
+    assert r.status_code == 201
+    link = re.search(r'id="new-link">([^<]+)<', r.get_data(as_text=True)).group(1)
+    assert "/login/" in link
+    carol = arena.app.test_client()
+    assert carol.get(link.replace("http://localhost", "")).status_code == 302
+    assert carol.get("/api/next").status_code == 200
+    # a duplicate name is refused with a message, not a 500
+    r = c.post("/admin/annotators", data={"name": "carol", "csrf_token": c.csrf})
+    assert r.status_code == 400 and "already exists" in r.get_data(as_text=True)
+
+
+def test_leaderboard_page_plots_downloads_and_export(arena):
+    judge_some(arena, 12)
+    _, token = arena.annotator("boss", is_admin=True)
+    c = signed_in(arena.app, token)
+    html = c.get("/leaderboard").get_data(as_text=True)
+    assert "12 judgments" in html
+    for name in AGENTS:
+        assert name in html
+    assert "VPT(bc)</strong> = 1500" in html
+    assert "Win rate matrix" in html and "Group: collect" in html and "Group: build" in html
+
+    for plot in ("ratings", "winrate", "history"):
+        r = c.get(f"/leaderboard/plots/{plot}.png")
+        assert r.status_code == 200 and r.mimetype == "image/png" and r.data[:8] == b"\x89PNG\r\n\x1a\n", plot
+    assert c.get("/leaderboard/plots/nope.png").status_code == 404
+
+    r = c.get("/leaderboard.json")
+    assert r.status_code == 200 and "attachment" in r.headers["Content-Disposition"]
+    board = json.loads(r.data)
+    assert board["anchor"]["agent"] == "VPT(bc)" and board["anchor"]["rating"] == 1500
+    rows = {a["name"]: a for a in board["agents"]}
+    assert rows["VPT(bc)"]["elo"] == 1500
+    assert sum(a["games"] for a in board["agents"]) == 24
+    # "GROOT" sorts first and always won: it leads
+    assert max(rows, key=lambda n: rows[n]["elo"]) == "GROOT" and rows["GROOT"]["losses"] == 0
+    csv_rows = list(csv.DictReader(io.StringIO(c.get("/leaderboard.csv").get_data(as_text=True))))
+    assert {r["name"] for r in csv_rows} == set(AGENTS)
+    assert c.get("/leaderboard.markdown").get_data(as_text=True).startswith("| Agent")
+    assert "\\begin{tabular}" in c.get("/leaderboard.latex").get_data(as_text=True)
+    assert c.get("/leaderboard.xml").status_code == 404
+    assert c.get("/leaderboard?study=nope").status_code == 404
+    assert c.get("/leaderboard.json?group=build").status_code == 200
+
+    r = c.get("/admin/export/judgments.csv")
+    assert r.status_code == 200 and 'filename="judgments.csv"' in r.headers["Content-Disposition"]
+    exported = list(csv.DictReader(io.StringIO(r.get_data(as_text=True))))
+    assert len(exported) == 12
+    assert [int(e["judgment_id"]) for e in exported] == sorted(int(e["judgment_id"]) for e in exported)
+    assert all(e["agent_left"] in AGENTS and e["agent_right"] in AGENTS for e in exported)
+    lines = c.get("/admin/export/judgments.jsonl").get_data(as_text=True).splitlines()
+    assert len(lines) == 12 and json.loads(lines[0])["annotator"] == "judge"
+    assert c.get("/admin/export/judgments.xlsx").status_code == 404
