@@ -162,6 +162,7 @@ class GatedCrossAttentionDense(nn.Module):
     def __init__(self, d: int, n_heads: int, mlp_ratio: int):
         super().__init__()
         self.ln_1 = nn.LayerNorm(d)
+        self.ln_goal = nn.LayerNorm(d)  # pre-LN on the keys/values too (Flamingo's media tokens leave a LayerNorm)
         self.xattn = Attention(d, n_heads)
         self.ln_2 = nn.LayerNorm(d)
         self.ffw = MLP(d, mlp_ratio)
@@ -169,7 +170,7 @@ class GatedCrossAttentionDense(nn.Module):
         self.ffw_gate = nn.Parameter(torch.zeros(()))
 
     def forward(self, x, goal):  # x (B, T, d), goal (B, N, d) keys/values
-        x = x + torch.tanh(self.attn_gate) * self.xattn(self.ln_1(x), goal)
+        x = x + torch.tanh(self.attn_gate) * self.xattn(self.ln_1(x), self.ln_goal(goal))
         return x + torch.tanh(self.ffw_gate) * self.ffw(self.ln_2(x))
 
 

@@ -25,7 +25,7 @@ def tiny_model(tiny_config):
     return Groot(tiny_config).eval()
 
 
-def open_gates(model, value: float = 0.8) -> None:
+def _open_gates(model, value: float = 0.8) -> None:
     """Make the cross-attention matter (the gates start at exactly 0) and give the relative bias some shape."""
     with torch.no_grad():
         for layer in model.decoder.xattn:
@@ -33,3 +33,37 @@ def open_gates(model, value: float = 0.8) -> None:
             layer.ffw_gate.fill_(-value / 2)
         for layer in model.decoder.xl:
             layer.rel_bias.normal_(0, 0.5)
+
+
+@pytest.fixture
+def open_gates():
+    return _open_gates
+
+
+TINY_OVERRIDES = dict(image_size=32, cnn_widths=(8, 16, 16), cnn_stem=4, d_model=32, n_heads=4, mlp_ratio=2,
+                      n_pool_layers=1, n_encoder_layers=1, max_video_len=64, n_decoder_layers=2, memory=20, chunk=24,
+                      action_embed_dim=8)
+
+
+@pytest.fixture
+def tiny_overrides() -> dict:
+    return dict(TINY_OVERRIDES)
+
+
+@pytest.fixture(scope="session")
+def synthetic_data(tmp_path_factory):
+    from groot.data import make_synthetic_episodes
+
+    return make_synthetic_episodes(tmp_path_factory.mktemp("groot") / "episodes", n_episodes=3, length=48, size=32)
+
+
+@pytest.fixture(scope="session")
+def trained_ckpt(synthetic_data, tmp_path_factory):
+    """A tiny model trained until it has overfit the synthetic episodes (shared by the train/agent tests)."""
+    from groot.train import TrainArgs, train
+
+    torch.set_num_threads(1)
+    out = tmp_path_factory.mktemp("ckpt") / "tiny.pt"
+    summary = train(TrainArgs(data=str(synthetic_data), out=str(out), steps=120, batch_size=4, lr=3e-3, warmup=10,
+                              log_every=1000, config_overrides=TINY_OVERRIDES), log=lambda s: None)
+    return out, summary
