@@ -1,0 +1,245 @@
+"""The agent registry: who can make rollout videos, as data (name, kind, settings) plus the code of each kind.
+
+Kinds:
+  ``groot``     a GROOT checkpoint, conditioned on the task's reference video, with the free-travel bias
+                video and the condition scale lambda (paper appendix "Inference").
+  ``scripted``  the embedded world's expert for each task (``evalapp.sim.experts``).
+  ``random``    seeded random button presses and camera turns: a floor every agent should beat.
+  ``noop``      stands still: the other floor.
+  ``imported``  videos only (made elsewhere and imported): cannot be rolled out.
+
+``scripted``, ``random`` and ``noop`` exist as built-in agents of those names. Researchers add their own
+from a settings file (TOML or JSON, one agent or a list under ``agents``) or from CLI options; the agent
+(kind + settings) is stored in the ``agent`` table, so a job started from the web app finds it.
+"""
+from __future__ import annotations
+
+import difflib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Optional
+
+KINDS = ("groot", "scripted", "random", "noop", "imported")
+RUNNABLE = ("groot", "scripted", "random", "noop")
+
+# kind -> {setting: (type(s), default, why)}
+SETTINGS: dict[str, dict[str, tuple[tuple[type, ...], Any, str]]] = {
+    "groot": {
+        "checkpoint": ((str,), None, "path of a GROOT checkpoint (groot train / groot export)"),
+        "cond_scale": ((int, float), 1.5, "lambda of (1+l) f(o,g_goal) - l f(o,g_bias); paper ~1.5; 0 = no bias video"),
+        "temperature": ((int, float, type(None)), None, "sampling temperature (None: the checkpoint's)"),
+        "batch": ((int,), 8, "episodes stepped together through the model (one batched forward per step)"),
+        "device": ((str,), "cpu", "torch device"),
+    },
+    "scripted": {},
+    "random": {
+        "p_forward": ((int, float), 0.5, "probability of holding forward each step"),
+        "p_button": ((int, float), 0.08, "probability of pressing each other movement/attack/use button"),
+        "camera_deg": ((int, float), 6.0, "largest camera turn per step, degrees"),
+    },
+    "noop": {},
+    "imported": {},
+}
+BUILTIN = {"scripted": "scripted", "random": "random", "noop": "noop"}  # agent name -> kind
+MAX_NAME = 120
+
+
+class AgentError(ValueError):
+    """A bad agent definition or name; the message says what and where."""
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    """One agent: its name (what researchers call it), kind and settings (validated, defaults filled)."""
+
+    name: str
+    kind: str
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def runnable(self) -> bool:
+        return self.kind in RUNNABLE
+
+    @property
+    def batch(self) -> int:
+        """Episodes run in lockstep in one process (GROOT batches them through the model)."""
+        return int(self.settings.get("batch", 1)) if self.kind == "groot" else 1
+
+
+def _suggest(word: str, options) -> str:
+    close = difflib.get_close_matches(word, list(options), n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def make_spec(name: str, kind: str, settings: Optional[dict] = None, where: str = "", base_dir: Optional[Path] = None,
+              check_files: bool = True) -> AgentSpec:
+    """Validate an agent definition. ``where`` prefixes messages (a file name); relative checkpoint paths are
+    resolved against ``base_dir`` (the settings file's folder)."""
+    pre = f"{where}: " if where else ""
+    if not isinstance(name, str) or not name.strip():
+        raise AgentError(f"{pre}agent name must be a non-empty string")
+    name = name.strip()
+    if len(name) > MAX_NAME:
+        raise AgentError(f"{pre}agent name {name[:30]!r}... is longer than {MAX_NAME} characters")
+    if kind not in KINDS:
+        raise AgentError(f"{pre}agent {name!r}: unknown kind {kind!r} (choose from {', '.join(KINDS)}){_suggest(str(kind), KINDS)}")
+    allowed = SETTINGS[kind]
+    given = dict(settings or {})
+    out = {}
+    for key, value in given.items():
+        if key not in allowed:
+            known = ", ".join(allowed) or "none"
+            raise AgentError(f"{pre}agent {name!r}: unknown setting {key!r} for kind {kind!r} "
+                             f"(settings: {known}){_suggest(key, allowed)}")
+        types = allowed[key][0]
+        if isinstance(value, bool) or not isinstance(value, types):
+            raise AgentError(f"{pre}agent {name!r}: setting {key!r} must be "
+                             f"{' or '.join(t.__name__ for t in types if t is not type(None))}, got {value!r}")
+        out[key] = value
+    for key, (_, default, _why) in allowed.items():
+        out.setdefault(key, default)
+    if kind == "groot":
+        ckpt = out.get("checkpoint")
+        if not ckpt:
+            raise AgentError(f"{pre}agent {name!r}: kind 'groot' needs a checkpoint (setting 'checkpoint')")
+        path = Path(ckpt).expanduser()
+        if not path.is_absolute() and base_dir is not None:
+            path = base_dir / path
+        path = path.resolve()
+        if check_files and not path.is_file():
+            raise AgentError(f"{pre}agent {name!r}: checkpoint {ckpt} not found (looked at {path})")
+        out["checkpoint"] = str(path)
+        if out["batch"] < 1 or out["batch"] > 64:
+            raise AgentError(f"{pre}agent {name!r}: batch must be between 1 and 64, got {out['batch']}")
+        if out["cond_scale"] < 0:
+            raise AgentError(f"{pre}agent {name!r}: cond_scale must be >= 0, got {out['cond_scale']}")
+    if kind == "random":
+        for key in ("p_forward", "p_button"):
+            if not 0 <= out[key] <= 1:
+                raise AgentError(f"{pre}agent {name!r}: {key} must be between 0 and 1, got {out[key]}")
+        if not 0 <= out["camera_deg"] <= 180:
+            raise AgentError(f"{pre}agent {name!r}: camera_deg must be between 0 and 180, got {out['camera_deg']}")
+    return AgentSpec(name, kind, out)
+
+
+def load_agent_file(path: str | Path) -> list[AgentSpec]:
+    """Agents from a TOML or JSON settings file: one table/object with ``name``, ``kind`` and the kind's
+    settings, or a list of them under ``agents`` (``[[agents]]`` in TOML). Errors name the file."""
+    path = Path(path)
+    try:
+        text = path.read_bytes()
+    except OSError as e:
+        raise AgentError(f"{path}: cannot read ({e.strerror or e})") from None
+    try:
+        if path.suffix.lower() == ".toml":
+            import tomllib
+
+            data = tomllib.loads(text.decode("utf-8"))
+        elif path.suffix.lower() == ".json":
+            data = json.loads(text.decode("utf-8"))
+        else:
+            raise AgentError(f"{path}: an agent settings file must end in .toml or .json")
+    except (ValueError, UnicodeDecodeError) as e:
+        if isinstance(e, AgentError):
+            raise
+        raise AgentError(f"{path}: not valid {path.suffix[1:].upper()}: {e}") from None
+    if isinstance(data, dict) and "agents" in data:
+        entries = data["agents"]
+        if not isinstance(entries, list):
+            raise AgentError(f"{path}: 'agents' must be a list of agent tables")
+    elif isinstance(data, dict) and "agent" in data and isinstance(data["agent"], dict):
+        entries = [data["agent"]]
+    else:
+        entries = [data]
+    specs = []
+    for i, entry in enumerate(entries):
+        where = f"{path} (agent {i + 1})" if len(entries) > 1 else str(path)
+        if not isinstance(entry, dict):
+            raise AgentError(f"{where}: each agent must be a table/object with name and kind")
+        entry = dict(entry)
+        name, kind = entry.pop("name", None), entry.pop("kind", None)
+        if name is None or kind is None:
+            raise AgentError(f"{where}: each agent needs 'name' and 'kind' (one of {', '.join(RUNNABLE)})")
+        specs.append(make_spec(name, kind, entry, where=where, base_dir=path.parent))
+    if not specs:
+        raise AgentError(f"{path}: no agents defined")
+    return specs
+
+
+# ---------------------------------------------------------------------------------------------- the table
+
+def save_agent(db, spec: AgentSpec, replace: bool = False) -> int:
+    """Store ``spec`` in the agent table (created, or updated when ``replace``). Returns the agent id.
+
+    An existing agent of another kind (e.g. an imported one with videos) is never silently turned into
+    something else: that is an error unless ``replace``.
+    """
+    from sqlalchemy import select
+
+    from ..store.models import Agent
+
+    with db.write() as s:
+        row = s.scalar(select(Agent).where(Agent.name == spec.name))
+        if row is None:
+            row = Agent(name=spec.name, kind=spec.kind, settings=dict(spec.settings))
+            s.add(row)
+        elif (row.kind, row.settings or {}) != (spec.kind, spec.settings):
+            if not replace:
+                raise AgentError(f"agent {spec.name!r} already exists as kind {row.kind!r} with other settings; "
+                                 "pass --replace to overwrite it")
+            row.kind, row.settings = spec.kind, dict(spec.settings)
+        s.flush()
+        return row.id
+
+
+def get_agent(db, name: str) -> AgentSpec:
+    """The agent called ``name``: a stored one, or a built-in (``scripted``, ``random``, ``noop``, created on
+    first use). Unknown names get a "did you mean"; the settings are re-validated (a checkpoint that went
+    missing since is a clear error)."""
+    from sqlalchemy import select
+
+    from ..store.models import Agent
+
+    with db.session() as s:
+        row = s.scalar(select(Agent).where(Agent.name == name))
+        names = list(s.scalars(select(Agent.name)))
+    if row is None:
+        if name in BUILTIN:
+            spec = make_spec(name, BUILTIN[name])
+            save_agent(db, spec)
+            return spec
+        raise AgentError(f"unknown agent {name!r}{_suggest(name, names + list(BUILTIN))}; add it with "
+                         "`evalapp agents add NAME --kind groot --checkpoint FILE` or --agent-file FILE "
+                         f"(built-in: {', '.join(BUILTIN)})")
+    if row.kind not in KINDS:
+        raise AgentError(f"agent {name!r}: unknown kind {row.kind!r} in the database (choose from {', '.join(KINDS)})")
+    return make_spec(row.name, row.kind, row.settings or {}, where=f"agent {name!r}")
+
+
+def resolve_agents(db, names: list[str]) -> list[AgentSpec]:
+    """Specs for ``names``, each one runnable; raises AgentError naming the first bad one."""
+    specs = []
+    for name in names:
+        spec = get_agent(db, name)
+        if not spec.runnable:
+            raise AgentError(f"agent {name!r} is kind {spec.kind!r} (videos only): it cannot make rollouts")
+        specs.append(spec)
+    if len({s.name for s in specs}) != len(specs):
+        raise AgentError("the same agent is listed twice")
+    return specs
+
+
+def list_runnable(db) -> list[AgentSpec]:
+    """Built-ins first, then stored runnable agents (for the web form)."""
+    from sqlalchemy import select
+
+    from ..store.models import Agent
+
+    with db.session() as s:
+        rows = [(a.name, a.kind, a.settings or {}) for a in s.scalars(select(Agent).order_by(Agent.name))]
+    out = {n: AgentSpec(n, k, {}) for n, k in BUILTIN.items()}
+    for name, kind, settings in rows:
+        if kind in RUNNABLE:
+            out[name] = AgentSpec(name, kind, dict(settings))
+    return list(out.values())

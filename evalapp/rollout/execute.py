@@ -1,0 +1,219 @@
+"""A whole rollout: plan, skip what exists, run the rest in worker processes, report progress.
+
+Workers are separate processes (``spawn``: a clean interpreter each, no forked numba/torch thread pools),
+each with ``cores // workers`` threads for the renderer and torch. Every process opens its own database
+connection and registers the videos it made, one transaction per video, so a run killed at any moment
+has registered only whole videos; :func:`~evalapp.rollout.video.clean_stray` tidies the rest at the next
+start. Rerunning skips (agent, task, world seed, episode) already present; ``force`` remakes them.
+"""
+from __future__ import annotations
+
+import os
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Callable, Optional, Sequence
+
+from .agents import AgentSpec
+from .runner import Cancelled, EpisodeSpec, RolloutError, plan_episodes, run_unit
+from .video import DEFAULT_SIZE, clean_stray
+
+
+@dataclass
+class RolloutSummary:
+    planned: int = 0
+    skipped: int = 0
+    made: list = field(default_factory=list)  # one dict per registered video
+    cleaned: list = field(default_factory=list)  # stray files removed at start
+    cancelled: bool = False
+    seconds: float = 0.0
+
+    @property
+    def frames(self) -> int:
+        return sum(int(m["frames"]) for m in self.made)
+
+    def text(self) -> str:
+        fps = self.frames / self.seconds if self.seconds > 0 else 0.0
+        head = (f"made {len(self.made)} videos, skipped {self.skipped} already present (of {self.planned} planned)"
+                f"; {self.frames} frames in {self.seconds:.1f} s ({fps:.1f} frames/s)")
+        if self.cleaned:
+            head += f"; removed {len(self.cleaned)} stray files of an interrupted run"
+        if self.cancelled:
+            head += "; CANCELLED before the end"
+        return head
+
+
+def existing_keys(db, agents: Sequence[str], tasks: Sequence[str]) -> set[tuple]:
+    """(agent, task, seed, episode) of the rollout videos already registered."""
+    from sqlalchemy import select
+
+    from ..store.models import Agent, Video
+
+    with db.session() as s:
+        rows = s.execute(select(Agent.name, Video.task_id, Video.seed, Video.episode).join(Agent)
+                         .where(Video.origin == "rollout", Agent.name.in_(list(agents)),
+                                Video.task_id.in_(list(tasks))))
+        return {tuple(r) for r in rows}
+
+
+def check_runnable(db, specs: Sequence[AgentSpec], tasks: Sequence[str]) -> None:
+    """Refuse early what would fail later: tasks not in the database, scripted agents without experts."""
+    from sqlalchemy import select
+
+    from ..store.models import Task
+    from .policies import check_experts
+
+    with db.session() as s:
+        known = set(s.scalars(select(Task.id)))
+    missing = [t for t in tasks if t not in known]
+    if missing:
+        raise RolloutError(f"tasks {', '.join(missing)} are not in the database; run `evalapp init` first")
+    if any(s.kind == "scripted" for s in specs):
+        msg = check_experts(tasks)
+        if msg:
+            raise RolloutError(msg)
+
+
+def units(specs: Sequence[AgentSpec], todo: Sequence[EpisodeSpec]) -> list[tuple[AgentSpec, list[EpisodeSpec]]]:
+    """Work units: batches of one agent's episodes (GROOT: up to its batch size, others: one each)."""
+    by_name = {s.name: s for s in specs}
+    out: list[tuple[AgentSpec, list[EpisodeSpec]]] = []
+    pending: dict[str, list[EpisodeSpec]] = {}
+    for e in todo:
+        spec = by_name[e.agent]
+        pending.setdefault(e.agent, []).append(e)
+        if len(pending[e.agent]) >= spec.batch:
+            out.append((spec, pending.pop(e.agent)))
+    for name, eps in pending.items():
+        out.append((by_name[name], eps))
+    return out
+
+
+# ---------------------------------------------------------------------------------------------- child processes
+
+_CHILD: dict = {}
+
+
+def _init_child(threads: int) -> None:
+    os.environ["NUMBA_NUM_THREADS"] = str(threads)
+    os.environ["OMP_NUM_THREADS"] = str(threads)
+    os.environ["MKL_NUM_THREADS"] = str(threads)
+    try:
+        import torch
+
+        torch.set_num_threads(threads)
+    except ImportError:  # pragma: no cover
+        pass
+
+
+def _stop_checker(db, job_id: Optional[int]) -> Optional[Callable[[], bool]]:
+    if job_id is None:
+        return None
+    from .jobs import cancel_requested
+
+    last = [0.0, False]
+
+    def check() -> bool:
+        now = time.monotonic()
+        if now - last[0] >= 2.0:
+            last[0], last[1] = now, cancel_requested(db, job_id)
+        return last[1]
+    return check
+
+
+def _child_unit(db_url: str, video_dir: str, refs_dir: str, spec: dict, episodes: list[dict], size, force: bool,
+                job_id: Optional[int]) -> dict:
+    from ..store.db import Database
+    from .references import References
+
+    if "db" not in _CHILD or _CHILD["db"].url != db_url:
+        _CHILD["db"] = Database(db_url)
+        _CHILD["refs"] = References(refs_dir)
+    db = _CHILD["db"]
+    try:
+        made = run_unit(AgentSpec(**spec), [EpisodeSpec(**e) for e in episodes], db, video_dir, size=size,
+                        force=force, references=_CHILD["refs"], should_stop=_stop_checker(db, job_id))
+    except Cancelled:
+        return {"cancelled": True, "made": []}
+    return {"cancelled": False, "made": made}
+
+
+# ---------------------------------------------------------------------------------------------- the rollout
+
+def run_rollout(db, video_dir: str | Path, refs_dir: str | Path, specs: Sequence[AgentSpec], tasks: Sequence[str],
+                episodes: int, steps: int, seed: int = 0, workers: int = 1, size=DEFAULT_SIZE, force: bool = False,
+                progress: Optional[Callable[[int, dict | None], None]] = None,
+                should_stop: Optional[Callable[[], bool]] = None, job_id: Optional[int] = None,
+                threads: Optional[int] = None) -> RolloutSummary:
+    """Make every missing video of ``specs`` x ``tasks`` x ``episodes``. ``progress(n, video)`` is called with
+    the number of episodes just finished and the video's dict (once at the start with 0 and
+    ``{"todo", "skipped", "planned"}``, when the plan is known)."""
+    from .references import BIAS, References
+
+    t0 = time.perf_counter()
+    if workers < 1:
+        raise RolloutError(f"--workers must be at least 1, got {workers}")
+    check_runnable(db, specs, tasks)
+    summary = RolloutSummary(cleaned=clean_stray(db, video_dir))
+    plan = plan_episodes([s.name for s in specs], tasks, episodes, steps, seed)
+    summary.planned = len(plan)
+    have = set() if force else existing_keys(db, [s.name for s in specs], tasks)
+    todo = [e for e in plan if e.key() not in have]
+    summary.skipped = len(plan) - len(todo)
+    refs = References(refs_dir)
+    for spec in specs:  # references are made here, once, before any worker needs them
+        if spec.kind == "groot":
+            for t in sorted({e.task for e in todo if e.agent == spec.name}):
+                refs.ensure(t)
+            if spec.settings.get("cond_scale", 0) > 0:
+                refs.ensure(BIAS)
+    work = units(specs, todo)
+    if progress is not None:
+        progress(0, {"todo": len(todo), "skipped": summary.skipped, "planned": summary.planned})
+
+    def account(result: dict) -> None:
+        for m in result["made"]:
+            summary.made.append(m)
+            if progress is not None:
+                progress(1, m)
+        if result["cancelled"]:
+            summary.cancelled = True
+
+    workers = max(1, min(workers, len(work) or 1))
+    if workers == 1:
+        stop = should_stop or _stop_checker(db, job_id)
+        for spec, eps in work:
+            if stop is not None and stop():
+                summary.cancelled = True
+                break
+            try:
+                made = run_unit(spec, eps, db, video_dir, size=size, force=force, references=refs, should_stop=stop)
+            except Cancelled:
+                summary.cancelled = True
+                break
+            account({"cancelled": False, "made": made})
+    else:
+        threads = threads or max(1, (os.cpu_count() or 1) // workers)
+        db_url = db.url
+        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_init_child,
+                                 initargs=(threads,)) as pool:
+            futures = {pool.submit(_child_unit, db_url, str(video_dir), str(refs_dir), asdict(spec),
+                                   [asdict(e) for e in eps], tuple(size), force, job_id) for spec, eps in work}
+            try:
+                while futures:
+                    done, futures = wait(futures, timeout=1.0, return_when=FIRST_COMPLETED)
+                    for f in done:
+                        account(f.result())
+                    if summary.cancelled or (should_stop is not None and should_stop()):
+                        summary.cancelled = True
+                        for f in futures:
+                            f.cancel()
+                        break
+            except BaseException:
+                for f in futures:
+                    f.cancel()
+                raise
+    summary.seconds = time.perf_counter() - t0
+    return summary

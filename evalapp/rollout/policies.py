@@ -1,0 +1,154 @@
+"""The code behind each agent kind: policies that act for B episodes stepped in lockstep.
+
+A policy sees what an agent may see (the observation dict) plus, for ``scripted`` only, the env's
+privileged state (the world's experts read it, as MineRL's scripted baselines read the simulator).
+``reset(envs, episodes)`` starts B episodes; ``act(observations, envs)`` returns B MineRL action dicts.
+"""
+from __future__ import annotations
+
+import hashlib
+from typing import Optional, Sequence
+
+import numpy as np
+
+from .agents import AgentSpec
+
+
+def stable_int(*parts) -> int:
+    """A 31-bit integer from ``parts`` that is the same on every machine and Python run (no hash())."""
+    h = hashlib.blake2b(":".join(str(p) for p in parts).encode(), digest_size=8).digest()
+    return int.from_bytes(h, "little") & 0x7FFFFFFF
+
+
+class Policy:
+    def reset(self, envs: Sequence, episodes: Sequence) -> None:  # episodes: EpisodeSpec
+        raise NotImplementedError
+
+    def act(self, observations: Sequence[dict], envs: Sequence) -> list[dict]:
+        raise NotImplementedError
+
+
+class NoopPolicy(Policy):
+    def reset(self, envs, episodes):
+        from ..sim.actions import noop
+
+        self._noop = noop
+
+    def act(self, observations, envs):
+        return [self._noop() for _ in observations]
+
+
+class RandomPolicy(Policy):
+    """Each step: forward with p_forward, each other button with p_button, camera uniform in +-camera_deg.
+    Seeded by the episode's world seed and the agent name, so a rerun makes the same video."""
+
+    BUTTONS = ("attack", "back", "jump", "left", "right", "sneak", "sprint", "use")
+
+    def __init__(self, spec: AgentSpec):
+        self.s = spec.settings
+        self.name = spec.name
+
+    def reset(self, envs, episodes):
+        self.rngs = [np.random.default_rng([stable_int(self.name, e.task, e.seed)]) for e in episodes]
+
+    def act(self, observations, envs):
+        from ..sim.actions import noop
+
+        out = []
+        for rng in self.rngs:
+            a = noop()
+            a["forward"] = int(rng.random() < self.s["p_forward"])
+            for b in self.BUTTONS:
+                a[b] = int(rng.random() < self.s["p_button"])
+            a["camera"] = rng.uniform(-self.s["camera_deg"], self.s["camera_deg"], 2)
+            out.append(a)
+        return out
+
+
+class ScriptedPolicy(Policy):
+    """The embedded world's expert of each episode's task."""
+
+    def reset(self, envs, episodes):
+        from ..sim.experts import make_expert
+
+        self.experts = []
+        for env, e in zip(envs, episodes):
+            ex = make_expert(e.task)
+            ex.reset(env)
+            self.experts.append(ex)
+
+    def act(self, observations, envs):
+        return [ex(o, env) for ex, o, env in zip(self.experts, observations, envs)]
+
+
+_GROOT_CACHE: dict = {}
+
+
+class GrootPolicy(Policy):
+    """A GROOT checkpoint: the B episodes go through the model as one batch each step.
+
+    Goal = the task's reference video (128 frames by the scripted expert in another biome/seed); with
+    ``cond_scale`` > 0 also the free-travel bias video. The observation is resized to the model's input
+    (128x128 for the small preset) with cv2 INTER_LINEAR, as VPT does; the video keeps the full frame.
+    """
+
+    def __init__(self, spec: AgentSpec, references):
+        from groot.agent import GrootAgent
+
+        s = spec.settings
+        key = (s["checkpoint"], s["device"])
+        if key not in _GROOT_CACHE:  # one model per process, reused for every batch
+            try:
+                _GROOT_CACHE[key] = GrootAgent.load(s["checkpoint"], device=s["device"], temperature=s["temperature"])
+            except FileNotFoundError:
+                from .agents import AgentError
+
+                raise AgentError(f"agent {spec.name!r}: checkpoint {s['checkpoint']} not found") from None
+            except (ValueError, RuntimeError, KeyError, OSError) as e:
+                from .agents import AgentError
+
+                raise AgentError(f"agent {spec.name!r}: cannot load checkpoint {s['checkpoint']}: {e}") from None
+        self.agent = _GROOT_CACHE[key]
+        self.size = int(self.agent.config.image_size)
+        self.spec = spec
+        self.references = references  # callable task_id -> (T, H, W, 3) uint8; bias() -> (T, H, W, 3)
+
+    def reset(self, envs, episodes):
+        refs = [self.references.frames(e.task) for e in episodes]
+        lam = float(self.spec.settings["cond_scale"])
+        bias = self.references.frames("bias") if lam > 0 else None
+        seed = stable_int(self.spec.name, *[f"{e.task}/{e.seed}" for e in episodes])
+        self.agent.reset(refs, bias_video=bias, cond_scale=lam if lam > 0 else None, seed=seed)
+
+    def act(self, observations, envs):
+        import cv2
+
+        povs = [{"pov": cv2.resize(o["pov"], (self.size, self.size), interpolation=cv2.INTER_LINEAR)}
+                for o in observations]
+        return self.agent.act(povs)
+
+
+def make_policy(spec: AgentSpec, references=None) -> Policy:
+    from .agents import AgentError
+
+    if spec.kind == "noop":
+        return NoopPolicy()
+    if spec.kind == "random":
+        return RandomPolicy(spec)
+    if spec.kind == "scripted":
+        return ScriptedPolicy()
+    if spec.kind == "groot":
+        if references is None:
+            raise AgentError(f"agent {spec.name!r}: GROOT needs reference videos")
+        return GrootPolicy(spec, references)
+    raise AgentError(f"agent {spec.name!r} of kind {spec.kind!r} cannot act (videos only)")
+
+
+def check_experts(tasks: Sequence[str]) -> Optional[str]:
+    """A message naming the tasks that have no scripted expert, or None."""
+    from ..sim.experts import EXPERTS
+
+    missing = [t for t in tasks if t not in EXPERTS]
+    if missing:
+        return (f"no scripted expert for {', '.join(missing)} (experts exist for: {', '.join(sorted(EXPERTS))})")
+    return None

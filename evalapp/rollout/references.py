@@ -1,0 +1,209 @@
+"""Reference videos: what GROOT is asked to do (one per task) and the free-travel bias video.
+
+The paper conditions GROOT on a reference video of the task "generated from another biome" and, for the
+condition scale, on a 128-frame video of free travel. Here a task's reference is made by the world's
+scripted expert in another biome (plains <-> forest, where both hold the task's blocks) or else in the
+task's own biome with a reference seed that no evaluation episode uses. The 128 frames kept are those
+leading up to the moment the expert reached its best rubric level (the first 128 if it never progressed),
+so the clip shows the skill being done. The bias video: 128 frames of walking, turning and jumping in
+free play. All of them live in ``INSTANCE/references/`` (``<task>.mp4``, ``bias.mp4`` and
+``manifest.json``), are listed for admins and can be replaced by an imported video.
+"""
+from __future__ import annotations
+
+import json
+import os
+import secrets
+from collections import deque
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from .policies import stable_int
+from .video import VideoWriter, read_frames
+
+FRAMES = 128
+REF_SIZE = (640, 360)
+ALT_BIOME = {"plains": "forest", "forest": "plains"}
+BIAS = "bias"
+SEARCH_STEPS = 600  # the expert may take this long to show the task
+
+
+class ReferenceError_(ValueError):  # noqa: N801
+    """A reference video that cannot be made or imported; the message says why and what to do."""
+
+
+class References:
+    """The reference videos of one instance (``folder``), decoded on demand and cached per process."""
+
+    def __init__(self, folder: str | Path, size: tuple[int, int] = REF_SIZE):
+        self.folder = Path(folder)
+        self.size = size
+        self._frames: dict[str, np.ndarray] = {}
+
+    # ------------------------------------------------------------------ manifest
+    def _manifest_path(self) -> Path:
+        return self.folder / "manifest.json"
+
+    def manifest(self) -> dict:
+        try:
+            return json.loads(self._manifest_path().read_text())
+        except (OSError, ValueError):
+            return {}
+
+    def _update_manifest(self, key: str, entry: dict) -> None:
+        m = self.manifest()
+        m[key] = entry
+        tmp = self.folder / f".manifest-{os.getpid()}-{secrets.token_hex(4)}.json"
+        tmp.write_text(json.dumps(m, indent=2, sort_keys=True))
+        os.replace(tmp, self._manifest_path())
+
+    def path(self, key: str) -> Path:
+        return self.folder / f"{key}.mp4"
+
+    def exists(self, key: str) -> bool:
+        return self.path(key).is_file() and key in self.manifest()
+
+    def list(self) -> list[dict]:
+        m = self.manifest()
+        return [{"key": k, **v, "file": str(self.path(k))} for k, v in sorted(m.items()) if self.path(k).is_file()]
+
+    # ------------------------------------------------------------------ making
+    def ensure(self, key: str) -> Path:
+        """The reference of ``key`` (a task id or "bias"), made now if missing."""
+        if not self.exists(key):
+            self.make(key)
+        return self.path(key)
+
+    def make(self, key: str) -> dict:
+        frames, entry = (make_bias() if key == BIAS else make_task_reference(key, self.size))
+        return self._store(key, frames, entry)
+
+    def import_video(self, key: str, file: str | Path) -> dict:
+        """Replace the reference of ``key`` by (the first 128 frames of) ``file``, re-encoded to H.264."""
+        file = Path(file)
+        if key != BIAS:
+            from ..sim.tasks import SPECS
+
+            if key not in SPECS:
+                import difflib
+
+                close = difflib.get_close_matches(key, list(SPECS), n=1)
+                raise ReferenceError_(f"unknown task {key!r}" + (f"; did you mean {close[0]!r}?" if close else ""))
+        try:
+            frames = read_frames(file, limit=FRAMES)
+        except (OSError, ValueError) as e:
+            raise ReferenceError_(f"{file}: cannot decode as a video ({e})") from None
+        except Exception as e:  # noqa: BLE001 - PyAV's own errors (not a video file at all)
+            raise ReferenceError_(f"{file}: cannot decode as a video ({type(e).__name__}: {e})") from None
+        h, w = frames.shape[1:3]
+        entry = {"origin": "imported", "source": file.name, "frames": int(len(frames))}
+        if w % 2 or h % 2:
+            frames = frames[:, : h - h % 2, : w - w % 2]
+        return self._store(key, frames, entry)
+
+    def _store(self, key: str, frames: np.ndarray, entry: dict) -> dict:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        h, w = frames.shape[1:3]
+        tmp = self.folder / f".{key}-{os.getpid()}-{secrets.token_hex(4)}.mp4"
+        writer = VideoWriter(tmp, (w, h))
+        try:
+            for f in frames:
+                writer.write(f)
+            writer.close()
+            os.replace(tmp, self.path(key))
+        except BaseException:
+            writer.abort()
+            raise
+        entry = {**entry, "frames": int(len(frames)), "width": int(w), "height": int(h),
+                 "created_at": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+        self._update_manifest(key, entry)
+        self._frames.pop(key, None)
+        return entry
+
+    # ------------------------------------------------------------------ using
+    def frames(self, key: str) -> np.ndarray:
+        """(T, H, W, 3) uint8 frames of the reference (made first if missing)."""
+        if key not in self._frames:
+            self._frames[key] = read_frames(self.ensure(key), limit=FRAMES)
+        return self._frames[key]
+
+
+def reference_seed(task: str) -> int:
+    """A seed no evaluation episode uses (its own namespace)."""
+    return stable_int("reference", task)
+
+
+def _expert_clip(task: str, biome: Optional[str], seed: int, size) -> tuple[np.ndarray, int, bool]:
+    from ..sim.env import make_env
+    from ..sim.experts import make_expert
+
+    env = make_env(task, seed=seed, render_size=size, max_steps=SEARCH_STEPS)
+    if biome is not None:
+        env.biome = biome  # a biome variant of the same task (the paper: "another biome")
+    obs, info = env.reset()
+    expert = make_expert(task)
+    expert.reset(env)
+    buf: deque = deque(maxlen=FRAMES)
+    best_level, best_clip, success = 0, None, False
+    first: list[np.ndarray] = []
+    for _ in range(SEARCH_STEPS):
+        obs, _r, _te, trunc, info = env.step(expert(obs, env))
+        buf.append(obs["pov"])
+        if len(first) < FRAMES:
+            first.append(obs["pov"])
+        lvl = int(info.get("level", 0))
+        if lvl > best_level:
+            best_level, success = lvl, bool(info.get("success"))
+            best_clip = list(buf) if len(buf) == FRAMES else None  # None: the first 128 frames already show it
+        if info.get("success") or trunc:
+            break
+    clip = best_clip if best_clip is not None else first
+    return np.stack(clip), best_level, success
+
+
+def make_task_reference(task: str, size=REF_SIZE) -> tuple[np.ndarray, dict]:
+    """128 frames of the scripted expert doing ``task`` in another biome (or another seed)."""
+    from ..sim.experts import EXPERTS
+    from ..sim.tasks import get_task
+
+    try:
+        t = get_task(task)
+    except ValueError as e:
+        raise ReferenceError_(str(e)) from None
+    if task not in EXPERTS:
+        raise ReferenceError_(f"no scripted expert for task {task!r} to make its reference video; import one with "
+                              f"`evalapp references import FILE --task {task}`")
+    seed = reference_seed(task)
+    native = t.precondition.biome
+    alt = ALT_BIOME.get(native)
+    if alt is not None:
+        frames, level, success = _expert_clip(task, alt, seed, size)
+        if level > 0:
+            return frames, {"origin": "generated", "biome": alt, "seed": seed, "level": level, "success": success}
+    frames, level, success = _expert_clip(task, None, seed, size)
+    return frames, {"origin": "generated", "biome": native, "seed": seed, "level": level, "success": success}
+
+
+def make_bias(size=REF_SIZE) -> tuple[np.ndarray, dict]:
+    """128 frames of free travel in the plains: walk, sprint, look around, jump over steps."""
+    from ..sim.actions import noop
+    from ..sim.env import make_env
+
+    seed = stable_int("reference", BIAS)
+    env = make_env(None, seed=seed, render_size=size, max_steps=FRAMES)
+    obs, _ = env.reset()
+    rng = np.random.default_rng(seed)
+    frames, turn = [], 0.0
+    for t in range(FRAMES):
+        if t % 16 == 0:
+            turn = float(rng.uniform(-6, 6))
+        a = noop()
+        a["forward"], a["sprint"] = 1, int(t % 40 < 20)
+        a["jump"] = int(bool(env.player.body.hit_wall))
+        a["camera"] = np.array([float(np.clip(-env.player.pitch, -3, 3)), turn])
+        obs, *_ = env.step(a)
+        frames.append(obs["pov"])
+    return np.stack(frames), {"origin": "generated", "biome": "plains", "seed": seed, "level": None}

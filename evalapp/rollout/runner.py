@@ -1,0 +1,147 @@
+"""The episode runner: the one place that joins an agent to the embedded world and films it.
+
+An :class:`EpisodeSpec` is one video to make: agent, task, episode index k, world seed and length.
+Episode k of a task uses the same world seed for every agent (:func:`world_seed`), so two videos of a
+judged pair can show the same world. :func:`run_unit` steps a batch of episodes of one agent in
+lockstep (GROOT then makes one batched forward per step), renders each frame once at the video size,
+encodes it while the episode runs and registers each finished video with its programmatic rubric level.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+from typing import Callable, Optional, Sequence
+
+from .agents import AgentSpec
+from .policies import make_policy, stable_int
+from .video import DEFAULT_SIZE, VideoWriter, new_tmp_path, register_video
+
+
+class RolloutError(ValueError):
+    """A rollout that cannot start (bad tasks, agents, sizes); the message says what to fix."""
+
+
+class Cancelled(Exception):
+    """The job was cancelled while an episode ran (its half video was thrown away)."""
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    agent: str
+    task: str
+    episode: int
+    seed: int
+    steps: int
+
+    def key(self) -> tuple:
+        return (self.agent, self.task, self.seed, self.episode)
+
+
+def world_seed(base_seed: int, task: str, episode: int) -> int:
+    """The world seed of episode ``episode`` of ``task``: the same for every agent, stable across machines."""
+    return stable_int("world", base_seed, task, episode)
+
+
+def resolve_tasks(text: str | Sequence[str]) -> list[str]:
+    """``all`` | ``group:G`` | ``id,id,...`` -> task ids the embedded world implements (sorted as given)."""
+    import difflib
+
+    from ..sim.tasks import SPECS, TASKS
+
+    items = [t.strip() for t in (text.split(",") if isinstance(text, str) else text) if t.strip()]
+    if not items:
+        raise RolloutError("no tasks given: use all, group:G or a comma-separated list of task ids")
+    out: list[str] = []
+    for item in items:
+        if item == "all":
+            out += sorted(TASKS)
+        elif item.startswith("group:"):
+            g = item.split(":", 1)[1]
+            groups = sorted({s.group for s in SPECS.values()})
+            if g not in groups:
+                close = difflib.get_close_matches(g, groups, n=1)
+                raise RolloutError(f"unknown task group {g!r} (groups: {', '.join(groups)})"
+                                   + (f"; did you mean {close[0]!r}?" if close else ""))
+            ids = sorted(t for t in TASKS if SPECS[t].group == g)
+            if not ids:
+                raise RolloutError(f"the embedded world implements no task of group {g!r} yet "
+                                   f"(implemented: {', '.join(sorted(TASKS))})")
+            out += ids
+        elif item in TASKS:
+            out.append(item)
+        elif item in SPECS:
+            raise RolloutError(f"task {item!r} is a SkillForge task the embedded world does not implement yet "
+                               f"(implemented: {', '.join(sorted(TASKS))})")
+        else:
+            close = difflib.get_close_matches(item, list(TASKS) + list(SPECS), n=1)
+            raise RolloutError(f"unknown task {item!r}" + (f"; did you mean {close[0]!r}?" if close else "")
+                               + f" (implemented: {', '.join(sorted(TASKS))})")
+    seen, unique = set(), []
+    for t in out:
+        if t not in seen:
+            seen.add(t)
+            unique.append(t)
+    return unique
+
+
+def plan_episodes(agents: Sequence[str], tasks: Sequence[str], episodes: int, steps: int, base_seed: int
+                  ) -> list[EpisodeSpec]:
+    """Every (agent, task, k) to make, task-major so that the first videos already form judgeable pairs."""
+    if episodes < 1:
+        raise RolloutError(f"--episodes must be at least 1, got {episodes}")
+    if steps < 1:
+        raise RolloutError(f"--steps must be at least 1, got {steps}")
+    return [EpisodeSpec(a, t, k, world_seed(base_seed, t, k), steps)
+            for t in tasks for k in range(episodes) for a in agents]
+
+
+def run_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], db, video_dir, size=DEFAULT_SIZE,
+             force: bool = False, references=None, should_stop: Optional[Callable[[], bool]] = None,
+             on_step: Optional[Callable[[int], None]] = None) -> list[dict]:
+    """Run ``episodes`` of one agent in lockstep and register their videos. Returns one dict per video.
+
+    ``should_stop`` is polled every 20 steps; when it answers True the unfinished videos are thrown away and
+    :class:`Cancelled` is raised. Any error likewise leaves nothing behind.
+    """
+    from ..sim.env import make_env
+
+    t0 = time.perf_counter()
+    envs = [make_env(e.task, seed=e.seed, render_size=tuple(size), max_steps=e.steps) for e in episodes]
+    observations = [env.reset()[0] for env in envs]
+    policy = make_policy(spec, references)
+    policy.reset(envs, episodes)
+    writers = [VideoWriter(new_tmp_path(video_dir), size) for _ in episodes]
+    infos: list[dict] = [{} for _ in episodes]
+    steps = episodes[0].steps
+    try:
+        for t in range(steps):
+            if should_stop is not None and t % 20 == 0 and should_stop():
+                raise Cancelled()
+            actions = policy.act(observations, envs)
+            for i, (env, a) in enumerate(zip(envs, actions)):
+                obs, _r, _term, _trunc, info = env.step(a)
+                observations[i] = obs
+                infos[i] = info
+                writers[i].write(obs["pov"])
+            if on_step is not None:
+                on_step(len(episodes))
+        frames = [w.close() for w in writers]
+    except BaseException:
+        for w in writers:
+            w.abort()
+        raise
+    out = []
+    elapsed = time.perf_counter() - t0
+    try:
+        for e, w, n, info in zip(episodes, writers, frames, infos):
+            level = info.get("level")
+            success = info.get("success")
+            reg = register_video(db, video_dir, w.path, e.agent, spec.kind, e.task, e.seed, e.episode,
+                                 None if level is None else int(level), None if success is None else bool(success),
+                                 n, tuple(size), force=force)
+            out.append({**asdict(e), "video_id": reg.video_id, "path": reg.path, "action": reg.action,
+                        "level": level, "success": success, "frames": n, "seconds": elapsed / len(episodes)})
+    finally:
+        for w in writers:
+            w.path.unlink(missing_ok=True)  # only left if registering failed half way
+    return out

@@ -1,0 +1,236 @@
+"""Writing rollout videos and putting them into the store without ever leaving half a file behind.
+
+Files: H.264 (libx264), yuv420p, 20 fps, MP4 with ``movflags=+faststart`` (index first, so Chromium
+plays and seeks before the whole file arrived) and ``fflags=+bitexact`` (no encoder tag or creation time:
+the same frames give the same bytes, which is what makes "same seed, same video" testable). x264 runs
+with one thread: its output then depends on nothing but the frames and the options.
+
+Atomicity, in order:
+1. frames are encoded into ``VIDEO_DIR/.tmp/rollout-<pid>-<id>.mp4``;
+2. a journal ``.tmp/rollout-<pid>-<id>.pending`` names the final place ``<sha[:2]>/<sha>.mp4``;
+3. ``os.replace`` moves the file there; 4. one write transaction inserts the video row; 5. the journal goes.
+A process killed anywhere leaves only files named with its pid. :func:`clean_stray` (run at the start of
+every rollout and worker) removes those of dead processes, and for a journal whose video row never
+committed also the moved file, so the store holds exactly the registered videos.
+"""
+from __future__ import annotations
+
+import os
+import re
+import secrets
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+from typing import Optional
+
+import av
+import numpy as np
+
+FPS = 20
+DEFAULT_SIZE = (640, 360)
+CRF = 23
+PRESET = "veryfast"
+TMP_PREFIX = "rollout-"
+_TMP_NAME = re.compile(r"^rollout-(\d+)-[0-9a-f]+\.(mp4|pending)$")
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """"640x360" -> (640, 360); even sizes only (yuv420p needs them)."""
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", str(text))
+    if not m:
+        raise ValueError(f"size must look like 640x360, got {text!r}")
+    w, h = int(m.group(1)), int(m.group(2))
+    if not (16 <= w <= 3840 and 16 <= h <= 2160) or w % 2 or h % 2:
+        raise ValueError(f"size must be even, between 16x16 and 3840x2160, got {w}x{h}")
+    return w, h
+
+
+class VideoWriter:
+    """Append RGB frames (H, W, 3) uint8; ``close()`` finishes the file and returns the frame count."""
+
+    def __init__(self, path: str | Path, size: tuple[int, int] = DEFAULT_SIZE, fps: int = FPS, crf: int = CRF,
+                 preset: str = PRESET):
+        self.path = Path(path)
+        self.size = (int(size[0]), int(size[1]))
+        rate = Fraction(fps)
+        self._out = av.open(str(self.path), "w", format="mp4",
+                            container_options={"movflags": "+faststart", "fflags": "+bitexact"})
+        self._stream = self._out.add_stream("libx264", rate=rate)
+        self._stream.width, self._stream.height = self.size
+        self._stream.pix_fmt = "yuv420p"
+        self._stream.codec_context.time_base = 1 / rate
+        self._stream.options = {"crf": str(crf), "preset": preset, "threads": "1"}
+        self._rate = rate
+        self.frames = 0
+
+    def write(self, frame: np.ndarray) -> None:
+        h, w = frame.shape[:2]
+        if (w, h) != self.size:
+            raise ValueError(f"frame is {w}x{h}, the video {self.size[0]}x{self.size[1]}")
+        img = av.VideoFrame.from_ndarray(np.ascontiguousarray(frame), format="rgb24").reformat(format="yuv420p")
+        img.pts = self.frames
+        img.time_base = 1 / self._rate
+        for pkt in self._stream.encode(img):
+            self._out.mux(pkt)
+        self.frames += 1
+
+    def close(self) -> int:
+        if self._out is not None:
+            for pkt in self._stream.encode():
+                self._out.mux(pkt)
+            self._out.close()
+            self._out = None
+        return self.frames
+
+    def abort(self) -> None:
+        try:
+            if self._out is not None:
+                self._out.close()
+        except Exception:  # noqa: BLE001 - we are throwing the file away anyway
+            pass
+        self._out = None
+        self.path.unlink(missing_ok=True)
+
+
+def tmp_dir(video_dir: str | Path) -> Path:
+    d = Path(video_dir) / ".tmp"
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def new_tmp_path(video_dir: str | Path) -> Path:
+    """A fresh temp name carrying this process's pid (so that :func:`clean_stray` knows whose it is)."""
+    return tmp_dir(video_dir) / f"{TMP_PREFIX}{os.getpid()}-{secrets.token_hex(6)}.mp4"
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    # a zombie (killed child not reaped yet) is dead for our purpose
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as f:
+            return f.read().split(b") ")[-1][:1] != b"Z"
+    except OSError:
+        return True
+
+
+def clean_stray(db, video_dir: str | Path) -> list[str]:
+    """Remove what killed rollouts left behind: their temp files, and moved files whose row never committed.
+    Returns the paths removed (relative to ``video_dir``)."""
+    from sqlalchemy import select
+
+    from ..store.models import Video
+
+    video_dir = Path(video_dir)
+    d = video_dir / ".tmp"
+    removed = []
+    if not d.is_dir():
+        return removed
+    for f in sorted(d.iterdir()):
+        m = _TMP_NAME.match(f.name)
+        if not m or _alive(int(m.group(1))):
+            continue
+        if m.group(2) == "pending":
+            try:
+                rel = f.read_text().strip()
+            except OSError:
+                rel = ""
+            if rel and re.fullmatch(r"[0-9a-f]{2}/[0-9a-f]{64}\.mp4", rel):
+                with db.session() as s:
+                    used = s.scalar(select(Video.id).where(Video.path == rel).limit(1))
+                target = video_dir / rel
+                if used is None and target.exists():
+                    target.unlink()
+                    removed.append(rel)
+        f.unlink(missing_ok=True)
+        removed.append(str(f.relative_to(video_dir)))
+    return removed
+
+
+@dataclass(frozen=True)
+class Registered:
+    video_id: int
+    path: str
+    action: str  # "created" | "replaced" | "updated"
+
+
+def register_video(db, video_dir: str | Path, tmp: Path, agent: str, agent_kind: str, task: str, seed: int,
+                   episode: int, level: Optional[int], success: Optional[bool], frames: int, size: tuple[int, int],
+                   force: bool = False, fps: int = FPS) -> Registered:
+    """Move ``tmp`` into the content-addressed store and insert its video row (origin "rollout").
+
+    With ``force``, an earlier rollout video of the same agent/task/seed/episode is replaced (its row
+    deleted, unless annotators were already served it: then it stays, so judgments keep what they saw).
+    """
+    from sqlalchemy import or_, select
+
+    from ..store.catalog import get_or_create_agent
+    from ..store.models import Assignment, Video
+    from ..store.videos import probe, sha256_file
+
+    video_dir = Path(video_dir)
+    info = probe(tmp, decode_all=False)  # it opens, its first frame decodes, it is H.264 yuv420p
+    if info.codec != "h264" or info.frames != frames:
+        raise RuntimeError(f"rollout video {tmp.name}: expected {frames} H.264 frames, found {info.frames} {info.codec}")
+    sha = sha256_file(tmp)
+    rel = f"{sha[:2]}/{sha}.mp4"
+    journal = tmp.with_suffix(".pending")
+    journal.write_text(rel)
+    final = video_dir / rel
+    final.parent.mkdir(parents=True, exist_ok=True)
+    os.replace(tmp, final)
+    action = "created"
+    dropped: list[str] = []
+    with db.write() as s:
+        a = get_or_create_agent(s, agent, agent_kind)
+        same = s.scalar(select(Video).where(Video.agent_id == a.id, Video.task_id == task, Video.sha256 == sha))
+        olds = list(s.scalars(select(Video).where(Video.agent_id == a.id, Video.task_id == task, Video.seed == seed,
+                                                  Video.episode == episode, Video.origin == "rollout")))
+        if force:
+            for old in olds:
+                if same is not None and old.id == same.id:
+                    continue
+                served = s.scalar(select(Assignment.id).where(or_(Assignment.left_video_id == old.id,
+                                                                  Assignment.right_video_id == old.id)).limit(1))
+                if served is None:
+                    dropped.append(old.path)
+                    s.delete(old)
+                    action = "replaced"
+        if same is not None:  # identical bytes already stored for this agent/task: refresh what we know
+            same.seed, same.episode, same.level, same.success, same.origin = seed, episode, level, success, "rollout"
+            vid, action = same.id, "updated"
+        else:
+            v = Video(sha256=sha, source_sha256=sha, agent_id=a.id, task_id=task,
+                      original_name=f"rollout/{agent}/{task}/seed{seed}_episode_{episode}.mp4"[:500],
+                      duration_s=frames / fps, frames=frames, width=size[0], height=size[1], codec="h264",
+                      size_bytes=final.stat().st_size, path=rel, origin="rollout", seed=seed, episode=episode,
+                      level=level, success=success)
+            s.add(v)
+            s.flush()
+            vid = v.id
+    journal.unlink(missing_ok=True)
+    for old_rel in dropped:  # a replaced video's file goes, unless another row still uses it
+        with db.session() as s:
+            used = s.scalar(select(Video.id).where(Video.path == old_rel).limit(1))
+        if used is None and old_rel != rel:
+            (video_dir / old_rel).unlink(missing_ok=True)
+    return Registered(vid, rel, action)
+
+
+def read_frames(path: str | Path, limit: Optional[int] = None) -> np.ndarray:
+    """Decode a video into (T, H, W, 3) uint8 RGB (at most ``limit`` frames)."""
+    frames = []
+    with av.open(str(path)) as c:
+        for frame in c.decode(video=0):
+            frames.append(frame.to_ndarray(format="rgb24"))
+            if limit is not None and len(frames) >= limit:
+                break
+    if not frames:
+        raise ValueError(f"{path}: no decodable video frames")
+    return np.stack(frames)
