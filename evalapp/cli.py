@@ -149,6 +149,9 @@ LAZY_COMMANDS = {
     "ratings": ("evalapp.ratings.cli", "ratings_cmd"),
     "simulate": ("evalapp.ratings.cli", "simulate_cmd"),
     "sim": ("evalapp.sim.cli", "sim_group"),
+    "rollout": ("evalapp.rollout.cli", "rollout_cmd"),
+    "worker": ("evalapp.rollout.cli", "worker_cmd"),
+    "references": ("evalapp.rollout.cli", "references_group"),
 }
 
 
@@ -267,6 +270,12 @@ def import_cmd(ctx: click.Context, path: Path, agent: Optional[str], task_id: Op
 @main.group("agents")
 def agents_group() -> None:
     """Agents and their videos."""
+
+
+if _lazy_present("evalapp.rollout.cli"):  # `evalapp agents add` (rollout agents); the module imports only click
+    from .rollout.cli import agents_add_cmd
+
+    agents_group.add_command(agents_add_cmd, "add")
 
 
 @agents_group.command("list")
