@@ -33,6 +33,13 @@ def _open_gates(model, value: float = 0.8) -> None:
             layer.ffw_gate.fill_(-value / 2)
         for layer in model.decoder.xl:
             layer.rel_bias.normal_(0, 0.5)
+        # trained-like weights: at init the heads are near-uniform (as VPT's) and the goal path is faint
+        model.heads.button.weight.normal_(0, 0.5)
+        model.heads.camera.weight.normal_(0, 0.5)
+        for layer in model.decoder.xattn:
+            layer.xattn.proj.weight.normal_(0, 0.3)
+            layer.xattn.kv.weight.normal_(0, 0.3)
+        model.posterior.mu.weight.normal_(0, 0.3)
 
 
 @pytest.fixture

@@ -123,12 +123,6 @@ def test_zero_gates_are_exactly_unconditioned_and_open_gates_follow_the_goal(tin
     assert torch.equal(a_b, none_b) and torch.equal(a_c, none_c) and torch.equal(b_b, none_b)
 
     open_gates(tiny_model, 0.5)
-    with torch.no_grad():  # trained-like weights (at init the heads are near-uniform on purpose, as VPT's)
-        tiny_model.heads.button.weight.normal_(0, 0.5)
-        for layer in tiny_model.decoder.xattn:
-            layer.xattn.proj.weight.normal_(0, 0.3)
-            layer.xattn.kv.weight.normal_(0, 0.3)
-        tiny_model.posterior.mu.weight.normal_(0, 0.3)
     goal_a, goal_b = goals()
     a_b, _ = probs(goal_a)
     b_b, _ = probs(goal_b)

@@ -1,0 +1,45 @@
+"""The `groot` command: train on episode folders, export, clear errors."""
+from __future__ import annotations
+
+import json
+
+from click.testing import CliRunner
+
+from groot.cli import main
+from groot.train import read_checkpoint
+
+
+def test_train_and_export_on_the_documented_format(synthetic_data, tmp_path, monkeypatch):
+    from groot import config
+
+    tiny = config.GrootConfig(image_size=32, cnn_widths=(8, 16, 16), cnn_stem=4, d_model=32, n_heads=4, mlp_ratio=2,
+                              n_encoder_layers=1, max_video_len=64, n_decoder_layers=2, memory=20, chunk=24,
+                              action_embed_dim=8)
+    monkeypatch.setitem(config.PRESETS, "small", tiny)  # the real small preset takes minutes per step here
+    out = tmp_path / "c.pt"
+    r = CliRunner().invoke(main, ["train", "--data", str(synthetic_data), "--preset", "small", "--out", str(out),
+                                  "--steps", "3", "--batch-size", "2", "--threads", "1"])
+    assert r.exit_code == 0, r.output
+    summary = json.loads(r.output.strip().splitlines()[-1])
+    assert summary["step"] == 3 and read_checkpoint(out)["step"] == 3
+    r = CliRunner().invoke(main, ["train", "--data", str(synthetic_data), "--out", str(out), "--steps", "5",
+                                  "--batch-size", "2", "--resume"])
+    assert r.exit_code == 0 and "resuming" in r.output and read_checkpoint(out)["step"] == 5
+    slim = tmp_path / "slim.pt"
+    r = CliRunner().invoke(main, ["export", str(out), str(slim)])
+    assert r.exit_code == 0 and "MB" in r.output and read_checkpoint(slim)["weights_dtype"] == "bfloat16"
+
+
+def test_errors_name_the_problem(tmp_path):
+    r = CliRunner().invoke(main, ["train", "--data", str(tmp_path / "none"), "--out", str(tmp_path / "c.pt")])
+    assert r.exit_code != 0 and "not a directory" in r.output and "Traceback" not in r.output
+    r = CliRunner().invoke(main, ["train", "--data", str(tmp_path), "--out", "c.pt", "--preset", "smal"])
+    assert r.exit_code != 0 and "Did you mean 'small'" in r.output
+    (tmp_path / "bad.pt").write_text("x")
+    r = CliRunner().invoke(main, ["export", str(tmp_path / "bad.pt"), str(tmp_path / "o.pt")])
+    assert r.exit_code != 0 and "bad.pt: not a readable" in r.output
+
+
+def test_help_has_examples():
+    r = CliRunner().invoke(main, ["--help"])
+    assert r.exit_code == 0 and "groot train --data" in r.output and "bench" in r.output
