@@ -130,11 +130,18 @@
       for (const side of ["left", "right"]) {
         const v = videos[side];
         const d = v.duration || 0;
-        if (m >= d - 0.02) {          // this video is over: rest on its last frame
+        if (m >= d - 0.02 || (v.ended && m >= d - 0.3)) {  // this video is over: rest on its last frame
           if (!v.paused) v.pause();
           continue;
         }
-        if (clock.holding) { if (!v.paused) v.pause(); continue; }
+        if (clock.holding) {
+          // Wait for the one that is buffering: pause the ready one, keep the starving one playing
+          // (a paused element may stop fetching, and the hold would never end).
+          if (v.readyState >= 3) { if (!v.paused) v.pause(); }
+          else if (v.paused) { const p = v.play(); if (p && p.catch) p.catch(() => {}); }
+          continue;
+        }
+        if (v.ended) setVideoTime(side, m);  // play() on an ended video would restart it from 0
         if (v.paused) { const p = v.play(); if (p && p.catch) p.catch(() => {}); }
         const drift = v.currentTime - m;
         if (Math.abs(drift) > HARD_DRIFT_S) {
