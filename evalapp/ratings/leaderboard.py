@@ -43,10 +43,11 @@ def choose_anchor(agent_names: list[str], games: np.ndarray, requested: str | No
         return None, "no agents"
     if requested is not None and requested in agent_names:
         return agent_names.index(requested), None
-    played = [n for n, g in zip(agent_names, games) if g > 0] or list(agent_names)
-    name = sorted(played)[0]
+    played = [n for n, g in zip(agent_names, games) if g > 0]
+    name = sorted(played or agent_names)[0]
     why = "no anchor was requested" if requested is None else f'anchor agent "{requested}" is not among the agents'
-    return agent_names.index(name), f'{why}; anchored "{name}" (first by name among agents with judgments) instead'
+    rule = "first by name among agents with judgments" if played else "first by name; no agent has judgments yet"
+    return agent_names.index(name), f'{why}; anchored "{name}" ({rule}) instead'
 
 
 def _agent_rows(agent_names, a, b, score, anchor_idx, anchor_value, bootstrap, rng, elo_k, left=None):
@@ -112,7 +113,12 @@ def build_leaderboard(agent_names: list[str], a, b, score, anchor: str | None = 
     "position_effect": {"elo", "ci_low", "ci_high"} | None, "settled": bool, "judgments": n, "bootstrap": rounds}.
     """
     K = len(agent_names)
-    a, b, score, K = check_judgments(a, b, score, max(K, 1))
+    if K == 0:
+        return {"anchor": {"agent": None, "rating": float(anchor_value), "requested": anchor, "note": "no agents"},
+                "agents": [], "groups": {}, "win_rate_matrix": {"agents": [], "overall": [], "predicted": [],
+                                                                "games": [], "by_group": {}},
+                "position_effect": None, "settled": False, "judgments": 0, "bootstrap": int(bootstrap)}
+    a, b, score, K = check_judgments(a, b, score, K)
     rng = np.random.default_rng(0) if rng is None else rng
     games = np.bincount(a, minlength=K) + np.bincount(b, minlength=K)
     anchor_idx, note = choose_anchor(list(agent_names), games, anchor)

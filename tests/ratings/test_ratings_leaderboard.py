@@ -110,3 +110,12 @@ def test_latex_escapes_names():
     board = build_leaderboard(["a_b & c", "x%"], [0], [1], [1.0], bootstrap=0, anchor="x%")
     out = format_leaderboard(board, "latex")
     assert "a\\_b \\& c" in out and "x\\%" in out
+
+
+def test_empty_study_and_no_agents():
+    board = build_leaderboard(["B", "A"], [], [], [], bootstrap=100)
+    assert board["anchor"]["agent"] == "A" and "no agent has judgments yet" in board["anchor"]["note"]
+    assert all(r["games"] == 0 and r["win_rate"] is None for r in board["agents"]) and board["settled"] is False
+    assert "Agent" in format_leaderboard(board, "table")
+    empty = build_leaderboard([], [], [], [])
+    assert empty["agents"] == [] and json.loads(format_leaderboard(empty, "json"))["anchor"]["note"] == "no agents"
