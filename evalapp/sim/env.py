@@ -41,7 +41,7 @@ class SimEnv:
     metadata = {"render_fps": 20}
 
     def __init__(self, task=None, seed: int = 0, render_size=(640, 360), max_steps: int | None = None,
-                 biome: str = "plains", fov: float = 70.0, hud: bool = True):
+                 biome: str = "plains", fov: float = 70.0, hud: bool = True, scene_scale: float | None = None):
         W, H = int(render_size[0]), int(render_size[1])
         if W < 8 or H < 8:
             raise ValueError(f"render_size must be (width, height) of at least 8x8, got {render_size!r}")
@@ -52,6 +52,12 @@ class SimEnv:
         self.max_steps = int(max_steps if max_steps is not None else (task.max_steps if task else 600))
         self.camera = Camera(fov, 16 / 9)       # Minecraft's 16:9 window, whatever the output size
         self.hud_enabled = hud
+        # The 3D scene of frames wider than 320 px is ray cast at half resolution and upscaled 2x (nearest)
+        # before the HUD is drawn at full resolution: 4x fewer rays keeps 640x360 above 60 steps/s on two
+        # cores, and Minecraft's 16-texel blocks stay crisp. scene_scale=1.0 casts every pixel.
+        if scene_scale is not None and not 0.1 <= float(scene_scale) <= 1.0:
+            raise ValueError(f"scene_scale must be in [0.1, 1], got {scene_scale!r}")
+        self.scene_scale = scene_scale
         self._hud = HudCache()
         self.world = None
         self.player = None
@@ -367,6 +373,17 @@ class SimEnv:
     def render(self, size=None) -> np.ndarray:
         """The first-person frame (H, W, 3) uint8 at ``size`` = (width, height) (default render_size)."""
         W, H = size if size is not None else self.render_size
+        scale = self.scene_scale if self.scene_scale is not None else (0.5 if W > 320 else 1.0)
+        if scale < 1.0:
+            sw, sh = max(8, int(round(W * scale))), max(8, int(round(H * scale)))
+            scene = self._render_scene(sw, sh)
+            out = cv2.resize(scene, (W, H), interpolation=cv2.INTER_NEAREST)
+        else:
+            out = self._render_scene(W, H)
+        self._overlays(out, W, H)
+        return out
+
+    def _render_scene(self, W, H) -> np.ndarray:
         p, w = self.player, self.world
         out = np.empty((H, W, 3), np.uint8)
         eye = p.eye
@@ -390,9 +407,16 @@ class SimEnv:
         if len(ents):
             ents[:, 0] -= math.floor(eye[0] / w.sx) * w.sx
             ents[:, 2] -= math.floor(eye[2] / w.sz) * w.sz
-        render_kernel(out, w.blocks, w.meta, w.heightmap, ATLAS, FACE_LUT, SHAPE_LUT, R_BOX, WATERLOGGED,
+        render_kernel(out, w.blocks, w.meta, w.heightmap, w.ctop, w.ctop_solid, ATLAS, FACE_LUT, SHAPE_LUT, R_BOX, WATERLOGGED,
                       FACING_LUT, cam, params, ents if len(ents) else np.zeros((1, 16), np.float32), rects,
-                      len(ents), tgt, int(min(w.sy, self._max_y())))
+                      len(ents), tgt, int(min(w.sy, self._max_y())), self._row_work(H))
+        return out
+
+    def _overlays(self, out, W, H) -> None:
+        """Rain, leads, hurt flash, sleep fade and the HUD, all drawn at the output resolution."""
+        p, w = self.player, self.world
+        eye = p.eye
+        wx, wz = w.wrap(math.floor(eye[0]), math.floor(eye[2]))
         if w.raining and eye[1] >= w.heightmap[wx, wz]:
             rain_kernel(out, int(w.time), 0.45)
         self._draw_leads(out, eye, W, H)
@@ -410,7 +434,12 @@ class SimEnv:
             elif p.using == "shield":
                 pose = "block"
             self._hud.draw(out, p, pose)
-        return out
+
+    def _row_work(self, H):
+        """Per-row DDA iteration counts of the last frame (a load-independent cost measure for benchmarks)."""
+        if getattr(self, "row_work", None) is None or len(self.row_work) != H:
+            self.row_work = np.zeros(H, np.int64)
+        return self.row_work
 
     def _max_y(self):
         return self.world.max_y + 1

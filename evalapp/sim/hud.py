@@ -67,10 +67,11 @@ def _text(layer, s, x, y, scale=0.4):
 
 
 def _slot_box(layer, x, y, selected=False):
-    cv2.rectangle(layer, (x, y), (x + 40, y + 40), (30, 30, 30, 170), -1)
-    cv2.rectangle(layer, (x, y), (x + 40, y + 40), (120, 120, 120, 230), 2)
     if selected:
         cv2.rectangle(layer, (x - 2, y - 2), (x + 42, y + 42), (250, 250, 250, 255), 3)
+        return
+    cv2.rectangle(layer, (x, y), (x + 40, y + 40), (30, 30, 30, 170), -1)
+    cv2.rectangle(layer, (x, y), (x + 40, y + 40), (120, 120, 120, 230), 2)
 
 
 def _put_icon(layer, item, count, x, y):

@@ -60,9 +60,9 @@ def _light(blocks, heightmap, x, y, z, sun, cave, nv):
     return l if l > nv else nv
 
 
-@njit(cache=True, parallel=True)
-def render_kernel(out, blocks, meta, heightmap, atlas, face_lut, shape_lut, box_lut, waterlogged, facing_lut,
-                  cam, params, ents, rects, n_ents, target, max_y):
+@njit(cache=True, parallel=True, fastmath=True, error_model="numpy")
+def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lut, shape_lut, box_lut, waterlogged, facing_lut,
+                  cam, params, ents, rects, n_ents, target, max_y, row_work):
     """Render into ``out`` (H, W, 3) uint8.
 
     cam: float64[13] = eye x, y, z, forward(3), right(3), up(3), unused; scaled so that pixel (i, j) looks
@@ -82,6 +82,7 @@ def render_kernel(out, blocks, meta, heightmap, atlas, face_lut, shape_lut, box_
     under = params[P_UNDER] > 0.5
     for py in prange(H):
         sy_ = 1.0 - 2.0 * (py + 0.5) / H
+        work = 0
         for px in range(W):
             sx_ = 2.0 * (px + 0.5) / W - 1.0
             dx = cam[3] + sx_ * cam[6] + sy_ * cam[9]
@@ -177,9 +178,12 @@ def render_kernel(out, blocks, meta, heightmap, atlas, face_lut, shape_lut, box_
             stx = 1 if dx > 0 else -1
             sty = 1 if dy > 0 else -1
             stz = 1 if dz > 0 else -1
-            tdx = abs(1.0 / dx) if dx != 0 else 1e30
-            tdy = abs(1.0 / dy) if dy != 0 else 1e30
-            tdz = abs(1.0 / dz) if dz != 0 else 1e30
+            idx = 1.0 / dx if dx != 0 else 1e30
+            idy = 1.0 / dy if dy != 0 else 1e30
+            idz = 1.0 / dz if dz != 0 else 1e30
+            tdx = abs(idx)
+            tdy = abs(idy)
+            tdz = abs(idz)
             tmx = ((ix + 1 - ox) if dx > 0 else (ox - ix)) * tdx
             tmy = ((iy + 1 - oy) if dy > 0 else (oy - iy)) * tdy
             tmz = ((iz + 1 - oz) if dz > 0 else (oz - iz)) * tdz
@@ -194,18 +198,59 @@ def render_kernel(out, blocks, meta, heightmap, atlas, face_lut, shape_lut, box_
             surf_t = -1.0
             surf_face = 3
             tmax = fog1 if fog1 < ebest else ebest
-            for _ in range(400):
+            for _ in range(600):
+                work += 1
                 if t > tmax:
                     break
+                if iy >= max_y and dy >= 0:
+                    break
+                if iy < 0 and dy <= 0:
+                    break
+                # empty-space skipping: above the tallest block of this 4x4 column group, jump to where the
+                # ray leaves the group or comes down to that height
+                if iy >= 0:
+                    if t < PLANT_DIST:
+                        top = ctop[(ix & mx) >> 2, (iz & mz) >> 2]
+                    else:
+                        top = ctop_solid[(ix & mx) >> 2, (iz & mz) >> 2]
+                    if iy >= top:
+                        bx0 = (ix >> 2) << 2
+                        bz0 = (iz >> 2) << 2
+                        tx = 1e30
+                        if dx > 0:
+                            tx = (bx0 + 4 - ox) * idx
+                        elif dx < 0:
+                            tx = (bx0 - ox) * idx
+                        tz = 1e30
+                        if dz > 0:
+                            tz = (bz0 + 4 - oz) * idz
+                        elif dz < 0:
+                            tz = (bz0 - oz) * idz
+                        tj = tx if tx < tz else tz
+                        jf = (0 if dx > 0 else 1) if tx < tz else (4 if dz > 0 else 5)
+                        if dy < 0:
+                            ty = (top - oy) * idy
+                            if ty < tj:
+                                tj = ty
+                                jf = 3
+                        if tj > t + 1e-4:
+                            t = tj + 1e-5
+                            qx = ox + dx * t
+                            qy = oy + dy * t
+                            qz = oz + dz * t
+                            ix = int(math.floor(qx))
+                            iy = int(math.floor(qy))
+                            iz = int(math.floor(qz))
+                            tmx = (((ix + 1 - qx) if dx > 0 else (qx - ix)) * tdx + t) if dx != 0 else 1e30
+                            tmy = (((iy + 1 - qy) if dy > 0 else (qy - iy)) * tdy + t) if dy != 0 else 1e30
+                            tmz = (((iz + 1 - qz) if dz > 0 else (qz - iz)) * tdz + t) if dz != 0 else 1e30
+                            face = jf
+                            continue
                 tnext = tmx
                 if tmy < tnext:
                     tnext = tmy
                 if tmz < tnext:
                     tnext = tmz
-                if iy >= max_y and dy >= 0:
-                    break
-                if iy < 0 and dy <= 0:
-                    break
                 if 0 <= iy < SY:
                     b = blocks[ix & mx, iy, iz & mz]
                     if b != 0:
@@ -217,6 +262,14 @@ def render_kernel(out, blocks, meta, heightmap, atlas, face_lut, shape_lut, box_
                             if surf_t < 0 and not under:
                                 surf_t = t
                                 surf_face = face
+                            if water_len > 10.0:
+                                # deep water is opaque: stop walking (colour comes from the water tint)
+                                cr, cg, cb = 40.0, 70.0, 200.0
+                                hit = True
+                                thit = t
+                                break
+                        if sh == 2 and t >= PLANT_DIST:
+                            sh = 0        # far plants are below a pixel: skipped (and the skip map ignores them)
                         if sh == 1 or (sh == 4 and b == LAVA):
                             hx = ox + dx * t - ix
                             hy = oy + dy * t - iy
@@ -409,9 +462,11 @@ def render_kernel(out, blocks, meta, heightmap, atlas, face_lut, shape_lut, box_
             out[py, px, 0] = min(255.0, max(0.0, cr))
             out[py, px, 1] = min(255.0, max(0.0, cg))
             out[py, px, 2] = min(255.0, max(0.0, cb))
+        row_work[py] = work
 
 
 BLOCKS_FIRE = BLOCKS["fire"]
+PLANT_DIST = 20.0          # beyond this many blocks cross-shaped plants are not drawn
 
 
 @njit(cache=True, inline="always")
@@ -503,7 +558,7 @@ class Camera:
         return np.stack([px, py], 1), front
 
 
-def sky_params(world, eyes_in_water: bool, night_vision: bool, fog_end: float = 56.0) -> np.ndarray:
+def sky_params(world, eyes_in_water: bool, night_vision: bool, fog_end: float = 48.0) -> np.ndarray:
     """The lighting/fog vector for the kernel from the world's clock and weather."""
     p = np.zeros(N_PARAMS, np.float32)
     sun = world.sun_brightness()

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .blocks import AIR, BLOCK_LIST, BLOCKS, OPAQUE, block_id
+from .blocks import AIR, BLOCK_LIST, BLOCKS, OPAQUE, SHAPE, SHAPE_CROSS, SHAPE_CUBE, block_id
 from .items import Container
 
 SIZE_XZ = 256
@@ -38,6 +38,8 @@ class World:
         self.changes: list[tuple[int, int, int, int, int]] = []   # (x, y, z, old, new) this step
         self.landmarks: dict[str, tuple] = {}                        # e.g. "mountain_top", "house_door"
         self.max_y = size_y                                          # highest non-air y (rays above it see sky)
+        self.ctop = np.full((size_xz >> 2, size_xz >> 2), size_y, np.int16)  # per 4x4 columns: 1 + top non-air y
+        self.ctop_solid = self.ctop.copy()                                   # the same ignoring plants (far rays)
 
     # -- access (coordinates may be unwrapped floats or ints) ---------------------------------------
     def wrap(self, x: int, z: int) -> tuple[int, int]:
@@ -70,8 +72,13 @@ class World:
         old = int(self.blocks[wx, y, wz])
         self.blocks[wx, y, wz] = block
         self.meta[wx, y, wz] = meta
-        if block != AIR and y > self.max_y:
-            self.max_y = y
+        if block != AIR:
+            if y > self.max_y:
+                self.max_y = y
+            if y + 1 > self.ctop[wx >> 2, wz >> 2]:
+                self.ctop[wx >> 2, wz >> 2] = y + 1
+            if SHAPE[block] != SHAPE_CROSS and y + 1 > self.ctop_solid[wx >> 2, wz >> 2]:
+                self.ctop_solid[wx >> 2, wz >> 2] = y + 1
         if old != block:
             self.changes.append((int(x), int(y), int(z), old, int(block)))
         h = int(self.heightmap[wx, wz])
@@ -91,8 +98,14 @@ class World:
         return int(nz[-1] + 1) if len(nz) else 0
 
     def recompute_max_y(self) -> None:
+        """Refresh the empty-space bounds the renderer skips with (after bulk edits of ``blocks``)."""
         occ = np.nonzero(self.blocks.any(axis=(0, 2)))[0]
         self.max_y = int(occ[-1]) if len(occ) else 0
+        n = self.sx >> 2
+        for attr, filled in (("ctop", self.blocks != AIR), ("ctop_solid", SHAPE[self.blocks] > SHAPE_CROSS)):
+            filled |= SHAPE[self.blocks] == SHAPE_CUBE
+            top = np.where(filled.any(axis=1), self.sy - np.argmax(filled[:, ::-1, :], axis=1), 0)
+            setattr(self, attr, top.reshape(n, 4, n, 4).max(axis=(1, 3)).astype(np.int16))
 
     def recompute_heightmap(self) -> None:
         opaque = OPAQUE[self.blocks]                       # (X, Y, Z)

@@ -13,7 +13,7 @@ import numpy as np
 from .blocks import BLOCKS as B
 from .world import SEA_LEVEL, SIZE_XZ, SIZE_Y, World
 
-BIOMES = ("plains", "forest", "sea", "stone_shore", "cave", "village")
+BIOMES = ("plains", "forest", "sea", "stone_shore", "cave", "village", "flat")
 
 
 def periodic_noise(rng: np.random.Generator, size: int, cell: int) -> np.ndarray:
@@ -113,7 +113,7 @@ def generate(biome: str, seed: int, size_xz: int = SIZE_XZ, size_y: int = SIZE_Y
     w.biome = biome
     c = size_xz // 2
     gen = {"plains": _plains, "forest": _forest, "sea": _sea, "stone_shore": _stone_shore,
-           "cave": _cave, "village": _village}[biome]
+           "cave": _cave, "village": _village, "flat": _flat}[biome]
     gen(w, rng, c)
     w.recompute_heightmap()
     w.recompute_max_y()
@@ -294,4 +294,12 @@ def _village(w, rng, c):
     w.landmarks["house_door"] = (c, g, z0)
     w.landmarks["house_chest"] = (c, g, z1 - 1)
     w.landmarks["house_box"] = (x0, g, z0, x1, g + 4, z1)
+    _set_spawn(w, c, c, 0.0)
+
+
+def _flat(w, rng, c):
+    """A flat grass world (surface at y = 32) without plants: the test bench for mechanics."""
+    h = np.full((w.sx, w.sz), 33)
+    full = lambda name: np.full((w.sx, w.sz), B[name])
+    _fill_columns(w, h, full("grass_block"), full("dirt"))
     _set_spawn(w, c, c, 0.0)

@@ -1,10 +1,11 @@
-"""Collect tasks implemented by the engine author as examples of the task interface:
-collect_dirt and collect_wood. (Other collect tasks live in their own modules.)"""
+"""Collect tasks: collect_dirt and collect_wood (the engine author's worked examples of the task
+interface), collect_grass, collect_seagrass and collect_wool."""
 from __future__ import annotations
 
 import math
 
-from .base import Precondition, Scorer, Task, register
+from ..world import SEA_LEVEL
+from .base import MobSpawn, Precondition, Scorer, Task, register
 
 
 class CollectDirtScorer(Scorer):
@@ -57,3 +58,81 @@ class CollectWood(Task):
     id = "collect_wood"
     precondition = Precondition(biome="forest", mainhand=("iron_axe", 1))
     scorer = CollectWoodScorer
+
+
+# ---------------------------------------------------------------------------------------------------
+# collect_grass, collect_seagrass, collect_wool
+GRASS_FIELD = 12          # "a large field": this many grass plants / grass blocks broken
+
+
+class CollectGrassScorer(Scorer):
+    """0 run away; 1 broke a grass (the weed, or a grass block); 2 broke ``GRASS_FIELD`` of them.
+    Success = level 2."""
+
+    def update(self, env, events):
+        n = self.state.get("broken", 0) + sum(1 for e in events if e in ("mine_block:grass", "mine_block:grass_block"))
+        self.state["broken"] = n
+        if n >= 1:
+            self.reach(1)
+        if n >= GRASS_FIELD:
+            self.reach(2)
+            self.success = True
+
+
+@register
+class CollectGrass(Task):
+    id = "collect_grass"
+    precondition = Precondition(biome="plains")
+    scorer = CollectGrassScorer
+
+
+DIVE_DEPTH = 1.5          # eyes this far below the water surface count as diving
+
+
+class CollectSeagrassScorer(Scorer):
+    """0 walked on the land; 1 swam (body in water); 2 dived (eyes under water, at least
+    ``DIVE_DEPTH`` below the surface); 3 broke a seagrass block. Success = level 3."""
+
+    def update(self, env, events):
+        p = env.player
+        if p.body.in_water:
+            self.reach(1)
+        if p.body.eyes_in_water and p.eye[1] <= SEA_LEVEL + 1 - DIVE_DEPTH:
+            self.reach(2)
+        if "mine_block:seagrass" in events:
+            self.reach(3)
+            self.success = True
+
+
+@register
+class CollectSeagrass(Task):
+    id = "collect_seagrass"
+    precondition = Precondition(biome="sea")
+    scorer = CollectSeagrassScorer
+
+
+class CollectWoolScorer(Scorer):
+    """0 ignored the sheep; 1 dyed a sheep; 2 sheared a sheep; 3 sheared a sheep that had been dyed
+    before (the paper's rule: dye, then shear). Success = level 3."""
+
+    def update(self, env, events):
+        from ..entities import Sheep
+
+        if "dye_entity:sheep" in events:
+            self.reach(1)
+        seen = self.state.setdefault("sheared", set())
+        for e in env.entities:
+            if isinstance(e, Sheep) and e.sheared and id(e) not in seen:
+                seen.add(id(e))
+                self.reach(2)
+                if e.dyed:                 # dyed before this step's shearing: dye and shear never share a step
+                    self.reach(3)
+                    self.success = True
+
+
+@register
+class CollectWool(Task):
+    id = "collect_wool"
+    precondition = Precondition(biome="plains", mainhand=("shears", 1), offhand=("blue_dye", 64),
+                                mobs=[MobSpawn("sheep", 5, "near")])
+    scorer = CollectWoolScorer
