@@ -308,6 +308,9 @@ class _State:
 
     candidates: dict[int, "_Candidates"] = field(default_factory=dict)
     seen: dict[int, set[frozenset]] = field(default_factory=dict)
+    # video token -> (annotator id, VideoFile): a token never changes meaning once issued, and a
+    # browser streaming a video sends many Range requests for it.
+    tokens: dict[str, tuple[int, "VideoFile"]] = field(default_factory=dict)
     lock: threading.Lock = field(default_factory=threading.Lock)
 
 
@@ -610,6 +613,10 @@ def video_for_token(db: Database, token: str, annotator_id: Optional[int], video
     """The file behind ``token`` if it was served to ``annotator_id``; None otherwise (the caller answers 404)."""
     if not token or annotator_id is None or len(token) > 64:
         return None
+    state = _state(db)
+    hit = state.tokens.get(token)
+    if hit is not None:
+        return hit[1] if hit[0] == annotator_id else None
     with db.engine.connect() as s:
         a = s.execute(_Q_BY_TOKEN, {"token": token}).first()
         if a is None or a.annotator_id != annotator_id:
@@ -621,7 +628,12 @@ def video_for_token(db: Database, token: str, annotator_id: Optional[int], video
         return None
     sha, rel = row
     path = (Path(video_dir) / rel) if rel else video_path(video_dir, sha)
-    return VideoFile(path, side, _aware(a.created_at))
+    vf = VideoFile(path, side, _aware(a.created_at))
+    with state.lock:
+        if len(state.tokens) > 200_000:
+            state.tokens.clear()
+        state.tokens[token] = (a.annotator_id, vf)
+    return vf
 
 
 # --------------------------------------------------------------------------- admin overview

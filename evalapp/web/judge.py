@@ -67,8 +67,9 @@ def _served_json(p: judging.ServedPair) -> dict[str, Any]:
         "assignment": p.assignment_id,
         "task": {"id": p.task["id"], "title": p.task["title"], "description": p.task["description"],
                  "rubric": p.task["rubric"]},
-        "left": {"url": url_for("judge.video", token=p.left_token)},
-        "right": {"url": url_for("judge.video", token=p.right_token)},
+        # (formatted, not url_for: two URL builds were a visible share of /api/next's time)
+        "left": {"url": f"{request.script_root}/v/{p.left_token}"},
+        "right": {"url": f"{request.script_root}/v/{p.right_token}"},
         "study": {"allow_ties": p.allow_ties, "ask_levels": p.ask_levels},
         "expires_at": p.expires_at.isoformat(),
         "done": p.done,
