@@ -131,9 +131,13 @@ def parse_judgment_body(raw: bytes) -> dict[str, Any]:
 @bp.post("/api/judgments")
 @login_required
 def api_judgments():
-    if (request.content_length or 0) > current_app.config["MAX_JUDGMENT_BYTES"]:
+    limit = int(current_app.config["MAX_JUDGMENT_BYTES"])
+    if (request.content_length or 0) > limit:
         return _error(413, "the body is too large for a judgment")
-    args = parse_judgment_body(request.get_data(cache=False))
+    raw = request.stream.read(limit + 1)  # bounded even for a chunked body without Content-Length
+    if len(raw) > limit:
+        return _error(413, "the body is too large for a judgment")
+    args = parse_judgment_body(raw)
     view, created = judging.submit_judgment(get_db(), current_user().id, **args)
     done = view.pop("done")
     return jsonify({"judgment": view, "created": created, "done": done}), (201 if created else 200)

@@ -32,7 +32,7 @@ def test_admin_home_lists_agents_tasks_annotators_and_adds_one(arena):
     c = signed_in(arena.app, token)
     html = c.get("/admin").get_data(as_text=True)
     for name in AGENTS:
-        assert name.replace("(", "(") in html
+        assert name in html
     assert "Collect wood" in html and "boss" in html
     # the form is CSRF-protected
     assert c.post("/admin/annotators", data={"name": "carol"}).status_code == 400
