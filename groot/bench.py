@@ -18,14 +18,17 @@ from .config import get_preset
 from .model import Groot
 
 
-def _one_step_ms(agent: GrootAgent, obs) -> float:
-    t0 = time.perf_counter()
+def _one_step(agent: GrootAgent, obs) -> tuple[float, float]:
+    """(wall ms, this process's CPU ms) of one act(). CPU time is what the step costs when the machine is shared:
+    with one torch thread it equals the wall time on an idle core."""
+    w0, c0 = time.perf_counter(), time.process_time()
     agent.act(obs)
-    return (time.perf_counter() - t0) * 1000.0
+    return (time.perf_counter() - w0) * 1000.0, (time.process_time() - c0) * 1000.0
 
 
-def _steady_ms(agent: GrootAgent, obs, reps: int) -> float:
-    return float(np.median([_one_step_ms(agent, obs) for _ in range(reps)]))
+def _steady(agent: GrootAgent, obs, reps: int) -> tuple[float, float]:
+    wall, cpu = zip(*[_one_step(agent, obs) for _ in range(reps)])
+    return float(np.median(wall)), float(np.median(cpu))
 
 
 def bench_preset(name: str, threads: Optional[int] = 2, ratio_batch: int = 1, reps: int = 20,
@@ -59,29 +62,33 @@ def bench_preset(name: str, threads: Optional[int] = 2, ratio_batch: int = 1, re
         early.act(obs_r)
     t_early, t_late = [], []
     for _ in range(reps):
-        t_early.append(_one_step_ms(early, obs_r))
-        t_late.append(_one_step_ms(late, obs_r))
-    m_early, m_late = float(np.median(t_early)), float(np.median(t_late))
+        t_early.append(_one_step(early, obs_r))
+        t_late.append(_one_step(late, obs_r))
+    (w_early, c_early), (w_late, c_late) = np.median(t_early, axis=0), np.median(t_late, axis=0)
     result["ratio_batch"] = ratio_batch
-    result["step_ms_at_10"], result["step_ms_at_600"] = round(m_early, 2), round(m_late, 2)
-    result["ratio_600_10"] = round(m_late / m_early, 3)
+    result["step_ms_at_10"], result["step_ms_at_600"] = round(float(w_early), 2), round(float(w_late), 2)
+    result["ratio_600_10"] = round(float(w_late / w_early), 3)
+    result["ratio_600_10_cpu"] = round(float(c_late / c_early), 3)
     # steady state (memory full) at batch 1 and 8
     agent = GrootAgent(model, seed=seed)
     if ratio_batch == 1:
-        result["step_ms_b1"] = round(_steady_ms(late, obs_r, reps), 2)
+        b1 = _steady(late, obs_r, reps)
     else:
         agent.reset(ref, bias_video=bias, cond_scale=1.5, batch_size=1)
         for _ in range(130):
             agent.act({"pov": pov})
-        result["step_ms_b1"] = round(_steady_ms(agent, {"pov": pov}, reps), 2)
+        b1 = _steady(agent, {"pov": pov}, reps)
     if ratio_batch == 8:
-        result["step_ms_b8"] = round(_steady_ms(late, obs_r, reps), 2)
+        b8 = _steady(late, obs_r, reps)
     else:  # the ratio above shows the cost is flat, so a few steps after reset are the steady cost
         obs8 = [{"pov": pov}] * 8
         agent.reset(ref, bias_video=bias, cond_scale=1.5, batch_size=8)
         agent.act(obs8)
-        result["step_ms_b8"] = round(_steady_ms(agent, obs8, max(3, reps // 2)), 2)
+        b8 = _steady(agent, obs8, max(3, reps // 2))
+    result["step_ms_b1"], result["cpu_ms_b1"] = round(b1[0], 2), round(b1[1], 2)
+    result["step_ms_b8"], result["cpu_ms_b8"] = round(b8[0], 2), round(b8[1], 2)
     result["env_steps_per_s_b8"] = round(8 * 1000.0 / result["step_ms_b8"], 1)
+    result["env_steps_per_s_b8_cpu"] = round(8 * 1000.0 / result["cpu_ms_b8"], 1)
     return result
 
 
