@@ -224,6 +224,30 @@ class Annotator(threading.Thread):
             self.conn.close()
 
 
+class Probe(threading.Thread):
+    """The server's floor under the same load: a static file fetched every 50 ms (no database, no auth).
+
+    The ratio p99(/api/next) / p99(static) says how much the judging code adds on top of whatever the
+    machine (shared, busy) makes every request cost.
+    """
+
+    def __init__(self, port: int, measure_from: float, until: float) -> None:
+        super().__init__(daemon=True)
+        self.port, self.measure_from, self.until = port, measure_from, until
+        self.ms: list[float] = []
+
+    def run(self) -> None:
+        conn = http.client.HTTPConnection("127.0.0.1", self.port, timeout=60)
+        while time.perf_counter() < self.until:
+            t0 = time.perf_counter()
+            conn.request("GET", "/static/app.css")
+            conn.getresponse().read()
+            if t0 >= self.measure_from:
+                self.ms.append((time.perf_counter() - t0) * 1000)
+            time.sleep(0.05)
+        conn.close()
+
+
 def check_database(instance: Path, confirmed: dict[int, int]) -> tuple[int, int, int]:
     """(lost, duplicated, stored) for the benchmark annotators' judgments."""
     from sqlalchemy import func, select
@@ -297,10 +321,13 @@ def main() -> int:
         spread = min(args.warmup, max(args.think, 0.5))
         workers = [Annotator(port, tok, start + spread * i / len(tokens), start + args.warmup, until, args.think, seed=i)
                    for i, tok in enumerate(tokens)]
+        probe = Probe(port, start + args.warmup, until)
+        probe.start()
         for w in workers:
             w.start()
         for w in workers:
             w.join()
+        probe.join()
         elapsed = time.perf_counter() - start - args.warmup
     finally:
         server.terminate()
@@ -319,6 +346,8 @@ def main() -> int:
     print(f"judgments/s        {measured_judgments / elapsed:8.1f}   ({len(confirmed)} judgments in all, {stored} stored)")
     print(f"/api/next      p50 {pct(nexts, 50):6.1f} ms   p99 {pct(nexts, 99):6.1f} ms   ({len(nexts)} requests)")
     print(f"/api/judgments p50 {pct(posts, 50):6.1f} ms   p99 {pct(posts, 99):6.1f} ms   ({len(posts)} requests)")
+    print(f"static file (floor) p50 {pct(probe.ms, 50):6.1f} ms   p99 {pct(probe.ms, 99):6.1f} ms   "
+          f"(ratio p99 next/static {pct(nexts, 99) / pct(probe.ms, 99):.1f})")
     print(f"lost judgments     {lost}")
     print(f"duplicated         {dup}")
     if errors:

@@ -251,6 +251,12 @@ _Q_FIRST_ACTIVE = select(*_STUDY_COLS).where(Study.active.is_(True)).order_by(St
 _Q_TASKS = select(Task.id, Task.group, Task.title, Task.description, Task.rubric)
 _Q_STAMP = select(select(func.count(Video.id)).scalar_subquery(), select(func.max(Video.id)).scalar_subquery(),
                  select(func.count(Task.id)).scalar_subquery(), select(func.max(Task.updated_at)).scalar_subquery())
+# the same stamp and the annotator's done count in one round trip
+_Q_STAMP_DONE = select(*_Q_STAMP.selected_columns,
+                       select(func.count(Judgment.id)).where(Judgment.annotator_id == bindparam("annotator"))
+                       .scalar_subquery())
+_INSERT_ASSIGNMENT = Assignment.__table__.insert()
+_INSERT_JUDGMENT = Judgment.__table__.insert()
 _Q_DONE = select(func.count(Judgment.id)).where(Judgment.annotator_id == bindparam("annotator"))
 _PENDING_COLS = (Assignment.id, Assignment.task_id, Assignment.left_token, Assignment.right_token,
                  Assignment.expires_at)
@@ -351,9 +357,9 @@ def _study_key(study: Study) -> tuple:
             tuple(study.tasks) if study.tasks is not None else None)
 
 
-def _candidates(db: Database, s, study) -> _Candidates:
+def _candidates(db: Database, s, study, stamp: Optional[tuple] = None) -> _Candidates:
     """The study's judgeable videos, rebuilt only when the video table or the study changed."""
-    key = (*s.execute(_Q_STAMP).one(), _study_key(study))
+    key = (*(stamp if stamp is not None else s.execute(_Q_STAMP).one()), _study_key(study))
     state = _state(db)
     cached = state.candidates.get(study.id)
     if cached is not None and cached.key == key:
@@ -456,8 +462,9 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
         st = _find_study(s, study)
         if st is None:
             st = ensure_default_study(db)
-        cands = _candidates(db, s, st)
-        done = int(s.scalar(_Q_DONE, {"annotator": annotator_id}) or 0)
+        *stamp, done = s.execute(_Q_STAMP_DONE, {"annotator": annotator_id}).one()
+        cands = _candidates(db, s, st, tuple(stamp))
+        done = int(done or 0)
         pending = _pending(s, annotator_id, st.id, now)
         if pending is not None and pending[1] in cands.tasks:
             return _served(pending, cands.tasks, st, done)
@@ -483,8 +490,8 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
                 _remember_seen(db, annotator_id, a, b)
                 continue
             expires = now + timedelta(seconds=ttl_s)
-            new_id = s.execute(Assignment.__table__.insert().values(
-                study_id=st.id, annotator_id=annotator_id, task_id=choice.task_id,
+            new_id = s.execute(_INSERT_ASSIGNMENT, dict(
+                study_id=st.id, annotator_id=annotator_id, task_id=choice.task_id, repeat_of_id=None,
                 left_video_id=a, right_video_id=b, left_token=left_token, right_token=right_token,
                 created_at=now, expires_at=expires,
             )).inserted_primary_key[0]
@@ -578,7 +585,7 @@ def submit_judgment(db: Database, annotator_id: int, assignment_id: int, outcome
                           left_watched_ms=_check_watched("left", watched_ms.get("left")),
                           right_watched_ms=_check_watched("right", watched_ms.get("right")),
                           created_at=utcnow())
-            jid = s.execute(Judgment.__table__.insert().values(**values)).inserted_primary_key[0]
+            jid = s.execute(_INSERT_JUDGMENT, values).inserted_primary_key[0]
             return dict(_view(jid, assignment_id, outcome, left_level, right_level, values["left_watched_ms"],
                               values["right_watched_ms"], values["created_at"]), done=done(s)), True
     except IntegrityError:  # lost a race on the unique assignment_id (databases without BEGIN IMMEDIATE)
