@@ -16,7 +16,8 @@ from sqlalchemy.exc import IntegrityError
 from .db import Database
 from .models import Annotator, Judgment
 
-__all__ = ["AnnotatorExists", "hash_token", "create_annotator", "find_by_token", "get_annotator", "list_annotators"]
+__all__ = ["AnnotatorExists", "hash_token", "create_annotator", "find_by_token", "get_annotator", "list_annotators",
+           "set_excluded"]
 
 
 class AnnotatorExists(ValueError):
@@ -70,3 +71,13 @@ def list_annotators(db: Database) -> list[dict]:
              "created_at": a.created_at, "judgments": int(counts.get(a.id, 0))}
             for a in rows
         ]
+
+
+def set_excluded(db: Database, annotator_id: int, excluded: bool) -> Annotator:
+    """Leave this annotator's judgments out of the leaderboards (kept in the database) or take them back."""
+    with db.write() as s:
+        a = s.get(Annotator, annotator_id)
+        if a is None:
+            raise LookupError(f"there is no annotator {annotator_id}")
+        a.excluded = bool(excluded)
+        return a

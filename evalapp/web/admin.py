@@ -10,10 +10,10 @@ from __future__ import annotations
 import importlib
 from typing import Any, Optional
 
-from flask import Blueprint, Response, abort, current_app, render_template, request, url_for
+from flask import Blueprint, Response, abort, current_app, redirect, render_template, request, url_for
 
 from ..store import get_db
-from ..store.annotators import AnnotatorExists, create_annotator, list_annotators
+from ..store.annotators import AnnotatorExists, create_annotator, list_annotators, set_excluded
 from ..store.judging import catalog_overview, judgment_stamp
 from .auth import admin_required
 
@@ -96,6 +96,20 @@ def add_annotator():
     status = 201 if link else 400
     return render_template("admin/home.html", overview=catalog_overview(get_db()),
                            annotators=list_annotators(get_db()), new_link=link, error=error), status
+
+
+@bp.post("/admin/annotators/<int:annotator_id>/exclude")
+@admin_required
+def exclude_annotator(annotator_id: int):
+    """Exclude (``excluded=1``) or include (``excluded=0``) an annotator's judgments in the leaderboards."""
+    value = request.form.get("excluded", "1")
+    if value not in ("0", "1"):
+        abort(400, description="excluded must be 0 or 1")
+    try:
+        set_excluded(get_db(), annotator_id, value == "1")
+    except LookupError as e:
+        abort(404, description=str(e))
+    return redirect(url_for("admin.home"))
 
 
 @bp.get("/leaderboard")

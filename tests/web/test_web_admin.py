@@ -90,3 +90,24 @@ def test_leaderboard_page_plots_downloads_and_export(arena):
     lines = c.get("/admin/export/judgments.jsonl").get_data(as_text=True).splitlines()
     assert len(lines) == 12 and json.loads(lines[0])["annotator"] == "judge"
     assert c.get("/admin/export/judgments.xlsx").status_code == 404
+
+
+def test_excluding_an_annotator_leaves_their_judgments_out_of_the_leaderboard(arena):
+    judge_some(arena, 6)
+    admin_id, token = arena.annotator("boss", is_admin=True)
+    c = signed_in(arena.app, token)
+    assert json.loads(c.get("/leaderboard.json").data)["judgments"] == 6
+    from sqlalchemy import select
+    from evalapp.store.models import Annotator
+    with arena.db.session() as s:
+        judge_id = s.scalar(select(Annotator.id).where(Annotator.name == "judge"))
+    assert c.post(f"/admin/annotators/{judge_id}/exclude", data={"excluded": "1"}).status_code == 400  # CSRF
+    r = c.post(f"/admin/annotators/{judge_id}/exclude", data={"excluded": "1", "csrf_token": c.csrf})
+    assert r.status_code == 302
+    assert json.loads(c.get("/leaderboard.json").data)["judgments"] == 0
+    assert "include again" in c.get("/admin").get_data(as_text=True)
+    assert len(c.get("/admin/export/judgments.jsonl").get_data(as_text=True).splitlines()) == 6  # kept
+    c.post(f"/admin/annotators/{judge_id}/exclude", data={"excluded": "0", "csrf_token": c.csrf})
+    assert json.loads(c.get("/leaderboard.json").data)["judgments"] == 6
+    assert c.post("/admin/annotators/9999/exclude", data={"excluded": "1", "csrf_token": c.csrf}).status_code == 404
+    assert c.post(f"/admin/annotators/{judge_id}/exclude", data={"excluded": "x", "csrf_token": c.csrf}).status_code == 400
