@@ -54,4 +54,7 @@ def init_app(app: Flask) -> None:
     app.register_blueprint(auth.bp)
     app.register_blueprint(judge.bp)
     app.register_blueprint(admin.bp)
+    from . import jobs  # rollout jobs, reference videos, programmatic leaderboard (evalapp.rollout)
+
+    app.register_blueprint(jobs.bp)
     errors.init_app(app)
