@@ -157,8 +157,8 @@ def _expert_clip(task: str, biome: Optional[str], seed: int, size) -> tuple[np.n
         lvl = int(info.get("level", 0))
         if lvl > best_level:
             best_level, success = lvl, bool(info.get("success"))
-            best_clip = list(buf) if len(buf) == FRAMES else None  # None: the first 128 frames already show it
-        if info.get("success") or trunc:
+            best_clip = list(buf) if len(first) >= FRAMES else None  # None: the first 128 frames show it
+        if trunc or (success and len(first) >= FRAMES):
             break
     clip = best_clip if best_clip is not None else first
     return np.stack(clip), best_level, success

@@ -1,0 +1,107 @@
+"""Programmatic next to human: a leaderboard where each pair of videos is judged by its rubric level, and
+how often human judgments agree with the levels.
+
+Rollout videos carry the level the task's scorer gave them (0-based rung of the rubric ladder). Pairs are
+the videos of two different agents that share a task and a world seed (episode k of every agent), which is
+the fairest comparison; where no two videos share a seed (e.g. imported videos with levels) all pairs of a
+task are used. The higher level wins, equal levels tie. Ratings come from the same pure functions as the
+human leaderboard (``evalapp.ratings.leaderboard.build_leaderboard``), so the two tables read alike.
+"""
+from __future__ import annotations
+
+from collections import defaultdict
+from itertools import combinations
+from typing import Optional
+
+import numpy as np
+
+LABELS = {"left": 0, "tie": 1, "right": 2}
+
+
+def _level_videos(db, group: Optional[str] = None) -> list[tuple]:
+    from sqlalchemy import select
+
+    from ..store.models import Agent, Task, Video
+
+    q = (select(Video.id, Agent.name, Video.task_id, Video.seed, Video.level, Task.group)
+         .join(Agent, Video.agent_id == Agent.id).join(Task, Video.task_id == Task.id)
+         .where(Video.level.is_not(None)).order_by(Video.task_id, Video.id))
+    if group is not None:
+        q = q.where(Task.group == group)
+    with db.session() as s:
+        return [tuple(r) for r in s.execute(q)]
+
+
+def level_pairs(videos: list[tuple], pairing: str = "auto") -> tuple[list[tuple], str]:
+    """Pairs (video_i, video_j) of different agents; ``pairing`` = "seed" | "task" | "auto" (seed if any)."""
+    by_seed: dict = defaultdict(list)
+    by_task: dict = defaultdict(list)
+    for v in videos:
+        by_task[v[2]].append(v)
+        if v[3] is not None:
+            by_seed[(v[2], v[3])].append(v)
+    seed_pairs = [(x, y) for vs in by_seed.values() for x, y in combinations(vs, 2) if x[1] != y[1]]
+    if pairing == "seed" or (pairing == "auto" and seed_pairs):
+        return seed_pairs, "shared task and world seed"
+    return [(x, y) for vs in by_task.values() for x, y in combinations(vs, 2) if x[1] != y[1]], "all pairs per task"
+
+
+def programmatic_report(db, group: Optional[str] = None, anchor: Optional[str] = "VPT(bc)", bootstrap: int = 200,
+                        pairing: str = "auto", seed: int = 0) -> dict:
+    """{"leaderboard": build_leaderboard dict | None, "pairs", "pairing", "videos", "agreement": {...}}."""
+    from ..ratings.leaderboard import build_leaderboard
+
+    videos = _level_videos(db, group)
+    pairs, how = level_pairs(videos, pairing)
+    names = sorted({v[1] for v in videos})
+    index = {n: i for i, n in enumerate(names)}
+    a, b, score, groups = [], [], [], []
+    for x, y in pairs:
+        if x[1] > y[1]:
+            x, y = y, x  # a = the agent whose name sorts first, as in the human export
+        a.append(index[x[1]])
+        b.append(index[y[1]])
+        score.append(1.0 if x[4] > y[4] else 0.0 if x[4] < y[4] else 0.5)
+        groups.append(x[5])
+    board = None
+    if pairs:
+        board = build_leaderboard(names, np.array(a, np.int64), np.array(b, np.int64), np.array(score, np.float64),
+                                  anchor=anchor, groups=groups, bootstrap=bootstrap, rng=np.random.default_rng(seed))
+    return {"leaderboard": board, "pairs": len(pairs), "pairing": how, "videos": len(videos),
+            "agents": names, "agreement": human_agreement(db, group)}
+
+
+def human_agreement(db, group: Optional[str] = None) -> dict:
+    """Human judgment vs programmatic level on judged pairs whose two videos both have a level.
+
+    raw = share of judgments with the same answer (left / right / tie); kappa = Cohen's kappa of the two;
+    decisive = share of judgments where the levels differ that picked the higher-level video.
+    """
+    from sqlalchemy import select
+    from sqlalchemy.orm import aliased
+
+    from ..ratings.agreement import cohens_kappa, raw_agreement
+    from ..store.models import Assignment, Judgment, Task, Video
+
+    lv, rv = aliased(Video), aliased(Video)
+    q = (select(Judgment.outcome, lv.level, rv.level).join(Assignment, Judgment.assignment_id == Assignment.id)
+         .join(lv, Assignment.left_video_id == lv.id).join(rv, Assignment.right_video_id == rv.id)
+         .join(Task, Assignment.task_id == Task.id)
+         .where(lv.level.is_not(None), rv.level.is_not(None)).order_by(Judgment.id))
+    if group is not None:
+        q = q.where(Task.group == group)
+    with db.session() as s:
+        rows = list(s.execute(q))
+    human = np.array([LABELS[o] for o, _, _ in rows], np.int64)
+    prog = np.array([0 if l > r else 2 if l < r else 1 for _, l, r in rows], np.int64)
+    out = {"judgments": len(rows), "raw": None, "kappa": None, "decisive": None, "decisive_n": 0}
+    if len(rows):
+        out["raw"] = round(raw_agreement(human, prog), 4)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k = cohens_kappa(human, prog, 3)
+        out["kappa"] = None if not np.isfinite(k) else round(float(k), 4)
+        d = prog != 1
+        out["decisive_n"] = int(d.sum())
+        if d.any():
+            out["decisive"] = round(float(np.mean(human[d] == prog[d])), 4)
+    return out

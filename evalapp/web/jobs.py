@@ -1,0 +1,131 @@
+"""Admin pages for rollouts: start a rollout job, follow its progress, cancel it; the reference videos;
+the programmatic leaderboard next to the human one. Everything here requires ``is_admin``.
+
+The page polls ``/admin/jobs.json`` every 2 s for live progress. Jobs are rows in the database, run by
+``evalapp worker`` (started beside the server by ``evalapp up``), so they survive a restart.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from flask import Blueprint, abort, current_app, jsonify, redirect, render_template, request, send_file, url_for
+
+from ..store import get_db
+from .auth import admin_required
+
+bp = Blueprint("jobs", __name__)
+
+
+def _refs():
+    from ..rollout.cli import references_dir
+    from ..rollout.references import References
+
+    return References(references_dir(current_app.config))
+
+
+def _page(error: str | None = None, form: dict | None = None, status: int = 200):
+    from ..rollout.agents import list_runnable
+    from ..rollout.jobs import list_jobs
+    from ..sim.tasks import SPECS, TASKS
+
+    db = get_db()
+    tasks = [{"id": t, "group": SPECS[t].group, "title": SPECS[t].title} for t in sorted(TASKS)]
+    return render_template("jobs/index.html", jobs=list_jobs(db), agents=list_runnable(db), tasks=tasks,
+                           groups=sorted({t["group"] for t in tasks}), references=_refs().list(), error=error,
+                           form=form or {}, programmatic=_programmatic()), status
+
+
+def _programmatic():
+    from ..rollout.programmatic import programmatic_report
+
+    try:
+        return programmatic_report(get_db(), anchor=current_app.config.get("ANCHOR"))
+    except ValueError as e:  # the rating code refusing its input: say so instead of failing the page
+        return {"error": str(e)}
+
+
+@bp.get("/admin/jobs")
+@admin_required
+def index():
+    return _page()
+
+
+@bp.post("/admin/jobs")
+@admin_required
+def start():
+    from ..rollout.jobs import JobError, create_job
+
+    form = request.form
+    params = {"agents": form.getlist("agents") or form.get("agents_text", ""), "tasks": form.get("tasks") or "all",
+              "episodes": form.get("episodes", "2"), "steps": form.get("steps", "600"), "seed": form.get("seed", "0"),
+              "size": form.get("size") or "640x360"}
+    try:
+        job_id = create_job(get_db(), params)
+    except JobError as e:
+        if request.accept_mimetypes.best == "application/json":
+            return jsonify({"error": str(e)}), 400
+        return _page(error=str(e), form=params, status=400)
+    if request.accept_mimetypes.best == "application/json":
+        return jsonify({"job": job_id}), 201
+    return redirect(url_for("jobs.index", started=job_id), code=303)
+
+
+@bp.get("/admin/jobs.json")
+@admin_required
+def jobs_json():
+    from ..rollout.jobs import list_jobs
+
+    return jsonify({"jobs": list_jobs(get_db())})
+
+
+@bp.post("/admin/jobs/<int:job_id>/cancel")
+@admin_required
+def cancel(job_id: int):
+    from ..rollout.jobs import JobError, request_cancel
+
+    try:
+        job = request_cancel(get_db(), job_id)
+    except JobError as e:
+        code = 404 if str(e).startswith("no job") else 409
+        if request.accept_mimetypes.best == "application/json":
+            return jsonify({"error": str(e)}), code
+        abort(code, description=str(e))
+    if request.accept_mimetypes.best == "application/json":
+        return jsonify({"job": job})
+    return redirect(url_for("jobs.index"), code=303)
+
+
+@bp.get("/admin/references/<key>.mp4")
+@admin_required
+def reference_video(key: str):
+    refs = _refs()
+    if key not in {r["key"] for r in refs.list()}:
+        abort(404, description=f"no reference video {key!r}")
+    return send_file(Path(refs.path(key)), mimetype="video/mp4", conditional=True)
+
+
+@bp.post("/admin/references/<key>")
+@admin_required
+def reference_upload(key: str):
+    """Replace a task's reference (or "bias") by an uploaded video."""
+    import tempfile
+
+    from ..rollout.references import ReferenceError_
+
+    f = request.files.get("file")
+    if f is None or not f.filename:
+        abort(400, description="choose a video file to upload")
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "upload.mp4"
+        f.save(path)
+        try:
+            _refs().import_video(key, path)
+        except ReferenceError_ as e:
+            abort(400, description=str(e).replace(str(path), f.filename))
+    return redirect(url_for("jobs.index"), code=303)
+
+
+@bp.get("/admin/programmatic.json")
+@admin_required
+def programmatic_json():
+    return jsonify(_programmatic())
