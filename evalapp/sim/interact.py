@@ -630,29 +630,30 @@ def _fire_tick(env) -> None:
             continue
         fuel = [n for n in FACE_NORMALS if FLAMMABLE[w.get(x + n[0], y + n[1], z + n[2])]]
         exposed = y >= w.heightmap[w.wrap(x, z)]
-        if (w.raining and exposed and rng.random() < 0.05) or (not fuel and age > 40 and rng.random() < 0.1) \
-                or age > 400:
+        if (w.raining and exposed and rng.random() < 0.05) or (not fuel and age > 30 and rng.random() < 0.1) \
+                or age > 300:
             w.set(x, y, z, AIR)
             env.fire.pop(c, None)
             continue
-        if age % 10 != 0:
+        if age % 5 != 0:
             continue
-        # burn a neighbouring flammable block
+        # burn neighbouring flammable blocks (most become fire themselves)
         for n in fuel:
-            if rng.random() < 0.12:
+            if rng.random() < 0.2:
                 bx, by, bz = x + n[0], y + n[1], z + n[2]
                 name = w.name(bx, by, bz)
-                w.set(bx, by, bz, FIRE if rng.random() < 0.6 else AIR)
-                if w.get(bx, by, bz) == FIRE:
+                if rng.random() < 0.8:
+                    w.set(bx, by, bz, FIRE)
                     env.fire[(bx, by, bz)] = 0
+                else:
+                    w.set(bx, by, bz, AIR)
                 env.emit(f"burn_block:{name}")
-        # spread to air next to fuel
-        if len(env.fire) < 400:
-            for _ in range(2):
-                dx, dy, dz = _FIRE_NEIGH[int(rng.integers(0, len(_FIRE_NEIGH)))]
+        # spread to nearby air that touches fuel
+        if len(env.fire) < 300:
+            for dx, dy, dz in _FIRE_NEIGH:
                 nx, ny, nz = x + dx, y + dy, z + dz
                 if w.get(nx, ny, nz) in (AIR, B["grass"]) and (nx, ny, nz) not in env.fire:
-                    if any(FLAMMABLE[w.get(nx + n[0], ny + n[1], nz + n[2])] for n in FACE_NORMALS) and rng.random() < 0.4:
+                    if rng.random() < 0.08 and any(FLAMMABLE[w.get(nx + n[0], ny + n[1], nz + n[2])] for n in FACE_NORMALS):
                         w.set(nx, ny, nz, FIRE)
                         env.fire[(nx, ny, nz)] = 0
                         env.emit("fire_spread")

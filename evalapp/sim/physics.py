@@ -24,7 +24,7 @@ SNEAK_FACTOR = 0.3
 WATER_DRAG = 0.8
 WATER_GRAVITY = 0.02
 WATER_ACCEL = 0.02
-WATER_SWIM_UP = 0.04
+WATER_SWIM_UP = 0.05          # terminal rise speed ~2 blocks/s holding jump
 LAVA = BLOCKS["lava"]
 
 
