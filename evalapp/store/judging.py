@@ -335,21 +335,27 @@ def _state(db: Database) -> _State:
 
 
 def _seen_pairs(db: Database, conn, annotator_id: int) -> set[frozenset]:
+    """A copy of the pairs served to the annotator (loaded from the database on first use)."""
     state = _state(db)
-    pairs = state.seen.get(annotator_id)
-    if pairs is None:
-        pairs = {frozenset(p) for p in conn.execute(_Q_SEEN, {"annotator": annotator_id})}
-        with state.lock:
-            if len(state.seen) > 100_000:
-                state.seen.clear()
-            state.seen[annotator_id] = pairs
-    return pairs
+    with state.lock:
+        pairs = state.seen.get(annotator_id)
+        if pairs is not None:
+            return set(pairs)
+    loaded = {frozenset(p) for p in conn.execute(_Q_SEEN, {"annotator": annotator_id})}
+    with state.lock:
+        if len(state.seen) > 100_000:
+            state.seen.clear()
+        pairs = state.seen.setdefault(annotator_id, loaded)
+        pairs |= loaded
+        return set(pairs)
 
 
 def _remember_seen(db: Database, annotator_id: int, a: int, b: int) -> None:
-    pairs = _state(db).seen.get(annotator_id)
-    if pairs is not None:
-        pairs.add(frozenset((a, b)))
+    state = _state(db)
+    with state.lock:
+        pairs = state.seen.get(annotator_id)
+        if pairs is not None:
+            pairs.add(frozenset((a, b)))
 
 
 def _study_key(study: Study) -> tuple:
@@ -468,7 +474,7 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
         pending = _pending(s, annotator_id, st.id, now)
         if pending is not None and pending[1] in cands.tasks:
             return _served(pending, cands.tasks, st, done)
-        seen = set(_seen_pairs(db, s, annotator_id))
+        seen = _seen_pairs(db, s, annotator_id)
         scheduler = get_scheduler(st.scheduler)
         ctx = PairContext(st.id, annotator_id, cands.videos, seen, rng, dict(cands.agent_names))
         if getattr(scheduler, "needs_counts", False):
