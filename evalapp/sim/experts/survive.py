@@ -1,0 +1,128 @@
+"""Experts for the survive tasks: hunt_animals, combat_enemies, use_shield, plant_wheats,
+sleep_on_the_bed."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..actions import noop
+from ..items import HAND
+from .base import Expert, look_at, register_expert
+from .collect import find_blocks
+from .tool import (TURN, approach_and_aim, click, click_on, ground_cell, look_level, mob_centre, nearest_mob,
+                   top_centre)
+
+
+def melee(expert: Expert, env, kinds, sprint: bool = True) -> dict:
+    """Chase the nearest mob of ``kinds`` and hit it whenever the weapon is fully charged."""
+    e = nearest_mob(env, kinds)
+    if e is None:
+        return look_level(env)
+    a, on = approach_and_aim(env, e, reach=2.4, sprint=sprint)
+    p = env.player
+    item = p.inventory.mainhand.kind if p.inventory.mainhand is not None else HAND
+    if on and p.attack_ticks >= max(1, item.cooldown):
+        click(expert, a, "attack")
+    return a
+
+
+@register_expert("hunt_animals")
+class HuntAnimalsExpert(Expert):
+    """Sprint after the nearest sheep or cow and strike it with fully charged sword swings."""
+
+    def act(self, obs, env):
+        return melee(self, env, ("sheep", "cow"))
+
+
+@register_expert("combat_enemies")
+class CombatEnemiesExpert(Expert):
+    """Face the nearest spider, let it come, and strike with fully charged sword swings."""
+
+    def act(self, obs, env):
+        return melee(self, env, ("spider",), sprint=False)
+
+
+@register_expert("use_shield")
+class UseShieldExpert(Expert):
+    """Turn to the nearest zombie and hold the shield up while it is close; lower it when none is."""
+
+    def act(self, obs, env):
+        p = env.player
+        e = nearest_mob(env, ("zombie",))
+        a = noop()
+        if e is None:
+            return look_level(env)
+        a["camera"] = look_at(env, mob_centre(e), TURN)
+        d = math.hypot(e.pos[0] - p.pos[0], e.pos[2] - p.pos[2])
+        if d < 5.0:
+            a["use"] = 1
+        return a
+
+
+@register_expert("plant_wheats")
+class PlantWheatsExpert(Expert):
+    """Till the grass block in front with the hoe, sow it with the seeds from the offhand, and carry
+    on along a little row."""
+
+    def act(self, obs, env):
+        p, m, w = env.player, self.mem, env.world
+        if "yaw" not in m:
+            m["yaw"], m["row"] = p.yaw, 0
+        if m.get("wait", 0) > 0:
+            m["wait"] -= 1
+            return noop()
+        g = m.get("cell")
+        if g is None:
+            # the next cell of the row: 2 blocks ahead, shifted one block sideways per plant
+            fx, fz = -math.sin(math.radians(m["yaw"])), math.cos(math.radians(m["yaw"]))
+            rx, rz = fz, -fx
+            x = int(math.floor(p.pos[0] + fx * 2.2 + rx * (m["row"] - 1)))
+            z = int(math.floor(p.pos[2] + fz * 2.2 + rz * (m["row"] - 1)))
+            g = m["cell"] = (x, w.surface_y(x, z) - 1, z)
+        name, above = w.name(*g), w.name(g[0], g[1] + 1, g[2])
+        a = noop()
+        if name == "farmland" and not m.get("tilled"):
+            m["tilled"], m["wait"] = True, 5          # a beat between tilling and sowing
+            return a
+        if above == "wheat" or name not in ("grass_block", "dirt", "farmland") or m.get("tries", 0) > 60:
+            m["row"] += 1
+            m["cell"], m["tries"], m["wait"], m["tilled"] = None, 0, 4, False
+            return a
+        m["tries"] = m.get("tries", 0) + 1
+        return click_on(self, env, a, (g,), top_centre(g))
+
+
+@register_expert("sleep_on_the_bed")
+class SleepExpert(Expert):
+    """Put the bed down two blocks ahead, right-click it, and sleep through the night."""
+
+    def act(self, obs, env):
+        p, m, w = env.player, self.mem, env.world
+        a = noop()
+        if p.sleeping:
+            return a
+        if m.get("wait", 0) > 0:
+            m["wait"] -= 1
+            return a
+        bed = m.get("bed")
+        if bed is None or not w.name(*bed).startswith("white_bed"):
+            if p.inventory.total("white_bed") == 0:
+                # the bed is down: find it
+                beds = find_blocks(env, ("white_bed_foot", "white_bed_head"), radius=5, dy=(-2, 2))
+                if beds:
+                    m["bed"], m["wait"] = beds[0], 8
+                return a
+            if "cell" not in m or m.get("tries", 0) > 40:
+                m["tries"] = 0
+                if "cell" in m:
+                    m["yaw_off"] = m.get("yaw_off", 0) + 45
+                m["cell"] = ground_cell(env, 2.2, p.yaw + m.get("yaw_off", 0))
+            g = m["cell"]
+            m["tries"] = m.get("tries", 0) + 1
+            foot = (g[0], g[1] + 1, g[2])
+            click_on(self, env, a, (g, foot), top_centre(g))
+            return a
+        centre = np.array([bed[0] + 0.5, bed[1] + 0.4, bed[2] + 0.5])
+        click_on(self, env, a, (bed,), centre)
+        return a
