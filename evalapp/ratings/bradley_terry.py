@@ -196,11 +196,18 @@ def bootstrap_bt(pc: PairCounts, rounds: int, rng: np.random.Generator, position
     theta0 = np.asarray(point, dtype=np.float64) * ALPHA
     out = np.empty((int(rounds), X.shape[1]))
     score = pc.score
+    # the likelihood needs only (games, points) per ordered pair: cells of one pair are contiguous (sorted keys),
+    # so sum them with reduceat and fit on <= K(K-1) pair rows instead of 3x as many cells
+    pair_key = pc.i * K + pc.j
+    starts = np.flatnonzero(np.r_[True, pair_key[1:] != pair_key[:-1]])
+    Xp = X[starts]
     for start in range(0, int(rounds), batch):
         stop = min(int(rounds), start + batch)
         cnt = rng.multinomial(total, pvals, size=stop - start).astype(np.float64)
+        n_pair = np.add.reduceat(cnt, starts, axis=1)
+        s_pair = np.add.reduceat(cnt * score[None, :], starts, axis=1)
         theta = np.repeat(theta0[None, :], stop - start, axis=0)
-        out[start:stop] = _newton_batch(theta, X, cnt, cnt * score[None, :], l2, K) / ALPHA
+        out[start:stop] = _newton_batch(theta, Xp, n_pair, s_pair, l2, K) / ALPHA
     return out
 
 
