@@ -3,7 +3,8 @@
 Prints seconds and peak memory for online Elo, TrueSkill, one Bradley-Terry fit and BT with 1000 bootstrap rounds.
 Targets (issue 6): BT + 1000 bootstrap <= 0.5 s, Elo <= 1 s, TrueSkill <= 60 s, peak memory <= 300 MB.
 
-Peak memory: tracemalloc's peak of NumPy/Python allocations made during the step (NumPy reports its buffers to
+Each line gives wall seconds (the target) and CPU seconds of this process (all threads; a check when the machine is
+shared). Peak memory: tracemalloc's peak of NumPy/Python allocations made during the step (NumPy reports its buffers to
 tracemalloc), plus the process's max RSS (resource.getrusage) at the end, which includes the interpreter, NumPy,
 SciPy and numba themselves. Timings exclude numba compilation (a warm-up call on 1000 judgments runs first).
 
@@ -38,14 +39,17 @@ def measure(label, fn, target=None, trace=True):
     if trace:
         tracemalloc.start()
     t0 = time.perf_counter()
+    c0 = time.process_time()
     out = fn()
     dt = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     peak = 0
     if trace:
         _, peak = tracemalloc.get_traced_memory()
         tracemalloc.stop()
     verdict = "" if target is None else ("  (target <= %g s: %s)" % (target, "met" if dt <= target else "MISSED"))
-    print(f"{label:<34s} {dt:8.3f} s   peak {peak / 2**20:7.1f} MiB{verdict}", flush=True)
+    # CPU seconds too: on a shared machine wall time also counts other people's work
+    print(f"{label:<34s} {dt:8.3f} s  (cpu {cpu:7.3f} s)   peak {peak / 2**20:7.1f} MiB{verdict}", flush=True)
     return out, dt, peak
 
 

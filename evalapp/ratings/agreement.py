@@ -11,7 +11,7 @@ from scipy.stats import beta as beta_dist
 from scipy.stats import norm
 
 __all__ = ["raw_agreement", "cohens_kappa", "fleiss_kappa", "krippendorff_alpha_nominal", "position_bias",
-           "binomial_interval", "gold_accuracy", "per_annotator_gold", "ratings_table"]
+           "binomial_interval", "gold_accuracy", "per_annotator_gold", "ratings_table", "time_per_judgment"]
 
 
 def raw_agreement(r1, r2) -> float:
@@ -131,3 +131,15 @@ def per_annotator_gold(annotator, answer, expected, level: float = 0.95) -> dict
         lo, hi = binomial_interval(k, n, level)
         out[name] = {"gold": n, "correct": k, "accuracy": k / n, "ci_low": lo, "ci_high": hi}
     return out
+
+
+def time_per_judgment(seconds, too_fast: float = 30.0) -> dict:
+    """Seconds per judgment (float64[n], NaN = unknown): {"n", "median", "p10", "p90", "too_fast" (share under
+    ``too_fast`` seconds: BASALT rejects answers faster than 30 s)}; None values when no time is known."""
+    t = np.asarray(seconds, dtype=np.float64)
+    t = t[np.isfinite(t)]
+    if t.size == 0:
+        return {"n": 0, "median": None, "p10": None, "p90": None, "too_fast": None}
+    p10, med, p90 = np.quantile(t, [0.1, 0.5, 0.9])
+    return {"n": int(t.size), "median": float(med), "p10": float(p10), "p90": float(p90),
+            "too_fast": float(np.mean(t < too_fast))}

@@ -94,3 +94,11 @@ def test_position_bias_detected_and_gold_accuracy(planted):
     per = per_annotator_gold(names, np.concatenate([R[:, 0], R[:, 4]]), np.concatenate([truth, truth]))
     assert per["ann0"]["gold"] == 300 and per["ann0"]["accuracy"] == gold_accuracy(R[:, 0], truth)
     assert per["ann0"]["ci_low"] < per["ann0"]["accuracy"] < per["ann0"]["ci_high"]
+
+
+def test_time_per_judgment():
+    from evalapp.ratings.agreement import time_per_judgment
+
+    out = time_per_judgment([10.0, 40.0, 50.0, np.nan, 60.0, 20.0])
+    assert out["n"] == 5 and out["median"] == 40.0 and out["too_fast"] == 0.4
+    assert time_per_judgment([np.nan])["median"] is None
