@@ -37,7 +37,7 @@ from .models import Agent, Annotator, Assignment, Judgment, Study, Task, Video, 
 
 __all__ = [
     "JudgingError", "NotFound", "NotYours", "Expired", "InvalidJudgment", "NoStudy",
-    "PairChoice", "PairContext", "Scheduler", "SCHEDULERS", "register_scheduler", "get_scheduler",
+    "PairChoice", "PairContext", "Scheduler", "SCHEDULERS", "register_scheduler", "get_scheduler", "RatingsScheduler",
     "uniform_scheduler", "current_study", "ensure_default_study", "ServedPair", "next_assignment",
     "submit_judgment", "judgment_view", "count_judgments", "VideoFile", "video_for_token",
     "video_path", "catalog_overview", "judgment_stamp", "DEFAULT_STUDY",
@@ -108,6 +108,11 @@ class PairContext:
     rng: random.Random
     agent_names: dict[int, str] = field(default_factory=dict)
     pair_counts: Optional[dict[tuple[str, int, int], int]] = None
+    # For schedulers with ``needs_history``: ``memory`` is a dict kept per study in this process
+    # (the scheduler's own state lives there), ``new_judgments`` the study's judgments stored since
+    # the last call, as (judgment id, task id, left agent id, right agent id, outcome), in order.
+    memory: Optional[dict[str, Any]] = None
+    new_judgments: list[tuple[int, str, int, int, str]] = field(default_factory=list)
 
     def is_seen(self, a: int, b: int) -> bool:
         return frozenset((a, b)) in self.seen
@@ -162,6 +167,74 @@ def uniform_scheduler(ctx: PairContext) -> Optional[PairChoice]:
     return None
 
 
+class RatingsScheduler:
+    """Adapts an agent-level scheduler of ``evalapp.ratings.scheduling`` (balanced, active) to videos.
+
+    Keeps a ``SchedulerState`` per study in ``ctx.memory``, fed incrementally with the judgments
+    stored since the last call (by any process: they are read from the database by id), rebuilt
+    when the study's judgeable videos change. The ratings scheduler picks (task, left agent, right
+    agent), counterbalanced; this adapter then picks a random pair of those agents' videos for the
+    task that the annotator has not seen, or falls back to the uniform rule when there is none.
+    """
+
+    needs_history = True
+
+    def __init__(self, name: str, choose: Callable) -> None:
+        self.name, self.choose = name, choose
+
+    def _rebuild(self, ctx: PairContext, mem: dict[str, Any]) -> None:
+        import numpy as np
+
+        from evalapp.ratings.scheduling import SchedulerState
+
+        tasks = sorted(ctx.videos)
+        agents = sorted({a for by_agent in ctx.videos.values() for a in by_agent})
+        has_video = np.zeros((len(tasks), len(agents)), dtype=bool)
+        for ti, t in enumerate(tasks):
+            for a in ctx.videos[t]:
+                has_video[ti, agents.index(a)] = True
+        mem.update(key=tuple((t, tuple(sorted(ctx.videos[t]))) for t in tasks), tasks=tasks, agents=agents,
+                   t_index={t: i for i, t in enumerate(tasks)}, a_index={a: i for i, a in enumerate(agents)},
+                   state=SchedulerState(has_video))
+        for row in mem.setdefault("history", []):
+            self._record(mem, row)
+
+    @staticmethod
+    def _record(mem: dict[str, Any], row: tuple) -> None:
+        _jid, task, left, right, outcome = row
+        t, i, j = mem["t_index"].get(task), mem["a_index"].get(left), mem["a_index"].get(right)
+        if t is None or i is None or j is None or i == j:
+            return
+        mem["state"].record(t, i, j, {"left": 1.0, "right": 0.0}.get(outcome, 0.5))
+
+    def __call__(self, ctx: PairContext) -> Optional[PairChoice]:
+        import numpy as np
+
+        mem = ctx.memory if ctx.memory is not None else {}
+        lock = mem.setdefault("lock", threading.Lock())
+        with lock:
+            history = mem.setdefault("history", [])
+            last = history[-1][0] if history else 0
+            fresh = [r for r in ctx.new_judgments if r[0] > last]
+            history.extend(fresh)
+            key = tuple((t, tuple(sorted(ctx.videos[t]))) for t in sorted(ctx.videos))
+            if not ctx.videos:
+                return None
+            if mem.get("key") != key:
+                self._rebuild(ctx, mem)
+            else:
+                for row in fresh:
+                    self._record(mem, row)
+            (t, i, j), = self.choose(mem["state"], 1, np.random.default_rng(ctx.rng.getrandbits(64)))
+            task, left, right = mem["tasks"][t], mem["agents"][i], mem["agents"][j]
+        by_agent = ctx.videos[task]
+        pairs = [(va, vb) for va in by_agent[left] for vb in by_agent[right] if not ctx.is_seen(va, vb)]
+        if not pairs:
+            return uniform_scheduler(ctx)
+        va, vb = ctx.rng.choice(pairs)
+        return PairChoice(task, va, vb)  # sides as the ratings scheduler counterbalanced them
+
+
 SCHEDULERS: dict[str, Scheduler] = {"uniform": uniform_scheduler}
 _scheduler_lock = threading.Lock()
 
@@ -185,10 +258,9 @@ def get_scheduler(name: Optional[str]) -> Scheduler:
         from evalapp.ratings import scheduling  # issue 6: balanced / active
     except ImportError:
         return uniform_scheduler
-    factory = getattr(scheduling, "scheduler", None)
-    found = factory(name) if callable(factory) else None
-    if found is None:
+    if name not in getattr(scheduling, "SCHEDULERS", {}):
         return uniform_scheduler
+    found = RatingsScheduler(name, scheduling.get_scheduler(name))
     register_scheduler(name, found)
     return found
 
@@ -255,6 +327,15 @@ _Q_STAMP = select(select(func.count(Video.id)).scalar_subquery(), select(func.ma
 _Q_STAMP_DONE = select(*_Q_STAMP.selected_columns,
                        select(func.count(Judgment.id)).where(Judgment.annotator_id == bindparam("annotator"))
                        .scalar_subquery())
+_LV, _RV = Video.__table__.alias("lv"), Video.__table__.alias("rv")
+# ``study_id + 0``: walk the judgment primary key from ``after`` instead of the whole study's index.
+_Q_HISTORY = (
+    select(Judgment.id, Assignment.task_id, _LV.c.agent_id, _RV.c.agent_id, Judgment.outcome)
+    .join(Assignment, Assignment.id == Judgment.assignment_id)
+    .join(_LV, _LV.c.id == Assignment.left_video_id).join(_RV, _RV.c.id == Assignment.right_video_id)
+    .where(Judgment.id > bindparam("after"), Judgment.study_id + 0 == bindparam("study"))
+    .order_by(Judgment.id)
+)
 _INSERT_ASSIGNMENT = Assignment.__table__.insert()
 _INSERT_JUDGMENT = Judgment.__table__.insert()
 _Q_DONE = select(func.count(Judgment.id)).where(Judgment.annotator_id == bindparam("annotator"))
@@ -317,6 +398,7 @@ class _State:
     # video token -> (annotator id, VideoFile): a token never changes meaning once issued, and a
     # browser streaming a video sends many Range requests for it.
     tokens: dict[str, tuple[int, "VideoFile"]] = field(default_factory=dict)
+    scheduler_memory: dict[int, dict[str, Any]] = field(default_factory=dict)  # study id -> scheduler's own
     lock: threading.Lock = field(default_factory=threading.Lock)
 
 
@@ -479,6 +561,13 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
         ctx = PairContext(st.id, annotator_id, cands.videos, seen, rng, dict(cands.agent_names))
         if getattr(scheduler, "needs_counts", False):
             ctx.pair_counts = _pair_counts(s, st.id)
+        if getattr(scheduler, "needs_history", False):
+            state = _state(db)
+            with state.lock:
+                ctx.memory = state.scheduler_memory.setdefault(st.id, {})
+            history = ctx.memory.get("history") or []
+            after = history[-1][0] if history else 0
+            ctx.new_judgments = [tuple(r) for r in s.execute(_Q_HISTORY, {"after": after, "study": st.id})]
     for _attempt in range(3):
         choice = scheduler(ctx)
         if choice is None:

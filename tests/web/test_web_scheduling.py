@@ -63,3 +63,41 @@ def test_no_videos_no_study(empty_arena):
     empty_arena.set_study(active=False)
     r = c.get("/api/next", headers=bearer(token))
     assert r.status_code == 404 and "no study is open" in r.get_json()["message"]
+
+
+def agent_pairs_judged(arena):
+    from collections import Counter
+    from sqlalchemy import select
+    from evalapp.store.models import Assignment, Judgment, Video
+    with arena.db.session() as s:
+        rows = s.execute(select(Assignment.left_video_id, Assignment.right_video_id)
+                         .join(Judgment, Judgment.assignment_id == Assignment.id)).all()
+        agent = {v.id: v.agent_id for v in s.scalars(select(Video))}
+    return Counter(frozenset((agent[l], agent[r])) for l, r in rows)
+
+
+def test_balanced_study_covers_agent_pairs_evenly_across_annotators(arena):
+    arena.set_study(scheduler="balanced")
+    c = arena.app.test_client()
+    tokens = [arena.annotator(f"a{i}")[1] for i in range(2)]
+    for n in range(9):  # two annotators take turns: the state is fed by what either judged
+        h = bearer(tokens[n % 2])
+        pair = c.get("/api/next", headers=h).get_json()
+        assert pair["assignment"] is not None
+        assert c.post("/api/judgments", json={"assignment": pair["assignment"], "outcome": "left"},
+                      headers=h).status_code == 201
+    counts = agent_pairs_judged(arena)
+    assert sorted(counts.values()) == [3, 3, 3], counts  # least-covered pair first, every time
+    assert judging.get_scheduler("balanced").name == "balanced"
+
+
+def test_active_study_serves_valid_pairs(arena):
+    arena.set_study(scheduler="active")
+    _, token = arena.annotator("a")
+    c = arena.app.test_client()
+    for _ in range(12):
+        pair = c.get("/api/next", headers=bearer(token)).get_json()
+        assert pair["assignment"] is not None and pair["left"]["url"] != pair["right"]["url"]
+        assert c.post("/api/judgments", json={"assignment": pair["assignment"], "outcome": "right"},
+                      headers=bearer(token)).status_code == 201
+    assert sum(agent_pairs_judged(arena).values()) == 12 and len(agent_pairs_judged(arena)) == 3
