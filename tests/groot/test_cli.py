@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from click.testing import CliRunner
 
 from groot.cli import main
@@ -43,3 +44,18 @@ def test_errors_name_the_problem(tmp_path):
 def test_help_has_examples():
     r = CliRunner().invoke(main, ["--help"])
     assert r.exit_code == 0 and "groot train --data" in r.output and "bench" in r.output
+
+
+@pytest.mark.slow  # ~10 s of CPU (600+ agent steps): run with `pytest -m slow tests/groot`
+def test_bench_prints_the_figures(monkeypatch):
+    from groot import config
+
+    tiny = config.GrootConfig(image_size=32, cnn_widths=(8, 16, 16), cnn_stem=4, d_model=32, n_heads=4, mlp_ratio=2,
+                              n_encoder_layers=1, max_video_len=16, n_decoder_layers=1, memory=8, chunk=16,
+                              action_embed_dim=8)
+    monkeypatch.setitem(config.PRESETS, "small", tiny)  # wiring only: the real figures come from benchmarks/
+    r = CliRunner().invoke(main, ["bench", "--json", "--preset", "small", "--threads", "1"])
+    assert r.exit_code == 0, r.output
+    row = json.loads(r.output.strip().splitlines()[-1])
+    assert {"preset", "params", "step_ms_b1", "step_ms_b8", "ratio_600_10"} <= set(row)
+    assert row["preset"] == "small" and row["params"] > 0 and row["step_ms_b8"] > 0
