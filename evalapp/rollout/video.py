@@ -3,7 +3,7 @@
 Files: H.264 (libx264), yuv420p, 20 fps, MP4 with ``movflags=+faststart`` (index first, so Chromium
 plays and seeks before the whole file arrived) and ``fflags=+bitexact`` (no encoder tag or creation time:
 the same frames give the same bytes, which is what makes "same seed, same video" testable). x264 runs
-with one thread: its output then depends on nothing but the frames and the options.
+with one thread and no lookahead: its output then depends on nothing but the frames and the options.
 
 Atomicity, in order:
 1. frames are encoded into ``VIDEO_DIR/.tmp/rollout-<pid>-<id>.mp4``;
@@ -30,6 +30,7 @@ FPS = 20
 DEFAULT_SIZE = (640, 360)
 CRF = 23
 PRESET = "veryfast"
+X264_PARAMS = "bframes=0:rc-lookahead=0:mbtree=0:scenecut=0:keyint=40:min-keyint=40"
 TMP_PREFIX = "rollout-"
 _TMP_NAME = re.compile(r"^rollout-(\d+)-[0-9a-f]+\.(mp4|pending)$")
 
@@ -59,7 +60,11 @@ class VideoWriter:
         self._stream.width, self._stream.height = self.size
         self._stream.pix_fmt = "yuv420p"
         self._stream.codec_context.time_base = 1 / rate
-        self._stream.options = {"crf": str(crf), "preset": preset, "threads": "1"}
+        # x264's lookahead (B-frame decisions, mb-tree, scene cuts) made the bytes differ between runs of the
+        # same frames here; without it they are a function of the frames. A keyframe every 2 s keeps seeking quick.
+        self._stream.options = {"crf": str(crf), "preset": preset, "x264-params": X264_PARAMS}
+        self._stream.codec_context.thread_count = 1  # x264 frame threads make the bytes depend on timing
+        self._stream.codec_context.thread_type = "NONE"
         self._rate = rate
         self.frames = 0
 
