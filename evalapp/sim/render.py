@@ -162,7 +162,7 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
                 r_, g_, b_, a_ = _tex(atlas, t_id, u, v)
                 lt = _light(blocks, heightmap, int(math.floor(e[E_CX])), int(math.floor(e[E_CY] + e[E_HY])),
                             int(math.floor(e[E_CZ])), sun, cave, nv)
-                f = shade * lt / 255.0
+                f = shade * lt
                 ebest = tn
                 er = r_ * e[E_TR] * f
                 eg = g_ * e[E_TG] * f

@@ -1,0 +1,56 @@
+"""Steps-per-second measurement shared by `evalapp sim bench` and benchmarks/sim.py."""
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+
+def action_script(n: int, seed: int = 0) -> list[dict]:
+    """A fixed mix of walking, jumping, turning, attacking and using (replayed identically per size)."""
+    rng = np.random.default_rng(seed)
+    return [{"forward": int(rng.random() < 0.7), "jump": int(rng.random() < 0.1), "attack": int(rng.random() < 0.3),
+             "use": int(rng.random() < 0.05), "left": int(rng.random() < 0.1),
+             "camera": [float(rng.normal(0, 2)), float(rng.normal(0, 6))]} for _ in range(n)]
+
+
+def steps_per_second(task: str, size, steps: int, seed: int = 0) -> tuple[float, float]:
+    """(wall steps/s, CPU ms per step) after warming the JIT and the caches."""
+    from .env import make_env
+    env = make_env(task, seed=seed, render_size=size)
+    env.reset()
+    acts = action_script(steps, seed)
+    for a in acts[:30]:
+        env.step(a)
+    env.reset()
+    t0, c0 = time.perf_counter(), time.process_time()
+    for a in acts:
+        env.step(a)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return steps / wall, cpu / steps * 1000
+
+
+def run_bench(task: str = "collect_wood", steps: int = 400) -> dict:
+    from numba import get_num_threads, threading_layer
+    full, full_cpu = steps_per_second(task, (640, 360), steps)
+    fast, fast_cpu = steps_per_second(task, (128, 128), steps * 3)
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        load = float("nan")
+    return {"task": task, "threads": get_num_threads(), "threading_layer": threading_layer(),
+            "cpus": os.cpu_count(), "load_avg_1min": round(load, 2),
+            "steps_per_s_640x360": round(full, 1), "cpu_ms_per_step_640x360": round(full_cpu, 2),
+            "steps_per_s_128x128_fast": round(fast, 1), "cpu_ms_per_step_128x128_fast": round(fast_cpu, 2)}
+
+
+def format_bench(r: dict) -> str:
+    return "\n".join([
+        f"sim bench: task {r['task']}, {r['threads']} numba threads ({r['threading_layer']}), {r['cpus']} CPUs, "
+        f"load average {r['load_avg_1min']}",
+        f"  640x360 rendering : {r['steps_per_s_640x360']:7.1f} steps/s  ({r['cpu_ms_per_step_640x360']:.2f} CPU ms/step)"
+        f"   target >= 60",
+        f"  128x128 fast path : {r['steps_per_s_128x128_fast']:7.1f} steps/s  ({r['cpu_ms_per_step_128x128_fast']:.2f} CPU ms/step)"
+        f"   target >= 500",
+    ])

@@ -1,0 +1,83 @@
+"""Play one episode of a task with a built-in policy (scripted expert, random, noop): what
+`evalapp sim record` and `evalapp sim sheet` run. Agents live elsewhere (evalapp/rollout, groot)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .actions import BUTTONS, noop
+
+POLICIES = ("scripted", "random", "noop")
+
+
+class RandomPolicy:
+    """Uniform-ish random MineRL actions (each button pressed with p = 0.15, camera ~ N(0, 5 degrees)),
+    seeded so a recording can be replayed. The baseline every expert must beat."""
+
+    def __init__(self, seed: int = 0):
+        self.rng = np.random.default_rng([seed, 99])
+
+    def reset(self, env) -> None:
+        pass
+
+    def __call__(self, obs, env) -> dict:
+        a = {k: int(self.rng.random() < 0.15) for k in BUTTONS if k not in ("ESC", "inventory")}
+        a["camera"] = np.clip(self.rng.normal(0, 5, 2), -20, 20)
+        return a
+
+
+class NoopPolicy:
+    def reset(self, env) -> None:
+        pass
+
+    def __call__(self, obs, env) -> dict:
+        return noop()
+
+
+def make_policy(name: str, task_id: str, seed: int = 0):
+    if name == "scripted":
+        from .experts import make_expert
+        return make_expert(task_id)
+    if name == "random":
+        return RandomPolicy(seed)
+    if name == "noop":
+        return NoopPolicy()
+    raise ValueError(f"unknown policy {name!r}; choose one of {', '.join(POLICIES)}")
+
+
+@dataclass
+class Episode:
+    task: str
+    seed: int
+    steps: int
+    level: int
+    max_level: int
+    success: bool
+    events: list = field(default_factory=list)
+
+    def summary(self) -> dict:
+        return {"task": self.task, "seed": self.seed, "steps": self.steps, "level": self.level,
+                "max_level": self.max_level, "success": self.success}
+
+
+def play(task_id: str, policy: str = "scripted", seed: int = 0, steps: int = 600, render_size=(640, 360),
+         on_frame=None) -> Episode:
+    """Run ``steps`` steps (or until truncation); ``on_frame(pov)`` gets every frame, the first included."""
+    from .env import make_env
+    env = make_env(task_id, seed=seed, render_size=render_size, max_steps=steps)
+    pol = make_policy(policy, task_id, seed)
+    obs, info = env.reset()
+    pol.reset(env)
+    if on_frame is not None:
+        on_frame(obs["pov"])
+    events = []
+    n = 0
+    for n in range(1, steps + 1):
+        obs, _, _, truncated, info = env.step(pol(obs, env))
+        events.append(info["events"])
+        if on_frame is not None:
+            on_frame(obs["pov"])
+        if truncated:
+            break
+    return Episode(task_id, seed, n, int(info["level"]), int(info["max_level"]), bool(info["success"]), events)
