@@ -1,0 +1,55 @@
+"""What ``evalapp up`` (``make run``) needs from rollouts: a small demo set made in the embedded world when the
+instance has no videos, and a worker process beside the server so that jobs started from the admin page run.
+
+Demo set: the built-in agents ``scripted``, ``random`` and ``noop`` on two collect tasks, 2 episodes of 200
+steps (10 s) each, 320x180: 12 real rollout videos with programmatic levels, so the judging page, the
+human and the programmatic leaderboards have something true to show within a minute or two on 2 cores.
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Callable, Optional
+
+DEMO_AGENTS = ("scripted", "random", "noop")
+DEMO_TASKS = ("collect_wood", "collect_dirt")
+DEMO_EPISODES = 2
+DEMO_STEPS = 200
+DEMO_SIZE = (320, 180)
+
+
+def ensure_demo(db, config, echo: Callable[[str], None] = lambda m: None, workers: Optional[int] = None) -> str:
+    """Make the demo rollouts if the instance has no videos at all; returns a one-line summary."""
+    from ..store.catalog import count_videos
+    from .agents import resolve_agents
+    from .cli import references_dir
+    from .execute import run_rollout
+
+    if count_videos(db) > 0:
+        return "videos present: no demo needed"
+    specs = resolve_agents(db, list(DEMO_AGENTS))
+    workers = workers or max(1, min(2, os.cpu_count() or 1))
+    echo(f"making demo rollouts: {', '.join(DEMO_AGENTS)} x {', '.join(DEMO_TASKS)} x {DEMO_EPISODES} episodes of "
+         f"{DEMO_STEPS} steps ({DEMO_SIZE[0]}x{DEMO_SIZE[1]}, {workers} workers) ...")
+    summary = run_rollout(db, config["VIDEO_DIR"], references_dir(config), specs, list(DEMO_TASKS), DEMO_EPISODES,
+                          DEMO_STEPS, seed=0, workers=workers, size=DEMO_SIZE)
+    return summary.text()
+
+
+def start_worker(instance: str | Path, poll_s: float = 2.0) -> subprocess.Popen:
+    """``evalapp worker`` as a child process that exits when this process does (it watches its parent)."""
+    cmd = [sys.executable, "-m", "evalapp.cli", "--instance", str(instance), "worker", "--poll", str(poll_s),
+           "--parent-pid", str(os.getpid())]
+    return subprocess.Popen(cmd, env={**os.environ, "EVALAPP_INSTANCE": str(instance)})
+
+
+def stop_worker(proc: Optional[subprocess.Popen], timeout: float = 10.0) -> None:
+    if proc is None or proc.poll() is not None:
+        return
+    proc.terminate()
+    try:
+        proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
