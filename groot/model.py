@@ -375,7 +375,9 @@ class Groot(nn.Module):
         """Reference video(s) (B, T, H, W, 3) -> goal embeddings (B, N, d) = mu of q (the paper: mean at inference).
         Only the first max_video_len (128) frames are used."""
         frames = frames[:, : self.config.max_video_len]
-        mu, _ = self.encode(self.embed_frames(frames))
+        # embed a few frames at a time: 128 frames of EfficientNet-B0 activations at 224 at once take gigabytes
+        x = torch.cat([self.embed_frames(frames[:, i:i + 16]) for i in range(0, frames.shape[1], 16)], dim=1)
+        mu, _ = self.encode(x)
         return mu
 
     def initial_state(self, batch: int, device=None) -> list[XLState]:
