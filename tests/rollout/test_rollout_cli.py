@@ -178,12 +178,12 @@ def test_groot_rollout_with_imported_references(inst, groot_checkpoint, tmp_path
     (["--agents", "scriptd"], "did you mean 'scripted'"),
     (["--agents", "noop", "--tasks", "collect_woood"], "did you mean 'collect_wood'"),
     (["--agents", "noop", "--tasks", "group:colect"], "did you mean 'collect'"),
-    (["--agents", "noop", "--tasks", "build_snow_golems"], "does not implement"),
+    (["--agents", "noop", "--tasks", "craft_ladders"], "does not implement"),
     (["--agents", "noop", "--size", "641x360"], "even"),
 ])
 def test_bad_rollout_arguments_are_one_line_errors(inst, args, message):
     folder, db = inst
-    r = evalapp(folder, "rollout", *args)
+    r = evalapp(folder, "rollout", *args, "--episodes", "1", "--steps", "1")  # cheap, should it run by mistake
     assert r.exit_code == 1
     assert message in r.output and "Traceback" not in r.output
 
