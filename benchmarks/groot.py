@@ -28,7 +28,7 @@ def main() -> int:
     ok = True
     for name in args.preset or ["small", "paper"]:
         load_before = os.getloadavg()[0]
-        r = bench_preset(name, threads=args.threads, reps=30 if name == "small" else 8,
+        r = bench_preset(name, threads=args.threads, reps=30 if name == "small" else 6,
                          ratio_batch=8 if name == "small" else 1)
         r["loadavg_1min"] = round(max(load_before, os.getloadavg()[0]), 2)
         if args.json:

@@ -90,11 +90,3 @@ def bench_preset(name: str, threads: Optional[int] = 2, ratio_batch: int = 1, re
     result["env_steps_per_s_b8"] = round(8 * 1000.0 / result["step_ms_b8"], 1)
     result["env_steps_per_s_b8_cpu"] = round(8 * 1000.0 / result["cpu_ms_b8"], 1)
     return result
-
-
-def run_bench(presets=("small", "paper"), threads: Optional[int] = 2) -> list[dict]:
-    out = []
-    for name in presets:
-        out.append(bench_preset(name, threads=threads, reps=30 if name == "small" else 8,
-                                ratio_batch=8 if name == "small" else 1))
-    return out

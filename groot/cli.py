@@ -112,7 +112,7 @@ def bench(as_json, presets, threads):
     from .bench import bench_preset
 
     for name in presets or tuple(PRESETS):
-        r = bench_preset(name, threads=threads, reps=30 if name == "small" else 8,
+        r = bench_preset(name, threads=threads, reps=30 if name == "small" else 6,
                          ratio_batch=8 if name == "small" else 1)
         if as_json:
             click.echo(json.dumps(r))
