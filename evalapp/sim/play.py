@@ -62,8 +62,9 @@ class Episode:
 
 
 def play(task_id: str, policy: str = "scripted", seed: int = 0, steps: int = 600, render_size=(640, 360),
-         on_frame=None) -> Episode:
-    """Run ``steps`` steps (or until truncation); ``on_frame(pov)`` gets every frame, the first included."""
+         on_frame=None, until_success: bool = False) -> Episode:
+    """Run ``steps`` steps (or until truncation, or the first success with ``until_success``);
+    ``on_frame(pov)`` gets every frame, the first included."""
     from .env import make_env
     env = make_env(task_id, seed=seed, render_size=render_size, max_steps=steps)
     pol = make_policy(policy, task_id, seed)
@@ -78,6 +79,6 @@ def play(task_id: str, policy: str = "scripted", seed: int = 0, steps: int = 600
         events.append(info["events"])
         if on_frame is not None:
             on_frame(obs["pov"])
-        if truncated:
+        if truncated or (until_success and info.get("success")):
             break
     return Episode(task_id, seed, n, int(info["level"]), int(info["max_level"]), bool(info["success"]), events)

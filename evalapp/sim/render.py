@@ -146,7 +146,7 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
                     t_id = int(e[E_TTOP]) if sgn > 0 else int(e[E_TBOT])
                     u = (hx_ / e[E_HX] + 1) * 0.5
                     v = (hz_ / e[E_HZ] + 1) * 0.5
-                    shade = 1.0 if sgn > 0 else 0.5
+                    shade = 1.0 if sgn > 0 else 0.6
                 else:
                     if axis == 2 and sgn > 0:
                         t_id = int(e[E_TFRONT])
@@ -154,10 +154,10 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
                         t_id = int(e[E_TSIDE])
                     if axis == 0:
                         u = (hz_ / e[E_HZ] + 1) * 0.5
-                        shade = 0.65
+                        shade = 0.8
                     else:
                         u = (hx_ / e[E_HX] + 1) * 0.5
-                        shade = 0.85
+                        shade = 0.9
                     v = (1 - hy_ / e[E_HY]) * 0.5
                 r_, g_, b_, a_ = _tex(atlas, t_id, u, v)
                 lt = _light(blocks, heightmap, int(math.floor(e[E_CX])), int(math.floor(e[E_CY] + e[E_HY])),

@@ -1,0 +1,66 @@
+"""`evalapp sim record|sheet|bench` through click's CliRunner, and the two example tasks end to end."""
+from __future__ import annotations
+
+import json
+
+import av
+import cv2
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from evalapp.sim.cli import sim_group
+from evalapp.sim.play import play
+
+
+def test_record_writes_a_playable_h264_mp4_and_prints_json(tmp_path):
+    out = tmp_path / "wood.mp4"
+    r = CliRunner().invoke(sim_group, ["record", "--task", "collect_wood", "--policy", "scripted", "--seed", "0",
+                                       "--steps", "80", "--size", "160x90", "--out", str(out), "--json"])
+    assert r.exit_code == 0, r.output
+    s = json.loads(r.output)
+    assert s == {"task": "collect_wood", "seed": 0, "steps": 80, "level": 2, "max_level": 2, "success": True}
+    with av.open(str(out)) as c:
+        st = c.streams.video[0]
+        assert st.codec_context.name == "h264" and st.average_rate == 20
+        frames = [f.to_ndarray(format="rgb24") for f in c.decode(st)]
+    assert len(frames) == 81 and frames[0].shape == (90, 160, 3)
+    assert np.abs(frames[-1].astype(int) - frames[0].astype(int)).mean() > 5   # something happened
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["record", "--task", "collect_woodd"], "Did you mean 'collect_wood'"),
+    (["record", "--task", "collect_wood", "--out", "/nonexistent/dir/x.mp4"], "does not exist"),
+    (["record", "--task", "collect_wood", "--out", "x.avi"], "must end in .mp4"),
+    (["record", "--task", "collect_wood", "--size", "big"], "not WIDTHxHEIGHT"),
+    (["sheet", "--out", "x.jpg"], "must end in .png"),
+])
+def test_cli_errors_name_the_problem(args, needle):
+    r = CliRunner().invoke(sim_group, args)
+    assert r.exit_code == 2 and needle in r.output and "Traceback" not in r.output
+
+
+def test_sheet_draws_one_labelled_tile_per_task(tmp_path):
+    out = tmp_path / "sheet.png"
+    r = CliRunner().invoke(sim_group, ["sheet", "--out", str(out), "--task", "collect_dirt", "--task", "collect_wood",
+                                       "--at-step", "5"])
+    assert r.exit_code == 0, r.output
+    img = cv2.imread(str(out))
+    assert img.shape == (180, 4 * 320, 3)
+    assert img[20:, :320].std() > 10 and img[20:, 320:640].std() > 10          # two real frames
+    assert img[:, 640:].max() == 0                                            # the rest of the row is empty
+
+
+def test_bench_reports_both_paths():
+    r = CliRunner().invoke(sim_group, ["bench", "--steps", "20", "--json"])
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.output)
+    assert d["steps_per_s_640x360"] > 0 and d["steps_per_s_128x128_fast"] > d["steps_per_s_640x360"]
+
+
+@pytest.mark.parametrize("task", ["collect_dirt", "collect_wood"])
+def test_example_experts_reach_the_top_level_and_beat_random(task):
+    expert = [play(task, "scripted", seed, 300, (32, 32), until_success=True) for seed in range(4)]
+    assert all(e.success and e.level == e.max_level for e in expert), [e.summary() for e in expert]
+    rand = [play(task, "random", seed, 200, (32, 32)).level for seed in range(3)]
+    assert np.mean(rand) < np.mean([e.level for e in expert])
