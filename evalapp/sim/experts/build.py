@@ -91,7 +91,8 @@ class Builder(Expert):
             return a
         if kind == "block":
             tc = tuple(thing[:3])
-            if (tc == nb and thing[3] == face) or (tc == tuple(cell) and REPLACEABLE[env.world.get(*cell)]):
+            steady = float(np.abs(a["camera"]).max()) < 1.5       # this step's turn moves the crosshair first
+            if steady and ((tc == nb and thing[3] == face) or (tc == tuple(cell) and REPLACEABLE[env.world.get(*cell)])):
                 self.click(a, gap=5)                 # a placing pace a player keeps
             elif env.world.name(*tc) in PLANTS and tc != tuple(cell):
                 a["attack"] = 1                      # a flower or weed in the line of sight

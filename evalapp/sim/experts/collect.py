@@ -8,6 +8,7 @@ import numpy as np
 
 from ..actions import noop
 from ..entities import ItemEntity
+from ..world import SEA_LEVEL
 from .base import Expert, aimed_at, look_at, register_expert, walk_to
 
 
@@ -172,6 +173,8 @@ class CollectSeagrassExpert(Expert):
         if tgt is None or env.world.name(*tgt) != "seagrass":
             cells = find_blocks(env, ("seagrass",), radius=14, dy=(-14, 0))
             cells = [c for c in cells if c[2] > p.pos[2] - 1]          # out to sea, not back to the beach
+            deep = [c for c in cells if c[1] <= SEA_LEVEL - 3]           # a real dive, not the shallows
+            cells = deep or cells
             if not cells:
                 a["forward"] = 1
                 a["jump"] = 1
@@ -181,14 +184,16 @@ class CollectSeagrassExpert(Expert):
         a["camera"] = look_at(env, centre)
         horiz = math.hypot(centre[0] - p.pos[0], centre[2] - p.pos[2])
         dist = float(np.linalg.norm(centre - p.eye))
-        yaw_ok = aimed_at(env, (centre[0], p.eye[1] + 1e-3 if horiz > 0.3 else centre[1], centre[2]), 30.0) \
-            if horiz > 0.3 else True
+        want_yaw = math.degrees(math.atan2(-(centre[0] - p.pos[0]), centre[2] - p.pos[2]))
+        yaw_ok = horiz <= 0.3 or abs(((want_yaw - p.yaw + 180) % 360) - 180) < 30
         if horiz > 1.5 and yaw_ok:
             a["forward"] = 1
         if p.eye[1] > centre[1] + 1.2:
             a["sneak"] = 1                       # dive
         elif p.eye[1] < centre[1] + 0.3:
             a["jump"] = 1
+        if p.body.hit_wall and a["forward"]:
+            a["jump"], a["sneak"] = 1, 0          # a step in the sea floor: swim up over it
         kind, thing, _ = env.target()
         if dist < 4.2 and kind == "block" and (tuple(thing[:3]) == tuple(tgt) or env.world.name(*thing[:3]) == "seagrass"):
             a["attack"] = 1
@@ -235,7 +240,7 @@ class CollectWoolExpert(Expert):
                 return w
         a["camera"] = look_at(env, body)
         kind, thing, _ = env.target()
-        if kind == "entity" and thing is tgt:
+        if kind == "entity" and thing is tgt and float(np.abs(a["camera"]).max()) < 4.0:
             click(self, a, "use")
         elif kind == "block" and env.world.name(*thing[:3]) in PLANTS and aimed_at(env, body, 6.0):
             a["attack"] = 1          # a flower in the way

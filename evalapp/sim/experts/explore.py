@@ -8,6 +8,7 @@ import numpy as np
 from ..actions import noop
 from ..blocks import SOLID
 from ..entities import Boat
+from ..raycast import ray_block
 from ..world import SEA_LEVEL as SEA_LEVEL_Y
 from .base import Expert, aimed_at, angles_to, look_at, register_expert, turn_towards, walk_to
 
@@ -164,7 +165,7 @@ class TravelByBoatExpert(Expert):
                 a["right"] = 1               # right turns the boat towards larger yaw
             elif err < -6:
                 a["left"] = 1
-            a["camera"] = turn_towards(env, None, 10.0, max_turn=5.0)
+            a["camera"] = turn_towards(env, None, 25.0, max_turn=5.0)     # the bow in view
             return a
         boats = [e for e in env.entities if isinstance(e, Boat)]
         if boats:
@@ -177,19 +178,41 @@ class TravelByBoatExpert(Expert):
                     return g
             a["camera"] = look_at(env, aim)
             kind, thing, _ = env.target()
-            if kind == "entity" and thing is boat and self.t - self.mem.get("last_use", -9) > 1:
+            if kind == "entity" and thing is boat and float(np.abs(a["camera"]).max()) < 3.0 \
+                    and self.t - self.mem.get("last_use", -9) > 1:
                 a["use"] = 1
                 self.mem["last_use"] = self.t
             return a
-        # walk to the shore until water is 2 blocks ahead
+        # the first open water ahead (+z, the sea): walk to within two blocks of it
         x, z = p.pos[0], p.pos[2]
-        ahead = w.name(int(math.floor(x)), SEA_LEVEL_Y, int(math.floor(z + 2.5)))
-        if ahead != "water" and not p.body.in_water:
+        fx = int(math.floor(x))
+        if "water" not in self.mem:
+            for k in range(1, 30):
+                cz = int(math.floor(z)) + k
+                if w.name(fx, SEA_LEVEL_Y, cz) == "water" and w.name(fx, SEA_LEVEL_Y + 1, cz) == "air":
+                    self.mem["water"] = (fx, SEA_LEVEL_Y, cz)
+                    break
+        cell = self.mem.get("water")
+        if cell is None:
             a["forward"] = 1
-            a["camera"] = turn_towards(env, 0.0, 20.0, max_turn=10.0)
-            if p.body.hit_wall:
-                a["jump"] = 1
             return a
+        aim = np.array([cell[0] + 0.5, cell[1] + 0.9, cell[2] + 0.5])
+        if math.hypot(aim[0] - x, aim[2] - z) > 2.2 and not p.body.in_water:
+            g = walk_to(env, aim, stop=2.0)
+            if g is not None:
+                g["camera"] = turn_towards(env, 0.0, 20.0, max_turn=10.0)
+                return g
+        a["camera"] = look_at(env, aim)
+        hit = ray_block(w, p.eye, p.look(), 4.5, liquids=True)
+        steady = float(np.abs(a["camera"]).max()) < 1.0        # the crosshair is where this step's click lands
+        on_water = hit is not None and w.name(*hit[:3]) == "water"
+        if steady and on_water and self.t - self.mem.get("last_use", -9) > 1:
+            a["use"] = 1
+            self.mem["last_use"] = self.t
+        elif steady and not on_water:
+            a["forward"] = 1                 # the beach's edge hides the water: step up to the edge
+            a["sneak"] = 1
+        return a
         aim = np.array([math.floor(x) + 0.5, SEA_LEVEL_Y + 0.9, math.floor(z + 2.5) + 0.5])
         a["camera"] = look_at(env, aim)
         if aimed_at(env, aim, 3.0) and self.t - self.mem.get("last_use", -9) > 1:
