@@ -101,7 +101,10 @@ class SleepExpert(Expert):
         p, m, w = env.player, self.mem, env.world
         a = noop()
         if p.sleeping:
+            m["slept"] = True
             return a
+        if m.get("slept"):                    # morning: get up and look around
+            return look_level(env, 0.0)
         if m.get("wait", 0) > 0:
             m["wait"] -= 1
             return a
