@@ -524,12 +524,24 @@ def up_cmd(ctx: click.Context, host: str, port: int, no_serve: bool) -> None:
     inst = _instance(ctx)
     click.echo(run_init(inst))
     if count_videos(inst.db) == 0:
-        click.echo("no videos yet: making demo videos (synthetic, labelled DEMO DATA) ...")
-        click.echo(make_demo(inst))
+        try:  # real rollouts in the embedded world (evalapp.rollout); the synthetic set if that cannot run
+            from .rollout.demo import ensure_demo
+
+            click.echo(ensure_demo(inst.db, inst.config, echo=click.echo))
+        except Exception as e:  # noqa: BLE001 - any failure of the world/rollout stack: fall back, say why
+            click.echo(f"embedded-world demo unavailable ({type(e).__name__}: {e}); "
+                       "making demo videos (synthetic, labelled DEMO DATA) ...")
+            click.echo(make_demo(inst))
     click.echo("admin sign-in link (keep it private):")
     click.echo(admin_link(inst.db, _base_url(host, port)))
     if not no_serve:
-        serve_app(_app(ctx), host, port)
+        from .rollout.demo import start_worker, stop_worker
+
+        worker = start_worker(inst.config["INSTANCE"])  # runs the jobs started on /admin/jobs
+        try:
+            serve_app(_app(ctx), host, port)
+        finally:
+            stop_worker(worker)
 
 
 if __name__ == "__main__":  # pragma: no cover
