@@ -15,6 +15,13 @@ answered a different judgment), which must both be 0. Target: p99 < 100 ms.
 
     .venv/bin/python benchmarks/app.py                      # 50 annotators, 60 s
     .venv/bin/python benchmarks/app.py --seconds 10 --preload 100000
+    .venv/bin/python benchmarks/app.py --seconds 15 --compare-preload 1000,100000   # both, one after the other
+    .venv/bin/python benchmarks/app.py --scheduler active --repeat-fraction 0.1 --compare-preload 1000,100000
+
+``--compare-preload A,B`` runs the whole benchmark once per preload size (fresh instance each) and
+ends with one table: /api/next p50/p99 at each size and the ratio to the first (issue 6: p99 must not
+grow with stored judgments). ``--scheduler`` / ``--repeat-fraction`` / ``--gold-fraction`` set the
+study's protocol (the queue of ``balanced``/``active``, repeats and gold pairs are then on the hot path).
 """
 from __future__ import annotations
 
@@ -58,8 +65,10 @@ def make_clip(path: Path, seed: int, seconds: float = 2.0, fps: int = 10, size: 
             out.mux(p)
 
 
-def prepare(instance: Path, annotators: int, preload: int) -> list[str]:
-    """A fresh instance: 30 tasks x 5 agents x 3 videos, ``annotators`` tokens, ``preload`` judgments."""
+def prepare(instance: Path, annotators: int, preload: int, scheduler: str = "uniform", repeat_fraction: float = 0.0,
+            gold_fraction: float = 0.0) -> list[str]:
+    """A fresh instance: 30 tasks x 5 agents x 3 videos, ``annotators`` tokens, ``preload`` judgments,
+    the default study with the given scheduler and repeat/gold shares (gold: one pair per task)."""
     from sqlalchemy import insert, select
 
     from evalapp import config
@@ -67,7 +76,7 @@ def prepare(instance: Path, annotators: int, preload: int) -> list[str]:
     from evalapp.store.catalog import get_or_create_agent
     from evalapp.store.db import Database
     from evalapp.store.judging import ensure_default_study
-    from evalapp.store.models import Annotator, Assignment, Judgment, Task, Video, utcnow
+    from evalapp.store.models import Annotator, Assignment, GoldPair, Judgment, Study, Task, Video, utcnow
     from evalapp.store.setup import init_db
 
     cfg = config.default_config(instance)
@@ -95,6 +104,15 @@ def prepare(instance: Path, annotators: int, preload: int) -> list[str]:
                 for sha, rel, size in files:
                     s.add(Video(sha256=sha, source_sha256=sha, agent_id=agent.id, task_id=t, path=rel, duration_s=2.0,
                                 frames=20, width=64, height=64, codec="h264", size_bytes=size, origin="demo"))
+    with db.write() as s:
+        st = s.get(Study, study.id)
+        st.scheduler, st.repeat_fraction, st.gold_fraction = scheduler, repeat_fraction, gold_fraction
+        if gold_fraction:
+            firsts: dict[str, list[int]] = {}
+            for vid, tid in s.execute(select(Video.id, Video.task_id).order_by(Video.id)):
+                firsts.setdefault(tid, []).append(vid)
+            for tid, vids in firsts.items():  # first video of the first two agents
+                s.add(GoldPair(video_a_id=vids[0], video_b_id=vids[VIDEOS_PER_AGENT_TASK], expected="a"))
     tokens = [create_annotator(db, f"bench{i:02d}")[1] for i in range(annotators)]
     if preload:
         rng = random.Random(0)
@@ -282,13 +300,43 @@ def main() -> int:
     ap.add_argument("--warmup", type=float, default=3.0,
                     help="seconds at the start (annotators arriving, caches filling) left out of the latencies")
     ap.add_argument("--preload", type=int, default=0, help="judgments stored beforehand by other annotators")
+    ap.add_argument("--compare-preload", default=None, metavar="N,M,...",
+                    help="run once per preload size (fresh instance each) and compare /api/next latency")
+    ap.add_argument("--scheduler", default="uniform", help="the study's scheduler: uniform, balanced or active")
+    ap.add_argument("--repeat-fraction", type=float, default=0.0, help="share of pairs re-served for agreement")
+    ap.add_argument("--gold-fraction", type=float, default=0.0, help="share of pairs drawn from gold pairs")
     ap.add_argument("--instance", type=Path, default=None, help="instance folder (default: a temporary one)")
     ap.add_argument("--serve", nargs=3, metavar=("INSTANCE", "PORT", "THREADS"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.serve:
         serve(args.serve[0], int(args.serve[1]), int(args.serve[2]))
         return 0
+    if not args.compare_preload:
+        return 0 if run(args, args.preload)["ok"] else 1
+    try:
+        sizes = [int(x) for x in args.compare_preload.split(",") if x.strip()]
+    except ValueError:
+        ap.error(f"--compare-preload takes whole numbers separated by commas, got {args.compare_preload!r}")
+    if args.instance is not None:
+        ap.error("--compare-preload makes a fresh temporary instance per size: leave out --instance")
+    results = []
+    for n in sizes:
+        print(f"=== preload {n} ===", flush=True)
+        results.append(run(args, n))
+    print(f"=== /api/next against stored judgments (scheduler {args.scheduler}) ===")
+    print(f"{'preloaded':>10} {'p50 ms':>8} {'p99 ms':>8} {'p99/first':>10} {'static p99':>11} {'load':>5}")
+    first = results[0].get("next_p99") if results else None
+    for r in results:
+        if not r.get("ok") and "next_p99" not in r:
+            print(f"{'?':>10} failed")
+            continue
+        print(f"{r['preload']:>10} {r['next_p50']:8.1f} {r['next_p99']:8.1f} {r['next_p99'] / first:10.2f} "
+              f"{r['static_p99']:11.1f} {r['load']:5.1f}")
+    return 0 if all(r.get("ok") for r in results) else 1
 
+
+def run(args, preload: int) -> dict:
+    """One benchmark run against a fresh (or the given) instance with ``preload`` judgments stored first."""
     tmp = None
     if args.instance is None:
         tmp = tempfile.TemporaryDirectory(prefix="evalapp-bench-")
@@ -297,9 +345,10 @@ def main() -> int:
         instance = args.instance.resolve()
         instance.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    tokens = prepare(instance, args.annotators, args.preload)
+    tokens = prepare(instance, args.annotators, preload, args.scheduler, args.repeat_fraction,
+                     args.gold_fraction)
     print(f"prepared {instance} in {time.perf_counter() - t0:.1f} s: 30 tasks x {len(AGENTS)} agents x "
-          f"{VIDEOS_PER_AGENT_TASK} videos, {args.annotators} annotators, {args.preload} preloaded judgments")
+          f"{VIDEOS_PER_AGENT_TASK} videos, {args.annotators} annotators, {preload} preloaded judgments, scheduler {args.scheduler}")
 
     port = free_port()
     server = subprocess.Popen([sys.executable, __file__, "--serve", str(instance), str(port), str(args.threads)])
@@ -314,7 +363,7 @@ def main() -> int:
             except OSError:
                 if time.time() > deadline or server.poll() is not None:
                     print("the server did not start", file=sys.stderr)
-                    return 1
+                    return {"ok": False}
                 time.sleep(0.2)
         start = time.perf_counter()
         until = start + args.warmup + args.seconds
@@ -359,7 +408,9 @@ def main() -> int:
     print(f"target p99 < 100 ms: {'met' if p99 < 100 else 'NOT met'} (worst p99 {p99:.1f} ms)")
     if tmp is not None:
         tmp.cleanup()
-    return 0 if ok else 1
+    return {"ok": ok, "preload": preload, "next_p50": pct(nexts, 50), "next_p99": pct(nexts, 99),
+            "post_p99": pct(posts, 99), "static_p99": pct(probe.ms, 99), "load": load}
+
 
 
 if __name__ == "__main__":

@@ -4,9 +4,15 @@ Why: with pysqlite's default transaction handling, concurrent read-modify-write 
 silently lost. SQLite here runs in WAL mode with a busy timeout, SQLAlchemy emits BEGIN itself,
 and write transactions (``Database.write()``) start with ``BEGIN IMMEDIATE`` so that the write
 lock is taken before anything is read. Any other SQLAlchemy URL (PostgreSQL) works unchanged.
+
+On SQLite, ``write()`` also takes a per-process lock (one per database URL) before ``BEGIN
+IMMEDIATE``: the threads of one server then queue in Python, woken the moment the writer before them
+commits, instead of in SQLite's busy handler, whose back-off sleeps (up to 100 ms) ruin tail latency.
+Writers in other processes still meet SQLite's lock and busy timeout, so correctness never depends on it.
 """
 from __future__ import annotations
 
+import threading
 from contextlib import contextmanager
 from typing import Iterator
 
@@ -15,6 +21,16 @@ from sqlalchemy.engine import Engine
 from sqlalchemy.orm import Session, sessionmaker
 
 BUSY_TIMEOUT_MS = 10_000
+
+# One lock per database URL in this process (several ``Database`` objects on one file share it).
+# Re-entrant: a nested ``write()`` in one thread behaves as before (SQLite decides), it does not hang here.
+_write_locks: dict[str, threading.RLock] = {}
+_write_locks_guard = threading.Lock()
+
+
+def _write_lock(url: str) -> threading.RLock:
+    with _write_locks_guard:
+        return _write_locks.setdefault(url, threading.RLock())
 
 
 def _tune_sqlite(engine: Engine) -> None:
@@ -49,6 +65,7 @@ class Database:
             write_engine = self.engine
         self._read = sessionmaker(bind=self.engine, expire_on_commit=False)
         self._write = sessionmaker(bind=write_engine, expire_on_commit=False)
+        self._lock = _write_lock(url) if self.is_sqlite else None
 
     @contextmanager
     def session(self) -> Iterator[Session]:
@@ -58,8 +75,13 @@ class Database:
 
     @contextmanager
     def write(self) -> Iterator[Session]:
-        """A write transaction: BEGIN IMMEDIATE on SQLite; commits on success, rolls back on error."""
-        with self._write() as s, s.begin():
+        """A write transaction: BEGIN IMMEDIATE on SQLite (after this process's write lock); commits on
+        success, rolls back on error."""
+        if self._lock is None:
+            with self._write() as s, s.begin():
+                yield s
+            return
+        with self._lock, self._write() as s, s.begin():
             yield s
 
     def dispose(self) -> None:

@@ -33,7 +33,7 @@ from sqlalchemy import and_, bindparam, func, or_, select
 from sqlalchemy.exc import IntegrityError
 
 from .db import Database
-from .models import Agent, Annotator, Assignment, Judgment, Study, Task, Video, utcnow
+from .models import Agent, Annotator, Assignment, GoldPair, Judgment, Study, Task, Video, utcnow
 
 __all__ = [
     "JudgingError", "NotFound", "NotYours", "Expired", "InvalidJudgment", "NoStudy",
@@ -99,6 +99,12 @@ class PairContext:
     tasks where at least two agents have videos). ``seen``: the unordered video pairs already served
     to this annotator. ``pair_counts`` (filled lazily by :func:`next_assignment` when a scheduler sets
     ``needs_counts``): (task id, agent a, agent b) with a < b -> judgments stored so far in the study.
+    ``same_seed``: (task id, agent a, agent b) with a < b -> the video pairs (of a, of b) recorded with
+    the same world seed (``Video.seed``); :meth:`pick_videos` prefers them.
+
+    Sides: whatever a scheduler returns, :func:`next_assignment` counterbalances left/right per agent
+    pair (the agent of the two that has been on the left less often goes left), so schedulers only
+    choose *which* two videos.
     """
 
     study_id: int
@@ -113,15 +119,39 @@ class PairContext:
     # the last call, as (judgment id, task id, left agent id, right agent id, outcome), in order.
     memory: Optional[dict[str, Any]] = None
     new_judgments: list[tuple[int, str, int, int, str]] = field(default_factory=list)
+    same_seed: dict[tuple[str, int, int], tuple[tuple[int, int], ...]] = field(default_factory=dict)
 
     def is_seen(self, a: int, b: int) -> bool:
         return frozenset((a, b)) in self.seen
 
     def place(self, task_id: str, a: int, b: int) -> PairChoice:
-        """Randomise left/right (the paper's counterbalancing)."""
+        """Randomise left/right (``next_assignment`` then counterbalances per agent pair)."""
         if self.rng.random() < 0.5:
             a, b = b, a
         return PairChoice(task_id, a, b)
+
+    def pick_videos(self, task_id: str, agent_a: int, agent_b: int,
+                    seeded_only: bool = False) -> Optional[tuple[int, int]]:
+        """An unseen pair (video of agent_a, video of agent_b) for the task, or None if none is left.
+
+        Same-seed pairs first (both agents started in the same world: the comparison is about the
+        agents, not the luck of the map), at random among them; then any unseen pair, at random.
+        """
+        lo, hi = (agent_a, agent_b) if agent_a < agent_b else (agent_b, agent_a)
+        seeded = [p for p in self.same_seed.get((task_id, lo, hi), ()) if not self.is_seen(*p)]
+        if seeded:
+            va, vb = self.rng.choice(seeded)
+            return (va, vb) if lo == agent_a else (vb, va)
+        if seeded_only:
+            return None
+        by_agent = self.videos[task_id]
+        xs, ys = by_agent[agent_a], by_agent[agent_b]
+        for _ in range(8):
+            va, vb = self.rng.choice(xs), self.rng.choice(ys)
+            if not self.is_seen(va, vb):
+                return va, vb
+        rest = [(va, vb) for va in xs for vb in ys if not self.is_seen(va, vb)]
+        return self.rng.choice(rest) if rest else None
 
 
 Scheduler = Callable[[PairContext], Optional[PairChoice]]
@@ -141,43 +171,63 @@ def _unseen_pairs(ctx: PairContext, task_id: str) -> list[tuple[int, int]]:
 
 
 def uniform_scheduler(ctx: PairContext) -> Optional[PairChoice]:
-    """The paper's rule: a uniformly random task, two different agents, one random video of each.
+    """The paper's rule: a uniformly random task, two different agents, one random video of each
+    (a same-seed pair of theirs when one is left).
 
-    Rejection sampling keeps the paper's distribution while few pairs are seen; when it keeps
-    hitting seen pairs (an annotator near the end of the pool) it falls back to enumerating the
-    unseen pairs of tasks in random order, so "nothing left" is exact, not a guess.
+    Rejection sampling keeps the paper's distribution over tasks and agent pairs while few pairs are
+    seen; when it keeps hitting exhausted agent pairs (an annotator near the end of the pool) it falls
+    back to enumerating the unseen pairs of tasks in random order, so "nothing left" is exact.
     """
     rng = ctx.rng
     tasks = sorted(ctx.videos)
     if not tasks:
         return None
+    if ctx.same_seed:  # same-seed pairs first: the same draw restricted to them, then all that are left
+        for _ in range(32):
+            t = rng.choice(tasks)
+            a, b = rng.sample(sorted(ctx.videos[t]), 2)
+            got = ctx.pick_videos(t, a, b, seeded_only=True)
+            if got is not None:
+                return ctx.place(t, *got)
+        rest = [(t, p) for (t, _a, _b), ps in ctx.same_seed.items() for p in ps if not ctx.is_seen(*p)]
+        if rest:
+            t, p = rng.choice(rest)
+            return ctx.place(t, *p)
     for _ in range(32):
         t = rng.choice(tasks)
-        by_agent = ctx.videos[t]
-        a, b = rng.sample(sorted(by_agent), 2)
-        va, vb = rng.choice(by_agent[a]), rng.choice(by_agent[b])
-        if not ctx.is_seen(va, vb):
-            return ctx.place(t, va, vb)
+        a, b = rng.sample(sorted(ctx.videos[t]), 2)
+        got = ctx.pick_videos(t, a, b)
+        if got is not None:
+            return ctx.place(t, *got)
     rng.shuffle(tasks)
     for t in tasks:
         pairs = _unseen_pairs(ctx, t)
         if pairs:
+            owner = {v: a for a, vs in ctx.videos[t].items() for v in vs}
             va, vb = rng.choice(pairs)
-            return ctx.place(t, va, vb)
+            got = ctx.pick_videos(t, owner[va], owner[vb]) or (va, vb)  # same seed first within the agent pair
+            return ctx.place(t, *got)
     return None
 
 
 class RatingsScheduler:
     """Adapts an agent-level scheduler of ``evalapp.ratings.scheduling`` (balanced, active) to videos.
 
-    Keeps a ``SchedulerState`` per study in ``ctx.memory``, fed incrementally with the judgments
-    stored since the last call (by any process: they are read from the database by id), rebuilt
-    when the study's judgeable videos change. The ratings scheduler picks (task, left agent, right
-    agent), counterbalanced; this adapter then picks a random pair of those agents' videos for the
-    task that the annotator has not seen, or falls back to the uniform rule when there is none.
+    Keeps a ``SchedulerState`` per study in ``ctx.memory`` (its ``LiveRatings`` follow each judgment
+    incrementally: Elo/counts O(1), BT refitted warm every few judgments), fed with the judgments stored
+    since the last call (by any process: they are read from the database by id; excluded annotators'
+    judgments are left out), rebuilt when the study's judgeable videos change.
+
+    **Queue.** The rating scheduler is asked for ``QUEUE_SIZE`` (task, agent, agent) picks at a time;
+    requests pop from that queue, so the expensive choice (the active rule's covariance updates) runs
+    once per ``QUEUE_SIZE`` pairs, not per request. The queue is refilled when empty or when
+    ``QUEUE_SIZE // 2`` judgments arrived since it was filled (it must follow the ratings). An entry
+    whose videos this annotator has all seen is skipped (left for others); with none usable the uniform
+    rule serves.
     """
 
     needs_history = True
+    QUEUE_SIZE = 8
 
     def __init__(self, name: str, choose: Callable) -> None:
         self.name, self.choose = name, choose
@@ -195,7 +245,7 @@ class RatingsScheduler:
                 has_video[ti, agents.index(a)] = True
         mem.update(key=tuple((t, tuple(sorted(ctx.videos[t]))) for t in tasks), tasks=tasks, agents=agents,
                    t_index={t: i for i, t in enumerate(tasks)}, a_index={a: i for i, a in enumerate(agents)},
-                   state=SchedulerState(has_video))
+                   state=SchedulerState(has_video), queue=[], filled_at=0)
         for row in mem.setdefault("history", []):
             self._record(mem, row)
 
@@ -217,22 +267,26 @@ class RatingsScheduler:
             last = history[-1][0] if history else 0
             fresh = [r for r in ctx.new_judgments if r[0] > last]
             history.extend(fresh)
-            key = tuple((t, tuple(sorted(ctx.videos[t]))) for t in sorted(ctx.videos))
             if not ctx.videos:
                 return None
+            key = tuple((t, tuple(sorted(ctx.videos[t]))) for t in sorted(ctx.videos))
             if mem.get("key") != key:
                 self._rebuild(ctx, mem)
             else:
                 for row in fresh:
                     self._record(mem, row)
-            (t, i, j), = self.choose(mem["state"], 1, np.random.default_rng(ctx.rng.getrandbits(64)))
-            task, left, right = mem["tasks"][t], mem["agents"][i], mem["agents"][j]
-        by_agent = ctx.videos[task]
-        pairs = [(va, vb) for va in by_agent[left] for vb in by_agent[right] if not ctx.is_seen(va, vb)]
-        if not pairs:
-            return uniform_scheduler(ctx)
-        va, vb = ctx.rng.choice(pairs)
-        return PairChoice(task, va, vb)  # sides as the ratings scheduler counterbalanced them
+            queue = mem["queue"]
+            if not queue or len(history) - mem["filled_at"] >= max(1, self.QUEUE_SIZE // 2):
+                picks = self.choose(mem["state"], self.QUEUE_SIZE, np.random.default_rng(ctx.rng.getrandbits(64)))
+                queue[:] = [(mem["tasks"][t], mem["agents"][i], mem["agents"][j]) for t, i, j in picks]
+                mem["filled_at"] = len(history)
+                mem["fills"] = mem.get("fills", 0) + 1
+            for k, (task, left, right) in enumerate(queue):
+                got = ctx.pick_videos(task, left, right)
+                if got is not None:
+                    del queue[k]
+                    return PairChoice(task, *got)
+        return uniform_scheduler(ctx)
 
 
 SCHEDULERS: dict[str, Scheduler] = {"uniform": uniform_scheduler}
@@ -313,10 +367,8 @@ def current_study(db: Database, name: Optional[str] = None) -> Study:
 # The hot path (/api/next, /api/judgments) runs these statements, built once with bind parameters:
 # building a SQLAlchemy expression per request costs more than SQLite takes to answer it.
 
-# The hot path reads through a plain Core connection (no ORM identity map, no object loading) and
-# writes under one process-wide lock before ``BEGIN IMMEDIATE``: threads of one server then queue in
-# Python instead of in SQLite's busy handler, whose back-off sleeps (up to 100 ms) ruin tail latency.
-_WRITE_LOCK = threading.Lock()
+# The hot path reads through a plain Core connection (no ORM identity map, no object loading);
+# ``Database.write()`` queues this process's writers in Python before ``BEGIN IMMEDIATE``.
 _STUDY_COLS = tuple(Study.__table__.c)
 _Q_STUDY_BY_NAME = select(*_STUDY_COLS).where(Study.name == bindparam("name"))
 _Q_FIRST_ACTIVE = select(*_STUDY_COLS).where(Study.active.is_(True)).order_by(Study.id).limit(1)
@@ -333,9 +385,31 @@ _Q_HISTORY = (
     select(Judgment.id, Assignment.task_id, _LV.c.agent_id, _RV.c.agent_id, Judgment.outcome)
     .join(Assignment, Assignment.id == Judgment.assignment_id)
     .join(_LV, _LV.c.id == Assignment.left_video_id).join(_RV, _RV.c.id == Assignment.right_video_id)
-    .where(Judgment.id > bindparam("after"), Judgment.study_id + 0 == bindparam("study"))
+    .join(Annotator, Annotator.id == Judgment.annotator_id)
+    .where(Judgment.id > bindparam("after"), Judgment.study_id + 0 == bindparam("study"),
+           Annotator.excluded.is_(False))
     .order_by(Judgment.id)
 )
+# counterbalancing: how often each agent was on the left against each other agent, per study
+_Q_LEFT_COUNTS = (
+    select(_LV.c.agent_id, _RV.c.agent_id, func.count(Assignment.id))
+    .join(_LV, _LV.c.id == Assignment.left_video_id).join(_RV, _RV.c.id == Assignment.right_video_id)
+    .where(Assignment.study_id == bindparam("study")).group_by(_LV.c.agent_id, _RV.c.agent_id)
+)
+# repeats: judged, non-repeat assignments of the study from a random judgment id on (primary-key walk)
+_Q_REPEAT_FROM = (
+    select(Assignment.id, Assignment.task_id, Assignment.left_video_id, Assignment.right_video_id,
+           Assignment.annotator_id)
+    .join(Judgment, Judgment.assignment_id == Assignment.id)
+    .where(Judgment.id >= bindparam("from_id"), Judgment.study_id + 0 == bindparam("study"),
+           Assignment.repeat_of_id.is_(None))
+    .order_by(Judgment.id).limit(16)
+)
+_Q_JUDGMENT_ID_RANGE = select(func.min(Judgment.id), func.max(Judgment.id)).where(
+    Judgment.study_id == bindparam("study"))
+_Q_REPEATED_BY = select(Assignment.id).where(
+    Assignment.annotator_id == bindparam("annotator"), Assignment.repeat_of_id == bindparam("original")).limit(1)
+_Q_GOLD = select(GoldPair.video_a_id, GoldPair.video_b_id)
 _INSERT_ASSIGNMENT = Assignment.__table__.insert()
 _INSERT_JUDGMENT = Judgment.__table__.insert()
 _Q_DONE = select(func.count(Judgment.id)).where(Judgment.annotator_id == bindparam("annotator"))
@@ -381,6 +455,9 @@ class _Candidates:
     videos: dict[str, dict[int, tuple[int, ...]]]
     agent_names: dict[int, str]
     tasks: dict[str, dict[str, Any]]
+    agent_of: dict[int, int] = field(default_factory=dict)  # video id -> agent id
+    task_of: dict[int, str] = field(default_factory=dict)  # video id -> task id
+    same_seed: dict[tuple[str, int, int], tuple[tuple[int, int], ...]] = field(default_factory=dict)
 
 
 @dataclass
@@ -399,6 +476,9 @@ class _State:
     # browser streaming a video sends many Range requests for it.
     tokens: dict[str, tuple[int, "VideoFile"]] = field(default_factory=dict)
     scheduler_memory: dict[int, dict[str, Any]] = field(default_factory=dict)  # study id -> scheduler's own
+    # study id -> (left agent, right agent) -> pairs served with that agent on the left (counterbalancing);
+    # loaded from the study's assignments on first use, then kept up to date by this process.
+    left_counts: dict[int, dict[tuple[int, int], int]] = field(default_factory=dict)
     lock: threading.Lock = field(default_factory=threading.Lock)
 
 
@@ -452,20 +532,39 @@ def _candidates(db: Database, s, study, stamp: Optional[tuple] = None) -> _Candi
     cached = state.candidates.get(study.id)
     if cached is not None and cached.key == key:
         return cached
-    q = select(Video.id, Video.agent_id, Video.task_id, Agent.name).join(Agent, Agent.id == Video.agent_id)
+    q = select(Video.id, Video.agent_id, Video.task_id, Agent.name, Video.seed).join(Agent, Agent.id == Video.agent_id)
     if study.agents is not None:
         q = q.where(Agent.name.in_(list(study.agents)))
     if study.tasks is not None:
         q = q.where(Video.task_id.in_(list(study.tasks)))
     by_task: dict[str, dict[int, list[int]]] = {}
     names: dict[int, str] = {}
-    for vid, aid, tid, aname in s.execute(q.order_by(Video.id)):
+    agent_of: dict[int, int] = {}
+    task_of: dict[int, str] = {}
+    seeded: dict[tuple[str, int, int], list[int]] = {}  # (task, seed, agent) -> videos
+    for vid, aid, tid, aname, seed in s.execute(q.order_by(Video.id)):
         by_task.setdefault(tid, {}).setdefault(aid, []).append(vid)
         names[aid] = aname
+        agent_of[vid], task_of[vid] = aid, tid
+        if seed is not None:
+            seeded.setdefault((tid, seed, aid), []).append(vid)
     videos = {t: {a: tuple(v) for a, v in ag.items()} for t, ag in by_task.items() if len(ag) >= 2}
+    same_seed: dict[tuple[str, int, int], list[tuple[int, int]]] = {}
+    by_seed: dict[tuple[str, int], list[int]] = {}
+    for (tid, seed, aid) in seeded:
+        by_seed.setdefault((tid, seed), []).append(aid)
+    for (tid, seed), agents in by_seed.items():
+        if tid not in videos:
+            continue
+        agents.sort()
+        for i, a in enumerate(agents):
+            for b in agents[i + 1:]:
+                same_seed.setdefault((tid, a, b), []).extend(
+                    (va, vb) for va in seeded[(tid, seed, a)] for vb in seeded[(tid, seed, b)])
     tasks = {tid: {"id": tid, "group": grp, "title": title, "description": desc, "rubric": list(rubric or [])}
              for tid, grp, title, desc, rubric in s.execute(_Q_TASKS)}
-    fresh = _Candidates(key, videos, names, tasks)
+    fresh = _Candidates(key, videos, names, tasks, agent_of, task_of,
+                        {k: tuple(v) for k, v in same_seed.items()})
     with state.lock:
         state.candidates[study.id] = fresh
     return fresh
@@ -533,19 +632,81 @@ def _pair_counts(s, study_id: int) -> dict[tuple[str, int, int], int]:
     return out
 
 
+def _left_counts(db: Database, conn, study_id: int) -> dict[tuple[int, int], int]:
+    """The study's (left agent, right agent) -> served count, loaded once per process, then kept here."""
+    state = _state(db)
+    with state.lock:
+        got = state.left_counts.get(study_id)
+    if got is not None:
+        return got
+    loaded = {(l, r): int(n) for l, r, n in conn.execute(_Q_LEFT_COUNTS, {"study": study_id})}
+    with state.lock:
+        return state.left_counts.setdefault(study_id, loaded)
+
+
+def _counterbalanced(counts: dict[tuple[int, int], int], agent_of: dict[int, int], rng: random.Random,
+                     a: int, b: int) -> tuple[int, int]:
+    """(left, right) for videos a, b: the agent shown on the left less often against the other goes left
+    (a coin decides a tie), so every agent pair alternates sides instead of drifting by chance."""
+    x, y = agent_of.get(a), agent_of.get(b)
+    nx, ny = counts.get((x, y), 0), counts.get((y, x), 0)
+    if nx > ny or (nx == ny and rng.random() < 0.5):
+        return b, a
+    return a, b
+
+
+def _pick_repeat(conn, study_id: int, annotator_id: int, cands: "_Candidates", seen: set[frozenset],
+                 rng: random.Random) -> Optional[tuple[int, PairChoice]]:
+    """A judged pair of the study to serve again with sides swapped: ``(original assignment id, choice)``.
+
+    Any annotator's judgment may be repeated (intra- and inter-rater agreement), but never one this
+    annotator already repeated, and a pair of someone else's only if this annotator has not seen it.
+    Picks from a random judgment id on (a primary-key walk), so the cost does not grow with the study.
+    """
+    lo, hi = conn.execute(_Q_JUDGMENT_ID_RANGE, {"study": study_id}).one()
+    if lo is None:
+        return None
+    for _ in range(3):
+        rows = list(conn.execute(_Q_REPEAT_FROM, {"from_id": rng.randint(lo, hi), "study": study_id}))
+        rng.shuffle(rows)
+        for orig, task, lv, rv, owner in rows:
+            if lv not in cands.agent_of or rv not in cands.agent_of:
+                continue
+            if owner != annotator_id and frozenset((lv, rv)) in seen:
+                continue
+            if conn.execute(_Q_REPEATED_BY, {"annotator": annotator_id, "original": orig}).first() is not None:
+                continue
+            return orig, PairChoice(task, rv, lv)  # sides swapped
+    return None
+
+
+def _pick_gold(conn, cands: "_Candidates", seen: set[frozenset], rng: random.Random) -> Optional[PairChoice]:
+    """An admin-marked gold pair of this study's videos that the annotator has not seen."""
+    pairs = [(a, b) for a, b in conn.execute(_Q_GOLD)
+             if a in cands.agent_of and b in cands.agent_of and cands.task_of[a] == cands.task_of[b]
+             and frozenset((a, b)) not in seen]
+    if not pairs:
+        return None
+    a, b = rng.choice(pairs)
+    return PairChoice(cands.task_of[a], a, b)
+
+
 def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, study: Optional[str] = None,
                     rng: Optional[random.Random] = None) -> Optional[ServedPair]:
     """The pair this annotator should judge next, or None when none is left for them.
 
-    Re-serves the annotator's unanswered, unexpired assignment if there is one; otherwise asks the
-    study's scheduler for a pair never served to this annotator and stores it as a new assignment
-    (sides and per-side video tokens fixed now). Raises :class:`NoStudy` when no study is open.
+    Re-serves the annotator's unanswered, unexpired assignment if there is one. Otherwise, with the
+    study's ``gold_fraction`` chance a gold pair (admin-marked answer), with its ``repeat_fraction``
+    chance a pair judged before served again with sides swapped (``repeat_of_id``), else the study's
+    scheduler's pair never served to this annotator, counterbalanced left/right per agent pair. All
+    three look the same to the annotator. Raises :class:`NoStudy` when no study is open.
 
-    Cost: one read transaction of five indexed queries; a new pair adds one short ``BEGIN
+    Cost: one read transaction of a few indexed queries; a new pair adds one short ``BEGIN
     IMMEDIATE`` transaction (re-check, insert). The scheduler runs outside the write lock.
     """
     rng = rng or random.Random(secrets.randbits(64))
     now = utcnow()
+    special: Optional[tuple[Optional[int], PairChoice]] = None  # (repeat of, choice) for gold / repeats
     with db.engine.connect() as s:
         st = _find_study(s, study)
         if st is None:
@@ -557,8 +718,18 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
         if pending is not None and pending[1] in cands.tasks:
             return _served(pending, cands.tasks, st, done)
         seen = _seen_pairs(db, s, annotator_id)
+        counts = _left_counts(db, s, st.id)
+        gold_fraction = float(getattr(st, "gold_fraction", 0.0) or 0.0)
+        repeat_fraction = float(st.repeat_fraction or 0.0)
+        roll = rng.random()
+        if roll < gold_fraction:
+            gold = _pick_gold(s, cands, seen, rng)
+            special = (None, gold) if gold is not None else None
+        elif roll < gold_fraction + repeat_fraction:
+            special = _pick_repeat(s, st.id, annotator_id, cands, seen, rng)
         scheduler = get_scheduler(st.scheduler)
-        ctx = PairContext(st.id, annotator_id, cands.videos, seen, rng, dict(cands.agent_names))
+        ctx = PairContext(st.id, annotator_id, cands.videos, seen, rng, dict(cands.agent_names),
+                          same_seed=cands.same_seed)
         if getattr(scheduler, "needs_counts", False):
             ctx.pair_counts = _pair_counts(s, st.id)
         if getattr(scheduler, "needs_history", False):
@@ -569,27 +740,37 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
             after = history[-1][0] if history else 0
             ctx.new_judgments = [tuple(r) for r in s.execute(_Q_HISTORY, {"after": after, "study": st.id})]
     for _attempt in range(3):
-        choice = scheduler(ctx)
+        repeat_of, choice = special if special is not None else (None, scheduler(ctx))
         if choice is None:
             return None
-        a, b = choice.left_video_id, choice.right_video_id
         left_token, right_token = secrets.token_urlsafe(24), secrets.token_urlsafe(24)
-        with _WRITE_LOCK, db.write() as session:
+        with db.write() as session:  # this process's writers queue here (Database.write), one at a time
             s = session.connection()
             pending = _pending(s, annotator_id, st.id, now)  # a concurrent request of the same annotator
             if pending is not None:
                 return _served(pending, cands.tasks, st, done)
-            clash = s.scalar(_Q_CLASH, {"annotator": annotator_id, "a": a, "b": b})
-            if clash is not None:
-                ctx.seen.add(frozenset((a, b)))
-                _remember_seen(db, annotator_id, a, b)
-                continue
+            if repeat_of is not None:
+                a, b = choice.left_video_id, choice.right_video_id  # deliberately swapped: no counterbalancing
+                if s.execute(_Q_REPEATED_BY, {"annotator": annotator_id, "original": repeat_of}).first() is not None:
+                    special = None  # repeated meanwhile by a concurrent request: serve a normal pair
+                    continue
+            else:
+                a, b = choice.left_video_id, choice.right_video_id
+                clash = s.scalar(_Q_CLASH, {"annotator": annotator_id, "a": a, "b": b})
+                if clash is not None:
+                    ctx.seen.add(frozenset((a, b)))
+                    _remember_seen(db, annotator_id, a, b)
+                    special = None
+                    continue
+                a, b = _counterbalanced(counts, cands.agent_of, rng, a, b)
             expires = now + timedelta(seconds=ttl_s)
             new_id = s.execute(_INSERT_ASSIGNMENT, dict(
-                study_id=st.id, annotator_id=annotator_id, task_id=choice.task_id, repeat_of_id=None,
+                study_id=st.id, annotator_id=annotator_id, task_id=choice.task_id, repeat_of_id=repeat_of,
                 left_video_id=a, right_video_id=b, left_token=left_token, right_token=right_token,
                 created_at=now, expires_at=expires,
             )).inserted_primary_key[0]
+            key = (cands.agent_of.get(a), cands.agent_of.get(b))
+            counts[key] = counts.get(key, 0) + 1  # under the process's write lock
         _remember_seen(db, annotator_id, a, b)
         return _served((new_id, choice.task_id, left_token, right_token, expires), cands.tasks, st, done)
     return None
@@ -654,7 +835,7 @@ def submit_judgment(db: Database, annotator_id: int, assignment_id: int, outcome
         return int(s.scalar(_Q_DONE, {"annotator": annotator_id}) or 0)
 
     try:
-        with _WRITE_LOCK, db.write() as session:
+        with db.write() as session:
             s = session.connection()
             row = s.execute(_Q_SUBMIT, {"assignment": assignment_id}).first()
             if row is None:
@@ -771,7 +952,8 @@ def catalog_overview(db: Database) -> dict[str, Any]:
         ]
         studies = [
             {"id": st.id, "name": st.name, "agents": st.agents, "tasks": st.tasks, "allow_ties": st.allow_ties,
-             "ask_levels": st.ask_levels, "scheduler": st.scheduler,
+             "ask_levels": st.ask_levels, "scheduler": st.scheduler, "repeat_fraction": st.repeat_fraction,
+             "gold_fraction": st.gold_fraction,
              "scheduler_in_use": st.scheduler if get_scheduler(st.scheduler) is not uniform_scheduler else "uniform",
              "active": st.active}
             for st in s.scalars(select(Study).order_by(Study.id))

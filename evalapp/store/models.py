@@ -99,6 +99,7 @@ class Study(Base):
     ask_levels: Mapped[bool] = mapped_column(Boolean, default=False)  # also mark each video's rubric level
     scheduler: Mapped[str] = mapped_column(String(20), default="uniform")  # uniform | balanced | active
     repeat_fraction: Mapped[float] = mapped_column(Float, default=0.0)  # share of pairs re-served for agreement
+    gold_fraction: Mapped[float] = mapped_column(Float, default=0.0)  # share of pairs drawn from the gold pairs
     active: Mapped[bool] = mapped_column(Boolean, default=True)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
 

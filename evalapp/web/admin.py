@@ -8,12 +8,14 @@ downloads and ``evalapp leaderboard`` always agree.
 from __future__ import annotations
 
 import importlib
+import json
 from typing import Any, Optional
 
 from flask import Blueprint, Response, abort, current_app, redirect, render_template, request, url_for
 
 from ..store import get_db
-from ..store.annotators import AnnotatorExists, create_annotator, list_annotators, set_excluded
+from ..store.annotators import (AnnotatorExists, GoldPairError, add_gold_pair, annotator_quality, create_annotator,
+                                list_annotators, list_gold_pairs, set_excluded, set_quality_fractions)
 from ..store.judging import catalog_overview, judgment_stamp
 from .auth import admin_required
 
@@ -109,7 +111,77 @@ def exclude_annotator(annotator_id: int):
         set_excluded(get_db(), annotator_id, value == "1")
     except LookupError as e:
         abort(404, description=str(e))
+    if request.form.get("back") == "annotators":
+        return redirect(url_for("admin.annotators"))
     return redirect(url_for("admin.home"))
+
+
+def _annotators_page(error: Optional[str] = None, status: int = 200, notice: Optional[str] = None):
+    study = _study_arg()
+    try:
+        quality = annotator_quality(get_db(), study)
+    except (LookupError, ValueError) as e:  # unknown study
+        abort(404, description=str(e.args[0] if e.args else e))
+    return render_template("admin/annotators.html", quality=quality, gold=list_gold_pairs(get_db()),
+                           studies=catalog_overview(get_db())["studies"], study=study, error=error,
+                           notice=notice), status
+
+
+@bp.get("/admin/annotators")
+@admin_required
+def annotators():
+    """Annotator quality: agreement on repeats, position bias, time per judgment, gold accuracy."""
+    return _annotators_page()
+
+
+@bp.get("/admin/annotators.json")
+@admin_required
+def annotators_json():
+    try:
+        quality = annotator_quality(get_db(), _study_arg())
+    except (LookupError, ValueError) as e:  # unknown study
+        abort(404, description=str(e.args[0] if e.args else e))
+    return Response(json.dumps(quality, indent=2, allow_nan=False), mimetype="application/json")
+
+
+def _int_field(name: str) -> int:
+    raw = (request.form.get(name) or "").strip()
+    if not raw.isdigit() or len(raw) > 12:
+        raise GoldPairError(f"{name} must be a video id (a whole number), got {raw!r}")
+    return int(raw)
+
+
+@bp.post("/admin/gold")
+@admin_required
+def add_gold():
+    """Mark a pair of videos with its expected answer (``video_a``, ``video_b``, ``expected`` = a|b|tie)."""
+    try:
+        g = add_gold_pair(get_db(), _int_field("video_a"), _int_field("video_b"), request.form.get("expected", ""))
+    except GoldPairError as e:
+        return _annotators_page(error=str(e), status=400)
+    return _annotators_page(notice=f"gold pair {g['id']} stored (videos {g['video_a']} and {g['video_b']}, "
+                                   f"expected {g['expected']})", status=201)
+
+
+@bp.post("/admin/studies/<name>/quality")
+@admin_required
+def study_quality(name: str):
+    """Set a study's ``repeat_fraction`` and ``gold_fraction`` (shares of served pairs, 0..1)."""
+    try:
+        values = {}
+        for key in ("repeat_fraction", "gold_fraction"):
+            raw = (request.form.get(key) or "").strip()
+            if raw:
+                try:
+                    values[key] = float(raw)
+                except ValueError:
+                    raise ValueError(f"{key} must be a number between 0 and 1, got {raw[:40]!r}") from None
+        set_quality_fractions(get_db(), name, **values)
+    except LookupError as e:
+        abort(404, description=str(e.args[0] if e.args else e))
+    except ValueError as e:
+        return _annotators_page(error=str(e), status=400)
+    return redirect(url_for("admin.annotators"))
 
 
 @bp.get("/leaderboard")
