@@ -66,19 +66,24 @@ class GrootAgent:
         return cls(model, device=device, seed=seed, temperature=temperature)
 
     # ------------------------------------------------------------------ episodes
-    def _videos(self, video: VideoLike, batch_size: Optional[int]) -> torch.Tensor:
-        if isinstance(video, np.ndarray) and video.ndim == 4:
-            videos = [video] * (batch_size or 1)
-        else:
-            videos = list(video)
-            if batch_size is not None and len(videos) != batch_size:
-                raise ValueError(f"{len(videos)} reference videos for batch_size {batch_size}")
+    def _encode(self, video: VideoLike, batch_size: Optional[int]) -> torch.Tensor:
+        """One video (T, H, W, 3) -> its goal repeated batch_size times; a list of B videos -> B goals (B, N, d)."""
+        single = isinstance(video, np.ndarray) and video.ndim == 4
+        videos = [video] if single else list(video)
+        if not single and batch_size is not None and len(videos) != batch_size:
+            raise ValueError(f"{len(videos)} reference videos for batch_size {batch_size}")
         n = self.config.max_video_len
-        clips = [resize_frames(np.asarray(v)[:n], self.config.image_size) for v in videos]
-        length = min(len(c) for c in clips)
-        if length == 0:
-            raise ValueError("empty reference video")
-        return torch.from_numpy(np.stack([c[:length] for c in clips])).to(self.device)  # (B, T, S, S, 3)
+        goals = []
+        for v in videos:  # one at a time: the encoder's activations stay small, videos may differ in length
+            v = np.asarray(v)
+            if v.ndim != 4 or v.shape[-1] != 3 or len(v) == 0:
+                raise ValueError(f"a reference video must be (T, H, W, 3) uint8 with T >= 1, got {v.shape}")
+            clip = torch.from_numpy(resize_frames(v[:n], self.config.image_size)).to(self.device)[None]
+            goals.append(self.model.encode_video(clip))
+        goal = torch.cat(goals)  # (B, N, d)
+        if single and batch_size:
+            goal = goal.expand(batch_size, -1, -1)
+        return goal
 
     @torch.no_grad()
     def reset(self, reference_video: VideoLike, bias_video: Optional[VideoLike] = None,
@@ -92,13 +97,13 @@ class GrootAgent:
         """
         if seed is not None:
             self.generator.manual_seed(seed)
-        self.goal = self.model.encode_video(self._videos(reference_video, batch_size))  # (B, N, d)
+        self.goal = self._encode(reference_video, batch_size)  # (B, N, d)
         B = self.goal.shape[0]
         self.bias_goal = None
         self.cond_scale = 0.0
         if bias_video is not None:
             self.cond_scale = 1.5 if cond_scale is None else float(cond_scale)
-            bias = self.model.encode_video(self._videos(bias_video, None))
+            bias = self._encode(bias_video, None)
             if bias.shape[0] == 1 and B > 1:
                 bias = bias.expand(B, -1, -1)
             if bias.shape[0] != B:
