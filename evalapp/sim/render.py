@@ -256,12 +256,27 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
                     if b != 0:
                         sh = shape_lut[b]
                         if waterlogged[b]:
-                            seg = (tnext if tnext < tmax else tmax) - t
+                            # flowing water is lower (level 1..7 in the meta byte): only the part of the ray
+                            # below the surface of this cell is in water
+                            mt = meta[ix & mx, iy, iz & mz]
+                            lvl = mt & 7
+                            wh = 1.0 if (lvl == 0 or (mt & 8) != 0) else (8 - lvl) / 9.0
+                            t0w = t
+                            t1w = tnext if tnext < tmax else tmax
+                            if wh < 1.0 and dy != 0.0:
+                                ts = (iy + wh - oy) * idy
+                                if dy < 0 and ts > t0w:
+                                    t0w = ts
+                                elif dy > 0 and ts < t1w:
+                                    t1w = ts
+                            elif wh < 1.0 and oy + dy * t - iy > wh:
+                                t1w = t0w
+                            seg = t1w - t0w
                             if seg > 0:
                                 water_len += seg
-                            if surf_t < 0 and not under:
-                                surf_t = t
-                                surf_face = face
+                                if surf_t < 0 and not under:
+                                    surf_t = t0w
+                                    surf_face = face
                             if water_len > 10.0:
                                 # deep water is opaque: stop walking (colour comes from the water tint)
                                 cr, cg, cb = 40.0, 70.0, 200.0
