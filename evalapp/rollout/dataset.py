@@ -1,0 +1,276 @@
+"""Training episodes for GROOT from the embedded world: scripted experts (plus free travel and random play)
+written in groot's episode format (``groot/data.py``: frames.npy + actions.jsonl + meta.json per folder).
+
+Why here: ``evalapp/rollout`` is the one place that puts an agent in a world; groot itself imports nothing
+from evalapp. Frames come from the env's fast path (``render_size=(S, S)``: the agent's squashed 70-degree
+view, the same image ``agent_view`` gives from a 640x360 frame), so they are exactly what the policy sees
+at evaluation time. Line t of actions.jsonl is the action taken after seeing frame t.
+
+World seeds live in their own namespace (``dataset_seed``) and are checked against the evaluation seeds
+(``runner.world_seed`` for base seeds 0..9, episodes 0..999) and the reference-video seeds, so no
+evaluation world is ever trained on.
+
+    evalapp dataset --out /tmp/groot-data --episodes-per-task 3 --steps 300 --seed 0
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Callable, Optional, Sequence
+
+import click
+
+SEED_OFFSET = 10_000          # dataset world seeds are >= this (the brief's convention) ...
+EVAL_BASE_SEEDS = range(10)   # ... and never equal an evaluation seed of these base seeds
+EVAL_EPISODES = 1000          # ... for episodes 0..999
+LINGER = 20                   # steps kept after an expert first succeeds (then the episode stops)
+TRAVEL_BIOMES = ("plains", "forest", "stone_shore", "village", "sea")
+DEFAULT_SIZE = 128            # groot's small preset input
+
+
+@dataclass(frozen=True)
+class EpisodeJob:
+    """One episode to make: ``kind`` is ``expert`` (task's scripted expert), ``travel`` or ``random``."""
+
+    kind: str
+    task: Optional[str]      # None for travel/random (free play in ``biome``)
+    biome: Optional[str]
+    index: int               # episode number within its (kind, task)
+    seed: int                # world seed
+    steps: int
+    size: int
+    folder: str
+
+
+_EVAL_SEEDS: Optional[set] = None
+
+
+def _eval_seeds() -> set:
+    """Every world seed the rollout (and the reference videos) could use for the default base seeds."""
+    global _EVAL_SEEDS
+    if _EVAL_SEEDS is None:
+        from ..sim.tasks import SIM_TASK_IDS
+        from .policies import stable_int
+        from .references import BIAS, reference_seed
+        from .runner import world_seed
+
+        seeds = {world_seed(b, t, k) for b in EVAL_BASE_SEEDS for t in SIM_TASK_IDS for k in range(EVAL_EPISODES)}
+        seeds |= {reference_seed(t) for t in SIM_TASK_IDS} | {stable_int("reference", BIAS)}
+        _EVAL_SEEDS = seeds
+    return _EVAL_SEEDS
+
+
+def dataset_seed(base_seed: int, name: str, episode: int) -> int:
+    """World seed of training episode ``episode`` of ``name`` (a task id, "travel" or "random"): its own
+    hash namespace offset past SEED_OFFSET, re-drawn in the (astronomically rare) case it hits an eval seed."""
+    from .policies import stable_int
+
+    taken = _eval_seeds()
+    salt = 0
+    while True:
+        s = SEED_OFFSET + stable_int("dataset", base_seed, name, episode, salt) % (2**31 - 1 - SEED_OFFSET)
+        if s not in taken:
+            return s
+        salt += 1
+
+
+def plan_dataset(out: Path, tasks: Sequence[str], episodes_per_task: int, steps: int, seed: int,
+                 travel: int, random_episodes: int, size: int = DEFAULT_SIZE) -> list[EpisodeJob]:
+    jobs = []
+    for t in tasks:
+        for k in range(episodes_per_task):
+            jobs.append(EpisodeJob("expert", t, None, k, dataset_seed(seed, t, k), steps, size,
+                                   str(out / f"{t}_{k:03d}")))
+    for kind, n in (("travel", travel), ("random", random_episodes)):
+        for k in range(n):
+            jobs.append(EpisodeJob(kind, None, TRAVEL_BIOMES[k % len(TRAVEL_BIOMES)], k,
+                                   dataset_seed(seed, kind, k), steps, size, str(out / f"{kind}_{k:03d}")))
+    return jobs
+
+
+def _travel_action(env, rng, t: int, state: dict) -> dict:
+    """Free travel as the bias video does it: walk, sprint in bursts, turn smoothly, jump at walls."""
+    import numpy as np
+
+    from ..sim.actions import noop
+
+    if t % 16 == 0:
+        state["turn"] = float(rng.uniform(-6, 6))
+    a = noop()
+    a["forward"], a["sprint"] = 1, int(t % 40 < 20)
+    a["jump"] = int(bool(env.player.body.hit_wall))
+    a["camera"] = np.array([float(np.clip(-env.player.pitch, -3, 3)), state.get("turn", 0.0)])
+    return a
+
+
+def _random_action(rng) -> dict:
+    """The ``random`` agent's distribution (policies.RandomPolicy defaults)."""
+    from ..sim.actions import noop
+
+    a = noop()
+    a["forward"] = int(rng.random() < 0.5)
+    for b in ("attack", "back", "jump", "left", "right", "sneak", "sprint", "use"):
+        a[b] = int(rng.random() < 0.08)
+    a["camera"] = rng.uniform(-6.0, 6.0, 2)
+    return a
+
+
+def run_episode(job: EpisodeJob) -> dict:
+    """Play one episode and write it (atomically: a temp folder renamed at the end). Returns its meta."""
+    import numpy as np
+
+    from groot.data import write_episode
+
+    from ..sim.env import make_env
+
+    final = Path(job.folder)
+    if (final / "meta.json").is_file():  # made by an earlier run: resumable
+        return json.loads((final / "meta.json").read_text())
+    t0 = time.perf_counter()
+    where = {"biome": job.biome} if job.task is None and job.biome else {}
+    env = make_env(job.task, seed=job.seed, render_size=(job.size, job.size), max_steps=job.steps, **where)
+    obs, info = env.reset()
+    rng = np.random.default_rng(job.seed)
+    expert = None
+    if job.kind == "expert":
+        from ..sim.experts import make_expert
+
+        expert = make_expert(job.task)
+        expert.reset(env)
+    frames, actions, state = [], [], {}
+    level, success, success_at = 0, False, None
+    for t in range(job.steps):
+        if expert is not None:
+            a = expert(obs, env)
+        elif job.kind == "travel":
+            a = _travel_action(env, rng, t, state)
+        else:
+            a = _random_action(rng)
+        frames.append(obs["pov"])
+        actions.append({k: (np.asarray(v, dtype=np.float64).tolist() if k == "camera" else int(v))
+                        for k, v in a.items()})
+        obs, _r, _te, trunc, info = env.step(a)
+        level = max(level, int(info.get("level", 0) or 0))
+        if info.get("success") and success_at is None:
+            success, success_at = True, t
+        if trunc or (success_at is not None and t - success_at >= LINGER):
+            break
+    meta = {**asdict(job), "frames": len(frames), "level": level, "success": success,
+            "max_level": int(info.get("max_level", 0) or 0), "seconds": round(time.perf_counter() - t0, 2)}
+    meta.pop("folder")
+    tmp = final.with_name(final.name + f".tmp{os.getpid()}")
+    write_episode(tmp, np.stack(frames), actions, meta)
+    if final.exists():
+        import shutil
+
+        shutil.rmtree(final)
+    os.replace(tmp, final)
+    return meta
+
+
+def _init_worker(threads: int) -> None:
+    os.environ.setdefault("NUMBA_NUM_THREADS", str(threads))
+    try:
+        import numba
+
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    except Exception:  # noqa: BLE001 - numba is only the renderer's speed-up here
+        pass
+
+
+def make_dataset(out, tasks: Optional[Sequence[str]] = None, episodes_per_task: int = 3, steps: int = 300,
+                 seed: int = 0, travel: Optional[int] = None, random_episodes: Optional[int] = None,
+                 workers: int = 2, size: int = DEFAULT_SIZE,
+                 progress: Optional[Callable[[dict], None]] = None) -> dict:
+    """Make the data set in ``out`` (resumable: finished episodes are kept). ``tasks`` defaults to every task
+    of ``SIM_TASK_IDS`` that has a scripted expert; ``travel``/``random_episodes`` default to
+    ``episodes_per_task * 2`` each. Returns a summary (episodes, frames, per-task success, bytes, seconds)."""
+    from ..sim.experts import EXPERTS
+    from ..sim.tasks import SIM_TASK_IDS
+
+    out = Path(out)
+    if tasks is None:
+        tasks = [t for t in SIM_TASK_IDS if t in EXPERTS]
+    bad = [t for t in tasks if t not in EXPERTS]
+    if bad:
+        raise ValueError(f"no scripted expert for {', '.join(bad)} (experts exist for: {', '.join(sorted(EXPERTS))})")
+    if episodes_per_task < 0 or steps < 2 or workers < 1:
+        raise ValueError("episodes-per-task must be >= 0, steps >= 2, workers >= 1")
+    travel = episodes_per_task * 2 if travel is None else travel
+    random_episodes = episodes_per_task * 2 if random_episodes is None else random_episodes
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = plan_dataset(out, tasks, episodes_per_task, steps, seed, travel, random_episodes, size)
+    t0 = time.perf_counter()
+    metas = []
+    if workers == 1:
+        _init_worker(max(1, os.cpu_count() or 1))
+        for j in jobs:
+            metas.append(run_episode(j))
+            if progress:
+                progress(metas[-1])
+    else:
+        import multiprocessing as mp
+
+        threads = max(1, (os.cpu_count() or 1) // workers)
+        with mp.get_context("spawn").Pool(workers, initializer=_init_worker, initargs=(threads,)) as pool:
+            for m in pool.imap_unordered(run_episode, jobs):
+                metas.append(m)
+                if progress:
+                    progress(m)
+    per_task: dict = {}
+    for m in metas:
+        key = m["task"] or m["kind"]
+        d = per_task.setdefault(key, {"episodes": 0, "frames": 0, "success": 0, "mean_level": 0.0})
+        d["episodes"] += 1
+        d["frames"] += m["frames"]
+        d["success"] += int(bool(m["success"]))
+        d["mean_level"] += m["level"]
+    for d in per_task.values():
+        d["mean_level"] = round(d["mean_level"] / d["episodes"], 2)
+    nbytes = sum(f.stat().st_size for f in out.rglob("*") if f.is_file())
+    summary = {"out": str(out), "episodes": len(metas), "frames": sum(m["frames"] for m in metas),
+               "bytes": nbytes, "seconds": round(time.perf_counter() - t0, 1), "seed": seed, "steps": steps,
+               "size": size, "per_task": per_task}
+    (out / "dataset.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+@click.command("dataset", epilog="Example: evalapp dataset --out /tmp/groot-data --episodes-per-task 3 --steps 300")
+@click.option("--out", required=True, type=click.Path(file_okay=False, path_type=Path),
+              help="Folder for the episode folders (groot's format; do not commit it).")
+@click.option("--episodes-per-task", default=3, show_default=True, type=click.IntRange(min=0))
+@click.option("--steps", default=300, show_default=True, type=click.IntRange(min=2),
+              help="Most steps per episode (an expert's episode stops 20 steps after it succeeds).")
+@click.option("--seed", default=0, show_default=True, type=int, help="Base seed of the dataset's world seeds.")
+@click.option("--tasks", default="all", show_default=True, help="all | group:G | comma-separated task ids.")
+@click.option("--travel", default=None, type=click.IntRange(min=0),
+              help="Free-travel episodes (default 2 x episodes-per-task).")
+@click.option("--random", "random_episodes", default=None, type=click.IntRange(min=0),
+              help="Random-agent episodes (default 2 x episodes-per-task).")
+@click.option("--size", default=DEFAULT_SIZE, show_default=True, type=click.IntRange(min=16, max=640),
+              help="Square frame size (the model's input: 128 for groot's small preset).")
+@click.option("--workers", default=2, show_default=True, type=click.IntRange(min=1, max=64))
+def dataset_cmd(out, episodes_per_task, steps, seed, tasks, travel, random_episodes, size, workers):
+    """Make GROOT training episodes: scripted experts on every task with one, plus free travel and random play,
+    in world seeds no evaluation episode uses."""
+    from .runner import RolloutError, resolve_tasks
+
+    try:
+        task_ids = resolve_tasks(tasks)
+    except RolloutError as e:
+        raise click.ClickException(str(e)) from None
+
+    def progress(m):
+        click.echo(f"{m['kind']:>6} {m['task'] or m['biome']:<32} seed {m['seed']:<10} {m['frames']:>4} frames "
+                   f"level {m['level']}/{m['max_level']} {'success' if m['success'] else ''} ({m['seconds']} s)",
+                   err=True)
+
+    try:
+        summary = make_dataset(out, task_ids, episodes_per_task, steps, seed, travel, random_episodes, workers,
+                               size, progress=progress)
+    except (ValueError, OSError) as e:
+        raise click.ClickException(str(e)) from None
+    click.echo(json.dumps({k: v for k, v in summary.items() if k != "per_task"}))
