@@ -152,6 +152,7 @@ LAZY_COMMANDS = {
     "rollout": ("evalapp.rollout.cli", "rollout_cmd"),
     "worker": ("evalapp.rollout.cli", "worker_cmd"),
     "references": ("evalapp.rollout.cli", "references_group"),
+    "dataset": ("evalapp.rollout.dataset", "dataset_cmd"),
 }
 
 
