@@ -14,10 +14,11 @@ import numba
 import numpy as np
 import pytest
 
-from evalapp.sim.actions import BUTTONS, noop
+from evalapp.sim.actions import noop
 from evalapp.sim.entities import Mob
 from evalapp.sim.env import make_env
-from evalapp.sim.experts import EXPERTS, make_expert
+from evalapp.sim.experts import EXPERTS
+from evalapp.sim.play import play
 from evalapp.sim.tasks import TASKS
 
 TOOL = ("use_bow", "set_fires", "lead_animals", "carve_pumpkins", "use_trident")
@@ -25,7 +26,6 @@ SURVIVE = ("hunt_animals", "combat_enemies", "use_shield", "plant_wheats", "slee
 BUILD = ("build_obsidian", "build_snow_golems")
 MINE = TOOL + SURVIVE + BUILD
 SIZE = (8, 8)                  # the smallest frame the env renders: the tests read state, not pixels
-RANDOM_BUTTONS = tuple(b for b in BUTTONS if b not in ("ESC", "inventory"))
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -37,27 +37,12 @@ def one_numba_thread():
     numba.set_num_threads(old)
 
 
-def random_action(rng) -> dict:
-    """MineRL's action_space.sample(): every button a coin flip, the camera uniform in +-10 degrees."""
-    a = {b: int(rng.random() < 0.5) for b in RANDOM_BUTTONS}
-    a["camera"] = rng.uniform(-10.0, 10.0, 2)
-    return a
-
-
-def run_episode(env, seed: int, policy: str, steps: int = 600) -> dict:
-    """One episode; the expert's stops as soon as it succeeds (the level only goes up)."""
-    obs, info = env.reset(seed=seed)
-    expert = make_expert(env.task.id)
-    expert.reset(env)
-    rng = np.random.default_rng([seed, 99])
-    for _ in range(steps):
-        a = expert(obs, env) if policy == "expert" else random_action(rng)
-        obs, _r, _term, trunc, info = env.step(a)
-        if policy == "expert" and info["success"]:
-            break
-        if trunc:
-            break
-    return {"level": info["level"], "max_level": info["max_level"], "success": info["success"], "steps": info["step"]}
+def run_episode(task_id: str, seed: int, policy: str, steps: int = 600) -> dict:
+    """One episode through ``evalapp.sim.play`` (what ``evalapp sim record`` runs): the scripted
+    expert stops at its first success (the level only goes up), the random baseline plays on."""
+    ep = play(task_id, "scripted" if policy == "expert" else "random", seed=seed, steps=steps,
+              render_size=SIZE, until_success=policy == "expert")
+    return {"level": ep.level, "max_level": ep.max_level, "success": ep.success, "steps": ep.steps}
 
 
 # ------------------------------------------------------------------------------------ registration
@@ -118,32 +103,30 @@ def test_expert_reaches_top_and_beats_random(task_id):
     env = make_env(task_id, seed=0, render_size=SIZE)
     env.reset(seed=0)
     _check_precondition(env, task_id)
-    expert = [run_episode(env, s, "expert") for s in range(3)]
+    expert = [run_episode(task_id, s, "expert") for s in range(3)]
     top = sum(r["level"] == r["max_level"] for r in expert)
     assert top >= 2, f"{task_id}: expert at the top in {top}/3: {expert}"
     assert all(r["success"] == (r["level"] == r["max_level"]) for r in expert)
-    rand = [run_episode(env, s, "random", steps=400) for s in range(2)]
+    rand = [run_episode(task_id, s, "random", steps=400) for s in range(2)]
     e_mean = np.mean([r["level"] for r in expert])
     r_mean = np.mean([r["level"] for r in rand])
     assert r_mean < e_mean, f"{task_id}: random mean {r_mean} vs expert {e_mean}"
 
 
 @pytest.mark.slow
-def test_full_expert_and_random_over_10_seeds():
-    rows = []
-    for task_id in MINE:
-        env = make_env(task_id, seed=0, render_size=SIZE)
-        ex = [run_episode(env, s, "expert") for s in range(10)]
-        rd = [run_episode(env, s, "random") for s in range(10)]
-        top = sum(r["level"] == r["max_level"] for r in ex)
-        rows.append((task_id, top, np.mean([r["level"] for r in ex]), np.mean([r["level"] for r in rd]),
-                     ex[0]["max_level"], np.mean([r["steps"] for r in ex])))
-    print("\ntask                 expert_top/10  expert_mean  random_mean  max_level  expert_steps")
-    for r in rows:
-        print(f"{r[0]:<20} {r[1]:>8}/10 {r[2]:>12.2f} {r[3]:>12.2f} {r[4]:>10} {r[5]:>12.0f}")
-    for task_id, top, em, rm, _mx, _st in rows:
-        assert top >= 8, f"{task_id}: expert at the top in only {top}/10"
-        assert rm < em, f"{task_id}: random mean {rm} not below expert {em}"
+@pytest.mark.parametrize("task_id", MINE)
+def test_full_expert_and_random_over_10_seeds(task_id):
+    """Prints one row of the measured table per task (run with -s)."""
+    ex = [run_episode(task_id, s, "expert") for s in range(10)]
+    rd = [run_episode(task_id, s, "random") for s in range(10)]
+    top = sum(r["level"] == r["max_level"] for r in ex)
+    succ = sum(r["success"] for r in ex)
+    em, rm = np.mean([r["level"] for r in ex]), np.mean([r["level"] for r in rd])
+    print(f"\nROW {task_id:<18} expert_top={top}/10 expert_success={succ}/10 expert_mean={em:.2f} "
+          f"random_mean={rm:.2f} max_level={ex[0]['max_level']} expert_steps={np.mean([r['steps'] for r in ex]):.0f}",
+          flush=True)
+    assert top >= 8, f"{task_id}: expert at the top in only {top}/10"
+    assert rm < em, f"{task_id}: random mean {rm} not below expert {em}"
 
 
 # ------------------------------------------------------------------------------------ scorer ladders
