@@ -12,7 +12,9 @@ import numpy as np
 import pytest
 
 from evalapp.sim import make_env, noop
-from evalapp.sim.experts import make_expert
+from evalapp.sim.experts import angles_to, make_expert
+from evalapp.sim.experts.build import aim_for_cell
+from evalapp.sim.items import ItemStack
 from evalapp.sim.tasks import get_task
 from evalapp.sim.tasks.build import find_gate
 
@@ -101,16 +103,14 @@ def test_dig_three_fill_one_needs_the_digging_first():
     for k in range(1, 4):                       # a hole made by the world, not the player
         env.world.set(x, y - k, z, "air")
     p.body.pos[1] = y - 3
-    p.inventory.slots[0] = __import__("evalapp.sim.items", fromlist=["ItemStack"]).ItemStack("dirt", 4)
-    for _ in range(40):
-        a = noop()
-        a["camera"] = np.array([np.clip(-60 - p.pitch, -10, 10), 0.0])
-        env.step(a)
-    # place against the rim's side face above the head
-    found = __import__("evalapp.sim.experts.build", fromlist=["aim_for_cell"]).aim_for_cell(env, (x, y - 1, z))
+    p.inventory.slots[0] = ItemStack("dirt", 4)
+    env.step(noop())
+    found = aim_for_cell(env, (x, y - 1, z))       # a side face of the rim above the head
     assert found is not None
+    p.yaw, p.pitch = angles_to(p.eye, found[0])
     env.step({"use": 1})
-    assert env.scorer.level < 4 and not env.scorer.success
+    assert env.world.name(x, y - 1, z) == "dirt"   # the hole is sealed ...
+    assert env.scorer.level < 4 and not env.scorer.success   # ... but nobody dug it
 
 
 def test_gate_detector_on_hand_built_structures():
