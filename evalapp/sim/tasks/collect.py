@@ -122,8 +122,8 @@ class CollectWoolScorer(Scorer):
             self.reach(1)
         seen = self.state.setdefault("sheared", set())
         for e in env.entities:
-            if isinstance(e, Sheep) and e.sheared and id(e) not in seen:
-                seen.add(id(e))
+            if isinstance(e, Sheep) and e.sheared and e.id not in seen:
+                seen.add(e.id)
                 self.reach(2)
                 if e.dyed:                 # dyed before this step's shearing: dye and shear never share a step
                     self.reach(3)
