@@ -56,21 +56,16 @@ class Entity:
             self.hurt_ticks -= 1
 
     def boxes(self):
-        """Render records (see render.E_*) for this entity."""
+        """Render records (see render.E_*) for this entity: one 16-float tuple per part."""
         out = []
-        c, s = math.cos(math.radians(self.yaw)), math.sin(math.radians(self.yaw))
         yaw = math.radians(self.yaw)
+        c, s = math.cos(yaw), math.sin(yaw)
+        px, py, pz = float(self.body.pos[0]), float(self.body.pos[1]), float(self.body.pos[2])
+        flash = 1.0 if self.hurt_ticks > 0 and self.living else 0.0
         for off, half, tex, tint in self.parts():
-            wx = self.pos[0] + c * off[0] - s * off[2]
-            wz = self.pos[2] + s * off[0] + c * off[2]
-            rec = np.zeros(16, np.float32)
-            rec[0:3] = (wx, self.pos[1] + off[1], wz)
-            rec[3:6] = half
-            rec[6] = yaw
-            rec[7], rec[8], rec[9], rec[14] = tex
-            rec[10:13] = tint
-            rec[13] = 1.0 if self.hurt_ticks > 0 and self.living else 0.0
-            out.append(rec)
+            out.append((px + c * off[0] - s * off[2], py + off[1], pz + s * off[0] + c * off[2],
+                        half[0], half[1], half[2], yaw, tex[0], tex[1], tex[2], tint[0], tint[1], tint[2],
+                        flash, tex[3], 0.0))
         return out
 
 

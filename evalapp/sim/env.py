@@ -446,12 +446,16 @@ class SimEnv:
 
     def _entity_boxes(self, eye, W, H):
         recs = []
+        fwd = self.player.look()
+        ex, ey, ez = float(eye[0]), float(eye[1]), float(eye[2])
         for e in self.entities:
-            if np.abs(e.pos - eye).max() < 60:
-                recs.extend(e.boxes())
+            vx, vy, vz = e.body.pos[0] - ex, e.body.pos[1] - ey, e.body.pos[2] - ez
+            if max(abs(vx), abs(vy), abs(vz)) > 56 or vx * fwd[0] + vy * fwd[1] + vz * fwd[2] < -3.0:
+                continue                                   # beyond the fog or behind the camera
+            recs.extend(e.boxes())
         if not recs:
             return np.zeros((0, 16), np.float32), np.zeros((1, 4), np.int64)
-        ents = np.stack(recs).astype(np.float32)
+        ents = np.array(recs, np.float32)
         # screen rectangles from the 8 corners of each box
         sgn = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], np.float64)
         c, s = np.cos(ents[:, 6]), np.sin(ents[:, 6])

@@ -546,9 +546,10 @@ class Camera:
 
     def basis(self, yaw: float, pitch: float):
         y, p = math.radians(yaw), math.radians(pitch)
-        fwd = np.array([-math.sin(y) * math.cos(p), -math.sin(p), math.cos(y) * math.cos(p)])
-        right = np.array([-math.cos(y), 0.0, -math.sin(y)])
-        up = np.cross(right, fwd)
+        sy, cy, sp, cp = math.sin(y), math.cos(y), math.sin(p), math.cos(p)
+        fwd = np.array([-sy * cp, -sp, cy * cp])
+        right = np.array([-cy, 0.0, -sy])
+        up = np.array([-sy * sp, cp, cy * sp])        # right x fwd, written out
         return fwd, right, up
 
     def vector(self, eye, yaw, pitch) -> np.ndarray:
