@@ -310,9 +310,9 @@ class SnowGolem(Mob):
 
 
 class ItemEntity(Entity):
-    targetable = False
     """A dropped stack: falls, bobs, spins; the player picks it up after a short delay."""
 
+    targetable = False
     kind = "item"
     half_w, height = 0.125, 0.25
 
@@ -337,9 +337,9 @@ class ItemEntity(Entity):
 
 
 class Projectile(Entity):
-    targetable = False
     """Arrows and thrown tridents: ballistic flight, hit mobs, stick in blocks."""
 
+    targetable = False
     kind = "arrow"
     half_w, height = 0.1, 0.1
     gravity = 0.05
