@@ -41,7 +41,7 @@ def resize_frames(frames: np.ndarray, size: int) -> np.ndarray:
     """(T, H, W, 3) uint8 -> (T, size, size, 3) uint8 with cv2 INTER_LINEAR (VPT's resize)."""
     frames = np.asarray(frames)
     if frames.shape[1:3] == (size, size):
-        return np.ascontiguousarray(frames, dtype=np.uint8)
+        return np.array(frames, dtype=np.uint8)  # a writable copy (frames may be a read-only memory map)
     out = np.empty((len(frames), size, size, 3), dtype=np.uint8)
     for i, f in enumerate(frames):
         out[i] = cv2.resize(np.ascontiguousarray(f), (size, size), interpolation=cv2.INTER_LINEAR)
