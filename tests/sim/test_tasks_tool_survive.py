@@ -214,20 +214,19 @@ def test_obsidian_and_golem_need_the_players_own_pouring_and_placing():
     assert (g.level, g.success) == (3, True)
 
 
-def test_fire_goes_wild_after_it_was_started():
+def test_fire_goes_wild_only_on_trees_the_player_set_alight():
     env = SimpleNamespace(fire={})
     s = _scorer("set_fires")
     s.update(env, ["mine_block:oak_log"])               # attacking the tree is the bottom rung
     assert s.level == 0
-    s.update(env, ["use_item:flint_and_steel", "place_block:fire", "ignite:oak_log"])
+    s.update(env, ["use_item:flint_and_steel", "place_block:fire", "ignite:grass_block"])
     assert (s.level, s.success) == (1, False)
-    s.update(env, ["burn_block:oak_log"] * 3)
+    s.update(env, ["burn_block:oak_log"] * 6)           # a grass fire that spread: not "wild" yet
     assert s.level == 1
-    s.update(env, ["burn_block:oak_leaves"])
+    s.update(env, ["place_block:fire", "ignite:oak_log", "place_block:fire", "ignite:birch_log"])
+    assert s.level == 1
+    s.update(env, ["place_block:fire", "ignite:oak_leaves"])
     assert (s.level, s.success) == (2, True)
-    t = _scorer("set_fires")
-    t.update(SimpleNamespace(fire={(i, 0, 0): 0 for i in range(12)}), [])   # burning, but not lit by us
-    assert t.level == 0
 
 
 def test_sleep_success_needs_the_night_spent_in_the_placed_bed():

@@ -33,23 +33,27 @@ class UseBow(Task):
 
 
 # -------------------------------------------------------------------------------------- set_fires
-WILD_BURNT = 4                    # blocks the fire has consumed ...
-WILD_BURNING = 10                 # ... or cells burning at the same time: "go wild with the fire"
+WILD_TREES = 3                    # trees (log or leaf blocks) set alight by the player ...
+WILD_BURNT = 4                    # ... and blocks the fire has consumed: "go wild with the fire"
+TREE_SUFFIXES = ("_log", "_leaves")
 
 
 class SetFiresScorer(Scorer):
     """0 attack the tree (or nothing); 1 started a fire with the flint and steel (``place_block:fire``);
-    2 went wild: the fire burnt ``WILD_BURNT`` blocks (``burn_block:*``) or ``WILD_BURNING`` cells burn
-    at once. Success = level 2."""
+    2 went wild: set ``WILD_TREES`` log or leaf blocks alight (``ignite:<block>``; "set fires on the
+    trees") and the fire has burnt ``WILD_BURNT`` blocks (``burn_block:*``). Success = level 2.
+    (Lighting the grass at random does not count as going wild.)"""
 
     def update(self, env, events):
         st = self.state
         for e in events:
             if e == "place_block:fire":
                 self.reach(1)
+            elif e.startswith("ignite:") and e.endswith(TREE_SUFFIXES):
+                st["trees"] = st.get("trees", 0) + 1
             elif e.startswith("burn_block:"):
                 st["burnt"] = st.get("burnt", 0) + 1
-        if self.level >= 1 and (st.get("burnt", 0) >= WILD_BURNT or len(env.fire) >= WILD_BURNING):
+        if self.level >= 1 and st.get("trees", 0) >= WILD_TREES and st.get("burnt", 0) >= WILD_BURNT:
             self.reach(2)
             self.success = True
 
