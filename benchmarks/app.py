@@ -158,6 +158,13 @@ def serve(instance: str, port: int, threads: int) -> None:
 
     logging.getLogger("waitress.queue").setLevel(logging.ERROR)  # "task queue depth" warnings are the point here
     app = create_app()
+    from evalapp.store import get_db
+    from evalapp.store.judging import warm_up
+
+    t0 = time.perf_counter()
+    with app.app_context():
+        warmed = warm_up(get_db())  # what `evalapp serve` should do at start (see docs/web.md)
+    print(f"server warmed {', '.join(warmed)} in {time.perf_counter() - t0:.2f} s", flush=True)
     waitress_serve(app, host="127.0.0.1", port=port, threads=threads, connection_limit=1000, channel_timeout=120,
                    ident="")
 
@@ -324,14 +331,17 @@ def main() -> int:
         print(f"=== preload {n} ===", flush=True)
         results.append(run(args, n))
     print(f"=== /api/next against stored judgments (scheduler {args.scheduler}) ===")
-    print(f"{'preloaded':>10} {'p50 ms':>8} {'p99 ms':>8} {'p99/first':>10} {'static p99':>11} {'load':>5}")
+    print(f"{'preloaded':>10} {'p50 ms':>8} {'p99 ms':>8} {'p99/first':>10} {'static p99':>11} {'p99/static':>11} "
+          f"{'load':>5}")
     first = results[0].get("next_p99") if results else None
     for r in results:
         if not r.get("ok") and "next_p99" not in r:
             print(f"{'?':>10} failed")
             continue
         print(f"{r['preload']:>10} {r['next_p50']:8.1f} {r['next_p99']:8.1f} {r['next_p99'] / first:10.2f} "
-              f"{r['static_p99']:11.1f} {r['load']:5.1f}")
+              f"{r['static_p99']:11.1f} {r['next_p99'] / r['static_p99']:11.2f} {r['load']:5.1f}")
+    print("(p99/static: /api/next's p99 over a static file's p99 measured at the same time, the figure that"
+          " survives a loaded machine)")
     return 0 if all(r.get("ok") for r in results) else 1
 
 

@@ -21,6 +21,7 @@ Why it looks like this:
 """
 from __future__ import annotations
 
+import functools
 import random
 import secrets
 import threading
@@ -40,7 +41,7 @@ __all__ = [
     "PairChoice", "PairContext", "Scheduler", "SCHEDULERS", "register_scheduler", "get_scheduler", "RatingsScheduler",
     "uniform_scheduler", "current_study", "ensure_default_study", "ServedPair", "next_assignment",
     "submit_judgment", "judgment_view", "count_judgments", "VideoFile", "video_for_token",
-    "video_path", "catalog_overview", "judgment_stamp", "DEFAULT_STUDY",
+    "video_path", "catalog_overview", "judgment_stamp", "DEFAULT_STUDY", "warm_up",
 ]
 
 DEFAULT_STUDY = "default"
@@ -119,6 +120,9 @@ class PairContext:
     # the last call, as (judgment id, task id, left agent id, right agent id, outcome), in order.
     memory: Optional[dict[str, Any]] = None
     new_judgments: list[tuple[int, str, int, int, str]] = field(default_factory=list)
+    # ``load_history(after_id)`` -> those rows, read on demand: a scheduler calls it under its own lock,
+    # so that a cold start (100k stored judgments) is read once, not by every concurrent request.
+    load_history: Optional[Callable[[int], list[tuple[int, str, int, int, str]]]] = None
     same_seed: dict[tuple[str, int, int], tuple[tuple[int, int], ...]] = field(default_factory=dict)
 
     def is_seen(self, a: int, b: int) -> bool:
@@ -246,8 +250,44 @@ class RatingsScheduler:
         mem.update(key=tuple((t, tuple(sorted(ctx.videos[t]))) for t in tasks), tasks=tasks, agents=agents,
                    t_index={t: i for i, t in enumerate(tasks)}, a_index={a: i for i, a in enumerate(agents)},
                    state=SchedulerState(has_video), queue=[], filled_at=0)
-        for row in mem.setdefault("history", []):
-            self._record(mem, row)
+        self._replay(mem, mem.setdefault("history", []))
+
+    @staticmethod
+    def _replay(mem: dict[str, Any], rows: list[tuple]) -> None:
+        """Feed many stored judgments at once: the same end state as ``_record`` per row (counts, points,
+        games, online Elo in order), in array operations (100k judgments: milliseconds, not seconds)."""
+        import numpy as np
+
+        from evalapp.ratings.elo import online_elo
+
+        t_index, a_index = mem["t_index"], mem["a_index"]
+        keep = [(t_index[t], a_index[l], a_index[r], {"left": 1.0, "right": 0.0}.get(o, 0.5))
+                for _jid, t, l, r, o in rows if t in t_index and l in a_index and r in a_index and l != r]
+        if not keep:
+            return
+        arr = np.asarray(keep, dtype=np.float64)
+        t, i, j, score = arr[:, 0].astype(np.int64), arr[:, 1].astype(np.int64), arr[:, 2].astype(np.int64), arr[:, 3]
+        st = mem["state"]
+        np.add.at(st.pair_task, (i, j, t), 1)
+        np.add.at(st.pair_task, (j, i, t), 1)
+        np.add.at(st.pair_left, (i, j), 1)
+        live = st.live
+        if live.n == 0 and np.all(live.elo == live.elo[0]):  # fresh: Elo in order in one compiled pass
+            live.elo = online_elo(i, j, score, live.n_agents, k=live.k, init=float(live.elo[0]))
+        else:  # on top of an existing state: the same update, in order, on plain floats
+            elo = live.elo.tolist()
+            for x, y, sc in zip(i.tolist(), j.tolist(), score.tolist()):
+                d = live.k * (sc - 1.0 / (1.0 + 10.0 ** ((elo[y] - elo[x]) / 400.0)))
+                elo[x] += d
+                elo[y] -= d
+            live.elo = np.asarray(elo)
+        np.add.at(live.points, (i, j), score)
+        np.add.at(live.points, (j, i), 1.0 - score)
+        np.add.at(live.games, (i, j), 1.0)
+        np.add.at(live.games, (j, i), 1.0)
+        live.left_games += len(keep)
+        live.left_wins += float(score.sum())  # left agent is "a" here (a_left=True in record)
+        live.n += len(keep)
 
     @staticmethod
     def _record(mem: dict[str, Any], row: tuple) -> None:
@@ -263,19 +303,10 @@ class RatingsScheduler:
         mem = ctx.memory if ctx.memory is not None else {}
         lock = mem.setdefault("lock", threading.Lock())
         with lock:
-            history = mem.setdefault("history", [])
-            last = history[-1][0] if history else 0
-            fresh = [r for r in ctx.new_judgments if r[0] > last]
-            history.extend(fresh)
-            if not ctx.videos:
+            if not self._feed(ctx, mem):
                 return None
-            key = tuple((t, tuple(sorted(ctx.videos[t]))) for t in sorted(ctx.videos))
-            if mem.get("key") != key:
-                self._rebuild(ctx, mem)
-            else:
-                for row in fresh:
-                    self._record(mem, row)
             queue = mem["queue"]
+            history = mem["history"]
             if not queue or len(history) - mem["filled_at"] >= max(1, self.QUEUE_SIZE // 2):
                 picks = self.choose(mem["state"], self.QUEUE_SIZE, np.random.default_rng(ctx.rng.getrandbits(64)))
                 queue[:] = [(mem["tasks"][t], mem["agents"][i], mem["agents"][j]) for t, i, j in picks]
@@ -287,6 +318,31 @@ class RatingsScheduler:
                     del queue[k]
                     return PairChoice(task, *got)
         return uniform_scheduler(ctx)
+
+    def warm(self, ctx: PairContext) -> None:
+        """Build the study's state now (server start), so that the first requests do not wait for it."""
+        mem = ctx.memory if ctx.memory is not None else {}
+        with mem.setdefault("lock", threading.Lock()):
+            self._feed(ctx, mem)
+
+    def _feed(self, ctx: PairContext, mem: dict[str, Any]) -> bool:
+        """Bring ``mem``'s state up to date with the stored judgments (under ``mem['lock']``); False if no videos."""
+        history = mem.setdefault("history", [])
+        last = history[-1][0] if history else 0
+        rows = ctx.load_history(last) if ctx.load_history is not None else ctx.new_judgments
+        fresh = [r for r in rows if r[0] > last]
+        history.extend(fresh)
+        if not ctx.videos:
+            return False
+        key = tuple((t, tuple(sorted(ctx.videos[t]))) for t in sorted(ctx.videos))
+        if mem.get("key") != key:
+            self._rebuild(ctx, mem)
+        elif len(fresh) > 64:
+            self._replay(mem, fresh)
+        else:
+            for row in fresh:
+                self._record(mem, row)
+        return True
 
 
 SCHEDULERS: dict[str, Scheduler] = {"uniform": uniform_scheduler}
@@ -405,8 +461,11 @@ _Q_REPEAT_FROM = (
            Assignment.repeat_of_id.is_(None))
     .order_by(Judgment.id).limit(16)
 )
-_Q_JUDGMENT_ID_RANGE = select(func.min(Judgment.id), func.max(Judgment.id)).where(
-    Judgment.study_id == bindparam("study"))
+# two scalar subqueries: SQLite's min/max optimisation (one index probe each) needs one aggregate per SELECT;
+# min and max in one SELECT scan the study's whole index
+_Q_JUDGMENT_ID_RANGE = select(
+    select(func.min(Judgment.id)).where(Judgment.study_id == bindparam("study")).scalar_subquery(),
+    select(func.max(Judgment.id)).where(Judgment.study_id == bindparam("study")).scalar_subquery())
 _Q_REPEATED_BY = select(Assignment.id).where(
     Assignment.annotator_id == bindparam("annotator"), Assignment.repeat_of_id == bindparam("original")).limit(1)
 _Q_GOLD = select(GoldPair.video_a_id, GoldPair.video_b_id)
@@ -480,6 +539,7 @@ class _State:
     # loaded from the study's assignments on first use, then kept up to date by this process.
     left_counts: dict[int, dict[tuple[int, int], int]] = field(default_factory=dict)
     lock: threading.Lock = field(default_factory=threading.Lock)
+    load_lock: threading.Lock = field(default_factory=threading.Lock)  # one cold-start load at a time
 
 
 _state_lock = threading.Lock()
@@ -632,6 +692,12 @@ def _pair_counts(s, study_id: int) -> dict[tuple[str, int, int], int]:
     return out
 
 
+def _load_history(db: Database, study_id: int, after: int) -> list[tuple[int, str, int, int, str]]:
+    """The study's judgments with id > ``after`` (excluded annotators left out), for a scheduler's state."""
+    with db.engine.connect() as conn:
+        return [tuple(r) for r in conn.execute(_Q_HISTORY, {"after": after, "study": study_id})]
+
+
 def _left_counts(db: Database, conn, study_id: int) -> dict[tuple[int, int], int]:
     """The study's (left agent, right agent) -> served count, loaded once per process, then kept here."""
     state = _state(db)
@@ -639,9 +705,14 @@ def _left_counts(db: Database, conn, study_id: int) -> dict[tuple[int, int], int
         got = state.left_counts.get(study_id)
     if got is not None:
         return got
-    loaded = {(l, r): int(n) for l, r, n in conn.execute(_Q_LEFT_COUNTS, {"study": study_id})}
-    with state.lock:
-        return state.left_counts.setdefault(study_id, loaded)
+    with state.load_lock:  # concurrent first requests: one reads the study, the others wait for it
+        with state.lock:
+            got = state.left_counts.get(study_id)
+        if got is not None:
+            return got
+        loaded = {(l, r): int(n) for l, r, n in conn.execute(_Q_LEFT_COUNTS, {"study": study_id})}
+        with state.lock:
+            return state.left_counts.setdefault(study_id, loaded)
 
 
 def _counterbalanced(counts: dict[tuple[int, int], int], agent_of: dict[int, int], rng: random.Random,
@@ -736,9 +807,7 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
             state = _state(db)
             with state.lock:
                 ctx.memory = state.scheduler_memory.setdefault(st.id, {})
-            history = ctx.memory.get("history") or []
-            after = history[-1][0] if history else 0
-            ctx.new_judgments = [tuple(r) for r in s.execute(_Q_HISTORY, {"after": after, "study": st.id})]
+            ctx.load_history = functools.partial(_load_history, db, st.id)
     for _attempt in range(3):
         repeat_of, choice = special if special is not None else (None, scheduler(ctx))
         if choice is None:
@@ -774,6 +843,29 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
         _remember_seen(db, annotator_id, a, b)
         return _served((new_id, choice.task_id, left_token, right_token, expires), cands.tasks, st, done)
     return None
+
+
+def warm_up(db: Database) -> list[str]:
+    """Load what the first ``/api/next`` of each open study would (judgeable videos, left/right counts,
+    a ``balanced``/``active`` study's state replayed from all its judgments). Call once at server start:
+    otherwise the first requests after a restart queue behind that work. Returns the studies warmed."""
+    warmed = []
+    with db.engine.connect() as s:
+        studies = list(s.execute(select(*_STUDY_COLS).where(Study.active.is_(True)).order_by(Study.id)))
+        for st in studies:
+            cands = _candidates(db, s, st)
+            _left_counts(db, s, st.id)
+            scheduler = get_scheduler(st.scheduler)
+            if isinstance(scheduler, RatingsScheduler):
+                state = _state(db)
+                with state.lock:
+                    memory = state.scheduler_memory.setdefault(st.id, {})
+                ctx = PairContext(st.id, 0, cands.videos, set(), random.Random(0), dict(cands.agent_names),
+                                  memory=memory, load_history=functools.partial(_load_history, db, st.id),
+                                  same_seed=cands.same_seed)
+                scheduler.warm(ctx)
+            warmed.append(st.name)
+    return warmed
 
 
 # --------------------------------------------------------------------------- judgments

@@ -133,3 +133,45 @@ def test_no_agent_name_or_id_in_anything_an_annotator_can_reach(arena):
         a = s.scalar(select(Assignment).limit(1))
         names = {s.get(Agent, s.get(Video, v).agent_id).name for v in (a.left_video_id, a.right_video_id)}
     assert len(names) == 2 and names <= set(AGENTS)
+
+
+def test_gold_and_repeats_are_invisible_to_the_annotator(arena):
+    """Gold pairs and repeats (issue 6) look exactly like any other pair: same JSON shape, nothing says so."""
+    from evalapp.store import judging
+
+    _, admin = arena.annotator("boss", is_admin=True)
+    ca = signed_in(arena.app, admin)
+    g = arena.videos[("GROOT", "collect_wood")]
+    v = arena.videos[("VPT(bc)", "collect_wood")]
+    ca.post("/admin/gold", data={"video_a": g[0], "video_b": v[0], "expected": "a", "csrf_token": ca.csrf})
+    judging.ensure_default_study(arena.db)
+    r = ca.post("/admin/studies/default/quality", data={"gold_fraction": "0.3", "repeat_fraction": "0.3",
+                                                       "csrf_token": ca.csrf})
+    assert r.status_code == 302
+    _, token = arena.annotator("a")
+    c = signed_in(arena.app, token)
+    bodies = [c.get("/judge").get_data(as_text=True)]
+    shapes = set()
+    for _ in range(30):
+        r = c.get("/api/next")
+        pair = r.get_json()
+        if pair["assignment"] is None:
+            break
+        bodies.append(r.get_data(as_text=True))
+        shapes.add((tuple(sorted(pair)), tuple(sorted(pair["task"]))))
+        for side in ("left", "right"):
+            vr = c.get(pair[side]["url"], headers={"Range": "bytes=0-99"})
+            bodies.append("\n".join(f"{k}: {x}" for k, x in vr.headers.items()))
+        r = c.post("/api/judgments", json={"assignment": pair["assignment"], "outcome": "left"},
+                   headers={"X-CSRFToken": c.csrf})
+        bodies.append(r.get_data(as_text=True))
+    with arena.db.session() as s:
+        rows = s.scalars(select(Assignment)).all()
+    assert any(a.repeat_of_id for a in rows)
+    assert any({a.left_video_id, a.right_video_id} == {g[0], v[0]} for a in rows)
+    assert len(shapes) == 1  # every pair, gold, repeat or normal, has the same JSON shape
+    for b in bodies:
+        low = b.lower()
+        assert "gold" not in low and "repeat" not in low and not agent_leaks(b)
+    for url in ("/admin/annotators", "/admin/annotators.json"):
+        assert c.get(url).status_code == 403

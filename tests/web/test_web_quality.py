@@ -60,6 +60,12 @@ def test_queue_serves_each_pair_once_then_nothing(arena, scheduler):
     mem = judging._state(arena.db).scheduler_memory[study_id]
     # served from the precomputed queue: far fewer scheduler runs than pairs; live ratings saw every judgment
     assert mem["fills"] < len(ids) and mem["state"].live.n == 24
+    # a restarted server warms the state from the database (bulk replay) before the first request
+    del arena.db._judging_state
+    assert judging.warm_up(arena.db) == ["default"]
+    warm = judging._state(arena.db).scheduler_memory[study_id]["state"]
+    assert warm.live.n == 24 and (warm.pair_task == mem["state"].pair_task).all()
+    assert abs(warm.live.elo - mem["state"].live.elo).max() < 1e-9
 
 
 @pytest.mark.parametrize("scheduler", ["uniform", "balanced"])
@@ -220,47 +226,6 @@ def test_gold_pairs_served_unmarked_and_accuracy_on_a_planted_case(arena):
     assert "2/4" in html and "50.0%" in html and "Mark gold pair" in html
     for name in AGENTS:
         assert name in html  # admins see the gold pairs de-blinded
-
-
-def test_gold_and_repeats_are_invisible_to_the_annotator(arena):
-    from test_web_blinding import agent_leaks
-
-    _, admin = arena.annotator("boss", is_admin=True)
-    ca = signed_in(arena.app, admin)
-    g = arena.videos[("GROOT", "collect_wood")]
-    v = arena.videos[("VPT(bc)", "collect_wood")]
-    ca.post("/admin/gold", data={"video_a": g[0], "video_b": v[0], "expected": "a", "csrf_token": ca.csrf})
-    ca.post("/admin/studies/default/quality", data={"gold_fraction": "0.3", "repeat_fraction": "0.3",
-                                                   "csrf_token": ca.csrf})
-    judging.ensure_default_study(arena.db)
-    ca.post("/admin/studies/default/quality", data={"gold_fraction": "0.3", "repeat_fraction": "0.3",
-                                                   "csrf_token": ca.csrf})
-    _, token = arena.annotator("a")
-    c = signed_in(arena.app, token)
-    bodies = [c.get("/judge").get_data(as_text=True)]
-    shapes = set()
-    for _ in range(30):
-        r = c.get("/api/next")
-        pair = r.get_json()
-        if pair["assignment"] is None:
-            break
-        bodies.append(r.get_data(as_text=True))
-        shapes.add((tuple(sorted(pair)), tuple(sorted(pair["task"]))))
-        for side in ("left", "right"):
-            vr = c.get(pair[side]["url"], headers={"Range": "bytes=0-99"})
-            bodies.append("\n".join(f"{k}: {x}" for k, x in vr.headers.items()))
-        r = c.post("/api/judgments", json={"assignment": pair["assignment"], "outcome": "left"},
-                   headers={"X-CSRFToken": c.csrf})
-        bodies.append(r.get_data(as_text=True))
-    rows, _, _ = assignments(arena)
-    assert any(a.repeat_of_id for a in rows)
-    assert any({a.left_video_id, a.right_video_id} == {g[0], v[0]} for a in rows)
-    assert len(shapes) == 1  # every pair, gold, repeat or normal, has the same JSON shape
-    for b in bodies:
-        low = b.lower()
-        assert "gold" not in low and "repeat" not in low and not agent_leaks(b)
-    for url in ("/admin/annotators", "/admin/annotators.json"):
-        assert c.get(url).status_code == 403
 
 
 def test_downloads_carry_bt_interval_and_rank_interval(arena):

@@ -101,3 +101,36 @@ def test_active_study_serves_valid_pairs(arena):
         assert c.post("/api/judgments", json={"assignment": pair["assignment"], "outcome": "right"},
                       headers=bearer(token)).status_code == 201
     assert sum(agent_pairs_judged(arena).values()) == 12 and len(agent_pairs_judged(arena)) == 3
+
+
+def test_bulk_replay_equals_one_judgment_at_a_time():
+    """A cold start (or a burst) feeds the scheduler state in array operations: same state as one by one."""
+    import numpy as np
+    from evalapp.ratings.scheduling import SchedulerState
+
+    rng = random.Random(0)
+    rows = []
+    for k in range(1, 2001):
+        l, r = rng.sample([1, 2, 3, 4], 2)
+        rows.append((k, rng.choice(["t1", "t2", "t3"]), l, r, rng.choice(["left", "right", "tie"])))
+    rows.append((2001, "t1", 1, 99, "left"))  # an agent no longer in the study: skipped by both
+
+    def fresh():
+        tasks, agents = ["t1", "t2", "t3"], [1, 2, 3, 4]
+        return dict(tasks=tasks, agents=agents, t_index={t: i for i, t in enumerate(tasks)},
+                    a_index={a: i for i, a in enumerate(agents)}, state=SchedulerState(np.ones((3, 4), bool)))
+
+    one, bulk, burst = fresh(), fresh(), fresh()
+    for r in rows:
+        judging.RatingsScheduler._record(one, r)
+    judging.RatingsScheduler._replay(bulk, rows)
+    for r in rows[:500]:
+        judging.RatingsScheduler._record(burst, r)
+    judging.RatingsScheduler._replay(burst, rows[500:])  # a burst on top of a live state
+    for m in (bulk, burst):
+        for name in ("pair_task", "pair_left"):
+            assert (getattr(one["state"], name) == getattr(m["state"], name)).all(), name
+        a, b = one["state"].live, m["state"].live
+        for name in ("elo", "points", "games", "bt"):
+            assert np.allclose(getattr(a, name), getattr(b, name)), name
+        assert (a.n, a.left_games, a.left_wins) == (b.n, b.left_games, b.left_wins) and a.n == 2000
