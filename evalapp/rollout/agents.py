@@ -26,7 +26,7 @@ RUNNABLE = ("groot", "scripted", "random", "noop")
 # kind -> {setting: (type(s), default, why)}
 SETTINGS: dict[str, dict[str, tuple[tuple[type, ...], Any, str]]] = {
     "groot": {
-        "checkpoint": ((str,), None, "path of a GROOT checkpoint (groot train / groot export)"),
+        "checkpoint": ((str,), None, "path of a GROOT checkpoint (groot train / groot export); none: the bundled one"),
         "cond_scale": ((int, float), 1.5, "lambda of (1+l) f(o,g_goal) - l f(o,g_bias); paper ~1.5; 0 = no bias video"),
         "temperature": ((int, float, type(None)), None, "sampling temperature (None: the checkpoint's)"),
         "batch": ((int,), 8, "episodes stepped together through the model (one batched forward per step)"),
@@ -43,6 +43,13 @@ SETTINGS: dict[str, dict[str, tuple[tuple[type, ...], Any, str]]] = {
 }
 BUILTIN = {"scripted": "scripted", "random": "random", "noop": "noop"}  # agent name -> kind
 MAX_NAME = 120
+
+
+def bundled_groot_checkpoint() -> Path:
+    """The trained small-preset GROOT shipped with the groot package (how it was made: groot/weights/README.md)."""
+    import groot.config  # a module, not the package: a stray namespace "groot" folder cannot shadow __file__
+
+    return Path(groot.config.__file__).resolve().parent / "weights" / "groot-small-skillforge.pt"
 
 
 class AgentError(ValueError):
@@ -100,9 +107,7 @@ def make_spec(name: str, kind: str, settings: Optional[dict] = None, where: str 
     for key, (_, default, _why) in allowed.items():
         out.setdefault(key, default)
     if kind == "groot":
-        ckpt = out.get("checkpoint")
-        if not ckpt:
-            raise AgentError(f"{pre}agent {name!r}: kind 'groot' needs a checkpoint (setting 'checkpoint')")
+        ckpt = out.get("checkpoint") or str(bundled_groot_checkpoint())  # none given: the bundled trained model
         path = Path(ckpt).expanduser()
         if not path.is_absolute() and base_dir is not None:
             path = base_dir / path
