@@ -95,6 +95,11 @@ class GrootPolicy(Policy):
     def __init__(self, spec: AgentSpec, references):
         from groot.agent import GrootAgent
 
+        import torch
+
+        # One torch thread: with two, OpenMP's spinning threads fought the renderer's numba threads and a
+        # batch-4 step took 2.4 s instead of 0.07 s here. Parallelism comes from --workers instead.
+        torch.set_num_threads(1)
         s = spec.settings
         key = (s["checkpoint"], s["device"])
         if key not in _GROOT_CACHE:  # one model per process, reused for every batch
