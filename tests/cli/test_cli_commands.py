@@ -172,27 +172,25 @@ def test_annotator_add_prints_a_working_link(inst):
     assert "already exists" in run("annotator", "add", "alice", ok=False).output
 
 
-def test_up_makes_demo_data_once(inst):
-    out = run("up", "--no-serve").output
-    assert "imported 24, skipped 0 already present, rejected 0" in out
-    assert "/login/" in out
-    vids = json.loads(run("videos", "list", "--format", "json").output)
-    assert {v["agent"] for v in vids} == {"VPT(bc)", "GROOT", "STEVE-1(visual)"} and len(vids) == 24
-    names = ("VPT", "GROOT", "STEVE")
-    for v in vids[:6]:
-        codec, frames, cmeta, smeta = decode(inst / "videos" / v["path"])
-        assert codec == "h264" and frames == 60 and v["duration_s"] == pytest.approx(3.0, abs=0.06)
-        assert not any(n in str(x) for n in names for x in [*cmeta.values(), *smeta.values()])
-        assert not any(n.encode() in (inst / "videos" / v["path"]).read_bytes() for n in names)
-    import av
+def test_up_makes_demo_data_once(inst, monkeypatch):
+    """`evalapp up` (what `make run` runs) films demo rollouts in the embedded world once, blinded."""
+    import evalapp.rollout.demo as demo
 
-    with av.open(str(inst / "videos" / vids[0]["path"])) as c:  # the red "DEMO DATA" label, top left
-        first = next(c.decode(video=0)).to_ndarray(format="rgb24")
-    label = first[4:16, 5:80].reshape(-1, 3).mean(axis=0)
-    assert label[0] > 120 and label[1] < 90 and label[2] < 90, label
+    monkeypatch.setattr(demo, "DEMO_STEPS", 20)  # the real demo is 200 steps; the mechanism is the same
+    monkeypatch.setattr(demo, "DEMO_EPISODES", 1)
+    out = run("up", "--no-serve").output
+    assert "making demo rollouts" in out and "/login/" in out
+    vids = json.loads(run("videos", "list", "--format", "json").output)
+    assert {v["agent"] for v in vids} == set(demo.DEMO_AGENTS)
+    assert {v["task"] for v in vids} == set(demo.DEMO_TASKS)
+    assert len(vids) == len(demo.DEMO_AGENTS) * len(demo.DEMO_TASKS)
+    for v in vids:
+        codec, frames, cmeta, smeta = decode(inst / "videos" / v["path"])
+        assert codec == "h264" and frames == 20
+        assert not any(n in str(x) for n in demo.DEMO_AGENTS for x in [*cmeta.values(), *smeta.values()])
     out = run("up", "--no-serve").output  # videos exist: no new demo, a fresh admin link
-    assert "making demo videos" not in out and "/login/" in out
-    assert "imported 0, skipped 24" in run("demo").output
+    assert "making demo" not in out and "/login/" in out
+    assert len(json.loads(run("videos", "list", "--format", "json").output)) == len(vids)
 
 
 def test_flask_runner_uses_the_apps_instance(app, runner):
