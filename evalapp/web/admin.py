@@ -63,7 +63,7 @@ def compute_leaderboard(study: Optional[str] = None, group: Optional[str] = None
     if js is None or not hasattr(js, "leaderboard"):
         return None
     cfg = current_app.config
-    key = (id(get_db()), study, group, cfg["ANCHOR"], cfg["ANCHOR_RATING"], cfg["ELO_K"], judgment_stamp(get_db()))
+    key = (get_db().url, study, group, cfg["ANCHOR"], cfg["ANCHOR_RATING"], cfg["ELO_K"], judgment_stamp(get_db()))
     if key in _boards:
         return _boards[key]
     try:
