@@ -468,6 +468,12 @@ def db_backup_cmd(ctx: click.Context, file: Path) -> None:
 def serve_app(app: Flask, host: str, port: int, threads: int = 8) -> None:
     import waitress
 
+    from .store.judging import warm_up
+
+    # Build the pair-serving caches (and an adaptive study's live ratings) before the first request.
+    warmed = warm_up(app.extensions["evalapp.db"])
+    if warmed:
+        click.echo(f"warmed pair serving for: {', '.join(warmed)}")
     click.echo(f"serving on {_base_url(host, port)} (waitress, {threads} threads; Ctrl+C stops)")
     waitress.serve(app, host=host, port=port, threads=threads, ident="evalapp")
 
