@@ -28,6 +28,8 @@ from .model import Groot
 from .train import load_checkpoint
 
 VideoLike = Union[np.ndarray, Sequence[np.ndarray]]
+# the trained small-preset checkpoint shipped with the package (how it was made: groot/weights/README.md)
+BUNDLED = Path(__file__).resolve().parent / "weights" / "groot-small-skillforge.pt"
 
 
 def combine_logits(logp_goal: torch.Tensor, logp_bias: Optional[torch.Tensor], cond_scale: float) -> torch.Tensor:
@@ -62,7 +64,8 @@ class GrootAgent:
     @classmethod
     def load(cls, ckpt: Union[str, Path], device: Union[str, torch.device] = "cpu", seed: int = 0,
              temperature: Optional[float] = None) -> "GrootAgent":
-        model, _ = load_checkpoint(ckpt, map_location=device)
+        """``ckpt="bundled"``: the trained small-preset checkpoint shipped in groot/weights/."""
+        model, _ = load_checkpoint(BUNDLED if str(ckpt) == "bundled" else ckpt, map_location=device)
         return cls(model, device=device, seed=seed, temperature=temperature)
 
     # ------------------------------------------------------------------ episodes
