@@ -1,0 +1,63 @@
+"""Slow (``pytest -m slow tests/groot_weights``, about 2 minutes on 2 cores): the bundled checkpoint records how it
+was trained, predicts a fresh expert episode far better than the untrained model, and plays in the world through
+the rollout registry's default GROOT agent."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.slow
+
+
+def test_bundled_checkpoint_records_its_training(bundled_path):
+    from groot.train import read_checkpoint
+
+    ckpt = read_checkpoint(bundled_path)
+    ta = ckpt["train_args"]
+    assert (ta["preset"], ta["bc_weight"], ta["kl_weight"]) == ("small", 1.0, 0.01)  # the paper's loss weights
+    assert ta["warmup"] >= 1 and ta["drop_null"] is True
+    assert 0 < ckpt["step"] <= ta["steps"]
+    assert ckpt["has_prior"] is True  # so it can be trained further (groot train --resume needs the prior)
+    rec = ckpt["skillforge"]
+    assert rec["data_command"].startswith("evalapp dataset") and rec["git_commit"]
+    assert rec["heldout_bc_trained"] < rec["heldout_bc_untrained"]
+
+
+def test_bundled_predicts_a_fresh_expert_episode_better_than_untrained(bundled_path, tmp_path):
+    from evalapp.rollout.dataset import make_dataset
+    from evalapp.rollout.weights_eval import heldout_bc, untrained_model
+    from groot.train import load_checkpoint
+
+    # a world seed of its own (base seed 777): neither training data nor evaluation episodes
+    make_dataset(tmp_path, ["collect_wood"], episodes_per_task=1, steps=160, seed=777, travel=0, random_episodes=0,
+                 workers=1)
+    trained = heldout_bc(load_checkpoint(bundled_path)[0], tmp_path)["bc"]
+    untrained = heldout_bc(untrained_model(), tmp_path)["bc"]
+    assert trained < untrained - 1.0, (trained, untrained)
+
+
+def test_default_groot_agent_uses_the_bundled_checkpoint_and_plays(bundled_path):
+    from evalapp.rollout.agents import make_spec
+    from evalapp.rollout.policies import make_policy
+    from evalapp.rollout.runner import EpisodeSpec, world_seed
+    from evalapp.sim.env import make_env
+
+    spec = make_spec("GROOT", "groot", {"batch": 2})
+    assert spec.settings["checkpoint"] == str(bundled_path)
+
+    class Refs:  # reference videos as the rollout passes them (any frames will do for "it plays")
+        def frames(self, key):
+            return np.random.default_rng(len(key)).integers(0, 256, (32, 128, 128, 3), dtype=np.uint8)
+
+    policy = make_policy(spec, Refs())
+    eps = [EpisodeSpec("GROOT", "collect_wood", k, world_seed(0, "collect_wood", k), 40) for k in range(2)]
+    envs = [make_env(e.task, seed=e.seed, render_size=(128, 128), max_steps=e.steps) for e in eps]
+    obs = [env.reset()[0] for env in envs]
+    policy.reset(envs, eps)
+    moved = 0
+    for _ in range(40):
+        acts = policy.act(obs, envs)
+        for i, (env, a) in enumerate(zip(envs, acts)):
+            obs[i], *_ = env.step(a)  # the world accepts every action (it raises on a malformed one)
+            moved += int(any(int(v) for k, v in a.items() if k != "camera"))
+    assert moved > 0  # a trained policy does not just stand still
