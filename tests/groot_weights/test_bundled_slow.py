@@ -1,4 +1,4 @@
-"""Slow (``pytest -m slow tests/groot_weights``, about 2 minutes on 2 cores): the bundled checkpoint records how it
+"""Slow (``pytest -m slow tests/groot_weights``, ~10 s on a quiet 2-core machine): the bundled checkpoint records how it
 was trained, predicts a fresh expert episode far better than the untrained model, and plays in the world through
 the rollout registry's default GROOT agent."""
 from __future__ import annotations
