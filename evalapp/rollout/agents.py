@@ -41,7 +41,8 @@ SETTINGS: dict[str, dict[str, tuple[tuple[type, ...], Any, str]]] = {
     "noop": {},
     "imported": {},
 }
-BUILTIN = {"scripted": "scripted", "random": "random", "noop": "noop"}  # agent name -> kind
+BUILTIN = {"GROOT": "groot", "scripted": "scripted", "random": "random", "noop": "noop"}  # agent name -> kind;
+# "GROOT" is the bundled trained checkpoint (groot/weights/), the one `make run` films.
 MAX_NAME = 120
 
 

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 from typing import Callable, Optional
 
-DEMO_AGENTS = ("scripted", "random", "noop")
+DEMO_AGENTS = ("GROOT", "scripted", "random")  # the bundled model beside the expert and a random baseline
 DEMO_TASKS = ("collect_wood", "collect_dirt")
 DEMO_EPISODES = 2
 DEMO_STEPS = 200
