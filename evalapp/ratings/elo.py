@@ -21,26 +21,25 @@ from ._validate import check_judgments
 __all__ = ["online_elo", "online_elo_reference", "elo_history", "anchor_shift", "bootstrap_elo", "elo_win_probability"]
 
 
+@numba.njit(cache=True, inline="always")
+def _elo_update(ratings, i, j, s, k):  # pragma: no cover - compiled
+    """One judgment: the paper's update (expected-score form; a tie scores 0.5)."""
+    ea = 1.0 / (1.0 + 10.0 ** ((ratings[j] - ratings[i]) / 400.0))
+    d = k * (s - ea)
+    ratings[i] += d
+    ratings[j] -= d
+
+
 @numba.njit(cache=True)
 def _elo_kernel(a, b, score, ratings, k):  # pragma: no cover - compiled
     for t in range(a.shape[0]):
-        i = a[t]
-        j = b[t]
-        ea = 1.0 / (1.0 + 10.0 ** ((ratings[j] - ratings[i]) / 400.0))
-        d = k * (score[t] - ea)
-        ratings[i] += d
-        ratings[j] -= d
+        _elo_update(ratings, a[t], b[t], score[t], k)
 
 
 @numba.njit(cache=True)
 def _elo_history_kernel(a, b, score, ratings, k, out):  # pragma: no cover - compiled
     for t in range(a.shape[0]):
-        i = a[t]
-        j = b[t]
-        ea = 1.0 / (1.0 + 10.0 ** ((ratings[j] - ratings[i]) / 400.0))
-        d = k * (score[t] - ea)
-        ratings[i] += d
-        ratings[j] -= d
+        _elo_update(ratings, a[t], b[t], score[t], k)
         out[t, :] = ratings
 
 
@@ -52,12 +51,7 @@ def _elo_orders_kernel(a, b, score, orders, init, k, out):  # pragma: no cover -
         ratings[:] = init
         for s in range(orders.shape[1]):
             t = orders[r, s]
-            i = a[t]
-            j = b[t]
-            ea = 1.0 / (1.0 + 10.0 ** ((ratings[j] - ratings[i]) / 400.0))
-            d = k * (score[t] - ea)
-            ratings[i] += d
-            ratings[j] -= d
+            _elo_update(ratings, a[t], b[t], score[t], k)
 
 
 def online_elo(a, b, score, n_agents: int, k: float = 8.0, init: float = 1000.0) -> np.ndarray:
