@@ -29,6 +29,10 @@ def h264_with_metadata(path: Path, agent: str, frames: int = 20, seed: int = 0, 
         st = c.add_stream("libx264", rate=FPS)
         st.width, st.height, st.pix_fmt = W, H, "yuv420p"
         st.codec_context.time_base = Fraction(1, FPS)
+        # x264 with lookahead/threads may emit different bytes for the same pictures run to run (seen here
+        # under load); tests that compare "same pictures, other tags" need one deterministic stream.
+        st.codec_context.thread_count = 1
+        st.options = {"x264-params": "bframes=0:rc-lookahead=0:mbtree=0:scenecut=0:threads=1"}
         st.metadata["handler_name"] = f"{agent} video"
         st.metadata["title"] = f"{agent} stream"
         a_st = None
