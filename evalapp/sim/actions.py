@@ -31,6 +31,16 @@ def validate(action) -> tuple[dict, float, float]:
     buttons = dict.fromkeys(BUTTONS, 0)
     pitch = yaw = 0.0
     for k, v in action.items():
+        # fast paths for the common spellings (a plain 0/1 int, a camera of two Python numbers); anything else
+        # takes the general checks below, which give the same answers
+        if v.__class__ is int and k in buttons and (v == 0 or v == 1):
+            buttons[k] = v
+            continue
+        if k == "camera" and v.__class__ in (list, tuple) and len(v) == 2 and v[0].__class__ in (float, int) \
+                and v[1].__class__ in (float, int):
+            pitch, yaw = float(v[0]), float(v[1])
+            if math.isfinite(pitch) and math.isfinite(yaw) and abs(pitch) <= CAMERA_LIMIT and abs(yaw) <= CAMERA_LIMIT:
+                continue
         if k == "camera":
             try:
                 arr = np.asarray(v, dtype=np.float64)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 
 import cv2
+import numba
 import numpy as np
 
 from . import interact
@@ -27,7 +28,7 @@ from .physics import (GROUND_FRICTION, JUMP_VELOCITY, SNEAK_FACTOR, SPRINT_ACCEL
 from .player import MAX_AIR, Player
 from .raycast import ray_block, ray_entity
 from .render import (ATLAS, BOX_LUT as R_BOX, FACE_LUT, FACING_LUT, SHAPE_LUT, WATERLOGGED, Camera,
-                     rain_kernel, render_kernel, sky_params)
+                     rain_kernel, render_kernel, row_order, sky_params)
 from .world import TICKS_PER_DAY
 from .worldgen import generate
 
@@ -127,7 +128,7 @@ class SimEnv:
             return
         if p.sleeping:
             return
-        p.pitch = float(np.clip(p.pitch + dpitch, -90.0, 90.0))
+        p.pitch = min(90.0, max(-90.0, float(p.pitch + dpitch)))
         p.yaw = (p.yaw + dyaw) % 360.0
         for i in range(1, 10):
             if b[f"hotbar.{i}"]:
@@ -407,9 +408,9 @@ class SimEnv:
         if len(ents):
             ents[:, 0] -= math.floor(eye[0] / w.sx) * w.sx
             ents[:, 2] -= math.floor(eye[2] / w.sz) * w.sz
-        render_kernel(out, w.blocks, w.meta, w.heightmap, w.ctop, w.ctop_solid, ATLAS, FACE_LUT, SHAPE_LUT, R_BOX, WATERLOGGED,
-                      FACING_LUT, cam, params, ents if len(ents) else np.zeros((1, 16), np.float32), rects,
-                      len(ents), tgt, int(min(w.sy, self._max_y())), self._row_work(H))
+        render_kernel(out, w.blocks, w.meta, w.heightmap, w.ctop, w.ctop_solid, ATLAS, FACE_LUT, SHAPE_LUT, R_BOX,
+                      WATERLOGGED, FACING_LUT, cam, params, ents if len(ents) else np.zeros((1, 16), np.float32), rects,
+                      len(ents), tgt, int(min(w.sy, self._max_y())), self._row_work(H), self._row_order(H))
         return out
 
     def _overlays(self, out, W, H) -> None:
@@ -440,6 +441,13 @@ class SimEnv:
         if getattr(self, "row_work", None) is None or len(self.row_work) != H:
             self.row_work = np.zeros(H, np.int64)
         return self.row_work
+
+    def _row_order(self, H):
+        """Interleaved rows for the kernel's threads (any permutation is correct; this one balances the load).
+        The thread count is read once per frame height: numba.get_num_threads() costs ~15 us a call."""
+        if getattr(self, "_row_order_h", None) != H:
+            self._row_order_h, self._row_order_arr = H, row_order(H, numba.get_num_threads())
+        return self._row_order_arr
 
     def _max_y(self):
         return self.world.max_y + 1

@@ -200,16 +200,24 @@ class HudCache:
             return layer, 0, 0
         return cv2.resize(layer, (W, H), interpolation=cv2.INTER_LINEAR)
 
-    def layer(self, state, W, H):
+    def _layer_crop(self, state, W, H):
+        """(crop, x0, y0, layer): the layer and its smallest box holding every pixel with alpha > 0, so that a
+        step composites the hotbar and hearts instead of a full-frame RGBA layer."""
         key = (state, W, H)
-        L = self._layers.get(key)
-        if L is None:
+        v = self._layers.get(key)
+        if v is None:
             base = draw_hud_layer(state)
             L = base if (W, H) == (BASE_W, BASE_H) else cv2.resize(base, (W, H), interpolation=cv2.INTER_LINEAR)
+            ys, xs = np.nonzero(L[..., 3])
+            if len(ys):
+                y0, y1, x0, x1 = int(ys.min()), int(ys.max()) + 1, int(xs.min()), int(xs.max()) + 1
+            else:
+                y0 = y1 = x0 = x1 = 0
+            v = (np.ascontiguousarray(L[y0:y1, x0:x1]), x0, y0, L)
             if len(self._layers) > 256:
                 self._layers.clear()
-            self._layers[key] = L
-        return L
+            self._layers[key] = v
+        return v
 
     def held(self, item, pose, W, H):
         key = (item, pose, W, H)
@@ -232,5 +240,5 @@ class HudCache:
             main = player.inventory.mainhand
             spr, x, y = self.held(main.item if main is not None else None, pose, W, H)
             composite_kernel(frame, spr, x, y)
-        L = self.layer(hud_state(player), W, H)
-        composite_kernel(frame, L, 0, 0)
+        crop, x0, y0, _ = self._layer_crop(hud_state(player), W, H)
+        composite_kernel(frame, crop, x0, y0)

@@ -42,11 +42,18 @@ E_SIZE = 16
 
 @njit(cache=True, inline="always")
 def _tex(atlas, t, u, v):
-    iu = int(u * 16.0)
-    iv = int(v * 16.0)
+    iu = math.floor(u * 16.0)
+    iv = math.floor(v * 16.0)
     iu = 0 if iu < 0 else (15 if iu > 15 else iu)
     iv = 0 if iv < 0 else (15 if iv > 15 else iv)
     return atlas[t, iv, iu, 0], atlas[t, iv, iu, 1], atlas[t, iv, iu, 2], atlas[t, iv, iu, 3]
+
+
+@njit(cache=True, inline="always")
+def _to_byte(x):
+    # written out: numba 0.68 compiles the builtins min(), max() and int() as out-of-line calls, which in this
+    # loop cost a call plus a spill of every live register per use (measured with perf: ~1/3 of the kernel)
+    return 0.0 if x < 0.0 else (255.0 if x > 255.0 else x)
 
 
 @njit(cache=True, inline="always")
@@ -62,12 +69,14 @@ def _light(blocks, heightmap, x, y, z, sun, cave, nv):
 
 @njit(cache=True, parallel=True, fastmath=True, error_model="numpy")
 def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lut, shape_lut, box_lut, waterlogged, facing_lut,
-                  cam, params, ents, rects, n_ents, target, max_y, row_work):
+                  cam, params, ents, rects, n_ents, target, max_y, row_work, row_order):
     """Render into ``out`` (H, W, 3) uint8.
 
     cam: float64[13] = eye x, y, z, forward(3), right(3), up(3), unused; scaled so that pixel (i, j) looks
     along forward + sx * right + sy * up with sx, sy in [-1, 1] times tan(half fov) already folded in.
     target: int64[5] = x, y, z of the looked-at block, crack stage 0..10, outline flag.
+    row_order: int64[H], a permutation of the rows. numba hands each thread one contiguous block of the
+    prange, and sky rows cost a fraction of ground rows, so rows are interleaved (see ``row_order``).
     """
     H, W = out.shape[0], out.shape[1]
     SY = blocks.shape[1]
@@ -80,7 +89,8 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
     fog0 = params[P_FOG0]
     fog1 = params[P_FOG1]
     under = params[P_UNDER] > 0.5
-    for py in prange(H):
+    for r in prange(H):
+        py = row_order[r]
         sy_ = 1.0 - 2.0 * (py + 0.5) / H
         work = 0
         for px in range(W):
@@ -143,15 +153,15 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
                 hy_ = loy + ldy * tn
                 hz_ = loz + ldz * tn
                 if axis == 1:
-                    t_id = int(e[E_TTOP]) if sgn > 0 else int(e[E_TBOT])
+                    t_id = math.floor(e[E_TTOP]) if sgn > 0 else math.floor(e[E_TBOT])
                     u = (hx_ / e[E_HX] + 1) * 0.5
                     v = (hz_ / e[E_HZ] + 1) * 0.5
                     shade = 1.0 if sgn > 0 else 0.6
                 else:
                     if axis == 2 and sgn > 0:
-                        t_id = int(e[E_TFRONT])
+                        t_id = math.floor(e[E_TFRONT])
                     else:
-                        t_id = int(e[E_TSIDE])
+                        t_id = math.floor(e[E_TSIDE])
                     if axis == 0:
                         u = (hz_ / e[E_HZ] + 1) * 0.5
                         shade = 0.8
@@ -160,8 +170,8 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
                         shade = 0.9
                     v = (1 - hy_ / e[E_HY]) * 0.5
                 r_, g_, b_, a_ = _tex(atlas, t_id, u, v)
-                lt = _light(blocks, heightmap, int(math.floor(e[E_CX])), int(math.floor(e[E_CY] + e[E_HY])),
-                            int(math.floor(e[E_CZ])), sun, cave, nv)
+                lt = _light(blocks, heightmap, math.floor(e[E_CX]), math.floor(e[E_CY] + e[E_HY]),
+                            math.floor(e[E_CZ]), sun, cave, nv)
                 f = shade * lt
                 ebest = tn
                 er = r_ * e[E_TR] * f
@@ -172,9 +182,9 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
                     eg *= 0.5
                     eb *= 0.5
             # ---- voxel DDA -------------------------------------------------------------------------
-            ix = int(math.floor(ox))
-            iy = int(math.floor(oy))
-            iz = int(math.floor(oz))
+            ix = math.floor(ox)
+            iy = math.floor(oy)
+            iz = math.floor(oz)
             stx = 1 if dx > 0 else -1
             sty = 1 if dy > 0 else -1
             stz = 1 if dz > 0 else -1
@@ -238,9 +248,9 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
                             qx = ox + dx * t
                             qy = oy + dy * t
                             qz = oz + dz * t
-                            ix = int(math.floor(qx))
-                            iy = int(math.floor(qy))
-                            iz = int(math.floor(qz))
+                            ix = math.floor(qx)
+                            iy = math.floor(qy)
+                            iz = math.floor(qz)
                             tmx = (((ix + 1 - qx) if dx > 0 else (qx - ix)) * tdx + t) if dx != 0 else 1e30
                             tmy = (((iy + 1 - qy) if dy > 0 else (qy - iy)) * tdy + t) if dy != 0 else 1e30
                             tmz = (((iz + 1 - qz) if dz > 0 else (qz - iz)) * tdz + t) if dz != 0 else 1e30
@@ -312,7 +322,9 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
                                 cr, cg, cb = r_ * s, g_ * s, b_ * s
                                 if ix == target[0] and iy == target[1] and iz == target[2]:
                                     if target[3] > 0:
-                                        hsh = ((int(u * 16) * 7 + int(v * 16) * 13 + int(u * 16) * int(v * 16)) % 11)
+                                        cu = math.floor(u * 16.0)
+                                        cv = math.floor(v * 16.0)
+                                        hsh = (cu * 7 + cv * 13 + cu * cv) % 11
                                         if hsh < target[3]:
                                             cr *= 0.35
                                             cg *= 0.35
@@ -407,7 +419,7 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
                                 s = FACE_SHADE_K(fa) * lt
                                 cr, cg, cb = r_ * s, g_ * s, b_ * s
                                 if ix == target[0] and iy == target[1] and iz == target[2] and target[3] > 0:
-                                    if ((int(u * 16) * 7 + int(v * 16) * 13) % 11) < target[3]:
+                                    if ((math.floor(u * 16.0) * 7 + math.floor(v * 16.0) * 13) % 11) < target[3]:
                                         cr *= 0.35
                                         cg *= 0.35
                                         cb *= 0.35
@@ -474,10 +486,18 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
                 cr = cr + (wr - cr) * a
                 cg = cg + (wg - cg) * a
                 cb = cb + (wb - cb) * a
-            out[py, px, 0] = min(255.0, max(0.0, cr))
-            out[py, px, 1] = min(255.0, max(0.0, cg))
-            out[py, px, 2] = min(255.0, max(0.0, cb))
+            out[py, px, 0] = _to_byte(cr)
+            out[py, px, 1] = _to_byte(cg)
+            out[py, px, 2] = _to_byte(cb)
         row_work[py] = work
+
+
+def row_order(H: int, n_threads: int) -> np.ndarray:
+    """Rows 0, n, 2n, ..., then 1, n+1, ...: with numba's static split of a prange into one block per
+    thread, every thread then gets rows from the whole height (the sky above, the ground below) and an
+    equal share of the work."""
+    n = max(1, int(n_threads))
+    return np.concatenate([np.arange(i, H, n) for i in range(n)]).astype(np.int64)
 
 
 BLOCKS_FIRE = BLOCKS["fire"]
@@ -508,7 +528,7 @@ def rain_kernel(out, tick, strength):
         y0 = (h * 13 + tick * speed * max(1, H // 60)) % (H + length)
         for y in range(max(0, y0 - length), min(H, y0)):
             for c in range(3):
-                out[y, px, c] = int(out[y, px, c] * (1 - strength) + 200 * strength)
+                out[y, px, c] = math.floor(out[y, px, c] * (1 - strength) + 200 * strength)
             y0 += 0
 
 
@@ -575,35 +595,30 @@ class Camera:
 
 
 def sky_params(world, eyes_in_water: bool, night_vision: bool, fog_end: float = 48.0) -> np.ndarray:
-    """The lighting/fog vector for the kernel from the world's clock and weather."""
-    p = np.zeros(N_PARAMS, np.float32)
+    """The lighting/fog vector for the kernel from the world's clock and weather (plain float arithmetic: it runs
+    once a frame, and numpy's per-call overhead on 3-vectors cost more than the maths)."""
     sun = world.sun_brightness()
-    p[P_SUN] = sun
-    p[P_CAVE] = 0.42
-    p[P_NV] = 1.0 if night_vision else 0.0
-    p[P_FOG0] = fog_end * 0.55
-    p[P_FOG1] = fog_end
-    p[P_UNDER] = 1.0 if eyes_in_water else 0.0
-    p[P_RAIN] = 1.0 if world.raining else 0.0
-    p[P_TIME] = world.time
-    day_top, day_hor = np.array([110, 155, 255.0]), np.array([180, 210, 255.0])
-    night_top, night_hor = np.array([5, 6, 18.0]), np.array([18, 22, 45.0])
+    nv = 1.0 if night_vision else 0.0
+    fog0, fog1 = fog_end * 0.55, fog_end
     k = (sun - 0.2) / 0.8
-    top = night_top + (day_top - night_top) * k
-    hor = night_hor + (day_hor - night_hor) * k
+    top = [n + (d - n) * k for d, n in zip(_DAY_TOP, _NIGHT_TOP)]
+    hor = [n + (d - n) * k for d, n in zip(_DAY_HOR, _NIGHT_HOR)]
     if world.raining:
-        grey = np.array([1.0, 1.0, 1.0]) * top.mean()
-        top = top * 0.4 + grey * 0.6
-        hor = hor * 0.4 + np.array([1.0, 1.0, 1.0]) * hor.mean() * 0.6
+        gt, gh = sum(top) / 3, sum(hor) / 3
+        top = [c * 0.4 + gt * 0.6 for c in top]
+        hor = [c * 0.4 + gh * 0.6 for c in hor]
     if night_vision:
-        top = np.maximum(top, day_top * 0.55)
-        hor = np.maximum(hor, day_hor * 0.55)
+        top = [max(c, d * 0.55) for c, d in zip(top, _DAY_TOP)]
+        hor = [max(c, d * 0.55) for c, d in zip(hor, _DAY_HOR)]
     if eyes_in_water:
-        p[P_FOG0], p[P_FOG1] = 2.0, 20.0
-        hor = np.array([30, 60, 170.0]) * max(sun, p[P_NV])
+        fog0, fog1 = 2.0, 20.0
+        lw = max(sun, nv)
+        hor = [30.0 * lw, 60.0 * lw, 170.0 * lw]
         top = hor
-    p[P_SKY_TOP:P_SKY_TOP + 3] = top
-    p[P_SKY_HOR:P_SKY_HOR + 3] = hor
     a = world.sun_angle()
-    p[P_SUNX], p[P_SUNY], p[P_SUNZ] = math.cos(a), math.sin(a), 0.0
-    return p
+    return np.array([sun, 0.42, nv, fog0, fog1, 1.0 if eyes_in_water else 0.0, 1.0 if world.raining else 0.0,
+                     world.time, *top, *hor, math.cos(a), math.sin(a), 0.0], np.float32)
+
+
+_DAY_TOP, _DAY_HOR = (110.0, 155.0, 255.0), (180.0, 210.0, 255.0)
+_NIGHT_TOP, _NIGHT_HOR = (5.0, 6.0, 18.0), (18.0, 22.0, 45.0)

@@ -7,6 +7,8 @@ so distances travelled are real distances.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .blocks import AIR, BLOCK_LIST, BLOCKS, OPAQUE, SHAPE, SHAPE_CROSS, SHAPE_CUBE, block_id
@@ -124,13 +126,13 @@ class World:
     def sun_brightness(self) -> float:
         """1 at noon, 0.2 at midnight, smooth dawn and dusk; rain dims the day."""
         t = self.time_of_day / TICKS_PER_DAY          # 0 = sunrise(6:00)
-        ang = 2 * np.pi * (t - 0.25)                  # noon at t = .25
-        b = 0.6 + 0.4 * np.cos(ang) * 1.6
-        b = float(np.clip(b, 0.2, 1.0))
+        ang = 2 * math.pi * (t - 0.25)                # noon at t = .25
+        b = 0.6 + 0.4 * math.cos(ang) * 1.6
+        b = min(1.0, max(0.2, b))
         if self.raining:
             b *= 0.75
         return b
 
     def sun_angle(self) -> float:
         """Angle of the sun above the eastern horizon in radians (0 at sunrise, pi at sunset)."""
-        return 2 * np.pi * (self.time_of_day / TICKS_PER_DAY)
+        return 2 * math.pi * (self.time_of_day / TICKS_PER_DAY)
