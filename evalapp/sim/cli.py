@@ -101,21 +101,23 @@ class _Mp4:
 
 def contact_sheet(task_ids=None, seed: int = 0, at_step: int = 60, tile=(320, 180), cols: int = 4) -> np.ndarray:
     """One frame of each task (after ``at_step`` steps of its scripted expert, or the first frame when it
-    has none) with its id written on it; returns the RGB sheet."""
+    has none) with its id written on it; returns the RGB sheet.
+
+    A sheet shows what a task looks like, not its aftermath: an expert that reaches the top level before
+    ``at_step`` is filmed one step before it does (e.g. the bed placed, not the screen faded in sleep). The world
+    is deterministic, so the episode is simply replayed to that step."""
     import cv2
-    from .env import make_env
-    from .experts import EXPERTS, make_expert
+    from .experts import EXPERTS
     from .tasks import TASKS
     ids = sorted(TASKS) if task_ids is None else list(task_ids)
     tiles = []
     for tid in ids:
-        env = make_env(tid, seed=seed, render_size=tile)
-        obs, _ = env.reset()
+        steps = at_step
         if tid in EXPERTS:
-            ex = make_expert(tid)
-            ex.reset(env)
-            for _ in range(at_step):
-                obs, _, _, _, _ = env.step(ex(obs, env))
+            top = _first_top_step(tid, seed, at_step, tile)
+            if top is not None:
+                steps = max(0, top - 1)
+        env = _play_expert(tid, seed, steps, tile)
         frame = env.render((640, 360))
         frame = cv2.resize(frame, tile, interpolation=cv2.INTER_AREA)
         cv2.rectangle(frame, (0, 0), (tile[0], 18), (0, 0, 0), -1)
@@ -125,6 +127,35 @@ def contact_sheet(task_ids=None, seed: int = 0, at_step: int = 60, tile=(320, 18
         tiles.append(np.zeros_like(tiles[0]))
     rows = [np.concatenate(tiles[i:i + cols], 1) for i in range(0, len(tiles), cols)]
     return np.concatenate(rows, 0)
+
+
+def _play_expert(tid, seed, steps, size, on_step=None):
+    """A fresh episode of ``tid`` after ``steps`` steps of its scripted expert (none: the first frame)."""
+    from .env import make_env
+    from .experts import EXPERTS, make_expert
+    env = make_env(tid, seed=seed, render_size=size)
+    obs, _ = env.reset()
+    if tid in EXPERTS and steps > 0:
+        ex = make_expert(tid)
+        ex.reset(env)
+        for k in range(1, steps + 1):
+            obs, _, _, _, info = env.step(ex(obs, env))
+            if on_step is not None and on_step(k, info):
+                break
+    return env
+
+
+def _first_top_step(tid, seed, steps, size):
+    """The step at which the expert first reaches the top level within ``steps`` steps, or None."""
+    found = []
+
+    def at_top(k, info):
+        if info["level"] >= info["max_level"]:
+            found.append(k)
+            return True
+        return False
+    _play_expert(tid, seed, steps, size, on_step=at_top)
+    return found[0] if found else None
 
 
 @sim_group.command("sheet", help="Draw one frame of every implemented task on a contact sheet (PNG).\n\n"

@@ -64,3 +64,11 @@ def test_example_experts_reach_the_top_level_and_beat_random(task):
     assert all(e.success and e.level == e.max_level for e in expert), [e.summary() for e in expert]
     rand = [play(task, "random", seed, 200, (32, 32)).level for seed in range(3)]
     assert np.mean(rand) < np.mean([e.level for e in expert])
+
+
+def test_sheet_films_a_task_before_its_aftermath():
+    """sleep_on_the_bed is done by step ~20; at step 60 the screen has faded in sleep. The tile shows the bed."""
+    from evalapp.sim.cli import contact_sheet
+    tile = contact_sheet(["sleep_on_the_bed"], seed=0, at_step=60)[18:180, :320].astype(int)
+    red = (tile[..., 0] > 150) & (tile[..., 1] < 90) & (tile[..., 2] < 90)
+    assert tile.mean() > 60 and red.mean() > 0.02, (tile.mean(), red.mean())
