@@ -93,22 +93,45 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
         py = row_order[r]
         sy_ = 1.0 - 2.0 * (py + 0.5) / H
         work = 0
+        # the row's ray directions and their inverses first, in a branch-free loop that LLVM vectorises (the
+        # square root and four divisions per pixel were a latency chain in the branchy loop below)
+        rd = np.empty((6, W))
+        c3, c4, c5 = cam[3] + sy_ * cam[9], cam[4] + sy_ * cam[10], cam[5] + sy_ * cam[11]
+        c6, c7, c8 = cam[6], cam[7], cam[8]
         for px in range(W):
             sx_ = 2.0 * (px + 0.5) / W - 1.0
-            dx = cam[3] + sx_ * cam[6] + sy_ * cam[9]
-            dy = cam[4] + sx_ * cam[7] + sy_ * cam[10]
-            dz = cam[5] + sx_ * cam[8] + sy_ * cam[11]
-            inv = 1.0 / math.sqrt(dx * dx + dy * dy + dz * dz)
-            dx *= inv
-            dy *= inv
-            dz *= inv
+            ax = c3 + sx_ * c6
+            ay = c4 + sx_ * c7
+            az = c5 + sx_ * c8
+            inv = 1.0 / math.sqrt(ax * ax + ay * ay + az * az)
+            ax *= inv
+            ay *= inv
+            az *= inv
+            rd[0, px] = ax
+            rd[1, px] = ay
+            rd[2, px] = az
+            rd[3, px] = 1.0 / ax if ax != 0 else 1e30
+            rd[4, px] = 1.0 / ay if ay != 0 else 1e30
+            rd[5, px] = 1.0 / az if az != 0 else 1e30
+        # the entity boxes whose screen rectangle spans this row (a mob is several boxes; most rows see none)
+        row_ents = np.empty(n_ents, np.int64)
+        n_row = 0
+        for k in range(n_ents):
+            if rects[k, 1] <= py <= rects[k, 3]:
+                row_ents[n_row] = k
+                n_row += 1
+        for px in range(W):
+            dx = rd[0, px]
+            dy = rd[1, px]
+            dz = rd[2, px]
             # ---- entities: nearest box hit -------------------------------------------------------
             ebest = 1e30
             er = 0.0
             eg = 0.0
             eb = 0.0
-            for k in range(n_ents):
-                if px < rects[k, 0] or px > rects[k, 2] or py < rects[k, 1] or py > rects[k, 3]:
+            for q in range(n_row):
+                k = row_ents[q]
+                if px < rects[k, 0] or px > rects[k, 2]:
                     continue
                 e = ents[k]
                 cy_ = math.cos(e[E_YAW])
@@ -188,9 +211,9 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
             stx = 1 if dx > 0 else -1
             sty = 1 if dy > 0 else -1
             stz = 1 if dz > 0 else -1
-            idx = 1.0 / dx if dx != 0 else 1e30
-            idy = 1.0 / dy if dy != 0 else 1e30
-            idz = 1.0 / dz if dz != 0 else 1e30
+            idx = rd[3, px]
+            idy = rd[4, px]
+            idz = rd[5, px]
             tdx = abs(idx)
             tdy = abs(idy)
             tdz = abs(idz)
