@@ -596,10 +596,15 @@ class Camera:
         return fwd, right, up
 
     def vector(self, eye, yaw, pitch) -> np.ndarray:
-        fwd, right, up = self.basis(yaw, pitch)
+        """The kernel's ``cam`` (float64[13]): eye, forward, right * tan(fov_x / 2), up * tan(fov_y / 2), 0.
+        ``basis`` written out in floats: this runs every frame, and numpy's per-call cost on 3-vectors was most
+        of it."""
+        y, p = math.radians(yaw), math.radians(pitch)
+        sy, cy, sp, cp = math.sin(y), math.cos(y), math.sin(p), math.cos(p)
         ty = math.tan(math.radians(self.fov_y) / 2)
         tx = ty * self.aspect
-        return np.concatenate([np.asarray(eye, np.float64), fwd, right * tx, up * ty, [0.0]])
+        return np.array([float(eye[0]), float(eye[1]), float(eye[2]), -sy * cp, -sp, cy * cp,
+                         -cy * tx, 0.0, -sy * tx, -sy * sp * ty, cp * ty, cy * sp * ty, 0.0], np.float64)
 
     def project(self, eye, yaw, pitch, pts: np.ndarray, W: int, H: int):
         """Project world points (N, 3) to pixel coords; returns (N, 2) and a mask of points in front."""
