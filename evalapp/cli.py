@@ -344,6 +344,22 @@ def annotator_add_cmd(ctx: click.Context, name: str, admin: bool, base_url: Opti
     click.echo(link)
 
 
+@annotator_group.command("link", epilog="Example: evalapp annotator link alice --url https://arena.example.org")
+@click.argument("name")
+@click.option("--url", "base_url", default=None, help="Base URL of the app for the link (default http://127.0.0.1:5000).")
+@click.pass_context
+def annotator_link_cmd(ctx: click.Context, name: str, base_url: Optional[str]) -> None:
+    """Print a new sign-in link for an annotator who lost theirs; their old link stops working."""
+    from .store.annotators import new_token
+
+    try:
+        _, token = new_token(_db(ctx), name)
+    except LookupError as e:
+        raise click.ClickException(f"{e}; `evalapp annotator add {name}` registers one") from None
+    click.echo(f"new sign-in link for {name!r} (keep it private; the old one no longer works):")
+    click.echo(login_link(base_url or _base_url("127.0.0.1", 5000), token))
+
+
 # ---------------------------------------------------------------------------------------------- leaderboard
 
 FORMATS = ["table", "json", "csv", "markdown", "latex"]
@@ -506,17 +522,19 @@ def demo_cmd(ctx: click.Context) -> None:
 
 
 def admin_link(db: Database, base_url: str) -> str:
-    """A fresh admin sign-in link: a new admin annotator "admin", "admin-2", ... each time."""
-    from .store.annotators import AnnotatorExists, create_annotator
+    """A working admin sign-in link: the admin "admin" gets a fresh token (the previous start's link stops
+    working) or is created on the first start. Tokens are stored hashed, so an old one cannot be shown again."""
+    from .store.annotators import create_annotator, list_annotators, new_token
 
-    for n in range(1, 1000):
-        name = "admin" if n == 1 else f"admin-{n}"
-        try:
-            _, token = create_annotator(db, name, True)
-        except AnnotatorExists:
-            continue
-        return login_link(base_url, token)
-    raise click.ClickException("too many admin annotators; add one with `evalapp annotator add NAME --admin`")
+    existing = {a["name"]: a for a in list_annotators(db)}
+    if "admin" in existing and existing["admin"]["is_admin"]:
+        _, token = new_token(db, "admin")
+    elif "admin" not in existing:
+        _, token = create_annotator(db, "admin", True)
+    else:  # someone named a non-admin annotator "admin"
+        raise click.ClickException("the annotator 'admin' is not an admin; add one with "
+                                   "`evalapp annotator add NAME --admin` and sign in with its link")
+    return login_link(base_url, token)
 
 
 @main.command("up", epilog="Example: evalapp up --port 8080")

@@ -172,6 +172,19 @@ def test_annotator_add_prints_a_working_link(inst):
     assert "already exists" in run("annotator", "add", "alice", ok=False).output
 
 
+def test_annotator_link_replaces_a_lost_link(inst):
+    from evalapp.store.annotators import find_by_token
+
+    run("init")
+    old = run("annotator", "add", "bob").output.split()[-1]
+    new = run("annotator", "link", "bob", "--url", "https://arena.example.org").output.split()[-1]
+    assert new.startswith("https://arena.example.org/login/")
+    assert find_by_token(_db(inst), old.rsplit("/", 1)[1]) is None          # the lost link no longer signs in
+    assert find_by_token(_db(inst), new.rsplit("/", 1)[1]).name == "bob"
+    out = run("annotator", "link", "bobb", ok=False).output
+    assert "no annotator named 'bobb'" in out and "annotator add bobb" in out
+
+
 def test_up_makes_demo_data_once(inst, monkeypatch):
     """`evalapp up` (what `make run` runs) films demo rollouts in the embedded world once, blinded."""
     import evalapp.rollout.demo as demo
@@ -188,9 +201,15 @@ def test_up_makes_demo_data_once(inst, monkeypatch):
         codec, frames, cmeta, smeta = decode(inst / "videos" / v["path"])
         assert codec == "h264" and frames == 20
         assert not any(n in str(x) for n in demo.DEMO_AGENTS for x in [*cmeta.values(), *smeta.values()])
-    out = run("up", "--no-serve").output  # videos exist: no new demo, a fresh admin link
+    first = [w for w in out.split() if "/login/" in w][0]
+    out = run("up", "--no-serve").output  # videos exist: no new demo, a fresh link for the same admin
     assert "making demo" not in out and "/login/" in out
     assert len(json.loads(run("videos", "list", "--format", "json").output)) == len(vids)
+    from evalapp.store.annotators import find_by_token, list_annotators
+    second = [w for w in out.split() if "/login/" in w][0]
+    assert [a["name"] for a in list_annotators(_db(inst)) if a["is_admin"]] == ["admin"]
+    assert find_by_token(_db(inst), first.rsplit("/", 1)[1]) is None
+    assert find_by_token(_db(inst), second.rsplit("/", 1)[1]).is_admin
 
 
 def test_synthetic_demo_is_labelled_blinded_and_idempotent(inst):
