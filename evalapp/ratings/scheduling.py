@@ -6,9 +6,13 @@ returning ``[(task, left_agent, right_agent), ...]``. The web layer asks for a f
 * ``uniform``  - the paper's rule: a random task, then two different agents that both have videos for it; sides random.
 * ``balanced`` - the least-covered agent pair first, then its least-covered task (ties: least-covered task group);
   sides counterbalanced per pair.
-* ``active``   - the pair whose judgment is expected to remove the most expected discordant pairs
-  sum_{k<l} Phi(-|R_k - R_l| / sd(R_k - R_l)) of the current BT fit (the expected number of wrongly ordered pairs,
-  i.e. what Kendall tau counts), computed from the BT covariance with a rank-one Fisher update per candidate.
+* ``active``   - the pair whose judgment adds the most information about the rating differences that are still
+  undecided: for every target pair, the information gained about its difference (rank-one Fisher update of the BT
+  covariance per candidate) weighted by phi(z / kappa) + stability, z = |R_k - R_l| / sd(R_k - R_l) of the current
+  fit, so undecided pairs (what Kendall tau counts) dominate. kappa = 0.7 sharpens the focus on the least decided
+  pairs; ``stability`` (0.02, only for pairs adjacent in the estimated order) keeps every neighbour in the running
+  once all look decided - without it the rule starves exactly the neighbours whose gap happens to be overestimated,
+  which biases the fitted spread outward and makes the 95% BT intervals cover only ~90% (docs/ratings.md).
   Every pair is a target, not only neighbours in the estimated order, and an exploration floor serves any pair whose
   count falls below ``floor`` x the mean pair count (plus a warm-up of ``warmup`` judgments per pair) - the two
   guards against BASALT's failure, where a greedy rule stops showing pairs across a misplaced group and the wrong
@@ -137,10 +141,19 @@ def _commit(state, e, pair_task, pair_left, rng):
     return (t, left, right)
 
 
-def expected_discordance_gain(ratings, cov, pairs, kappa: float = 1.0, criterion: str = "sign"):
+def adjacent_in_order(ratings, pairs) -> np.ndarray:
+    """bool[m]: whether each pair (rows of ``pairs``) is adjacent in the order of ``ratings`` (float64[K])."""
+    rank = np.empty(len(ratings), dtype=np.int64)
+    rank[np.argsort(-np.asarray(ratings, dtype=np.float64), kind="stable")] = np.arange(len(ratings))
+    return np.abs(rank[pairs[:, 0]] - rank[pairs[:, 1]]) == 1
+
+
+def expected_discordance_gain(ratings, cov, pairs, kappa: float = 1.0, criterion: str = "sign",
+                              stability: float = 0.0):
     """For each candidate pair (rows of ``pairs``, int64[m, 2]), how much one more judgment of it is expected to
     lower sum_{targets} Phi(-|dR| / sd(dR)) (targets = the same pairs). ratings float64[K], cov float64[K, K]
-    in Elo points. Returns (gain float64[m], the current expected discordance float)."""
+    in Elo points. ``stability`` (sign criterion only) is added to the weight of every target that is adjacent in
+    the estimated order. Returns (gain float64[m], the current expected discordance float)."""
     r = np.asarray(ratings, dtype=np.float64)
     i, j = pairs[:, 0], pairs[:, 1]
     delta = np.abs(r[i] - r[j])
@@ -155,16 +168,18 @@ def expected_discordance_gain(ratings, cov, pairs, kappa: float = 1.0, criterion
     if criterion == "sign":
         # phi(z) * information gained about the difference: largest for undecided pairs (z ~ 0), zero once decided
         z = delta / (kappa * np.sqrt(v))
-        gain = (np.exp(-0.5 * z * z)[:, None] * 0.5 * np.log(v[:, None] / v_new)).sum(axis=0)
+        weight = np.exp(-0.5 * z * z) + stability * adjacent_in_order(r, pairs)
+        gain = (weight[:, None] * 0.5 * np.log(v[:, None] / v_new)).sum(axis=0)
         return gain, float(now.sum())
     after = ndtr(-delta[:, None] / (kappa * np.sqrt(v_new)))
     return now.sum() - after.sum(axis=0), float(now.sum())
 
 
 @numba.njit(cache=True)
-def _active_kernel(r, cov, pi, pj, counts, n, floor, warmup, kappa, sign_criterion, u):  # pragma: no cover
+def _active_kernel(r, cov, pi, pj, counts, n, floor, warmup, kappa, sign_criterion, stab, u):  # pragma: no cover
     """Pick n candidate indices (rows of pairs pi, pj) in sequence with fantasy updates; the compiled twin of
-    ``expected_discordance_gain`` + the floor rule (the tests check they agree). u: float64[n] for tie-breaking."""
+    ``expected_discordance_gain`` + the floor rule (the tests check they agree). stab: float64[m], the stability
+    weight of each target (0 where not adjacent in the estimated order); u: float64[n] for tie-breaking."""
     m = pi.shape[0]
     K = r.shape[0]
     cov = cov.copy()
@@ -193,7 +208,7 @@ def _active_kernel(r, cov, pi, pj, counts, n, floor, warmup, kappa, sign_criteri
                 vt = cov[pi[t], pi[t]] + cov[pj[t], pj[t]] - 2.0 * cov[pi[t], pj[t]]
                 v[t] = max(vt, 1e-12)
                 z = abs(r[pi[t]] - r[pj[t]]) / (kappa * math.sqrt(v[t]))
-                weight[t] = math.exp(-0.5 * z * z) if sign_criterion else z
+                weight[t] = math.exp(-0.5 * z * z) + stab[t] if sign_criterion else z
             best = 0
             best_gain = -1.0
             for e in range(m):
@@ -233,19 +248,24 @@ def _active_kernel(r, cov, pi, pj, counts, n, floor, warmup, kappa, sign_criteri
 
 
 def active(state: SchedulerState, n: int, rng: np.random.Generator, floor: float = 0.10, warmup: int = 2,
-           kappa: float = 1.0, criterion: str = "sign"):
+           kappa: float = 0.7, criterion: str = "sign", stability: float = 0.02):
     """Uncertainty-driven pairs with an exploration floor (module doc). floor: every pair keeps at least this
-    share of the mean pair count; warmup: judgments per pair before the rule starts; kappa: inflates the standard
-    deviations in the criterion (> 1 hedges against an over-confident plug-in estimate); criterion: "sign"
-    (default: phi(z)-weighted information about each pair's difference) or "discordance" (plug-in expected
-    discordant pairs, which gives no credit for resolving a pair whose estimate is exactly tied)."""
+    share of the mean pair count; warmup: judgments per pair before the rule starts; kappa: scales the standard
+    deviations in the criterion (< 1 focuses on the least decided pairs, > 1 hedges against an over-confident
+    plug-in estimate; 0.7 measured best, docs/ratings.md); criterion: "sign" (default: phi(z)-weighted information
+    about each pair's difference) or "discordance" (plug-in expected discordant pairs, which gives no credit for
+    resolving a pair whose estimate is exactly tied); stability: weight every pair adjacent in the estimated order
+    keeps however decided it looks, so the allocation between neighbours settles instead of starving the ones
+    whose gap happens to be overestimated (which biases BT outward and makes its intervals under-cover)."""
     if criterion not in ("sign", "discordance"):
         raise ValueError(f"criterion must be 'sign' or 'discordance', got {criterion!r}")
     live = state.live
     pairs = state.pairs
-    picks = _active_kernel(np.ascontiguousarray(live.bt), np.ascontiguousarray(live.bt_cov), pairs[:, 0].copy(),
-                           pairs[:, 1].copy(), state.pair_counts, int(n), float(floor), float(warmup), float(kappa),
-                           criterion == "sign", rng.random(int(n)))
+    bt = np.ascontiguousarray(live.bt)
+    stab = float(stability) * adjacent_in_order(bt, pairs)
+    picks = _active_kernel(bt, np.ascontiguousarray(live.bt_cov), pairs[:, 0].copy(), pairs[:, 1].copy(),
+                           state.pair_counts, int(n), float(floor), float(warmup), float(kappa), criterion == "sign",
+                           stab, rng.random(int(n)))
     pair_task = state.pair_task.copy()
     pair_left = state.pair_left.copy()
     return [_commit(state, int(e), pair_task, pair_left, rng) for e in picks]

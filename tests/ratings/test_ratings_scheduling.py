@@ -137,14 +137,40 @@ def test_live_bt_is_refitted_every_k_judgments():
     assert not np.array_equal(live.bt, first)
 
 
-@pytest.mark.parametrize("criterion", ["sign", "discordance"])
-def test_compiled_active_rule_matches_the_numpy_criterion(criterion):
-    from evalapp.ratings.scheduling import _active_kernel, expected_discordance_gain
+@pytest.mark.parametrize("criterion,kappa,stability", [("sign", 0.7, 0.02), ("sign", 1.0, 0.0), ("sign", 0.7, 5.0),
+                                                      ("discordance", 1.0, 0.0)])
+def test_compiled_active_rule_matches_the_numpy_criterion(criterion, kappa, stability):
+    from evalapp.ratings.scheduling import _active_kernel, adjacent_in_order, expected_discordance_gain
 
     rng = np.random.default_rng(6)
     state, _ = run("balanced", 300, rng)
     live = state.live
-    gain, _ = expected_discordance_gain(live.bt, live.bt_cov, state.pairs, 1.0, criterion)
+    gain, _ = expected_discordance_gain(live.bt, live.bt_cov, state.pairs, kappa, criterion, stability)
+    stab = stability * adjacent_in_order(live.bt, state.pairs)
     e = _active_kernel(live.bt, live.bt_cov, state.pairs[:, 0].copy(), state.pairs[:, 1].copy(), state.pair_counts,
-                       1, 0.0, 0.0, 1.0, criterion == "sign", np.zeros(1))
+                       1, 0.0, 0.0, kappa, criterion == "sign", stab, np.zeros(1))
     assert e[0] == int(np.argmax(gain))
+
+
+def test_adjacent_in_order_follows_the_estimate_not_the_index():
+    from evalapp.ratings.scheduling import adjacent_in_order
+
+    pairs = np.array([[0, 1], [0, 2], [1, 2], [0, 3], [1, 3], [2, 3]])
+    # estimated order 2 > 0 > 3 > 1: neighbours are (0, 2), (0, 3), (1, 3)
+    assert adjacent_in_order(np.array([10.0, -30.0, 40.0, -5.0]), pairs).tolist() == [False, True, False, True,
+                                                                                       True, False]
+
+
+def test_stability_weight_keeps_feeding_a_neighbour_that_looks_decided():
+    """Late in a study every neighbour looks decided and phi(z) alone chases the least decided one (z = 3 gets
+    e^13.5 times the weight of z = 6), so a neighbour whose gap happens to look large is starved and its
+    overestimated gap never corrected; the stability weight keeps it in the running."""
+    from evalapp.ratings.scheduling import expected_discordance_gain
+
+    ratings = np.array([120.0, 0.0, -60.0])  # neighbours (0, 1) at z = 6 and (1, 2) at z = 3 (sd 20)
+    cov = np.array([[200.0, -100.0, -100.0], [-100.0, 200.0, -100.0], [-100.0, -100.0, 200.0]]) / 1.5
+    pairs = np.array([[0, 1], [0, 2], [1, 2]])
+    plain, _ = expected_discordance_gain(ratings, cov, pairs, 1.0, "sign", 0.0)
+    steady, _ = expected_discordance_gain(ratings, cov, pairs, 1.0, "sign", 0.02)
+    assert int(np.argmax(plain)) == 2 and plain[0] / plain[2] < 0.3
+    assert steady[0] / steady[2] > 0.6
