@@ -66,6 +66,17 @@ def test_example_experts_reach_the_top_level_and_beat_random(task):
     assert np.mean(rand) < np.mean([e.level for e in expert])
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("task", ["collect_dirt", "collect_wood"])
+def test_example_experts_top_level_in_8_of_10_seeds_within_600_steps(task):
+    """The issue's full check for the two example tasks (the other 22 are in test_tasks_*.py):
+    .venv/bin/pytest tests/sim -m slow -q"""
+    expert = [play(task, "scripted", seed, 600, (32, 32), until_success=True) for seed in range(10)]
+    assert sum(e.level == e.max_level for e in expert) >= 8, [e.summary() for e in expert]
+    rand = [play(task, "random", seed, 600, (32, 32)).level for seed in range(10)]
+    assert np.mean(rand) < np.mean([e.level for e in expert])
+
+
 def test_sheet_films_a_task_before_its_aftermath():
     """sleep_on_the_bed is done by step ~20; at step 60 the screen has faded in sleep. The tile shows the bed."""
     from evalapp.sim.cli import contact_sheet

@@ -89,7 +89,10 @@ class CollectDirtExpert(Expert):
     def act(self, obs, env):
         item = nearest_item(env, ("dirt",), 5.0)
         if item is not None and item.pickup_delay <= 0:
-            a = walk_to(env, item.pos, stop=0.15)
+            # to the centre of the item's cell: a drop that fell into the hole it came from is picked up only
+            # from inside the hole (the player is 0.6 wide and drops in from there), not from its rim
+            goal = np.array([math.floor(item.pos[0]) + 0.5, item.pos[1], math.floor(item.pos[2]) + 0.5])
+            a = walk_to(env, goal, stop=0.15)
             if a is not None:
                 a["camera"][0] = np.clip(50 - env.player.pitch, -10, 10)
                 return a
