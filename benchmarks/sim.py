@@ -3,7 +3,9 @@
 Run:  .venv/bin/python benchmarks/sim.py [--steps 400] [--task collect_wood]
 Targets (issue 3): >= 60 steps/s at 640x360, >= 500 steps/s on the 128x128 fast path (2-core machine).
 The JIT is warmed (and cached on disk) before timing; a fixed action script is replayed for both sizes.
-The load average is printed: on a machine shared with other jobs the wall figures drop, CPU ms/step less so.
+The load average is printed: on a machine shared with other jobs the wall figures drop, CPU ms/step less so;
+"fastest 100 steps" is the quickest 100-step stretch of the run (timeit's min-of-repeats), the machine's speed
+when nothing else ran. The kernel runs on both cores, so one busy process beside it halves the fast path.
 """
 from __future__ import annotations
 

@@ -15,8 +15,10 @@ def action_script(n: int, seed: int = 0) -> list[dict]:
              "camera": [float(rng.normal(0, 2)), float(rng.normal(0, 6))]} for _ in range(n)]
 
 
-def steps_per_second(task: str, size, steps: int, seed: int = 0) -> tuple[float, float]:
-    """(wall steps/s, CPU ms per step) after warming the JIT and the caches."""
+def steps_per_second(task: str, size, steps: int, seed: int = 0, window: int = 100) -> tuple[float, float, float]:
+    """(wall steps/s, CPU ms per step, steps/s of the fastest ``window``-step stretch) after warming the JIT and
+    the caches. The fastest stretch is timeit's "min of repeats": what the machine does when nothing else runs,
+    while the overall figure includes whatever else the machine did meanwhile."""
     from .env import make_env
     env = make_env(task, seed=seed, render_size=size)
     env.reset()
@@ -24,17 +26,23 @@ def steps_per_second(task: str, size, steps: int, seed: int = 0) -> tuple[float,
     for a in acts[:30]:
         env.step(a)
     env.reset()
+    marks = []
     t0, c0 = time.perf_counter(), time.process_time()
-    for a in acts:
+    for k, a in enumerate(acts):
+        if k % window == 0:
+            marks.append(time.perf_counter())
         env.step(a)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    return steps / wall, cpu / steps * 1000
+    marks.append(t0 + wall)
+    full = [(marks[i + 1] - marks[i]) for i in range(len(marks) - 1) if (i + 1) * window <= steps]
+    best = window / min(full) if full else steps / wall
+    return steps / wall, cpu / steps * 1000, best
 
 
 def run_bench(task: str = "collect_wood", steps: int = 400) -> dict:
     from numba import get_num_threads, threading_layer
-    full, full_cpu = steps_per_second(task, (640, 360), steps)
-    fast, fast_cpu = steps_per_second(task, (128, 128), steps * 3)
+    full, full_cpu, full_best = steps_per_second(task, (640, 360), steps)
+    fast, fast_cpu, fast_best = steps_per_second(task, (128, 128), steps * 3)
     try:
         load = os.getloadavg()[0]
     except OSError:
@@ -42,15 +50,17 @@ def run_bench(task: str = "collect_wood", steps: int = 400) -> dict:
     return {"task": task, "threads": get_num_threads(), "threading_layer": threading_layer(),
             "cpus": os.cpu_count(), "load_avg_1min": round(load, 2),
             "steps_per_s_640x360": round(full, 1), "cpu_ms_per_step_640x360": round(full_cpu, 2),
-            "steps_per_s_128x128_fast": round(fast, 1), "cpu_ms_per_step_128x128_fast": round(fast_cpu, 2)}
+            "best_100_steps_per_s_640x360": round(full_best, 1),
+            "steps_per_s_128x128_fast": round(fast, 1), "cpu_ms_per_step_128x128_fast": round(fast_cpu, 2),
+            "best_100_steps_per_s_128x128_fast": round(fast_best, 1)}
 
 
 def format_bench(r: dict) -> str:
     return "\n".join([
         f"sim bench: task {r['task']}, {r['threads']} numba threads ({r['threading_layer']}), {r['cpus']} CPUs, "
         f"load average {r['load_avg_1min']}",
-        f"  640x360 rendering : {r['steps_per_s_640x360']:7.1f} steps/s  ({r['cpu_ms_per_step_640x360']:.2f} CPU ms/step)"
-        f"   target >= 60",
-        f"  128x128 fast path : {r['steps_per_s_128x128_fast']:7.1f} steps/s  ({r['cpu_ms_per_step_128x128_fast']:.2f} CPU ms/step)"
-        f"   target >= 500",
+        f"  640x360 rendering : {r['steps_per_s_640x360']:7.1f} steps/s  ({r['cpu_ms_per_step_640x360']:.2f} CPU ms/step;"
+        f" fastest 100 steps {r['best_100_steps_per_s_640x360']:.1f}/s)   target >= 60",
+        f"  128x128 fast path : {r['steps_per_s_128x128_fast']:7.1f} steps/s  ({r['cpu_ms_per_step_128x128_fast']:.2f} CPU "
+        f"ms/step; fastest 100 steps {r['best_100_steps_per_s_128x128_fast']:.1f}/s)   target >= 500",
     ])
