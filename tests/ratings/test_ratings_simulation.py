@@ -1,8 +1,9 @@
 """Simulated studies with known truth (the real scheduler and rating code).
 
 Default suite: a smaller variant (30 studies, short horizon). The issue's full check (100 studies, spread wide and
-close, uniform vs active) is marked slow: `.venv/bin/pytest tests/ratings -m slow -s` (a few minutes on 2 cores);
-it prints the measured ratios and writes them to $RATINGS_SIM_REPORT if set.
+close, uniform vs active) is marked slow: `.venv/bin/pytest tests/ratings -m slow -s -q` (about 4 minutes on the quiet
+2-core machine, ~8.5 shared); it prints the measured ratios and writes them to $RATINGS_SIM_REPORT if set. Measured
+figures and how the active rule's settings were chosen (on other seeds): docs/ratings.md.
 """
 import json
 import os
@@ -74,6 +75,7 @@ def test_active_needs_at_most_70_percent_of_uniform(name, strengths, horizon):
     out = compare_schedulers(strengths, studies=100, judgments=horizon, seed=2026, bootstrap=1000)
     u, a = _report(f"{name} (100 studies, horizon {horizon})", out)
     assert u["coverage"] >= 0.90 and a["coverage"] >= 0.90  # 95% BT intervals cover the truth for >= 90% of agents
+    assert a["coverage"] >= 0.92  # with margin: the stability weight removes the adaptive bias (docs/ratings.md)
     assert a["fails_where_baseline_succeeds"] == 0
     assert a["ratio_median"] is not None and a["ratio_median"] <= 0.70
     assert a["ratio_p90"] is not None and a["ratio_p90"] <= 0.70
