@@ -5,7 +5,8 @@ Targets (issue 3): >= 60 steps/s at 640x360, >= 500 steps/s on the 128x128 fast 
 The JIT is warmed (and cached on disk) before timing; a fixed action script is replayed for both sizes.
 The load average is printed: on a machine shared with other jobs the wall figures drop, CPU ms/step less so;
 "fastest 100 steps" is the quickest 100-step stretch of the run (timeit's min-of-repeats), the machine's speed
-when nothing else ran. The kernel runs on both cores, so one busy process beside it halves the fast path.
+when nothing else ran. The kernel runs on both cores, so one busy process beside it halves the fast path; the
+share of CPU time that other processes left idle and that the hypervisor stole (this is a VM) is printed too.
 """
 from __future__ import annotations
 

@@ -39,10 +39,33 @@ def steps_per_second(task: str, size, steps: int, seed: int = 0, window: int = 1
     return steps / wall, cpu / steps * 1000, best
 
 
+def _cpu_times():
+    """The machine's CPU counters (/proc/stat's first line: user nice system idle iowait irq softirq steal), or
+    None where there is no /proc."""
+    try:
+        with open("/proc/stat") as f:
+            return [int(v) for v in f.readline().split()[1:9]]
+    except (OSError, ValueError):
+        return None
+
+
+def _shares(before, after) -> dict:
+    """Of all CPU time (every core) during the run: the share other processes used and the share the hypervisor
+    stole (a virtual machine's neighbours), in percent; both make the wall figures drop."""
+    if before is None or after is None:
+        return {}
+    d = [b - a for a, b in zip(before, after)]
+    total = sum(d) or 1
+    return {"steal_pct": round(100 * d[7] / total, 1), "idle_pct": round(100 * (d[3] + d[4]) / total, 1)}
+
+
 def run_bench(task: str = "collect_wood", steps: int = 400) -> dict:
     from numba import get_num_threads, threading_layer
+    c0 = _cpu_times()
     full, full_cpu, full_best = steps_per_second(task, (640, 360), steps)
+    c1 = _cpu_times()
     fast, fast_cpu, fast_best = steps_per_second(task, (128, 128), steps * 3)
+    c2 = _cpu_times()
     try:
         load = os.getloadavg()[0]
     except OSError:
@@ -52,7 +75,8 @@ def run_bench(task: str = "collect_wood", steps: int = 400) -> dict:
             "steps_per_s_640x360": round(full, 1), "cpu_ms_per_step_640x360": round(full_cpu, 2),
             "best_100_steps_per_s_640x360": round(full_best, 1),
             "steps_per_s_128x128_fast": round(fast, 1), "cpu_ms_per_step_128x128_fast": round(fast_cpu, 2),
-            "best_100_steps_per_s_128x128_fast": round(fast_best, 1)}
+            "best_100_steps_per_s_128x128_fast": round(fast_best, 1),
+            "machine_640x360": _shares(c0, c1), "machine_128x128_fast": _shares(c1, c2)}
 
 
 def format_bench(r: dict) -> str:
@@ -63,4 +87,7 @@ def format_bench(r: dict) -> str:
         f" fastest 100 steps {r['best_100_steps_per_s_640x360']:.1f}/s)   target >= 60",
         f"  128x128 fast path : {r['steps_per_s_128x128_fast']:7.1f} steps/s  ({r['cpu_ms_per_step_128x128_fast']:.2f} CPU "
         f"ms/step; fastest 100 steps {r['best_100_steps_per_s_128x128_fast']:.1f}/s)   target >= 500",
+        *([f"  CPU stolen by the hypervisor during the runs: {r['machine_640x360']['steal_pct']}% and "
+           f"{r['machine_128x128_fast']['steal_pct']}% (idle {r['machine_640x360']['idle_pct']}% and "
+           f"{r['machine_128x128_fast']['idle_pct']}%)"] if r.get("machine_128x128_fast") else []),
     ])
