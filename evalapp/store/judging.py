@@ -452,13 +452,15 @@ _Q_LEFT_COUNTS = (
     .join(_LV, _LV.c.id == Assignment.left_video_id).join(_RV, _RV.c.id == Assignment.right_video_id)
     .where(Assignment.study_id == bindparam("study")).group_by(_LV.c.agent_id, _RV.c.agent_id)
 )
-# repeats: judged, non-repeat assignments of the study from a random judgment id on (primary-key walk)
+# repeats: judged, non-repeat assignments of the study from a random judgment id on (primary-key walk).
+# ``repeat_of_id + 0``: with a plain ``repeat_of_id IS NULL`` SQLite drove the join from that index (every
+# non-repeat assignment of every study) and sorted: 71 ms at 100k judgments instead of a 16-row walk
 _Q_REPEAT_FROM = (
     select(Assignment.id, Assignment.task_id, Assignment.left_video_id, Assignment.right_video_id,
            Assignment.annotator_id)
     .join(Judgment, Judgment.assignment_id == Assignment.id)
     .where(Judgment.id >= bindparam("from_id"), Judgment.study_id + 0 == bindparam("study"),
-           Assignment.repeat_of_id.is_(None))
+           (Assignment.repeat_of_id + 0).is_(None))
     .order_by(Judgment.id).limit(16)
 )
 # two scalar subqueries: SQLite's min/max optimisation (one index probe each) needs one aggregate per SELECT;
