@@ -71,8 +71,13 @@ def test_leaderboard_page_plots_downloads_and_export(arena):
     rows = {a["name"]: a for a in board["agents"]}
     assert rows["VPT(bc)"]["elo"] == 1500
     assert sum(a["games"] for a in board["agents"]) == 24
-    # "GROOT" sorts first and always won: it leads
-    assert max(rows, key=lambda n: rows[n]["elo"]) == "GROOT" and rows["GROOT"]["losses"] == 0
+    # the name sorting first always won and the last always lost, whatever pairs were drawn: GROOT is undefeated
+    # and above the anchor, VPT(bc) never won, and the board lists agents by rating. (That GROOT *leads* is not
+    # implied: with few GROOT games, STEVE-1's many wins over VPT(bc) can out-score it under online Elo.)
+    assert rows["GROOT"]["losses"] == 0 and rows["GROOT"]["wins"] > 0 and rows["GROOT"]["elo"] > 1500
+    assert rows["VPT(bc)"]["wins"] == 0
+    elos = [a["elo"] for a in board["agents"]]
+    assert elos == sorted(elos, reverse=True)
     csv_rows = list(csv.DictReader(io.StringIO(c.get("/leaderboard.csv").get_data(as_text=True))))
     assert {r["name"] for r in csv_rows} == set(AGENTS)
     assert c.get("/leaderboard.markdown").get_data(as_text=True).startswith("| Agent")
