@@ -524,16 +524,16 @@ def demo_cmd(ctx: click.Context) -> None:
 def admin_link(db: Database, base_url: str) -> str:
     """A working admin sign-in link: the admin "admin" gets a fresh token (the previous start's link stops
     working) or is created on the first start. Tokens are stored hashed, so an old one cannot be shown again."""
-    from .store.annotators import create_annotator, list_annotators, new_token
+    from .store.annotators import AnnotatorExists, create_annotator, new_token
 
-    existing = {a["name"]: a for a in list_annotators(db)}
-    if "admin" in existing and existing["admin"]["is_admin"]:
-        _, token = new_token(db, "admin")
-    elif "admin" not in existing:
+    try:
         _, token = create_annotator(db, "admin", True)
-    else:  # someone named a non-admin annotator "admin"
-        raise click.ClickException("the annotator 'admin' is not an admin; add one with "
-                                   "`evalapp annotator add NAME --admin` and sign in with its link")
+    except AnnotatorExists:
+        try:
+            _, token = new_token(db, "admin", admin_only=True)
+        except LookupError:  # someone named a non-admin annotator "admin"
+            raise click.ClickException("the annotator 'admin' is not an admin; add one with "
+                                       "`evalapp annotator add NAME --admin` and sign in with its link") from None
     return login_link(base_url, token)
 
 

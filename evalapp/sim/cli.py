@@ -107,17 +107,13 @@ def contact_sheet(task_ids=None, seed: int = 0, at_step: int = 60, tile=(320, 18
     ``at_step`` is filmed one step before it does (e.g. the bed placed, not the screen faded in sleep). The world
     is deterministic, so the episode is simply replayed to that step."""
     import cv2
-    from .experts import EXPERTS
     from .tasks import TASKS
     ids = sorted(TASKS) if task_ids is None else list(task_ids)
     tiles = []
     for tid in ids:
-        steps = at_step
-        if tid in EXPERTS:
-            top = _first_top_step(tid, seed, at_step, tile)
-            if top is not None:
-                steps = max(0, top - 1)
-        env = _play_expert(tid, seed, steps, tile)
+        env, top = _play_expert(tid, seed, at_step, tile)
+        if top is not None:  # replay to the step before the top level
+            env, _ = _play_expert(tid, seed, top - 1, tile)
         frame = env.render((640, 360))
         frame = cv2.resize(frame, tile, interpolation=cv2.INTER_AREA)
         cv2.rectangle(frame, (0, 0), (tile[0], 18), (0, 0, 0), -1)
@@ -129,8 +125,9 @@ def contact_sheet(task_ids=None, seed: int = 0, at_step: int = 60, tile=(320, 18
     return np.concatenate(rows, 0)
 
 
-def _play_expert(tid, seed, steps, size, on_step=None):
-    """A fresh episode of ``tid`` after ``steps`` steps of its scripted expert (none: the first frame)."""
+def _play_expert(tid, seed, steps, size):
+    """A fresh episode of ``tid`` after up to ``steps`` steps of its scripted expert (none: the first frame),
+    stopping at the top level; returns (env, the step that reached the top level or None)."""
     from .env import make_env
     from .experts import EXPERTS, make_expert
     env = make_env(tid, seed=seed, render_size=size)
@@ -140,22 +137,9 @@ def _play_expert(tid, seed, steps, size, on_step=None):
         ex.reset(env)
         for k in range(1, steps + 1):
             obs, _, _, _, info = env.step(ex(obs, env))
-            if on_step is not None and on_step(k, info):
-                break
-    return env
-
-
-def _first_top_step(tid, seed, steps, size):
-    """The step at which the expert first reaches the top level within ``steps`` steps, or None."""
-    found = []
-
-    def at_top(k, info):
-        if info["level"] >= info["max_level"]:
-            found.append(k)
-            return True
-        return False
-    _play_expert(tid, seed, steps, size, on_step=at_top)
-    return found[0] if found else None
+            if info["level"] >= info["max_level"]:
+                return env, k
+    return env, None
 
 
 @sim_group.command("sheet", help="Draw one frame of every implemented task on a contact sheet (PNG).\n\n"

@@ -21,7 +21,8 @@ from sqlalchemy.orm import aliased
 from .db import Database
 from .models import Agent, Annotator, GoldPair, Judgment, Study, Video
 
-__all__ = ["AnnotatorExists", "hash_token", "create_annotator", "new_token", "find_by_token", "get_annotator", "list_annotators",
+__all__ = ["AnnotatorExists", "hash_token", "create_annotator", "new_token", "find_by_token", "get_annotator",
+           "list_annotators",
            "set_excluded", "GoldPairError", "add_gold_pair", "list_gold_pairs", "set_quality_fractions",
            "annotator_quality", "repeat_labels", "PAIR_LABELS"]
 
@@ -54,15 +55,17 @@ def create_annotator(db: Database, name: str, is_admin: bool = False) -> tuple[A
     return annotator, token
 
 
-def new_token(db: Database, name: str) -> tuple[Annotator, str]:
+def new_token(db: Database, name: str, admin_only: bool = False) -> tuple[Annotator, str]:
     """Give the annotator ``name`` a fresh sign-in token and return it (shown once); the old link stops working.
     For a lost link, and for `evalapp up`, which prints a working admin link on every start without adding an
-    admin each time. LookupError if there is no such annotator."""
+    admin each time. LookupError if there is no such annotator (or, with ``admin_only``, it is not an admin)."""
     token = secrets.token_urlsafe(32)
     with db.write() as s:
         a = s.scalar(select(Annotator).where(Annotator.name == (name or "").strip()))
         if a is None:
             raise LookupError(f"there is no annotator named {name!r}")
+        if admin_only and not a.is_admin:
+            raise LookupError(f"the annotator {name!r} is not an admin")
         a.token_hash = hash_token(token)
         s.flush()
         return a, token
