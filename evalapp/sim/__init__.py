@@ -7,13 +7,10 @@
 
 See docs/sim.md for the engine API, task and expert interfaces, and the event names.
 """
-import os as _os
+from .threads import choose_threading_layer as _choose_threading_layer
 
-# numba's OpenMP layer spins at a barrier after every parallel loop: on a shared 2-core machine that cost
-# ~15 ms a frame. The workqueue layer has no spin (measured 0.4 ms for a tiny frame vs 15 ms).
-if "NUMBA_THREADING_LAYER" not in _os.environ:
-    import numba as _numba
-    _numba.config.THREADING_LAYER = "workqueue"
+# before the ray caster's first parallel loop: oneTBB where its wheel is installed, else workqueue (see threads.py)
+THREADING_LAYER = _choose_threading_layer()
 
 from .actions import BUTTONS, KEYS, noop, validate  # noqa: F401
 from .env import SimEnv, agent_view, make_env  # noqa: F401
