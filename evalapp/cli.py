@@ -360,6 +360,103 @@ def annotator_link_cmd(ctx: click.Context, name: str, base_url: Optional[str]) -
     click.echo(login_link(base_url or _base_url("127.0.0.1", 5000), token))
 
 
+# ---------------------------------------------------------------------------------------------- studies
+
+STUDY_COLUMNS = ["name", "open", "agents", "tasks", "scheduler", "ties", "levels", "repeats", "gold"]
+
+
+def _study_row(d: dict) -> dict:
+    return {"name": d["name"], "open": "yes" if d["active"] else "no",
+            "agents": ",".join(d["agents"]) if d["agents"] is not None else "all",
+            "tasks": f"{len(d['tasks'])} tasks" if d["tasks"] is not None else "all", "scheduler": d["scheduler"],
+            "ties": "allowed" if d["allow_ties"] else "forced", "levels": "asked" if d["ask_levels"] else "",
+            "repeats": f"{d['repeat_fraction']:g}", "gold": f"{d['gold_fraction']:g}"}
+
+
+def _study_fields(agents, tasks, scheduler, ties, levels, repeat_fraction, gold_fraction, is_open) -> dict:
+    """The options given (None = not given); ``all`` for agents or tasks means every one."""
+    fields: dict[str, Any] = {}
+    for key, v in (("agents", agents), ("tasks", tasks)):
+        if v is not None:
+            fields[key] = None if v.strip().lower() == "all" else v
+    for key, v in (("scheduler", scheduler), ("allow_ties", ties), ("ask_levels", levels),
+                   ("repeat_fraction", repeat_fraction), ("gold_fraction", gold_fraction), ("active", is_open)):
+        if v is not None:
+            fields[key] = v
+    return fields
+
+
+def _study_options(f):
+    for opt in reversed([
+        click.option("--agents", default=None, help="Comma-separated agent names, or 'all' (default: all)."),
+        click.option("--tasks", default=None, help="Comma-separated task ids and/or group:NAME (e.g. group:build), or 'all'."),
+        click.option("--scheduler", default=None, help="uniform (the paper's), balanced or active."),
+        click.option("--ties/--no-ties", "ties", default=None, help="Allow ties (default: forced choice, as the paper)."),
+        click.option("--levels/--no-levels", "levels", default=None, help="Also ask the rubric level each video reached."),
+        click.option("--repeat-fraction", type=float, default=None, help="Share of pairs re-served (sides swapped) to measure agreement."),
+        click.option("--gold-fraction", type=float, default=None, help="Share of pairs drawn from the gold pairs."),
+    ]):
+        f = opt(f)
+    return f
+
+
+@main.group("study")
+def study_group() -> None:
+    """Studies: which agents and tasks compete, and with which pair scheduler."""
+
+
+@study_group.command("list")
+@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table")
+@click.pass_context
+def study_list_cmd(ctx: click.Context, fmt: str) -> None:
+    """List the studies (annotators judge the first open one unless their link names another)."""
+    from .store.catalog import list_studies
+    from .store.studies import get_study
+
+    rows = [get_study(_db(ctx), st["name"]) for st in list_studies(_db(ctx))]
+    if fmt == "json":
+        click.echo(json.dumps(rows, indent=2))
+    else:
+        _echo_table([_study_row(r) for r in rows], STUDY_COLUMNS)
+
+
+@study_group.command("create", epilog="Example: evalapp study create build-active --agents GROOT,STEVE-1,VPT(bc) "
+                                       "--tasks group:build --scheduler active --repeat-fraction 0.1")
+@click.argument("name")
+@_study_options
+@click.pass_context
+def study_create_cmd(ctx: click.Context, name: str, **opts: Any) -> None:
+    """Create a study (open for judging at once)."""
+    from .store.studies import StudyError, create_study
+
+    try:
+        d = create_study(_db(ctx), name, **_study_fields(is_open=None, **opts))
+    except StudyError as e:
+        raise click.ClickException(str(e)) from None
+    _echo_table([_study_row(d)], STUDY_COLUMNS)
+
+
+@study_group.command("set", epilog="Examples: evalapp study set default --close  |  evalapp study set s1 --scheduler active")
+@click.argument("name")
+@_study_options
+@click.option("--open/--close", "is_open", default=None, help="Open the study for judging, or close it.")
+@click.pass_context
+def study_set_cmd(ctx: click.Context, name: str, **opts: Any) -> None:
+    """Change a study; judgments already made stay in it, new pairs follow the new settings."""
+    from .store.studies import StudyError, update_study
+
+    fields = _study_fields(**opts)
+    if not fields:
+        raise click.UsageError("nothing to change: give at least one option (see --help)")
+    try:
+        d = update_study(_db(ctx), name, **fields)
+    except LookupError as e:
+        raise click.ClickException(str(e.args[0] if e.args else e)) from None
+    except StudyError as e:
+        raise click.ClickException(str(e)) from None
+    _echo_table([_study_row(d)], STUDY_COLUMNS)
+
+
 # ---------------------------------------------------------------------------------------------- leaderboard
 
 FORMATS = ["table", "json", "csv", "markdown", "latex"]

@@ -163,6 +163,81 @@ def add_gold():
                                    f"expected {g['expected']})", status=201)
 
 
+def _study_form() -> dict[str, Any]:
+    """The study form's fields (the edit form always sends every field; an unticked box is False)."""
+    f = request.form
+    agents = f.getlist("agents")
+    return {"agents": agents or None, "tasks": (f.get("tasks") or "").strip() or None,
+            "scheduler": (f.get("scheduler") or "uniform").strip(), "allow_ties": f.get("allow_ties") == "on",
+            "ask_levels": f.get("ask_levels") == "on", "repeat_fraction": (f.get("repeat_fraction") or "0").strip(),
+            "gold_fraction": (f.get("gold_fraction") or "0").strip()}
+
+
+def _study_page(study: Optional[dict], error: Optional[str] = None, status: int = 200, form: Optional[dict] = None,
+                notice: Optional[str] = None):
+    from ..store.studies import scheduler_names
+    overview = catalog_overview(get_db())
+    groups = sorted({t["group"] for t in overview["tasks"]})
+    return render_template("admin/study.html", study=study, form=form or study, agents=overview["agents"],
+                           groups=groups, tasks=overview["tasks"], schedulers=scheduler_names(), error=error,
+                           notice=notice), status
+
+
+@bp.get("/admin/studies/new")
+@admin_required
+def new_study():
+    return _study_page(None, form={"agents": None, "tasks": None, "scheduler": "uniform", "allow_ties": False,
+                                   "ask_levels": False, "repeat_fraction": 0.0, "gold_fraction": 0.0})
+
+
+@bp.post("/admin/studies")
+@admin_required
+def create_study():
+    """Create a study from the form; on a bad field the form comes back (400) with the message and the input."""
+    from ..store.studies import StudyError, create_study as create
+    fields = _study_form()
+    name = (request.form.get("name") or "").strip()
+    try:
+        d = create(get_db(), name, **fields)
+    except StudyError as e:
+        return _study_page(None, error=str(e), status=400, form={**fields, "name": name})
+    return redirect(url_for("admin.edit_study", name=d["name"], created=1))
+
+
+@bp.get("/admin/studies/<name>")
+@admin_required
+def edit_study(name: str):
+    from ..store.studies import get_study
+    try:
+        d = get_study(get_db(), name)
+    except LookupError as e:
+        abort(404, description=str(e.args[0] if e.args else e))
+    notice = "Study created: it is open for judging." if request.args.get("created") else None
+    return _study_page(d, notice=notice)
+
+
+@bp.post("/admin/studies/<name>")
+@admin_required
+def update_study(name: str):
+    """Save the edit form, or open / close the study (``active`` = 1 / 0 alone)."""
+    from ..store.studies import StudyError, get_study, update_study as update
+    if set(request.form) <= {"csrf_token", "active"} and "active" in request.form:
+        if request.form["active"] not in ("0", "1"):
+            abort(400, description="active must be 0 or 1")
+        fields: dict[str, Any] = {"active": request.form["active"] == "1"}
+    else:
+        fields = _study_form()
+    try:
+        update(get_db(), name, **fields)
+    except LookupError as e:
+        abort(404, description=str(e.args[0] if e.args else e))
+    except StudyError as e:
+        return _study_page(get_study(get_db(), name), error=str(e), status=400, form={**fields, "name": name})
+    if "active" in fields and len(fields) == 1:
+        return redirect(url_for("admin.home"))
+    return redirect(url_for("admin.edit_study", name=name))
+
+
 @bp.post("/admin/studies/<name>/quality")
 @admin_required
 def study_quality(name: str):

@@ -59,7 +59,11 @@ def index():
 @bp.get("/judge")
 @login_required
 def page():
-    return render_template("judge.html", done=judging.count_judgments(get_db(), current_user().id))
+    """The judging page; ``?study=NAME`` judges that study (the admin's study page shows this link)."""
+    study = request.args.get("study") or None
+    if study is not None and len(study) > 120:
+        raise BadRequest("study must be a study name (at most 120 characters)")
+    return render_template("judge.html", done=judging.count_judgments(get_db(), current_user().id), study=study)
 
 
 def _served_json(p: judging.ServedPair) -> dict[str, Any]:

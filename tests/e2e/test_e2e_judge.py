@@ -16,7 +16,7 @@ import pytest
 from sqlalchemy import func, select
 
 from arena_helpers import Arena, init_database
-from evalapp.store.models import Judgment
+from evalapp.store.models import Assignment, Judgment
 
 pytestmark = pytest.mark.browser
 
@@ -185,3 +185,50 @@ def test_levels_and_ties_in_the_browser(served, browser_context, tmp_path):
     with arena.db.session() as s:
         j = s.scalar(select(Judgment))
     assert (j.outcome, j.left_level, j.right_level) == ("tie", 1, 0)
+
+
+def test_admin_creates_a_study_in_the_browser_and_its_link_serves_only_it(served, browser_context, tmp_path):
+    from evalapp.store.models import Study
+
+    arena, base = served
+    _, admin = arena.annotator("boss", is_admin=True)
+    page = browser_context.new_page()
+    errors = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(f"{base}/login/{admin}")
+    page.goto(f"{base}/admin")
+    page.click("#new-study")
+    page.fill("input[name=name]", "golems")
+    page.check("input[name=agents][value='GROOT']")
+    page.check("input[name=agents][value='STEVE-1']")
+    page.fill("input[name=tasks]", "build_snow_golems")
+    page.select_option("select[name=scheduler]", "active")
+    page.check("input[name=allow_ties]")
+    shoot(page, tmp_path, "study-new")
+    page.click("#save")
+    page.wait_for_selector("#notice")
+    assert "Study created" in page.locator("#notice").inner_text()
+    link = page.locator("#judge-link").inner_text()
+    assert link == f"{base}/judge?study=golems"
+    # a typo is refused on the page, with a suggestion, and the study keeps its settings
+    page.fill("input[name=tasks]", "build_snow_golem")
+    page.click("#save")
+    assert "Did you mean 'build_snow_golems'" in page.locator("#error").inner_text()
+    with arena.db.session() as s:
+        st = s.scalar(select(Study).where(Study.name == "golems"))
+        assert (st.agents, st.tasks, st.scheduler, st.allow_ties) == (["GROOT", "STEVE-1"], ["build_snow_golems"],
+                                                                       "active", True)
+
+    _, alice = arena.annotator("alice")
+    judge = browser_context.new_page()
+    judge.goto(f"{base}/login/{alice}")
+    judge.goto(link)
+    judge.wait_for_function(BOTH_PLAYING, timeout=20000)
+    assert judge.locator("#task-title").inner_text() == "Build snow golems"
+    assert judge.locator("#btn-tie").is_visible()      # this study allows ties; the default one does not
+    judge.keyboard.press("ArrowLeft")
+    judge.wait_for_function("() => document.getElementById('done').textContent === '1'")
+    with arena.db.session() as s:
+        j = s.scalar(select(Judgment))
+        assert s.get(Study, s.get(Assignment, j.assignment_id).study_id).name == "golems"
+    assert not errors, errors
