@@ -23,6 +23,7 @@ import sys
 from pathlib import Path
 
 _LIB = "libtbb.so.12"
+_MIN_INTERFACE = 12060          # oneTBB 2021.6, the oldest numba's TBB layer runs on (numba's own check)
 
 
 def _tbb_library() -> Path | None:
@@ -42,14 +43,18 @@ def _tbb_library() -> Path | None:
 
 
 def tbb_available() -> bool:
-    """Load oneTBB and numba's TBB pool; True when numba can run parallel loops on TBB."""
+    """Load oneTBB and numba's TBB pool; True when numba can run parallel loops on TBB (an older oneTBB
+    than numba accepts counts as absent: numba would refuse it at the first parallel call instead)."""
     if sys.platform.startswith("linux"):
         lib = _tbb_library()
-        if lib is not None:
-            try:
-                ctypes.CDLL(str(lib), mode=ctypes.RTLD_GLOBAL)
-            except OSError:
+        try:
+            handle = ctypes.CDLL(str(lib) if lib is not None else _LIB, mode=ctypes.RTLD_GLOBAL)
+            version = handle.TBB_runtime_interface_version
+            version.restype = ctypes.c_int
+            if version() < _MIN_INTERFACE:
                 return False
+        except (OSError, AttributeError):
+            return False
     try:
         import numba.np.ufunc.tbbpool  # noqa: F401  (raises ImportError without a loadable libtbb)
     except ImportError:

@@ -44,3 +44,19 @@ def test_tbb_by_default_workqueue_when_asked_and_the_same_frame(tmp_path):
     layer2, frame2 = _probe(tmp_path, "workqueue", "workqueue")
     assert layer2 == "workqueue"
     assert np.array_equal(frame, frame2)
+
+
+def test_without_a_usable_onetbb_the_choice_falls_back_to_workqueue(monkeypatch):
+    import numba
+
+    from evalapp.sim import threads
+
+    monkeypatch.setattr(threads, "_tbb_library", lambda: None)
+    monkeypatch.setattr(threads, "_LIB", "libtbb-not-installed.so.12")
+    assert threads.tbb_available() is False
+    monkeypatch.setattr(numba.config, "THREADING_LAYER", numba.config.THREADING_LAYER)  # restored afterwards
+    monkeypatch.delenv("NUMBA_THREADING_LAYER", raising=False)
+    assert threads.choose_threading_layer() == "workqueue"
+    assert numba.config.THREADING_LAYER == "workqueue"
+    monkeypatch.setenv("NUMBA_THREADING_LAYER", "omp")
+    assert threads.choose_threading_layer() == "omp"            # the environment's choice is left to numba
