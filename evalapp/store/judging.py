@@ -486,10 +486,12 @@ _Q_PENDING = (
            Judgment.id.is_(None), Assignment.expires_at > bindparam("now", type_=Assignment.expires_at.type))
     .order_by(Assignment.id.desc()).limit(1)
 )
+# "Seen" is per study: a new study (another question, another protocol) may show an annotator a pair they
+# judged in an earlier one. Both walk ``ix_assignment_annotator_id`` (``study_id + 0``, as above).
 _Q_SEEN = select(Assignment.left_video_id, Assignment.right_video_id).where(
-    Assignment.annotator_id == bindparam("annotator"))
+    Assignment.annotator_id == bindparam("annotator"), Assignment.study_id + 0 == bindparam("study"))
 _Q_CLASH = select(Assignment.id).where(
-    Assignment.annotator_id == bindparam("annotator"),
+    Assignment.annotator_id == bindparam("annotator"), Assignment.study_id + 0 == bindparam("study"),
     or_(and_(Assignment.left_video_id == bindparam("a"), Assignment.right_video_id == bindparam("b")),
         and_(Assignment.left_video_id == bindparam("b"), Assignment.right_video_id == bindparam("a")))).limit(1)
 _JUDGMENT_COLS = (Judgment.id, Judgment.assignment_id, Judgment.outcome, Judgment.left_level, Judgment.right_level,
@@ -525,14 +527,14 @@ class _Candidates:
 class _State:
     """What this process remembers about one database (attached to its :class:`Database` object).
 
-    ``candidates``: study id -> the judgeable videos. ``seen``: annotator id -> the pairs served to
-    them, loaded with one query over the annotator's rows on first use and extended as pairs are
+    ``candidates``: study id -> the judgeable videos. ``seen``: (annotator id, study id) -> the pairs served to
+    them in that study, loaded with one query over the annotator's rows on first use and extended as pairs are
     served. ``seen`` is only a hint for the scheduler: the write transaction re-checks the chosen
     pair against the database, so pairs served by another process are caught there (and added).
     """
 
     candidates: dict[int, "_Candidates"] = field(default_factory=dict)
-    seen: dict[int, set[frozenset]] = field(default_factory=dict)
+    seen: dict[tuple[int, int], set[frozenset]] = field(default_factory=dict)  # (annotator, study) -> pairs
     # video token -> (annotator id, VideoFile): a token never changes meaning once issued, and a
     # browser streaming a video sends many Range requests for it.
     tokens: dict[str, tuple[int, "VideoFile"]] = field(default_factory=dict)
@@ -558,26 +560,27 @@ def _state(db: Database) -> _State:
     return st
 
 
-def _seen_pairs(db: Database, conn, annotator_id: int) -> set[frozenset]:
-    """A copy of the pairs served to the annotator (loaded from the database on first use)."""
+def _seen_pairs(db: Database, conn, annotator_id: int, study_id: int) -> set[frozenset]:
+    """A copy of the pairs served to the annotator in the study (loaded from the database on first use)."""
     state = _state(db)
+    key = (annotator_id, study_id)
     with state.lock:
-        pairs = state.seen.get(annotator_id)
+        pairs = state.seen.get(key)
         if pairs is not None:
             return set(pairs)
-    loaded = {frozenset(p) for p in conn.execute(_Q_SEEN, {"annotator": annotator_id})}
+    loaded = {frozenset(p) for p in conn.execute(_Q_SEEN, {"annotator": annotator_id, "study": study_id})}
     with state.lock:
         if len(state.seen) > 100_000:
             state.seen.clear()
-        pairs = state.seen.setdefault(annotator_id, loaded)
+        pairs = state.seen.setdefault(key, loaded)
         pairs |= loaded
         return set(pairs)
 
 
-def _remember_seen(db: Database, annotator_id: int, a: int, b: int) -> None:
+def _remember_seen(db: Database, annotator_id: int, study_id: int, a: int, b: int) -> None:
     state = _state(db)
     with state.lock:
-        pairs = state.seen.get(annotator_id)
+        pairs = state.seen.get((annotator_id, study_id))
         if pairs is not None:
             pairs.add(frozenset((a, b)))
 
@@ -790,7 +793,7 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
         pending = _pending(s, annotator_id, st.id, now)
         if pending is not None and pending[1] in cands.tasks:
             return _served(pending, cands.tasks, st, done)
-        seen = _seen_pairs(db, s, annotator_id)
+        seen = _seen_pairs(db, s, annotator_id, st.id)
         counts = _left_counts(db, s, st.id)
         gold_fraction = float(getattr(st, "gold_fraction", 0.0) or 0.0)
         repeat_fraction = float(st.repeat_fraction or 0.0)
@@ -827,10 +830,10 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
                     continue
             else:
                 a, b = choice.left_video_id, choice.right_video_id
-                clash = s.scalar(_Q_CLASH, {"annotator": annotator_id, "a": a, "b": b})
+                clash = s.scalar(_Q_CLASH, {"annotator": annotator_id, "study": st.id, "a": a, "b": b})
                 if clash is not None:
                     ctx.seen.add(frozenset((a, b)))
-                    _remember_seen(db, annotator_id, a, b)
+                    _remember_seen(db, annotator_id, st.id, a, b)
                     special = None
                     continue
                 a, b = _counterbalanced(counts, cands.agent_of, rng, a, b)
@@ -842,7 +845,7 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
             )).inserted_primary_key[0]
             key = (cands.agent_of.get(a), cands.agent_of.get(b))
             counts[key] = counts.get(key, 0) + 1  # under the process's write lock
-        _remember_seen(db, annotator_id, a, b)
+        _remember_seen(db, annotator_id, st.id, a, b)
         return _served((new_id, choice.task_id, left_token, right_token, expires), cands.tasks, st, done)
     return None
 

@@ -64,8 +64,12 @@ def test_admin_creates_a_study_judged_through_its_link_and_edits_it(arena):
     assert c.post("/admin/studies/golems", data={"csrf_token": c.csrf, "active": "0"}).status_code == 302
     r = arena.app.test_client().get("/api/next?study=golems", headers=bearer(alice))
     assert r.status_code == 404 and "closed" in r.get_json()["message"]
-    _, carol = arena.annotator("carol")
-    assert arena.app.test_client().get("/api/next", headers=bearer(carol)).get_json()["assignment"]
+    # "seen" is per study: alice, who judged every pair in golems, gets them again in the default study
+    agents, tasks = _served_agents(arena, alice, "default")
+    assert agents == {"GROOT", "STEVE-1", "VPT(bc)"} and tasks == {"build_snow_golems", "collect_wood"}
+    with arena.db.session() as s:
+        default = s.scalar(select(Study.id).where(Study.name == "default"))
+        assert s.scalar(select(func.count(Assignment.id)).where(Assignment.study_id == default)) == 24
 
 
 def test_bad_study_forms_are_400_with_the_message_and_change_nothing(arena):
