@@ -411,9 +411,8 @@ def study_group() -> None:
 def study_list_cmd(ctx: click.Context, fmt: str) -> None:
     """List the studies (annotators judge the first open one unless their link names another)."""
     from .store.catalog import list_studies
-    from .store.studies import get_study
 
-    rows = [get_study(_db(ctx), st["name"]) for st in list_studies(_db(ctx))]
+    rows = list_studies(_db(ctx))
     if fmt == "json":
         click.echo(json.dumps(rows, indent=2))
     else:

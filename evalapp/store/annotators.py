@@ -10,7 +10,6 @@ import hashlib
 import secrets
 from typing import Optional
 
-import math
 from typing import Any
 
 import numpy as np
@@ -19,7 +18,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import aliased
 
 from .db import Database
-from .models import Agent, Annotator, GoldPair, Judgment, Study, Video
+from .models import Agent, Annotator, GoldPair, Judgment, Video
 
 __all__ = ["AnnotatorExists", "hash_token", "create_annotator", "new_token", "find_by_token", "get_annotator",
            "list_annotators",
@@ -159,20 +158,13 @@ def list_gold_pairs(db: Database) -> list[dict]:
 
 def set_quality_fractions(db: Database, study: str, repeat_fraction: float | None = None,
                           gold_fraction: float | None = None) -> dict:
-    """Set a study's share of repeated pairs and of gold pairs (each in [0, 1], together at most 1)."""
-    with db.write() as s:
-        st = s.scalar(select(Study).where(Study.name == study))
-        if st is None:
-            raise LookupError(f"there is no study called {study!r}")
-        rf = st.repeat_fraction if repeat_fraction is None else float(repeat_fraction)
-        gf = (st.gold_fraction or 0.0) if gold_fraction is None else float(gold_fraction)
-        for name, v in (("repeat_fraction", rf), ("gold_fraction", gf)):
-            if not (0.0 <= v <= 1.0) or math.isnan(v):
-                raise ValueError(f"{name} must be between 0 and 1, got {v}")
-        if rf + gf > 1.0:
-            raise ValueError(f"repeat_fraction + gold_fraction must be at most 1, got {rf + gf:g}")
-        st.repeat_fraction, st.gold_fraction = rf, gf
-        return {"study": st.name, "repeat_fraction": rf, "gold_fraction": gf}
+    """Set a study's share of repeated pairs and of gold pairs (each in [0, 1], together at most 1); the checks
+    are ``evalapp.store.studies``' (LookupError for an unknown study, a ValueError naming the field)."""
+    from .studies import update_study
+    fields = {k: v for k, v in (("repeat_fraction", repeat_fraction), ("gold_fraction", gold_fraction))
+              if v is not None}
+    d = update_study(db, study, **fields)
+    return {"study": d["name"], "repeat_fraction": d["repeat_fraction"], "gold_fraction": d["gold_fraction"]}
 
 
 # ---------------------------------------------------------------------------------------------- quality

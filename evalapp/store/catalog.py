@@ -60,7 +60,7 @@ def task_ids(db: Database) -> list[str]:
 
 
 def list_studies(db: Database) -> list[dict]:
+    """Every study as ``evalapp.store.studies.study_dict``, oldest first."""
+    from .studies import study_dict
     with db.session() as s:
-        return [{"id": st.id, "name": st.name, "agents": st.agents, "tasks": st.tasks, "allow_ties": st.allow_ties,
-                 "ask_levels": st.ask_levels, "scheduler": st.scheduler, "active": st.active}
-                for st in s.scalars(select(Study).order_by(Study.id))]
+        return [study_dict(st) for st in s.scalars(select(Study).order_by(Study.id))]

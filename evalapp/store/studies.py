@@ -171,24 +171,25 @@ def create_study(db: Database, name: str, **fields: Any) -> dict[str, Any]:
         return study_dict(st)
 
 
+def _find(s, name: str) -> Study:
+    st = s.scalar(select(Study).where(Study.name == name))
+    if st is None:
+        names = list(s.scalars(select(Study.name)))
+        raise LookupError(f"there is no study called {name!r}.{_did_you_mean(name, names)}")
+    return st
+
+
 def update_study(db: Database, name: str, **fields: Any) -> dict[str, Any]:
     """Change the given fields of study ``name`` (LookupError if there is none); its dict afterwards.
 
     Judgments already made stay in the study. New pairs follow the new agents, tasks and scheduler
     from the next request on (the pair caches are keyed by the study's agents and tasks)."""
     with db.write() as s:
-        st = s.scalar(select(Study).where(Study.name == name))
-        if st is None:
-            names = list(s.scalars(select(Study.name)))
-            raise LookupError(f"there is no study called {name!r}.{_did_you_mean(name, names)}")
+        st = _find(s, name)
         _apply(s, st, fields)
         return study_dict(st)
 
 
 def get_study(db: Database, name: str) -> dict[str, Any]:
     with db.session() as s:
-        st = s.scalar(select(Study).where(Study.name == name))
-        if st is None:
-            names = list(s.scalars(select(Study.name)))
-            raise LookupError(f"there is no study called {name!r}.{_did_you_mean(name, names)}")
-        return study_dict(st)
+        return study_dict(_find(s, name))
