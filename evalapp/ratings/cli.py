@@ -114,9 +114,11 @@ def ratings_cmd(file, anchor, bootstrap, seed, fmt, tasks, exclude):
               help="Queue size: judgments between BT refits and tau checkpoints.")
 @click.option("--bootstrap", default=1000, show_default=True, type=click.IntRange(0, 100_000),
               help="Bootstrap rounds for the final intervals (interval coverage).")
+@click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256),
+              help="Processes to run the studies in (each study has its own seed: the figures do not change).")
 @click.option("--json", "as_json", is_flag=True, help="Print the full summary as JSON.")
 def simulate_cmd(k, t, n, scheduler, annotator_noise, position_bias, seed, studies, top, bottom, batch, bootstrap,
-                 as_json):
+                 workers, as_json):
     """Simulated studies with known Bradley-Terry strengths through the real scheduler and rating code.
 
     Reports Kendall tau to the truth, 95% interval coverage and the judgments needed to reach and then hold
@@ -127,7 +129,7 @@ def simulate_cmd(k, t, n, scheduler, annotator_noise, position_bias, seed, studi
     cfg = SimConfig(strengths=strengths_between(top, bottom, k), judgments=n, scheduler=scheduler, n_tasks=t,
                     n_groups=min(6, t), annotator_noise=annotator_noise, position_bias=position_bias, batch=batch,
                     bootstrap=bootstrap)
-    out = simulate_studies(cfg, studies, seed)
+    out = simulate_studies(cfg, studies, seed, workers)
     if as_json:
         click.echo(json.dumps(out, indent=2))
         return

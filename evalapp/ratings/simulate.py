@@ -12,6 +12,8 @@ horizon (reach AND hold); a study that is below the target at the horizon failed
 """
 from __future__ import annotations
 
+import multiprocessing as mp
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -21,7 +23,7 @@ from .bradley_terry import bt_with_intervals
 from .scheduling import SchedulerState, get_scheduler
 
 __all__ = ["SimConfig", "StudyResult", "simulate_study", "simulate_studies", "compare_schedulers", "strengths_between",
-           "reach_and_hold"]
+           "reach_and_hold", "run_studies", "needed_ratios"]
 
 
 def strengths_between(top: float, bottom: float, k: int) -> np.ndarray:
@@ -154,16 +156,33 @@ def _q(x, q):
     return None if not np.isfinite(v) else v
 
 
-def simulate_studies(cfg: SimConfig, studies: int, seed: int = 0) -> dict:
-    """``studies`` independent studies (study m uses seed [seed, m]); returns a JSON-ready summary."""
-    results = [simulate_study(cfg, np.random.default_rng([int(seed), m])) for m in range(int(studies))]
+def _run_one(args):
+    cfg, seed, m = args
+    return simulate_study(cfg, np.random.default_rng([int(seed), int(m)]))
+
+
+def run_studies(cfg: SimConfig, studies: int, seed: int = 0, workers: int = 1) -> list[StudyResult]:
+    """``studies`` independent studies, study m seeded [seed, m], in order. ``workers`` > 1 runs them in that many
+    processes; each study owns its seed, so the results are the same for any number of workers."""
+    jobs = [(cfg, int(seed), m) for m in range(int(studies))]
+    if int(workers) <= 1 or len(jobs) <= 1:
+        return [_run_one(j) for j in jobs]
+    # spawn, not fork: a forked child would inherit numba's threading state from a parent that may have rendered
+    with ProcessPoolExecutor(max_workers=int(workers), mp_context=mp.get_context("spawn")) as pool:
+        return list(pool.map(_run_one, jobs, chunksize=max(1, len(jobs) // (8 * int(workers)))))
+
+
+def simulate_studies(cfg: SimConfig, studies: int, seed: int = 0, workers: int = 1) -> dict:
+    """``studies`` independent studies (study m uses seed [seed, m]); returns a JSON-ready summary. ``workers``:
+    processes to spread the studies over (the summary does not depend on it)."""
+    results = run_studies(cfg, studies, seed, workers)
     out = _summary(results, cfg.judgments)
     out["config"] = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(cfg).items()}
     return out
 
 
 def compare_schedulers(strengths, studies: int, judgments: int, seed: int = 0, schedulers=("uniform", "active"),
-                       **cfg_kw) -> dict:
+                       workers: int = 1, **cfg_kw) -> dict:
     """Run the same number of studies per scheduler (study m seeded [seed, m] for each) and compare with the first:
     ratios of median and 90th-percentile judgments needed, and studies where the first succeeded but another failed.
     """
@@ -171,14 +190,23 @@ def compare_schedulers(strengths, studies: int, judgments: int, seed: int = 0, s
     for name in schedulers:
         cfg = SimConfig(strengths=np.asarray(strengths, dtype=np.float64), judgments=judgments, scheduler=name,
                         **cfg_kw)
-        out["schedulers"][name] = simulate_studies(cfg, studies, seed)
+        out["schedulers"][name] = simulate_studies(cfg, studies, seed, workers)
     base = out["schedulers"][schedulers[0]]
     for name in schedulers[1:]:
-        cur = out["schedulers"][name]
-        cur["ratio_median"] = (cur["needed_median"] / base["needed_median"]
-                               if cur["needed_median"] is not None and base["needed_median"] else None)
-        cur["ratio_p90"] = (cur["needed_p90"] / base["needed_p90"]
-                            if cur["needed_p90"] is not None and base["needed_p90"] else None)
-        cur["fails_where_baseline_succeeds"] = int(sum(1 for x, y in zip(base["needed"], cur["needed"])
-                                                       if x is not None and y is None))
+        out["schedulers"][name].update(needed_ratios(base["needed"], out["schedulers"][name]["needed"]))
+    return out
+
+
+def needed_ratios(base_needed, needed) -> dict:
+    """Compare two schedulers' "judgments needed" lists (one entry per study, same seeds, None = failed):
+    ratio_median and ratio_p90 (this / base, failures counted as above the horizon; None when a quantile is a
+    failure) and fails_where_baseline_succeeds."""
+    def q(x, p):
+        return _q(np.array([np.inf if v is None else v for v in x], dtype=np.float64), p)
+    out = {}
+    for key, p in (("ratio_median", 0.5), ("ratio_p90", 0.9)):
+        b, c = q(base_needed, p), q(needed, p)
+        out[key] = c / b if c is not None and b else None
+    out["fails_where_baseline_succeeds"] = int(sum(1 for x, y in zip(base_needed, needed)
+                                                   if x is not None and y is None))
     return out

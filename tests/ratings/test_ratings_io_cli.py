@@ -119,3 +119,11 @@ def test_simulate_command():
     assert 0.61 < share < 0.69  # 0.3 + 0.7 * ~0.5 (sd ~0.011 at 2000 judgments)
     r = CliRunner().invoke(simulate_cmd, ["--scheduler", "greedy"])
     assert r.exit_code == 2
+
+
+def test_simulate_workers_give_the_same_studies():
+    args = ["--agents", "4", "--judgments", "300", "--studies", "3", "--bootstrap", "50", "--json", "--seed", "5",
+            "--scheduler", "active"]
+    one = json.loads(CliRunner().invoke(simulate_cmd, args).output)
+    two = json.loads(CliRunner().invoke(simulate_cmd, args + ["--workers", "2"]).output)
+    assert one["studies"] == 3 and one == two  # every figure, coverage and the per-study list included

@@ -1,9 +1,15 @@
 """Simulated studies with known truth (the real scheduler and rating code).
 
-Default suite: a smaller variant (30 studies, short horizon). The issue's full check (100 studies, spread wide and
-close, uniform vs active) is marked slow: `.venv/bin/pytest tests/ratings -m slow -s -q` (about 4 minutes on the quiet
-2-core machine, ~8.5 shared); it prints the measured ratios and writes them to $RATINGS_SIM_REPORT if set. Measured
-figures and how the active rule's settings were chosen (on other seeds): docs/ratings.md.
+Default suite: a smaller variant (30 studies, short horizon). The issue's full check (spread wide and close, uniform
+vs active, 500 studies of 7 agents per cell) is marked slow: `OMP_NUM_THREADS=1 .venv/bin/pytest tests/ratings -m slow
+-s -q` (about 10 minutes on the 2-core machine, both cores); it prints the measured ratios - for all 500 studies and
+for the first 100 alone - and writes them to $RATINGS_SIM_REPORT if set.
+
+Why 500 and not 100: a cell's median ratio scatters with sd 0.073 between sets of 100 studies (23 sets measured,
+docs/ratings.md), so at the rule's mean ratio (0.57) a 100-study cell lands above the 0.70 bar about one time in
+twenty-five, and the four quantile checks together fail a sound rule about one run in ten. 500 studies cut the sd
+to ~0.033. The first 100 studies are the 100-study check's own (same seeds [2026, m]); their figures are printed too.
+Measured figures and how the active rule's settings were chosen (on other seeds): docs/ratings.md.
 """
 import json
 import os
@@ -12,8 +18,8 @@ import numpy as np
 import pytest
 from scipy.stats import kendalltau
 
-from evalapp.ratings.simulate import (SimConfig, _tau_fast, compare_schedulers, reach_and_hold, simulate_study,
-                                      strengths_between)
+from evalapp.ratings.simulate import (SimConfig, _tau_fast, compare_schedulers, needed_ratios, reach_and_hold,
+                                      simulate_study, strengths_between)
 
 WIDE = strengths_between(1800, 1420, 7)
 CLOSE = strengths_between(1550, 1450, 7)
@@ -72,8 +78,14 @@ def test_small_study_active_beats_uniform_and_intervals_cover():
 @pytest.mark.slow
 @pytest.mark.parametrize("name,strengths,horizon", [("wide 1800..1420", WIDE, 3000), ("close 1550..1450", CLOSE, 10000)])
 def test_active_needs_at_most_70_percent_of_uniform(name, strengths, horizon):
-    out = compare_schedulers(strengths, studies=100, judgments=horizon, seed=2026, bootstrap=1000)
-    u, a = _report(f"{name} (100 studies, horizon {horizon})", out)
+    studies = 500
+    out = compare_schedulers(strengths, studies=studies, judgments=horizon, seed=2026, bootstrap=1000,
+                             workers=min(2, os.cpu_count() or 1))
+    u, a = _report(f"{name} ({studies} studies, horizon {horizon})", out)
+    first = needed_ratios(u["needed"][:100], a["needed"][:100])
+    print(f"{name}, its first 100 studies alone: ratio median {first['ratio_median']:.3f}, "
+          f"p90 {first['ratio_p90']:.3f}, active failed where uniform held: {first['fails_where_baseline_succeeds']}")
+    assert u["studies"] == a["studies"] == studies
     assert u["coverage"] >= 0.90 and a["coverage"] >= 0.90  # 95% BT intervals cover the truth for >= 90% of agents
     assert a["coverage"] >= 0.92  # with margin: the stability weight removes the adaptive bias (docs/ratings.md)
     assert a["fails_where_baseline_succeeds"] == 0
