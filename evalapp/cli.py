@@ -50,12 +50,9 @@ class Instance:
 
 def _safe_url(url: str) -> str:
     """The URL with any password masked (for messages)."""
-    try:
-        from sqlalchemy.engine import make_url
+    from .store.db import safe_url
 
-        return make_url(url).render_as_string(hide_password=True)
-    except Exception:  # noqa: BLE001
-        return "<unparseable database URL>"
+    return safe_url(url)
 
 
 def _instance(ctx: Optional[click.Context] = None) -> Instance:
@@ -181,11 +178,11 @@ class _Group(click.Group):
         return cmd
 
     def invoke(self, ctx: click.Context):  # noqa: ANN201
-        from sqlalchemy.exc import OperationalError
+        from .store.db import DatabaseUnavailable
 
         try:
             return super().invoke(ctx)
-        except OperationalError as e:
+        except DatabaseUnavailable as e:
             raise click.ClickException(f"database error: {getattr(e, 'orig', None) or e}") from None
 
 
@@ -214,15 +211,14 @@ def run_init(inst: Instance, task_files: tuple[Path, ...] = ()) -> str:
     from .tasks import TaskFileError
 
     files = [*inst.config.get("TASK_FILES", []), *task_files]
-    from sqlalchemy.exc import SQLAlchemyError
-
+    from .store.db import DatabaseError
     from .store.schema import SchemaError
 
     try:
         report = init_db(inst.db, files)
     except (TaskFileError, SchemaError) as e:
         raise click.ClickException(str(e)) from None
-    except SQLAlchemyError as e:  # e.g. a database made outside the migrations, or a locked/read-only file
+    except DatabaseError as e:  # e.g. a database made outside the migrations, or a locked/read-only file
         raise click.ClickException(f"cannot create or upgrade the database {_safe_url(inst.config['DATABASE_URL'])}: "
                                    f"{getattr(e, 'orig', None) or e}") from None
     return report.summary()

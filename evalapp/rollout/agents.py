@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Optional
 
+from ..store.catalog import AgentConflict, agent_names, agent_settings, agents_with_settings, save_agent_settings
+
 KINDS = ("groot", "scripted", "random", "noop", "imported")
 RUNNABLE = ("groot", "scripted", "random", "noop")
 
@@ -181,36 +183,19 @@ def save_agent(db, spec: AgentSpec, replace: bool = False) -> int:
     An existing agent of another kind (e.g. an imported one with videos) is never silently turned into
     something else: that is an error unless ``replace``.
     """
-    from sqlalchemy import select
-
-    from ..store.models import Agent
-
-    with db.write() as s:
-        row = s.scalar(select(Agent).where(Agent.name == spec.name))
-        if row is None:
-            row = Agent(name=spec.name, kind=spec.kind, settings=dict(spec.settings))
-            s.add(row)
-        elif (row.kind, row.settings or {}) != (spec.kind, spec.settings):
-            if not replace:
-                raise AgentError(f"agent {spec.name!r} already exists as kind {row.kind!r} with other settings; "
-                                 "pass --replace to overwrite it")
-            row.kind, row.settings = spec.kind, dict(spec.settings)
-        s.flush()
-        return row.id
+    try:
+        return save_agent_settings(db, spec.name, spec.kind, dict(spec.settings), replace=replace)
+    except AgentConflict as e:
+        raise AgentError(f"{e}; pass --replace to overwrite it") from None
 
 
 def get_agent(db, name: str) -> AgentSpec:
     """The agent called ``name``: a stored one, or a built-in (``scripted``, ``random``, ``noop``, created on
     first use). Unknown names get a "did you mean"; the settings are re-validated (a checkpoint that went
     missing since is a clear error)."""
-    from sqlalchemy import select
-
-    from ..store.models import Agent
-
-    with db.session() as s:
-        row = s.scalar(select(Agent).where(Agent.name == name))
-        names = list(s.scalars(select(Agent.name)))
+    row = agent_settings(db, name)
     if row is None:
+        names = agent_names(db)
         if name in BUILTIN:
             spec = make_spec(name, BUILTIN[name])
             save_agent(db, spec)
@@ -218,9 +203,10 @@ def get_agent(db, name: str) -> AgentSpec:
         raise AgentError(f"unknown agent {name!r}{_suggest(name, names + list(BUILTIN))}; add it with "
                          "`evalapp agents add NAME --kind groot --checkpoint FILE` or --agent-file FILE "
                          f"(built-in: {', '.join(BUILTIN)})")
-    if row.kind not in KINDS:
-        raise AgentError(f"agent {name!r}: unknown kind {row.kind!r} in the database (choose from {', '.join(KINDS)})")
-    return make_spec(row.name, row.kind, row.settings or {}, where=f"agent {name!r}")
+    kind, settings = row
+    if kind not in KINDS:
+        raise AgentError(f"agent {name!r}: unknown kind {kind!r} in the database (choose from {', '.join(KINDS)})")
+    return make_spec(name, kind, settings, where=f"agent {name!r}")
 
 
 def resolve_agents(db, names: list[str]) -> list[AgentSpec]:
@@ -238,12 +224,7 @@ def resolve_agents(db, names: list[str]) -> list[AgentSpec]:
 
 def list_runnable(db) -> list[AgentSpec]:
     """Built-ins first, then stored runnable agents (for the web form)."""
-    from sqlalchemy import select
-
-    from ..store.models import Agent
-
-    with db.session() as s:
-        rows = [(a.name, a.kind, a.settings or {}) for a in s.scalars(select(Agent).order_by(Agent.name))]
+    rows = agents_with_settings(db)
     out = {n: AgentSpec(n, k, {}) for n, k in BUILTIN.items()}
     for name, kind, settings in rows:
         if kind in RUNNABLE:

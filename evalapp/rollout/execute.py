@@ -16,7 +16,11 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
+from ..store.catalog import task_ids
+from ..store.jobs import cancel_requested
+from ..store.rollouts import rollout_keys
 from .agents import AgentSpec
+from .policies import check_experts
 from .runner import Cancelled, EpisodeSpec, RolloutError, plan_episodes, run_unit
 from .video import DEFAULT_SIZE, clean_stray
 
@@ -47,26 +51,12 @@ class RolloutSummary:
 
 def existing_keys(db, agents: Sequence[str], tasks: Sequence[str]) -> set[tuple]:
     """(agent, task, seed, episode) of the rollout videos already registered."""
-    from sqlalchemy import select
-
-    from ..store.models import Agent, Video
-
-    with db.session() as s:
-        rows = s.execute(select(Agent.name, Video.task_id, Video.seed, Video.episode).join(Agent)
-                         .where(Video.origin == "rollout", Agent.name.in_(list(agents)),
-                                Video.task_id.in_(list(tasks))))
-        return {tuple(r) for r in rows}
+    return rollout_keys(db, agents, tasks)
 
 
 def check_runnable(db, specs: Sequence[AgentSpec], tasks: Sequence[str]) -> None:
     """Refuse early what would fail later: tasks not in the database, scripted agents without experts."""
-    from sqlalchemy import select
-
-    from ..store.models import Task
-    from .policies import check_experts
-
-    with db.session() as s:
-        known = set(s.scalars(select(Task.id)))
+    known = set(task_ids(db))
     missing = [t for t in tasks if t not in known]
     if missing:
         raise RolloutError(f"tasks {', '.join(missing)} are not in the database; run `evalapp init` first")
@@ -111,8 +101,6 @@ def _init_child(threads: int) -> None:
 def _stop_checker(db, job_id: Optional[int]) -> Optional[Callable[[], bool]]:
     if job_id is None:
         return None
-    from .jobs import cancel_requested
-
     last = [0.0, False]
 
     def check() -> bool:

@@ -15,21 +15,11 @@ from typing import Optional
 
 import numpy as np
 
+from ..ratings.agreement import cohens_kappa, raw_agreement
+from ..ratings.leaderboard import build_leaderboard
+from ..store.rollouts import judged_levels, level_videos
+
 LABELS = {"left": 0, "tie": 1, "right": 2}
-
-
-def _level_videos(db, group: Optional[str] = None) -> list[tuple]:
-    from sqlalchemy import select
-
-    from ..store.models import Agent, Task, Video
-
-    q = (select(Video.id, Agent.name, Video.task_id, Video.seed, Video.level, Task.group)
-         .join(Agent, Video.agent_id == Agent.id).join(Task, Video.task_id == Task.id)
-         .where(Video.level.is_not(None)).order_by(Video.task_id, Video.id))
-    if group is not None:
-        q = q.where(Task.group == group)
-    with db.session() as s:
-        return [tuple(r) for r in s.execute(q)]
 
 
 def level_pairs(videos: list[tuple], pairing: str = "auto") -> tuple[list[tuple], str]:
@@ -49,9 +39,7 @@ def level_pairs(videos: list[tuple], pairing: str = "auto") -> tuple[list[tuple]
 def programmatic_report(db, group: Optional[str] = None, anchor: Optional[str] = "VPT(bc)", bootstrap: int = 200,
                         pairing: str = "auto", seed: int = 0) -> dict:
     """{"leaderboard": build_leaderboard dict | None, "pairs", "pairing", "videos", "agreement": {...}}."""
-    from ..ratings.leaderboard import build_leaderboard
-
-    videos = _level_videos(db, group)
+    videos = level_videos(db, group)
     pairs, how = level_pairs(videos, pairing)
     names = sorted({v[1] for v in videos})
     index = {n: i for i, n in enumerate(names)}
@@ -77,21 +65,7 @@ def human_agreement(db, group: Optional[str] = None) -> dict:
     raw = share of judgments with the same answer (left / right / tie); kappa = Cohen's kappa of the two;
     decisive = share of judgments where the levels differ that picked the higher-level video.
     """
-    from sqlalchemy import select
-    from sqlalchemy.orm import aliased
-
-    from ..ratings.agreement import cohens_kappa, raw_agreement
-    from ..store.models import Assignment, Judgment, Task, Video
-
-    lv, rv = aliased(Video), aliased(Video)
-    q = (select(Judgment.outcome, lv.level, rv.level).join(Assignment, Judgment.assignment_id == Assignment.id)
-         .join(lv, Assignment.left_video_id == lv.id).join(rv, Assignment.right_video_id == rv.id)
-         .join(Task, Assignment.task_id == Task.id)
-         .where(lv.level.is_not(None), rv.level.is_not(None)).order_by(Judgment.id))
-    if group is not None:
-        q = q.where(Task.group == group)
-    with db.session() as s:
-        rows = list(s.execute(q))
+    rows = judged_levels(db, group)
     human = np.array([LABELS[o] for o, _, _ in rows], np.int64)
     prog = np.array([0 if l > r else 2 if l < r else 1 for _, l, r in rows], np.int64)
     out = {"judgments": len(rows), "raw": None, "kappa": None, "decisive": None, "decisive_n": 0}

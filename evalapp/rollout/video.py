@@ -26,6 +26,9 @@ from typing import Optional
 import av
 import numpy as np
 
+from ..store.rollouts import path_in_use, record_rollout_video
+from ..store.videos import probe, sha256_file
+
 FPS = 20
 DEFAULT_SIZE = (640, 360)
 CRF = 23
@@ -128,10 +131,6 @@ def _alive(pid: int) -> bool:
 def clean_stray(db, video_dir: str | Path) -> list[str]:
     """Remove what killed rollouts left behind: their temp files, and moved files whose row never committed.
     Returns the paths removed (relative to ``video_dir``)."""
-    from sqlalchemy import select
-
-    from ..store.models import Video
-
     video_dir = Path(video_dir)
     d = video_dir / ".tmp"
     removed = []
@@ -147,10 +146,8 @@ def clean_stray(db, video_dir: str | Path) -> list[str]:
             except OSError:
                 rel = ""
             if rel and re.fullmatch(r"[0-9a-f]{2}/[0-9a-f]{64}\.mp4", rel):
-                with db.session() as s:
-                    used = s.scalar(select(Video.id).where(Video.path == rel).limit(1))
                 target = video_dir / rel
-                if used is None and target.exists():
+                if not path_in_use(db, rel) and target.exists():
                     target.unlink()
                     removed.append(rel)
         f.unlink(missing_ok=True)
@@ -173,12 +170,6 @@ def register_video(db, video_dir: str | Path, tmp: Path, agent: str, agent_kind:
     With ``force``, an earlier rollout video of the same agent/task/seed/episode is replaced (its row
     deleted, unless annotators were already served it: then it stays, so judgments keep what they saw).
     """
-    from sqlalchemy import or_, select
-
-    from ..store.catalog import get_or_create_agent
-    from ..store.models import Assignment, Video
-    from ..store.videos import probe, sha256_file
-
     video_dir = Path(video_dir)
     info = probe(tmp, decode_all=False)  # it opens, its first frame decodes, it is H.264 yuv420p
     if info.codec != "h264" or info.frames != frames:
@@ -190,42 +181,14 @@ def register_video(db, video_dir: str | Path, tmp: Path, agent: str, agent_kind:
     final = video_dir / rel
     final.parent.mkdir(parents=True, exist_ok=True)
     os.replace(tmp, final)
-    action = "created"
-    dropped: list[str] = []
-    with db.write() as s:
-        a = get_or_create_agent(s, agent, agent_kind)
-        same = s.scalar(select(Video).where(Video.agent_id == a.id, Video.task_id == task, Video.sha256 == sha))
-        olds = list(s.scalars(select(Video).where(Video.agent_id == a.id, Video.task_id == task, Video.seed == seed,
-                                                  Video.episode == episode, Video.origin == "rollout")))
-        if force:
-            for old in olds:
-                if same is not None and old.id == same.id:
-                    continue
-                served = s.scalar(select(Assignment.id).where(or_(Assignment.left_video_id == old.id,
-                                                                  Assignment.right_video_id == old.id)).limit(1))
-                if served is None:
-                    dropped.append(old.path)
-                    s.delete(old)
-                    action = "replaced"
-        if same is not None:  # identical bytes already stored for this agent/task: refresh what we know
-            same.seed, same.episode, same.level, same.success, same.origin = seed, episode, level, success, "rollout"
-            vid, action = same.id, "updated"
-        else:
-            v = Video(sha256=sha, source_sha256=sha, agent_id=a.id, task_id=task,
-                      original_name=f"rollout/{agent}/{task}/seed{seed}_episode_{episode}.mp4"[:500],
-                      duration_s=frames / fps, frames=frames, width=size[0], height=size[1], codec="h264",
-                      size_bytes=final.stat().st_size, path=rel, origin="rollout", seed=seed, episode=episode,
-                      level=level, success=success)
-            s.add(v)
-            s.flush()
-            vid = v.id
+    row = record_rollout_video(db, sha=sha, rel=rel, agent=agent, agent_kind=agent_kind, task=task, seed=seed,
+                               episode=episode, level=level, success=success, frames=frames, fps=fps, size=size,
+                               size_bytes=final.stat().st_size, force=force)
     journal.unlink(missing_ok=True)
-    for old_rel in dropped:  # a replaced video's file goes, unless another row still uses it
-        with db.session() as s:
-            used = s.scalar(select(Video.id).where(Video.path == old_rel).limit(1))
-        if used is None and old_rel != rel:
+    for old_rel in row.dropped:  # a replaced video's file goes, unless another row still uses it
+        if old_rel != rel and not path_in_use(db, old_rel):
             (video_dir / old_rel).unlink(missing_ok=True)
-    return Registered(vid, rel, action)
+    return Registered(row.video_id, rel, row.action)
 
 
 def read_frames(path: str | Path, limit: Optional[int] = None) -> np.ndarray:

@@ -20,6 +20,45 @@ def get_or_create_agent(s: Session, name: str, kind: str = "imported") -> Agent:
     return agent
 
 
+class AgentConflict(ValueError):
+    """An agent of that name exists with another kind or other settings."""
+
+
+def agent_settings(db: Database, name: str) -> Optional[tuple[str, dict]]:
+    """(kind, settings) of the agent called ``name``, or None."""
+    with db.session() as s:
+        row = s.scalar(select(Agent).where(Agent.name == name))
+        return None if row is None else (row.kind, dict(row.settings or {}))
+
+
+def agent_names(db: Database) -> list[str]:
+    with db.session() as s:
+        return list(s.scalars(select(Agent.name).order_by(Agent.name)))
+
+
+def agents_with_settings(db: Database) -> list[tuple[str, str, dict]]:
+    """(name, kind, settings) of every agent, by name."""
+    with db.session() as s:
+        return [(a.name, a.kind, dict(a.settings or {})) for a in s.scalars(select(Agent).order_by(Agent.name))]
+
+
+def save_agent_settings(db: Database, name: str, kind: str, settings: dict, replace: bool = False) -> int:
+    """Create the agent, or overwrite its kind and settings when ``replace``; an existing agent with another kind
+    or other settings is AgentConflict otherwise (an imported agent is never silently made something else).
+    Returns its id."""
+    with db.write() as s:
+        row = s.scalar(select(Agent).where(Agent.name == name))
+        if row is None:
+            row = Agent(name=name, kind=kind, settings=dict(settings))
+            s.add(row)
+        elif (row.kind, row.settings or {}) != (kind, settings):
+            if not replace:
+                raise AgentConflict(f"agent {name!r} already exists as kind {row.kind!r} with other settings")
+            row.kind, row.settings = kind, dict(settings)
+        s.flush()
+        return row.id
+
+
 def list_agents(db: Database) -> list[dict]:
     """Every agent with its kind, number of videos and number of tasks it has videos for."""
     with db.session() as s:

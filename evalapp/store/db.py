@@ -17,8 +17,13 @@ from contextlib import contextmanager
 from typing import Iterator
 
 from sqlalchemy import create_engine, event
-from sqlalchemy.engine import Engine
+from sqlalchemy.engine import Engine, make_url
+from sqlalchemy.exc import OperationalError, SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
+
+# Re-exported so that callers outside the store catch database errors without importing SQLAlchemy themselves.
+DatabaseError = SQLAlchemyError
+DatabaseUnavailable = OperationalError
 
 BUSY_TIMEOUT_MS = 10_000
 
@@ -26,6 +31,14 @@ BUSY_TIMEOUT_MS = 10_000
 # Re-entrant: a nested ``write()`` in one thread behaves as before (SQLite decides), it does not hang here.
 _write_locks: dict[str, threading.RLock] = {}
 _write_locks_guard = threading.Lock()
+
+
+def safe_url(url: str) -> str:
+    """The URL with any password masked (for messages)."""
+    try:
+        return make_url(url).render_as_string(hide_password=True)
+    except Exception:  # noqa: BLE001 - a URL that does not parse is reported as such
+        return "<unparseable database URL>"
 
 
 def _write_lock(url: str) -> threading.RLock:

@@ -1,0 +1,104 @@
+"""Rows that rollouts write and read: their video rows (one write transaction per finished video, so a killed run
+never leaves a half-registered one), the keys of what exists (so a rerun skips it), and the rubric levels the
+programmatic leaderboard compares. The files themselves are ``evalapp.rollout.video``'s business.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+from sqlalchemy import or_, select
+from sqlalchemy.orm import aliased
+
+from .catalog import get_or_create_agent
+from .db import Database
+from .models import Agent, Assignment, Judgment, Task, Video
+
+
+def rollout_keys(db: Database, agents: Sequence[str], tasks: Sequence[str]) -> set[tuple]:
+    """(agent, task, seed, episode) of the rollout videos already registered for these agents and tasks."""
+    with db.session() as s:
+        rows = s.execute(select(Agent.name, Video.task_id, Video.seed, Video.episode).join(Agent)
+                         .where(Video.origin == "rollout", Agent.name.in_(list(agents)),
+                                Video.task_id.in_(list(tasks))))
+        return {tuple(r) for r in rows}
+
+
+def path_in_use(db: Database, rel: str) -> bool:
+    """Whether any video row points at the stored file ``rel`` (relative to the video folder)."""
+    with db.session() as s:
+        return s.scalar(select(Video.id).where(Video.path == rel).limit(1)) is not None
+
+
+@dataclass(frozen=True)
+class RolloutRow:
+    """What ``record_rollout_video`` did: the row's id, "created" | "replaced" | "updated", and the stored paths
+    of the rows it deleted (their files may now be unused)."""
+
+    video_id: int
+    action: str
+    dropped: tuple[str, ...]
+
+
+def record_rollout_video(db: Database, *, sha: str, rel: str, agent: str, agent_kind: str, task: str, seed: int,
+                         episode: int, level: Optional[int], success: Optional[bool], frames: int, fps: int,
+                         size: tuple[int, int], size_bytes: int, force: bool) -> RolloutRow:
+    """Insert the row of a rollout video already moved to ``rel`` (origin "rollout"), in one write transaction.
+
+    Identical bytes already stored for this agent and task: that row is refreshed ("updated"). With ``force``, an
+    earlier rollout video of the same agent/task/seed/episode is deleted ("replaced") - unless annotators were
+    already served it: then it stays, so their judgments keep what they saw.
+    """
+    action = "created"
+    dropped: list[str] = []
+    with db.write() as s:
+        a = get_or_create_agent(s, agent, agent_kind)
+        same = s.scalar(select(Video).where(Video.agent_id == a.id, Video.task_id == task, Video.sha256 == sha))
+        olds = list(s.scalars(select(Video).where(Video.agent_id == a.id, Video.task_id == task, Video.seed == seed,
+                                                  Video.episode == episode, Video.origin == "rollout")))
+        if force:
+            for old in olds:
+                if same is not None and old.id == same.id:
+                    continue
+                served = s.scalar(select(Assignment.id).where(or_(Assignment.left_video_id == old.id,
+                                                                  Assignment.right_video_id == old.id)).limit(1))
+                if served is None:
+                    dropped.append(old.path)
+                    s.delete(old)
+                    action = "replaced"
+        if same is not None:
+            same.seed, same.episode, same.level, same.success, same.origin = seed, episode, level, success, "rollout"
+            return RolloutRow(same.id, "updated", tuple(dropped))
+        v = Video(sha256=sha, source_sha256=sha, agent_id=a.id, task_id=task,
+                  original_name=f"rollout/{agent}/{task}/seed{seed}_episode_{episode}.mp4"[:500],
+                  duration_s=frames / fps, frames=frames, width=size[0], height=size[1], codec="h264",
+                  size_bytes=size_bytes, path=rel, origin="rollout", seed=seed, episode=episode,
+                  level=level, success=success)
+        s.add(v)
+        s.flush()
+        return RolloutRow(v.id, action, tuple(dropped))
+
+
+def level_videos(db: Database, group: Optional[str] = None) -> list[tuple]:
+    """Videos with a rubric level: (video id, agent name, task, world seed, level, task group), by task and id."""
+    q = (select(Video.id, Agent.name, Video.task_id, Video.seed, Video.level, Task.group)
+         .join(Agent, Video.agent_id == Agent.id).join(Task, Video.task_id == Task.id)
+         .where(Video.level.is_not(None)).order_by(Video.task_id, Video.id))
+    if group is not None:
+        q = q.where(Task.group == group)
+    with db.session() as s:
+        return [tuple(r) for r in s.execute(q)]
+
+
+def judged_levels(db: Database, group: Optional[str] = None) -> list[tuple[str, int, int]]:
+    """(outcome "left" | "tie" | "right", left video's level, right video's level) of every judgment whose two
+    videos both have a level, in judgment order."""
+    lv, rv = aliased(Video), aliased(Video)
+    q = (select(Judgment.outcome, lv.level, rv.level).join(Assignment, Judgment.assignment_id == Assignment.id)
+         .join(lv, Assignment.left_video_id == lv.id).join(rv, Assignment.right_video_id == rv.id)
+         .join(Task, Assignment.task_id == Task.id)
+         .where(lv.level.is_not(None), rv.level.is_not(None)).order_by(Judgment.id))
+    if group is not None:
+        q = q.where(Task.group == group)
+    with db.session() as s:
+        return [tuple(r) for r in s.execute(q)]

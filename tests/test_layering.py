@@ -1,0 +1,64 @@
+"""The layering rules of ../shared/ARCHITECTURE.md and the README, checked on the source: only evalapp/store talks
+SQL, nothing imports the web layer, the ratings are arrays in and arrays out, and groot stands alone.
+
+Imports are read with ``ast`` (relative ones resolved against the module's package), anywhere in a module - inside
+functions too, which is where a lazy import would hide."""
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _imports(path: Path):
+    """(line, absolute module name) of every import in ``path``."""
+    rel = path.relative_to(ROOT).with_suffix("")
+    package = list(rel.parts[:-1])  # the package a relative import starts from (also for an __init__.py)
+    tree = ast.parse(path.read_text(), filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield node.lineno, alias.name
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package[:len(package) - (node.level - 1)] if node.level > 1 else package
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            yield node.lineno, mod
+            for alias in node.names:  # "from . import models" names a module too
+                yield node.lineno, f"{mod}.{alias.name}"
+
+
+def _violations(folders, banned, allowed_under=()):
+    out = []
+    for folder in folders:
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            rel = path.relative_to(ROOT).as_posix()
+            if any(rel.startswith(a) for a in allowed_under):
+                continue
+            for line, mod in _imports(path):
+                if any(mod == b or mod.startswith(b + ".") for b in banned):
+                    out.append(f"{rel}:{line} imports {mod}")
+    return out
+
+
+def test_the_import_reader_sees_relative_and_lazy_imports():
+    pkg = ROOT / "evalapp" / "rollout" / "video.py"
+    mods = {m for _, m in _imports(pkg)}
+    assert "evalapp.store.rollouts" in mods  # "from ..store.rollouts import ..." resolved
+    lazy = {m for _, m in _imports(ROOT / "evalapp" / "cli.py")}
+    assert "evalapp.store.db" in lazy  # imported inside functions only
+
+
+@pytest.mark.parametrize("rule,folders,banned,allowed", [
+    ("only evalapp/store talks SQL", ["evalapp"], ["sqlalchemy", "alembic", "evalapp.store.models"],
+     ["evalapp/store/"]),
+    ("nothing imports the web layer", ["evalapp", "groot"], ["evalapp.web"], ["evalapp/web/", "evalapp/__init__.py"]),
+    ("ratings: no Flask, no SQL, no store", ["evalapp/ratings"], ["flask", "sqlalchemy", "evalapp.store"], []),
+    ("groot imports nothing from evalapp", ["groot"], ["evalapp"], []),
+])
+def test_layering(rule, folders, banned, allowed):
+    bad = _violations(folders, banned, allowed)
+    assert not bad, f"{rule}:\n" + "\n".join(bad)
