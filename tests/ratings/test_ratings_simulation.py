@@ -79,8 +79,10 @@ def test_small_study_active_beats_uniform_and_intervals_cover():
 @pytest.mark.parametrize("name,strengths,horizon", [("wide 1800..1420", WIDE, 3000), ("close 1550..1450", CLOSE, 10000)])
 def test_active_needs_at_most_70_percent_of_uniform(name, strengths, horizon):
     studies = 500
+    # its own worker processes, unless pytest-xdist already spreads the tests over the cores (make test-slow)
+    workers = 1 if os.environ.get("PYTEST_XDIST_WORKER") else min(2, os.cpu_count() or 1)
     out = compare_schedulers(strengths, studies=studies, judgments=horizon, seed=2026, bootstrap=1000,
-                             workers=min(2, os.cpu_count() or 1))
+                             workers=workers)
     u, a = _report(f"{name} ({studies} studies, horizon {horizon})", out)
     first = needed_ratios(u["needed"][:100], a["needed"][:100])
     print(f"{name}, its first 100 studies alone: ratio median {first['ratio_median']:.3f}, "
