@@ -7,7 +7,7 @@ for the first 100 alone - and writes them to $RATINGS_SIM_REPORT if set.
 
 Why 500 and not 100: a cell's median ratio scatters with sd 0.073 between sets of 100 studies (23 sets measured,
 docs/ratings.md), so at the rule's mean ratio (0.57) a 100-study cell lands above the 0.70 bar about one time in
-twenty-five, and the four quantile checks together fail a sound rule about one run in ten. 500 studies cut the sd
+twenty-five, and the four quantile checks together fail a sound rule more often than that. 500 studies cut the sd
 to ~0.033. The first 100 studies are the 100-study check's own (same seeds [2026, m]); their figures are printed too.
 Measured figures and how the active rule's settings were chosen (on other seeds): docs/ratings.md.
 """
