@@ -31,7 +31,7 @@ test: $(VENV)/.test chromium
 	$(BIN)/pytest -n 2 -q
 
 test-slow: $(VENV)/.test chromium
-	$(BIN)/pytest -n 2 -q -m slow
+	OMP_NUM_THREADS=1 $(BIN)/pytest -n 2 -q -m slow  # one BLAS/torch thread per xdist worker: 2 workers on 2 cores
 
 bench: $(VENV)/.test
 	for b in benchmarks/*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
