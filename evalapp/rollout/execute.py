@@ -49,11 +49,6 @@ class RolloutSummary:
         return head
 
 
-def existing_keys(db, agents: Sequence[str], tasks: Sequence[str]) -> set[tuple]:
-    """(agent, task, seed, episode) of the rollout videos already registered."""
-    return rollout_keys(db, agents, tasks)
-
-
 def check_runnable(db, specs: Sequence[AgentSpec], tasks: Sequence[str]) -> None:
     """Refuse early what would fail later: tasks not in the database, scripted agents without experts."""
     known = set(task_ids(db))
@@ -147,7 +142,7 @@ def run_rollout(db, video_dir: str | Path, refs_dir: str | Path, specs: Sequence
     summary = RolloutSummary(cleaned=clean_stray(db, video_dir))
     plan = plan_episodes([s.name for s in specs], tasks, episodes, steps, seed)
     summary.planned = len(plan)
-    have = set() if force else existing_keys(db, [s.name for s in specs], tasks)
+    have = set() if force else rollout_keys(db, [s.name for s in specs], tasks)
     todo = [e for e in plan if e.key() not in have]
     summary.skipped = len(plan) - len(todo)
     refs = References(refs_dir)

@@ -17,16 +17,16 @@ from pathlib import Path
 from typing import Any, Callable, Optional
 
 from ..store import jobs as job_table
-from ..store.jobs import JobError, cancel_requested, get_job, list_jobs, now_utc, request_cancel
+from ..store.jobs import STALE_S, JobError, cancel_requested, claim_next, get_job, list_jobs, now_utc, request_cancel
+from ..store.rollouts import rollout_keys
 from .agents import AgentError, resolve_agents
-from .execute import existing_keys, run_rollout
+from .execute import run_rollout
 from .runner import RolloutError, plan_episodes, resolve_tasks
 from .video import DEFAULT_SIZE, clean_stray, parse_size
 
 __all__ = ["JobError", "validate_params", "create_job", "list_jobs", "get_job", "request_cancel", "cancel_requested",
            "claim_next", "run_job", "run_worker", "STALE_S"]
 
-STALE_S = 30.0
 HEARTBEAT_S = 5.0
 MAX_EPISODES = 100
 MAX_STEPS = 6000
@@ -73,11 +73,6 @@ def create_job(db, params: dict[str, Any]) -> int:
     return job_table.insert_job(db, "rollout", p, len(p["agents"]) * len(p["tasks"]) * p["episodes"])
 
 
-def claim_next(db, stale_s: float = STALE_S) -> Optional[int]:
-    """Take the oldest queued job, or a running one whose worker stopped heartbeating. None if there is none."""
-    return job_table.claim_next(db, stale_s)
-
-
 class _Heartbeat(threading.Thread):
     """Keeps the job's heartbeat fresh while a long episode runs."""
 
@@ -103,7 +98,7 @@ def run_job(db, video_dir: str | Path, refs_dir: str | Path, job_id: int,
     beat.start()
     try:
         specs = resolve_agents(db, p["agents"])
-        have = existing_keys(db, p["agents"], p["tasks"])
+        have = rollout_keys(db, p["agents"], p["tasks"])
         job_table.set_job(db, job_id, done=0 if p.get("force") else _count_present(p, have))
         summary = run_rollout(db, video_dir, refs_dir, specs, p["tasks"], p["episodes"], p["steps"], p["seed"],
                               workers=p.get("workers", 1), size=parse_size(p["size"]), force=p.get("force", False),

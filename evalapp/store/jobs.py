@@ -14,6 +14,9 @@ from .db import Database
 from .models import Job
 
 
+STALE_S = 30.0  # a running job whose heartbeat is older than this belonged to a worker that died
+
+
 class JobError(ValueError):
     """Bad job parameters or an unknown job; the message is meant for the admin."""
 
@@ -85,7 +88,7 @@ def cancel_requested(db: Database, job_id: int) -> bool:
         return bool(s.scalar(select(Job.cancel_requested).where(Job.id == job_id)))
 
 
-def claim_next(db: Database, stale_s: float) -> Optional[int]:
+def claim_next(db: Database, stale_s: float = STALE_S) -> Optional[int]:
     """Take the oldest queued job, or a running one whose heartbeat is older than ``stale_s`` (its worker died).
     A dead worker's job that was asked to cancel is cancelled instead. None if there is nothing to run."""
     now = now_utc()
