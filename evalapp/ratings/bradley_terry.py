@@ -27,6 +27,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ._validate import check_judgments
+from .elo import elo_win_probability
 
 __all__ = ["PairCounts", "aggregate_pairs", "fit_bt", "bootstrap_bt", "bt_with_intervals", "BTResult",
            "rank_intervals", "predicted_win_matrix", "observed_win_matrix", "ALPHA", "bt_log_likelihood",
@@ -277,7 +278,7 @@ def bt_with_intervals(a, b, score, n_agents: int, rng: np.random.Generator | Non
 def predicted_win_matrix(ratings) -> np.ndarray:
     """float64[K, K]: P(row beats column) from Elo-scale ratings; diagonal NaN."""
     r = np.asarray(ratings, dtype=np.float64)
-    m = 1.0 / (1.0 + 10.0 ** ((r[None, :] - r[:, None]) / 400.0))
+    m = elo_win_probability(r[:, None], r[None, :])
     np.fill_diagonal(m, np.nan)
     return m
 

@@ -18,13 +18,27 @@ import numpy as np
 
 from ._validate import check_judgments
 
-__all__ = ["online_elo", "online_elo_reference", "elo_history", "anchor_shift", "bootstrap_elo", "elo_win_probability"]
+__all__ = ["online_elo", "online_elo_reference", "elo_history", "anchor_shift", "bootstrap_elo", "elo_win_probability",
+           "elo_win_probability_nb"]
+
+
+def elo_win_probability(r_a, r_b):
+    """The Elo expected score of a against b: P(a beats b) = 1 / (1 + 10^((R_b - R_a)/400)).
+
+    The one place the formula is written. Floats, NumPy scalars and NumPy arrays (broadcast) go in as they are, so
+    each caller keeps its own arithmetic; numba kernels call ``elo_win_probability_nb``, this function compiled and
+    inlined into them.
+    """
+    return 1.0 / (1.0 + 10.0 ** ((r_b - r_a) / 400.0))
+
+
+elo_win_probability_nb = numba.njit(cache=True, inline="always")(elo_win_probability)
 
 
 @numba.njit(cache=True, inline="always")
 def _elo_update(ratings, i, j, s, k):  # pragma: no cover - compiled
     """One judgment: the paper's update (expected-score form; a tie scores 0.5)."""
-    ea = 1.0 / (1.0 + 10.0 ** ((ratings[j] - ratings[i]) / 400.0))
+    ea = elo_win_probability_nb(ratings[i], ratings[j])
     d = k * (s - ea)
     ratings[i] += d
     ratings[j] -= d
@@ -71,12 +85,12 @@ def online_elo_reference(a, b, score, n_agents: int, k: float = 8.0, init: float
     a, b, score, n_agents = check_judgments(a, b, score, n_agents)
     r = np.full(n_agents, float(init))
     for i, j, s in zip(a.tolist(), b.tolist(), score.tolist()):
-        if s == 1.0:  # paper: winner i gains K / (1 + 10^((R_i - R_j)/400))
-            d = k / (1.0 + 10.0 ** ((r[i] - r[j]) / 400.0))
-        elif s == 0.0:  # j won: j gains K / (1 + 10^((R_j - R_i)/400))
-            d = -k / (1.0 + 10.0 ** ((r[j] - r[i]) / 400.0))
+        if s == 1.0:  # paper: winner i gains K / (1 + 10^((R_i - R_j)/400)) = K * P(j beats i)
+            d = k * elo_win_probability(r[j], r[i])
+        elif s == 0.0:  # j won: j gains K / (1 + 10^((R_j - R_i)/400)) = K * P(i beats j)
+            d = -k * elo_win_probability(r[i], r[j])
         else:
-            d = k * (s - 1.0 / (1.0 + 10.0 ** ((r[j] - r[i]) / 400.0)))
+            d = k * (s - elo_win_probability(r[i], r[j]))
         r[i] += d
         r[j] -= d
     return r
@@ -124,7 +138,3 @@ def bootstrap_elo(a, b, score, n_agents: int, rounds: int, rng: np.random.Genera
         _elo_orders_kernel(a, b, score, np.ascontiguousarray(orders), float(init), float(k), out[start:stop])
     return out
 
-
-def elo_win_probability(r_a, r_b):
-    """P(a beats b) = 1 / (1 + 10^((R_b - R_a)/400)); broadcasts over arrays."""
-    return 1.0 / (1.0 + 10.0 ** ((np.asarray(r_b, dtype=np.float64) - np.asarray(r_a, dtype=np.float64)) / 400.0))

@@ -13,6 +13,7 @@ import numpy as np
 
 from ._validate import check_judgments
 from .bradley_terry import fit_bt_matrix
+from .elo import elo_win_probability
 from .trueskill_rating import _ts_kernel, make_env, rate_1vs1_safe
 import trueskill
 
@@ -68,7 +69,7 @@ class LiveRatings:
             raise ValueError(f"bad pair ({a}, {b}) for {self.n_agents} agents")
         if score not in (0.0, 0.5, 1.0):
             raise ValueError(f"score must be 1.0, 0.0 or 0.5, got {score}")
-        ea = 1.0 / (1.0 + 10.0 ** ((self.elo[b] - self.elo[a]) / 400.0))
+        ea = elo_win_probability(self.elo[a], self.elo[b])
         d = self.k * (score - ea)
         self.elo[a] += d
         self.elo[b] -= d

@@ -28,6 +28,7 @@ import numpy as np
 from scipy.special import ndtr
 
 from .bradley_terry import ALPHA
+from .elo import elo_win_probability, elo_win_probability_nb
 from .live import LiveRatings
 
 __all__ = ["SchedulerState", "uniform", "balanced", "active", "choose_pairs", "SCHEDULERS", "get_scheduler"]
@@ -161,7 +162,7 @@ def expected_discordance_gain(ratings, cov, pairs, kappa: float = 1.0, criterion
     T = SB[i, :] - SB[j, :]  # (m_target, m_cand): c_kl' Sigma b_e
     q = np.diag(T).copy()  # b_e' Sigma b_e
     v = np.maximum(q, 1e-12)
-    p = 1.0 / (1.0 + 10.0 ** (-(r[i] - r[j]) / 400.0))
+    p = elo_win_probability(r[i], r[j])
     w = ALPHA * ALPHA * p * (1.0 - p)  # Fisher information of one judgment, per Elo point^2
     v_new = np.maximum(v[:, None] - w[None, :] * T * T / (1.0 + w * q)[None, :], 1e-12)
     now = ndtr(-delta / (kappa * np.sqrt(v)))
@@ -217,7 +218,7 @@ def _active_kernel(r, cov, pi, pj, counts, n, floor, warmup, kappa, sign_criteri
                 for k in range(K):
                     sb[k] = cov[k, i] - cov[k, j]
                 q = sb[i] - sb[j]
-                p = 1.0 / (1.0 + 10.0 ** (-(r[i] - r[j]) / 400.0))
+                p = elo_win_probability_nb(r[i], r[j])
                 w = alpha2 * p * (1.0 - p)
                 g = 0.0
                 for t in range(m):
@@ -234,7 +235,7 @@ def _active_kernel(r, cov, pi, pj, counts, n, floor, warmup, kappa, sign_criteri
                     best = e
         i = pi[best]
         j = pj[best]
-        p = 1.0 / (1.0 + 10.0 ** (-(r[i] - r[j]) / 400.0))
+        p = elo_win_probability_nb(r[i], r[j])
         w = alpha2 * p * (1.0 - p)
         for k in range(K):
             sb[k] = cov[k, i] - cov[k, j]

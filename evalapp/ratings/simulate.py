@@ -20,6 +20,7 @@ import numpy as np
 from scipy.stats import kendalltau
 
 from .bradley_terry import bt_with_intervals
+from .elo import elo_win_probability
 from .scheduling import SchedulerState, get_scheduler
 
 __all__ = ["SimConfig", "StudyResult", "simulate_study", "simulate_studies", "compare_schedulers", "strengths_between",
@@ -103,7 +104,7 @@ def simulate_study(cfg: SimConfig, rng: np.random.Generator) -> StudyResult:
         picks = sched(state, m, rng, **cfg.scheduler_options)
         left = np.array([p[1] for p in picks], dtype=np.int64)
         right = np.array([p[2] for p in picks], dtype=np.int64)
-        p_left = 1.0 / (1.0 + 10.0 ** ((s[right] - s[left]) / 400.0))
+        p_left = elo_win_probability(s[left], s[right])
         u = rng.random(m)
         coin = rng.random(m) < 0.5
         bt_win = rng.random(m) < p_left
