@@ -3,16 +3,18 @@
 Why a loader with its own validation: researchers add tasks of their own from a file
 (``evalapp init --tasks FILE``), and a typo there must come back as a message that names the
 file, the task and the field, not as a KeyError deep in the judging page. Unknown task ids get a
-"did you mean" (difflib), as lm-evaluation-harness does for task names.
+"did you mean" (:mod:`evalapp.suggest`), as lm-evaluation-harness does for task names.
 """
 from __future__ import annotations
 
-import difflib
 import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Optional, Sequence
+
+from ..errors import InvalidInput, NotFound
+from ..suggest import close_matches, did_you_mean
 
 REGISTRY_FILE = Path(__file__).with_name("skillforge.json")
 GROUPS = ("collect", "explore", "craft", "tool", "survive", "build")
@@ -22,7 +24,7 @@ _OPTIONAL_TEXT = ("precondition", "skill_assessed", "notes")
 _KNOWN_FIELDS = {"id", "group", "rubric", *_REQUIRED_TEXT, *_OPTIONAL_TEXT}
 
 
-class TaskFileError(ValueError):
+class TaskFileError(InvalidInput, ValueError):
     """A task file that cannot be used; the message names the file, the task and the field."""
 
     def __init__(self, file: str | Path, message: str, task: Optional[str] = None, field: Optional[str] = None):
@@ -35,17 +37,14 @@ class TaskFileError(ValueError):
         super().__init__(f"{where}: {message}")
 
 
-class UnknownTaskError(KeyError):
-    """An id that is not in the registry; ``str()`` carries the "did you mean" suggestion."""
+class UnknownTaskError(NotFound, KeyError):
+    """An id that is not in the registry; the message carries the "did you mean" (``suggestions``: up to 3)."""
 
     def __init__(self, task_id: str, known: Iterable[str]):
+        known = list(known)
         self.task_id = task_id
-        self.suggestions = difflib.get_close_matches(task_id, list(known), n=3, cutoff=0.5)
-        super().__init__(task_id)
-
-    def __str__(self) -> str:
-        hint = f" Did you mean {', '.join(repr(s) for s in self.suggestions)}?" if self.suggestions else ""
-        return f"unknown task {self.task_id!r}.{hint}"
+        self.suggestions = close_matches(task_id, known, n=3)
+        super().__init__(f"unknown task {task_id!r}{did_you_mean(task_id, known, n=3)}")
 
 
 @dataclass(frozen=True)
@@ -85,14 +84,11 @@ def parse_task(file: str | Path, raw: object, index: int, groups: Sequence[str] 
     unknown = set(raw) - _KNOWN_FIELDS
     if unknown:
         field = sorted(unknown)[0]
-        close = difflib.get_close_matches(field, sorted(_KNOWN_FIELDS), n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise TaskFileError(file, f"unknown field{hint}", tid, field)
+        raise TaskFileError(file, f"unknown field{did_you_mean(field, sorted(_KNOWN_FIELDS))}", tid, field)
     group = raw.get("group")
     if group not in groups:
-        close = difflib.get_close_matches(str(group), list(groups), n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
-        raise TaskFileError(file, f"must be one of {', '.join(groups)}, got {group!r}{hint}", tid, "group")
+        raise TaskFileError(file, f"must be one of {', '.join(groups)}, got {group!r}{did_you_mean(group, groups)}",
+                            tid, "group")
     rubric = raw.get("rubric")
     if "rubric" not in raw:
         raise TaskFileError(file, "is missing", tid, "rubric")
@@ -169,5 +165,5 @@ def get_task(task_id: str, tasks: Optional[dict[str, TaskSpec]] = None) -> TaskS
 
 
 def suggest(task_id: str, known: Iterable[str]) -> list[str]:
-    """Close matches of an unknown id (for messages elsewhere)."""
-    return difflib.get_close_matches(task_id, list(known), n=3, cutoff=0.5)
+    """Up to 3 close matches of an unknown id: :func:`evalapp.suggest.close_matches` under the registry's name."""
+    return close_matches(task_id, known, n=3)
