@@ -20,13 +20,13 @@ returning ``[(task, left_agent, right_agent), ...]``. The web layer asks for a f
 """
 from __future__ import annotations
 
-import difflib
 import math
 
 import numba
 import numpy as np
 from scipy.special import ndtr
 
+from ..suggest import did_you_mean
 from .bradley_terry import ALPHA
 from .elo import elo_win_probability, elo_win_probability_nb
 from .live import LiveRatings
@@ -280,9 +280,8 @@ def get_scheduler(name: str):
     try:
         return SCHEDULERS[name]
     except KeyError:
-        close = difflib.get_close_matches(name, SCHEDULERS, n=1)
-        hint = f'; did you mean "{close[0]}"?' if close else ""
-        raise ValueError(f'unknown scheduler "{name}" (choose {", ".join(SCHEDULERS)}){hint}') from None
+        raise ValueError(f"unknown scheduler {name!r} (choose {', '.join(SCHEDULERS)}){did_you_mean(name, SCHEDULERS)}"
+                         ) from None
 
 
 def choose_pairs(state: SchedulerState, n: int, rng: np.random.Generator, scheduler: str = "active"):

@@ -14,13 +14,14 @@ from a settings file (TOML or JSON, one agent or a list under ``agents``) or fro
 """
 from __future__ import annotations
 
-import difflib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Optional
 
+from ..errors import InvalidInput
 from ..store.catalog import AgentConflict, agent_names, agent_settings, agents_with_settings, save_agent_settings
+from ..suggest import did_you_mean
 
 KINDS = ("groot", "scripted", "random", "noop", "imported")
 RUNNABLE = ("groot", "scripted", "random", "noop")
@@ -55,7 +56,7 @@ def bundled_groot_checkpoint() -> Path:
     return Path(groot.config.__file__).resolve().parent / "weights" / "groot-small-skillforge.pt"
 
 
-class AgentError(ValueError):
+class AgentError(InvalidInput, ValueError):
     """A bad agent definition or name; the message says what and where."""
 
 
@@ -77,11 +78,6 @@ class AgentSpec:
         return int(self.settings.get("batch", 1)) if self.kind == "groot" else 1
 
 
-def _suggest(word: str, options) -> str:
-    close = difflib.get_close_matches(word, list(options), n=1)
-    return f"; did you mean {close[0]!r}?" if close else ""
-
-
 def make_spec(name: str, kind: str, settings: Optional[dict] = None, where: str = "", base_dir: Optional[Path] = None,
               check_files: bool = True) -> AgentSpec:
     """Validate an agent definition. ``where`` prefixes messages (a file name); relative checkpoint paths are
@@ -93,7 +89,7 @@ def make_spec(name: str, kind: str, settings: Optional[dict] = None, where: str 
     if len(name) > MAX_NAME:
         raise AgentError(f"{pre}agent name {name[:30]!r}... is longer than {MAX_NAME} characters")
     if kind not in KINDS:
-        raise AgentError(f"{pre}agent {name!r}: unknown kind {kind!r} (choose from {', '.join(KINDS)}){_suggest(str(kind), KINDS)}")
+        raise AgentError(f"{pre}agent {name!r}: unknown kind {kind!r} (choose from {', '.join(KINDS)}){did_you_mean(kind, KINDS)}")
     allowed = SETTINGS[kind]
     given = dict(settings or {})
     out = {}
@@ -101,7 +97,7 @@ def make_spec(name: str, kind: str, settings: Optional[dict] = None, where: str 
         if key not in allowed:
             known = ", ".join(allowed) or "none"
             raise AgentError(f"{pre}agent {name!r}: unknown setting {key!r} for kind {kind!r} "
-                             f"(settings: {known}){_suggest(key, allowed)}")
+                             f"(settings: {known}){did_you_mean(key, allowed)}")
         types = allowed[key][0]
         if isinstance(value, bool) or not isinstance(value, types):
             raise AgentError(f"{pre}agent {name!r}: setting {key!r} must be "
@@ -200,7 +196,7 @@ def get_agent(db, name: str) -> AgentSpec:
             spec = make_spec(name, BUILTIN[name])
             save_agent(db, spec)
             return spec
-        raise AgentError(f"unknown agent {name!r}{_suggest(name, names + list(BUILTIN))}; add it with "
+        raise AgentError(f"unknown agent {name!r}{did_you_mean(name, names + list(BUILTIN))}; add it with "
                          "`evalapp agents add NAME --kind groot --checkpoint FILE` or --agent-file FILE "
                          f"(built-in: {', '.join(BUILTIN)})")
     kind, settings = row

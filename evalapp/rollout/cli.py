@@ -203,7 +203,7 @@ def references_list_cmd(ctx: click.Context) -> None:
 @click.pass_context
 def references_make_cmd(ctx: click.Context, tasks_text: str, force: bool) -> None:
     """Make the reference videos by the scripted experts (another biome or seed) and the bias video."""
-    from .references import BIAS, ReferenceError_, References
+    from .references import BIAS, ReferenceVideoError, References
     from .runner import RolloutError, resolve_tasks
 
     _, _, folder = _ctx_parts(ctx)
@@ -215,7 +215,7 @@ def references_make_cmd(ctx: click.Context, tasks_text: str, force: bool) -> Non
                 click.echo(f"{key}: made ({e.get('biome')}, seed {e.get('seed')}, level {e.get('level')})")
             else:
                 click.echo(f"{key}: present")
-    except (RolloutError, ReferenceError_) as e:
+    except (RolloutError, ReferenceVideoError) as e:
         raise click.ClickException(str(e)) from None
 
 
@@ -226,13 +226,13 @@ def references_make_cmd(ctx: click.Context, tasks_text: str, force: bool) -> Non
 @click.pass_context
 def references_import_cmd(ctx: click.Context, file: Path, task_id: Optional[str], bias: bool) -> None:
     """Replace a task's reference video (or the bias video) by your own (first 128 frames used)."""
-    from .references import BIAS, ReferenceError_, References
+    from .references import BIAS, ReferenceVideoError, References
 
     if bool(task_id) == bool(bias):
         raise click.ClickException("give exactly one of --task ID or --bias")
     _, _, folder = _ctx_parts(ctx)
     try:
         e = References(folder).import_video(BIAS if bias else task_id, file)
-    except ReferenceError_ as e:
+    except ReferenceVideoError as e:
         raise click.ClickException(str(e)) from None
     click.echo(f"{BIAS if bias else task_id}: imported {file} ({e['frames']} frames, {e['width']}x{e['height']})")

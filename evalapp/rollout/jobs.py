@@ -17,7 +17,8 @@ from pathlib import Path
 from typing import Any, Callable, Optional
 
 from ..store import jobs as job_table
-from ..store.jobs import STALE_S, JobError, cancel_requested, claim_next, get_job, list_jobs, now_utc, request_cancel
+from ..clock import utcnow
+from ..store.jobs import STALE_S, JobError, cancel_requested, claim_next, get_job, list_jobs, request_cancel
 from ..store.rollouts import rollout_keys
 from .agents import AgentError, resolve_agents
 from .execute import run_rollout
@@ -84,7 +85,7 @@ class _Heartbeat(threading.Thread):
     def run(self) -> None:
         while not self.stop.wait(HEARTBEAT_S):
             try:
-                job_table.set_job(self.db, self.job_id, heartbeat_at=now_utc())
+                job_table.set_job(self.db, self.job_id, heartbeat_at=utcnow())
             except Exception:  # noqa: BLE001 - a busy database must not kill the job
                 pass
 
@@ -104,16 +105,16 @@ def run_job(db, video_dir: str | Path, refs_dir: str | Path, job_id: int,
                               workers=p.get("workers", 1), size=parse_size(p["size"]), force=p.get("force", False),
                               progress=lambda n, v: job_table.add_done(db, job_id, n) if n else None, job_id=job_id)
         status = "cancelled" if summary.cancelled else "done"
-        job_table.set_job(db, job_id, status=status, finished_at=now_utc(), cancel_requested=False)
+        job_table.set_job(db, job_id, status=status, finished_at=utcnow(), cancel_requested=False)
         log(f"job {job_id}: {status}: {summary.text()}")
         return status
     except (AgentError, RolloutError, JobError) as e:
-        job_table.set_job(db, job_id, status="failed", error=str(e), finished_at=now_utc())
+        job_table.set_job(db, job_id, status="failed", error=str(e), finished_at=utcnow())
         log(f"job {job_id}: failed: {e}")
         return "failed"
     except Exception as e:  # noqa: BLE001 - record it on the job for the admin page, keep the worker alive
         msg = f"{type(e).__name__}: {e}"
-        job_table.set_job(db, job_id, status="failed", error=msg[:2000] + "\n" + traceback.format_exc()[-2000:], finished_at=now_utc())
+        job_table.set_job(db, job_id, status="failed", error=msg[:2000] + "\n" + traceback.format_exc()[-2000:], finished_at=utcnow())
         log(f"job {job_id}: failed: {msg}")
         return "failed"
     finally:

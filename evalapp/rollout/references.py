@@ -15,12 +15,14 @@ import json
 import os
 import secrets
 from collections import deque
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Optional
 
 import numpy as np
 
+from ..clock import utcnow
+from ..errors import InvalidInput
+from ..suggest import did_you_mean
 from .policies import stable_int
 from .video import VideoWriter, read_frames
 
@@ -31,8 +33,11 @@ BIAS = "bias"
 SEARCH_STEPS = 600  # the expert may take this long to show the task
 
 
-class ReferenceError_(ValueError):  # noqa: N801
+class ReferenceVideoError(InvalidInput, ValueError):
     """A reference video that cannot be made or imported; the message says why and what to do."""
+
+
+ReferenceError_ = ReferenceVideoError  # the name evalapp/web/jobs.py imports
 
 
 class References:
@@ -88,16 +93,13 @@ class References:
             from ..sim.tasks import SPECS
 
             if key not in SPECS:
-                import difflib
-
-                close = difflib.get_close_matches(key, list(SPECS), n=1)
-                raise ReferenceError_(f"unknown task {key!r}" + (f"; did you mean {close[0]!r}?" if close else ""))
+                raise ReferenceVideoError(f"unknown task {key!r}{did_you_mean(key, SPECS)}")
         try:
             frames = read_frames(file, limit=FRAMES)
         except (OSError, ValueError) as e:
-            raise ReferenceError_(f"{file}: cannot decode as a video ({e})") from None
+            raise ReferenceVideoError(f"{file}: cannot decode as a video ({e})") from None
         except Exception as e:  # noqa: BLE001 - PyAV's own errors (not a video file at all)
-            raise ReferenceError_(f"{file}: cannot decode as a video ({type(e).__name__}: {e})") from None
+            raise ReferenceVideoError(f"{file}: cannot decode as a video ({type(e).__name__}: {e})") from None
         h, w = frames.shape[1:3]
         entry = {"origin": "imported", "source": file.name, "frames": int(len(frames))}
         if w % 2 or h % 2:
@@ -118,7 +120,7 @@ class References:
             writer.abort()
             raise
         entry = {**entry, "frames": int(len(frames)), "width": int(w), "height": int(h),
-                 "created_at": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+                 "created_at": utcnow().isoformat(timespec="seconds")}
         self._update_manifest(key, entry)
         self._frames.pop(key, None)
         return entry
@@ -172,9 +174,9 @@ def make_task_reference(task: str, size=REF_SIZE) -> tuple[np.ndarray, dict]:
     try:
         t = get_task(task)
     except ValueError as e:
-        raise ReferenceError_(str(e)) from None
+        raise ReferenceVideoError(str(e)) from None
     if task not in EXPERTS:
-        raise ReferenceError_(f"no scripted expert for task {task!r} to make its reference video; import one with "
+        raise ReferenceVideoError(f"no scripted expert for task {task!r} to make its reference video; import one with "
                               f"`evalapp references import FILE --task {task}`")
     seed = reference_seed(task)
     native = t.precondition.biome

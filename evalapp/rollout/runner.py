@@ -12,12 +12,14 @@ import time
 from dataclasses import asdict, dataclass
 from typing import Callable, Optional, Sequence
 
+from ..errors import InvalidInput
+from ..suggest import did_you_mean
 from .agents import AgentSpec
 from .policies import make_policy, stable_int
 from .video import DEFAULT_SIZE, VideoWriter, new_tmp_path, register_video
 
 
-class RolloutError(ValueError):
+class RolloutError(InvalidInput, ValueError):
     """A rollout that cannot start (bad tasks, agents, sizes); the message says what to fix."""
 
 
@@ -44,8 +46,6 @@ def world_seed(base_seed: int, task: str, episode: int) -> int:
 
 def resolve_tasks(text: str | Sequence[str]) -> list[str]:
     """``all`` | ``group:G`` | ``id,id,...`` -> task ids the embedded world implements (sorted as given)."""
-    import difflib
-
     from ..sim.tasks import SPECS, TASKS
 
     items = [t.strip() for t in (text.split(",") if isinstance(text, str) else text) if t.strip()]
@@ -59,9 +59,7 @@ def resolve_tasks(text: str | Sequence[str]) -> list[str]:
             g = item.split(":", 1)[1]
             groups = sorted({s.group for s in SPECS.values()})
             if g not in groups:
-                close = difflib.get_close_matches(g, groups, n=1)
-                raise RolloutError(f"unknown task group {g!r} (groups: {', '.join(groups)})"
-                                   + (f"; did you mean {close[0]!r}?" if close else ""))
+                raise RolloutError(f"unknown task group {g!r} (groups: {', '.join(groups)}){did_you_mean(g, groups)}")
             ids = sorted(t for t in TASKS if SPECS[t].group == g)
             if not ids:
                 raise RolloutError(f"the embedded world implements no task of group {g!r} yet "
@@ -73,9 +71,8 @@ def resolve_tasks(text: str | Sequence[str]) -> list[str]:
             raise RolloutError(f"task {item!r} is a SkillForge task the embedded world does not implement yet "
                                f"(implemented: {', '.join(sorted(TASKS))})")
         else:
-            close = difflib.get_close_matches(item, list(TASKS) + list(SPECS), n=1)
-            raise RolloutError(f"unknown task {item!r}" + (f"; did you mean {close[0]!r}?" if close else "")
-                               + f" (implemented: {', '.join(sorted(TASKS))})")
+            raise RolloutError(f"unknown task {item!r}{did_you_mean(item, list(TASKS) + list(SPECS))}"
+                               f" (implemented: {', '.join(sorted(TASKS))})")
     seen, unique = set(), []
     for t in out:
         if t not in seen:

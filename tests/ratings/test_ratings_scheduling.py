@@ -98,7 +98,7 @@ def test_active_batch_is_spread_by_fantasy_updates():
 
 
 def test_unknown_scheduler_says_did_you_mean():
-    with pytest.raises(ValueError, match='did you mean "active"'):
+    with pytest.raises(ValueError, match="did you mean 'active'"):
         get_scheduler("activ")
 
 
