@@ -12,9 +12,12 @@ import csv
 import json
 import os
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import datetime
 
 import numpy as np
+
+from ..clock import as_utc
+from ..errors import InvalidInput
 
 __all__ = ["JudgmentFileError", "Judgments", "BadRow", "read_judgments", "judgments_from_records", "judgment_mask"]
 
@@ -22,7 +25,7 @@ OUTCOMES = {"a": 1.0, "b": 0.0, "tie": 0.5}
 REQUIRED = ("agent_a", "agent_b", "outcome")
 
 
-class JudgmentFileError(Exception):
+class JudgmentFileError(InvalidInput):
     """The file as a whole cannot be read (missing, unreadable, no header, unknown format)."""
 
 
@@ -78,9 +81,7 @@ def _parse_time(v):
         dt = datetime.fromisoformat(s.replace("Z", "+00:00"))
     except ValueError:
         raise ValueError(f"time {s!r} is neither ISO 8601 nor a number") from None
-    if dt.tzinfo is None:
-        dt = dt.replace(tzinfo=timezone.utc)
-    return dt.timestamp()
+    return as_utc(dt).timestamp()  # a time without a zone is UTC
 
 
 def judgments_from_records(records, source: str = "<records>") -> Judgments:
