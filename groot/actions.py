@@ -171,13 +171,3 @@ def env_to_agent_batch(actions) -> tuple[np.ndarray, np.ndarray]:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     b, c = zip(*pairs)
     return np.asarray(b, dtype=np.int64), np.asarray(c, dtype=np.int64)
-
-
-def factored_prev_action(buttons, cameras) -> tuple[np.ndarray, np.ndarray]:
-    """Joint indices (...) -> (20 binary keys (..., 20) float32, camera degrees (..., 2) float32).
-
-    What the policy's previous-action embedding reads (as in the released GROOT code: factored keys + degrees).
-    """
-    buttons = np.asarray(buttons, dtype=np.int64)
-    cameras = np.where(BUTTON_CAMERA_ON[buttons], np.asarray(cameras, dtype=np.int64), NULL_CAMERA)
-    return BUTTON_FACTORED[buttons].astype(np.float32), CAMERA_INDEX_DEGREES[cameras].astype(np.float32)

@@ -84,11 +84,6 @@ class LiveRatings:
             self.left_wins += score if a_left else 1.0 - score
         self.n += 1
 
-    def add_many(self, a, b, score, left=None) -> None:
-        """Several judgments in order (the same as calling ``add`` for each)."""
-        for t in range(len(a)):
-            self.add(int(a[t]), int(b[t]), float(score[t]), None if left is None else bool(left[t]))
-
     def _ts_step(self, a, b, score):
         w, l = (b, a) if score == 0.0 else (a, b)
         wi = np.array([w], dtype=np.int64)

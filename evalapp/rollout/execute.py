@@ -85,12 +85,9 @@ def _init_child(threads: int) -> None:
     os.environ["NUMBA_NUM_THREADS"] = str(threads)
     os.environ["OMP_NUM_THREADS"] = str(threads)
     os.environ["MKL_NUM_THREADS"] = str(threads)
-    try:
-        import torch
+    import torch  # loaded after the variables above, which it reads; the web and CLI import this module torch-free
 
-        torch.set_num_threads(threads)
-    except ImportError:  # pragma: no cover
-        pass
+    torch.set_num_threads(threads)
 
 
 def _stop_checker(db, job_id: Optional[int]) -> Optional[Callable[[], bool]]:
