@@ -1,9 +1,11 @@
-"""What ``evalapp up`` (``make run``) needs from rollouts: a small demo set made in the embedded world when the
-instance has no videos, and a worker process beside the server so that jobs started from the admin page run.
+"""What ``evalapp up`` (``make run``) needs from rollouts: a demo set filmed in the embedded world when the
+instance has no videos, and a worker process beside the server that runs the jobs started on the admin page.
 
-Demo set: the built-in agents ``scripted``, ``random`` and ``noop`` on two collect tasks, 2 episodes of 200
-steps (10 s) each, 320x180: 12 real rollout videos with programmatic levels, so the judging page, the
-human and the programmatic leaderboards have something true to show within a minute or two on 2 cores.
+Demo set (:func:`ensure_demo`): the built-in agents ``GROOT`` (the bundled checkpoint), ``scripted`` (the world's
+expert) and ``random`` on ``collect_wood`` and ``collect_dirt``, 2 episodes of 200 steps (10 s) each at 320x180:
+12 real rollout videos with programmatic levels, so the judging page and the human and programmatic leaderboards
+show true data on a fresh instance. Worker: :func:`start_worker` runs ``evalapp worker`` as a child that exits
+with its parent; :func:`stop_worker` ends it.
 """
 from __future__ import annotations
 
