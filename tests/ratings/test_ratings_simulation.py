@@ -1,6 +1,6 @@
 """Simulated studies with known truth (the real scheduler and rating code).
 
-Default suite: a smaller variant (30 studies, short horizon). The issue's full check (spread wide and close, uniform
+Default suite: a smaller variant (30 studies, short horizon). The full check (spread wide and close, uniform
 vs active, 500 studies of 7 agents per cell) is marked slow: `OMP_NUM_THREADS=1 .venv/bin/pytest tests/ratings -m slow
 -s -q` (about 10 minutes on the 2-core machine, both cores); it prints the measured ratios - for all 500 studies and
 for the first 100 alone - and writes them to $RATINGS_SIM_REPORT if set.
