@@ -1,7 +1,7 @@
 """``evalapp ratings FILE`` and ``evalapp simulate``: thin click wrappers over the plain functions of this package.
 
-The lead registers both on the main ``evalapp`` group with ``add_command``. Errors are ``click.ClickException``
-naming the file (and line), never a traceback.
+``evalapp/cli.py`` loads both onto the main ``evalapp`` group when they are asked for. Errors are
+``click.ClickException`` naming the file (and line), never a traceback.
 """
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ import math
 import click
 import numpy as np
 
+from ..tasks import load_tasks
 from .io import JudgmentFileError, judgment_mask, read_judgments
 from .leaderboard import FORMATS, build_leaderboard, format_leaderboard
 from .scheduling import SCHEDULERS
@@ -36,14 +37,8 @@ def parse_anchor(text: str) -> tuple[str, float]:
 
 
 def skillforge_groups() -> dict[str, str]:
-    """{task id: group} from the bundled SkillForge registry (data file), or {} if it cannot be read."""
-    import importlib.resources
-
-    try:
-        data = json.loads(importlib.resources.files("evalapp.tasks").joinpath("skillforge.json").read_text("utf-8"))
-        return {t["id"]: t["group"] for t in data["tasks"]}
-    except (OSError, ValueError, KeyError, TypeError, ModuleNotFoundError):
-        return {}
+    """{task id: group} of the bundled SkillForge registry (``evalapp.tasks``)."""
+    return {tid: t.group for tid, t in load_tasks().items()}
 
 
 def rate_file(path, anchor: str, anchor_value: float, bootstrap: int, seed: int, tasks=(), exclude_annotators=()):
