@@ -2,7 +2,6 @@
 from collections import Counter
 
 import numpy as np
-import pytest
 
 from evalapp.ratings.bradley_terry import (ALPHA, PairCounts, aggregate_pairs, bootstrap_bt, bt_log_likelihood,
                                            bt_with_intervals, count_matrices, fit_bt, fit_bt_matrix,

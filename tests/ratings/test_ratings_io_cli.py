@@ -1,7 +1,6 @@
 """Judgments files (CSV, JSONL): bad rows by line number, clear file errors; the two click commands."""
 import json
 
-import numpy as np
 import pytest
 from click.testing import CliRunner
 

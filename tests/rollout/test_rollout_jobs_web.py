@@ -150,7 +150,7 @@ def test_programmatic_board_and_agreement_by_hand(app):
     assert rows["A"]["elo"] > rows["B"]["elo"]
 
     # human judgments: agrees (A over B), disagrees (picks B over A), tie where levels tie (agrees)
-    study = ensure_default_study(db)
+    ensure_default_study(db)
     ann, _ = create_annotator(db, "h")
     now = datetime.now(timezone.utc)
     judged = [(("A", 1), ("B", 1), "left"), (("B", 2), ("A", 2), "left"), (("B", 1), ("C", 1), "tie")]
