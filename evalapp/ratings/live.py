@@ -2,8 +2,8 @@
 Bradley-Terry is refitted (warm-started K x K Newton) every ``refit_every`` judgments or on demand.
 
 The web layer keeps one ``LiveRatings`` per study (rebuilt from the stored judgments on start, with
-``LiveRatings.from_judgments``) and the scheduler reads its BT estimate and covariance, so ``/api/next`` never
-recomputes everything. Plain Python + NumPy, no database.
+``LiveRatings.from_judgments``, and fed what arrives since with ``add`` or ``replay``) and the scheduler reads its BT
+estimate and covariance, so ``/api/next`` never recomputes everything. Plain Python + NumPy, no database.
 """
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import numpy as np
 
 from ._validate import check_judgments
 from .bradley_terry import fit_bt_matrix
-from .elo import elo_win_probability
+from .elo import _elo_kernel, elo_win_probability
 from .trueskill_rating import _ts_kernel, make_env, rate_1vs1_safe
 import trueskill
 
@@ -52,11 +52,8 @@ class LiveRatings:
     @classmethod
     def from_judgments(cls, a, b, score, n_agents: int, left=None, **kw) -> "LiveRatings":
         """Replay stored judgments (int64[n], int64[n], float64[n], optional bool[n] a-on-left) in order."""
-        a, b, score, n_agents = check_judgments(a, b, score, n_agents)
         live = cls(n_agents, **kw)
-        lf = None if left is None else np.asarray(left, dtype=bool)
-        for t in range(a.shape[0]):
-            live.add(int(a[t]), int(b[t]), float(score[t]), None if lf is None else bool(lf[t]))
+        live.replay(a, b, score, left)
         return live
 
     @property
@@ -83,6 +80,32 @@ class LiveRatings:
             self.left_games += 1
             self.left_wins += score if a_left else 1.0 - score
         self.n += 1
+
+    def replay(self, a, b, score, left=None) -> None:
+        """Many judgments in order: the same end state as ``add`` for each, with Elo in one compiled pass.
+
+        a, b: int64[n] agent indices; score: float64[n] of 1.0 / 0.0 / 0.5; left: optional bool[n], a shown on the
+        left. Everything is checked before anything changes.
+        """
+        a, b, score, _ = check_judgments(a, b, score, self.n_agents)
+        bad = ~((score == 0.0) | (score == 0.5) | (score == 1.0))
+        if bad.any():
+            raise ValueError(f"score must be 1.0, 0.0 or 0.5, got {score[np.flatnonzero(bad)[0]]}")
+        lf = None if left is None else np.asarray(left, dtype=bool).reshape(-1)
+        if lf is not None and lf.shape != a.shape:
+            raise ValueError(f"left must have one entry per judgment ({a.shape[0]}), got {lf.shape[0]}")
+        _elo_kernel(a, b, score, self.elo, self.k)
+        if self.use_trueskill:
+            for t in range(a.shape[0]):
+                self._ts_step(int(a[t]), int(b[t]), float(score[t]))
+        np.add.at(self.points, (a, b), score)
+        np.add.at(self.points, (b, a), 1.0 - score)
+        np.add.at(self.games, (a, b), 1.0)
+        np.add.at(self.games, (b, a), 1.0)
+        if lf is not None:
+            self.left_games += int(a.shape[0])
+            self.left_wins += float(np.where(lf, score, 1.0 - score).sum())
+        self.n += int(a.shape[0])
 
     def _ts_step(self, a, b, score):
         w, l = (b, a) if score == 0.0 else (a, b)

@@ -80,6 +80,21 @@ class SchedulerState:
         self.pair_left[left, right] += 1
         self.live.add(left, right, score_left, a_left=True)
 
+    def record_many(self, task, left, right, score_left) -> None:
+        """Many judgments in order (int64[n] task, left, right; float64[n] score_left): the same end state as
+        ``record`` for each, in array operations. Everything is checked before anything changes."""
+        t = np.ascontiguousarray(task, dtype=np.int64).reshape(-1)
+        left = np.ascontiguousarray(left, dtype=np.int64).reshape(-1)
+        right = np.ascontiguousarray(right, dtype=np.int64).reshape(-1)
+        if t.shape != left.shape:
+            raise ValueError(f"task must have one entry per judgment ({left.shape[0]}), got {t.shape[0]}")
+        if t.size and (t.min() < 0 or t.max() >= self.n_tasks):
+            raise ValueError(f"task indices must lie in 0..{self.n_tasks - 1}, got {t.min()}..{t.max()}")
+        self.live.replay(left, right, score_left, left=np.ones(left.shape[0], dtype=bool))
+        np.add.at(self.pair_task, (left, right, t), 1)
+        np.add.at(self.pair_task, (right, left, t), 1)
+        np.add.at(self.pair_left, (left, right), 1)
+
 
 def _pick_min(values, rng):
     """Index of a minimum, ties broken at random."""

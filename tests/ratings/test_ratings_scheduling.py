@@ -125,6 +125,54 @@ def test_live_ratings_equal_the_batch_raters():
         live.add(0, 0, 1.0)
 
 
+def _live_state(live):
+    return (live.elo, live.ts_mu, live.ts_sigma, live.points, live.games, live.n, live.left_games, live.left_wins)
+
+
+def test_replay_is_add_one_at_a_time():
+    rng = np.random.default_rng(8)
+    n = 400
+    a = rng.integers(0, 6, n)
+    b = (a + rng.integers(1, 6, n)) % 6
+    s = rng.choice([0.0, 0.5, 1.0], n)
+    lf = rng.random(n) < 0.5
+    one, many = LiveRatings(6), LiveRatings(6)
+    for t in range(150):  # replay on top of a state that already holds judgments
+        one.add(int(a[t]), int(b[t]), float(s[t]), bool(lf[t]))
+        many.add(int(a[t]), int(b[t]), float(s[t]), bool(lf[t]))
+    for t in range(150, n):
+        one.add(int(a[t]), int(b[t]), float(s[t]), bool(lf[t]))
+    many.replay(a[150:], b[150:], s[150:], left=lf[150:])
+    for x, y in zip(_live_state(one), _live_state(many)):
+        np.testing.assert_array_equal(x, y)
+    before = [np.copy(x) for x in _live_state(many)]
+    for bad in [dict(a=[0, 1], b=[1, 1], score=[1.0, 1.0]), dict(a=[0], b=[1], score=[0.3]),
+                dict(a=[0, 1], b=[1, 2], score=[1.0, 0.0], left=[True])]:
+        with pytest.raises(ValueError):
+            many.replay(**bad)
+    for x, y in zip(before, _live_state(many)):  # a refused batch changes nothing
+        np.testing.assert_array_equal(x, y)
+
+
+def test_record_many_is_record_one_at_a_time():
+    rng = np.random.default_rng(9)
+    hv = np.ones((4, 5), dtype=bool)
+    one, many = SchedulerState(hv, np.array([0, 0, 1, 1])), SchedulerState(hv, np.array([0, 0, 1, 1]))
+    picks = choose_pairs(one, 120, rng, "uniform")
+    score = rng.choice([0.0, 0.5, 1.0], len(picks))
+    for (t, l, r), sc in zip(picks, score):
+        one.record(t, l, r, float(sc))
+    t, l, r = (np.array(x) for x in zip(*picks))
+    many.record_many(t, l, r, score)
+    np.testing.assert_array_equal(one.pair_task, many.pair_task)
+    np.testing.assert_array_equal(one.pair_left, many.pair_left)
+    for x, y in zip(_live_state(one.live), _live_state(many.live)):
+        np.testing.assert_array_equal(x, y)
+    with pytest.raises(ValueError, match="task indices"):
+        many.record_many([4], [0], [1], [1.0])
+    np.testing.assert_array_equal(one.pair_task, many.pair_task)
+
+
 def test_live_bt_is_refitted_every_k_judgments():
     live = LiveRatings(3, refit_every=5, trueskill=False)
     live.add(0, 1, 1.0)
