@@ -19,6 +19,8 @@ import numpy as np  # noqa: E402
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from .errors import NotFound  # noqa: E402
+
 PLOT_FILES = ("ratings.png", "win_rates.png", "elo_history.png")
 DPI = 100
 
@@ -150,7 +152,7 @@ def render(name: str, board: dict, db, study: Optional[str] = None, group: Optio
         names, hist, used = elo_over_time(db, study=study, group=group, anchor=board["anchor"].get("requested"),
                                           anchor_value=value)
         return elo_history_png(names, hist, used, value)
-    raise ValueError(f"unknown plot {name!r}; choose one of {', '.join(RENDERERS)}")
+    raise NotFound(f"unknown plot {name!r}; choose one of {', '.join(RENDERERS)}")
 
 
 def write_plots(db, out: str | Path, study: Optional[str] = None, group: Optional[str] = None,  # noqa: ANN001
