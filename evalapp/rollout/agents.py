@@ -89,7 +89,8 @@ def make_spec(name: str, kind: str, settings: Optional[dict] = None, where: str 
     if len(name) > MAX_NAME:
         raise AgentError(f"{pre}agent name {name[:30]!r}... is longer than {MAX_NAME} characters")
     if kind not in KINDS:
-        raise AgentError(f"{pre}agent {name!r}: unknown kind {kind!r} (choose from {', '.join(KINDS)}){did_you_mean(kind, KINDS)}")
+        raise AgentError(f"{pre}agent {name!r}: unknown kind {kind!r} (choose from {', '.join(KINDS)})"
+                         f"{did_you_mean(kind, KINDS)}")
     allowed = SETTINGS[kind]
     given = dict(settings or {})
     out = {}

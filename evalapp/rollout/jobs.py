@@ -114,7 +114,8 @@ def run_job(db, video_dir: str | Path, refs_dir: str | Path, job_id: int,
         return "failed"
     except Exception as e:  # noqa: BLE001 - record it on the job for the admin page, keep the worker alive
         msg = f"{type(e).__name__}: {e}"
-        job_table.set_job(db, job_id, status="failed", error=msg[:2000] + "\n" + traceback.format_exc()[-2000:], finished_at=utcnow())
+        job_table.set_job(db, job_id, status="failed", error=msg[:2000] + "\n" + traceback.format_exc()[-2000:],
+                          finished_at=utcnow())
         log(f"job {job_id}: failed: {msg}")
         return "failed"
     finally:

@@ -107,12 +107,16 @@ def test_no_task_with_two_agents_is_an_error():
         SchedulerState(np.eye(3, dtype=bool))
 
 
+def random_judgments(rng, n, K):
+    """n random judgments among K agents (never an agent against itself); a win, a loss and a tie equally likely."""
+    a = rng.integers(0, K, n)
+    b = (a + rng.integers(1, K, n)) % K
+    return a, b, rng.choice([0.0, 0.5, 1.0], n)
+
+
 def test_live_ratings_equal_the_batch_raters():
-    rng = np.random.default_rng(5)
     n = 600
-    a = rng.integers(0, 5, n)
-    b = (a + rng.integers(1, 5, n)) % 5
-    s = rng.choice([0.0, 0.5, 1.0], n)
+    a, b, s = random_judgments(np.random.default_rng(5), n, 5)
     live = LiveRatings.from_judgments(a, b, s, 5, left=np.ones(n, dtype=bool), refit_every=50)
     np.testing.assert_allclose(live.elo, online_elo(a, b, s, 5), atol=1e-9)
     mu, sig = trueskill_ratings(a, b, s, 5, method="library")
@@ -132,9 +136,7 @@ def _live_state(live):
 def test_replay_is_add_one_at_a_time():
     rng = np.random.default_rng(8)
     n = 400
-    a = rng.integers(0, 6, n)
-    b = (a + rng.integers(1, 6, n)) % 6
-    s = rng.choice([0.0, 0.5, 1.0], n)
+    a, b, s = random_judgments(rng, n, 6)
     lf = rng.random(n) < 0.5
     one, many = LiveRatings(6), LiveRatings(6)
     for t in range(150):  # replay on top of a state that already holds judgments
