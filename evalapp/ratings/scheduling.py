@@ -20,14 +20,15 @@ returning ``[(task, left_agent, right_agent), ...]``. The web layer asks for a f
 """
 from __future__ import annotations
 
-import difflib
 import math
 
 import numba
 import numpy as np
 from scipy.special import ndtr
 
+from ..suggest import did_you_mean
 from .bradley_terry import ALPHA
+from .elo import elo_win_probability, elo_win_probability_nb
 from .live import LiveRatings
 
 __all__ = ["SchedulerState", "uniform", "balanced", "active", "choose_pairs", "SCHEDULERS", "get_scheduler"]
@@ -78,6 +79,21 @@ class SchedulerState:
         self.pair_task[right, left, task] += 1
         self.pair_left[left, right] += 1
         self.live.add(left, right, score_left, a_left=True)
+
+    def record_many(self, task, left, right, score_left) -> None:
+        """Many judgments in order (int64[n] task, left, right; float64[n] score_left): the same end state as
+        ``record`` for each, in array operations. Everything is checked before anything changes."""
+        t = np.ascontiguousarray(task, dtype=np.int64).reshape(-1)
+        left = np.ascontiguousarray(left, dtype=np.int64).reshape(-1)
+        right = np.ascontiguousarray(right, dtype=np.int64).reshape(-1)
+        if t.shape != left.shape:
+            raise ValueError(f"task must have one entry per judgment ({left.shape[0]}), got {t.shape[0]}")
+        if t.size and (t.min() < 0 or t.max() >= self.n_tasks):
+            raise ValueError(f"task indices must lie in 0..{self.n_tasks - 1}, got {t.min()}..{t.max()}")
+        self.live.replay(left, right, score_left, left=np.ones(left.shape[0], dtype=bool))
+        np.add.at(self.pair_task, (left, right, t), 1)
+        np.add.at(self.pair_task, (right, left, t), 1)
+        np.add.at(self.pair_left, (left, right), 1)
 
 
 def _pick_min(values, rng):
@@ -161,7 +177,7 @@ def expected_discordance_gain(ratings, cov, pairs, kappa: float = 1.0, criterion
     T = SB[i, :] - SB[j, :]  # (m_target, m_cand): c_kl' Sigma b_e
     q = np.diag(T).copy()  # b_e' Sigma b_e
     v = np.maximum(q, 1e-12)
-    p = 1.0 / (1.0 + 10.0 ** (-(r[i] - r[j]) / 400.0))
+    p = elo_win_probability(r[i], r[j])
     w = ALPHA * ALPHA * p * (1.0 - p)  # Fisher information of one judgment, per Elo point^2
     v_new = np.maximum(v[:, None] - w[None, :] * T * T / (1.0 + w * q)[None, :], 1e-12)
     now = ndtr(-delta / (kappa * np.sqrt(v)))
@@ -217,7 +233,7 @@ def _active_kernel(r, cov, pi, pj, counts, n, floor, warmup, kappa, sign_criteri
                 for k in range(K):
                     sb[k] = cov[k, i] - cov[k, j]
                 q = sb[i] - sb[j]
-                p = 1.0 / (1.0 + 10.0 ** (-(r[i] - r[j]) / 400.0))
+                p = elo_win_probability_nb(r[i], r[j])
                 w = alpha2 * p * (1.0 - p)
                 g = 0.0
                 for t in range(m):
@@ -234,7 +250,7 @@ def _active_kernel(r, cov, pi, pj, counts, n, floor, warmup, kappa, sign_criteri
                     best = e
         i = pi[best]
         j = pj[best]
-        p = 1.0 / (1.0 + 10.0 ** (-(r[i] - r[j]) / 400.0))
+        p = elo_win_probability_nb(r[i], r[j])
         w = alpha2 * p * (1.0 - p)
         for k in range(K):
             sb[k] = cov[k, i] - cov[k, j]
@@ -279,9 +295,8 @@ def get_scheduler(name: str):
     try:
         return SCHEDULERS[name]
     except KeyError:
-        close = difflib.get_close_matches(name, SCHEDULERS, n=1)
-        hint = f'; did you mean "{close[0]}"?' if close else ""
-        raise ValueError(f'unknown scheduler "{name}" (choose {", ".join(SCHEDULERS)}){hint}') from None
+        raise ValueError(f"unknown scheduler {name!r} (choose {', '.join(SCHEDULERS)}){did_you_mean(name, SCHEDULERS)}"
+                         ) from None
 
 
 def choose_pairs(state: SchedulerState, n: int, rng: np.random.Generator, scheduler: str = "active"):

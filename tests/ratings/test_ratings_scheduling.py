@@ -98,7 +98,7 @@ def test_active_batch_is_spread_by_fantasy_updates():
 
 
 def test_unknown_scheduler_says_did_you_mean():
-    with pytest.raises(ValueError, match='did you mean "active"'):
+    with pytest.raises(ValueError, match="did you mean 'active'"):
         get_scheduler("activ")
 
 
@@ -107,12 +107,16 @@ def test_no_task_with_two_agents_is_an_error():
         SchedulerState(np.eye(3, dtype=bool))
 
 
+def random_judgments(rng, n, K):
+    """n random judgments among K agents (never an agent against itself); a win, a loss and a tie equally likely."""
+    a = rng.integers(0, K, n)
+    b = (a + rng.integers(1, K, n)) % K
+    return a, b, rng.choice([0.0, 0.5, 1.0], n)
+
+
 def test_live_ratings_equal_the_batch_raters():
-    rng = np.random.default_rng(5)
     n = 600
-    a = rng.integers(0, 5, n)
-    b = (a + rng.integers(1, 5, n)) % 5
-    s = rng.choice([0.0, 0.5, 1.0], n)
+    a, b, s = random_judgments(np.random.default_rng(5), n, 5)
     live = LiveRatings.from_judgments(a, b, s, 5, left=np.ones(n, dtype=bool), refit_every=50)
     np.testing.assert_allclose(live.elo, online_elo(a, b, s, 5), atol=1e-9)
     mu, sig = trueskill_ratings(a, b, s, 5, method="library")
@@ -123,6 +127,52 @@ def test_live_ratings_equal_the_batch_raters():
     assert live.left_games == n and abs(live.left_wins - s.sum()) < 1e-9
     with pytest.raises(ValueError):
         live.add(0, 0, 1.0)
+
+
+def _live_state(live):
+    return (live.elo, live.ts_mu, live.ts_sigma, live.points, live.games, live.n, live.left_games, live.left_wins)
+
+
+def test_replay_is_add_one_at_a_time():
+    rng = np.random.default_rng(8)
+    n = 400
+    a, b, s = random_judgments(rng, n, 6)
+    lf = rng.random(n) < 0.5
+    one, many = LiveRatings(6), LiveRatings(6)
+    for t in range(150):  # replay on top of a state that already holds judgments
+        one.add(int(a[t]), int(b[t]), float(s[t]), bool(lf[t]))
+        many.add(int(a[t]), int(b[t]), float(s[t]), bool(lf[t]))
+    for t in range(150, n):
+        one.add(int(a[t]), int(b[t]), float(s[t]), bool(lf[t]))
+    many.replay(a[150:], b[150:], s[150:], left=lf[150:])
+    for x, y in zip(_live_state(one), _live_state(many)):
+        np.testing.assert_array_equal(x, y)
+    before = [np.copy(x) for x in _live_state(many)]
+    for bad in [dict(a=[0, 1], b=[1, 1], score=[1.0, 1.0]), dict(a=[0], b=[1], score=[0.3]),
+                dict(a=[0, 1], b=[1, 2], score=[1.0, 0.0], left=[True])]:
+        with pytest.raises(ValueError):
+            many.replay(**bad)
+    for x, y in zip(before, _live_state(many)):  # a refused batch changes nothing
+        np.testing.assert_array_equal(x, y)
+
+
+def test_record_many_is_record_one_at_a_time():
+    rng = np.random.default_rng(9)
+    hv = np.ones((4, 5), dtype=bool)
+    one, many = SchedulerState(hv, np.array([0, 0, 1, 1])), SchedulerState(hv, np.array([0, 0, 1, 1]))
+    picks = choose_pairs(one, 120, rng, "uniform")
+    score = rng.choice([0.0, 0.5, 1.0], len(picks))
+    for (t, l, r), sc in zip(picks, score):
+        one.record(t, l, r, float(sc))
+    t, l, r = (np.array(x) for x in zip(*picks))
+    many.record_many(t, l, r, score)
+    np.testing.assert_array_equal(one.pair_task, many.pair_task)
+    np.testing.assert_array_equal(one.pair_left, many.pair_left)
+    for x, y in zip(_live_state(one.live), _live_state(many.live)):
+        np.testing.assert_array_equal(x, y)
+    with pytest.raises(ValueError, match="task indices"):
+        many.record_many([4], [0], [1], [1.0])
+    np.testing.assert_array_equal(one.pair_task, many.pair_task)
 
 
 def test_live_bt_is_refitted_every_k_judgments():
