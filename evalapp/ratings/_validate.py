@@ -2,9 +2,11 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
-def check_judgments(a, b, score, n_agents: int):
+def check_judgments(a: ArrayLike, b: ArrayLike, score: ArrayLike,
+                    n_agents: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """Return ``(a, b, score)`` as contiguous ``int64[n], int64[n], float64[n]``.
 
     Raises ValueError with a message saying what is wrong (shape, range, self-play, score outside [0, 1]),

@@ -7,6 +7,7 @@ with statsmodels (a test-only dependency) to 1e-9.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.stats import beta as beta_dist
 from scipy.stats import norm
 
@@ -14,7 +15,7 @@ __all__ = ["raw_agreement", "cohens_kappa", "fleiss_kappa", "krippendorff_alpha_
            "binomial_interval", "gold_accuracy", "per_annotator_gold", "ratings_table", "time_per_judgment"]
 
 
-def raw_agreement(r1, r2) -> float:
+def raw_agreement(r1: ArrayLike, r2: ArrayLike) -> float:
     """Share of items on which two ratings agree. r1, r2: int64[n] labels of the same n items."""
     r1 = np.asarray(r1)
     r2 = np.asarray(r2)
@@ -23,7 +24,7 @@ def raw_agreement(r1, r2) -> float:
     return float(np.mean(r1 == r2)) if r1.size else float("nan")
 
 
-def cohens_kappa(r1, r2, n_categories: int | None = None) -> float:
+def cohens_kappa(r1: ArrayLike, r2: ArrayLike, n_categories: int | None = None) -> float:
     """Cohen's kappa of two raters (unweighted): (p_o - p_e) / (1 - p_e). r1, r2: int64[n] labels 0..C-1."""
     r1 = np.asarray(r1, dtype=np.int64)
     r2 = np.asarray(r2, dtype=np.int64)
@@ -35,7 +36,7 @@ def cohens_kappa(r1, r2, n_categories: int | None = None) -> float:
     return float((po - pe) / (1.0 - pe))
 
 
-def ratings_table(item, label, n_categories: int) -> np.ndarray:
+def ratings_table(item: ArrayLike, label: ArrayLike, n_categories: int) -> np.ndarray:
     """Counts table int64[n_items, C] from long-form (item int64[m], label int64[m]): raters per item and category."""
     item = np.asarray(item, dtype=np.int64)
     label = np.asarray(label, dtype=np.int64)
@@ -43,7 +44,7 @@ def ratings_table(item, label, n_categories: int) -> np.ndarray:
     return np.bincount(item * n_categories + label, minlength=n_items * n_categories).reshape(n_items, n_categories)
 
 
-def fleiss_kappa(table) -> float:
+def fleiss_kappa(table: ArrayLike) -> float:
     """Fleiss' kappa. table: int[n_items, C] raters per item and category; every item has the same number of raters."""
     t = np.asarray(table, dtype=np.float64)
     n_raters = t.sum(axis=1)
@@ -58,7 +59,7 @@ def fleiss_kappa(table) -> float:
     return float((p_bar - pe) / (1.0 - pe))
 
 
-def krippendorff_alpha_nominal(table) -> float:
+def krippendorff_alpha_nominal(table: ArrayLike) -> float:
     """Krippendorff's alpha for nominal labels; items may have different numbers of ratings (missing data).
 
     table: int[n_items, C] ratings per item and category. Items with fewer than 2 ratings are not pairable and drop.
@@ -96,7 +97,7 @@ def binomial_interval(k: int, n: int, level: float = 0.95, method: str = "wilson
     raise ValueError(f"method must be 'wilson' or 'clopper-pearson', got {method!r}")
 
 
-def position_bias(left_won, level: float = 0.95, method: str = "wilson") -> dict:
+def position_bias(left_won: ArrayLike, level: float = 0.95, method: str = "wilson") -> dict:
     """Share of decided judgments won by the LEFT video, with a binomial interval (0.5 = no bias).
 
     left_won: float64[n] 1.0 left won, 0.0 right won, 0.5 tie (ties are left out). Returns
@@ -111,14 +112,14 @@ def position_bias(left_won, level: float = 0.95, method: str = "wilson") -> dict
             "biased": bool(n and (lo > 0.5 or hi < 0.5))}
 
 
-def gold_accuracy(answer, expected) -> float:
+def gold_accuracy(answer: ArrayLike, expected: ArrayLike) -> float:
     """Share of gold judgments answered as the admin expected. answer, expected: label arrays of the same length."""
     answer = np.asarray(answer)
     expected = np.asarray(expected)
     return float(np.mean(answer == expected)) if answer.size else float("nan")
 
 
-def per_annotator_gold(annotator, answer, expected, level: float = 0.95) -> dict:
+def per_annotator_gold(annotator: ArrayLike, answer: ArrayLike, expected: ArrayLike, level: float = 0.95) -> dict:
     """{annotator: {"gold": n, "correct": k, "accuracy": k/n, "ci_low", "ci_high"}} (Wilson interval)."""
     annotator = np.asarray(annotator, dtype=object)
     answer = np.asarray(answer)
@@ -133,7 +134,7 @@ def per_annotator_gold(annotator, answer, expected, level: float = 0.95) -> dict
     return out
 
 
-def time_per_judgment(seconds, too_fast: float = 30.0) -> dict:
+def time_per_judgment(seconds: ArrayLike, too_fast: float = 30.0) -> dict:
     """Seconds per judgment (float64[n], NaN = unknown): {"n", "median", "p10", "p90", "too_fast" (share under
     ``too_fast`` seconds: BASALT rejects answers faster than 30 s)}; None values when no time is known."""
     t = np.asarray(seconds, dtype=np.float64)

@@ -24,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import minimize
 
 from ._validate import check_judgments
@@ -62,7 +63,8 @@ class PairCounts:
         return float(self.count.sum())
 
 
-def aggregate_pairs(a, b, score, n_agents: int, left=None) -> PairCounts:
+def aggregate_pairs(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int,
+                    left: ArrayLike | None = None) -> PairCounts:
     """Aggregate judgments into (pair, outcome) cells, vectorised (bincount, or np.unique for very many agents).
 
     a, b: int64[n]; score: float64[n] in {0, 0.5, 1}; left: optional bool[n], True where a was shown on the left.
@@ -108,7 +110,7 @@ def _design(pc: PairCounts, position: bool) -> np.ndarray:
     return X
 
 
-def _loss_grad(theta, X, cnt, s_cnt, l2, K):
+def _loss_grad(theta: np.ndarray, X: np.ndarray, cnt: np.ndarray, s_cnt: np.ndarray, l2: float, K: int):
     z = X @ theta
     # -[s log sig(z) + (1-s) log sig(-z)] summed with weights: cnt*log(1+e^-z) + (cnt - s_cnt) * z
     loss = np.sum(cnt * np.logaddexp(0.0, -z) + (cnt - s_cnt) * z)
@@ -121,7 +123,7 @@ def _loss_grad(theta, X, cnt, s_cnt, l2, K):
     return loss, g
 
 
-def bt_log_likelihood(ratings, pc: PairCounts, position_effect: float = 0.0) -> float:
+def bt_log_likelihood(ratings: ArrayLike, pc: PairCounts, position_effect: float = 0.0) -> float:
     """Log-likelihood (natural log) of Elo-scale ratings float64[K] (and h in Elo points) on aggregated counts."""
     r = np.asarray(ratings, dtype=np.float64)
     z = ALPHA * (r[pc.i] - r[pc.j] + (position_effect if pc.sided else 0.0))
@@ -129,7 +131,8 @@ def bt_log_likelihood(ratings, pc: PairCounts, position_effect: float = 0.0) -> 
     return float(np.sum(pc.count * (s * -np.logaddexp(0.0, -z) + (1.0 - s) * -np.logaddexp(0.0, z))))
 
 
-def _newton_batch(theta, X, cnt, s_cnt, l2, K, iters=30, tol=1e-10, max_step=2.0):
+def _newton_batch(theta: np.ndarray, X: np.ndarray, cnt: np.ndarray, s_cnt: np.ndarray, l2: float, K: int,
+                  iters: int = 30, tol: float = 1e-10, max_step: float = 2.0) -> np.ndarray:
     """Batched damped Newton. theta: (R, P) start; cnt, s_cnt: (R, C). Returns (R, P)."""
     R, P = theta.shape
     C = X.shape[0]
@@ -156,7 +159,8 @@ def _newton_batch(theta, X, cnt, s_cnt, l2, K, iters=30, tol=1e-10, max_step=2.0
     return theta
 
 
-def fit_bt(pc: PairCounts, position: bool = False, l2: float = 1e-3, init=None):
+def fit_bt(pc: PairCounts, position: bool = False, l2: float = 1e-3,
+           init: ArrayLike | None = None) -> tuple[np.ndarray, float | None]:
     """Maximum-likelihood BT ratings in Elo points, mean zero (not anchored).
 
     Returns (ratings float64[K], position_effect float Elo points or None). ``position`` needs sided counts.
@@ -180,7 +184,7 @@ def fit_bt(pc: PairCounts, position: bool = False, l2: float = 1e-3, init=None):
 
 
 def bootstrap_bt(pc: PairCounts, rounds: int, rng: np.random.Generator, position: bool = False,
-                 l2: float = 1e-3, point=None, batch: int = 250) -> np.ndarray:
+                 l2: float = 1e-3, point: ArrayLike | None = None, batch: int = 250) -> np.ndarray:
     """BT refitted on ``rounds`` multinomial resamples of the aggregated cells (total fixed).
 
     Returns float64[rounds, K (+1 position term)] in Elo points, each round mean zero over the K agents.
@@ -212,7 +216,7 @@ def bootstrap_bt(pc: PairCounts, rounds: int, rng: np.random.Generator, position
     return out
 
 
-def rank_intervals(lo, hi):
+def rank_intervals(lo: ArrayLike, hi: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Rank intervals from rating intervals lo, hi: float64[K] -> (rank_low int64[K], rank_high int64[K]).
 
     rank_low (best possible) = 1 + #agents whose lower bound is above this agent's upper bound (FastChat's rank);
@@ -242,9 +246,10 @@ class BTResult:
     games: np.ndarray
 
 
-def bt_with_intervals(a, b, score, n_agents: int, rng: np.random.Generator | None = None, rounds: int = 1000,
+def bt_with_intervals(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int,
+                      rng: np.random.Generator | None = None, rounds: int = 1000,
                       level: float = 0.95, anchor_index: int | None = None, anchor_value: float = 1500.0,
-                      left=None, l2: float = 1e-3) -> BTResult:
+                      left: ArrayLike | None = None, l2: float = 1e-3) -> BTResult:
     """Aggregate, fit, bootstrap, anchor: the whole BT column of a leaderboard in one call.
 
     a, b: int64[n]; score: float64[n]; left: optional bool[n] (a shown on the left) -> fits the position term.
@@ -275,7 +280,7 @@ def bt_with_intervals(a, b, score, n_agents: int, rng: np.random.Generator | Non
     return BTResult(ratings, lo, hi, rl, rh, h, pos_ci, boot[:, :n_agents] + shift, games.astype(np.int64))
 
 
-def predicted_win_matrix(ratings) -> np.ndarray:
+def predicted_win_matrix(ratings: ArrayLike) -> np.ndarray:
     """float64[K, K]: P(row beats column) from Elo-scale ratings; diagonal NaN."""
     r = np.asarray(ratings, dtype=np.float64)
     m = elo_win_probability(r[:, None], r[None, :])
@@ -283,7 +288,7 @@ def predicted_win_matrix(ratings) -> np.ndarray:
     return m
 
 
-def observed_win_matrix(a, b, score, n_agents: int) -> tuple[np.ndarray, np.ndarray]:
+def observed_win_matrix(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int) -> tuple[np.ndarray, np.ndarray]:
     """Observed win rate (ties as half) of row against column, and the games behind it.
 
     Returns (rate float64[K, K], NaN where the pair never met; games int64[K, K], symmetric).
@@ -300,7 +305,8 @@ def observed_win_matrix(a, b, score, n_agents: int) -> tuple[np.ndarray, np.ndar
     return rate, games.astype(np.int64)
 
 
-def fit_bt_matrix(points, games, theta0=None, l2: float = 1e-3, iters: int = 50, tol: float = 1e-9):
+def fit_bt_matrix(points: ArrayLike, games: ArrayLike, theta0: ArrayLike | None = None, l2: float = 1e-3,
+                  iters: int = 50, tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
     """BT by Newton directly on K x K count matrices (no position term): the incremental refit used by live
     ratings and the simulator, warm-started from the previous fit.
 
@@ -336,7 +342,7 @@ def fit_bt_matrix(points, games, theta0=None, l2: float = 1e-3, iters: int = 50,
     return theta / ALPHA, cov
 
 
-def count_matrices(a, b, score, n_agents: int) -> tuple[np.ndarray, np.ndarray]:
+def count_matrices(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int) -> tuple[np.ndarray, np.ndarray]:
     """(points float64[K, K], games float64[K, K]) for ``fit_bt_matrix``; vectorised bincount."""
     a, b, score, K = check_judgments(a, b, score, n_agents)
     pts = np.bincount(a * K + b, weights=score, minlength=K * K) + np.bincount(b * K + a, weights=1.0 - score,

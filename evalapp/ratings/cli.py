@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+from collections.abc import Iterable
 
 import click
 import numpy as np
@@ -41,7 +43,8 @@ def skillforge_groups() -> dict[str, str]:
     return {tid: t.group for tid, t in load_tasks().items()}
 
 
-def rate_file(path, anchor: str, anchor_value: float, bootstrap: int, seed: int, tasks=(), exclude_annotators=()):
+def rate_file(path: str | os.PathLike[str], anchor: str, anchor_value: float, bootstrap: int, seed: int,
+              tasks: Iterable[str] = (), exclude_annotators: Iterable[str] = ()) -> dict:
     """Read, filter, rate: returns the leaderboard dict extended with "source" (file, rows used, bad rows)."""
     try:
         j = read_judgments(path)
@@ -76,7 +79,8 @@ def rate_file(path, anchor: str, anchor_value: float, bootstrap: int, seed: int,
 @click.option("--format", "fmt", default="table", show_default=True, type=click.Choice(FORMATS))
 @click.option("--task", "tasks", multiple=True, help="Only judgments of this task (repeatable).")
 @click.option("--exclude-annotator", "exclude", multiple=True, help="Drop this annotator's judgments (repeatable).")
-def ratings_cmd(file, anchor, bootstrap, seed, fmt, tasks, exclude):
+def ratings_cmd(file: str, anchor: str, bootstrap: int, seed: int, fmt: str, tasks: tuple[str, ...],
+                exclude: tuple[str, ...]) -> None:
     """Leaderboard (Elo, TrueSkill, Bradley-Terry with intervals) from a judgments FILE (CSV or JSONL).
 
     Columns: agent_a, agent_b, outcome (a|b|tie); optional task, annotator, left (agent on the left), time.
@@ -112,8 +116,9 @@ def ratings_cmd(file, anchor, bootstrap, seed, fmt, tasks, exclude):
 @click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256),
               help="Processes to run the studies in (each study has its own seed: the figures do not change).")
 @click.option("--json", "as_json", is_flag=True, help="Print the full summary as JSON.")
-def simulate_cmd(k, t, n, scheduler, annotator_noise, position_bias, seed, studies, top, bottom, batch, bootstrap,
-                 workers, as_json):
+def simulate_cmd(k: int, t: int, n: int, scheduler: str, annotator_noise: float, position_bias: float, seed: int,
+                 studies: int, top: float, bottom: float, batch: int, bootstrap: int, workers: int,
+                 as_json: bool) -> None:
     """Simulated studies with known Bradley-Terry strengths through the real scheduler and rating code.
 
     Reports Kendall tau to the truth, 95% interval coverage and the judgments needed to reach and then hold

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validate import check_judgments
 
@@ -22,7 +23,8 @@ __all__ = ["online_elo", "online_elo_reference", "elo_history", "anchor_shift", 
            "elo_win_probability_nb"]
 
 
-def elo_win_probability(r_a, r_b):
+def elo_win_probability(r_a: float | np.floating | np.ndarray,
+                        r_b: float | np.floating | np.ndarray) -> float | np.floating | np.ndarray:
     """The Elo expected score of a against b: P(a beats b) = 1 / (1 + 10^((R_b - R_a)/400)).
 
     The one place the formula is written. Floats, NumPy scalars and NumPy arrays (broadcast) go in as they are, so
@@ -36,7 +38,7 @@ elo_win_probability_nb = numba.njit(cache=True, inline="always")(elo_win_probabi
 
 
 @numba.njit(cache=True, inline="always")
-def _elo_update(ratings, i, j, s, k):  # pragma: no cover - compiled
+def _elo_update(ratings: np.ndarray, i: int, j: int, s: float, k: float):  # pragma: no cover - compiled
     """One judgment: the paper's update (expected-score form; a tie scores 0.5)."""
     ea = elo_win_probability_nb(ratings[i], ratings[j])
     d = k * (s - ea)
@@ -45,20 +47,23 @@ def _elo_update(ratings, i, j, s, k):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _elo_kernel(a, b, score, ratings, k):  # pragma: no cover - compiled
+def _elo_kernel(a: np.ndarray, b: np.ndarray, score: np.ndarray, ratings: np.ndarray,
+                k: float):  # pragma: no cover - compiled
     for t in range(a.shape[0]):
         _elo_update(ratings, a[t], b[t], score[t], k)
 
 
 @numba.njit(cache=True)
-def _elo_history_kernel(a, b, score, ratings, k, out):  # pragma: no cover - compiled
+def _elo_history_kernel(a: np.ndarray, b: np.ndarray, score: np.ndarray, ratings: np.ndarray, k: float,
+                        out: np.ndarray):  # pragma: no cover - compiled
     for t in range(a.shape[0]):
         _elo_update(ratings, a[t], b[t], score[t], k)
         out[t, :] = ratings
 
 
 @numba.njit(cache=True, parallel=True)
-def _elo_orders_kernel(a, b, score, orders, init, k, out):  # pragma: no cover - compiled
+def _elo_orders_kernel(a: np.ndarray, b: np.ndarray, score: np.ndarray, orders: np.ndarray, init: float, k: float,
+                       out: np.ndarray):  # pragma: no cover - compiled
     # orders: (R, n) int64 permutations; out: (R, n_agents); rounds are independent -> parallel over rounds.
     for r in numba.prange(orders.shape[0]):
         ratings = out[r]
@@ -68,7 +73,8 @@ def _elo_orders_kernel(a, b, score, orders, init, k, out):  # pragma: no cover -
             _elo_update(ratings, a[t], b[t], score[t], k)
 
 
-def online_elo(a, b, score, n_agents: int, k: float = 8.0, init: float = 1000.0) -> np.ndarray:
+def online_elo(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int, k: float = 8.0,
+               init: float = 1000.0) -> np.ndarray:
     """Online Elo over judgments in the order given.
 
     a, b: int64[n] agent indices (0..n_agents-1); score: float64[n], 1.0 = a won, 0.0 = b won, 0.5 = tie.
@@ -80,7 +86,8 @@ def online_elo(a, b, score, n_agents: int, k: float = 8.0, init: float = 1000.0)
     return ratings
 
 
-def online_elo_reference(a, b, score, n_agents: int, k: float = 8.0, init: float = 1000.0) -> np.ndarray:
+def online_elo_reference(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int, k: float = 8.0,
+                         init: float = 1000.0) -> np.ndarray:
     """Plain-Python reference for ``online_elo`` (same contract), written in the paper's win/loss form."""
     a, b, score, n_agents = check_judgments(a, b, score, n_agents)
     r = np.full(n_agents, float(init))
@@ -96,7 +103,8 @@ def online_elo_reference(a, b, score, n_agents: int, k: float = 8.0, init: float
     return r
 
 
-def elo_history(a, b, score, n_agents: int, k: float = 8.0, init: float = 1000.0) -> np.ndarray:
+def elo_history(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int, k: float = 8.0,
+                init: float = 1000.0) -> np.ndarray:
     """Ratings after each judgment, for the "Elo over time" plot.
 
     Returns float64[n, n_agents]; row t holds the ratings after judgment t (8 * n * n_agents bytes).
@@ -108,7 +116,7 @@ def elo_history(a, b, score, n_agents: int, k: float = 8.0, init: float = 1000.0
     return out
 
 
-def anchor_shift(ratings, anchor_index: int, value: float = 1500.0) -> np.ndarray:
+def anchor_shift(ratings: ArrayLike, anchor_index: int, value: float = 1500.0) -> np.ndarray:
     """Shift ratings so that agent ``anchor_index`` sits at exactly ``value``.
 
     ratings: float64[..., n_agents] (one rating vector, a history or bootstrap rounds); each row is shifted by its
@@ -121,8 +129,8 @@ def anchor_shift(ratings, anchor_index: int, value: float = 1500.0) -> np.ndarra
     return out
 
 
-def bootstrap_elo(a, b, score, n_agents: int, rounds: int, rng: np.random.Generator, k: float = 8.0,
-                  init: float = 1000.0, chunk_bytes: int = 64 << 20) -> np.ndarray:
+def bootstrap_elo(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int, rounds: int, rng: np.random.Generator,
+                  k: float = 8.0, init: float = 1000.0, chunk_bytes: int = 64 << 20) -> np.ndarray:
     """Online Elo over ``rounds`` random orders of the same judgments (how order-dependent is online Elo?).
 
     rng: a seeded numpy Generator (the orders). Returns float64[rounds, n_agents] (not anchored).

@@ -11,10 +11,13 @@ from __future__ import annotations
 import csv
 import json
 import os
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
+from typing import TextIO
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..clock import as_utc
 from ..errors import InvalidInput
@@ -58,7 +61,7 @@ class Judgments:
     def __len__(self) -> int:
         return int(self.a.shape[0])
 
-    def subset(self, mask) -> "Judgments":
+    def subset(self, mask: ArrayLike) -> "Judgments":
         """The judgments where mask (bool[n]) is True, same agent list."""
         m = np.asarray(mask, dtype=bool)
         idx = np.flatnonzero(m)
@@ -67,7 +70,7 @@ class Judgments:
                          self.lines[m], list(self.bad))
 
 
-def _parse_time(v):
+def _parse_time(v: object) -> float:
     if v is None or v == "":
         return float("nan")
     if isinstance(v, (int, float)) and not isinstance(v, bool):
@@ -84,7 +87,7 @@ def _parse_time(v):
     return as_utc(dt).timestamp()  # a time without a zone is UTC
 
 
-def judgments_from_records(records, source: str = "<records>") -> Judgments:
+def judgments_from_records(records: Iterable[tuple[int, object]], source: str = "<records>") -> Judgments:
     """Build ``Judgments`` from an iterable of (line number, dict) pairs; bad rows are collected, not raised."""
     agents: dict[str, int] = {}
     a, b, sc, task, ann, left, tm, lines = [], [], [], [], [], [], [], []
@@ -125,10 +128,14 @@ def judgments_from_records(records, source: str = "<records>") -> Judgments:
         for n in (na, nb):
             if n not in agents:
                 agents[n] = len(agents)
-        a.append(agents[na]); b.append(agents[nb]); sc.append(OUTCOMES[out])
+        a.append(agents[na])
+        b.append(agents[nb])
+        sc.append(OUTCOMES[out])
         task.append(None if rec.get("task") in (None, "") else str(rec["task"]))
         ann.append(None if rec.get("annotator") in (None, "") else str(rec["annotator"]))
-        left.append(lf); tm.append(t); lines.append(line)
+        left.append(lf)
+        tm.append(t)
+        lines.append(line)
         any_left = any_left or lf is not None
     left_arr = None
     if any_left:
@@ -140,7 +147,7 @@ def judgments_from_records(records, source: str = "<records>") -> Judgments:
                      np.array(lines, dtype=np.int64), bad)
 
 
-def _csv_records(path, f):
+def _csv_records(path: str, f: TextIO) -> Iterator[tuple[int, dict]]:
     reader = csv.DictReader(f)
     if reader.fieldnames is None:
         raise JudgmentFileError(f"{path}: empty file (expected a header with agent_a, agent_b, outcome)")
@@ -153,7 +160,7 @@ def _csv_records(path, f):
         yield reader.line_num, row
 
 
-def _jsonl_records(path, f):
+def _jsonl_records(path: str, f: TextIO) -> Iterator[tuple[int, object]]:
     for line, text in enumerate(f, start=1):
         text = text.strip()
         if not text:
@@ -164,7 +171,7 @@ def _jsonl_records(path, f):
             yield line, f"invalid JSON ({e.msg})"
 
 
-def read_judgments(path, fmt: str | None = None) -> Judgments:
+def read_judgments(path: str | os.PathLike[str], fmt: str | None = None) -> Judgments:
     """Read a CSV or JSONL judgments file; fmt "csv" | "jsonl" | None (by extension: .csv, .jsonl/.ndjson/.json).
 
     Raises JudgmentFileError naming the file when it cannot be read at all; bad rows end up in ``.bad``.
@@ -197,8 +204,11 @@ def read_judgments(path, fmt: str | None = None) -> Judgments:
     return out
 
 
-def judgment_mask(n: int, task=None, tasks=None, task_groups=None, group=None, annotator=None, exclude_annotators=None,
-                  time=None, time_from: float | None = None, time_to: float | None = None):
+def judgment_mask(n: int, task: Sequence[str | None] | None = None, tasks: str | Iterable[str] | None = None,
+                  task_groups: Sequence[str | None] | None = None, group: str | Iterable[str] | None = None,
+                  annotator: Sequence[str | None] | None = None,
+                  exclude_annotators: str | Iterable[str] | None = None, time: ArrayLike | None = None,
+                  time_from: float | None = None, time_to: float | None = None) -> np.ndarray:
     """bool[n] filter over judgments: all given conditions must hold.
 
     task: list of n task ids with ``tasks`` (a set/list of ids to keep); task_groups: list of n group names with
@@ -208,7 +218,7 @@ def judgment_mask(n: int, task=None, tasks=None, task_groups=None, group=None, a
     """
     m = np.ones(int(n), dtype=bool)
 
-    def _in(vals, keep):
+    def _in(vals: Sequence[str | None], keep: str | Iterable[str]) -> np.ndarray:
         keep = {keep} if isinstance(keep, str) else set(keep)
         return np.fromiter((v in keep for v in vals), dtype=bool, count=int(n))
 

@@ -14,8 +14,10 @@ import csv
 import io
 import json
 import math
+from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validate import check_judgments
 from .bradley_terry import bt_with_intervals, observed_win_matrix, predicted_win_matrix
@@ -27,7 +29,7 @@ __all__ = ["build_leaderboard", "format_leaderboard", "choose_anchor", "FORMATS"
 FORMATS = ("table", "json", "csv", "markdown", "latex")
 
 
-def _f(x, nd: int | None = None):
+def _f(x: float | None, nd: int | None = None) -> float | None:
     """JSON-ready float: None for NaN/inf."""
     if x is None:
         return None
@@ -50,7 +52,9 @@ def choose_anchor(agent_names: list[str], games: np.ndarray, requested: str | No
     return agent_names.index(name), f'{why}; anchored "{name}" ({rule}) instead'
 
 
-def _agent_rows(agent_names, a, b, score, anchor_idx, anchor_value, bootstrap, rng, elo_k, left=None):
+def _agent_rows(agent_names: Sequence[str], a: np.ndarray, b: np.ndarray, score: np.ndarray,
+                anchor_idx: int | None, anchor_value: float, bootstrap: int, rng: np.random.Generator, elo_k: float,
+                left: ArrayLike | None = None):
     K = len(agent_names)
     elo = online_elo(a, b, score, K, k=elo_k)
     if anchor_idx is not None:
@@ -86,7 +90,7 @@ def _agent_rows(agent_names, a, b, score, anchor_idx, anchor_value, bootstrap, r
     return rows, bt
 
 
-def _settled(rows) -> bool:
+def _settled(rows: list[dict]) -> bool:
     """True when, ordered by BT, the intervals of every two adjacent agents (with judgments) are disjoint."""
     rs = [r for r in rows if r["bt_ci_low"] is not None]
     if len(rs) < 2:
@@ -95,13 +99,14 @@ def _settled(rows) -> bool:
     return all(hi["bt_ci_low"] > lo["bt_ci_high"] for hi, lo in zip(rs, rs[1:]))
 
 
-def _matrix(m) -> list[list[float | None]]:
+def _matrix(m: ArrayLike) -> list[list[float | None]]:
     return [[_f(x, 4) for x in row] for row in np.asarray(m)]
 
 
-def build_leaderboard(agent_names: list[str], a, b, score, anchor: str | None = "VPT(bc)",
+def build_leaderboard(agent_names: list[str], a: ArrayLike, b: ArrayLike, score: ArrayLike,
+                      anchor: str | None = "VPT(bc)",
                       groups: list[str] | None = None, bootstrap: int = 1000, rng: np.random.Generator | None = None,
-                      anchor_value: float = 1500.0, left=None, elo_k: float = 8.0) -> dict:
+                      anchor_value: float = 1500.0, left: ArrayLike | None = None, elo_k: float = 8.0) -> dict:
     """Everything the leaderboard shows, JSON-ready.
 
     agent_names: list[str] of K names (index = agent id in a, b); a, b: int64[n]; score: float64[n] in {1, 0, 0.5};
@@ -163,7 +168,7 @@ _COLUMNS = [("name", "Agent"), ("elo", "Elo"), ("trueskill_mu", "TS mu"), ("true
             ("win_rate", "Win rate")]
 
 
-def _cell(v) -> str:
+def _cell(v: str | int | float | None) -> str:
     if v is None:
         return "-"
     if isinstance(v, float):

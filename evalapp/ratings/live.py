@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validate import check_judgments
 from .bradley_terry import fit_bt_matrix
@@ -50,7 +51,8 @@ class LiveRatings:
         self._fitted_at = -1
 
     @classmethod
-    def from_judgments(cls, a, b, score, n_agents: int, left=None, **kw) -> "LiveRatings":
+    def from_judgments(cls, a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int, left: ArrayLike | None = None,
+                       **kw) -> "LiveRatings":
         """Replay stored judgments (int64[n], int64[n], float64[n], optional bool[n] a-on-left) in order."""
         live = cls(n_agents, **kw)
         live.replay(a, b, score, left)
@@ -81,7 +83,7 @@ class LiveRatings:
             self.left_wins += score if a_left else 1.0 - score
         self.n += 1
 
-    def replay(self, a, b, score, left=None) -> None:
+    def replay(self, a: ArrayLike, b: ArrayLike, score: ArrayLike, left: ArrayLike | None = None) -> None:
         """Many judgments in order: the same end state as ``add`` for each, with Elo in one compiled pass.
 
         a, b: int64[n] agent indices; score: float64[n] of 1.0 / 0.0 / 0.5; left: optional bool[n], a shown on the
@@ -107,19 +109,19 @@ class LiveRatings:
             self.left_wins += float(np.where(lf, score, 1.0 - score).sum())
         self.n += int(a.shape[0])
 
-    def _ts_step(self, a, b, score):
-        w, l = (b, a) if score == 0.0 else (a, b)
-        wi = np.array([w], dtype=np.int64)
-        li = np.array([l], dtype=np.int64)
+    def _ts_step(self, a: int, b: int, score: float):
+        i, j = (b, a) if score == 0.0 else (a, b)  # winner, loser (a, b on a tie)
+        wi = np.array([i], dtype=np.int64)
+        li = np.array([j], dtype=np.int64)
         dr = np.array([score == 0.5])
         env = self._env
         if _ts_kernel(wi, li, dr, self.ts_mu, self._ts_sig2, env.beta ** 2, env.tau ** 2, self._eps, 0) == 0:
             if self._mp_env is None:
                 self._mp_env = make_env(env.mu, env.sigma, env.beta, env.tau, env.draw_probability, backend="mpmath")
-            rw, rl, _ = rate_1vs1_safe(env, self._mp_env, env.create_rating(self.ts_mu[w], math.sqrt(self._ts_sig2[w])),
-                                       env.create_rating(self.ts_mu[l], math.sqrt(self._ts_sig2[l])), bool(dr[0]))
-            self.ts_mu[w], self._ts_sig2[w] = rw.mu, rw.sigma ** 2
-            self.ts_mu[l], self._ts_sig2[l] = rl.mu, rl.sigma ** 2
+            rw, rl, _ = rate_1vs1_safe(env, self._mp_env, env.create_rating(self.ts_mu[i], math.sqrt(self._ts_sig2[i])),
+                                       env.create_rating(self.ts_mu[j], math.sqrt(self._ts_sig2[j])), bool(dr[0]))
+            self.ts_mu[i], self._ts_sig2[i] = rw.mu, rw.sigma ** 2
+            self.ts_mu[j], self._ts_sig2[j] = rl.mu, rl.sigma ** 2
 
     def refit(self) -> None:
         """Refit BT now (warm start from the last fit)."""
@@ -143,5 +145,5 @@ class LiveRatings:
         return self._cov
 
 
-def _draw_margin(env) -> float:
+def _draw_margin(env: trueskill.TrueSkill) -> float:
     return trueskill.calc_draw_margin(env.draw_probability, 2, env)

@@ -21,9 +21,11 @@ returning ``[(task, left_agent, right_agent), ...]``. The web layer asks for a f
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 
 import numba
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.special import ndtr
 
 from ..suggest import did_you_mean
@@ -43,7 +45,8 @@ class SchedulerState:
     pair_left int64[K, K], [i, j] = times i was shown on the left against j.
     """
 
-    def __init__(self, has_video, task_group=None, live: LiveRatings | None = None, refit_every: int = 10):
+    def __init__(self, has_video: ArrayLike, task_group: ArrayLike | None = None, live: LiveRatings | None = None,
+                 refit_every: int = 10):
         hv = np.asarray(has_video, dtype=bool)
         if hv.ndim != 2:
             raise ValueError("has_video must be bool[T, K]")
@@ -80,7 +83,7 @@ class SchedulerState:
         self.pair_left[left, right] += 1
         self.live.add(left, right, score_left, a_left=True)
 
-    def record_many(self, task, left, right, score_left) -> None:
+    def record_many(self, task: ArrayLike, left: ArrayLike, right: ArrayLike, score_left: ArrayLike) -> None:
         """Many judgments in order (int64[n] task, left, right; float64[n] score_left): the same end state as
         ``record`` for each, in array operations. Everything is checked before anything changes."""
         t = np.ascontiguousarray(task, dtype=np.int64).reshape(-1)
@@ -96,14 +99,14 @@ class SchedulerState:
         np.add.at(self.pair_left, (left, right), 1)
 
 
-def _pick_min(values, rng):
+def _pick_min(values: ArrayLike, rng: np.random.Generator) -> int:
     """Index of a minimum, ties broken at random."""
     values = np.asarray(values)
     idx = np.flatnonzero(values == values.min())
     return int(idx[int(rng.random() * idx.size)]) if idx.size > 1 else int(idx[0])
 
 
-def _task_for(state, i, j, pair_task, rng):
+def _task_for(state: SchedulerState, i: int, j: int, pair_task: np.ndarray, rng: np.random.Generator) -> int:
     cnt = pair_task[i, j]
     # least-covered task of this pair; ties -> the group this pair has seen least; then random
     gcnt = state.group_onehot @ cnt  # (G,)
@@ -111,14 +114,14 @@ def _task_for(state, i, j, pair_task, rng):
     return _pick_min(key, rng)
 
 
-def _sides(state, i, j, pair_left, rng):
+def _sides(state: SchedulerState, i: int, j: int, pair_left: np.ndarray, rng: np.random.Generator) -> tuple[int, int]:
     li, lj = pair_left[i, j], pair_left[j, i]
     if li == lj:
         return (i, j) if rng.random() < 0.5 else (j, i)
     return (i, j) if li < lj else (j, i)
 
 
-def uniform(state: SchedulerState, n: int, rng: np.random.Generator):
+def uniform(state: SchedulerState, n: int, rng: np.random.Generator) -> list[tuple[int, int, int]]:
     """The paper's rule: a uniformly random task (with >= 2 agents), two different agents with videos for it,
     sides at random."""
     tasks = np.flatnonzero(state.tasks_ok)
@@ -135,7 +138,7 @@ def uniform(state: SchedulerState, n: int, rng: np.random.Generator):
     return out
 
 
-def balanced(state: SchedulerState, n: int, rng: np.random.Generator):
+def balanced(state: SchedulerState, n: int, rng: np.random.Generator) -> list[tuple[int, int, int]]:
     """Least-covered pair first, then its least-covered task; sides counterbalanced."""
     pair_task = state.pair_task.copy()
     pair_left = state.pair_left.copy()
@@ -147,7 +150,8 @@ def balanced(state: SchedulerState, n: int, rng: np.random.Generator):
     return out
 
 
-def _commit(state, e, pair_task, pair_left, rng):
+def _commit(state: SchedulerState, e: int, pair_task: np.ndarray, pair_left: np.ndarray,
+            rng: np.random.Generator) -> tuple[int, int, int]:
     i, j = (int(x) for x in state.pairs[e])
     t = _task_for(state, i, j, pair_task, rng)
     left, right = _sides(state, i, j, pair_left, rng)
@@ -157,15 +161,15 @@ def _commit(state, e, pair_task, pair_left, rng):
     return (t, left, right)
 
 
-def adjacent_in_order(ratings, pairs) -> np.ndarray:
+def adjacent_in_order(ratings: Sequence[float] | np.ndarray, pairs: np.ndarray) -> np.ndarray:
     """bool[m]: whether each pair (rows of ``pairs``) is adjacent in the order of ``ratings`` (float64[K])."""
     rank = np.empty(len(ratings), dtype=np.int64)
     rank[np.argsort(-np.asarray(ratings, dtype=np.float64), kind="stable")] = np.arange(len(ratings))
     return np.abs(rank[pairs[:, 0]] - rank[pairs[:, 1]]) == 1
 
 
-def expected_discordance_gain(ratings, cov, pairs, kappa: float = 1.0, criterion: str = "sign",
-                              stability: float = 0.0):
+def expected_discordance_gain(ratings: ArrayLike, cov: np.ndarray, pairs: np.ndarray, kappa: float = 1.0,
+                              criterion: str = "sign", stability: float = 0.0) -> tuple[np.ndarray, float]:
     """For each candidate pair (rows of ``pairs``, int64[m, 2]), how much one more judgment of it is expected to
     lower sum_{targets} Phi(-|dR| / sd(dR)) (targets = the same pairs). ratings float64[K], cov float64[K, K]
     in Elo points. ``stability`` (sign criterion only) is added to the weight of every target that is adjacent in
@@ -192,7 +196,9 @@ def expected_discordance_gain(ratings, cov, pairs, kappa: float = 1.0, criterion
 
 
 @numba.njit(cache=True)
-def _active_kernel(r, cov, pi, pj, counts, n, floor, warmup, kappa, sign_criterion, stab, u):  # pragma: no cover
+def _active_kernel(r: np.ndarray, cov: np.ndarray, pi: np.ndarray, pj: np.ndarray, counts: np.ndarray, n: int,
+                   floor: float, warmup: float, kappa: float, sign_criterion: bool, stab: np.ndarray,
+                   u: np.ndarray):  # pragma: no cover
     """Pick n candidate indices (rows of pairs pi, pj) in sequence with fantasy updates; the compiled twin of
     ``expected_discordance_gain`` + the floor rule (the tests check they agree). stab: float64[m], the stability
     weight of each target (0 where not adjacent in the estimated order); u: float64[n] for tie-breaking."""
@@ -256,15 +262,15 @@ def _active_kernel(r, cov, pi, pj, counts, n, floor, warmup, kappa, sign_criteri
             sb[k] = cov[k, i] - cov[k, j]
         q = sb[i] - sb[j]
         for k in range(K):
-            for l in range(K):
-                cov[k, l] -= w * sb[k] * sb[l] / (1.0 + w * q)
+            for h in range(K):
+                cov[k, h] -= w * sb[k] * sb[h] / (1.0 + w * q)
         counts[best] += 1.0
         out[step] = best
     return out
 
 
 def active(state: SchedulerState, n: int, rng: np.random.Generator, floor: float = 0.10, warmup: int = 2,
-           kappa: float = 0.7, criterion: str = "sign", stability: float = 0.02):
+           kappa: float = 0.7, criterion: str = "sign", stability: float = 0.02) -> list[tuple[int, int, int]]:
     """Uncertainty-driven pairs with an exploration floor (module doc). floor: every pair keeps at least this
     share of the mean pair count; warmup: judgments per pair before the rule starts; kappa: scales the standard
     deviations in the criterion (< 1 focuses on the least decided pairs, > 1 hedges against an over-confident
@@ -290,7 +296,7 @@ def active(state: SchedulerState, n: int, rng: np.random.Generator, floor: float
 SCHEDULERS = {"uniform": uniform, "balanced": balanced, "active": active}
 
 
-def get_scheduler(name: str):
+def get_scheduler(name: str) -> Callable[..., list[tuple[int, int, int]]]:
     """The scheduler function by name, with a "did you mean" on a typo."""
     try:
         return SCHEDULERS[name]
@@ -299,6 +305,7 @@ def get_scheduler(name: str):
                          ) from None
 
 
-def choose_pairs(state: SchedulerState, n: int, rng: np.random.Generator, scheduler: str = "active"):
+def choose_pairs(state: SchedulerState, n: int, rng: np.random.Generator,
+                 scheduler: str = "active") -> list[tuple[int, int, int]]:
     """The next ``n`` assignments as [(task, left_agent, right_agent)] from the named scheduler."""
     return get_scheduler(scheduler)(state, n, rng)

@@ -13,10 +13,12 @@ horizon (reach AND hold); a study that is below the target at the horizon failed
 from __future__ import annotations
 
 import multiprocessing as mp
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.stats import kendalltau
 
 from .bradley_terry import bt_with_intervals
@@ -67,13 +69,13 @@ class StudyResult:
     left_share: float
 
 
-def _tau_fast(est, truth_sign, iu, ju):
+def _tau_fast(est: np.ndarray, truth_sign: np.ndarray, iu: np.ndarray, ju: np.ndarray) -> float:
     """Kendall tau (no ties in the truth) from the sign of estimated differences; equals scipy's tau-b there."""
     d = np.sign(est[iu] - est[ju])
     return float(np.mean(d * truth_sign))
 
 
-def reach_and_hold(checkpoints, taus, target: float = 0.9):
+def reach_and_hold(checkpoints: Sequence[int] | np.ndarray, taus: ArrayLike, target: float = 0.9) -> int | None:
     """First checkpoint from which every later tau >= target; None if the last one is below."""
     ok = np.asarray(taus) >= target
     if ok.size == 0 or not ok[-1]:
@@ -111,8 +113,8 @@ def simulate_study(cfg: SimConfig, rng: np.random.Generator) -> StudyResult:
         left_won = np.where(u < cfg.position_bias, True,
                             np.where(u < cfg.position_bias + cfg.annotator_noise, coin, bt_win))
         score = left_won.astype(np.float64)
-        for q, (t, l, r) in enumerate(picks):
-            state.record(t, l, r, score[q])
+        for q, (t, lt, rt) in enumerate(picks):
+            state.record(t, lt, rt, score[q])
         A[pos:pos + m], B[pos:pos + m], S[pos:pos + m] = left, right, score
         pos += m
         state.live.refit()
@@ -152,12 +154,12 @@ def _summary(results: list[StudyResult], horizon: int) -> dict:
     }
 
 
-def _q(x, q):
+def _q(x: ArrayLike, q: float) -> float | None:
     v = float(np.quantile(x, q, method="higher"))
     return None if not np.isfinite(v) else v
 
 
-def _run_one(args):
+def _run_one(args: tuple[SimConfig, int, int]) -> StudyResult:
     cfg, seed, m = args
     return simulate_study(cfg, np.random.default_rng([int(seed), int(m)]))
 
@@ -182,7 +184,8 @@ def simulate_studies(cfg: SimConfig, studies: int, seed: int = 0, workers: int =
     return out
 
 
-def compare_schedulers(strengths, studies: int, judgments: int, seed: int = 0, schedulers=("uniform", "active"),
+def compare_schedulers(strengths: ArrayLike, studies: int, judgments: int, seed: int = 0,
+                       schedulers: Sequence[str] = ("uniform", "active"),
                        workers: int = 1, **cfg_kw) -> dict:
     """Run the same number of studies per scheduler (study m seeded [seed, m] for each) and compare with the first:
     ratios of median and 90th-percentile judgments needed, and studies where the first succeeded but another failed.
@@ -198,11 +201,11 @@ def compare_schedulers(strengths, studies: int, judgments: int, seed: int = 0, s
     return out
 
 
-def needed_ratios(base_needed, needed) -> dict:
+def needed_ratios(base_needed: Sequence[int | None], needed: Sequence[int | None]) -> dict:
     """Compare two schedulers' "judgments needed" lists (one entry per study, same seeds, None = failed):
     ratio_median and ratio_p90 (this / base, failures counted as above the horizon; None when a quantile is a
     failure) and fails_where_baseline_succeeds."""
-    def q(x, p):
+    def q(x: Sequence[int | None], p: float) -> float | None:
         return _q(np.array([np.inf if v is None else v for v in x], dtype=np.float64), p)
     out = {}
     for key, p in (("ratio_median", 0.5), ("ratio_p90", 0.9)):

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 import trueskill
+from numpy.typing import ArrayLike
 from scipy.special import ndtr
 
 from ._validate import check_judgments
@@ -44,7 +45,7 @@ class TrueSkillResult:
 
 
 def make_env(mu: float = 25.0, sigma: float = 25.0 / 3.0, beta: float | None = None, tau: float | None = None,
-             draw_probability: float = 0.10, backend=None) -> trueskill.TrueSkill:
+             draw_probability: float = 0.10, backend: str | None = None) -> trueskill.TrueSkill:
     """The library environment; beta and tau default to the library's sigma/2 and sigma/100."""
     beta = sigma / 2.0 if beta is None else beta
     tau = sigma / 100.0 if tau is None else tau
@@ -52,18 +53,19 @@ def make_env(mu: float = 25.0, sigma: float = 25.0 / 3.0, beta: float | None = N
                                backend=backend)
 
 
-def rate_1vs1_safe(env: trueskill.TrueSkill, mp_env: trueskill.TrueSkill, winner, loser, drawn: bool):
+def rate_1vs1_safe(env: trueskill.TrueSkill, mp_env: trueskill.TrueSkill, winner: trueskill.Rating,
+                   loser: trueskill.Rating, drawn: bool) -> tuple[trueskill.Rating, trueskill.Rating, str]:
     """``env.rate_1vs1`` with the mpmath fallback. Returns ``(new_winner, new_loser, how)``, how in
     {"float", "mpmath", "skipped"}; ratings come back as float ``trueskill.Rating`` of ``env``."""
     try:
-        w, l = env.rate_1vs1(winner, loser, drawn=drawn)
-        return w, l, "float"
+        rw, rl = env.rate_1vs1(winner, loser, drawn=drawn)
+        return rw, rl, "float"
     except FloatingPointError:
         pass
     try:
-        w, l = mp_env.rate_1vs1(mp_env.create_rating(winner.mu, winner.sigma),
-                                mp_env.create_rating(loser.mu, loser.sigma), drawn=drawn)
-        return (env.create_rating(float(w.mu), float(w.sigma)), env.create_rating(float(l.mu), float(l.sigma)),
+        rw, rl = mp_env.rate_1vs1(mp_env.create_rating(winner.mu, winner.sigma),
+                                  mp_env.create_rating(loser.mu, loser.sigma), drawn=drawn)
+        return (env.create_rating(float(rw.mu), float(rw.sigma)), env.create_rating(float(rl.mu), float(rl.sigma)),
                 "mpmath")
     except (FloatingPointError, ZeroDivisionError, ValueError):
         return winner, loser, "skipped"
@@ -72,7 +74,7 @@ def rate_1vs1_safe(env: trueskill.TrueSkill, mp_env: trueskill.TrueSkill, winner
 # ---- the closed-form 1-vs-1 update, with the library's own numerics (trueskill/backends.py, __init__.py) ----
 
 @numba.njit(cache=True, inline="always")
-def _erfc(x):  # pragma: no cover - compiled; the library's Numerical Recipes erfc, verbatim
+def _erfc(x: float):  # pragma: no cover - compiled; the library's Numerical Recipes erfc, verbatim
     z = abs(x)
     t = 1.0 / (1.0 + z / 2.0)
     r = t * math.exp(-z * z - 1.26551223 + t * (1.00002368 + t * (
@@ -83,17 +85,18 @@ def _erfc(x):  # pragma: no cover - compiled; the library's Numerical Recipes er
 
 
 @numba.njit(cache=True, inline="always")
-def _cdf(x):  # pragma: no cover
+def _cdf(x: float):  # pragma: no cover
     return 0.5 * _erfc(-x / math.sqrt(2.0))
 
 
 @numba.njit(cache=True, inline="always")
-def _pdf(x):  # pragma: no cover
+def _pdf(x: float):  # pragma: no cover
     return 1.0 / math.sqrt(2.0 * math.pi) * math.exp(-(x * x) / 2.0)
 
 
 @numba.njit(cache=True)
-def _ts_kernel(w_idx, l_idx, drawn, mu, sig2, beta2, tau2, eps, start):  # pragma: no cover - compiled
+def _ts_kernel(w_idx: np.ndarray, l_idx: np.ndarray, drawn: np.ndarray, mu: np.ndarray, sig2: np.ndarray,
+               beta2: float, tau2: float, eps: float, start: int):  # pragma: no cover - compiled
     """Rate judgments start.. in order; w_idx/l_idx = winner/loser (either side on a draw). Returns the index of the
     first judgment the float numerics cannot rate (the library would raise FloatingPointError), or n when done."""
     n = w_idx.shape[0]
@@ -131,7 +134,7 @@ def _ts_kernel(w_idx, l_idx, drawn, mu, sig2, beta2, tau2, eps, start):  # pragm
     return n
 
 
-def _winner_loser(a, b, score):
+def _winner_loser(a: np.ndarray, b: np.ndarray, score: np.ndarray):
     """Library convention: rate_1vs1(winner, loser, drawn). score 1 -> (a, b); 0 -> (b, a); 0.5 -> draw (a, b)."""
     drawn = score == 0.5
     b_won = score < 0.5
@@ -140,7 +143,8 @@ def _winner_loser(a, b, score):
     return np.ascontiguousarray(w_idx), np.ascontiguousarray(l_idx), np.ascontiguousarray(drawn)
 
 
-def trueskill_ratings_detail(a, b, score, n_agents: int, mu: float = 25.0, sigma: float = 25.0 / 3.0,
+def trueskill_ratings_detail(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int, mu: float = 25.0,
+                             sigma: float = 25.0 / 3.0,
                              beta: float | None = None, tau: float | None = None, draw_probability: float = 0.10,
                              method: str = "auto", initial: tuple | None = None) -> TrueSkillResult:
     """TrueSkill over judgments in order, with diagnostics. Same arguments as ``trueskill_ratings``."""
@@ -190,7 +194,8 @@ def trueskill_ratings_detail(a, b, score, n_agents: int, mu: float = 25.0, sigma
     return TrueSkillResult(mus, sigs, np.array(skipped, dtype=np.int64), np.array(mp_used, dtype=np.int64))
 
 
-def trueskill_ratings(a, b, score, n_agents: int, mu: float = 25.0, sigma: float = 25.0 / 3.0,
+def trueskill_ratings(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int, mu: float = 25.0,
+                      sigma: float = 25.0 / 3.0,
                       beta: float | None = None, tau: float | None = None, draw_probability: float = 0.10,
                       method: str = "auto", initial: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
     """TrueSkill over judgments in order (ties as draws), every agent starting at N(mu, sigma^2).
@@ -204,7 +209,8 @@ def trueskill_ratings(a, b, score, n_agents: int, mu: float = 25.0, sigma: float
     return res.mu, res.sigma
 
 
-def win_probability(mu_a, sig_a, mu_b, sig_b, beta: float = 25.0 / 6.0):
+def win_probability(mu_a: ArrayLike, sig_a: ArrayLike, mu_b: ArrayLike, sig_b: ArrayLike,
+                    beta: float = 25.0 / 6.0) -> float | np.ndarray:
     """P(a beats b) under TrueSkill's model, Phi((mu_a - mu_b) / sqrt(2 beta^2 + sig_a^2 + sig_b^2)).
 
     (The library has no such function; this ignores draws, as the common recipe does.) Broadcasts over arrays.
