@@ -62,7 +62,7 @@ class TaskSpec:
     source: str = "skillforge"  # the registry file it came from (file name)
 
 
-def _text(file, raw: dict, tid: str, field: str, required: bool) -> str:
+def _text(file: str | Path, raw: dict, tid: str, field: str, required: bool) -> str:
     if field not in raw:
         if required:
             raise TaskFileError(file, "is missing", tid, field)

@@ -1,6 +1,7 @@
 """The SkillForge registry: 30 tasks in 6 groups of 5, and bad task files named precisely."""
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import pytest
@@ -17,7 +18,7 @@ def test_thirty_tasks_six_groups_of_five():
     assert snow.group == "build" and snow.title and snow.description
     assert len(snow.rubric) >= 2 and all(level for level in snow.rubric)
     assert {"collect_wood", "dig_three_down_and_fill_one_up", "sleep_on_the_bed"} <= set(tasks)
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         snow.group = "collect"  # frozen: the registry cannot be changed by accident
 
 
