@@ -16,9 +16,10 @@ per axis (null bin 5); the joint camera index is ``bin_pitch * 11 + bin_yaw`` (n
 from __future__ import annotations
 
 import itertools
-from typing import Mapping
+from typing import Iterable, Mapping
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 ACTION_SPACE_VERSION = "vpt-camera-hierarchical/buttons8641/camera121/mulaw10"
 
@@ -62,14 +63,14 @@ assert N_BUTTONS == 8641 and N_CAMERA == 121 and NULL_CAMERA == 60
 
 
 # ---------------------------------------------------------------------------------------------- camera
-def camera_to_bins(degrees) -> np.ndarray:
+def camera_to_bins(degrees: ArrayLike) -> np.ndarray:
     """Degrees (..., 2) -> bins (..., 2) int, VPT's mu-law quantiser (NumPy rounding, half to even)."""
     x = np.clip(np.asarray(degrees, dtype=np.float64), -CAMERA_MAXVAL, CAMERA_MAXVAL) / CAMERA_MAXVAL
     x = np.sign(x) * np.log1p(CAMERA_MU * np.abs(x)) / np.log1p(CAMERA_MU) * CAMERA_MAXVAL
     return np.round((x + CAMERA_MAXVAL) / CAMERA_BINSIZE).astype(np.int64)
 
 
-def bins_to_camera(bins) -> np.ndarray:
+def bins_to_camera(bins: ArrayLike) -> np.ndarray:
     """Bins (..., 2) -> degrees (..., 2) float, the inverse mu-law at the bin centre."""
     v = (np.asarray(bins, dtype=np.float64) * CAMERA_BINSIZE - CAMERA_MAXVAL) / CAMERA_MAXVAL
     return np.sign(v) * (np.power(1.0 + CAMERA_MU, np.abs(v)) - 1.0) / CAMERA_MU * CAMERA_MAXVAL
@@ -147,7 +148,7 @@ def is_null(action: Mapping) -> bool:
 
 
 # ---------------------------------------------------------------------------------------------- batched
-def agent_to_env_batch(buttons, cameras) -> list[dict]:
+def agent_to_env_batch(buttons: ArrayLike, cameras: ArrayLike) -> list[dict]:
     """Arrays (B,) -> list of B MineRL dicts (vectorised table lookups)."""
     buttons = np.asarray(buttons, dtype=np.int64).reshape(-1)
     cameras = np.asarray(cameras, dtype=np.int64).reshape(-1)
@@ -164,7 +165,7 @@ def agent_to_env_batch(buttons, cameras) -> list[dict]:
     return out
 
 
-def env_to_agent_batch(actions) -> tuple[np.ndarray, np.ndarray]:
+def env_to_agent_batch(actions: Iterable[Mapping]) -> tuple[np.ndarray, np.ndarray]:
     """List of MineRL dicts -> (buttons (B,), cameras (B,)) int64."""
     pairs = [env_to_agent(a) for a in actions]
     if not pairs:

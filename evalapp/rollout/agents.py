@@ -21,6 +21,7 @@ from typing import Any, Optional
 
 from ..errors import InvalidInput
 from ..store.catalog import AgentConflict, agent_names, agent_settings, agents_with_settings, save_agent_settings
+from ..store.db import Database
 from ..suggest import did_you_mean
 
 KINDS = ("groot", "scripted", "random", "noop", "imported")
@@ -174,7 +175,7 @@ def load_agent_file(path: str | Path) -> list[AgentSpec]:
 
 # ---------------------------------------------------------------------------------------------- the table
 
-def save_agent(db, spec: AgentSpec, replace: bool = False) -> int:
+def save_agent(db: Database, spec: AgentSpec, replace: bool = False) -> int:
     """Store ``spec`` in the agent table (created, or updated when ``replace``). Returns the agent id.
 
     An existing agent of another kind (e.g. an imported one with videos) is never silently turned into
@@ -186,7 +187,7 @@ def save_agent(db, spec: AgentSpec, replace: bool = False) -> int:
         raise AgentError(f"{e}; pass --replace to overwrite it") from None
 
 
-def get_agent(db, name: str) -> AgentSpec:
+def get_agent(db: Database, name: str) -> AgentSpec:
     """The agent called ``name``: a stored one, or a built-in (``scripted``, ``random``, ``noop``, created on
     first use). Unknown names get a "did you mean"; the settings are re-validated (a checkpoint that went
     missing since is a clear error)."""
@@ -206,7 +207,7 @@ def get_agent(db, name: str) -> AgentSpec:
     return make_spec(name, kind, settings, where=f"agent {name!r}")
 
 
-def resolve_agents(db, names: list[str]) -> list[AgentSpec]:
+def resolve_agents(db: Database, names: list[str]) -> list[AgentSpec]:
     """Specs for ``names``, each one runnable; raises AgentError naming the first bad one."""
     specs = []
     for name in names:
@@ -219,7 +220,7 @@ def resolve_agents(db, names: list[str]) -> list[AgentSpec]:
     return specs
 
 
-def list_runnable(db) -> list[AgentSpec]:
+def list_runnable(db: Database) -> list[AgentSpec]:
     """Built-ins first, then stored runnable agents (for the web form)."""
     rows = agents_with_settings(db)
     out = {n: AgentSpec(n, k, {}) for n, k in BUILTIN.items()}

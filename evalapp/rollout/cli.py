@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Optional
+from typing import Any, Mapping, Optional
 
 import click
 
@@ -25,7 +25,7 @@ def _ctx_parts(ctx: click.Context):
     return db, Path(cfg["VIDEO_DIR"]), references_dir(cfg)
 
 
-def references_dir(cfg) -> Path:
+def references_dir(cfg: Mapping[str, Any]) -> Path:
     return Path(cfg.get("REFERENCE_DIR") or Path(cfg["INSTANCE"]) / "references")
 
 

@@ -13,7 +13,10 @@ import os
 import subprocess
 import sys
 from pathlib import Path
-from typing import Callable, Optional
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional
+
+if TYPE_CHECKING:
+    from ..store.db import Database
 
 DEMO_AGENTS = ("GROOT", "scripted", "random")  # the bundled model beside the expert and a random baseline
 DEMO_TASKS = ("collect_wood", "collect_dirt")
@@ -22,7 +25,8 @@ DEMO_STEPS = 200
 DEMO_SIZE = (320, 180)
 
 
-def ensure_demo(db, config, echo: Callable[[str], None] = lambda m: None, workers: Optional[int] = None) -> str:
+def ensure_demo(db: Database, config: Mapping[str, Any], echo: Callable[[str], None] = lambda m: None,
+                workers: Optional[int] = None) -> str:
     """Make the demo rollouts if the instance has no videos at all; returns a one-line summary."""
     from ..store.catalog import count_videos
     from .agents import resolve_agents

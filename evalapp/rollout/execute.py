@@ -14,7 +14,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
-from typing import Callable, Optional, Sequence
+from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 from ..store.catalog import task_ids
 from ..store.jobs import cancel_requested
@@ -23,6 +23,9 @@ from .agents import AgentSpec
 from .policies import check_experts
 from .runner import Cancelled, EpisodeSpec, RolloutError, plan_episodes, run_unit
 from .video import DEFAULT_SIZE, clean_stray
+
+if TYPE_CHECKING:
+    from ..store.db import Database
 
 
 @dataclass
@@ -49,7 +52,7 @@ class RolloutSummary:
         return head
 
 
-def check_runnable(db, specs: Sequence[AgentSpec], tasks: Sequence[str]) -> None:
+def check_runnable(db: Database, specs: Sequence[AgentSpec], tasks: Sequence[str]) -> None:
     """Refuse early what would fail later: tasks not in the database, scripted agents without experts."""
     known = set(task_ids(db))
     missing = [t for t in tasks if t not in known]
@@ -90,7 +93,7 @@ def _init_child(threads: int) -> None:
     torch.set_num_threads(threads)
 
 
-def _stop_checker(db, job_id: Optional[int]) -> Optional[Callable[[], bool]]:
+def _stop_checker(db: Database, job_id: Optional[int]) -> Optional[Callable[[], bool]]:
     if job_id is None:
         return None
     last = [0.0, False]
@@ -103,7 +106,8 @@ def _stop_checker(db, job_id: Optional[int]) -> Optional[Callable[[], bool]]:
     return check
 
 
-def _child_unit(db_url: str, video_dir: str, refs_dir: str, spec: dict, episodes: list[dict], size, force: bool,
+def _child_unit(db_url: str, video_dir: str, refs_dir: str, spec: dict, episodes: list[dict], size: tuple[int, int],
+                force: bool,
                 job_id: Optional[int]) -> dict:
     from ..store.db import Database
     from .references import References
@@ -122,8 +126,9 @@ def _child_unit(db_url: str, video_dir: str, refs_dir: str, spec: dict, episodes
 
 # ---------------------------------------------------------------------------------------------- the rollout
 
-def run_rollout(db, video_dir: str | Path, refs_dir: str | Path, specs: Sequence[AgentSpec], tasks: Sequence[str],
-                episodes: int, steps: int, seed: int = 0, workers: int = 1, size=DEFAULT_SIZE, force: bool = False,
+def run_rollout(db: Database, video_dir: str | Path, refs_dir: str | Path, specs: Sequence[AgentSpec],
+                tasks: Sequence[str], episodes: int, steps: int, seed: int = 0, workers: int = 1,
+                size: tuple[int, int] = DEFAULT_SIZE, force: bool = False,
                 progress: Optional[Callable[[int, dict | None], None]] = None,
                 should_stop: Optional[Callable[[], bool]] = None, job_id: Optional[int] = None,
                 threads: Optional[int] = None) -> RolloutSummary:

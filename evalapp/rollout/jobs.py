@@ -18,6 +18,7 @@ from typing import Any, Callable, Optional
 
 from ..store import jobs as job_table
 from ..clock import utcnow
+from ..store.db import Database
 from ..store.jobs import STALE_S, JobError, cancel_requested, claim_next, get_job, list_jobs, request_cancel
 from ..store.rollouts import rollout_keys
 from .agents import AgentError, resolve_agents
@@ -33,7 +34,7 @@ MAX_EPISODES = 100
 MAX_STEPS = 6000
 
 
-def validate_params(db, params: dict[str, Any]) -> dict[str, Any]:
+def validate_params(db: Database, params: dict[str, Any]) -> dict[str, Any]:
     """Normalised job parameters, or JobError saying what is wrong."""
     p = dict(params)
     agents = p.get("agents")
@@ -68,7 +69,7 @@ def validate_params(db, params: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def create_job(db, params: dict[str, Any]) -> int:
+def create_job(db: Database, params: dict[str, Any]) -> int:
     """Queue a rollout job (validated now, so a bad form is answered at once). Returns its id."""
     p = validate_params(db, params)
     return job_table.insert_job(db, "rollout", p, len(p["agents"]) * len(p["tasks"]) * p["episodes"])
@@ -77,7 +78,7 @@ def create_job(db, params: dict[str, Any]) -> int:
 class _Heartbeat(threading.Thread):
     """Keeps the job's heartbeat fresh while a long episode runs."""
 
-    def __init__(self, db, job_id: int):
+    def __init__(self, db: Database, job_id: int):
         super().__init__(daemon=True, name=f"job-{job_id}-heartbeat")
         self.db, self.job_id = db, job_id
         self.stop = threading.Event()
@@ -90,7 +91,7 @@ class _Heartbeat(threading.Thread):
                 pass
 
 
-def run_job(db, video_dir: str | Path, refs_dir: str | Path, job_id: int,
+def run_job(db: Database, video_dir: str | Path, refs_dir: str | Path, job_id: int,
             log: Callable[[str], None] = lambda m: None) -> str:
     """Run a claimed job to its end; returns its final status. Errors end as status "failed" with the message."""
     job = get_job(db, job_id)
@@ -127,7 +128,7 @@ def _count_present(p: dict, have: set) -> int:
                if e.key() in have)
 
 
-def run_worker(db, video_dir: str | Path, refs_dir: str | Path, poll_s: float = 2.0, once: bool = False,
+def run_worker(db: Database, video_dir: str | Path, refs_dir: str | Path, poll_s: float = 2.0, once: bool = False,
                stop: Optional[threading.Event] = None, parent_pid: Optional[int] = None,
                log: Callable[[str], None] = lambda m: None) -> int:
     """Poll for jobs and run them one after the other. ``once``: run what is queued now, then return.

@@ -7,11 +7,14 @@ privileged state (the world's experts read it, as MineRL's scripted baselines re
 from __future__ import annotations
 
 import hashlib
-from typing import Optional, Sequence
+from typing import TYPE_CHECKING, Optional, Sequence
 
 import numpy as np
 
 from .agents import AgentSpec
+
+if TYPE_CHECKING:
+    from .references import References
 
 
 def stable_int(*parts) -> int:
@@ -29,12 +32,12 @@ class Policy:
 
 
 class NoopPolicy(Policy):
-    def reset(self, envs, episodes):
+    def reset(self, envs: Sequence, episodes: Sequence) -> None:
         from ..sim.actions import noop
 
         self._noop = noop
 
-    def act(self, observations, envs):
+    def act(self, observations: Sequence[dict], envs: Sequence) -> list[dict]:
         return [self._noop() for _ in observations]
 
 
@@ -48,10 +51,10 @@ class RandomPolicy(Policy):
         self.s = spec.settings
         self.name = spec.name
 
-    def reset(self, envs, episodes):
+    def reset(self, envs: Sequence, episodes: Sequence) -> None:
         self.rngs = [np.random.default_rng([stable_int(self.name, e.task, e.seed)]) for e in episodes]
 
-    def act(self, observations, envs):
+    def act(self, observations: Sequence[dict], envs: Sequence) -> list[dict]:
         from ..sim.actions import noop
 
         out = []
@@ -68,7 +71,7 @@ class RandomPolicy(Policy):
 class ScriptedPolicy(Policy):
     """The embedded world's expert of each episode's task."""
 
-    def reset(self, envs, episodes):
+    def reset(self, envs: Sequence, episodes: Sequence) -> None:
         from ..sim.experts import make_expert
 
         self.experts = []
@@ -77,7 +80,7 @@ class ScriptedPolicy(Policy):
             ex.reset(env)
             self.experts.append(ex)
 
-    def act(self, observations, envs):
+    def act(self, observations: Sequence[dict], envs: Sequence) -> list[dict]:
         return [ex(o, env) for ex, o, env in zip(self.experts, observations, envs)]
 
 
@@ -92,7 +95,7 @@ class GrootPolicy(Policy):
     (128x128 for the small preset) with cv2 INTER_LINEAR, as VPT does; the video keeps the full frame.
     """
 
-    def __init__(self, spec: AgentSpec, references):
+    def __init__(self, spec: AgentSpec, references: References):
         from groot.agent import GrootAgent
 
         import torch
@@ -118,14 +121,14 @@ class GrootPolicy(Policy):
         self.spec = spec
         self.references = references  # callable task_id -> (T, H, W, 3) uint8; bias() -> (T, H, W, 3)
 
-    def reset(self, envs, episodes):
+    def reset(self, envs: Sequence, episodes: Sequence) -> None:
         refs = [self.references.frames(e.task) for e in episodes]
         lam = float(self.spec.settings["cond_scale"])
         bias = self.references.frames("bias") if lam > 0 else None
         seed = stable_int(self.spec.name, *[f"{e.task}/{e.seed}" for e in episodes])
         self.agent.reset(refs, bias_video=bias, cond_scale=lam if lam > 0 else None, seed=seed)
 
-    def act(self, observations, envs):
+    def act(self, observations: Sequence[dict], envs: Sequence) -> list[dict]:
         import cv2
 
         povs = [{"pov": cv2.resize(o["pov"], (self.size, self.size), interpolation=cv2.INTER_LINEAR)}
@@ -133,7 +136,7 @@ class GrootPolicy(Policy):
         return self.agent.act(povs)
 
 
-def make_policy(spec: AgentSpec, references=None) -> Policy:
+def make_policy(spec: AgentSpec, references: Optional[References] = None) -> Policy:
     from .agents import AgentError
 
     if spec.kind == "noop":

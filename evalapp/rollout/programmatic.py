@@ -17,6 +17,7 @@ import numpy as np
 
 from ..ratings.agreement import cohens_kappa, raw_agreement
 from ..ratings.leaderboard import build_leaderboard
+from ..store.db import Database
 from ..store.rollouts import judged_levels, level_videos
 
 LABELS = {"left": 0, "tie": 1, "right": 2}
@@ -36,8 +37,8 @@ def level_pairs(videos: list[tuple], pairing: str = "auto") -> tuple[list[tuple]
     return [(x, y) for vs in by_task.values() for x, y in combinations(vs, 2) if x[1] != y[1]], "all pairs per task"
 
 
-def programmatic_report(db, group: Optional[str] = None, anchor: Optional[str] = "VPT(bc)", bootstrap: int = 200,
-                        pairing: str = "auto", seed: int = 0) -> dict:
+def programmatic_report(db: Database, group: Optional[str] = None, anchor: Optional[str] = "VPT(bc)",
+                        bootstrap: int = 200, pairing: str = "auto", seed: int = 0) -> dict:
     """{"leaderboard": build_leaderboard dict | None, "pairs", "pairing", "videos", "agreement": {...}}."""
     videos = level_videos(db, group)
     pairs, how = level_pairs(videos, pairing)
@@ -59,7 +60,7 @@ def programmatic_report(db, group: Optional[str] = None, anchor: Optional[str] =
             "agents": names, "agreement": human_agreement(db, group)}
 
 
-def human_agreement(db, group: Optional[str] = None) -> dict:
+def human_agreement(db: Database, group: Optional[str] = None) -> dict:
     """Human judgment vs programmatic level on judged pairs whose two videos both have a level.
 
     raw = share of judgments with the same answer (left / right / tie); kappa = Cohen's kappa of the two;
@@ -67,7 +68,7 @@ def human_agreement(db, group: Optional[str] = None) -> dict:
     """
     rows = judged_levels(db, group)
     human = np.array([LABELS[o] for o, _, _ in rows], np.int64)
-    prog = np.array([0 if l > r else 2 if l < r else 1 for _, l, r in rows], np.int64)
+    prog = np.array([0 if lv > rv else 2 if lv < rv else 1 for _, lv, rv in rows], np.int64)
     out = {"judgments": len(rows), "raw": None, "kappa": None, "decisive": None, "decisive_n": 0}
     if len(rows):
         out["raw"] = round(raw_agreement(human, prog), 4)

@@ -138,7 +138,7 @@ def reference_seed(task: str) -> int:
     return stable_int("reference", task)
 
 
-def _expert_clip(task: str, biome: Optional[str], seed: int, size) -> tuple[np.ndarray, int, bool]:
+def _expert_clip(task: str, biome: Optional[str], seed: int, size: tuple[int, int]) -> tuple[np.ndarray, int, bool]:
     from ..sim.env import make_env
     from ..sim.experts import make_expert
 
@@ -166,7 +166,7 @@ def _expert_clip(task: str, biome: Optional[str], seed: int, size) -> tuple[np.n
     return np.stack(clip), best_level, success
 
 
-def make_task_reference(task: str, size=REF_SIZE) -> tuple[np.ndarray, dict]:
+def make_task_reference(task: str, size: tuple[int, int] = REF_SIZE) -> tuple[np.ndarray, dict]:
     """128 frames of the scripted expert doing ``task`` in another biome (or another seed)."""
     from ..sim.experts import EXPERTS
     from ..sim.tasks import get_task
@@ -189,7 +189,7 @@ def make_task_reference(task: str, size=REF_SIZE) -> tuple[np.ndarray, dict]:
     return frames, {"origin": "generated", "biome": native, "seed": seed, "level": level, "success": success}
 
 
-def make_bias(size=REF_SIZE) -> tuple[np.ndarray, dict]:
+def make_bias(size: tuple[int, int] = REF_SIZE) -> tuple[np.ndarray, dict]:
     """128 frames of free travel in the plains: walk, sprint, look around, jump over steps."""
     from ..sim.actions import noop
     from ..sim.env import make_env

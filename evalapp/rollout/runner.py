@@ -10,13 +10,18 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
-from typing import Callable, Optional, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 from ..errors import InvalidInput
 from ..suggest import did_you_mean
 from .agents import AgentSpec
 from .policies import make_policy, stable_int
 from .video import DEFAULT_SIZE, VideoWriter, new_tmp_path, register_video
+
+if TYPE_CHECKING:
+    from ..store.db import Database
+    from .references import References
 
 
 class RolloutError(InvalidInput, ValueError):
@@ -92,8 +97,9 @@ def plan_episodes(agents: Sequence[str], tasks: Sequence[str], episodes: int, st
             for t in tasks for k in range(episodes) for a in agents]
 
 
-def run_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], db, video_dir, size=DEFAULT_SIZE,
-             force: bool = False, references=None, should_stop: Optional[Callable[[], bool]] = None,
+def run_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], db: Database, video_dir: str | Path,
+             size: tuple[int, int] = DEFAULT_SIZE, force: bool = False, references: Optional[References] = None,
+             should_stop: Optional[Callable[[], bool]] = None,
              on_step: Optional[Callable[[int], None]] = None) -> list[dict]:
     """Run ``episodes`` of one agent in lockstep and register their videos. Returns one dict per video.
 

@@ -26,6 +26,7 @@ from typing import Optional
 import av
 import numpy as np
 
+from ..store.db import Database
 from ..store.rollouts import path_in_use, record_rollout_video
 from ..store.videos import probe, sha256_file
 
@@ -128,7 +129,7 @@ def _alive(pid: int) -> bool:
         return True
 
 
-def clean_stray(db, video_dir: str | Path) -> list[str]:
+def clean_stray(db: Database, video_dir: str | Path) -> list[str]:
     """Remove what killed rollouts left behind: their temp files, and moved files whose row never committed.
     Returns the paths removed (relative to ``video_dir``)."""
     video_dir = Path(video_dir)
@@ -162,7 +163,7 @@ class Registered:
     action: str  # "created" | "replaced" | "updated"
 
 
-def register_video(db, video_dir: str | Path, tmp: Path, agent: str, agent_kind: str, task: str, seed: int,
+def register_video(db: Database, video_dir: str | Path, tmp: Path, agent: str, agent_kind: str, task: str, seed: int,
                    episode: int, level: Optional[int], success: Optional[bool], frames: int, size: tuple[int, int],
                    force: bool = False, fps: int = FPS) -> Registered:
     """Move ``tmp`` into the content-addressed store and insert its video row (origin "rollout").

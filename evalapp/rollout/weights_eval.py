@@ -13,14 +13,18 @@ import argparse
 import json
 import time
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from groot.agent import GrootAgent
+    from groot.model import Groot
 
 FAST = (128, 128)  # the small preset's input = the env's fast path (the agent's squashed view)
 
 
-def untrained_model(seed: int = 0):
+def untrained_model(seed: int = 0) -> Groot:
     """The small preset as ``groot.train.train`` initialises it with this seed (its step-0 weights)."""
     import torch
 
@@ -31,7 +35,7 @@ def untrained_model(seed: int = 0):
     return Groot(get_preset("small")).eval()
 
 
-def heldout_bc(model, data_dir, batch: int = 4, seed: int = 0) -> dict:
+def heldout_bc(model: Groot, data_dir: str | Path, batch: int = 4, seed: int = 0) -> dict:
     """Mean BC loss (NLL of the expert's actions, paper eq. 3's first term; goal = mu of q on the segment
     itself, as in training) and KL over every segment of the episodes in ``data_dir``."""
     import torch
@@ -71,7 +75,8 @@ def _references(tasks: Sequence[str], cache: Optional[str] = None):
     return refs, bias
 
 
-def run_agent(kind: str, task: str, seeds: Sequence[int], steps: int, agent=None, reference=None, bias=None,
+def run_agent(kind: str, task: str, seeds: Sequence[int], steps: int, agent: Optional[GrootAgent] = None,
+              reference: Optional[np.ndarray] = None, bias: Optional[np.ndarray] = None,
               cond_scale: float = 1.5) -> list[int]:
     """Best rubric level reached in each world seed. kind: 'groot' (``agent`` = GrootAgent) or 'random'."""
     from ..sim.env import make_env
@@ -87,7 +92,7 @@ def run_agent(kind: str, task: str, seeds: Sequence[int], steps: int, agent=None
         policy = RandomPolicy(make_spec("random", "random"))
 
         class _E:  # the bits of EpisodeSpec RandomPolicy reads
-            def __init__(self, s):
+            def __init__(self, s: int):
                 self.task, self.seed = task, s
 
         policy.reset(envs, [_E(s) for s in seeds])
@@ -100,7 +105,7 @@ def run_agent(kind: str, task: str, seeds: Sequence[int], steps: int, agent=None
     return levels
 
 
-def ship_checkpoint(src, dst, record: dict, weights_dtype: str = "bfloat16") -> Path:
+def ship_checkpoint(src: str | Path, dst: str | Path, record: dict, weights_dtype: str = "bfloat16") -> Path:
     """The bundled file from a training checkpoint: weights in bf16, prior kept (so it can be trained further),
     no optimizer; ``train_args`` and ``record`` (how it was made, its measured quality) stored inside."""
     from groot.train import TrainArgs, load_checkpoint, save_checkpoint
@@ -114,9 +119,10 @@ def ship_checkpoint(src, dst, record: dict, weights_dtype: str = "bfloat16") -> 
 AGENTS = ("groot_trained", "groot_untrained", "random")
 
 
-def behaviour_check(checkpoint, tasks: Sequence[str], n_seeds: int = 3, steps: int = 300, cond_scale: float = 1.5,
-                    base_seed: int = 0, agents: Sequence[str] = AGENTS, ref_cache: Optional[str] = None,
-                    log=print) -> dict:
+def behaviour_check(checkpoint: str | Path, tasks: Sequence[str], n_seeds: int = 3, steps: int = 300,
+                    cond_scale: float = 1.5, base_seed: int = 0, agents: Sequence[str] = AGENTS,
+                    ref_cache: Optional[str] = None,
+                    log: Callable[[str], None] = print) -> dict:
     """Mean programmatic rubric level per task for: the checkpoint, the untrained model, the random agent."""
     from groot.agent import GrootAgent
 
