@@ -76,7 +76,7 @@ def prepare(instance: Path, annotators: int, preload: int, scheduler: str = "uni
     from evalapp.store.catalog import get_or_create_agent
     from evalapp.store.db import Database
     from evalapp.store.judging import ensure_default_study
-    from evalapp.store.models import Annotator, Assignment, GoldPair, Judgment, Study, Task, Video, utcnow
+    from evalapp.store.models import Assignment, GoldPair, Judgment, Study, Task, Video, utcnow
     from evalapp.store.setup import init_db
 
     cfg = config.default_config(instance)
@@ -111,7 +111,7 @@ def prepare(instance: Path, annotators: int, preload: int, scheduler: str = "uni
             firsts: dict[str, list[int]] = {}
             for vid, tid in s.execute(select(Video.id, Video.task_id).order_by(Video.id)):
                 firsts.setdefault(tid, []).append(vid)
-            for tid, vids in firsts.items():  # first video of the first two agents
+            for _, vids in firsts.items():  # first video of the first two agents
                 s.add(GoldPair(video_a_id=vids[0], video_b_id=vids[VIDEOS_PER_AGENT_TASK], expected="a"))
     tokens = [create_annotator(db, f"bench{i:02d}")[1] for i in range(annotators)]
     if preload:

@@ -70,19 +70,23 @@ def main():
     online_elo(a[:1000], b[:1000], score[:1000], K)
     trueskill_ratings(a[:1000], b[:1000], score[:1000], K, method="fast")
     peaks = []
-    _, _, p = measure("online Elo (K=8)", lambda: online_elo(a, b, score, K), 1.0); peaks.append(p)
+    _, _, p = measure("online Elo (K=8)", lambda: online_elo(a, b, score, K), 1.0)
+    peaks.append(p)
     (mu, sig), dt_fast, p = measure("TrueSkill (closed form, = library)",
-                                    lambda: trueskill_ratings(a, b, score, K, method="fast"), 60.0); peaks.append(p)
+                                    lambda: trueskill_ratings(a, b, score, K, method="fast"), 60.0)
+    peaks.append(p)
     m = args.trueskill_library_n
     _, dt_lib, _ = measure(f"TrueSkill library, first {m:,}",
                            lambda: trueskill_ratings(a[:m], b[:m], score[:m], K, method="library"), trace=False)
     print(f"{'  -> library extrapolated to n':<34s} {dt_lib * args.n / m:8.1f} s")
-    _, _, p = measure("BT aggregate (bincount)", lambda: aggregate_pairs(a, b, score, K)); peaks.append(p)
+    _, _, p = measure("BT aggregate (bincount)", lambda: aggregate_pairs(a, b, score, K))
+    peaks.append(p)
 
     def bt_once():
         return fit_bt(aggregate_pairs(a, b, score, K))
 
-    _, _, p = measure("BT fit incl. aggregation", bt_once); peaks.append(p)
+    _, _, p = measure("BT fit incl. aggregation", bt_once)
+    peaks.append(p)
 
     def bt_boot():
         pc = aggregate_pairs(a, b, score, K)
@@ -90,7 +94,8 @@ def main():
         boot = bootstrap_bt(pc, args.rounds, np.random.default_rng(1), point=r)
         return np.quantile(boot, [0.025, 0.975], axis=0)
 
-    _, dt_boot, p = measure(f"BT + {args.rounds} bootstrap rounds", bt_boot, 0.5); peaks.append(p)
+    _, dt_boot, p = measure(f"BT + {args.rounds} bootstrap rounds", bt_boot, 0.5)
+    peaks.append(p)
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak traced memory of any step: {max(peaks) / 2**20:.1f} MiB (target <= 300 MB: "
           f"{'met' if max(peaks) <= 300e6 else 'MISSED'}); process max RSS {rss:.0f} MiB")
