@@ -97,7 +97,7 @@ def test_formats(fmt):
         assert float(rows[0]["elo"]) == board["agents"][0]["elo"] and "bt_ci_low" in rows[0]
     elif fmt == "markdown":
         lines = out.splitlines()
-        assert lines[0].startswith("| Agent |") and lines[1].startswith("|---|") and len([l for l in lines if l.startswith("| ")]) == 5
+        assert lines[0].startswith("| Agent |") and lines[1].startswith("|---|") and len([ln for ln in lines if ln.startswith("| ")]) == 5
     elif fmt == "latex":
         assert out.startswith("\\begin{tabular}") and "\\end{tabular}" in out and "STEVE-1(text)" in out
     else:

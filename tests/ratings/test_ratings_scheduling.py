@@ -36,8 +36,8 @@ def test_balanced_covers_pairs_tasks_groups_and_sides_evenly():
     rng = np.random.default_rng(1)
     state = SchedulerState(np.ones((30, 7), dtype=bool), np.arange(30) % 6)
     picks = choose_pairs(state, 21 * 6, rng, "balanced")
-    for t, l, r in picks:
-        state.record(t, l, r, 1.0)
+    for t, left, right in picks:
+        state.record(t, left, right, 1.0)
     counts = state.pair_counts
     assert counts.min() == counts.max() == 6
     for i, j in state.pairs:
@@ -50,8 +50,8 @@ def run(scheduler, n, rng, state=None, batch=10, **kw):
     state = state or SchedulerState(np.ones((12, 7), dtype=bool), np.arange(12) % 6, refit_every=batch)
     mins = []
     while state.live.n < n:
-        for t, l, r in choose_pairs(state, batch, rng, scheduler, **kw) if kw else choose_pairs(state, batch, rng, scheduler):
-            state.record(t, l, r, answer(l, r, rng))
+        for t, left, right in choose_pairs(state, batch, rng, scheduler, **kw) if kw else choose_pairs(state, batch, rng, scheduler):
+            state.record(t, left, right, answer(left, right, rng))
         c = state.pair_counts
         mins.append(c.min() / c.mean())
     return state, np.array(mins)
@@ -93,7 +93,7 @@ def test_active_batch_is_spread_by_fantasy_updates():
     rng = np.random.default_rng(4)
     state, _ = run("balanced", 210, rng)
     picks = choose_pairs(state, 10, rng, "active")
-    assert len({(min(l, r), max(l, r)) for _, l, r in picks}) >= 2  # not ten copies of one pair
+    assert len({(min(left, right), max(left, right)) for _, left, right in picks}) >= 2  # not ten copies of one pair
     assert all(isinstance(x, int) for p in picks for x in p)
 
 
@@ -162,10 +162,10 @@ def test_record_many_is_record_one_at_a_time():
     one, many = SchedulerState(hv, np.array([0, 0, 1, 1])), SchedulerState(hv, np.array([0, 0, 1, 1]))
     picks = choose_pairs(one, 120, rng, "uniform")
     score = rng.choice([0.0, 0.5, 1.0], len(picks))
-    for (t, l, r), sc in zip(picks, score):
-        one.record(t, l, r, float(sc))
-    t, l, r = (np.array(x) for x in zip(*picks))
-    many.record_many(t, l, r, score)
+    for (t, left, right), sc in zip(picks, score):
+        one.record(t, left, right, float(sc))
+    t, left, right = (np.array(x) for x in zip(*picks))
+    many.record_many(t, left, right, score)
     np.testing.assert_array_equal(one.pair_task, many.pair_task)
     np.testing.assert_array_equal(one.pair_left, many.pair_left)
     for x, y in zip(_live_state(one.live), _live_state(many.live)):

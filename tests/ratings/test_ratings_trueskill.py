@@ -60,18 +60,18 @@ def test_extreme_upset_uses_mpmath_for_that_one_update(method):
     with pytest.raises(FloatingPointError):
         env.rate_1vs1(weak, strong)  # the library's float path cannot rate this upset
     mp = trueskill.TrueSkill(mu=25.0, sigma=25.0 / 3.0, draw_probability=0.10, backend="mpmath")
-    w, l = mp.rate_1vs1(mp.create_rating(0.0, 1.0), mp.create_rating(300.0, 1.0))
+    w1, l1 = mp.rate_1vs1(mp.create_rating(0.0, 1.0), mp.create_rating(300.0, 1.0))
     res = trueskill_ratings_detail([0, 0], [1, 1], [1.0, 0.0], 2, method=method,
                                    initial=([0.0, 300.0], [1.0, 1.0]))
     assert res.skipped.size == 0 and res.mpmath_used[0] == 0
     # the second judgment (now the expected result, still lopsided) is rated like the library would: float if the
     # float path can, otherwise mpmath again
     try:
-        w2, l2 = env.rate_1vs1(env.create_rating(float(l.mu), float(l.sigma)),
-                               env.create_rating(float(w.mu), float(w.sigma)))
+        w2, l2 = env.rate_1vs1(env.create_rating(float(l1.mu), float(l1.sigma)),
+                               env.create_rating(float(w1.mu), float(w1.sigma)))
         assert list(res.mpmath_used) == [0]
     except FloatingPointError:
-        w2, l2 = mp.rate_1vs1(mp.create_rating(float(l.mu), float(l.sigma)), mp.create_rating(float(w.mu), float(w.sigma)))
+        w2, l2 = mp.rate_1vs1(mp.create_rating(float(l1.mu), float(l1.sigma)), mp.create_rating(float(w1.mu), float(w1.sigma)))
         assert list(res.mpmath_used) == [0, 1]
     np.testing.assert_allclose(res.mu, [float(l2.mu), float(w2.mu)], atol=1e-9)
     np.testing.assert_allclose(res.sigma, [float(l2.sigma), float(w2.sigma)], atol=1e-9)
