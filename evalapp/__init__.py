@@ -14,7 +14,8 @@ PROJECT_ROOT = Path(__file__).resolve().parent.parent
 
 
 def create_app(test_config: Optional[Mapping[str, Any]] = None) -> Flask:
-    from . import config, store
+    from . import config, web
+    from .web import db
 
     folder = Path((test_config or {}).get("INSTANCE") or config.instance_path())
     app = Flask(
@@ -30,11 +31,6 @@ def create_app(test_config: Optional[Mapping[str, Any]] = None) -> Flask:
         app.config["SECRET_KEY"] = config.load_secret_key(folder)
     Path(app.config["VIDEO_DIR"]).mkdir(parents=True, exist_ok=True)
 
-    store.init_app(app)
-    try:  # the web layer registers its blueprints, error handlers and CSRF protection
-        from . import web
-    except ImportError:  # pragma: no cover - only while the web package is being built
-        web = None
-    if web is not None and hasattr(web, "init_app"):
-        web.init_app(app)
+    db.init_app(app)
+    web.init_app(app)  # blueprints, error handlers and CSRF protection
     return app

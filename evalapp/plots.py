@@ -118,10 +118,10 @@ def leaderboard_plots(db, study: Optional[str] = None, group: Optional[str] = No
                       bootstrap: int = 0) -> dict[str, bytes]:
     """All three plots for a leaderboard: {"ratings.png", "win_rates.png", "elo_history.png"} -> PNG bytes.
 
-    Pass ``board`` (from :func:`evalapp.store.judgments.leaderboard`) to reuse it; otherwise one is
+    Pass ``board`` (from :func:`evalapp.arena.leaderboards.leaderboard`) to reuse it; otherwise one is
     built without bootstrap (the plots show no intervals).
     """
-    from .store.judgments import elo_over_time, leaderboard
+    from .arena.leaderboards import elo_over_time, leaderboard
 
     if board is None:
         board = leaderboard(db, study=study, group=group, anchor=anchor, bootstrap=bootstrap)
@@ -144,7 +144,7 @@ def render(name: str, board: dict, db, study: Optional[str] = None, group: Optio
     if name == "winrate":
         return win_rate_heatmap_png(board)
     if name == "history":
-        from .store.judgments import elo_over_time
+        from .arena.leaderboards import elo_over_time
 
         value = float(board["anchor"]["rating"])
         names, hist, used = elo_over_time(db, study=study, group=group, anchor=board["anchor"].get("requested"),

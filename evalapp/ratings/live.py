@@ -13,6 +13,7 @@ import numpy as np
 
 from ._validate import check_judgments
 from .bradley_terry import fit_bt_matrix
+from .elo import elo_win_probability, online_elo
 from .trueskill_rating import _ts_kernel, make_env, rate_1vs1_safe
 import trueskill
 
@@ -82,6 +83,34 @@ class LiveRatings:
             self.left_games += 1
             self.left_wins += score if a_left else 1.0 - score
         self.n += 1
+
+    def add_batch(self, a, b, score) -> None:
+        """Many judgments at once, a shown on the left in each: the same end state as ``add(a, b, score,
+        a_left=True)`` per judgment in order (Elo in order, counts summed), in array operations (100k judgments:
+        milliseconds, not seconds). a, b: int64[n] agent indices; score: float64[n] (1.0 = a won)."""
+        a, b, score = np.asarray(a, np.int64), np.asarray(b, np.int64), np.asarray(score, np.float64)
+        if len(a) == 0:
+            return
+        if self.use_trueskill:  # TrueSkill has no batch form: one at a time
+            for t in range(len(a)):
+                self.add(int(a[t]), int(b[t]), float(score[t]), a_left=True)
+            return
+        if self.n == 0 and np.all(self.elo == self.elo[0]):  # fresh: Elo in order in one compiled pass
+            self.elo = online_elo(a, b, score, self.n_agents, k=self.k, init=float(self.elo[0]))
+        else:  # on top of an existing state: the same update, in order
+            elo = self.elo.tolist()
+            for x, y, sc in zip(a.tolist(), b.tolist(), score.tolist()):
+                d = self.k * (sc - float(elo_win_probability(elo[x], elo[y])))
+                elo[x] += d
+                elo[y] -= d
+            self.elo = np.asarray(elo)
+        np.add.at(self.points, (a, b), score)
+        np.add.at(self.points, (b, a), 1.0 - score)
+        np.add.at(self.games, (a, b), 1.0)
+        np.add.at(self.games, (b, a), 1.0)
+        self.left_games += len(a)
+        self.left_wins += float(score.sum())
+        self.n += len(a)
 
     def add_many(self, a, b, score, left=None) -> None:
         """Several judgments in order (the same as calling ``add`` for each)."""

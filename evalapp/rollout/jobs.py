@@ -16,8 +16,9 @@ import traceback
 from pathlib import Path
 from typing import Any, Callable, Optional
 
+from ..clock import utcnow as now_utc
 from ..store import jobs as job_table
-from ..store.jobs import STALE_S, JobError, cancel_requested, claim_next, get_job, list_jobs, now_utc, request_cancel
+from ..store.jobs import STALE_S, JobError, cancel_requested, claim_next, get_job, list_jobs, request_cancel
 from ..store.rollouts import rollout_keys
 from .agents import AgentError, resolve_agents
 from .execute import run_rollout

@@ -1,16 +1,3 @@
-"""Persistence: the only package that talks SQL (models, engine setup, migrations, video store)."""
-from __future__ import annotations
-
-from flask import Flask, current_app
-
-from .db import Database
-
-
-def init_app(app: Flask) -> None:
-    """Open the app's database (engine + sessions) from ``DATABASE_URL``."""
-    app.extensions["evalapp.db"] = Database(app.config["DATABASE_URL"])
-
-
-def get_db() -> Database:
-    """The current app's :class:`Database`."""
-    return current_app.extensions["evalapp.db"]
+"""Persistence, and only that: the models, engine setup, migrations and the video store; every query of the app
+lives here and returns typed rows (named tuples, dataclasses or plain values). The rules that use them are
+``evalapp.arena``'s; the web opens the app's :class:`~evalapp.store.db.Database` (``evalapp.web.db``)."""

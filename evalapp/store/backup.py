@@ -14,8 +14,10 @@ from pathlib import Path
 from sqlalchemy.engine import make_url
 from sqlalchemy.exc import ArgumentError
 
+from ..errors import InvalidInput
 
-class BackupError(ValueError):
+
+class BackupError(InvalidInput, ValueError):
     """A backup that cannot be made; the message names the database or the file and the problem."""
 
 

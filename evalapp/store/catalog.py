@@ -1,13 +1,15 @@
 """Agents, videos and studies as plain dicts for listings (CLI, admin pages), with explicit select()."""
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Optional
 
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from .db import Database
-from .models import Agent, Study, Task, Video
+from ..errors import Conflict
+from .models import Agent, Annotator, Assignment, Judgment, Task, Video
 
 
 def get_or_create_agent(s: Session, name: str, kind: str = "imported") -> Agent:
@@ -20,7 +22,7 @@ def get_or_create_agent(s: Session, name: str, kind: str = "imported") -> Agent:
     return agent
 
 
-class AgentConflict(ValueError):
+class AgentConflict(Conflict, ValueError):
     """An agent of that name exists with another kind or other settings."""
 
 
@@ -98,8 +100,27 @@ def task_ids(db: Database) -> list[str]:
         return list(s.scalars(select(Task.id).order_by(Task.id)))
 
 
-def list_studies(db: Database) -> list[dict]:
-    """Every study as ``evalapp.store.studies.study_dict``, oldest first."""
-    from .studies import study_dict
+@dataclass(frozen=True)
+class CatalogCounts:
+    """What the admin overview shows, as rows: agents (id, name, kind, videos), videos per (task, agent name),
+    tasks (id, group, title) by group and id, and the table totals."""
+
+    agents: list[tuple[int, str, str, int]]
+    videos_per_task_agent: list[tuple[str, str, int]]
+    tasks: list[tuple[str, str, str]]
+    totals: dict[str, int]
+
+
+def catalog_counts(db: Database) -> CatalogCounts:
     with db.session() as s:
-        return [study_dict(st) for st in s.scalars(select(Study).order_by(Study.id))]
+        agents = [(i, n, k, int(c)) for i, n, k, c in s.execute(
+            select(Agent.id, Agent.name, Agent.kind, func.count(Video.id))
+            .outerjoin(Video, Video.agent_id == Agent.id).group_by(Agent.id).order_by(Agent.name))]
+        per = [(t, a, int(c)) for t, a, c in s.execute(
+            select(Video.task_id, Agent.name, func.count(Video.id)).join(Agent, Agent.id == Video.agent_id)
+            .group_by(Video.task_id, Agent.name))]
+        tasks = [tuple(r) for r in s.execute(select(Task.id, Task.group, Task.title).order_by(Task.group, Task.id))]
+        totals = {name: int(s.scalar(select(func.count(col))) or 0) for name, col in (
+            ("judgments", Judgment.id), ("assignments", Assignment.id), ("annotators", Annotator.id),
+            ("videos", Video.id))}
+    return CatalogCounts(agents, per, tasks, totals)

@@ -21,7 +21,8 @@ from typing import Callable, Iterable, Optional
 from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
 
-from ..tasks import suggest
+from ..errors import InvalidInput
+from ..suggest import did_you_mean
 from .catalog import get_or_create_agent
 from .db import Database
 from .models import Agent, Task, Video
@@ -32,7 +33,7 @@ EPISODE = re.compile(r"(?:^|[_\-])episode[_\-]?(\d+)$", re.IGNORECASE)
 MAX_AGENT_NAME = 120
 
 
-class ImportError_(ValueError):  # noqa: N801 - not the builtin ImportError
+class ImportFileError(InvalidInput, ValueError):
     """The import as a whole cannot start (bad path, missing --agent/--task, unknown task for one file)."""
 
 
@@ -87,12 +88,12 @@ def discover(path: Path, agent: Optional[str] = None, task_id: Optional[str] = N
              ) -> tuple[list[Candidate], list[str]]:
     """The candidate files under ``path`` and the files ignored (not .mp4/.webm/.mov)."""
     if not path.exists():
-        raise ImportError_(f"{path}: no such file or folder")
+        raise ImportFileError(f"{path}: no such file or folder")
     if path.is_file():
         if not agent or not task_id:
-            raise ImportError_(f"{path}: importing one file needs --agent and --task")
+            raise ImportFileError(f"{path}: importing one file needs --agent and --task")
         if path.suffix.lower() not in IMPORTABLE:
-            raise ImportError_(f"{path}: not a .mp4, .webm or .mov file")
+            raise ImportFileError(f"{path}: not a .mp4, .webm or .mov file")
         return [Candidate(path, agent, task_id, path.name, parse_episode(path.stem))], []
     # levels below the folder: <agent>/<task>/<file>; an agent's folder with --agent; a task folder with both
     depth = _depth(agent, task_id)
@@ -123,9 +124,9 @@ def import_path(db: Database, video_dir: str | Path, path: str | Path, agent: Op
     with db.session() as s:
         known_tasks = set(s.scalars(select(Task.id)))
     if path.is_file() and task_id not in known_tasks:
-        raise ImportError_(f"{path}: {_unknown_task(task_id, known_tasks)}")
+        raise ImportFileError(f"{path}: {_unknown_task(task_id, known_tasks)}")
     if not candidates:
-        raise ImportError_(f"{path}: no .mp4, .webm or .mov files laid out as <agent>/<task>/<file>"
+        raise ImportFileError(f"{path}: no .mp4, .webm or .mov files laid out as <agent>/<task>/<file>"
                            + (f" ({len(ignored)} other files ignored)" if ignored else ""))
     report = ImportReport(ignored=ignored)
     for c in candidates:
@@ -156,9 +157,7 @@ def _progress_line(label: str, kind: str, value) -> str:  # noqa: ANN001
 
 
 def _unknown_task(task_id: Optional[str], known: Iterable[str]) -> str:
-    close = suggest(task_id or "", known)
-    hint = f"; did you mean {', '.join(repr(s) for s in close)}?" if close else ""
-    return f"unknown task {task_id!r}{hint}"
+    return f"unknown task {task_id!r}{did_you_mean(task_id or '', known, n=3)}"
 
 
 def _existing(db: Database, agent: str, task: str, column, value: str) -> Optional[int]:  # noqa: ANN001

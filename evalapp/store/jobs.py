@@ -5,11 +5,13 @@ every other change is a short write of a few fields. Jobs are returned as plain 
 """
 from __future__ import annotations
 
-from datetime import datetime, timedelta, timezone
+from datetime import datetime, timedelta
 from typing import Any, Optional
 
 from sqlalchemy import or_, select
 
+from ..clock import as_utc, utcnow
+from ..errors import Conflict, InvalidInput, NotFound
 from .db import Database
 from .models import Job
 
@@ -17,22 +19,22 @@ from .models import Job
 STALE_S = 30.0  # a running job whose heartbeat is older than this belonged to a worker that died
 
 
-class JobError(ValueError):
+class JobError(InvalidInput, ValueError):
     """Bad job parameters or an unknown job; the message is meant for the admin."""
 
 
-def now_utc() -> datetime:
-    return datetime.now(timezone.utc)
+class NoSuchJob(JobError, NotFound):
+    status = 404
 
 
-def _aware(t: Optional[datetime]) -> Optional[datetime]:
-    if t is None:
-        return None
-    return t if t.tzinfo is not None else t.replace(tzinfo=timezone.utc)
+class JobFinished(JobError, Conflict):
+    """The job cannot be cancelled: it has finished already."""
+
+    status = 409
 
 
 def _iso(t: Optional[datetime]) -> Optional[str]:
-    t = _aware(t)
+    t = as_utc(t)
     return t.isoformat(timespec="seconds") if t else None
 
 
@@ -63,7 +65,7 @@ def get_job(db: Database, job_id: int) -> dict[str, Any]:
     with db.session() as s:
         j = s.get(Job, job_id)
         if j is None:
-            raise JobError(f"no job {job_id}")
+            raise NoSuchJob(f"no job {job_id}")
         return job_dict(j)
 
 
@@ -72,13 +74,13 @@ def request_cancel(db: Database, job_id: int) -> dict[str, Any]:
     with db.write() as s:
         j = s.get(Job, job_id)
         if j is None:
-            raise JobError(f"no job {job_id}")
+            raise NoSuchJob(f"no job {job_id}")
         if j.status == "queued":
-            j.status, j.finished_at = "cancelled", now_utc()
+            j.status, j.finished_at = "cancelled", utcnow()
         elif j.status == "running":
             j.cancel_requested = True
         else:
-            raise JobError(f"job {job_id} is already {j.status}")
+            raise JobFinished(f"job {job_id} is already {j.status}")
         s.flush()
         return job_dict(j)
 
@@ -91,7 +93,7 @@ def cancel_requested(db: Database, job_id: int) -> bool:
 def claim_next(db: Database, stale_s: float = STALE_S) -> Optional[int]:
     """Take the oldest queued job, or a running one whose heartbeat is older than ``stale_s`` (its worker died).
     A dead worker's job that was asked to cancel is cancelled instead. None if there is nothing to run."""
-    now = now_utc()
+    now = utcnow()
     stale = now - timedelta(seconds=stale_s)
     with db.write() as s:
         candidates = s.scalars(select(Job).where(or_(
@@ -130,4 +132,4 @@ def add_done(db: Database, job_id: int, n: int) -> None:
         j = s.get(Job, job_id)
         if j is not None:
             j.done = min(j.total, (j.done or 0) + n)
-            j.heartbeat_at = now_utc()
+            j.heartbeat_at = utcnow()

@@ -10,16 +10,13 @@ Only ``evalapp.store`` talks SQL; these classes carry no behaviour beyond small 
 """
 from __future__ import annotations
 
-from datetime import datetime, timezone
+from datetime import datetime
 from typing import Any, Optional
 
 from sqlalchemy import JSON, Boolean, DateTime, Float, ForeignKey, Integer, String, Text, UniqueConstraint
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
-
-def utcnow() -> datetime:
-    """Timezone-aware UTC now (stored as naive UTC by SQLite; always UTC)."""
-    return datetime.now(timezone.utc)
+from ..clock import utcnow  # the column defaults: aware UTC (SQLite stores it naive; always UTC)
 
 
 class Base(DeclarativeBase):

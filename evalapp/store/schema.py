@@ -17,6 +17,7 @@ from alembic.script import ScriptDirectory
 
 from sqlalchemy import inspect
 
+from ..errors import Unavailable
 from .db import Database
 from .models import Base
 
@@ -30,7 +31,7 @@ def alembic_config(db: Database) -> Config:
     return cfg
 
 
-class SchemaError(RuntimeError):
+class SchemaError(Unavailable, RuntimeError):
     """A database whose tables were not made by these migrations and differ from the models."""
 
 
@@ -71,7 +72,3 @@ def current_revision(db: Database) -> Optional[str]:
 
 def head_revision() -> str:
     return ScriptDirectory.from_config(alembic_config(Database("sqlite://"))).get_current_head()
-
-
-def is_current(db: Database) -> bool:
-    return current_revision(db) == head_revision()

@@ -16,9 +16,8 @@ from sqlalchemy import select
 from ..tasks import TaskSpec, load_tasks
 from . import schema
 from .db import Database
-from .models import Study, Task
-
-DEFAULT_STUDY = "default"
+from .models import Task
+from .studies import DEFAULT_STUDY, create_default_study
 
 
 @dataclass
@@ -59,16 +58,6 @@ def sync_tasks(db: Database, tasks: Iterable[TaskSpec]) -> tuple[list[str], list
     return added, updated
 
 
-def ensure_default_study(db: Database) -> bool:
-    """Create the study "default" (all agents, all tasks, forced choice, uniform pairs); True if created."""
-    with db.write() as s:
-        if s.scalar(select(Study.id).where(Study.name == DEFAULT_STUDY)) is not None:
-            return False
-        s.add(Study(name=DEFAULT_STUDY, agents=None, tasks=None, allow_ties=False, ask_levels=False,
-                    scheduler="uniform", repeat_fraction=0.0, active=True))
-    return True
-
-
 def init_db(db: Database, task_files: Iterable[str | Path] = ()) -> InitReport:
     """Upgrade to head, load the SkillForge tasks (+ ``task_files``), create the default study.
 
@@ -78,6 +67,6 @@ def init_db(db: Database, task_files: Iterable[str | Path] = ()) -> InitReport:
     tasks = load_tasks(task_files)
     schema.upgrade(db)
     added, updated = sync_tasks(db, tasks.values())
-    created = ensure_default_study(db)
+    _, created = create_default_study(db)
     return InitReport(revision=schema.current_revision(db) or "", tasks_added=added, tasks_updated=updated,
                       tasks_total=len(tasks), study_created=created)

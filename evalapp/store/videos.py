@@ -29,6 +29,8 @@ from typing import Optional
 
 import av
 
+from ..errors import InvalidInput
+
 PLAYABLE_CODECS = {"h264", "vp9", "av1"}  # what Debian's Chromium plays *in MP4* (VP8 only in WebM: transcoded)
 H264_PIX_FMTS = {"yuv420p", "yuvj420p"}  # Chromium decodes 8-bit 4:2:0 H.264 only
 VIDEO_EXTENSIONS = {".mp4", ".webm", ".mov", ".mkv", ".avi", ".m4v"}
@@ -37,7 +39,7 @@ TRANSCODE_PRESET = "veryfast"  # import speed matters more than a few % of file 
 DEFAULT_FPS = 20  # Minecraft agents' videos (VPT/GROOT/MineStudio) are 20 fps
 
 
-class VideoError(ValueError):
+class VideoError(InvalidInput, ValueError):
     """A file that cannot be stored: not a video, undecodable, or (with transcode off) unplayable."""
 
 
@@ -254,7 +256,7 @@ def store_video(src: str | Path, video_dir: str | Path, transcode: bool = True,
         if stored.frames != info.frames:  # a remux/transcode that lost frames must not pass silently
             raise VideoError(f"the stored copy has {stored.frames} frames, the source {info.frames}")
         sha = sha256_file(tmp)
-        rel = f"{sha[:2]}/{sha}{ext}"
+        rel = stored_name(sha, ext)
         final = video_dir / rel
         final.parent.mkdir(parents=True, exist_ok=True)
         os.replace(tmp, final)  # atomic; an identical file already there is simply replaced by itself
@@ -264,6 +266,12 @@ def store_video(src: str | Path, video_dir: str | Path, transcode: bool = True,
     return StoredVideo(path=rel, sha256=sha, probe=stored, action=action)
 
 
-def video_file(video_dir: str | Path, path: str) -> Path:
-    """Absolute path of a stored video from its ``Video.path``."""
-    return Path(video_dir) / path
+def stored_name(sha: str, ext: str = ".mp4") -> str:
+    """A stored file's place in the store: ``<sha[:2]>/<sha><ext>``."""
+    return f"{sha[:2]}/{sha}{ext}"
+
+
+def video_path(video_dir: str | Path, sha256: str) -> Path:
+    """The content-addressed location of a stored MP4 (``<store>/<sha[:2]>/<sha>.mp4``; rows older than
+    ``Video.path`` are all there)."""
+    return Path(video_dir) / stored_name(sha256)

@@ -1,23 +1,28 @@
 """Admin pages: the overview (agents, tasks with video counts, annotators), the leaderboard with its
 plots and downloads, and the de-blinded judgments export. Everything here requires ``is_admin``.
 
-The numbers come from the same functions the CLI uses (``evalapp.store.judgments`` adapts rows to
+The numbers come from the same functions the CLI uses (``evalapp.arena.leaderboards`` adapts rows to
 arrays, ``evalapp.ratings.leaderboard`` rates them, ``evalapp.plots`` draws them), so the page, the
-downloads and ``evalapp leaderboard`` always agree.
+downloads and ``evalapp leaderboard`` always agree. Domain errors (an unknown study: 404, a bad field: 400)
+are answered by the one handler in :mod:`evalapp.web.errors`; a route catches one only to show a form again.
 """
 from __future__ import annotations
 
-import importlib
 import json
 from typing import Any, Optional
 
 from flask import Blueprint, Response, abort, current_app, redirect, render_template, request, url_for
 
-from ..store import get_db
-from ..store.annotators import (AnnotatorExists, GoldPairError, add_gold_pair, annotator_quality, create_annotator,
-                                list_annotators, list_gold_pairs, set_excluded, set_quality_fractions)
-from ..store.judging import catalog_overview, judgment_stamp
+from ..arena import exports, leaderboards, studies
+from ..arena.cache import Bounded
+from ..arena.overview import catalog_overview
+from ..arena.quality import GoldPairError, add_gold_pair, annotator_quality, set_quality_fractions
+from ..arena.schedulers import scheduler_names
+from ..ratings.leaderboard import format_leaderboard
+from ..store.annotators import AnnotatorExists, InvalidAnnotator, create_annotator, list_annotators, list_gold_pairs, set_excluded
+from ..store.judging import judgment_stamp
 from .auth import admin_required
+from .db import get_db
 
 bp = Blueprint("admin", __name__)
 
@@ -26,14 +31,6 @@ LEADERBOARD_FORMATS = {"json": "application/json", "csv": "text/csv", "markdown"
 LEADERBOARD_EXT = {"json": "json", "csv": "csv", "markdown": "md", "latex": "tex"}
 EXPORT_FORMATS = {"csv": "text/csv", "jsonl": "application/x-ndjson"}
 PLOTS = {"ratings": "Ratings (Elo)", "winrate": "Win rate, agent against agent", "history": "Elo after each judgment"}
-
-
-def _optional(module: str):
-    """A module of another part of the project that may not have landed yet (None if absent)."""
-    try:
-        return importlib.import_module(module)
-    except ImportError:
-        return None
 
 
 def _study_arg() -> Optional[str]:
@@ -50,31 +47,24 @@ def _group_arg() -> Optional[str]:
     return group
 
 
-_boards: dict[tuple, dict[str, Any]] = {}
+_boards: Bounded[tuple, dict[str, Any]] = Bounded(64)
 
 
-def compute_leaderboard(study: Optional[str] = None, group: Optional[str] = None) -> Optional[dict[str, Any]]:
-    """The leaderboard dict (see ``evalapp.ratings.leaderboard.build_leaderboard``), or None if unavailable.
+def compute_leaderboard(study: Optional[str] = None, group: Optional[str] = None) -> dict[str, Any]:
+    """The leaderboard dict (see ``evalapp.ratings.leaderboard.build_leaderboard``); an unknown study or group
+    is a ``LeaderboardError`` (404).
 
     Remembered until a judgment is added or an annotator is excluded: the page and its three plot
     images would otherwise each refit Bradley-Terry with 1000 bootstrap rounds.
     """
-    js = _optional("evalapp.store.judgments")
-    if js is None or not hasattr(js, "leaderboard"):
-        return None
     cfg = current_app.config
     key = (get_db().url, study, group, cfg["ANCHOR"], cfg["ANCHOR_RATING"], cfg["ELO_K"], judgment_stamp(get_db()))
-    if key in _boards:
-        return _boards[key]
-    try:
-        board = js.leaderboard(get_db(), study=study, group=group, anchor=cfg["ANCHOR"],
-                               anchor_value=float(cfg["ANCHOR_RATING"]), elo_k=float(cfg["ELO_K"]))
-        if len(_boards) > 64:
-            _boards.clear()
-        _boards[key] = board
-        return board
-    except (LookupError, getattr(js, "LeaderboardError", LookupError)) as e:  # unknown study / group
-        abort(404, description=str(e.args[0] if e.args else e))
+    board = _boards.get(key)
+    if board is None:
+        board = _boards.put(key, leaderboards.leaderboard(
+            get_db(), study=study, group=group, anchor=cfg["ANCHOR"], anchor_value=float(cfg["ANCHOR_RATING"]),
+            elo_k=float(cfg["ELO_K"])))
+    return board
 
 
 @bp.get("/admin")
@@ -93,7 +83,7 @@ def add_annotator():
     try:
         a, token = create_annotator(get_db(), name, is_admin=is_admin)
         link = {"name": a.name, "url": url_for("auth.login", token=token, _external=True)}
-    except (AnnotatorExists, ValueError) as e:
+    except (AnnotatorExists, InvalidAnnotator) as e:  # a taken or bad name: the form again, with the message
         error = str(e)
     status = 201 if link else 400
     return render_template("admin/home.html", overview=catalog_overview(get_db()),
@@ -107,10 +97,7 @@ def exclude_annotator(annotator_id: int):
     value = request.form.get("excluded", "1")
     if value not in ("0", "1"):
         abort(400, description="excluded must be 0 or 1")
-    try:
-        set_excluded(get_db(), annotator_id, value == "1")
-    except LookupError as e:
-        abort(404, description=str(e))
+    set_excluded(get_db(), annotator_id, value == "1")
     if request.form.get("back") == "annotators":
         return redirect(url_for("admin.annotators"))
     return redirect(url_for("admin.home"))
@@ -118,10 +105,7 @@ def exclude_annotator(annotator_id: int):
 
 def _annotators_page(error: Optional[str] = None, status: int = 200, notice: Optional[str] = None):
     study = _study_arg()
-    try:
-        quality = annotator_quality(get_db(), study)
-    except (LookupError, ValueError) as e:  # unknown study
-        abort(404, description=str(e.args[0] if e.args else e))
+    quality = annotator_quality(get_db(), study)
     return render_template("admin/annotators.html", quality=quality, gold=list_gold_pairs(get_db()),
                            studies=catalog_overview(get_db())["studies"], study=study, error=error,
                            notice=notice), status
@@ -137,10 +121,7 @@ def annotators():
 @bp.get("/admin/annotators.json")
 @admin_required
 def annotators_json():
-    try:
-        quality = annotator_quality(get_db(), _study_arg())
-    except (LookupError, ValueError) as e:  # unknown study
-        abort(404, description=str(e.args[0] if e.args else e))
+    quality = annotator_quality(get_db(), _study_arg())
     return Response(json.dumps(quality, indent=2, allow_nan=False), mimetype="application/json")
 
 
@@ -175,7 +156,6 @@ def _study_form() -> dict[str, Any]:
 
 def _study_page(study: Optional[dict], error: Optional[str] = None, status: int = 200, form: Optional[dict] = None,
                 notice: Optional[str] = None):
-    from ..store.studies import scheduler_names
     overview = catalog_overview(get_db())
     groups = sorted({t["group"] for t in overview["tasks"]})
     return render_template("admin/study.html", study=study, form=form or study, agents=overview["agents"],
@@ -194,12 +174,11 @@ def new_study():
 @admin_required
 def create_study():
     """Create a study from the form; on a bad field the form comes back (400) with the message and the input."""
-    from ..store.studies import StudyError, create_study as create
     fields = _study_form()
     name = (request.form.get("name") or "").strip()
     try:
-        d = create(get_db(), name, **fields)
-    except StudyError as e:
+        d = studies.create_study(get_db(), name, **fields)
+    except studies.StudyError as e:
         return _study_page(None, error=str(e), status=400, form={**fields, "name": name})
     return redirect(url_for("admin.edit_study", name=d["name"], created=1))
 
@@ -207,11 +186,7 @@ def create_study():
 @bp.get("/admin/studies/<name>")
 @admin_required
 def edit_study(name: str):
-    from ..store.studies import get_study
-    try:
-        d = get_study(get_db(), name)
-    except LookupError as e:
-        abort(404, description=str(e.args[0] if e.args else e))
+    d = studies.get_study(get_db(), name)
     notice = "Study created: it is open for judging." if request.args.get("created") else None
     return _study_page(d, notice=notice)
 
@@ -220,7 +195,6 @@ def edit_study(name: str):
 @admin_required
 def update_study(name: str):
     """Save the edit form, or open / close the study (``active`` = 1 / 0 alone)."""
-    from ..store.studies import StudyError, get_study, update_study as update
     if set(request.form) <= {"csrf_token", "active"} and "active" in request.form:
         if request.form["active"] not in ("0", "1"):
             abort(400, description="active must be 0 or 1")
@@ -228,11 +202,10 @@ def update_study(name: str):
     else:
         fields = _study_form()
     try:
-        update(get_db(), name, **fields)
-    except LookupError as e:
-        abort(404, description=str(e.args[0] if e.args else e))
-    except StudyError as e:
-        return _study_page(get_study(get_db(), name), error=str(e), status=400, form={**fields, "name": name})
+        studies.update_study(get_db(), name, **fields)
+    except studies.StudyError as e:
+        return _study_page(studies.get_study(get_db(), name), error=str(e), status=400,
+                           form={**fields, "name": name})
     if "active" in fields and len(fields) == 1:
         return redirect(url_for("admin.home"))
     return redirect(url_for("admin.edit_study", name=name))
@@ -250,11 +223,9 @@ def study_quality(name: str):
                 try:
                     values[key] = float(raw)
                 except ValueError:
-                    raise ValueError(f"{key} must be a number between 0 and 1, got {raw[:40]!r}") from None
+                    raise studies.StudyError(f"{key} must be a number between 0 and 1, got {raw[:40]!r}") from None
         set_quality_fractions(get_db(), name, **values)
-    except LookupError as e:
-        abort(404, description=str(e.args[0] if e.args else e))
-    except ValueError as e:
+    except studies.StudyError as e:
         return _annotators_page(error=str(e), status=400)
     return redirect(url_for("admin.annotators"))
 
@@ -266,7 +237,7 @@ def leaderboard():
     board = compute_leaderboard(study, group)
     return render_template("admin/leaderboard.html", board=board, study=study, group=group, plots=PLOTS,
                            formats=list(LEADERBOARD_FORMATS), exports=list(EXPORT_FORMATS),
-                           plots_available=_optional("evalapp.plots") is not None)
+                           plots_available=True)
 
 
 @bp.get("/leaderboard.<fmt>")
@@ -274,11 +245,7 @@ def leaderboard():
 def leaderboard_download(fmt: str):
     if fmt not in LEADERBOARD_FORMATS:
         abort(404, description=f"unknown format {fmt!r}; choose one of {', '.join(LEADERBOARD_FORMATS)}")
-    board = compute_leaderboard(_study_arg(), _group_arg())
-    lb = _optional("evalapp.ratings.leaderboard")
-    if board is None or lb is None:
-        abort(503, description="the leaderboard is not available yet")
-    text = lb.format_leaderboard(board, fmt)
+    text = format_leaderboard(compute_leaderboard(_study_arg(), _group_arg()), fmt)
     return Response(text, mimetype=LEADERBOARD_FORMATS[fmt], headers={
         "Content-Disposition": f'attachment; filename="leaderboard.{LEADERBOARD_EXT[fmt]}"'})
 
@@ -288,10 +255,9 @@ def leaderboard_download(fmt: str):
 def plot(name: str):
     if name not in PLOTS:
         abort(404, description=f"unknown plot {name!r}; choose one of {', '.join(PLOTS)}")
-    plots = _optional("evalapp.plots")
+    from .. import plots  # matplotlib: loaded with the first plot, not with the app
+
     board = compute_leaderboard(_study_arg(), _group_arg())
-    if plots is None or board is None:
-        abort(503, description="plots are not available yet")
     png = plots.render(name, board, get_db(), study=_study_arg(), group=_group_arg())
     return Response(png, mimetype="image/png", headers={"Cache-Control": "private, no-cache"})
 
@@ -301,9 +267,6 @@ def plot(name: str):
 def export_judgments(fmt: str):
     if fmt not in EXPORT_FORMATS:
         abort(404, description=f"unknown format {fmt!r}; choose one of {', '.join(EXPORT_FORMATS)}")
-    js = _optional("evalapp.store.judgments")
-    if js is None or not hasattr(js, "export_judgments"):
-        abort(503, description="the judgments export is not available yet")
-    text = js.export_judgments(get_db(), fmt=fmt, study=_study_arg())
+    text = exports.export_judgments(get_db(), fmt=fmt, study=_study_arg())
     return Response(text, mimetype=EXPORT_FORMATS[fmt], headers={
         "Content-Disposition": f'attachment; filename="judgments.{fmt}"'})

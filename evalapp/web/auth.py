@@ -14,7 +14,7 @@ from typing import Callable, Optional
 
 from flask import Blueprint, abort, current_app, g, redirect, render_template, request, session, url_for
 
-from ..store import get_db
+from .db import get_db
 from ..store.annotators import find_by_token, get_annotator, hash_token
 
 bp = Blueprint("auth", __name__)

@@ -1,12 +1,16 @@
 """Every failure answers with a status and a sentence: JSON for the API and video URLs, HTML for pages.
 
-Why a catch-all: the house rule is that nothing an annotator sends produces a traceback; an
+One handler for every :class:`evalapp.errors.EvalappError` (its ``status`` and message), so no route needs a
+try/except to turn a domain error into an answer. Why a catch-all for the rest: the house rule is that nothing an annotator sends produces a traceback; an
 unexpected exception is logged with its traceback on the server and answered with a plain 500.
 """
 from __future__ import annotations
 
 from flask import Flask, jsonify, make_response, render_template, request
 from werkzeug.exceptions import HTTPException, InternalServerError
+from werkzeug.http import HTTP_STATUS_CODES
+
+from ..errors import EvalappError
 
 
 def wants_json() -> bool:
@@ -29,6 +33,10 @@ def init_app(app: Flask) -> None:
         if e.code == 405 and e.valid_methods:
             response.headers["Allow"] = ", ".join(e.valid_methods)
         return response
+
+    @app.errorhandler(EvalappError)
+    def _domain_error(e: EvalappError):
+        return _respond(e.status, HTTP_STATUS_CODES.get(e.status, "Error"), str(e))
 
     @app.errorhandler(Exception)
     def _unexpected(e: Exception):

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from flask import Blueprint, abort, current_app, jsonify, redirect, render_template, request, send_file, url_for
 
-from ..store import get_db
+from .db import get_db
 from .auth import admin_required
 
 bp = Blueprint("jobs", __name__)
@@ -85,8 +85,8 @@ def cancel(job_id: int):
 
     try:
         job = request_cancel(get_db(), job_id)
-    except JobError as e:
-        code = 404 if str(e).startswith("no job") else 409
+    except JobError as e:  # no such job (404) or finished already (409): the error's own status
+        code = e.status
         if request.accept_mimetypes.best == "application/json":
             return jsonify({"error": str(e)}), code
         abort(code, description=str(e))

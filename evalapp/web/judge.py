@@ -5,7 +5,8 @@
 ``GET /v/<token>``       the video behind an opaque per-side token; only for its annotator
 
 Request bodies are parsed here into plain values (types, shape, unknown keys); what a value may be
-for this study and task (ties, rubric levels) is checked by :mod:`evalapp.store.judging`.
+for this study and task (ties, rubric levels) is checked by :mod:`evalapp.arena.judgments`. Errors are raised as
+``evalapp.errors.EvalappError`` subclasses and answered by the one handler in :mod:`evalapp.web.errors`.
 """
 from __future__ import annotations
 
@@ -14,9 +15,10 @@ from typing import Any
 
 from flask import Blueprint, abort, current_app, jsonify, render_template, request, send_file, url_for
 
-from ..store import get_db
-from ..store import judging
+from ..arena import judgments, serving, videos
+from ..errors import InvalidInput
 from .auth import current_user, login_required
+from .db import get_db
 
 bp = Blueprint("judge", __name__)
 
@@ -25,26 +27,12 @@ SIDE_KEYS = {"left", "right"}
 MAX_ID = 2**62
 
 
-class BadRequest(Exception):
-    def __init__(self, message: str) -> None:
-        super().__init__(message)
-        self.message = message
+class BadRequest(InvalidInput):
+    """A request body or argument of the wrong shape (400)."""
 
 
-def _error(status: int, message: str, **extra: Any):
-    body = {"error": status, "message": message}
-    body.update(extra)
-    return jsonify(body), status
-
-
-@bp.errorhandler(judging.JudgingError)
-def _judging_error(e: judging.JudgingError):
-    return _error(e.status, e.message)
-
-
-@bp.errorhandler(BadRequest)
-def _bad_request(e: BadRequest):
-    return _error(400, e.message)
+def _error(status: int, message: str):
+    return jsonify({"error": status, "message": message}), status
 
 
 @bp.get("/")
@@ -63,10 +51,10 @@ def page():
     study = request.args.get("study") or None
     if study is not None and len(study) > 120:
         raise BadRequest("study must be a study name (at most 120 characters)")
-    return render_template("judge.html", done=judging.count_judgments(get_db(), current_user().id), study=study)
+    return render_template("judge.html", done=serving.count_judgments(get_db(), current_user().id), study=study)
 
 
-def _served_json(p: judging.ServedPair) -> dict[str, Any]:
+def _served_json(p: serving.ServedPair) -> dict[str, Any]:
     return {
         "assignment": p.assignment_id,
         "task": {"id": p.task["id"], "title": p.task["title"], "description": p.task["description"],
@@ -88,9 +76,9 @@ def api_next():
         raise BadRequest("study must be a study name (at most 120 characters)")
     user = current_user()
     db = get_db()
-    p = judging.next_assignment(db, user.id, ttl_s=float(current_app.config["ASSIGNMENT_TTL_S"]), study=study)
+    p = serving.next_assignment(db, user.id, ttl_s=float(current_app.config["ASSIGNMENT_TTL_S"]), study=study)
     if p is None:
-        return jsonify({"assignment": None, "done": judging.count_judgments(db, user.id),
+        return jsonify({"assignment": None, "done": serving.count_judgments(db, user.id),
                         "message": "There are no more pairs for you to judge right now. Thank you!"})
     return jsonify(_served_json(p))
 
@@ -108,7 +96,7 @@ def _parse_sides(body: dict, key: str) -> dict[str, Any]:
 
 
 def parse_judgment_body(raw: bytes) -> dict[str, Any]:
-    """Parse a POST /api/judgments body into the arguments of :func:`judging.submit_judgment`."""
+    """Parse a POST /api/judgments body into the arguments of :func:`judgments.submit_judgment`."""
     if not raw.strip():
         raise BadRequest("send a JSON object: {\"assignment\": ID, \"outcome\": \"left\"|\"right\"|\"tie\"}")
     try:
@@ -126,8 +114,8 @@ def parse_judgment_body(raw: bytes) -> dict[str, Any]:
     if not 0 < aid < MAX_ID:
         raise BadRequest(f"there is no assignment {aid}")
     outcome = body.get("outcome")
-    if not isinstance(outcome, str) or outcome not in judging.OUTCOMES:
-        raise BadRequest(f"outcome must be one of {', '.join(judging.OUTCOMES)}")
+    if not isinstance(outcome, str) or outcome not in judgments.OUTCOMES:
+        raise BadRequest(f"outcome must be one of {', '.join(judgments.OUTCOMES)}")
     return {"assignment_id": aid, "outcome": outcome, "levels": _parse_sides(body, "levels"),
             "watched_ms": _parse_sides(body, "watched_ms")}
 
@@ -142,7 +130,7 @@ def api_judgments():
     if len(raw) > limit:
         return _error(413, "the body is too large for a judgment")
     args = parse_judgment_body(raw)
-    view, created = judging.submit_judgment(get_db(), current_user().id, **args)
+    view, created = judgments.submit_judgment(get_db(), current_user().id, **args)
     done = view.pop("done")
     return jsonify({"judgment": view, "created": created, "done": done}), (201 if created else 200)
 
@@ -159,7 +147,7 @@ def video(token: str):
     mtime would group videos by import batch, i.e. by agent).
     """
     user = current_user()
-    vf = judging.video_for_token(get_db(), token, user.id if user else None, current_app.config["VIDEO_DIR"])
+    vf = videos.video_for_token(get_db(), token, user.id if user else None, current_app.config["VIDEO_DIR"])
     if vf is None:
         abort(404, description="no such video")
     if not vf.path.is_file():

@@ -212,27 +212,6 @@ def test_up_makes_demo_data_once(inst, monkeypatch):
     assert find_by_token(_db(inst), second.rsplit("/", 1)[1]).is_admin
 
 
-def test_synthetic_demo_is_labelled_blinded_and_idempotent(inst):
-    """`evalapp demo`: the synthetic fallback set, labelled DEMO DATA, naming no agent."""
-    run("init")
-    assert "imported 24, skipped 0 already present, rejected 0" in run("demo").output
-    vids = json.loads(run("videos", "list", "--format", "json").output)
-    assert {v["agent"] for v in vids} == {"VPT(bc)", "GROOT", "STEVE-1(visual)"} and len(vids) == 24
-    names = ("VPT", "GROOT", "STEVE")
-    for v in vids[:6]:
-        codec, frames, cmeta, smeta = decode(inst / "videos" / v["path"])
-        assert codec == "h264" and frames == 60
-        assert not any(n in str(x) for n in names for x in [*cmeta.values(), *smeta.values()])
-        assert not any(n.encode() in (inst / "videos" / v["path"]).read_bytes() for n in names)
-    import av
-
-    with av.open(str(inst / "videos" / vids[0]["path"])) as c:  # the red "DEMO DATA" label, top left
-        first = next(c.decode(video=0)).to_ndarray(format="rgb24")
-    label = first[4:16, 5:80].reshape(-1, 3).mean(axis=0)
-    assert label[0] > 120 and label[1] < 90 and label[2] < 90, label
-    assert "imported 0, skipped 24" in run("demo").output
-
-
 def test_flask_runner_uses_the_apps_instance(app, runner):
     res = runner.invoke(main, ["init"])
     assert res.exit_code == 0 and "30 tasks" in res.output
@@ -248,8 +227,8 @@ def test_other_helpers_commands_are_registered_when_present():
 
     ctx = click.Context(main)
     listed = main.list_commands(ctx)
-    assert {"init", "import", "agents", "videos", "annotator", "leaderboard", "export", "plot", "db", "serve", "up",
-            "demo"} <= set(listed)
+    assert {"init", "import", "agents", "videos", "annotator", "leaderboard", "export", "plot", "db", "serve",
+            "up"} <= set(listed)
     for name, module in [("ratings", "evalapp.ratings.cli"), ("simulate", "evalapp.ratings.cli"),
                          ("sim", "evalapp.sim.cli")]:
         if importlib.util.find_spec(module) is not None:

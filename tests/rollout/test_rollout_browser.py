@@ -19,7 +19,7 @@ def test_chromium_plays_a_rollout_video(app, tmp_path):
     from playwright.sync_api import sync_playwright
     from waitress import create_server
 
-    from evalapp.store import get_db
+    from evalapp.web.db import get_db
     from evalapp.store.annotators import create_annotator
     from evalapp.store.setup import init_db
 

@@ -5,7 +5,7 @@ import pytest
 from sqlalchemy import select
 from storehelp_videos import corrupt, decode, h264_with_metadata, opencv_mp4v
 
-from evalapp.store.importer import ImportError_, import_path, parse_episode
+from evalapp.store.importer import ImportFileError, import_path, parse_episode
 from evalapp.store.models import Agent, Video
 
 
@@ -61,7 +61,7 @@ def test_same_video_other_metadata_is_not_stored_twice(db, video_dir, tmp_path):
 
 def test_unknown_task_did_you_mean(db, video_dir, tmp_path):
     f = h264_with_metadata(tmp_path / "GROOT" / "colect_wood" / "e.mp4", "GROOT")
-    with pytest.raises(ImportError_, match=r"unknown task 'colect_wood'; did you mean 'collect_wood'"):
+    with pytest.raises(ImportFileError, match=r"unknown task 'colect_wood'; did you mean 'collect_wood'"):
         import_path(db, video_dir, f, agent="GROOT", task_id="colect_wood")
     h264_with_metadata(tmp_path / "GROOT" / "collect_dirt" / "ok.mp4", "GROOT")
     r = import_path(db, video_dir, tmp_path)
@@ -72,11 +72,11 @@ def test_unknown_task_did_you_mean(db, video_dir, tmp_path):
 
 def test_single_file_needs_agent_and_task_and_layout_errors(db, video_dir, tmp_path):
     f = h264_with_metadata(tmp_path / "one.mp4", "A")
-    with pytest.raises(ImportError_, match="needs --agent and --task"):
+    with pytest.raises(ImportFileError, match="needs --agent and --task"):
         import_path(db, video_dir, f, agent="A")
-    with pytest.raises(ImportError_, match="no such file"):
+    with pytest.raises(ImportFileError, match="no such file"):
         import_path(db, video_dir, tmp_path / "missing")
-    with pytest.raises(ImportError_, match="no .mp4, .webm or .mov files"):
+    with pytest.raises(ImportFileError, match="no .mp4, .webm or .mov files"):
         (tmp_path / "empty").mkdir()
         import_path(db, video_dir, tmp_path / "empty")
     # a task folder with --agent and --task; a stray file at the wrong depth is rejected by name

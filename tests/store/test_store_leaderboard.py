@@ -9,8 +9,8 @@ import pytest
 import trueskill
 from storehelp_rows import add_judgments
 
-from evalapp.store.judgments import (LeaderboardError, elo_over_time, export_judgments, judgment_rows, leaderboard,
-                                     leaderboard_arrays)
+from evalapp.arena.exports import export_judgments
+from evalapp.arena.leaderboards import LeaderboardError, elo_over_time, judgment_rows, leaderboard, leaderboard_arrays
 
 G, S, V = "GROOT", "STEVE-1(visual)", "VPT(bc)"
 # (left, right, outcome, task) in judging order; sides vary so that left/right -> a/b mapping is exercised

@@ -11,6 +11,7 @@ import pytest
 from sqlalchemy import select, update
 
 from evalapp.ratings import agreement as ag
+from evalapp.arena import cache, serving
 from evalapp.store import judging
 from evalapp.store.models import Annotator, Assignment, Judgment, Study, Video
 from arena_helpers import AGENTS, bearer, signed_in
@@ -57,15 +58,15 @@ def test_queue_serves_each_pair_once_then_nothing(arena, scheduler):
     assert all(agent[a.left_video_id] != agent[a.right_video_id] for a in rows)
     with arena.db.session() as s:
         study_id = s.scalar(select(Study.id).where(Study.name == "default"))
-    mem = judging._state(arena.db).scheduler_memory[study_id]
+    mem = cache.serving_cache(arena.db).schedulers[study_id]
     # served from the precomputed queue: far fewer scheduler runs than pairs; live ratings saw every judgment
-    assert mem["fills"] < len(ids) and mem["state"].live.n == 24
+    assert mem.fills < len(ids) and mem.state.live.n == 24
     # a restarted server warms the state from the database (bulk replay) before the first request
-    del arena.db._judging_state
-    assert judging.warm_up(arena.db) == ["default"]
-    warm = judging._state(arena.db).scheduler_memory[study_id]["state"]
-    assert warm.live.n == 24 and (warm.pair_task == mem["state"].pair_task).all()
-    assert abs(warm.live.elo - mem["state"].live.elo).max() < 1e-9
+    cache.forget(arena.db)
+    assert serving.warm_up(arena.db) == ["default"]
+    warm = cache.serving_cache(arena.db).schedulers[study_id].state
+    assert warm.live.n == 24 and (warm.pair_task == mem.state.pair_task).all()
+    assert abs(warm.live.elo - mem.state.live.elo).max() < 1e-9
 
 
 @pytest.mark.parametrize("scheduler", ["uniform", "balanced"])

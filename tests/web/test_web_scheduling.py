@@ -3,19 +3,21 @@ from __future__ import annotations
 
 import random
 
-from evalapp.store import judging
+import pytest
+
+from evalapp.arena import adaptive, schedulers
 from arena_helpers import bearer
 
 
 def ctx(videos, seen=(), seed=0):
-    return judging.PairContext(1, 1, videos, {frozenset(p) for p in seen}, random.Random(seed))
+    return schedulers.PairContext(1, 1, videos, {frozenset(p) for p in seen}, random.Random(seed))
 
 
 def test_uniform_picks_two_agents_of_one_task_and_randomises_sides():
     videos = {"t1": {1: (10, 11), 2: (20,)}, "t2": {1: (12,), 3: (30,)}}
     lefts, tasks = set(), set()
     for seed in range(40):
-        ch = judging.uniform_scheduler(ctx(videos, seed=seed))
+        ch = schedulers.uniform_scheduler(ctx(videos, seed=seed))
         by_task = videos[ch.task_id]
         owner = {v: a for a, vs in by_task.items() for v in vs}
         assert owner[ch.left_video_id] != owner[ch.right_video_id]
@@ -28,10 +30,10 @@ def test_uniform_finds_the_last_unseen_pair_and_then_none():
     videos = {f"t{i}": {1: (i * 10,), 2: (i * 10 + 1,)} for i in range(30)}
     all_pairs = [(i * 10, i * 10 + 1) for i in range(30)]
     last = ctx(videos, seen=all_pairs[:-1], seed=3)
-    ch = judging.uniform_scheduler(last)
+    ch = schedulers.uniform_scheduler(last)
     assert {ch.left_video_id, ch.right_video_id} == set(all_pairs[-1])
-    assert judging.uniform_scheduler(ctx(videos, seen=all_pairs)) is None
-    assert judging.uniform_scheduler(ctx({})) is None
+    assert schedulers.uniform_scheduler(ctx(videos, seen=all_pairs)) is None
+    assert schedulers.uniform_scheduler(ctx({})) is None
 
 
 def test_a_study_uses_its_registered_scheduler(arena):
@@ -41,18 +43,20 @@ def test_a_study_uses_its_registered_scheduler(arena):
         calls.append(sorted(c.videos))
         t = sorted(c.videos)[0]
         agents = sorted(c.videos[t])
-        return judging.PairChoice(t, c.videos[t][agents[0]][0], c.videos[t][agents[1]][0])
+        return schedulers.PairChoice(t, c.videos[t][agents[0]][0], c.videos[t][agents[1]][0])
 
-    judging.register_scheduler("test-first", first_task_only)
+    schedulers.register_scheduler("test-first", first_task_only)
     try:
         arena.set_study(scheduler="test-first")
         _, token = arena.annotator("a")
         pair = arena.app.test_client().get("/api/next", headers=bearer(token)).get_json()
         assert calls and pair["task"]["id"] == sorted(calls[0])[0]
-        # an unknown name falls back to the paper's rule instead of stopping the study
-        assert judging.get_scheduler("no-such-rule") is judging.uniform_scheduler
+        # one registry: an unknown name is an error that names the schedulers there are (a study's scheduler is
+        # checked when the study is saved, so serving never meets one)
+        with pytest.raises(schedulers.UnknownScheduler, match="not a scheduler .*uniform"):
+            schedulers.get_scheduler("no-such-rule")
     finally:
-        judging.SCHEDULERS.pop("test-first", None)
+        schedulers.SCHEDULERS.pop("test-first", None)
 
 
 def test_no_videos_no_study(empty_arena):
@@ -88,7 +92,7 @@ def test_balanced_study_covers_agent_pairs_evenly_across_annotators(arena):
                       headers=h).status_code == 201
     counts = agent_pairs_judged(arena)
     assert sorted(counts.values()) == [3, 3, 3], counts  # least-covered pair first, every time
-    assert judging.get_scheduler("balanced").name == "balanced"
+    assert schedulers.get_scheduler("balanced").name == "balanced"
 
 
 def test_active_study_serves_valid_pairs(arena):
@@ -117,20 +121,19 @@ def test_bulk_replay_equals_one_judgment_at_a_time():
 
     def fresh():
         tasks, agents = ["t1", "t2", "t3"], [1, 2, 3, 4]
-        return dict(tasks=tasks, agents=agents, t_index={t: i for i, t in enumerate(tasks)},
-                    a_index={a: i for i, a in enumerate(agents)}, state=SchedulerState(np.ones((3, 4), bool)))
+        return adaptive.SchedulerMemory(tasks, agents, SchedulerState(np.ones((3, 4), bool)))
 
     one, bulk, burst = fresh(), fresh(), fresh()
     for r in rows:
-        judging.RatingsScheduler._record(one, r)
-    judging.RatingsScheduler._replay(bulk, rows)
+        adaptive.RatingsScheduler._record(one, r)
+    adaptive.RatingsScheduler._replay(bulk, rows)
     for r in rows[:500]:
-        judging.RatingsScheduler._record(burst, r)
-    judging.RatingsScheduler._replay(burst, rows[500:])  # a burst on top of a live state
+        adaptive.RatingsScheduler._record(burst, r)
+    adaptive.RatingsScheduler._replay(burst, rows[500:])  # a burst on top of a live state
     for m in (bulk, burst):
         for name in ("pair_task", "pair_left"):
-            assert (getattr(one["state"], name) == getattr(m["state"], name)).all(), name
-        a, b = one["state"].live, m["state"].live
+            assert (getattr(one.state, name) == getattr(m.state, name)).all(), name
+        a, b = one.state.live, m.state.live
         for name in ("elo", "points", "games", "bt"):
             assert np.allclose(getattr(a, name), getattr(b, name)), name
         assert (a.n, a.left_games, a.left_wins) == (b.n, b.left_games, b.left_wins) and a.n == 2000

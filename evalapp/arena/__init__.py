@@ -1,0 +1,12 @@
+"""The domain layer: the rules of the arena, between the store (SQL only) and the web and CLI (thin adapters).
+
+No SQL and no Flask here: these modules call ``evalapp.store`` functions, which return typed rows, and
+``evalapp.ratings``, which takes arrays.
+
+``schedulers``   pair schedulers and the one registry of them; ``adaptive`` (balanced / active over videos)
+``serving``      which pair an annotator judges next (``/api/next``), ``candidates`` and ``cache`` behind it
+``judgments``    what a valid judgment is, recording one (``/api/judgments``); ``videos``: blinded video tokens
+``studies``      what a study may be: its fields checked against the agents, tasks and schedulers that exist
+``leaderboards`` the ratings of the judgments; ``exports``: the de-blinded record; ``quality``: annotator quality
+``annotators``   annotators and gold pairs; ``overview``: the admin home page's counts
+"""

@@ -1,0 +1,279 @@
+"""Blinded pair serving: which pair an annotator judges next (the service behind ``/api/next``).
+
+* **Never the same pair twice.** Every pair ever served to an annotator in a study (answered, pending or expired,
+  in either order) is excluded; an unanswered, unexpired assignment is re-served instead of a new one being made,
+  so reloading the page does not burn pairs.
+* **Gold and repeats.** With the study's ``gold_fraction`` chance a gold pair (admin-marked answer), with its
+  ``repeat_fraction`` chance a pair judged before served again with sides swapped, else the study's scheduler's
+  pair, counterbalanced left/right per agent pair. All three look the same to the annotator.
+* **Blinding.** A :class:`ServedPair` carries no agent name or id; videos are addressed by the assignment's
+  per-side random tokens.
+* **Cost.** One read connection of a few indexed queries (the judgeable videos, the annotator's seen pairs and the
+  left/right counts are cached per process, :mod:`evalapp.arena.cache`); a new pair adds one short ``BEGIN
+  IMMEDIATE`` transaction (re-check, insert). The scheduler runs outside the write lock.
+"""
+from __future__ import annotations
+
+import functools
+import random
+import secrets
+from dataclasses import dataclass
+from datetime import datetime, timedelta
+from typing import Any, Optional
+
+from ..clock import as_utc, utcnow
+from ..errors import NotFound
+from ..store import judging as sql
+from ..store import studies as study_rows
+from ..store.db import Database
+from ..store.studies import StudyRow
+from .adaptive import RatingsScheduler, SchedulerMemory
+from .cache import ServingCache, serving_cache
+from .candidates import Candidates, candidates
+from .schedulers import PairChoice, PairContext, Scheduler, get_scheduler
+
+__all__ = ["ServedPair", "NoStudy", "next_assignment", "warm_up", "count_judgments"]
+
+count_judgments = sql.count_judgments
+
+
+class NoStudy(NotFound, LookupError):
+    """No study of that name, a closed one, or none open at all."""
+
+
+@dataclass(frozen=True)
+class ServedPair:
+    """One blinded pair as an annotator may see it: no agent, no video id, only opaque tokens."""
+
+    assignment_id: int
+    task: dict[str, Any]
+    left_token: str
+    right_token: str
+    allow_ties: bool
+    ask_levels: bool
+    study: str
+    expires_at: datetime
+    done: int
+
+
+def find_study(db: Database, conn: Any, name: Optional[str]) -> StudyRow:
+    """``name``'s study, else the first active one (``default``, created, when no study exists at all)."""
+    if name:
+        study = study_rows.study_by_name(conn, name)
+        if study is None:
+            raise NoStudy(f"there is no study called {name!r}")
+        if not study.active:
+            raise NoStudy(f"the study {name!r} is closed")
+        return study
+    study = study_rows.first_active_study(conn)
+    if study is not None:
+        return study
+    if study_rows.count_studies(conn):
+        raise NoStudy("no study is open for judging")
+    return study_rows.ensure_default_study(db)
+
+
+def _served(row: sql.PendingRow, tasks: dict[str, dict[str, Any]], study: StudyRow, done: int) -> ServedPair:
+    return ServedPair(row.id, tasks[row.task_id], row.left_token, row.right_token, bool(study.allow_ties),
+                      bool(study.ask_levels), study.name, as_utc(row.expires_at), done)
+
+
+def _seen_pairs(cache: ServingCache, conn: Any, annotator_id: int, study_id: int) -> set[frozenset]:
+    """A copy of the pairs served to the annotator in the study (loaded from the database on first use)."""
+    key = (annotator_id, study_id)
+    pairs = cache.seen.get(key)
+    if pairs is not None:
+        with cache.lock:
+            return set(pairs)
+    loaded = {frozenset(p) for p in sql.seen_pairs(conn, annotator_id, study_id)}
+    with cache.lock:
+        pairs = cache.seen.setdefault(key, lambda: loaded)
+        pairs |= loaded
+        return set(pairs)
+
+
+def _remember_seen(cache: ServingCache, annotator_id: int, study_id: int, a: int, b: int) -> None:
+    pairs = cache.seen.get((annotator_id, study_id))
+    if pairs is not None:
+        with cache.lock:
+            pairs.add(frozenset((a, b)))
+
+
+def _left_counts(cache: ServingCache, conn: Any, study_id: int) -> dict[tuple[int, int], int]:
+    """The study's (left agent, right agent) -> served count, loaded once per process, then kept here."""
+    got = cache.left_counts.get(study_id)
+    if got is not None:
+        return got
+    with cache.load_lock:  # concurrent first requests: one reads the study, the others wait for it
+        got = cache.left_counts.get(study_id)
+        if got is not None:
+            return got
+        loaded = sql.left_counts(conn, study_id)
+        return cache.left_counts.setdefault(study_id, lambda: loaded)
+
+
+def _counterbalanced(counts: dict[tuple[int, int], int], agent_of: dict[int, int], rng: random.Random,
+                     a: int, b: int) -> tuple[int, int]:
+    """(left, right) for videos a, b: the agent shown on the left less often against the other goes left
+    (a coin decides a tie), so every agent pair alternates sides instead of drifting by chance."""
+    x, y = agent_of.get(a), agent_of.get(b)
+    nx, ny = counts.get((x, y), 0), counts.get((y, x), 0)
+    if nx > ny or (nx == ny and rng.random() < 0.5):
+        return b, a
+    return a, b
+
+
+def _pick_repeat(conn: Any, study_id: int, annotator_id: int, cands: Candidates, seen: set[frozenset],
+                 rng: random.Random) -> Optional[tuple[int, PairChoice]]:
+    """A judged pair of the study to serve again with sides swapped: ``(original assignment id, choice)``.
+
+    Any annotator's judgment may be repeated (intra- and inter-rater agreement), but never one this
+    annotator already repeated, and a pair of someone else's only if this annotator has not seen it.
+    Picks from a random judgment id on (a primary-key walk), so the cost does not grow with the study.
+    """
+    lo, hi = sql.judgment_id_range(conn, study_id)
+    if lo is None:
+        return None
+    for _ in range(3):
+        rows = sql.judged_from(conn, study_id, rng.randint(lo, hi))
+        rng.shuffle(rows)
+        for orig, task, lv, rv, owner in rows:
+            if lv not in cands.agent_of or rv not in cands.agent_of:
+                continue
+            if owner != annotator_id and frozenset((lv, rv)) in seen:
+                continue
+            if sql.already_repeated(conn, annotator_id, orig):
+                continue
+            return orig, PairChoice(task, rv, lv)  # sides swapped
+    return None
+
+
+def _pick_gold(conn: Any, cands: Candidates, seen: set[frozenset], rng: random.Random) -> Optional[PairChoice]:
+    """An admin-marked gold pair of this study's videos that the annotator has not seen."""
+    pairs = [(a, b) for a, b in sql.gold_video_pairs(conn)
+             if a in cands.agent_of and b in cands.agent_of and cands.task_of[a] == cands.task_of[b]
+             and frozenset((a, b)) not in seen]
+    if not pairs:
+        return None
+    a, b = rng.choice(pairs)
+    return PairChoice(cands.task_of[a], a, b)
+
+
+def _special(conn: Any, st: StudyRow, annotator_id: int, cands: Candidates, seen: set[frozenset],
+             rng: random.Random) -> Optional[tuple[Optional[int], PairChoice]]:
+    """A gold pair or a repeat, as the study's fractions draw: ``(repeat of, choice)``, or None for a normal pair."""
+    gold_fraction = float(st.gold_fraction or 0.0)
+    roll = rng.random()
+    if roll < gold_fraction:
+        gold = _pick_gold(conn, cands, seen, rng)
+        return (None, gold) if gold is not None else None
+    if roll < gold_fraction + float(st.repeat_fraction or 0.0):
+        return _pick_repeat(conn, st.id, annotator_id, cands, seen, rng)
+    return None
+
+
+def _context(db: Database, cache: ServingCache, st: StudyRow, annotator_id: int, cands: Candidates,
+             seen: set[frozenset], rng: random.Random, scheduler: Scheduler) -> PairContext:
+    ctx = PairContext(st.id, annotator_id, cands.videos, seen, rng, dict(cands.agent_names),
+                      same_seed=cands.same_seed)
+    if isinstance(scheduler, RatingsScheduler):
+        ctx.memory = cache.schedulers.setdefault(st.id, SchedulerMemory)
+        ctx.load_history = functools.partial(sql.history, db, st.id)
+    return ctx
+
+
+@dataclass
+class _Request:
+    """One ``/api/next`` after its read phase: what the write phase needs."""
+
+    db: Database
+    cache: ServingCache
+    study: StudyRow
+    annotator_id: int
+    cands: Candidates
+    counts: dict[tuple[int, int], int]
+    ctx: PairContext
+    now: datetime
+    ttl_s: float
+    done: int
+
+
+def _store_pair(req: _Request, repeat_of: Optional[int], choice: PairChoice) -> Optional[ServedPair]:
+    """Write the chosen pair as a new assignment (or re-serve a pending one); None: it clashed, choose again."""
+    st, annotator_id, ctx = req.study, req.annotator_id, req.ctx
+    left_token, right_token = secrets.token_urlsafe(24), secrets.token_urlsafe(24)
+    a, b = choice.left_video_id, choice.right_video_id
+    with sql.writer(req.db) as conn:  # this process's writers queue here (Database.write), one at a time
+        pending = sql.pending(conn, annotator_id, st.id, req.now)  # a concurrent request of the same annotator
+        if pending is not None:
+            return _served(pending, req.cands.tasks, st, req.done)
+        if repeat_of is not None:  # deliberately swapped: no counterbalancing
+            if sql.already_repeated(conn, annotator_id, repeat_of):
+                return None  # repeated meanwhile by a concurrent request: serve a normal pair
+        else:
+            if sql.clash(conn, annotator_id, st.id, a, b):
+                ctx.seen.add(frozenset((a, b)))
+                _remember_seen(req.cache, annotator_id, st.id, a, b)
+                return None
+            a, b = _counterbalanced(req.counts, req.cands.agent_of, ctx.rng, a, b)
+        expires = req.now + timedelta(seconds=req.ttl_s)
+        new_id = sql.insert_assignment(
+            conn, study_id=st.id, annotator_id=annotator_id, task_id=choice.task_id, repeat_of_id=repeat_of,
+            left_video_id=a, right_video_id=b, left_token=left_token, right_token=right_token,
+            created_at=req.now, expires_at=expires)
+        key = (req.cands.agent_of.get(a), req.cands.agent_of.get(b))
+        req.counts[key] = req.counts.get(key, 0) + 1  # under the process's write lock
+    _remember_seen(req.cache, annotator_id, st.id, a, b)
+    return _served(sql.PendingRow(new_id, choice.task_id, left_token, right_token, expires), req.cands.tasks, st,
+                   req.done)
+
+
+def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, study: Optional[str] = None,
+                    rng: Optional[random.Random] = None) -> Optional[ServedPair]:
+    """The pair this annotator should judge next, or None when none is left for them (see the module doc).
+
+    Re-serves the annotator's unanswered, unexpired assignment if there is one. Raises :class:`NoStudy` when no
+    study is open.
+    """
+    rng = rng or random.Random(secrets.randbits(64))
+    cache = serving_cache(db)
+    now = utcnow()
+    with sql.reader(db) as conn:
+        st = find_study(db, conn, study)
+        stamp, done = sql.video_stamp_and_done(conn, annotator_id)
+        cands = candidates(cache, conn, st, stamp)
+        pending = sql.pending(conn, annotator_id, st.id, now)
+        if pending is not None and pending.task_id in cands.tasks:
+            return _served(pending, cands.tasks, st, done)
+        seen = _seen_pairs(cache, conn, annotator_id, st.id)
+        counts = _left_counts(cache, conn, st.id)
+        special = _special(conn, st, annotator_id, cands, seen, rng)
+        scheduler = get_scheduler(st.scheduler)
+        ctx = _context(db, cache, st, annotator_id, cands, seen, rng, scheduler)
+    req = _Request(db, cache, st, annotator_id, cands, counts, ctx, now, ttl_s, done)
+    for _attempt in range(3):
+        repeat_of, choice = special if special is not None else (None, scheduler(ctx))
+        if choice is None:
+            return None
+        served = _store_pair(req, repeat_of, choice)
+        if served is not None:
+            return served
+        special = None
+    return None
+
+
+def warm_up(db: Database) -> list[str]:
+    """Load what the first ``/api/next`` of each open study would (judgeable videos, left/right counts,
+    a ``balanced``/``active`` study's state replayed from all its judgments). Call once at server start:
+    otherwise the first requests after a restart queue behind that work. Returns the studies warmed."""
+    cache = serving_cache(db)
+    warmed = []
+    with sql.reader(db) as conn:
+        for st in study_rows.active_studies(conn):
+            cands = candidates(cache, conn, st)
+            _left_counts(cache, conn, st.id)
+            scheduler = get_scheduler(st.scheduler)
+            if isinstance(scheduler, RatingsScheduler):
+                scheduler.warm(_context(db, cache, st, 0, cands, set(), random.Random(0), scheduler))
+            warmed.append(st.name)
+    return warmed

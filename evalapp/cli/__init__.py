@@ -1,0 +1,86 @@
+"""The ``evalapp`` command: thin click wrappers over plain functions in ``evalapp.arena`` and ``evalapp.store``.
+
+Every command finds its instance the same way as the web app (``--instance`` or ``EVALAPP_INSTANCE``, else
+``./instance``; :mod:`evalapp.cli.instance`). Errors a user can cause (a bad file, an unknown task or study, an
+uninitialised database) end as a one-line ``Error: ...`` and exit status 1, never a traceback: every
+:class:`evalapp.errors.EvalappError` a command lets through is turned into that by the group
+(:class:`ArenaGroup`), so commands carry no try/except of their own for them.
+
+Commands by group: :mod:`~evalapp.cli.data` (init, import, agents, videos, annotator), :mod:`~evalapp.cli.studies`
+(study), :mod:`~evalapp.cli.results` (leaderboard, export, plot, db), :mod:`~evalapp.cli.serving` (serve, up);
+the ratings', the world's and the rollouts' commands are loaded from their packages when asked for.
+"""
+from __future__ import annotations
+
+import importlib
+import os
+from pathlib import Path
+from typing import Optional
+
+import click
+
+from ..errors import EvalappError
+from . import data, results, serving, studies
+from .instance import Instance, _cfg, _db, _instance, login_link
+
+__all__ = ["main", "ArenaGroup", "Instance", "login_link", "_cfg", "_db", "_instance"]
+
+# Commands written in other packages, loaded only when asked for (the ratings and the world import
+# NumPy/SciPy/numba, which `evalapp init` has no need to wait for).
+LAZY_COMMANDS = {
+    "ratings": ("evalapp.ratings.cli", "ratings_cmd"),
+    "simulate": ("evalapp.ratings.cli", "simulate_cmd"),
+    "sim": ("evalapp.sim.cli", "sim_group"),
+    "rollout": ("evalapp.rollout.cli", "rollout_cmd"),
+    "worker": ("evalapp.rollout.cli", "worker_cmd"),
+    "references": ("evalapp.rollout.cli", "references_group"),
+    "dataset": ("evalapp.rollout.dataset", "dataset_cmd"),
+}
+
+
+class ArenaGroup(click.Group):
+    """The ``evalapp`` group: lazily loaded commands of other packages; any :class:`EvalappError`, and database
+    trouble no command expects (locked past the busy timeout, disk full, read-only file), as a one-line error."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted(set(super().list_commands(ctx)) | set(LAZY_COMMANDS))
+
+    def get_command(self, ctx: click.Context, name: str) -> Optional[click.Command]:
+        cmd = super().get_command(ctx, name)
+        if cmd is None and name in LAZY_COMMANDS:
+            module, attr = LAZY_COMMANDS[name]
+            cmd = getattr(importlib.import_module(module), attr)
+        return cmd
+
+    def invoke(self, ctx: click.Context):  # noqa: ANN201 - whatever the command returns
+        from ..store.db import DatabaseUnavailable
+
+        try:
+            return super().invoke(ctx)
+        except EvalappError as e:
+            raise click.ClickException(str(e)) from None
+        except DatabaseUnavailable as e:
+            raise click.ClickException(f"database error: {getattr(e, 'orig', None) or e}") from None
+
+
+@click.group(cls=ArenaGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.option("--instance", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Instance folder (database, videos, secret key). Default: $EVALAPP_INSTANCE or ./instance.")
+@click.pass_context
+def main(ctx: click.Context, instance: Optional[Path]) -> None:
+    """SkillForge Arena: blinded paired human evaluation of Minecraft agents.
+
+    \b
+    Quick start:
+      evalapp up                      # init + demo rollouts + admin link + serve
+      evalapp import videos/          # <agent>/<task>/<file>.mp4
+      evalapp annotator add alice     # prints a sign-in link
+      evalapp leaderboard --format markdown
+    """
+    if instance is not None:
+        os.environ["EVALAPP_INSTANCE"] = str(instance.resolve())
+
+
+for _module in (data, studies, results, serving):
+    for _cmd in _module.COMMANDS:
+        main.add_command(_cmd)

@@ -1,0 +1,153 @@
+"""``evalapp init | import | agents | videos | annotator``: the instance's database, videos and people."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional
+
+import click
+
+from ..store.db import Database, DatabaseError, safe_url
+from .instance import Instance, _cfg, _db, _instance, base_url, echo_table, login_link
+
+EPILOG_INIT = "Example: evalapp init --tasks my_tasks.json"
+
+
+def run_init(inst: Instance, task_files: tuple[Path, ...] = ()) -> str:
+    from ..store.setup import init_db
+    from ..tasks import TaskFileError
+
+    files = [*inst.config.get("TASK_FILES", []), *task_files]
+    try:
+        report = init_db(inst.db, files)
+    except TaskFileError as e:  # a bad task file (not an EvalappError: evalapp.tasks has its own)
+        raise click.ClickException(str(e)) from None
+    except DatabaseError as e:  # e.g. a database made outside the migrations, or a locked/read-only file
+        raise click.ClickException(f"cannot create or upgrade the database {safe_url(inst.config['DATABASE_URL'])}: "
+                                   f"{getattr(e, 'orig', None) or e}") from None
+    return report.summary()
+
+
+@click.command("init", epilog=EPILOG_INIT)
+@click.option("--tasks", "task_files", multiple=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="A JSON file of your own tasks (same fields as evalapp/tasks/skillforge.json). Repeatable.")
+@click.pass_context
+def init_cmd(ctx: click.Context, task_files: tuple[Path, ...]) -> None:
+    """Create or upgrade the database, load the tasks, create the study "default". Safe to re-run."""
+    click.echo(run_init(_instance(ctx), task_files))
+
+
+@click.command("import", epilog="Examples: evalapp import rollouts/  |  evalapp import a.mp4 --agent GROOT --task collect_wood")
+@click.argument("path", type=click.Path(path_type=Path))
+@click.option("--agent", default=None, help="Agent name (required for a single file; overrides the folder's).")
+@click.option("--task", "task_id", default=None, help="Task id (required for a single file; overrides the folder's).")
+@click.option("--no-transcode", is_flag=True, help="Reject files Chromium cannot play instead of transcoding them to H.264.")
+@click.pass_context
+def import_cmd(ctx: click.Context, path: Path, agent: Optional[str], task_id: Optional[str], no_transcode: bool) -> None:
+    """Import videos: one file, or a folder laid out <agent>/<task>/<file>.mp4|webm|mov.
+
+    Files are probed, made playable (remuxed without metadata, or transcoded to H.264) and
+    stored content-addressed; importing the same file again stores nothing new. An unreadable
+    file is rejected by name and the rest goes on. Exit status 1 when nothing could be stored
+    and at least one file was rejected (or nothing was found at all).
+    """
+    from ..store.importer import import_path
+
+    report = import_path(_db(ctx), _cfg(ctx)["VIDEO_DIR"], path, agent=agent, task_id=task_id,
+                         transcode=not no_transcode, progress=lambda msg: click.echo(msg))
+    click.echo(report.summary())
+    if report.failed:
+        raise click.exceptions.Exit(1)
+
+
+# ---------------------------------------------------------------------------------------------- listings
+
+@click.group("agents")
+def agents_group() -> None:
+    """Agents and their videos."""
+
+
+from ..rollout.cli import agents_add_cmd  # noqa: E402 - `evalapp agents add` (rollout agents); it imports only click
+
+agents_group.add_command(agents_add_cmd, "add")
+
+
+@agents_group.command("list")
+@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table")
+@click.pass_context
+def agents_list_cmd(ctx: click.Context, fmt: str) -> None:
+    """List agents with their kind and number of videos."""
+    from ..store.catalog import list_agents
+
+    rows = list_agents(_db(ctx))
+    if fmt == "json":
+        click.echo(json.dumps(rows, indent=2, default=str))
+    else:
+        echo_table(rows, ["id", "name", "kind", "videos", "tasks"])
+
+
+@click.group("videos")
+def videos_group() -> None:
+    """The video store."""
+
+
+@videos_group.command("list")
+@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table")
+@click.option("--agent", default=None, help="Only this agent's videos.")
+@click.option("--task", "task_id", default=None, help="Only this task's videos.")
+@click.pass_context
+def videos_list_cmd(ctx: click.Context, fmt: str, agent: Optional[str], task_id: Optional[str]) -> None:
+    """List stored videos (agent, task, duration, frames, size, codec, file)."""
+    from ..store.catalog import list_videos
+
+    rows = list_videos(_db(ctx), agent=agent, task_id=task_id)
+    if fmt == "json":
+        click.echo(json.dumps(rows, indent=2, default=str))
+    else:
+        echo_table(rows, ["id", "agent", "task", "episode", "duration_s", "frames", "width", "height", "codec",
+                          "size_bytes", "path"])
+
+
+# ---------------------------------------------------------------------------------------------- annotators
+
+@click.group("annotator")
+def annotator_group() -> None:
+    """Annotators (the people who judge)."""
+
+
+def add_annotator(db: Database, name: str, is_admin: bool, url: str) -> str:
+    from ..store.annotators import create_annotator
+
+    _, token = create_annotator(db, name, is_admin)
+    return login_link(url, token)
+
+
+@annotator_group.command("add", epilog="Example: evalapp annotator add alice --url https://arena.example.org")
+@click.argument("name")
+@click.option("--admin", is_flag=True, help="May see leaderboards, exports and admin pages.")
+@click.option("--url", "url", default=None, help="Base URL of the app for the link (default http://127.0.0.1:5000).")
+@click.pass_context
+def annotator_add_cmd(ctx: click.Context, name: str, admin: bool, url: Optional[str]) -> None:
+    """Register an annotator and print their sign-in link (the token is shown only now)."""
+    link = add_annotator(_db(ctx), name, admin, url or base_url("127.0.0.1", 5000))
+    click.echo(f"{'admin' if admin else 'annotator'} {name!r} created; sign-in link (keep it private):")
+    click.echo(link)
+
+
+@annotator_group.command("link", epilog="Example: evalapp annotator link alice --url https://arena.example.org")
+@click.argument("name")
+@click.option("--url", "url", default=None, help="Base URL of the app for the link (default http://127.0.0.1:5000).")
+@click.pass_context
+def annotator_link_cmd(ctx: click.Context, name: str, url: Optional[str]) -> None:
+    """Print a new sign-in link for an annotator who lost theirs; their old link stops working."""
+    from ..store.annotators import NoSuchAnnotator, new_token
+
+    try:
+        _, token = new_token(_db(ctx), name)
+    except NoSuchAnnotator as e:  # the message says how to add one
+        raise click.ClickException(f"{e}; `evalapp annotator add {name}` registers one") from None
+    click.echo(f"new sign-in link for {name!r} (keep it private; the old one no longer works):")
+    click.echo(login_link(url or base_url("127.0.0.1", 5000), token))
+
+
+COMMANDS = (init_cmd, import_cmd, agents_group, videos_group, annotator_group)

@@ -1,0 +1,107 @@
+"""``evalapp leaderboard | export | plot | db backup``: what the judgments say, and keeping them safe."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional
+
+import click
+
+from ..errors import EvalappError
+from ..store.db import safe_url
+from .instance import _cfg, _db, write_text
+
+FORMATS = ["table", "json", "csv", "markdown", "latex"]
+
+
+@click.command("leaderboard", epilog="Example: evalapp leaderboard --group build --format markdown")
+@click.option("--study", default=None, help="Only this study's judgments (default: all studies).")
+@click.option("--group", "group", default=None, help="Only tasks of this group (collect, explore, craft, tool, survive, build).")
+@click.option("--anchor", default=None, help="Agent pinned at 1500 Elo (default: the instance's ANCHOR, VPT(bc)).")
+@click.option("--bootstrap", default=1000, show_default=True, type=click.IntRange(0, 100_000),
+              help="Bootstrap rounds for the Bradley-Terry intervals.")
+@click.option("--include-excluded", is_flag=True, help="Also count judgments of annotators marked excluded.")
+@click.option("--format", "fmt", type=click.Choice(FORMATS), default="table")
+@click.pass_context
+def leaderboard_cmd(ctx: click.Context, study: Optional[str], group: Optional[str], anchor: Optional[str],
+                    bootstrap: int, include_excluded: bool, fmt: str) -> None:
+    """Elo (K=8, anchored at 1500), TrueSkill and Bradley-Terry ratings from the judgments."""
+    from ..arena.leaderboards import leaderboard
+    from ..ratings.leaderboard import format_leaderboard
+
+    cfg = _cfg(ctx)
+    try:
+        board = leaderboard(_db(ctx), study=study, group=group, anchor=anchor or cfg.get("ANCHOR", "VPT(bc)"),
+                            bootstrap=bootstrap, include_excluded=include_excluded,
+                            anchor_value=cfg.get("ANCHOR_RATING", 1500.0), elo_k=cfg.get("ELO_K", 8.0))
+    except EvalappError:  # an unknown study or group: the group's one handler says so
+        raise
+    except ValueError as e:  # the rating code refusing its input: say so in one line
+        raise click.ClickException(f"cannot compute the leaderboard: {e}") from None
+    if fmt == "json":
+        click.echo(json.dumps(board, indent=2, default=str))
+    else:
+        click.echo(format_leaderboard(board, fmt), nl=False)
+
+
+@click.group("export")
+def export_group() -> None:
+    """De-blinded exports (for researchers)."""
+
+
+@export_group.command("judgments", epilog="Example: evalapp export judgments --format jsonl --out judgments.jsonl")
+@click.option("--format", "fmt", type=click.Choice(["csv", "jsonl"]), default="csv")
+@click.option("--study", default=None, help="Only this study.")
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=None, help="File to write (default: stdout).")
+@click.pass_context
+def export_judgments_cmd(ctx: click.Context, fmt: str, study: Optional[str], out: Optional[Path]) -> None:
+    """Every judgment in the order judged, with agents, task, videos, sides, outcome, levels, annotator, times."""
+    from ..arena.exports import export_judgments
+
+    text = export_judgments(_db(ctx), fmt, study=study)
+    if out is None:
+        click.echo(text, nl=False)
+        return
+    write_text(out, text)
+    click.echo(f"wrote {text.count(chr(10)) - (1 if fmt == 'csv' else 0)} judgments to {out}", err=True)
+
+
+@click.command("plot", epilog="Example: evalapp plot --out plots/")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True, help="Folder for the PNG files.")
+@click.option("--study", default=None)
+@click.option("--group", "group", default=None)
+@click.pass_context
+def plot_cmd(ctx: click.Context, out: Path, study: Optional[str], group: Optional[str]) -> None:
+    """Write ratings.png, win_rates.png and elo_history.png (as on the /leaderboard page)."""
+    from ..plots import write_plots
+
+    try:
+        paths = write_plots(_db(ctx), out, study=study, group=group, anchor=_cfg(ctx).get("ANCHOR", "VPT(bc)"))
+    except EvalappError:  # an unknown study or group: the group's one handler says so
+        raise
+    except OSError as e:
+        raise click.ClickException(f"cannot write plots to {out}: {e.strerror or e}") from None
+    except ValueError as e:
+        raise click.ClickException(f"cannot compute the leaderboard for the plots: {e}") from None
+    for p in paths:
+        click.echo(str(p))
+
+
+@click.group("db")
+def db_group() -> None:
+    """Database maintenance."""
+
+
+@db_group.command("backup", epilog="Example: evalapp db backup backups/evalapp-$(date +%F).db")
+@click.argument("file", type=click.Path(dir_okay=False, path_type=Path))
+@click.pass_context
+def db_backup_cmd(ctx: click.Context, file: Path) -> None:
+    """Copy the SQLite database with SQLite's online backup (safe while the app is serving)."""
+    from ..store.backup import backup_database
+
+    url = _cfg(ctx)["DATABASE_URL"]
+    pages = backup_database(url, file)
+    click.echo(f"backed up {safe_url(url)} to {file} ({pages} pages)")
+
+
+COMMANDS = (leaderboard_cmd, export_group, plot_cmd, db_group)

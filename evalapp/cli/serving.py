@@ -1,0 +1,77 @@
+"""``evalapp serve | up``: the app under waitress; ``up`` also prepares a fresh instance (``make run``)."""
+from __future__ import annotations
+
+import click
+from flask import Flask
+
+from ..store.db import Database
+from .data import run_init
+from .instance import _app, _db, _instance, base_url, login_link
+
+
+def serve_app(app: Flask, host: str, port: int, threads: int = 8) -> None:
+    import waitress
+
+    from ..arena.serving import warm_up
+
+    # Build the pair-serving caches (and an adaptive study's live ratings) before the first request.
+    warmed = warm_up(app.extensions["evalapp.db"])
+    if warmed:
+        click.echo(f"warmed pair serving for: {', '.join(warmed)}")
+    click.echo(f"serving on {base_url(host, port)} (waitress, {threads} threads; Ctrl+C stops)")
+    waitress.serve(app, host=host, port=port, threads=threads, ident="evalapp")
+
+
+@click.command("serve", epilog="Example: evalapp serve --host 0.0.0.0 --port 8080")
+@click.option("--host", default="127.0.0.1", show_default=True)
+@click.option("--port", default=5000, show_default=True, type=click.IntRange(1, 65535))
+@click.option("--threads", default=8, show_default=True, type=click.IntRange(1, 256))
+@click.pass_context
+def serve_cmd(ctx: click.Context, host: str, port: int, threads: int) -> None:
+    """Serve the app with waitress (a production WSGI server)."""
+    _db(ctx)
+    serve_app(_app(ctx), host, port, threads)
+
+
+def admin_link(db: Database, url: str) -> str:
+    """A working admin sign-in link: the admin "admin" gets a fresh token (the previous start's link stops
+    working) or is created on the first start. Tokens are stored hashed, so an old one cannot be shown again."""
+    from ..store.annotators import AnnotatorExists, NoSuchAnnotator, create_annotator, new_token
+
+    try:
+        _, token = create_annotator(db, "admin", True)
+    except AnnotatorExists:
+        try:
+            _, token = new_token(db, "admin", admin_only=True)
+        except NoSuchAnnotator:  # someone named a non-admin annotator "admin"
+            raise click.ClickException("the annotator 'admin' is not an admin; add one with "
+                                       "`evalapp annotator add NAME --admin` and sign in with its link") from None
+    return login_link(url, token)
+
+
+@click.command("up", epilog="Example: evalapp up --port 8080")
+@click.option("--host", default="127.0.0.1", show_default=True)
+@click.option("--port", default=5000, show_default=True, type=click.IntRange(1, 65535))
+@click.option("--no-serve", is_flag=True, help="Prepare everything and print the link, but do not serve.")
+@click.pass_context
+def up_cmd(ctx: click.Context, host: str, port: int, no_serve: bool) -> None:
+    """Init, film demo rollouts in the embedded world if there are no videos, print an admin sign-in link,
+    serve (with a worker for the rollout jobs started on /admin/jobs). (`make run`.)"""
+    from ..rollout.demo import ensure_demo, start_worker, stop_worker
+    from ..store.catalog import count_videos
+
+    inst = _instance(ctx)
+    click.echo(run_init(inst))
+    if count_videos(inst.db) == 0:  # real rollouts in the embedded world (evalapp.rollout)
+        click.echo(ensure_demo(inst.db, inst.config, echo=click.echo))
+    click.echo("admin sign-in link (keep it private):")
+    click.echo(admin_link(inst.db, base_url(host, port)))
+    if not no_serve:
+        worker = start_worker(inst.config["INSTANCE"])
+        try:
+            serve_app(_app(ctx), host, port)
+        finally:
+            stop_worker(worker)
+
+
+COMMANDS = (serve_cmd, up_cmd)

@@ -1,0 +1,96 @@
+"""``evalapp study list | create | set``: which agents and tasks compete, and with which pair scheduler."""
+from __future__ import annotations
+
+import json
+from typing import Any, Callable
+
+import click
+
+from .instance import _db, echo_table
+
+STUDY_COLUMNS = ["name", "open", "agents", "tasks", "scheduler", "ties", "levels", "repeats", "gold"]
+
+
+def _study_row(d: dict) -> dict:
+    return {"name": d["name"], "open": "yes" if d["active"] else "no",
+            "agents": ",".join(d["agents"]) if d["agents"] is not None else "all",
+            "tasks": f"{len(d['tasks'])} tasks" if d["tasks"] is not None else "all", "scheduler": d["scheduler"],
+            "ties": "allowed" if d["allow_ties"] else "forced", "levels": "asked" if d["ask_levels"] else "",
+            "repeats": f"{d['repeat_fraction']:g}", "gold": f"{d['gold_fraction']:g}"}
+
+
+def _study_fields(agents, tasks, scheduler, ties, levels, repeat_fraction, gold_fraction, is_open) -> dict:  # noqa: ANN001
+    """The options given (None = not given); ``all`` for agents or tasks means every one."""
+    fields: dict[str, Any] = {}
+    for key, v in (("agents", agents), ("tasks", tasks)):
+        if v is not None:
+            fields[key] = None if v.strip().lower() == "all" else v
+    for key, v in (("scheduler", scheduler), ("allow_ties", ties), ("ask_levels", levels),
+                   ("repeat_fraction", repeat_fraction), ("gold_fraction", gold_fraction), ("active", is_open)):
+        if v is not None:
+            fields[key] = v
+    return fields
+
+
+def _study_options(f: Callable) -> Callable:
+    for opt in reversed([
+        click.option("--agents", default=None, help="Comma-separated agent names, or 'all' (default: all)."),
+        click.option("--tasks", default=None, help="Comma-separated task ids and/or group:NAME (e.g. group:build), or 'all'."),
+        click.option("--scheduler", default=None, help="uniform (the paper's), balanced or active."),
+        click.option("--ties/--no-ties", "ties", default=None, help="Allow ties (default: forced choice, as the paper)."),
+        click.option("--levels/--no-levels", "levels", default=None, help="Also ask the rubric level each video reached."),
+        click.option("--repeat-fraction", type=float, default=None, help="Share of pairs re-served (sides swapped) to measure agreement."),
+        click.option("--gold-fraction", type=float, default=None, help="Share of pairs drawn from the gold pairs."),
+    ]):
+        f = opt(f)
+    return f
+
+
+@click.group("study")
+def study_group() -> None:
+    """Studies: which agents and tasks compete, and with which pair scheduler."""
+
+
+@study_group.command("list")
+@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table")
+@click.pass_context
+def study_list_cmd(ctx: click.Context, fmt: str) -> None:
+    """List the studies (annotators judge the first open one unless their link names another)."""
+    from ..arena.studies import list_studies
+
+    rows = list_studies(_db(ctx))
+    if fmt == "json":
+        click.echo(json.dumps(rows, indent=2))
+    else:
+        echo_table([_study_row(r) for r in rows], STUDY_COLUMNS)
+
+
+@study_group.command("create", epilog="Example: evalapp study create build-active --agents GROOT,STEVE-1,VPT(bc) "
+                                       "--tasks group:build --scheduler active --repeat-fraction 0.1")
+@click.argument("name")
+@_study_options
+@click.pass_context
+def study_create_cmd(ctx: click.Context, name: str, **opts: Any) -> None:
+    """Create a study (open for judging at once)."""
+    from ..arena.studies import create_study
+
+    d = create_study(_db(ctx), name, **_study_fields(is_open=None, **opts))
+    echo_table([_study_row(d)], STUDY_COLUMNS)
+
+
+@study_group.command("set", epilog="Examples: evalapp study set default --close  |  evalapp study set s1 --scheduler active")
+@click.argument("name")
+@_study_options
+@click.option("--open/--close", "is_open", default=None, help="Open the study for judging, or close it.")
+@click.pass_context
+def study_set_cmd(ctx: click.Context, name: str, **opts: Any) -> None:
+    """Change a study; judgments already made stay in it, new pairs follow the new settings."""
+    from ..arena.studies import update_study
+
+    fields = _study_fields(**opts)
+    if not fields:
+        raise click.UsageError("nothing to change: give at least one option (see --help)")
+    echo_table([_study_row(update_study(_db(ctx), name, **fields))], STUDY_COLUMNS)
+
+
+COMMANDS = (study_group,)
