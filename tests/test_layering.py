@@ -1,5 +1,7 @@
 """The layering rules of ../shared/ARCHITECTURE.md and the README, checked on the source: only evalapp/store talks
-SQL, nothing imports the web layer, the ratings are arrays in and arrays out, and groot stands alone.
+SQL, nothing imports the web layer, the ratings are arrays in and arrays out, groot stands alone, the domain layer
+(evalapp/arena) has neither SQL nor Flask, the store neither rules nor Flask, and the web reaches the database only
+through arena and store functions.
 
 Imports are read with ``ast`` (relative ones resolved against the module's package), anywhere in a module - inside
 functions too, which is where a lazy import would hide."""
@@ -58,6 +60,11 @@ def test_the_import_reader_sees_relative_and_lazy_imports():
     ("nothing imports the web layer", ["evalapp", "groot"], ["evalapp.web"], ["evalapp/web/", "evalapp/__init__.py"]),
     ("ratings: no Flask, no SQL, no store", ["evalapp/ratings"], ["flask", "sqlalchemy", "evalapp.store"], []),
     ("groot imports nothing from evalapp", ["groot"], ["evalapp"], []),
+    ("the domain layer: no Flask, no SQL", ["evalapp/arena"],
+     ["flask", "werkzeug", "sqlalchemy", "alembic", "evalapp.store.models"], []),
+    ("the store: SQL only, no rules, no web", ["evalapp/store"], ["evalapp.ratings", "evalapp.arena", "flask"], []),
+    ("the web goes through the arena or store functions", ["evalapp/web"], ["sqlalchemy", "evalapp.store.models"],
+     []),
 ])
 def test_layering(rule, folders, banned, allowed):
     bad = _violations(folders, banned, allowed)

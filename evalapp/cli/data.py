@@ -1,14 +1,14 @@
 """``evalapp init | import | agents | videos | annotator``: the instance's database, videos and people."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Optional
 
 import click
 
+from ..rollout.cli import agents_add_cmd
 from ..store.db import Database, DatabaseError, safe_url
-from .instance import Instance, _cfg, _db, _instance, base_url, echo_table, login_link
+from .instance import Instance, _cfg, _db, _instance, base_url, echo_rows, login_link
 
 EPILOG_INIT = "Example: evalapp init --tasks my_tasks.json"
 
@@ -67,9 +67,7 @@ def agents_group() -> None:
     """Agents and their videos."""
 
 
-from ..rollout.cli import agents_add_cmd  # noqa: E402 - `evalapp agents add` (rollout agents); it imports only click
-
-agents_group.add_command(agents_add_cmd, "add")
+agents_group.add_command(agents_add_cmd, "add")  # `evalapp agents add`: rollout agents (evalapp.rollout)
 
 
 @agents_group.command("list")
@@ -79,11 +77,7 @@ def agents_list_cmd(ctx: click.Context, fmt: str) -> None:
     """List agents with their kind and number of videos."""
     from ..store.catalog import list_agents
 
-    rows = list_agents(_db(ctx))
-    if fmt == "json":
-        click.echo(json.dumps(rows, indent=2, default=str))
-    else:
-        echo_table(rows, ["id", "name", "kind", "videos", "tasks"])
+    echo_rows(list_agents(_db(ctx)), fmt, ["id", "name", "kind", "videos", "tasks"])
 
 
 @click.group("videos")
@@ -100,12 +94,9 @@ def videos_list_cmd(ctx: click.Context, fmt: str, agent: Optional[str], task_id:
     """List stored videos (agent, task, duration, frames, size, codec, file)."""
     from ..store.catalog import list_videos
 
-    rows = list_videos(_db(ctx), agent=agent, task_id=task_id)
-    if fmt == "json":
-        click.echo(json.dumps(rows, indent=2, default=str))
-    else:
-        echo_table(rows, ["id", "agent", "task", "episode", "duration_s", "frames", "width", "height", "codec",
-                          "size_bytes", "path"])
+    echo_rows(list_videos(_db(ctx), agent=agent, task_id=task_id), fmt,
+              ["id", "agent", "task", "episode", "duration_s", "frames", "width", "height", "codec", "size_bytes",
+               "path"])
 
 
 # ---------------------------------------------------------------------------------------------- annotators

@@ -2,9 +2,10 @@
 ``./instance``), its configuration and (opened on first use) its database; and small output helpers."""
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
-from typing import Any, Mapping, Optional
+from typing import Any, Callable, Mapping, Optional
 
 import click
 from flask import Flask
@@ -117,6 +118,14 @@ def echo_table(rows: list[dict], columns: list[str]) -> None:
     click.echo("  ".join("-" * widths[c] for c in columns))
     for r in rows:
         click.echo("  ".join(str(r.get(c, "")).ljust(widths[c]) for c in columns))
+
+
+def echo_rows(rows: list[dict], fmt: str, columns: list[str], table_row: Callable[[dict], dict] = dict) -> None:
+    """A listing as JSON (``fmt == "json"``: the rows as they are) or as a table of ``columns``."""
+    if fmt == "json":
+        click.echo(json.dumps(rows, indent=2, default=str))
+    else:
+        echo_table([table_row(r) for r in rows], columns)
 
 
 def write_text(out: Path, text: str) -> None:

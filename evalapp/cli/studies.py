@@ -1,12 +1,11 @@
 """``evalapp study list | create | set``: which agents and tasks compete, and with which pair scheduler."""
 from __future__ import annotations
 
-import json
 from typing import Any, Callable
 
 import click
 
-from .instance import _db, echo_table
+from .instance import _db, echo_rows, echo_table
 
 STUDY_COLUMNS = ["name", "open", "agents", "tasks", "scheduler", "ties", "levels", "repeats", "gold"]
 
@@ -58,11 +57,7 @@ def study_list_cmd(ctx: click.Context, fmt: str) -> None:
     """List the studies (annotators judge the first open one unless their link names another)."""
     from ..arena.studies import list_studies
 
-    rows = list_studies(_db(ctx))
-    if fmt == "json":
-        click.echo(json.dumps(rows, indent=2))
-    else:
-        echo_table([_study_row(r) for r in rows], STUDY_COLUMNS)
+    echo_rows(list_studies(_db(ctx)), fmt, STUDY_COLUMNS, _study_row)
 
 
 @study_group.command("create", epilog="Example: evalapp study create build-active --agents GROOT,STEVE-1,VPT(bc) "

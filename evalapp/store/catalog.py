@@ -7,8 +7,8 @@ from typing import Optional
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from .db import Database
 from ..errors import Conflict
+from .db import Database
 from .models import Agent, Annotator, Assignment, Judgment, Task, Video
 
 

@@ -15,7 +15,6 @@ from ..errors import Conflict, InvalidInput, NotFound
 from .db import Database
 from .models import Job
 
-
 STALE_S = 30.0  # a running job whose heartbeat is older than this belonged to a worker that died
 
 

@@ -19,7 +19,8 @@ from ..arena.overview import catalog_overview
 from ..arena.quality import GoldPairError, add_gold_pair, annotator_quality, set_quality_fractions
 from ..arena.schedulers import scheduler_names
 from ..ratings.leaderboard import format_leaderboard
-from ..store.annotators import AnnotatorExists, InvalidAnnotator, create_annotator, list_annotators, list_gold_pairs, set_excluded
+from ..store.annotators import (AnnotatorExists, InvalidAnnotator, create_annotator, list_annotators,
+                                list_gold_pairs, set_excluded)
 from ..store.judging import judgment_stamp
 from .auth import admin_required
 from .db import get_db

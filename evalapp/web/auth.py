@@ -14,8 +14,9 @@ from typing import Callable, Optional
 
 from flask import Blueprint, abort, current_app, g, redirect, render_template, request, session, url_for
 
-from .db import get_db
+from ..arena.cache import Bounded
 from ..store.annotators import find_by_token, get_annotator, hash_token
+from .db import get_db
 
 bp = Blueprint("auth", __name__)
 
@@ -41,7 +42,7 @@ def bearer_token() -> Optional[str]:
 # Range requests come in bursts, and the lookup would otherwise be a database round trip each.
 # Only hits are remembered, so a new annotator works at once; a removed one within CACHE_TTL_S.
 CACHE_TTL_S = 10.0
-_known: dict[tuple, tuple[float, User]] = {}
+_known: Bounded[tuple, tuple[float, User]] = Bounded(10_000)
 
 
 def _lookup(key: tuple, load: Callable[[], Optional[User]]) -> Optional[User]:
@@ -51,9 +52,7 @@ def _lookup(key: tuple, load: Callable[[], Optional[User]]) -> Optional[User]:
         return hit[1]
     user = load()
     if user is not None:
-        if len(_known) > 10_000:
-            _known.clear()
-        _known[key] = (now + CACHE_TTL_S, user)
+        _known.put(key, (now + CACHE_TTL_S, user))
     return user
 
 

@@ -10,8 +10,8 @@ from pathlib import Path
 
 from flask import Blueprint, abort, current_app, jsonify, redirect, render_template, request, send_file, url_for
 
-from .db import get_db
 from .auth import admin_required
+from .db import get_db
 
 bp = Blueprint("jobs", __name__)
 

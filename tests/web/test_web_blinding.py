@@ -136,7 +136,7 @@ def test_no_agent_name_or_id_in_anything_an_annotator_can_reach(arena):
 
 
 def test_gold_and_repeats_are_invisible_to_the_annotator(arena):
-    """Gold pairs and repeats (issue 6) look exactly like any other pair: same JSON shape, nothing says so."""
+    """Gold pairs and repeats look exactly like any other pair: same JSON shape, nothing says so."""
     from evalapp.store import judging
 
     _, admin = arena.annotator("boss", is_admin=True)
