@@ -158,8 +158,8 @@ def serve(instance: str, port: int, threads: int) -> None:
 
     logging.getLogger("waitress.queue").setLevel(logging.ERROR)  # "task queue depth" warnings are the point here
     app = create_app()
-    from evalapp.web.db import get_db
     from evalapp.arena.serving import warm_up
+    from evalapp.web.db import get_db
 
     t0 = time.perf_counter()
     with app.app_context():
