@@ -234,3 +234,18 @@ def test_other_helpers_commands_are_registered_when_present():
         if importlib.util.find_spec(module) is not None:
             assert name in listed and main.get_command(ctx, name) is not None
     assert main.get_command(ctx, "no-such-command") is None
+
+
+def test_any_evalapp_error_ends_as_one_line_and_exit_1(inst):
+    """The group's one handler: an EvalappError from any command (here a fresh one) is `Error: <message>`."""
+    from evalapp.errors import Conflict
+
+    @main.command("test-conflict")
+    def conflict_cmd() -> None:
+        raise Conflict("already there")
+
+    try:
+        res = run("test-conflict", ok=False)
+        assert res.exit_code == 1 and res.output.strip() == "Error: already there"
+    finally:
+        main.commands.pop("test-conflict", None)

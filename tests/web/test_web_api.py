@@ -260,3 +260,25 @@ def test_page_shows_task_controls_and_shortcuts(arena):
     r = c.get("/login/" + token)
     cookie = r.headers["Set-Cookie"]
     assert "HttpOnly" in cookie and "SameSite=Lax" in cookie
+
+
+def test_any_evalapp_error_is_answered_with_its_status_and_message(app):
+    """One handler for every EvalappError, whichever package raises it: JSON for the API, HTML for pages."""
+    from evalapp.errors import EvalappError, Gone
+
+    class Teapot(EvalappError):
+        status = 418
+
+    def raise_gone():
+        raise Gone("that pair is long gone")
+
+    def raise_teapot():
+        raise Teapot("short and stout")
+
+    app.add_url_rule("/api/test-gone", view_func=raise_gone)
+    app.add_url_rule("/test-teapot", view_func=raise_teapot)
+    c = app.test_client()
+    r = c.get("/api/test-gone")
+    assert r.status_code == 410 and r.get_json() == {"error": 410, "message": "that pair is long gone"}
+    r = c.get("/test-teapot")
+    assert r.status_code == 418 and r.mimetype == "text/html" and "short and stout" in r.get_data(as_text=True)
