@@ -6,6 +6,7 @@ from typing import Any
 from ..store.catalog import catalog_counts
 from ..store.db import Database
 from ..store.studies import all_studies
+from .schedulers import scheduler_names
 
 __all__ = ["catalog_overview"]
 
@@ -20,8 +21,10 @@ def catalog_overview(db: Database) -> dict[str, Any]:
     tasks = [{"id": tid, "group": grp, "title": title, "videos": sum(per_task.get(tid, {}).values()),
               "by_agent": per_task.get(tid, {}), "judgeable": sum(1 for c in per_task.get(tid, {}).values() if c) >= 2}
              for tid, grp, title in counts.tasks]
+    known = set(scheduler_names())
     studies = [{"id": st.id, "name": st.name, "agents": st.agents, "tasks": st.tasks, "allow_ties": st.allow_ties,
                 "ask_levels": st.ask_levels, "scheduler": st.scheduler, "repeat_fraction": st.repeat_fraction,
-                "gold_fraction": st.gold_fraction, "scheduler_in_use": st.scheduler, "active": st.active}
+                "gold_fraction": st.gold_fraction, "active": st.active,
+                "scheduler_in_use": st.scheduler if st.scheduler in known else "none (no such scheduler)"}
                for st in all_studies(db)]
     return {"agents": agents, "tasks": tasks, "studies": studies, "totals": counts.totals}
