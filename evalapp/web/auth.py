@@ -41,7 +41,8 @@ def bearer_token() -> Optional[str]:
 # Who a token / session id belongs to, remembered for a few seconds: /api/next and the video
 # Range requests come in bursts, and the lookup would otherwise be a database round trip each.
 # Only hits are remembered, so a new annotator works at once; a removed one within CACHE_TTL_S. Keyed by the
-# database URL, not ``id(db)``: a freed Database's id can come back for another database (tests make many).
+# database URL and ``id(db)``: a freed Database's id can come back for another database file (tests make many),
+# and two in-memory databases share a URL.
 CACHE_TTL_S = 10.0
 _known: Bounded[tuple, tuple[float, User]] = Bounded(10_000)
 
@@ -68,14 +69,14 @@ def current_user() -> Optional[User]:
         def by_token() -> Optional[User]:
             a = find_by_token(db, token)
             return User(a.id, a.name, bool(a.is_admin), "bearer") if a is not None else None
-        user = _lookup((db.url, "token", hash_token(token)), by_token) if token else None
+        user = _lookup((db.url, id(db), "token", hash_token(token)), by_token) if token else None
     else:
         aid = session.get("annotator_id")
         if isinstance(aid, int):
             def by_id() -> Optional[User]:
                 a = get_annotator(db, aid)
                 return User(a.id, a.name, bool(a.is_admin), "session") if a is not None else None
-            user = _lookup((db.url, "id", aid), by_id)
+            user = _lookup((db.url, id(db), "id", aid), by_id)
             if user is None:  # the annotator was removed: forget the stale cookie
                 session.pop("annotator_id", None)
     g.user = user
