@@ -21,7 +21,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from ..ratings.scheduling import SchedulerState
-from .schedulers import PairChoice, PairContext, uniform_scheduler
+from .schedulers import HistoryScheduler, PairChoice, PairContext, uniform_scheduler
 
 __all__ = ["SchedulerMemory", "RatingsScheduler"]
 
@@ -66,13 +66,16 @@ def _videos_key(videos: dict[str, dict[int, Any]]) -> tuple:
     return tuple((t, tuple(sorted(videos[t]))) for t in sorted(videos))
 
 
-class RatingsScheduler:
+class RatingsScheduler(HistoryScheduler):
     """A rating rule ``(SchedulerState, n, numpy rng) -> picks`` served over videos (see the module doc)."""
 
     QUEUE_SIZE = 8
 
     def __init__(self, name: str, choose: Callable) -> None:
         self.name, self.choose = name, choose
+
+    def new_memory(self) -> SchedulerMemory:
+        return SchedulerMemory()
 
     @staticmethod
     def _rebuild(ctx: PairContext, mem: SchedulerMemory) -> None:
@@ -131,7 +134,6 @@ class RatingsScheduler:
         return uniform_scheduler(ctx)
 
     def warm(self, ctx: PairContext) -> None:
-        """Build the study's state now (server start), so that the first requests do not wait for it."""
         mem = ctx.memory if ctx.memory is not None else SchedulerMemory()
         with mem.lock:
             self._feed(ctx, mem)

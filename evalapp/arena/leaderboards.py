@@ -4,6 +4,8 @@
 Sides and a/b: the annotator saw *left* and *right* (randomised when served). For the ratings, a is the agent whose
 name sorts first in the pair and b the other (``left`` records whether a was shown on the left, so the position
 effect can be measured); score 1 = a won, 0 = b won, 0.5 = tie.
+
+The rating code (NumPy, SciPy, numba) is imported where it is used, so that the app and the CLI start without it.
 """
 from __future__ import annotations
 
@@ -13,8 +15,6 @@ from typing import Optional
 import numpy as np
 
 from .. import errors
-from ..ratings.elo import elo_history
-from ..ratings.leaderboard import build_leaderboard, choose_anchor
 from ..store import judgments as rows_sql
 from ..store import studies as study_rows
 from ..store.db import Database
@@ -103,6 +103,8 @@ def leaderboard(db: Database, study: Optional[str] = None, group: Optional[str] 
     "trueskill_sigma", "games", "wins", "losses", "ties", "win_rate", "bt", ...}], "groups": {...},
     "win_rate_matrix": {...}, "filters": {"study", "group", "include_excluded"}}``. Seeded: same data, same output.
     """
+    from ..ratings.leaderboard import build_leaderboard
+
     arr = leaderboard_arrays(db, study, group, include_excluded)
     if not arr.agent_names:  # a fresh instance: nothing to rate yet, same shape as a real board
         return empty_leaderboard(anchor, anchor_value, bootstrap, study, group, include_excluded)
@@ -128,6 +130,9 @@ def elo_over_time(db: Database, study: Optional[str] = None, group: Optional[str
                   anchor: Optional[str] = "VPT(bc)", anchor_value: float = 1500.0, elo_k: float = 8.0,
                   include_excluded: bool = False) -> tuple[list[str], np.ndarray, Optional[str]]:
     """(agent names, Elo after each judgment (n, K) with the anchor held at ``anchor_value``, anchor used)."""
+    from ..ratings.elo import elo_history
+    from ..ratings.leaderboard import choose_anchor
+
     arr = leaderboard_arrays(db, study, group, include_excluded)
     K = len(arr.agent_names)
     if K == 0 or arr.a.shape[0] == 0:

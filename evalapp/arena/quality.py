@@ -1,5 +1,6 @@
 """Annotator quality: gold pairs (admin-marked answers), agreement on repeated pairs, position bias and time per
-judgment. Every figure comes from ``evalapp.ratings.agreement``; the rows from ``evalapp.store``.
+judgment. Every figure comes from ``evalapp.ratings.agreement`` (imported where used: the app starts without
+SciPy); the rows from ``evalapp.store``.
 """
 from __future__ import annotations
 
@@ -8,7 +9,6 @@ from typing import Any, Optional
 import numpy as np
 
 from .. import errors
-from ..ratings import agreement as ag
 from ..store import annotators as rows
 from ..store.db import Database
 from ..store.judgments import JudgmentRow
@@ -94,10 +94,12 @@ def _finite(x: Any) -> float | None:
 
 
 def _kappa(r1: list[int], r2: list[int]) -> float | None:
+    from ..ratings.agreement import cohens_kappa
+
     if not r1:
         return None
     with np.errstate(divide="ignore", invalid="ignore"):
-        return _finite(ag.cohens_kappa(r1, r2, n_categories=3))
+        return _finite(cohens_kappa(r1, r2, n_categories=3))
 
 
 _NO_GOLD = {"gold": 0, "correct": 0, "accuracy": None, "ci_low": None, "ci_high": None}
@@ -118,6 +120,8 @@ def _gold_answers(mine: list[JudgmentRow], gold: dict[frozenset, dict]) -> tuple
 
 def _annotator_row(a: dict, mine: list[JudgmentRow], repeats: tuple[list[int], list[int]],
                    g_ans: list[str], g_exp: list[str]) -> dict[str, Any]:
+    from ..ratings import agreement as ag
+
     left_won = [1.0 if r.outcome == "left" else 0.0 if r.outcome == "right" else 0.5 for r in mine]
     pb = ag.position_bias(left_won)
     secs = [(r.judged_at - r.served_at).total_seconds() if r.judged_at and r.served_at else float("nan")
@@ -139,6 +143,8 @@ def _annotator_row(a: dict, mine: list[JudgmentRow], repeats: tuple[list[int], l
 
 
 def _overall(repeats: dict[str, tuple[list[int], list[int]]], g_ans: list[str], g_exp: list[str]) -> dict[str, Any]:
+    from ..ratings import agreement as ag
+
     p1 = [x for r1, _ in repeats.values() for x in r1]
     p2 = [x for _, r2 in repeats.values() for x in r2]
     alpha = None

@@ -16,8 +16,8 @@ from typing import Any, Callable, Optional
 from ..errors import NotFound
 from ..suggest import did_you_mean
 
-__all__ = ["PairChoice", "PairContext", "Scheduler", "uniform_scheduler", "UnknownScheduler", "SCHEDULERS",
-           "register_scheduler", "get_scheduler", "scheduler_names"]
+__all__ = ["PairChoice", "PairContext", "Scheduler", "HistoryScheduler", "uniform_scheduler", "UnknownScheduler",
+           "SCHEDULERS", "register_scheduler", "get_scheduler", "scheduler_names"]
 
 
 @dataclass(frozen=True)
@@ -93,6 +93,24 @@ class PairContext:
 
 
 Scheduler = Callable[[PairContext], Optional[PairChoice]]
+
+
+class HistoryScheduler:
+    """A scheduler that keeps its own state per study, fed with the study's stored judgments: pair serving hands
+    it ``ctx.memory`` (made once per study by :meth:`new_memory`) and ``ctx.load_history``. See
+    :class:`evalapp.arena.adaptive.RatingsScheduler`."""
+
+    name: str
+
+    def new_memory(self) -> Any:
+        raise NotImplementedError
+
+    def warm(self, ctx: PairContext) -> None:
+        """Build the study's state now (server start), so that the first requests do not wait for it."""
+        raise NotImplementedError
+
+    def __call__(self, ctx: PairContext) -> Optional[PairChoice]:
+        raise NotImplementedError
 
 
 def _unseen_pairs(ctx: PairContext, task_id: str) -> list[tuple[int, int]]:

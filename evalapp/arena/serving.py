@@ -27,10 +27,9 @@ from ..store import judging as sql
 from ..store import studies as study_rows
 from ..store.db import Database
 from ..store.studies import StudyRow
-from .adaptive import RatingsScheduler, SchedulerMemory
 from .cache import ServingCache, serving_cache
 from .candidates import Candidates, candidates
-from .schedulers import PairChoice, PairContext, Scheduler, get_scheduler
+from .schedulers import HistoryScheduler, PairChoice, PairContext, Scheduler, get_scheduler
 
 __all__ = ["ServedPair", "NoStudy", "next_assignment", "warm_up", "count_judgments"]
 
@@ -176,8 +175,8 @@ def _context(db: Database, cache: ServingCache, st: StudyRow, annotator_id: int,
              seen: set[frozenset], rng: random.Random, scheduler: Scheduler) -> PairContext:
     ctx = PairContext(st.id, annotator_id, cands.videos, seen, rng, dict(cands.agent_names),
                       same_seed=cands.same_seed)
-    if isinstance(scheduler, RatingsScheduler):
-        ctx.memory = cache.schedulers.setdefault(st.id, SchedulerMemory)
+    if isinstance(scheduler, HistoryScheduler):
+        ctx.memory = cache.schedulers.setdefault(st.id, scheduler.new_memory)
         ctx.load_history = functools.partial(sql.history, db, st.id)
     return ctx
 
@@ -273,7 +272,7 @@ def warm_up(db: Database) -> list[str]:
             cands = candidates(cache, conn, st)
             _left_counts(cache, conn, st.id)
             scheduler = get_scheduler(st.scheduler)
-            if isinstance(scheduler, RatingsScheduler):
+            if isinstance(scheduler, HistoryScheduler):
                 scheduler.warm(_context(db, cache, st, 0, cands, set(), random.Random(0), scheduler))
             warmed.append(st.name)
     return warmed

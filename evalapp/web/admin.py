@@ -18,7 +18,6 @@ from ..arena.cache import Bounded
 from ..arena.overview import catalog_overview
 from ..arena.quality import GoldPairError, add_gold_pair, annotator_quality, set_quality_fractions
 from ..arena.schedulers import scheduler_names
-from ..ratings.leaderboard import format_leaderboard
 from ..store.annotators import (AnnotatorExists, InvalidAnnotator, create_annotator, list_annotators,
                                 list_gold_pairs, set_excluded)
 from ..store.judging import judgment_stamp
@@ -246,6 +245,8 @@ def leaderboard():
 def leaderboard_download(fmt: str):
     if fmt not in LEADERBOARD_FORMATS:
         abort(404, description=f"unknown format {fmt!r}; choose one of {', '.join(LEADERBOARD_FORMATS)}")
+    from ..ratings.leaderboard import format_leaderboard  # the rating code: loaded with the first leaderboard
+
     text = format_leaderboard(compute_leaderboard(_study_arg(), _group_arg()), fmt)
     return Response(text, mimetype=LEADERBOARD_FORMATS[fmt], headers={
         "Content-Disposition": f'attachment; filename="leaderboard.{LEADERBOARD_EXT[fmt]}"'})
