@@ -15,6 +15,8 @@ from typing import Any, Mapping, Optional
 
 import click
 
+from ..errors import EvalappError
+
 
 def _ctx_parts(ctx: click.Context):
     """(database, VIDEO_DIR, references folder) of this invocation's instance."""
@@ -86,7 +88,7 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
     """
     from .agents import AgentError, load_agent_file, resolve_agents, save_agent
     from .execute import run_rollout
-    from .runner import RolloutError, resolve_tasks
+    from .runner import resolve_tasks
     from .video import parse_size
 
     db, video_dir, refs = _ctx_parts(ctx)
@@ -100,9 +102,9 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
             raise AgentError("--agents: no agent names given")
         tasks = resolve_tasks(tasks_text)
         wh = parse_size(size)
-    except (AgentError, RolloutError) as e:
-        raise click.ClickException(str(e)) from None
-    except ValueError as e:
+    except ValueError as e:  # parse_size's; the agent and task errors are EvalappErrors the group reports
+        if isinstance(e, EvalappError):
+            raise
         raise click.ClickException(f"--size: {e}") from None
     click.echo(f"rollout: {len(specs)} agents x {len(tasks)} tasks x {episodes} episodes of {steps} steps "
                f"at {wh[0]}x{wh[1]}, {workers} worker{'s' if workers > 1 else ''}", err=True)
@@ -110,8 +112,6 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
     try:
         summary = run_rollout(db, video_dir, refs, specs, tasks, episodes, steps, seed, workers=workers, size=wh,
                               force=force, progress=bar)
-    except (AgentError, RolloutError) as e:
-        raise click.ClickException(str(e)) from None
     except ValueError as e:  # e.g. a reference video that cannot be made
         raise click.ClickException(str(e)) from None
     finally:
@@ -158,23 +158,20 @@ def agents_add_cmd(ctx: click.Context, name: Optional[str], kind: Optional[str],
     from .agents import AgentError, load_agent_file, make_spec, save_agent
 
     db, _, _ = _ctx_parts(ctx)
-    try:
-        if file is not None:
-            if name or kind:
-                raise AgentError("give either --file or NAME --kind ..., not both")
-            specs = load_agent_file(file)
-        else:
-            if not name or not kind:
-                raise AgentError("give NAME and --kind (or --file FILE)")
-            settings = {k: v for k, v in (("checkpoint", str(checkpoint) if checkpoint else None),
-                                          ("cond_scale", cond_scale), ("temperature", temperature),
-                                          ("batch", batch), ("device", device)) if v is not None}
-            specs = [make_spec(name, kind, settings, where="evalapp agents add", base_dir=Path.cwd())]
-        for spec in specs:
-            save_agent(db, spec, replace=replace)
-            click.echo(f"agent {spec.name!r}: kind {spec.kind}, settings {spec.settings}")
-    except AgentError as e:
-        raise click.ClickException(str(e)) from None
+    if file is not None:
+        if name or kind:
+            raise AgentError("give either --file or NAME --kind ..., not both")
+        specs = load_agent_file(file)
+    else:
+        if not name or not kind:
+            raise AgentError("give NAME and --kind (or --file FILE)")
+        settings = {k: v for k, v in (("checkpoint", str(checkpoint) if checkpoint else None),
+                                      ("cond_scale", cond_scale), ("temperature", temperature),
+                                      ("batch", batch), ("device", device)) if v is not None}
+        specs = [make_spec(name, kind, settings, where="evalapp agents add", base_dir=Path.cwd())]
+    for spec in specs:
+        save_agent(db, spec, replace=replace)
+        click.echo(f"agent {spec.name!r}: kind {spec.kind}, settings {spec.settings}")
 
 
 @click.group("references")
@@ -203,20 +200,17 @@ def references_list_cmd(ctx: click.Context) -> None:
 @click.pass_context
 def references_make_cmd(ctx: click.Context, tasks_text: str, force: bool) -> None:
     """Make the reference videos by the scripted experts (another biome or seed) and the bias video."""
-    from .references import BIAS, ReferenceVideoError, References
-    from .runner import RolloutError, resolve_tasks
+    from .references import BIAS, References
+    from .runner import resolve_tasks
 
     _, _, folder = _ctx_parts(ctx)
     refs = References(folder)
-    try:
-        for key in [*resolve_tasks(tasks_text), BIAS]:
-            if force or not refs.exists(key):
-                e = refs.make(key)
-                click.echo(f"{key}: made ({e.get('biome')}, seed {e.get('seed')}, level {e.get('level')})")
-            else:
-                click.echo(f"{key}: present")
-    except (RolloutError, ReferenceVideoError) as e:
-        raise click.ClickException(str(e)) from None
+    for key in [*resolve_tasks(tasks_text), BIAS]:
+        if force or not refs.exists(key):
+            e = refs.make(key)
+            click.echo(f"{key}: made ({e.get('biome')}, seed {e.get('seed')}, level {e.get('level')})")
+        else:
+            click.echo(f"{key}: present")
 
 
 @references_group.command("import", epilog="Example: evalapp references import my_wood.mp4 --task collect_wood")
@@ -226,13 +220,10 @@ def references_make_cmd(ctx: click.Context, tasks_text: str, force: bool) -> Non
 @click.pass_context
 def references_import_cmd(ctx: click.Context, file: Path, task_id: Optional[str], bias: bool) -> None:
     """Replace a task's reference video (or the bias video) by your own (first 128 frames used)."""
-    from .references import BIAS, ReferenceVideoError, References
+    from .references import BIAS, References
 
     if bool(task_id) == bool(bias):
         raise click.ClickException("give exactly one of --task ID or --bias")
     _, _, folder = _ctx_parts(ctx)
-    try:
-        e = References(folder).import_video(BIAS if bias else task_id, file)
-    except ReferenceVideoError as e:
-        raise click.ClickException(str(e)) from None
+    e = References(folder).import_video(BIAS if bias else task_id, file)
     click.echo(f"{BIAS if bias else task_id}: imported {file} ({e['frames']} frames, {e['width']}x{e['height']})")

@@ -37,7 +37,6 @@ class ReferenceVideoError(InvalidInput, ValueError):
     """A reference video that cannot be made or imported; the message says why and what to do."""
 
 
-ReferenceError_ = ReferenceVideoError  # the name evalapp/web/jobs.py imports
 
 
 class References:

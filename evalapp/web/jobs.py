@@ -10,8 +10,8 @@ from pathlib import Path
 
 from flask import Blueprint, abort, current_app, jsonify, redirect, render_template, request, send_file, url_for
 
-from ..store import get_db
 from .auth import admin_required
+from .db import get_db
 
 bp = Blueprint("jobs", __name__)
 
@@ -85,8 +85,8 @@ def cancel(job_id: int):
 
     try:
         job = request_cancel(get_db(), job_id)
-    except JobError as e:
-        code = 404 if str(e).startswith("no job") else 409
+    except JobError as e:  # no such job (404) or finished already (409): the error's own status
+        code = e.status
         if request.accept_mimetypes.best == "application/json":
             return jsonify({"error": str(e)}), code
         abort(code, description=str(e))
@@ -110,7 +110,7 @@ def reference_upload(key: str):
     """Replace a task's reference (or "bias") by an uploaded video."""
     import tempfile
 
-    from ..rollout.references import ReferenceError_
+    from ..rollout.references import ReferenceVideoError
 
     f = request.files.get("file")
     if f is None or not f.filename:
@@ -120,7 +120,7 @@ def reference_upload(key: str):
         f.save(path)
         try:
             _refs().import_video(key, path)
-        except ReferenceError_ as e:
+        except ReferenceVideoError as e:
             abort(400, description=str(e).replace(str(path), f.filename))
     return redirect(url_for("jobs.index"), code=303)
 
