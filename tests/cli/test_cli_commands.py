@@ -5,18 +5,15 @@ import csv
 import io
 import json
 import sqlite3
-import sys
 from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "store"))
-from storehelp_rows import add_judgments  # noqa: E402
-from storehelp_videos import corrupt, decode, h264_with_metadata, opencv_mp4v  # noqa: E402
-
-from evalapp.cli import main  # noqa: E402
-from evalapp.store.db import Database  # noqa: E402
+from evalapp.cli import main
+from evalapp.store.db import Database
+from tests.helpers.rows import add_judgments
+from tests.helpers.videos import corrupt, decode, h264_with_metadata, opencv_mp4v
 
 
 @pytest.fixture

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 from sqlalchemy import func, select
 
-from arena_helpers import Arena, init_database
+from tests.helpers.arena import Arena, init_database
 from evalapp.store.models import Assignment, Judgment
 
 pytestmark = pytest.mark.browser

@@ -1,15 +1,13 @@
-"""Fixtures for the rollout tests: real instance folders (SQLite file + video store), the CLI run in-process,
-an untrained GROOT checkpoint (small preset) saved once per session."""
+"""Fixtures for the rollout tests: real instance folders (SQLite file + video store), an untrained GROOT checkpoint
+(small preset) saved once per session. The helpers (the CLI run in-process, rollout rows, ...) are in
+tests/helpers/rollout.py."""
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 import pytest
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "2")
-
-SIZE = "160x90"  # small frames keep the suite fast; the default 640x360 is what the benchmark measures
 
 
 @pytest.fixture
@@ -26,15 +24,6 @@ def inst(tmp_path):
     db.dispose()
 
 
-def evalapp(folder: Path, *args: str):
-    """Run `evalapp --instance FOLDER ARGS...` in-process; returns click's Result."""
-    from click.testing import CliRunner
-
-    from evalapp.cli import main
-
-    return CliRunner().invoke(main, ["--instance", str(folder), *args], catch_exceptions=False)
-
-
 @pytest.fixture(scope="session")
 def groot_checkpoint(tmp_path_factory):
     import torch
@@ -46,39 +35,4 @@ def groot_checkpoint(tmp_path_factory):
     torch.manual_seed(0)
     path = tmp_path_factory.mktemp("groot") / "groot_small_untrained.pt"
     save_checkpoint(path, Groot(get_preset("small")), include_prior=False)
-    return path
-
-
-def rollout_rows(db):
-    from sqlalchemy import select
-
-    from evalapp.store.models import Agent, Video
-
-    with db.session() as s:
-        return [dict(agent=n, task=v.task_id, seed=v.seed, episode=v.episode, level=v.level, success=v.success,
-                     path=v.path, frames=v.frames, origin=v.origin, id=v.id, sha=v.sha256)
-                for v, n in s.execute(select(Video, Agent.name).join(Agent).order_by(Video.id))]
-
-
-def store_files(video_dir: Path) -> set[str]:
-    """Every file in the store outside .tmp, as paths relative to the store."""
-    return {str(p.relative_to(video_dir)) for p in video_dir.rglob("*") if p.is_file() and ".tmp" not in p.parts}
-
-
-def make_clip(path: Path, frames: int = 40, size=(160, 90), seed: int = 0) -> Path:
-    """A small H.264 clip of moving noise (for imported reference videos)."""
-    import av
-    import numpy as np
-
-    rng = np.random.default_rng(seed)
-    with av.open(str(path), "w", format="mp4") as out:
-        st = out.add_stream("libx264", rate=20)
-        st.width, st.height = size
-        st.pix_fmt = "yuv420p"
-        for i in range(frames):
-            img = rng.integers(0, 255, (size[1], size[0], 3), dtype=np.uint8)
-            for p in st.encode(av.VideoFrame.from_ndarray(img, format="rgb24")):
-                out.mux(p)
-        for p in st.encode():
-            out.mux(p)
     return path

@@ -6,7 +6,7 @@ import threading
 
 import pytest
 
-from conftest import evalapp
+from tests.helpers.rollout import evalapp
 
 pytestmark = pytest.mark.browser
 

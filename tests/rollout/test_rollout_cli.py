@@ -11,7 +11,7 @@ from pathlib import Path
 import av
 import pytest
 
-from conftest import SIZE, evalapp, make_clip, rollout_rows, store_files
+from tests.helpers.rollout import SIZE, evalapp, make_clip, rollout_rows, store_files
 
 TASKS = "collect_wood,collect_dirt"
 

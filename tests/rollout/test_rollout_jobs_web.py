@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from sqlalchemy import select
 
-from conftest import rollout_rows
+from tests.helpers.rollout import rollout_rows
 
 CSRF = re.compile(r'<meta name="csrf-token" content="([^"]+)"')
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from conftest import evalapp, rollout_rows
+from tests.helpers.rollout import evalapp, rollout_rows
 
 pytestmark = pytest.mark.slow
 

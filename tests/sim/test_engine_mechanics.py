@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import give, place_player, run
+from tests.helpers.sim import give, place_player, run
 from evalapp.sim.entities import Boat, Projectile, Sheep, SnowGolem
 from evalapp.sim.experts.base import angles_to
 from evalapp.sim.interact import break_speed

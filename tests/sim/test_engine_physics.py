@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import place_player, run
+from tests.helpers.sim import place_player, run
 
 
 def test_walking_speed_is_minecraft_like(flat):

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from conftest import give, place_player, run
+from tests.helpers.sim import give, place_player, run
 from evalapp.sim.experts.base import angles_to
 from evalapp.sim.items import ItemStack
 

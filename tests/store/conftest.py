@@ -1,12 +1,7 @@
 """Fixtures for the store's tests: an initialised database on a real SQLite file."""
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pytest
-
-sys.path.insert(0, str(Path(__file__).parent))  # storehelp_videos.py, storehelp_rows.py
 
 
 @pytest.fixture

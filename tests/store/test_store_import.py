@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 from sqlalchemy import select
-from storehelp_videos import corrupt, decode, h264_with_metadata, opencv_mp4v
+from tests.helpers.videos import corrupt, decode, h264_with_metadata, opencv_mp4v
 
 from evalapp.store.importer import ImportError_, import_path, parse_episode
 from evalapp.store.models import Agent, Video

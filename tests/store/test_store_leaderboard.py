@@ -7,7 +7,7 @@ import json
 
 import pytest
 import trueskill
-from storehelp_rows import add_judgments
+from tests.helpers.rows import add_judgments
 
 from evalapp.store.judgments import (LeaderboardError, elo_over_time, export_judgments, judgment_rows, leaderboard,
                                      leaderboard_arrays)

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import pytest
-from storehelp_videos import corrupt, decode, h264_with_metadata, opencv_mp4v, vp9_webm
+from tests.helpers.videos import corrupt, decode, h264_with_metadata, opencv_mp4v, vp9_webm
 
 from evalapp.store.videos import VideoError, probe, sha256_file, store_video
 

@@ -1,12 +1,12 @@
 """Fixtures for the web layer: a real SQLite instance with tasks, agents and real H.264 videos
-(see arena_helpers.py, shared with tests/e2e)."""
+(see tests/helpers/arena.py, shared with tests/e2e)."""
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
 
-from arena_helpers import Arena, init_database, make_mp4
+from tests.helpers.arena import Arena, init_database, make_mp4
 
 
 @pytest.fixture(scope="session")

@@ -6,7 +6,7 @@ import io
 import json
 import re
 
-from arena_helpers import AGENTS, bearer, signed_in
+from tests.helpers.arena import AGENTS, bearer, signed_in
 
 
 def judge_some(arena, n=12):

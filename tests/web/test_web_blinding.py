@@ -8,7 +8,7 @@ import av
 from sqlalchemy import select
 
 from evalapp.store.models import Agent, Assignment, Video
-from arena_helpers import AGENTS, bearer, signed_in
+from tests.helpers.arena import AGENTS, bearer, signed_in
 
 
 def agent_leaks(text: str, names=AGENTS) -> list[str]:

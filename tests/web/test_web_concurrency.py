@@ -6,7 +6,7 @@ import threading
 from sqlalchemy import func, select
 
 from evalapp.store.models import Assignment, Judgment
-from arena_helpers import bearer, signed_in
+from tests.helpers.arena import bearer, signed_in
 
 THREADS, PER_THREAD = 8, 200
 

@@ -13,7 +13,7 @@ from sqlalchemy import select, update
 from evalapp.ratings import agreement as ag
 from evalapp.store import judging
 from evalapp.store.models import Annotator, Assignment, Judgment, Study, Video
-from arena_helpers import AGENTS, bearer, signed_in
+from tests.helpers.arena import AGENTS, bearer, signed_in
 
 
 def serve_and_judge(arena, token, outcome_for, limit=100):

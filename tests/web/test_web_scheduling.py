@@ -4,7 +4,7 @@ from __future__ import annotations
 import random
 
 from evalapp.store import judging
-from arena_helpers import bearer
+from tests.helpers.arena import bearer
 
 
 def ctx(videos, seen=(), seed=0):

@@ -6,7 +6,7 @@ import re
 
 from sqlalchemy import func, select
 
-from arena_helpers import bearer, signed_in
+from tests.helpers.arena import bearer, signed_in
 from evalapp.cli import main
 from evalapp.store.models import Agent, Assignment, Study, Task, Video
 
