@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 from sqlalchemy import func, select
 
-from tests.helpers.arena import Arena, init_database
+from tests.helpers.arena import Arena
 from evalapp.store.models import Assignment, Judgment
 
 pytestmark = pytest.mark.browser
@@ -36,7 +36,6 @@ def served(app, tmp_path):
     """The populated app served by waitress on a free loopback port."""
     from waitress import create_server
 
-    init_database(app)
     arena = Arena(app, Path(app.config["VIDEO_DIR"]))
     arena.import_videos(tmp_path / "incoming", per=2, seconds=4.0)
     server = create_server(app, host="127.0.0.1", port=0, threads=4)

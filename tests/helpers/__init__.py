@@ -7,4 +7,5 @@ in pyproject.toml.
 - ``videos``: real video files (H.264 with agent-naming metadata, OpenCV mp4v, VP9, corrupt) and a decoder probe
 - ``rollout``: `evalapp ...` run in-process, the rollout rows of a database, the files of a video store, a clip
 - ``sim``: staging the embedded world (give an item, place the player, step with one action)
+- ``instance``: the initialised instance that the ``make_instance`` fixture of tests/conftest.py returns
 """

@@ -49,14 +49,6 @@ def make_mp4(path: Path, seed: int, seconds: float = 1.5, fps: int = 10, size: i
     return path
 
 
-def init_database(app):
-    """Create the schema and load the SkillForge tasks exactly as `evalapp init` does."""
-    from evalapp.store import get_db
-    from evalapp.store.setup import init_db
-    with app.app_context():
-        init_db(get_db())
-
-
 @dataclass
 class Arena:
     """A populated instance: agents with videos for tasks, and helpers to add annotators."""

@@ -1,5 +1,5 @@
-"""Fixtures for the rollout tests: real instance folders (SQLite file + video store), an untrained GROOT checkpoint
-(small preset) saved once per session. The helpers (the CLI run in-process, rollout rows, ...) are in
+"""Fixtures for the rollout tests: real instance folders (SQLite file + video store; the ``app`` of tests/conftest.py
+is on an initialised one too), an untrained GROOT checkpoint (small preset) saved once per session. The helpers (the CLI run in-process, rollout rows, ...) are in
 tests/helpers/rollout.py."""
 from __future__ import annotations
 
@@ -11,17 +11,11 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "2")
 
 
 @pytest.fixture
-def inst(tmp_path):
-    """An initialised instance folder: (folder, Database)."""
-    from evalapp.store.db import Database
-    from evalapp.store.setup import init_db
-
-    folder = tmp_path / "instance"
-    (folder / "videos").mkdir(parents=True)
-    db = Database(f"sqlite:///{folder / 'evalapp.db'}")
-    init_db(db)
-    yield folder, db
-    db.dispose()
+def inst(make_instance):
+    """The initialised instance (tests/conftest.py, ``make_instance``) as (folder, Database): the CLI under test
+    opens the folder itself."""
+    made = make_instance()
+    return made.folder, made.db
 
 
 @pytest.fixture(scope="session")

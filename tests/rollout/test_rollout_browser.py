@@ -19,15 +19,11 @@ def test_chromium_plays_a_rollout_video(app, tmp_path):
     from playwright.sync_api import sync_playwright
     from waitress import create_server
 
-    from evalapp.store import get_db
     from evalapp.store.annotators import create_annotator
-    from evalapp.store.setup import init_db
 
     chromium = shutil.which("chromium")
     if not chromium:
         pytest.fail("Debian chromium is not installed (`apt-get install -y chromium`); deselect with -m 'not browser'")
-    with app.app_context():
-        init_db(get_db())
     folder = app.config["INSTANCE"]
     r = evalapp(folder, "rollout", "--agents", "noop,random", "--tasks", "collect_wood", "--episodes", "1",
                 "--steps", "60", "--size", "320x180", "--quiet")

@@ -58,17 +58,12 @@ def test_two_agents_two_tasks_two_episodes_then_rerun_creates_nothing(inst):
     assert (store_files(video_dir), [v["id"] for v in rollout_rows(db)]) == before
 
 
-def test_scripted_same_seed_same_bytes(tmp_path):
+def test_scripted_same_seed_same_bytes(make_instance, tmp_path):
     """Two fresh instances, the same seed: byte-identical videos; --force remakes the same file."""
-    from evalapp.store.db import Database
-    from evalapp.store.setup import init_db
-
     shas = []
     for name in ("a", "b"):
         folder = tmp_path / name
-        folder.mkdir()
-        db = Database(f"sqlite:///{folder / 'evalapp.db'}")
-        init_db(db)
+        db = make_instance(folder).db
         r = evalapp(folder, "rollout", "--agents", "scripted", "--tasks", "collect_wood", "--episodes", "2",
                     "--steps", "60", "--size", SIZE, "--seed", "7", "--quiet")
         assert r.exit_code == 0, r.output

@@ -15,12 +15,8 @@ CSRF = re.compile(r'<meta name="csrf-token" content="([^"]+)"')
 
 @pytest.fixture
 def admin(app):
-    from evalapp.store import get_db
     from evalapp.store.annotators import create_annotator
-    from evalapp.store.setup import init_db
 
-    with app.app_context():
-        init_db(get_db())
     db = app.extensions["evalapp.db"]
     _, token = create_annotator(db, "boss", is_admin=True)
     c = app.test_client()
@@ -119,15 +115,11 @@ def test_cancel_and_resume_after_a_dead_worker(app, admin):
 def test_programmatic_board_and_agreement_by_hand(app):
     """Three agents, levels by hand: A > B on both seeds, C ties B on one, loses on the other."""
     from evalapp.rollout.programmatic import programmatic_report
-    from evalapp.store import get_db
     from evalapp.store.annotators import create_annotator
     from evalapp.store.catalog import get_or_create_agent
     from evalapp.store.judging import ensure_default_study
     from evalapp.store.models import Assignment, Judgment, Study, Video
-    from evalapp.store.setup import init_db
 
-    with app.app_context():
-        init_db(get_db())
     db = app.extensions["evalapp.db"]
     levels = {("A", 1): 2, ("A", 2): 2, ("B", 1): 1, ("B", 2): 0, ("C", 1): 1, ("C", 2): -1}
     ids = {}

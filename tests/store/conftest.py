@@ -1,22 +1,15 @@
-"""Fixtures for the store's tests: an initialised database on a real SQLite file."""
+"""Fixtures for the store's tests: the initialised instance (tests/conftest.py, ``make_instance``) without the web
+app: its Database on a real SQLite file and its video store."""
 from __future__ import annotations
 
 import pytest
 
 
 @pytest.fixture
-def db(instance):
-    from evalapp.store.db import Database
-    from evalapp.store.setup import init_db
-
-    database = Database(f"sqlite:///{instance / 'evalapp.db'}")
-    init_db(database)
-    yield database
-    database.dispose()
+def db(make_instance):
+    return make_instance().db
 
 
 @pytest.fixture
-def video_dir(instance):
-    d = instance / "videos"
-    d.mkdir(exist_ok=True)
-    return d
+def video_dir(make_instance):
+    return make_instance().video_dir

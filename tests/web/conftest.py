@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.helpers.arena import Arena, init_database, make_mp4
+from tests.helpers.arena import Arena, make_mp4
 
 
 @pytest.fixture(scope="session")
@@ -18,8 +18,7 @@ def video_pool(tmp_path_factory):
 
 @pytest.fixture
 def empty_arena(app):
-    """Schema and tasks, no videos yet."""
-    init_database(app)
+    """Schema and tasks (the app of tests/conftest.py is on an initialised instance), no videos yet."""
     return Arena(app, Path(app.config["VIDEO_DIR"]))
 
 
