@@ -19,10 +19,11 @@ def pytest_collect_file(file_path, parent):
     folder without an __init__.py would be imported under its bare basename instead, so it fails to collect."""
     if file_path.suffix == ".py" and file_path.name.startswith("test_"):
         folder = file_path.resolve().parent
-        missing = [d for d in (folder, *folder.parents) if d.is_relative_to(TESTS) and not (d / "__init__.py").is_file()]
+        missing = [d for d in (folder, *folder.parents) if d.is_relative_to(TESTS) and not (d / "__init__.py").exists()]
         if missing:
-            raise pytest.Collector.CollectError(f"{file_path}: add an empty __init__.py to {', '.join(map(str, missing))} "
-                                    "(the tests are a package: see [tool.pytest.ini_options] in pyproject.toml)")
+            raise pytest.Collector.CollectError(
+                f"{file_path}: add an empty __init__.py to {', '.join(map(str, missing))} "
+                "(the tests are a package: see [tool.pytest.ini_options] in pyproject.toml)")
 
 
 @pytest.fixture

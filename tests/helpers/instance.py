@@ -3,7 +3,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+# only for the annotations: the groot and ratings areas load tests/conftest.py too and need no Flask
+if TYPE_CHECKING:
+    from flask import Flask
+
+    from evalapp.store.db import Database
 
 
 def instance_config(folder: Path, **settings: Any) -> dict:
@@ -21,5 +27,5 @@ class Instance:
 
     folder: Path
     video_dir: Path
-    db: Any          # evalapp.store.db.Database
-    app: Any = None  # flask.Flask
+    db: Database
+    app: Flask | None = None

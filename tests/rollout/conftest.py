@@ -1,6 +1,6 @@
-"""Fixtures for the rollout tests: real instance folders (SQLite file + video store; the ``app`` of tests/conftest.py
-is on an initialised one too), an untrained GROOT checkpoint (small preset) saved once per session. The helpers (the CLI run in-process, rollout rows, ...) are in
-tests/helpers/rollout.py."""
+"""Fixtures for the rollout tests: real instance folders (SQLite file + video store; the ``app`` of
+tests/conftest.py is on an initialised one too), an untrained GROOT checkpoint (small preset) saved once per
+session. The helpers (the CLI run in-process, rollout rows, ...) are in tests/helpers/rollout.py."""
 from __future__ import annotations
 
 import os
