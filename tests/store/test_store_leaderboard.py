@@ -7,7 +7,7 @@ import json
 
 import pytest
 import trueskill
-from storehelp_rows import add_judgments
+from tests.helpers.rows import add_judgments
 
 from evalapp.arena.exports import export_judgments
 from evalapp.arena.leaderboards import LeaderboardError, elo_over_time, judgment_rows, leaderboard, leaderboard_arrays

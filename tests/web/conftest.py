@@ -1,12 +1,12 @@
 """Fixtures for the web layer: a real SQLite instance with tasks, agents and real H.264 videos
-(see arena_helpers.py, shared with tests/e2e)."""
+(see tests/helpers/arena.py, shared with tests/e2e)."""
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
 
-from arena_helpers import Arena, init_database, make_mp4
+from tests.helpers.arena import Arena, make_mp4
 
 
 @pytest.fixture(scope="session")
@@ -18,8 +18,7 @@ def video_pool(tmp_path_factory):
 
 @pytest.fixture
 def empty_arena(app):
-    """Schema and tasks, no videos yet."""
-    init_database(app)
+    """Schema and tasks (the app of tests/conftest.py is on an initialised instance), no videos yet."""
     return Arena(app, Path(app.config["VIDEO_DIR"]))
 
 

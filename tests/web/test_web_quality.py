@@ -14,7 +14,7 @@ from evalapp.ratings import agreement as ag
 from evalapp.arena import cache, serving
 from evalapp.store import judging
 from evalapp.store.models import Annotator, Assignment, Judgment, Study, Video
-from arena_helpers import AGENTS, bearer, signed_in
+from tests.helpers.arena import AGENTS, bearer, signed_in
 
 
 def serve_and_judge(arena, token, outcome_for, limit=100):

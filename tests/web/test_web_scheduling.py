@@ -6,7 +6,7 @@ import random
 import pytest
 
 from evalapp.arena import adaptive, schedulers
-from arena_helpers import bearer
+from tests.helpers.arena import bearer
 
 
 def ctx(videos, seen=(), seed=0):
