@@ -15,11 +15,13 @@ import matplotlib
 
 matplotlib.use("Agg")  # no display here or on servers; must precede any pyplot import elsewhere
 
-import numpy as np  # noqa: E402
+import numpy as np  # noqa: E402 - after matplotlib.use, which must come first
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from .errors import NotFound  # noqa: E402
+from .store.db import Database  # noqa: E402
 
 PLOT_FILES = ("ratings.png", "win_rates.png", "elo_history.png")
 DPI = 100
@@ -32,7 +34,7 @@ def _png(fig: Figure) -> bytes:
     return buf.getvalue()
 
 
-def _empty(fig: Figure, ax, message: str) -> bytes:  # noqa: ANN001
+def _empty(fig: Figure, ax: Axes, message: str) -> bytes:
     ax.text(0.5, 0.5, message, ha="center", va="center", fontsize=12, transform=ax.transAxes)
     ax.set_axis_off()
     return _png(fig)
@@ -115,7 +117,7 @@ def elo_history_png(agent_names: list[str], history: np.ndarray, anchor: Optiona
     return _png(fig)
 
 
-def leaderboard_plots(db, study: Optional[str] = None, group: Optional[str] = None,  # noqa: ANN001
+def leaderboard_plots(db: Database, study: Optional[str] = None, group: Optional[str] = None,
                       anchor: Optional[str] = "VPT(bc)", board: Optional[dict] = None,
                       bootstrap: int = 0) -> dict[str, bytes]:
     """All three plots for a leaderboard: {"ratings.png", "win_rates.png", "elo_history.png"} -> PNG bytes.
@@ -136,7 +138,8 @@ def leaderboard_plots(db, study: Optional[str] = None, group: Optional[str] = No
 RENDERERS = {"ratings": "ratings.png", "winrate": "win_rates.png", "history": "elo_history.png"}
 
 
-def render(name: str, board: dict, db, study: Optional[str] = None, group: Optional[str] = None) -> bytes:  # noqa: ANN001
+def render(name: str, board: dict, db: Database, study: Optional[str] = None,
+           group: Optional[str] = None) -> bytes:
     """One plot by its short name ("ratings" | "winrate" | "history"), for the web's /leaderboard/plots/<name>.png.
 
     ``board`` is the leaderboard dict already computed for the page (same study/group filters).
@@ -155,7 +158,7 @@ def render(name: str, board: dict, db, study: Optional[str] = None, group: Optio
     raise NotFound(f"unknown plot {name!r}; choose one of {', '.join(RENDERERS)}")
 
 
-def write_plots(db, out: str | Path, study: Optional[str] = None, group: Optional[str] = None,  # noqa: ANN001
+def write_plots(db: Database, out: str | Path, study: Optional[str] = None, group: Optional[str] = None,
                 anchor: Optional[str] = "VPT(bc)") -> list[Path]:
     """``evalapp plot --out DIR``: write the three PNG files; returns their paths."""
     out = Path(out)

@@ -52,7 +52,7 @@ class ArenaGroup(click.Group):
             cmd = getattr(importlib.import_module(module), attr)
         return cmd
 
-    def invoke(self, ctx: click.Context):  # noqa: ANN201 - whatever the command returns
+    def invoke(self, ctx: click.Context) -> object:
         from ..store.db import DatabaseUnavailable
 
         try:

@@ -1,7 +1,7 @@
 """``evalapp study list | create | set``: which agents and tasks compete, and with which pair scheduler."""
 from __future__ import annotations
 
-from typing import Any, Callable
+from typing import Any, Callable, Optional
 
 import click
 
@@ -18,7 +18,9 @@ def _study_row(d: dict) -> dict:
             "repeats": f"{d['repeat_fraction']:g}", "gold": f"{d['gold_fraction']:g}"}
 
 
-def _study_fields(agents, tasks, scheduler, ties, levels, repeat_fraction, gold_fraction, is_open) -> dict:  # noqa: ANN001
+def _study_fields(agents: Optional[str], tasks: Optional[str], scheduler: Optional[str], ties: Optional[bool],
+                  levels: Optional[bool], repeat_fraction: Optional[float], gold_fraction: Optional[float],
+                  is_open: Optional[bool]) -> dict:
     """The options given (None = not given); ``all`` for agents or tasks means every one."""
     fields: dict[str, Any] = {}
     for key, v in (("agents", agents), ("tasks", tasks)):

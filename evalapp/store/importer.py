@@ -20,6 +20,7 @@ from typing import Callable, Iterable, Optional
 
 from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import InstrumentedAttribute
 
 from ..errors import InvalidInput
 from ..suggest import did_you_mean
@@ -148,7 +149,7 @@ def import_path(db: Database, video_dir: str | Path, path: str | Path, agent: Op
     return report
 
 
-def _progress_line(label: str, kind: str, value) -> str:  # noqa: ANN001
+def _progress_line(label: str, kind: str, value: object) -> str:
     if kind == "imported":
         return f"  {label}: {value[1]} as video {value[0]}"
     if kind == "skipped":
@@ -160,7 +161,7 @@ def _unknown_task(task_id: Optional[str], known: Iterable[str]) -> str:
     return f"unknown task {task_id!r}{did_you_mean(task_id or '', known, n=3)}"
 
 
-def _existing(db: Database, agent: str, task: str, column, value: str) -> Optional[int]:  # noqa: ANN001
+def _existing(db: Database, agent: str, task: str, column: InstrumentedAttribute, value: str) -> Optional[int]:
     with db.session() as s:
         return s.scalar(select(Video.id).join(Agent, Video.agent_id == Agent.id)
                         .where(Agent.name == agent, Video.task_id == task, column == value))

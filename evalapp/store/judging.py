@@ -271,7 +271,7 @@ def insert_assignment(conn: Connection, **values: Any) -> int:
 
 def left_counts(conn: Connection, study_id: int) -> dict[tuple[int, int], int]:
     """(left agent, right agent) -> assignments served so in the study."""
-    return {(l, r): int(n) for l, r, n in conn.execute(_Q_LEFT_COUNTS, {"study": study_id})}
+    return {(left, right): int(n) for left, right, n in conn.execute(_Q_LEFT_COUNTS, {"study": study_id})}
 
 
 def history(db: Database, study_id: int, after: int) -> list[HistoryRow]:

@@ -13,7 +13,7 @@ a header to a cross-site request on its own, so there is nothing to forge: those
 """
 from __future__ import annotations
 
-from flask import Flask, request
+from flask import Flask, Response, request
 from flask_wtf.csrf import CSRFProtect
 
 csrf = CSRFProtect()
@@ -42,7 +42,7 @@ def init_app(app: Flask) -> None:
             csrf.protect()
 
     @app.after_request
-    def _privacy_headers(response):
+    def _privacy_headers(response: Response) -> Response:
         # Sign-in links carry the token in the URL: never leak it (or anything else) in a Referer.
         response.headers.setdefault("Referrer-Policy", "no-referrer")
         response.headers.setdefault("X-Content-Type-Options", "nosniff")

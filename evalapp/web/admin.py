@@ -12,6 +12,7 @@ import json
 from typing import Any, Optional
 
 from flask import Blueprint, Response, abort, current_app, redirect, render_template, request, url_for
+from flask.typing import ResponseReturnValue
 
 from ..arena import exports, leaderboards, studies
 from ..arena.cache import Bounded
@@ -69,14 +70,14 @@ def compute_leaderboard(study: Optional[str] = None, group: Optional[str] = None
 
 @bp.get("/admin")
 @admin_required
-def home():
+def home() -> ResponseReturnValue:
     return render_template("admin/home.html", overview=catalog_overview(get_db()),
                            annotators=list_annotators(get_db()), new_link=None)
 
 
 @bp.post("/admin/annotators")
 @admin_required
-def add_annotator():
+def add_annotator() -> ResponseReturnValue:
     name = (request.form.get("name") or "").strip()
     is_admin = request.form.get("is_admin") == "on"
     error, link = None, None
@@ -92,7 +93,7 @@ def add_annotator():
 
 @bp.post("/admin/annotators/<int:annotator_id>/exclude")
 @admin_required
-def exclude_annotator(annotator_id: int):
+def exclude_annotator(annotator_id: int) -> ResponseReturnValue:
     """Exclude (``excluded=1``) or include (``excluded=0``) an annotator's judgments in the leaderboards."""
     value = request.form.get("excluded", "1")
     if value not in ("0", "1"):
@@ -113,14 +114,14 @@ def _annotators_page(error: Optional[str] = None, status: int = 200, notice: Opt
 
 @bp.get("/admin/annotators")
 @admin_required
-def annotators():
+def annotators() -> ResponseReturnValue:
     """Annotator quality: agreement on repeats, position bias, time per judgment, gold accuracy."""
     return _annotators_page()
 
 
 @bp.get("/admin/annotators.json")
 @admin_required
-def annotators_json():
+def annotators_json() -> ResponseReturnValue:
     quality = annotator_quality(get_db(), _study_arg())
     return Response(json.dumps(quality, indent=2, allow_nan=False), mimetype="application/json")
 
@@ -134,7 +135,7 @@ def _int_field(name: str) -> int:
 
 @bp.post("/admin/gold")
 @admin_required
-def add_gold():
+def add_gold() -> ResponseReturnValue:
     """Mark a pair of videos with its expected answer (``video_a``, ``video_b``, ``expected`` = a|b|tie)."""
     try:
         g = add_gold_pair(get_db(), _int_field("video_a"), _int_field("video_b"), request.form.get("expected", ""))
@@ -165,14 +166,14 @@ def _study_page(study: Optional[dict], error: Optional[str] = None, status: int 
 
 @bp.get("/admin/studies/new")
 @admin_required
-def new_study():
+def new_study() -> ResponseReturnValue:
     return _study_page(None, form={"agents": None, "tasks": None, "scheduler": "uniform", "allow_ties": False,
                                    "ask_levels": False, "repeat_fraction": 0.0, "gold_fraction": 0.0})
 
 
 @bp.post("/admin/studies")
 @admin_required
-def create_study():
+def create_study() -> ResponseReturnValue:
     """Create a study from the form; on a bad field the form comes back (400) with the message and the input."""
     fields = _study_form()
     name = (request.form.get("name") or "").strip()
@@ -185,7 +186,7 @@ def create_study():
 
 @bp.get("/admin/studies/<name>")
 @admin_required
-def edit_study(name: str):
+def edit_study(name: str) -> ResponseReturnValue:
     d = studies.get_study(get_db(), name)
     notice = "Study created: it is open for judging." if request.args.get("created") else None
     return _study_page(d, notice=notice)
@@ -193,7 +194,7 @@ def edit_study(name: str):
 
 @bp.post("/admin/studies/<name>")
 @admin_required
-def update_study(name: str):
+def update_study(name: str) -> ResponseReturnValue:
     """Save the edit form, or open / close the study (``active`` = 1 / 0 alone)."""
     if set(request.form) <= {"csrf_token", "active"} and "active" in request.form:
         if request.form["active"] not in ("0", "1"):
@@ -213,7 +214,7 @@ def update_study(name: str):
 
 @bp.post("/admin/studies/<name>/quality")
 @admin_required
-def study_quality(name: str):
+def study_quality(name: str) -> ResponseReturnValue:
     """Set a study's ``repeat_fraction`` and ``gold_fraction`` (shares of served pairs, 0..1)."""
     try:
         values = {}
@@ -232,7 +233,7 @@ def study_quality(name: str):
 
 @bp.get("/leaderboard")
 @admin_required
-def leaderboard():
+def leaderboard() -> ResponseReturnValue:
     study, group = _study_arg(), _group_arg()
     board = compute_leaderboard(study, group)
     return render_template("admin/leaderboard.html", board=board, study=study, group=group, plots=PLOTS,
@@ -242,7 +243,7 @@ def leaderboard():
 
 @bp.get("/leaderboard.<fmt>")
 @admin_required
-def leaderboard_download(fmt: str):
+def leaderboard_download(fmt: str) -> ResponseReturnValue:
     if fmt not in LEADERBOARD_FORMATS:
         abort(404, description=f"unknown format {fmt!r}; choose one of {', '.join(LEADERBOARD_FORMATS)}")
     from ..ratings.leaderboard import format_leaderboard  # the rating code: loaded with the first leaderboard
@@ -254,7 +255,7 @@ def leaderboard_download(fmt: str):
 
 @bp.get("/leaderboard/plots/<name>.png")
 @admin_required
-def plot(name: str):
+def plot(name: str) -> ResponseReturnValue:
     if name not in PLOTS:
         abort(404, description=f"unknown plot {name!r}; choose one of {', '.join(PLOTS)}")
     from .. import plots  # matplotlib: loaded with the first plot, not with the app
@@ -266,7 +267,7 @@ def plot(name: str):
 
 @bp.get("/admin/export/judgments.<fmt>")
 @admin_required
-def export_judgments(fmt: str):
+def export_judgments(fmt: str) -> ResponseReturnValue:
     if fmt not in EXPORT_FORMATS:
         abort(404, description=f"unknown format {fmt!r}; choose one of {', '.join(EXPORT_FORMATS)}")
     text = exports.export_judgments(get_db(), fmt=fmt, study=_study_arg())

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Callable, Optional
 
 from flask import Blueprint, abort, current_app, g, redirect, render_template, request, session, url_for
+from flask.typing import ResponseReturnValue
 
 from ..arena.cache import Bounded
 from ..store.annotators import find_by_token, get_annotator, hash_token
@@ -105,7 +106,7 @@ def admin_required(view: Callable) -> Callable:
 
 
 @bp.get("/login/<token>")
-def login(token: str):
+def login(token: str) -> ResponseReturnValue:
     a = find_by_token(get_db(), token)
     if a is None:
         current_app.logger.info("sign-in with an unknown token")
@@ -118,7 +119,7 @@ def login(token: str):
 
 
 @bp.post("/logout")
-def logout():
+def logout() -> ResponseReturnValue:
     session.clear()
     return render_template("error.html", code=200, title="Signed out",
                            message="You are signed out. Use your sign-in link to come back.")

@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from flask import Blueprint, abort, current_app, jsonify, redirect, render_template, request, send_file, url_for
+from flask.typing import ResponseReturnValue
 
 from .auth import admin_required
 from .db import get_db
@@ -46,13 +47,13 @@ def _programmatic():
 
 @bp.get("/admin/jobs")
 @admin_required
-def index():
+def index() -> ResponseReturnValue:
     return _page()
 
 
 @bp.post("/admin/jobs")
 @admin_required
-def start():
+def start() -> ResponseReturnValue:
     from ..rollout.jobs import JobError, create_job
 
     form = request.form
@@ -72,7 +73,7 @@ def start():
 
 @bp.get("/admin/jobs.json")
 @admin_required
-def jobs_json():
+def jobs_json() -> ResponseReturnValue:
     from ..rollout.jobs import list_jobs
 
     return jsonify({"jobs": list_jobs(get_db())})
@@ -80,7 +81,7 @@ def jobs_json():
 
 @bp.post("/admin/jobs/<int:job_id>/cancel")
 @admin_required
-def cancel(job_id: int):
+def cancel(job_id: int) -> ResponseReturnValue:
     from ..rollout.jobs import JobError, request_cancel
 
     try:
@@ -97,7 +98,7 @@ def cancel(job_id: int):
 
 @bp.get("/admin/references/<key>.mp4")
 @admin_required
-def reference_video(key: str):
+def reference_video(key: str) -> ResponseReturnValue:
     refs = _refs()
     if key not in {r["key"] for r in refs.list()}:
         abort(404, description=f"no reference video {key!r}")
@@ -106,7 +107,7 @@ def reference_video(key: str):
 
 @bp.post("/admin/references/<key>")
 @admin_required
-def reference_upload(key: str):
+def reference_upload(key: str) -> ResponseReturnValue:
     """Replace a task's reference (or "bias") by an uploaded video."""
     import tempfile
 
@@ -127,5 +128,5 @@ def reference_upload(key: str):
 
 @bp.get("/admin/programmatic.json")
 @admin_required
-def programmatic_json():
+def programmatic_json() -> ResponseReturnValue:
     return jsonify(_programmatic())

@@ -14,6 +14,7 @@ import json
 from typing import Any
 
 from flask import Blueprint, abort, current_app, jsonify, render_template, request, send_file
+from flask.typing import ResponseReturnValue
 
 from ..arena import judgments, serving, videos
 from ..errors import InvalidInput
@@ -36,7 +37,7 @@ def _error(status: int, message: str):
 
 
 @bp.get("/")
-def index():
+def index() -> ResponseReturnValue:
     user = current_user()
     if user is None:
         return render_template("error.html", code=200, title="SkillForge Arena",
@@ -46,7 +47,7 @@ def index():
 
 @bp.get("/judge")
 @login_required
-def page():
+def page() -> ResponseReturnValue:
     """The judging page; ``?study=NAME`` judges that study (the admin's study page shows this link)."""
     study = request.args.get("study") or None
     if study is not None and len(study) > 120:
@@ -70,7 +71,7 @@ def _served_json(p: serving.ServedPair) -> dict[str, Any]:
 
 @bp.get("/api/next")
 @login_required
-def api_next():
+def api_next() -> ResponseReturnValue:
     study = request.args.get("study") or None
     if study is not None and len(study) > 120:
         raise BadRequest("study must be a study name (at most 120 characters)")
@@ -122,7 +123,7 @@ def parse_judgment_body(raw: bytes) -> dict[str, Any]:
 
 @bp.post("/api/judgments")
 @login_required
-def api_judgments():
+def api_judgments() -> ResponseReturnValue:
     limit = int(current_app.config["MAX_JUDGMENT_BYTES"])
     if (request.content_length or 0) > limit:
         return _error(413, "the body is too large for a judgment")
@@ -139,7 +140,7 @@ _MIMETYPES = {".mp4": "video/mp4", ".webm": "video/webm", ".mov": "video/mp4", "
 
 
 @bp.get("/v/<token>")
-def video(token: str):
+def video(token: str) -> ResponseReturnValue:
     """Serve a blinded video: 404 for anyone but the annotator it was served to.
 
     Only what cannot identify the agent goes out: no file name (the download name is the side),

@@ -104,7 +104,7 @@ def test_memory_stays_bounded(tiny_model):
     agent.reset(_video(1))
     frame = {"pov": _video(2, n=1)[0]}
     sizes = []
-    for t in range(300):
+    for _ in range(300):
         agent.act(frame)
         sizes.append(sum(s.k.numel() for s in agent.state))
     assert max(sizes) == sizes[50] and agent.steps == 300  # a fixed buffer, however long the episode

@@ -62,7 +62,7 @@ class Arena:
         return self.app.extensions["evalapp.db"]
 
     def add_videos(self, pool, agents=AGENTS, tasks=TASKS, per=2, start=0):
-        from evalapp.store.models import Agent, Video
+        from evalapp.store.models import Video
         from evalapp.store.catalog import get_or_create_agent
         i = start
         with self.db.write() as s:

@@ -42,7 +42,7 @@ def make_clip(path: Path, frames: int = 40, size=(160, 90), seed: int = 0) -> Pa
         st = out.add_stream("libx264", rate=20)
         st.width, st.height = size
         st.pix_fmt = "yuv420p"
-        for i in range(frames):
+        for _ in range(frames):
             img = rng.integers(0, 255, (size[1], size[0], 3), dtype=np.uint8)
             for p in st.encode(av.VideoFrame.from_ndarray(img, format="rgb24")):
                 out.mux(p)

@@ -10,7 +10,7 @@ from evalapp.store.catalog import get_or_create_agent
 from evalapp.store.models import Annotator, Assignment, Judgment, Study, Video
 
 
-def add_video(s, agent: str, task: str, n: int = 0) -> Video:  # noqa: ANN001
+def add_video(s, agent: str, task: str, n: int = 0) -> Video:
     a = get_or_create_agent(s, agent)
     sha = secrets.token_hex(32)
     v = Video(sha256=sha, source_sha256=sha, agent_id=a.id, task_id=task, original_name=f"{agent}/{task}/{n}.mp4",
@@ -21,7 +21,7 @@ def add_video(s, agent: str, task: str, n: int = 0) -> Video:  # noqa: ANN001
 
 
 def add_judgments(db, judgments, annotator: str = "ann", excluded: bool = False, study: str = "default",
-                  start: datetime | None = None) -> list[int]:  # noqa: ANN001
+                  start: datetime | None = None) -> list[int]:
     """``judgments``: (left agent, right agent, outcome, task) in judging order; returns judgment ids."""
     t0 = start or datetime(2026, 1, 1, tzinfo=timezone.utc)
     ids = []

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from tests.helpers.sim import give, place_player, run
-from evalapp.sim.entities import Boat, Projectile, Sheep, SnowGolem
+from evalapp.sim.entities import Boat, Projectile, SnowGolem
 from evalapp.sim.experts.base import angles_to
 from evalapp.sim.interact import break_speed
 from evalapp.sim.items import ItemStack
@@ -307,7 +307,7 @@ def test_shield_blocking_cuts_zombie_damage(flat):
     flat.world.time = 1000
     give(flat, "shield")
     place_player(flat, 128.5, G, 128.5)
-    z = flat.spawn_mob("zombie", (128.5, G, 133.0), yaw=180)
+    flat.spawn_mob("zombie", (128.5, G, 133.0), yaw=180)
     events, _ = run(flat, {"use": 1}, 80)
     assert any(e.startswith("block_damage:zombie") for e in events)
     assert flat.player.health == 20

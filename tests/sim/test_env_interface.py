@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from evalapp.sim import BUTTONS, agent_view, make_env, noop
+from evalapp.sim import agent_view, make_env, noop
 from evalapp.sim.tasks import SIM_TASK_IDS, TASKS, get_task
 
 
@@ -25,7 +25,7 @@ def test_missing_keys_mean_noop_and_episode_truncates():
     env = make_env("collect_dirt", seed=0, render_size=(32, 32), max_steps=3)
     env.reset()
     start = env.player.pos.copy()
-    for i in range(3):
+    for _ in range(3):
         _, _, _, truncated, _ = env.step({})
     assert truncated
     assert np.allclose(env.player.pos, start)

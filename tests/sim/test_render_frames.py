@@ -57,8 +57,12 @@ def test_a_sheep_is_drawn_and_its_dye_colour_shows(flat):
     sheep.think = lambda env: None
     flat.player.yaw, flat.player.pitch = angles_to(flat.player.eye, sheep.pos + np.array([0, 0.8, 0]))
     white = _frame(flat)
-    is_white = lambda f: (f.min(axis=2) > 150).sum()
-    is_blue = lambda f: ((f[..., 2] > f[..., 0] + 60) & (f[..., 2] > f[..., 1] + 40)).sum()
+    def is_white(f):
+        return (f.min(axis=2) > 150).sum()
+
+    def is_blue(f):
+        return ((f[..., 2] > f[..., 0] + 60) & (f[..., 2] > f[..., 1] + 40)).sum()
+
     assert is_white(white) > is_white(before) + 50          # white wool fills the middle of the view
     sheep.color = "blue"
     blue = _frame(flat)

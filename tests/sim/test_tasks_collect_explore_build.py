@@ -43,7 +43,8 @@ def play(task_id: str, seed: int, policy: str, steps: int = 600, stop_at_top: bo
         expert.reset(env)
     rng = np.random.default_rng([seed, 99])
     n = 0
-    for n in range(1, steps + 1):
+    for _ in range(steps):
+        n += 1
         a = expert(obs, env) if expert is not None else random_action(rng)
         obs, _, _, _, info = env.step(a)
         if stop_at_top and info["level"] == info["max_level"]:

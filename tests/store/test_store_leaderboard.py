@@ -67,8 +67,8 @@ def test_trueskill_equals_the_library(db):
         if outcome == "tie":
             r[left], r[right] = env.rate_1vs1(r[left], r[right], drawn=True)
         else:
-            w, l = (left, right) if outcome == "left" else (right, left)
-            r[w], r[l] = env.rate_1vs1(r[w], r[l])
+            w, lo = (left, right) if outcome == "left" else (right, left)
+            r[w], r[lo] = env.rate_1vs1(r[w], r[lo])
     for row in board["agents"]:
         assert row["trueskill_mu"] == pytest.approx(r[row["name"]].mu, abs=1e-3)
         assert row["trueskill_sigma"] == pytest.approx(r[row["name"]].sigma, abs=1e-3)

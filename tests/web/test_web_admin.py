@@ -11,7 +11,6 @@ from tests.helpers.arena import AGENTS, bearer, signed_in
 
 def judge_some(arena, n=12):
     """n judgments by one annotator over the API; the agent whose name sorts first always wins."""
-    from sqlalchemy import select
     from evalapp.store.models import Agent, Assignment, Video
 
     _, token = arena.annotator("judge")

@@ -7,7 +7,7 @@ import pytest
 from sqlalchemy import func, select
 
 from evalapp.store.models import Assignment, Judgment, Video
-from tests.helpers.arena import AGENTS, bearer, signed_in
+from tests.helpers.arena import bearer, signed_in
 
 
 def n_judgments(arena) -> int:

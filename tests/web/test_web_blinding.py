@@ -113,7 +113,7 @@ def test_no_agent_name_or_id_in_anything_an_annotator_can_reach(arena):
         assert not any(sha in body for sha in shas), url
         assert not any(o in body for o in originals), url
         if r.is_json:
-            def walk(obj, path=""):
+            def walk(obj, path="", url=url):
                 if isinstance(obj, dict):
                     for k, v in obj.items():
                         assert "agent" not in k.lower() and "video" not in k.lower(), (url, path + k)

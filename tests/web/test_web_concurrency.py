@@ -66,5 +66,5 @@ def test_8_threads_x_200_judgments_keep_all_1600(empty_arena, video_pool):
         assert sorted(per_annotator.values()) == [PER_THREAD] * THREADS
         # each annotator's pairs are distinct (in either order)
         pairs = s.execute(select(Assignment.annotator_id, Assignment.left_video_id, Assignment.right_video_id)).all()
-        keys = [(a, frozenset((l, r))) for a, l, r in pairs]
+        keys = [(a, frozenset((lv, rv))) for a, lv, rv in pairs]
         assert len(keys) == len(set(keys)) == THREADS * PER_THREAD

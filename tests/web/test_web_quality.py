@@ -73,7 +73,7 @@ def test_queue_serves_each_pair_once_then_nothing(arena, scheduler):
 def test_same_seed_pairs_are_served_first(arena, scheduler):
     arena.set_study(scheduler=scheduler)
     with arena.db.write() as s:  # each agent's two videos per task were made in worlds 1 and 2
-        for (agent, task), vids in arena.videos.items():
+        for vids in arena.videos.values():
             for seed, vid in enumerate(sorted(vids), start=1):
                 s.execute(update(Video).where(Video.id == vid).values(seed=seed))
     _, token = arena.annotator("a")
@@ -115,7 +115,10 @@ def labels_from_db(arena):
             continue
         oa, oj = by_id[a.repeat_of_id]
         first = oa.left_video_id
-        lab = lambda w: 1 if w is None else (2 if w == first else 0)  # noqa: E731
+
+        def lab(w, first=first):
+            return 1 if w is None else (2 if w == first else 0)
+
         r1, r2 = out.setdefault(name, ([], []))
         r1.append(lab(won(oa, oj)))
         r2.append(lab(won(a, j)))
@@ -172,7 +175,6 @@ def test_repeats_come_back_swapped_and_the_annotators_page_shows_agreement(empty
 def test_gold_pairs_served_unmarked_and_accuracy_on_a_planted_case(arena):
     _, admin = arena.annotator("boss", is_admin=True)
     c = signed_in(arena.app, admin)
-    wood = sorted(arena.videos[("GROOT", "collect_wood")] + arena.videos[("STEVE-1", "collect_wood")])
     vpt = sorted(arena.videos[("VPT(bc)", "collect_wood")])
     golem = arena.videos[("GROOT", "build_snow_golems")]
     g = arena.videos[("GROOT", "collect_wood")]

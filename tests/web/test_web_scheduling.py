@@ -77,7 +77,7 @@ def agent_pairs_judged(arena):
         rows = s.execute(select(Assignment.left_video_id, Assignment.right_video_id)
                          .join(Judgment, Judgment.assignment_id == Assignment.id)).all()
         agent = {v.id: v.agent_id for v in s.scalars(select(Video))}
-    return Counter(frozenset((agent[l], agent[r])) for l, r in rows)
+    return Counter(frozenset((agent[lv], agent[rv])) for lv, rv in rows)
 
 
 def test_balanced_study_covers_agent_pairs_evenly_across_annotators(arena):
@@ -115,8 +115,8 @@ def test_bulk_replay_equals_one_judgment_at_a_time():
     rng = random.Random(0)
     rows = []
     for k in range(1, 2001):
-        l, r = rng.sample([1, 2, 3, 4], 2)
-        rows.append((k, rng.choice(["t1", "t2", "t3"]), l, r, rng.choice(["left", "right", "tie"])))
+        lv, rv = rng.sample([1, 2, 3, 4], 2)
+        rows.append((k, rng.choice(["t1", "t2", "t3"]), lv, rv, rng.choice(["left", "right", "tie"])))
     rows.append((2001, "t1", 1, 99, "left"))  # an agent no longer in the study: skipped by both
 
     def fresh():
