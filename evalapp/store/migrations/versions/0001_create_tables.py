@@ -20,7 +20,13 @@ depends_on: Union[str, Sequence[str], None] = None
 
 
 def upgrade() -> None:
-    """Upgrade schema."""
+    """Upgrade schema: the tables in the order their foreign keys need."""
+    _create_agents_annotators_jobs()
+    _create_studies_tasks_videos()
+    _create_assignments_gold_judgments()
+
+
+def _create_agents_annotators_jobs() -> None:
     op.create_table('agent',
     sa.Column('id', sa.Integer(), nullable=False),
     sa.Column('name', sa.String(length=120), nullable=False),
@@ -59,6 +65,8 @@ def upgrade() -> None:
     with op.batch_alter_table('job', schema=None) as batch_op:
         batch_op.create_index(batch_op.f('ix_job_status'), ['status'], unique=False)
 
+
+def _create_studies_tasks_videos() -> None:
     op.create_table('study',
     sa.Column('id', sa.Integer(), nullable=False),
     sa.Column('name', sa.String(length=120), nullable=False),
@@ -119,6 +127,8 @@ def upgrade() -> None:
         batch_op.create_index(batch_op.f('ix_video_source_sha256'), ['source_sha256'], unique=False)
         batch_op.create_index(batch_op.f('ix_video_task_id'), ['task_id'], unique=False)
 
+
+def _create_assignments_gold_judgments() -> None:
     op.create_table('assignment',
     sa.Column('id', sa.Integer(), nullable=False),
     sa.Column('study_id', sa.Integer(), nullable=False),
