@@ -75,7 +75,7 @@ def prepare(instance: Path, annotators: int, preload: int, scheduler: str = "uni
     from evalapp.store.annotators import create_annotator
     from evalapp.store.catalog import get_or_create_agent
     from evalapp.store.db import Database
-    from evalapp.store.judging import ensure_default_study
+    from evalapp.store.studies import ensure_default_study
     from evalapp.store.models import Assignment, GoldPair, Judgment, Study, Task, Video, utcnow
     from evalapp.store.setup import init_db
 

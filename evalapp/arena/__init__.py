@@ -7,6 +7,6 @@ No SQL and no Flask here: these modules call ``evalapp.store`` functions, which 
 ``serving``      which pair an annotator judges next (``/api/next``), ``candidates`` and ``cache`` behind it
 ``judgments``    what a valid judgment is, recording one (``/api/judgments``); ``videos``: blinded video tokens
 ``studies``      what a study may be: its fields checked against the agents, tasks and schedulers that exist
-``leaderboards`` the ratings of the judgments; ``exports``: the de-blinded record; ``quality``: annotator quality
-``annotators``   annotators and gold pairs; ``overview``: the admin home page's counts
+``leaderboards`` the ratings of the judgments; ``exports``: the de-blinded record
+``quality``      annotator quality and gold pairs; ``overview``: the admin home page's counts
 """
