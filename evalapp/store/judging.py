@@ -20,9 +20,8 @@ from sqlalchemy.exc import IntegrityError
 from ..errors import Conflict
 from .db import Database
 from .models import Agent, Annotator, Assignment, GoldPair, Judgment, Study, Task, Video
-from .studies import DEFAULT_STUDY, StudyRow, ensure_default_study
 
-__all__ = ["DEFAULT_STUDY", "StudyRow", "ensure_default_study", "Duplicate", "reader", "writer", "HistoryRow",
+__all__ = ["Duplicate", "reader", "writer", "HistoryRow",
            "JudgmentValues", "PendingRow", "VideoRow", "TaskRow", "SubmitRow", "TokenRow"]
 
 

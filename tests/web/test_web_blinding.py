@@ -137,14 +137,14 @@ def test_no_agent_name_or_id_in_anything_an_annotator_can_reach(arena):
 
 def test_gold_and_repeats_are_invisible_to_the_annotator(arena):
     """Gold pairs and repeats look exactly like any other pair: same JSON shape, nothing says so."""
-    from evalapp.store import judging
+    from evalapp.store import studies
 
     _, admin = arena.annotator("boss", is_admin=True)
     ca = signed_in(arena.app, admin)
     g = arena.videos[("GROOT", "collect_wood")]
     v = arena.videos[("VPT(bc)", "collect_wood")]
     ca.post("/admin/gold", data={"video_a": g[0], "video_b": v[0], "expected": "a", "csrf_token": ca.csrf})
-    judging.ensure_default_study(arena.db)
+    studies.ensure_default_study(arena.db)
     r = ca.post("/admin/studies/default/quality", data={"gold_fraction": "0.3", "repeat_fraction": "0.3",
                                                        "csrf_token": ca.csrf})
     assert r.status_code == 302

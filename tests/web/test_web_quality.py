@@ -12,7 +12,7 @@ from sqlalchemy import select, update
 
 from evalapp.ratings import agreement as ag
 from evalapp.arena import cache, serving
-from evalapp.store import judging
+from evalapp.store import studies
 from evalapp.store.models import Annotator, Assignment, Judgment, Study, Video
 from tests.helpers.arena import AGENTS, bearer, signed_in
 
@@ -198,7 +198,7 @@ def test_gold_pairs_served_unmarked_and_accuracy_on_a_planted_case(arena):
     assert c.post("/admin/gold", data={"video_a": g[0], "video_b": s1[1], "expected": "a"}).status_code == 400  # CSRF
     assert c.post("/admin/studies/default/quality", data={"gold_fraction": "2", "csrf_token": c.csrf}).status_code == 400
     assert c.post("/admin/studies/nope/quality", data={"gold_fraction": "0.5", "csrf_token": c.csrf}).status_code == 404
-    judging.ensure_default_study(arena.db)
+    studies.ensure_default_study(arena.db)
     r = c.post("/admin/studies/default/quality", data={"gold_fraction": "0.5", "csrf_token": c.csrf})
     assert r.status_code == 302
 
