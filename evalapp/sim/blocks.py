@@ -10,6 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..suggest import did_you_mean
+
 # Shapes the renderer and collision code understand.
 SHAPE_NONE = 0     # air: rays pass, no collision
 SHAPE_CUBE = 1     # full cube (may have cut-out texels, e.g. leaves)
@@ -119,10 +121,7 @@ def block_id(name: str) -> int:
     try:
         return BLOCKS[name]
     except KeyError:
-        import difflib
-
-        close = difflib.get_close_matches(name, BLOCKS, n=3)
-        raise KeyError(f"unknown block {name!r}" + (f"; did you mean {', '.join(close)}?" if close else "")) from None
+        raise KeyError(f"unknown block {name!r}{did_you_mean(name, BLOCKS, n=3)}") from None
 
 
 def block_name(bid: int) -> str:
@@ -144,7 +143,10 @@ REPLACEABLE = np.array([b.replaceable for b in BLOCK_LIST], dtype=np.bool_)
 FACING = np.array([b.facing for b in BLOCK_LIST], dtype=np.bool_)
 
 # Faces: 0 -x, 1 +x, 2 -y (bottom), 3 +y (top), 4 -z, 5 +z.  Meta byte for facing blocks = face index.
+FACE_NEG_X, FACE_POS_X, FACE_BOTTOM, FACE_TOP, FACE_NEG_Z, FACE_POS_Z = range(6)
+FACE_FRONT = 6     # the 7th texture of a facing block: its front, drawn on the face its meta byte names
 FACE_NORMALS = ((-1, 0, 0), (1, 0, 0), (0, -1, 0), (0, 1, 0), (0, 0, -1), (0, 0, 1))
+OPPOSITE_FACE = (FACE_POS_X, FACE_NEG_X, FACE_TOP, FACE_BOTTOM, FACE_POS_Z, FACE_NEG_Z)
 
 
 def face_texture_names(b: Block) -> list[str]:

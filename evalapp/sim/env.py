@@ -17,7 +17,7 @@ import cv2
 import numba
 import numpy as np
 
-from . import interact
+from . import fluids, interact
 from .actions import validate
 from .blocks import BLOCKS
 from .entities import MOBS, Boat, ItemEntity, Mob
@@ -102,7 +102,7 @@ class SimEnv:
                 e.update(self)
         self.entities = [e for e in self.entities if e.alive]
         self._pickup()
-        interact.world_tick(self)
+        fluids.world_tick(self)
         self._clock(p)
         self.steps += 1
         reward = 0.0

@@ -2,20 +2,25 @@
 
 The player's inventory is a :class:`Container` with Minecraft's slot layout (0-8 hotbar, 9-35 main)
 plus the offhand and four armour slots. Chests are containers too, stored per block position in
-``World.block_entities``; a crafting or furnace screen can later be one more container whose slots
-a GUI moves stacks between, so the craft tasks fit this model without changing it.
+``World.block_entities``; a crafting or furnace screen is one more container whose slots a GUI moves
+stacks between, so craft tasks fit this model without changing it.
+
+What an item does on a right click is data too: ``Item.use`` and ``Item.use_on_mob`` name a behaviour
+in :mod:`evalapp.sim.uses`, so a new item is one ``_add`` line here, not a branch in the interaction code.
 """
 from __future__ import annotations
 
-import difflib
 from dataclasses import dataclass, field
 
+from ..suggest import did_you_mean
 from .blocks import BLOCKS
 
 
 @dataclass(frozen=True)
 class Item:
-    """An item type. ``places`` is the block a right-click puts down (block items, beds, buckets)."""
+    """An item type. ``places`` is the block a right-click puts down (block items, beds, buckets);
+    ``use`` / ``use_on_mob`` are the keys of its right-click behaviours in ``uses.USES`` / ``uses.MOB_USES``
+    (None: the click does nothing)."""
 
     name: str
     max_stack: int = 64
@@ -29,12 +34,16 @@ class Item:
     armor_slot: str | None = None  # head | chest | legs | feet
     color: tuple = (200, 200, 200)  # icon base colour (RGB) for procedural icons
     max_damage: int = 0
+    use: str | None = None        # behaviour of `use` (aimed at a block, a mob or the air)
+    use_on_mob: str | None = None  # behaviour of `use` aimed at a mob, tried before ``use``
 
 
 ITEM_LIST: list[Item] = []
 
 
 def _add(name, **kw):
+    if kw.get("places") is not None:
+        kw.setdefault("use", "place")
     ITEM_LIST.append(Item(name, **kw))
 
 
@@ -55,7 +64,7 @@ for _mat, (_tier, _speed, _col) in _TIERS.items():
     _add(f"{_mat}_pickaxe", max_stack=1, tool="pickaxe", tier=_tier, speed=_speed, damage=_tier + 2, cooldown=17, color=_col, max_damage=250)
     _add(f"{_mat}_axe", max_stack=1, tool="axe", tier=_tier, speed=_speed, damage=_AXE_DMG[_mat], cooldown=20, color=_col, max_damage=250)
     _add(f"{_mat}_shovel", max_stack=1, tool="shovel", tier=_tier, speed=_speed, damage=_tier + 1.5, cooldown=20, color=_col, max_damage=250)
-    _add(f"{_mat}_hoe", max_stack=1, tool="hoe", tier=_tier, speed=_speed, damage=1, cooldown=5, color=_col, max_damage=250)
+    _add(f"{_mat}_hoe", max_stack=1, tool="hoe", use="till", tier=_tier, speed=_speed, damage=1, cooldown=5, color=_col, max_damage=250)
     _add(f"{_mat}_sword", max_stack=1, tool="sword", tier=_tier, speed=1.5, damage=_SWORD_DMG[_mat], cooldown=12, color=_col, max_damage=250)
 
 for _part, _slot, _pts in (("helmet", "head", 3), ("chestplate", "chest", 8), ("leggings", "legs", 6), ("boots", "feet", 3)):
@@ -69,34 +78,35 @@ DYE_COLORS = {
     "brown": (120, 75, 40), "green": (80, 110, 25), "red": (170, 40, 35), "black": (25, 25, 30),
 }
 for _c, _rgb in DYE_COLORS.items():
-    _add(f"{_c}_dye", color=_rgb)
+    _add(f"{_c}_dye", color=_rgb, use_on_mob="dye")
     if f"{_c}_wool" not in [i.name for i in ITEM_LIST]:
         _add(f"{_c}_wool", color=_rgb)
 
-_add("shears", max_stack=1, tool="shears", speed=1.5, color=(220, 220, 220), max_damage=238)
-_add("bow", max_stack=1, color=(140, 90, 40), max_damage=384)
+_add("shears", max_stack=1, tool="shears", speed=1.5, color=(220, 220, 220), max_damage=238, use="carve",
+     use_on_mob="shear")
+_add("bow", max_stack=1, color=(140, 90, 40), max_damage=384, use="draw_bow")
 _add("arrow", color=(200, 200, 200))
-_add("flint_and_steel", max_stack=1, color=(120, 120, 120), max_damage=64)
-_add("lead", color=(170, 130, 80))
-_add("trident", max_stack=1, damage=9, cooldown=22, color=(90, 190, 170), max_damage=250)
-_add("shield", max_stack=1, color=(150, 110, 60), max_damage=336)
-_add("wheat_seeds", places="wheat", color=(90, 160, 40))
+_add("flint_and_steel", max_stack=1, color=(120, 120, 120), max_damage=64, use="ignite")
+_add("lead", color=(170, 130, 80), use_on_mob="leash")
+_add("trident", max_stack=1, damage=9, cooldown=22, color=(90, 190, 170), max_damage=250, use="raise_trident")
+_add("shield", max_stack=1, color=(150, 110, 60), max_damage=336, use="raise_shield")
+_add("wheat_seeds", places="wheat", color=(90, 160, 40), use="sow")
 _add("wheat", color=(220, 200, 90))
-_add("white_bed", max_stack=1, places="white_bed_foot", color=(240, 240, 240))
-_add("bucket", max_stack=16, color=(200, 200, 200))
-_add("water_bucket", max_stack=1, places="water", color=(50, 90, 230))
-_add("lava_bucket", max_stack=1, places="lava", color=(240, 110, 20))
-_add("oak_boat", max_stack=1, color=(150, 110, 60))
+_add("white_bed", max_stack=1, places="white_bed_foot", color=(240, 240, 240), use="place_bed")
+_add("bucket", max_stack=16, color=(200, 200, 200), use="fill_bucket")
+_add("water_bucket", max_stack=1, places="water", color=(50, 90, 230), use="pour")
+_add("lava_bucket", max_stack=1, places="lava", color=(240, 110, 20), use="pour")
+_add("oak_boat", max_stack=1, color=(150, 110, 60), use="launch_boat")
 _add("snowball", max_stack=16, color=(245, 250, 255))
 _add("stick", color=(140, 100, 50))
-_add("apple", color=(210, 30, 30))
+_add("apple", color=(210, 30, 30), use="eat")
 _add("coal", color=(30, 30, 30))
 _add("iron_ingot", color=(220, 220, 220))
 _add("diamond", color=(90, 230, 220))
 _add("lapis_lazuli", color=(40, 70, 190))
-_add("mutton", color=(200, 70, 70))
-_add("cooked_mutton", color=(150, 90, 50))
-_add("beef", color=(190, 50, 50))
+_add("mutton", color=(200, 70, 70), use="eat")
+_add("cooked_mutton", color=(150, 90, 50), use="eat")
+_add("beef", color=(190, 50, 50), use="eat")
 _add("rotten_flesh", color=(120, 90, 50))
 _add("string", color=(240, 240, 240))
 _add("spider_eye", color=(150, 30, 50))
@@ -121,8 +131,7 @@ def get_item(name: str) -> Item:
     try:
         return ITEMS[name]
     except KeyError:
-        close = difflib.get_close_matches(name, ITEMS, n=3)
-        raise KeyError(f"unknown item {name!r}" + (f"; did you mean {', '.join(close)}?" if close else "")) from None
+        raise KeyError(f"unknown item {name!r}{did_you_mean(name, ITEMS, n=3)}") from None
 
 
 @dataclass
@@ -148,8 +157,8 @@ class ItemStack:
 
 
 class Container:
-    """A fixed number of slots holding :class:`ItemStack` or None. Chests, and later crafting grids
-    and furnaces, are containers; GUI screens move stacks between two containers."""
+    """A fixed number of slots holding :class:`ItemStack` or None. Chests (and crafting grids and furnaces)
+    are containers; GUI screens move stacks between two containers."""
 
     def __init__(self, size: int):
         self.slots: list[ItemStack | None] = [None] * size
@@ -197,15 +206,18 @@ class Container:
 
 
 ARMOR_SLOTS = ("head", "chest", "legs", "feet")
+HOTBAR_SLOTS = 9            # slots 0-8: the hotbar (keys hotbar.1 .. hotbar.9)
+MAIN_SLOT0 = HOTBAR_SLOTS   # slots 9-35: the main inventory
+INVENTORY_SLOTS = 36
 
 
 class Inventory(Container):
     """The player's 36 slots (0-8 hotbar, 9-35 main), the offhand and armour, the selected hotbar slot."""
 
-    HOTBAR = 9
+    HOTBAR = HOTBAR_SLOTS
 
     def __init__(self):
-        super().__init__(36)
+        super().__init__(INVENTORY_SLOTS)
         self.offhand: ItemStack | None = None
         self.armor: dict[str, ItemStack | None] = {k: None for k in ARMOR_SLOTS}
         self.selected = 0
