@@ -9,7 +9,7 @@ import math
 import cv2
 import numpy as np
 
-from .render import composite_kernel
+from .overlays import composite_kernel
 from .textures import icon
 
 BASE_W, BASE_H = 640, 360

@@ -41,7 +41,6 @@ class Player:
         self.swing = 0                      # swing animation counter
         self.hurt_ticks = 0
         self.hurt_flash = 0
-        self.prev = {}
         self.spawn = np.array(pos, dtype=np.float64)
         self.deaths = 0
         self.night_vision = False

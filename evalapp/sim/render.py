@@ -14,7 +14,6 @@ import numpy as np
 from numba import njit, prange
 
 from .blocks import SHAPE, WATER, LAVA, BLOCKS, N_BLOCKS
-from .physics import BOX_LUT
 from .textures import ATLAS, FACE_TEX
 
 SHAPE_LUT = np.zeros(256, np.uint8)
@@ -30,7 +29,7 @@ for _n in ("pumpkin", "carved_pumpkin", "chest"):
 ATLAS_F = ATLAS.astype(np.float32)
 FACE_SHADE = np.array([0.62, 0.62, 0.5, 1.0, 0.8, 0.8], np.float32)
 
-# params vector layout (float32), filled by Camera.params()
+# params vector layout (float32), filled by camera.sky_params()
 P_SUN, P_CAVE, P_NV, P_FOG0, P_FOG1, P_UNDER, P_RAIN, P_TIME = 0, 1, 2, 3, 4, 5, 6, 7
 P_SKY_TOP, P_SKY_HOR = 8, 11          # 3 floats each
 P_SUNX, P_SUNY, P_SUNZ = 14, 15, 16
@@ -38,6 +37,8 @@ N_PARAMS = 17
 # entity box record layout (float32)
 E_CX, E_CY, E_CZ, E_HX, E_HY, E_HZ, E_YAW, E_TSIDE, E_TTOP, E_TFRONT, E_TR, E_TG, E_TB, E_FLASH, E_TBOT = range(15)
 E_SIZE = 16
+# target vector layout (int64): the looked-at block's cell, its crack stage 0..10, the outline flag
+T_X, T_Y, T_Z, T_STAGE, T_OUTLINE = range(5)
 
 
 @njit(cache=True, inline="always")
@@ -229,7 +230,6 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
             thit = 1e30
             water_len = 0.0
             surf_t = -1.0
-            surf_face = 3
             tmax = fog1 if fog1 < ebest else ebest
             for _ in range(600):
                 work += 1
@@ -309,7 +309,6 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
                                 water_len += seg
                                 if surf_t < 0 and not under:
                                     surf_t = t0w
-                                    surf_face = face
                             if water_len > 10.0:
                                 # deep water is opaque: stop walking (colour comes from the water tint)
                                 cr, cg, cb = 40.0, 70.0, 200.0
@@ -343,16 +342,16 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
                                 lt = 1.0 if b == LAVA else _light(blocks, heightmap, nx, ny, nz, sun, cave, nv)
                                 s = FACE_SHADE_K(f) * lt
                                 cr, cg, cb = r_ * s, g_ * s, b_ * s
-                                if ix == target[0] and iy == target[1] and iz == target[2]:
-                                    if target[3] > 0:
+                                if ix == target[T_X] and iy == target[T_Y] and iz == target[T_Z]:
+                                    if target[T_STAGE] > 0:
                                         cu = math.floor(u * 16.0)
                                         cv = math.floor(v * 16.0)
                                         hsh = (cu * 7 + cv * 13 + cu * cv) % 11
-                                        if hsh < target[3]:
+                                        if hsh < target[T_STAGE]:
                                             cr *= 0.35
                                             cg *= 0.35
                                             cb *= 0.35
-                                    if target[4] > 0:
+                                    if target[T_OUTLINE] > 0:
                                         eu = u if u < 1 - u else 1 - u
                                         ev = v if v < 1 - v else 1 - v
                                         if eu < 0.025 or ev < 0.025:
@@ -441,8 +440,8 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
                                 lt = _light(blocks, heightmap, ix, iy + 1, iz, sun, cave, nv)
                                 s = FACE_SHADE_K(fa) * lt
                                 cr, cg, cb = r_ * s, g_ * s, b_ * s
-                                if ix == target[0] and iy == target[1] and iz == target[2] and target[3] > 0:
-                                    if ((math.floor(u * 16.0) * 7 + math.floor(v * 16.0) * 13) % 11) < target[3]:
+                                if ix == target[T_X] and iy == target[T_Y] and iz == target[T_Z] and target[T_STAGE] > 0:
+                                    if ((math.floor(u * 16.0) * 7 + math.floor(v * 16.0) * 13) % 11) < target[T_STAGE]:
                                         cr *= 0.35
                                         cg *= 0.35
                                         cb *= 0.35
@@ -538,115 +537,3 @@ def FACE_SHADE_K(f):
     return 0.8
 
 
-@njit(cache=True, parallel=True)
-def rain_kernel(out, tick, strength):
-    """Thin falling streaks (deterministic in ``tick``)."""
-    H, W = out.shape[0], out.shape[1]
-    for px in prange(W):
-        h = (px * 2654435761) & 0xFFFF
-        if h % 7 != 0:
-            continue
-        speed = 3 + h % 5
-        length = max(2, H // 30)
-        y0 = (h * 13 + tick * speed * max(1, H // 60)) % (H + length)
-        for y in range(max(0, y0 - length), min(H, y0)):
-            for c in range(3):
-                out[y, px, c] = math.floor(out[y, px, c] * (1 - strength) + 200 * strength)
-            y0 += 0
-
-
-@njit(cache=True)
-def composite_kernel(dst, src, x0, y0):
-    """Alpha-blend an RGBA sprite ``src`` onto ``dst`` at (x0, y0)."""
-    H, W = dst.shape[0], dst.shape[1]
-    h, w = src.shape[0], src.shape[1]
-    for y in range(h):
-        yy = y0 + y
-        if yy < 0 or yy >= H:
-            continue
-        for x in range(w):
-            xx = x0 + x
-            if xx < 0 or xx >= W:
-                continue
-            a = src[y, x, 3]
-            if a == 0:
-                continue
-            if a == 255:
-                dst[yy, xx, 0] = src[y, x, 0]
-                dst[yy, xx, 1] = src[y, x, 1]
-                dst[yy, xx, 2] = src[y, x, 2]
-            else:
-                for c in range(3):
-                    dst[yy, xx, c] = (src[y, x, c] * a + dst[yy, xx, c] * (255 - a)) // 255
-
-
-class Camera:
-    """A first-person camera: eye position, yaw/pitch in Minecraft degrees (yaw 0 looks +z, pitch + looks down)."""
-
-    def __init__(self, fov_y_deg: float = 70.0, aspect: float = 16 / 9):
-        self.fov_y = fov_y_deg
-        self.aspect = aspect
-
-    def basis(self, yaw: float, pitch: float):
-        y, p = math.radians(yaw), math.radians(pitch)
-        sy, cy, sp, cp = math.sin(y), math.cos(y), math.sin(p), math.cos(p)
-        fwd = np.array([-sy * cp, -sp, cy * cp])
-        right = np.array([-cy, 0.0, -sy])
-        up = np.array([-sy * sp, cp, cy * sp])        # right x fwd, written out
-        return fwd, right, up
-
-    def vector(self, eye, yaw, pitch) -> np.ndarray:
-        """The kernel's ``cam`` (float64[13]): eye, forward, right * tan(fov_x / 2), up * tan(fov_y / 2), 0.
-        ``basis`` written out in floats: this runs every frame, and numpy's per-call cost on 3-vectors was most
-        of it."""
-        y, p = math.radians(yaw), math.radians(pitch)
-        sy, cy, sp, cp = math.sin(y), math.cos(y), math.sin(p), math.cos(p)
-        ty = math.tan(math.radians(self.fov_y) / 2)
-        tx = ty * self.aspect
-        return np.array([float(eye[0]), float(eye[1]), float(eye[2]), -sy * cp, -sp, cy * cp,
-                         -cy * tx, 0.0, -sy * tx, -sy * sp * ty, cp * ty, cy * sp * ty, 0.0], np.float64)
-
-    def project(self, eye, yaw, pitch, pts: np.ndarray, W: int, H: int):
-        """Project world points (N, 3) to pixel coords; returns (N, 2) and a mask of points in front."""
-        fwd, right, up = self.basis(yaw, pitch)
-        ty = math.tan(math.radians(self.fov_y) / 2)
-        tx = ty * self.aspect
-        v = pts - np.asarray(eye)[None, :]
-        z = v @ fwd
-        front = z > 0.05
-        zs = np.where(front, z, 0.05)
-        sx = (v @ right) / (zs * tx)
-        sy = (v @ up) / (zs * ty)
-        px = (sx + 1) * 0.5 * W
-        py = (1 - sy) * 0.5 * H
-        return np.stack([px, py], 1), front
-
-
-def sky_params(world, eyes_in_water: bool, night_vision: bool, fog_end: float = 48.0) -> np.ndarray:
-    """The lighting/fog vector for the kernel from the world's clock and weather (plain float arithmetic: it runs
-    once a frame, and numpy's per-call overhead on 3-vectors cost more than the maths)."""
-    sun = world.sun_brightness()
-    nv = 1.0 if night_vision else 0.0
-    fog0, fog1 = fog_end * 0.55, fog_end
-    k = (sun - 0.2) / 0.8
-    top = [n + (d - n) * k for d, n in zip(_DAY_TOP, _NIGHT_TOP)]
-    hor = [n + (d - n) * k for d, n in zip(_DAY_HOR, _NIGHT_HOR)]
-    if world.raining:
-        gt, gh = sum(top) / 3, sum(hor) / 3
-        top = [c * 0.4 + gt * 0.6 for c in top]
-        hor = [c * 0.4 + gh * 0.6 for c in hor]
-    if night_vision:
-        top = [max(c, d * 0.55) for c, d in zip(top, _DAY_TOP)]
-        hor = [max(c, d * 0.55) for c, d in zip(hor, _DAY_HOR)]
-    if eyes_in_water:
-        fog0, fog1 = 2.0, 20.0
-        lw = max(sun, nv)
-        hor = [30.0 * lw, 60.0 * lw, 170.0 * lw]
-        top = hor
-    a = world.sun_angle()
-    return np.array([sun, 0.42, nv, fog0, fog1, 1.0 if eyes_in_water else 0.0, 1.0 if world.raining else 0.0,
-                     world.time, *top, *hor, math.cos(a), math.sin(a), 0.0], np.float32)
-
-
-_DAY_TOP, _DAY_HOR = (110.0, 155.0, 255.0), (180.0, 210.0, 255.0)
-_NIGHT_TOP, _NIGHT_HOR = (5.0, 6.0, 18.0), (18.0, 22.0, 45.0)

@@ -367,7 +367,6 @@ def _cube_icon(top: np.ndarray, side: np.ndarray) -> np.ndarray:
                     t[y, x, :3] = top[tv, tu, :3]; t[y, x, 3] = 255
             # two side faces
             elif 4 <= y - abs(x - 8) * 0.5 + 0 and y <= 15 - abs(x - 8) * 0.5 + 4 and y >= 4:
-                yy = y - 4 - (8 - abs(x - 8)) * 0.5 + 4
                 if 4 <= y and y - (abs(x - 8) * -0.5 + 8) >= 0 and y <= 12 + (8 - abs(x - 8)) * 0.5:
                     tv = int(np.clip((y - (8 - abs(x - 8) * 0.5)) / 8 * 15, 0, 15)); tu = min(15, abs(x - 8) * 2)
                     f = 0.8 if x < 8 else 0.6

@@ -229,7 +229,6 @@ def _cave(w, rng, c):
     w.blocks[stone & (r > 0.5) & (r < 0.503)] = B["gravel"]
     # a long winding tunnel along x through the spawn, plus a chamber around the spawn
     cy = 14
-    xs = np.arange(size)
     zc = c + 6 * (periodic_noise(rng, size, 32)[:, 0] - 0.5)
     yc = cy + 3 * (periodic_noise(rng, size, 32)[0, :] - 0.5)
     rad = 2.2 + 1.5 * periodic_noise(rng, size, 16)[:, 5]

@@ -25,7 +25,6 @@ class BuildObsidianExpert(Expert):
             m["wait"] -= 1
             return a
         H = m["hole"]
-        above = (H[0], H[1] + 1, H[2])
         if m["phase"] == "dig":
             if w.name(*H) == "air":
                 m["phase"], m["wait"] = "lava", 4
