@@ -8,6 +8,7 @@ from numba import njit
 
 from .blocks import BLOCKS, N_BLOCKS, SHAPE
 from .physics import BOX_LUT
+from .slab import slab
 
 _TARGETABLE = np.zeros(256, np.bool_)
 _TARGETABLE[:N_BLOCKS] = (SHAPE != 0) & (SHAPE != 4)
@@ -38,30 +39,12 @@ def _ray_block(blocks, lut, boxlut, o, d, maxdist):
             b = blocks[cell[0] & mx, cell[1], cell[2] & mz]
             if lut[b]:
                 # boxes: test the real box inside the cell
-                lo0, lo1, lo2 = boxlut[b, 0], boxlut[b, 1], boxlut[b, 2]
-                hi0, hi1, hi2 = boxlut[b, 3], boxlut[b, 4], boxlut[b, 5]
-                tn, tf, fa = -1e30, 1e30, face
-                ok = True
-                for a in range(3):
-                    lo = (lo0, lo1, lo2)[a] + cell[a]
-                    hi = (hi0, hi1, hi2)[a] + cell[a]
-                    if abs(d[a]) < 1e-12:
-                        if o[a] < lo or o[a] > hi:
-                            ok = False
-                        continue
-                    t1 = (lo - o[a]) / d[a]
-                    t2 = (hi - o[a]) / d[a]
-                    ff = 2 * a
-                    if t1 > t2:
-                        t1, t2 = t2, t1
-                        ff = 2 * a + 1
-                    if t1 > tn:
-                        tn = t1
-                        fa = ff
-                    if t2 < tf:
-                        tf = t2
-                if ok and tn <= tf and tf >= 0 and tn <= maxdist:
-                    return cell[0], cell[1], cell[2], fa, max(tn, 0.0)
+                cx, cy, cz = cell[0], cell[1], cell[2]
+                tn, tf, fa = slab(o[0], o[1], o[2], d[0], d[1], d[2],
+                                  boxlut[b, 0] + cx, boxlut[b, 1] + cy, boxlut[b, 2] + cz,
+                                  boxlut[b, 3] + cx, boxlut[b, 4] + cy, boxlut[b, 5] + cz)
+                if tn <= tf and tf >= 0 and tn <= maxdist:
+                    return cx, cy, cz, fa if fa >= 0 else face, max(tn, 0.0)
         a = 0
         if tm[1] < tm[a]:
             a = 1
@@ -95,21 +78,8 @@ def ray_entity(entities, origin, direction, maxdist=3.0, pad=0.1):
         hw = e.body.half_w + pad
         lo = e.pos + np.array([-hw, -pad, -hw])
         hi = e.pos + np.array([hw, e.body.height + pad, hw])
-        t0, t1 = 0.0, bt
-        ok = True
-        for a in range(3):
-            if abs(d[a]) < 1e-12:
-                if o[a] < lo[a] or o[a] > hi[a]:
-                    ok = False
-                    break
-                continue
-            ta, tb = (lo[a] - o[a]) / d[a], (hi[a] - o[a]) / d[a]
-            if ta > tb:
-                ta, tb = tb, ta
-            t0, t1 = max(t0, ta), min(t1, tb)
-            if t0 > t1:
-                ok = False
-                break
-        if ok and t0 < bt:
+        tn, tf, _face = slab(o[0], o[1], o[2], d[0], d[1], d[2], lo[0], lo[1], lo[2], hi[0], hi[1], hi[2])
+        t0, t1 = max(0.0, tn), min(bt, tf)
+        if t0 <= t1 and t0 < bt:
             best, bt = e, t0
     return best, bt

@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit, prange
 
 from .blocks import SHAPE, WATER, LAVA, BLOCKS, N_BLOCKS
+from .slab import slab
 from .textures import ATLAS, FACE_TEX
 
 SHAPE_LUT = np.zeros(256, np.uint8)
@@ -146,33 +147,12 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
                 ldx = cy_ * dx + sy2 * dz
                 ldz = -sy2 * dx + cy_ * dz
                 ldy = dy
-                tn = -1e30
-                tf = 1e30
-                axis = -1
-                sgn = 0.0
-                ok = True
-                for a in range(3):
-                    o_ = lox if a == 0 else (loy if a == 1 else loz)
-                    d_ = ldx if a == 0 else (ldy if a == 1 else ldz)
-                    h_ = e[E_HX + a]
-                    if abs(d_) < 1e-12:
-                        if o_ < -h_ or o_ > h_:
-                            ok = False
-                        continue
-                    t1 = (-h_ - o_) / d_
-                    t2 = (h_ - o_) / d_
-                    s = -1.0
-                    if t1 > t2:
-                        t1, t2 = t2, t1
-                        s = 1.0
-                    if t1 > tn:
-                        tn = t1
-                        axis = a
-                        sgn = s
-                    if t2 < tf:
-                        tf = t2
-                if not ok or tn > tf or tf < 0 or tn < 0.05 or tn >= ebest or axis < 0:
+                tn, tf, fe = slab(lox, loy, loz, ldx, ldy, ldz,
+                                  -e[E_HX], -e[E_HY], -e[E_HZ], e[E_HX], e[E_HY], e[E_HZ])
+                if tn > tf or tf < 0 or tn < 0.05 or tn >= ebest or fe < 0:
                     continue
+                axis = fe >> 1
+                sgn = 1.0 if fe & 1 else -1.0
                 hx_ = lox + ldx * tn
                 hy_ = loy + ldy * tn
                 hz_ = loz + ldz * tn
@@ -395,31 +375,9 @@ def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lu
                             lx0 = ox - ix
                             ly0 = oy - iy
                             lz0 = oz - iz
-                            tn = -1e30
-                            tf = 1e30
-                            fa = -1
-                            okb = True
-                            for a in range(3):
-                                o_ = lx0 if a == 0 else (ly0 if a == 1 else lz0)
-                                d_ = dx if a == 0 else (dy if a == 1 else dz)
-                                lo = box_lut[b, a]
-                                hi = box_lut[b, a + 3]
-                                if abs(d_) < 1e-12:
-                                    if o_ < lo or o_ > hi:
-                                        okb = False
-                                    continue
-                                t1 = (lo - o_) / d_
-                                t2 = (hi - o_) / d_
-                                ff = 2 * a
-                                if t1 > t2:
-                                    t1, t2 = t2, t1
-                                    ff = 2 * a + 1
-                                if t1 > tn:
-                                    tn = t1
-                                    fa = ff
-                                if t2 < tf:
-                                    tf = t2
-                            if okb and tn <= tf and tf > 0 and fa >= 0:
+                            tn, tf, fa = slab(lx0, ly0, lz0, dx, dy, dz, box_lut[b, 0], box_lut[b, 1], box_lut[b, 2],
+                                              box_lut[b, 3], box_lut[b, 4], box_lut[b, 5])
+                            if tn <= tf and tf > 0 and fa >= 0:
                                 tt = tn if tn > 0 else 0.0
                                 hx = lx0 + dx * tt
                                 hy = ly0 + dy * tt
