@@ -6,6 +6,8 @@ from numbers import Integral, Real
 
 import numpy as np
 
+from ..suggest import did_you_mean
+
 BUTTONS = ("ESC", "attack", "back", "drop", "forward", "hotbar.1", "hotbar.2", "hotbar.3", "hotbar.4",
            "hotbar.5", "hotbar.6", "hotbar.7", "hotbar.8", "hotbar.9", "inventory", "jump", "left",
            "pickItem", "right", "sneak", "sprint", "swapHands", "use")
@@ -67,8 +69,5 @@ def validate(action) -> tuple[dict, float, float]:
             else:
                 raise ValueError(f"action key {k!r} must be 0 or 1, got {v!r} ({type(v).__name__})")
         else:
-            import difflib
-            close = difflib.get_close_matches(str(k), KEYS, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ValueError(f"unknown action key {k!r}{hint} (MineRL keys: {', '.join(KEYS)})")
+            raise ValueError(f"unknown action key {k!r}{did_you_mean(k, KEYS)} (MineRL keys: {', '.join(KEYS)})")
     return buttons, pitch, yaw

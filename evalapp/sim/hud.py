@@ -138,7 +138,7 @@ def draw_hud_layer(state: tuple) -> np.ndarray:
 
 
 def _draw_inventory_screen(L):
-    """A plain inventory window (dimmed background, 4 x 9 slots); crafting screens extend this later."""
+    """A plain inventory window (dimmed background, 4 x 9 slots); a crafting screen would draw on top of it."""
     L[..., :3] = (L[..., :3] * 0.3).astype(np.uint8)
     L[..., 3] = np.maximum(L[..., 3], 140)
     x0, y0 = BASE_W // 2 - 176, BASE_H // 2 - 150
@@ -194,11 +194,6 @@ class HudCache:
     def __init__(self):
         self._layers: dict = {}
         self._held: dict = {}
-
-    def _scaled(self, key, layer, W, H):
-        if (W, H) == (BASE_W, BASE_H):
-            return layer, 0, 0
-        return cv2.resize(layer, (W, H), interpolation=cv2.INTER_LINEAR)
 
     def _layer_crop(self, state, W, H):
         """(crop, x0, y0, layer): the layer and its smallest box holding every pixel with alpha > 0, so that a

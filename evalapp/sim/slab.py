@@ -7,7 +7,7 @@ and it misses when tn > tf. ``face`` is the face it enters through, numbered as 
 (0 -x, 1 +x, 2 -y, 3 +y, 4 -z, 5 +z), or -1 when no axis bounds the entry. Callers add their own
 conditions (in front of the eye, within reach, nearer than what was hit before).
 
-The kernels inline it (``inline="always"``): the compiled code is the loop they used to spell out. Numba's
+The kernels inline it (``inline="always"``), so it costs what the same lines written into each kernel would. Numba's
 on-disk cache keys on each kernel's own file, so after editing this file touch render.py and raycast.py
 (or delete their ``__pycache__/*.nbi``) to recompile them.
 """

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..suggest import did_you_mean
 from .blocks import BLOCKS as B
 from .world import SEA_LEVEL, SIZE_XZ, SIZE_Y, World
 
@@ -104,10 +105,7 @@ def _terrain(rng, size, base, amp1, amp2):
 def generate(biome: str, seed: int, size_xz: int = SIZE_XZ, size_y: int = SIZE_Y) -> World:
     """Build the world for ``biome`` from ``seed``. The player spawns near the centre, facing the landmark."""
     if biome not in BIOMES:
-        import difflib
-        close = difflib.get_close_matches(biome, BIOMES, n=1)
-        raise ValueError(f"unknown biome {biome!r}; choose one of {', '.join(BIOMES)}"
-                         + (f" (did you mean {close[0]}?)" if close else ""))
+        raise ValueError(f"unknown biome {biome!r}{did_you_mean(biome, BIOMES)} (choose one of {', '.join(BIOMES)})")
     rng = np.random.default_rng([int(seed), BIOMES.index(biome)])
     w = World(size_xz, size_y)
     w.biome = biome

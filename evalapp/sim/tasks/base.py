@@ -9,37 +9,17 @@ automatically, so adding a task is adding one file.
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-TASKS_JSON = Path(__file__).resolve().parents[2] / "tasks" / "skillforge.json"
+from ...tasks import REGISTRY_FILE, TaskSpec, load_tasks
+
 SIM_GROUPS = ("collect", "explore", "tool", "survive", "build")
-EXCLUDED = ("explore_the_treasure",)       # needs a chest screen: a later issue
+EXCLUDED = ("explore_the_treasure",)       # needs a chest screen, which this world does not draw
 
-
-@dataclass(frozen=True)
-class TaskSpec:
-    """One task of skillforge.json (the registry entry)."""
-
-    id: str
-    group: str
-    title: str
-    description: str
-    precondition: str
-    rubric: tuple[str, ...]
-
-
-def load_specs(path: Path = TASKS_JSON) -> dict[str, TaskSpec]:
-    data = json.loads(Path(path).read_text())
-    return {t["id"]: TaskSpec(t["id"], t["group"], t["title"], t["description"], t["precondition"],
-                              tuple(t["rubric"])) for t in data["tasks"]}
-
-
-SPECS: dict[str, TaskSpec] = load_specs()
+SPECS: dict[str, TaskSpec] = load_tasks()  # the SkillForge registry (researchers' own files are not simulated)
 SIM_TASK_IDS: tuple[str, ...] = tuple(i for i, s in SPECS.items() if s.group in SIM_GROUPS and i not in EXCLUDED)
 
 
@@ -95,7 +75,7 @@ class Task:
 
     def __init__(self):
         if self.id not in SPECS:
-            raise ValueError(f"task id {self.id!r} is not in {TASKS_JSON.name}")
+            raise ValueError(f"task id {self.id!r} is not in {REGISTRY_FILE.name}")
         self.spec = SPECS[self.id]
 
     @property
@@ -116,7 +96,7 @@ class Task:
 
 
 def apply_precondition(env, pre: Precondition, rng: np.random.Generator) -> None:
-    from ..items import ItemStack
+    from ..items import MAIN_SLOT0, ItemStack
 
     inv = env.player.inventory
 
@@ -129,7 +109,7 @@ def apply_precondition(env, pre: Precondition, rng: np.random.Generator) -> None
     for i, it in enumerate(pre.hotbar):
         inv.slots[1 + i] = stack(it)
     for i, it in enumerate(pre.inventory):
-        inv.slots[9 + i] = stack(it)
+        inv.slots[MAIN_SLOT0 + i] = stack(it)
     if pre.offhand is not None:
         inv.offhand = stack(pre.offhand)
     if pre.armor:
@@ -160,7 +140,3 @@ def register(cls):
 # ---- helpers scorers share --------------------------------------------------------------------------
 def horizontal_distance(a, b) -> float:
     return math.hypot(float(a[0]) - float(b[0]), float(a[2]) - float(b[2]))
-
-
-def count_events(events, prefix: str) -> int:
-    return sum(1 for e in events if e.startswith(prefix))
