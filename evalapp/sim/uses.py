@@ -4,7 +4,8 @@
 (``kind``/``thing`` as ``SimEnv.target()`` gives them); ``MOB_USES[key](env, hand, stack, mob)`` runs
 its ``use_on_mob``. Each returns True when the click did something (the hand swings, the other hand
 is not tried). Register a behaviour with ``@use("key")``, ``@use_on_block("key")`` (called only when
-a block is targeted, with its x, y, z and face) or ``@use_on_mob("key")``.
+a block is targeted, with its x, y, z and face), ``@use_on_liquid("key")`` (the same for the first block
+or liquid along the view) or ``@use_on_mob("key")``.
 """
 from __future__ import annotations
 
@@ -46,11 +47,32 @@ def use_on_block(key: str):
     return deco
 
 
+def use_on_liquid(key: str):
+    """Register a behaviour aimed along the view at liquids too (buckets, boats: reach BUCKET_REACH), called
+    with the first block or liquid cell hit: ``fn(env, hand, stack, x, y, z, face)``."""
+    def deco(fn):
+        def on_liquid(env, hand, stack, kind, thing):
+            p = env.player
+            hit = ray_block(env.world, p.eye, p.look(), BUCKET_REACH, liquids=True)
+            return hit is not None and fn(env, hand, stack, *hit[:4])
+        on_liquid.__name__ = on_liquid.__qualname__ = fn.__name__
+        USES[key] = on_liquid
+        return fn
+    return deco
+
+
 def use_on_mob(key: str):
     def deco(fn):
         MOB_USES[key] = fn
         return fn
     return deco
+
+
+def done(env, *events: str) -> bool:
+    """Emit the events of a use that happened; True (the click did something)."""
+    for e in events:
+        env.emit(e)
+    return True
 
 
 def adjacent(x, y, z, face):
@@ -99,22 +121,12 @@ def eat(env, hand, stack, kind, thing) -> bool:
         return False
     p.inventory.consume(hand)
     p.food = min(MAX_FOOD, p.food + FOOD_POINTS)
-    env.emit(f"use_item:{stack.item}")
-    return True
+    return done(env, f"use_item:{stack.item}")
 
 
 # ---------------------------------------------------------------------------------- buckets and boats
-def _liquid_hit(env):
-    p = env.player
-    return ray_block(env.world, p.eye, p.look(), BUCKET_REACH, liquids=True)
-
-
-@use("fill_bucket")
-def fill_bucket(env, hand, stack, kind, thing) -> bool:
-    hit = _liquid_hit(env)
-    if hit is None:
-        return False
-    x, y, z, _face, _ = hit
+@use_on_liquid("fill_bucket")
+def fill_bucket(env, hand, stack, x, y, z, face) -> bool:
     w = env.world
     liquid = w.name(x, y, z)
     if liquid not in ("water", "lava") or w.get_meta(x, y, z) != 0:
@@ -122,17 +134,11 @@ def fill_bucket(env, hand, stack, kind, thing) -> bool:
     w.set(x, y, z, AIR)
     schedule_neighbours(env, x, y, z)
     env.player.inventory.set_hand(hand, ItemStack(f"{liquid}_bucket"))
-    env.emit(f"fill_bucket:{liquid}")
-    env.emit("use_item:bucket")
-    return True
+    return done(env, f"fill_bucket:{liquid}", "use_item:bucket")
 
 
-@use("launch_boat")
-def launch_boat(env, hand, stack, kind, thing) -> bool:
-    hit = _liquid_hit(env)
-    if hit is None:
-        return False
-    x, y, z, face, _ = hit
+@use_on_liquid("launch_boat")
+def launch_boat(env, hand, stack, x, y, z, face) -> bool:
     p = env.player
     if env.world.name(x, y, z) == "water":
         env.spawn(Boat(np.array([x + 0.5, y + 0.55, z + 0.5]), p.yaw))
@@ -143,9 +149,7 @@ def launch_boat(env, hand, stack, kind, thing) -> bool:
     else:
         return False
     p.inventory.consume(hand)
-    env.emit("use_item:oak_boat")
-    env.emit(f"place_entity:{where}")
-    return True
+    return done(env, "use_item:oak_boat", f"place_entity:{where}")
 
 
 @use_on_block("pour")
@@ -157,10 +161,7 @@ def pour(env, hand, stack, x, y, z, face) -> bool:
         return False
     place_liquid(env, cx, cy, cz, liquid)
     env.player.inventory.set_hand(hand, ItemStack("bucket"))
-    env.emit(f"use_item:{stack.item}")
-    env.emit(f"empty_bucket:{liquid}")
-    env.emit(f"place_block:{liquid}")
-    return True
+    return done(env, f"use_item:{stack.item}", f"empty_bucket:{liquid}", f"place_block:{liquid}")
 
 
 # ---------------------------------------------------------------------------------- tools on blocks
@@ -174,9 +175,7 @@ def till(env, hand, stack, x, y, z, face) -> bool:
     if above != AIR:
         w.set(x, y + 1, z, AIR)
     w.set(x, y, z, "farmland")
-    env.emit(f"use_item:{stack.item}")
-    env.emit(f"till_block:{target}")
-    return True
+    return done(env, f"use_item:{stack.item}", f"till_block:{target}")
 
 
 @use_on_block("sow")
@@ -186,9 +185,7 @@ def sow(env, hand, stack, x, y, z, face) -> bool:
         return False
     w.set(x, y + 1, z, "wheat")
     env.player.inventory.consume(hand)
-    env.emit("use_item:wheat_seeds")
-    env.emit("place_block:wheat")
-    return True
+    return done(env, "use_item:wheat_seeds", "place_block:wheat")
 
 
 @use_on_block("carve")
@@ -200,9 +197,7 @@ def carve(env, hand, stack, x, y, z, face) -> bool:
     w.set(x, y, z, "carved_pumpkin", meta=f)
     n = FACE_NORMALS[f]
     env.spawn_item(ItemStack("pumpkin_seeds", 4), np.array([x + 0.5 + n[0] * 0.7, y + 0.5, z + 0.5 + n[2] * 0.7]))
-    env.emit("use_item:shears")
-    env.emit("carve_block:pumpkin")
-    return True
+    return done(env, "use_item:shears", "carve_block:pumpkin")
 
 
 @use_on_block("ignite")
@@ -213,10 +208,7 @@ def ignite(env, hand, stack, x, y, z, face) -> bool:
         return False
     w.set(ax, ay, az, "fire")
     env.fire[(ax, ay, az)] = 0
-    env.emit("use_item:flint_and_steel")
-    env.emit("place_block:fire")
-    env.emit(f"ignite:{w.name(x, y, z)}")
-    return True
+    return done(env, "use_item:flint_and_steel", "place_block:fire", f"ignite:{w.name(x, y, z)}")
 
 
 # ---------------------------------------------------------------------------------- placing blocks
@@ -272,9 +264,7 @@ def check_snow_golem(env, x, y, z) -> bool:
             w.set(x, yy, z, AIR)
         g = SnowGolem(np.array([x + 0.5, float(y - 2), z + 0.5]), env.player.yaw + 180)
         env.spawn(g)
-        env.emit("summon:snow_golem")
-        env.emit("build:snow_golem")
-        return True
+        return done(env, "summon:snow_golem", "build:snow_golem")
     return False
 
 
@@ -300,9 +290,7 @@ def place_bed(env, hand, stack, x, y, z, face) -> bool:
     w.set(fx, fy, fz, "white_bed_foot", meta=f)
     w.set(hx, fy, hz, "white_bed_head", meta=f)
     p.inventory.consume(hand)
-    env.emit("use_item:white_bed")
-    env.emit("place_block:white_bed")
-    return True
+    return done(env, "use_item:white_bed", "place_block:white_bed")
 
 
 # ---------------------------------------------------------------------------------- on mobs
@@ -313,9 +301,7 @@ def shear(env, hand, stack, e) -> bool:
     e.sheared = True
     for _ in range(int(env.rng.integers(1, 4))):
         env.spawn_item(ItemStack(f"{e.color}_wool"), e.pos + np.array([0, 1.0, 0]))
-    env.emit("use_item:shears")
-    env.emit("shear_entity:sheep")
-    return True
+    return done(env, "use_item:shears", "shear_entity:sheep")
 
 
 @use_on_mob("dye")
@@ -326,9 +312,7 @@ def dye(env, hand, stack, e) -> bool:
     e.color = color
     e.dyed = True
     env.player.inventory.consume(hand)
-    env.emit(f"use_item:{stack.item}")
-    env.emit("dye_entity:sheep")
-    return True
+    return done(env, f"use_item:{stack.item}", "dye_entity:sheep")
 
 
 @use_on_mob("leash")
@@ -337,9 +321,7 @@ def leash(env, hand, stack, e) -> bool:
         return False
     e.leashed_to = "player"
     env.player.inventory.consume(hand)
-    env.emit("use_item:lead")
-    env.emit(f"lead_entity:{e.kind}")
-    return True
+    return done(env, "use_item:lead", f"lead_entity:{e.kind}")
 
 
 _unknown = sorted({i.use for i in ITEM_LIST if i.use is not None} - set(USES)) + \
