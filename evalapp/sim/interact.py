@@ -14,6 +14,8 @@ from .items import HAND, HOTBAR_SLOTS, ItemStack
 from .uses import MOB_USES, USES
 
 B = BLOCKS
+BREAK_COOLDOWN = 5           # ticks after breaking a block before the next one starts
+USE_REPEAT = 4               # Minecraft repeats a held right-click every 4 ticks
 
 
 # ====================================================================== attack: mining & hitting
@@ -86,7 +88,7 @@ def attack(env, held: int, pressed: int) -> None:
         break_block(env, x, y, z, by_player=True)
         p.break_target = None
         p.break_progress = 0.0
-        p.break_delay = 5
+        p.break_delay = BREAK_COOLDOWN
 
 
 def break_block(env, x, y, z, by_player=True, drop=True) -> None:
@@ -158,7 +160,7 @@ def use(env, held: int, pressed: int) -> None:
         return
     if not pressed:
         p.use_repeat += 1
-        if p.use_repeat % 4 != 0:           # Minecraft repeats a held right-click every 4 ticks
+        if p.use_repeat % USE_REPEAT != 0:
             return
     kind, thing, _ = env.target()
     if kind == "block" and not p.sneaking and use_block_itself(env, thing):
