@@ -363,29 +363,23 @@ def _compose(params, hit, cr, cg, cb, thit, dx, dy, dz, water_len, surf_t, under
 
 @njit(cache=True, inline="always")
 def _next_cell(ix, iy, iz, t, tmx, tmy, tmz, face, stx, sty, stz, tdx, tdy, tdz):
-    """One DDA step: across the nearest cell boundary; the face entered is the one facing back."""
-    if tmx < tmy:
-        if tmx < tmz:
-            ix += stx
-            t = tmx
-            tmx += tdx
-            face = 0 if stx > 0 else 1
-        else:
-            iz += stz
-            t = tmz
-            tmz += tdz
-            face = 4 if stz > 0 else 5
+    """One DDA step across the nearest cell boundary (on a tie the later axis goes first: y before x, z before
+    either); the face entered is the one facing back."""
+    if tmx < tmy and tmx < tmz:
+        ix += stx
+        t = tmx
+        tmx += tdx
+        face = 0 if stx > 0 else 1
+    elif tmx >= tmy and tmy < tmz:
+        iy += sty
+        t = tmy
+        tmy += tdy
+        face = 2 if sty > 0 else 3
     else:
-        if tmy < tmz:
-            iy += sty
-            t = tmy
-            tmy += tdy
-            face = 2 if sty > 0 else 3
-        else:
-            iz += stz
-            t = tmz
-            tmz += tdz
-            face = 4 if stz > 0 else 5
+        iz += stz
+        t = tmz
+        tmz += tdz
+        face = 4 if stz > 0 else 5
     return ix, iy, iz, t, tmx, tmy, tmz, face
 
 
