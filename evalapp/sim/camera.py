@@ -3,8 +3,12 @@ per-frame lighting and fog vector the scene kernel reads (its layout: the ``P_*`
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .world import World
 
 
 class Camera:
@@ -14,7 +18,7 @@ class Camera:
         self.fov_y = fov_y_deg
         self.aspect = aspect
 
-    def basis(self, yaw: float, pitch: float):
+    def basis(self, yaw: float, pitch: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         y, p = math.radians(yaw), math.radians(pitch)
         sy, cy, sp, cp = math.sin(y), math.cos(y), math.sin(p), math.cos(p)
         fwd = np.array([-sy * cp, -sp, cy * cp])
@@ -22,7 +26,7 @@ class Camera:
         up = np.array([-sy * sp, cp, cy * sp])        # right x fwd, written out
         return fwd, right, up
 
-    def vector(self, eye, yaw, pitch) -> np.ndarray:
+    def vector(self, eye: np.ndarray, yaw: float, pitch: float) -> np.ndarray:
         """The kernel's ``cam`` (float64[13]): eye, forward, right * tan(fov_x / 2), up * tan(fov_y / 2), 0.
         ``basis`` written out in floats: this runs every frame, and numpy's per-call cost on 3-vectors was most
         of it."""
@@ -33,7 +37,8 @@ class Camera:
         return np.array([float(eye[0]), float(eye[1]), float(eye[2]), -sy * cp, -sp, cy * cp,
                          -cy * tx, 0.0, -sy * tx, -sy * sp * ty, cp * ty, cy * sp * ty, 0.0], np.float64)
 
-    def project(self, eye, yaw, pitch, pts: np.ndarray, W: int, H: int):
+    def project(self, eye: np.ndarray, yaw: float, pitch: float, pts: np.ndarray, W: int,
+                H: int) -> tuple[np.ndarray, np.ndarray]:
         """Project world points (N, 3) to pixel coords; returns (N, 2) and a mask of points in front."""
         fwd, right, up = self.basis(yaw, pitch)
         ty = math.tan(math.radians(self.fov_y) / 2)
@@ -49,7 +54,7 @@ class Camera:
         return np.stack([px, py], 1), front
 
 
-def sky_params(world, eyes_in_water: bool, night_vision: bool, fog_end: float = 48.0) -> np.ndarray:
+def sky_params(world: World, eyes_in_water: bool, night_vision: bool, fog_end: float = 48.0) -> np.ndarray:
     """The lighting/fog vector for the kernel from the world's clock and weather (plain float arithmetic: it runs
     once a frame, and numpy's per-call overhead on 3-vectors cost more than the maths)."""
     sun = world.sun_brightness()

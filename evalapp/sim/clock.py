@@ -2,17 +2,26 @@
 the night. A tick runs the player's :class:`~evalapp.sim.vitals.Vitals` in Minecraft's order."""
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from .world import TICKS_PER_DAY
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from .player import Player
+    from .vitals import Vitals
+    from .world import World
 
 SLEEP_TICKS = 100            # ticks in bed before the night is skipped
 
 
 class Clock:
-    def __init__(self, world, player, emit):
+    def __init__(self, world: World, player: Player, emit: Callable[[str], None]):
         self.world, self.player, self.emit = world, player, emit
         self.steps = 0
 
-    def tick(self, vitals) -> None:
+    def tick(self, vitals: Vitals) -> None:
         """Advance game time one tick: time, the player's vitals, sleep, regeneration, then the step count."""
         self.world.time += 1
         vitals.tick()

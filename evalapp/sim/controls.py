@@ -7,11 +7,15 @@ the two apart, so its state is that and nothing else.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from . import interact
 from .actions import validate
 from .items import HOTBAR_SLOTS
 from .movement import move
+
+if TYPE_CHECKING:
+    from .env import SimEnv
 
 MAX_PITCH = 90.0
 
@@ -30,14 +34,14 @@ class Controls:
     def __init__(self):
         self.prev: dict = {}            # the buttons held last step
 
-    def decode(self, action) -> Input:
+    def decode(self, action: dict) -> Input:
         """Validate ``action`` (ValueError naming the key) and find the buttons pressed this step."""
         held, dpitch, dyaw = validate(action)
         pressed = {k: v and not self.prev.get(k, 0) for k, v in held.items()}
         self.prev = held
         return Input(held, pressed, dpitch, dyaw)
 
-    def apply(self, env, inp: Input) -> None:
+    def apply(self, env: SimEnv, inp: Input) -> None:
         """Screens first (ESC, inventory); then, with no screen open and the player awake and alive: look,
         hotbar, swap, drop, pick, move, attack, use."""
         p, b, press = env.player, inp.held, inp.pressed

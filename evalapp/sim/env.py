@@ -12,6 +12,7 @@ state (``env.world``, ``env.player``, ``env.entities``) is there for scripted ex
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
@@ -26,6 +27,11 @@ from .spawner import Spawner
 from .view import View
 from .vitals import Vitals
 from .worldgen import generate
+
+if TYPE_CHECKING:
+    from .entities import Entity, ItemEntity, Mob
+    from .items import ItemStack
+    from .tasks.base import Task
 
 BLOCK_REACH = 4.5
 ENTITY_REACH = 3.0
@@ -42,7 +48,8 @@ class SimEnv:
 
     metadata = {"render_fps": 20}
 
-    def __init__(self, task=None, seed: int = 0, render_size=(640, 360), max_steps: int | None = None,
+    def __init__(self, task: Task | None = None, seed: int = 0, render_size: tuple[int, int] = (640, 360),
+                 max_steps: int | None = None,
                  biome: str = "plains", fov: float = 70.0, hud: bool = True, scene_scale: float | None = None):
         self.view = View(render_size, fov, hud, scene_scale)
         self.task = task
@@ -58,7 +65,7 @@ class SimEnv:
         self.rng = np.random.default_rng(self.seed)
 
     # ------------------------------------------------------------------ gymnasium API
-    def reset(self, seed: int | None = None, options=None):
+    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         if seed is not None:
             self.seed = int(seed)
         self.rng = np.random.default_rng([self.seed, 7])
@@ -79,7 +86,7 @@ class SimEnv:
         self.start_pos = self.player.pos.copy()
         return self._obs(), self._info()
 
-    def step(self, action):
+    def step(self, action: dict) -> tuple[dict, float, bool, bool, dict]:
         if self.world is None:
             raise RuntimeError("call reset() before step()")
         inp = self.controls.decode(action)
@@ -97,7 +104,7 @@ class SimEnv:
         truncated = self.steps >= self.max_steps
         return self._obs(), reward, False, truncated, self._info()
 
-    def close(self):
+    def close(self) -> None:
         pass
 
     @property
@@ -108,24 +115,25 @@ class SimEnv:
     def emit(self, event: str) -> None:
         self.events.append(event)
 
-    def player_hurt(self, amount: float, source: str, attacker=None) -> bool:
+    def player_hurt(self, amount: float, source: str, attacker: Mob | None = None) -> bool:
         """Damage the player (armour, shield blocking, invulnerability ticks). True if damage was taken."""
         return self.vitals.hurt(amount, source, attacker)
 
-    def spawn(self, entity):
+    def spawn(self, entity: Entity) -> Entity:
         return self.spawner.spawn(entity)
 
-    def spawn_item(self, stack, pos, vel=None, pickup_delay: int = 10):
+    def spawn_item(self, stack: ItemStack, pos: np.ndarray, vel: np.ndarray | None = None,
+                   pickup_delay: int = 10) -> ItemEntity:
         return self.spawner.spawn_item(stack, pos, vel, pickup_delay)
 
-    def spawn_mob(self, kind: str, pos, yaw: float = 0.0, **kw):
+    def spawn_mob(self, kind: str, pos: np.ndarray, yaw: float = 0.0, **kw) -> Mob:
         return self.spawner.spawn_mob(kind, pos, yaw, **kw)
 
-    def spawn_mob_around(self, kind: str, where: str, rng: np.random.Generator):
+    def spawn_mob_around(self, kind: str, where: str, rng: np.random.Generator) -> Mob:
         """Place a mob on free ground near the player ("near": 3-8 blocks all around; "front": ahead)."""
         return self.spawner.spawn_mob_around(kind, where, rng)
 
-    def target(self):
+    def target(self) -> tuple:
         """(kind, thing, distance): ("entity", e, t) or ("block", (x, y, z, face), t) or (None, None, inf)."""
         p = self.player
         eye, look = p.eye, p.look()
@@ -144,7 +152,7 @@ class SimEnv:
     def _info(self):
         return step_info(self.events, self.steps, self.world, self.task, self.scorer)
 
-    def render(self, size=None) -> np.ndarray:
+    def render(self, size: tuple[int, int] | None = None) -> np.ndarray:
         """The first-person frame (H, W, 3) uint8 at ``size`` = (width, height) (default render_size)."""
         return self.view.frame(self.world, self.player, self.entities, self.target(), size)
 
@@ -161,17 +169,17 @@ class SimEnv:
         self.view.hud_enabled = on
 
     @property
-    def row_work(self):
+    def row_work(self) -> np.ndarray | None:
         """Per-row DDA iteration counts of the last frame (a load-independent cost measure for benchmarks)."""
         return self.view.row_work
 
 
-def agent_view(pov: np.ndarray, size=(128, 128)) -> np.ndarray:
+def agent_view(pov: np.ndarray, size: tuple[int, int] = (128, 128)) -> np.ndarray:
     """VPT's resize of a frame for the agent: cv2 INTER_LINEAR to ``size`` = (width, height)."""
     return cv2.resize(pov, tuple(size), interpolation=cv2.INTER_LINEAR)
 
 
-def make_env(task_id: str | None = None, seed: int = 0, render_size=(640, 360), **kw) -> SimEnv:
+def make_env(task_id: str | None = None, seed: int = 0, render_size: tuple[int, int] = (640, 360), **kw) -> SimEnv:
     """Build the env for a SkillForge task id (see ``evalapp.sim.tasks.TASKS``) or free play (None).
 
     ``render_size`` = (width, height) of ``obs["pov"]``; (128, 128) is the fast path that renders the

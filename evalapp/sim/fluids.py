@@ -4,8 +4,12 @@ next flows, in insertion order, so a tick is deterministic) and ``env.fire`` ((x
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from .blocks import AIR, BLOCKS, FACE_NORMALS, FLAMMABLE, LAVA, REPLACEABLE, WATER
+
+if TYPE_CHECKING:
+    from .env import SimEnv
 
 B = BLOCKS
 
@@ -13,7 +17,7 @@ MAX_SPREAD = {WATER: 7, LAVA: 3}
 FLOW_DELAY = {WATER: 5, LAVA: 30}
 
 
-def place_liquid(env, x, y, z, liquid: str) -> None:
+def place_liquid(env: SimEnv, x: int, y: int, z: int, liquid: str) -> None:
     bid = B[liquid]
     env.world.set(x, y, z, bid, meta=0)
     if meet(env, x, y, z):
@@ -22,7 +26,7 @@ def place_liquid(env, x, y, z, liquid: str) -> None:
     schedule_neighbours(env, x, y, z)
 
 
-def meet(env, x, y, z) -> bool:
+def meet(env: SimEnv, x: int, y: int, z: int) -> bool:
     """Lava touching water: a lava source becomes obsidian, flowing lava cobblestone (Minecraft's rule)."""
     w = env.world
     b = w.get(x, y, z)
@@ -42,7 +46,7 @@ def meet(env, x, y, z) -> bool:
     return False
 
 
-def schedule_neighbours(env, x, y, z) -> None:
+def schedule_neighbours(env: SimEnv, x: int, y: int, z: int) -> None:
     w = env.world
     for n in ((0, 0, 0),) + FACE_NORMALS:
         c = (x + n[0], y + n[1], z + n[2])
@@ -51,7 +55,7 @@ def schedule_neighbours(env, x, y, z) -> None:
             env.liquid_queue[c] = w.time + FLOW_DELAY[b]
 
 
-def _flow(env, x, y, z) -> None:
+def _flow(env: SimEnv, x: int, y: int, z: int) -> None:
     w = env.world
     b = w.get(x, y, z)
     if b not in (WATER, LAVA):
@@ -84,7 +88,7 @@ def _flow(env, x, y, z) -> None:
             meet(env, *c)
 
 
-def world_tick(env) -> None:
+def world_tick(env: SimEnv) -> None:
     w = env.world
     # liquids due now (ordered by insertion: deterministic)
     if env.liquid_queue:
@@ -100,7 +104,7 @@ def world_tick(env) -> None:
 _FIRE_NEIGH = [(dx, dy, dz) for dx in (-1, 0, 1) for dy in (-1, 0, 1, 2) for dz in (-1, 0, 1) if (dx, dy, dz) != (0, 0, 0)]
 
 
-def _fire_tick(env) -> None:
+def _fire_tick(env: SimEnv) -> None:
     w, rng = env.world, env.rng
     FIRE = B["fire"]
     for c in list(env.fire):

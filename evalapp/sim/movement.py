@@ -3,11 +3,16 @@ into an acceleration for the physics step (Minecraft's per-tick values are in :m
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import interact
 from .physics import SNEAK_FACTOR, SPRINT_ACCEL, WALK_ACCEL, WATER_ACCEL, step_body
+
+if TYPE_CHECKING:
+    from .env import SimEnv
+    from .player import Player
 
 SPRINT_MIN_FOOD = 6          # Minecraft: no sprinting at 3 drumsticks or fewer
 USING_SLOWDOWN = 0.2         # drawing a bow or trident, or blocking with a shield
@@ -18,7 +23,7 @@ BOAT_TURN = 4.0              # degrees per tick
 BOAT_SEAT = np.array([0.0, 0.25, 0.0])
 
 
-def move(env, p, b) -> None:
+def move(env: SimEnv, p: Player, b: dict) -> None:
     """One tick of the player's own movement from the held buttons ``b``."""
     if p.riding is not None:
         if b["sneak"]:
@@ -47,7 +52,7 @@ def move(env, p, b) -> None:
         env.player_hurt(math.ceil(fall - SAFE_FALL), "fall")
 
 
-def _acceleration(p, fwd: int, strafe: int, liquid: bool) -> tuple[float, float]:
+def _acceleration(p: Player, fwd: int, strafe: int, liquid: bool) -> tuple[float, float]:
     """The horizontal acceleration (x, z) of the movement keys at the player's yaw."""
     acc = WATER_ACCEL * (2.0 if p.sprinting else 1.0) if liquid else (SPRINT_ACCEL if p.sprinting else WALK_ACCEL)
     if p.sneaking and not liquid:
@@ -62,7 +67,7 @@ def _acceleration(p, fwd: int, strafe: int, liquid: bool) -> tuple[float, float]
     return s * math.cos(y) - f * math.sin(y), f * math.cos(y) + s * math.sin(y)
 
 
-def _row(env, p, b) -> None:
+def _row(env: SimEnv, p: Player, b: dict) -> None:
     boat = p.riding
     fwd = b["forward"] - b["back"]
     turn = b["right"] - b["left"]

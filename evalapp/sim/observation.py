@@ -2,15 +2,24 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
+
+import numpy as np
 
 from .player import EYE_HEIGHT
 from .world import SEA_LEVEL
 
+if TYPE_CHECKING:
+    from .items import Inventory, ItemStack
+    from .player import Player
+    from .tasks.base import Scorer, Task
+    from .world import World
+
 SATURATION = 5.0             # MineRL reports it; this world does not model saturation
 
 
-def equipped(inv) -> dict:
-    def d(s):
+def equipped(inv: Inventory) -> dict:
+    def d(s: ItemStack | None) -> dict:
         if s is None:
             return {"type": "air", "damage": 0, "maxDamage": 0}
         return {"type": s.item, "damage": s.damage, "maxDamage": s.kind.max_damage}
@@ -20,12 +29,12 @@ def equipped(inv) -> dict:
     return out
 
 
-def life(p) -> dict:
+def life(p: Player) -> dict:
     return {"life": float(p.health), "food": int(p.food), "saturation": SATURATION, "xp": 0, "is_alive": bool(p.alive),
             "air": int(max(0, p.air)), "score": 0, "armor": p.inventory.armor_points()}
 
 
-def location(p, w) -> dict:
+def location(p: Player, w: World) -> dict:
     x, y, z = (float(v) for v in p.pos)
     wx, wz = w.wrap(math.floor(x), math.floor(z))
     return {"xpos": x, "ypos": y, "zpos": z, "pitch": float(p.pitch), "yaw": float(p.yaw), "biome": w.biome,
@@ -36,12 +45,12 @@ def location(p, w) -> dict:
             "sleeping": bool(p.sleeping)}
 
 
-def observe(pov, player, world) -> dict:
+def observe(pov: np.ndarray, player: Player, world: World) -> dict:
     return {"pov": pov, "inventory": player.inventory.counts(), "equipped_items": equipped(player.inventory),
             "life_stats": life(player), "location_stats": location(player, world)}
 
 
-def step_info(events, steps: int, world, task, scorer) -> dict:
+def step_info(events: list[str], steps: int, world: World, task: Task | None, scorer: Scorer | None) -> dict:
     info = {"events": list(events), "step": steps, "tick": int(world.time)}
     if scorer is not None:
         info.update(task=task.id, level=scorer.level, max_level=task.max_level, success=bool(scorer.success))

@@ -3,11 +3,12 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit, prange
 
 
 @njit(cache=True, parallel=True)
-def rain_kernel(out, tick, strength):
+def rain_kernel(out: np.ndarray, tick: int, strength: float) -> None:
     """Thin falling streaks (deterministic in ``tick``)."""
     H, W = out.shape[0], out.shape[1]
     for px in prange(W):
@@ -24,7 +25,7 @@ def rain_kernel(out, tick, strength):
 
 
 @njit(cache=True)
-def composite_kernel(dst, src, x0, y0):
+def composite_kernel(dst: np.ndarray, src: np.ndarray, x0: int, y0: int) -> None:
     """Alpha-blend an RGBA sprite ``src`` onto ``dst`` at (x0, y0)."""
     H, W = dst.shape[0], dst.shape[1]
     h, w = src.shape[0], src.shape[1]

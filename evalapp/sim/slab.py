@@ -19,7 +19,7 @@ PARALLEL_EPS = 1e-12         # a direction component this small counts as parall
 
 
 @njit(cache=True, inline="always")
-def _axis(o, d, lo, hi, axis, tn, tf, face):
+def _axis(o: float, d: float, lo: float, hi: float, axis: int, tn: float, tf: float, face: int) -> tuple:
     """One pair of planes: narrow [tn, tf] to where the ray is between ``lo`` and ``hi`` on this axis."""
     if abs(d) < PARALLEL_EPS:
         if o < lo or o > hi:
@@ -40,7 +40,8 @@ def _axis(o, d, lo, hi, axis, tn, tf, face):
 
 
 @njit(cache=True, inline="always")
-def slab(ox, oy, oz, dx, dy, dz, x0, y0, z0, x1, y1, z1):
+def slab(ox: float, oy: float, oz: float, dx: float, dy: float, dz: float,
+         x0: float, y0: float, z0: float, x1: float, y1: float, z1: float) -> tuple[float, float, int]:
     tn, tf, face = -1e30, 1e30, -1
     tn, tf, face = _axis(ox, dx, x0, x1, 0, tn, tf, face)
     tn, tf, face = _axis(oy, dy, y0, y1, 1, tn, tf, face)

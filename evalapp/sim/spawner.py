@@ -4,6 +4,7 @@ of the world so that a seed replays the same episode)."""
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -11,32 +12,43 @@ from ..suggest import did_you_mean
 from .entities import MOBS, ItemEntity
 from .physics import BOX_LUT, SOLID_LUT, box_free
 
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from .entities import Entity, Mob
+    from .env import SimEnv
+    from .items import ItemStack
+    from .player import Player
+    from .world import World
+
 PICKUP_REACH_XZ = 1.3        # an item this close (horizontally) ...
 PICKUP_BELOW, PICKUP_ABOVE = -0.5, 2.3   # ... and within these heights of the feet is picked up
 PLACE_TRIES = 60
 
 
 class Spawner:
-    def __init__(self, entities: list, rng: np.random.Generator, world, player, emit):
+    def __init__(self, entities: list, rng: np.random.Generator, world: World, player: Player,
+                 emit: Callable[[str], None]):
         self.entities, self.rng, self.world, self.player, self.emit = entities, rng, world, player, emit
 
-    def spawn(self, entity):
+    def spawn(self, entity: Entity) -> Entity:
         self.entities.append(entity)
         return entity
 
-    def spawn_item(self, stack, pos, vel=None, pickup_delay: int = 10):
+    def spawn_item(self, stack: ItemStack, pos: np.ndarray, vel: np.ndarray | None = None,
+                   pickup_delay: int = 10) -> ItemEntity:
         e = ItemEntity(np.asarray(pos, np.float64).copy(), stack, pickup_delay)
         if vel is None:
             vel = (self.rng.uniform(-0.05, 0.05), 0.2, self.rng.uniform(-0.05, 0.05))
         e.body.vel[:] = vel
         return self.spawn(e)
 
-    def spawn_mob(self, kind: str, pos, yaw: float = 0.0, **kw):
+    def spawn_mob(self, kind: str, pos: np.ndarray, yaw: float = 0.0, **kw) -> Mob:
         if kind not in MOBS:
             raise ValueError(f"unknown mob {kind!r}{did_you_mean(kind, MOBS)}; known: {', '.join(MOBS)}")
         return self.spawn(MOBS[kind](np.asarray(pos, np.float64), yaw, **kw))
 
-    def spawn_mob_around(self, kind: str, where: str, rng: np.random.Generator):
+    def spawn_mob_around(self, kind: str, where: str, rng: np.random.Generator) -> Mob:
         """Place a mob on free ground near the player ("near": 3-8 blocks all around; "front": ahead)."""
         p, w = self.player, self.world
         cls = MOBS[kind]
@@ -57,7 +69,7 @@ class Spawner:
                 return self.spawn_mob(kind, pos, yaw)
         return self.spawn_mob(kind, p.pos + np.array([2.0, 0, 2.0]))
 
-    def update(self, env) -> None:
+    def update(self, env: SimEnv) -> None:
         """Tick every living entity (those spawned meanwhile wait for the next tick), then drop the dead."""
         for e in list(self.entities):
             if e.alive:

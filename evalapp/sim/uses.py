@@ -9,14 +9,36 @@ or liquid along the view) or ``@use_on_mob("key")``.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from .blocks import (AIR, BLOCK_LIST, BLOCKS, FACE_BOTTOM, FACE_NORMALS, FACE_TOP, LAVA, OPPOSITE_FACE,
-                     REPLACEABLE, SOLID, WATER, block_id)
+from .blocks import (
+    AIR,
+    BLOCK_LIST,
+    BLOCKS,
+    FACE_BOTTOM,
+    FACE_NORMALS,
+    FACE_TOP,
+    LAVA,
+    OPPOSITE_FACE,
+    REPLACEABLE,
+    SOLID,
+    WATER,
+    block_id,
+)
 from .entities import Boat, Mob, Sheep, SnowGolem
 from .fluids import place_liquid, schedule_neighbours
 from .items import ITEM_LIST, ItemStack
 from .raycast import ray_block
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from .entities import Entity
+    from .env import SimEnv
+    from .physics import Body
+    from .player import Player
 
 B = BLOCKS
 FOOD_POINTS = 4                 # hunger points one bite of any food gives back
@@ -29,17 +51,17 @@ USES: dict = {}
 MOB_USES: dict = {}
 
 
-def use(key: str):
-    def deco(fn):
+def use(key: str) -> Callable:
+    def deco(fn: Callable):
         USES[key] = fn
         return fn
     return deco
 
 
-def use_on_block(key: str):
+def use_on_block(key: str) -> Callable:
     """Register a behaviour that only works aimed at a block: ``fn(env, hand, stack, x, y, z, face)``."""
-    def deco(fn):
-        def on_block(env, hand, stack, kind, thing):
+    def deco(fn: Callable):
+        def on_block(env: SimEnv, hand: str, stack: ItemStack, kind: str | None, thing: object):
             return kind == "block" and fn(env, hand, stack, *thing)
         on_block.__name__ = on_block.__qualname__ = fn.__name__
         USES[key] = on_block
@@ -47,11 +69,11 @@ def use_on_block(key: str):
     return deco
 
 
-def use_on_liquid(key: str):
+def use_on_liquid(key: str) -> Callable:
     """Register a behaviour aimed along the view at liquids too (buckets, boats: reach BUCKET_REACH), called
     with the first block or liquid cell hit: ``fn(env, hand, stack, x, y, z, face)``."""
-    def deco(fn):
-        def on_liquid(env, hand, stack, kind, thing):
+    def deco(fn: Callable):
+        def on_liquid(env: SimEnv, hand: str, stack: ItemStack, kind: str | None, thing: object):
             p = env.player
             hit = ray_block(env.world, p.eye, p.look(), BUCKET_REACH, liquids=True)
             return hit is not None and fn(env, hand, stack, *hit[:4])
@@ -61,39 +83,39 @@ def use_on_liquid(key: str):
     return deco
 
 
-def use_on_mob(key: str):
-    def deco(fn):
+def use_on_mob(key: str) -> Callable:
+    def deco(fn: Callable):
         MOB_USES[key] = fn
         return fn
     return deco
 
 
-def done(env, *events: str) -> bool:
+def done(env: SimEnv, *events: str) -> bool:
     """Emit the events of a use that happened; True (the click did something)."""
     for e in events:
         env.emit(e)
     return True
 
 
-def adjacent(x, y, z, face):
+def adjacent(x: int, y: int, z: int, face: int) -> tuple[int, int, int]:
     n = FACE_NORMALS[face]
     return x + n[0], y + n[1], z + n[2]
 
 
-def toward_player_face(p) -> int:
+def toward_player_face(p: Player) -> int:
     """The horizontal face of a block that faces back at the player."""
     return OPPOSITE_FACE[p.facing_face()]
 
 
 # ---------------------------------------------------------------------------------- held and eaten
-def _start_using(env, hand, what: str) -> bool:
+def _start_using(env: SimEnv, hand: str, what: str) -> bool:
     p = env.player
     p.using, p.use_hand, p.use_ticks = what, hand, 0
     return True
 
 
 @use("draw_bow")
-def draw_bow(env, hand, stack, kind, thing) -> bool:
+def draw_bow(env: SimEnv, hand: str, stack: ItemStack, kind: str | None, thing: object) -> bool:
     if env.player.inventory.total("arrow") <= 0:
         return False
     env.emit("use_item:bow")
@@ -101,7 +123,7 @@ def draw_bow(env, hand, stack, kind, thing) -> bool:
 
 
 @use("raise_trident")
-def raise_trident(env, hand, stack, kind, thing) -> bool:
+def raise_trident(env: SimEnv, hand: str, stack: ItemStack, kind: str | None, thing: object) -> bool:
     p = env.player
     if stack.tags.get("riptide") and not (env.world.raining or p.body.in_water):
         return False                    # a riptide trident only works in water or rain
@@ -109,13 +131,13 @@ def raise_trident(env, hand, stack, kind, thing) -> bool:
 
 
 @use("raise_shield")
-def raise_shield(env, hand, stack, kind, thing) -> bool:
+def raise_shield(env: SimEnv, hand: str, stack: ItemStack, kind: str | None, thing: object) -> bool:
     env.emit("use_item:shield")
     return _start_using(env, hand, "shield")
 
 
 @use("eat")
-def eat(env, hand, stack, kind, thing) -> bool:
+def eat(env: SimEnv, hand: str, stack: ItemStack, kind: str | None, thing: object) -> bool:
     p = env.player
     if p.food >= MAX_FOOD:
         return False
@@ -126,7 +148,7 @@ def eat(env, hand, stack, kind, thing) -> bool:
 
 # ---------------------------------------------------------------------------------- buckets and boats
 @use_on_liquid("fill_bucket")
-def fill_bucket(env, hand, stack, x, y, z, face) -> bool:
+def fill_bucket(env: SimEnv, hand: str, stack: ItemStack, x: int, y: int, z: int, face: int) -> bool:
     w = env.world
     liquid = w.name(x, y, z)
     if liquid not in ("water", "lava") or w.get_meta(x, y, z) != 0:
@@ -138,7 +160,7 @@ def fill_bucket(env, hand, stack, x, y, z, face) -> bool:
 
 
 @use_on_liquid("launch_boat")
-def launch_boat(env, hand, stack, x, y, z, face) -> bool:
+def launch_boat(env: SimEnv, hand: str, stack: ItemStack, x: int, y: int, z: int, face: int) -> bool:
     p = env.player
     if env.world.name(x, y, z) == "water":
         env.spawn(Boat(np.array([x + 0.5, y + 0.55, z + 0.5]), p.yaw))
@@ -153,7 +175,7 @@ def launch_boat(env, hand, stack, x, y, z, face) -> bool:
 
 
 @use_on_block("pour")
-def pour(env, hand, stack, x, y, z, face) -> bool:
+def pour(env: SimEnv, hand: str, stack: ItemStack, x: int, y: int, z: int, face: int) -> bool:
     w = env.world
     liquid = stack.item[:-len("_bucket")]
     cx, cy, cz = (x, y, z) if REPLACEABLE[w.get(x, y, z)] else adjacent(x, y, z, face)
@@ -166,7 +188,7 @@ def pour(env, hand, stack, x, y, z, face) -> bool:
 
 # ---------------------------------------------------------------------------------- tools on blocks
 @use_on_block("till")
-def till(env, hand, stack, x, y, z, face) -> bool:
+def till(env: SimEnv, hand: str, stack: ItemStack, x: int, y: int, z: int, face: int) -> bool:
     w = env.world
     target = w.name(x, y, z)
     above = w.get(x, y + 1, z)
@@ -179,7 +201,7 @@ def till(env, hand, stack, x, y, z, face) -> bool:
 
 
 @use_on_block("sow")
-def sow(env, hand, stack, x, y, z, face) -> bool:
+def sow(env: SimEnv, hand: str, stack: ItemStack, x: int, y: int, z: int, face: int) -> bool:
     w = env.world
     if w.name(x, y, z) != "farmland" or face != FACE_TOP or w.get(x, y + 1, z) != AIR:
         return False
@@ -189,7 +211,7 @@ def sow(env, hand, stack, x, y, z, face) -> bool:
 
 
 @use_on_block("carve")
-def carve(env, hand, stack, x, y, z, face) -> bool:
+def carve(env: SimEnv, hand: str, stack: ItemStack, x: int, y: int, z: int, face: int) -> bool:
     w = env.world
     if w.name(x, y, z) != "pumpkin":
         return False
@@ -201,7 +223,7 @@ def carve(env, hand, stack, x, y, z, face) -> bool:
 
 
 @use_on_block("ignite")
-def ignite(env, hand, stack, x, y, z, face) -> bool:
+def ignite(env: SimEnv, hand: str, stack: ItemStack, x: int, y: int, z: int, face: int) -> bool:
     w = env.world
     ax, ay, az = adjacent(x, y, z, face)
     if w.get(ax, ay, az) not in (AIR, B["grass"]):
@@ -212,18 +234,18 @@ def ignite(env, hand, stack, x, y, z, face) -> bool:
 
 
 # ---------------------------------------------------------------------------------- placing blocks
-def _overlaps_cell(bd, cx, cy, cz) -> bool:
+def _overlaps_cell(bd: Body, cx: float, cy: float, cz: float) -> bool:
     return (bd.pos[0] + bd.half_w > cx and bd.pos[0] - bd.half_w < cx + 1 and
             bd.pos[1] + bd.height > cy and bd.pos[1] < cy + 1 and
             bd.pos[2] + bd.half_w > cz and bd.pos[2] - bd.half_w < cz + 1)
 
 
 @use_on_block("place")
-def place(env, hand, stack, x, y, z, face) -> bool:
+def place(env: SimEnv, hand: str, stack: ItemStack, x: int, y: int, z: int, face: int) -> bool:
     return place_block(env, x, y, z, face, hand, stack.kind.places)
 
 
-def place_block(env, x, y, z, face, hand, block: str) -> bool:
+def place_block(env: SimEnv, x: int, y: int, z: int, face: int, hand: str, block: str) -> bool:
     w, p = env.world, env.player
     if REPLACEABLE[w.get(x, y, z)] and w.get(x, y, z) != AIR and w.name(x, y, z) != "water":
         cx, cy, cz = x, y, z
@@ -256,7 +278,7 @@ def place_block(env, x, y, z, face, hand, block: str) -> bool:
     return True
 
 
-def check_snow_golem(env, x, y, z) -> bool:
+def check_snow_golem(env: SimEnv, x: int, y: int, z: int) -> bool:
     """Minecraft's build rule: a carved pumpkin on top of two stacked snow blocks becomes a snow golem."""
     w = env.world
     if w.name(x, y - 1, z) == "snow_block" and w.name(x, y - 2, z) == "snow_block":
@@ -269,7 +291,7 @@ def check_snow_golem(env, x, y, z) -> bool:
 
 
 @use_on_block("place_bed")
-def place_bed(env, hand, stack, x, y, z, face) -> bool:
+def place_bed(env: SimEnv, hand: str, stack: ItemStack, x: int, y: int, z: int, face: int) -> bool:
     w, p = env.world, env.player
     if face != FACE_TOP:
         return False
@@ -295,7 +317,7 @@ def place_bed(env, hand, stack, x, y, z, face) -> bool:
 
 # ---------------------------------------------------------------------------------- on mobs
 @use_on_mob("shear")
-def shear(env, hand, stack, e) -> bool:
+def shear(env: SimEnv, hand: str, stack: ItemStack, e: Entity) -> bool:
     if not isinstance(e, Sheep) or e.sheared:
         return False
     e.sheared = True
@@ -305,7 +327,7 @@ def shear(env, hand, stack, e) -> bool:
 
 
 @use_on_mob("dye")
-def dye(env, hand, stack, e) -> bool:
+def dye(env: SimEnv, hand: str, stack: ItemStack, e: Entity) -> bool:
     color = stack.item[:-len("_dye")]
     if not isinstance(e, Sheep) or e.color == color:
         return False
@@ -316,7 +338,7 @@ def dye(env, hand, stack, e) -> bool:
 
 
 @use_on_mob("leash")
-def leash(env, hand, stack, e) -> bool:
+def leash(env: SimEnv, hand: str, stack: ItemStack, e: Entity) -> bool:
     if not isinstance(e, Mob) or e.leashed_to is not None or e.hostile:
         return False
     e.leashed_to = "player"

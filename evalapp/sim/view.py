@@ -6,18 +6,42 @@ reuses between frames."""
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import cv2
 import numba
 import numpy as np
 
+from .camera import Camera, sky_params
 from .entities import Mob
 from .hud import HudCache
-from .camera import Camera, sky_params
 from .overlays import rain_kernel
 from .physics import BOX_LUT
-from .render import (ATLAS, E_CX, E_CZ, E_HX, E_HY, E_HZ, E_SIZE, E_YAW, FACE_LUT, FACING_LUT, P_SKY_HOR,
-                     SHAPE_LUT, T_OUTLINE, T_STAGE, T_X, T_Z, WATERLOGGED, render_kernel, row_order)
+from .render import (
+    ATLAS,
+    E_CX,
+    E_CZ,
+    E_HX,
+    E_HY,
+    E_HZ,
+    E_SIZE,
+    E_YAW,
+    FACE_LUT,
+    FACING_LUT,
+    P_SKY_HOR,
+    SHAPE_LUT,
+    T_OUTLINE,
+    T_STAGE,
+    T_X,
+    T_Z,
+    WATERLOGGED,
+    render_kernel,
+    row_order,
+)
+
+if TYPE_CHECKING:
+    from .player import Player
+    from .world import World
 
 FULL_RES_MAX_W = 320         # frames wider than this cast the scene at half resolution by default
 CAVE_FOG = (22, 22, 28)
@@ -28,7 +52,8 @@ NO_TARGET = -(1 << 30)
 
 
 class View:
-    def __init__(self, render_size=(640, 360), fov: float = 70.0, hud: bool = True, scene_scale: float | None = None):
+    def __init__(self, render_size: tuple[int, int] = (640, 360), fov: float = 70.0, hud: bool = True,
+                 scene_scale: float | None = None):
         W, H = int(render_size[0]), int(render_size[1])
         if W < 8 or H < 8:
             raise ValueError(f"render_size must be (width, height) of at least 8x8, got {render_size!r}")
@@ -46,7 +71,8 @@ class View:
         self._row_order_h = None
         self._row_order_arr = None
 
-    def frame(self, world, player, entities, target, size=None) -> np.ndarray:
+    def frame(self, world: World, player: Player, entities: list, target: tuple, size: tuple[int,
+              int] | None = None) -> np.ndarray:
         """The frame (H, W, 3) uint8 at ``size`` = (width, height) (default render_size); ``target`` is what
         ``SimEnv.target()`` returns (the looked-at block gets its outline and cracks)."""
         W, H = size if size is not None else self.render_size
@@ -60,7 +86,7 @@ class View:
         self.overlays(out, world, player, entities, W, H)
         return out
 
-    def scene(self, world, player, entities, target, W, H) -> np.ndarray:
+    def scene(self, world: World, player: Player, entities: list, target: tuple, W: int, H: int) -> np.ndarray:
         p, w = player, world
         out = np.empty((H, W, 3), np.uint8)
         eye = p.eye
@@ -85,7 +111,7 @@ class View:
         return out
 
     @staticmethod
-    def _target(w, p, target) -> np.ndarray:
+    def _target(w: World, p: Player, target: tuple) -> np.ndarray:
         """The kernel's target vector: the looked-at block's cell, its crack stage, the outline flag."""
         kind, thing, _ = target
         tgt = np.array([NO_TARGET, -1, 0, 0, 0], np.int64)
@@ -97,7 +123,7 @@ class View:
             tgt[T_OUTLINE] = 1
         return tgt
 
-    def overlays(self, out, world, player, entities, W, H) -> None:
+    def overlays(self, out: np.ndarray, world: World, player: Player, entities: list, W: int, H: int) -> None:
         """Rain, leads, hurt flash, sleep fade and the HUD, all drawn at the output resolution."""
         p, w = player, world
         eye = p.eye
@@ -120,20 +146,21 @@ class View:
                 pose = "block"
             self.hud.draw(out, p, pose)
 
-    def _row_work(self, H):
+    def _row_work(self, H: int):
         """Per-row DDA iteration counts of the last frame (a load-independent cost measure for benchmarks)."""
         if self.row_work is None or len(self.row_work) != H:
             self.row_work = np.zeros(H, np.int64)
         return self.row_work
 
-    def _row_order(self, H):
+    def _row_order(self, H: int):
         """Interleaved rows for the kernel's threads (any permutation is correct; this one balances the load).
         The thread count is read once per frame height: numba.get_num_threads() costs ~15 us a call."""
         if self._row_order_h != H:
             self._row_order_h, self._row_order_arr = H, row_order(H, numba.get_num_threads())
         return self._row_order_arr
 
-    def entity_boxes(self, player, entities, eye, W, H):
+    def entity_boxes(self, player: Player, entities: list, eye: np.ndarray, W: int, H: int) -> tuple[np.ndarray,
+                     np.ndarray]:
         """The kernel's entity box records (N, E_SIZE) and their screen rectangles (N, 4)."""
         recs = []
         fwd = player.look()
@@ -149,7 +176,7 @@ class View:
         rects = self._screen_rects(player, ents, eye, W, H)
         return ents, rects
 
-    def _screen_rects(self, p, ents, eye, W, H):
+    def _screen_rects(self, p: Player, ents: np.ndarray, eye: np.ndarray, W: int, H: int):
         """Screen rectangles (x0, y0, x1, y1) from the 8 corners of each box; the full frame for a box that
         crosses the camera plane, an empty one for a box behind it."""
         sgn = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], np.float64)
@@ -175,7 +202,7 @@ class View:
         rects[behind] = (1, 1, -1, -1)
         return rects
 
-    def draw_leads(self, out, p, entities, eye, W, H):
+    def draw_leads(self, out: np.ndarray, p: Player, entities: list, eye: np.ndarray, W: int, H: int) -> None:
         pts = [e.pos + np.array([0, e.body.height * 0.8, 0]) for e in entities
                if isinstance(e, Mob) and e.leashed_to == "player"]
         if not pts:

@@ -3,8 +3,16 @@ respawn), air under water, lava, the per-tick timers of being hurt and swinging,
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from .player import MAX_AIR
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from .entities import Mob
+    from .player import Player
+    from .world import World
 
 MAX_HEALTH = 20.0
 HURT_TICKS = 10              # invulnerability after a hit
@@ -21,10 +29,10 @@ REGEN_MIN_FOOD = 18
 class Vitals:
     """Health rules for one episode's ``player`` in ``world``; events go to ``emit``."""
 
-    def __init__(self, player, world, emit):
+    def __init__(self, player: Player, world: World, emit: Callable[[str], None]):
         self.player, self.world, self.emit = player, world, emit
 
-    def hurt(self, amount: float, source: str, attacker=None) -> bool:
+    def hurt(self, amount: float, source: str, attacker: Mob | None = None) -> bool:
         """Damage the player (armour, shield blocking, invulnerability ticks). True if damage was taken."""
         p = self.player
         if p.hurt_ticks > 0 or not p.alive or amount <= 0:
@@ -48,7 +56,7 @@ class Vitals:
             self._die()
         return True
 
-    def _shield_blocks(self, attacker) -> bool:
+    def _shield_blocks(self, attacker: Mob | None) -> bool:
         """A raised shield stops an attacker in front of it and pushes it back."""
         p = self.player
         d = attacker.pos - p.pos
