@@ -43,7 +43,7 @@ T_X, T_Y, T_Z, T_STAGE, T_OUTLINE = range(5)
 
 
 @njit(cache=True, inline="always")
-def _tex(atlas, t, u, v):
+def _tex(atlas: np.ndarray, t: int, u: float, v: float):
     iu = math.floor(u * 16.0)
     iv = math.floor(v * 16.0)
     iu = 0 if iu < 0 else (15 if iu > 15 else iu)
@@ -52,25 +52,25 @@ def _tex(atlas, t, u, v):
 
 
 @njit(cache=True, inline="always")
-def _to_byte(x):
+def _to_byte(x: float):
     # written out: numba 0.68 compiles the builtins min(), max() and int() as out-of-line calls, which in this
     # loop cost a call plus a spill of every live register per use (measured with perf: ~1/3 of the kernel)
     return 0.0 if x < 0.0 else (255.0 if x > 255.0 else x)
 
 
 @njit(cache=True, inline="always")
-def _light(blocks, heightmap, x, y, z, sun, cave, nv):
+def _light(blocks: np.ndarray, heightmap: np.ndarray, x: int, y: int, z: int, sun: float, cave: float, nv: float):
     mx = blocks.shape[0] - 1
     mz = blocks.shape[2] - 1
     if y >= heightmap[x & mx, z & mz]:
-        l = sun
+        lt = sun
     else:
-        l = cave if cave < sun else sun
-    return l if l > nv else nv
+        lt = cave if cave < sun else sun
+    return lt if lt > nv else nv
 
 
 @njit(cache=True, inline="always")
-def _row_rays(rd, cam, sy_, W):
+def _row_rays(rd: np.ndarray, cam: np.ndarray, sy_: float, W: int):
     """The row's unit ray directions (rd[0:3]) and their inverses (rd[3:6]), in a branch-free loop that LLVM
     vectorises (the square root and four divisions per pixel are a latency chain inside the branchy walk)."""
     c3, c4, c5 = cam[3] + sy_ * cam[9], cam[4] + sy_ * cam[10], cam[5] + sy_ * cam[11]
@@ -93,7 +93,8 @@ def _row_rays(rd, cam, sy_, W):
 
 
 @njit(cache=True, inline="always")
-def _entity_hit(e, ox, oy, oz, dx, dy, dz, ebest, atlas, blocks, heightmap, sun, cave, nv):
+def _entity_hit(e: np.ndarray, ox: float, oy: float, oz: float, dx: float, dy: float, dz: float, ebest: float,
+                atlas: np.ndarray, blocks: np.ndarray, heightmap: np.ndarray, sun: float, cave: float, nv: float):
     """The ray against one yaw-rotated entity box: (t, r, g, b), t = 1e30 when it misses or is not nearer
     than ``ebest``."""
     cy_ = math.cos(e[E_YAW])
@@ -147,7 +148,7 @@ def _entity_hit(e, ox, oy, oz, dx, dy, dz, ebest, atlas, blocks, heightmap, sun,
 
 
 @njit(cache=True, inline="always")
-def _face_uv(f, hx, hy, hz):
+def _face_uv(f: int, hx: float, hy: float, hz: float):
     """Texture coordinates of a point (cell-local) on face ``f``."""
     if f <= 1:
         return hz, 1 - hy
@@ -157,8 +158,10 @@ def _face_uv(f, hx, hy, hz):
 
 
 @njit(cache=True, inline="always")
-def _cube_texel(blocks, meta, heightmap, atlas, face_lut, facing_lut, target, b, ix, iy, iz, face, t,
-                ox, oy, oz, dx, dy, dz, sun, cave, nv):
+def _cube_texel(blocks: np.ndarray, meta: np.ndarray, heightmap: np.ndarray, atlas: np.ndarray, face_lut: np.ndarray,
+                facing_lut: np.ndarray, target: np.ndarray, b: int, ix: int, iy: int, iz: int, face: int, t: float,
+                ox: float, oy: float, oz: float, dx: float, dy: float, dz: float, sun: float, cave: float,
+                nv: float):
     """A full cube (or lava) entered through ``face`` at ``t``: (alpha, r, g, b) with the crack and outline of
     the targeted block; alpha 0 is a cut-out texel (leaves) the ray goes through."""
     mx = blocks.shape[0] - 1
@@ -195,7 +198,9 @@ def _cube_texel(blocks, meta, heightmap, atlas, face_lut, facing_lut, target, b,
 
 
 @njit(cache=True, inline="always")
-def _cross_texel(blocks, heightmap, atlas, face_lut, b, ix, iy, iz, t, tnext, ox, oy, oz, dx, dy, dz, sun, cave, nv):
+def _cross_texel(blocks: np.ndarray, heightmap: np.ndarray, atlas: np.ndarray, face_lut: np.ndarray, b: int, ix: int,
+                 iy: int, iz: int, t: float, tnext: float, ox: float, oy: float, oz: float, dx: float, dy: float,
+                 dz: float, sun: float, cave: float, nv: float):
     """The two diagonal planes of a plant's cell between ``t`` and ``tnext``: (t hit or 1e30, r, g, b)."""
     lx0 = ox - ix
     lz0 = oz - iz
@@ -228,8 +233,9 @@ def _cross_texel(blocks, heightmap, atlas, face_lut, b, ix, iy, iz, t, tnext, ox
 
 
 @njit(cache=True, inline="always")
-def _box_texel(blocks, meta, heightmap, atlas, face_lut, facing_lut, box_lut, target, b, ix, iy, iz,
-               ox, oy, oz, dx, dy, dz, sun, cave, nv):
+def _box_texel(blocks: np.ndarray, meta: np.ndarray, heightmap: np.ndarray, atlas: np.ndarray, face_lut: np.ndarray,
+               facing_lut: np.ndarray, box_lut: np.ndarray, target: np.ndarray, b: int, ix: int, iy: int, iz: int,
+               ox: float, oy: float, oz: float, dx: float, dy: float, dz: float, sun: float, cave: float, nv: float):
     """A small box inside the cell (farmland, bed, door, chest): (t hit or -1, r, g, b)."""
     mx = blocks.shape[0] - 1
     mz = blocks.shape[2] - 1
@@ -258,7 +264,8 @@ def _box_texel(blocks, meta, heightmap, atlas, face_lut, facing_lut, box_lut, ta
 
 
 @njit(cache=True, inline="always")
-def _water_segment(meta, ix, iy, iz, t, tnext, tmax, oy, dy, idy):
+def _water_segment(meta: np.ndarray, ix: int, iy: int, iz: int, t: float, tnext: float, tmax: float, oy: float,
+                   dy: float, idy: float):
     """The part [t0, t0 + seg] of the ray's way through this cell that is under the water surface (flowing
     water is lower: level 1..7 in the meta byte)."""
     mx = meta.shape[0] - 1
@@ -280,7 +287,8 @@ def _water_segment(meta, ix, iy, iz, t, tnext, tmax, oy, dy, idy):
 
 
 @njit(cache=True, inline="always")
-def _column_exit(ix, iz, top, ox, oy, oz, dx, dy, dz, idx, idy, idz):
+def _column_exit(ix: int, iz: int, top: int, ox: float, oy: float, oz: float, dx: float, dy: float, dz: float,
+                 idx: float, idy: float, idz: float):
     """Empty-space skipping: where a ray above the tallest block ``top`` of its 4x4 column group leaves the
     group or comes down to that height, and the face it enters the next cell through."""
     bx0 = (ix >> 2) << 2
@@ -306,7 +314,8 @@ def _column_exit(ix, iz, top, ox, oy, oz, dx, dy, dz, idx, idy, idz):
 
 
 @njit(cache=True, inline="always")
-def _cell_at(t, ox, oy, oz, dx, dy, dz, tdx, tdy, tdz):
+def _cell_at(t: float, ox: float, oy: float, oz: float, dx: float, dy: float, dz: float, tdx: float, tdy: float,
+             tdz: float):
     """The cell the ray is in at ``t`` and the ray parameters of its next x, y and z boundaries."""
     qx = ox + dx * t
     qy = oy + dy * t
@@ -321,7 +330,8 @@ def _cell_at(t, ox, oy, oz, dx, dy, dz, tdx, tdy, tdz):
 
 
 @njit(cache=True, inline="always")
-def _compose(params, hit, cr, cg, cb, thit, dx, dy, dz, water_len, surf_t, under):
+def _compose(params: np.ndarray, hit: bool, cr: float, cg: float, cb: float, thit: float, dx: float, dy: float,
+             dz: float, water_len: float, surf_t: float, under: bool):
     """The pixel's final colour: sky (with sun and moon) where nothing was hit, distance fog, water tint."""
     sun = params[P_SUN]
     nv = params[P_NV]
@@ -362,7 +372,8 @@ def _compose(params, hit, cr, cg, cb, thit, dx, dy, dz, water_len, surf_t, under
 
 
 @njit(cache=True, inline="always")
-def _next_cell(ix, iy, iz, t, tmx, tmy, tmz, face, stx, sty, stz, tdx, tdy, tdz):
+def _next_cell(ix: int, iy: int, iz: int, t: float, tmx: float, tmy: float, tmz: float, face: int, stx: int, sty: int,
+               stz: int, tdx: float, tdy: float, tdz: float):
     """One DDA step across the nearest cell boundary (on a tie the later axis goes first: y before x, z before
     either); the face entered is the one facing back."""
     if tmx < tmy and tmx < tmz:
@@ -384,8 +395,11 @@ def _next_cell(ix, iy, iz, t, tmx, tmy, tmz, face, stx, sty, stz, tdx, tdy, tdz)
 
 
 @njit(cache=True, inline="always")
-def _cast(blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lut, shape_lut, box_lut, waterlogged, facing_lut,
-          params, target, max_y, ox, oy, oz, dx, dy, dz, idx, idy, idz, tmax):
+def _cast(blocks: np.ndarray, meta: np.ndarray, heightmap: np.ndarray, ctop: np.ndarray, ctop_solid: np.ndarray,
+          atlas: np.ndarray, face_lut: np.ndarray, shape_lut: np.ndarray, box_lut: np.ndarray,
+          waterlogged: np.ndarray, facing_lut: np.ndarray, params: np.ndarray, target: np.ndarray, max_y: int,
+          ox: float, oy: float, oz: float, dx: float, dy: float, dz: float, idx: float, idy: float, idz: float,
+          tmax: float):
     """Walk one ray through the grid (DDA) up to ``tmax``: (hit, r, g, b, t hit, water length, water surface t,
     cells visited)."""
     SY = blocks.shape[1]
@@ -462,8 +476,11 @@ def _cast(blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lut, shape_lut,
 
 
 @njit(cache=True, parallel=True, fastmath=True, error_model="numpy")
-def render_kernel(out, blocks, meta, heightmap, ctop, ctop_solid, atlas, face_lut, shape_lut, box_lut, waterlogged,
-                  facing_lut, cam, params, ents, rects, n_ents, target, max_y, row_work, row_order):
+def render_kernel(out: np.ndarray, blocks: np.ndarray, meta: np.ndarray, heightmap: np.ndarray, ctop: np.ndarray,
+                  ctop_solid: np.ndarray, atlas: np.ndarray, face_lut: np.ndarray, shape_lut: np.ndarray,
+                  box_lut: np.ndarray, waterlogged: np.ndarray, facing_lut: np.ndarray, cam: np.ndarray,
+                  params: np.ndarray, ents: np.ndarray, rects: np.ndarray, n_ents: int, target: np.ndarray,
+                  max_y: int, row_work: np.ndarray, row_order: np.ndarray) -> None:
     """Render into ``out`` (H, W, 3) uint8.
 
     cam: float64[13] = eye x, y, z, forward(3), right(3), up(3), unused; scaled so that pixel (i, j) looks
@@ -532,7 +549,7 @@ PLANT_DIST = 20.0          # beyond this many blocks cross-shaped plants are not
 
 
 @njit(cache=True, inline="always")
-def FACE_SHADE_K(f):
+def FACE_SHADE_K(f: int) -> float:
     if f == 3:
         return 1.0
     if f == 2:
