@@ -22,7 +22,7 @@ def noop() -> dict:
     return a
 
 
-def validate(action) -> tuple[dict, float, float]:
+def validate(action: object) -> tuple[dict, float, float]:
     """Check a MineRL action dict; returns (buttons as 0/1 ints, pitch delta, yaw delta).
 
     Missing keys are 0 (MineRL's no-op). Unknown keys, non-0/1 buttons, and cameras that are not two

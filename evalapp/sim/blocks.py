@@ -43,7 +43,7 @@ class Block:
     textures: dict = field(default_factory=dict)   # face -> texture name; keys all|top|bottom|side|front
 
 
-def _b(name, **kw):
+def _b(name: str, **kw):
     return Block(name, **kw)
 
 

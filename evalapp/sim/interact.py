@@ -4,14 +4,19 @@ dismounting. Each function takes the env and emits contractor-style events throu
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .blocks import AIR, BLOCK_LIST, BLOCKS, WATER
 from .entities import Boat, Mob, Projectile, Trident
 from .fluids import schedule_neighbours
-from .items import HAND, HOTBAR_SLOTS, ItemStack
+from .items import HAND, HOTBAR_SLOTS, Item, ItemStack
 from .uses import MOB_USES, USES
+
+if TYPE_CHECKING:
+    from .entities import Entity
+    from .env import SimEnv
 
 B = BLOCKS
 BREAK_COOLDOWN = 5           # ticks after breaking a block before the next one starts
@@ -51,7 +56,7 @@ def can_harvest(block_name: str, stack: ItemStack | None) -> bool:
     return (not blk.needs_tool) or (item.tool == blk.tool and item.tier >= blk.min_tier)
 
 
-def attack(env, held: int, pressed: int) -> None:
+def attack(env: SimEnv, held: int, pressed: int) -> None:
     p = env.player
     if not held:
         p.break_target = None
@@ -91,7 +96,7 @@ def attack(env, held: int, pressed: int) -> None:
         p.break_delay = BREAK_COOLDOWN
 
 
-def break_block(env, x, y, z, by_player=True, drop=True) -> None:
+def break_block(env: SimEnv, x: int, y: int, z: int, by_player: bool = True, drop: bool = True) -> None:
     w = env.world
     bid = w.get(x, y, z)
     blk = BLOCK_LIST[bid]
@@ -123,7 +128,7 @@ def break_block(env, x, y, z, by_player=True, drop=True) -> None:
     schedule_neighbours(env, x, y, z)
 
 
-def hit_entity(env, e, item, charge: float) -> None:
+def hit_entity(env: SimEnv, e: Entity, item: Item, charge: float) -> None:
     p = env.player
     if isinstance(e, Boat):
         e.alive = False
@@ -147,7 +152,7 @@ def hit_entity(env, e, item, charge: float) -> None:
 
 
 # ====================================================================== use (right click)
-def use(env, held: int, pressed: int) -> None:
+def use(env: SimEnv, held: int, pressed: int) -> None:
     p = env.player
     if p.using is not None:
         if held:
@@ -171,7 +176,7 @@ def use(env, held: int, pressed: int) -> None:
             return
 
 
-def use_block_itself(env, thing) -> bool:
+def use_block_itself(env: SimEnv, thing: tuple) -> bool:
     """Doors, beds, chests react to a right click whatever is in the hand."""
     x, y, z, _f = thing
     w = env.world
@@ -195,7 +200,7 @@ def use_block_itself(env, thing) -> bool:
     return False
 
 
-def sleep_in_bed(env, x, y, z) -> None:
+def sleep_in_bed(env: SimEnv, x: int, y: int, z: int) -> None:
     p, w = env.player, env.world
     if not w.is_night():
         env.emit("sleep_fail:not_night")
@@ -211,7 +216,7 @@ def sleep_in_bed(env, x, y, z) -> None:
     env.emit("sleep")
 
 
-def use_hand(env, hand: str, kind, thing) -> bool:
+def use_hand(env: SimEnv, hand: str, kind: str | None, thing: tuple) -> bool:
     """Right click with one hand: a mob-specific use first (aimed at a mob), then the item's own ``use``."""
     stack = env.player.inventory.hand(hand)
     if kind == "entity" and use_on_entity(env, hand, stack, thing):
@@ -221,7 +226,7 @@ def use_hand(env, hand: str, kind, thing) -> bool:
     return USES[stack.kind.use](env, hand, stack, kind, thing)
 
 
-def use_on_entity(env, hand: str, stack, e) -> bool:
+def use_on_entity(env: SimEnv, hand: str, stack: ItemStack | None, e: Entity) -> bool:
     """Boarding a boat (main hand, whatever it holds), else the held item's ``use_on_mob``. False falls
     through to the item's ``use``: a bow or a shield still works while the crosshair is on a mob."""
     p = env.player
@@ -236,7 +241,7 @@ def use_on_entity(env, hand: str, stack, e) -> bool:
     return MOB_USES[stack.kind.use_on_mob](env, hand, stack, e)
 
 
-def release_use(env) -> None:
+def release_use(env: SimEnv) -> None:
     """Letting go of `use`: shoot the bow, throw or riptide with the trident, lower the shield."""
     p = env.player
     kind, ticks = p.using, p.use_ticks
@@ -280,7 +285,7 @@ def release_use(env) -> None:
         return
 
 
-def drop_one(env) -> None:
+def drop_one(env: SimEnv) -> None:
     p = env.player
     s = p.inventory.mainhand
     if s is None:
@@ -292,7 +297,7 @@ def drop_one(env) -> None:
     env.emit(f"drop:{one.item}")
 
 
-def pick_block(env) -> None:
+def pick_block(env: SimEnv) -> None:
     kind, thing, _ = env.target()
     if kind != "block":
         return
@@ -304,7 +309,7 @@ def pick_block(env) -> None:
             return
 
 
-def dismount(env) -> None:
+def dismount(env: SimEnv) -> None:
     p = env.player
     boat = p.riding
     p.riding = None

@@ -10,6 +10,7 @@ in :mod:`evalapp.sim.uses`, so a new item is one ``_add`` line here, not a branc
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from ..suggest import did_you_mean
@@ -41,7 +42,7 @@ class Item:
 ITEM_LIST: list[Item] = []
 
 
-def _add(name, **kw):
+def _add(name: str, **kw) -> None:
     if kw.get("places") is not None:
         kw.setdefault("use", "place")
     ITEM_LIST.append(Item(name, **kw))
@@ -169,7 +170,7 @@ class Container:
     def count(self, item: str) -> int:
         return sum(s.count for s in self.slots if s is not None and s.item == item)
 
-    def add(self, stack: ItemStack, order=None) -> int:
+    def add(self, stack: ItemStack, order: Sequence[int] | None = None) -> int:
         """Merge ``stack`` into the container (existing stacks first, then empty slots, in ``order``).
         Returns how many items did not fit."""
         order = range(len(self.slots)) if order is None else order
@@ -234,7 +235,7 @@ class Inventory(Container):
     def hand(self, which: str) -> ItemStack | None:
         return self.mainhand if which == "mainhand" else self.offhand
 
-    def set_hand(self, which: str, stack: ItemStack | None):
+    def set_hand(self, which: str, stack: ItemStack | None) -> None:
         if which == "mainhand":
             self.mainhand = stack
         else:

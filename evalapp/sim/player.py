@@ -14,7 +14,7 @@ MAX_AIR = 300
 
 
 class Player:
-    def __init__(self, pos, yaw: float = 0.0):
+    def __init__(self, pos: np.ndarray, yaw: float = 0.0):
         self.body = Body(pos, 0.3, 1.8)
         self.yaw = float(yaw)
         self.pitch = 0.0

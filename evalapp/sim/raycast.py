@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
@@ -9,6 +10,10 @@ from numba import njit
 from .blocks import BLOCKS, N_BLOCKS, SHAPE
 from .physics import BOX_LUT
 from .slab import slab
+
+if TYPE_CHECKING:
+    from .entities import Entity
+    from .world import World
 
 _TARGETABLE = np.zeros(256, np.bool_)
 _TARGETABLE[:N_BLOCKS] = (SHAPE != 0) & (SHAPE != 4)
@@ -20,7 +25,7 @@ TARGETABLE_WITH_LIQUID = _TARGETABLE | _LIQUID
 
 
 @njit(cache=True)
-def _ray_block(blocks, lut, boxlut, o, d, maxdist):
+def _ray_block(blocks: np.ndarray, lut: np.ndarray, boxlut: np.ndarray, o: np.ndarray, d: np.ndarray, maxdist: float):
     ix, iy, iz = int(math.floor(o[0])), int(math.floor(o[1])), int(math.floor(o[2]))
     st = np.empty(3, np.int64)
     td = np.empty(3)
@@ -57,7 +62,8 @@ def _ray_block(blocks, lut, boxlut, o, d, maxdist):
     return 0, -1, 0, -1, 1e30
 
 
-def ray_block(world, origin, direction, maxdist=4.5, liquids=False):
+def ray_block(world: World, origin: np.ndarray, direction: np.ndarray, maxdist: float = 4.5,
+              liquids: bool = False) -> tuple[int, int, int, int, float] | None:
     """(x, y, z, face, distance) of the first targetable block, or None. ``face`` is the face hit
     (0 -x, 1 +x, 2 -y, 3 +y, 4 -z, 5 +z); the cell in front of it is where a block gets placed."""
     lut = TARGETABLE_WITH_LIQUID if liquids else TARGETABLE
@@ -68,7 +74,8 @@ def ray_block(world, origin, direction, maxdist=4.5, liquids=False):
     return int(x), int(y), int(z), int(f), float(t)
 
 
-def ray_entity(entities, origin, direction, maxdist=3.0, pad=0.1):
+def ray_entity(entities: list, origin: np.ndarray, direction: np.ndarray, maxdist: float = 3.0,
+               pad: float = 0.1) -> tuple[Entity | None, float]:
     """The nearest entity whose (padded) box the ray meets within ``maxdist``, and the distance."""
     best, bt = None, maxdist
     o, d = np.asarray(origin), np.asarray(direction)

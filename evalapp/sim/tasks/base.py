@@ -11,10 +11,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ...tasks import REGISTRY_FILE, TaskSpec, load_tasks
+
+if TYPE_CHECKING:
+    from ..env import SimEnv
 
 SIM_GROUPS = ("collect", "explore", "tool", "survive", "build")
 EXCLUDED = ("explore_the_treasure",)       # needs a chest screen, which this world does not draw
@@ -61,7 +65,7 @@ class Scorer:
     def reach(self, level: int) -> None:
         self.level = max(self.level, min(level, self.task.max_level))
 
-    def update(self, env, events: list[str]) -> None:       # pragma: no cover - interface
+    def update(self, env: SimEnv, events: list[str]) -> None:       # pragma: no cover - interface
         raise NotImplementedError
 
 
@@ -89,18 +93,18 @@ class Task:
     def new_scorer(self) -> Scorer:
         return self.scorer(self)
 
-    def setup(self, env, rng: np.random.Generator) -> None:
+    def setup(self, env: SimEnv, rng: np.random.Generator) -> None:
         """Apply the precondition to a freshly generated world (env.world, env.player already exist).
         Override to add more (e.g. place a specific block) and call ``super().setup``."""
         apply_precondition(env, self.precondition, rng)
 
 
-def apply_precondition(env, pre: Precondition, rng: np.random.Generator) -> None:
+def apply_precondition(env: SimEnv, pre: Precondition, rng: np.random.Generator) -> None:
     from ..items import MAIN_SLOT0, ItemStack
 
     inv = env.player.inventory
 
-    def stack(spec):
+    def stack(spec: tuple):
         name, count, *rest = spec
         return ItemStack(name, count, tags=dict(rest[0]) if rest else {})
 
@@ -128,7 +132,7 @@ def apply_precondition(env, pre: Precondition, rng: np.random.Generator) -> None
 TASKS: dict[str, Task] = {}
 
 
-def register(cls):
+def register(cls: type) -> type:
     """Class decorator: instantiate and add the task to ``TASKS``."""
     inst = cls()
     if inst.id in TASKS:
@@ -138,5 +142,5 @@ def register(cls):
 
 
 # ---- helpers scorers share --------------------------------------------------------------------------
-def horizontal_distance(a, b) -> float:
+def horizontal_distance(a: np.ndarray, b: np.ndarray) -> float:
     return math.hypot(float(a[0]) - float(b[0]), float(a[2]) - float(b[2]))
