@@ -14,7 +14,7 @@ MAX_AIR = 300
 
 
 class Player:
-    def __init__(self, pos, yaw: float = 0.0):
+    def __init__(self, pos: np.ndarray, yaw: float = 0.0):
         self.body = Body(pos, 0.3, 1.8)
         self.yaw = float(yaw)
         self.pitch = 0.0
@@ -41,7 +41,6 @@ class Player:
         self.swing = 0                      # swing animation counter
         self.hurt_ticks = 0
         self.hurt_flash = 0
-        self.prev = {}
         self.spawn = np.array(pos, dtype=np.float64)
         self.deaths = 0
         self.night_vision = False

@@ -2,12 +2,18 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
 
 from .blocks import BLOCKS, N_BLOCKS, SHAPE
 from .physics import BOX_LUT
+from .slab import slab
+
+if TYPE_CHECKING:
+    from .entities import Entity
+    from .world import World
 
 _TARGETABLE = np.zeros(256, np.bool_)
 _TARGETABLE[:N_BLOCKS] = (SHAPE != 0) & (SHAPE != 4)
@@ -19,7 +25,7 @@ TARGETABLE_WITH_LIQUID = _TARGETABLE | _LIQUID
 
 
 @njit(cache=True)
-def _ray_block(blocks, lut, boxlut, o, d, maxdist):
+def _ray_block(blocks: np.ndarray, lut: np.ndarray, boxlut: np.ndarray, o: np.ndarray, d: np.ndarray, maxdist: float):
     ix, iy, iz = int(math.floor(o[0])), int(math.floor(o[1])), int(math.floor(o[2]))
     st = np.empty(3, np.int64)
     td = np.empty(3)
@@ -38,30 +44,12 @@ def _ray_block(blocks, lut, boxlut, o, d, maxdist):
             b = blocks[cell[0] & mx, cell[1], cell[2] & mz]
             if lut[b]:
                 # boxes: test the real box inside the cell
-                lo0, lo1, lo2 = boxlut[b, 0], boxlut[b, 1], boxlut[b, 2]
-                hi0, hi1, hi2 = boxlut[b, 3], boxlut[b, 4], boxlut[b, 5]
-                tn, tf, fa = -1e30, 1e30, face
-                ok = True
-                for a in range(3):
-                    lo = (lo0, lo1, lo2)[a] + cell[a]
-                    hi = (hi0, hi1, hi2)[a] + cell[a]
-                    if abs(d[a]) < 1e-12:
-                        if o[a] < lo or o[a] > hi:
-                            ok = False
-                        continue
-                    t1 = (lo - o[a]) / d[a]
-                    t2 = (hi - o[a]) / d[a]
-                    ff = 2 * a
-                    if t1 > t2:
-                        t1, t2 = t2, t1
-                        ff = 2 * a + 1
-                    if t1 > tn:
-                        tn = t1
-                        fa = ff
-                    if t2 < tf:
-                        tf = t2
-                if ok and tn <= tf and tf >= 0 and tn <= maxdist:
-                    return cell[0], cell[1], cell[2], fa, max(tn, 0.0)
+                cx, cy, cz = cell[0], cell[1], cell[2]
+                tn, tf, fa = slab(o[0], o[1], o[2], d[0], d[1], d[2],
+                                  boxlut[b, 0] + cx, boxlut[b, 1] + cy, boxlut[b, 2] + cz,
+                                  boxlut[b, 3] + cx, boxlut[b, 4] + cy, boxlut[b, 5] + cz)
+                if tn <= tf and tf >= 0 and tn <= maxdist:
+                    return cx, cy, cz, fa if fa >= 0 else face, max(tn, 0.0)
         a = 0
         if tm[1] < tm[a]:
             a = 1
@@ -74,7 +62,8 @@ def _ray_block(blocks, lut, boxlut, o, d, maxdist):
     return 0, -1, 0, -1, 1e30
 
 
-def ray_block(world, origin, direction, maxdist=4.5, liquids=False):
+def ray_block(world: World, origin: np.ndarray, direction: np.ndarray, maxdist: float = 4.5,
+              liquids: bool = False) -> tuple[int, int, int, int, float] | None:
     """(x, y, z, face, distance) of the first targetable block, or None. ``face`` is the face hit
     (0 -x, 1 +x, 2 -y, 3 +y, 4 -z, 5 +z); the cell in front of it is where a block gets placed."""
     lut = TARGETABLE_WITH_LIQUID if liquids else TARGETABLE
@@ -85,7 +74,8 @@ def ray_block(world, origin, direction, maxdist=4.5, liquids=False):
     return int(x), int(y), int(z), int(f), float(t)
 
 
-def ray_entity(entities, origin, direction, maxdist=3.0, pad=0.1):
+def ray_entity(entities: list, origin: np.ndarray, direction: np.ndarray, maxdist: float = 3.0,
+               pad: float = 0.1) -> tuple[Entity | None, float]:
     """The nearest entity whose (padded) box the ray meets within ``maxdist``, and the distance."""
     best, bt = None, maxdist
     o, d = np.asarray(origin), np.asarray(direction)
@@ -95,21 +85,8 @@ def ray_entity(entities, origin, direction, maxdist=3.0, pad=0.1):
         hw = e.body.half_w + pad
         lo = e.pos + np.array([-hw, -pad, -hw])
         hi = e.pos + np.array([hw, e.body.height + pad, hw])
-        t0, t1 = 0.0, bt
-        ok = True
-        for a in range(3):
-            if abs(d[a]) < 1e-12:
-                if o[a] < lo[a] or o[a] > hi[a]:
-                    ok = False
-                    break
-                continue
-            ta, tb = (lo[a] - o[a]) / d[a], (hi[a] - o[a]) / d[a]
-            if ta > tb:
-                ta, tb = tb, ta
-            t0, t1 = max(t0, ta), min(t1, tb)
-            if t0 > t1:
-                ok = False
-                break
-        if ok and t0 < bt:
+        tn, tf, _face = slab(o[0], o[1], o[2], d[0], d[1], d[2], lo[0], lo[1], lo[2], hi[0], hi[1], hi[2])
+        t0, t1 = max(0.0, tn), min(bt, tf)
+        if t0 <= t1 and t0 < bt:
             best, bt = e, t0
     return best, bt

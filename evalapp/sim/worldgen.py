@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..suggest import did_you_mean
 from .blocks import BLOCKS as B
 from .world import SEA_LEVEL, SIZE_XZ, SIZE_Y, World
 
@@ -104,10 +105,7 @@ def _terrain(rng, size, base, amp1, amp2):
 def generate(biome: str, seed: int, size_xz: int = SIZE_XZ, size_y: int = SIZE_Y) -> World:
     """Build the world for ``biome`` from ``seed``. The player spawns near the centre, facing the landmark."""
     if biome not in BIOMES:
-        import difflib
-        close = difflib.get_close_matches(biome, BIOMES, n=1)
-        raise ValueError(f"unknown biome {biome!r}; choose one of {', '.join(BIOMES)}"
-                         + (f" (did you mean {close[0]}?)" if close else ""))
+        raise ValueError(f"unknown biome {biome!r}{did_you_mean(biome, BIOMES)} (choose one of {', '.join(BIOMES)})")
     rng = np.random.default_rng([int(seed), BIOMES.index(biome)])
     w = World(size_xz, size_y)
     w.biome = biome
@@ -229,7 +227,6 @@ def _cave(w, rng, c):
     w.blocks[stone & (r > 0.5) & (r < 0.503)] = B["gravel"]
     # a long winding tunnel along x through the spawn, plus a chamber around the spawn
     cy = 14
-    xs = np.arange(size)
     zc = c + 6 * (periodic_noise(rng, size, 32)[:, 0] - 0.5)
     yc = cy + 3 * (periodic_noise(rng, size, 32)[0, :] - 0.5)
     rad = 2.2 + 1.5 * periodic_noise(rng, size, 16)[:, 5]

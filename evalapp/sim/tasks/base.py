@@ -9,37 +9,21 @@ automatically, so adding a task is adding one file.
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-TASKS_JSON = Path(__file__).resolve().parents[2] / "tasks" / "skillforge.json"
+from ...tasks import REGISTRY_FILE, TaskSpec, load_tasks
+
+if TYPE_CHECKING:
+    from ..env import SimEnv
+
 SIM_GROUPS = ("collect", "explore", "tool", "survive", "build")
-EXCLUDED = ("explore_the_treasure",)       # needs a chest screen: a later issue
+EXCLUDED = ("explore_the_treasure",)       # needs a chest screen, which this world does not draw
 
-
-@dataclass(frozen=True)
-class TaskSpec:
-    """One task of skillforge.json (the registry entry)."""
-
-    id: str
-    group: str
-    title: str
-    description: str
-    precondition: str
-    rubric: tuple[str, ...]
-
-
-def load_specs(path: Path = TASKS_JSON) -> dict[str, TaskSpec]:
-    data = json.loads(Path(path).read_text())
-    return {t["id"]: TaskSpec(t["id"], t["group"], t["title"], t["description"], t["precondition"],
-                              tuple(t["rubric"])) for t in data["tasks"]}
-
-
-SPECS: dict[str, TaskSpec] = load_specs()
+SPECS: dict[str, TaskSpec] = load_tasks()  # the SkillForge registry (researchers' own files are not simulated)
 SIM_TASK_IDS: tuple[str, ...] = tuple(i for i, s in SPECS.items() if s.group in SIM_GROUPS and i not in EXCLUDED)
 
 
@@ -81,7 +65,7 @@ class Scorer:
     def reach(self, level: int) -> None:
         self.level = max(self.level, min(level, self.task.max_level))
 
-    def update(self, env, events: list[str]) -> None:       # pragma: no cover - interface
+    def update(self, env: SimEnv, events: list[str]) -> None:       # pragma: no cover - interface
         raise NotImplementedError
 
 
@@ -95,7 +79,7 @@ class Task:
 
     def __init__(self):
         if self.id not in SPECS:
-            raise ValueError(f"task id {self.id!r} is not in {TASKS_JSON.name}")
+            raise ValueError(f"task id {self.id!r} is not in {REGISTRY_FILE.name}")
         self.spec = SPECS[self.id]
 
     @property
@@ -109,18 +93,18 @@ class Task:
     def new_scorer(self) -> Scorer:
         return self.scorer(self)
 
-    def setup(self, env, rng: np.random.Generator) -> None:
+    def setup(self, env: SimEnv, rng: np.random.Generator) -> None:
         """Apply the precondition to a freshly generated world (env.world, env.player already exist).
         Override to add more (e.g. place a specific block) and call ``super().setup``."""
         apply_precondition(env, self.precondition, rng)
 
 
-def apply_precondition(env, pre: Precondition, rng: np.random.Generator) -> None:
-    from ..items import ItemStack
+def apply_precondition(env: SimEnv, pre: Precondition, rng: np.random.Generator) -> None:
+    from ..items import MAIN_SLOT0, ItemStack
 
     inv = env.player.inventory
 
-    def stack(spec):
+    def stack(spec: tuple):
         name, count, *rest = spec
         return ItemStack(name, count, tags=dict(rest[0]) if rest else {})
 
@@ -129,7 +113,7 @@ def apply_precondition(env, pre: Precondition, rng: np.random.Generator) -> None
     for i, it in enumerate(pre.hotbar):
         inv.slots[1 + i] = stack(it)
     for i, it in enumerate(pre.inventory):
-        inv.slots[9 + i] = stack(it)
+        inv.slots[MAIN_SLOT0 + i] = stack(it)
     if pre.offhand is not None:
         inv.offhand = stack(pre.offhand)
     if pre.armor:
@@ -148,7 +132,7 @@ def apply_precondition(env, pre: Precondition, rng: np.random.Generator) -> None
 TASKS: dict[str, Task] = {}
 
 
-def register(cls):
+def register(cls: type) -> type:
     """Class decorator: instantiate and add the task to ``TASKS``."""
     inst = cls()
     if inst.id in TASKS:
@@ -158,9 +142,5 @@ def register(cls):
 
 
 # ---- helpers scorers share --------------------------------------------------------------------------
-def horizontal_distance(a, b) -> float:
+def horizontal_distance(a: np.ndarray, b: np.ndarray) -> float:
     return math.hypot(float(a[0]) - float(b[0]), float(a[2]) - float(b[2]))
-
-
-def count_events(events, prefix: str) -> int:
-    return sum(1 for e in events if e.startswith(prefix))
