@@ -10,8 +10,9 @@ the decoder keeps only the last ``memory`` (128) keys/values per layer.
 
 Condition scale (paper appendix "Inference", from STEVE-1): two branches with separate memories see the same
 observations, one conditioned on the task video and one on a 128-frame free-travel video; their log-softmax
-logits are combined as (1 + lambda) * f(o, g_goal) - lambda * f(o, g_bias), divided by the temperature and sampled
-with the Gumbel-max trick. Both branches run in one batched decoder call and share the frame embedding.
+logits are combined as (1 + lambda) * f(o, g_goal) - lambda * f(o, g_bias) and sampled with the Gumbel-max trick
+(the model's temperature divides the logits inside its heads, as the released code; ``temperature=`` here is an
+extra sampling temperature on top, 1 by default). Both branches run in one batched decoder call and share the frame embedding.
 """
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ import torch
 from torch.nn import functional as F
 
 from . import actions as A
-from .data import resize_frames
+from .data import active_frames, resize_frames
 from .model import Groot
 from .train import load_checkpoint
 
@@ -39,13 +40,22 @@ def combine_logits(logp_goal: torch.Tensor, logp_bias: Optional[torch.Tensor], c
     return (1.0 + cond_scale) * logp_goal - cond_scale * logp_bias
 
 
+def gumbel_noise(shape, generator: torch.Generator, device) -> torch.Tensor:
+    """Standard Gumbel noise of ``shape`` (float64) on ``device``. Drawn from ``generator`` on its own device (a CPU
+    generator gives the same samples whatever device the model runs on) and then moved to ``device``."""
+    u = torch.rand(shape, generator=generator, dtype=torch.float64, device=generator.device).clamp_(1e-12, 1 - 1e-12)
+    g = -torch.log(-torch.log(u))
+    return g.to(device) if torch.device(device).type != "mps" else g.float().to(device)
+
+
 def gumbel_max(logits: torch.Tensor, generator: torch.Generator, temperature: float = 1.0) -> torch.Tensor:
-    """Sample argmax(logits / T + Gumbel noise) along the last dim (exact categorical sampling). T = 0: argmax."""
+    """Sample argmax(logits / T + Gumbel noise) along the last dim (exact categorical sampling). T = 0: argmax.
+    The result is on the logits' device (the noise is moved there)."""
     if temperature == 0:
         return logits.argmax(-1)
-    u = torch.rand(logits.shape, generator=generator, dtype=torch.float64).clamp_(1e-12, 1 - 1e-12)
-    gumbel = -torch.log(-torch.log(u))
-    return (logits.double() / temperature + gumbel).argmax(-1)
+    dtype = torch.float32 if logits.device.type == "mps" else torch.float64  # MPS has no float64
+    noise = gumbel_noise(logits.shape, generator, logits.device).to(dtype)
+    return (logits.to(dtype) / temperature + noise).argmax(-1)
 
 
 class GrootAgent:
@@ -56,7 +66,8 @@ class GrootAgent:
         self.model = model.to(device).eval()
         self.config = model.config
         self.device = torch.device(device)
-        self.temperature = self.config.temperature if temperature is None else float(temperature)
+        # an extra sampling temperature: the checkpoint's own (config.temperature) is applied inside the heads
+        self.temperature = 1.0 if temperature is None else float(temperature)
         self.generator = torch.Generator().manual_seed(seed)
         self.goal: Optional[torch.Tensor] = None
         self.cond_scale = 0.0
@@ -69,18 +80,25 @@ class GrootAgent:
         return cls(model, device=device, seed=seed, temperature=temperature)
 
     # ------------------------------------------------------------------ episodes
-    def _encode(self, video: VideoLike, batch_size: Optional[int]) -> torch.Tensor:
-        """One video (T, H, W, 3) -> its goal repeated batch_size times; a list of B videos -> B goals (B, N, d)."""
+    def _encode(self, video: VideoLike, batch_size: Optional[int], actions=None) -> torch.Tensor:
+        """One video (T, H, W, 3) -> its goal repeated batch_size times; a list of B videos -> B goals (B, N, d).
+        Idle frames are dropped first, as training drops null-action steps (``groot.data.active_frames``; with the
+        video's ``actions`` the rule is exactly training's)."""
         single = isinstance(video, np.ndarray) and video.ndim == 4
         videos = [video] if single else list(video)
         if not single and batch_size is not None and len(videos) != batch_size:
             raise ValueError(f"{len(videos)} reference videos for batch_size {batch_size}")
         n = self.config.max_video_len
+        if actions is not None and single:
+            actions = [actions]
+        if actions is not None and len(actions) != len(videos):
+            raise ValueError(f"{len(actions)} action lists for {len(videos)} reference videos")
         goals = []
-        for v in videos:  # one at a time: the encoder's activations stay small, videos may differ in length
+        for i, v in enumerate(videos):  # one at a time: the encoder's activations stay small, lengths may differ
             v = np.asarray(v)
             if v.ndim != 4 or v.shape[-1] != 3 or len(v) == 0:
                 raise ValueError(f"a reference video must be (T, H, W, 3) uint8 with T >= 1, got {v.shape}")
+            v = active_frames(v, None if actions is None else actions[i])
             clip = torch.from_numpy(resize_frames(v[:n], self.config.image_size)).to(self.device)[None]
             goals.append(self.model.encode_video(clip))
         goal = torch.cat(goals)  # (B, N, d)
@@ -91,16 +109,18 @@ class GrootAgent:
     @torch.no_grad()
     def reset(self, reference_video: VideoLike, bias_video: Optional[VideoLike] = None,
               cond_scale: Optional[float] = None, batch_size: Optional[int] = None,
-              seed: Optional[int] = None) -> None:
+              seed: Optional[int] = None, reference_actions=None) -> None:
         """Start new episode(s): encode the reference video(s) once (first 128 frames; goal = mu) and clear memory.
 
         reference_video: (T, H, W, 3) uint8 for one goal (repeated ``batch_size`` times), or a list of B videos.
         bias_video: same forms; enables the condition scale. cond_scale: lambda (default 1.5, the paper's value,
-        when a bias video is given). seed: reseed the sampler (same seed -> same actions).
+        when a bias video is given). seed: reseed the sampler (same seed -> same actions). reference_actions: the
+        MineRL action dicts of the reference video (a list, or a list of lists for B videos), if known: its
+        null-action frames are then dropped exactly as in training; without them idle (unchanged) frames are.
         """
         if seed is not None:
             self.generator.manual_seed(seed)
-        self.goal = self._encode(reference_video, batch_size)  # (B, N, d)
+        self.goal = self._encode(reference_video, batch_size, reference_actions)  # (B, N, d)
         B = self.goal.shape[0]
         self.bias_goal = None
         self.cond_scale = 0.0
@@ -173,5 +193,5 @@ class GrootAgent:
         self.prev_button = button.to(self.device)[:, None]
         self.prev_camera = camera.to(self.device)[:, None]
         self.steps += 1
-        out = A.agent_to_env_batch(button.numpy(), camera.numpy())
+        out = A.agent_to_env_batch(button.cpu().numpy(), camera.cpu().numpy())
         return out[0] if single else out

@@ -34,6 +34,14 @@ def main() -> None:
 @click.option("--lr", default=3e-4, show_default=True, type=click.FloatRange(min=0, min_open=True), help="Peak learning rate.")
 @click.option("--warmup", default=100, show_default=True, type=click.IntRange(min=1), help="Linear warm-up steps.")
 @click.option("--kl-weight", default=0.01, show_default=True, type=float, help="lambda_KL (paper: 0.01).")
+@click.option("--bc-reduction", default="mean", show_default=True, type=click.Choice(["mean", "sum"]),
+              help="BC NLL averaged over steps (mean) or summed over a segment's steps (sum, MineStudio's).")
+@click.option("--free-bits", default=0.0, show_default=True, type=click.FloatRange(min=0),
+              help="Nats per goal slot the KL may hold unpenalised (0 = off).")
+@click.option("--kl-warmup", default=0, show_default=True, type=click.IntRange(min=0),
+              help="Steps over which the KL weight ramps up from 0 (0 = off).")
+@click.option("--gate-init", default=None, type=float,
+              help="Initial pre-tanh value of the cross-attention gates (default: the preset's, 0 = Flamingo's).")
 @click.option("--precision", default="auto", show_default=True, type=click.Choice(["auto", "bf16", "fp32"]),
               help="auto = bf16 autocast where the device supports it, else fp32.")
 @click.option("--device", default="auto", show_default=True, help="auto, cpu, cuda, cuda:1, ...")
@@ -44,8 +52,8 @@ def main() -> None:
 @click.option("--log-every", default=10, show_default=True, type=click.IntRange(min=1))
 @click.option("--seed", default=0, show_default=True, type=int)
 @click.option("--threads", default=None, type=click.IntRange(min=1), help="torch CPU threads.")
-def train(data, preset, out, steps, batch_size, accumulate, lr, warmup, kl_weight, precision, device, keep_null,
-          resume, save_every, log_every, seed, threads):
+def train(data, preset, out, steps, batch_size, accumulate, lr, warmup, kl_weight, bc_reduction, free_bits,
+          kl_warmup, gate_init, precision, device, keep_null, resume, save_every, log_every, seed, threads):
     """Train GROOT (BC + KL) on a folder of episodes and write a self-describing checkpoint.
 
     \b
@@ -65,7 +73,9 @@ def train(data, preset, out, steps, batch_size, accumulate, lr, warmup, kl_weigh
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--preset")
     args = TrainArgs(data=str(data), out=str(out), preset=preset, steps=steps, batch_size=batch_size,
-                     accumulate=accumulate, lr=lr, warmup=warmup, kl_weight=kl_weight, precision=precision,
+                     accumulate=accumulate, lr=lr, warmup=warmup, kl_weight=kl_weight, bc_reduction=bc_reduction,
+                     free_bits=free_bits, kl_warmup=kl_warmup,
+                     config_overrides=None if gate_init is None else {"gate_init": gate_init}, precision=precision,
                      device=device, drop_null=not keep_null, resume=resume, save_every=save_every,
                      log_every=log_every, seed=seed)
     try:

@@ -32,8 +32,18 @@ class GrootConfig:
     n_decoder_layers: int = 4      # paper: 4 Transformer-XL blocks, each after a gated cross-attention layer
     memory: int = 128              # past steps of keys/values kept (attention memory 256 = 128 chunk + 128 past)
     chunk: int = 128               # training segment length T (paper: trajectory chunk 128)
-    # --- inference
-    temperature: float = 1.0       # divides the combined log-probs before Gumbel-max (released GROOT: 2.0)
+    gate_init: float = 0.0         # initial pre-tanh value of every cross-attention gate. 0 = Flamingo's init: the
+                                   # policy starts exactly unconditioned, and then the BC loss sends exactly zero
+                                   # gradient into the goal encoder (d loss / d goal = tanh(0) * ... = 0), so only
+                                   # the KL term moves it and the goal collapses onto the prior (issue 13). Flamingo
+                                   # can start at 0 because its vision encoder is pretrained; here nothing is. The
+                                   # released code has no gate (= a gate of 1). Checkpoints made before this field
+                                   # existed load with 0, which is what they were built with.
+    # --- action heads
+    temperature: float = 1.0       # divides the head's logits, in training and at sampling, as the released pi
+                                   # head does (groot_eff_1x: 2.0). Sampling from a checkpoint trained before this
+                                   # was moved into the head is unchanged: Gumbel-max of (1+l)*ls(x/T) - l*ls(y/T)
+                                   # and of ((1+l)*ls(x) - l*ls(y))/T differ by a per-row constant.
     # --- misc
     action_embed_dim: int = 64     # released code: Embedding(2, 64) per key + Linear(2, 64) for the camera
 
@@ -44,6 +54,8 @@ class GrootConfig:
             raise ValueError(f"unknown backbone {self.backbone!r}: use 'impala' or 'efficientnet_b0'")
         if self.memory < 1 or self.chunk < 1 or self.n_slots < 1:
             raise ValueError("memory, chunk and n_slots must be >= 1")
+        if not self.temperature > 0:
+            raise ValueError(f"temperature must be > 0, got {self.temperature}")
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)

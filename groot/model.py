@@ -5,20 +5,26 @@ Bottom-up:
   SpatialPool ................. [sp] token + the backbone's h*w cells through a shallow transformer -> one token
   VideoEncoder ................ non-causal transformer over frame tokens + N summary tokens -> (mu, log sigma)
                                 (used twice: posterior q(g | s_0:T) and prior p(g | s_0:tau), same architecture)
-  GatedCrossAttentionDense .... Flamingo's gated xattn-dense layer, tanh gates initialised at 0
+  GatedCrossAttentionDense .... Flamingo's gated xattn-dense layer, tanh gates initialised at config.gate_init
   TransformerXLBlock .......... VPT-style recurrent block: clipped-causal attention over a memory of past K/V
   PolicyDecoder ............... M x (gated xattn -> Transformer-XL block), VPT recurrent interface
   PrevActionEmbedding, ActionHeads
   Groot ....................... the whole agent: frames -> goal -> action logits, forward returns (output, loss)
 
-Paper vs released code (CraftJarvis/GROOT), where they differ we follow the paper:
+Paper vs released code (CraftJarvis/GROOT, configs/policy/groot_eff_1x.yaml); docs/groot.md lists every departure:
   * gates: the paper inserts Flamingo *gated* cross-attention dense layers (tanh gates starting at 0); the released
-    code has ungated cross-attention. Here: gated, so an untrained/zero-gated policy is exactly unconditioned.
+    code has ungated cross-attention. Here: gated, with the gates' initial value a config field (``gate_init``,
+    default 0 = the paper; at 0 the BC loss sends no gradient into the goal encoder, see config.py).
   * spatial pooling: the paper's policy "reuses the visual embeddings extracted by the video encoder"
     (x^(0) = x), i.e. pooling is goal-independent and shared; the released code conditions pooling on the goal.
     Here: one goal-independent [sp] pooling shared by the encoders and the policy.
   * prior: the paper's KL is a sum over tau of KL(q(g|s_0:T) || p(g|s_0:tau)); we estimate its mean with one
-    tau drawn uniformly per sequence (the released code draws tau in [T/2, T] only).
+    tau drawn uniformly per sequence (the released code draws tau in [T/2, T] only, and groot_eff_1x.yaml turns the
+    prior off: enable_aux_encoder False).
+  * heads: NOT the released ones. Released: relu -> LayerNorm -> Linear (no bias, fan-in init) -> relu (VPT's
+    FanInInitReLULayer with layer_norm) -> final LayerNorm -> pi head Linear (std 0.01) / temperature. Here:
+    relu -> Linear (bias) -> LayerNorm -> Linear (std 0.01) / temperature: no LayerNorm before the last layer and no
+    relu after it (kept so that saved checkpoints stay loadable). The temperature division is the released one.
 """
 from __future__ import annotations
 
@@ -156,18 +162,18 @@ def gaussian_kl(mu_q, log_sigma_q, mu_p, log_sigma_p):
 
 # ============================================================================================ policy decoder
 class GatedCrossAttentionDense(nn.Module):
-    """Flamingo (Alayrac et al. 2022): x += tanh(a) * xattn(ln(x), goal); x += tanh(b) * ffw(ln(x)); a = b = 0 at
-    init, so the layer starts as the identity and the policy as an unconditioned one."""
+    """Flamingo (Alayrac et al. 2022): x += tanh(a) * xattn(ln(x), goal); x += tanh(b) * ffw(ln(x)). Flamingo starts
+    a = b = 0 (the layer is the identity and the policy unconditioned); here a = b = ``gate_init``."""
 
-    def __init__(self, d: int, n_heads: int, mlp_ratio: int):
+    def __init__(self, d: int, n_heads: int, mlp_ratio: int, gate_init: float = 0.0):
         super().__init__()
         self.ln_1 = nn.LayerNorm(d)
         self.ln_goal = nn.LayerNorm(d)  # pre-LN on the keys/values too (Flamingo's media tokens leave a LayerNorm)
         self.xattn = Attention(d, n_heads)
         self.ln_2 = nn.LayerNorm(d)
         self.ffw = MLP(d, mlp_ratio)
-        self.attn_gate = nn.Parameter(torch.zeros(()))
-        self.ffw_gate = nn.Parameter(torch.zeros(()))
+        self.attn_gate = nn.Parameter(torch.full((), float(gate_init)))
+        self.ffw_gate = nn.Parameter(torch.full((), float(gate_init)))
 
     def forward(self, x, goal):  # x (B, T, d), goal (B, N, d) keys/values
         x = x + torch.tanh(self.attn_gate) * self.xattn(self.ln_1(x), self.ln_goal(goal))
@@ -267,7 +273,8 @@ class PolicyDecoder(nn.Module):
         super().__init__()
         d = config.d_model
         self.xattn = nn.ModuleList(
-            GatedCrossAttentionDense(d, config.n_heads, config.mlp_ratio) for _ in range(config.n_decoder_layers))
+            GatedCrossAttentionDense(d, config.n_heads, config.mlp_ratio, config.gate_init)
+            for _ in range(config.n_decoder_layers))
         self.xl = nn.ModuleList(
             TransformerXLBlock(d, config.n_heads, config.mlp_ratio, config.memory) for _ in range(config.n_decoder_layers))
 
@@ -309,10 +316,13 @@ class PrevActionEmbedding(nn.Module):
 
 
 class ActionHeads(nn.Module):
-    """relu -> linear -> layer norm (released code's lastlayer + final_ln), then 8641 button / 121 camera logits."""
+    """relu -> linear -> layer norm, then 8641 button / 121 camera logits divided by the temperature (as the
+    released pi head, in training and sampling alike). The released lastlayer also has a LayerNorm before its
+    linear and a relu after it (VPT's FanInInitReLULayer); these heads do not (see the module docstring)."""
 
-    def __init__(self, d: int):
+    def __init__(self, d: int, temperature: float = 1.0):
         super().__init__()
+        self.temperature = float(temperature)
         self.last = nn.Linear(d, d)
         self.ln = nn.LayerNorm(d)
         self.button = nn.Linear(d, A.N_BUTTONS)
@@ -323,7 +333,9 @@ class ActionHeads(nn.Module):
 
     def forward(self, x):  # (B, T, d) -> (B, T, 8641), (B, T, 121)
         h = self.ln(self.last(F.relu(x)))
-        return self.button(h), self.camera(h)
+        if self.temperature == 1.0:
+            return self.button(h), self.camera(h)
+        return self.button(h) / self.temperature, self.camera(h) / self.temperature
 
 
 # ============================================================================================ the agent
@@ -339,7 +351,7 @@ class Groot(nn.Module):
         self.prev_action = PrevActionEmbedding(config)
         self.decoder = PolicyDecoder(config)
         self.ln_f = nn.LayerNorm(config.d_model)
-        self.heads = ActionHeads(config.d_model)
+        self.heads = ActionHeads(config.d_model, config.temperature)
         self._init_weights()
 
     def _init_weights(self) -> None:
@@ -373,7 +385,8 @@ class Groot(nn.Module):
     @torch.no_grad()
     def encode_video(self, frames):
         """Reference video(s) (B, T, H, W, 3) -> goal embeddings (B, N, d) = mu of q (the paper: mean at inference).
-        Only the first max_video_len (128) frames are used."""
+        Only the first max_video_len (128) frames are used. The frames should be those training would keep (idle
+        ones dropped: ``groot.data.active_frames``); ``GrootAgent`` does that before it calls this."""
         frames = frames[:, : self.config.max_video_len]
         # embed a few frames at a time: 128 frames of EfficientNet-B0 activations at 224 at once take gigabytes
         x = torch.cat([self.embed_frames(frames[:, i:i + 16]) for i in range(0, frames.shape[1], 16)], dim=1)
@@ -395,13 +408,21 @@ class Groot(nn.Module):
 
     # ---------------------------------------------------------------- training forward
     def forward(self, frames, prev_button, prev_camera, first, button=None, camera=None, mask=None,
-                goal=None, state=None, bc_weight: float = 1.0, kl_weight: float = 0.01, generator=None):
+                goal=None, state=None, bc_weight: float = 1.0, kl_weight: float = 0.01, generator=None,
+                bc_reduction: str = "mean", free_bits: float = 0.0):
         """Self-imitation on a segment (paper eq. 3): g ~ q(g | s_0:T) (reparameterised while training, mu in
         eval), pi(a_t | s_0:t, a_<t, g), loss = bc_weight * mean NLL + kl_weight * KL(q || p(g | s_0:tau)).
 
         frames (B, T, H, W, 3); prev_button, prev_camera, first (B, T); button, camera (B, T) targets (optional);
         mask (B, T) bool valid steps. ``goal`` given: skip the encoders (no KL). Returns (output dict, loss or None).
+
+        bc_reduction: "mean" = the NLL averaged over valid steps (the paper's weights then put KL at 0.01 of a per-step
+        NLL); "sum" = summed over the steps of each segment, averaged over segments (MineStudio's convention: the same
+        kl_weight is then T times weaker relative to BC). free_bits: nats per goal slot below which the KL is not
+        penalised (Kingma et al. 2016: max(free_bits, batch-mean KL of the slot)); out["kl"] stays the raw KL.
         """
+        if bc_reduction not in ("mean", "sum"):
+            raise ValueError(f"bc_reduction {bc_reduction!r}: use 'mean' or 'sum'")
         B, T = frames.shape[:2]
         if mask is None:
             mask = torch.ones(B, T, dtype=torch.bool, device=frames.device)
@@ -420,7 +441,9 @@ class Groot(nn.Module):
             tau = 1 + (u * length).long().clamp(max=T - 1)  # (B,) in [1, length]
             prefix = mask & (torch.arange(T, device=frames.device)[None, :] < tau[:, None])
             mu_p, log_sigma_p = self.encode(x, prefix, prior=True)
-            out["kl"] = gaussian_kl(mu_q.float(), log_sigma_q.float(), mu_p.float(), log_sigma_p.float()).sum(-1).mean()
+            kl_slots = gaussian_kl(mu_q.float(), log_sigma_q.float(), mu_p.float(), log_sigma_p.float()).mean(0)  # (N,)
+            out["kl"] = kl_slots.sum()
+            out["kl_penalised"] = kl_slots.clamp(min=free_bits).sum() if free_bits > 0 else out["kl"]
             out["goal_mu"] = mu_q
         if state is None:
             state = self.initial_state(B, frames.device)
@@ -435,9 +458,10 @@ class Groot(nn.Module):
         m = mask.float()
         nll_b = -(lp_b * m).sum() / m.sum().clamp(min=1)
         nll_c = -(lp_c * cam_on.float()).sum() / m.sum().clamp(min=1)
-        out["bc"] = nll_b + nll_c
+        out["bc"] = nll_b + nll_c  # always the per-step mean (comparable across conventions)
         out["bc_button"], out["bc_camera"] = nll_b.detach(), nll_c.detach()
-        loss = bc_weight * out["bc"]
+        bc = out["bc"] if bc_reduction == "mean" else out["bc"] * m.sum() / B  # sum over steps, mean over segments
+        loss = bc_weight * bc
         if "kl" in out:
-            loss = loss + kl_weight * out["kl"]
+            loss = loss + kl_weight * out["kl_penalised"]
         return out, loss

@@ -46,6 +46,12 @@ class TrainArgs:
     warmup: int = 100              # linear warm-up steps (paper: 2000)
     bc_weight: float = 1.0         # paper lambda_BC
     kl_weight: float = 0.01        # paper lambda_KL
+    bc_reduction: str = "mean"     # "mean": NLL averaged over steps (paper's weights on a per-step NLL); "sum": summed
+                                   # over a segment's steps (MineStudio): the same kl_weight is then T x weaker vs BC
+    free_bits: float = 0.0         # nats per goal slot the KL may hold unpenalised (free bits; 0 = off): lets the
+                                   # posterior keep a little information instead of being pulled onto the prior
+    kl_warmup: int = 0             # steps over which the KL weight ramps linearly from 0 to kl_weight (KL annealing;
+                                   # 0 = off): the goal can become informative before the KL pulls it back
     grad_clip: float = 1.0         # keeps early steps of a from-scratch policy stable
     precision: str = "auto"        # "auto" (bf16 on CUDA with bf16 support, else fp32) | "bf16" | "fp32"
     device: str = "auto"           # "auto" | "cpu" | "cuda"
@@ -82,11 +88,31 @@ def lr_at(step: int, args: TrainArgs) -> float:
     return args.lr * (0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * progress)))
 
 
+def decay_parameter_names(model: torch.nn.Module) -> set[str]:
+    """Names of the parameters that get weight decay: the weight matrices of linear and convolution layers. Not
+    biases, norms, gates, relative-position biases, or embedding-like tables (positional embeddings, summary
+    slots, the [sp] token, the previous-action key table): chosen by the kind of module that owns the parameter,
+    not by its name (a name filter "pos" not in name once also excluded every posterior.* matrix)."""
+    names = set()
+    for mod_name, m in model.named_modules():
+        if isinstance(m, (torch.nn.Linear, torch.nn.Conv1d, torch.nn.Conv2d)) and m.weight.dim() >= 2:
+            names.add(f"{mod_name}.weight" if mod_name else "weight")
+    return names
+
+
+def kl_weight_at(step: int, args: TrainArgs) -> float:
+    """kl_weight, ramped linearly from 0 over the first ``kl_warmup`` steps (KL annealing)."""
+    if args.kl_warmup <= 0:
+        return args.kl_weight
+    return args.kl_weight * min(1.0, (step + 1) / args.kl_warmup)
+
+
 def make_optimizer(model: Groot, args: TrainArgs) -> torch.optim.AdamW:
-    """AdamW; no weight decay on biases, norms, gates, embeddings-like parameters (1-D or positional)."""
+    """AdamW; weight decay on linear/conv weight matrices only (``decay_parameter_names``)."""
+    names = decay_parameter_names(model)
     decay, no_decay = [], []
     for name, p in model.named_parameters():
-        (decay if p.dim() >= 2 and "pos" not in name and "slots" not in name else no_decay).append(p)
+        (decay if name in names else no_decay).append(p)
     return torch.optim.AdamW([{"params": decay, "weight_decay": args.weight_decay},
                               {"params": no_decay, "weight_decay": 0.0}], lr=args.lr, betas=(0.9, 0.95))
 
@@ -210,7 +236,8 @@ def train(args: TrainArgs, log: Callable[[str], None] = print, dataset=None) -> 
             with torch.autocast(device.type, dtype=amp or torch.float32, enabled=amp is not None):
                 outputs, loss = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"],
                                       b["button"], b["camera"], b["mask"], bc_weight=args.bc_weight,
-                                      kl_weight=args.kl_weight, generator=gen)
+                                      kl_weight=kl_weight_at(step, args), generator=gen,
+                                      bc_reduction=args.bc_reduction, free_bits=args.free_bits)
             (loss / args.accumulate).backward()
             totals["loss"] += loss.item() / args.accumulate
             totals["bc"] += outputs["bc"].item() / args.accumulate

@@ -7,11 +7,12 @@ from groot import actions as A
 
 
 def test_bundled_checkpoint_is_the_small_preset_in_a_shippable_size(bundled_path):
-    from groot.config import get_preset
+    from groot.config import GrootConfig, get_preset
     from groot.train import read_checkpoint
 
     ckpt = read_checkpoint(bundled_path)
-    assert ckpt["config"] == get_preset("small").to_dict()
+    # fields added since it was made (gate_init) take their defaults, which are what it was built with
+    assert GrootConfig.from_dict(ckpt["config"]) == get_preset("small")
     assert ckpt["weights_dtype"] in ("bfloat16", "float16")
     assert "optimizer" not in ckpt and ckpt["step"] > 0
     assert bundled_path.stat().st_size <= 40e6

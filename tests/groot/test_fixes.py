@@ -1,0 +1,189 @@
+"""Issue 13 step 5: device-correct inference, the temperature inside the heads, weight decay chosen by parameter
+kind, reference videos filtered as training filters segments, and the posterior-collapse levers (gate init, free
+bits, KL warm-up, BC reduction)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from torch.nn import functional as F
+
+from groot import actions as A
+from groot.agent import GrootAgent, gumbel_max, gumbel_noise
+from groot.config import GrootConfig
+from groot.data import active_frames, resize_frames
+from groot.model import Groot
+from groot.train import (TrainArgs, decay_parameter_names, kl_weight_at, load_checkpoint, make_optimizer,
+                         save_checkpoint)
+
+
+def _video(seed, n=20, h=32, w=32):
+    return np.random.default_rng(seed).integers(0, 256, (n, h, w, 3), dtype=np.uint8)
+
+
+def _segment(cfg, B=2, T=12, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    frames = torch.randint(0, 256, (B, T, cfg.image_size, cfg.image_size, 3), generator=g, dtype=torch.uint8)
+    button = torch.randint(1, A.N_BUTTONS, (B, T), generator=g)
+    camera = torch.randint(0, A.N_CAMERA, (B, T), generator=g)
+    first = torch.zeros(B, T, dtype=torch.bool)
+    first[:, 0] = True
+    return frames, button, camera, first
+
+
+# ------------------------------------------------------------------------------------------- (a) devices
+def test_gumbel_noise_lands_on_the_logits_device():
+    # "meta" is a second device on any machine: adding a CPU tensor to a meta one raises, as CPU + CUDA does
+    logits = torch.zeros(3, 8641, dtype=torch.float32, device="meta")
+    gen = torch.Generator().manual_seed(0)
+    assert gumbel_noise(logits.shape, gen, logits.device).device.type == "meta"
+    assert gumbel_max(logits, gen).device.type == "meta"
+    # the same CPU generator draws the same noise whatever the target device
+    a = gumbel_noise((4, 5), torch.Generator().manual_seed(3), "cpu")
+    b = gumbel_noise((4, 5), torch.Generator().manual_seed(3), torch.device("cpu"))
+    assert torch.equal(a, b)
+
+
+def test_agent_keeps_every_tensor_on_the_model_device(tiny_config):
+    torch.manual_seed(0)
+    model = Groot(tiny_config).to("meta")  # a device distinct from the CPU the frames and the generator live on
+    agent = GrootAgent(model, device="meta", seed=0)
+    agent.reset(_video(1), bias_video=_video(2), cond_scale=1.0)
+    assert agent.goal.device.type == "meta" and agent.bias_goal.device.type == "meta"
+    assert agent.prev_button.device.type == "meta" and agent.first.device.type == "meta"
+    assert all(s.k.device.type == "meta" for s in agent.state)
+    lb, lc = agent.action_logits({"pov": _video(3, n=1)[0]})
+    assert lb.device.type == "meta" and lc.device.type == "meta"
+    assert gumbel_max(lb, agent.generator, agent.temperature).device.type == "meta"
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
+def test_agent_on_cuda_acts_like_the_agent_on_cpu(tiny_model, open_gates):  # pragma: no cover - GPU machines
+    open_gates(tiny_model)
+    obs = [{"pov": f} for f in _video(5, n=10)]
+    cpu = GrootAgent(tiny_model, device="cpu", seed=1)
+    cpu.reset(_video(1))
+    a = [cpu.act(o) for o in obs]
+    gpu = GrootAgent(tiny_model, device="cuda", seed=1)
+    gpu.reset(_video(1))
+    b = [gpu.act(o) for o in obs]
+    assert len(a) == len(b) and all(set(x) == set(y) for x, y in zip(a, b))
+
+
+# ------------------------------------------------------------------------------------------- (b) temperature
+def test_temperature_divides_the_head_logits_in_training_and_sampling(tiny_config):
+    torch.manual_seed(0)
+    m1 = Groot(tiny_config).eval()
+    m2 = Groot(tiny_config.replace(temperature=2.0)).eval()
+    m2.load_state_dict(m1.state_dict())
+    frames, button, camera, first = _segment(tiny_config)
+    with torch.no_grad():
+        o1, _ = m1(frames, button, camera, first, button, camera)
+        o2, l2 = m2(frames, button, camera, first, button, camera)
+    assert torch.allclose(o2["button_logits"], o1["button_logits"] / 2, atol=1e-6)
+    assert torch.allclose(o2["camera_logits"], o1["camera_logits"] / 2, atol=1e-6)
+    # the BC loss is the NLL of the tempered distribution
+    nll = -F.log_softmax(o1["button_logits"] / 2, -1).gather(-1, button[..., None]).mean()
+    assert torch.allclose(o2["bc_button"], nll, atol=1e-5)
+    # the agent adds no second division: its sampling distribution is softmax(logits / 2)
+    agent = GrootAgent(m2, seed=0)
+    assert agent.temperature == 1.0
+
+
+def test_checkpoints_without_the_new_fields_still_load(tiny_model, tmp_path):
+    path = save_checkpoint(tmp_path / "old.pt", tiny_model)
+    ckpt = torch.load(path, weights_only=True)
+    for k in ("gate_init",):  # written before these fields existed
+        ckpt["config"].pop(k)
+    torch.save(ckpt, path)
+    model, _ = load_checkpoint(path)
+    assert model.config.gate_init == 0.0 and model.config.temperature == tiny_model.config.temperature
+
+
+# ------------------------------------------------------------------------------------------- (c) weight decay
+def test_weight_decay_goes_to_every_matrix_and_nothing_else(tiny_model):
+    names = decay_parameter_names(tiny_model)
+    params = dict(tiny_model.named_parameters())
+    # the posterior (and prior) matrices, which a "pos" name filter used to exclude
+    for n in ("posterior.mu.weight", "posterior.log_sigma.weight", "posterior.blocks.0.attn.q.weight",
+              "prior.mu.weight", "decoder.xattn.0.xattn.kv.weight", "heads.button.weight", "pool.proj.weight"):
+        assert n in names, n
+    for n in ("posterior.pos", "posterior.slots", "pool.pos", "pool.sp", "prev_action.keys",
+              "decoder.xattn.0.attn_gate", "decoder.xl.0.rel_bias", "posterior.mu.bias", "posterior.ln_f.weight"):
+        assert n in params and n not in names, n
+    assert all(params[n].dim() >= 2 for n in names)
+    opt = make_optimizer(tiny_model, TrainArgs(data="-", out="-"))
+    decayed = {id(p) for g in opt.param_groups if g["weight_decay"] > 0 for p in g["params"]}
+    assert decayed == {id(params[n]) for n in names}
+    assert sum(len(g["params"]) for g in opt.param_groups) == len(params)
+
+
+# ------------------------------------------------------------------------------------------- (d) idle frames
+def test_reference_video_drops_the_frames_training_drops(tiny_model, open_gates):
+    open_gates(tiny_model)
+    video = _video(1, n=12)
+    idle = np.repeat(video, [1, 3, 1, 1, 4, 1, 1, 1, 2, 1, 1, 1], axis=0)  # the same video with idle pauses
+    assert np.array_equal(active_frames(idle), video)
+    # with the actions, exactly training's rule: null-action frames go
+    acts = [A.null_action() if i % 3 == 0 else {"forward": 1} for i in range(12)]
+    assert np.array_equal(active_frames(video, acts), video[[i for i in range(12) if i % 3]])
+    agent = GrootAgent(tiny_model, seed=0)
+    agent.reset(idle)
+    g_idle = agent.goal.clone()
+    agent.reset(video)
+    assert torch.allclose(g_idle, agent.goal, atol=1e-6)
+    clip = torch.from_numpy(resize_frames(idle, tiny_model.config.image_size))[None]
+    assert not torch.allclose(tiny_model.encode_video(clip), agent.goal, atol=1e-4)  # raw frames: another goal
+    agent.reset(video, reference_actions=acts)
+    kept = torch.from_numpy(resize_frames(video[[i for i in range(12) if i % 3]], tiny_model.config.image_size))
+    assert torch.allclose(agent.goal, tiny_model.encode_video(kept[None]), atol=1e-6)
+
+
+def test_a_still_video_keeps_its_frames():
+    still = np.repeat(_video(0, n=1), 5, axis=0)
+    assert len(active_frames(still)) == 1 and len(active_frames(still[:1])) == 1
+
+
+# ------------------------------------------------------------------------------------------- levers
+def _goal_grad_from_bc(cfg):
+    torch.manual_seed(0)
+    model = Groot(cfg).train()
+    frames, button, camera, first = _segment(cfg)
+    out, _ = model(frames, button, camera, first, button, camera, generator=torch.Generator().manual_seed(0))
+    out["bc"].backward()
+    return sum(float(p.grad.norm() ** 2) for n, p in model.named_parameters()
+               if n.startswith("posterior.") and p.grad is not None) ** 0.5
+
+
+def test_zero_gates_send_no_bc_gradient_into_the_goal_encoder_and_open_ones_do(tiny_config):
+    assert _goal_grad_from_bc(tiny_config) == 0.0
+    assert _goal_grad_from_bc(tiny_config.replace(gate_init=1.0)) > 1e-4
+    model = Groot(tiny_config.replace(gate_init=0.5))
+    assert all(x.attn_gate.item() == 0.5 and x.ffw_gate.item() == 0.5 for x in model.decoder.xattn)
+
+
+def test_free_bits_and_bc_reduction_and_kl_warmup(tiny_config):
+    torch.manual_seed(0)
+    model = Groot(tiny_config).train()
+    frames, button, camera, first = _segment(tiny_config, T=10)
+
+    def run(**kw):
+        return model(frames, button, camera, first, button, camera, generator=torch.Generator().manual_seed(1), **kw)
+
+    out, loss = run(kl_weight=0.5)
+    assert torch.allclose(loss, out["bc"] + 0.5 * out["kl"])
+    big = float(out["kl"]) + 10.0
+    out_fb, loss_fb = run(kl_weight=0.5, free_bits=big)  # every slot under the floor: the KL is a constant
+    assert torch.allclose(out_fb["kl"], out["kl"]) and torch.allclose(loss_fb, out["bc"] + 0.5 * big)
+    out_s, loss_s = run(kl_weight=0.5, bc_reduction="sum")  # 2 segments of 10 valid steps
+    assert torch.allclose(loss_s, out["bc"] * 10 + 0.5 * out["kl"], rtol=1e-5)
+    with pytest.raises(ValueError, match="bc_reduction"):
+        run(bc_reduction="max")
+    args = TrainArgs(data="-", out="-", kl_weight=0.01, kl_warmup=10)
+    assert kl_weight_at(0, args) == pytest.approx(0.001) and kl_weight_at(9, args) == kl_weight_at(50, args) == 0.01
+    assert kl_weight_at(0, TrainArgs(data="-", out="-")) == 0.01
+
+
+def test_bad_temperature_is_refused():
+    with pytest.raises(ValueError, match="temperature"):
+        GrootConfig(temperature=0.0)
