@@ -11,6 +11,12 @@ World seeds live in their own namespace (``dataset_seed``) and are checked again
 evaluation world is ever trained on.
 
     evalapp dataset --out /tmp/groot-data --episodes-per-task 3 --steps 300 --seed 0
+    evalapp dataset --out /tmp/groot-shared --regime shared-start --episodes-per-task 8 --steps 300
+
+Regimes: ``per-task`` (each task in the world its own precondition builds: the frames alone tell the task),
+``shared-start`` (the tasks of ``evalapp.sim.tasks.shared.SHARED_START_TASKS`` from one start: episode k of
+every task uses the same world seed, biome, inventory and animals, so only the goal tells them apart; free
+travel and random play start there too) and ``both``.
 """
 from __future__ import annotations
 
@@ -28,6 +34,8 @@ EVAL_BASE_SEEDS = range(10)   # ... and never equal an evaluation seed of these 
 EVAL_EPISODES = 1000          # ... for episodes 0..999
 LINGER = 20                   # steps kept after an expert first succeeds (then the episode stops)
 TRAVEL_BIOMES = ("plains", "forest", "stone_shore", "village", "sea")
+REGIMES = ("per-task", "shared-start", "both")
+SHARED = "shared-start"       # the seed namespace of shared-start episodes (one seed per episode index, all tasks)
 DEFAULT_SIZE = 128            # groot's small preset input
 
 
@@ -43,6 +51,7 @@ class EpisodeJob:
     steps: int
     size: int
     folder: str
+    regime: str = "per-task"  # "shared-start": the task from evalapp.sim.tasks.shared's common start
 
 
 _EVAL_SEEDS: Optional[set] = None
@@ -78,8 +87,26 @@ def dataset_seed(base_seed: int, name: str, episode: int) -> int:
 
 
 def plan_dataset(out: Path, tasks: Sequence[str], episodes_per_task: int, steps: int, seed: int,
-                 travel: int, random_episodes: int, size: int = DEFAULT_SIZE) -> list[EpisodeJob]:
+                 travel: int, random_episodes: int, size: int = DEFAULT_SIZE,
+                 regime: str = "per-task") -> list[EpisodeJob]:
+    if regime not in REGIMES:
+        raise ValueError(f"unknown regime {regime!r}: choose from {', '.join(REGIMES)}")
     jobs = []
+    if regime in (SHARED, "both"):
+        from ..sim.tasks.shared import SHARED_BIOME, SHARED_START_TASKS
+
+        shared = [t for t in tasks if t in SHARED_START_TASKS]
+        for k in range(episodes_per_task):
+            s = dataset_seed(seed, SHARED, k)  # one world seed for episode k of every task: identical starts
+            for t in shared:
+                jobs.append(EpisodeJob("expert", t, SHARED_BIOME, k, s, steps, size, str(out / f"shared_{t}_{k:03d}"),
+                                       SHARED))
+        for kind, n in (("travel", travel), ("random", random_episodes)):
+            for k in range(n):
+                jobs.append(EpisodeJob(kind, None, SHARED_BIOME, k, dataset_seed(seed, SHARED, k), steps, size,
+                                       str(out / f"shared_{kind}_{k:03d}"), SHARED))
+        if regime == SHARED:
+            return jobs
     for t in tasks:
         for k in range(episodes_per_task):
             jobs.append(EpisodeJob("expert", t, None, k, dataset_seed(seed, t, k), steps, size,
@@ -131,17 +158,28 @@ def run_episode(job: EpisodeJob) -> dict:
         return json.loads((final / "meta.json").read_text())
     t0 = time.perf_counter()
     where = {"biome": job.biome} if job.task is None and job.biome else {}
-    env = make_env(job.task, seed=job.seed, render_size=(job.size, job.size), max_steps=job.steps, **where)
+    if job.regime == SHARED:
+        from ..sim.env import SimEnv
+        from ..sim.tasks.shared import shared_start_task
+
+        # free travel and random play start from the shared start too (run_and_explore's scorer only rides along:
+        # their meta says task None)
+        env = SimEnv(shared_start_task(job.task or "run_and_explore"), seed=job.seed,
+                     render_size=(job.size, job.size), max_steps=job.steps)
+    else:
+        env = make_env(job.task, seed=job.seed, render_size=(job.size, job.size), max_steps=job.steps, **where)
     obs, info = env.reset()
     rng = np.random.default_rng(job.seed)
     expert = None
     if job.kind == "expert":
         from ..sim.experts import make_expert
+        from ..sim.experts.shared import make_shared_start_expert
 
-        expert = make_expert(job.task)
+        expert = make_shared_start_expert(job.task) if job.regime == SHARED else make_expert(job.task)
         expert.reset(env)
     frames, actions, state = [], [], {}
     level, success, success_at = 0, False, None
+    scored = job.task is not None  # a shared-start travel episode's env carries a scorer that is not its own
     for t in range(job.steps):
         if expert is not None:
             a = expert(obs, env)
@@ -153,13 +191,14 @@ def run_episode(job: EpisodeJob) -> dict:
         actions.append({k: (np.asarray(v, dtype=np.float64).tolist() if k == "camera" else int(v))
                         for k, v in a.items()})
         obs, _r, _te, trunc, info = env.step(a)
-        level = max(level, int(info.get("level", 0) or 0))
-        if info.get("success") and success_at is None:
-            success, success_at = True, t
+        if scored:
+            level = max(level, int(info.get("level", 0) or 0))
+            if info.get("success") and success_at is None:
+                success, success_at = True, t
         if trunc or (success_at is not None and t - success_at >= LINGER):
             break
     meta = {**asdict(job), "frames": len(frames), "level": level, "success": success,
-            "max_level": int(info.get("max_level", 0) or 0), "seconds": round(time.perf_counter() - t0, 2)}
+            "max_level": int(info.get("max_level", 0) or 0) if scored else 0, "seconds": round(time.perf_counter() - t0, 2)}
     meta.pop("folder")
     tmp = final.with_name(final.name + f".tmp{os.getpid()}")
     write_episode(tmp, np.stack(frames), actions, meta)
@@ -184,7 +223,7 @@ def _init_worker(threads: int) -> None:
 def make_dataset(out, tasks: Optional[Sequence[str]] = None, episodes_per_task: int = 3, steps: int = 300,
                  seed: int = 0, travel: Optional[int] = None, random_episodes: Optional[int] = None,
                  workers: int = 2, size: int = DEFAULT_SIZE,
-                 progress: Optional[Callable[[dict], None]] = None) -> dict:
+                 progress: Optional[Callable[[dict], None]] = None, regime: str = "per-task") -> dict:
     """Make the data set in ``out`` (resumable: finished episodes are kept). ``tasks`` defaults to every task
     of ``SIM_TASK_IDS`` that has a scripted expert; ``travel``/``random_episodes`` default to
     ``episodes_per_task * 2`` each. Returns a summary (episodes, frames, per-task success, bytes, seconds)."""
@@ -194,6 +233,8 @@ def make_dataset(out, tasks: Optional[Sequence[str]] = None, episodes_per_task: 
     out = Path(out)
     if tasks is None:
         tasks = [t for t in SIM_TASK_IDS if t in EXPERTS]
+    if regime not in REGIMES:
+        raise ValueError(f"unknown regime {regime!r}: choose from {', '.join(REGIMES)}")
     bad = [t for t in tasks if t not in EXPERTS]
     if bad:
         raise ValueError(f"no scripted expert for {', '.join(bad)} (experts exist for: {', '.join(sorted(EXPERTS))})")
@@ -202,7 +243,9 @@ def make_dataset(out, tasks: Optional[Sequence[str]] = None, episodes_per_task: 
     travel = episodes_per_task * 2 if travel is None else travel
     random_episodes = episodes_per_task * 2 if random_episodes is None else random_episodes
     out.mkdir(parents=True, exist_ok=True)
-    jobs = plan_dataset(out, tasks, episodes_per_task, steps, seed, travel, random_episodes, size)
+    jobs = plan_dataset(out, tasks, episodes_per_task, steps, seed, travel, random_episodes, size, regime)
+    if not jobs:
+        raise ValueError(f"nothing to make: no task of {', '.join(tasks)} has a shared start")
     t0 = time.perf_counter()
     metas = []
     if workers == 1:
@@ -223,6 +266,8 @@ def make_dataset(out, tasks: Optional[Sequence[str]] = None, episodes_per_task: 
     per_task: dict = {}
     for m in metas:
         key = m["task"] or m["kind"]
+        if m.get("regime") == SHARED:
+            key = f"shared:{key}"
         d = per_task.setdefault(key, {"episodes": 0, "frames": 0, "success": 0, "mean_level": 0.0})
         d["episodes"] += 1
         d["frames"] += m["frames"]
@@ -233,7 +278,7 @@ def make_dataset(out, tasks: Optional[Sequence[str]] = None, episodes_per_task: 
     nbytes = sum(f.stat().st_size for f in out.rglob("*") if f.is_file())
     summary = {"out": str(out), "episodes": len(metas), "frames": sum(m["frames"] for m in metas),
                "bytes": nbytes, "seconds": round(time.perf_counter() - t0, 1), "seed": seed, "steps": steps,
-               "size": size, "per_task": per_task}
+               "size": size, "regime": regime, "per_task": per_task}
     (out / "dataset.json").write_text(json.dumps(summary, indent=2))
     return summary
 
@@ -253,7 +298,10 @@ def make_dataset(out, tasks: Optional[Sequence[str]] = None, episodes_per_task: 
 @click.option("--size", default=DEFAULT_SIZE, show_default=True, type=click.IntRange(min=16, max=640),
               help="Square frame size (the model's input: 128 for groot's small preset).")
 @click.option("--workers", default=2, show_default=True, type=click.IntRange(min=1, max=64))
-def dataset_cmd(out, episodes_per_task, steps, seed, tasks, travel, random_episodes, size, workers):
+@click.option("--regime", default="per-task", show_default=True, type=click.Choice(REGIMES),
+              help="per-task: each task in its own world; shared-start: the shared-start tasks from identical "
+                   "starts (same seed, biome, inventory); both.")
+def dataset_cmd(out, episodes_per_task, steps, seed, tasks, travel, random_episodes, size, workers, regime):
     """Make GROOT training episodes: scripted experts on every task with one, plus free travel and random play,
     in world seeds no evaluation episode uses."""
     from .runner import RolloutError, resolve_tasks
@@ -270,7 +318,7 @@ def dataset_cmd(out, episodes_per_task, steps, seed, tasks, travel, random_episo
 
     try:
         summary = make_dataset(out, task_ids, episodes_per_task, steps, seed, travel, random_episodes, workers,
-                               size, progress=progress)
+                               size, progress=progress, regime=regime)
     except (ValueError, OSError) as e:
         raise click.ClickException(str(e)) from None
     click.echo(json.dumps({k: v for k, v in summary.items() if k != "per_task"}))

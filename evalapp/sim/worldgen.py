@@ -3,6 +3,8 @@
 Each task asks for the biome the player spawns in; ``generate(biome, seed)`` builds a whole
 wrapped world around that biome with the landmark the task needs (trees, the sea, a climbable
 mountain, a deep cave, a village house with a door) placed in front of the spawn point.
+``forest_edge`` is the shared start of many tasks at once (evalapp/sim/tasks/shared.py): an open
+grass field with a tree line on one side (+x), a sand patch and a stone outcrop on the other.
 Noise is periodic so the wrapped world has no seams. Everything is vectorised NumPy: a world
 takes well under a second.
 """
@@ -13,7 +15,7 @@ import numpy as np
 from .blocks import BLOCKS as B
 from .world import SEA_LEVEL, SIZE_XZ, SIZE_Y, World
 
-BIOMES = ("plains", "forest", "sea", "stone_shore", "cave", "village", "flat")
+BIOMES = ("plains", "forest", "sea", "stone_shore", "cave", "village", "flat", "forest_edge")
 
 
 def periodic_noise(rng: np.random.Generator, size: int, cell: int) -> np.ndarray:
@@ -113,7 +115,7 @@ def generate(biome: str, seed: int, size_xz: int = SIZE_XZ, size_y: int = SIZE_Y
     w.biome = biome
     c = size_xz // 2
     gen = {"plains": _plains, "forest": _forest, "sea": _sea, "stone_shore": _stone_shore,
-           "cave": _cave, "village": _village, "flat": _flat}[biome]
+           "cave": _cave, "village": _village, "flat": _flat, "forest_edge": _forest_edge}[biome]
     gen(w, rng, c)
     w.recompute_heightmap()
     w.recompute_max_y()
@@ -302,4 +304,38 @@ def _flat(w, rng, c):
     h = np.full((w.sx, w.sz), 33)
     full = lambda name: np.full((w.sx, w.sz), B[name])
     _fill_columns(w, h, full("grass_block"), full("dirt"))
+    _set_spawn(w, c, c, 0.0)
+
+
+FOREST_EDGE_X = 5          # trees stand in columns x > spawn x + this (the tree line on the player's left)
+
+
+def _forest_edge(w, rng, c):
+    """The shared start: the player faces +z across an open, gently rolling grass field strewn with grass and a
+    few flowers (collect_grass, collect_dirt, digging, pillars, animals, running); a tree line begins about 5
+    blocks to the left (+x: yaw 0 faces +z, so +x is on the left) and stays dense beyond (collect_wood,
+    set_fires); a sand patch lies ahead-right and a small stone outcrop behind-right."""
+    size = w.sx
+    h, d = _grass_world(w, rng, c, flat_radius=8)
+    xx, zz = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
+    dx = (xx - c + size // 2) % size - size // 2          # signed, wrapped offsets from the spawn
+    dz = (zz - c + size // 2) % size - size // 2
+    top = np.full((size, size), B["grass_block"])
+    sub = np.full((size, size), B["dirt"])
+    sand = np.hypot(dx + 9, dz - 7) < 3.5 + periodic_noise(rng, size, 4)
+    top[sand], sub[sand] = B["sand"], B["sand"]
+    rock = np.hypot(dx + 8, dz + 6) < 3.0
+    h = np.where(rock, h + 1 + (np.hypot(dx + 8, dz + 6) < 1.6), h)
+    top[rock], sub[rock] = B["stone"], B["stone"]
+    _fill_columns(w, h, top, sub)
+    field = (dx <= FOREST_EDGE_X - 1) & (d > 1.5) & ~sand & ~rock
+    _scatter_plants(w, rng, h, field, {"grass": 0.25, "dandelion": 0.015, "poppy": 0.01})
+    xs, zs = _jittered(rng, size, 4, 0.8)
+    wood = (((xs - c + size // 2) % size - size // 2) > FOREST_EDGE_X) & \
+        (((xs - c + size // 2) % size - size // 2) < 60)
+    xs, zs = xs[wood], zs[wood]
+    xs, zs = np.append(xs, c + FOREST_EDGE_X + 1), np.append(zs, c + 2)   # one tree certainly near
+    w.landmarks["trees"] = _place_trees(w, rng, h, xs, zs)
+    w.landmarks["sand"] = (c - 9, c + 7)
+    w.landmarks["stone"] = (c - 8, c - 6)
     _set_spawn(w, c, c, 0.0)

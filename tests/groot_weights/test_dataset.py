@@ -41,3 +41,37 @@ def test_dataset_command_writes_episodes_groot_trains_on(tmp_path):
     assert meta["task"] == "collect_dirt" and meta["frames"] <= 40
     bad = CliRunner().invoke(main, ["dataset", "--out", str(out), "--tasks", "colect_dirt"])
     assert bad.exit_code != 0 and "did you mean 'collect_dirt'" in bad.output
+
+
+def test_shared_start_regime_gives_every_task_the_same_world_seed_per_episode(tmp_path):
+    from evalapp.rollout.dataset import _eval_seeds, plan_dataset
+    from evalapp.sim.tasks.shared import SHARED_BIOME, SHARED_START_TASKS
+
+    tasks = ["collect_wood", "build_pillar", "collect_seagrass", "hunt_animals"]  # seagrass has no shared start
+    jobs = plan_dataset(tmp_path, tasks, 3, 100, 0, travel=2, random_episodes=1, regime="shared-start")
+    experts = [j for j in jobs if j.kind == "expert"]
+    assert {j.task for j in experts} == {"collect_wood", "build_pillar", "hunt_animals"} <= set(SHARED_START_TASKS)
+    assert all(j.regime == "shared-start" and j.biome == SHARED_BIOME for j in jobs)
+    for k in range(3):
+        seeds = {j.seed for j in jobs if j.index == k}
+        assert len(seeds) == 1  # the experts of every task and the travel/random episode k start identically
+    assert len({j.seed for j in experts}) == 3 and not {j.seed for j in jobs} & _eval_seeds()
+    both = plan_dataset(tmp_path, tasks, 3, 100, 0, travel=2, random_episodes=1, regime="both")
+    assert len(both) == len(jobs) + 4 * 3 + 2 + 1  # plus the per-task episodes and their travel/random
+    assert len({j.folder for j in both}) == len(both)
+    with pytest.raises(ValueError, match="regime"):
+        plan_dataset(tmp_path, tasks, 1, 100, 0, 0, 0, regime="shared")
+
+
+def test_shared_start_episode_is_written_with_its_regime(tmp_path):
+    from evalapp.rollout.dataset import make_dataset
+    from groot.data import EpisodeDataset
+
+    summary = make_dataset(tmp_path / "d", ["lead_animals"], 1, 30, 0, travel=1, random_episodes=0, workers=1,
+                           size=32, regime="shared-start")
+    assert summary["episodes"] == 2 and summary["regime"] == "shared-start"
+    meta = json.loads((tmp_path / "d" / "shared_lead_animals_000" / "meta.json").read_text())
+    assert meta["regime"] == "shared-start" and meta["level"] >= 1 and meta["biome"] == "forest_edge"
+    travel = json.loads((tmp_path / "d" / "shared_travel_000" / "meta.json").read_text())
+    assert travel["task"] is None and travel["seed"] == meta["seed"] and travel["frames"] == 30
+    assert len(EpisodeDataset(tmp_path / "d", 32, 16).episodes) == 2

@@ -1,0 +1,42 @@
+"""The scripted expert of a task from the shared start (evalapp/sim/tasks/shared.py): first select the task's
+tool on the hotbar (the empty hand for tasks that start with none), as a player would, then the task's own
+expert."""
+from __future__ import annotations
+
+from ..actions import noop
+from .base import EXPERTS, Expert
+
+
+class SharedStartExpert(Expert):
+    def __init__(self, task_id: str, tool):
+        self.inner = EXPERTS[task_id]()
+        self.tool = tool
+
+    def reset(self, env) -> None:
+        super().reset(env)
+        self.inner.reset(env)
+        self.ready = False
+
+    def _slot(self, env):
+        """Hotbar slot (0-8) holding the tool, or an empty one for the bare hand; None if there is none."""
+        slots = env.player.inventory.slots[:9]
+        for i, s in enumerate(slots):
+            if (s is None) if self.tool is None else (s is not None and s.item == self.tool):
+                return i
+        return None
+
+    def act(self, obs, env):
+        if not self.ready:
+            slot = self._slot(env)
+            if slot is not None and env.player.inventory.selected != slot:
+                a = noop()
+                a[f"hotbar.{slot + 1}"] = 1
+                return a
+            self.ready = True
+        return self.inner(obs, env)
+
+
+def make_shared_start_expert(task_id: str) -> SharedStartExpert:
+    from ..tasks.shared import shared_start_task
+
+    return SharedStartExpert(task_id, shared_start_task(task_id).tool)
