@@ -187,3 +187,21 @@ def test_free_bits_and_bc_reduction_and_kl_warmup(tiny_config):
 def test_bad_temperature_is_refused():
     with pytest.raises(ValueError, match="temperature"):
         GrootConfig(temperature=0.0)
+
+
+def test_lever_probe_runs_and_sees_the_zero_gradient_of_zero_gates(tmp_path):
+    import json
+
+    from groot.data import make_synthetic_episodes
+    from groot.levers import SETTINGS, TINY, run_setting
+
+    root = make_synthetic_episodes(tmp_path / "eps", n_episodes=6, length=40, size=32)
+    for ep in sorted(root.iterdir()):
+        meta = json.loads((ep / "meta.json").read_text())
+        (ep / "meta.json").write_text(json.dumps({"task": f"skill{meta['skill']}"}))
+    base = TINY.replace(d_model=32, chunk=16, max_video_len=32, cnn_widths=(8, 16, 16))
+    names = list(SETTINGS)
+    r0 = run_setting(names[0], root, steps=4, batch=2, probe_every=2, base=base)
+    r1 = run_setting(names[1], root, steps=4, batch=2, probe_every=2, base=base)
+    assert r0["curve"][0]["g_bc_enc"] == 0.0 and r1["curve"][0]["g_bc_enc"] > 0  # gates 0: no BC gradient at all
+    assert r0["n_tasks"] == 3 and r0["n_refs"] == 6 and 0 <= r0["nc_acc"] <= 1 and r0["tv"] >= 0

@@ -1,0 +1,201 @@
+"""Measure the levers against posterior collapse (issue 13 step 2) on a tiny model and a little data.
+
+For each setting (gate init, KL weight and BC reduction, free bits, KL warm-up) the same tiny model is trained
+from the same seed on the same segments, and every ``probe_every`` steps it records, on one fixed probe batch:
+
+  g_bc_enc   ||d BC / d posterior||: the behaviour-cloning gradient that reaches the goal encoder
+  g_kl_enc   ||d (w_KL * KL) / d posterior||: the KL gradient there
+  kl, bc     the raw KL (nats, summed over dims) and the per-step BC NLL
+  gate       mean |tanh(gate)| of the cross-attention layers
+
+and at the end, from one reference per episode (its first frames, idle ones dropped as at inference):
+
+  sep        between-task / within-task spread of the goal embeddings mu (centroid distances over mean distance
+             to the own centroid; ~1 or below = no separation)
+  nc_acc     leave-one-out nearest-centroid accuracy of the task from the goal (chance = 1 / tasks)
+  tv         mean total-variation distance between the button distributions the policy gives on the same
+             frames under two different tasks' references (0 = the goal changes nothing)
+
+    python -m groot.levers --data /work/groot-data/shared-128 --steps 300 --json > levers.jsonl
+
+Episodes are grouped by the ``task`` of their meta.json (evalapp dataset writes it); ones without a task (travel,
+random) are trained on but give no reference.
+"""
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import torch
+from torch.nn import functional as F
+
+from .config import GrootConfig
+from .data import EpisodeDataset, active_frames, resize_frames
+from .model import Groot
+from .train import TrainArgs, kl_weight_at, lr_at, make_optimizer
+
+TINY = GrootConfig(image_size=32, backbone="impala", cnn_widths=(16, 32, 32), cnn_stem=4, d_model=64, n_heads=4,
+                   mlp_ratio=2, n_pool_layers=1, n_encoder_layers=2, n_slots=1, max_video_len=64,
+                   n_decoder_layers=2, memory=64, chunk=64, temperature=1.0, action_embed_dim=16)
+
+# name -> (config changes, TrainArgs changes)
+SETTINGS: dict[str, tuple[dict, dict]] = {
+    "baseline (gate 0, KL 0.01, mean BC)": ({}, {}),
+    "gate_init 1.0": ({"gate_init": 1.0}, {}),
+    "BC summed over steps (KL 1/T as strong)": ({}, {"bc_reduction": "sum"}),
+    "free bits 2 nats": ({}, {"free_bits": 2.0}),
+    "KL warm-up (all steps)": ({}, {"kl_warmup": -1}),
+    "gate 1.0 + free bits 2 + warm-up": ({"gate_init": 1.0}, {"free_bits": 2.0, "kl_warmup": -1}),
+}
+
+
+def _grad_norm(loss, params) -> float:
+    if not loss.requires_grad:
+        return 0.0
+    grads = torch.autograd.grad(loss, params, retain_graph=True, allow_unused=True)
+    return float(sum(float((g.float() ** 2).sum()) for g in grads if g is not None) ** 0.5)
+
+
+def references(root: Path, size: int, n: int) -> tuple[list[str], list[np.ndarray], list[np.ndarray]]:
+    """(task labels, reference clips (n active frames at size), the raw frames of each episode) per episode."""
+    labels, refs, raw = [], [], []
+    for ep in sorted(p for p in Path(root).iterdir() if p.is_dir()):
+        meta = json.loads((ep / "meta.json").read_text()) if (ep / "meta.json").is_file() else {}
+        if not meta.get("task"):
+            continue
+        frames = np.load(ep / "frames.npy", mmap_mode="r")
+        actions = [json.loads(line) for line in open(ep / "actions.jsonl")]
+        clip = active_frames(np.asarray(frames), actions)[:n]
+        labels.append(meta["task"])
+        refs.append(resize_frames(clip, size))
+        raw.append(resize_frames(np.asarray(frames[:n]), size))
+    return labels, refs, raw
+
+
+@torch.no_grad()
+def goal_metrics(model: Groot, labels, refs, raw) -> dict:
+    if not labels:
+        return {"sep": float("nan"), "nc_acc": float("nan"), "tv": float("nan"), "mu_norm": float("nan"),
+                "n_refs": 0, "n_tasks": 0}
+    model.eval()
+    mus = torch.cat([model.encode_video(torch.from_numpy(r)[None])[:, 0] for r in refs])  # (E, d)
+    tasks = sorted(set(labels))
+    y = np.array([tasks.index(t) for t in labels])
+    cent = torch.stack([mus[y == k].mean(0) for k in range(len(tasks))])
+    within = float(torch.stack([(mus[i] - cent[y[i]]).norm() for i in range(len(mus))]).mean())
+    between = float(torch.pdist(cent).mean()) if len(tasks) > 1 else 0.0
+    correct = 0
+    for i in range(len(mus)):  # leave-one-out nearest centroid
+        c = cent.clone()
+        m = (y == y[i])
+        m[i] = False
+        if m.sum() == 0:
+            continue
+        c[y[i]] = mus[torch.from_numpy(m)].mean(0)
+        correct += int(int((c - mus[i]).norm(dim=1).argmin()) == y[i])
+    # TV between the policy's button distributions under two tasks' goals, on the frames of one episode
+    first_of = {t: labels.index(t) for t in tasks}
+    frames = torch.from_numpy(raw[first_of[tasks[0]]])[None]
+    T = frames.shape[1]
+    x = model.embed_frames(frames)
+    pb = torch.zeros(1, T, dtype=torch.long)
+    pc = torch.full((1, T), 60, dtype=torch.long)
+    first = torch.zeros(1, T, dtype=torch.bool)
+    first[:, 0] = True
+    probs = []
+    for t in tasks:
+        g = mus[first_of[t]][None, None]
+        (lb, _), _ = model.policy(x, pb, pc, first, g, model.initial_state(1))
+        probs.append(F.softmax(lb[0].float(), -1))
+    tvs = [0.5 * float((probs[a] - probs[b]).abs().sum(-1).mean()) for a in range(len(tasks))
+           for b in range(a + 1, len(tasks))]
+    model.train()
+    return {"sep": between / within if within > 0 else float("nan"), "nc_acc": correct / len(mus), "tv": float(np.mean(tvs)) if tvs else 0.0,
+            "mu_norm": float(mus.norm(dim=1).mean()), "n_refs": len(mus), "n_tasks": len(tasks)}
+
+
+def run_setting(name: str, data: Path, steps: int, batch: int, probe_every: int, seed: int = 0,
+                base: GrootConfig = TINY, log=None, dataset: Optional[EpisodeDataset] = None, refs=None) -> dict:
+    cfg_over, arg_over = SETTINGS[name]
+    cfg = base.replace(**cfg_over)
+    arg_over = dict(arg_over)
+    if arg_over.get("kl_warmup") == -1:
+        arg_over["kl_warmup"] = steps
+    args = TrainArgs(data=str(data), out="-", steps=steps, batch_size=batch, lr=3e-3,
+                     warmup=max(1, steps // 10), **arg_over)
+    torch.manual_seed(seed)
+    model = Groot(cfg).train()
+    ds = dataset or EpisodeDataset(data, cfg.image_size, cfg.chunk)
+    opt = make_optimizer(model, args)
+    rng = np.random.default_rng(seed)
+    gen = torch.Generator().manual_seed(seed)
+    probe = {k: torch.from_numpy(v) for k, v in ds.batch(rng.choice(len(ds), batch, replace=False)).items()}
+    enc = [p for n, p in model.named_parameters() if n.startswith("posterior.")]
+    curve = []
+    t0 = time.perf_counter()
+    for step in range(steps + 1):
+        if step % probe_every == 0 or step == steps:
+            out, _ = model(probe["frames"], probe["prev_button"], probe["prev_camera"], probe["first"],
+                           probe["button"], probe["camera"], probe["mask"], generator=torch.Generator().manual_seed(1))
+            w = kl_weight_at(step, args)
+            bc = out["bc"] if args.bc_reduction == "mean" else out["bc"] * probe["mask"].float().sum() / batch
+            row = {"step": step, "g_bc_enc": _grad_norm(args.bc_weight * bc, enc),
+                   "g_kl_enc": _grad_norm(w * out["kl_penalised"], enc), "kl": out["kl"].item(),
+                   "bc": out["bc"].item(),
+                   "gate": float(np.mean([abs(np.tanh(x.attn_gate.item())) for x in model.decoder.xattn]))}
+            curve.append(row)
+            if log:
+                log(f"{name} | " + " ".join(f"{k} {v:.4g}" for k, v in row.items()))
+        if step == steps:
+            break
+        for g in opt.param_groups:
+            g["lr"] = lr_at(step, args)
+        b = {k: torch.from_numpy(v) for k, v in ds.batch(rng.choice(len(ds), batch)).items()}
+        _, loss = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"],
+                        b["mask"], kl_weight=kl_weight_at(step, args), generator=gen, bc_reduction=args.bc_reduction,
+                        free_bits=args.free_bits)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(model.parameters(), args.grad_clip)
+        opt.step()
+    labels, clips, raw = refs if refs is not None else references(data, cfg.image_size, cfg.max_video_len)
+    end = goal_metrics(model, labels, clips, raw)
+    return {"setting": name, "steps": steps, "batch": batch, "seconds": round(time.perf_counter() - t0, 1),
+            "curve": curve, **end,
+            "g_bc_enc_mean": float(np.mean([r["g_bc_enc"] for r in curve[1:]])) if len(curve) > 1 else 0.0,
+            "g_kl_enc_mean": float(np.mean([r["g_kl_enc"] for r in curve[1:]])) if len(curve) > 1 else 0.0}
+
+
+def main(argv=None) -> None:
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--data", required=True, type=Path)
+    ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--batch", type=int, default=8)
+    ap.add_argument("--probe-every", type=int, default=50)
+    ap.add_argument("--settings", default="all", help="comma-separated indices into SETTINGS, or all")
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--json", action="store_true", help="one JSON object per setting on stdout")
+    a = ap.parse_args(argv)
+    torch.set_num_threads(a.threads)
+    import sys
+
+    names = list(SETTINGS) if a.settings == "all" else [list(SETTINGS)[int(i)] for i in a.settings.split(",")]
+    ds = EpisodeDataset(a.data, TINY.image_size, TINY.chunk)
+    refs = references(a.data, TINY.image_size, TINY.max_video_len)
+    print(f"{len(ds)} segments from {len(ds.episodes)} episodes; {len(refs[0])} references of "
+          f"{len(set(refs[0]))} tasks", file=sys.stderr)
+    for name in names:
+        r = run_setting(name, a.data, a.steps, a.batch, a.probe_every, log=lambda s: print(s, file=sys.stderr),
+                        dataset=ds, refs=refs)
+        print(json.dumps(r) if a.json else
+              f"{name}: g_bc_enc {r['g_bc_enc_mean']:.3g} g_kl_enc {r['g_kl_enc_mean']:.3g} kl {r['curve'][-1]['kl']:.3g} "
+              f"bc {r['curve'][-1]['bc']:.3g} sep {r['sep']:.3f} nc_acc {r['nc_acc']:.2f} tv {r['tv']:.4f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
