@@ -15,6 +15,11 @@ and at the end, from one reference per episode (its first frames, idle ones drop
   nc_acc     leave-one-out nearest-centroid accuracy of the task from the goal (chance = 1 / tasks)
   tv         mean total-variation distance between the button distributions the policy gives on the same
              frames under two different tasks' references (0 = the goal changes nothing)
+  bc_gain    BC NLL with each segment's goal swapped for another segment's, minus with its own (32 segments, mu
+             as at inference): > 0 = the decoder uses what the goal carries
+
+``init`` holds the same goal metrics for the untrained model: a random encoder already maps different videos to
+different points, so separation only counts as far as it beats ``init``.
 
     python -m groot.levers --data /work/groot-data/shared-128 --steps 300 --json > levers.jsonl
 
@@ -48,6 +53,7 @@ SETTINGS: dict[str, tuple[dict, dict]] = {
     "BC summed over steps (KL 1/T as strong)": ({}, {"bc_reduction": "sum"}),
     "free bits 2 nats": ({}, {"free_bits": 2.0}),
     "KL warm-up (all steps)": ({}, {"kl_warmup": -1}),
+    "gate 1.0 + BC summed": ({"gate_init": 1.0}, {"bc_reduction": "sum"}),
     "gate 1.0 + free bits 2 + warm-up": ({"gate_init": 1.0}, {"free_bits": 2.0, "kl_warmup": -1}),
 }
 
@@ -117,6 +123,17 @@ def goal_metrics(model: Groot, labels, refs, raw) -> dict:
             "mu_norm": float(mus.norm(dim=1).mean()), "n_refs": len(mus), "n_tasks": len(tasks)}
 
 
+@torch.no_grad()
+def bc_gain(model: Groot, b: dict) -> float:
+    """BC NLL (per step) with the goals of the batch rolled by one segment, minus with each segment's own goal."""
+    model.eval()
+    args = (b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"], b["mask"])
+    own, _ = model(*args)
+    swapped, _ = model(*args, goal=own["goal_mu"].roll(1, 0))
+    model.train()
+    return float(swapped["bc"] - own["bc"])
+
+
 def run_setting(name: str, data: Path, steps: int, batch: int, probe_every: int, seed: int = 0,
                 base: GrootConfig = TINY, log=None, dataset: Optional[EpisodeDataset] = None, refs=None) -> dict:
     cfg_over, arg_over = SETTINGS[name]
@@ -133,6 +150,9 @@ def run_setting(name: str, data: Path, steps: int, batch: int, probe_every: int,
     rng = np.random.default_rng(seed)
     gen = torch.Generator().manual_seed(seed)
     probe = {k: torch.from_numpy(v) for k, v in ds.batch(rng.choice(len(ds), batch, replace=False)).items()}
+    gain_batch = {k: torch.from_numpy(v) for k, v in ds.batch(rng.choice(len(ds), min(32, len(ds)), replace=False)).items()}
+    labels, clips, raw = refs if refs is not None else references(data, cfg.image_size, cfg.max_video_len)
+    init = goal_metrics(model, labels, clips, raw)
     enc = [p for n, p in model.named_parameters() if n.startswith("posterior.")]
     curve = []
     t0 = time.perf_counter()
@@ -161,10 +181,10 @@ def run_setting(name: str, data: Path, steps: int, batch: int, probe_every: int,
         loss.backward()
         torch.nn.utils.clip_grad_norm_(model.parameters(), args.grad_clip)
         opt.step()
-    labels, clips, raw = refs if refs is not None else references(data, cfg.image_size, cfg.max_video_len)
     end = goal_metrics(model, labels, clips, raw)
+    end["bc_gain"] = bc_gain(model, gain_batch)
     return {"setting": name, "steps": steps, "batch": batch, "seconds": round(time.perf_counter() - t0, 1),
-            "curve": curve, **end,
+            "curve": curve, **end, "init": init,
             "g_bc_enc_mean": float(np.mean([r["g_bc_enc"] for r in curve[1:]])) if len(curve) > 1 else 0.0,
             "g_kl_enc_mean": float(np.mean([r["g_kl_enc"] for r in curve[1:]])) if len(curve) > 1 else 0.0}
 
@@ -194,7 +214,8 @@ def main(argv=None) -> None:
                         dataset=ds, refs=refs)
         print(json.dumps(r) if a.json else
               f"{name}: g_bc_enc {r['g_bc_enc_mean']:.3g} g_kl_enc {r['g_kl_enc_mean']:.3g} kl {r['curve'][-1]['kl']:.3g} "
-              f"bc {r['curve'][-1]['bc']:.3g} sep {r['sep']:.3f} nc_acc {r['nc_acc']:.2f} tv {r['tv']:.4f}", flush=True)
+              f"bc {r['curve'][-1]['bc']:.3g} sep {r['sep']:.3f} nc_acc {r['nc_acc']:.2f} tv {r['tv']:.4f} "
+              f"bc_gain {r['bc_gain']:.4f}", flush=True)
 
 
 if __name__ == "__main__":
