@@ -12,7 +12,8 @@ Condition scale (paper appendix "Inference", from STEVE-1): two branches with se
 observations, one conditioned on the task video and one on a 128-frame free-travel video; their log-softmax
 logits are combined as (1 + lambda) * f(o, g_goal) - lambda * f(o, g_bias) and sampled with the Gumbel-max trick
 (the model's temperature divides the logits inside its heads, as the released code; ``temperature=`` here is an
-extra sampling temperature on top, 1 by default). Both branches run in one batched decoder call and share the frame embedding.
+extra sampling temperature on top, 1 by default). Both branches run in one batched decoder call and share the
+frame embedding.
 """
 from __future__ import annotations
 

@@ -119,7 +119,8 @@ def goal_metrics(model: Groot, labels, refs, raw) -> dict:
     tvs = [0.5 * float((probs[a] - probs[b]).abs().sum(-1).mean()) for a in range(len(tasks))
            for b in range(a + 1, len(tasks))]
     model.train()
-    return {"sep": between / within if within > 0 else float("nan"), "nc_acc": correct / len(mus), "tv": float(np.mean(tvs)) if tvs else 0.0,
+    return {"sep": between / within if within > 0 else float("nan"), "nc_acc": correct / len(mus),
+            "tv": float(np.mean(tvs)) if tvs else 0.0,
             "mu_norm": float(mus.norm(dim=1).mean()), "n_refs": len(mus), "n_tasks": len(tasks)}
 
 
@@ -150,7 +151,8 @@ def run_setting(name: str, data: Path, steps: int, batch: int, probe_every: int,
     rng = np.random.default_rng(seed)
     gen = torch.Generator().manual_seed(seed)
     probe = {k: torch.from_numpy(v) for k, v in ds.batch(rng.choice(len(ds), batch, replace=False)).items()}
-    gain_batch = {k: torch.from_numpy(v) for k, v in ds.batch(rng.choice(len(ds), min(32, len(ds)), replace=False)).items()}
+    gain_idx = rng.choice(len(ds), min(32, len(ds)), replace=False)
+    gain_batch = {k: torch.from_numpy(v) for k, v in ds.batch(gain_idx).items()}
     labels, clips, raw = refs if refs is not None else references(data, cfg.image_size, cfg.max_video_len)
     init = goal_metrics(model, labels, clips, raw)
     enc = [p for n, p in model.named_parameters() if n.startswith("posterior.")]
@@ -213,7 +215,8 @@ def main(argv=None) -> None:
         r = run_setting(name, a.data, a.steps, a.batch, a.probe_every, log=lambda s: print(s, file=sys.stderr),
                         dataset=ds, refs=refs)
         print(json.dumps(r) if a.json else
-              f"{name}: g_bc_enc {r['g_bc_enc_mean']:.3g} g_kl_enc {r['g_kl_enc_mean']:.3g} kl {r['curve'][-1]['kl']:.3g} "
+              f"{name}: g_bc_enc {r['g_bc_enc_mean']:.3g} g_kl_enc {r['g_kl_enc_mean']:.3g} "
+              f"kl {r['curve'][-1]['kl']:.3g} "
               f"bc {r['curve'][-1]['bc']:.3g} sep {r['sep']:.3f} nc_acc {r['nc_acc']:.2f} tv {r['tv']:.4f} "
               f"bc_gain {r['bc_gain']:.4f}", flush=True)
 

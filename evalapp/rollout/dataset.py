@@ -198,7 +198,8 @@ def run_episode(job: EpisodeJob) -> dict:
         if trunc or (success_at is not None and t - success_at >= LINGER):
             break
     meta = {**asdict(job), "frames": len(frames), "level": level, "success": success,
-            "max_level": int(info.get("max_level", 0) or 0) if scored else 0, "seconds": round(time.perf_counter() - t0, 2)}
+            "max_level": int(info.get("max_level", 0) or 0) if scored else 0,
+            "seconds": round(time.perf_counter() - t0, 2)}
     meta.pop("folder")
     tmp = final.with_name(final.name + f".tmp{os.getpid()}")
     write_episode(tmp, np.stack(frames), actions, meta)
