@@ -92,6 +92,8 @@ def goal_metrics(model: Groot, labels, refs, raw) -> dict:
     y = np.array([tasks.index(t) for t in labels])
     cent = torch.stack([mus[y == k].mean(0) for k in range(len(tasks))])
     within = float(torch.stack([(mus[i] - cent[y[i]]).norm() for i in range(len(mus))]).mean())
+    per_task = {t: {"centroid_norm": float(cent[k].norm()),
+                    "within": float((mus[y == k] - cent[k]).norm(dim=1).mean())} for k, t in enumerate(tasks)}
     between = float(torch.pdist(cent).mean()) if len(tasks) > 1 else 0.0
     correct = 0
     for i in range(len(mus)):  # leave-one-out nearest centroid
@@ -120,7 +122,7 @@ def goal_metrics(model: Groot, labels, refs, raw) -> dict:
            for b in range(a + 1, len(tasks))]
     model.train()
     return {"sep": between / within if within > 0 else float("nan"), "nc_acc": correct / len(mus),
-            "tv": float(np.mean(tvs)) if tvs else 0.0,
+            "tv": float(np.mean(tvs)) if tvs else 0.0, "per_task": per_task,
             "mu_norm": float(mus.norm(dim=1).mean()), "n_refs": len(mus), "n_tasks": len(tasks)}
 
 
