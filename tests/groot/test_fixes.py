@@ -172,7 +172,7 @@ def test_free_bits_and_bc_reduction_and_kl_warmup(tiny_config):
 
     out, loss = run(kl_weight=0.5)
     assert torch.allclose(loss, out["bc"] + 0.5 * out["kl"])
-    big = float(out["kl"]) + 10.0
+    big = out["kl"].item() + 10.0
     out_fb, loss_fb = run(kl_weight=0.5, free_bits=big)  # every slot under the floor: the KL is a constant
     assert torch.allclose(out_fb["kl"], out["kl"]) and torch.allclose(loss_fb, out["bc"] + 0.5 * big)
     out_s, loss_s = run(kl_weight=0.5, bc_reduction="sum")  # 2 segments of 10 valid steps
