@@ -39,7 +39,7 @@ from torch.nn import functional as F
 
 from .config import GrootConfig
 from .data import EpisodeDataset, active_frames, resize_frames
-from .model import Groot
+from .model import Groot, gaussian_kl
 from .train import TrainArgs, kl_weight_at, lr_at, make_optimizer
 
 TINY = GrootConfig(image_size=32, backbone="impala", cnn_widths=(16, 32, 32), cnn_stem=4, d_model=64, n_heads=4,
@@ -55,6 +55,10 @@ SETTINGS: dict[str, tuple[dict, dict]] = {
     "KL warm-up (all steps)": ({}, {"kl_warmup": -1}),
     "gate 1.0 + BC summed": ({"gate_init": 1.0}, {"bc_reduction": "sum"}),
     "gate 1.0 + free bits 2 + warm-up": ({"gate_init": 1.0}, {"free_bits": 2.0, "kl_warmup": -1}),
+    # not GROOT's self-imitation: the goal is encoded from a segment of *another episode of the same task* (meta.json's
+    # task), so it can only carry what the task's episodes share (travel/random segments keep their own)
+    "gate 1.0 + BC summed + goal from another episode of the task": (
+        {"gate_init": 1.0}, {"bc_reduction": "sum", "goal_source": "task"}),
 }
 
 
@@ -137,11 +141,59 @@ def bc_gain(model: Groot, b: dict) -> float:
     return float(swapped["bc"] - own["bc"])
 
 
+def segment_tasks(ds: EpisodeDataset) -> list:
+    """The meta.json task of each segment's episode (None without one)."""
+    tasks = []
+    for ep in ds.episodes:
+        meta = ep.path / "meta.json"
+        tasks.append(json.loads(meta.read_text()).get("task") if meta.is_file() else None)
+    return [tasks[e] for e, _ in ds.segments]
+
+
+def partners(idx, seg_task: list, seg_episode: list, rng) -> list:
+    """For each segment index, one from another episode of the same task (itself when there is none)."""
+    out = []
+    for i in idx:
+        t = seg_task[i]
+        pool = [j for j in range(len(seg_task))
+                if t is not None and seg_task[j] == t and seg_episode[j] != seg_episode[i]]
+        out.append(int(rng.choice(pool)) if pool else int(i))
+    return out
+
+
+def loss_terms(model: Groot, b: dict, ref: Optional[dict], args: TrainArgs, gen):
+    """-> (outputs, BC term as the loss counts it, penalised KL). ``ref`` given: the goal is encoded from it (its prior
+    from a prefix of it); otherwise from ``b`` itself (GROOT's self-imitation, Groot.forward)."""
+    B = b["frames"].shape[0]
+    if ref is None:
+        out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"], b["mask"],
+                       generator=gen, free_bits=args.free_bits)
+        kl = out["kl_penalised"]
+    else:
+        x = model.embed_frames(ref["frames"])
+        mask = ref["mask"]
+        mu_q, ls_q = model.encode(x, mask)
+        eps = torch.randn(mu_q.shape, generator=gen)
+        goal = mu_q + torch.exp(ls_q) * eps
+        T = mask.shape[1]
+        tau = 1 + (torch.rand(B, generator=gen) * mask.sum(1)).long().clamp(max=T - 1)
+        prefix = mask & (torch.arange(T)[None, :] < tau[:, None])
+        mu_p, ls_p = model.encode(x, prefix, prior=True)
+        kl_slots = gaussian_kl(mu_q, ls_q, mu_p, ls_p).mean(0)
+        kl = kl_slots.clamp(min=args.free_bits).sum() if args.free_bits > 0 else kl_slots.sum()
+        out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"], b["mask"],
+                       goal=goal)
+        out["kl"] = kl_slots.sum()
+    bc = out["bc"] if args.bc_reduction == "mean" else out["bc"] * b["mask"].float().sum() / B
+    return out, args.bc_weight * bc, kl
+
+
 def run_setting(name: str, data: Path, steps: int, batch: int, probe_every: int, seed: int = 0,
                 base: GrootConfig = TINY, log=None, dataset: Optional[EpisodeDataset] = None, refs=None) -> dict:
     cfg_over, arg_over = SETTINGS[name]
     cfg = base.replace(**cfg_over)
     arg_over = dict(arg_over)
+    goal_source = arg_over.pop("goal_source", "self")
     if arg_over.get("kl_warmup") == -1:
         arg_over["kl_warmup"] = steps
     args = TrainArgs(data=str(data), out="-", steps=steps, batch_size=batch, lr=3e-3,
@@ -152,22 +204,30 @@ def run_setting(name: str, data: Path, steps: int, batch: int, probe_every: int,
     opt = make_optimizer(model, args)
     rng = np.random.default_rng(seed)
     gen = torch.Generator().manual_seed(seed)
-    probe = {k: torch.from_numpy(v) for k, v in ds.batch(rng.choice(len(ds), batch, replace=False)).items()}
+    probe_idx = rng.choice(len(ds), batch, replace=False)
+    probe = {k: torch.from_numpy(v) for k, v in ds.batch(probe_idx).items()}
     gain_idx = rng.choice(len(ds), min(32, len(ds)), replace=False)
     gain_batch = {k: torch.from_numpy(v) for k, v in ds.batch(gain_idx).items()}
     labels, clips, raw = refs if refs is not None else references(data, cfg.image_size, cfg.max_video_len)
     init = goal_metrics(model, labels, clips, raw)
     enc = [p for n, p in model.named_parameters() if n.startswith("posterior.")]
+    seg_task = segment_tasks(ds) if goal_source == "task" else None
+    seg_episode = [e for e, _ in ds.segments]
+
+    def refs_for(idx):
+        return None if seg_task is None else \
+            {k: torch.from_numpy(v) for k, v in ds.batch(partners(idx, seg_task, seg_episode, rng)).items()}
+
+    probe_ref = refs_for(probe_idx)
+
     curve = []
     t0 = time.perf_counter()
     for step in range(steps + 1):
         if step % probe_every == 0 or step == steps:
-            out, _ = model(probe["frames"], probe["prev_button"], probe["prev_camera"], probe["first"],
-                           probe["button"], probe["camera"], probe["mask"], generator=torch.Generator().manual_seed(1))
+            out, bc, kl = loss_terms(model, probe, probe_ref, args, torch.Generator().manual_seed(1))
             w = kl_weight_at(step, args)
-            bc = out["bc"] if args.bc_reduction == "mean" else out["bc"] * probe["mask"].float().sum() / batch
-            row = {"step": step, "g_bc_enc": _grad_norm(args.bc_weight * bc, enc),
-                   "g_kl_enc": _grad_norm(w * out["kl_penalised"], enc), "kl": out["kl"].item(),
+            row = {"step": step, "g_bc_enc": _grad_norm(bc, enc),
+                   "g_kl_enc": _grad_norm(w * kl, enc), "kl": out["kl"].item(),
                    "bc": out["bc"].item(),
                    "gate": float(np.mean([abs(np.tanh(x.attn_gate.item())) for x in model.decoder.xattn]))}
             curve.append(row)
@@ -177,10 +237,10 @@ def run_setting(name: str, data: Path, steps: int, batch: int, probe_every: int,
             break
         for g in opt.param_groups:
             g["lr"] = lr_at(step, args)
-        b = {k: torch.from_numpy(v) for k, v in ds.batch(rng.choice(len(ds), batch)).items()}
-        _, loss = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"],
-                        b["mask"], kl_weight=kl_weight_at(step, args), generator=gen, bc_reduction=args.bc_reduction,
-                        free_bits=args.free_bits)
+        idx = rng.choice(len(ds), batch)
+        b = {k: torch.from_numpy(v) for k, v in ds.batch(idx).items()}
+        _, bc, kl = loss_terms(model, b, refs_for(idx), args, gen)
+        loss = bc + kl_weight_at(step, args) * kl
         opt.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(model.parameters(), args.grad_clip)

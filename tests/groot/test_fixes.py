@@ -206,3 +206,5 @@ def test_lever_probe_runs_and_sees_the_zero_gradient_of_zero_gates(tmp_path):
     assert r0["curve"][0]["g_bc_enc"] == 0.0 and r1["curve"][0]["g_bc_enc"] > 0  # gates 0: no BC gradient at all
     assert r0["n_tasks"] == 3 and r0["n_refs"] == 6 and 0 <= r0["nc_acc"] <= 1 and r0["tv"] >= 0
     assert r0["init"]["n_refs"] == 6 and abs(r0["bc_gain"]) < 1e-6  # closed gates: the goal changes nothing
+    r7 = run_setting(names[-1], root, steps=2, batch=2, probe_every=1, base=base)  # goal from another episode
+    assert r7["curve"][0]["g_bc_enc"] > 0 and r7["n_refs"] == 6
