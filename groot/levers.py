@@ -22,6 +22,7 @@ and at the end, from one reference per episode (its first frames, idle ones drop
 different points, so separation only counts as far as it beats ``init``.
 
     python -m groot.levers --data /work/groot-data/shared-128 --steps 300 --json > levers.jsonl
+    python -m groot.levers --data /work/groot-data/shared-128 --checkpoint run.pt      # a trained model's goal metrics
 
 Episodes are grouped by the ``task`` of their meta.json (evalapp dataset writes it); ones without a task (travel,
 random) are trained on but give no reference.
@@ -253,6 +254,22 @@ def run_setting(name: str, data: Path, steps: int, batch: int, probe_every: int,
             "g_kl_enc_mean": float(np.mean([r["g_kl_enc"] for r in curve[1:]])) if len(curve) > 1 else 0.0}
 
 
+def probe_checkpoint(path, data: Path, n_segments: int = 32, seed: int = 0) -> dict:
+    """The end-of-run goal metrics (sep, nc_acc, tv, bc_gain, per_task) of a saved checkpoint on ``data``."""
+    from .train import load_checkpoint
+
+    model, ckpt = load_checkpoint(path)
+    cfg = model.config
+    ds = EpisodeDataset(data, cfg.image_size, cfg.chunk)
+    idx = np.random.default_rng(seed).choice(len(ds), min(n_segments, len(ds)), replace=False)
+    labels, clips, raw = references(data, cfg.image_size, cfg.max_video_len)
+    r = goal_metrics(model, labels, clips, raw)
+    r["bc_gain"] = bc_gain(model, {k: torch.from_numpy(v) for k, v in ds.batch(idx).items()})
+    r["step"] = int(ckpt.get("step", 0))
+    r["gate"] = float(np.mean([abs(np.tanh(x.attn_gate.item())) for x in model.decoder.xattn]))
+    return r
+
+
 def main(argv=None) -> None:
     import argparse
 
@@ -264,8 +281,13 @@ def main(argv=None) -> None:
     ap.add_argument("--settings", default="all", help="comma-separated indices into SETTINGS, or all")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--json", action="store_true", help="one JSON object per setting on stdout")
+    ap.add_argument("--checkpoint", type=Path, default=None,
+                    help="instead of training: the goal metrics of this checkpoint on --data (one JSON line)")
     a = ap.parse_args(argv)
     torch.set_num_threads(a.threads)
+    if a.checkpoint is not None:
+        print(json.dumps(probe_checkpoint(a.checkpoint, a.data)))
+        return
     import sys
 
     names = list(SETTINGS) if a.settings == "all" else [list(SETTINGS)[int(i)] for i in a.settings.split(",")]
