@@ -40,6 +40,9 @@ def main() -> None:
               help="Nats per goal slot the KL may hold unpenalised (0 = off).")
 @click.option("--kl-warmup", default=0, show_default=True, type=click.IntRange(min=0),
               help="Steps over which the KL weight ramps up from 0 (0 = off).")
+@click.option("--goal-source", default="self", show_default=True, type=click.Choice(["self", "task"]),
+              help="self: encode the goal from the segment imitated (the paper); task: from another episode of the "
+                   "same task (meta.json 'task').")
 @click.option("--gate-init", default=None, type=float,
               help="Initial pre-tanh value of the cross-attention gates (default: the preset's, 0 = Flamingo's).")
 @click.option("--precision", default="auto", show_default=True, type=click.Choice(["auto", "bf16", "fp32"]),
@@ -53,7 +56,7 @@ def main() -> None:
 @click.option("--seed", default=0, show_default=True, type=int)
 @click.option("--threads", default=None, type=click.IntRange(min=1), help="torch CPU threads.")
 def train(data, preset, out, steps, batch_size, accumulate, lr, warmup, kl_weight, bc_reduction, free_bits,
-          kl_warmup, gate_init, precision, device, keep_null, resume, save_every, log_every, seed, threads):
+          kl_warmup, goal_source, gate_init, precision, device, keep_null, resume, save_every, log_every, seed, threads):
     """Train GROOT (BC + KL) on a folder of episodes and write a self-describing checkpoint.
 
     \b
@@ -74,7 +77,7 @@ def train(data, preset, out, steps, batch_size, accumulate, lr, warmup, kl_weigh
         raise click.BadParameter(str(exc), param_hint="--preset")
     args = TrainArgs(data=str(data), out=str(out), preset=preset, steps=steps, batch_size=batch_size,
                      accumulate=accumulate, lr=lr, warmup=warmup, kl_weight=kl_weight, bc_reduction=bc_reduction,
-                     free_bits=free_bits, kl_warmup=kl_warmup,
+                     free_bits=free_bits, kl_warmup=kl_warmup, goal_source=goal_source,
                      config_overrides=None if gate_init is None else {"gate_init": gate_init}, precision=precision,
                      device=device, drop_null=not keep_null, resume=resume, save_every=save_every,
                      log_every=log_every, seed=seed)

@@ -40,8 +40,8 @@ from torch.nn import functional as F
 
 from .config import GrootConfig
 from .data import EpisodeDataset, active_frames, resize_frames
-from .model import Groot, gaussian_kl
-from .train import TrainArgs, kl_weight_at, lr_at, make_optimizer
+from .model import Groot
+from .train import TrainArgs, kl_weight_at, loss_terms, lr_at, make_optimizer, partners, segment_tasks
 
 TINY = GrootConfig(image_size=32, backbone="impala", cnn_widths=(16, 32, 32), cnn_stem=4, d_model=64, n_heads=4,
                    mlp_ratio=2, n_pool_layers=1, n_encoder_layers=2, n_slots=1, max_video_len=64,
@@ -140,53 +140,6 @@ def bc_gain(model: Groot, b: dict) -> float:
     swapped, _ = model(*args, goal=own["goal_mu"].roll(1, 0))
     model.train()
     return float(swapped["bc"] - own["bc"])
-
-
-def segment_tasks(ds: EpisodeDataset) -> list:
-    """The meta.json task of each segment's episode (None without one)."""
-    tasks = []
-    for ep in ds.episodes:
-        meta = ep.path / "meta.json"
-        tasks.append(json.loads(meta.read_text()).get("task") if meta.is_file() else None)
-    return [tasks[e] for e, _ in ds.segments]
-
-
-def partners(idx, seg_task: list, seg_episode: list, rng) -> list:
-    """For each segment index, one from another episode of the same task (itself when there is none)."""
-    out = []
-    for i in idx:
-        t = seg_task[i]
-        pool = [j for j in range(len(seg_task))
-                if t is not None and seg_task[j] == t and seg_episode[j] != seg_episode[i]]
-        out.append(int(rng.choice(pool)) if pool else int(i))
-    return out
-
-
-def loss_terms(model: Groot, b: dict, ref: Optional[dict], args: TrainArgs, gen):
-    """-> (outputs, BC term as the loss counts it, penalised KL). ``ref`` given: the goal is encoded from it (its prior
-    from a prefix of it); otherwise from ``b`` itself (GROOT's self-imitation, Groot.forward)."""
-    B = b["frames"].shape[0]
-    if ref is None:
-        out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"], b["mask"],
-                       generator=gen, free_bits=args.free_bits)
-        kl = out["kl_penalised"]
-    else:
-        x = model.embed_frames(ref["frames"])
-        mask = ref["mask"]
-        mu_q, ls_q = model.encode(x, mask)
-        eps = torch.randn(mu_q.shape, generator=gen)
-        goal = mu_q + torch.exp(ls_q) * eps
-        T = mask.shape[1]
-        tau = 1 + (torch.rand(B, generator=gen) * mask.sum(1)).long().clamp(max=T - 1)
-        prefix = mask & (torch.arange(T)[None, :] < tau[:, None])
-        mu_p, ls_p = model.encode(x, prefix, prior=True)
-        kl_slots = gaussian_kl(mu_q, ls_q, mu_p, ls_p).mean(0)
-        kl = kl_slots.clamp(min=args.free_bits).sum() if args.free_bits > 0 else kl_slots.sum()
-        out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"], b["mask"],
-                       goal=goal)
-        out["kl"] = kl_slots.sum()
-    bc = out["bc"] if args.bc_reduction == "mean" else out["bc"] * b["mask"].float().sum() / B
-    return out, args.bc_weight * bc, kl
 
 
 def run_setting(name: str, data: Path, steps: int, batch: int, probe_every: int, seed: int = 0,

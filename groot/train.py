@@ -11,6 +11,7 @@ Checkpoint (``torch.save`` dict, loaded with ``weights_only=True``):
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import os
 import time
@@ -23,7 +24,7 @@ import torch
 
 from . import actions as A
 from .config import GrootConfig, get_preset
-from .model import Groot
+from .model import Groot, gaussian_kl
 
 CHECKPOINT_FORMAT = "groot-checkpoint"
 CHECKPOINT_VERSION = 1
@@ -52,6 +53,10 @@ class TrainArgs:
                                    # posterior keep a little information instead of being pulled onto the prior
     kl_warmup: int = 0             # steps over which the KL weight ramps linearly from 0 to kl_weight (KL annealing;
                                    # 0 = off): the goal can become informative before the KL pulls it back
+    goal_source: str = "self"      # "self": the goal is encoded from the segment being imitated (the paper's
+                                   # self-imitation; the goal can then carry the segment, not the task: docs/groot.md);
+                                   # "task": from a segment of another episode of the same task (meta.json "task";
+                                   # episodes without one use their own)
     grad_clip: float = 1.0         # keeps early steps of a from-scratch policy stable
     precision: str = "auto"        # "auto" (bf16 on CUDA with bf16 support, else fp32) | "bf16" | "fp32"
     device: str = "auto"           # "auto" | "cpu" | "cuda"
@@ -185,6 +190,54 @@ def load_checkpoint(path: Union[str, Path], map_location="cpu") -> tuple[Groot, 
     return model.to(map_location).eval(), ckpt
 
 
+def segment_tasks(ds) -> list:
+    """The meta.json task of each segment's episode (None without one)."""
+    tasks = []
+    for ep in ds.episodes:
+        meta = ep.path / "meta.json"
+        tasks.append(json.loads(meta.read_text()).get("task") if meta.is_file() else None)
+    return [tasks[e] for e, _ in ds.segments]
+
+
+def partners(idx, seg_task: list, seg_episode: list, rng) -> list:
+    """For each segment index, one from another episode of the same task (itself when there is none)."""
+    out = []
+    for i in idx:
+        t = seg_task[i]
+        pool = [j for j in range(len(seg_task))
+                if t is not None and seg_task[j] == t and seg_episode[j] != seg_episode[i]]
+        out.append(int(rng.choice(pool)) if pool else int(i))
+    return out
+
+
+def loss_terms(model: Groot, b: dict, ref: Optional[dict], args: TrainArgs, gen):
+    # goal_source "task": the goal comes from ``ref``, a segment of another episode of the same task
+    """-> (outputs, BC term as the loss counts it, penalised KL). ``ref`` given: the goal is encoded from it (its prior
+    from a prefix of it); otherwise from ``b`` itself (GROOT's self-imitation, Groot.forward)."""
+    B = b["frames"].shape[0]
+    if ref is None:
+        out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"], b["mask"],
+                       generator=gen, free_bits=args.free_bits)
+        kl = out["kl_penalised"]
+    else:
+        x = model.embed_frames(ref["frames"])
+        mask = ref["mask"]
+        mu_q, ls_q = model.encode(x, mask)
+        eps = torch.randn(mu_q.shape, generator=gen, device=mu_q.device, dtype=mu_q.dtype)
+        goal = mu_q + torch.exp(ls_q) * eps
+        T = mask.shape[1]
+        tau = 1 + (torch.rand(B, generator=gen, device=x.device) * mask.sum(1)).long().clamp(max=T - 1)
+        prefix = mask & (torch.arange(T, device=x.device)[None, :] < tau[:, None])
+        mu_p, ls_p = model.encode(x, prefix, prior=True)
+        kl_slots = gaussian_kl(mu_q.float(), ls_q.float(), mu_p.float(), ls_p.float()).mean(0)
+        kl = kl_slots.clamp(min=args.free_bits).sum() if args.free_bits > 0 else kl_slots.sum()
+        out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"], b["mask"],
+                       goal=goal)
+        out["kl"] = kl_slots.sum()
+    bc = out["bc"] if args.bc_reduction == "mean" else out["bc"] * b["mask"].float().sum() / B
+    return out, args.bc_weight * bc, kl
+
+
 # ------------------------------------------------------------------------------------------ the loop
 def _to_device(batch: dict, device) -> dict:
     return {k: torch.from_numpy(np.ascontiguousarray(v)).to(device) for k, v in batch.items()}
@@ -216,6 +269,10 @@ def train(args: TrainArgs, log: Callable[[str], None] = print, dataset=None) -> 
         dataset = EpisodeDataset(args.data, config.image_size, config.chunk, drop_null=args.drop_null)
     log(f"{len(dataset)} segments of {config.chunk} steps from {len(dataset.episodes)} episodes; "
         f"{model.num_params() / 1e6:.2f}M parameters; device {device}")
+    if args.goal_source not in ("self", "task"):
+        raise ValueError(f"goal_source {args.goal_source!r}: use 'self' or 'task'")
+    seg_task = segment_tasks(dataset) if args.goal_source == "task" else None
+    seg_episode = [e for e, _ in dataset.segments]
     optimizer = make_optimizer(model, args)
     if optimizer_state is not None:
         optimizer.load_state_dict(optimizer_state)
@@ -233,11 +290,17 @@ def train(args: TrainArgs, log: Callable[[str], None] = print, dataset=None) -> 
         for _ in range(args.accumulate):
             idx = rng.choice(len(dataset), size=args.batch_size, replace=len(dataset) < args.batch_size)
             b = _to_device(dataset.batch(idx), device)
+            ref = None if seg_task is None else \
+                _to_device(dataset.batch(partners(idx, seg_task, seg_episode, rng)), device)
             with torch.autocast(device.type, dtype=amp or torch.float32, enabled=amp is not None):
-                outputs, loss = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"],
-                                      b["button"], b["camera"], b["mask"], bc_weight=args.bc_weight,
-                                      kl_weight=kl_weight_at(step, args), generator=gen,
-                                      bc_reduction=args.bc_reduction, free_bits=args.free_bits)
+                if ref is None:
+                    outputs, loss = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"],
+                                          b["button"], b["camera"], b["mask"], bc_weight=args.bc_weight,
+                                          kl_weight=kl_weight_at(step, args), generator=gen,
+                                          bc_reduction=args.bc_reduction, free_bits=args.free_bits)
+                else:
+                    outputs, bc, kl = loss_terms(model, b, ref, args, gen)
+                    loss = bc + kl_weight_at(step, args) * kl
             (loss / args.accumulate).backward()
             totals["loss"] += loss.item() / args.accumulate
             totals["bc"] += outputs["bc"].item() / args.accumulate

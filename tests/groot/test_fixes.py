@@ -223,3 +223,30 @@ def test_lever_probe_of_a_checkpoint(trained_ckpt, synthetic_data, tmp_path):
         (ep / "meta.json").write_text(json.dumps({"task": f"skill{meta['skill']}"}))
     r = probe_checkpoint(trained_ckpt[0], data, n_segments=3)
     assert r["n_refs"] == 3 and r["step"] == 120 and set(r["per_task"]) == {"skill0", "skill1", "skill2"}
+
+
+def test_goal_from_another_episode_of_the_task(tmp_path, tiny_overrides):
+    import json
+
+    from groot.data import EpisodeDataset, make_synthetic_episodes
+    from groot.train import partners, segment_tasks, train
+
+    root = make_synthetic_episodes(tmp_path / "eps", n_episodes=6, length=40, size=32)
+    for ep in sorted(root.iterdir()):
+        meta = json.loads((ep / "meta.json").read_text())
+        (ep / "meta.json").write_text(json.dumps({"task": f"skill{meta['skill']}"} if meta["skill"] else {}))
+    ds = EpisodeDataset(root, 32, 16)
+    tasks, eps = segment_tasks(ds), [e for e, _ in ds.segments]
+    rng = np.random.default_rng(0)
+    for i, j in zip(range(len(ds)), partners(range(len(ds)), tasks, eps, rng)):
+        if tasks[i] is None:
+            assert j == i  # no task: its own segment
+        else:
+            assert tasks[j] == tasks[i] and eps[j] != eps[i]
+    args = TrainArgs(data=str(root), out=str(tmp_path / "t.pt"), steps=3, batch_size=2, warmup=1, goal_source="task",
+                     log_every=1000, config_overrides={**tiny_overrides, "chunk": 16, "gate_init": 1.0})
+    summary = train(args, log=lambda s: None)
+    assert summary["step"] == 3 and np.isfinite(summary["loss"]) and summary["kl"] > 0
+    with pytest.raises(ValueError, match="goal_source"):
+        train(TrainArgs(data=str(root), out=str(tmp_path / "u.pt"), steps=1, goal_source="other",
+                        config_overrides={**tiny_overrides, "chunk": 16}), log=lambda s: None)
