@@ -7,10 +7,7 @@
 
 See docs/sim.md for the engine API, task and expert interfaces, and the event names.
 """
-from .threads import choose_threading_layer as _choose_threading_layer
-
-# before the ray caster's first parallel loop: oneTBB where its wheel is installed, else workqueue (see threads.py)
-THREADING_LAYER = _choose_threading_layer()
-
+# first, before the ray caster's first parallel loop: choosing numba's threading layer is _layer's import
+from ._layer import THREADING_LAYER as THREADING_LAYER
 from .actions import BUTTONS, KEYS, noop, validate  # noqa: F401
 from .env import SimEnv, agent_view, make_env  # noqa: F401

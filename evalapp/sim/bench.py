@@ -15,7 +15,8 @@ def action_script(n: int, seed: int = 0) -> list[dict]:
              "camera": [float(rng.normal(0, 2)), float(rng.normal(0, 6))]} for _ in range(n)]
 
 
-def steps_per_second(task: str, size, steps: int, seed: int = 0, window: int = 100) -> tuple[float, float, float]:
+def steps_per_second(task: str, size: tuple[int, int], steps: int, seed: int = 0,
+                     window: int = 100) -> tuple[float, float, float]:
     """(wall steps/s, CPU ms per step, steps/s of the fastest ``window``-step stretch) after warming the JIT and
     the caches. The fastest stretch is timeit's "min of repeats": what the machine does when nothing else runs,
     while the overall figure includes whatever else the machine did meanwhile."""
@@ -39,7 +40,7 @@ def steps_per_second(task: str, size, steps: int, seed: int = 0, window: int = 1
     return steps / wall, cpu / steps * 1000, best
 
 
-def _cpu_times():
+def _cpu_times() -> list[int] | None:
     """The machine's CPU counters (/proc/stat's first line: user nice system idle iowait irq softirq steal), or
     None where there is no /proc."""
     try:
@@ -49,7 +50,7 @@ def _cpu_times():
         return None
 
 
-def _shares(before, after) -> dict:
+def _shares(before: list[int] | None, after: list[int] | None) -> dict:
     """Of all CPU time (every core) during the run: the share other processes used and the share the hypervisor
     stole (a virtual machine's neighbours), in percent; both make the wall figures drop."""
     if before is None or after is None:

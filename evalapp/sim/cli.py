@@ -2,12 +2,18 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 import numpy as np
 
 from .play import POLICIES
+
+if TYPE_CHECKING:
+    from .env import SimEnv
+    from .tasks.base import Task
 
 
 def _size(value: str) -> tuple[int, int]:
@@ -20,7 +26,7 @@ def _size(value: str) -> tuple[int, int]:
     return w, h
 
 
-def _task(task_id: str):
+def _task(task_id: str) -> Task:
     from .tasks import get_task
     try:
         return get_task(task_id)
@@ -41,7 +47,7 @@ def _out_path(out: str | None, suffix: str) -> Path | None:
 
 @click.group("sim", help="The embedded SkillForge world: record episodes, draw a contact sheet, benchmark.\n\n"
                          "Example: evalapp sim record --task collect_wood --policy scripted --seed 0 --out wood.mp4")
-def sim_group():
+def sim_group() -> None:
     pass
 
 
@@ -55,7 +61,7 @@ def sim_group():
 @click.option("--out", default=None, help="MP4 file to write (omit to only play and score).")
 @click.option("--size", default="640x360", show_default=True, help="Frame size WIDTHxHEIGHT.")
 @click.option("--json", "as_json", is_flag=True, help='Print {"task", "seed", "steps", "level", "max_level", "success"}.')
-def record_cmd(task_id, policy, seed, steps, out, size, as_json):
+def record_cmd(task_id: str, policy: str, seed: int, steps: int, out: str | None, size: str, as_json: bool) -> None:
     _task(task_id)
     path = _out_path(out, ".mp4")
     w, h = _size(size)
@@ -99,7 +105,8 @@ class _Mp4:
         self.c.close()
 
 
-def contact_sheet(task_ids=None, seed: int = 0, at_step: int = 60, tile=(320, 180), cols: int = 4) -> np.ndarray:
+def contact_sheet(task_ids: Iterable[str] | None = None, seed: int = 0, at_step: int = 60,
+                  tile: tuple[int, int] = (320, 180), cols: int = 4) -> np.ndarray:
     """One frame of each task (after ``at_step`` steps of its scripted expert, or the first frame when it
     has none) with its id written on it; returns the RGB sheet.
 
@@ -125,7 +132,7 @@ def contact_sheet(task_ids=None, seed: int = 0, at_step: int = 60, tile=(320, 18
     return np.concatenate(rows, 0)
 
 
-def _play_expert(tid, seed, steps, size):
+def _play_expert(tid: str, seed: int, steps: int, size: tuple[int, int]) -> tuple[SimEnv, int | None]:
     """A fresh episode of ``tid`` after up to ``steps`` steps of its scripted expert (none: the first frame),
     stopping at the top level; returns (env, the step that reached the top level or None)."""
     from .env import make_env
@@ -149,7 +156,7 @@ def _play_expert(tid, seed, steps, size):
 @click.option("--at-step", type=click.IntRange(0, 600), default=60, show_default=True,
               help="Steps of the scripted expert before the frame is taken.")
 @click.option("--task", "tasks", multiple=True, help="Only these tasks (repeatable).")
-def sheet_cmd(out, seed, at_step, tasks):
+def sheet_cmd(out: str, seed: int, at_step: int, tasks: tuple[str, ...]) -> None:
     path = _out_path(out, ".png")
     for t in tasks:
         _task(t)
@@ -165,7 +172,7 @@ def sheet_cmd(out, seed, at_step, tasks):
 @click.option("--steps", type=click.IntRange(20, 100000), default=400, show_default=True)
 @click.option("--task", "task_id", default="collect_wood", show_default=True)
 @click.option("--json", "as_json", is_flag=True)
-def bench_cmd(steps, task_id, as_json):
+def bench_cmd(steps: int, task_id: str, as_json: bool) -> None:
     _task(task_id)
     from .bench import format_bench, run_bench
     r = run_bench(task_id, steps)

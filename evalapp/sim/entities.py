@@ -7,6 +7,7 @@ episodes replay exactly.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,10 +15,13 @@ from .items import DYE_COLORS, ItemStack
 from .physics import Body, step_body
 from .textures import TEX
 
+if TYPE_CHECKING:
+    from .env import SimEnv
+
 WHITE = (1.0, 1.0, 1.0)
 
 
-def _tint(rgb):
+def _tint(rgb: tuple) -> tuple:
     return tuple(c / 235.0 for c in rgb)
 
 
@@ -31,7 +35,7 @@ class Entity:
     living = False
     _next_id = 0
 
-    def __init__(self, pos, yaw: float = 0.0):
+    def __init__(self, pos: np.ndarray, yaw: float = 0.0):
         self.body = Body(pos, self.half_w, self.height)
         self.yaw = float(yaw)
         self.health = float(self.max_health)
@@ -43,19 +47,19 @@ class Entity:
         self.id = Entity._next_id
 
     @property
-    def pos(self):
+    def pos(self) -> np.ndarray:
         return self.body.pos
 
-    def parts(self):
+    def parts(self) -> list[tuple]:
         """[(local offset (x, y, z), half extents (x, y, z), (side, top, front, bottom) textures, tint)]."""
         return []
 
-    def update(self, env) -> None:
+    def update(self, env: SimEnv) -> None:
         self.age += 1
         if self.hurt_ticks > 0:
             self.hurt_ticks -= 1
 
-    def boxes(self):
+    def boxes(self) -> list[tuple]:
         """Render records (see render.E_*) for this entity: one 16-float tuple per part."""
         out = []
         yaw = math.radians(self.yaw)
@@ -75,7 +79,7 @@ class Mob(Entity):
     attack_damage = 0.0
     drops: tuple = ()
 
-    def __init__(self, pos, yaw=0.0):
+    def __init__(self, pos: np.ndarray, yaw: float = 0.0):
         super().__init__(pos, yaw)
         self.goal = None
         self.goal_ticks = 0
@@ -83,7 +87,8 @@ class Mob(Entity):
         self.attack_cooldown = 0
         self.walk_phase = 0.0
 
-    def hurt(self, env, amount: float, source: str = "player", knock=None) -> bool:
+    def hurt(self, env: SimEnv, amount: float, source: str = "player",
+             knock: tuple[float, float] | None = None) -> bool:
         """Apply damage (with Minecraft's 10-tick invulnerability). Returns True if it took damage."""
         if self.hurt_ticks > 0 or not self.alive:
             return False
@@ -100,7 +105,7 @@ class Mob(Entity):
                 env.spawn_item(ItemStack(item, n), self.pos + np.array([0, 0.5, 0]))
         return True
 
-    def move_towards(self, env, target, speed):
+    def move_towards(self, env: SimEnv, target: np.ndarray, speed: float) -> float:
         dx, dz = target[0] - self.pos[0], target[2] - self.pos[2]
         d = math.hypot(dx, dz)
         if d < 1e-6:
@@ -113,7 +118,7 @@ class Mob(Entity):
         self._accel = (ax, az)
         return d
 
-    def update(self, env):
+    def update(self, env: SimEnv) -> None:
         super().update(env)
         self._accel = (0.0, 0.0)
         self.think(env)
@@ -137,7 +142,7 @@ class Mob(Entity):
         if self.pos[1] < -10:
             self.alive = False
 
-    def wander(self, env, speed=0.05):
+    def wander(self, env: SimEnv, speed: float = 0.05) -> None:
         if self.panic > 0:
             self.panic -= 1
             speed = speed * 2.4
@@ -156,11 +161,12 @@ class Mob(Entity):
         if self.move_towards(env, self.goal, speed) < 0.7:
             self.goal = None
 
-    def think(self, env):
+    def think(self, env: SimEnv) -> None:
         self.wander(env)
 
 
-def _legs(front_z, back_z, y, half, tex, tint, phase, width=0.18):
+def _legs(front_z: float, back_z: float, y: float, half: tuple, tex: tuple, tint: tuple, phase: float,
+          width: float = 0.18) -> list[tuple]:
     sw = 0.08 * math.sin(phase)
     return [((x, y, z + d), half, tex, tint)
             for (x, z, d) in ((width, front_z, sw), (-width, front_z, -sw), (width, back_z, -sw), (-width, back_z, sw))]
@@ -172,17 +178,17 @@ class Sheep(Mob):
     half_w, height = 0.45, 1.3
     speed = 0.05
 
-    def __init__(self, pos, yaw=0.0, color="white"):
+    def __init__(self, pos: np.ndarray, yaw: float = 0.0, color: str = "white"):
         super().__init__(pos, yaw)
         self.color = color
         self.sheared = False
         self.dyed = False
 
     @property
-    def drops(self):
+    def drops(self) -> tuple:
         return (("mutton", 1),) + (() if self.sheared else ((f"{self.color}_wool", 1),))
 
-    def parts(self):
+    def parts(self) -> list[tuple]:
         wool = TEX["e:wool"]
         skin = TEX["e:sheep_skin"]
         face = TEX["e:sheep_face"]
@@ -204,7 +210,7 @@ class Cow(Mob):
     speed = 0.05
     drops = (("beef", 2),)
 
-    def parts(self):
+    def parts(self) -> list[tuple]:
         c, f = TEX["e:cow"], TEX["e:cow_face"]
         parts = [((0, 0.95, -0.05), (0.3, 0.3, 0.55), (c, c, c, c), WHITE),
                  ((0, 1.15, 0.65), (0.22, 0.22, 0.18), (c, c, f, c), WHITE)]
@@ -221,10 +227,10 @@ class Zombie(Mob):
     attack_damage = 3.0
     drops = (("rotten_flesh", 1),)
 
-    def think(self, env):
+    def think(self, env: SimEnv) -> None:
         chase_attack(self, env, reach=1.6, cooldown=20)
 
-    def parts(self):
+    def parts(self) -> list[tuple]:
         s, f, sh, pa = TEX["e:zombie_skin"], TEX["e:zombie_face"], TEX["e:zombie_shirt"], TEX["e:zombie_pants"]
         sw = 0.12 * math.sin(self.walk_phase)
         return [((0.12, 0.38, sw), (0.12, 0.38, 0.12), (pa, pa, pa, pa), WHITE),
@@ -244,22 +250,22 @@ class Spider(Mob):
     attack_damage = 2.0
     drops = (("string", 1), ("spider_eye", 1))
 
-    def think(self, env):
+    def think(self, env: SimEnv) -> None:
         chase_attack(self, env, reach=1.9, cooldown=20)
 
-    def parts(self):
-        b, f, l = TEX["e:spider"], TEX["e:spider_face"], TEX["e:spider_leg"]
+    def parts(self) -> list[tuple]:
+        b, f, leg = TEX["e:spider"], TEX["e:spider_face"], TEX["e:spider_leg"]
         parts = [((0, 0.5, -0.45), (0.45, 0.35, 0.5), (b, b, b, b), WHITE),
                  ((0, 0.5, 0.3), (0.3, 0.25, 0.25), (b, b, f, b), WHITE)]
         sw = 0.1 * math.sin(self.walk_phase)
         for i, z in enumerate((0.35, 0.15, -0.05, -0.25)):
             d = sw if i % 2 else -sw
-            parts.append(((0.7, 0.45, z + d), (0.45, 0.05, 0.05), (l, l, l, l), WHITE))
-            parts.append(((-0.7, 0.45, z - d), (0.45, 0.05, 0.05), (l, l, l, l), WHITE))
+            parts.append(((0.7, 0.45, z + d), (0.45, 0.05, 0.05), (leg, leg, leg, leg), WHITE))
+            parts.append(((-0.7, 0.45, z - d), (0.45, 0.05, 0.05), (leg, leg, leg, leg), WHITE))
         return parts
 
 
-def chase_attack(mob: Mob, env, reach: float, cooldown: int) -> None:
+def chase_attack(mob: Mob, env: SimEnv, reach: float, cooldown: int) -> None:
     """Hostile behaviour: walk at the player within 24 blocks, hit when in reach (Minecraft-like)."""
     p = env.player
     if not p.alive or env.player.sleeping:
@@ -286,7 +292,7 @@ class SnowGolem(Mob):
     speed = 0.06
     drops = (("snowball", 4),)
 
-    def think(self, env):
+    def think(self, env: SimEnv) -> None:
         self.wander(env, 0.05)
         # throws snowballs at hostile mobs within 10 blocks: knockback, no damage (except to blazes)
         if self.age % 20 == 0:
@@ -299,7 +305,7 @@ class SnowGolem(Mob):
                     self.yaw = math.degrees(math.atan2(-d[0], d[2]))
                     break
 
-    def parts(self):
+    def parts(self) -> list[tuple]:
         s, p, c = TEX["e:snow"], TEX["pumpkin_side"], TEX["carved_pumpkin"]
         pt = TEX["pumpkin_top"]
         return [((0, 0.33, 0), (0.33, 0.33, 0.33), (s, s, s, s), WHITE),
@@ -316,12 +322,12 @@ class ItemEntity(Entity):
     kind = "item"
     half_w, height = 0.125, 0.25
 
-    def __init__(self, pos, stack: ItemStack, pickup_delay: int = 10):
+    def __init__(self, pos: np.ndarray, stack: ItemStack, pickup_delay: int = 10):
         super().__init__(pos)
         self.stack = stack
         self.pickup_delay = pickup_delay
 
-    def update(self, env):
+    def update(self, env: SimEnv) -> None:
         super().update(env)
         if self.pickup_delay > 0:
             self.pickup_delay -= 1
@@ -330,7 +336,7 @@ class ItemEntity(Entity):
         if self.age > 6000 or self.pos[1] < -10:
             self.alive = False
 
-    def parts(self):
+    def parts(self) -> list[tuple]:
         t = TEX["icon:" + self.stack.item]
         bob = 0.1 + 0.05 * math.sin(self.age * 0.15)
         return [((0, 0.125 + bob, 0), (0.125, 0.125, 0.125), (t, t, t, t), WHITE)]
@@ -344,7 +350,7 @@ class Projectile(Entity):
     half_w, height = 0.1, 0.1
     gravity = 0.05
 
-    def __init__(self, pos, vel, damage_scale: float = 2.0, shooter="player"):
+    def __init__(self, pos: np.ndarray, vel: np.ndarray, damage_scale: float = 2.0, shooter: str = "player"):
         super().__init__(pos)
         self.body.vel[:] = vel
         self.damage_scale = damage_scale
@@ -352,12 +358,12 @@ class Projectile(Entity):
         self.shooter = shooter
         self._set_yaw()
 
-    def _set_yaw(self):
+    def _set_yaw(self) -> None:
         v = self.body.vel
         if abs(v[0]) + abs(v[2]) > 1e-6:
             self.yaw = math.degrees(math.atan2(-v[0], v[2]))
 
-    def update(self, env):
+    def update(self, env: SimEnv) -> None:
         super().update(env)
         if self.stuck:
             if self.age > 1200:
@@ -389,13 +395,13 @@ class Projectile(Entity):
         if self.pos[1] < -10:
             self.alive = False
 
-    def parts(self):
+    def parts(self) -> list[tuple]:
         t = TEX["e:arrow"] if self.kind == "arrow" else TEX["e:trident"]
         ln = 0.25 if self.kind == "arrow" else 0.5
         return [((0, 0.05, 0), (0.03, 0.03, ln), (t, t, t, t), WHITE)]
 
 
-def _segment_hits(p, v, e: Entity) -> bool:
+def _segment_hits(p: np.ndarray, v: np.ndarray, e: Entity) -> bool:
     lo = e.pos - np.array([e.body.half_w, 0, e.body.half_w])
     hi = e.pos + np.array([e.body.half_w, e.body.height, e.body.half_w])
     t0, t1 = 0.0, 1.0
@@ -424,12 +430,12 @@ class Boat(Entity):
     kind = "boat"
     half_w, height = 0.7, 0.5
 
-    def __init__(self, pos, yaw=0.0):
+    def __init__(self, pos: np.ndarray, yaw: float = 0.0):
         super().__init__(pos, yaw)
         self.rider = None
         self.distance_rowed = 0.0
 
-    def update(self, env):
+    def update(self, env: SimEnv) -> None:
         super().update(env)
         b = self.body
         from .physics import update_liquid_flags
@@ -453,14 +459,14 @@ class Boat(Entity):
         b.vel[2] *= fr
         self.distance_rowed += math.hypot(d[0], d[2]) if self.rider is not None else 0.0
 
-    def row(self, forward: float, turn: float):
+    def row(self, forward: float, turn: float) -> None:
         self.yaw += turn * 4.0
         if forward:
             a = math.radians(self.yaw)
             self.body.vel[0] += -math.sin(a) * 0.04 * forward
             self.body.vel[2] += math.cos(a) * 0.04 * forward
 
-    def parts(self):
+    def parts(self) -> list[tuple]:
         t = TEX["e:boat"]
         return [((0, 0.12, 0), (0.62, 0.1, 0.9), (t, t, t, t), WHITE),
                 ((0.58, 0.35, 0), (0.06, 0.2, 0.9), (t, t, t, t), WHITE),

@@ -5,12 +5,16 @@ with INTER_LINEAR, which is what an agent would see after VPT's resize of the fu
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
 
 from .overlays import composite_kernel
 from .textures import icon
+
+if TYPE_CHECKING:
+    from .player import Player
 
 BASE_W, BASE_H = 640, 360
 G = 2            # GUI scale
@@ -57,16 +61,16 @@ _HEART_FULL, _HEART_HALF, _HEART_EMPTY = _heart(True), _heart(False, True), _hea
 _BUBBLE, _ARMOR, _FOOD = _bubble(), _shirt(), _drumstick()
 
 
-def _up(sprite, k=G):
+def _up(sprite: np.ndarray, k: int = G) -> np.ndarray:
     return cv2.resize(sprite, None, fx=k, fy=k, interpolation=cv2.INTER_NEAREST)
 
 
-def _text(layer, s, x, y, scale=0.4):
+def _text(layer: np.ndarray, s: str, x: int, y: int, scale: float = 0.4) -> None:
     cv2.putText(layer, s, (x + 1, y + 1), cv2.FONT_HERSHEY_SIMPLEX, scale, (60, 60, 60, 255), 1, cv2.LINE_AA)
     cv2.putText(layer, s, (x, y), cv2.FONT_HERSHEY_SIMPLEX, scale, (255, 255, 255, 255), 1, cv2.LINE_AA)
 
 
-def _slot_box(layer, x, y, selected=False):
+def _slot_box(layer: np.ndarray, x: int, y: int, selected: bool = False) -> None:
     if selected:
         cv2.rectangle(layer, (x - 2, y - 2), (x + 42, y + 42), (250, 250, 250, 255), 3)
         return
@@ -74,7 +78,7 @@ def _slot_box(layer, x, y, selected=False):
     cv2.rectangle(layer, (x, y), (x + 40, y + 40), (120, 120, 120, 230), 2)
 
 
-def _put_icon(layer, item, count, x, y):
+def _put_icon(layer: np.ndarray, item: str, count: int, x: int, y: int) -> None:
     ic = _up(icon(item))
     composite_rgba(layer, ic, x + 4, y + 4)
     if count > 1:
@@ -82,7 +86,7 @@ def _put_icon(layer, item, count, x, y):
         _text(layer, s, x + 38 - 9 * len(s), y + 37, 0.45)
 
 
-def composite_rgba(dst, src, x0, y0):
+def composite_rgba(dst: np.ndarray, src: np.ndarray, x0: int, y0: int) -> None:
     """Alpha-composite RGBA onto RGBA (keeps the destination's alpha at its max)."""
     h, w = src.shape[:2]
     ys, xs = slice(max(0, y0), min(dst.shape[0], y0 + h)), slice(max(0, x0), min(dst.shape[1], x0 + w))
@@ -137,7 +141,7 @@ def draw_hud_layer(state: tuple) -> np.ndarray:
     return L
 
 
-def _draw_inventory_screen(L):
+def _draw_inventory_screen(L: np.ndarray) -> None:
     """A plain inventory window (dimmed background, 4 x 9 slots); a crafting screen would draw on top of it."""
     L[..., :3] = (L[..., :3] * 0.3).astype(np.uint8)
     L[..., 3] = np.maximum(L[..., 3], 140)
@@ -147,7 +151,7 @@ def _draw_inventory_screen(L):
     _text(L, "Inventory", x0 + 12, y0 + 20, 0.5)
 
 
-def hud_state(player) -> tuple:
+def hud_state(player: Player) -> tuple:
     inv = player.inventory
     hotbar = tuple((s.item, s.count) if s is not None else None for s in inv.slots[:9])
     off = (inv.offhand.item, inv.offhand.count) if inv.offhand is not None else None
@@ -195,7 +199,7 @@ class HudCache:
         self._layers: dict = {}
         self._held: dict = {}
 
-    def _layer_crop(self, state, W, H):
+    def _layer_crop(self, state: tuple, W: int, H: int) -> tuple[np.ndarray, int, int, np.ndarray]:
         """(crop, x0, y0, layer): the layer and its smallest box holding every pixel with alpha > 0, so that a
         step composites the hotbar and hearts instead of a full-frame RGBA layer."""
         key = (state, W, H)
@@ -214,7 +218,7 @@ class HudCache:
             self._layers[key] = v
         return v
 
-    def held(self, item, pose, W, H):
+    def held(self, item: str | None, pose: str, W: int, H: int) -> tuple[np.ndarray, int, int]:
         key = (item, pose, W, H)
         v = self._held.get(key)
         if v is None:
@@ -229,7 +233,7 @@ class HudCache:
             self._held[key] = v
         return v
 
-    def draw(self, frame: np.ndarray, player, pose: str) -> None:
+    def draw(self, frame: np.ndarray, player: Player, pose: str) -> None:
         H, W = frame.shape[:2]
         if player.screen is None and not player.sleeping:
             main = player.inventory.mainhand

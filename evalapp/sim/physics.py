@@ -29,7 +29,7 @@ LAVA = BLOCKS["lava"]
 
 
 @njit(cache=True, inline="always")
-def _cell(blocks, x, y, z):
+def _cell(blocks: np.ndarray, x: int, y: int, z: int):
     if y < 0:
         return 6          # bedrock below the world
     if y >= blocks.shape[1]:
@@ -38,7 +38,8 @@ def _cell(blocks, x, y, z):
 
 
 @njit(cache=True)
-def _clip_axis(blocks, solid, boxlut, mn, mx, axis, d):
+def _clip_axis(blocks: np.ndarray, solid: np.ndarray, boxlut: np.ndarray, mn: np.ndarray, mx: np.ndarray, axis: int,
+               d: float):
     """Clip displacement ``d`` of box [mn, mx] along ``axis`` against solid cells."""
     if d == 0.0:
         return 0.0
@@ -80,12 +81,13 @@ def _clip_axis(blocks, solid, boxlut, mn, mx, axis, d):
 
 
 @njit(cache=True)
-def _has_ground(blocks, solid, boxlut, mn, mx):
+def _has_ground(blocks: np.ndarray, solid: np.ndarray, boxlut: np.ndarray, mn: np.ndarray, mx: np.ndarray):
     return _clip_axis(blocks, solid, boxlut, mn, mx, 1, -0.6) > -0.6 + 1e-9
 
 
 @njit(cache=True)
-def move_box(blocks, solid, boxlut, pos, half_w, height, vel, sneak_edge):
+def move_box(blocks: np.ndarray, solid: np.ndarray, boxlut: np.ndarray, pos: np.ndarray, half_w: float, height: float,
+             vel: np.ndarray, sneak_edge: bool) -> np.ndarray:
     """Move an entity box (feet-centre ``pos``) by ``vel``; returns the displacement actually made.
 
     ``sneak_edge`` keeps a grounded box from moving off an edge (Minecraft's sneaking).
@@ -119,7 +121,8 @@ def move_box(blocks, solid, boxlut, pos, half_w, height, vel, sneak_edge):
 
 
 @njit(cache=True)
-def box_touches(blocks, lut, pos, half_w, height, y_lo_frac, y_hi_frac):
+def box_touches(blocks: np.ndarray, lut: np.ndarray, pos: np.ndarray, half_w: float, height: float, y_lo_frac: float,
+                y_hi_frac: float) -> bool:
     """True if any cell overlapped by the box slice [y_lo_frac, y_hi_frac] of its height has lut[b]."""
     x0 = math.floor(pos[0] - half_w + 1e-3)
     x1 = math.floor(pos[0] + half_w - 1e-3)
@@ -136,7 +139,8 @@ def box_touches(blocks, lut, pos, half_w, height, y_lo_frac, y_hi_frac):
 
 
 @njit(cache=True)
-def box_free(blocks, solid, boxlut, pos, half_w, height):
+def box_free(blocks: np.ndarray, solid: np.ndarray, boxlut: np.ndarray, pos: np.ndarray, half_w: float,
+             height: float) -> bool:
     """True if the box overlaps no solid collision box (used before placing a block or spawning)."""
     mn = np.array([pos[0] - half_w, pos[1], pos[2] - half_w])
     mx = np.array([pos[0] + half_w, pos[1] + height, pos[2] + half_w])
@@ -159,7 +163,7 @@ class Body:
     __slots__ = ("pos", "vel", "half_w", "height", "on_ground", "in_water", "in_lava", "eyes_in_water",
                  "hit_wall", "fall_distance")
 
-    def __init__(self, pos, half_w, height):
+    def __init__(self, pos: np.ndarray, half_w: float, height: float):
         self.pos = np.array(pos, dtype=np.float64)
         self.vel = np.zeros(3)
         self.half_w = float(half_w)
@@ -191,8 +195,8 @@ def update_liquid_flags(body: Body, blocks: np.ndarray, eye_frac: float = 0.9) -
     body.eyes_in_water = box_touches(blocks, WATER_LUT, ey, 0.05, 0.01, 0.0, 1.0)
 
 
-def step_body(body: Body, blocks: np.ndarray, accel_xz=(0.0, 0.0), jump=False, sneak_edge=False,
-              gravity=GRAVITY, swim_up=False) -> float:
+def step_body(body: Body, blocks: np.ndarray, accel_xz: tuple[float, float] = (0.0, 0.0), jump: bool = False,
+              sneak_edge: bool = False, gravity: float = GRAVITY, swim_up: bool = False) -> float:
     """One tick of Minecraft-like motion for ``body``. Returns the fall distance on landing (0 if none)."""
     update_liquid_flags(body, blocks)
     v = body.vel

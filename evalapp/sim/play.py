@@ -2,11 +2,17 @@
 `evalapp sim record` and `evalapp sim sheet` run. Agents live elsewhere (evalapp/rollout, groot)."""
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .actions import BUTTONS, noop
+
+if TYPE_CHECKING:
+    from .env import SimEnv
+    from .experts import Expert
 
 POLICIES = ("scripted", "random", "noop")
 
@@ -18,24 +24,24 @@ class RandomPolicy:
     def __init__(self, seed: int = 0):
         self.rng = np.random.default_rng([seed, 99])
 
-    def reset(self, env) -> None:
+    def reset(self, env: SimEnv) -> None:
         pass
 
-    def __call__(self, obs, env) -> dict:
+    def __call__(self, obs: dict[str, Any], env: SimEnv) -> dict:
         a = {k: int(self.rng.random() < 0.15) for k in BUTTONS if k not in ("ESC", "inventory")}
         a["camera"] = np.clip(self.rng.normal(0, 5, 2), -20, 20)
         return a
 
 
 class NoopPolicy:
-    def reset(self, env) -> None:
+    def reset(self, env: SimEnv) -> None:
         pass
 
-    def __call__(self, obs, env) -> dict:
+    def __call__(self, obs: dict[str, Any], env: SimEnv) -> dict:
         return noop()
 
 
-def make_policy(name: str, task_id: str, seed: int = 0):
+def make_policy(name: str, task_id: str, seed: int = 0) -> Expert | RandomPolicy | NoopPolicy:
     if name == "scripted":
         from .experts import make_expert
         return make_expert(task_id)
@@ -61,8 +67,9 @@ class Episode:
                 "max_level": self.max_level, "success": self.success}
 
 
-def play(task_id: str, policy: str = "scripted", seed: int = 0, steps: int = 600, render_size=(640, 360),
-         on_frame=None, until_success: bool = False) -> Episode:
+def play(task_id: str, policy: str = "scripted", seed: int = 0, steps: int = 600,
+         render_size: tuple[int, int] = (640, 360), on_frame: Callable[[np.ndarray], object] | None = None,
+         until_success: bool = False) -> Episode:
     """Run ``steps`` steps (or until truncation, or the first success with ``until_success``);
     ``on_frame(pov)`` gets every frame, the first included."""
     from .env import make_env
@@ -72,13 +79,13 @@ def play(task_id: str, policy: str = "scripted", seed: int = 0, steps: int = 600
     pol.reset(env)
     if on_frame is not None:
         on_frame(obs["pov"])
-    events = []
-    n = 0
-    for n in range(1, steps + 1):
+    events = []               # one list of event names per step played
+    for _ in range(steps):
         obs, _, _, truncated, info = env.step(pol(obs, env))
         events.append(info["events"])
         if on_frame is not None:
             on_frame(obs["pov"])
         if truncated or (until_success and info.get("success")):
             break
-    return Episode(task_id, seed, n, int(info["level"]), int(info["max_level"]), bool(info["success"]), events)
+    return Episode(task_id, seed, len(events), int(info["level"]), int(info["max_level"]), bool(info["success"]),
+                   events)

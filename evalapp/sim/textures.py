@@ -9,13 +9,13 @@ from __future__ import annotations
 import numpy as np
 
 from .blocks import BLOCK_LIST, face_texture_names
-from .items import DYE_COLORS, ITEM_LIST
+from .items import DYE_COLORS, ITEM_LIST, Item
 
 S = 16
 _rng = np.random.default_rng(1234)
 
 
-def _noise(base, amp, size=S, alpha=255):
+def _noise(base: tuple, amp: float, size: int = S, alpha: int = 255) -> np.ndarray:
     base = np.array(base, np.float32)
     n = _rng.uniform(-amp, amp, (size, size, 1)).astype(np.float32)
     rgb = np.clip(base[None, None, :] * (1 + n), 0, 255)
@@ -25,22 +25,22 @@ def _noise(base, amp, size=S, alpha=255):
     return out
 
 
-def _blank():
+def _blank() -> np.ndarray:
     return np.zeros((S, S, 4), np.uint8)
 
 
-def _px(t, y, x, rgb, a=255):
+def _px(t: np.ndarray, y: int, x: int, rgb: tuple, a: int = 255) -> None:
     if 0 <= y < S and 0 <= x < S:
         t[y, x, :3] = rgb
         t[y, x, 3] = a
 
 
-def _rect(t, y0, x0, y1, x1, rgb, a=255):
+def _rect(t: np.ndarray, y0: int, x0: int, y1: int, x1: int, rgb: tuple, a: int = 255) -> None:
     t[max(0, y0):y1, max(0, x0):x1, :3] = rgb
     t[max(0, y0):y1, max(0, x0):x1, 3] = a
 
 
-def _line(t, y0, x0, y1, x1, rgb, width=1):
+def _line(t: np.ndarray, y0: int, x0: int, y1: int, x1: int, rgb: tuple, width: int = 1) -> None:
     n = max(abs(y1 - y0), abs(x1 - x0)) + 1
     for i in range(n):
         f = i / max(1, n - 1)
@@ -125,7 +125,8 @@ def _block_textures() -> dict[str, np.ndarray]:
     for name, col in (("dandelion", (250, 230, 40)), ("poppy", (210, 30, 30)), ("cornflower", (70, 100, 230))):
         f = _blank()
         _line(f, 15, 8, 7, 8, (60, 140, 40))
-        _px(f, 11, 7, (60, 140, 40)); _px(f, 10, 6, (60, 140, 40))
+        _px(f, 11, 7, (60, 140, 40))
+        _px(f, 10, 6, (60, 140, 40))
         _rect(f, 4, 6, 8, 11, col)
         _px(f, 5, 8, (250, 250, 150) if name != "dandelion" else (240, 160, 20))
         T[name] = f
@@ -140,7 +141,8 @@ def _block_textures() -> dict[str, np.ndarray]:
     wh = _blank()
     for x in range(1, 15, 3):
         _line(wh, 15, x, 5, x, (120, 170, 40))
-        _px(wh, 5, x, (200, 190, 60)); _px(wh, 4, x, (200, 190, 60))
+        _px(wh, 5, x, (200, 190, 60))
+        _px(wh, 4, x, (200, 190, 60))
     T["wheat"] = wh
     pk = _noise((227, 140, 26), 0.08)
     for x in (1, 5, 10, 14):
@@ -154,7 +156,8 @@ def _block_textures() -> dict[str, np.ndarray]:
         cp[y, x, :3] = (40, 25, 5)
     _rect(cp, 6, 7, 8, 9, (40, 25, 5))   # nose
     _rect(cp, 10, 3, 12, 13, (40, 25, 5))   # mouth
-    cp[12, 4:7, :3] = (40, 25, 5); cp[12, 9:12, :3] = (40, 25, 5)
+    cp[12, 4:7, :3] = (40, 25, 5)
+    cp[12, 9:12, :3] = (40, 25, 5)
     T["carved_pumpkin"] = cp
     T["snow_block"] = _noise((245, 250, 252), 0.03)
     bft = _noise((180, 30, 30), 0.05)
@@ -168,10 +171,12 @@ def _block_textures() -> dict[str, np.ndarray]:
     dl = _noise((160, 125, 75), 0.05)
     dl[:, 0, :3] = dl[:, 15, :3] = dl[15, :, :3] = (100, 75, 45)
     _rect(dl, 3, 3, 13, 13, (130, 100, 60))
-    _px(dl, 1, 12, (60, 60, 60)); _px(dl, 1, 13, (60, 60, 60))
+    _px(dl, 1, 12, (60, 60, 60))
+    _px(dl, 1, 13, (60, 60, 60))
     T["door_lower"] = dl
     du = dl.copy()
-    _rect(du, 3, 3, 9, 7, (170, 200, 220)); _rect(du, 3, 9, 9, 13, (170, 200, 220))
+    _rect(du, 3, 3, 9, 7, (170, 200, 220))
+    _rect(du, 3, 9, 9, 13, (170, 200, 220))
     T["door_upper"] = du
     ch = _noise((160, 110, 40), 0.08)
     ch[0, :, :3] = ch[15, :, :3] = ch[:, 0, :3] = ch[:, 15, :3] = (80, 55, 20)
@@ -199,12 +204,14 @@ def _block_textures() -> dict[str, np.ndarray]:
     ct[7, :, :3] = ct[:, 7, :3] = (100, 75, 45)
     T["crafting_table_top"] = ct
     cs = p.copy()
-    _rect(cs, 2, 3, 7, 6, (90, 90, 90)); _rect(cs, 2, 9, 7, 12, (140, 100, 50))
+    _rect(cs, 2, 3, 7, 6, (90, 90, 90))
+    _rect(cs, 2, 9, 7, 12, (140, 100, 50))
     T["crafting_table_side"] = cs
     T["white_wool"] = _noise((235, 235, 235), 0.06)
     T["blue_wool"] = _noise((55, 60, 170), 0.08)
     sap = _blank()
-    _line(sap, 15, 8, 6, 8, (100, 75, 40)); _rect(sap, 2, 4, 9, 12, (60, 140, 40))
+    _line(sap, 15, 8, 6, 8, (100, 75, 40))
+    _rect(sap, 2, 4, 9, 12, (60, 140, 40))
     T["oak_sapling"] = sap
     return T
 
@@ -214,7 +221,8 @@ def _entity_textures() -> dict[str, np.ndarray]:
     T["e:wool"] = _noise((235, 235, 235), 0.07)        # tinted per sheep colour
     T["e:sheep_skin"] = _noise((215, 190, 170), 0.05)
     sf = _noise((215, 190, 170), 0.05)
-    _rect(sf, 5, 2, 7, 5, (20, 20, 20)); _rect(sf, 5, 11, 7, 14, (20, 20, 20))
+    _rect(sf, 5, 2, 7, 5, (20, 20, 20))
+    _rect(sf, 5, 11, 7, 14, (20, 20, 20))
     _rect(sf, 10, 6, 12, 10, (230, 160, 160))
     T["e:sheep_face"] = sf
     cow = _noise((70, 50, 35), 0.08)
@@ -223,12 +231,17 @@ def _entity_textures() -> dict[str, np.ndarray]:
         _rect(cow, y, x, y + 5, x + 6, (235, 235, 235))
     T["e:cow"] = cow
     cf = _noise((70, 50, 35), 0.08)
-    _rect(cf, 4, 2, 6, 5, (10, 10, 10)); _rect(cf, 4, 11, 6, 14, (10, 10, 10))
-    _rect(cf, 9, 4, 14, 12, (220, 200, 190)); _px(cf, 11, 6, (40, 30, 30)); _px(cf, 11, 9, (40, 30, 30))
+    _rect(cf, 4, 2, 6, 5, (10, 10, 10))
+    _rect(cf, 4, 11, 6, 14, (10, 10, 10))
+    _rect(cf, 9, 4, 14, 12, (220, 200, 190))
+    _px(cf, 11, 6, (40, 30, 30))
+    _px(cf, 11, 9, (40, 30, 30))
     T["e:cow_face"] = cf
     T["e:zombie_skin"] = _noise((80, 140, 70), 0.08)
     zf = _noise((80, 140, 70), 0.08)
-    _rect(zf, 6, 3, 8, 6, (20, 20, 20)); _rect(zf, 6, 10, 8, 13, (20, 20, 20)); _rect(zf, 11, 5, 12, 11, (40, 60, 40))
+    _rect(zf, 6, 3, 8, 6, (20, 20, 20))
+    _rect(zf, 6, 10, 8, 13, (20, 20, 20))
+    _rect(zf, 11, 5, 12, 11, (40, 60, 40))
     T["e:zombie_face"] = zf
     T["e:zombie_shirt"] = _noise((40, 160, 170), 0.08)
     T["e:zombie_pants"] = _noise((60, 60, 150), 0.08)
@@ -247,7 +260,7 @@ def _entity_textures() -> dict[str, np.ndarray]:
     return T
 
 
-def _tool_icon(kind: str, col) -> np.ndarray:
+def _tool_icon(kind: str, col: tuple) -> np.ndarray:
     t = _blank()
     stick = (120, 85, 45)
     dark = tuple(int(c * 0.6) for c in col)
@@ -259,39 +272,51 @@ def _tool_icon(kind: str, col) -> np.ndarray:
     else:
         _line(t, 15, 1, 3, 13, stick, 2)
         if kind == "pickaxe":
-            _line(t, 1, 3, 3, 12, col, 2); _line(t, 3, 12, 12, 14, col, 2)
+            _line(t, 1, 3, 3, 12, col, 2)
+            _line(t, 3, 12, 12, 14, col, 2)
         elif kind == "axe":
-            _rect(t, 1, 8, 7, 14, col); _rect(t, 2, 9, 6, 10, dark)
+            _rect(t, 1, 8, 7, 14, col)
+            _rect(t, 2, 9, 6, 10, dark)
         elif kind == "shovel":
-            _rect(t, 1, 11, 5, 15, col); _line(t, 2, 12, 4, 14, dark)
+            _rect(t, 1, 11, 5, 15, col)
+            _line(t, 2, 12, 4, 14, dark)
         elif kind == "hoe":
-            _line(t, 2, 8, 2, 14, col, 2); _line(t, 3, 8, 5, 8, col, 2)
+            _line(t, 2, 8, 2, 14, col, 2)
+            _line(t, 3, 8, 5, 8, col, 2)
     return t
 
 
-def _item_icon(item) -> np.ndarray:
+def _item_icon(item: Item) -> np.ndarray | None:
     name, col = item.name, item.color
     if item.tool in ("pickaxe", "axe", "shovel", "hoe", "sword"):
         return _tool_icon(item.tool, col)
     t = _blank()
     if item.armor_slot:
         if item.armor_slot == "head":
-            _rect(t, 3, 2, 9, 14, col); _rect(t, 6, 5, 9, 11, (0, 0, 0), 0)
+            _rect(t, 3, 2, 9, 14, col)
+            _rect(t, 6, 5, 9, 11, (0, 0, 0), 0)
         elif item.armor_slot == "chest":
-            _rect(t, 2, 2, 14, 14, col); _rect(t, 2, 6, 5, 10, (0, 0, 0), 0)
+            _rect(t, 2, 2, 14, 14, col)
+            _rect(t, 2, 6, 5, 10, (0, 0, 0), 0)
         elif item.armor_slot == "legs":
-            _rect(t, 2, 3, 14, 13, col); _rect(t, 6, 7, 14, 9, (0, 0, 0), 0)
+            _rect(t, 2, 3, 14, 13, col)
+            _rect(t, 6, 7, 14, 9, (0, 0, 0), 0)
         else:
-            _rect(t, 8, 2, 14, 6, col); _rect(t, 8, 10, 14, 14, col)
+            _rect(t, 8, 2, 14, 6, col)
+            _rect(t, 8, 10, 14, 14, col)
         return t
     if name.endswith("_dye"):
-        _rect(t, 5, 4, 13, 12, col); _rect(t, 3, 6, 5, 10, col); _px(t, 6, 6, (255, 255, 255))
+        _rect(t, 5, 4, 13, 12, col)
+        _rect(t, 3, 6, 5, 10, col)
+        _px(t, 6, 6, (255, 255, 255))
         return t
     if name.endswith("_wool"):
         return None
     if name == "shears":
-        _line(t, 2, 2, 9, 9, (220, 220, 220), 2); _line(t, 2, 9, 9, 2, (200, 200, 200), 2)
-        _rect(t, 10, 9, 14, 13, (200, 40, 40)); _rect(t, 10, 2, 14, 6, (200, 40, 40))
+        _line(t, 2, 2, 9, 9, (220, 220, 220), 2)
+        _line(t, 2, 9, 9, 2, (200, 200, 200), 2)
+        _rect(t, 10, 9, 14, 13, (200, 40, 40))
+        _rect(t, 10, 2, 14, 6, (200, 40, 40))
     elif name == "bow":
         for i in range(13):
             a = i / 12 * np.pi
@@ -299,9 +324,12 @@ def _item_icon(item) -> np.ndarray:
             _px(t, int(2 + 11 * i / 12), int(4 + 6 * np.sin(a)), (110, 70, 30))
         _line(t, 2, 3, 13, 3, (230, 230, 230))
     elif name == "arrow":
-        _line(t, 14, 1, 3, 12, (130, 95, 50)); _rect(t, 1, 11, 4, 14, (180, 180, 180)); _rect(t, 12, 1, 15, 4, (240, 240, 240))
+        _line(t, 14, 1, 3, 12, (130, 95, 50))
+        _rect(t, 1, 11, 4, 14, (180, 180, 180))
+        _rect(t, 12, 1, 15, 4, (240, 240, 240))
     elif name == "flint_and_steel":
-        _line(t, 4, 3, 4, 10, (200, 200, 200), 2); _line(t, 4, 10, 10, 10, (200, 200, 200), 2)
+        _line(t, 4, 3, 4, 10, (200, 200, 200), 2)
+        _line(t, 4, 10, 10, 10, (200, 200, 200), 2)
         _rect(t, 9, 3, 14, 8, (60, 60, 60))
     elif name == "lead":
         for i in range(24):
@@ -310,9 +338,12 @@ def _item_icon(item) -> np.ndarray:
         _line(t, 13, 8, 15, 14, (170, 130, 80))
     elif name == "trident":
         _line(t, 15, 0, 5, 10, (70, 160, 140), 2)
-        _line(t, 5, 10, 1, 14, (90, 200, 180)); _line(t, 7, 8, 1, 9, (90, 200, 180)); _line(t, 3, 12, 6, 15, (90, 200, 180))
+        _line(t, 5, 10, 1, 14, (90, 200, 180))
+        _line(t, 7, 8, 1, 9, (90, 200, 180))
+        _line(t, 3, 12, 6, 15, (90, 200, 180))
     elif name == "shield":
-        _rect(t, 1, 3, 12, 13, (150, 110, 60)); _rect(t, 12, 5, 15, 11, (150, 110, 60))
+        _rect(t, 1, 3, 12, 13, (150, 110, 60))
+        _rect(t, 12, 5, 15, 11, (150, 110, 60))
         t[1, 3:13, :3] = t[1:12, 3, :3] = t[1:12, 12, :3] = (170, 170, 170)
         _line(t, 1, 8, 14, 8, (170, 170, 170))
     elif name in ("wheat_seeds", "pumpkin_seeds"):
@@ -322,32 +353,45 @@ def _item_icon(item) -> np.ndarray:
         for x in (4, 7, 10):
             _line(t, 15, 8, 2, x, (200, 180, 70))
     elif name == "white_bed":
-        _rect(t, 6, 1, 12, 15, (180, 30, 30)); _rect(t, 5, 1, 9, 5, (245, 245, 245)); _rect(t, 12, 1, 15, 3, (162, 130, 78)); _rect(t, 12, 13, 15, 15, (162, 130, 78))
+        _rect(t, 6, 1, 12, 15, (180, 30, 30))
+        _rect(t, 5, 1, 9, 5, (245, 245, 245))
+        _rect(t, 12, 1, 15, 3, (162, 130, 78))
+        _rect(t, 12, 13, 15, 15, (162, 130, 78))
     elif name in ("bucket", "water_bucket", "lava_bucket"):
-        _rect(t, 4, 3, 14, 13, (190, 190, 190)); _rect(t, 5, 2, 6, 14, (150, 150, 150))
+        _rect(t, 4, 3, 14, 13, (190, 190, 190))
+        _rect(t, 5, 2, 6, 14, (150, 150, 150))
         if name != "bucket":
             _rect(t, 5, 4, 8, 12, col)
     elif name == "oak_boat":
-        _rect(t, 7, 1, 12, 15, (150, 110, 60)); _rect(t, 7, 3, 10, 13, (110, 80, 40)); _line(t, 3, 12, 11, 6, (120, 85, 45))
+        _rect(t, 7, 1, 12, 15, (150, 110, 60))
+        _rect(t, 7, 3, 10, 13, (110, 80, 40))
+        _line(t, 3, 12, 11, 6, (120, 85, 45))
     elif name in ("snowball",):
-        _rect(t, 4, 4, 12, 12, col); _rect(t, 3, 6, 13, 10, col); _rect(t, 6, 3, 10, 13, col)
+        _rect(t, 4, 4, 12, 12, col)
+        _rect(t, 3, 6, 13, 10, col)
+        _rect(t, 6, 3, 10, 13, col)
     elif name == "stick":
         _line(t, 14, 2, 2, 14, (120, 85, 45), 2)
     elif name in ("apple", "mutton", "beef", "cooked_mutton", "rotten_flesh", "spider_eye"):
-        _rect(t, 5, 3, 14, 13, col); _rect(t, 4, 5, 15, 11, col)
+        _rect(t, 5, 3, 14, 13, col)
+        _rect(t, 4, 5, 15, 11, col)
         if name == "apple":
             _line(t, 1, 8, 4, 8, (90, 60, 30))
         else:
             _rect(t, 6, 5, 9, 8, (240, 220, 220))
     elif name in ("coal", "diamond", "iron_ingot", "lapis_lazuli", "string"):
         if name == "iron_ingot":
-            _rect(t, 6, 2, 11, 14, col); _rect(t, 6, 2, 7, 14, (250, 250, 250))
+            _rect(t, 6, 2, 11, 14, col)
+            _rect(t, 6, 2, 7, 14, (250, 250, 250))
         elif name == "string":
             _line(t, 2, 2, 14, 13, col)
         else:
-            _rect(t, 4, 4, 12, 12, col); _rect(t, 3, 6, 13, 10, col); _px(t, 5, 6, (255, 255, 255))
+            _rect(t, 4, 4, 12, 12, col)
+            _rect(t, 3, 6, 13, 10, col)
+            _px(t, 5, 6, (255, 255, 255))
     elif name == "oak_door":
-        _rect(t, 1, 4, 15, 12, (160, 125, 75)); _rect(t, 3, 6, 7, 10, (170, 200, 220))
+        _rect(t, 1, 4, 15, 12, (160, 125, 75))
+        _rect(t, 3, 6, 7, 10, (170, 200, 220))
     else:
         _rect(t, 3, 3, 13, 13, col)
         _rect(t, 3, 3, 4, 13, tuple(min(255, c + 40) for c in col))
@@ -362,20 +406,24 @@ def _cube_icon(top: np.ndarray, side: np.ndarray) -> np.ndarray:
             # top rhombus
             u, v = (x - 8) / 8.0, (y - 4) / 4.0
             if abs(u) + abs(v) <= 1.0 and y < 8:
-                tu = int(np.clip((u + v + 1) / 2 * 15, 0, 15)); tv = int(np.clip((v - u + 1) / 2 * 15, 0, 15))
+                tu = int(np.clip((u + v + 1) / 2 * 15, 0, 15))
+                tv = int(np.clip((v - u + 1) / 2 * 15, 0, 15))
                 if top[tv, tu, 3]:
-                    t[y, x, :3] = top[tv, tu, :3]; t[y, x, 3] = 255
+                    t[y, x, :3] = top[tv, tu, :3]
+                    t[y, x, 3] = 255
             # two side faces
             elif 4 <= y - abs(x - 8) * 0.5 + 0 and y <= 15 - abs(x - 8) * 0.5 + 4 and y >= 4:
                 if 4 <= y and y - (abs(x - 8) * -0.5 + 8) >= 0 and y <= 12 + (8 - abs(x - 8)) * 0.5:
-                    tv = int(np.clip((y - (8 - abs(x - 8) * 0.5)) / 8 * 15, 0, 15)); tu = min(15, abs(x - 8) * 2)
+                    tv = int(np.clip((y - (8 - abs(x - 8) * 0.5)) / 8 * 15, 0, 15))
+                    tu = min(15, abs(x - 8) * 2)
                     f = 0.8 if x < 8 else 0.6
                     if side[tv, tu, 3]:
-                        t[y, x, :3] = (side[tv, tu, :3] * f).astype(np.uint8); t[y, x, 3] = 255
+                        t[y, x, :3] = (side[tv, tu, :3] * f).astype(np.uint8)
+                        t[y, x, 3] = 255
     return t
 
 
-def _build():
+def _build() -> tuple[np.ndarray, dict[str, int]]:
     tex = _block_textures()
     tex.update(_entity_textures())
     names = list(tex)

@@ -55,10 +55,10 @@ class World:
         wx, wz = self.wrap(x, z)
         return int(self.blocks[wx, y, wz])
 
-    def name(self, x, y, z) -> str:
+    def name(self, x: int, y: int, z: int) -> str:
         return BLOCK_LIST[self.get(x, y, z)].name
 
-    def get_meta(self, x, y, z) -> int:
+    def get_meta(self, x: int, y: int, z: int) -> int:
         if not 0 <= y < self.sy:
             return 0
         wx, wz = self.wrap(x, z)
