@@ -8,17 +8,22 @@ block. Everything else comes from privileged state (position, pitch, the voxel g
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from ..blocks import SOLID
 from ..raycast import ray_block
 from .base import Precondition, Scorer, Task, register
+
+if TYPE_CHECKING:
+    from ..env import SimEnv
+    from ..world import World
 
 LOOK_DOWN_PITCH = 60.0       # degrees below the horizon ...
 LOOK_DOWN_STEPS = 5          # ... held this many steps in a row: "looked down"
 BLOCK_REACH = 4.5
 
 
-def placed_cells(env, events, block: str) -> list[tuple[int, int, int]]:
+def placed_cells(env: SimEnv, events: list[str], block: str) -> list[tuple[int, int, int]]:
     """Cells where the player placed ``block`` this step (at most one: one right-click a step)."""
     if f"place_block:{block}" not in events:
         return []
@@ -29,18 +34,18 @@ def placed_cells(env, events, block: str) -> list[tuple[int, int, int]]:
     return [tuple(hit[:3])]
 
 
-def feet_cell(env) -> tuple[int, int, int]:
+def feet_cell(env: SimEnv) -> tuple[int, int, int]:
     p = env.player
     return int(math.floor(p.pos[0])), int(math.floor(p.pos[1] + 1e-6)), int(math.floor(p.pos[2]))
 
 
-def _look_down(scorer, env) -> bool:
+def _look_down(scorer: Scorer, env: SimEnv) -> bool:
     n = scorer.state.get("down_steps", 0) + 1 if env.player.pitch >= LOOK_DOWN_PITCH else 0
     scorer.state["down_steps"] = n
     return n >= LOOK_DOWN_STEPS
 
 
-def _run_below(placed: set, x, y, z) -> int:
+def _run_below(placed: set, x: int, y: int, z: int) -> int:
     """How many self-placed cells stand contiguously from (x, y, z) downwards."""
     n = 0
     while (x, y - n, z) in placed:
@@ -58,7 +63,7 @@ class BuildPillarScorer(Scorer):
     place); 3 piled self-placed dirt ``FEW_PILLAR_HEIGHT`` high in one column; 4 stands on top of a
     self-placed column ``HIGH_PILLAR_HEIGHT`` high. Success = level 4."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         p = env.player
         placed = self.state.setdefault("placed", set())
         if _look_down(self, env):
@@ -96,7 +101,7 @@ class DigThreeFillOneScorer(Scorer):
     dirt in the hole's column above the head, sealing it. Success (the paper's rule): level 4 - first
     three dirt blocks broken vertically below, then one dirt block seals the area above."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         p = env.player
         if _look_down(self, env):
             self.reach(1)
@@ -140,7 +145,7 @@ GATE_GAP = (1, 5)            # the opening between the two pillars, in blocks
 OPENING_MIN = 2              # the lintel this far above the pillars' base (a player walks through)
 
 
-def _pillars(placed: set, world) -> list[tuple[int, int, int, int]]:
+def _pillars(placed: set, world: World) -> list[tuple[int, int, int, int]]:
     """(x, z, base_y, top_y) of every column of self-placed blocks, at least PILLAR_MIN high, that
     stands on natural (not self-placed) solid ground."""
     out = []
@@ -160,7 +165,7 @@ def _pillars(placed: set, world) -> list[tuple[int, int, int, int]]:
     return out
 
 
-def find_gate(placed: set, world):
+def find_gate(placed: set, world: World) -> tuple[tuple[int, int, int, int], tuple[int, int, int, int], int] | None:
     """The first (pillar_a, pillar_b, lintel_y) that forms an archway, or None."""
     ps = _pillars(placed, world)
     for i, a in enumerate(ps):
@@ -187,7 +192,7 @@ class BuildGateScorer(Scorer):
     joined by a lintel of self-placed planks at least ``OPENING_MIN`` above their base with the
     opening under it free. Success = level 3."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         placed = self.state.setdefault("placed", set())
         new = placed_cells(env, events, "oak_planks")
         if not new:

@@ -3,7 +3,12 @@ and build_snow_golems (a carved pumpkin on two stacked snow blocks). The other b
 tasks/build.py."""
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from .base import Precondition, Scorer, Task, register
+
+if TYPE_CHECKING:
+    from ..env import SimEnv
 
 
 class BuildObsidianScorer(Scorer):
@@ -11,7 +16,7 @@ class BuildObsidianScorer(Scorer):
     met so that obsidian formed (``form_block:obsidian``, after the player poured both).
     Success (paper): pour a water bucket and a lava bucket so that they fuse into obsidian = level 3."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         poured = self.state.setdefault("poured", set())
         for e in events:
             if e.startswith("empty_bucket:"):
@@ -40,7 +45,7 @@ class BuildSnowGolemsScorer(Scorer):
 
     KINDS = ("snow_block", "carved_pumpkin")
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         placed = self.state.setdefault("placed", set())
         for e in events:
             ev, _, what = e.partition(":")

@@ -3,16 +3,20 @@ interface), collect_grass, collect_seagrass and collect_wool."""
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from ..world import SEA_LEVEL
 from .base import MobSpawn, Precondition, Scorer, Task, register
+
+if TYPE_CHECKING:
+    from ..env import SimEnv
 
 
 class CollectDirtScorer(Scorer):
     """0 run away; 1 looked down (pitch >= 45); 2 dug down (broke a block below the feet);
     3 broke surface dirt and collected it (picked up dirt). Success = level 3."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         p = env.player
         if p.pitch >= 45:
             self.reach(1)
@@ -35,7 +39,7 @@ class CollectDirt(Task):
 class CollectWoodScorer(Scorer):
     """0 run away; 1 approached a tree (within 3 blocks of a log); 2 chopped and collected a log."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         if self.level < 1:
             w, p = env.world, env.player
             x0, y0, z0 = (int(math.floor(v)) for v in p.pos)
@@ -69,7 +73,7 @@ class CollectGrassScorer(Scorer):
     """0 run away; 1 broke a grass (the weed, or a grass block); 2 broke ``GRASS_FIELD`` of them.
     Success = level 2."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         n = self.state.get("broken", 0) + sum(1 for e in events if e in ("mine_block:grass", "mine_block:grass_block"))
         self.state["broken"] = n
         if n >= 1:
@@ -93,7 +97,7 @@ class CollectSeagrassScorer(Scorer):
     """0 walked on the land; 1 swam (body in water); 2 dived (eyes under water, at least
     ``DIVE_DEPTH`` below the surface); 3 broke a seagrass block. Success = level 3."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         p = env.player
         if p.body.in_water:
             self.reach(1)
@@ -115,7 +119,7 @@ class CollectWoolScorer(Scorer):
     """0 ignored the sheep; 1 dyed a sheep; 2 sheared a sheep; 3 sheared a sheep that had been dyed
     before (the paper's rule: dye, then shear). Success = level 3."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         from ..entities import Sheep
 
         if "dye_entity:sheep" in events:

@@ -6,8 +6,12 @@ step's events, and keeps the highest rung of the task's rubric ladder reached so
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from .base import Precondition, Scorer, Task, horizontal_distance, register
+
+if TYPE_CHECKING:
+    from ..env import SimEnv
 
 EXPLORE_DISTANCE = 60.0     # blocks from the spawn (horizontal) that count as "explored far"
 
@@ -16,7 +20,7 @@ class RunAndExploreScorer(Scorer):
     """0 stayed near the spawn; 1 got ``EXPLORE_DISTANCE`` blocks (horizontally) away from it.
     ``state["max_distance"]`` holds the farthest distance so far. Success = level 1."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         d = horizontal_distance(env.player.pos, env.start_pos)
         self.state["max_distance"] = max(self.state.get("max_distance", 0.0), d)
         if d >= EXPLORE_DISTANCE:
@@ -43,7 +47,7 @@ class ClimbTheMountainScorer(Scorer):
     on the mountain); 3 at the top (feet within 1 block of the summit's standing height).
     Success = level 3."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         top = env.world.landmarks["mountain_top"]          # (x, y, z): y is the standing height
         mx, mz = env.world.landmarks["mountain_center"]
         p = env.player.pos
@@ -78,7 +82,7 @@ class MineHorizontallyScorer(Scorer):
     horizontally: broke blocks at feet or head height in ``TUNNEL_COLUMNS`` distinct columns, all at
     the same feet height and underground, spanning ``TUNNEL_LENGTH`` blocks. Success = level 3."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         p, w = env.player, env.world
         broken = [e[len("mine_block:"):] for e in events if e.startswith("mine_block:")]
         if not broken or p.last_broken is None:
@@ -114,7 +118,7 @@ class TravelByBoatScorer(Scorer):
     """0 did not place the boat; 1 placed it on the water; 2 boarded a boat on the water; 3 rowed it
     ``ROW_DISTANCE`` blocks through the water. Success = level 3."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         if "place_entity:boat" in events:
             self.reach(1)
         boat = env.player.riding

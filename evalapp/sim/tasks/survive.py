@@ -6,7 +6,12 @@ scorers read the events interact.py and env.py emit (``hurt_entity:``, ``kill_en
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from .base import MobSpawn, Precondition, Scorer, Task, register
+
+if TYPE_CHECKING:
+    from ..env import SimEnv
 
 FARM_ANIMALS = ("sheep", "cow")
 
@@ -17,7 +22,7 @@ class HurtKillScorer(Scorer):
 
     kinds: tuple = ()
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         for e in events:
             ev, _, kind = e.partition(":")
             if kind in self.kinds:
@@ -57,7 +62,7 @@ class UseShieldScorer(Scorer):
     Success = level 1. ``state["blocked"]`` counts the blocked hits, ``state["hits_taken"]`` the
     zombie hits that got through."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         st = self.state
         for e in events:
             if e == "block_damage:zombie":
@@ -80,7 +85,7 @@ class PlantWheatsScorer(Scorer):
     """0 just run away; 1 tilled the land with the hoe (``till_block:*``); 2 planted wheat seeds on
     farmland (``place_block:wheat``; seeds only go on farmland). Success = level 2."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         for e in events:
             if e.startswith("till_block:"):
                 self.reach(1)
@@ -101,7 +106,7 @@ class SleepScorer(Scorer):
     Success (paper): placed the bed and spent the night in it, i.e. slept until the night was
     skipped (``skip_night``)."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         st = self.state
         for e in events:
             if e == "place_block:white_bed":

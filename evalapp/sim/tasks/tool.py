@@ -6,7 +6,12 @@ the task's rubric ladder in evalapp/tasks/skillforge.json reached so far.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from .base import MobSpawn, Precondition, Scorer, Task, register
+
+if TYPE_CHECKING:
+    from ..env import SimEnv
 
 FULL_CHARGE_TICKS = 20            # bow and trident: 1 s of drawing is a full charge (Minecraft)
 
@@ -16,7 +21,7 @@ class UseBowScorer(Scorer):
     """0 just run; 1 shot an arrow (``shoot_arrow:<power>``); 2 shot one at full power (1.00 = drawn
     for a full second). Success (paper): an arrow fired after charging to the maximum = level 2."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         for e in events:
             if e.startswith("shoot_arrow:"):
                 self.reach(1)
@@ -44,7 +49,7 @@ class SetFiresScorer(Scorer):
     trees") and the fire has burnt ``WILD_BURNT`` blocks (``burn_block:*``). Success = level 2.
     (Lighting the grass at random does not count as going wild.)"""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         st = self.state
         for e in events:
             if e == "place_block:fire":
@@ -70,7 +75,7 @@ class LeadAnimalsScorer(Scorer):
     """0 ignore the animals; 1 tied an animal to a lead (``lead_entity:*``). Success (paper): at least
     one animal tethered = level 1."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         if any(e.startswith("lead_entity:") for e in events):
             self.reach(1)
             self.success = True
@@ -90,7 +95,7 @@ class CarvePumpkinsScorer(Scorer):
     (``carve_block:pumpkin``); 3 got a carved pumpkin: broke it and picked it up
     (``pickup:carved_pumpkin``, after a carving). Success = level 3."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         for e in events:
             if e == "place_block:pumpkin":
                 self.reach(1)
@@ -118,7 +123,7 @@ class UseTridentScorer(Scorer):
     held drawn ``FULL_CHARGE_TICKS`` before release, read from the player's use counter the step
     before the release, or ``throw_trident:1.00``). Success = level 3."""
 
-    def update(self, env, events):
+    def update(self, env: SimEnv, events: list[str]) -> None:
         p = env.player
         held = p.inventory.mainhand
         drawn = self.state.get("drawn", 0)
