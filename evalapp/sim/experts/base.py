@@ -7,17 +7,22 @@ the camera turns at most ``max_turn`` degrees a step, so the video looks like a 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..actions import noop
 
+if TYPE_CHECKING:
+    from ..env import SimEnv
+
 EXPERTS: dict = {}
 
 
-def register_expert(task_id: str):
+def register_expert(task_id: str) -> Callable[[type[Expert]], type[Expert]]:
     """Class decorator: ``@register_expert("collect_wood")`` makes it the scripted policy of that task."""
-    def deco(cls):
+    def deco(cls: type[Expert]) -> type[Expert]:
         if task_id in EXPERTS:
             raise ValueError(f"expert for {task_id!r} registered twice")
         EXPERTS[task_id] = cls
@@ -25,7 +30,7 @@ def register_expert(task_id: str):
     return deco
 
 
-def angles_to(eye, point) -> tuple[float, float]:
+def angles_to(eye: np.ndarray, point: np.ndarray | tuple) -> tuple[float, float]:
     """(yaw, pitch) in Minecraft degrees that look from ``eye`` at ``point``."""
     d = np.asarray(point, np.float64) - np.asarray(eye, np.float64)
     yaw = math.degrees(math.atan2(-d[0], d[2])) % 360
@@ -33,7 +38,8 @@ def angles_to(eye, point) -> tuple[float, float]:
     return yaw, pitch
 
 
-def turn_towards(env, yaw=None, pitch=None, max_turn: float = 12.0) -> np.ndarray:
+def turn_towards(env: SimEnv, yaw: float | None = None, pitch: float | None = None,
+                 max_turn: float = 12.0) -> np.ndarray:
     """The camera action [dpitch, dyaw] that turns the player towards yaw/pitch (None keeps it)."""
     p = env.player
     dy = 0.0 if yaw is None else ((yaw - p.yaw + 180) % 360) - 180
@@ -41,18 +47,19 @@ def turn_towards(env, yaw=None, pitch=None, max_turn: float = 12.0) -> np.ndarra
     return np.array([np.clip(dp, -max_turn, max_turn), np.clip(dy, -max_turn, max_turn)])
 
 
-def look_at(env, point, max_turn: float = 12.0) -> np.ndarray:
+def look_at(env: SimEnv, point: np.ndarray | tuple, max_turn: float = 12.0) -> np.ndarray:
     yaw, pitch = angles_to(env.player.eye, point)
     return turn_towards(env, yaw, pitch, max_turn)
 
 
-def aimed_at(env, point, tol_deg: float = 4.0) -> bool:
+def aimed_at(env: SimEnv, point: np.ndarray | tuple, tol_deg: float = 4.0) -> bool:
     yaw, pitch = angles_to(env.player.eye, point)
     p = env.player
     return abs(((yaw - p.yaw + 180) % 360) - 180) < tol_deg and abs(pitch - p.pitch) < tol_deg
 
 
-def walk_to(env, point, stop: float = 1.0, sprint: bool = False, max_turn: float = 12.0) -> dict | None:
+def walk_to(env: SimEnv, point: np.ndarray | tuple, stop: float = 1.0, sprint: bool = False,
+            max_turn: float = 12.0) -> dict | None:
     """Turn towards ``point`` and walk (jumping over one-block steps). None once within ``stop`` blocks."""
     p = env.player
     d = np.asarray(point, np.float64) - p.pos
@@ -74,14 +81,14 @@ def walk_to(env, point, stop: float = 1.0, sprint: bool = False, max_turn: float
 class Expert:
     """Base class: override ``act``. ``self.t`` counts steps since reset."""
 
-    def reset(self, env) -> None:
+    def reset(self, env: SimEnv) -> None:
         self.t = 0
         self.mem: dict = {}
 
-    def act(self, obs, env) -> dict:        # pragma: no cover - interface
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:        # pragma: no cover - interface
         raise NotImplementedError
 
-    def __call__(self, obs, env) -> dict:
+    def __call__(self, obs: dict[str, Any], env: SimEnv) -> dict:
         a = self.act(obs, env)
         self.t += 1
         return a

@@ -8,6 +8,7 @@ pillar above eye height) the expert jumps and clicks at the top of the jump.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -16,16 +17,20 @@ from ..blocks import FACE_NORMALS, REPLACEABLE, SOLID
 from ..raycast import ray_block
 from .base import Expert, angles_to, look_at, register_expert, turn_towards, walk_to
 
+if TYPE_CHECKING:
+    from ..env import SimEnv
+
 REACH = 4.4
 PLANTS = ("grass", "dandelion", "poppy", "cornflower")
 
 
-def _feet(env):
+def _feet(env: SimEnv) -> tuple[int, int, int]:
     p = env.player
     return int(math.floor(p.pos[0])), int(math.floor(p.pos[1] + 1e-6)), int(math.floor(p.pos[2]))
 
 
-def aim_for_cell(env, cell, eye=None):
+def aim_for_cell(env: SimEnv, cell: tuple[int, int, int],
+                 eye: np.ndarray | None = None) -> tuple[np.ndarray, tuple[tuple[int, int, int], int]] | None:
     """(aim_point, (neighbour, face)) for placing into ``cell`` from ``eye``, or None if no face of a
     solid neighbour is in reach and in sight. A plant in the target cell is fine (it gets replaced);
     a plant in the way gives (aim_point, (plant_cell, -1)): break it first."""
@@ -61,13 +66,13 @@ def aim_for_cell(env, cell, eye=None):
 class Builder(Expert):
     """Shared moves: fresh right-clicks, aiming at a cell's neighbour face, clearing plants in the way."""
 
-    def click(self, a, key="use", gap=2):
+    def click(self, a: dict, key: str = "use", gap: int = 2) -> dict:
         if self.t - self.mem.get(f"last_{key}", -99) > gap:
             a[key] = 1
             self.mem[f"last_{key}"] = self.t
         return a
 
-    def place(self, env, cell, allow_jump=True):
+    def place(self, env: SimEnv, cell: tuple[int, int, int], allow_jump: bool = True) -> dict | None:
         """An action that works towards placing the held block into ``cell``."""
         p = env.player
         a = noop()
@@ -108,7 +113,7 @@ class BuildPillarExpert(Builder):
     """Look straight down, then jump and place a dirt block under the feet at the top of each jump
     (the classic pillar jump), up to ``PILLAR_TARGET`` blocks; then look out over the plains."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p = env.player
         a = noop()
         if self.mem.get("placed", 0) >= PILLAR_TARGET or p.inventory.mainhand is None:
@@ -138,7 +143,7 @@ class DigThreeFillOneExpert(Builder):
     """Look down and dig the block under the feet three times (dropping into the hole, picking up
     the dirt), then look up at the rim of the hole and place one dirt block above the head."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p, w = env.player, env.world
         a = noop()
         fx, fy, fz = _feet(env)
@@ -194,7 +199,7 @@ class BuildGateExpert(Builder):
     """Build an archway three blocks wide in front of the spawn: two pillars of planks, raised to
     three blocks with a jump, a lintel laid across from both sides, then walk through the gate."""
 
-    def reset(self, env):
+    def reset(self, env: SimEnv) -> None:
         super().reset(env)
         x, y, z = _feet(env)
         z0 = z + 3
@@ -204,7 +209,7 @@ class BuildGateExpert(Builder):
         self.mem["stand"] = (x + 0.5, z + 0.5)
         self.mem["through"] = (x + 0.5, z0 + 3.5)
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p, w = env.player, env.world
         plan = [c for c in self.mem["plan"] if w.name(*c) != "oak_planks"]
         if not plan:

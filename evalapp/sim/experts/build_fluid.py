@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -10,13 +11,16 @@ from .base import Expert, look_at, register_expert
 from .tool import (PLANTS, TURN, click, click_on, forward_xz, ground_cell, hotbar, look_level, targets_cell,
                    top_centre)
 
+if TYPE_CHECKING:
+    from ..env import SimEnv
+
 
 @register_expert("build_obsidian")
 class BuildObsidianExpert(Expert):
     """Dig a one-block mould in the ground ahead, pour a lava bucket into it, then pour water on the
     ground just beyond it: the water runs over the lava source and turns it into obsidian."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p, m, w = env.player, self.mem, env.world
         a = noop()
         if "hole" not in m:
@@ -78,7 +82,7 @@ class BuildObsidianExpert(Expert):
 class BuildSnowGolemsExpert(Expert):
     """Stack two snow blocks on the ground ahead, then jump and set the carved pumpkin on top."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p, m, w = env.player, self.mem, env.world
         a = noop()
         if "g" not in m:
@@ -122,7 +126,7 @@ class BuildSnowGolemsExpert(Expert):
         return look_level(env, 10.0)
 
 
-def look_pitch(env, cell) -> float:
+def look_pitch(env: SimEnv, cell: tuple[int, int, int]) -> float:
     c = top_centre(cell)
     e = env.player.eye
     return -math.degrees(math.atan2(c[1] - e[1], math.hypot(c[0] - e[0], c[2] - e[2])))

@@ -3,6 +3,7 @@ collect_grass, collect_seagrass and collect_wool."""
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -11,8 +12,11 @@ from ..entities import ItemEntity
 from ..world import SEA_LEVEL
 from .base import Expert, aimed_at, look_at, register_expert, walk_to
 
+if TYPE_CHECKING:
+    from ..env import SimEnv
 
-def nearest_item(env, names_suffix=("",), radius=8.0):
+
+def nearest_item(env: SimEnv, names_suffix: tuple[str, ...] = ("",), radius: float = 8.0) -> ItemEntity | None:
     best, bd = None, radius
     for e in env.entities:
         if isinstance(e, ItemEntity) and any(e.stack.item.endswith(s) for s in names_suffix):
@@ -22,7 +26,8 @@ def nearest_item(env, names_suffix=("",), radius=8.0):
     return best
 
 
-def find_blocks(env, names, radius=12, dy=(-2, 4)):
+def find_blocks(env: SimEnv, names: tuple[str, ...], radius: int = 12,
+                dy: tuple[int, int] = (-2, 4)) -> list[tuple[int, int, int]]:
     """Cells (x, y, z) within ``radius`` whose block name is in ``names``, nearest first."""
     w, p = env.world, env.player
     x0, y0, z0 = (int(math.floor(v)) for v in p.pos)
@@ -41,7 +46,7 @@ def find_blocks(env, names, radius=12, dy=(-2, 4)):
     return [tuple(int(v) for v in cells[i]) for i in order]
 
 
-def mine_cell(env, cell, reach=4.0, aim=None):
+def mine_cell(env: SimEnv, cell: tuple[int, int, int], reach: float = 4.0, aim: np.ndarray | None = None) -> dict:
     """Walk near ``cell``, aim at it (at ``aim``, default its centre), hold attack. Returns an action."""
     p = env.player
     centre = np.array(cell, np.float64) + 0.5 if aim is None else np.asarray(aim, np.float64)
@@ -64,7 +69,7 @@ def mine_cell(env, cell, reach=4.0, aim=None):
 class CollectWoodExpert(Expert):
     """Walk to the nearest tree, chop the trunk bottom-up, pick up the logs."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         item = nearest_item(env, ("_log",), 6.0)
         if item is not None and item.pickup_delay <= 0:
             a = walk_to(env, item.pos, stop=0.15)
@@ -86,7 +91,7 @@ class CollectWoodExpert(Expert):
 class CollectDirtExpert(Expert):
     """Look down, break the grass and dirt of the surface around, pick the dirt up."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         item = nearest_item(env, ("dirt",), 5.0)
         if item is not None and item.pickup_delay <= 0:
             # to the centre of the item's cell: a drop that fell into the hole it came from is picked up only
@@ -123,7 +128,7 @@ class CollectDirtExpert(Expert):
 PLANTS = ("grass", "dandelion", "poppy", "cornflower")
 
 
-def click(expert, a, key="use"):
+def click(expert: Expert, a: dict, key: str = "use") -> dict:
     """Press ``key`` on this step only if it was up on the last one (a fresh click, as a player does)."""
     last = expert.mem.get(f"last_{key}", -9)
     if expert.t - last > 1:
@@ -136,7 +141,7 @@ def click(expert, a, key="use"):
 class CollectGrassExpert(Expert):
     """Walk through the meadow, look at the nearest weed and knock it down, one after another."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         tgt = self.mem.get("target")
         if tgt is None or env.world.name(*tgt) != "grass":
             p = env.player
@@ -155,7 +160,7 @@ class CollectGrassExpert(Expert):
 class CollectSeagrassExpert(Expert):
     """Walk into the sea, swim out, dive down to the nearest seagrass and break it; come up for air."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p = env.player
         a = noop()
         if not p.body.in_water and not self.mem.get("swimming"):
@@ -209,7 +214,7 @@ class CollectWoolExpert(Expert):
     right-click once to dye it blue, right-click again to shear it (the dye does nothing on a blue
     sheep, so the off-hand shears act), pick up the wool, go to the next sheep."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         from ..entities import Sheep
 
         p = env.player

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -12,8 +13,11 @@ from ..raycast import ray_block
 from ..world import SEA_LEVEL as SEA_LEVEL_Y
 from .base import Expert, aimed_at, angles_to, look_at, register_expert, turn_towards, walk_to
 
+if TYPE_CHECKING:
+    from ..env import SimEnv
 
-def _ahead_blocked(env, yaw, dist=1.6):
+
+def _ahead_blocked(env: SimEnv, yaw: float, dist: float = 1.6) -> bool:
     """True if a solid block stands at head height (or a 2-high wall) ``dist`` blocks ahead."""
     p, w = env.player, env.world
     y = math.radians(yaw)
@@ -28,7 +32,7 @@ class _Walker(Expert):
     """Steady walking towards a heading: jumps one-block steps, steers round trees and walls, and
     side-steps when it makes no progress."""
 
-    def heading_action(self, env, yaw, sprint=True):
+    def heading_action(self, env: SimEnv, yaw: float, sprint: bool = True) -> dict:
         p = env.player
         a = noop()
         want = self.mem.get("detour")
@@ -64,7 +68,7 @@ class _Walker(Expert):
 class RunAndExploreExpert(_Walker):
     """Sprint away from the spawn in one direction, jumping over bumps, steering round trees."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         if "heading" not in self.mem:
             self.mem["heading"] = env.player.yaw
         return self.heading_action(env, self.mem["heading"], sprint=True)
@@ -74,7 +78,7 @@ class RunAndExploreExpert(_Walker):
 class ClimbTheMountainExpert(_Walker):
     """Walk up the slope straight towards the summit, jumping each step; at the top, look around."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p = env.player
         top = env.world.landmarks["mountain_top"]
         goal = np.array([top[0] + 0.5, top[1], top[2] + 0.5])
@@ -96,7 +100,7 @@ class MineHorizontallyExpert(Expert):
     """Walk to the cave wall, then dig a two-high tunnel straight into the rock: head block, feet
     block, step forward, repeat, keeping the same floor height."""
 
-    def reset(self, env):
+    def reset(self, env: SimEnv) -> None:
         super().reset(env)
         w = env.world
         p = env.player
@@ -112,7 +116,7 @@ class MineHorizontallyExpert(Expert):
         self.mem["origin"] = (x0, z0)
         self.mem["k"] = 1
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p, w = env.player, env.world
         dx, dz = self.mem["dir"]
         x0, z0 = self.mem["origin"]
@@ -153,7 +157,7 @@ class MineHorizontallyExpert(Expert):
 class TravelByBoatExpert(Expert):
     """Walk to the water's edge, put the boat on the water, get in, and row out to sea."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p, w = env.player, env.world
         a = noop()
         if p.riding is not None:

@@ -3,6 +3,7 @@ sleep_on_the_bed."""
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -13,8 +14,11 @@ from .collect import find_blocks
 from .tool import (TURN, approach_and_aim, click, click_on, ground_cell, look_level, mob_centre, nearest_mob,
                    top_centre)
 
+if TYPE_CHECKING:
+    from ..env import SimEnv
 
-def melee(expert: Expert, env, kinds, sprint: bool = True) -> dict:
+
+def melee(expert: Expert, env: SimEnv, kinds: tuple[str, ...], sprint: bool = True) -> dict:
     """Chase the nearest mob of ``kinds`` and hit it whenever the weapon is fully charged."""
     e = nearest_mob(env, kinds)
     if e is None:
@@ -31,7 +35,7 @@ def melee(expert: Expert, env, kinds, sprint: bool = True) -> dict:
 class HuntAnimalsExpert(Expert):
     """Sprint after the nearest sheep or cow and strike it with fully charged sword swings."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         return melee(self, env, ("sheep", "cow"))
 
 
@@ -39,7 +43,7 @@ class HuntAnimalsExpert(Expert):
 class CombatEnemiesExpert(Expert):
     """Face the nearest spider, let it come, and strike with fully charged sword swings."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         return melee(self, env, ("spider",), sprint=False)
 
 
@@ -47,7 +51,7 @@ class CombatEnemiesExpert(Expert):
 class UseShieldExpert(Expert):
     """Turn to the nearest zombie and hold the shield up while it is close; lower it when none is."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p = env.player
         e = nearest_mob(env, ("zombie",))
         a = noop()
@@ -65,7 +69,7 @@ class PlantWheatsExpert(Expert):
     """Till the grass block in front with the hoe, sow it with the seeds from the offhand, and carry
     on along a little row."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p, m, w = env.player, self.mem, env.world
         if "yaw" not in m:
             m["yaw"], m["row"] = p.yaw, 0
@@ -97,7 +101,7 @@ class PlantWheatsExpert(Expert):
 class SleepExpert(Expert):
     """Put the bed down two blocks ahead, right-click it, and sleep through the night."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p, m, w = env.player, self.mem, env.world
         a = noop()
         if p.sleeping:

@@ -8,13 +8,18 @@ All cameras turn at most ``TURN`` degrees a step (VPT's camera is quantised to +
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..actions import noop
-from ..entities import ItemEntity, Mob
+from ..entities import Entity, ItemEntity, Mob
 from .base import Expert, aimed_at, angles_to, look_at, register_expert, turn_towards, walk_to
 from .collect import find_blocks
+
+if TYPE_CHECKING:
+    from ..env import SimEnv
 
 TURN = 10.0
 
@@ -25,7 +30,7 @@ def forward_xz(yaw: float) -> tuple[float, float]:
     return -math.sin(y), math.cos(y)
 
 
-def ground_cell(env, dist: float, yaw: float | None = None) -> tuple[int, int, int]:
+def ground_cell(env: SimEnv, dist: float, yaw: float | None = None) -> tuple[int, int, int]:
     """The top solid block of the column ``dist`` blocks ahead along ``yaw`` (default: the view)."""
     p = env.player
     fx, fz = forward_xz(p.yaw if yaw is None else yaw)
@@ -34,16 +39,16 @@ def ground_cell(env, dist: float, yaw: float | None = None) -> tuple[int, int, i
     return x, env.world.surface_y(x, z) - 1, z
 
 
-def top_centre(cell) -> np.ndarray:
+def top_centre(cell: tuple[int, int, int]) -> np.ndarray:
     return np.array([cell[0] + 0.5, cell[1] + 1.0, cell[2] + 0.5])
 
 
-def targets_cell(env, cell, face: int | None = None) -> bool:
+def targets_cell(env: SimEnv, cell: tuple[int, int, int], face: int | None = None) -> bool:
     kind, thing, _ = env.target()
     return kind == "block" and tuple(thing[:3]) == tuple(cell) and (face is None or thing[3] == face)
 
 
-def targets_entity(env, ent) -> bool:
+def targets_entity(env: SimEnv, ent: Entity) -> bool:
     kind, thing, _ = env.target()
     return kind == "entity" and thing is ent
 
@@ -60,7 +65,8 @@ def click(expert: Expert, a: dict, key: str = "use") -> dict:
 PLANTS = ("grass", "dandelion", "poppy", "cornflower", "oak_sapling")
 
 
-def click_on(expert: Expert, env, a: dict, cells, point, tol: float = 6.0) -> dict:
+def click_on(expert: Expert, env: SimEnv, a: dict, cells: tuple[tuple[int, int, int], ...], point: np.ndarray,
+             tol: float = 6.0) -> dict:
     """Aim at ``point``; once aimed, click ``use`` if the crosshair is on one of ``cells``, or knock
     away a plant that stands in the way (grass and flowers break at once)."""
     a["camera"] = look_at(env, point, TURN)
@@ -80,7 +86,8 @@ def hotbar(a: dict, slot: int) -> dict:
     return a
 
 
-def nearest_mob(env, kinds, radius: float = 40.0, where=None):
+def nearest_mob(env: SimEnv, kinds: tuple[str, ...], radius: float = 40.0,
+                where: Callable[[Mob], bool] | None = None) -> Mob | None:
     p = env.player
     best, bd = None, radius
     for e in env.entities:
@@ -91,11 +98,11 @@ def nearest_mob(env, kinds, radius: float = 40.0, where=None):
     return best
 
 
-def mob_centre(e) -> np.ndarray:
+def mob_centre(e: Mob) -> np.ndarray:
     return e.pos + np.array([0.0, e.body.height * 0.6, 0.0])
 
 
-def approach_and_aim(env, e, reach: float = 2.6, sprint: bool = False) -> tuple[dict, bool]:
+def approach_and_aim(env: SimEnv, e: Mob, reach: float = 2.6, sprint: bool = False) -> tuple[dict, bool]:
     """Walk up to mob ``e`` and aim at its body. Returns (action, True when the crosshair is on it)."""
     p = env.player
     d = math.hypot(e.pos[0] - p.pos[0], e.pos[2] - p.pos[2])
@@ -112,7 +119,7 @@ def approach_and_aim(env, e, reach: float = 2.6, sprint: bool = False) -> tuple[
     return a, targets_entity(env, e)
 
 
-def nearest_item(env, name: str, radius: float = 8.0):
+def nearest_item(env: SimEnv, name: str, radius: float = 8.0) -> ItemEntity | None:
     best, bd = None, radius
     for e in env.entities:
         if isinstance(e, ItemEntity) and e.alive and e.stack.item == name:
@@ -122,7 +129,7 @@ def nearest_item(env, name: str, radius: float = 8.0):
     return best
 
 
-def look_level(env, pitch: float = 0.0) -> dict:
+def look_level(env: SimEnv, pitch: float = 0.0) -> dict:
     a = noop()
     a["camera"] = turn_towards(env, None, pitch, TURN)
     return a
@@ -136,7 +143,7 @@ class UseBowExpert(Expert):
 
     DRAW = 26
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p = env.player
         m = self.mem
         if "yaw" not in m:
@@ -162,7 +169,7 @@ class UseBowExpert(Expert):
 
 
 # ---------------------------------------------------------------------------------------- set_fires
-def trunk_spots(env, radius=14):
+def trunk_spots(env: SimEnv, radius: int = 14) -> list[tuple[tuple[int, int, int], tuple[int, int, int]]]:
     """(log cell, air cell beside it on the ground) pairs near the player, nearest first."""
     w = env.world
     out = []
@@ -181,7 +188,7 @@ class SetFiresExpert(Expert):
     """Walk to the nearest tree, light the ground beside its trunk with the flint and steel, step back
     and move on to the next tree."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p, m = env.player, self.mem
         lit = m.setdefault("lit", set())
         tgt = m.get("tgt")
@@ -231,7 +238,7 @@ class SetFiresExpert(Expert):
 class LeadAnimalsExpert(Expert):
     """Walk up to the nearest animal not on a lead yet and right-click it with the lead."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         e = nearest_mob(env, ("sheep", "cow"), where=lambda e: e.leashed_to is None)
         if e is None:
             return look_level(env)
@@ -246,7 +253,7 @@ class LeadAnimalsExpert(Expert):
 class CarvePumpkinsExpert(Expert):
     """Place a pumpkin two blocks ahead, carve its face with the shears, break it and pick it up."""
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p, m, w = env.player, self.mem, env.world
         if "cell" not in m:
             g = ground_cell(env, 2.5)
@@ -300,7 +307,7 @@ class UseTridentExpert(Expert):
 
     DRAW = 26
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p, m, w = env.player, self.mem, env.world
         a = noop()
         if "phase" not in m:
