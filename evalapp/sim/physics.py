@@ -87,7 +87,7 @@ def _has_ground(blocks: np.ndarray, solid: np.ndarray, boxlut: np.ndarray, mn: n
 
 @njit(cache=True)
 def move_box(blocks: np.ndarray, solid: np.ndarray, boxlut: np.ndarray, pos: np.ndarray, half_w: float, height: float,
-             vel: np.ndarray, sneak_edge: bool) -> np.ndarray:
+             vel: np.ndarray, sneak_edge: bool | np.bool_) -> np.ndarray:
     """Move an entity box (feet-centre ``pos``) by ``vel``; returns the displacement actually made.
 
     ``sneak_edge`` keeps a grounded box from moving off an edge (Minecraft's sneaking).
@@ -163,7 +163,7 @@ class Body:
     __slots__ = ("pos", "vel", "half_w", "height", "on_ground", "in_water", "in_lava", "eyes_in_water",
                  "hit_wall", "fall_distance")
 
-    def __init__(self, pos: np.ndarray, half_w: float, height: float):
+    def __init__(self, pos: np.ndarray | tuple, half_w: float, height: float):
         self.pos = np.array(pos, dtype=np.float64)
         self.vel = np.zeros(3)
         self.half_w = float(half_w)
@@ -195,8 +195,9 @@ def update_liquid_flags(body: Body, blocks: np.ndarray, eye_frac: float = 0.9) -
     body.eyes_in_water = box_touches(blocks, WATER_LUT, ey, 0.05, 0.01, 0.0, 1.0)
 
 
-def step_body(body: Body, blocks: np.ndarray, accel_xz: tuple[float, float] = (0.0, 0.0), jump: bool = False,
-              sneak_edge: bool = False, gravity: float = GRAVITY, swim_up: bool = False) -> float:
+def step_body(body: Body, blocks: np.ndarray, accel_xz: tuple[float, float] = (0.0, 0.0),
+              jump: bool | np.bool_ = False, sneak_edge: bool = False, gravity: float = GRAVITY,
+              swim_up: bool = False) -> float:
     """One tick of Minecraft-like motion for ``body``. Returns the fall distance on landing (0 if none)."""
     update_liquid_flags(body, blocks)
     v = body.vel
