@@ -32,7 +32,8 @@ SETTINGS: dict[str, dict[str, tuple[tuple[type, ...], Any, str]]] = {
     "groot": {
         "checkpoint": ((str,), None, "path of a GROOT checkpoint (groot train / groot export); none: the bundled one"),
         "cond_scale": ((int, float), 1.5, "lambda of (1+l) f(o,g_goal) - l f(o,g_bias); paper ~1.5; 0 = no bias video"),
-        "temperature": ((int, float, type(None)), None, "sampling temperature (None: the checkpoint's)"),
+        "temperature": ((int, float, type(None)), None,
+                        "extra sampling temperature on top of the checkpoint's own, which its heads apply (None: 1)"),
         "batch": ((int,), 8, "episodes stepped together through the model (one batched forward per step)"),
         "device": ((str,), "cpu", "torch device"),
     },
