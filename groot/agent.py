@@ -30,6 +30,10 @@ from .model import Groot
 from .train import load_checkpoint
 
 VideoLike = Union[np.ndarray, Sequence[np.ndarray]]
+# one MineRL action list per reference video (a list of lists for B videos)
+ActionsLike = Union[Sequence[dict], Sequence[Sequence[dict]]]
+# {"pov": HxWx3 uint8} for one episode, or a list of B such dicts (or bare HxWx3 frames)
+ObsLike = Union[dict, Sequence[Union[dict, np.ndarray]]]
 # the trained small-preset checkpoint shipped with the package (how it was made: groot/weights/README.md)
 BUNDLED = Path(__file__).resolve().parent / "weights" / "groot-small-skillforge.pt"
 
@@ -41,7 +45,7 @@ def combine_logits(logp_goal: torch.Tensor, logp_bias: Optional[torch.Tensor], c
     return (1.0 + cond_scale) * logp_goal - cond_scale * logp_bias
 
 
-def gumbel_noise(shape, generator: torch.Generator, device) -> torch.Tensor:
+def gumbel_noise(shape: Sequence[int], generator: torch.Generator, device: Union[str, torch.device]) -> torch.Tensor:
     """Standard Gumbel noise of ``shape`` (float64) on ``device``. Drawn from ``generator`` on its own device (a CPU
     generator gives the same samples whatever device the model runs on) and then moved to ``device``."""
     u = torch.rand(shape, generator=generator, dtype=torch.float64, device=generator.device).clamp_(1e-12, 1 - 1e-12)
@@ -81,7 +85,8 @@ class GrootAgent:
         return cls(model, device=device, seed=seed, temperature=temperature)
 
     # ------------------------------------------------------------------ episodes
-    def _encode(self, video: VideoLike, batch_size: Optional[int], actions=None) -> torch.Tensor:
+    def _encode(self, video: VideoLike, batch_size: Optional[int],
+                actions: Optional[ActionsLike] = None) -> torch.Tensor:
         """One video (T, H, W, 3) -> its goal repeated batch_size times; a list of B videos -> B goals (B, N, d).
         Idle frames are dropped first, as training drops null-action steps (``groot.data.active_frames``; with the
         video's ``actions`` the rule is exactly training's)."""
@@ -110,7 +115,7 @@ class GrootAgent:
     @torch.no_grad()
     def reset(self, reference_video: VideoLike, bias_video: Optional[VideoLike] = None,
               cond_scale: Optional[float] = None, batch_size: Optional[int] = None,
-              seed: Optional[int] = None, reference_actions=None) -> None:
+              seed: Optional[int] = None, reference_actions: Optional[ActionsLike] = None) -> None:
         """Start new episode(s): encode the reference video(s) once (first 128 frames; goal = mu) and clear memory.
 
         reference_video: (T, H, W, 3) uint8 for one goal (repeated ``batch_size`` times), or a list of B videos.
@@ -148,7 +153,7 @@ class GrootAgent:
         return self.bias_goal is not None and self.cond_scale != 0
 
     # ------------------------------------------------------------------ stepping
-    def _povs(self, obs) -> tuple[np.ndarray, bool]:
+    def _povs(self, obs: ObsLike) -> tuple[np.ndarray, bool]:
         single = isinstance(obs, dict)
         items = [obs] if single else list(obs)
         if len(items) != self.batch_size:
@@ -163,7 +168,7 @@ class GrootAgent:
         return np.stack(povs), single
 
     @torch.no_grad()
-    def action_logits(self, obs) -> tuple[torch.Tensor, torch.Tensor]:
+    def action_logits(self, obs: ObsLike) -> tuple[torch.Tensor, torch.Tensor]:
         """Advance the memory by one step and return the combined log-probs ((B, 8641), (B, 121)) before
         temperature and sampling. ``act`` = this + sampling + bookkeeping of the previous action."""
         if self.goal is None:
@@ -185,7 +190,7 @@ class GrootAgent:
         return lb, lc
 
     @torch.no_grad()
-    def act(self, obs):
+    def act(self, obs: ObsLike) -> Union[dict, list[dict]]:
         """obs: {"pov": HxWx3 uint8} (one episode) or a list of B such dicts -> MineRL action dict(s)."""
         single = isinstance(obs, dict)
         lb, lc = self.action_logits(obs)

@@ -29,7 +29,7 @@ class SqueezeExcite(nn.Module):
         self.reduce = nn.Conv2d(channels, squeezed, 1)
         self.expand = nn.Conv2d(squeezed, channels, 1)
 
-    def forward(self, x):  # (N, C, H, W)
+    def forward(self, x: torch.Tensor) -> torch.Tensor:  # (N, C, H, W)
         s = x.mean((2, 3), keepdim=True)
         return x * torch.sigmoid(self.expand(F.silu(self.reduce(s))))
 
@@ -52,7 +52,7 @@ class MBConv(nn.Module):
         self.block = nn.Sequential(*layers)
         self.residual = stride == 1 and c_in == c_out
 
-    def forward(self, x):
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
         y = self.block(x)
         return x + y if self.residual else y
 
@@ -81,7 +81,7 @@ class EfficientNetB0(nn.Module):
                 if m.bias is not None:
                     nn.init.zeros_(m.bias)
 
-    def forward(self, x):  # (N, 3, 224, 224) in [0, 1] -> (N, 1280, 7, 7)
+    def forward(self, x: torch.Tensor) -> torch.Tensor:  # (N, 3, 224, 224) in [0, 1] -> (N, 1280, 7, 7)
         return self.features((x - self.mean) / self.std)
 
 
@@ -91,7 +91,7 @@ class ResidualBlock(nn.Module):
         self.conv0 = nn.Conv2d(c, c, 3, padding=1)
         self.conv1 = nn.Conv2d(c, c, 3, padding=1)
 
-    def forward(self, x):
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
         return x + self.conv1(F.relu(self.conv0(F.relu(x))))
 
 
@@ -117,7 +117,7 @@ class ImpalaCNN(nn.Module):
                 m.weight.data.mul_(1.0 / math.sqrt(2.0))  # residual branches: keep activations bounded
                 nn.init.zeros_(m.bias)
 
-    def forward(self, x):  # (N, 3, H, W) in [0, 1] -> (N, C, H / (stem * 2^(k-1)), ...)
+    def forward(self, x: torch.Tensor) -> torch.Tensor:  # (N, 3, H, W) in [0, 1] -> (N, C, H / (stem * 2^(k-1)), ...)
         return F.relu(self.stages(self.stem(x - 0.5)))
 
 

@@ -13,12 +13,12 @@ from typing import Optional
 import numpy as np
 import torch
 
-from .agent import GrootAgent
+from .agent import GrootAgent, ObsLike
 from .config import get_preset
 from .model import Groot
 
 
-def _one_step(agent: GrootAgent, obs) -> tuple[float, float]:
+def _one_step(agent: GrootAgent, obs: ObsLike) -> tuple[float, float]:
     """(wall ms, this process's CPU ms) of one act(). CPU time is what the step costs when the machine is shared:
     with one torch thread it equals the wall time on an idle core."""
     w0, c0 = time.perf_counter(), time.process_time()
@@ -26,7 +26,7 @@ def _one_step(agent: GrootAgent, obs) -> tuple[float, float]:
     return (time.perf_counter() - w0) * 1000.0, (time.process_time() - c0) * 1000.0
 
 
-def _steady(agent: GrootAgent, obs, reps: int) -> tuple[float, float]:
+def _steady(agent: GrootAgent, obs: ObsLike, reps: int) -> tuple[float, float]:
     wall, cpu = zip(*[_one_step(agent, obs) for _ in range(reps)])
     return float(np.median(wall)), float(np.median(cpu))
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from typing import Optional
 
 import click
 
@@ -55,8 +56,10 @@ def main() -> None:
 @click.option("--log-every", default=10, show_default=True, type=click.IntRange(min=1))
 @click.option("--seed", default=0, show_default=True, type=int)
 @click.option("--threads", default=None, type=click.IntRange(min=1), help="torch CPU threads.")
-def train(data, preset, out, steps, batch_size, accumulate, lr, warmup, kl_weight, bc_reduction, free_bits,
-          kl_warmup, goal_source, gate_init, precision, device, keep_null, resume, save_every, log_every, seed, threads):
+def train(data: Path, preset: str, out: Path, steps: int, batch_size: int, accumulate: int, lr: float, warmup: int,
+          kl_weight: float, bc_reduction: str, free_bits: float, kl_warmup: int, goal_source: str,
+          gate_init: Optional[float], precision: str, device: str, keep_null: bool, resume: bool, save_every: int,
+          log_every: int, seed: int, threads: Optional[int]) -> None:
     """Train GROOT (BC + KL) on a folder of episodes and write a self-describing checkpoint.
 
     \b
@@ -74,7 +77,7 @@ def train(data, preset, out, steps, batch_size, accumulate, lr, warmup, kl_weigh
     try:
         get_preset(preset)
     except ValueError as exc:
-        raise click.BadParameter(str(exc), param_hint="--preset")
+        raise click.BadParameter(str(exc), param_hint="--preset") from exc
     args = TrainArgs(data=str(data), out=str(out), preset=preset, steps=steps, batch_size=batch_size,
                      accumulate=accumulate, lr=lr, warmup=warmup, kl_weight=kl_weight, bc_reduction=bc_reduction,
                      free_bits=free_bits, kl_warmup=kl_warmup, goal_source=goal_source,
@@ -84,7 +87,7 @@ def train(data, preset, out, steps, batch_size, accumulate, lr, warmup, kl_weigh
     try:
         summary = run_train(args, log=click.echo)
     except (EpisodeFormatError, CheckpointError) as exc:
-        raise click.ClickException(str(exc))
+        raise click.ClickException(str(exc)) from exc
     click.echo(json.dumps({"out": str(out), "step": summary["step"], "loss": summary["loss"],
                            "bc": summary["bc"], "kl": summary["kl"]}))
 
@@ -94,7 +97,7 @@ def train(data, preset, out, steps, batch_size, accumulate, lr, warmup, kl_weigh
 @click.argument("dst", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--dtype", default="bfloat16", show_default=True, type=click.Choice(["bfloat16", "float16", "float32"]))
 @click.option("--with-prior", is_flag=True, help="Keep the prior encoder (only needed to train further).")
-def export(src, dst, dtype, with_prior):
+def export(src: Path, dst: Path, dtype: str, with_prior: bool) -> None:
     """Write a slim inference checkpoint (no optimizer, weights in DTYPE, no prior encoder).
 
     \b
@@ -106,7 +109,7 @@ def export(src, dst, dtype, with_prior):
     try:
         path = run_export(src, dst, dtype, include_prior=with_prior)
     except CheckpointError as exc:
-        raise click.ClickException(str(exc))
+        raise click.ClickException(str(exc)) from exc
     click.echo(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
 
 
@@ -115,7 +118,7 @@ def export(src, dst, dtype, with_prior):
 @click.option("--preset", "presets", multiple=True, type=click.Choice(list(PRESETS)),
               help="Presets to measure (default: all).")
 @click.option("--threads", default=2, show_default=True, type=click.IntRange(min=1), help="torch CPU threads.")
-def bench(as_json, presets, threads):
+def bench(as_json: bool, presets: tuple[str, ...], threads: int) -> None:
     """Per preset: parameters, ms per agent step at batch 1 and 8, and step-600 / step-10 time ratio.
 
     \b

@@ -25,7 +25,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Optional, Sequence, Union
 
 import cv2
 import numpy as np
@@ -166,7 +166,7 @@ class EpisodeDataset:
     (a_{t-1} among the kept steps; null at the episode start), first (T,) bool (segment start), mask (T,) bool.
     """
 
-    def __init__(self, root, image_size: int, chunk: int = 128, drop_null: bool = True,
+    def __init__(self, root: Union[str, Path], image_size: int, chunk: int = 128, drop_null: bool = True,
                  min_steps: int = 2):
         self.root, self.image_size, self.chunk = Path(root), image_size, chunk
         if not self.root.is_dir():
@@ -198,7 +198,7 @@ class EpisodeDataset:
         prev_camera = np.where(prev >= 0, ep.cameras[np.maximum(prev, 0)], A.NULL_CAMERA)
         frames = resize_frames(np.asarray(ep.frames()[idx]), self.image_size)
 
-        def pad(a, value):
+        def pad(a: np.ndarray, value: int) -> np.ndarray:
             out = np.full((T,) + a.shape[1:], value, dtype=a.dtype)
             out[:n] = a
             return out
@@ -219,7 +219,7 @@ class EpisodeDataset:
 
 
 # ------------------------------------------------------------------------------------ synthetic episodes
-def write_episode(folder, frames: np.ndarray, actions: Sequence[dict], meta: Optional[dict] = None,
+def write_episode(folder: Union[str, Path], frames: np.ndarray, actions: Sequence[dict], meta: Optional[dict] = None,
                   as_video: bool = False) -> Path:
     """Write one episode in the documented format (frames.npy, or video.mp4 via PyAV H.264 when ``as_video``)."""
     folder = Path(folder)
@@ -248,7 +248,7 @@ def write_episode(folder, frames: np.ndarray, actions: Sequence[dict], meta: Opt
     return folder
 
 
-def make_synthetic_episodes(root, n_episodes: int = 2, length: int = 64, size: int = 32, seed: int = 0,
+def make_synthetic_episodes(root: Union[str, Path], n_episodes: int = 2, length: int = 64, size: int = 32, seed: int = 0,
                             as_video: bool = False) -> Path:
     """A tiny learnable world for tests: each episode has a "skill" (its colour) and a fixed action pattern
     that depends on the skill and on a moving bar in the frame, so both the goal and the frames carry signal."""

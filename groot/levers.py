@@ -32,7 +32,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional, Sequence, Union
 
 import numpy as np
 import torch
@@ -63,7 +63,7 @@ SETTINGS: dict[str, tuple[dict, dict]] = {
 }
 
 
-def _grad_norm(loss, params) -> float:
+def _grad_norm(loss: torch.Tensor, params: Sequence[torch.Tensor]) -> float:
     if not loss.requires_grad:
         return 0.0
     grads = torch.autograd.grad(loss, params, retain_graph=True, allow_unused=True)
@@ -87,7 +87,7 @@ def references(root: Path, size: int, n: int) -> tuple[list[str], list[np.ndarra
 
 
 @torch.no_grad()
-def goal_metrics(model: Groot, labels, refs, raw) -> dict:
+def goal_metrics(model: Groot, labels: list[str], refs: list[np.ndarray], raw: list[np.ndarray]) -> dict:
     if not labels:
         return {"sep": float("nan"), "nc_acc": float("nan"), "tv": float("nan"), "mu_norm": float("nan"),
                 "n_refs": 0, "n_tasks": 0}
@@ -143,7 +143,9 @@ def bc_gain(model: Groot, b: dict) -> float:
 
 
 def run_setting(name: str, data: Path, steps: int, batch: int, probe_every: int, seed: int = 0,
-                base: GrootConfig = TINY, log=None, dataset: Optional[EpisodeDataset] = None, refs=None) -> dict:
+                base: GrootConfig = TINY, log: Optional[Callable[[str], None]] = None,
+                dataset: Optional[EpisodeDataset] = None,
+                refs: Optional[tuple[list[str], list[np.ndarray], list[np.ndarray]]] = None) -> dict:
     cfg_over, arg_over = SETTINGS[name]
     cfg = base.replace(**cfg_over)
     arg_over = dict(arg_over)
@@ -168,7 +170,7 @@ def run_setting(name: str, data: Path, steps: int, batch: int, probe_every: int,
     seg_task = segment_tasks(ds) if goal_source == "task" else None
     seg_episode = [e for e, _ in ds.segments]
 
-    def refs_for(idx):
+    def refs_for(idx: Union[Sequence[int], np.ndarray]) -> Optional[dict]:
         return None if seg_task is None else \
             {k: torch.from_numpy(v) for k, v in ds.batch(partners(idx, seg_task, seg_episode, rng)).items()}
 
@@ -207,7 +209,7 @@ def run_setting(name: str, data: Path, steps: int, batch: int, probe_every: int,
             "g_kl_enc_mean": float(np.mean([r["g_kl_enc"] for r in curve[1:]])) if len(curve) > 1 else 0.0}
 
 
-def probe_checkpoint(path, data: Path, n_segments: int = 32, seed: int = 0) -> dict:
+def probe_checkpoint(path: Union[str, Path], data: Path, n_segments: int = 32, seed: int = 0) -> dict:
     """The end-of-run goal metrics (sep, nc_acc, tv, bc_gain, per_task) of a saved checkpoint on ``data``."""
     from .train import load_checkpoint
 
@@ -223,7 +225,7 @@ def probe_checkpoint(path, data: Path, n_segments: int = 32, seed: int = 0) -> d
     return r
 
 
-def main(argv=None) -> None:
+def main(argv: Optional[Sequence[str]] = None) -> None:
     import argparse
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])

@@ -29,7 +29,7 @@ Paper vs released code (CraftJarvis/GROOT, configs/policy/groot_eff_1x.yaml); do
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Optional
+from typing import NamedTuple, Optional, Union
 
 import torch
 from torch import nn
@@ -51,7 +51,8 @@ class Attention(nn.Module):
         self.kv = nn.Linear(d, 2 * d)
         self.proj = nn.Linear(d, d)
 
-    def forward(self, x, context=None, attn_mask=None):
+    def forward(self, x: torch.Tensor, context: Optional[torch.Tensor] = None,
+                attn_mask: Optional[torch.Tensor] = None) -> torch.Tensor:
         # x (B, T, C), context (B, S, C), attn_mask broadcastable to (B, H, T, S): bool (True = attend) or additive
         context = x if context is None else context
         B, T, C = x.shape
@@ -72,7 +73,7 @@ class MLP(nn.Module):
         self.fc = nn.Linear(d, ratio * d)
         self.proj = nn.Linear(ratio * d, d)
 
-    def forward(self, x):
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.proj(F.gelu(self.fc(x)))
 
 
@@ -90,7 +91,8 @@ class Block(nn.Module):
         self.ln_2 = nn.LayerNorm(d)
         self.mlp = MLP(d, mlp_ratio)
 
-    def forward(self, x, context=None, attn_mask=None):
+    def forward(self, x: torch.Tensor, context: Optional[torch.Tensor] = None,
+                attn_mask: Optional[torch.Tensor] = None) -> torch.Tensor:
         h = self.ln_1(x)
         x = x + self.attn(h, None if context is None else self.ln_1(context), attn_mask)
         return x + self.mlp(self.ln_2(x))
@@ -112,7 +114,7 @@ class SpatialPool(nn.Module):
         nn.init.normal_(self.pos, std=0.02)
         nn.init.normal_(self.sp, std=0.02)
 
-    def forward(self, fmap):  # (N, C_b, h, w)
+    def forward(self, fmap: torch.Tensor) -> torch.Tensor:  # (N, C_b, h, w)
         cells = self.proj(fmap.flatten(2).transpose(1, 2)) + self.pos  # (N, h*w, d)
         x = torch.cat([self.sp.expand(len(cells), -1, -1), cells], dim=1)  # (N, 1 + h*w, d)
         for block in self.blocks[:-1]:
@@ -137,7 +139,7 @@ class VideoEncoder(nn.Module):
         nn.init.normal_(self.pos, std=0.02)
         nn.init.normal_(self.slots, std=0.02)
 
-    def forward(self, x, mask=None):
+    def forward(self, x: torch.Tensor, mask: Optional[torch.Tensor] = None) -> tuple[torch.Tensor, torch.Tensor]:
         # x (B, T, d) frame embeddings; mask (B, T) bool, True = a real frame (padding / beyond-prefix = False)
         B, T, _ = x.shape
         if T > self.pos.shape[1]:
@@ -153,7 +155,8 @@ class VideoEncoder(nn.Module):
         return self.mu(c), self.log_sigma(c).clamp(-8.0, 4.0)
 
 
-def gaussian_kl(mu_q, log_sigma_q, mu_p, log_sigma_p):
+def gaussian_kl(mu_q: torch.Tensor, log_sigma_q: torch.Tensor, mu_p: torch.Tensor,
+                log_sigma_p: torch.Tensor) -> torch.Tensor:
     """KL(N(mu_q, sigma_q) || N(mu_p, sigma_p)) summed over the last dim. (..., d) -> (...)."""
     var_q, var_p = torch.exp(2 * log_sigma_q), torch.exp(2 * log_sigma_p)
     kl = log_sigma_p - log_sigma_q + (var_q + (mu_q - mu_p) ** 2) / (2 * var_p) - 0.5
@@ -175,7 +178,7 @@ class GatedCrossAttentionDense(nn.Module):
         self.attn_gate = nn.Parameter(torch.full((), float(gate_init)))
         self.ffw_gate = nn.Parameter(torch.full((), float(gate_init)))
 
-    def forward(self, x, goal):  # x (B, T, d), goal (B, N, d) keys/values
+    def forward(self, x: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:  # x (B, T, d), goal (B, N, d) keys/values
         x = x + torch.tanh(self.attn_gate) * self.xattn(self.ln_1(x), self.ln_goal(goal))
         return x + torch.tanh(self.ffw_gate) * self.ffw(self.ln_2(x))
 
@@ -217,12 +220,13 @@ class TransformerXLBlock(nn.Module):
         self.ln_2 = nn.LayerNorm(d)
         self.mlp = MLP(d, mlp_ratio)
 
-    def initial_state(self, batch: int, device=None, dtype=torch.float32) -> XLState:
+    def initial_state(self, batch: int, device: Union[str, torch.device, None] = None,
+                      dtype: torch.dtype = torch.float32) -> XLState:
         hd = self.proj.in_features // self.n_heads
         z = torch.zeros(batch, self.n_heads, self.memory, hd, device=device, dtype=dtype)
         return XLState(z, z.clone(), torch.zeros(batch, self.memory, dtype=torch.bool, device=device), self.memory)
 
-    def _append(self, state: XLState, k, v):
+    def _append(self, state: XLState, k: torch.Tensor, v: torch.Tensor) -> tuple[XLState, int]:
         """Buffers holding [memory, new steps] and the index where the new steps start."""
         M, T, end = self.memory, k.shape[2], state.end
         if torch.is_grad_enabled() or end + T > state.k.shape[2] or state.k.dtype != k.dtype:
@@ -238,7 +242,7 @@ class TransformerXLBlock(nn.Module):
         state.valid[:, end:end + T] = True
         return state, end
 
-    def forward(self, x, first, state: XLState):
+    def forward(self, x: torch.Tensor, first: torch.Tensor, state: XLState) -> tuple[torch.Tensor, XLState]:
         # x (B, T, C), first (B, T) bool
         B, T, C = x.shape
         H, M = self.n_heads, self.memory
@@ -278,10 +282,11 @@ class PolicyDecoder(nn.Module):
         self.xl = nn.ModuleList(
             TransformerXLBlock(d, config.n_heads, config.mlp_ratio, config.memory) for _ in range(config.n_decoder_layers))
 
-    def initial_state(self, batch: int, device=None) -> list[XLState]:
+    def initial_state(self, batch: int, device: Union[str, torch.device, None] = None) -> list[XLState]:
         return [block.initial_state(batch, device) for block in self.xl]
 
-    def forward(self, x, first, state: list[XLState], goal: Optional[torch.Tensor]):
+    def forward(self, x: torch.Tensor, first: torch.Tensor, state: list[XLState],
+                goal: Optional[torch.Tensor]) -> tuple[torch.Tensor, list[XLState]]:
         # x (B, T, d), first (B, T) bool, goal (B, N, d) or None
         new_state = []
         for xattn, xl, s in zip(self.xattn, self.xl, state):
@@ -307,7 +312,7 @@ class PrevActionEmbedding(nn.Module):
         self.register_buffer("camera_on", torch.from_numpy(A.BUTTON_CAMERA_ON), persistent=False)
         self.register_buffer("camera_deg", torch.from_numpy(A.CAMERA_INDEX_DEGREES).float(), persistent=False)
 
-    def forward(self, button, camera):  # (B, T) joint indices -> (B, T, d)
+    def forward(self, button: torch.Tensor, camera: torch.Tensor) -> torch.Tensor:  # (B, T) joint indices -> (B, T, d)
         bits = self.button_bits[button]  # (B, T, 20)
         key_emb = self.keys[torch.arange(bits.shape[-1], device=bits.device), bits]  # (B, T, 20, e)
         camera = torch.where(self.camera_on[button], camera, torch.full_like(camera, A.NULL_CAMERA))
@@ -331,7 +336,7 @@ class ActionHeads(nn.Module):
             nn.init.normal_(head.weight, std=0.01)
             nn.init.zeros_(head.bias)
 
-    def forward(self, x):  # (B, T, d) -> (B, T, 8641), (B, T, 121)
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:  # (B, T, d) -> (B, T, 8641), (B, T, 121)
         h = self.ln(self.last(F.relu(x)))
         if self.temperature == 1.0:
             return self.button(h), self.camera(h)
@@ -368,7 +373,7 @@ class Groot(nn.Module):
         return n if include_prior else n - sum(p.numel() for p in self.prior.parameters())
 
     # ---------------------------------------------------------------- pieces
-    def embed_frames(self, frames):
+    def embed_frames(self, frames: torch.Tensor) -> torch.Tensor:
         """frames (B, T, H, W, 3) uint8 (or float in [0, 1]) -> state embeddings x (B, T, d)."""
         B, T, H, W, _ = frames.shape
         size = self.config.image_size
@@ -378,12 +383,13 @@ class Groot(nn.Module):
         img = img.float() / 255.0 if img.dtype == torch.uint8 else img.float()
         return self.pool(self.backbone(img)).view(B, T, -1)
 
-    def encode(self, x, mask=None, prior: bool = False):
+    def encode(self, x: torch.Tensor, mask: Optional[torch.Tensor] = None,
+               prior: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
         """Frame embeddings (B, T, d) -> (mu, log_sigma), each (B, N, d), from the posterior (or the prior)."""
         return (self.prior if prior else self.posterior)(x, mask)
 
     @torch.no_grad()
-    def encode_video(self, frames):
+    def encode_video(self, frames: torch.Tensor) -> torch.Tensor:
         """Reference video(s) (B, T, H, W, 3) -> goal embeddings (B, N, d) = mu of q (the paper: mean at inference).
         Only the first max_video_len (128) frames are used. The frames should be those training would keep (idle
         ones dropped: ``groot.data.active_frames``); ``GrootAgent`` does that before it calls this."""
@@ -393,10 +399,12 @@ class Groot(nn.Module):
         mu, _ = self.encode(x)
         return mu
 
-    def initial_state(self, batch: int, device=None) -> list[XLState]:
+    def initial_state(self, batch: int, device: Union[str, torch.device, None] = None) -> list[XLState]:
         return self.decoder.initial_state(batch, device)
 
-    def policy(self, x, prev_button, prev_camera, first, goal, state):
+    def policy(self, x: torch.Tensor, prev_button: torch.Tensor, prev_camera: torch.Tensor, first: torch.Tensor,
+               goal: Optional[torch.Tensor],
+               state: list[XLState]) -> tuple[tuple[torch.Tensor, torch.Tensor], list[XLState]]:
         """One recurrent call of the goal-conditioned policy.
 
         x (B, T, d) state embeddings, prev_button / prev_camera (B, T) joint indices of a_{t-1}, first (B, T) bool,
@@ -407,9 +415,12 @@ class Groot(nn.Module):
         return self.heads(self.ln_f(h)), state
 
     # ---------------------------------------------------------------- training forward
-    def forward(self, frames, prev_button, prev_camera, first, button=None, camera=None, mask=None,
-                goal=None, state=None, bc_weight: float = 1.0, kl_weight: float = 0.01, generator=None,
-                bc_reduction: str = "mean", free_bits: float = 0.0):
+    def forward(self, frames: torch.Tensor, prev_button: torch.Tensor, prev_camera: torch.Tensor, first: torch.Tensor,
+                button: Optional[torch.Tensor] = None, camera: Optional[torch.Tensor] = None,
+                mask: Optional[torch.Tensor] = None, goal: Optional[torch.Tensor] = None,
+                state: Optional[list[XLState]] = None, bc_weight: float = 1.0, kl_weight: float = 0.01,
+                generator: Optional[torch.Generator] = None, bc_reduction: str = "mean",
+                free_bits: float = 0.0) -> tuple[dict, Optional[torch.Tensor]]:
         """Self-imitation on a segment (paper eq. 3): g ~ q(g | s_0:T) (reparameterised while training, mu in
         eval), pi(a_t | s_0:t, a_<t, g), loss = bc_weight * mean NLL + kl_weight * KL(q || p(g | s_0:tau)).
 

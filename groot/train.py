@@ -17,7 +17,7 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Optional, Union
+from typing import TYPE_CHECKING, Callable, Optional, Sequence, Union
 
 import numpy as np
 import torch
@@ -25,6 +25,9 @@ import torch
 from . import actions as A
 from .config import GrootConfig, get_preset
 from .model import Groot, gaussian_kl
+
+if TYPE_CHECKING:  # for annotations only: train() imports groot.data where it uses it
+    from .data import EpisodeDataset
 
 CHECKPOINT_FORMAT = "groot-checkpoint"
 CHECKPOINT_VERSION = 1
@@ -127,7 +130,7 @@ _DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16, "float16": torc
 
 
 def save_checkpoint(path: Union[str, Path], model: Groot, weights_dtype: str = "float32", step: int = 0,
-                    optimizer=None, train_args: Optional[TrainArgs] = None, extra: Optional[dict] = None,
+                    optimizer: Optional[torch.optim.Optimizer] = None, train_args: Optional[TrainArgs] = None, extra: Optional[dict] = None,
                     include_prior: bool = True) -> Path:
     """Write a self-describing checkpoint atomically (tmp file + rename, so a crash never leaves half a file).
 
@@ -158,7 +161,7 @@ def save_checkpoint(path: Union[str, Path], model: Groot, weights_dtype: str = "
     return path
 
 
-def read_checkpoint(path: Union[str, Path], map_location="cpu") -> dict:
+def read_checkpoint(path: Union[str, Path], map_location: Union[str, torch.device] = "cpu") -> dict:
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"{path}: no such checkpoint file")
@@ -177,7 +180,8 @@ def read_checkpoint(path: Union[str, Path], map_location="cpu") -> dict:
     return ckpt
 
 
-def load_checkpoint(path: Union[str, Path], map_location="cpu") -> tuple[Groot, dict]:
+def load_checkpoint(path: Union[str, Path],
+                    map_location: Union[str, torch.device] = "cpu") -> tuple[Groot, dict]:
     """-> (model in fp32, eval mode, on map_location; the raw checkpoint dict)."""
     ckpt = read_checkpoint(path, map_location)
     model = Groot(GrootConfig.from_dict(ckpt["config"]))
@@ -190,7 +194,7 @@ def load_checkpoint(path: Union[str, Path], map_location="cpu") -> tuple[Groot, 
     return model.to(map_location).eval(), ckpt
 
 
-def segment_tasks(ds) -> list:
+def segment_tasks(ds: EpisodeDataset) -> list:
     """The meta.json task of each segment's episode (None without one)."""
     tasks = []
     for ep in ds.episodes:
@@ -199,7 +203,8 @@ def segment_tasks(ds) -> list:
     return [tasks[e] for e, _ in ds.segments]
 
 
-def partners(idx, seg_task: list, seg_episode: list, rng) -> list:
+def partners(idx: Union[Sequence[int], np.ndarray], seg_task: list, seg_episode: list,
+             rng: np.random.Generator) -> list:
     """For each segment index, one from another episode of the same task (itself when there is none)."""
     out = []
     for i in idx:
@@ -210,7 +215,8 @@ def partners(idx, seg_task: list, seg_episode: list, rng) -> list:
     return out
 
 
-def loss_terms(model: Groot, b: dict, ref: Optional[dict], args: TrainArgs, gen):
+def loss_terms(model: Groot, b: dict, ref: Optional[dict], args: TrainArgs,
+                gen: Optional[torch.Generator]) -> tuple[dict, torch.Tensor, torch.Tensor]:
     # goal_source "task": the goal comes from ``ref``, a segment of another episode of the same task
     """-> (outputs, BC term as the loss counts it, penalised KL). ``ref`` given: the goal is encoded from it (its prior
     from a prefix of it); otherwise from ``b`` itself (GROOT's self-imitation, Groot.forward)."""
@@ -239,11 +245,12 @@ def loss_terms(model: Groot, b: dict, ref: Optional[dict], args: TrainArgs, gen)
 
 
 # ------------------------------------------------------------------------------------------ the loop
-def _to_device(batch: dict, device) -> dict:
+def _to_device(batch: dict, device: torch.device) -> dict:
     return {k: torch.from_numpy(np.ascontiguousarray(v)).to(device) for k, v in batch.items()}
 
 
-def train(args: TrainArgs, log: Callable[[str], None] = print, dataset=None) -> dict:
+def train(args: TrainArgs, log: Callable[[str], None] = print,
+          dataset: Optional[EpisodeDataset] = None) -> dict:
     """Train (or resume) and write ``args.out``. Returns a summary: {"step", "loss", "bc", "kl", "history"}."""
     from .data import EpisodeDataset
 

@@ -25,9 +25,14 @@ import os
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Callable, Optional, Sequence
+from typing import TYPE_CHECKING, Callable, Optional, Sequence, Union
 
 import click
+
+if TYPE_CHECKING:  # for annotations only: the functions import numpy and the simulator where they use them
+    import numpy as np
+
+    from ..sim.env import SimEnv
 
 SEED_OFFSET = 10_000          # dataset world seeds are >= this (the brief's convention) ...
 EVAL_BASE_SEEDS = range(10)   # ... and never equal an evaluation seed of these base seeds
@@ -118,7 +123,7 @@ def plan_dataset(out: Path, tasks: Sequence[str], episodes_per_task: int, steps:
     return jobs
 
 
-def _travel_action(env, rng, t: int, state: dict) -> dict:
+def _travel_action(env: SimEnv, rng: np.random.Generator, t: int, state: dict) -> dict:
     """Free travel as the bias video does it: walk, sprint in bursts, turn smoothly, jump at walls."""
     import numpy as np
 
@@ -133,7 +138,7 @@ def _travel_action(env, rng, t: int, state: dict) -> dict:
     return a
 
 
-def _random_action(rng) -> dict:
+def _random_action(rng: np.random.Generator) -> dict:
     """The ``random`` agent's distribution (policies.RandomPolicy defaults)."""
     from ..sim.actions import noop
 
@@ -221,7 +226,7 @@ def _init_worker(threads: int) -> None:
         pass
 
 
-def make_dataset(out, tasks: Optional[Sequence[str]] = None, episodes_per_task: int = 3, steps: int = 300,
+def make_dataset(out: Union[str, Path], tasks: Optional[Sequence[str]] = None, episodes_per_task: int = 3, steps: int = 300,
                  seed: int = 0, travel: Optional[int] = None, random_episodes: Optional[int] = None,
                  workers: int = 2, size: int = DEFAULT_SIZE,
                  progress: Optional[Callable[[dict], None]] = None, regime: str = "per-task") -> dict:
@@ -302,7 +307,8 @@ def make_dataset(out, tasks: Optional[Sequence[str]] = None, episodes_per_task: 
 @click.option("--regime", default="per-task", show_default=True, type=click.Choice(REGIMES),
               help="per-task: each task in its own world; shared-start: the shared-start tasks from identical "
                    "starts (same seed, biome, inventory); both.")
-def dataset_cmd(out, episodes_per_task, steps, seed, tasks, travel, random_episodes, size, workers, regime):
+def dataset_cmd(out: Path, episodes_per_task: int, steps: int, seed: int, tasks: str, travel: Optional[int],
+                random_episodes: Optional[int], size: int, workers: int, regime: str) -> None:
     """Make GROOT training episodes: scripted experts on every task with one, plus free travel and random play,
     in world seeds no evaluation episode uses."""
     from .runner import RolloutError, resolve_tasks
@@ -312,7 +318,7 @@ def dataset_cmd(out, episodes_per_task, steps, seed, tasks, travel, random_episo
     except RolloutError as e:
         raise click.ClickException(str(e)) from None
 
-    def progress(m):
+    def progress(m: dict) -> None:
         click.echo(f"{m['kind']:>6} {m['task'] or m['biome']:<32} seed {m['seed']:<10} {m['frames']:>4} frames "
                    f"level {m['level']}/{m['max_level']} {'success' if m['success'] else ''} ({m['seconds']} s)",
                    err=True)
