@@ -44,7 +44,8 @@ def _fill_columns(w: World, h: np.ndarray, top: np.ndarray, sub: np.ndarray, sub
     w.blocks[:] = blocks.astype(np.uint8)
 
 
-def _scatter_plants(w: World, rng, h, mask, probs: dict[str, float]) -> None:
+def _scatter_plants(w: World, rng: np.random.Generator, h: np.ndarray, mask: np.ndarray,
+                    probs: dict[str, float]) -> None:
     r = rng.random(h.shape)
     acc = 0.0
     xs_all, zs_all = np.nonzero(mask)
@@ -62,7 +63,8 @@ _LEAF_OFFSETS = np.array([(dx, dy, dz) for dy in (-2, -1) for dx in range(-2, 3)
                          [(0, 1, 0), (1, 1, 0), (-1, 1, 0), (0, 1, 1), (0, 1, -1)], dtype=int)
 
 
-def _place_trees(w: World, rng, h, xs, zs) -> list[tuple[int, int, int]]:
+def _place_trees(w: World, rng: np.random.Generator, h: np.ndarray, xs: np.ndarray,
+                 zs: np.ndarray) -> list[tuple[int, int, int]]:
     """Oak and birch trees at columns (xs, zs) standing on the surface; vectorised."""
     if len(xs) == 0:
         return []
@@ -87,7 +89,8 @@ def _place_trees(w: World, rng, h, xs, zs) -> list[tuple[int, int, int]]:
     return trunks
 
 
-def _jittered(rng, size, spacing, p, exclude_center=None, radius=0):
+def _jittered(rng: np.random.Generator, size: int, spacing: int, p: float,
+              exclude_center: tuple[int, int] | None = None, radius: float = 0) -> tuple[np.ndarray, np.ndarray]:
     g = np.arange(0, size, spacing)
     gx, gz = np.meshgrid(g, g, indexing="ij")
     gx = (gx + rng.integers(0, spacing - 1, gx.shape)) % size
@@ -100,7 +103,7 @@ def _jittered(rng, size, spacing, p, exclude_center=None, radius=0):
     return gx[keep], gz[keep]
 
 
-def _terrain(rng, size, base, amp1, amp2):
+def _terrain(rng: np.random.Generator, size: int, base: float, amp1: float, amp2: float) -> np.ndarray:
     return (base + amp1 * periodic_noise(rng, size, 64) + amp2 * periodic_noise(rng, size, 16)).astype(int)
 
 
@@ -121,7 +124,13 @@ def generate(biome: str, seed: int, size_xz: int = SIZE_XZ, size_y: int = SIZE_Y
     return w
 
 
-def _grass_world(w, rng, c, flat_radius=10):
+def _full(w: World, name: str) -> np.ndarray:
+    """An x-by-z array of block ``name`` (the top or sub layer for ``_fill_columns``)."""
+    return np.full((w.sx, w.sz), B[name])
+
+
+def _grass_world(w: World, rng: np.random.Generator, c: int,
+                 flat_radius: float = 10) -> tuple[np.ndarray, np.ndarray]:
     size = w.sx
     h = _terrain(rng, size, SEA_LEVEL + 2, 6, 2)
     xx, zz = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
@@ -129,18 +138,17 @@ def _grass_world(w, rng, c, flat_radius=10):
     hc = h[c, c]
     blend = np.clip((d - flat_radius) / 12.0, 0, 1)            # flatten around the spawn
     h = np.round(hc * (1 - blend) + h * blend).astype(int)
-    full = lambda name: np.full((size, size), B[name])
-    _fill_columns(w, h, full("grass_block"), full("dirt"))
+    _fill_columns(w, h, _full(w, "grass_block"), _full(w, "dirt"))
     return h, d
 
 
-def _set_spawn(w, x, z, yaw=0.0):
+def _set_spawn(w: World, x: int, z: int, yaw: float = 0.0) -> None:
     y = w.surface_y(x, z)
     w.spawn = (x + 0.5, float(y), z + 0.5)
     w.spawn_yaw = yaw
 
 
-def _plains(w, rng, c):
+def _plains(w: World, rng: np.random.Generator, c: int) -> None:
     h, d = _grass_world(w, rng, c)
     _scatter_plants(w, rng, h, d > 1.5, {"grass": 0.28, "dandelion": 0.02, "poppy": 0.015, "cornflower": 0.01})
     xs, zs = _jittered(rng, w.sx, 16, 0.35, (c, c), 14)
@@ -148,7 +156,7 @@ def _plains(w, rng, c):
     _set_spawn(w, c, c)
 
 
-def _forest(w, rng, c):
+def _forest(w: World, rng: np.random.Generator, c: int) -> None:
     h, d = _grass_world(w, rng, c, flat_radius=6)
     xs, zs = _jittered(rng, w.sx, 5, 0.75, (c, c), 2.5)
     # make sure a tree stands right in front of the player (facing +z)
@@ -160,7 +168,7 @@ def _forest(w, rng, c):
     _set_spawn(w, c, c, 0.0)
 
 
-def _shore(w, rng, c, shore_block, mountain=False):
+def _shore(w: World, rng: np.random.Generator, c: int, shore_block: str, mountain: bool = False) -> np.ndarray:
     """Land for z < c + ~4, a beach, then sea for z beyond; the sea floor slopes down to about 12 deep."""
     size = w.sx
     xx, zz = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
@@ -206,21 +214,20 @@ def _shore(w, rng, c, shore_block, mountain=False):
     return h
 
 
-def _sea(w, rng, c):
+def _sea(w: World, rng: np.random.Generator, c: int) -> None:
     _shore(w, rng, c, "sand")
     _set_spawn(w, c, int(w.landmarks["coast_z"]) - 3, 0.0)
 
 
-def _stone_shore(w, rng, c):
+def _stone_shore(w: World, rng: np.random.Generator, c: int) -> None:
     _shore(w, rng, c, "stone", mountain=True)
     _set_spawn(w, c, int(w.landmarks["coast_z"]) - 3, 180.0)        # facing -z: the mountain
 
 
-def _cave(w, rng, c):
+def _cave(w: World, rng: np.random.Generator, c: int) -> None:
     size = w.sx
     h = _terrain(rng, size, 52, 5, 2)
-    full = lambda name: np.full((size, size), B[name])
-    _fill_columns(w, h, full("grass_block"), full("dirt"))
+    _fill_columns(w, h, _full(w, "grass_block"), _full(w, "dirt"))
     # ores and gravel in the stone
     r = rng.random(w.blocks.shape)
     stone = w.blocks == B["stone"]
@@ -250,7 +257,7 @@ def _cave(w, rng, c):
     w.landmarks["surface_y"] = int(h[c, c])
 
 
-def _village(w, rng, c):
+def _village(w: World, rng: np.random.Generator, c: int) -> None:
     h, d = _grass_world(w, rng, c, flat_radius=14)
     _scatter_plants(w, rng, h, d > 12, {"grass": 0.25, "dandelion": 0.02, "poppy": 0.02})
     xs, zs = _jittered(rng, w.sx, 16, 0.35, (c, c), 22)
@@ -296,18 +303,17 @@ def _village(w, rng, c):
     _set_spawn(w, c, c, 0.0)
 
 
-def _flat(w, rng, c):
+def _flat(w: World, rng: np.random.Generator, c: int) -> None:
     """A flat grass world (surface at y = 32) without plants: the test bench for mechanics."""
     h = np.full((w.sx, w.sz), 33)
-    full = lambda name: np.full((w.sx, w.sz), B[name])
-    _fill_columns(w, h, full("grass_block"), full("dirt"))
+    _fill_columns(w, h, _full(w, "grass_block"), _full(w, "dirt"))
     _set_spawn(w, c, c, 0.0)
 
 
 FOREST_EDGE_X = 5          # trees stand in columns x > spawn x + this (the tree line on the player's left)
 
 
-def _forest_edge(w, rng, c):
+def _forest_edge(w: World, rng: np.random.Generator, c: int) -> None:
     """The shared start: the player faces +z across an open, gently rolling grass field strewn with grass and a
     few flowers (collect_grass, collect_dirt, digging, pillars, animals, running); a tree line begins about 5
     blocks to the left (+x: yaw 0 faces +z, so +x is on the left) and stays dense beyond (collect_wood,

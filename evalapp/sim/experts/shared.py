@@ -3,21 +3,26 @@ tool on the hotbar (the empty hand for tasks that start with none), as a player 
 expert."""
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 from ..actions import noop
 from .base import EXPERTS, Expert
 
+if TYPE_CHECKING:
+    from ..env import SimEnv
+
 
 class SharedStartExpert(Expert):
-    def __init__(self, task_id: str, tool):
+    def __init__(self, task_id: str, tool: str | None):
         self.inner = EXPERTS[task_id]()
         self.tool = tool
 
-    def reset(self, env) -> None:
+    def reset(self, env: SimEnv) -> None:
         super().reset(env)
         self.inner.reset(env)
         self.ready = False
 
-    def _slot(self, env):
+    def _slot(self, env: SimEnv) -> int | None:
         """Hotbar slot (0-8) holding the tool, or an empty one for the bare hand; None if there is none."""
         slots = env.player.inventory.slots[:9]
         for i, s in enumerate(slots):
@@ -25,7 +30,7 @@ class SharedStartExpert(Expert):
                 return i
         return None
 
-    def act(self, obs, env):
+    def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         if not self.ready:
             slot = self._slot(env)
             if slot is not None and env.player.inventory.selected != slot:

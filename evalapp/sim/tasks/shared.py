@@ -14,9 +14,14 @@ The task keeps its own rubric and scorer; only where and with what it starts cha
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .base import TASKS, MobSpawn, Precondition, Task, apply_precondition
+
+if TYPE_CHECKING:
+    from ..env import SimEnv
 
 SHARED_BIOME = "forest_edge"
 # slot 0 (hotbar.1) empty and selected: every episode starts with the empty hand, the task's item is one key away
@@ -42,12 +47,12 @@ class SharedStartTask(Task):
         super().__init__()
 
     @property
-    def tool(self):
+    def tool(self) -> str | None:
         """The item the task's own precondition puts in the main hand (None: the empty hand)."""
         mh = self.base.precondition.mainhand
         return None if mh is None else mh[0]
 
-    def setup(self, env, rng: np.random.Generator) -> None:
+    def setup(self, env: SimEnv, rng: np.random.Generator) -> None:
         apply_precondition(env, SHARED_PRECONDITION, rng)
 
 
