@@ -28,6 +28,7 @@ run: $(VENV)/.base
 	$(BIN)/evalapp up --host $(HOST) --port $(PORT)
 
 test: $(VENV)/.test chromium
+	$(BIN)/ruff check .
 	$(BIN)/pytest -n 2 -q
 
 test-slow: $(VENV)/.test chromium
