@@ -14,6 +14,10 @@ from typing import Optional
 import matplotlib
 
 matplotlib.use("Agg")  # no display here or on servers; must precede any pyplot import elsewhere
+# Names are data, not TeX: an agent called "m$\bogus{$x" must be drawn as written, not parsed as mathtext (which
+# fails the whole figure). Set once here, not per label, because tick labels and legend entries are made at draw
+# time, and not with rc_context, which is process-global and would race between the web's request threads.
+matplotlib.rcParams["text.parse_math"] = False
 
 import numpy as np  # noqa: E402 - after matplotlib.use, which must come first
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402

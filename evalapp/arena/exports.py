@@ -7,6 +7,7 @@ import json
 from typing import Optional
 
 from .. import errors
+from ..escape import csv_cell
 from ..store.db import Database
 from ..store.judgments import JudgmentRow
 from .leaderboards import judgment_rows
@@ -56,5 +57,5 @@ def export_judgments(db: Database, fmt: str = "csv", study: Optional[str] = None
     w = csv.DictWriter(buf, fieldnames=EXPORT_COLUMNS, lineterminator="\n")
     w.writeheader()
     for rec in records:
-        w.writerow({k: "" if v is None else v for k, v in rec.items()})
+        w.writerow({k: csv_cell(v) for k, v in rec.items()})
     return buf.getvalue()

@@ -12,6 +12,7 @@ import math
 from typing import Any, Optional
 
 from .. import errors
+from ..names import check_name
 from ..store import studies as rows
 from ..store.db import Database
 from ..store.studies import StudyRow
@@ -151,7 +152,7 @@ def _valid_name(name: Any) -> str:
         raise StudyError("name: a study needs a name")
     if len(name) > 120:
         raise StudyError("name: at most 120 characters")
-    return name
+    return check_name("study", name, StudyError)
 
 
 def create_study(db: Database, name: str, **fields: Any) -> dict[str, Any]:

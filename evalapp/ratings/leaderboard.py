@@ -19,6 +19,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..escape import csv_cell, latex_text, markdown_text
 from ._validate import check_judgments
 from .bradley_terry import bt_with_intervals, observed_win_matrix, predicted_win_matrix
 from .elo import anchor_shift, online_elo
@@ -176,13 +177,6 @@ def _cell(v: str | int | float | None) -> str:
     return str(v)
 
 
-def _latex_escape(s: str) -> str:
-    for k, v in (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("$", r"\$"), ("#", r"\#"),
-                 ("_", r"\_"), ("{", r"\{"), ("}", r"\}"), ("~", r"\textasciitilde{}"), ("^", r"\^{}")):
-        s = s.replace(k, v)
-    return s
-
-
 def format_leaderboard(board: dict, fmt: str = "table") -> str:
     """Render ``build_leaderboard``'s dict: "table" (aligned text), "json", "csv", "markdown" or "latex"."""
     if fmt not in FORMATS:
@@ -197,7 +191,7 @@ def format_leaderboard(board: dict, fmt: str = "table") -> str:
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(keys)
         for r in rows:
-            w.writerow(["" if r[k] is None else r[k] for k in keys])
+            w.writerow([csv_cell(r[k]) for k in keys])
         return buf.getvalue()
     cells = [[_cell(r[k]) for k in keys] for r in rows]
     anchor = board["anchor"]
@@ -209,13 +203,13 @@ def format_leaderboard(board: dict, fmt: str = "table") -> str:
                     f"{_cell(pe['ci_high'])}]")
     if fmt == "markdown":
         out = ["| " + " | ".join(heads) + " |", "|" + "|".join("---" if i == 0 else "---:" for i in range(len(heads))) + "|"]
-        out += ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in cells]
-        return "\n".join(out + [""] + [f"_{f}_" for f in foot]) + "\n"
+        out += ["| " + " | ".join(markdown_text(c) for c in row) + " |" for row in cells]
+        return "\n".join(out + [""] + [f"_{markdown_text(f)}_" for f in foot]) + "\n"
     if fmt == "latex":
         out = [r"\begin{tabular}{l" + "r" * (len(heads) - 1) + "}", r"\toprule",
-               " & ".join(_latex_escape(h) for h in heads) + r" \\", r"\midrule"]
-        out += [" & ".join(_latex_escape(c) for c in row) + r" \\" for row in cells]
-        out += [r"\bottomrule", r"\end{tabular}"] + ["% " + f for f in foot]
+               " & ".join(latex_text(h) for h in heads) + r" \\", r"\midrule"]
+        out += [" & ".join(latex_text(c) for c in row) + r" \\" for row in cells]
+        out += [r"\bottomrule", r"\end{tabular}"] + ["% " + latex_text(f) for f in foot]
         return "\n".join(out) + "\n"
     widths = [max(len(h), *(len(r[i]) for r in cells)) if cells else len(h) for i, h in enumerate(heads)]
     line = "  ".join(h.ljust(w) if i == 0 else h.rjust(w) for i, (h, w) in enumerate(zip(heads, widths)))

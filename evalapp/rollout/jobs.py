@@ -18,6 +18,7 @@ from typing import Any, Callable, Optional
 
 from ..store import jobs as job_table
 from ..clock import utcnow
+from ..names import whole_number
 from ..store.db import Database
 from ..store.jobs import STALE_S, JobError, cancel_requested, claim_next, get_job, list_jobs, request_cancel
 from ..store.rollouts import rollout_keys
@@ -51,14 +52,7 @@ def validate_params(db: Database, params: dict[str, Any]) -> dict[str, Any]:
     out = {"agents": [s.name for s in specs], "tasks": task_ids}
     for key, default, lo, hi in (("episodes", 2, 1, MAX_EPISODES), ("steps", 600, 1, MAX_STEPS),
                                  ("seed", 0, 0, 2**31 - 1), ("workers", 1, 1, 64)):
-        v = p.get(key, default)
-        try:
-            v = int(v)
-        except (TypeError, ValueError):
-            raise JobError(f"{key} must be a whole number, got {v!r}") from None
-        if not lo <= v <= hi:
-            raise JobError(f"{key} must be between {lo} and {hi}, got {v}")
-        out[key] = v
+        out[key] = whole_number(p.get(key, default), key, lo, hi, error=JobError)
     size = p.get("size") or f"{DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]}"
     try:
         w, h = parse_size(size if isinstance(size, str) else f"{size[0]}x{size[1]}")

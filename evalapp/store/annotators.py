@@ -16,6 +16,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import aliased
 
 from ..errors import Conflict, InvalidInput, NotFound
+from ..names import check_name
 from .db import Database
 from .models import Agent, Annotator, GoldPair, Judgment, Video
 
@@ -47,6 +48,7 @@ def create_annotator(db: Database, name: str, is_admin: bool = False) -> tuple[A
         raise InvalidAnnotator("an annotator needs a non-empty name")
     if len(name) > 120:
         raise InvalidAnnotator("an annotator's name is at most 120 characters")
+    check_name("annotator", name, InvalidAnnotator)
     token = secrets.token_urlsafe(32)
     try:
         with db.write() as s:

@@ -8,6 +8,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from ..errors import Conflict
+from ..names import check_name
 from .db import Database
 from .models import Agent, Annotator, Assignment, Judgment, Task, Video
 
@@ -16,7 +17,7 @@ def get_or_create_agent(s: Session, name: str, kind: str = "imported") -> Agent:
     """The agent called ``name``, created (with ``kind``) if new. Call inside ``db.write()``."""
     agent = s.scalar(select(Agent).where(Agent.name == name))
     if agent is None:
-        agent = Agent(name=name, kind=kind)
+        agent = Agent(name=check_name("agent", name), kind=kind)
         s.add(agent)
         s.flush()
     return agent
@@ -51,7 +52,7 @@ def save_agent_settings(db: Database, name: str, kind: str, settings: dict, repl
     with db.write() as s:
         row = s.scalar(select(Agent).where(Agent.name == name))
         if row is None:
-            row = Agent(name=name, kind=kind, settings=dict(settings))
+            row = Agent(name=check_name("agent", name), kind=kind, settings=dict(settings))
             s.add(row)
         elif (row.kind, row.settings or {}) != (kind, settings):
             if not replace:

@@ -23,6 +23,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import InstrumentedAttribute
 
 from ..errors import InvalidInput
+from ..names import name_problem
 from ..suggest import did_you_mean
 from .catalog import get_or_create_agent
 from .db import Database
@@ -78,7 +79,8 @@ def _check_agent(name: str) -> Optional[str]:
         return "empty agent name"
     if len(name) > MAX_AGENT_NAME:
         return f"agent name longer than {MAX_AGENT_NAME} characters"
-    return None
+    problem = name_problem(name)
+    return f"agent name {name[:60]!r} refused: {problem}" if problem else None
 
 
 def _depth(agent: Optional[str], task_id: Optional[str]) -> int:

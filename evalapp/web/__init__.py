@@ -15,10 +15,22 @@ from __future__ import annotations
 
 from flask import Flask, Response, request
 from flask_wtf.csrf import CSRFProtect
+from werkzeug.routing import IntegerConverter
 
 csrf = CSRFProtect()
 
 UNSAFE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+
+
+class IdConverter(IntegerConverter):
+    """``<int:...>`` in every route: ASCII digits only (werkzeug's ``\\d`` also takes "٣"), at most a signed
+    64-bit id, so an id beyond what the database can hold is a 404 (no such row), never an OverflowError."""
+
+    regex = r"[0-9]{1,19}"
+
+    def __init__(self, url_map: object, *args: object, **kwargs: object) -> None:
+        kwargs.setdefault("max", 2**63 - 1)
+        super().__init__(url_map, *args, **kwargs)
 
 
 def init_app(app: Flask) -> None:
@@ -51,6 +63,7 @@ def init_app(app: Flask) -> None:
             response.headers.setdefault("Cache-Control", "no-store")
         return response
 
+    app.url_map.converters["int"] = IdConverter  # before the blueprints' rules are bound
     app.register_blueprint(auth.bp)
     app.register_blueprint(judge.bp)
     app.register_blueprint(admin.bp)

@@ -19,6 +19,7 @@ from ..arena.cache import Bounded
 from ..arena.overview import catalog_overview
 from ..arena.quality import GoldPairError, add_gold_pair, annotator_quality, set_quality_fractions
 from ..arena.schedulers import scheduler_names
+from ..names import whole_number
 from ..store.annotators import (AnnotatorExists, InvalidAnnotator, create_annotator, list_annotators,
                                 list_gold_pairs, set_excluded)
 from ..store.judging import judgment_stamp
@@ -127,10 +128,7 @@ def annotators_json() -> ResponseReturnValue:
 
 
 def _int_field(name: str) -> int:
-    raw = (request.form.get(name) or "").strip()
-    if not raw.isdigit() or len(raw) > 12:
-        raise GoldPairError(f"{name} must be a video id (a whole number), got {raw!r}")
-    return int(raw)
+    return whole_number(request.form.get(name) or "", f"{name} (a video id)", lo=1, error=GoldPairError)
 
 
 @bp.post("/admin/gold")

@@ -51,3 +51,10 @@ def add_judgments(db, judgments, annotator: str = "ann", excluded: bool = False,
             s.flush()
             ids.append(j.id)
     return ids
+
+
+def rename(db, model, old: str, new: str) -> None:
+    """Give a stored agent/annotator/study a name the app would refuse today (data stored before the name rule)."""
+    with db.write() as s:
+        row = s.scalar(select(model).where(model.name == old))
+        row.name = new

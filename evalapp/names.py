@@ -1,0 +1,60 @@
+"""The one rule for the names people give studies, annotators and agents, and for the whole numbers they type.
+
+Why here (beside :mod:`evalapp.errors`, below every layer): the store registers annotators and agents, the arena
+creates studies, the importer and the agent registry name agents; all of them ask this module, so a name that
+would break a URL, a file path, a terminal or a table is refused the same way everywhere, and the message says
+which character. Names already stored are left as they are: only new ones are checked.
+"""
+from __future__ import annotations
+
+import re
+import unicodedata
+from typing import Optional
+
+from .errors import InvalidInput
+
+__all__ = ["BIDI_CONTROLS", "name_problem", "check_name", "whole_number"]
+
+BIDI_CONTROLS = frozenset(chr(c) for c in (*range(0x202A, 0x202F), *range(0x2066, 0x206A), 0x200E, 0x200F, 0x061C))
+_DIGITS = re.compile(r"[0-9]+")
+
+
+def _describe(ch: str) -> str:
+    return f"U+{ord(ch):04X} ({unicodedata.name(ch, 'control character')})"
+
+
+def name_problem(name: str) -> Optional[str]:
+    """Why ``name`` cannot be a name (a sentence naming the character), or None when it can."""
+    for ch in name:
+        if ch in "/\\":
+            return f"it contains {ch!r} (a path separator)"
+        if ch in BIDI_CONTROLS:
+            return f"it contains the bidirectional control {_describe(ch)}"
+        if unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp"):
+            return f"it contains the control or unprintable character {_describe(ch)}"
+    if name in (".", ".."):
+        return f"{name!r} is a path segment"
+    return None
+
+
+def check_name(kind: str, name: str, error: type[InvalidInput] = InvalidInput) -> str:
+    """``name`` itself when it may name a ``kind`` ("study", "annotator", "agent"); else ``error`` (400) saying why."""
+    problem = name_problem(name)
+    if problem is not None:
+        raise error(f"a{'n' if kind[:1] in 'aeiou' else ''} {kind} name cannot be {name[:60]!r}: {problem}")
+    return name
+
+
+def whole_number(raw: object, what: str, lo: int = 0, hi: int = 2**63 - 1,
+                 error: type[InvalidInput] = InvalidInput) -> int:
+    """``raw`` (an int, or a str of ASCII digits 0-9 only: not "²" nor "٣") as an int in ``lo..hi``; else ``error``."""
+    if isinstance(raw, bool) or not isinstance(raw, (int, str)):
+        raise error(f"{what} must be a whole number, got {raw!r}")
+    if isinstance(raw, str):
+        text = raw.strip()
+        if not _DIGITS.fullmatch(text) or len(text) > 19:
+            raise error(f"{what} must be a whole number written with the digits 0-9, got {raw[:40]!r}")
+        raw = int(text)
+    if not lo <= raw <= hi:
+        raise error(f"{what} must be between {lo} and {hi}, got {raw}")
+    return raw
