@@ -34,23 +34,24 @@ class Bounded(Generic[K, V]):
                 self._data.move_to_end(key)
             return value
 
+    def _store(self, key: K, value: V) -> V:
+        """Put ``value`` at ``key`` as the most recent entry, dropping the oldest past ``limit`` (lock held)."""
+        self._data[key] = value
+        self._data.move_to_end(key)
+        while len(self._data) > self.limit:
+            self._data.popitem(last=False)
+        return value
+
     def put(self, key: K, value: V) -> V:
         with self._lock:
-            self._data[key] = value
-            self._data.move_to_end(key)
-            while len(self._data) > self.limit:
-                self._data.popitem(last=False)
-            return value
+            return self._store(key, value)
 
     def setdefault(self, key: K, make: Callable[[], V]) -> V:
         """The value at ``key``, or ``make()`` stored there (``make`` runs under the cache's lock: keep it cheap)."""
         with self._lock:
             value = self._data.get(key)
             if value is None:
-                value = make()
-                self._data[key] = value
-                while len(self._data) > self.limit:
-                    self._data.popitem(last=False)
+                return self._store(key, make())
             self._data.move_to_end(key)
             return value
 
