@@ -13,10 +13,11 @@ from typing import Optional
 
 from .errors import InvalidInput
 
-__all__ = ["BIDI_CONTROLS", "name_problem", "check_name", "whole_number"]
+__all__ = ["BIDI_CONTROLS", "MAX_ID", "name_problem", "check_name", "whole_number"]
 
 BIDI_CONTROLS = frozenset(chr(c) for c in (*range(0x202A, 0x202F), *range(0x2066, 0x206A), 0x200E, 0x200F, 0x061C))
 _DIGITS = re.compile(r"[0-9]+")
+MAX_ID = 2**63 - 1  # the largest id (or count) a database integer column holds
 
 
 def _describe(ch: str) -> str:
@@ -45,7 +46,7 @@ def check_name(kind: str, name: str, error: type[InvalidInput] = InvalidInput) -
     return name
 
 
-def whole_number(raw: object, what: str, lo: int = 0, hi: int = 2**63 - 1,
+def whole_number(raw: object, what: str, lo: int = 0, hi: int = MAX_ID,
                  error: type[InvalidInput] = InvalidInput) -> int:
     """``raw`` (an int, or a str of ASCII digits 0-9 only: not "²" nor "٣") as an int in ``lo..hi``; else ``error``."""
     if isinstance(raw, bool) or not isinstance(raw, (int, str)):

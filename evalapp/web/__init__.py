@@ -17,6 +17,8 @@ from flask import Flask, Response, request
 from flask_wtf.csrf import CSRFProtect
 from werkzeug.routing import IntegerConverter
 
+from ..names import MAX_ID
+
 csrf = CSRFProtect()
 
 UNSAFE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
@@ -29,7 +31,7 @@ class IdConverter(IntegerConverter):
     regex = r"[0-9]{1,19}"
 
     def __init__(self, url_map: object, *args: object, **kwargs: object) -> None:
-        kwargs.setdefault("max", 2**63 - 1)
+        kwargs.setdefault("max", MAX_ID)
         super().__init__(url_map, *args, **kwargs)
 
 
