@@ -15,13 +15,10 @@ EPILOG_INIT = "Example: evalapp init --tasks my_tasks.json"
 
 def run_init(inst: Instance, task_files: tuple[Path, ...] = ()) -> str:
     from ..store.setup import init_db
-    from ..tasks import TaskFileError
 
     files = [*inst.config.get("TASK_FILES", []), *task_files]
     try:
-        report = init_db(inst.db, files)
-    except TaskFileError as e:  # a bad task file (not an EvalappError: evalapp.tasks has its own)
-        raise click.ClickException(str(e)) from None
+        report = init_db(inst.db, files)  # a bad task file is a TaskFileError: the group reports it
     except DatabaseError as e:  # e.g. a database made outside the migrations, or a locked/read-only file
         raise click.ClickException(f"cannot create or upgrade the database {safe_url(inst.config['DATABASE_URL'])}: "
                                    f"{getattr(e, 'orig', None) or e}") from None

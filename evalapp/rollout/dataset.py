@@ -311,12 +311,9 @@ def dataset_cmd(out: Path, episodes_per_task: int, steps: int, seed: int, tasks:
                 random_episodes: Optional[int], size: int, workers: int, regime: str) -> None:
     """Make GROOT training episodes: scripted experts on every task with one, plus free travel and random play,
     in world seeds no evaluation episode uses."""
-    from .runner import RolloutError, resolve_tasks
+    from .runner import resolve_tasks
 
-    try:
-        task_ids = resolve_tasks(tasks)
-    except RolloutError as e:
-        raise click.ClickException(str(e)) from None
+    task_ids = resolve_tasks(tasks)  # an unknown task is a RolloutError: the evalapp group reports it
 
     def progress(m: dict) -> None:
         click.echo(f"{m['kind']:>6} {m['task'] or m['biome']:<32} seed {m['seed']:<10} {m['frames']:>4} frames "
