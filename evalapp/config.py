@@ -38,4 +38,5 @@ def default_config(folder: Path) -> dict:
         "ELO_K": 8.0,  # the paper's update factor
         "ASSIGNMENT_TTL_S": 1800,  # an unanswered pair expires after 30 minutes (as BASALT's server)
         "TASK_FILES": [],  # extra task registry files (researchers' own tasks)
+        "VIDEOS_PER_PAGE": 100,  # rows a page of /admin/videos shows (the CLI's `videos list` shows all)
     }

@@ -82,18 +82,31 @@ def videos_group() -> None:
     """The video store."""
 
 
-@videos_group.command("list")
+VIDEO_COLUMNS = ["id", "agent", "task", "origin", "seed", "episode", "level", "success", "duration_s", "frames",
+                 "width", "height", "codec", "size_bytes", "path"]
+
+
+def video_cells(row: dict) -> dict:
+    """A listing row as the table prints it: level as "level/max level", success as yes/no, and "-" for what
+    nothing recorded (an imported file has no world seed nor programmatic outcome)."""
+    cells = {k: ("-" if v is None else v) for k, v in row.items()}
+    cells["level"] = "-" if row["level"] is None else f"{row['level']}/{row['max_level']}"
+    cells["success"] = "-" if row["success"] is None else ("yes" if row["success"] else "no")
+    return cells
+
+
+@videos_group.command("list", epilog="Example: evalapp videos list --agent GROOT --task collect_wood --format json")
 @click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table")
 @click.option("--agent", default=None, help="Only this agent's videos.")
 @click.option("--task", "task_id", default=None, help="Only this task's videos.")
 @click.pass_context
 def videos_list_cmd(ctx: click.Context, fmt: str, agent: Optional[str], task_id: Optional[str]) -> None:
-    """List stored videos (agent, task, duration, frames, size, codec, file)."""
-    from ..store.catalog import list_videos
+    """List stored videos: agent, task, origin, world seed, episode, programmatic level (of the task's top level)
+    and success, duration, frames, size, codec, file. "-" (JSON: null) where nothing recorded it, as for an
+    imported file. The JSON keys are listed in docs/app-data.md."""
+    from ..arena.video_list import video_listing
 
-    echo_rows(list_videos(_db(ctx), agent=agent, task_id=task_id), fmt,
-              ["id", "agent", "task", "episode", "duration_s", "frames", "width", "height", "codec", "size_bytes",
-               "path"])
+    echo_rows(video_listing(_db(ctx), agent=agent, task=task_id).rows, fmt, VIDEO_COLUMNS, video_cells)
 
 
 # ---------------------------------------------------------------------------------------------- annotators

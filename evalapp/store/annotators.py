@@ -138,13 +138,15 @@ def insert_gold_pair(db: Database, video_a_id: int, video_b_id: int, expected: s
 
 
 def list_gold_pairs(db: Database) -> list[dict]:
-    """Every gold pair, de-blinded (admin only): videos, their agents, the task and the expected answer."""
+    """Every gold pair, de-blinded (admin only): videos, their agents and programmatic levels (None where none was
+    recorded), the task and the expected answer."""
     va, vb = aliased(Video), aliased(Video)
     aa, ab = aliased(Agent), aliased(Agent)
     with db.session() as s:
         rows = s.execute(
             select(GoldPair.id, GoldPair.video_a_id, GoldPair.video_b_id, GoldPair.expected, va.task_id, aa.name,
-                   ab.name).join(va, va.id == GoldPair.video_a_id).join(vb, vb.id == GoldPair.video_b_id)
+                   ab.name, va.level, vb.level).join(va, va.id == GoldPair.video_a_id)
+            .join(vb, vb.id == GoldPair.video_b_id)
             .join(aa, aa.id == va.agent_id).join(ab, ab.id == vb.agent_id).order_by(GoldPair.id)).all()
-    return [{"id": i, "video_a": a, "video_b": b, "expected": e, "task": t, "agent_a": na, "agent_b": nb}
-            for i, a, b, e, t, na, nb in rows]
+    return [{"id": i, "video_a": a, "video_b": b, "expected": e, "task": t, "agent_a": na, "agent_b": nb,
+             "level_a": la, "level_b": lb} for i, a, b, e, t, na, nb, la, lb in rows]

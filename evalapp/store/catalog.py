@@ -2,9 +2,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Sequence
 
-from sqlalchemy import func, select
+from sqlalchemy import Select, func, select
 from sqlalchemy.orm import Session
 
 from ..errors import Conflict
@@ -73,27 +73,41 @@ def list_agents(db: Database) -> list[dict]:
                 for a in s.scalars(select(Agent).order_by(Agent.name))]
 
 
-def video_row(v: Video, agent_name: str) -> dict:
-    return {"id": v.id, "agent": agent_name, "task": v.task_id, "episode": v.episode, "duration_s": round(v.duration_s, 3),
-            "frames": v.frames, "width": v.width, "height": v.height, "codec": v.codec, "size_bytes": v.size_bytes,
-            "sha256": v.sha256, "source_sha256": v.source_sha256, "path": v.path, "original_name": v.original_name,
-            "origin": v.origin, "created_at": v.created_at}
+def video_row(v: Video, agent_name: str, rubric: Sequence[str]) -> dict:
+    """One video as listings show it (the keys of docs/app-data.md, "videos list"). ``rubric`` is its task's ladder:
+    ``max_level`` and ``level_name`` come from it. ``seed``, ``episode``, ``level``, ``level_name`` and ``success``
+    are None where nothing recorded them (a plain imported file has no programmatic outcome)."""
+    known = v.level is not None and 0 <= v.level < len(rubric)
+    return {"id": v.id, "agent": agent_name, "task": v.task_id, "origin": v.origin, "seed": v.seed,
+            "episode": v.episode, "level": v.level, "max_level": len(rubric) - 1,
+            "level_name": str(rubric[v.level]) if known else None, "success": v.success,
+            "duration_s": round(v.duration_s, 3), "frames": v.frames, "width": v.width, "height": v.height,
+            "codec": v.codec, "size_bytes": v.size_bytes, "sha256": v.sha256, "source_sha256": v.source_sha256,
+            "path": v.path, "original_name": v.original_name, "created_at": v.created_at}
 
 
-def list_videos(db: Database, agent: Optional[str] = None, task_id: Optional[str] = None) -> list[dict]:
-    """Stored videos (admin view: names the agent), by agent, task, id."""
-    q = select(Video, Agent.name).join(Agent, Video.agent_id == Agent.id)
+def _video_filter(q: Select, agent: Optional[str], task_id: Optional[str]) -> Select:
     if agent is not None:
         q = q.where(Agent.name == agent)
     if task_id is not None:
         q = q.where(Video.task_id == task_id)
-    with db.session() as s:
-        return [video_row(v, name) for v, name in s.execute(q.order_by(Agent.name, Video.task_id, Video.id))]
+    return q
 
 
-def count_videos(db: Database) -> int:
+def list_videos(db: Database, agent: Optional[str] = None, task_id: Optional[str] = None,
+                limit: Optional[int] = None, offset: int = 0) -> list[dict]:
+    """Stored videos (admin view: names the agent), by agent, task, id; ``limit`` rows from ``offset`` on."""
+    q = _video_filter(select(Video, Agent.name, Task.rubric).join(Agent, Video.agent_id == Agent.id)
+                      .join(Task, Video.task_id == Task.id), agent, task_id)
+    q = q.order_by(Agent.name, Video.task_id, Video.id).offset(offset).limit(limit)
     with db.session() as s:
-        return int(s.scalar(select(func.count(Video.id))) or 0)
+        return [video_row(v, name, rubric or ()) for v, name, rubric in s.execute(q)]
+
+
+def count_videos(db: Database, agent: Optional[str] = None, task_id: Optional[str] = None) -> int:
+    q = _video_filter(select(func.count(Video.id)).join(Agent, Video.agent_id == Agent.id), agent, task_id)
+    with db.session() as s:
+        return int(s.scalar(q) or 0)
 
 
 def task_ids(db: Database) -> list[str]:

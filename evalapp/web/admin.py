@@ -1,5 +1,5 @@
-"""Admin pages: the overview (agents, tasks with video counts, annotators), the leaderboard with its
-plots and downloads, and the de-blinded judgments export. Everything here requires ``is_admin``.
+"""Admin pages: the overview (agents, tasks with video counts, annotators), the stored videos with their
+programmatic outcomes, the leaderboard with its plots and downloads, and the de-blinded judgments export. Everything here requires ``is_admin``.
 
 The numbers come from the same functions the CLI uses (``evalapp.arena.leaderboards`` adapts rows to
 arrays, ``evalapp.ratings.leaderboard`` rates them, ``evalapp.plots`` draws them), so the page, the
@@ -19,6 +19,7 @@ from ..arena.cache import Bounded
 from ..arena.overview import catalog_overview
 from ..arena.quality import GoldPairError, add_gold_pair, annotator_quality, set_quality_fractions
 from ..arena.schedulers import scheduler_names
+from ..arena.video_list import PAGE_SIZE, video_listing
 from ..names import whole_number
 from ..store.annotators import (AnnotatorExists, InvalidAnnotator, create_annotator, list_annotators,
                                 list_gold_pairs, set_excluded)
@@ -74,6 +75,25 @@ def compute_leaderboard(study: Optional[str] = None, group: Optional[str] = None
 def home() -> ResponseReturnValue:
     return render_template("admin/home.html", overview=catalog_overview(get_db()),
                            annotators=list_annotators(get_db()), new_link=None)
+
+
+def _filter_arg(name: str) -> Optional[str]:
+    value = request.args.get(name) or None
+    if value is not None and len(value) > 120:
+        abort(400, description=f"{name} must be at most 120 characters")
+    return value
+
+
+@bp.get("/admin/videos")
+@admin_required
+def videos() -> ResponseReturnValue:
+    """Stored videos with world seed, episode and programmatic level and success (``?agent=&task=&page=``); an
+    unknown agent or task is a 404 with a "did you mean" (``UnknownFilter``)."""
+    page = whole_number(request.args.get("page") or "1", "page", lo=1)
+    per_page = int(current_app.config.get("VIDEOS_PER_PAGE", PAGE_SIZE))
+    listing = video_listing(get_db(), _filter_arg("agent"), _filter_arg("task"), page, per_page)
+    overview = catalog_overview(get_db())
+    return render_template("admin/videos.html", listing=listing, agents=overview["agents"], tasks=overview["tasks"])
 
 
 @bp.post("/admin/annotators")
