@@ -1,7 +1,8 @@
 """Steps per second of the embedded world: 640x360 rendering and the 128x128 fast path, one process.
 
 Run:  .venv/bin/python benchmarks/sim.py [--steps 400] [--task collect_wood]
-Targets (issue 3): >= 60 steps/s at 640x360, >= 500 steps/s on the 128x128 fast path (2-core machine).
+Targets (issue 3): >= 60 steps/s at 640x360, >= 500 steps/s on the 128x128 fast path (2-core machine); the last
+line is how many times faster the fast path is.
 The JIT is warmed (and cached on disk) before timing; a fixed action script is replayed for both sizes.
 The load average is printed: on a machine shared with other jobs the wall figures drop, CPU ms/step less so;
 "fastest 100 steps" is the quickest 100-step stretch of the run (timeit's min-of-repeats), the machine's speed
@@ -22,6 +23,9 @@ def main(argv=None) -> dict:
     args = ap.parse_args(argv)
     r = run_bench(args.task, args.steps)
     print(format_bench(r))
+    # the comparison tests/sim used to assert (a timing assertion flakes on a loaded machine): printed, not checked
+    print(f"  fast path / 640x360: {r['steps_per_s_128x128_fast'] / r['steps_per_s_640x360']:.1f}x wall steps/s, "
+          f"{r['cpu_ms_per_step_640x360'] / r['cpu_ms_per_step_128x128_fast']:.1f}x CPU ms/step")
     return r
 
 
