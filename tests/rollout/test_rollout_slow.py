@@ -9,8 +9,12 @@ from tests.helpers.rollout import evalapp, rollout_rows
 pytestmark = pytest.mark.slow
 
 
-def test_up_makes_real_demo_rollouts(tmp_path):
+def test_up_makes_real_demo_rollouts_where_scripted_beats_random_on_each_task(tmp_path):
+    """The demo set: GROOT, scripted and random on collect_wood and collect_dirt, episodes 0 and 1 (world seeds
+    ``world_seed(0, task, k)``, the same for every agent), 200 steps. On each of the two tasks the expert's mean
+    rubric level over those two worlds is above the random agent's."""
     from evalapp.rollout.demo import DEMO_AGENTS, DEMO_EPISODES, DEMO_STEPS, DEMO_TASKS
+    from evalapp.rollout.runner import world_seed
     from evalapp.store.db import Database
 
     folder = tmp_path / "instance"
@@ -22,7 +26,12 @@ def test_up_makes_real_demo_rollouts(tmp_path):
     assert len(rows) == len(DEMO_AGENTS) * len(DEMO_TASKS) * DEMO_EPISODES
     assert all(v["frames"] == DEMO_STEPS and v["level"] is not None for v in rows)
     assert {v["agent"] for v in rows} == set(DEMO_AGENTS)
-    assert sum(v["level"] for v in rows if v["agent"] == "scripted") > 0  # the expert does the task
+    levels = {(v["agent"], v["task"], v["seed"]): v["level"] for v in rows}
+    for task in DEMO_TASKS:
+        seeds = [world_seed(0, task, k) for k in range(DEMO_EPISODES)]
+        scripted = [levels[("scripted", task, s)] for s in seeds]  # a KeyError: not filmed in the same worlds
+        rand = [levels[("random", task, s)] for s in seeds]
+        assert sum(scripted) > sum(rand), (task, seeds, scripted, rand)
     r = evalapp(folder, "up", "--no-serve")
     assert "making demo" not in r.output
     db.dispose()
