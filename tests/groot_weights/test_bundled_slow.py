@@ -1,6 +1,6 @@
 """Slow (``pytest -m slow tests/groot_weights``, ~10 s on a quiet 2-core machine): the bundled checkpoint records how it
-was trained, predicts a fresh expert episode far better than the untrained model, and plays in the world through
-the rollout registry's default GROOT agent."""
+was trained, predicts fresh expert episodes far better than an untrained model of its own config that the test
+builds, and plays in the world through the rollout registry's default GROOT agent."""
 from __future__ import annotations
 
 import numpy as np
@@ -18,22 +18,36 @@ def test_bundled_checkpoint_records_its_training(bundled_path):
     assert ta["warmup"] >= 1 and ta["drop_null"] is True
     assert 0 < ckpt["step"] <= ta["steps"]
     assert ckpt["has_prior"] is True  # so it can be trained further (groot train --resume needs the prior)
-    rec = ckpt["skillforge"]
+    rec = ckpt["skillforge"]  # what it says about its quality is measured, not read, by the test below
     assert rec["data_command"].startswith("evalapp dataset") and rec["git_commit"]
-    assert rec["heldout_bc_trained"] < rec["heldout_bc_untrained"]
 
 
-def test_bundled_predicts_a_fresh_expert_episode_better_than_untrained(bundled_path, tmp_path):
+def test_bundled_predicts_fresh_expert_episodes_better_than_an_untrained_model_of_its_config(bundled_path, tmp_path):
+    """Both models score the same episodes: the scripted expert on collect_wood and collect_dirt in worlds of their
+    own (base seed 777: neither training data nor evaluation episodes). The untrained model is the checkpoint's
+    config initialised with a fixed seed here, not a number from the checkpoint's record."""
+    import torch
+
     from evalapp.rollout.dataset import make_dataset
-    from evalapp.rollout.weights_eval import heldout_bc, untrained_model
+    from evalapp.rollout.weights_eval import heldout_bc
+    from groot.config import GrootConfig
+    from groot.model import Groot
     from groot.train import load_checkpoint
 
-    # a world seed of its own (base seed 777): neither training data nor evaluation episodes
-    make_dataset(tmp_path, ["collect_wood"], episodes_per_task=1, steps=160, seed=777, travel=0, random_episodes=0,
-                 workers=1)
-    trained = heldout_bc(load_checkpoint(bundled_path)[0], tmp_path)["bc"]
-    untrained = heldout_bc(untrained_model(), tmp_path)["bc"]
-    assert trained < untrained - 1.0, (trained, untrained)
+    trained, ckpt = load_checkpoint(bundled_path)
+    torch.manual_seed(0)
+    untrained = Groot(GrootConfig.from_dict(ckpt["config"])).eval()
+    assert untrained.config == trained.config
+    shapes = {k: v.shape for k, v in trained.state_dict().items()}
+    assert {k: v.shape for k, v in untrained.state_dict().items()} == shapes
+    assert not all(torch.equal(a, b) for a, b in zip(trained.parameters(), untrained.parameters()))
+
+    make_dataset(tmp_path, ["collect_wood", "collect_dirt"], episodes_per_task=1, steps=160, seed=777, travel=0,
+                 random_episodes=0, workers=1)
+    got = {name: heldout_bc(model, tmp_path) for name, model in (("trained", trained), ("untrained", untrained))}
+    assert got["trained"]["episodes"] == got["untrained"]["episodes"] == 2
+    assert got["trained"]["segments"] == got["untrained"]["segments"] > 0
+    assert got["trained"]["bc"] < got["untrained"]["bc"] - 1.0, got
 
 
 def test_default_groot_agent_uses_the_bundled_checkpoint_and_plays(bundled_path):
