@@ -4,7 +4,8 @@ An :class:`EpisodeSpec` is one video to make: agent, task, episode index k, worl
 Episode k of a task uses the same world seed for every agent (:func:`world_seed`), so two videos of a
 judged pair can show the same world. :func:`run_unit` steps a batch of episodes of one agent in
 lockstep (GROOT then makes one batched forward per step), renders each frame once at the video size,
-encodes it while the episode runs and registers each finished video with its programmatic rubric level.
+encodes it while the episode runs and registers each finished video with its programmatic rubric level and the
+actions that made it.
 """
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 from ..errors import InvalidInput
+from ..store.trajectory import Trajectory, compact_action, sparse_rewards
 from ..suggest import did_you_mean
 from .agents import AgentSpec
 from .policies import make_policy, stable_int
@@ -115,6 +117,8 @@ def run_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], db: Database, vid
     policy.reset(envs, episodes)
     writers = [VideoWriter(new_tmp_path(video_dir), size) for _ in episodes]
     infos: list[dict] = [{} for _ in episodes]
+    taken: list[list[dict]] = [[] for _ in episodes]  # each episode's actions as stored steps, kept with its video
+    rewards: list[list[float]] = [[] for _ in episodes]
     steps = episodes[0].steps
     try:
         for t in range(steps):
@@ -122,7 +126,9 @@ def run_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], db: Database, vid
                 raise Cancelled()
             actions = policy.act(observations, envs)
             for i, (env, a) in enumerate(zip(envs, actions)):
-                obs, _r, _term, _trunc, info = env.step(a)
+                obs, reward, _term, _trunc, info = env.step(a)  # a bad action fails here, before it is stored
+                taken[i].append(compact_action(a))
+                rewards[i].append(reward)
                 observations[i] = obs
                 infos[i] = info
                 writers[i].write(obs["pov"])
@@ -136,12 +142,14 @@ def run_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], db: Database, vid
     out = []
     elapsed = time.perf_counter() - t0
     try:
-        for e, w, n, info in zip(episodes, writers, frames, infos):
+        for e, w, n, info, acts, rs in zip(episodes, writers, frames, infos, taken, rewards):
             level = info.get("level")
             success = info.get("success")
+            trajectory = Trajectory(tuple(acts), "rollout", reset_frame=False, rewards=sparse_rewards(rs),
+                                    total_reward=float(sum(rs)))
             reg = register_video(db, video_dir, w.path, e.agent, spec.kind, e.task, e.seed, e.episode,
                                  None if level is None else int(level), None if success is None else bool(success),
-                                 n, tuple(size), force=force)
+                                 n, tuple(size), force=force, trajectory=trajectory)
             out.append({**asdict(e), "video_id": reg.video_id, "path": reg.path, "action": reg.action,
                         "level": level, "success": success, "frames": n, "seconds": elapsed / len(episodes)})
     finally:

@@ -28,6 +28,7 @@ import numpy as np
 
 from ..store.db import Database
 from ..store.rollouts import path_in_use, record_rollout_video
+from ..store.trajectory import Trajectory
 from ..store.videos import probe, sha256_file
 
 FPS = 20
@@ -165,8 +166,9 @@ class Registered:
 
 def register_video(db: Database, video_dir: str | Path, tmp: Path, agent: str, agent_kind: str, task: str, seed: int,
                    episode: int, level: Optional[int], success: Optional[bool], frames: int, size: tuple[int, int],
-                   force: bool = False, fps: int = FPS) -> Registered:
-    """Move ``tmp`` into the content-addressed store and insert its video row (origin "rollout").
+                   force: bool = False, fps: int = FPS, trajectory: Optional[Trajectory] = None) -> Registered:
+    """Move ``tmp`` into the content-addressed store and insert its video row (origin "rollout") with the actions
+    that made it (``trajectory``, in the same transaction).
 
     With ``force``, an earlier rollout video of the same agent/task/seed/episode is replaced (its row
     deleted, unless annotators were already served it: then it stays, so judgments keep what they saw).
@@ -184,7 +186,7 @@ def register_video(db: Database, video_dir: str | Path, tmp: Path, agent: str, a
     os.replace(tmp, final)
     row = record_rollout_video(db, sha=sha, rel=rel, agent=agent, agent_kind=agent_kind, task=task, seed=seed,
                                episode=episode, level=level, success=success, frames=frames, fps=fps, size=size,
-                               size_bytes=final.stat().st_size, force=force)
+                               size_bytes=final.stat().st_size, force=force, trajectory=trajectory)
     journal.unlink(missing_ok=True)
     for old_rel in row.dropped:  # a replaced video's file goes, unless another row still uses it
         if old_rel != rel and not path_in_use(db, old_rel):

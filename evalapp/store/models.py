@@ -81,6 +81,24 @@ class Video(Base):
 
     agent: Mapped[Agent] = relationship(back_populates="videos")
     task: Mapped[Task] = relationship()
+    actions: Mapped[Optional["VideoActions"]] = relationship(cascade="all, delete-orphan", passive_deletes=True)
+
+
+class VideoActions(Base):
+    """The actions behind one video, one per step (``evalapp.store.trajectory``): a rollout's, or those of an
+    imported MineStudio recording. ``reset_frame``: the video opens with the frame before the first action."""
+
+    __tablename__ = "video_actions"
+
+    video_id: Mapped[int] = mapped_column(ForeignKey("video.id", ondelete="CASCADE"), primary_key=True)
+    source: Mapped[str] = mapped_column(String(20))  # rollout | minestudio-v1 | minestudio-v2
+    steps: Mapped[int] = mapped_column(Integer)
+    reset_frame: Mapped[bool] = mapped_column(Boolean, default=False)
+    actions: Mapped[list[Any]] = mapped_column(JSON)  # [{"camera": [pitch, yaw], <held button>: 1, ...}, ...]
+    actions_sha256: Mapped[str] = mapped_column(String(64))
+    rewards: Mapped[Optional[list[Any]]] = mapped_column(JSON, nullable=True)  # [[step, reward], ...] not 0; None: unknown
+    total_reward: Mapped[Optional[float]] = mapped_column(Float, nullable=True)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
 
 
 class Study(Base):

@@ -13,6 +13,8 @@ from sqlalchemy.orm import aliased
 from .catalog import get_or_create_agent
 from .db import Database
 from .models import Agent, Assignment, Judgment, Task, Video
+from .trajectory import Trajectory
+from .video_actions import put_actions
 
 
 def rollout_keys(db: Database, agents: Sequence[str], tasks: Sequence[str]) -> set[tuple]:
@@ -42,8 +44,10 @@ class RolloutRow:
 
 def record_rollout_video(db: Database, *, sha: str, rel: str, agent: str, agent_kind: str, task: str, seed: int,
                          episode: int, level: Optional[int], success: Optional[bool], frames: int, fps: int,
-                         size: tuple[int, int], size_bytes: int, force: bool) -> RolloutRow:
-    """Insert the row of a rollout video already moved to ``rel`` (origin "rollout"), in one write transaction.
+                         size: tuple[int, int], size_bytes: int, force: bool,
+                         trajectory: Optional[Trajectory] = None) -> RolloutRow:
+    """Insert the row of a rollout video already moved to ``rel`` (origin "rollout"), and its actions
+    (``trajectory``), in one write transaction.
 
     Identical bytes already stored for this agent and task: that row is refreshed ("updated"). With ``force``, an
     earlier rollout video of the same agent/task/seed/episode is deleted ("replaced") - unless annotators were
@@ -68,6 +72,8 @@ def record_rollout_video(db: Database, *, sha: str, rel: str, agent: str, agent_
                     action = "replaced"
         if same is not None:
             same.seed, same.episode, same.level, same.success, same.origin = seed, episode, level, success, "rollout"
+            if trajectory is not None:
+                put_actions(s, same.id, trajectory)
             return RolloutRow(same.id, "updated", tuple(dropped))
         v = Video(sha256=sha, source_sha256=sha, agent_id=a.id, task_id=task,
                   original_name=f"rollout/{agent}/{task}/seed{seed}_episode_{episode}.mp4"[:500],
@@ -76,6 +82,8 @@ def record_rollout_video(db: Database, *, sha: str, rel: str, agent: str, agent_
                   level=level, success=success)
         s.add(v)
         s.flush()
+        if trajectory is not None:
+            put_actions(s, v.id, trajectory)
         return RolloutRow(v.id, action, tuple(dropped))
 
 

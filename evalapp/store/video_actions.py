@@ -1,0 +1,83 @@
+"""Rows of ``video_actions``: the actions behind a video, written with its video row, read for exports and tests."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from .db import Database
+from .models import Agent, Task, Video, VideoActions
+from .trajectory import Trajectory
+
+
+def put_actions(s: Session, video_id: int, t: Trajectory) -> None:
+    """Store (or replace) the actions of video ``video_id``; call inside ``db.write()`` with the video's row."""
+    row = s.get(VideoActions, video_id)
+    if row is None:
+        row = VideoActions(video_id=video_id)
+        s.add(row)
+    row.source, row.steps, row.reset_frame = t.source, t.steps, t.reset_frame
+    row.actions, row.actions_sha256 = [dict(a) for a in t.actions], t.sha256
+    row.rewards, row.total_reward = t.reward_list(), t.total_reward
+
+
+def add_missing_actions(db: Database, video_id: int, t: Trajectory, actions_name: str) -> Optional[str]:
+    """Give an already stored video the actions it lacks (a file imported before its actions were read). Actions
+    already there are kept; actions that do not fit the video's frames are not added: the reason is returned."""
+    with db.write() as s:
+        if s.get(VideoActions, video_id) is not None:
+            return None
+        problem = t.frames_problem(s.get(Video, video_id).frames, actions_name)
+        if problem is None:
+            put_actions(s, video_id, t)
+        return problem
+
+
+def trajectory_of(db: Database, video_id: int) -> Optional[Trajectory]:
+    with db.session() as s:
+        row = s.get(VideoActions, video_id)
+        return None if row is None else _trajectory(row)
+
+
+def _trajectory(row: VideoActions) -> Trajectory:
+    rewards = None if row.rewards is None else tuple((int(t), float(r)) for t, r in row.rewards)
+    return Trajectory(tuple(row.actions), row.source, bool(row.reset_frame), rewards, row.total_reward)
+
+
+@dataclass(frozen=True)
+class ActedVideo:
+    """A stored video with what an export needs to describe it."""
+
+    video_id: int
+    path: str
+    sha256: str
+    agent: str
+    agent_kind: str
+    task: str
+    task_title: str
+    seed: Optional[int]
+    episode: Optional[int]
+    level: Optional[int]
+    success: Optional[bool]
+    frames: int
+    duration_s: float
+    trajectory: Optional[Trajectory]  # None: no actions were kept
+
+
+def rollout_videos(db: Database, agent: Optional[str] = None, task: Optional[str] = None) -> list[ActedVideo]:
+    """Rollout videos (origin "rollout"), with their actions where kept, by task, agent, seed and episode."""
+    q = (select(Video, Agent.name, Agent.kind, Task.title, VideoActions)
+         .join(Agent, Video.agent_id == Agent.id).join(Task, Video.task_id == Task.id)
+         .outerjoin(VideoActions, VideoActions.video_id == Video.id)
+         .where(Video.origin == "rollout")
+         .order_by(Video.task_id, Agent.name, Video.seed, Video.episode, Video.id))
+    if agent is not None:
+        q = q.where(Agent.name == agent)
+    if task is not None:
+        q = q.where(Video.task_id == task)
+    with db.session() as s:
+        return [ActedVideo(v.id, v.path, v.sha256, name, kind, v.task_id, title, v.seed, v.episode, v.level,
+                           v.success, v.frames, v.duration_s, None if row is None else _trajectory(row))
+                for v, name, kind, title, row in s.execute(q)]
