@@ -7,6 +7,11 @@ rejected by name with the reason and the rest goes on. A file already imported f
 agent and task (same source SHA-256, or the same content after stripping) is skipped, so an
 import can be re-run after fixing a problem.
 
+MineStudio recordings (:mod:`evalapp.store.minestudio`): a v1 ``episode_<i>.mp4`` brings the actions of the
+``episode_<i>_action.json`` beside it; a folder holding v2 attempts (``manifest.json``) is imported attempt by
+attempt (:mod:`evalapp.store.minestudio_import`) with its policy as the agent, its task, seed and outcome. Pickle
+files are refused by name, never loaded.
+
 Exit rule (documented in docs/app-data.md): the import *fails* when at least one file was
 rejected and none was imported or already present; otherwise it succeeds and the summary lists
 what was rejected.
@@ -27,7 +32,10 @@ from ..names import name_problem
 from ..suggest import did_you_mean
 from .catalog import get_or_create_agent
 from .db import Database
+from .minestudio import PICKLE_SUFFIXES, Recording, pickle_refusal, read_v1_actions
 from .models import Agent, Task, Video
+from .trajectory import Trajectory, TrajectoryError
+from .video_actions import add_missing_actions, put_actions
 from .videos import VideoError, probe, sha256_file, store_video
 
 IMPORTABLE = {".mp4", ".webm", ".mov"}
@@ -48,6 +56,8 @@ class Candidate:
     task: str
     label: str  # how the file is named in messages: relative to the imported folder
     episode: Optional[int] = None
+    actions_file: Optional[Path] = None  # MineStudio v1: episode_<i>_action.json beside the video
+    recording: Optional[Recording] = None  # MineStudio v2: the attempt, read and checked
 
 
 @dataclass
@@ -101,10 +111,12 @@ def discover(path: Path, agent: Optional[str] = None, task_id: Optional[str] = N
     # levels below the folder: <agent>/<task>/<file>; an agent's folder with --agent; a task folder with both
     depth = _depth(agent, task_id)
     candidates, ignored = [], []
-    for f in sorted(p for p in path.rglob("*") if p.is_file()):
+    files = sorted(p for p in path.rglob("*") if p.is_file())
+    actions_files = {f for f in files if f.name.endswith("_action.json") and f.with_name(f.name[:-12] + ".mp4") in files}
+    for f in files:
         rel = f.relative_to(path)
-        if any(part.startswith(".") for part in rel.parts):
-            continue  # hidden files and folders (.DS_Store, the store's own .tmp)
+        if any(part.startswith(".") for part in rel.parts) or f in actions_files:
+            continue  # hidden files and folders (.DS_Store, the store's own .tmp); actions go with their video
         if f.suffix.lower() not in IMPORTABLE:
             ignored.append(str(rel))
             continue
@@ -114,7 +126,9 @@ def discover(path: Path, agent: Optional[str] = None, task_id: Optional[str] = N
             continue
         folder_agent = parts[0] if depth == 3 else None
         folder_task = parts[-2] if depth >= 2 else None
-        candidates.append(Candidate(f, agent or folder_agent, task_id or folder_task, str(rel), parse_episode(f.stem)))
+        acts = f.with_name(f.stem + "_action.json")
+        candidates.append(Candidate(f, agent or folder_agent, task_id or folder_task, str(rel), parse_episode(f.stem),
+                                    acts if acts in actions_files else None))
     return candidates, ignored
 
 
@@ -123,6 +137,10 @@ def import_path(db: Database, video_dir: str | Path, path: str | Path, agent: Op
                 progress: Optional[Callable[[str], None]] = None) -> ImportReport:
     """Import one file or a folder; returns what was imported, skipped and rejected (with reasons)."""
     path = Path(path)
+    from .minestudio_import import import_attempts, is_v2  # it builds on this module's candidates
+
+    if is_v2(path):
+        return import_attempts(db, video_dir, path, agent, task_id, transcode=transcode, origin=origin, progress=progress)
     candidates, ignored = discover(path, agent, task_id)
     with db.session() as s:
         known_tasks = set(s.scalars(select(Task.id)))
@@ -131,10 +149,19 @@ def import_path(db: Database, video_dir: str | Path, path: str | Path, agent: Op
     if not candidates:
         raise ImportFileError(f"{path}: no .mp4, .webm or .mov files laid out as <agent>/<task>/<file>"
                            + (f" ({len(ignored)} other files ignored)" if ignored else ""))
-    report = ImportReport(ignored=ignored)
+    report = ImportReport(ignored=[f for f in ignored if Path(f).suffix.lower() not in PICKLE_SUFFIXES],
+                          rejected=[(f, pickle_refusal(f)) for f in ignored if Path(f).suffix.lower() in PICKLE_SUFFIXES])
+    import_candidates(db, video_dir, candidates, known_tasks, report, _depth(agent, task_id), transcode, origin, progress)
+    return report
+
+
+def import_candidates(db: Database, video_dir: str | Path, candidates: Iterable[Candidate], known_tasks: set[str],
+                      report: ImportReport, depth: int = 3, transcode: bool = True, origin: str = "import",
+                      progress: Optional[Callable[[str], None]] = None) -> None:
+    """Check each candidate's agent and task, import it, and note the outcome in ``report``."""
     for c in candidates:
         layout = {3: "<agent>/<task>/<file>", 2: "<task>/<file> (with --agent)", 1: "<file> (with --agent and --task)"}
-        reason = (f"not laid out as {layout[_depth(agent, task_id)]}" if not c.agent and not c.task else None) or _check_agent(c.agent) or (None if c.task in known_tasks else _unknown_task(c.task, known_tasks))
+        reason = (f"not laid out as {layout[depth]}" if not c.agent and not c.task else None) or _check_agent(c.agent) or (None if c.task in known_tasks else _unknown_task(c.task, known_tasks))
         if reason:
             report.rejected.append((c.label, reason))
             continue
@@ -148,7 +175,6 @@ def import_path(db: Database, video_dir: str | Path, path: str | Path, agent: Op
             report.rejected.append((c.label, value))
         if progress is not None:
             progress(_progress_line(c.label, kind, value))
-    return report
 
 
 def _progress_line(label: str, kind: str, value: object) -> str:
@@ -174,13 +200,19 @@ def import_file(db: Database, video_dir: str | Path, c: Candidate, transcode: bo
     """One file: ("imported", (video id, action)) | ("skipped", existing id) | ("rejected", reason)."""
     try:
         source_sha = sha256_file(c.file)
+        trajectory = _trajectory(c)
     except OSError as e:
         return "rejected", f"cannot read: {e.strerror or e}"
+    except TrajectoryError as e:
+        return "rejected", str(e)
+    actions_name = f"{c.label} ({c.recording.label} actions)" if c.recording else f"{c.label} actions"
     found = _existing(db, c.agent, c.task, Video.source_sha256, source_sha)
     if found is not None:
-        return "skipped", found
+        return _skip(db, found, trajectory, actions_name)
     try:
         info = probe(c.file)
+        if trajectory is not None and (problem := trajectory.frames_problem(info.frames, actions_name)):
+            return "rejected", problem
         stored = store_video(c.file, video_dir, transcode=transcode, source_probe=info)
     except VideoError as e:
         return "rejected", str(e)
@@ -188,7 +220,7 @@ def import_file(db: Database, video_dir: str | Path, c: Candidate, transcode: bo
         return "rejected", f"cannot store: {e.strerror or e}"
     found = _existing(db, c.agent, c.task, Video.sha256, stored.sha256)  # same content, other metadata
     if found is not None:
-        return "skipped", found
+        return _skip(db, found, trajectory, actions_name)
     p = stored.probe
     try:
         with db.write() as s:
@@ -196,13 +228,34 @@ def import_file(db: Database, video_dir: str | Path, c: Candidate, transcode: bo
             video = Video(sha256=stored.sha256, source_sha256=source_sha, agent_id=agent.id, task_id=c.task,
                           original_name=c.label[:500], duration_s=p.duration_s, frames=p.frames, width=p.width,
                           height=p.height, codec=p.codec, size_bytes=p.size_bytes, path=stored.path, origin=origin,
-                          episode=c.episode)
+                          episode=c.episode, **_outcome(c.recording))
             s.add(video)
             s.flush()
             video_id = video.id
+            if trajectory is not None:
+                put_actions(s, video_id, trajectory)
     except IntegrityError:  # the same video stored by a concurrent import a moment ago
         found = _existing(db, c.agent, c.task, Video.sha256, stored.sha256)
         if found is None:
             raise
         return "skipped", found
     return "imported", (video_id, stored.action)
+
+
+def _trajectory(c: Candidate) -> Optional[Trajectory]:
+    if c.recording is not None:
+        return c.recording.trajectory
+    if c.actions_file is not None:
+        return read_v1_actions(c.actions_file, str(Path(c.label).with_name(c.actions_file.name)))
+    return None
+
+
+def _skip(db: Database, video_id: int, trajectory: Optional[Trajectory], actions_name: str) -> tuple[str, object]:
+    """An already stored video is kept as it is; it gains the actions it was imported without, if they fit."""
+    problem = None if trajectory is None else add_missing_actions(db, video_id, trajectory, actions_name)
+    return ("rejected", problem) if problem else ("skipped", video_id)
+
+
+def _outcome(r: Optional[Recording]) -> dict:
+    """A v2 attempt's seed and programmatic outcome for its video row."""
+    return {} if r is None else {"seed": r.seed, "level": r.level, "success": r.success}
