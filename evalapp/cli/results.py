@@ -66,6 +66,22 @@ def export_judgments_cmd(ctx: click.Context, fmt: str, study: Optional[str], out
     click.echo(f"wrote {text.count(chr(10)) - (1 if fmt == 'csv' else 0)} judgments to {out}", err=True)
 
 
+@export_group.command("rollouts", epilog="Example: evalapp export rollouts --format minestudio --out trajectories/")
+@click.option("--format", "fmt", type=click.Choice(["minestudio"]), default="minestudio",
+              help="minestudio: MineStudio v2 trajectories (minestudio.trajectory schema 1), one attempt per video.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
+              help="Folder to write into (the run goes to OUT/evalapp-rollouts/).")
+@click.option("--agent", default=None, help="Only this agent's rollouts.")
+@click.option("--task", "task_id", default=None, help="Only this task's rollouts.")
+@click.pass_context
+def export_rollouts_cmd(ctx: click.Context, fmt: str, out: Path, agent: Optional[str], task_id: Optional[str]) -> None:
+    """Rollout videos with their actions, task, policy, world seed, outcome and hashes, as MineStudio v2
+    trajectories that `evalapp import` reads back."""
+    from ..arena.trajectory_export import export_rollouts_minestudio
+
+    click.echo(export_rollouts_minestudio(_db(ctx), _cfg(ctx)["VIDEO_DIR"], out, agent=agent, task=task_id).summary())
+
+
 @click.command("plot", epilog="Example: evalapp plot --out plots/")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True, help="Folder for the PNG files.")
 @click.option("--study", default=None)
