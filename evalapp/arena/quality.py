@@ -130,7 +130,7 @@ def _annotator_row(a: dict, mine: list[JudgmentRow], repeats: tuple[list[int], l
     gold_stats = ag.per_annotator_gold([a["name"]] * len(g_ans), g_ans, g_exp)[a["name"]] if g_ans else _NO_GOLD
     r1, r2 = repeats
     return {
-        "id": a["id"], "name": a["name"], "is_admin": a["is_admin"], "excluded": a["excluded"],
+        "id": a["id"], "name": a["name"], "is_admin": a["is_admin"], "excluded": a["excluded"], "access": a["access"],
         "judgments": len(mine),
         "repeats": len(r1), "agreement": _finite(ag.raw_agreement(r1, r2)) if r1 else None, "kappa": _kappa(r1, r2),
         "left": pb["left"], "decided": pb["decided"], "left_share": _finite(pb["share"]),

@@ -110,10 +110,14 @@ def add_annotator(db: Database, name: str, is_admin: bool, url: str) -> str:
     return login_link(url, token)
 
 
+_URL_OPTION = click.option("--url", "url", default=None,
+                           help="Base URL of the app for the link (default http://127.0.0.1:5000).")
+
+
 @annotator_group.command("add", epilog="Example: evalapp annotator add alice --url https://arena.example.org")
 @click.argument("name")
 @click.option("--admin", is_flag=True, help="May see leaderboards, exports and admin pages.")
-@click.option("--url", "url", default=None, help="Base URL of the app for the link (default http://127.0.0.1:5000).")
+@_URL_OPTION
 @click.pass_context
 def annotator_add_cmd(ctx: click.Context, name: str, admin: bool, url: Optional[str]) -> None:
     """Register an annotator and print their sign-in link (the token is shown only now)."""
@@ -124,18 +128,65 @@ def annotator_add_cmd(ctx: click.Context, name: str, admin: bool, url: Optional[
 
 @annotator_group.command("link", epilog="Example: evalapp annotator link alice --url https://arena.example.org")
 @click.argument("name")
-@click.option("--url", "url", default=None, help="Base URL of the app for the link (default http://127.0.0.1:5000).")
+@_URL_OPTION
 @click.pass_context
 def annotator_link_cmd(ctx: click.Context, name: str, url: Optional[str]) -> None:
-    """Print a new sign-in link for an annotator who lost theirs; their old link stops working."""
+    """Print a new sign-in link for an annotator (a lost or leaked link): the old link, every session opened with
+    it and its Bearer token stop working at once."""
     from ..store.annotators import NoSuchAnnotator, new_token
 
     try:
         _, token = new_token(_db(ctx), name)
     except NoSuchAnnotator as e:  # the message says how to add one
         raise click.ClickException(f"{e}; `evalapp annotator add {name}` registers one") from None
-    click.echo(f"new sign-in link for {name!r} (keep it private; the old one no longer works):")
+    click.echo(f"new sign-in link for {name!r} (keep it private; the old one and its sessions no longer work):")
     click.echo(login_link(url or base_url("127.0.0.1", 5000), token))
+
+
+@annotator_group.command("list", epilog="Example: evalapp annotator list --format json")
+@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+@click.pass_context
+def annotator_list_cmd(ctx: click.Context, fmt: str) -> None:
+    """List annotators: admin or not, access (active, disabled, removed), excluded, judgments made."""
+    from ..store.annotators import list_annotators
+
+    echo_rows(list_annotators(_db(ctx)), fmt, ["id", "name", "is_admin", "access", "excluded", "judgments"])
+
+
+@annotator_group.command("disable", epilog="Example: evalapp annotator disable alice")
+@click.argument("name")
+@click.pass_context
+def annotator_disable_cmd(ctx: click.Context, name: str) -> None:
+    """End an annotator's access now (their link, sessions and token); judgments are kept. `enable` undoes it."""
+    from ..store.annotators import disable_annotator
+
+    a = disable_annotator(_db(ctx), name)
+    click.echo(f"{a.name!r} is disabled: their link, sessions and token no longer work; judgments kept")
+
+
+@annotator_group.command("enable", epilog="Example: evalapp annotator enable alice --url https://arena.example.org")
+@click.argument("name")
+@_URL_OPTION
+@click.pass_context
+def annotator_enable_cmd(ctx: click.Context, name: str, url: Optional[str]) -> None:
+    """Let a disabled annotator in again and print their new sign-in link (the old one stays dead)."""
+    from ..store.annotators import enable_annotator
+
+    a, token = enable_annotator(_db(ctx), name)
+    click.echo(f"{a.name!r} is enabled; new sign-in link (keep it private):")
+    click.echo(login_link(url or base_url("127.0.0.1", 5000), token))
+
+
+@annotator_group.command("remove", epilog="Example: evalapp annotator remove alice")
+@click.argument("name")
+@click.pass_context
+def annotator_remove_cmd(ctx: click.Context, name: str) -> None:
+    """Remove an annotator for good: access ends now and cannot come back. Their judgments stay (in the
+    leaderboards unless excluded, and in the exports under their name): the row is kept, marked removed."""
+    from ..store.annotators import remove_annotator
+
+    a = remove_annotator(_db(ctx), name)
+    click.echo(f"{a.name!r} is removed: their link, sessions and token no longer work; judgments kept")
 
 
 COMMANDS = (init_cmd, import_cmd, agents_group, videos_group, annotator_group)

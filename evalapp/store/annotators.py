@@ -4,25 +4,34 @@
 Why hashed: a sign-in link is a bearer credential. Only its SHA-256 is stored, so a copy of the
 database does not let anyone sign in; a token of 32 random bytes needs no slow hash (there is
 nothing to brute-force), and the unique index on ``token_hash`` makes a lookup one index probe.
+
+Access ends in one place: every change of an annotator's credentials (a new link, disabling, removing) moves
+``credential_generation`` on and replaces the token hash in the same transaction, and the two lookups the web
+layer makes per request (:func:`session_user`, :func:`token_user`) accept only the current generation of an
+annotator who is neither disabled nor removed. Removing is a soft delete: the row stays (``removed_at``), because
+assignments and judgments reference it and the exports name who judged.
 """
 from __future__ import annotations
 
 import hashlib
 import secrets
-from typing import Optional
+from typing import NamedTuple, Optional, Union
 
-from sqlalchemy import func, select
+from sqlalchemy import bindparam, func, select
 from sqlalchemy.exc import IntegrityError
-from sqlalchemy.orm import aliased
+from sqlalchemy.orm import Session, aliased
 
+from ..clock import utcnow
 from ..errors import Conflict, InvalidInput, NotFound
 from ..names import check_name
 from .db import Database
+from .judging import reader
 from .models import Agent, Annotator, GoldPair, Judgment, Video
 
-__all__ = ["AnnotatorExists", "InvalidAnnotator", "NoSuchAnnotator", "hash_token", "create_annotator", "new_token",
-           "find_by_token", "get_annotator", "list_annotators", "set_excluded", "video_tasks", "gold_pair_id",
-           "insert_gold_pair", "list_gold_pairs"]
+__all__ = ["AnnotatorExists", "InvalidAnnotator", "NoSuchAnnotator", "AccessEnded", "Credential", "hash_token",
+           "create_annotator", "new_token", "disable_annotator", "enable_annotator", "remove_annotator",
+           "session_user", "token_user", "find_by_token", "get_annotator", "list_annotators", "access_of",
+           "set_excluded", "video_tasks", "gold_pair_id", "insert_gold_pair", "list_gold_pairs"]
 
 
 class AnnotatorExists(Conflict, ValueError):
@@ -35,6 +44,22 @@ class InvalidAnnotator(InvalidInput, ValueError):
 
 class NoSuchAnnotator(NotFound, LookupError):
     """No annotator has this name or id (or, where an admin is asked for, it is not one)."""
+
+
+class AccessEnded(Conflict, ValueError):
+    """The annotator is disabled (``enable`` gives a new link) or removed (for good), so this cannot be done."""
+
+
+class Credential(NamedTuple):
+    """Who a valid session cookie or token belongs to, and the credential generation it is valid for."""
+
+    id: int
+    name: str
+    is_admin: bool
+    generation: int
+
+
+Who = Union[int, str]  # an annotator's id (the admin pages) or name (the CLI)
 
 
 def hash_token(token: str) -> str:
@@ -52,8 +77,10 @@ def create_annotator(db: Database, name: str, is_admin: bool = False) -> tuple[A
     token = secrets.token_urlsafe(32)
     try:
         with db.write() as s:
-            if s.scalar(select(Annotator.id).where(Annotator.name == name)) is not None:
-                raise AnnotatorExists(f"an annotator named {name!r} already exists")
+            taken = s.scalar(select(Annotator).where(Annotator.name == name))
+            if taken is not None:
+                why = " (removed: the name stays with their judgments; choose another)" if taken.removed_at else ""
+                raise AnnotatorExists(f"an annotator named {name!r} already exists{why}")
             annotator = Annotator(name=name, token_hash=hash_token(token), is_admin=bool(is_admin))
             s.add(annotator)
             s.flush()
@@ -62,28 +89,123 @@ def create_annotator(db: Database, name: str, is_admin: bool = False) -> tuple[A
     return annotator, token
 
 
-def new_token(db: Database, name: str, admin_only: bool = False) -> tuple[Annotator, str]:
-    """Give the annotator ``name`` a fresh sign-in token and return it (shown once); the old link stops working.
-    For a lost link, and for `evalapp up`, which prints a working admin link on every start without adding an
-    admin each time. NoSuchAnnotator if there is no such annotator (or, with ``admin_only``, it is not an admin)."""
-    token = secrets.token_urlsafe(32)
-    with db.write() as s:
-        a = s.scalar(select(Annotator).where(Annotator.name == (name or "").strip()))
+def access_of(a: Annotator) -> str:
+    """"active", "disabled" or "removed"."""
+    return "removed" if a.removed_at is not None else "disabled" if a.disabled else "active"
+
+
+def _fetch(s: Session, who: Who) -> Annotator:
+    if isinstance(who, int):
+        a = s.get(Annotator, who)
         if a is None:
-            raise NoSuchAnnotator(f"there is no annotator named {name!r}")
+            raise NoSuchAnnotator(f"there is no annotator {who}")
+        return a
+    a = s.scalar(select(Annotator).where(Annotator.name == (who or "").strip()))
+    if a is None:
+        raise NoSuchAnnotator(f"there is no annotator named {who!r}")
+    return a
+
+
+def _next_credential(a: Annotator) -> str:
+    """Move ``a`` to a new credential generation with a new token; return the token (shown once). Every cookie
+    and token of the generations before stops working."""
+    token = secrets.token_urlsafe(32)
+    a.token_hash = hash_token(token)
+    a.credential_generation = int(a.credential_generation or 0) + 1
+    return token
+
+
+def _refuse_ended(a: Annotator) -> None:
+    if a.removed_at is not None:
+        raise AccessEnded(f"the annotator {a.name!r} was removed; their judgments are kept, but they cannot sign "
+                          "in again (add them under a new name)")
+    if a.disabled:
+        raise AccessEnded(f"the annotator {a.name!r} is disabled; `evalapp annotator enable {a.name}` gives them a "
+                          "new link")
+
+
+def new_token(db: Database, who: Who, admin_only: bool = False) -> tuple[Annotator, str]:
+    """Give the annotator ``who`` a fresh sign-in token and return it (shown once); the old link, every session it
+    opened and the old Bearer token stop working. For a lost or leaked link, and for `evalapp up`. NoSuchAnnotator
+    if there is no such annotator (or, with ``admin_only``, it is not an admin); AccessEnded if disabled/removed."""
+    with db.write() as s:
+        a = _fetch(s, who)
         if admin_only and not a.is_admin:
-            raise NoSuchAnnotator(f"the annotator {name!r} is not an admin")
-        a.token_hash = hash_token(token)
+            raise NoSuchAnnotator(f"the annotator {a.name!r} is not an admin")
+        _refuse_ended(a)
+        token = _next_credential(a)
         s.flush()
         return a, token
 
 
+def disable_annotator(db: Database, who: Who) -> Annotator:
+    """End the annotator's access now (every session and token) until :func:`enable_annotator`; judgments kept."""
+    with db.write() as s:
+        a = _fetch(s, who)
+        if a.removed_at is not None:
+            _refuse_ended(a)
+        a.disabled = True
+        _next_credential(a)  # the token is never shown: nobody holds a valid one
+        s.flush()
+        return a
+
+
+def enable_annotator(db: Database, who: Who) -> tuple[Annotator, str]:
+    """Let a disabled annotator in again, with a new link (their old one stays dead); returns the token."""
+    with db.write() as s:
+        a = _fetch(s, who)
+        if a.removed_at is not None:
+            _refuse_ended(a)
+        a.disabled = False
+        token = _next_credential(a)
+        s.flush()
+        return a, token
+
+
+def remove_annotator(db: Database, who: Who) -> Annotator:
+    """Remove the annotator for good: access ends now and cannot be given back. A soft delete: the row stays with
+    ``removed_at`` set, so their judgments stay (in the leaderboards unless excluded, and in the exports, by name)."""
+    with db.write() as s:
+        a = _fetch(s, who)
+        if a.removed_at is None:
+            a.removed_at = utcnow()
+            _next_credential(a)
+        s.flush()
+        return a
+
+
+# Per request, so built once (see evalapp.store.judging): a primary-key or unique-index probe each.
+_ACTIVE = (Annotator.disabled.is_(False)) & (Annotator.removed_at.is_(None))
+_CRED_COLS = (Annotator.id, Annotator.name, Annotator.is_admin, Annotator.credential_generation)
+_Q_SESSION = select(*_CRED_COLS).where(Annotator.id == bindparam("id"),
+                                        Annotator.credential_generation == bindparam("generation"), _ACTIVE)
+_Q_TOKEN = select(*_CRED_COLS).where(Annotator.token_hash == bindparam("token_hash"), _ACTIVE)
+
+
+def session_user(db: Database, annotator_id: int, generation: int) -> Optional[Credential]:
+    """The annotator a session cookie names, if it was made under their current generation and access is open."""
+    with reader(db) as conn:
+        row = conn.execute(_Q_SESSION, {"id": annotator_id, "generation": generation}).first()
+    return None if row is None else Credential(row[0], row[1], bool(row[2]), int(row[3]))
+
+
+def token_user(db: Database, token: Optional[str]) -> Optional[Credential]:
+    """The annotator whose current sign-in token is ``token`` (None also for empty/absurd input or ended access)."""
+    if not token or len(token) > 200:
+        return None
+    with reader(db) as conn:
+        row = conn.execute(_Q_TOKEN, {"token_hash": hash_token(token)}).first()
+    return None if row is None else Credential(row[0], row[1], bool(row[2]), int(row[3]))
+
+
 def find_by_token(db: Database, token: Optional[str]) -> Optional[Annotator]:
-    """The annotator whose sign-in token is ``token``, or None (also for empty/absurd input)."""
+    """The annotator whose current sign-in token is ``token``, or None (also for empty/absurd input, and for a
+    disabled or removed annotator)."""
     if not token or len(token) > 200:
         return None
     with db.session() as s:
-        return s.scalar(select(Annotator).where(Annotator.token_hash == hash_token(token)))
+        a = s.scalar(select(Annotator).where(Annotator.token_hash == hash_token(token)))
+        return a if a is not None and access_of(a) == "active" else None
 
 
 def get_annotator(db: Database, annotator_id: int) -> Optional[Annotator]:
@@ -92,12 +214,13 @@ def get_annotator(db: Database, annotator_id: int) -> Optional[Annotator]:
 
 
 def list_annotators(db: Database) -> list[dict]:
-    """Every annotator with the number of judgments made (for the admin pages)."""
+    """Every annotator (removed ones too: their judgments stay) with the number of judgments made and their
+    ``access`` ("active", "disabled", "removed"), for the admin pages."""
     with db.session() as s:
         counts = dict(s.execute(select(Judgment.annotator_id, func.count()).group_by(Judgment.annotator_id)).all())
         rows = s.scalars(select(Annotator).order_by(Annotator.id)).all()
         return [
-            {"id": a.id, "name": a.name, "is_admin": a.is_admin, "excluded": a.excluded,
+            {"id": a.id, "name": a.name, "is_admin": a.is_admin, "excluded": a.excluded, "access": access_of(a),
              "created_at": a.created_at, "judgments": int(counts.get(a.id, 0))}
             for a in rows
         ]

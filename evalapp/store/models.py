@@ -102,7 +102,12 @@ class Study(Base):
 
 
 class Annotator(Base):
-    """A person who judges. The sign-in token is stored only as its SHA-256."""
+    """A person who judges. The sign-in token is stored only as its SHA-256.
+
+    ``credential_generation`` counts the annotator's credentials: a session cookie carries the generation it was
+    made under, and rotating the link, disabling or removing the annotator moves it on (with a new token hash), so
+    every earlier cookie and token stops at once. A removed annotator stays a row (``removed_at``): their
+    assignments and judgments point at it and keep their name."""
 
     __tablename__ = "annotator"
 
@@ -112,6 +117,9 @@ class Annotator(Base):
     is_admin: Mapped[bool] = mapped_column(Boolean, default=False)
     excluded: Mapped[bool] = mapped_column(Boolean, default=False)  # judgments kept, left out of leaderboards
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    credential_generation: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
+    disabled: Mapped[bool] = mapped_column(Boolean, default=False, server_default="0")  # may not sign in
+    removed_at: Mapped[Optional[datetime]] = mapped_column(DateTime(timezone=True), nullable=True)
 
 
 class Assignment(Base):

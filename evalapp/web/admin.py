@@ -20,10 +20,11 @@ from ..arena.overview import catalog_overview
 from ..arena.quality import GoldPairError, add_gold_pair, annotator_quality, set_quality_fractions
 from ..arena.schedulers import scheduler_names
 from ..names import whole_number
-from ..store.annotators import (AnnotatorExists, InvalidAnnotator, create_annotator, list_annotators,
-                                list_gold_pairs, set_excluded)
+from ..store.annotators import (AnnotatorExists, InvalidAnnotator, create_annotator, disable_annotator,
+                                enable_annotator, list_annotators, list_gold_pairs, new_token, remove_annotator,
+                                set_excluded)
 from ..store.judging import judgment_stamp
-from .auth import admin_required
+from .auth import admin_required, current_user
 from .db import get_db
 
 bp = Blueprint("admin", __name__)
@@ -105,12 +106,38 @@ def exclude_annotator(annotator_id: int) -> ResponseReturnValue:
     return redirect(url_for("admin.home"))
 
 
-def _annotators_page(error: Optional[str] = None, status: int = 200, notice: Optional[str] = None):
+def _annotators_page(error: Optional[str] = None, status: int = 200, notice: Optional[str] = None,
+                     new_link: Optional[dict] = None):
     study = _study_arg()
     quality = annotator_quality(get_db(), study)
     return render_template("admin/annotators.html", quality=quality, gold=list_gold_pairs(get_db()),
                            studies=catalog_overview(get_db())["studies"], study=study, error=error,
-                           notice=notice), status
+                           notice=notice, new_link=new_link), status
+
+
+ACCESS_DONE = {"disable": "is disabled: their link, sessions and token no longer work",
+               "remove": "is removed for good: their link, sessions and token no longer work",
+               "link": "has a new sign-in link: the old one, its sessions and token no longer work",
+               "enable": "is enabled again, with a new sign-in link"}
+
+
+@bp.post("/admin/annotators/<int:annotator_id>/<any(link, disable, enable, remove):action>")
+@admin_required
+def annotator_access(annotator_id: int, action: str) -> ResponseReturnValue:
+    """A new link, disable, enable or remove: each ends every session and token of the annotator at once (judgments
+    are kept). Not for one's own account here (it would end the session making the request): the CLI does it."""
+    if annotator_id == current_user().id:
+        abort(400, description=f"you cannot {action} your own account from this page (it would end this session); "
+                               f"use `evalapp annotator {action} NAME`")
+    db, token = get_db(), None
+    if action == "disable":
+        a = disable_annotator(db, annotator_id)
+    elif action == "remove":
+        a = remove_annotator(db, annotator_id)
+    else:
+        a, token = (new_token if action == "link" else enable_annotator)(db, annotator_id)
+    link = {"name": a.name, "url": url_for("auth.login", token=token, _external=True)} if token else None
+    return _annotators_page(notice=f"{a.name} {ACCESS_DONE[action]}; judgments kept.", new_link=link)
 
 
 @bp.get("/admin/annotators")

@@ -1,22 +1,22 @@
 """Who is asking: sign-in links, the session cookie, Bearer tokens, and the login/admin guards.
 
-A sign-in link ``/login/<token>`` puts the annotator's id in Flask's signed session cookie
-(HttpOnly, SameSite=Lax) and redirects to /judge. Scripts send ``Authorization: Bearer <token>``
-instead. When that header is present it is the *only* credential looked at (an invalid one is a
-401, never a silent fall-back to the cookie) which is what makes exempting it from CSRF sound.
+A sign-in link ``/login/<token>`` puts the annotator's id and credential generation in Flask's signed
+session cookie (HttpOnly, SameSite=Lax) and redirects to /judge; the cookie is accepted only while that
+generation is the annotator's current one (see :mod:`evalapp.store.annotators`). Scripts send
+``Authorization: Bearer <token>`` instead. When that header is present it is the *only* credential looked
+at (an invalid one is a 401, never a silent fall-back to the cookie) which is what makes exempting it from
+CSRF sound.
 """
 from __future__ import annotations
 
 import functools
-import time
 from dataclasses import dataclass
 from typing import Callable, Optional
 
 from flask import Blueprint, abort, current_app, g, redirect, render_template, request, session, url_for
 from flask.typing import ResponseReturnValue
 
-from ..arena.cache import Bounded
-from ..store.annotators import find_by_token, get_annotator, hash_token
+from ..store.annotators import session_user, token_user
 from .db import get_db
 
 bp = Blueprint("auth", __name__)
@@ -39,47 +39,30 @@ def bearer_token() -> Optional[str]:
     return value.strip() or ""
 
 
-# Who a token / session id belongs to, remembered for a few seconds: /api/next and the video
-# Range requests come in bursts, and the lookup would otherwise be a database round trip each.
-# Only hits are remembered, so a new annotator works at once; a removed one within CACHE_TTL_S. Keyed by the
-# database URL and ``id(db)``: a freed Database's id can come back for another database file (tests make many),
-# and two in-memory databases share a URL.
-CACHE_TTL_S = 10.0
-_known: Bounded[tuple, tuple[float, User]] = Bounded(10_000)
-
-
-def _lookup(key: tuple, load: Callable[[], Optional[User]]) -> Optional[User]:
-    now = time.monotonic()
-    hit = _known.get(key)
-    if hit is not None and hit[0] > now:
-        return hit[1]
-    user = load()
-    if user is not None:
-        _known.put(key, (now + CACHE_TTL_S, user))
-    return user
+SESSION_KEYS = ("annotator_id", "credential_generation")
 
 
 def current_user() -> Optional[User]:
-    """The signed-in annotator (cached on ``g`` for the request), or None."""
+    """The signed-in annotator (cached on ``g`` for the request), or None.
+
+    Looked up in the database on every request, never remembered across requests: access that ends (a new link,
+    disable, remove; possibly from another process, the CLI) must end for the very next request. It is one
+    prebuilt primary-key (cookie) or unique-index (token) probe."""
     if "user" in g:
         return g.user
     user = None
     db = get_db()
     token = bearer_token()
     if token is not None:
-        def by_token() -> Optional[User]:
-            a = find_by_token(db, token)
-            return User(a.id, a.name, bool(a.is_admin), "bearer") if a is not None else None
-        user = _lookup((db.url, id(db), "token", hash_token(token)), by_token) if token else None
+        c = token_user(db, token) if token else None
+        user = User(c.id, c.name, c.is_admin, "bearer") if c is not None else None
     else:
-        aid = session.get("annotator_id")
-        if isinstance(aid, int):
-            def by_id() -> Optional[User]:
-                a = get_annotator(db, aid)
-                return User(a.id, a.name, bool(a.is_admin), "session") if a is not None else None
-            user = _lookup((db.url, id(db), "id", aid), by_id)
-            if user is None:  # the annotator was removed: forget the stale cookie
-                session.pop("annotator_id", None)
+        aid, gen = (session.get(k) for k in SESSION_KEYS)
+        if type(aid) is int and type(gen) is int:  # bool is an int too: only what login() stored
+            c = session_user(db, aid, gen)
+            user = User(c.id, c.name, c.is_admin, "session") if c is not None else None
+        if user is None and any(k in session for k in SESSION_KEYS):
+            session.clear()  # a cookie of an ended generation (or from before generations): forget it
     g.user = user
     return user
 
@@ -107,19 +90,28 @@ def admin_required(view: Callable) -> Callable:
 
 @bp.get("/login/<token>")
 def login(token: str) -> ResponseReturnValue:
-    a = find_by_token(get_db(), token)
+    a = token_user(get_db(), token)
     if a is None:
         current_app.logger.info("sign-in with an unknown token")
         return render_template("error.html", code=404, title="Sign-in link not valid",
                                message="This sign-in link is not valid. Ask the study's organiser for a new one."), 404
     session.clear()
     session["annotator_id"] = a.id
+    session["credential_generation"] = a.generation  # the cookie is valid for this generation only
     session.permanent = True
     return redirect(url_for("judge.page"))
 
 
 @bp.post("/logout")
 def logout() -> ResponseReturnValue:
+    """End this browser's session. A request with a Bearer header is authenticated by that header alone (the
+    cookie is ignored, as on every route, which is also why it needs no CSRF token), so it cannot end a cookie
+    session: an invalid token is a 401, a valid one a 400, and the cookie is left as it was."""
+    if bearer_token() is not None:
+        if current_user() is None:
+            abort(401, description="the Bearer token is not valid")
+        abort(400, description="a Bearer token is not a session: there is nothing to sign out (a new link "
+                               "from `evalapp annotator link NAME` ends the token)")
     session.clear()
     return render_template("error.html", code=200, title="Signed out",
                            message="You are signed out. Use your sign-in link to come back.")
