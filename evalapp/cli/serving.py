@@ -19,7 +19,10 @@ def serve_app(app: Flask, host: str, port: int, threads: int = 8) -> None:
     if warmed:
         click.echo(f"warmed pair serving for: {', '.join(warmed)}")
     click.echo(f"serving on {base_url(host, port)} (waitress, {threads} threads; Ctrl+C stops)")
-    waitress.serve(app, host=host, port=port, threads=threads, ident="evalapp")
+    # waitress reads a whole body before the app sees it: a Content-Length above the largest body any route takes
+    # is refused (413) by waitress from the headers alone; the app's own limits (MAX_CONTENT_LENGTH) do the rest.
+    largest = max(int(app.config["MAX_CONTENT_LENGTH"]), int(app.config["MAX_REFERENCE_UPLOAD_BYTES"]))
+    waitress.serve(app, host=host, port=port, threads=threads, ident="evalapp", max_request_body_size=largest + 1)
 
 
 @click.command("serve", epilog="Example: evalapp serve --host 0.0.0.0 --port 8080")
@@ -34,8 +37,13 @@ def serve_cmd(ctx: click.Context, host: str, port: int, threads: int) -> None:
 
 
 def admin_link(db: Database, url: str) -> str:
-    """A working admin sign-in link: the admin "admin" gets a fresh token (the previous start's link stops
-    working) or is created on the first start. Tokens are stored hashed, so an old one cannot be shown again."""
+    """A working admin sign-in link: the admin "admin" is created on the first start, and on every later start gets
+    a new link, with every session and Bearer token of the earlier links ended (a new credential generation).
+
+    Why rotate rather than keep: tokens are stored only hashed, so keeping the link would mean writing it down in
+    plain text somewhere; and a link printed to a terminal (scrollback, logs, a shared screen) is the one most
+    likely to leak, so a restart is a natural point to end it. The cost: an admin signed in before a restart signs
+    in again with the new link. A disabled or removed "admin" is refused (AccessEnded), never silently revived."""
     from ..store.annotators import AnnotatorExists, NoSuchAnnotator, create_annotator, new_token
 
     try:
@@ -64,7 +72,7 @@ def up_cmd(ctx: click.Context, host: str, port: int, no_serve: bool) -> None:
     click.echo(run_init(inst))
     if count_videos(inst.db) == 0:  # real rollouts in the embedded world (evalapp.rollout)
         click.echo(ensure_demo(inst.db, inst.config, echo=click.echo))
-    click.echo("admin sign-in link (keep it private):")
+    click.echo("admin sign-in link (keep it private; the previous start's link and its sessions no longer work):")
     click.echo(admin_link(inst.db, base_url(host, port)))
     if not no_serve:
         worker = start_worker(inst.config["INSTANCE"])

@@ -48,10 +48,20 @@ def init_app(app: Flask) -> None:
     # We call csrf.protect() ourselves, so that Bearer-token requests can be exempt (see above).
     app.config["WTF_CSRF_CHECK_DEFAULT"] = False
     app.config.setdefault("MAX_JUDGMENT_BYTES", 16 * 1024)
+    # Every body, signed in or not, is refused with 413 from its Content-Length before anything reads or parses
+    # it (the CSRF check below reads the form). 1 MiB is far above any form or JSON body of the app; the one
+    # bigger body, an admin's reference video upload, gets its own limit, raised only once the admin is known.
+    if app.config.get("MAX_CONTENT_LENGTH") is None:
+        app.config["MAX_CONTENT_LENGTH"] = 1024 * 1024
+    app.config.setdefault("MAX_REFERENCE_UPLOAD_BYTES", 64 * 1024 * 1024)
     csrf.init_app(app)
 
     @app.before_request
-    def _csrf_for_cookie_sessions():
+    def _body_limit_and_csrf_for_cookie_sessions():
+        if request.endpoint == "jobs.reference_upload":
+            user = auth.current_user()
+            if user is not None and user.is_admin:
+                request.max_content_length = int(app.config["MAX_REFERENCE_UPLOAD_BYTES"])
         if request.method in UNSAFE_METHODS and not auth.bearer_token():
             csrf.protect()
 
