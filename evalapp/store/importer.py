@@ -27,6 +27,7 @@ from ..names import name_problem
 from ..suggest import did_you_mean
 from .catalog import get_or_create_agent
 from .db import Database
+from .import_walk import entry_problem, passed_over
 from .models import Agent, Task, Video
 from .videos import VideoError, probe, sha256_file, store_video
 
@@ -56,6 +57,7 @@ class ImportReport:
     skipped: list[tuple[str, int]] = field(default_factory=list)  # (label, existing video id)
     rejected: list[tuple[str, str]] = field(default_factory=list)  # (label, reason)
     ignored: list[str] = field(default_factory=list)  # files that are not videos
+    passed_over: list[tuple[str, str]] = field(default_factory=list)  # (label, why): see import_walk
 
     @property
     def failed(self) -> bool:
@@ -64,7 +66,10 @@ class ImportReport:
     def summary(self) -> str:
         lines = [f"imported {len(self.imported)}, skipped {len(self.skipped)} already present, "
                  f"rejected {len(self.rejected)}" + (f", ignored {len(self.ignored)} non-video files" if self.ignored else "")]
+        lines[0] += f", passed over {len(self.passed_over)} other entries" if self.passed_over else ""
         lines += [f"  rejected {label}: {reason}" for label, reason in self.rejected]
+        lines += [f"  ignored {label}: not a .mp4, .webm or .mov file" for label in self.ignored]
+        lines += [f"  passed over {label}: {why}" for label, why in self.passed_over]
         return "\n".join(lines)
 
 
@@ -91,7 +96,10 @@ def discover(path: Path, agent: Optional[str] = None, task_id: Optional[str] = N
              ) -> tuple[list[Candidate], list[str]]:
     """The candidate files under ``path`` and the files ignored (not .mp4/.webm/.mov)."""
     if not path.exists():
-        raise ImportFileError(f"{path}: no such file or folder")
+        problem = entry_problem(path, path.parent) if path.is_symlink() else None
+        raise ImportFileError(f"{path}: {problem or 'no such file or folder'}")
+    if not path.is_file() and not path.is_dir():
+        raise ImportFileError(f"{path}: {entry_problem(path, path.parent)}")
     if path.is_file():
         if not agent or not task_id:
             raise ImportFileError(f"{path}: importing one file needs --agent and --task")
@@ -124,14 +132,16 @@ def import_path(db: Database, video_dir: str | Path, path: str | Path, agent: Op
     """Import one file or a folder; returns what was imported, skipped and rejected (with reasons)."""
     path = Path(path)
     candidates, ignored = discover(path, agent, task_id)
+    skipped = passed_over(path) if path.is_dir() else []
     with db.session() as s:
         known_tasks = set(s.scalars(select(Task.id)))
     if path.is_file() and task_id not in known_tasks:
         raise ImportFileError(f"{path}: {_unknown_task(task_id, known_tasks)}")
     if not candidates:
         raise ImportFileError(f"{path}: no .mp4, .webm or .mov files laid out as <agent>/<task>/<file>"
-                           + (f" ({len(ignored)} other files ignored)" if ignored else ""))
-    report = ImportReport(ignored=ignored)
+                           + (f" ({len(ignored)} other files ignored)" if ignored else "")
+                           + "".join(f"; passed over {label}: {why}" for label, why in skipped))
+    report = ImportReport(ignored=ignored, passed_over=skipped)
     for c in candidates:
         layout = {3: "<agent>/<task>/<file>", 2: "<task>/<file> (with --agent)", 1: "<file> (with --agent and --task)"}
         reason = (f"not laid out as {layout[_depth(agent, task_id)]}" if not c.agent and not c.task else None) or _check_agent(c.agent) or (None if c.task in known_tasks else _unknown_task(c.task, known_tasks))

@@ -97,6 +97,8 @@ def probe(path: str | Path, decode_all: bool = True) -> Probe:
         raise VideoError(f"cannot read: {e.strerror or e}") from None
     if size == 0:
         raise VideoError("empty file")
+    if cut := _truncation(path):  # a cut-off MP4 decodes up to the cut: say why, not what it leads to
+        raise VideoError(cut)
     try:
         with av.open(str(path), metadata_errors="replace") as c:
             if not c.streams.video:
@@ -154,6 +156,15 @@ def probe(path: str | Path, decode_all: bool = True) -> Probe:
         duration = frames / fps
     return Probe(codec=codec, pix_fmt=pix_fmt, width=width, height=height, frames=frames,
                  duration_s=float(duration), fps=fps, size_bytes=size, container=container, has_audio=has_audio)
+
+
+def _truncation(path: Path) -> Optional[str]:
+    from .mp4_boxes import truncation
+
+    try:
+        return truncation(path)
+    except OSError as e:
+        raise VideoError(f"cannot read: {e.strerror or e}") from None
 
 
 def _short(e: Exception) -> str:
