@@ -127,8 +127,9 @@ def test_removed_is_for_good_and_keeps_judgments_listed(arena, cli):
         assert "removed" in cli("annotator", *args, ok=False)
     assert "removed" in cli("annotator", "add", "alice", ok=False)  # the name stays with the judgments
     page = admin.get("/admin/annotators").get_data(as_text=True)
-    row = page.split('id="access"', 1)[1].split('data-annotator="alice"', 1)[1].split("</tr>", 1)[0]
-    assert 'data-access="removed"' in row and f"<td>{len(made)}</td>" in row
+    quality, access = page.split('id="access"', 1)
+    assert f"<td>{len(made)}</td>" in quality.split('data-annotator="alice"', 1)[1].split("</tr>", 1)[0]
+    assert 'data-access="removed"' in access.split('data-annotator="alice"', 1)[1].split("</tr>", 1)[0]
     assert '"alice"' in cli("annotator", "list", "--format", "json")
     export = admin.get("/admin/export/judgments.csv").get_data(as_text=True)
     assert export.count(",alice,") == len(made)
