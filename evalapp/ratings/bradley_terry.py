@@ -15,9 +15,13 @@ by two Newton steps; bootstrap rounds are fitted all at once by batched Newton w
 (a K-dimensional problem, so one K x K solve per round per step).
 
 Bootstrap: multinomial resampling of the aggregated (pair, outcome) cells, ``rounds`` = 1000 and 95% by default.
-Each round is put in the mean-zero gauge; reported ratings are then shifted by ONE constant so that the anchor's
-point estimate sits at exactly ``anchor_value``. (FastChat instead anchors every round, which gives the anchor a
-zero-width interval and piles its uncertainty onto everyone else.)
+Every round is anchored on its own, as Chatbot Arena's ``scale_and_offset`` does: shifted so that the anchor sits at
+exactly ``anchor_value`` in that round, before the percentiles are taken. The anchor's interval is then exactly its
+value and every other interval is an interval of the agent's gap to the anchor, which is the quantity an anchored
+leaderboard shows. (Shifting all rounds by the point estimate's anchor instead gives intervals of the distance to
+the field's mean, placed around the anchored points: on 7 agents they held the anchored truth for about 87% of
+agents where 95% was claimed; docs/ratings.md.) Rank intervals come from the same rounds: an agent's rank in each
+round, and the percentiles of those ranks.
 """
 from __future__ import annotations
 
@@ -28,10 +32,10 @@ from numpy.typing import ArrayLike
 from scipy.optimize import minimize
 
 from ._validate import check_judgments
-from .elo import elo_win_probability
+from .elo import anchor_shift, elo_win_probability
 
 __all__ = ["PairCounts", "aggregate_pairs", "fit_bt", "bootstrap_bt", "bt_with_intervals", "BTResult",
-           "rank_intervals", "predicted_win_matrix", "observed_win_matrix", "ALPHA", "bt_log_likelihood",
+           "replicate_ranks", "predicted_win_matrix", "observed_win_matrix", "ALPHA", "bt_log_likelihood",
            "fit_bt_matrix", "count_matrices"]
 
 ALPHA = np.log(10.0) / 400.0  # Elo points -> natural logit
@@ -216,24 +220,43 @@ def bootstrap_bt(pc: PairCounts, rounds: int, rng: np.random.Generator, position
     return out
 
 
-def rank_intervals(lo: ArrayLike, hi: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-    """Rank intervals from rating intervals lo, hi: float64[K] -> (rank_low int64[K], rank_high int64[K]).
+def replicate_ranks(boot: ArrayLike, level: float = 0.95,
+                    played: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Rank intervals from bootstrap rounds: boot float64[R, K] -> (rank_low int64[K], rank_high int64[K]).
 
-    rank_low (best possible) = 1 + #agents whose lower bound is above this agent's upper bound (FastChat's rank);
-    rank_high (worst possible) = K - #agents whose upper bound is below this agent's lower bound.
+    In each round an agent's rank is 1 + the number of agents rated strictly above it (ranks do not depend on the
+    anchor); rank_low (best) and rank_high (worst) are the (1 - level)/2 and 1 - (1 - level)/2 percentiles of those
+    ranks over the rounds (NumPy's "inverted_cdf": a rank some round actually had). ``played``: optional bool[K];
+    agents outside it are not ranked and do not take a rank from others (their entries are 0).
     """
-    lo = np.asarray(lo, dtype=np.float64)
-    hi = np.asarray(hi, dtype=np.float64)
-    better = (lo[None, :] > hi[:, None]).sum(axis=1)
-    worse = (hi[None, :] < lo[:, None]).sum(axis=1)
-    return (1 + better).astype(np.int64), (lo.shape[0] - worse).astype(np.int64)
+    boot = np.atleast_2d(np.asarray(boot, dtype=np.float64))
+    R, K = boot.shape
+    keep = np.ones(K, dtype=bool) if played is None else np.asarray(played, dtype=bool)
+    idx = np.flatnonzero(keep)
+    low = np.zeros(K, dtype=np.int64)
+    high = np.zeros(K, dtype=np.int64)
+    if idx.size == 0 or R == 0:
+        return low, high
+    x = boot[:, idx]
+    m = idx.size
+    ranks = np.empty((R, m), dtype=np.int64)
+    step = max(1, (1 << 24) // (m * m))  # rounds per chunk: at most 16 M comparisons at a time
+    for start in range(0, R, step):
+        part = x[start:start + step]
+        ranks[start:start + step] = 1 + (part[:, None, :] > part[:, :, None]).sum(axis=2)
+    q = [(1.0 - level) / 2.0, 1.0 - (1.0 - level) / 2.0]
+    lo, hi = np.quantile(ranks, q, axis=0, method="inverted_cdf")
+    low[idx] = lo.astype(np.int64)
+    high[idx] = hi.astype(np.int64)
+    return low, high
 
 
 @dataclass(frozen=True)
 class BTResult:
-    """BT point estimates and intervals, anchored. ratings, ci_low, ci_high: float64[K] Elo points;
-    rank_low, rank_high: int64[K]; position_effect / position_ci: Elo points (None without sides);
-    boot: float64[rounds, K] anchored bootstrap ratings; games: int64[K]."""
+    """BT point estimates and intervals, anchored. ratings, ci_low, ci_high: float64[K] Elo points (with an anchor,
+    the anchor's interval is exactly its value, the others are intervals of the gap to it); rank_low, rank_high:
+    int64[K] from the rounds' ranks (0 for an agent without judgments); position_effect / position_ci: Elo points
+    (None without sides); boot: float64[rounds, K], each round anchored on its own; games: int64[K]."""
 
     ratings: np.ndarray
     ci_low: np.ndarray
@@ -253,7 +276,8 @@ def bt_with_intervals(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: in
     """Aggregate, fit, bootstrap, anchor: the whole BT column of a leaderboard in one call.
 
     a, b: int64[n]; score: float64[n]; left: optional bool[n] (a shown on the left) -> fits the position term.
-    anchor_index None -> mean-zero ratings shifted to mean ``anchor_value``. rng: seeded Generator (default seed 0).
+    anchor_index: every round (and the point fit) is shifted so that this agent sits at exactly ``anchor_value``;
+    None -> the mean-zero gauge shifted to mean ``anchor_value``. rng: seeded Generator (default seed 0).
     """
     rng = np.random.default_rng(0) if rng is None else rng
     pc = aggregate_pairs(a, b, score, n_agents, left=left)
@@ -261,23 +285,28 @@ def bt_with_intervals(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: in
     r, h = fit_bt(pc, position, l2)
     point = np.concatenate([r, [h]]) if position else r
     boot = bootstrap_bt(pc, rounds, rng, position, l2, point=point)
-    shift = anchor_value - (r[anchor_index] if anchor_index is not None else 0.0)
-    ratings = r + shift
-    if anchor_index is not None:
-        ratings[anchor_index] = anchor_value
     games = np.bincount(pc.i, weights=pc.count, minlength=n_agents) + np.bincount(pc.j, weights=pc.count,
                                                                                     minlength=n_agents)
+    if anchor_index is not None:
+        ratings = anchor_shift(r, anchor_index, anchor_value)
+        anchored = anchor_shift(boot[:, :n_agents], anchor_index, anchor_value)
+    else:
+        ratings = r + anchor_value
+        anchored = boot[:, :n_agents] + anchor_value
     q = [(1.0 - level) / 2.0, 1.0 - (1.0 - level) / 2.0]
     if rounds > 0:
-        lo, hi = np.quantile(boot[:, :n_agents] + shift, q, axis=0)
+        lo, hi = np.quantile(anchored, q, axis=0, method="weibull")
+        rl, rh = replicate_ranks(anchored, level, played=games > 0)
     else:
         lo, hi = ratings.copy(), ratings.copy()
-    rl, rh = rank_intervals(lo, hi)
+        rl, rh = replicate_ranks(ratings[None, :], level, played=games > 0)
+    if anchor_index is not None:  # exactly its value, not a quantile of values that are all equal to it
+        lo[anchor_index] = hi[anchor_index] = anchor_value
     pos_ci = None
     if position and rounds > 0:
         plo, phi = np.quantile(boot[:, n_agents], q)
         pos_ci = (float(plo), float(phi))
-    return BTResult(ratings, lo, hi, rl, rh, h, pos_ci, boot[:, :n_agents] + shift, games.astype(np.int64))
+    return BTResult(ratings, lo, hi, rl, rh, h, pos_ci, anchored, games.astype(np.int64))
 
 
 def predicted_win_matrix(ratings: ArrayLike) -> np.ndarray:

@@ -1,11 +1,13 @@
-"""Bradley-Terry: closed forms, an independent likelihood check, recovery within its intervals, the position term."""
+"""Bradley-Terry: closed forms, an independent likelihood check, recovery within its intervals (anchored round by
+round), rank intervals from the rounds, the position term. The coverage of the anchored intervals over many data
+sets: test_ratings_anchored_coverage.py."""
 from collections import Counter
 
 import numpy as np
 
 from evalapp.ratings.bradley_terry import (ALPHA, PairCounts, aggregate_pairs, bootstrap_bt, bt_log_likelihood,
                                            bt_with_intervals, count_matrices, fit_bt, fit_bt_matrix,
-                                           observed_win_matrix, predicted_win_matrix, rank_intervals)
+                                           observed_win_matrix, predicted_win_matrix, replicate_ranks)
 
 
 def draw(strength, n, rng, tie_rate=0.0, left_adv=0.0):
@@ -94,23 +96,27 @@ def test_newton_matrix_fit_and_lbfgs_agree():
     assert 0.5 * np.ptp(boot, axis=0).mean() < 60  # spread is a few tens of points at 3000 judgments
 
 
-def test_recovers_known_strengths_within_its_intervals():
+def test_recovers_known_strengths_within_its_intervals_anchored_round_by_round():
     truth = np.array([1800.0, 1700.0, 1640.0, 1560.0, 1500.0, 1420.0])
     rng = np.random.default_rng(4)
     # no ties here: ties drawn regardless of strength are not BT data (they shrink every difference by ~ the tie rate)
     a, b, s = draw(truth, 20000, rng)
     res = bt_with_intervals(a, b, s, 6, rng=np.random.default_rng(5), rounds=1000, anchor_index=4)
-    assert res.ratings[4] == 1500.0  # the anchor is exact
+    # the anchor is exact, in the point fit, in its interval and in every round
+    assert res.ratings[4] == res.ci_low[4] == res.ci_high[4] == 1500.0 and np.all(res.boot[:, 4] == 1500.0)
     aligned = truth - truth[4] + 1500.0
-    # the intervals are wide because of the anchor's own uncertainty; judge coverage in the mean-zero gauge
-    res0 = bt_with_intervals(a, b, s, 6, rng=np.random.default_rng(5), rounds=1000, anchor_index=None, anchor_value=0)
-    t0 = truth - truth.mean()
-    covered = (res0.ci_low <= t0) & (t0 <= res0.ci_high)
+    covered = (res.ci_low <= aligned) & (aligned <= res.ci_high)
     assert covered.sum() >= 5
-    assert np.all(np.abs(res0.ratings - t0) < 3 * (res0.ci_high - res0.ci_low) / 2)
     assert np.abs(res.ratings - aligned).max() < 25
     assert list(res.rank_low) == [1, 2, 3, 4, 5, 6] and list(res.rank_high) == [1, 2, 3, 4, 5, 6]
-    assert np.all(res.ci_low < res.ratings) and np.all(res.ratings < res.ci_high)
+    others = np.arange(6) != 4
+    assert np.all(res.ci_low[others] < res.ratings[others]) and np.all(res.ratings[others] < res.ci_high[others])
+    # each other interval is the interval of the gap to the anchor: the rounds' percentiles of (agent - anchor)
+    mz = bt_with_intervals(a, b, s, 6, rng=np.random.default_rng(5), rounds=1000, anchor_index=None, anchor_value=0)
+    gap = mz.boot - mz.boot[:, [4]]
+    np.testing.assert_allclose(res.ci_low - 1500.0, np.quantile(gap, 0.025, axis=0, method="weibull"), atol=1e-6)
+    # and it is wider than the mean-gauge interval, which leaves out the anchor's own uncertainty
+    assert np.all((res.ci_high - res.ci_low)[others] > (mz.ci_high - mz.ci_low)[others])
 
 
 def test_position_effect_is_recovered():
@@ -125,12 +131,22 @@ def test_position_effect_is_recovered():
     np.testing.assert_allclose(res.ratings - res.ratings[1], truth - truth[1], atol=25)
 
 
-def test_rank_intervals_by_hand():
-    lo = np.array([10.0, 5.0, 0.0, -20.0])
-    hi = np.array([20.0, 15.0, 8.0, -10.0])
-    rl, rh = rank_intervals(lo, hi)
-    # agent 0 overlaps agent 1; agent 2 is below 0 (lo 10 > hi 8) but overlaps 1; agent 3 below all
-    assert list(rl) == [1, 1, 2, 4] and list(rh) == [2, 3, 3, 4]
+def test_rank_intervals_from_the_rounds_by_hand():
+    boot = np.array([[3.0, 2.0, 1.0],   # ranks 1 2 3
+                     [2.0, 3.0, 1.0],   # ranks 2 1 3
+                     [3.0, 2.0, 1.0],   # ranks 1 2 3
+                     [1.0, 2.0, 3.0]])  # ranks 3 2 1
+    # inverted-CDF quartiles of each agent's ranks: agent 0 {1,1,2,3}, agent 1 {1,2,2,2}, agent 2 {1,3,3,3}
+    lo, hi = replicate_ranks(boot, level=0.5)
+    assert list(lo) == [1, 1, 1] and list(hi) == [2, 2, 3]
+    lo, hi = replicate_ranks(boot, level=0.95)
+    assert list(lo) == [1, 1, 1] and list(hi) == [3, 2, 3]
+    # equal ratings share the better rank; an agent outside ``played`` takes no rank and gives none
+    lo, hi = replicate_ranks(np.array([[2.0, 2.0, 9.0]]), played=np.array([True, True, False]))
+    assert list(lo) == [1, 1, 0] and list(hi) == [1, 1, 0]
+    # ranks do not depend on a shift of a round (the anchor)
+    shifted = boot + np.array([[10.0], [-3.0], [0.5], [100.0]])
+    assert [list(x) for x in replicate_ranks(shifted, 0.5)] == [[1, 1, 1], [2, 2, 3]]
 
 
 def test_win_rate_matrices_by_hand():
