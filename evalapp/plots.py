@@ -63,7 +63,17 @@ def ratings_bar_png(board: dict) -> bytes:
     ax_elo.axvline(base, color="black", lw=0.8)
     for yi, v in zip(y, elo):
         ax_elo.text(v, yi, f" {v:.0f} ", va="center", ha="left" if v >= base else "right", fontsize=9)
-    span = max(float(np.max(np.abs(elo - base))), 10.0) * 1.35
+    # the Elo over random orders of the same judgments: its 95% range as a bar, its median as a tick
+    lo = np.array([np.nan if r.get("elo_low") is None else r["elo_low"] for r in rows], dtype=float)
+    hi = np.array([np.nan if r.get("elo_high") is None else r["elo_high"] for r in rows], dtype=float)
+    med = np.array([np.nan if r.get("elo_median") is None else r["elo_median"] for r in rows], dtype=float)
+    has = np.isfinite(lo) & np.isfinite(hi)
+    if has.any():
+        ax_elo.hlines(y[has], lo[has], hi[has], color="black", lw=1.2, label="95% range over orders")
+        ax_elo.plot(med[has], y[has], "|", color="black", ms=12, label="median over orders")
+        ax_elo.legend(loc="lower right", fontsize=8)
+    ends = np.concatenate([elo, lo[has], hi[has]])
+    span = max(float(np.max(np.abs(ends - base))), 10.0) * 1.35
     ax_elo.set_xlim(base - span, base + span)
     ax_elo.set_yticks(y, names)
     ax_elo.set_xlabel(f"Elo (K=8, {anchor.get('agent')} = {base:g})")
@@ -84,10 +94,13 @@ def win_rate_heatmap_png(board: dict, group: Optional[str] = None) -> bytes:
     matrix = wm["by_group"].get(group) if group is not None else wm["overall"]
     fig = Figure(figsize=(1.1 * max(len(names), 3) + 2.5, 0.9 * max(len(names), 3) + 1.5))
     ax = fig.subplots()
-    if not names or matrix is None or all(v is None for row in matrix for v in row):
+    counts = wm.get("games") if group is None else (wm.get("games_by_group") or {}).get(group)
+    games = np.asarray(counts, dtype=float) if counts else None
+    few = int(wm.get("min_games") or 0)
+    judged = games is not None and bool(np.any(games > 0))
+    if not names or matrix is None or (all(v is None for row in matrix for v in row) and not judged):
         return _empty(fig, ax, "no judgments yet")
     m = np.array([[np.nan if v is None else v for v in row] for row in matrix], dtype=float)
-    games = np.asarray(wm.get("games") or np.zeros_like(m), dtype=float) if group is None else None
     cmap = matplotlib.colormaps["RdYlGn"].with_extremes(bad="#eeeeee")
     im = ax.imshow(np.ma.masked_invalid(m), cmap=cmap, vmin=0.0, vmax=1.0)
     ax.set_xticks(range(len(names)), names, rotation=35, ha="right")
@@ -97,6 +110,9 @@ def win_rate_heatmap_png(board: dict, group: Optional[str] = None) -> bytes:
             if not math.isnan(m[i, j]):
                 label = f"{m[i, j]:.2f}" + (f"\n({int(games[i, j])})" if games is not None else "")
                 ax.text(j, i, label, ha="center", va="center", fontsize=8)
+            elif i != j and games is not None and games[i, j] < few:  # withheld: too few games of the pair
+                ax.text(j, i, f"too few\n(n = {int(games[i, j])})", ha="center", va="center", fontsize=7,
+                        color="#555555")
     fig.colorbar(im, ax=ax, label="win rate (row vs column)")
     ax.set_title("Win rate" + (f" — {group}" if group else " — all tasks"))
     return _png(fig)

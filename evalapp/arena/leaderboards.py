@@ -96,12 +96,13 @@ def leaderboard_arrays(db: Database, study: Optional[str] = None, group: Optiona
 
 def leaderboard(db: Database, study: Optional[str] = None, group: Optional[str] = None,
                 anchor: Optional[str] = "VPT(bc)", bootstrap: int = 1000, include_excluded: bool = False,
-                anchor_value: float = 1500.0, elo_k: float = 8.0, seed: int = 0) -> dict:
+                anchor_value: float = 1500.0, elo_k: float = 8.0, seed: int = 0, elo_orders: int = 100) -> dict:
     """The leaderboard dict of :func:`evalapp.ratings.leaderboard.build_leaderboard`, plus the filters used.
 
-    JSON: ``{"anchor": {"agent", "rating", "requested", "note"}, "agents": [{"name", "elo", "trueskill_mu",
-    "trueskill_sigma", "games", "wins", "losses", "ties", "win_rate", "bt", ...}], "groups": {...},
-    "win_rate_matrix": {...}, "filters": {"study", "group", "include_excluded"}}``. Seeded: same data, same output.
+    JSON: ``{"anchor": {"agent", "rating", "requested", "note"}, "agents": [{"name", "elo", "elo_median",
+    "elo_low", "elo_high", "trueskill_mu", "trueskill_sigma", "games", "wins", "losses", "ties", "win_rate", "bt",
+    ..., "too_few"}], "groups": {...}, "win_rate_matrix": {...}, "notes": {...},
+    "filters": {"study", "group", "include_excluded"}}``. Seeded: same data, same output.
     """
     from ..ratings.leaderboard import build_leaderboard
 
@@ -110,20 +111,21 @@ def leaderboard(db: Database, study: Optional[str] = None, group: Optional[str] 
         return empty_leaderboard(anchor, anchor_value, bootstrap, study, group, include_excluded)
     board = build_leaderboard(arr.agent_names, arr.a, arr.b, arr.score, anchor=anchor, groups=arr.groups,
                               bootstrap=bootstrap, rng=np.random.default_rng(seed), anchor_value=anchor_value,
-                              left=arr.left, elo_k=elo_k)
+                              left=arr.left, elo_k=elo_k, elo_orders=elo_orders)
     board["filters"] = {"study": study, "group": group, "include_excluded": include_excluded}
     return board
 
 
 def empty_leaderboard(anchor: Optional[str], anchor_value: float, bootstrap: int, study: Optional[str] = None,
                       group: Optional[str] = None, include_excluded: bool = False) -> dict:
-    """The leaderboard of an instance without agents (no videos, no judgments)."""
-    return {"anchor": {"agent": None, "rating": float(anchor_value), "requested": anchor,
-                       "note": "no agents yet: import videos (`evalapp import`) or run `evalapp up` (demo rollouts)"},
-            "agents": [], "groups": {},
-            "win_rate_matrix": {"agents": [], "overall": [], "predicted": [], "games": [], "by_group": {}},
-            "position_effect": None, "settled": False, "judgments": 0, "bootstrap": int(bootstrap),
-            "filters": {"study": study, "group": group, "include_excluded": include_excluded}}
+    """The leaderboard of an instance without agents (no videos, no judgments): the rating code's empty board,
+    with a note that says what to do."""
+    from ..ratings.leaderboard import build_leaderboard
+
+    board = build_leaderboard([], [], [], [], anchor=anchor, bootstrap=bootstrap, anchor_value=anchor_value)
+    board["anchor"]["note"] = "no agents yet: import videos (`evalapp import`) or run `evalapp up` (demo rollouts)"
+    board["filters"] = {"study": study, "group": group, "include_excluded": include_excluded}
+    return board
 
 
 def elo_over_time(db: Database, study: Optional[str] = None, group: Optional[str] = None,

@@ -20,12 +20,15 @@ FORMATS = ["table", "json", "csv", "markdown", "latex"]
 @click.option("--anchor", default=None, help="Agent pinned at 1500 Elo (default: the instance's ANCHOR, VPT(bc)).")
 @click.option("--bootstrap", default=1000, show_default=True, type=click.IntRange(0, 100_000),
               help="Bootstrap rounds for the Bradley-Terry intervals.")
+@click.option("--elo-orders", default=100, show_default=True, type=click.IntRange(0, 100_000),
+              help="Random orders of the judgments for the Elo over orders (median and 95% range; 0: none).")
 @click.option("--include-excluded", is_flag=True, help="Also count judgments of annotators marked excluded.")
 @click.option("--format", "fmt", type=click.Choice(FORMATS), default="table")
 @click.pass_context
 def leaderboard_cmd(ctx: click.Context, study: Optional[str], group: Optional[str], anchor: Optional[str],
-                    bootstrap: int, include_excluded: bool, fmt: str) -> None:
-    """Elo (K=8, anchored at 1500), TrueSkill and Bradley-Terry ratings from the judgments."""
+                    bootstrap: int, elo_orders: int, include_excluded: bool, fmt: str) -> None:
+    """Elo (K=8, anchored at 1500) with its median and 95% range over random orders, TrueSkill and
+    Bradley-Terry ratings (intervals anchored in every bootstrap round) from the judgments."""
     from ..arena.leaderboards import leaderboard
     from ..ratings.leaderboard import format_leaderboard
 
@@ -33,7 +36,8 @@ def leaderboard_cmd(ctx: click.Context, study: Optional[str], group: Optional[st
     try:
         board = leaderboard(_db(ctx), study=study, group=group, anchor=anchor or cfg.get("ANCHOR", "VPT(bc)"),
                             bootstrap=bootstrap, include_excluded=include_excluded,
-                            anchor_value=cfg.get("ANCHOR_RATING", 1500.0), elo_k=cfg.get("ELO_K", 8.0))
+                            anchor_value=cfg.get("ANCHOR_RATING", 1500.0), elo_k=cfg.get("ELO_K", 8.0),
+                            elo_orders=elo_orders)
     except EvalappError:  # an unknown study or group: the group's one handler says so
         raise
     except ValueError as e:  # the rating code refusing its input: say so in one line

@@ -304,7 +304,7 @@ def bt_with_intervals(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: in
         lo[anchor_index] = hi[anchor_index] = anchor_value
     pos_ci = None
     if position and rounds > 0:
-        plo, phi = np.quantile(boot[:, n_agents], q)
+        plo, phi = np.quantile(boot[:, n_agents], q, method="weibull")
         pos_ci = (float(plo), float(phi))
     return BTResult(ratings, lo, hi, rl, rh, h, pos_ci, anchored, games.astype(np.int64))
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..tasks import load_tasks
 from .io import JudgmentFileError, judgment_mask, read_judgments
-from .leaderboard import FORMATS, build_leaderboard, format_leaderboard
+from .leaderboard import ELO_ORDERS, FORMATS, build_leaderboard, format_leaderboard
 from .scheduling import SCHEDULERS
 from .simulate import SimConfig, simulate_studies, strengths_between
 
@@ -44,7 +44,7 @@ def skillforge_groups() -> dict[str, str]:
 
 
 def rate_file(path: str | os.PathLike[str], anchor: str, anchor_value: float, bootstrap: int, seed: int,
-              tasks: Iterable[str] = (), exclude_annotators: Iterable[str] = ()) -> dict:
+              tasks: Iterable[str] = (), exclude_annotators: Iterable[str] = (), elo_orders: int = ELO_ORDERS) -> dict:
     """Read, filter, rate: returns the leaderboard dict extended with "source" (file, rows used, bad rows)."""
     try:
         j = read_judgments(path)
@@ -63,7 +63,8 @@ def rate_file(path: str | os.PathLike[str], anchor: str, anchor_value: float, bo
         # SkillForge task ids group by the registry's task group; other task names are their own group
         groups = [reg.get(t, t) for t in j.task]
     board = build_leaderboard(j.agents, j.a, j.b, j.score, anchor=anchor, groups=groups, bootstrap=bootstrap,
-                              rng=np.random.default_rng(seed), anchor_value=anchor_value, left=j.left)
+                              rng=np.random.default_rng(seed), anchor_value=anchor_value, left=j.left,
+                              elo_orders=elo_orders)
     board["source"] = {"file": str(path), "judgments": len(j), "seed": seed,
                        "bad_rows": [{"line": b.line, "reason": b.reason} for b in j.bad]}
     return board
@@ -75,13 +76,16 @@ def rate_file(path: str | os.PathLike[str], anchor: str, anchor_value: float, bo
               help="Agent whose Elo and BT are shifted to RATING (default 1500).")
 @click.option("--bootstrap", default=1000, show_default=True, type=click.IntRange(0, 100_000),
               help="Bootstrap rounds for the BT intervals (0: none).")
-@click.option("--seed", default=0, show_default=True, type=int, help="Seed of the bootstrap.")
+@click.option("--elo-orders", default=ELO_ORDERS, show_default=True, type=click.IntRange(0, 100_000),
+              help="Random orders of the judgments for the Elo over orders (median and 95% range; 0: none).")
+@click.option("--seed", default=0, show_default=True, type=int, help="Seed of the bootstrap and the orders.")
 @click.option("--format", "fmt", default="table", show_default=True, type=click.Choice(FORMATS))
 @click.option("--task", "tasks", multiple=True, help="Only judgments of this task (repeatable).")
 @click.option("--exclude-annotator", "exclude", multiple=True, help="Drop this annotator's judgments (repeatable).")
-def ratings_cmd(file: str, anchor: str, bootstrap: int, seed: int, fmt: str, tasks: tuple[str, ...],
+def ratings_cmd(file: str, anchor: str, bootstrap: int, elo_orders: int, seed: int, fmt: str, tasks: tuple[str, ...],
                 exclude: tuple[str, ...]) -> None:
-    """Leaderboard (Elo, TrueSkill, Bradley-Terry with intervals) from a judgments FILE (CSV or JSONL).
+    """Leaderboard (Elo, Elo over random orders, TrueSkill, Bradley-Terry with anchored intervals) from a
+    judgments FILE (CSV or JSONL).
 
     Columns: agent_a, agent_b, outcome (a|b|tie); optional task, annotator, left (agent on the left), time.
     Bad rows are reported by line number and skipped.
@@ -89,7 +93,7 @@ def ratings_cmd(file: str, anchor: str, bootstrap: int, seed: int, fmt: str, tas
     Example: evalapp ratings judgments.csv --anchor "VPT(bc)=1500" --format markdown
     """
     name, value = parse_anchor(anchor)
-    board = rate_file(file, name, value, bootstrap, seed, tasks, exclude)
+    board = rate_file(file, name, value, bootstrap, seed, tasks, exclude, elo_orders)
     for b in board["source"]["bad_rows"] if fmt != "json" else []:
         click.echo(f"{file}: line {b['line']}: {b['reason']} (skipped)", err=True)
     click.echo(format_leaderboard(board, fmt), nl=False)
@@ -113,22 +117,27 @@ def ratings_cmd(file: str, anchor: str, bootstrap: int, seed: int, fmt: str, tas
               help="Queue size: judgments between BT refits and tau checkpoints.")
 @click.option("--bootstrap", default=1000, show_default=True, type=click.IntRange(0, 100_000),
               help="Bootstrap rounds for the final intervals (interval coverage).")
+@click.option("--anchor", "anchor", default=None, type=click.IntRange(1, 200),
+              help="Agent (1 = strongest) pinned at 1500 in the coverage check [default: the middle one].")
 @click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256),
               help="Processes to run the studies in (each study has its own seed: the figures do not change).")
 @click.option("--json", "as_json", is_flag=True, help="Print the full summary as JSON.")
 def simulate_cmd(k: int, t: int, n: int, scheduler: str, annotator_noise: float, position_bias: float, seed: int,
-                 studies: int, top: float, bottom: float, batch: int, bootstrap: int, workers: int,
-                 as_json: bool) -> None:
+                 studies: int, top: float, bottom: float, batch: int, bootstrap: int, anchor: int | None,
+                 workers: int, as_json: bool) -> None:
     """Simulated studies with known Bradley-Terry strengths through the real scheduler and rating code.
 
-    Reports Kendall tau to the truth, 95% interval coverage and the judgments needed to reach and then hold
-    tau >= 0.9. Example: evalapp simulate --agents 7 --judgments 2000 --scheduler active --studies 20
+    Reports Kendall tau to the truth, the coverage of the anchored 95% intervals (every bootstrap round anchored)
+    of the anchored truth, and the judgments needed to reach and then hold tau >= 0.9.
+    Example: evalapp simulate --agents 7 --judgments 2000 --scheduler active --studies 20
     """
     if annotator_noise + position_bias > 1.0:
         raise click.BadParameter("annotator noise + position bias must not exceed 1")
+    if anchor is not None and anchor > k:
+        raise click.BadParameter(f"--anchor {anchor}: there are only {k} agents (1 = strongest)")
     cfg = SimConfig(strengths=strengths_between(top, bottom, k), judgments=n, scheduler=scheduler, n_tasks=t,
                     n_groups=min(6, t), annotator_noise=annotator_noise, position_bias=position_bias, batch=batch,
-                    bootstrap=bootstrap)
+                    bootstrap=bootstrap, anchor=None if anchor is None else anchor - 1)
     out = simulate_studies(cfg, studies, seed, workers)
     if as_json:
         click.echo(json.dumps(out, indent=2))
@@ -139,7 +148,10 @@ def simulate_cmd(k: int, t: int, n: int, scheduler: str, annotator_noise: float,
                f"scheduler {scheduler}, noise {annotator_noise:g}, position bias {position_bias:g}")
     click.echo(f"final Kendall tau (mean): {out['final_tau_mean']:.3f}")
     if out["coverage"] is not None:
-        click.echo(f"95% BT interval coverage of the true ratings: {out['coverage']:.1%}")
+        strength = cfg.strengths[out["anchor"]]
+        click.echo(f"95% BT interval coverage of the anchored truth ({k - 1} non-anchor agents; agent "
+                   f"{out['anchor'] + 1} of true strength {strength:.1f} pinned at {cfg.anchor_value:g} in every "
+                   f"bootstrap round): {out['coverage']:.1%}")
     click.echo(f"reached and held tau >= 0.9: {out['reached_and_held']} of {studies}; judgments needed: median "
                f"{'-' if med is None else int(med)}, 90th percentile {'-' if p90 is None else int(p90)}")
     click.echo(f"share of 'left' answers: {out['left_share_mean']:.3f}")

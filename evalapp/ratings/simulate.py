@@ -9,6 +9,10 @@ Studies run in batches of ``batch`` judgments (the web's precomputed queue): the
 drawn, BT is refitted once (warm-started Newton), and Kendall tau to the truth is recorded at that checkpoint.
 "Judgments needed" is the first checkpoint from which tau >= ``tau_target`` at EVERY later checkpoint up to the
 horizon (reach AND hold); a study that is below the target at the horizon failed (None).
+
+Coverage is that of the anchored leaderboard: the final 95% BT intervals (every bootstrap round anchored at
+``anchor_value`` on agent ``anchor``) against the anchored truth (true strengths shifted so the anchor sits at its
+value), counted over the non-anchor agents (the anchor's interval is its value by construction).
 """
 from __future__ import annotations
 
@@ -22,11 +26,11 @@ from numpy.typing import ArrayLike
 from scipy.stats import kendalltau
 
 from .bradley_terry import bt_with_intervals
-from .elo import elo_win_probability
+from .elo import anchor_shift, elo_win_probability
 from .scheduling import SchedulerState, get_scheduler
 
 __all__ = ["SimConfig", "StudyResult", "simulate_study", "simulate_studies", "compare_schedulers", "strengths_between",
-           "reach_and_hold", "run_studies", "needed_ratios"]
+           "reach_and_hold", "run_studies", "needed_ratios", "sim_anchor"]
 
 
 def strengths_between(top: float, bottom: float, k: int) -> np.ndarray:
@@ -49,14 +53,17 @@ class SimConfig:
     tau_target: float = 0.9
     bootstrap: int = 1000            # rounds for the final BT intervals (0: skip intervals)
     level: float = 0.95
+    anchor: int | None = None        # agent pinned at anchor_value in the coverage check; None: the middle one (K // 2)
+    anchor_value: float = 1500.0
     scheduler_options: dict = field(default_factory=dict)
 
 
 @dataclass
 class StudyResult:
     """checkpoints int64[c] (judgments so far), taus float64[c]; needed: judgments to reach and hold the target
-    (None = failed); final_tau (scipy kendalltau of the final BT fit vs truth); covered bool[K] (truth inside the
-    final 95% BT interval, both in the mean-zero gauge); bt, ci_low, ci_high float64[K] (mean zero)."""
+    (None = failed); final_tau (scipy kendalltau of the final BT fit vs truth); covered bool[K - 1] (the anchored
+    truth inside the final anchored 95% BT interval, for each non-anchor agent in order); anchor: the anchor's index;
+    bt, ci_low, ci_high float64[K] (anchored; without a bootstrap, bt is the live fit, mean zero)."""
 
     checkpoints: np.ndarray
     taus: np.ndarray
@@ -67,6 +74,7 @@ class StudyResult:
     ci_low: np.ndarray | None
     ci_high: np.ndarray | None
     left_share: float
+    anchor: int = 0
 
 
 def _tau_fast(est: np.ndarray, truth_sign: np.ndarray, iu: np.ndarray, ju: np.ndarray) -> float:
@@ -88,6 +96,7 @@ def simulate_study(cfg: SimConfig, rng: np.random.Generator) -> StudyResult:
     """Run one study (module doc)."""
     s = np.asarray(cfg.strengths, dtype=np.float64)
     K = s.shape[0]
+    anchor = sim_anchor(cfg)
     T = int(cfg.n_tasks)
     state = SchedulerState(np.ones((T, K), dtype=bool), np.arange(T) % max(1, int(cfg.n_groups)),
                            refit_every=cfg.batch)
@@ -126,13 +135,22 @@ def simulate_study(cfg: SimConfig, rng: np.random.Generator) -> StudyResult:
     covered = lo = hi = None
     bt = final
     if cfg.bootstrap > 0:
-        res = bt_with_intervals(A, B, S, K, rng=rng, rounds=cfg.bootstrap, level=cfg.level, anchor_index=None,
-                                anchor_value=0.0)
-        truth = s - s.mean()
+        res = bt_with_intervals(A, B, S, K, rng=rng, rounds=cfg.bootstrap, level=cfg.level, anchor_index=anchor,
+                                anchor_value=cfg.anchor_value)
+        truth = anchor_shift(s, anchor, cfg.anchor_value)
         bt, lo, hi = res.ratings, res.ci_low, res.ci_high
-        covered = (lo <= truth) & (truth <= hi)
+        covered = np.delete((lo <= truth) & (truth <= hi), anchor)
     return StudyResult(checkpoints, taus, reach_and_hold(checkpoints, taus, cfg.tau_target), final_tau, covered,
-                       bt, lo, hi, float(S.mean()) if pos else float("nan"))
+                       bt, lo, hi, float(S.mean()) if pos else float("nan"), anchor)
+
+
+def sim_anchor(cfg: SimConfig) -> int:
+    """The anchor's index: ``cfg.anchor``, or the middle agent (K // 2) when None; checked against K."""
+    K = len(cfg.strengths)
+    anchor = K // 2 if cfg.anchor is None else int(cfg.anchor)
+    if not 0 <= anchor < K:
+        raise ValueError(f"anchor must be an agent index in 0..{K - 1}, got {anchor}")
+    return anchor
 
 
 def _summary(results: list[StudyResult], horizon: int) -> dict:
@@ -148,7 +166,9 @@ def _summary(results: list[StudyResult], horizon: int) -> dict:
         "needed_p90": _q(needed, 0.9),
         "needed": [None if not np.isfinite(x) else int(x) for x in needed],
         "final_tau_mean": float(np.mean([r.final_tau for r in results])),
+        # of the non-anchor agents' anchored intervals (the anchor's is its value by construction)
         "coverage": float(np.mean(np.concatenate(cov))) if cov else None,
+        "anchor": results[0].anchor if results else None,
         "left_share_mean": float(np.mean([r.left_share for r in results])),
         "horizon": int(horizon),
     }

@@ -76,6 +76,10 @@ def test_ratings_command_table_and_json(csv_file):
     assert r.exit_code == 0, r.output
     assert "line 5: outcome 'maybe' is not one of a, b, tie" in r.output  # stderr is mixed in by CliRunner
     assert "Anchor: GROOT = 1000" in r.output
+    assert "Intervals: 95% bootstrap (50 rounds), each round anchored at GROOT = 1000 (intervals of the gap" in r.output
+    assert "Position effect (left advantage): too few judgments (n = 4)" in r.output
+    r = CliRunner().invoke(ratings_cmd, [str(csv_file), "--bootstrap", "0", "--elo-orders", "0", "--format", "csv"])
+    assert r.exit_code == 0 and "too few judgments (n = 2)" in r.output
     r = CliRunner().invoke(ratings_cmd, [str(csv_file), "--bootstrap", "50", "--format", "json", "--seed", "3"])
     assert r.exit_code == 0
     board = json.loads(r.output)
@@ -83,8 +87,13 @@ def test_ratings_command_table_and_json(csv_file):
     assert [b["line"] for b in board["source"]["bad_rows"]] == [4, 5, 7, 8]
     rows = {x["name"]: x for x in board["agents"]}
     assert rows["VPT(bc)"]["elo"] == 1500.0 and rows["VPT(bc)"]["bt"] == 1500.0
-    for key in ("bt", "bt_ci_low", "bt_ci_high", "rank_low", "rank_high", "trueskill_mu", "games"):
+    for key in ("bt", "bt_ci_low", "bt_ci_high", "rank_low", "rank_high", "trueskill_mu", "games", "elo_median",
+                "elo_low", "elo_high", "too_few"):
         assert key in rows["GROOT"]
+    # four judgments: every interval and win rate withheld, with the reason; the sides say left for all four rows
+    assert rows["GROOT"]["too_few"]["intervals"] == "too few judgments (n = 2)" and rows["GROOT"]["win_rate"] is None
+    assert board["position_effect"]["too_few"] == "too few judgments (n = 4)"
+    assert board["elo_orders"] == 100 and rows["VPT(bc)"]["elo_median"] == 1500.0
     assert set(board["groups"]) == {"collect", "build"}  # SkillForge ids grouped by the registry
 
 
@@ -118,6 +127,12 @@ def test_simulate_command():
     assert 0.61 < share < 0.69  # 0.3 + 0.7 * ~0.5 (sd ~0.011 at 2000 judgments)
     r = CliRunner().invoke(simulate_cmd, ["--scheduler", "greedy"])
     assert r.exit_code == 2
+    r = CliRunner().invoke(simulate_cmd, ["--judgments", "300", "--bootstrap", "50", "--anchor", "2"])
+    assert r.exit_code == 0, r.output
+    assert ("95% BT interval coverage of the anchored truth (6 non-anchor agents; agent 2 of true strength 1736.7 "
+            "pinned at 1500 in every bootstrap round)") in r.output
+    r = CliRunner().invoke(simulate_cmd, ["--agents", "5", "--anchor", "6"])
+    assert r.exit_code == 2 and "there are only 5 agents" in r.output
 
 
 def test_simulate_workers_give_the_same_studies():

@@ -1,4 +1,5 @@
-"""The leaderboard dict and its five formats."""
+"""The leaderboard dict and its five formats: anchored intervals, Elo over orders, "too few judgments" below the
+minimums."""
 import csv
 import io
 import json
@@ -8,6 +9,7 @@ import pytest
 
 from evalapp.ratings.elo import online_elo
 from evalapp.ratings.leaderboard import FORMATS, build_leaderboard, format_leaderboard
+from evalapp.ratings.minimums import MIN_AGENT_JUDGMENTS, MIN_POSITION_JUDGMENTS, MIN_WIN_RATE_GAMES
 from evalapp.ratings.trueskill_rating import trueskill_ratings
 
 NAMES = ["GROOT", "VPT(bc)", "HUMAN", "STEVE-1(text)"]
@@ -44,8 +46,18 @@ def test_fields_sorting_counts_and_exact_anchor():
         assert (r["games"], r["wins"], r["ties"], r["losses"]) == (games, wins, ties, games - wins - ties)
         assert abs(r["win_rate"] - (wins + 0.5 * ties) / games) < 1e-4
         assert r["bt_ci_low"] <= r["bt"] <= r["bt_ci_high"] and 1 <= r["rank_low"] <= r["rank_high"] <= 4
-        assert set(r) == {"name", "elo", "trueskill_mu", "trueskill_sigma", "games", "wins", "losses", "ties",
-                          "win_rate", "bt", "bt_ci_low", "bt_ci_high", "rank_low", "rank_high"}
+        assert r["elo_low"] <= r["elo_median"] <= r["elo_high"] and r["too_few"] == {}
+        assert set(r) == {"name", "elo", "elo_median", "elo_low", "elo_high", "trueskill_mu", "trueskill_sigma",
+                          "games", "wins", "losses", "ties", "win_rate", "bt", "bt_ci_low", "bt_ci_high", "rank_low",
+                          "rank_high", "too_few"}
+    # the anchor's intervals are its value, exactly: every bootstrap round and every order is anchored
+    v = rows["VPT(bc)"]
+    assert v["bt_ci_low"] == v["bt_ci_high"] == v["elo_median"] == v["elo_low"] == v["elo_high"] == 1500.0
+    assert board["notes"]["intervals"] == ("Intervals: 95% bootstrap (200 rounds), each round anchored at VPT(bc) = "
+                                           "1500 (intervals of the gap to the anchor); rank intervals from the same "
+                                           "rounds")
+    assert "100 random orders of the same judgments, each anchored at VPT(bc) = 1500" in board["notes"]["elo_orders"]
+    assert board["elo_orders"] == 100
     assert set(board["groups"]) == {"craft", "build"} and len(board["groups"]["craft"]) == 4
     m = board["win_rate_matrix"]
     assert m["agents"] == NAMES and m["overall"][0][0] is None and set(m["by_group"]) == {"craft", "build"}
@@ -119,3 +131,68 @@ def test_empty_study_and_no_agents():
     assert "Agent" in format_leaderboard(board, "table")
     empty = build_leaderboard([], [], [], [])
     assert empty["agents"] == [] and json.loads(format_leaderboard(empty, "json"))["anchor"]["note"] == "no agents"
+
+
+def test_elo_over_orders_can_be_left_out():
+    a, b, s = judgments(200, seed=5)
+    board = build_leaderboard(NAMES, a, b, s, bootstrap=0, elo_orders=0)
+    assert all(r["elo_median"] is None and r["elo_low"] is None for r in board["agents"])
+    assert "not computed" in board["notes"]["elo_orders"] and "0 bootstrap rounds" in board["notes"]["intervals"]
+
+
+def test_three_judgments_say_too_few_instead_of_numbers():
+    # the case of issue 14: three judgments gave "Position effect (left advantage): 1034.7 Elo [413.4, 1065.2]"
+    a, b, s = [0, 1, 2], [1, 2, 3], [1.0, 0.0, 1.0]
+    board = build_leaderboard(NAMES, a, b, s, bootstrap=100, left=[True, False, True])
+    assert board["position_effect"] == {"elo": None, "ci_low": None, "ci_high": None, "judgments": 3,
+                                        "too_few": "too few judgments (n = 3)"}
+    rows = {r["name"]: r for r in board["agents"]}
+    g = rows["VPT(bc)"]  # the anchor: 2 judgments; its BT is its value by definition
+    assert g["bt"] == 1500.0 and g["bt_ci_low"] is None and g["win_rate"] is None and g["rank_low"] is None
+    assert g["too_few"] == {"intervals": "too few judgments (n = 2)", "win_rate": "too few judgments (n = 2)"}
+    h = rows["HUMAN"]
+    assert h["bt"] is None and h["elo_low"] is None and h["elo_median"] is not None and h["elo"] is not None
+    assert h["too_few"]["bt"] == "too few judgments (n = 2)"
+    assert board["settled"] is False
+    m = board["win_rate_matrix"]
+    assert m["min_games"] == MIN_WIN_RATE_GAMES and all(v is None for row in m["overall"] for v in row)
+    assert m["games"][0][1] == 1
+    table = format_leaderboard(board, "table")
+    assert "Position effect (left advantage): too few judgments (n = 3)" in table and "1034" not in table
+    assert "too few judgments (n = 2)" in table.splitlines()[2]
+    rec = {r["name"]: r for r in csv.DictReader(io.StringIO(format_leaderboard(board, "csv")))}
+    assert rec["HUMAN"]["bt"] == rec["HUMAN"]["bt_ci_low"] == rec["HUMAN"]["win_rate"] == "too few judgments (n = 2)"
+    assert rec["VPT(bc)"]["bt"] == "1500.0" and rec["VPT(bc)"]["rank_low"] == "too few judgments (n = 2)"
+    assert rec["HUMAN"]["games"] == "2" and float(rec["HUMAN"]["elo"]) > 1500
+    for fmt in ("markdown", "latex"):
+        out = format_leaderboard(board, fmt)
+        assert "too few judgments (n = 2)" in out and "too few judgments (n = 3)" in out
+        assert "each round anchored at VPT(bc) = 1500" in out and "random orders" in out
+    assert json.loads(format_leaderboard(board, "json"))["position_effect"]["too_few"] == "too few judgments (n = 3)"
+
+
+def test_minimums_at_their_boundaries():
+    rng = np.random.default_rng(11)
+
+    def board_of(n_sided, games_x, pair_games):
+        # GROOT (0) vs VPT(bc) (1): pair_games; HUMAN (2) plays games_x against STEVE-1(text) (3); the rest fill up
+        a = [0] * pair_games + [2] * games_x
+        b = [1] * pair_games + [3] * games_x
+        s = list((rng.random(pair_games + games_x) < 0.5).astype(float))
+        left = [True] * n_sided
+        pad = max(0, n_sided - len(a))
+        a, b, s = a + [0] * pad, b + [3] * pad, s + [1.0] * pad
+        return build_leaderboard(NAMES, a, b, s, bootstrap=50, left=(left + [False] * len(a))[:len(a)])
+
+    lo = board_of(MIN_POSITION_JUDGMENTS - 1, MIN_AGENT_JUDGMENTS - 1, MIN_WIN_RATE_GAMES - 1)
+    assert lo["position_effect"]["too_few"] == f"too few judgments (n = {MIN_POSITION_JUDGMENTS - 1})"
+    rows = {r["name"]: r for r in lo["agents"]}
+    assert rows["HUMAN"]["bt_ci_low"] is None and rows["HUMAN"]["win_rate"] is not None  # 9 games: a rate, no interval
+    assert lo["win_rate_matrix"]["overall"][0][1] is None  # GROOT vs VPT(bc): 4 games
+    hi = board_of(MIN_POSITION_JUDGMENTS, MIN_AGENT_JUDGMENTS, MIN_WIN_RATE_GAMES)
+    assert hi["position_effect"]["too_few"] is None and hi["position_effect"]["elo"] is not None
+    assert hi["position_effect"]["judgments"] == MIN_POSITION_JUDGMENTS
+    rows = {r["name"]: r for r in hi["agents"]}
+    assert rows["HUMAN"]["bt_ci_low"] is not None and rows["HUMAN"]["rank_low"] is not None
+    assert rows["HUMAN"]["too_few"] == {}
+    assert hi["win_rate_matrix"]["overall"][0][1] is not None

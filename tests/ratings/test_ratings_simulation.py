@@ -50,6 +50,18 @@ def test_noise_and_position_bias_enter_the_judgments():
     assert clean.final_tau > 0.9 and noisy.final_tau < clean.final_tau
 
 
+def test_coverage_is_that_of_the_anchored_leaderboard():
+    cfg = SimConfig(strengths=WIDE, judgments=1500, scheduler="uniform", bootstrap=200, anchor=5)
+    r = simulate_study(cfg, np.random.default_rng(3))
+    assert r.anchor == 5 and r.covered.shape == (6,)  # the non-anchor agents only
+    assert r.bt[5] == r.ci_low[5] == r.ci_high[5] == 1500.0  # every bootstrap round anchored
+    truth = WIDE - WIDE[5] + 1500.0  # the anchored truth
+    assert list(r.covered) == list(np.delete((r.ci_low <= truth) & (truth <= r.ci_high), 5))
+    assert simulate_study(SimConfig(strengths=WIDE, judgments=50, bootstrap=20), np.random.default_rng(3)).anchor == 3
+    with pytest.raises(ValueError, match="anchor must be an agent index in 0..6"):
+        simulate_study(SimConfig(strengths=WIDE, judgments=50, anchor=7), np.random.default_rng(3))
+
+
 def _report(name, out):
     u, a = out["schedulers"]["uniform"], out["schedulers"]["active"]
     line = (f"{name}: uniform median {u['needed_median']} p90 {u['needed_p90']} (held in {u['reached_and_held']}"
@@ -88,7 +100,8 @@ def test_active_needs_at_most_70_percent_of_uniform(name, strengths, horizon):
     print(f"{name}, its first 100 studies alone: ratio median {first['ratio_median']:.3f}, "
           f"p90 {first['ratio_p90']:.3f}, active failed where uniform held: {first['fails_where_baseline_succeeds']}")
     assert u["studies"] == a["studies"] == studies
-    assert u["coverage"] >= 0.90 and a["coverage"] >= 0.90  # 95% BT intervals cover the truth for >= 90% of agents
+    # anchored 95% BT intervals hold the anchored truth for >= 90% of the non-anchor agents
+    assert u["coverage"] >= 0.90 and a["coverage"] >= 0.90
     assert a["coverage"] >= 0.92  # with margin: the stability weight removes the adaptive bias (docs/ratings.md)
     assert a["fails_where_baseline_succeeds"] == 0
     assert a["ratio_median"] is not None and a["ratio_median"] <= 0.70

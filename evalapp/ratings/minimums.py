@@ -1,0 +1,49 @@
+"""The least data each estimate on a leaderboard needs before a number is shown in its place.
+
+Below a minimum the leaderboard (page, ``evalapp leaderboard``, ``evalapp ratings``, every download) says
+``too few judgments (n = ...)`` instead of the number. The minimums, and why (measured with
+``bt_with_intervals``, 200 bootstrap rounds, 200-300 synthetic data sets per size; docs/ratings.md has the commands):
+
+- **Position effect: 30 judgments with a left/right record.** With no true left advantage and 4 agents, the 95%
+  interval held 0 in 72% of data sets at 3 judgments, 81% at 10 and 91% at 20, and 94% at 30; the median
+  |estimate| was 358, 404, 99 and 62 Elo. Below 30 the estimate is mostly the ridge's limit (three judgments
+  gave "1034.7 Elo [413.4, 1065.2]"), so below 30 the position term is also left out of the BT fit.
+- **An agent's BT rating and its intervals (BT interval, rank interval, range of Elo over orders): 10 judgments
+  of that agent** (the anchor's BT is its value by definition and always shown).
+  A resample of an even agent's n games is all wins or all losses with probability 2 * 0.5^n: 6% at n = 5, more
+  than the 2.5% in each tail, so the interval's ends are where the ridge stops a separated fit (measured: 2,000
+  Elo wide at 5 games); at 10 it is 0.2%. Measured coverage of the anchored truth for an agent with n games among
+  well-measured others: 82% at 2, 92% at 5 and 10, 94% at 20.
+- **A win rate: 5 games (of the pair in a win-rate matrix, of the agent in its row).** Below 5 one more judgment
+  moves the rate by more than 20 points; this one is a reading rule, not a measurement.
+"""
+from __future__ import annotations
+
+__all__ = ["MIN_POSITION_JUDGMENTS", "MIN_AGENT_JUDGMENTS", "MIN_WIN_RATE_GAMES", "too_few", "enough",
+           "minimums", "minimums_note"]
+
+MIN_POSITION_JUDGMENTS = 30
+MIN_AGENT_JUDGMENTS = 10
+MIN_WIN_RATE_GAMES = 5
+
+
+def too_few(n: int) -> str:
+    """What is shown instead of a number: ``too few judgments (n = 3)``."""
+    return f"too few judgments (n = {int(n)})"
+
+
+def enough(n: int, minimum: int) -> bool:
+    """True when ``n`` judgments reach ``minimum``."""
+    return int(n) >= int(minimum)
+
+
+def minimums() -> dict[str, int]:
+    """The minimums, JSON-ready (a leaderboard carries them so that a download says what it withheld)."""
+    return {"position_effect": MIN_POSITION_JUDGMENTS, "agent_intervals": MIN_AGENT_JUDGMENTS,
+            "win_rate": MIN_WIN_RATE_GAMES}
+
+
+def minimums_note() -> str:
+    """One line for the leaderboard's footer."""
+    return (f"Too few judgments: an agent's BT and intervals need >= {MIN_AGENT_JUDGMENTS} judgments of it, a win rate "
+            f">= {MIN_WIN_RATE_GAMES} games, the position effect >= {MIN_POSITION_JUDGMENTS} judgments with sides")
