@@ -61,17 +61,19 @@ def ratings_bar_png(board: dict) -> bytes:
     colors = ["#c44e52" if n == anchor.get("agent") else "#4c72b0" for n in names]
     ax_elo.barh(y, elo - base, left=base, color=colors)
     ax_elo.axvline(base, color="black", lw=0.8)
-    for yi, v in zip(y, elo):
-        ax_elo.text(v, yi, f" {v:.0f} ", va="center", ha="left" if v >= base else "right", fontsize=9)
-    # the Elo over random orders of the same judgments: its 95% range as a bar, its median as a tick
+    # the Elo over random orders of the same judgments: its 95% range as a line, its median as a tick
     lo = np.array([np.nan if r.get("elo_low") is None else r["elo_low"] for r in rows], dtype=float)
     hi = np.array([np.nan if r.get("elo_high") is None else r["elo_high"] for r in rows], dtype=float)
     med = np.array([np.nan if r.get("elo_median") is None else r["elo_median"] for r in rows], dtype=float)
-    has = np.isfinite(lo) & np.isfinite(hi)
+    has = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
     if has.any():
-        ax_elo.hlines(y[has], lo[has], hi[has], color="black", lw=1.2, label="95% range over orders")
-        ax_elo.plot(med[has], y[has], "|", color="black", ms=12, label="median over orders")
-        ax_elo.legend(loc="lower right", fontsize=8)
+        ax_elo.hlines(y[has], lo[has], hi[has], color="black", lw=1.2, label="95% range over random orders")
+        ax_elo.plot(med[has], y[has], "|", color="black", ms=12, label="median over random orders")
+        ax_elo.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=2, fontsize=8, frameon=False)
+    for yi, v, a, b in zip(y, elo, lo, hi):  # the paper's number, beyond the range so that neither hides the other
+        right = v >= base
+        at = np.nanmax([v, b]) if right else np.nanmin([v, a])
+        ax_elo.text(at, yi, f" {v:.0f} ", va="center", ha="left" if right else "right", fontsize=9)
     ends = np.concatenate([elo, lo[has], hi[has]])
     span = max(float(np.max(np.abs(ends - base))), 10.0) * 1.35
     ax_elo.set_xlim(base - span, base + span)

@@ -48,13 +48,14 @@ def test_three_judgments_say_too_few_on_the_page_downloads_and_cli(arena, monkey
     assert sum(games.values()) == 6
 
     html = c.get("/leaderboard").get_data(as_text=True)
-    assert 'Position effect (left advantage): <span class="few">too few judgments (n = 3)</span>' in html
-    assert not re.search(r"Position effect \(left advantage\): -?\d", html)
-    assert ANCHORED in html and "Elo over orders" in html and "100 random orders of the same judgments" in html
+    text = re.sub(r"<[^>]+>", "", html)  # what the reader sees
+    assert "Position effect (left advantage): too few judgments (n = 3)" in text
+    assert not re.search(r"Position effect \(left advantage\): -?\d", text)
+    assert ANCHORED in text and "Elo over orders" in text and "100 random orders of the same judgments" in text
+    overall = re.sub(r"<[^>]+>", "", html.split("<h2>Overall</h2>")[1].split("<tbody>")[1].split("</tbody>")[0])
     for name, n in games.items():  # every agent has fewer than 10 judgments: no BT interval, no win rate
-        assert html.count(f"too few judgments (n = {n})") >= 2, (name, n)
-    overall = html.split("<h2>Overall</h2>")[1].split("<tbody>")[1].split("</tbody>")[0]
-    assert "[" not in re.sub(r"<[^>]+>", "", overall)  # no interval anywhere in the rows
+        assert overall.count(f"too few judgments (n = {n})") >= 3, (name, n)
+    assert "[" not in overall  # no interval anywhere in the rows
 
     rows = list(csv.DictReader(io.StringIO(c.get("/leaderboard.csv").get_data(as_text=True))))
     for r in rows:
@@ -88,7 +89,8 @@ def test_enough_judgments_give_numbers(arena, monkeypatch):
     vpt = {r["name"]: r for r in board["agents"]}["VPT(bc)"]
     assert vpt["bt"] == vpt["bt_ci_low"] == vpt["bt_ci_high"] == 1500.0
     html = c.get("/leaderboard").get_data(as_text=True)
-    assert re.search(r"Position effect \(left advantage\): -?\d+\.\d Elo \[-?\d+\.\d, -?\d+\.\d\]", html)
+    text = re.sub(r"<[^>]+>", "", html)
+    assert re.search(r"Position effect \(left advantage\): -?\d+\.\d Elo \[-?\d+\.\d, -?\d+\.\d\]", text)
     assert "too few judgments" not in html.split("<h2>Overall</h2>")[1].split("</table>")[0]
     out = cli(arena, monkeypatch, "--bootstrap", "200")
     assert re.search(r"Position effect \(left advantage\): -?[\d.]+ Elo \[", out)
