@@ -1,19 +1,21 @@
 """The least data each estimate on a leaderboard needs before a number is shown in its place.
 
 Below a minimum the leaderboard (page, ``evalapp leaderboard``, ``evalapp ratings``, every download) says
-``too few judgments (n = ...)`` instead of the number. The minimums, and why (measured with
-``bt_with_intervals``, 200 bootstrap rounds, 200-300 synthetic data sets per size; docs/ratings.md has the commands):
+``too few judgments (n = ...)`` instead of the number. The minimums, and why (measured with ``bt_with_intervals``,
+200 bootstrap rounds, 200-300 synthetic data sets per size:
+``OMP_NUM_THREADS=1 pytest tests/ratings/test_ratings_minimums.py -m slow -s``):
 
-- **Position effect: 30 judgments with a left/right record.** With no true left advantage and 4 agents, the 95%
-  interval held 0 in 72% of data sets at 3 judgments, 81% at 10 and 91% at 20, and 94% at 30; the median
-  |estimate| was 358, 404, 99 and 62 Elo. Below 30 the estimate is mostly the ridge's limit (three judgments
-  gave "1034.7 Elo [413.4, 1065.2]"), so below 30 the position term is also left out of the BT fit.
+- **Position effect: 30 judgments with a left/right record.** With no true left advantage (4 agents), the 95%
+  interval held 0 in 74% of data sets at 3 judgments, 88.5% at 10, 90% at 20, 95% at 30 and 94.5% at 50; the
+  90th percentile of |estimate| was 897, 1243, 616, 186 and 124 Elo. Below 30 the estimate is often the ridge's
+  limit (three judgments gave "1034.7 Elo [413.4, 1065.2]"), so below 30 the position term is also left out of
+  the BT fit.
 - **An agent's BT rating and its intervals (BT interval, rank interval, range of Elo over orders): 10 judgments
-  of that agent** (the anchor's BT is its value by definition and always shown).
-  A resample of an even agent's n games is all wins or all losses with probability 2 * 0.5^n: 6% at n = 5, more
-  than the 2.5% in each tail, so the interval's ends are where the ridge stops a separated fit (measured: 2,000
-  Elo wide at 5 games); at 10 it is 0.2%. Measured coverage of the anchored truth for an agent with n games among
-  well-measured others: 82% at 2, 92% at 5 and 10, 94% at 20.
+  of that agent** (the anchor's BT is its value by definition and always shown). A resample of an even agent's
+  n games is all wins or all losses with probability 2 * 0.5^n: 6% at n = 5, more than the 2.5% in a tail, so
+  the interval's ends are where the ridge stops a separated fit; at 10 it is 0.2%. Measured for an agent with n
+  games among well-measured others: the anchored interval held the anchored truth in 82% at 2 games, 89% at 5,
+  94% at 10 and 95% at 20, with median widths 1311, 1973, 672 and 384 Elo.
 - **A win rate: 5 games (of the pair in a win-rate matrix, of the agent in its row).** Below 5 one more judgment
   moves the rate by more than 20 points; this one is a reading rule, not a measurement.
 """
