@@ -21,7 +21,8 @@ value and every other interval is an interval of the agent's gap to the anchor, 
 leaderboard shows. (Shifting all rounds by the point estimate's anchor instead gives intervals of the distance to
 the field's mean, placed around the anchored points: on 7 agents they held the anchored truth for about 87% of
 agents where 95% was claimed; docs/ratings.md.) Rank intervals come from the same rounds: an agent's rank in each
-round, and the percentiles of those ranks.
+round, and the percentiles of those ranks. Percentiles are NumPy's "weibull" rule, the (R + 1)q-th order
+statistics: at 200 rounds the default linear rule's narrower interval covered about one point less (docs/ratings.md).
 """
 from __future__ import annotations
 

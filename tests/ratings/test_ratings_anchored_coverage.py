@@ -4,6 +4,7 @@ truth for 93-97% of the non-anchor agents. The same rounds shifted by the point 
 before) hold it far less often, which is what the anchored rule fixes. About 2 s; the figures are printed (-s).
 """
 import numpy as np
+import pytest
 
 from evalapp.ratings.bradley_terry import bt_with_intervals
 
@@ -46,3 +47,27 @@ def test_anchored_95_percent_intervals_cover_the_anchored_truth():
     assert 0.93 <= cover <= 0.97
     assert per_agent.min() >= 0.90  # no agent's interval is off on its own (400 intervals each: sd ~1.1 points)
     assert shifted.mean() < 0.90  # the old rule's intervals are of another quantity
+
+
+@pytest.mark.slow
+def test_weibull_percentiles_cover_closer_to_95_than_linear_at_200_rounds():
+    """Why the percentiles are NumPy's "weibull" ((R+1)q order statistics): the same anchored rounds, read with the
+    default linear rule, cover less at 200 rounds (three seeds, 400 data sets of 20,000 judgments each)."""
+    others = np.arange(7) != ANCHOR
+    figures = []
+    for seed in (0, 1, 2):
+        rng = np.random.default_rng([14, seed])
+        held = {"weibull": [], "linear": []}
+        for _ in range(DATA_SETS):
+            a = rng.integers(0, 7, 20_000)
+            b = (a + rng.integers(1, 7, 20_000)) % 7
+            s = (rng.random(20_000) < 1.0 / (1.0 + 10.0 ** ((TRUTH[b] - TRUTH[a]) / 400.0))).astype(float)
+            res = bt_with_intervals(a, b, s, 7, rng=rng, rounds=ROUNDS, anchor_index=ANCHOR)
+            for method in held:
+                lo, hi = np.quantile(res.boot, [0.025, 0.975], axis=0, method=method)
+                held[method].append(((lo <= TRUTH) & (TRUTH <= hi))[others])
+        figures.append({m: float(np.mean(v)) for m, v in held.items()})
+        print(f"seed {seed}: weibull {figures[-1]['weibull']:.2%}, linear {figures[-1]['linear']:.2%}")
+    for f in figures:
+        assert f["weibull"] >= f["linear"]  # the (R+1)q rule is never inside the linear one
+    assert abs(np.mean([f["weibull"] for f in figures]) - 0.95) < abs(np.mean([f["linear"] for f in figures]) - 0.95)
