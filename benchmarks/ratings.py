@@ -1,6 +1,8 @@
 """Ratings at scale: 1,000,000 judgments among 20 agents (10% ties).
 
-Prints seconds and peak memory for online Elo, TrueSkill, one Bradley-Terry fit and BT with 1000 bootstrap rounds.
+Prints seconds and peak memory for online Elo, TrueSkill, one Bradley-Terry fit, BT with 1000 bootstrap rounds and
+the Elo over 100 random orders (on the first --elo-orders-n judgments, extrapolated: 100 passes over 10^6 judgments
+take about a minute).
 Targets (issue 6): BT + 1000 bootstrap <= 0.5 s, Elo <= 1 s, TrueSkill <= 60 s, peak memory <= 300 MB.
 
 Each line gives wall seconds (the target) and CPU seconds of this process (all threads; a check when the machine is
@@ -9,6 +11,7 @@ tracemalloc), plus the process's max RSS (resource.getrusage) at the end, which 
 SciPy and numba themselves. Timings exclude numba compilation (a warm-up call on 1000 judgments runs first).
 
     .venv/bin/python benchmarks/ratings.py [--n 1000000] [--agents 20] [--trueskill-library-n 20000]
+        [--elo-orders 100] [--elo-orders-n 10000]
 """
 from __future__ import annotations
 
@@ -20,7 +23,7 @@ import tracemalloc
 import numpy as np
 
 from evalapp.ratings.bradley_terry import aggregate_pairs, bootstrap_bt, fit_bt
-from evalapp.ratings.elo import online_elo
+from evalapp.ratings.elo import elo_over_orders, online_elo
 from evalapp.ratings.trueskill_rating import trueskill_ratings
 
 
@@ -60,6 +63,9 @@ def main():
     ap.add_argument("--rounds", type=int, default=1000)
     ap.add_argument("--trueskill-library-n", type=int, default=5_000,
                     help="judgments for timing the library's rate_1vs1 loop (extrapolated to --n)")
+    ap.add_argument("--elo-orders", type=int, default=100, help="random orders for the Elo over orders")
+    ap.add_argument("--elo-orders-n", type=int, default=10_000,
+                    help="judgments for timing the Elo over orders (extrapolated to --n)")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
@@ -69,6 +75,7 @@ def main():
     # warm-up: numba compilation (cached on disk after the first run)
     online_elo(a[:1000], b[:1000], score[:1000], K)
     trueskill_ratings(a[:1000], b[:1000], score[:1000], K, method="fast")
+    elo_over_orders(a[:1000], b[:1000], score[:1000], K, np.random.default_rng(0), orders=2)
     peaks = []
     _, _, p = measure("online Elo (K=8)", lambda: online_elo(a, b, score, K), 1.0)
     peaks.append(p)
@@ -79,6 +86,12 @@ def main():
     _, dt_lib, _ = measure(f"TrueSkill library, first {m:,}",
                            lambda: trueskill_ratings(a[:m], b[:m], score[:m], K, method="library"), trace=False)
     print(f"{'  -> library extrapolated to n':<34s} {dt_lib * args.n / m:8.1f} s")
+    e = min(args.elo_orders_n, args.n)
+    _, dt_orders, p = measure(f"Elo over {args.elo_orders} orders, first {e:,}",
+                              lambda: elo_over_orders(a[:e], b[:e], score[:e], K, np.random.default_rng(2),
+                                                      orders=args.elo_orders, anchor_index=0))
+    peaks.append(p)
+    print(f"{'  -> extrapolated to n':<34s} {dt_orders * args.n / e:8.1f} s (random reads grow dearer with n)")
     _, _, p = measure("BT aggregate (bincount)", lambda: aggregate_pairs(a, b, score, K))
     peaks.append(p)
 
