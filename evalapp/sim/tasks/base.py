@@ -19,6 +19,7 @@ from ...tasks import REGISTRY_FILE, TaskSpec, load_tasks
 
 if TYPE_CHECKING:
     from ..env import SimEnv
+    from ..world import World
 
 SIM_GROUPS = ("collect", "explore", "tool", "survive", "build")
 EXCLUDED = ("explore_the_treasure",)       # needs a chest screen, which this world does not draw
@@ -144,3 +145,19 @@ def register(cls: type) -> type:
 # ---- helpers scorers share --------------------------------------------------------------------------
 def horizontal_distance(a: np.ndarray, b: np.ndarray) -> float:
     return math.hypot(float(a[0]) - float(b[0]), float(a[2]) - float(b[2]))
+
+
+def log_columns(world: World, pos: np.ndarray, radius: int, below: int = 4, above: int = 8) -> np.ndarray:
+    """(n, 2) centres (x + 0.5, z + 0.5), in the player's unwrapped coordinates, of the columns within
+    ``radius`` blocks (a square) of ``pos`` that hold a log between ``below`` blocks under and ``above``
+    blocks over its feet: the tree trunks around."""
+    from ..blocks import BLOCK_LIST
+
+    x0, y0, z0 = (int(math.floor(v)) for v in pos)
+    xs = np.arange(x0 - radius, x0 + radius + 1)
+    zs = np.arange(z0 - radius, z0 + radius + 1)
+    ys = np.arange(max(y0 - below, 0), min(y0 + above, world.sy))
+    logs = np.array([b.name.endswith("_log") for b in BLOCK_LIST])
+    window = world.blocks[np.ix_(xs & (world.sx - 1), ys, zs & (world.sz - 1))]
+    ix, iz = np.nonzero(logs[window].any(axis=1))
+    return np.stack([xs[ix] + 0.5, zs[iz] + 0.5], axis=1).astype(np.float64)

@@ -5,8 +5,10 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from ..world import SEA_LEVEL
-from .base import MobSpawn, Precondition, Scorer, Task, register
+from .base import MobSpawn, Precondition, Scorer, Task, log_columns, register
 
 if TYPE_CHECKING:
     from ..env import SimEnv
@@ -36,21 +38,26 @@ class CollectDirt(Task):
     scorer = CollectDirtScorer
 
 
+APPROACH_NEAR = 3.0       # within this many blocks (horizontally) of a trunk ...
+APPROACH_GAIN = 1.5       # ... that is this much nearer than at the spawn: "approached a tree"
+TRUNK_SEARCH = 48         # trunks this far from the spawn are the ones an episode can approach
+
+
 class CollectWoodScorer(Scorer):
-    """0 run away; 1 approached a tree (within 3 blocks of a log); 2 chopped and collected a log."""
+    """0 run away; 1 approached a tree: came within ``APPROACH_NEAR`` blocks of a trunk, at least
+    ``APPROACH_GAIN`` blocks nearer to it than at the spawn (a tree the spawn stands next to is not
+    approached by standing still); 2 chopped and collected a log. Success = level 2."""
 
     def update(self, env: SimEnv, events: list[str]) -> None:
         if self.level < 1:
-            w, p = env.world, env.player
-            x0, y0, z0 = (int(math.floor(v)) for v in p.pos)
-            found = False
-            for dx in range(-3, 4):
-                for dz in range(-3, 4):
-                    for dy in range(0, 3):
-                        if w.name(x0 + dx, y0 + dy, z0 + dz).endswith("_log"):
-                            found = True
-                            break
-            if found:
+            if "trunks" not in self.state:
+                trunks = log_columns(env.world, env.start_pos, TRUNK_SEARCH)
+                self.state["trunks"] = trunks
+                self.state["trunk_start"] = np.hypot(trunks[:, 0] - env.start_pos[0], trunks[:, 1] - env.start_pos[2])
+            trunks, d0 = self.state["trunks"], self.state["trunk_start"]
+            p = env.player.pos
+            d = np.hypot(trunks[:, 0] - p[0], trunks[:, 1] - p[2])
+            if np.any((d <= APPROACH_NEAR) & (d <= d0 - APPROACH_GAIN)):
                 self.reach(1)
         if any(e.startswith("pickup:") and e.endswith("_log") for e in events):
             self.reach(2)
