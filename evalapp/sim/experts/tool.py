@@ -198,7 +198,8 @@ class SetFiresExpert(Expert):
             a["back"] = 1
             a["camera"] = turn_towards(env, None, 0.0, TURN)
             return a
-        if tgt is None or tgt[0] in lit or env.world.name(*tgt[1]) not in ("air", "grass"):
+        if tgt is None or tgt[0] in lit or env.world.name(*tgt[1]) not in ("air", "grass") \
+                or not env.world.name(*tgt[0]).endswith("_log"):        # the fire got to the trunk first
             spots = [s for s in trunk_spots(env) if s[0] not in lit and s[1] not in env.fire]
             if not spots:
                 a = noop()
@@ -223,11 +224,14 @@ class SetFiresExpert(Expert):
         aim[2] += n[1] * 0.98
         a = noop()
         a["camera"] = look_at(env, aim, TURN)
+        kind, thing, _ = env.target()
         if targets_cell(env, log, face):
             click(self, a)
             if a["use"]:
                 lit.add(log)
                 m["backoff"] = 12
+        elif kind == "block" and env.world.name(*thing[:3]) in PLANTS:
+            click(self, a, "attack")               # a weed in the cell beside the trunk hides the log's face
         elif d < 0.8:
             a["back"] = 1
         return a
