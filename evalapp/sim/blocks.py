@@ -109,6 +109,13 @@ BLOCK_LIST: list[Block] = [
     _b("blue_wool", hardness=0.8, tool="shears", flammable=True),
     _b("mossy_cobblestone", hardness=2.0, tool="pickaxe", needs_tool=True),
     _b("oak_sapling", **PLANT),
+    _b("furnace", hardness=3.5, tool="pickaxe", needs_tool=True, facing=True,
+       textures=dict(top="furnace_top", bottom="furnace_top", side="furnace_side", front="furnace_front")),
+    _b("enchanting_table", hardness=5.0, tool="pickaxe", needs_tool=True, shape=SHAPE_BOX,
+       box=(0, 0, 0, 1, 12 / 16, 1), opaque=False,
+       textures=dict(top="enchanting_table_top", bottom="obsidian", side="enchanting_table_side")),
+    _b("stonecutter", hardness=3.5, tool="pickaxe", needs_tool=True, shape=SHAPE_BOX, box=(0, 0, 0, 1, 9 / 16, 1),
+       opaque=False, textures=dict(top="stonecutter_top", bottom="stonecutter_bottom", side="stonecutter_side")),
 ]
 
 BLOCKS: dict[str, int] = {b.name: i for i, b in enumerate(BLOCK_LIST)}

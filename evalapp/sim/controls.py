@@ -9,7 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from . import interact
+from . import interact, screens
+from .actions import BUTTONS
 from .actions import validate
 from .items import HOTBAR_SLOTS
 from .movement import move
@@ -18,6 +19,7 @@ if TYPE_CHECKING:
     from .env import SimEnv
 
 MAX_PITCH = 90.0
+STILL = dict.fromkeys(BUTTONS, 0)
 
 
 @dataclass(frozen=True)
@@ -42,16 +44,19 @@ class Controls:
         return Input(held, pressed, dpitch, dyaw)
 
     def apply(self, env: SimEnv, inp: Input) -> None:
-        """Screens first (ESC, inventory); then, with no screen open and the player awake and alive: look,
-        hotbar, swap, drop, pick, move, attack, use."""
+        """An open screen takes the input (cursor, clicks, closing: see :mod:`screens`); else ``inventory`` opens
+        one; else, awake and alive: look, hotbar, swap, drop, pick, move, attack, use."""
         p, b, press = env.player, inp.held, inp.pressed
-        if press["ESC"] and p.screen is not None:
-            p.screen = None
-        if press["inventory"]:
-            p.screen = None if p.screen else "inventory"
-            if p.screen:
-                env.emit("open_screen:inventory")
-        if p.screen is not None or not p.alive or p.sleeping:
+        if p.gui is not None:
+            screens.handle(env, b, press, inp.dpitch, inp.dyaw)
+            if p.alive and not p.sleeping:
+                move(env, p, STILL)          # the body still falls and floats; no key moves it
+            return
+        if press["inventory"] and p.alive and not p.sleeping:
+            screens.open_screen(env, "inventory")
+            move(env, p, STILL)
+            return
+        if not p.alive or p.sleeping:
             return
         p.pitch = min(MAX_PITCH, max(-MAX_PITCH, float(p.pitch + inp.dpitch)))
         p.yaw = (p.yaw + inp.dyaw) % 360.0

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import cv2
 import numpy as np
 
-from . import fluids
+from . import fluids, screens
 from .clock import Clock
 from .controls import Controls
 from .observation import observe, step_info
@@ -95,6 +95,7 @@ class SimEnv:
         self.spawner.update(self)
         self.spawner.pickup()
         fluids.world_tick(self)
+        screens.world_tick(self)
         self.clock.tick(self.vitals)
         reward = 0.0
         if self.scorer is not None:
@@ -150,7 +151,7 @@ class SimEnv:
         return observe(self.render(), self.player, self.world)
 
     def _info(self):
-        return step_info(self.events, self.steps, self.world, self.task, self.scorer)
+        return step_info(self.events, self.steps, self.world, self.task, self.scorer, screens.gui_info(self))
 
     def render(self, size: tuple[int, int] | None = None) -> np.ndarray:
         """The first-person frame (H, W, 3) uint8 at ``size`` = (width, height) (default render_size)."""

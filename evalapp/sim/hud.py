@@ -100,7 +100,7 @@ def composite_rgba(dst: np.ndarray, src: np.ndarray, x0: int, y0: int) -> None:
 
 def draw_hud_layer(state: tuple) -> np.ndarray:
     """RGBA layer (360, 640, 4) for a HUD state tuple (see :func:`hud_state`)."""
-    hotbar, selected, offhand, health, armor, air, show_air, screen = state
+    hotbar, selected, offhand, health, armor, air, show_air, _screen = state
     L = np.zeros((BASE_H, BASE_W, 4), np.uint8)
     cx, cy = BASE_W // 2, BASE_H // 2
     # crosshair
@@ -136,19 +136,7 @@ def draw_hud_layer(state: tuple) -> np.ndarray:
             composite_rgba(L, _up(_BUBBLE), x0 + 9 * 40 - 16 - i * 16, hy - 20)
     # xp bar
     cv2.rectangle(L, (x0, y0 - 6), (x0 + 9 * 40, y0 - 3), (20, 40, 20, 200), -1)
-    if screen == "inventory":
-        _draw_inventory_screen(L)
     return L
-
-
-def _draw_inventory_screen(L: np.ndarray) -> None:
-    """A plain inventory window (dimmed background, 4 x 9 slots); a crafting screen would draw on top of it."""
-    L[..., :3] = (L[..., :3] * 0.3).astype(np.uint8)
-    L[..., 3] = np.maximum(L[..., 3], 140)
-    x0, y0 = BASE_W // 2 - 176, BASE_H // 2 - 150
-    cv2.rectangle(L, (x0, y0), (x0 + 352, y0 + 300), (198, 198, 198, 255), -1)
-    cv2.rectangle(L, (x0, y0), (x0 + 352, y0 + 300), (60, 60, 60, 255), 2)
-    _text(L, "Inventory", x0 + 12, y0 + 20, 0.5)
 
 
 def hud_state(player: Player) -> tuple:

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import screens
 from .blocks import AIR, BLOCK_LIST, BLOCKS, WATER
 from .entities import Boat, Mob, Projectile, Trident
 from .fluids import schedule_neighbours
@@ -177,7 +178,8 @@ def use(env: SimEnv, held: int, pressed: int) -> None:
 
 
 def use_block_itself(env: SimEnv, thing: tuple) -> bool:
-    """Doors, beds, chests react to a right click whatever is in the hand."""
+    """Doors, beds and the blocks with a screen (chest, crafting table, furnace, ...) react to a right click
+    whatever is in the hand."""
     x, y, z, _f = thing
     w = env.world
     name = w.name(x, y, z)
@@ -192,10 +194,8 @@ def use_block_itself(env: SimEnv, thing: tuple) -> bool:
     if name.startswith("white_bed"):
         sleep_in_bed(env, x, y, z)
         return True
-    if name == "chest":
-        env.player.screen = "chest"
-        env.player.open_container = (x, y, z)
-        env.emit("open_container:chest")
+    if name in screens.SCREEN_BLOCKS:
+        screens.open_screen(env, name, (x, y, z))
         return True
     return False
 

@@ -114,10 +114,18 @@ _add("spider_eye", color=(150, 30, 50))
 _add("pumpkin_seeds", color=(220, 210, 150))
 _add("oak_door", places="oak_door_lower", color=(160, 120, 70))
 _add("birch_sapling", places="oak_sapling", color=(120, 170, 60))
-_add("furnace", color=(120, 120, 120))
-_add("enchanting_table", color=(120, 30, 40))
-_add("stonecutter", color=(130, 130, 130))
+_add("furnace", places="furnace", color=(120, 120, 120))
+_add("enchanting_table", places="enchanting_table", color=(120, 30, 40))
+_add("stonecutter", places="stonecutter", color=(130, 130, 130))
 _add("ladder", color=(150, 110, 60))
+_add("cooked_beef", color=(140, 80, 45), use="eat")
+# what the stonecutter makes (items only: this world does not place slabs, stairs or walls)
+for _name, _col in (("stone_slab", (150, 150, 150)), ("stone_stairs", (135, 135, 135)),
+                    ("stone_bricks", (125, 125, 125)), ("stone_brick_slab", (120, 120, 120)),
+                    ("stone_brick_stairs", (115, 115, 115)), ("stone_brick_wall", (110, 110, 110)),
+                    ("chiseled_stone_bricks", (140, 140, 140)), ("cobblestone_slab", (105, 105, 105)),
+                    ("cobblestone_stairs", (100, 100, 100)), ("cobblestone_wall", (95, 95, 95))):
+    _add(_name, color=_col)
 
 ITEMS: dict[str, Item] = {i.name: i for i in ITEM_LIST}
 ITEM_NAMES: tuple[str, ...] = tuple(ITEMS)

@@ -50,8 +50,11 @@ def observe(pov: np.ndarray, player: Player, world: World) -> dict:
             "life_stats": life(player), "location_stats": location(player, world)}
 
 
-def step_info(events: list[str], steps: int, world: World, task: Task | None, scorer: Scorer | None) -> dict:
-    info = {"events": list(events), "step": steps, "tick": int(world.time)}
+def step_info(events: list[str], steps: int, world: World, task: Task | None, scorer: Scorer | None,
+              gui: dict | None = None) -> dict:
+    """``gui`` is the open screen (name, cursor, carried stack, slots) or None, and ``isGuiOpen`` says which."""
+    info = {"events": list(events), "step": steps, "tick": int(world.time), "isGuiOpen": gui is not None,
+            "gui": gui}
     if scorer is not None:
         info.update(task=task.id, level=scorer.level, max_level=task.max_level, success=bool(scorer.success))
     return info

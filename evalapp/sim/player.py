@@ -23,7 +23,9 @@ class Player:
         self.air = MAX_AIR
         self.alive = True
         self.inventory = Inventory()
-        self.screen: str | None = None      # None | "inventory" | "chest"
+        self.gui = None                     # the open screen (screens.Screen) or None
+        self.open_container = None          # the block position of the open screen's block
+        self.enchant_seed = 0               # Minecraft's per-player seed of the enchanting offers
         self.sneaking = False
         self.sprinting = False
         self.sleeping = False
@@ -65,6 +67,11 @@ class Player:
         if abs(d[0]) > abs(d[2]):
             return 1 if d[0] > 0 else 0
         return 5 if d[2] > 0 else 4
+
+    @property
+    def screen(self) -> str | None:
+        """The open screen's name (inventory crafting_table furnace enchanting_table stonecutter chest) or None."""
+        return self.gui.kind if self.gui is not None else None
 
     @property
     def blocking(self) -> bool:

@@ -213,7 +213,38 @@ def _block_textures() -> dict[str, np.ndarray]:
     _line(sap, 15, 8, 6, 8, (100, 75, 40))
     _rect(sap, 2, 4, 9, 12, (60, 140, 40))
     T["oak_sapling"] = sap
+    _work_block_textures(T)
     return T
+
+
+def _work_block_textures(T: dict) -> None:
+    """Furnace, enchanting table and stonecutter faces."""
+    fs = T["cobblestone"].copy()
+    T["furnace_side"] = fs
+    T["furnace_top"] = T["stone"].copy()
+    ff = fs.copy()
+    _rect(ff, 8, 4, 13, 12, (25, 22, 20))          # the fire opening
+    _rect(ff, 3, 4, 5, 12, (70, 70, 70))
+    T["furnace_front"] = ff
+    et = _noise((150, 30, 40), 0.10)
+    _rect(et, 0, 0, 3, 16, (40, 220, 200))          # the diamond rim
+    _rect(et, 5, 3, 11, 13, (60, 20, 25))
+    _rect(et, 6, 4, 10, 8, (230, 225, 210))         # the open book
+    _rect(et, 6, 8, 10, 12, (210, 205, 190))
+    T["enchanting_table_top"] = et
+    es = T["obsidian"].copy()
+    _rect(es, 0, 0, 4, 16, (150, 30, 40))
+    _px(es, 1, 3, (40, 220, 200))
+    _px(es, 1, 11, (40, 220, 200))
+    T["enchanting_table_side"] = es
+    st = T["stone"].copy()
+    _rect(st, 7, 0, 9, 16, (200, 200, 205))         # the saw blade
+    T["stonecutter_top"] = st
+    ss = _noise((120, 90, 55), 0.08)
+    _rect(ss, 0, 0, 7, 16, (125, 125, 125))
+    _rect(ss, 2, 6, 6, 10, (200, 200, 205))
+    T["stonecutter_side"] = ss
+    T["stonecutter_bottom"] = _noise((120, 90, 55), 0.08)
 
 
 def _entity_textures() -> dict[str, np.ndarray]:
@@ -372,7 +403,7 @@ def _item_icon(item: Item) -> np.ndarray | None:
         _rect(t, 6, 3, 10, 13, col)
     elif name == "stick":
         _line(t, 14, 2, 2, 14, (120, 85, 45), 2)
-    elif name in ("apple", "mutton", "beef", "cooked_mutton", "rotten_flesh", "spider_eye"):
+    elif name in ("apple", "mutton", "beef", "cooked_mutton", "cooked_beef", "rotten_flesh", "spider_eye"):
         _rect(t, 5, 3, 14, 13, col)
         _rect(t, 4, 5, 15, 11, col)
         if name == "apple":
@@ -389,6 +420,13 @@ def _item_icon(item: Item) -> np.ndarray | None:
             _rect(t, 4, 4, 12, 12, col)
             _rect(t, 3, 6, 13, 10, col)
             _px(t, 5, 6, (255, 255, 255))
+    elif name == "ladder":
+        _line(t, 1, 4, 15, 4, (150, 110, 60), 2)
+        _line(t, 1, 11, 15, 11, (150, 110, 60), 2)
+        for y in (3, 7, 11):
+            _rect(t, y, 4, y + 2, 12, (170, 125, 70))
+    elif name.startswith(("stone", "cobblestone", "chiseled")):
+        _stone_shape_icon(t, name, col)
     elif name == "oak_door":
         _rect(t, 1, 4, 15, 12, (160, 125, 75))
         _rect(t, 3, 6, 7, 10, (170, 200, 220))
@@ -396,6 +434,31 @@ def _item_icon(item: Item) -> np.ndarray | None:
         _rect(t, 3, 3, 13, 13, col)
         _rect(t, 3, 3, 4, 13, tuple(min(255, c + 40) for c in col))
     return t
+
+
+def _stone_shape_icon(t: np.ndarray, name: str, col: tuple) -> None:
+    """Slabs (the lower half), stairs (a step), walls (a post and a low wall), bricks (a brick pattern)."""
+    dark = tuple(max(0, c - 45) for c in col)
+    if name.endswith("_slab"):
+        _rect(t, 8, 1, 15, 15, col)
+    elif name.endswith("_stairs"):
+        _rect(t, 8, 1, 15, 15, col)
+        _rect(t, 1, 8, 8, 15, col)
+    elif name.endswith("_wall"):
+        _rect(t, 1, 5, 15, 11, col)
+        _rect(t, 5, 1, 15, 15, col)
+    else:
+        _rect(t, 1, 1, 15, 15, col)
+    if "brick" in name:
+        for y in (4, 8, 12):
+            t[y, 1:15, :3] = dark
+        for y0, xs in ((1, (8,)), (4, (4, 12)), (8, (8,)), (12, (4, 12))):
+            for x in xs:
+                t[y0:y0 + 3, x, :3] = dark
+        if name.startswith("chiseled"):
+            _rect(t, 5, 5, 11, 11, dark)
+            _rect(t, 6, 6, 10, 10, col)
+    t[t[..., 3] > 0, :3] = np.maximum(t[t[..., 3] > 0, :3], 0)
 
 
 def _cube_icon(top: np.ndarray, side: np.ndarray) -> np.ndarray:
@@ -423,6 +486,9 @@ def _cube_icon(top: np.ndarray, side: np.ndarray) -> np.ndarray:
     return t
 
 
+WORK_BLOCKS = ("crafting_table", "furnace", "enchanting_table", "stonecutter", "chest")   # icons drawn as little cubes
+
+
 def _build() -> tuple[np.ndarray, dict[str, int]]:
     tex = _block_textures()
     tex.update(_entity_textures())
@@ -436,7 +502,7 @@ def _build() -> tuple[np.ndarray, dict[str, int]]:
     # item icons
     for it in ITEM_LIST:
         icon = None
-        if it.places is not None and it.places in tex and it.name not in ("wheat_seeds", "white_bed", "water_bucket",
+        if it.places is not None and (it.places in tex or it.places in WORK_BLOCKS) and it.name not in ("wheat_seeds", "white_bed", "water_bucket",
                                                                              "lava_bucket", "oak_door", "birch_sapling"):
             bl = [b for b in BLOCK_LIST if b.name == it.places][0]
             faces = face_texture_names(bl)

@@ -17,6 +17,7 @@ from .entities import Mob
 from .hud import HudCache
 from .overlays import rain_kernel
 from .physics import BOX_LUT
+from .screens.draw import ScreenPainter
 from .render import (
     ATLAS,
     E_CX,
@@ -67,6 +68,7 @@ class View:
         self.hud_enabled = hud
         self.scene_scale = scene_scale
         self.hud = HudCache()
+        self.screens = ScreenPainter()
         self.row_work = None
         self._row_order_h = None
         self._row_order_arr = None
@@ -145,6 +147,8 @@ class View:
             elif p.using == "shield":
                 pose = "block"
             self.hud.draw(out, p, pose)
+        if p.gui is not None:          # a screen is drawn even without the HUD: it is what the player sees
+            self.screens.draw(out, p)
 
     def _row_work(self, H: int):
         """Per-row DDA iteration counts of the last frame (a load-independent cost measure for benchmarks)."""
