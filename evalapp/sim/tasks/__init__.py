@@ -1,5 +1,5 @@
 """SkillForge tasks in the embedded world. Every module in this package is imported so that its
-``@register`` tasks land in ``TASKS``; ``SIM_TASK_IDS`` are the 24 task ids this world is meant to run."""
+``@register`` tasks land in ``TASKS``; ``SIM_TASK_IDS`` are the 30 task ids this world is meant to run."""
 from __future__ import annotations
 
 import importlib

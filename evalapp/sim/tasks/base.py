@@ -20,8 +20,8 @@ from ...tasks import REGISTRY_FILE, TaskSpec, load_tasks
 if TYPE_CHECKING:
     from ..env import SimEnv
 
-SIM_GROUPS = ("collect", "explore", "tool", "survive", "build")
-EXCLUDED = ("explore_the_treasure",)       # needs a chest screen, which this world does not draw
+SIM_GROUPS = ("collect", "explore", "craft", "tool", "survive", "build")
+EXCLUDED: tuple[str, ...] = ()
 
 SPECS: dict[str, TaskSpec] = load_tasks()  # the SkillForge registry (researchers' own files are not simulated)
 SIM_TASK_IDS: tuple[str, ...] = tuple(i for i, s in SPECS.items() if s.group in SIM_GROUPS and i not in EXCLUDED)
