@@ -16,17 +16,21 @@ def action_script(n: int, seed: int = 0) -> list[dict]:
 
 
 def steps_per_second(task: str, size: tuple[int, int], steps: int, seed: int = 0,
-                     window: int = 100) -> tuple[float, float, float]:
+                     window: int = 100, screen: bool = False) -> tuple[float, float, float]:
     """(wall steps/s, CPU ms per step, steps/s of the fastest ``window``-step stretch) after warming the JIT and
     the caches. The fastest stretch is timeit's "min of repeats": what the machine does when nothing else runs,
-    while the overall figure includes whatever else the machine did meanwhile."""
+    while the overall figure includes whatever else the machine did meanwhile. ``screen``: with the inventory
+    screen open throughout (the same script then moves the cursor and clicks)."""
     from .env import make_env
     env = make_env(task, seed=seed, render_size=size)
-    env.reset()
     acts = action_script(steps, seed)
-    for a in acts[:30]:
-        env.step(a)
-    env.reset()
+    for _ in range(2):                      # warm up, then start the timed episode afresh
+        env.reset()
+        if screen:
+            env.step({"inventory": 1})
+        if _ == 0:
+            for a in acts[:30]:
+                env.step(a)
     marks = []
     t0, c0 = time.perf_counter(), time.process_time()
     for k, a in enumerate(acts):
@@ -78,6 +82,28 @@ def run_bench(task: str = "collect_wood", steps: int = 400) -> dict:
             "steps_per_s_128x128_fast": round(fast, 1), "cpu_ms_per_step_128x128_fast": round(fast_cpu, 2),
             "best_100_steps_per_s_128x128_fast": round(fast_best, 1),
             "machine_640x360": _shares(c0, c1), "machine_128x128_fast": _shares(c1, c2)}
+
+
+def run_screen_bench(task: str = "collect_wood", steps: int = 400) -> dict:
+    """The same two sizes with and without a screen open, runs alternated so both see the same machine."""
+    out = {}
+    for size, key, n in (((640, 360), "640x360", steps), ((128, 128), "128x128_fast", steps * 3)):
+        for screen in (False, True):
+            sps, cpu, best = steps_per_second(task, size, n, screen=screen)
+            tag = f"{key}{'_screen' if screen else ''}"
+            out[f"steps_per_s_{tag}"], out[f"cpu_ms_per_step_{tag}"] = round(sps, 1), round(cpu, 2)
+            out[f"best_100_steps_per_s_{tag}"] = round(best, 1)
+    return out
+
+
+def format_screen_bench(r: dict) -> str:
+    lines = ["  with the inventory screen open (alternated with runs without):"]
+    for key, label in (("640x360", "640x360 rendering"), ("128x128_fast", "128x128 fast path")):
+        a, b = r[f"steps_per_s_{key}"], r[f"steps_per_s_{key}_screen"]
+        ca, cb = r[f"cpu_ms_per_step_{key}"], r[f"cpu_ms_per_step_{key}_screen"]
+        lines.append(f"  {label:<18}: {a:7.1f} steps/s without, {b:7.1f} with a screen ({100 * (b / a - 1):+.0f}%); "
+                     f"CPU ms/step {ca:.2f} -> {cb:.2f}")
+    return "\n".join(lines)
 
 
 def format_bench(r: dict) -> str:
