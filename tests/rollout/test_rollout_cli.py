@@ -173,7 +173,7 @@ def test_groot_rollout_with_imported_references(inst, groot_checkpoint, tmp_path
     (["--agents", "scriptd"], "did you mean 'scripted'"),
     (["--agents", "noop", "--tasks", "collect_woood"], "did you mean 'collect_wood'"),
     (["--agents", "noop", "--tasks", "group:colect"], "did you mean 'collect'"),
-    (["--agents", "noop", "--tasks", "craft_ladders"], "does not implement"),
+    (["--agents", "noop", "--tasks", "craft_ladder"], "did you mean 'craft_ladders'"),  # all 30 are implemented
     (["--agents", "noop", "--size", "641x360"], "even"),
 ])
 def test_bad_rollout_arguments_are_one_line_errors(inst, args, message):
