@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from ..items import Container
+from ..items import Container, ItemStack
 from .machines import Furnace, tick_furnaces
 from .state import PX_PER_DEGREE, Screen  # noqa: F401
 
@@ -78,7 +78,7 @@ def gui_info(env: SimEnv) -> dict | None:
         return None
     inv = env.player.inventory
 
-    def d(s):
+    def d(s: ItemStack | None) -> dict | None:
         return None if s is None else {"type": s.item, "quantity": s.count}
     slots: dict = {}
     for wd in g.widgets():

@@ -106,7 +106,7 @@ def _book_icon(L: np.ndarray, x: int, y: int) -> None:
 
 def state_key(g: Screen, inv: Inventory) -> tuple:
     """Everything the cached window picture depends on."""
-    def s(x):
+    def s(x: ItemStack | None) -> tuple | None:
         return None if x is None else (x.item, x.count, bool(x.tags))
     slots = tuple((w.section, w.index, s(g.get(inv, w.section, w.index))) for w in g.widgets() if w.kind == "slot")
     furnace = None
