@@ -7,6 +7,7 @@ Kinds:
   ``random``    seeded random button presses and camera turns: a floor every agent should beat.
   ``noop``      stands still: the other floor.
   ``imported``  videos only (made elsewhere and imported): cannot be rolled out.
+  ``human``     a person playing the embedded world on /play (agent ``HUMAN``, ``evalapp.rollout.play``).
 
 ``scripted``, ``random`` and ``noop`` exist as built-in agents of those names. Researchers add their own
 from a settings file (TOML or JSON, one agent or a list under ``agents``) or from CLI options; the agent
@@ -24,7 +25,7 @@ from ..store.catalog import AgentConflict, agent_names, agent_settings, agents_w
 from ..store.db import Database
 from ..suggest import did_you_mean
 
-KINDS = ("groot", "scripted", "random", "noop", "imported")
+KINDS = ("groot", "scripted", "random", "noop", "imported", "human")
 RUNNABLE = ("groot", "scripted", "random", "noop")
 
 # kind -> {setting: (type(s), default, why)}
@@ -45,9 +46,11 @@ SETTINGS: dict[str, dict[str, tuple[tuple[type, ...], Any, str]]] = {
     },
     "noop": {},
     "imported": {},
+    "human": {},
 }
 BUILTIN = {"GROOT": "groot", "scripted": "scripted", "random": "random", "noop": "noop"}  # agent name -> kind;
 # "GROOT" is the bundled trained checkpoint (groot/weights/), the one `make run` films.
+HUMAN = "HUMAN"  # the agent of the episodes people play on /play: judged and ranked like any agent's videos
 MAX_NAME = 120
 
 

@@ -105,6 +105,22 @@ class References:
             frames = frames[:, : h - h % 2, : w - w % 2]
         return self._store(key, frames, entry)
 
+    def put(self, key: str, frames: np.ndarray, entry: dict, actions: Optional[list[dict]] = None) -> dict:
+        """Make (T, H, W, 3) uint8 ``frames`` the reference of task ``key`` (a person's played episode), with the
+        MineRL actions behind them as ``<key>.actions.jsonl`` beside the video (one stored step a line)."""
+        from ..sim.tasks import SPECS
+
+        if key not in SPECS:
+            raise ReferenceVideoError(f"unknown task {key!r}{did_you_mean(key, SPECS)}")
+        if actions is not None:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            tmp = self.folder / f".{key}-{os.getpid()}-{secrets.token_hex(4)}.jsonl"
+            tmp.write_text("".join(json.dumps(a, sort_keys=True) + "\n" for a in actions))
+            os.replace(tmp, self.folder / f"{key}.actions.jsonl")
+        else:
+            (self.folder / f"{key}.actions.jsonl").unlink(missing_ok=True)
+        return self._store(key, frames, {**entry, "actions": None if actions is None else f"{key}.actions.jsonl"})
+
     def _store(self, key: str, frames: np.ndarray, entry: dict) -> dict:
         self.folder.mkdir(parents=True, exist_ok=True)
         h, w = frames.shape[1:3]

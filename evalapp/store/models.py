@@ -132,6 +132,16 @@ class Annotator(Base):
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
 
 
+class PlayPermission(Base):
+    """An annotator an admin allowed to play the embedded world on /play (admins always may)."""
+
+    __tablename__ = "play_permission"
+
+    annotator_id: Mapped[int] = mapped_column(ForeignKey("annotator.id", ondelete="CASCADE"), primary_key=True)
+    granted_by: Mapped[str] = mapped_column(String(120), default="")  # the admin's name, for the audit trail
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+
 class Assignment(Base):
     """One blinded pair served to one annotator. Video URLs use the opaque per-side tokens."""
 

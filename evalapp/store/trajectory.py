@@ -19,7 +19,7 @@ from typing import Any, Optional, Sequence
 from ..errors import InvalidInput
 from ..sim.actions import validate
 
-SOURCES = ("rollout", "minestudio-v1", "minestudio-v2")
+SOURCES = ("rollout", "play", "minestudio-v1", "minestudio-v2")  # play: a person on /play
 
 
 class TrajectoryError(InvalidInput, ValueError):
