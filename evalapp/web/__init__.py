@@ -72,4 +72,7 @@ def init_app(app: Flask) -> None:
     from . import jobs  # rollout jobs, reference videos, programmatic leaderboard (evalapp.rollout)
 
     app.register_blueprint(jobs.bp)
+    from . import play  # people playing the embedded world: HUMAN videos and GROOT reference videos
+
+    app.register_blueprint(play.bp)
     errors.init_app(app)
