@@ -20,7 +20,7 @@ from typing import Optional
 import click
 
 from ..errors import EvalappError
-from . import data, results, serving, studies
+from . import data, play, results, serving, studies
 from .instance import Instance, _cfg, _db, _instance, login_link
 
 __all__ = ["main", "ArenaGroup", "Instance", "login_link", "_cfg", "_db", "_instance"]
@@ -81,6 +81,6 @@ def main(ctx: click.Context, instance: Optional[Path]) -> None:
         os.environ["EVALAPP_INSTANCE"] = str(instance.resolve())
 
 
-for _module in (data, studies, results, serving):
+for _module in (data, studies, results, serving, play):
     for _cmd in _module.COMMANDS:
         main.add_command(_cmd)
