@@ -347,6 +347,7 @@ class PlayRegistry:
         self.db, self.video_dir, self.references, self.settings = db, Path(video_dir), references, settings
         self._lock = threading.Lock()
         self._sessions: dict[str, PlaySession] = {}
+        self._starting: set[int] = set()  # players whose world is being made
         self._cleaned = False
 
     def start(self, user_id: int, user_name: str, task: str, episode: int, base_seed: int = 0,
@@ -356,19 +357,25 @@ class PlayRegistry:
             raise InvalidInput(f"mode must be one of {', '.join(MODES)}, got {str(mode)[:40]!r}")
         with self._lock:
             mine = self._unfinished(user_id)
-            if mine is not None:
-                raise Conflict(f"you already have an unfinished episode ({mine.task}, episode {mine.episode}, step "
-                               f"{mine.step}): resume it or discard it first")
+            if mine is not None or user_id in self._starting:
+                where = "" if mine is None else f" ({mine.task}, episode {mine.episode}, step {mine.step})"
+                raise Conflict(f"you already have an unfinished episode{where}: resume it or discard it first")
             live = [s for s in self._sessions.values() if s.state in ("running", "finishing")]
-            if len(live) >= self.settings.max_sessions:
-                raise Unavailable(f"{len(live)} episodes are being played; this server runs at most "
-                                  f"{self.settings.max_sessions} at once: try again later")
+            if len(live) + len(self._starting) >= self.settings.max_sessions:
+                raise Unavailable(f"{len(live) + len(self._starting)} episodes are being played; this server runs "
+                                  f"at most {self.settings.max_sessions} at once: try again later")
             if not self._cleaned:  # what a previous server process left half-written goes before anything new
                 clean_stray(self.db, self.video_dir)
                 self._cleaned = True
+            self._starting.add(user_id)
+        try:  # making the world takes a while: other players' requests do not wait for it
             s = PlaySession(self, user_id, user_name, task, episode, base_seed, mode)
-            self._sessions[s.id] = s
+            with self._lock:
+                self._sessions[s.id] = s
             return s
+        finally:
+            with self._lock:
+                self._starting.discard(user_id)
 
     def _unfinished(self, user_id: int) -> Optional[PlaySession]:
         return next((s for s in self._sessions.values() if s.user_id == user_id and s.state == "running"), None)
