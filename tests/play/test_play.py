@@ -98,7 +98,7 @@ def test_an_episode_played_to_the_step_limit_is_a_human_rollout_video_of_episode
 
 
 def test_bad_input_is_a_4xx_with_a_message_and_stores_nothing(play):
-    inst, c, admin, alice = play(steps=10_000)
+    inst, c, admin, alice = play(steps=10_000, PLAY_PAUSE_S=1.0)  # the world waits while the test sends junk
     before = store_files(inst.video_dir)
 
     r = c.get("/play?task=colect_wood", headers=admin)
@@ -134,9 +134,28 @@ def test_bad_input_is_a_4xx_with_a_message_and_stores_nothing(play):
     assert r.status_code == 409 and "unfinished" in r.get_json()["message"]
     assert c.get(f"/api/play/{sid}/frame?tab=other&after=-1", headers=admin).status_code == 409
     assert c.post(url, json={"tab": "other", "seq": 1, "action": {}}, headers=admin).status_code == 409
+    assert c.get(f"/api/play/{sid}/frame?tab={tab}&after=-1", headers=admin).status_code == 200
     assert c.post(f"/api/play/{sid}/resume", json={}, headers=admin).status_code == 409  # the first tab is live
     assert c.get(f"/api/play/{sid}", headers=alice).status_code == 403  # someone else's episode
     assert c.get("/api/play/not-a-session", headers=admin).status_code == 410
+
+    # odd values anywhere: a 4xx with a message, never a 5xx
+    for method, path, body in [("GET", "/play?episode=x", None), ("GET", "/play?task=", None),
+                               ("GET", "/play?task=collect_wood&base=-1", None),
+                               ("GET", f"/api/play/{sid}/frame?tab={tab}&after=abc", None),
+                               ("GET", f"/api/play/{sid}/frame?after=3", None),
+                               ("POST", "/api/play/start", {"task": ["collect_wood"]}),
+                               ("POST", "/api/play/start", {"task": "collect_wood", "episode": True}),
+                               ("POST", "/api/play/start", {"task": "collect_wood", "mode": ["video"]}),
+                               ("POST", "/api/play/start", {"task": "collect_wood", "speed": 2}),
+                               ("POST", f"/api/play/{sid}/finish", {"tab": 7}),
+                               ("POST", f"/api/play/{sid}/discard", {}),
+                               ("POST", "/play/permissions", None),
+                               ("GET", "/play/actions/99999.jsonl", None)]:
+        r = c.open(path, method=method, json=body, headers=admin)
+        assert 400 <= r.status_code < 500, (method, path, r.status_code)
+        said = r.get_json(silent=True)
+        assert (said or {}).get("message") or "<h1" in r.get_data(as_text=True), (method, path)
 
     # discarded: nothing of it stays, and it says so
     r = c.post(f"/api/play/{sid}/discard", json={"tab": tab}, headers=admin)
