@@ -188,16 +188,17 @@ def save_agent(db: Database, spec: AgentSpec, replace: bool = False) -> int:
         raise AgentError(f"{e}; pass --replace to overwrite it") from None
 
 
-def get_agent(db: Database, name: str) -> AgentSpec:
-    """The agent called ``name``: a stored one, or a built-in (``scripted``, ``random``, ``noop``, created on
-    first use). Unknown names get a "did you mean"; the settings are re-validated (a checkpoint that went
-    missing since is a clear error)."""
+def get_agent(db: Database, name: str, register: bool = True) -> AgentSpec:
+    """The agent called ``name``: a stored one, or a built-in (``scripted``, ``random``, ``noop``, stored on
+    first use unless ``register`` is False: a check must not write). Unknown names get a "did you mean"; the
+    settings are re-validated (a checkpoint that went missing since is a clear error)."""
     row = agent_settings(db, name)
     if row is None:
         names = agent_names(db)
         if name in BUILTIN:
             spec = make_spec(name, BUILTIN[name])
-            save_agent(db, spec)
+            if register:
+                save_agent(db, spec)
             return spec
         raise AgentError(f"unknown agent {name!r}{did_you_mean(name, names + list(BUILTIN))}; add it with "
                          "`evalapp agents add NAME --kind groot --checkpoint FILE` or --agent-file FILE "
@@ -208,11 +209,12 @@ def get_agent(db: Database, name: str) -> AgentSpec:
     return make_spec(name, kind, settings, where=f"agent {name!r}")
 
 
-def resolve_agents(db: Database, names: list[str]) -> list[AgentSpec]:
-    """Specs for ``names``, each one runnable; raises AgentError naming the first bad one."""
+def resolve_agents(db: Database, names: list[str], register: bool = True) -> list[AgentSpec]:
+    """Specs for ``names``, each one runnable; raises AgentError naming the first bad one. Built-ins are stored
+    on first use unless ``register`` is False."""
     specs = []
     for name in names:
-        spec = get_agent(db, name)
+        spec = get_agent(db, name, register)
         if not spec.runnable:
             raise AgentError(f"agent {name!r} is kind {spec.kind!r} (videos only): it cannot make rollouts")
         specs.append(spec)

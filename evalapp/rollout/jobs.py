@@ -45,7 +45,7 @@ def validate_params(db: Database, params: dict[str, Any]) -> dict[str, Any]:
         raise JobError("choose at least one agent")
     tasks = p.get("tasks") or "all"
     try:
-        specs = resolve_agents(db, list(agents))
+        specs = resolve_agents(db, list(agents), register=False)  # a form refused for its numbers stores nothing
         task_ids = resolve_tasks(tasks)
     except (AgentError, RolloutError) as e:
         raise JobError(str(e)) from None
@@ -66,6 +66,7 @@ def validate_params(db: Database, params: dict[str, Any]) -> dict[str, Any]:
 def create_job(db: Database, params: dict[str, Any]) -> int:
     """Queue a rollout job (validated now, so a bad form is answered at once). Returns its id."""
     p = validate_params(db, params)
+    resolve_agents(db, p["agents"])  # valid: the built-ins it names are stored now, as on their first use
     return job_table.insert_job(db, "rollout", p, len(p["agents"]) * len(p["tasks"]) * p["episodes"])
 
 

@@ -105,8 +105,10 @@ def exclude_annotator(annotator_id: int) -> ResponseReturnValue:
     return redirect(url_for("admin.home"))
 
 
-def _annotators_page(error: Optional[str] = None, status: int = 200, notice: Optional[str] = None):
-    study = _study_arg()
+def _annotators_page(error: Optional[str] = None, status: int = 200, notice: Optional[str] = None,
+                     study: Optional[str] = None):
+    """The annotators page, for ``study`` (a GET's ``?study=``). The POSTs that answer with it show it for all
+    studies: a query string their form never sends must not turn a stored change into a 404."""
     quality = annotator_quality(get_db(), study)
     return render_template("admin/annotators.html", quality=quality, gold=list_gold_pairs(get_db()),
                            studies=catalog_overview(get_db())["studies"], study=study, error=error,
@@ -117,7 +119,7 @@ def _annotators_page(error: Optional[str] = None, status: int = 200, notice: Opt
 @admin_required
 def annotators() -> ResponseReturnValue:
     """Annotator quality: agreement on repeats, position bias, time per judgment, gold accuracy."""
-    return _annotators_page()
+    return _annotators_page(study=_study_arg())
 
 
 @bp.get("/admin/annotators.json")
