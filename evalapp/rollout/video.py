@@ -40,8 +40,9 @@ _TMP_NAME = re.compile(r"^rollout-(\d+)-[0-9a-f]+\.(mp4|pending)$")
 
 
 def parse_size(text: str) -> tuple[int, int]:
-    """"640x360" -> (640, 360); even sizes only (yuv420p needs them)."""
-    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", str(text))
+    """"640x360" -> (640, 360); even sizes only (yuv420p needs them); ASCII digits only (re.ASCII: ``\\d`` would
+    take "٣٢٠x١٨٠", which int() reads as 320x180)."""
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", str(text), re.ASCII)
     if not m:
         raise ValueError(f"size must look like 640x360, got {text!r}")
     w, h = int(m.group(1)), int(m.group(2))

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import click
 import numpy as np
 
+from ..names import WholeNumber
 from .play import POLICIES
 
 if TYPE_CHECKING:
@@ -17,9 +18,12 @@ if TYPE_CHECKING:
 
 
 def _size(value: str) -> tuple[int, int]:
+    from ..errors import InvalidInput
+    from ..names import whole_number  # ASCII digits only: int() would take "٣٢٠x١٨٠"
+
     try:
-        w, h = (int(v) for v in value.lower().split("x"))
-    except ValueError:
+        w, h = (whole_number(v, "size") for v in value.lower().split("x"))
+    except (ValueError, InvalidInput):
         raise click.BadParameter(f"{value!r} is not WIDTHxHEIGHT (e.g. 640x360)") from None
     if not (16 <= w <= 1920 and 16 <= h <= 1080):
         raise click.BadParameter(f"{value!r}: width and height must lie in 16..1920 x 16..1080")
@@ -56,8 +60,8 @@ def sim_group() -> None:
                                   "--steps 600 --out wood.mp4 --json")
 @click.option("--task", "task_id", required=True, help="SkillForge task id, e.g. collect_wood.")
 @click.option("--policy", type=click.Choice(POLICIES), default="scripted", show_default=True)
-@click.option("--seed", type=int, default=0, show_default=True)
-@click.option("--steps", type=click.IntRange(1, 12000), default=600, show_default=True)
+@click.option("--seed", type=WholeNumber(), default=0, show_default=True)
+@click.option("--steps", type=WholeNumber(1, 12000), default=600, show_default=True)
 @click.option("--out", default=None, help="MP4 file to write (omit to only play and score).")
 @click.option("--size", default="640x360", show_default=True, help="Frame size WIDTHxHEIGHT.")
 @click.option("--json", "as_json", is_flag=True, help='Print {"task", "seed", "steps", "level", "max_level", "success"}.')
@@ -152,8 +156,8 @@ def _play_expert(tid: str, seed: int, steps: int, size: tuple[int, int]) -> tupl
 @sim_group.command("sheet", help="Draw one frame of every implemented task on a contact sheet (PNG).\n\n"
                                  "Example: evalapp sim sheet --out sheet.png")
 @click.option("--out", required=True, help="PNG file to write.")
-@click.option("--seed", type=int, default=0, show_default=True)
-@click.option("--at-step", type=click.IntRange(0, 600), default=60, show_default=True,
+@click.option("--seed", type=WholeNumber(), default=0, show_default=True)
+@click.option("--at-step", type=WholeNumber(0, 600), default=60, show_default=True,
               help="Steps of the scripted expert before the frame is taken.")
 @click.option("--task", "tasks", multiple=True, help="Only these tasks (repeatable).")
 def sheet_cmd(out: str, seed: int, at_step: int, tasks: tuple[str, ...]) -> None:
@@ -169,7 +173,7 @@ def sheet_cmd(out: str, seed: int, at_step: int, tasks: tuple[str, ...]) -> None
 
 @sim_group.command("bench", help="Steps per second at 640x360 and on the 128x128 fast path.\n\n"
                                  "Example: evalapp sim bench --steps 400")
-@click.option("--steps", type=click.IntRange(20, 100000), default=400, show_default=True)
+@click.option("--steps", type=WholeNumber(20, 100000), default=400, show_default=True)
 @click.option("--task", "task_id", default="collect_wood", show_default=True)
 @click.option("--json", "as_json", is_flag=True)
 def bench_cmd(steps: int, task_id: str, as_json: bool) -> None:

@@ -18,6 +18,7 @@ from flask.typing import ResponseReturnValue
 
 from ..arena import judgments, serving, videos
 from ..errors import InvalidInput
+from ..names import whole_number
 from .auth import current_user, login_required
 from .db import get_db
 
@@ -25,7 +26,6 @@ bp = Blueprint("judge", __name__)
 
 BODY_KEYS = {"assignment", "outcome", "levels", "watched_ms"}
 SIDE_KEYS = {"left", "right"}
-MAX_ID = 2**62
 
 
 class BadRequest(InvalidInput):
@@ -112,8 +112,7 @@ def parse_judgment_body(raw: bytes) -> dict[str, Any]:
     aid = body.get("assignment")
     if isinstance(aid, bool) or not isinstance(aid, int):
         raise BadRequest("assignment must be the integer id returned by /api/next")
-    if not 0 < aid < MAX_ID:
-        raise BadRequest(f"there is no assignment {aid}")
+    whole_number(aid, "assignment (the id returned by /api/next)", lo=1, error=BadRequest)
     outcome = body.get("outcome")
     if not isinstance(outcome, str) or outcome not in judgments.OUTCOMES:
         raise BadRequest(f"outcome must be one of {', '.join(judgments.OUTCOMES)}")
