@@ -10,10 +10,16 @@ carry the CSRF token (``X-CSRFToken`` header from the page's meta tag, or a ``cs
 field). A request that carries ``Authorization: Bearer <token>`` is authenticated by that header
 *only* (the cookie is ignored, see :mod:`evalapp.web.auth`), and a browser never attaches such
 a header to a cross-site request on its own, so there is nothing to forge: those are exempt.
+
+Bodies are bounded before anything reads them: ``MAX_CONTENT_LENGTH`` (1 MiB) for every route, so a large
+body, signed in or not, is a 413 instead of being parsed in full before the CSRF check. A view marked with
+:func:`upload_limit` takes more (``MAX_UPLOAD_BYTES``, 64 MiB), and only from a signed-in admin.
 """
 from __future__ import annotations
 
-from flask import Flask, Response, request
+from typing import Callable
+
+from flask import Flask, Response, current_app, request
 from flask_wtf.csrf import CSRFProtect
 from werkzeug.routing import IntegerConverter
 
@@ -35,6 +41,12 @@ class IdConverter(IntegerConverter):
         super().__init__(url_map, *args, **kwargs)
 
 
+def upload_limit(view: Callable) -> Callable:
+    """Mark an admin view that takes an upload: its body may be up to ``MAX_UPLOAD_BYTES``."""
+    view.upload_limit = True
+    return view
+
+
 def init_app(app: Flask) -> None:
     from . import admin, auth, errors, judge
 
@@ -48,7 +60,17 @@ def init_app(app: Flask) -> None:
     # We call csrf.protect() ourselves, so that Bearer-token requests can be exempt (see above).
     app.config["WTF_CSRF_CHECK_DEFAULT"] = False
     app.config.setdefault("MAX_JUDGMENT_BYTES", 16 * 1024)
+    app.config["MAX_CONTENT_LENGTH"] = app.config.get("MAX_CONTENT_LENGTH") or 1024 * 1024
+    app.config.setdefault("MAX_UPLOAD_BYTES", 64 * 1024 * 1024)
     csrf.init_app(app)
+
+    @app.before_request
+    def _upload_limit():  # before the CSRF check, which is what first reads a form
+        view = current_app.view_functions.get(request.endpoint or "")
+        if getattr(view, "upload_limit", False):
+            user = auth.current_user()
+            if user is not None and user.is_admin:
+                request.max_content_length = int(current_app.config["MAX_UPLOAD_BYTES"])
 
     @app.before_request
     def _csrf_for_cookie_sessions():

@@ -11,6 +11,7 @@ from pathlib import Path
 from flask import Blueprint, abort, current_app, jsonify, redirect, render_template, request, send_file, url_for
 from flask.typing import ResponseReturnValue
 
+from . import upload_limit
 from .auth import admin_required
 from .db import get_db
 
@@ -106,6 +107,7 @@ def reference_video(key: str) -> ResponseReturnValue:
 
 
 @bp.post("/admin/references/<key>")
+@upload_limit
 @admin_required
 def reference_upload(key: str) -> ResponseReturnValue:
     """Replace a task's reference (or "bias") by an uploaded video."""
