@@ -113,3 +113,25 @@ def test_names_already_stored_keep_working(arena):
     rename(arena.db, Agent, "GROOT", "GR\u202eOOT")
     c = _admin(arena)
     assert c.get("/leaderboard").status_code == 200 and "GR\u202eOOT" in c.get("/leaderboard.csv").get_data(as_text=True)
+
+
+def test_bodies_over_the_limit_are_413_before_anything_parses_them(arena):
+    """MAX_CONTENT_LENGTH (1 MiB) on every route, signed in or not; the reference upload alone takes more, and
+    only from an admin (its 2 MiB of junk reaches the handler, which says it is not a video)."""
+    def big():
+        return {"file": (io.BytesIO(b"\0" * (2 * 1024 * 1024)), "big.mp4")}
+
+    admin = _admin(arena)
+    _, token = arena.annotator("ann")
+    ann, anon = signed_in(arena.app, token), arena.app.test_client()
+    assert anon.post("/admin/annotators", data=b"a" * (2 * 1024 * 1024),
+                     content_type="application/x-www-form-urlencoded").status_code == 413
+    assert admin.post("/admin/annotators", data={"csrf_token": admin.csrf, "name": "x" * (2 * 1024 * 1024)}
+                      ).status_code == 413
+    for c in (anon, ann):
+        r = c.post("/admin/references/collect_wood", data={**big(), "csrf_token": getattr(c, "csrf", "")},
+                   content_type="multipart/form-data")
+        assert r.status_code == 413
+    r = admin.post("/admin/references/collect_wood", data={**big(), "csrf_token": admin.csrf},
+                   content_type="multipart/form-data")
+    assert r.status_code == 400 and "cannot decode" in r.get_data(as_text=True)
