@@ -11,9 +11,11 @@ import re
 import unicodedata
 from typing import Optional
 
+import click
+
 from .errors import InvalidInput
 
-__all__ = ["BIDI_CONTROLS", "MAX_ID", "name_problem", "check_name", "whole_number"]
+__all__ = ["BIDI_CONTROLS", "MAX_ID", "WholeNumber", "name_problem", "check_name", "whole_number"]
 
 BIDI_CONTROLS = frozenset(chr(c) for c in (*range(0x202A, 0x202F), *range(0x2066, 0x206A), 0x200E, 0x200F, 0x061C))
 _DIGITS = re.compile(r"[0-9]+")
@@ -53,9 +55,33 @@ def whole_number(raw: object, what: str, lo: int = 0, hi: int = MAX_ID,
         raise error(f"{what} must be a whole number, got {raw!r}")
     if isinstance(raw, str):
         text = raw.strip()
-        if not _DIGITS.fullmatch(text) or len(text) > 19:
+        if not _DIGITS.fullmatch(text):
             raise error(f"{what} must be a whole number written with the digits 0-9, got {raw[:40]!r}")
+        if len(text.lstrip("0")) > 19:  # beyond any database integer: int() of a megabyte of digits is slow, too
+            raise error(f"{what} must be between {lo} and {hi}, got a number of {len(text)} digits")
         raw = int(text)
     if not lo <= raw <= hi:
         raise error(f"{what} must be between {lo} and {hi}, got {raw}")
     return raw
+
+
+class WholeNumber(click.ParamType):
+    """Every integer option of the CLI: :func:`whole_number` in ``lo..hi``. Why not click's INT or IntRange: they
+    call Python's int(), which takes "٣" and "²" as numbers (and "1_000", and digits from any script)."""
+
+    name = "integer"
+
+    def __init__(self, lo: int = 0, hi: int = MAX_ID) -> None:
+        self.lo, self.hi = lo, hi
+
+    def convert(self, value: object, param: Optional[click.Parameter], ctx: Optional[click.Context]) -> int:
+        try:
+            return whole_number(value, "the value", self.lo, self.hi)
+        except InvalidInput as e:
+            self.fail(str(e), param, ctx)
+
+    def __repr__(self) -> str:
+        return f"WholeNumber({self.lo}, {self.hi})"
+
+    def get_metavar(self, param: click.Parameter, ctx: Optional[click.Context] = None) -> str:
+        return f"{self.lo}..{self.hi}" if self.hi < MAX_ID else f"{self.lo}.."

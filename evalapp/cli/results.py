@@ -8,6 +8,7 @@ from typing import Optional
 import click
 
 from ..errors import EvalappError
+from ..names import WholeNumber
 from ..store.db import safe_url
 from .instance import _cfg, _db, write_text
 
@@ -18,7 +19,7 @@ FORMATS = ["table", "json", "csv", "markdown", "latex"]
 @click.option("--study", default=None, help="Only this study's judgments (default: all studies).")
 @click.option("--group", "group", default=None, help="Only tasks of this group (collect, explore, craft, tool, survive, build).")
 @click.option("--anchor", default=None, help="Agent pinned at 1500 Elo (default: the instance's ANCHOR, VPT(bc)).")
-@click.option("--bootstrap", default=1000, show_default=True, type=click.IntRange(0, 100_000),
+@click.option("--bootstrap", default=1000, show_default=True, type=WholeNumber(0, 100_000),
               help="Bootstrap rounds for the Bradley-Terry intervals.")
 @click.option("--include-excluded", is_flag=True, help="Also count judgments of annotators marked excluded.")
 @click.option("--format", "fmt", type=click.Choice(FORMATS), default="table")

@@ -4,6 +4,7 @@ from __future__ import annotations
 import click
 from flask import Flask
 
+from ..names import WholeNumber
 from ..store.db import Database
 from .data import run_init
 from .instance import _app, _db, _instance, base_url, login_link
@@ -24,8 +25,8 @@ def serve_app(app: Flask, host: str, port: int, threads: int = 8) -> None:
 
 @click.command("serve", epilog="Example: evalapp serve --host 0.0.0.0 --port 8080")
 @click.option("--host", default="127.0.0.1", show_default=True)
-@click.option("--port", default=5000, show_default=True, type=click.IntRange(1, 65535))
-@click.option("--threads", default=8, show_default=True, type=click.IntRange(1, 256))
+@click.option("--port", default=5000, show_default=True, type=WholeNumber(1, 65535))
+@click.option("--threads", default=8, show_default=True, type=WholeNumber(1, 256))
 @click.pass_context
 def serve_cmd(ctx: click.Context, host: str, port: int, threads: int) -> None:
     """Serve the app with waitress (a production WSGI server)."""
@@ -51,7 +52,7 @@ def admin_link(db: Database, url: str) -> str:
 
 @click.command("up", epilog="Example: evalapp up --port 8080")
 @click.option("--host", default="127.0.0.1", show_default=True)
-@click.option("--port", default=5000, show_default=True, type=click.IntRange(1, 65535))
+@click.option("--port", default=5000, show_default=True, type=WholeNumber(1, 65535))
 @click.option("--no-serve", is_flag=True, help="Prepare everything and print the link, but do not serve.")
 @click.pass_context
 def up_cmd(ctx: click.Context, host: str, port: int, no_serve: bool) -> None:

@@ -13,6 +13,7 @@ from collections.abc import Iterable
 import click
 import numpy as np
 
+from ..names import WholeNumber
 from ..tasks import load_tasks
 from .io import JudgmentFileError, judgment_mask, read_judgments
 from .leaderboard import FORMATS, build_leaderboard, format_leaderboard
@@ -73,9 +74,9 @@ def rate_file(path: str | os.PathLike[str], anchor: str, anchor_value: float, bo
 @click.argument("file", type=click.Path(dir_okay=False))
 @click.option("--anchor", default="VPT(bc)=1500", show_default=True, metavar="NAME[=RATING]",
               help="Agent whose Elo and BT are shifted to RATING (default 1500).")
-@click.option("--bootstrap", default=1000, show_default=True, type=click.IntRange(0, 100_000),
+@click.option("--bootstrap", default=1000, show_default=True, type=WholeNumber(0, 100_000),
               help="Bootstrap rounds for the BT intervals (0: none).")
-@click.option("--seed", default=0, show_default=True, type=int, help="Seed of the bootstrap.")
+@click.option("--seed", default=0, show_default=True, type=WholeNumber(), help="Seed of the bootstrap.")
 @click.option("--format", "fmt", default="table", show_default=True, type=click.Choice(FORMATS))
 @click.option("--task", "tasks", multiple=True, help="Only judgments of this task (repeatable).")
 @click.option("--exclude-annotator", "exclude", multiple=True, help="Drop this annotator's judgments (repeatable).")
@@ -96,24 +97,24 @@ def ratings_cmd(file: str, anchor: str, bootstrap: int, seed: int, fmt: str, tas
 
 
 @click.command("simulate")
-@click.option("--agents", "k", default=7, show_default=True, type=click.IntRange(2, 200))
-@click.option("--tasks", "t", default=30, show_default=True, type=click.IntRange(1, 10_000))
-@click.option("--judgments", "n", default=3000, show_default=True, type=click.IntRange(1, 10_000_000),
+@click.option("--agents", "k", default=7, show_default=True, type=WholeNumber(2, 200))
+@click.option("--tasks", "t", default=30, show_default=True, type=WholeNumber(1, 10_000))
+@click.option("--judgments", "n", default=3000, show_default=True, type=WholeNumber(1, 10_000_000),
               help="Judgments per study (the horizon).")
 @click.option("--scheduler", default="active", show_default=True, type=click.Choice(sorted(SCHEDULERS)))
 @click.option("--annotator-noise", default=0.0, show_default=True, type=click.FloatRange(0, 1),
               help="Chance of a random answer.")
 @click.option("--position-bias", default=0.0, show_default=True, type=click.FloatRange(0, 1),
               help="Extra chance of answering 'left'.")
-@click.option("--seed", default=0, show_default=True, type=int)
-@click.option("--studies", default=1, show_default=True, type=click.IntRange(1, 100_000))
+@click.option("--seed", default=0, show_default=True, type=WholeNumber())
+@click.option("--studies", default=1, show_default=True, type=WholeNumber(1, 100_000))
 @click.option("--top", default=1800.0, show_default=True, help="True Elo of the strongest agent.")
 @click.option("--bottom", default=1420.0, show_default=True, help="True Elo of the weakest agent.")
-@click.option("--batch", default=10, show_default=True, type=click.IntRange(1, 10_000),
+@click.option("--batch", default=10, show_default=True, type=WholeNumber(1, 10_000),
               help="Queue size: judgments between BT refits and tau checkpoints.")
-@click.option("--bootstrap", default=1000, show_default=True, type=click.IntRange(0, 100_000),
+@click.option("--bootstrap", default=1000, show_default=True, type=WholeNumber(0, 100_000),
               help="Bootstrap rounds for the final intervals (interval coverage).")
-@click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256),
+@click.option("--workers", default=1, show_default=True, type=WholeNumber(1, 256),
               help="Processes to run the studies in (each study has its own seed: the figures do not change).")
 @click.option("--json", "as_json", is_flag=True, help="Print the full summary as JSON.")
 def simulate_cmd(k: int, t: int, n: int, scheduler: str, annotator_noise: float, position_bias: float, seed: int,

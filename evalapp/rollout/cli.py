@@ -16,6 +16,7 @@ from typing import Any, Mapping, Optional
 import click
 
 from ..errors import EvalappError
+from ..names import WholeNumber
 
 
 def _ctx_parts(ctx: click.Context):
@@ -65,13 +66,13 @@ class _Progress:
               help="TOML/JSON settings file defining agents (registered, then usable in --agents). Repeatable.")
 @click.option("--tasks", "tasks_text", default="all", show_default=True,
               help="all | group:G | comma-separated task ids (tasks the embedded world implements).")
-@click.option("--episodes", default=10, show_default=True, type=click.IntRange(1, 1000),
+@click.option("--episodes", default=10, show_default=True, type=WholeNumber(1, 1000),
               help="Videos per agent and task (the paper: 10).")
-@click.option("--steps", default=600, show_default=True, type=click.IntRange(1, 100_000),
+@click.option("--steps", default=600, show_default=True, type=WholeNumber(1, 100_000),
               help="Frames per video at 20 fps (the paper: 600 = 30 s).")
-@click.option("--seed", default=0, show_default=True, type=click.IntRange(0, 2**31 - 1),
+@click.option("--seed", default=0, show_default=True, type=WholeNumber(0, 2**31 - 1),
               help="Base seed: episode k of a task gets the same world for every agent.")
-@click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 64), help="Worker processes.")
+@click.option("--workers", default=1, show_default=True, type=WholeNumber(1, 64), help="Worker processes.")
 @click.option("--backend", default="embedded", show_default=True, type=click.Choice(["embedded"]),
               help="The world: the embedded SkillForge world (MineRL-compatible interface).")
 @click.option("--size", default="640x360", show_default=True, help="Video size WxH (even numbers).")
@@ -122,7 +123,7 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
 @click.command("worker", epilog="Example: evalapp worker --poll 2")
 @click.option("--poll", default=2.0, show_default=True, type=click.FloatRange(0.1, 3600), help="Seconds between polls.")
 @click.option("--once", is_flag=True, help="Run the jobs queued now, then exit.")
-@click.option("--parent-pid", type=int, default=None, hidden=True, help="Exit when this process is gone.")
+@click.option("--parent-pid", type=WholeNumber(), default=None, hidden=True, help="Exit when this process is gone.")
 @click.pass_context
 def worker_cmd(ctx: click.Context, poll: float, once: bool, parent_pid: Optional[int]) -> None:
     """Run rollout jobs started from the admin page (and resume those a stopped worker left running)."""
@@ -145,7 +146,7 @@ def worker_cmd(ctx: click.Context, poll: float, once: bool, parent_pid: Optional
 @click.option("--checkpoint", type=click.Path(dir_okay=False, path_type=Path), default=None, help="groot: checkpoint file.")
 @click.option("--cond-scale", type=float, default=None, help="groot: condition scale lambda (default 1.5; 0 = off).")
 @click.option("--temperature", type=float, default=None, help="groot: sampling temperature.")
-@click.option("--batch", type=int, default=None, help="groot: episodes per batched forward (default 8).")
+@click.option("--batch", type=WholeNumber(), default=None, help="groot: episodes per batched forward (default 8).")
 @click.option("--device", default=None, help="groot: torch device (default cpu).")
 @click.option("--file", "file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="A TOML/JSON settings file with one or more agents.")

@@ -29,6 +29,8 @@ from typing import TYPE_CHECKING, Callable, Optional, Sequence, Union
 
 import click
 
+from ..names import WholeNumber
+
 if TYPE_CHECKING:  # for annotations only: the functions import numpy and the simulator where they use them
     import numpy as np
 
@@ -292,18 +294,18 @@ def make_dataset(out: Union[str, Path], tasks: Optional[Sequence[str]] = None, e
 @click.command("dataset", epilog="Example: evalapp dataset --out /tmp/groot-data --episodes-per-task 3 --steps 300")
 @click.option("--out", required=True, type=click.Path(file_okay=False, path_type=Path),
               help="Folder for the episode folders (groot's format; do not commit it).")
-@click.option("--episodes-per-task", default=3, show_default=True, type=click.IntRange(min=0))
-@click.option("--steps", default=300, show_default=True, type=click.IntRange(min=2),
+@click.option("--episodes-per-task", default=3, show_default=True, type=WholeNumber(0))
+@click.option("--steps", default=300, show_default=True, type=WholeNumber(2),
               help="Most steps per episode (an expert's episode stops 20 steps after it succeeds).")
-@click.option("--seed", default=0, show_default=True, type=int, help="Base seed of the dataset's world seeds.")
+@click.option("--seed", default=0, show_default=True, type=WholeNumber(), help="Base seed of the dataset's world seeds.")
 @click.option("--tasks", default="all", show_default=True, help="all | group:G | comma-separated task ids.")
-@click.option("--travel", default=None, type=click.IntRange(min=0),
+@click.option("--travel", default=None, type=WholeNumber(0),
               help="Free-travel episodes (default 2 x episodes-per-task).")
-@click.option("--random", "random_episodes", default=None, type=click.IntRange(min=0),
+@click.option("--random", "random_episodes", default=None, type=WholeNumber(0),
               help="Random-agent episodes (default 2 x episodes-per-task).")
-@click.option("--size", default=DEFAULT_SIZE, show_default=True, type=click.IntRange(min=16, max=640),
+@click.option("--size", default=DEFAULT_SIZE, show_default=True, type=WholeNumber(16, 640),
               help="Square frame size (the model's input: 128 for groot's small preset).")
-@click.option("--workers", default=2, show_default=True, type=click.IntRange(min=1, max=64))
+@click.option("--workers", default=2, show_default=True, type=WholeNumber(1, 64))
 @click.option("--regime", default="per-task", show_default=True, type=click.Choice(REGIMES),
               help="per-task: each task in its own world; shared-start: the shared-start tasks from identical "
                    "starts (same seed, biome, inventory); both.")
