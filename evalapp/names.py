@@ -15,10 +15,11 @@ import click
 
 from .errors import InvalidInput
 
-__all__ = ["BIDI_CONTROLS", "MAX_ID", "WholeNumber", "name_problem", "check_name", "whole_number"]
+__all__ = ["BIDI_CONTROLS", "MAX_ID", "WholeNumber", "name_problem", "check_name", "whole_number", "decimal_number"]
 
 BIDI_CONTROLS = frozenset(chr(c) for c in (*range(0x202A, 0x202F), *range(0x2066, 0x206A), 0x200E, 0x200F, 0x061C))
 _DIGITS = re.compile(r"[0-9]+")
+_DECIMAL = re.compile(r"[0-9]+(?:\.[0-9]*)?|\.[0-9]+")
 MAX_ID = 2**63 - 1  # the largest id (or count) a database integer column holds
 
 
@@ -63,6 +64,22 @@ def whole_number(raw: object, what: str, lo: int = 0, hi: int = MAX_ID,
     if not lo <= raw <= hi:
         raise error(f"{what} must be between {lo} and {hi}, got {raw}")
     return raw
+
+
+def decimal_number(raw: object, what: str, lo: float, hi: float, error: type[InvalidInput] = InvalidInput) -> float:
+    """``raw`` (a finite int or float, or a str of ASCII digits with at most one "."; not "٠.٥", "1e3" nor "nan",
+    all of which float() takes) as a float in ``lo..hi``; else ``error``."""
+    if isinstance(raw, bool) or not isinstance(raw, (int, float, str)):
+        raise error(f"{what} must be a number between {lo:g} and {hi:g}, got {raw!r}")
+    if isinstance(raw, str):
+        text = raw.strip()
+        if not _DECIMAL.fullmatch(text) or len(text) > 40:
+            raise error(f"{what} must be a number between {lo:g} and {hi:g} written with the digits 0-9 and a "
+                        f"point, got {raw[:40]!r}")
+        raw = float(text)
+    if not lo <= raw <= hi:  # (False for NaN too)
+        raise error(f"{what} must be between {lo:g} and {hi:g}, got {raw:g}")
+    return float(raw)
 
 
 class WholeNumber(click.ParamType):

@@ -8,11 +8,10 @@ serves nothing.
 """
 from __future__ import annotations
 
-import math
 from typing import Any, Optional
 
 from .. import errors
-from ..names import check_name
+from ..names import check_name, decimal_number
 from ..store import studies as rows
 from ..store.db import Database
 from ..store.studies import StudyRow
@@ -100,13 +99,7 @@ def _check_tasks(db: Database, names: Optional[list[str]]) -> Optional[list[str]
 
 
 def _fraction(name: str, value: Any) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise StudyError(f"{name} must be a number between 0 and 1, got {str(value)[:40]!r}") from None
-    if math.isnan(v) or not 0.0 <= v <= 1.0:
-        raise StudyError(f"{name} must be between 0 and 1, got {v:g}")
-    return v
+    return decimal_number(value, name, 0.0, 1.0, error=StudyError)
 
 
 def _checked(db: Database, current: dict[str, Any], fields: dict[str, Any]) -> dict[str, Any]:

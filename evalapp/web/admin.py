@@ -217,15 +217,8 @@ def update_study(name: str) -> ResponseReturnValue:
 def study_quality(name: str) -> ResponseReturnValue:
     """Set a study's ``repeat_fraction`` and ``gold_fraction`` (shares of served pairs, 0..1)."""
     try:
-        values = {}
-        for key in ("repeat_fraction", "gold_fraction"):
-            raw = (request.form.get(key) or "").strip()
-            if raw:
-                try:
-                    values[key] = float(raw)
-                except ValueError:
-                    raise studies.StudyError(f"{key} must be a number between 0 and 1, got {raw[:40]!r}") from None
-        set_quality_fractions(get_db(), name, **values)
+        values = {k: raw for k in ("repeat_fraction", "gold_fraction") if (raw := (request.form.get(k) or "").strip())}
+        set_quality_fractions(get_db(), name, **values)  # each checked by the studies' one fraction rule
     except studies.StudyError as e:
         return _annotators_page(error=str(e), status=400)
     return redirect(url_for("admin.annotators"))
