@@ -42,7 +42,7 @@ CORPUS: tuple[str, ...] = (
 
 # The few every input of every route gets in the default suite (the slow suite sends all of CORPUS): each stands
 # for a class of the findings.
-CORE: tuple[str, ...] = ("٣", "²", "99999999999999999999999", str(MAX_ID + 1), "-1", "", "a\x00b", "abc\u202edef",
+CORE: tuple[str, ...] = ("٣", "²", "٠.٥", "99999999999999999999999", str(MAX_ID + 1), "-1", "", "a\x00b", "abc\u202edef",
                          "../../etc/passwd", "m$\\bogus{$x", "=1+1", "<script>alert(1)</script>", "a" * 100_000)
 
 # JSON values beyond strings (bodies of the JSON routes).

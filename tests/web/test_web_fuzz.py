@@ -35,6 +35,7 @@ def _baselines_reach_the_handlers(fuzzer):
 def test_every_route_survives_the_core_corpus(fuzzer):
     _baselines_reach_the_handlers(fuzzer)
     fuzzer.sweep(fuzz.CORE, full=False)
+    print(f"{fuzzer.sent} requests")
     assert not fuzzer.failures, fuzzer.report()
 
 
@@ -42,4 +43,5 @@ def test_every_route_survives_the_core_corpus(fuzzer):
 def test_every_route_survives_the_whole_corpus(fuzzer):
     _baselines_reach_the_handlers(fuzzer)
     fuzzer.sweep(fuzz.CORPUS, full=True)
+    print(f"{fuzzer.sent} requests")
     assert not fuzzer.failures, fuzzer.report()
