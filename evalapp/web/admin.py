@@ -127,8 +127,9 @@ def exclude_annotator(annotator_id: int) -> ResponseReturnValue:
 
 
 def _annotators_page(error: Optional[str] = None, status: int = 200, notice: Optional[str] = None,
-                     new_link: Optional[dict] = None):
-    study = _study_arg()
+                     new_link: Optional[dict] = None, study: Optional[str] = None):
+    """The annotators page, for ``study`` (a GET's ``?study=``). The POSTs that answer with it show it for all
+    studies: a query string their form never sends must not turn a stored change into a 404."""
     quality = annotator_quality(get_db(), study)
     return render_template("admin/annotators.html", quality=quality, gold=list_gold_pairs(get_db()),
                            studies=catalog_overview(get_db())["studies"], study=study, error=error,
@@ -164,7 +165,7 @@ def annotator_access(annotator_id: int, action: str) -> ResponseReturnValue:
 @admin_required
 def annotators() -> ResponseReturnValue:
     """Annotator quality: agreement on repeats, position bias, time per judgment, gold accuracy."""
-    return _annotators_page()
+    return _annotators_page(study=_study_arg())
 
 
 @bp.get("/admin/annotators.json")
@@ -262,15 +263,8 @@ def update_study(name: str) -> ResponseReturnValue:
 def study_quality(name: str) -> ResponseReturnValue:
     """Set a study's ``repeat_fraction`` and ``gold_fraction`` (shares of served pairs, 0..1)."""
     try:
-        values = {}
-        for key in ("repeat_fraction", "gold_fraction"):
-            raw = (request.form.get(key) or "").strip()
-            if raw:
-                try:
-                    values[key] = float(raw)
-                except ValueError:
-                    raise studies.StudyError(f"{key} must be a number between 0 and 1, got {raw[:40]!r}") from None
-        set_quality_fractions(get_db(), name, **values)
+        values = {k: raw for k in ("repeat_fraction", "gold_fraction") if (raw := (request.form.get(k) or "").strip())}
+        set_quality_fractions(get_db(), name, **values)  # each checked by the studies' one fraction rule
     except studies.StudyError as e:
         return _annotators_page(error=str(e), status=400)
     return redirect(url_for("admin.annotators"))
