@@ -307,6 +307,10 @@ def build(arena: object, tmp: Path) -> Fuzzer:
                 {"admin": admin.csrf, "annotator": ann.csrf, "signed_out": anon_csrf}, upload)
     fz.cookies = {role: c.get_cookie("session").value for role, c in fz.clients.items()}
     fz.json_bodies["judge.api_judgments"] = {"assignment": pair["assignment"], "outcome": "left"}
+    # /play's script posts JSON with its CSRF header; no page form shows these bodies to the crawler
+    fz.json_bodies["play.start"] = {"task": "collect_wood", "episode": 0}
+    for endpoint in ("play.post_input", "play.finish", "play.discard", "play.resume"):
+        fz.json_bodies[endpoint] = {"tab": "fuzz"}
     _crawl(fz, admin, extra=[f"/login/{ann_token}", pair["left"]["url"], pair["right"]["url"]])
     fz.snapshot = fuzz.Snapshot(Path(app.config["DATABASE_URL"].removeprefix("sqlite:///")))
     return fz
