@@ -13,11 +13,12 @@ from .. import errors
 from ..clock import as_utc, utcnow
 from ..store import judging as sql
 from ..store.db import Database
+from . import votes
 
 __all__ = ["OUTCOMES", "MAX_WATCHED_MS", "JudgingError", "NoAssignment", "NotYours", "Expired", "InvalidJudgment",
            "judgment_view", "submit_judgment"]
 
-OUTCOMES = ("left", "right", "tie")
+OUTCOMES = ("left", "right", "tie", "both_bad")  # both_bad: only where the study offers it; rated as a tie
 MAX_WATCHED_MS = 24 * 3600 * 1000  # a day; anything above is a client bug, not a viewing time
 
 
@@ -96,14 +97,16 @@ def _check(row: sql.SubmitRow, assignment_id: int, outcome: str, levels: dict[st
 
 def submit_judgment(db: Database, annotator_id: int, assignment_id: int, outcome: str,
                     levels: Optional[dict[str, Any]] = None,
-                    watched_ms: Optional[dict[str, Any]] = None) -> tuple[dict[str, Any], bool]:
+                    watched_ms: Optional[dict[str, Any]] = None, criteria: Any = None,
+                    reason: Any = None) -> tuple[dict[str, Any], bool]:
     """Store the annotator's answer to ``assignment_id``; return ``(judgment_view, created)``.
 
     ``judgment_view`` includes ``done``, the annotator's number of judgments afterwards. The same
     assignment judged again returns the first judgment with ``created=False`` and stores nothing.
     Raises :class:`NoAssignment` (no such assignment), :class:`NotYours` (served to someone else),
     :class:`Expired` (past its expiry, unanswered), :class:`InvalidJudgment` (a value the study or
-    the task's rubric does not allow).
+    the task's rubric does not allow), or one of :mod:`evalapp.arena.votes`' (not earned yet, quota or daily cap
+    met, criteria or reason the study does not take).
     """
     if outcome not in OUTCOMES:
         raise InvalidJudgment(f"outcome must be one of {', '.join(OUTCOMES)}, got {outcome!r}")
@@ -117,10 +120,15 @@ def submit_judgment(db: Database, annotator_id: int, assignment_id: int, outcome
             if row.judgment is not None:
                 return dict(judgment_view(row.judgment), done=sql.count_done(conn, annotator_id)), False
             values = _check(row, assignment_id, outcome, levels or {}, watched_ms or {})
+            values.update(votes.check_vote(
+                conn, assignment_id, annotator_id, outcome,
+                {"left": values["left_watched_ms"], "right": values["right_watched_ms"]}, criteria, reason,
+                values["created_at"]))
             jid = sql.insert_judgment(conn, **values)
             view = judgment_view(sql.JudgmentValues(jid, assignment_id, outcome, values["left_level"],
                                                     values["right_level"], values["left_watched_ms"],
                                                     values["right_watched_ms"], values["created_at"]))
+            view.update(criteria=values["criteria"], reason=values["reason"])
             return dict(view, done=sql.count_done(conn, annotator_id)), True
     except sql.Duplicate:  # lost a race on the unique assignment_id (databases without BEGIN IMMEDIATE)
         with sql.reader(db) as conn:

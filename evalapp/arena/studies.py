@@ -17,15 +17,17 @@ from ..store import studies as rows
 from ..store.db import Database
 from ..store.studies import StudyRow
 from ..suggest import close_matches
+from .crowd_settings import CROWD_DEFAULTS, CROWD_FIELDS, CrowdSettingError, check_crowd_fields, crowd_dict
 from .schedulers import scheduler_names
 
 __all__ = ["FIELDS", "StudyError", "StudyExists", "NoSuchStudy", "study_dict", "create_study", "update_study",
            "get_study", "list_studies"]
 
 # the fields a study may be created or updated with (anything else is a programming error)
-FIELDS = ("agents", "tasks", "scheduler", "allow_ties", "ask_levels", "repeat_fraction", "gold_fraction", "active")
+FIELDS = ("agents", "tasks", "scheduler", "allow_ties", "ask_levels", "repeat_fraction", "gold_fraction",
+          "active") + CROWD_FIELDS
 DEFAULTS = {"agents": None, "tasks": None, "allow_ties": False, "ask_levels": False, "scheduler": "uniform",
-            "repeat_fraction": 0.0, "gold_fraction": 0.0, "active": True}
+            "repeat_fraction": 0.0, "gold_fraction": 0.0, "active": True, **CROWD_DEFAULTS}
 
 
 class StudyError(errors.InvalidInput, ValueError):
@@ -136,6 +138,10 @@ def _checked(db: Database, current: dict[str, Any], fields: dict[str, Any]) -> d
         (out.get("gold_fraction", current["gold_fraction"]) or 0.0)
     if total > 1.0:
         raise StudyError(f"repeat_fraction + gold_fraction must be at most 1, got {total:g}")
+    try:
+        out.update(check_crowd_fields(current, {k: v for k, v in fields.items() if k in CROWD_FIELDS}))
+    except CrowdSettingError as e:
+        raise StudyError(str(e)) from None
     return out
 
 
@@ -143,7 +149,7 @@ def study_dict(st: StudyRow) -> dict[str, Any]:
     return {"id": st.id, "name": st.name, "agents": st.agents, "tasks": st.tasks, "scheduler": st.scheduler,
             "allow_ties": st.allow_ties, "ask_levels": st.ask_levels, "repeat_fraction": st.repeat_fraction,
             "gold_fraction": st.gold_fraction or 0.0, "active": st.active,
-            "created_at": st.created_at.isoformat() if st.created_at else None}
+            "created_at": st.created_at.isoformat() if st.created_at else None, **crowd_dict(st)}
 
 
 def _valid_name(name: Any) -> str:

@@ -7,7 +7,8 @@ import click
 
 from .instance import _db, echo_rows, echo_table
 
-STUDY_COLUMNS = ["name", "open", "agents", "tasks", "scheduler", "ties", "levels", "repeats", "gold"]
+STUDY_COLUMNS = ["name", "open", "agents", "tasks", "scheduler", "ties", "levels", "repeats", "gold", "public",
+                 "quota", "cap", "watch"]
 
 
 def _study_row(d: dict) -> dict:
@@ -15,14 +16,16 @@ def _study_row(d: dict) -> dict:
             "agents": ",".join(d["agents"]) if d["agents"] is not None else "all",
             "tasks": f"{len(d['tasks'])} tasks" if d["tasks"] is not None else "all", "scheduler": d["scheduler"],
             "ties": "allowed" if d["allow_ties"] else "forced", "levels": "asked" if d["ask_levels"] else "",
-            "repeats": f"{d['repeat_fraction']:g}", "gold": f"{d['gold_fraction']:g}"}
+            "repeats": f"{d['repeat_fraction']:g}", "gold": f"{d['gold_fraction']:g}",
+            "public": "yes" if d["public"] else "no", "quota": d["quota"] or "", "cap": d["daily_cap"] or "",
+            "watch": d["min_watch"]}
 
 
 def _study_fields(agents: Optional[str], tasks: Optional[str], scheduler: Optional[str], ties: Optional[bool],
                   levels: Optional[bool], repeat_fraction: Optional[float], gold_fraction: Optional[float],
-                  is_open: Optional[bool]) -> dict:
+                  is_open: Optional[bool], **crowd: Any) -> dict:
     """The options given (None = not given); ``all`` for agents or tasks means every one."""
-    fields: dict[str, Any] = {}
+    fields: dict[str, Any] = {k: v for k, v in crowd.items() if v is not None}
     for key, v in (("agents", agents), ("tasks", tasks)):
         if v is not None:
             fields[key] = None if v.strip().lower() == "all" else v
@@ -42,9 +45,30 @@ def _study_options(f: Callable) -> Callable:
         click.option("--levels/--no-levels", "levels", default=None, help="Also ask the rubric level each video reached."),
         click.option("--repeat-fraction", type=float, default=None, help="Share of pairs re-served (sides swapped) to measure agreement."),
         click.option("--gold-fraction", type=float, default=None, help="Share of pairs drawn from the gold pairs."),
+        *CROWD_OPTIONS,
     ]):
         f = opt(f)
     return f
+
+
+CROWD_OPTIONS = [
+    click.option("--public/--private", "public", default=None,
+                 help="Open the study to its public link (`evalapp study link NAME`) for a crowd platform."),
+    click.option("--participant-params", default=None,
+                 help="Query parameter names: participant,study,session (default PROLIFIC_PID,STUDY_ID,SESSION_ID)."),
+    click.option("--quota", default=None, help="Judgments per participant; the completion code is shown after."),
+    click.option("--daily-cap", default=None, help="Judgments per annotator per UTC day (empty: no cap)."),
+    click.option("--min-watch", default=None, help="SECONDS since the pair was served, or PERCENT% of both videos."),
+    click.option("--completion-code", default=None, help="The code shown once the quota is met."),
+    click.option("--completion-url", default=None, help="Where a participant is sent once the quota is met."),
+    click.option("--instructions", default=None, help="The text of the instructions page (before the first pair)."),
+    click.option("--require-desktop/--any-device", "require_desktop", default=None,
+                 help="Tell phone and tablet participants, before they start, that a desktop is needed."),
+    click.option("--both-bad/--no-both-bad", "allow_both_bad", default=None, help="Offer a 'both bad' answer."),
+    click.option("--criteria", default=None,
+                 help="Comma-separated per-criterion questions, each answered left/right/same ('' for none)."),
+    click.option("--reason/--no-reason", "ask_reason", default=None, help="Ask a written reason with each vote."),
+]
 
 
 @click.group("study")
@@ -88,6 +112,17 @@ def study_set_cmd(ctx: click.Context, name: str, **opts: Any) -> None:
     if not fields:
         raise click.UsageError("nothing to change: give at least one option (see --help)")
     echo_table([_study_row(update_study(_db(ctx), name, **fields))], STUDY_COLUMNS)
+
+
+@study_group.command("link", epilog="Example: evalapp study link crowd-1 --url https://arena.example.org")
+@click.argument("name")
+@click.option("--url", "base", default=None, help="The address the app is served at (default: http://127.0.0.1:5000).")
+@click.pass_context
+def study_link_cmd(ctx: click.Context, name: str, base: Optional[str]) -> None:
+    """Print the study's public link for a crowd platform (its id parameters as placeholders)."""
+    from ..arena.crowd import public_link
+
+    click.echo(public_link(_db(ctx), name, base or "http://127.0.0.1:5000"))
 
 
 COMMANDS = (study_group,)

@@ -38,7 +38,7 @@ class JudgmentRow:
     video_right_id: int
     video_left_file: str
     video_right_file: str
-    outcome: str  # left | right | tie
+    outcome: str  # left | right | tie | both_bad (rated as a tie)
     left_level: Optional[int]
     right_level: Optional[int]
     left_watched_ms: Optional[int]
@@ -48,6 +48,8 @@ class JudgmentRow:
     repeat_of: Optional[int]  # assignment id this pair repeats (agreement checks)
     served_at: Optional[datetime]
     judged_at: Optional[datetime]
+    criteria: Optional[dict] = None  # per-criterion answers: question -> left | right | same
+    reason: Optional[str] = None
 
     @property
     def agent_a(self) -> str:
@@ -64,7 +66,7 @@ class JudgmentRow:
     @property
     def score_a(self) -> float:
         """1 = a won, 0 = b won, 0.5 = tie."""
-        if self.outcome == "tie":
+        if self.outcome in ("tie", "both_bad"):
             return 0.5
         left_won = self.outcome == "left"
         return 1.0 if left_won == self.a_on_left else 0.0
@@ -75,7 +77,7 @@ class JudgmentRow:
 
     @property
     def winner(self) -> str:
-        return "tie" if self.outcome == "tie" else (self.agent_left if self.outcome == "left" else self.agent_right)
+        return "tie" if self.score_a == 0.5 else (self.agent_left if self.outcome == "left" else self.agent_right)
 
 
 def judgments_query(study_id: Optional[int] = None, group: Optional[str] = None,
@@ -86,7 +88,8 @@ def judgments_query(study_id: Optional[int] = None, group: Optional[str] = None,
     q = (select(Judgment.id, Judgment.assignment_id, Study.name, Task.id, Task.group, la.name, ra.name,
                 lv.id, rv.id, lv.path, rv.path, Judgment.outcome, Judgment.left_level, Judgment.right_level,
                 Judgment.left_watched_ms, Judgment.right_watched_ms, Annotator.name, Annotator.excluded,
-                Assignment.repeat_of_id, Assignment.created_at, Judgment.created_at)
+                Assignment.repeat_of_id, Assignment.created_at, Judgment.created_at, Judgment.criteria,
+                Judgment.reason)
          .join(Assignment, Judgment.assignment_id == Assignment.id)
          .join(Study, Judgment.study_id == Study.id)
          .join(Task, Assignment.task_id == Task.id)
@@ -108,7 +111,8 @@ def judgment_rows_of(db: Database, study_id: Optional[int] = None, group: Option
     """De-blinded judgments in judging order (of one study / task group, if given)."""
     with db.session() as s:
         rows = s.execute(judgments_query(study_id, group, include_excluded)).all()
-    return [JudgmentRow(*r[:19], served_at=as_utc(r[19]), judged_at=as_utc(r[20])) for r in rows]
+    return [JudgmentRow(*r[:19], served_at=as_utc(r[19]), judged_at=as_utc(r[20]), criteria=r[21], reason=r[22])
+            for r in rows]
 
 
 def task_groups(db: Database) -> list[str]:

@@ -117,6 +117,39 @@ class Study(Base):
     gold_fraction: Mapped[float] = mapped_column(Float, default=0.0)  # share of pairs drawn from the gold pairs
     active: Mapped[bool] = mapped_column(Boolean, default=True)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    # crowd recruiting (``evalapp.arena.crowd``): a public link, what a participant owes and how a vote is earned
+    public: Mapped[bool] = mapped_column(Boolean, default=False, server_default="0")
+    participant_params: Mapped[Optional[list[Any]]] = mapped_column(JSON, nullable=True)  # [pid, study, session]
+    quota: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)  # judgments per participant
+    daily_cap: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)  # judgments per annotator per UTC day
+    min_watch_s: Mapped[Optional[float]] = mapped_column(Float, nullable=True)  # seconds since served
+    min_watch_share: Mapped[Optional[float]] = mapped_column(Float, nullable=True)  # share of each video played
+    completion_code: Mapped[str] = mapped_column(String(200), default="", server_default="")
+    completion_url: Mapped[str] = mapped_column(String(1000), default="", server_default="")
+    instructions: Mapped[str] = mapped_column(Text, default="", server_default="")
+    require_desktop: Mapped[bool] = mapped_column(Boolean, default=False, server_default="0")
+    allow_both_bad: Mapped[bool] = mapped_column(Boolean, default=False, server_default="0")
+    criteria: Mapped[Optional[list[Any]]] = mapped_column(JSON, nullable=True)  # questions answered left/right/same
+    ask_reason: Mapped[bool] = mapped_column(Boolean, default=False, server_default="0")
+
+
+class Participant(Base):
+    """A crowd platform's participant in one public study: the annotator made for them on first opening the link
+    (no admin step). ``session_id`` is the platform session the participant id was first seen with: the same id with
+    another session is refused, so knowing someone's participant id alone does not open their work."""
+
+    __tablename__ = "participant"
+    __table_args__ = (UniqueConstraint("study_id", "participant_id", name="uq_participant_study_pid"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    study_id: Mapped[int] = mapped_column(ForeignKey("study.id"), index=True)
+    annotator_id: Mapped[int] = mapped_column(ForeignKey("annotator.id"), unique=True)
+    participant_id: Mapped[str] = mapped_column(String(64))
+    platform_study_id: Mapped[str] = mapped_column(String(64), default="")
+    session_id: Mapped[str] = mapped_column(String(64), default="")
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    started_at: Mapped[Optional[datetime]] = mapped_column(DateTime(timezone=True), nullable=True)
+    completed_at: Mapped[Optional[datetime]] = mapped_column(DateTime(timezone=True), nullable=True)  # code shown
 
 
 class Annotator(Base):
@@ -172,12 +205,14 @@ class Judgment(Base):
     assignment_id: Mapped[int] = mapped_column(ForeignKey("assignment.id"), unique=True)
     study_id: Mapped[int] = mapped_column(ForeignKey("study.id"), index=True)
     annotator_id: Mapped[int] = mapped_column(ForeignKey("annotator.id"), index=True)
-    outcome: Mapped[str] = mapped_column(String(8))  # left | right | tie
+    outcome: Mapped[str] = mapped_column(String(8))  # left | right | tie | both_bad (counted as a tie)
     left_level: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)
     right_level: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)
     left_watched_ms: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)
     right_watched_ms: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow, index=True)
+    criteria: Mapped[Optional[dict[str, Any]]] = mapped_column(JSON, nullable=True)  # question -> left|right|same
+    reason: Mapped[Optional[str]] = mapped_column(Text, nullable=True)
 
     assignment: Mapped[Assignment] = relationship(back_populates="judgment")
 

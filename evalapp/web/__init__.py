@@ -36,7 +36,7 @@ class IdConverter(IntegerConverter):
 
 
 def init_app(app: Flask) -> None:
-    from . import admin, auth, errors, judge
+    from . import admin, auth, crowd, errors, judge
 
     # Flask's defaults already hold keys for these, so setdefault would not apply: set them unless
     # a deployment chose a stricter value itself.
@@ -79,6 +79,7 @@ def init_app(app: Flask) -> None:
     app.register_blueprint(auth.bp)
     app.register_blueprint(judge.bp)
     app.register_blueprint(admin.bp)
+    app.register_blueprint(crowd.bp)
     from . import jobs  # rollout jobs, reference videos, programmatic leaderboard (evalapp.rollout)
 
     app.register_blueprint(jobs.bp)

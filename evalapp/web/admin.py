@@ -197,7 +197,18 @@ def _study_form() -> dict[str, Any]:
     return {"agents": agents or None, "tasks": (f.get("tasks") or "").strip() or None,
             "scheduler": (f.get("scheduler") or "uniform").strip(), "allow_ties": f.get("allow_ties") == "on",
             "ask_levels": f.get("ask_levels") == "on", "repeat_fraction": (f.get("repeat_fraction") or "0").strip(),
-            "gold_fraction": (f.get("gold_fraction") or "0").strip()}
+            "gold_fraction": (f.get("gold_fraction") or "0").strip(), **_crowd_form(f)}
+
+
+def _crowd_form(f: Any) -> dict[str, Any]:
+    """The crowd part of the study form (checked by ``evalapp.arena.crowd_settings``)."""
+    out: dict[str, Any] = {k: f.get(k) == "on" for k in ("public", "require_desktop", "allow_both_bad", "ask_reason")}
+    for k in ("participant_params", "quota", "daily_cap", "min_watch", "completion_code", "completion_url",
+              "instructions", "criteria"):
+        out[k] = (f.get(k) or "").strip()
+    out["participant_params"] = out["participant_params"] or None
+    out["criteria"] = out["criteria"] or None
+    return out
 
 
 def _study_page(study: Optional[dict], error: Optional[str] = None, status: int = 200, form: Optional[dict] = None,
@@ -213,7 +224,8 @@ def _study_page(study: Optional[dict], error: Optional[str] = None, status: int 
 @admin_required
 def new_study() -> ResponseReturnValue:
     return _study_page(None, form={"agents": None, "tasks": None, "scheduler": "uniform", "allow_ties": False,
-                                   "ask_levels": False, "repeat_fraction": 0.0, "gold_fraction": 0.0})
+                                   "ask_levels": False, "repeat_fraction": 0.0, "gold_fraction": 0.0,
+                                   "participant_params": None})
 
 
 @bp.post("/admin/studies")

@@ -13,17 +13,17 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from flask import Blueprint, abort, current_app, jsonify, render_template, request, send_file
+from flask import Blueprint, abort, current_app, jsonify, redirect, render_template, request, send_file, url_for
 from flask.typing import ResponseReturnValue
 
-from ..arena import judgments, serving, videos
+from ..arena import crowd, judgments, serving, videos
 from ..errors import InvalidInput
 from .auth import current_user, login_required
 from .db import get_db
 
 bp = Blueprint("judge", __name__)
 
-BODY_KEYS = {"assignment", "outcome", "levels", "watched_ms"}
+BODY_KEYS = {"assignment", "outcome", "levels", "watched_ms", "criteria", "reason"}
 SIDE_KEYS = {"left", "right"}
 MAX_ID = 2**62
 
@@ -52,7 +52,12 @@ def page() -> ResponseReturnValue:
     study = request.args.get("study") or None
     if study is not None and len(study) > 120:
         raise BadRequest("study must be a study name (at most 120 characters)")
-    return render_template("judge.html", done=serving.count_judgments(get_db(), current_user().id), study=study)
+    g = crowd.gate(get_db(), current_user().id, study)
+    if g.completion is not None and crowd.participant_for(get_db(), current_user().id) is not None:
+        return redirect(url_for("crowd.complete", name=g.study))
+    done = g.progress["done"] if g.progress else serving.count_judgments(get_db(), current_user().id)
+    return render_template("judge.html", done=done, quota=(g.progress or {}).get("quota"),
+                           study=study or (g.study if g.progress else None))
 
 
 def _served_json(p: serving.ServedPair) -> dict[str, Any]:
@@ -77,11 +82,19 @@ def api_next() -> ResponseReturnValue:
         raise BadRequest("study must be a study name (at most 120 characters)")
     user = current_user()
     db = get_db()
-    p = serving.next_assignment(db, user.id, ttl_s=float(current_app.config["ASSIGNMENT_TTL_S"]), study=study)
+    g = crowd.gate(db, user.id, study)  # a participant's own study; a met quota or daily cap instead of a pair
+    if g.completion is not None or g.capped is not None:
+        return jsonify({"assignment": None, "done": g.progress["done"], "progress": g.progress,
+                        "completion": g.completion, "message": g.capped or "You have finished this study. Thank you!"})
+    p = serving.next_assignment(db, user.id, ttl_s=float(current_app.config["ASSIGNMENT_TTL_S"]), study=g.study)
     if p is None:
         return jsonify({"assignment": None, "done": serving.count_judgments(db, user.id),
                         "message": "There are no more pairs for you to judge right now. Thank you!"})
-    return jsonify(_served_json(p))
+    out = _served_json(p)
+    if g.progress is not None:
+        out["done"], out["progress"] = g.progress["done"], g.progress
+    out["vote"] = g.vote
+    return jsonify(out)
 
 
 def _parse_sides(body: dict, key: str) -> dict[str, Any]:
@@ -118,7 +131,8 @@ def parse_judgment_body(raw: bytes) -> dict[str, Any]:
     if not isinstance(outcome, str) or outcome not in judgments.OUTCOMES:
         raise BadRequest(f"outcome must be one of {', '.join(judgments.OUTCOMES)}")
     return {"assignment_id": aid, "outcome": outcome, "levels": _parse_sides(body, "levels"),
-            "watched_ms": _parse_sides(body, "watched_ms")}
+            "watched_ms": _parse_sides(body, "watched_ms"), "criteria": body.get("criteria"),
+            "reason": body.get("reason")}
 
 
 @bp.post("/api/judgments")

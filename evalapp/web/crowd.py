@@ -1,0 +1,75 @@
+"""The crowd path: a study's public link, its instructions page, and the completion page.
+
+``GET  /s/<name>?PROLIFIC_PID=..&STUDY_ID=..&SESSION_ID=..``  opens (or resumes) the participant's annotator, signs
+this browser in as them (the session cookie of :mod:`evalapp.web.auth`, bound to the annotator's credential
+generation) and shows the instructions with **Start**
+``POST /s/<name>/start``   records the start and goes to the judging page
+``GET  /s/<name>/complete`` the completion code (redirects to the completion URL with ``?go=1``)
+
+The rules (which ids, quota, completion) are :mod:`evalapp.arena.crowd`'s.
+"""
+from __future__ import annotations
+
+import re
+
+from flask import Blueprint, abort, redirect, render_template, request, session, url_for
+from flask.typing import ResponseReturnValue
+
+from ..arena import crowd
+from ..store.judging import judgeable_videos, reader, task_rows
+from .auth import current_user, login_required
+from .db import get_db
+
+bp = Blueprint("crowd", __name__)
+
+PHONE_UA = re.compile(r"Mobi|Android|iPhone|iPad|iPod")  # what phones and tablets put in their User-Agent
+
+
+def _study_tasks(st: crowd.StudyRow) -> list[dict]:
+    """The study's tasks that have videos to judge, with their rubrics (what the instructions show)."""
+    with reader(get_db()) as conn:
+        present = {v.task_id for v in judgeable_videos(conn, st.agents, st.tasks)}
+        return [{"id": t.id, "title": t.title, "description": t.description, "rubric": t.rubric or []}
+                for t in task_rows(conn) if t.id in present]
+
+
+def _phone() -> bool:
+    return bool(PHONE_UA.search(request.headers.get("User-Agent", "")))
+
+
+@bp.get("/s/<name>")
+def open_link(name: str) -> ResponseReturnValue:
+    db = get_db()
+    st, p = crowd.open_participant(db, name, request.args)
+    session.clear()
+    session["annotator_id"] = p.annotator_id
+    session["credential_generation"] = p.generation
+    session.permanent = True
+    _, progress = crowd.completion_for(db, p.annotator_id, st.name)
+    return render_template("crowd/instructions.html", study=st, tasks=_study_tasks(st), progress=progress,
+                           resumed=p.started_at is not None, phone=_phone())
+
+
+def _own_participant(name: str) -> crowd.ParticipantRow:
+    p = crowd.participant_for(get_db(), current_user().id)
+    if p is None or p.study != name:
+        abort(403, description="this page is for the study's participants: open your crowd platform link")
+    return p
+
+
+@bp.post("/s/<name>/start")
+@login_required
+def start(name: str) -> ResponseReturnValue:
+    p = _own_participant(name)
+    crowd.start(get_db(), p)
+    return redirect(url_for("judge.page", study=name))
+
+
+@bp.get("/s/<name>/complete")
+@login_required
+def complete(name: str) -> ResponseReturnValue:
+    _own_participant(name)
+    st, c = crowd.completion_for(get_db(), current_user().id, name)
+    if c["met"] and c["url"] and request.args.get("go") == "1":
+        return redirect(c["url"])
+    return render_template("crowd/complete.html", study=st, completion=c)
