@@ -23,13 +23,17 @@
     title: $("task-title"), description: $("task-description"), rubric: $("rubric"),
     play: $("play"), seek: $("seek"), time: $("time"), done: $("done"), status: $("status"),
     levels: { left: $("levels-left"), right: $("levels-right") },
-    buttons: { left: $("btn-left"), right: $("btn-right"), tie: $("btn-tie") },
+    buttons: { left: $("btn-left"), right: $("btn-right"), tie: $("btn-tie"), both_bad: $("btn-both_bad") },
     empty: $("empty"), emptyMessage: $("empty-message"),
+    extra: $("extra"), criteria: $("criteria"), reasonBox: $("reason-box"), reason: $("reason"),
   };
 
   let current = null;            // the /api/next answer being judged
   let levels = { left: null, right: null };
   let watched = { left: 0, right: 0 };
+  let answers = {};              // per-criterion answers: question -> left | right | same
+  let shownAt = 0;               // when this pair was shown (the study's seconds rule; the server counts its own)
+  let watchOk = true;            // the study's watch rule is met for this pair
   let busy = false;              // a POST or a load is in flight
   const clock = { playing: false, pos0: 0, t0: 0, rate: 1, holding: false };
   const lastSet = { left: -1, right: -1 };  // what we last assigned to currentTime (to tell our seeks from others')
@@ -113,6 +117,21 @@
   }
 
   let lastFrame = performance.now();
+  let lastWatchNote = 0;
+  const SLACK_MS = 250;          // the server's allowance for a video stopped a frame before its end
+  function watchLeft(now) {
+    const v = (current && current.vote) || {};
+    let left = 0;
+    if (v.min_watch_s) left = Math.max(left, v.min_watch_s - (now - shownAt) / 1000);
+    if (v.min_watch_share) {
+      for (const side of ["left", "right"]) {
+        const d = videos[side].duration;
+        const need = isFinite(d) && d > 0 ? v.min_watch_share * d * 1000 - SLACK_MS : Infinity;
+        left = Math.max(left, (need - watched[side]) / 1000 / clock.rate);
+      }
+    }
+    return left;
+  }
   function tick(now) {
     const dt = now - lastFrame;
     lastFrame = now;
@@ -157,6 +176,12 @@
       }
       if (m >= duration() && duration() > 0) pause();
       render(m);
+    }
+    if (current && !watchOk && now - lastWatchNote > 250) {
+      lastWatchNote = now;
+      const left = watchLeft(now);
+      if (left <= 0) { watchOk = true; status(""); updateButtons(); }
+      else status(`Watch a little longer: ${left.toFixed(1)} s before you can choose.`);
     }
     requestAnimationFrame(tick);
   }
@@ -218,10 +243,54 @@
   function levelsReady() {
     return !current.study.ask_levels || (levels.left !== null && levels.right !== null);
   }
+  function extrasReady() {
+    const v = current.vote || {};
+    const crit = (v.criteria || []).every((q) => answers[q]);
+    return crit && (!v.reason || ui.reason.value.trim().length > 0);
+  }
+
+  function buildExtras(pair) {
+    const v = pair.vote || {};
+    answers = {};
+    ui.criteria.innerHTML = "";
+    (v.criteria || []).forEach((q) => {
+      const row = document.createElement("div");
+      row.className = "criterion";
+      row.setAttribute("role", "radiogroup");
+      row.setAttribute("aria-label", q);
+      const label = document.createElement("span");
+      label.className = "criterion-q";
+      label.textContent = q;
+      row.appendChild(label);
+      for (const a of ["left", "same", "right"]) {
+        const b = document.createElement("button");
+        b.type = "button";
+        b.textContent = a === "same" ? "Same" : a === "left" ? "Left" : "Right";
+        b.dataset.answer = a;
+        b.setAttribute("role", "radio");
+        b.setAttribute("aria-checked", "false");
+        b.addEventListener("click", () => {
+          answers[q] = a;
+          row.querySelectorAll("button").forEach((x) => {
+            x.classList.toggle("chosen", x === b);
+            x.setAttribute("aria-checked", x === b ? "true" : "false");
+          });
+          updateButtons();
+        });
+        row.appendChild(b);
+      }
+      ui.criteria.appendChild(row);
+    });
+    ui.reason.value = "";
+    ui.reasonBox.hidden = !v.reason;
+    ui.extra.hidden = !(v.reason || (v.criteria || []).length);
+    ui.buttons.both_bad.hidden = !v.both_bad;
+  }
+  ui.reason.addEventListener("input", () => updateButtons());
 
   function updateButtons() {
-    const ok = !!current && !busy && levelsReady();
-    for (const k of ["left", "right", "tie"]) ui.buttons[k].disabled = !ok;
+    const ok = !!current && !busy && levelsReady() && extrasReady() && watchOk;
+    for (const k of ["left", "right", "tie", "both_bad"]) ui.buttons[k].disabled = !ok;
     if (current && current.study.ask_levels && !levelsReady()) status("Mark the level each video reached, then choose.");
   }
 
@@ -229,6 +298,9 @@
     current = pair;
     levels = { left: null, right: null };
     watched = { left: 0, right: 0 };
+    shownAt = performance.now();
+    watchOk = !(pair.vote && (pair.vote.min_watch_s || pair.vote.min_watch_share));
+    buildExtras(pair);
     pause();
     rebase(0, performance.now());
     ui.title.textContent = pair.task.title;
@@ -259,6 +331,19 @@
     for (const side of ["left", "right"]) videos[side].addEventListener("canplay", onReady, { once: true });
   }
 
+  function completed(c) {
+    finished("You have finished this study. Thank you!");
+    $("completion").hidden = !c.code && !c.url;
+    $("completion-code").textContent = c.code || "";
+    $("completion-code").hidden = !c.code;
+    const link = $("completion-link");
+    if (c.url) {
+      link.href = c.url;
+      link.hidden = false;
+      setTimeout(() => window.location.assign(c.url), 3000);  // the platform records the completion there
+    }
+  }
+
   function finished(message) {
     current = null;
     pause();
@@ -284,6 +369,7 @@
       const { res, body } = await api(NEXT_URL);
       if (!res.ok) { status(body.message || `Could not load a pair (HTTP ${res.status}).`, true); return; }
       if (typeof body.done === "number") ui.done.textContent = String(body.done);
+      if (body.completion) { completed(body.completion); return; }
       if (body.assignment === null) { finished(body.message); return; }
       root.classList.remove("finished");
       ui.empty.hidden = true;
@@ -300,6 +386,8 @@
   async function judge(outcome) {
     if (!current || busy) return;
     if (outcome === "tie" && !current.study.allow_ties) return;
+    if (outcome === "both_bad" && !(current.vote && current.vote.both_bad)) return;
+    if (!watchOk || !extrasReady()) { updateButtons(); return; }
     if (!levelsReady()) { status("Mark the level each video reached first.", true); return; }
     busy = true;
     updateButtons();
@@ -309,6 +397,9 @@
       watched_ms: { left: Math.round(watched.left), right: Math.round(watched.right) },
     };
     if (current.study.ask_levels) payload.levels = { left: levels.left, right: levels.right };
+    const v = current.vote || {};
+    if ((v.criteria || []).length) payload.criteria = Object.assign({}, answers);
+    if (v.reason) payload.reason = ui.reason.value.trim();
     try {
       const { res, body } = await api(POST_URL, {
         method: "POST", body: JSON.stringify(payload),
@@ -334,7 +425,7 @@
     }
   }
 
-  for (const k of ["left", "right", "tie"]) ui.buttons[k].addEventListener("click", () => judge(k));
+  for (const k of ["left", "right", "tie", "both_bad"]) ui.buttons[k].addEventListener("click", () => judge(k));
 
   // ------------------------------------------------------------------ keyboard
   document.addEventListener("keydown", (e) => {

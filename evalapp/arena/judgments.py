@@ -49,6 +49,7 @@ def judgment_view(j: sql.JudgmentValues) -> dict[str, Any]:
         "id": j.id, "assignment": j.assignment_id, "outcome": j.outcome,
         "levels": {"left": j.left_level, "right": j.right_level},
         "watched_ms": {"left": j.left_watched_ms, "right": j.right_watched_ms},
+        "criteria": j.criteria, "reason": j.reason,
         "created_at": created.isoformat() if created else None,
     }
 
@@ -127,8 +128,8 @@ def submit_judgment(db: Database, annotator_id: int, assignment_id: int, outcome
             jid = sql.insert_judgment(conn, **values)
             view = judgment_view(sql.JudgmentValues(jid, assignment_id, outcome, values["left_level"],
                                                     values["right_level"], values["left_watched_ms"],
-                                                    values["right_watched_ms"], values["created_at"]))
-            view.update(criteria=values["criteria"], reason=values["reason"])
+                                                    values["right_watched_ms"], values["created_at"],
+                                                    values["criteria"], values["reason"]))
             return dict(view, done=sql.count_done(conn, annotator_id)), True
     except sql.Duplicate:  # lost a race on the unique assignment_id (databases without BEGIN IMMEDIATE)
         with sql.reader(db) as conn:

@@ -42,6 +42,8 @@ class BadDetails(errors.InvalidInput):
 
 
 def _watch(rules: sql.VoteRules, watched: dict[str, Optional[int]], now: datetime) -> None:
+    if not rules.min_watch_s and not rules.min_watch_share:
+        return  # no rule: the report is stored as sent (it is only a figure then)
     elapsed_ms = max(0.0, (now - rules.served_at).total_seconds() * 1000)
     for side in ("left", "right"):
         w = watched.get(side)

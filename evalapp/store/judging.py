@@ -93,6 +93,8 @@ class JudgmentValues(NamedTuple):
     left_watched_ms: Optional[int]
     right_watched_ms: Optional[int]
     created_at: datetime
+    criteria: Optional[dict] = None
+    reason: Optional[str] = None
 
 
 class SubmitRow(NamedTuple):
@@ -182,7 +184,8 @@ _Q_CLASH = select(Assignment.id).where(
     or_(and_(Assignment.left_video_id == bindparam("a"), Assignment.right_video_id == bindparam("b")),
         and_(Assignment.left_video_id == bindparam("b"), Assignment.right_video_id == bindparam("a")))).limit(1)
 _JUDGMENT_COLS = (Judgment.id, Judgment.assignment_id, Judgment.outcome, Judgment.left_level, Judgment.right_level,
-                  Judgment.left_watched_ms, Judgment.right_watched_ms, Judgment.created_at)
+                  Judgment.left_watched_ms, Judgment.right_watched_ms, Judgment.created_at, Judgment.criteria,
+                  Judgment.reason)
 _Q_JUDGMENT = select(*_JUDGMENT_COLS).where(Judgment.assignment_id == bindparam("assignment"))
 _Q_SUBMIT = (
     select(Assignment.annotator_id, Assignment.study_id, Assignment.expires_at, Study.allow_ties,

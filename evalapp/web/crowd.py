@@ -41,7 +41,8 @@ def _phone() -> bool:
 def open_link(name: str) -> ResponseReturnValue:
     db = get_db()
     st, p = crowd.open_participant(db, name, request.args)
-    session.clear()
+    if (session.get("annotator_id"), session.get("credential_generation")) != (p.annotator_id, p.generation):
+        session.clear()  # someone else's session (a shared computer): this participant's replaces it
     session["annotator_id"] = p.annotator_id
     session["credential_generation"] = p.generation
     session.permanent = True
