@@ -95,6 +95,27 @@ def ratings_cmd(file: str, anchor: str, bootstrap: int, seed: int, fmt: str, tas
     click.echo(format_leaderboard(board, fmt), nl=False)
 
 
+def _crowd_simulation(strengths: np.ndarray, annotators: int, judgments: int, random_share: float, alpha: float,
+                      studies: int, seed: int, as_json: bool) -> None:
+    """``evalapp simulate --annotators N``: random voters, the outlier check, tau with and without the flagged."""
+    from .crowd_sim import CrowdSimConfig, simulate_crowd_studies
+
+    per = judgments // annotators
+    if per < 1:
+        raise click.BadParameter(f"--judgments {judgments} over {annotators} annotators is less than one each")
+    out = simulate_crowd_studies(CrowdSimConfig(strengths, annotators, per, random_share, alpha), studies, seed)
+    if as_json:
+        click.echo(json.dumps(out, indent=2))
+        return
+    click.echo(f"{studies} crowd stud{'y' if studies == 1 else 'ies'}: {len(strengths)} agents, {annotators} "
+               f"annotators x {per} judgments, {random_share:.0%} voting at random; outlier test alpha {alpha:g}")
+    click.echo(f"random voters flagged: {out['random_flagged']} of {out['random']} "
+               f"({out['random_flagged_share'] if out['random'] else 0:.1%}); honest annotators flagged: "
+               f"{out['honest_flagged']} of {out['honest']} ({out['false_flag_share'] or 0:.1%})")
+    click.echo(f"Kendall tau (mean): clean study {out['tau_clean']:.3f}, as judged {out['tau_judged']:.3f}, "
+               f"flagged excluded {out['tau_excluded']:.3f}")
+
+
 @click.command("simulate")
 @click.option("--agents", "k", default=7, show_default=True, type=click.IntRange(2, 200))
 @click.option("--tasks", "t", default=30, show_default=True, type=click.IntRange(1, 10_000))
@@ -115,15 +136,25 @@ def ratings_cmd(file: str, anchor: str, bootstrap: int, seed: int, fmt: str, tas
               help="Bootstrap rounds for the final intervals (interval coverage).")
 @click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256),
               help="Processes to run the studies in (each study has its own seed: the figures do not change).")
+@click.option("--annotators", default=None, type=click.IntRange(2, 100_000),
+              help="A crowd study instead: this many annotators share the judgments; with --random-annotators.")
+@click.option("--random-annotators", default=0.2, show_default=True, type=click.FloatRange(0, 1),
+              help="With --annotators: the share of annotators who answer at random (the outlier check's prey).")
+@click.option("--outlier-alpha", default=0.01, show_default=True, type=click.FloatRange(1e-9, 0.5),
+              help="With --annotators: the outlier test's false-positive rate.")
 @click.option("--json", "as_json", is_flag=True, help="Print the full summary as JSON.")
 def simulate_cmd(k: int, t: int, n: int, scheduler: str, annotator_noise: float, position_bias: float, seed: int,
                  studies: int, top: float, bottom: float, batch: int, bootstrap: int, workers: int,
-                 as_json: bool) -> None:
+                 annotators: int | None, random_annotators: float, outlier_alpha: float, as_json: bool) -> None:
     """Simulated studies with known Bradley-Terry strengths through the real scheduler and rating code.
 
     Reports Kendall tau to the truth, 95% interval coverage and the judgments needed to reach and then hold
     tau >= 0.9. Example: evalapp simulate --agents 7 --judgments 2000 --scheduler active --studies 20
     """
+    if annotators is not None:
+        _crowd_simulation(strengths_between(top, bottom, k), annotators, n, random_annotators, outlier_alpha, studies,
+                          seed, as_json)
+        return
     if annotator_noise + position_bias > 1.0:
         raise click.BadParameter("annotator noise + position bias must not exceed 1")
     cfg = SimConfig(strengths=strengths_between(top, bottom, k), judgments=n, scheduler=scheduler, n_tasks=t,

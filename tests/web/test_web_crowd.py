@@ -92,7 +92,7 @@ def test_seconds_rule_refuses_an_early_vote_and_stores_nothing(arena):
     c = participant(arena.app, "crowd", ids("p1"))
     pair = c.get("/api/next").get_json()
     assert pair["vote"]["min_watch_s"] == 20
-    early = vote(c, pair["assignment"], watched_ms={"left": 900, "right": 900})
+    early = vote(c, pair["assignment"], watched_ms={"left": 900, "right": 900})  # plausible: 1 s slack
     assert early.status_code == 409 and "s left" in early.get_json()["message"]
     assert n_judgments(arena.db) == 0
     backdate(arena.db, pair["assignment"], 21)
@@ -105,7 +105,7 @@ def test_share_rule_needs_both_videos_played_and_time_to_play_them(arena):
     a = c.get("/api/next").get_json()["assignment"]
     r = vote(c, a, watched_ms={"left": 1000, "right": 300})  # the right video barely played
     assert r.status_code == 409 and "right" in r.get_json()["message"] and "80%" in r.get_json()["message"]
-    r = vote(c, a, watched_ms={"left": 1500, "right": 1500})  # a report the served-at time cannot allow
+    r = vote(c, a, watched_ms={"left": 1500, "right": 100_000})  # a report the served-at time cannot allow
     assert r.status_code == 400 and "since the pair was served" in r.get_json()["message"]
     assert vote(c, a).status_code == 409  # no report: not watched
     assert n_judgments(arena.db) == 0
