@@ -14,6 +14,7 @@ from ..store.db import Database
 from ..store.judgments import JudgmentRow
 from .leaderboards import judgment_rows
 from .studies import update_study
+from .trust import OUTLIER_ALPHA, trust_figures
 
 __all__ = ["GoldPairError", "GOLD_EXPECTED", "PAIR_LABELS", "add_gold_pair", "set_quality_fractions",
            "repeat_labels", "annotator_quality"]
@@ -162,7 +163,8 @@ def _overall(repeats: dict[str, tuple[list[int], list[int]]], g_ans: list[str], 
 def annotator_quality(db: Database, study: Optional[str] = None) -> dict[str, Any]:
     """Per annotator: judgments, agreement on repeats (raw and Cohen's kappa), position bias (share of
     "left" among decided judgments with a 95% Wilson interval), time per judgment (served -> judged),
-    gold accuracy (with its interval).
+    gold accuracy (with its interval), agreement with the consensus of the others and the outlier test on it
+    (``outlier``, at the false-positive rate ``outlier_alpha``; :mod:`evalapp.arena.trust`).
 
     Returns {"annotators": [...], "overall": {"repeats", "agreement", "kappa", "alpha", "gold", "gold_accuracy"}}.
     Excluded annotators are listed (flagged): quality is how an admin decides whom to exclude.
@@ -173,6 +175,7 @@ def annotator_quality(db: Database, study: Optional[str] = None) -> dict[str, An
     by_name: dict[str, list[JudgmentRow]] = {}
     for r in judged:
         by_name.setdefault(r.annotator, []).append(r)
+    trust = trust_figures(judged)
     out = []
     all_ans: list[str] = []
     all_exp: list[str] = []
@@ -182,4 +185,10 @@ def annotator_quality(db: Database, study: Optional[str] = None) -> dict[str, An
         all_ans += g_ans
         all_exp += g_exp
         out.append(_annotator_row(a, mine, repeats.get(a["name"], ([], [])), g_ans, g_exp))
-    return {"annotators": out, "overall": _overall(repeats, all_ans, all_exp), "study": study}
+        out[-1].update(trust.get(a["name"], _NO_TRUST))
+    return {"annotators": out, "overall": _overall(repeats, all_ans, all_exp), "study": study,
+            "outlier_alpha": OUTLIER_ALPHA}
+
+
+_NO_TRUST = {"consensus_tested": 0, "consensus_agreement": None, "consensus_expected": None, "outlier_p": None,
+             "outlier": False, "shared_pairs": 0, "shared_agreement": None}

@@ -66,6 +66,24 @@ def export_judgments_cmd(ctx: click.Context, fmt: str, study: Optional[str], out
     click.echo(f"wrote {text.count(chr(10)) - (1 if fmt == 'csv' else 0)} judgments to {out}", err=True)
 
 
+@export_group.command("annotators", epilog="Example: evalapp export annotators --study crowd-1 --format csv --out pay.csv")
+@click.option("--study", required=True, help="The study whose annotators to list.")
+@click.option("--format", "fmt", type=click.Choice(["csv", "json"]), default="csv")
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=None, help="File to write (default: stdout).")
+@click.pass_context
+def export_annotators_cmd(ctx: click.Context, study: str, fmt: str, out: Optional[Path]) -> None:
+    """For paying a study's annotators: participant id, judgments, time spent, median seconds per judgment, gold
+    accuracy, flags, excluded, completion code given."""
+    from ..arena.payments import export_annotators
+
+    text = export_annotators(_db(ctx), study, fmt)
+    if out is None:
+        click.echo(text, nl=False)
+        return
+    write_text(out, text)
+    click.echo(f"wrote the annotators of {study} to {out}", err=True)
+
+
 @export_group.command("rollouts", epilog="Example: evalapp export rollouts --format minestudio --out trajectories/")
 @click.option("--format", "fmt", type=click.Choice(["minestudio"]), default="minestudio",
               help="minestudio: MineStudio v2 trajectories (minestudio.trajectory schema 1), one attempt per video.")
