@@ -29,7 +29,8 @@ from ..store.studies import StudyRow
 from .crowd_settings import PROLIFIC_PARAMS
 from .serving import NoStudy, find_study
 
-__all__ = ["StudyRow", "ParticipantRow", "ID_PATTERN", "CrowdError", "Gate", "params_of", "public_link", "open_participant", "gate",
+__all__ = ["StudyRow", "ParticipantRow", "ID_PATTERN", "CrowdError", "Gate", "params_of", "public_link",
+           "open_participant", "gate",
            "day_start", "participant_for", "vote_options", "start", "completion_for"]
 
 ID_PATTERN = re.compile(r"[A-Za-z0-9_-]{1,64}")  # Prolific ids are 24 hex digits; MTurk's upper-case alphanumerics

@@ -63,7 +63,9 @@ def set_quality_fractions(db: Database, study: str, repeat_fraction: float | Non
 
 
 def _winner_video(row: JudgmentRow) -> int | None:
-    return None if row.outcome in ("tie", "both_bad") else (row.video_left_id if row.outcome == "left" else row.video_right_id)
+    if row.outcome in ("tie", "both_bad"):
+        return None
+    return row.video_left_id if row.outcome == "left" else row.video_right_id
 
 
 def _pair_label(row: JudgmentRow, first_video: int) -> int:

@@ -61,9 +61,11 @@ def test_a_second_participant_sees_none_of_the_firsts_work(arena):
 ])
 def test_malformed_ids_are_refused(arena, query, status):
     crowd_study(arena)
-    r = arena.app.test_client().get("/s/crowd", query_string=query)
-    assert r.status_code == status and "PROLIFIC_PID" in r.get_data(as_text=True) or "SESSION_ID" in \
-        r.get_data(as_text=True) or "STUDY_ID" in r.get_data(as_text=True)
+    c = arena.app.test_client()
+    r = c.get("/s/crowd", query_string=query)
+    text = r.get_data(as_text=True)
+    assert r.status_code == status and any(p in text for p in ("PROLIFIC_PID", "STUDY_ID", "SESSION_ID"))
+    assert c.get("/api/next").status_code == 401  # nobody signed in
     with arena.db.session() as s:
         assert s.scalar(select(func.count(Participant.id))) == 0
 
@@ -124,7 +126,8 @@ def test_quota_then_completion(arena):
         pair = c.get("/api/next").get_json()
         assert vote(c, pair["assignment"]).status_code == 201
     nxt = c.get("/api/next").get_json()
-    assert nxt["assignment"] is None and nxt["completion"] == {"code": "C0DE", "url": "https://example.org/done?cc=C0DE"}
+    assert nxt["assignment"] is None
+    assert nxt["completion"] == {"code": "C0DE", "url": "https://example.org/done?cc=C0DE"}
     assert c.get("/judge").headers["Location"].endswith("/s/crowd/complete")
     page = c.get("/s/crowd/complete").get_data(as_text=True)
     assert "C0DE" in page and 'http-equiv="refresh"' in page

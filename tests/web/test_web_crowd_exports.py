@@ -81,3 +81,27 @@ def test_admin_annotators_page_shows_the_outlier_test_with_exclude(arena):
     q = admin.get("/admin/annotators.json?study=crowd").get_json()
     p1 = next(a for a in q["annotators"] if a["name"].startswith("p1@"))
     assert p1["consensus_tested"] > 0 and q["outlier_alpha"] == 0.01 and p1["outlier"] in (True, False)
+
+
+def test_admin_form_sets_the_crowd_settings(arena):
+    from evalapp.arena.studies import get_study
+    from tests.helpers.arena import signed_in
+    _, token = arena.annotator("boss", is_admin=True)
+    admin = signed_in(arena.app, token)
+    form = {"csrf_token": admin.csrf, "name": "crowd", "scheduler": "uniform", "repeat_fraction": "0",
+            "gold_fraction": "0", "public": "on", "quota": "12", "daily_cap": "30", "min_watch": "75%",
+            "completion_code": "XYZ", "completion_url": "https://example.org/c?cc=XYZ", "instructions": "Be fair.",
+            "criteria": "task progress, human-likeness", "allow_both_bad": "on", "ask_reason": "on",
+            "participant_params": "workerId,,assignmentId"}
+    r = admin.post("/admin/studies", data=form)
+    assert r.status_code == 302, r.get_data(as_text=True)[-400:]
+    d = get_study(arena.db, "crowd")
+    assert (d["public"], d["quota"], d["daily_cap"], d["min_watch_share"], d["completion_code"]) == \
+        (True, 12, 30, 0.75, "XYZ")
+    assert d["criteria"] == ["task progress", "human-likeness"] and d["allow_both_bad"] and d["ask_reason"]
+    assert d["participant_params"] == ["workerId", "", "assignmentId"]
+    page = admin.get("/admin/studies/crowd").get_data(as_text=True)
+    assert "/s/crowd?workerId={{%workerId%}}&amp;assignmentId={{%assignmentId%}}" in page
+    bad = admin.post("/admin/studies/crowd", data={**form, "min_watch": "soon", "completion_url": "ftp://x"})
+    assert bad.status_code == 400 and "min_watch" in bad.get_data(as_text=True)
+    assert get_study(arena.db, "crowd")["min_watch_share"] == 0.75  # nothing changed
