@@ -168,8 +168,10 @@ class Fuzzer:
         elif req.query is not None:
             kw["query_string"] = req.query
         body_json = req.json if req.json is not None else base.json if req.body is None else None
-        if target.method == "POST" and (req.body is not None or body_json is not None):
-            headers.setdefault("X-CSRFToken", self.csrf[role])  # a script's way; form posts carry csrf_token
+        if target.method == "POST":
+            # a script's way (form posts carry csrf_token too): a POST no page shows a form for still reaches its
+            # handler, whose inputs are what is fuzzed
+            headers.setdefault("X-CSRFToken", self.csrf[role])
         if req.body is not None:
             kw["data"], kw["content_type"] = req.body, req.content_type or "application/x-www-form-urlencoded"
         elif body_json is not None:
