@@ -42,6 +42,8 @@ SETTINGS: dict[str, dict[str, tuple[tuple[type, ...], Any, str]]] = {
         "p_forward": ((int, float), 0.5, "probability of holding forward each step"),
         "p_button": ((int, float), 0.08, "probability of pressing each other movement/attack/use button"),
         "camera_deg": ((int, float), 6.0, "largest camera turn per step, degrees"),
+        "p_inventory": ((int, float), 0.01, "probability of pressing inventory (opens the inventory, closes a screen)"),
+        "p_esc": ((int, float), 0.03, "probability of pressing ESC (closes a screen)"),
     },
     "noop": {},
     "imported": {},
@@ -122,7 +124,7 @@ def make_spec(name: str, kind: str, settings: Optional[dict] = None, where: str 
         if out["cond_scale"] < 0:
             raise AgentError(f"{pre}agent {name!r}: cond_scale must be >= 0, got {out['cond_scale']}")
     if kind == "random":
-        for key in ("p_forward", "p_button"):
+        for key in ("p_forward", "p_button", "p_inventory", "p_esc"):
             if not 0 <= out[key] <= 1:
                 raise AgentError(f"{pre}agent {name!r}: {key} must be between 0 and 1, got {out[key]}")
         if not 0 <= out["camera_deg"] <= 180:

@@ -138,18 +138,6 @@ def _travel_action(env: SimEnv, rng: np.random.Generator, t: int, state: dict) -
     return a
 
 
-def _random_action(rng: np.random.Generator) -> dict:
-    """The ``random`` agent's distribution (policies.RandomPolicy defaults)."""
-    from ..sim.actions import noop
-
-    a = noop()
-    a["forward"] = int(rng.random() < 0.5)
-    for b in ("attack", "back", "jump", "left", "right", "sneak", "sprint", "use"):
-        a[b] = int(rng.random() < 0.08)
-    a["camera"] = rng.uniform(-6.0, 6.0, 2)
-    return a
-
-
 def run_episode(job: EpisodeJob) -> dict:
     """Play one episode and write it (atomically: a temp folder renamed at the end). Returns its meta."""
     import numpy as np
@@ -157,6 +145,8 @@ def run_episode(job: EpisodeJob) -> dict:
     from groot.data import write_episode
 
     from ..sim.env import make_env
+    from .agents import SETTINGS
+    from .policies import random_action
 
     final = Path(job.folder)
     if (final / "meta.json").is_file():  # made by an earlier run: resumable
@@ -175,6 +165,7 @@ def run_episode(job: EpisodeJob) -> dict:
         env = make_env(job.task, seed=job.seed, render_size=(job.size, job.size), max_steps=job.steps, **where)
     obs, info = env.reset()
     rng = np.random.default_rng(job.seed)
+    screen_rng = np.random.default_rng([job.seed, 1])
     expert = None
     if job.kind == "expert":
         from ..sim.experts import make_expert
@@ -191,7 +182,7 @@ def run_episode(job: EpisodeJob) -> dict:
         elif job.kind == "travel":
             a = _travel_action(env, rng, t, state)
         else:
-            a = _random_action(rng)
+            a = random_action(rng, screen_rng, {k: v[1] for k, v in SETTINGS["random"].items()})
         frames.append(obs["pov"])
         actions.append({k: (np.asarray(v, dtype=np.float64).tolist() if k == "camera" else int(v))
                         for k, v in a.items()})

@@ -42,10 +42,10 @@ class NoopPolicy(Policy):
 
 
 class RandomPolicy(Policy):
-    """Each step: forward with p_forward, each other button with p_button, camera uniform in +-camera_deg.
+    """Each step: forward with p_forward, each other button with p_button, ``inventory`` with p_inventory and
+    ``ESC`` with p_esc (a random action presses the screen keys too; without them a right click that opens a
+    crafting table would keep the agent in its screen to the end), camera uniform in +-camera_deg.
     Seeded by the episode's world seed and the agent name, so a rerun makes the same video."""
-
-    BUTTONS = ("attack", "back", "jump", "left", "right", "sneak", "sprint", "use")
 
     def __init__(self, spec: AgentSpec):
         self.s = spec.settings
@@ -53,19 +53,29 @@ class RandomPolicy(Policy):
 
     def reset(self, envs: Sequence, episodes: Sequence) -> None:
         self.rngs = [np.random.default_rng([stable_int(self.name, e.task, e.seed)]) for e in episodes]
+        # the screen keys draw from their own streams, so the buttons and camera are those of the same seed without them
+        self.screen_rngs = [np.random.default_rng([stable_int(self.name, e.task, e.seed), 1]) for e in episodes]
 
     def act(self, observations: Sequence[dict], envs: Sequence) -> list[dict]:
-        from ..sim.actions import noop
+        return [random_action(rng, srng, self.s) for rng, srng in zip(self.rngs, self.screen_rngs)]
 
-        out = []
-        for rng in self.rngs:
-            a = noop()
-            a["forward"] = int(rng.random() < self.s["p_forward"])
-            for b in self.BUTTONS:
-                a[b] = int(rng.random() < self.s["p_button"])
-            a["camera"] = rng.uniform(-self.s["camera_deg"], self.s["camera_deg"], 2)
-            out.append(a)
-        return out
+
+RANDOM_BUTTONS = ("attack", "back", "jump", "left", "right", "sneak", "sprint", "use")
+
+
+def random_action(rng: np.random.Generator, screen_rng: np.random.Generator, s: dict) -> dict:
+    """One action of the ``random`` kind with settings ``s`` (agents.SETTINGS["random"]); the screen keys draw
+    from ``screen_rng``."""
+    from ..sim.actions import noop
+
+    a = noop()
+    a["forward"] = int(rng.random() < s["p_forward"])
+    for b in RANDOM_BUTTONS:
+        a[b] = int(rng.random() < s["p_button"])
+    a["camera"] = rng.uniform(-s["camera_deg"], s["camera_deg"], 2)
+    a["inventory"] = int(screen_rng.random() < s["p_inventory"])
+    a["ESC"] = int(screen_rng.random() < s["p_esc"])
+    return a
 
 
 class ScriptedPolicy(Policy):

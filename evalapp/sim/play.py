@@ -17,12 +17,21 @@ if TYPE_CHECKING:
 POLICIES = ("scripted", "random", "noop")
 
 
+# The two keys that open and close screens, held with a small probability each step. A random action in VPT's or
+# MineRL's action space presses them like any other key; without them a random player whose right click opens a
+# crafting table stays in that screen to the end of the episode. At p = 0.15 the inventory would toggle every few
+# steps; at these a screen opens about once per 100 steps and stays open about 25 (about 20% of the time).
+P_SCREEN_KEYS = {"inventory": 0.01, "ESC": 0.03}
+
+
 class RandomPolicy:
-    """Uniform-ish random MineRL actions (each button pressed with p = 0.15, camera ~ N(0, 5 degrees)),
-    seeded so a recording can be replayed. The baseline every expert must beat."""
+    """Uniform-ish random MineRL actions (each button held with p = 0.15, ``inventory`` and ``ESC`` with
+    :data:`P_SCREEN_KEYS`, camera ~ N(0, 5 degrees)), seeded so a recording can be replayed. The baseline every
+    expert must beat."""
 
     def __init__(self, seed: int = 0):
         self.rng = np.random.default_rng([seed, 99])
+        self.screen_rng = np.random.default_rng([seed, 98])   # its own stream: the other draws are unchanged
 
     def reset(self, env: SimEnv) -> None:
         pass
@@ -30,6 +39,8 @@ class RandomPolicy:
     def __call__(self, obs: dict[str, Any], env: SimEnv) -> dict:
         a = {k: int(self.rng.random() < 0.15) for k in BUTTONS if k not in ("ESC", "inventory")}
         a["camera"] = np.clip(self.rng.normal(0, 5, 2), -20, 20)
+        for k, p in P_SCREEN_KEYS.items():
+            a[k] = int(self.screen_rng.random() < p)
         return a
 
 
