@@ -5,7 +5,7 @@
 
 ``--seeds`` is a comma-separated list of ranges ``A-B`` (world seeds A..B) and ``eval``: the rollout's evaluation
 worlds of each task, ``evalapp.rollout.runner.world_seed(0, task, k)`` for episodes k = 0..9 (base seed 0, the
-default of ``evalapp rollout``). An episode runs ``--steps`` steps or stops at success (always the top rung here).
+default of ``evalapp rollout``). An episode runs ``--steps`` steps or stops at the top rung (``play(..., until_top=True)``).
 Prints one markdown row per task and seed range: episodes at rung >= 1, at the top rung, and every level.
 """
 from __future__ import annotations
@@ -31,7 +31,7 @@ def seed_list(task: str, spec: str) -> list[int]:
 
 def measure(task: str, policy: str, seeds: list[int], steps: int) -> list[int]:
     from evalapp.sim.play import play
-    return [play(task, policy, seed=s, steps=steps, render_size=(8, 8), until_success=True).level for s in seeds]
+    return [play(task, policy, seed=s, steps=steps, render_size=(8, 8), until_top=True).level for s in seeds]
 
 
 def main(argv: list[str] | None = None) -> list[dict]:

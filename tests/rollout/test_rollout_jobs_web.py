@@ -161,3 +161,24 @@ def test_programmatic_board_and_agreement_by_hand(app):
     # kappa by hand: human labels (0=left,1=tie,2=right) [0, 0, 1], programmatic [0, 2, 1]
     po, pe = 2 / 3, (2 / 3) * (1 / 3) + (1 / 3) * (1 / 3) + 0 * (1 / 3)
     assert ag["kappa"] == pytest.approx((po - pe) / (1 - pe), abs=1e-4)
+
+
+SCREEN_TASKS = ("craft_the_crafting_table", "craft_ladders", "enchant_sword", "smelt_food", "cut_stone",
+                "explore_the_treasure")
+
+
+def test_the_jobs_page_offers_the_screen_tasks(admin):
+    page = admin.get("/admin/jobs").get_data(as_text=True)
+    for t in SCREEN_TASKS:
+        assert f'<option value="{t}">' in page, t
+
+
+@pytest.mark.slow
+def test_a_job_on_a_screen_task_runs(app, admin):
+    form = {"agents": ["scripted", "random"], "tasks": "cut_stone", "episodes": "1", "steps": "40", "size": "160x90"}
+    assert admin.post("/admin/jobs", data={**form, "csrf_token": admin.csrf}).status_code == 303
+    assert _worker(app) == 1
+    job = admin.get("/admin/jobs.json").get_json()["jobs"][0]
+    assert (job["status"], job["done"], job["total"], job["error"]) == ("done", 2, 2, "")
+    rows = rollout_rows(app.extensions["evalapp.db"])
+    assert sorted((r["agent"], r["task"]) for r in rows) == [("random", "cut_stone"), ("scripted", "cut_stone")]

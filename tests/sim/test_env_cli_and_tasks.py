@@ -63,7 +63,7 @@ def test_bench_reports_both_paths():
 
 @pytest.mark.parametrize("task", ["collect_dirt", "collect_wood"])
 def test_example_experts_reach_the_top_level_and_beat_random(task):
-    expert = [play(task, "scripted", seed, 300, (32, 32), until_success=True) for seed in range(4)]
+    expert = [play(task, "scripted", seed, 300, (32, 32), until_top=True) for seed in range(4)]
     assert all(e.success and e.level == e.max_level for e in expert), [e.summary() for e in expert]
     rand = [play(task, "random", seed, 200, (32, 32)).level for seed in range(3)]
     assert np.mean(rand) < np.mean([e.level for e in expert])
@@ -74,7 +74,7 @@ def test_example_experts_reach_the_top_level_and_beat_random(task):
 def test_example_experts_top_level_in_8_of_10_seeds_within_600_steps(task):
     """The issue's full check for the two example tasks (the other 22 are in test_tasks_*.py):
     .venv/bin/pytest tests/sim -m slow -q"""
-    expert = [play(task, "scripted", seed, 600, (32, 32), until_success=True) for seed in range(10)]
+    expert = [play(task, "scripted", seed, 600, (32, 32), until_top=True) for seed in range(10)]
     assert sum(e.level == e.max_level for e in expert) >= 8, [e.summary() for e in expert]
     rand = [play(task, "random", seed, 600, (32, 32)).level for seed in range(10)]
     assert np.mean(rand) < np.mean([e.level for e in expert])

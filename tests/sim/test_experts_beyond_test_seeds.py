@@ -14,7 +14,7 @@ SIZE = (8, 8)
 
 
 def expert_levels(task: str, seeds: range | list[int]) -> list[int]:
-    return [play(task, "scripted", seed=s, steps=600, render_size=SIZE, until_success=True).level for s in seeds]
+    return [play(task, "scripted", seed=s, steps=600, render_size=SIZE, until_top=True).level for s in seeds]
 
 
 # set_fires' expert stopped short in these: a weed in front of the trunk hid the log's face (105); the fire

@@ -97,6 +97,15 @@ def test_the_scorers_read_the_screen_events():
     assert sc.level == 3 and not sc.success
 
 
+def test_random_opens_screens_and_leaves_them_again():
+    """The random baseline presses inventory and ESC now and then (play.P_SCREEN_KEYS), so the crafting table its
+    right click opens does not hold it for the rest of the episode."""
+    ep = play("craft_ladders", "random", seed=0, steps=200, render_size=SIZE)
+    seen = [e for step in ep.events for e in step if e.startswith(("open_screen:", "close_screen:"))]
+    assert seen[:2] == ["open_screen:inventory", "close_screen:inventory"], seen
+    assert "open_screen:crafting_table" in seen and "close_screen:crafting_table" in seen, seen
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("task", SCREEN_TASKS)
 def test_full_expert_and_random_over_10_seeds(task):

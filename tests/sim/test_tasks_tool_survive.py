@@ -39,9 +39,9 @@ def one_numba_thread():
 
 def run_episode(task_id: str, seed: int, policy: str, steps: int = 600) -> dict:
     """One episode through ``evalapp.sim.play`` (what ``evalapp sim record`` runs): the scripted
-    expert stops at its first success (the level only goes up), the random baseline plays on."""
+    expert stops at the top rung (the level only goes up), the random baseline plays on."""
     ep = play(task_id, "scripted" if policy == "expert" else "random", seed=seed, steps=steps,
-              render_size=SIZE, until_success=policy == "expert")
+              render_size=SIZE, until_top=policy == "expert")
     return {"level": ep.level, "max_level": ep.max_level, "success": ep.success, "steps": ep.steps}
 
 
