@@ -37,7 +37,7 @@ if TYPE_CHECKING:  # for annotations only: the functions import numpy and the si
 SEED_OFFSET = 10_000          # dataset world seeds are >= this (the brief's convention) ...
 EVAL_BASE_SEEDS = range(10)   # ... and never equal an evaluation seed of these base seeds
 EVAL_EPISODES = 1000          # ... for episodes 0..999
-LINGER = 20                   # steps kept after an expert first succeeds (then the episode stops)
+LINGER = 20                   # steps kept after an expert first reaches the top rung (then the episode stops)
 TRAVEL_BIOMES = ("plains", "forest", "stone_shore", "village", "sea")
 REGIMES = ("per-task", "shared-start", "both")
 SHARED = "shared-start"       # the seed namespace of shared-start episodes (one seed per episode index, all tasks)
@@ -174,7 +174,7 @@ def run_episode(job: EpisodeJob) -> dict:
         expert = make_shared_start_expert(job.task) if job.regime == SHARED else make_expert(job.task)
         expert.reset(env)
     frames, actions, state = [], [], {}
-    level, success, success_at = 0, False, None
+    level, success, top_at = 0, False, None
     scored = job.task is not None  # a shared-start travel episode's env carries a scorer that is not its own
     for t in range(job.steps):
         if expert is not None:
@@ -189,9 +189,11 @@ def run_episode(job: EpisodeJob) -> dict:
         obs, _r, _te, trunc, info = env.step(a)
         if scored:
             level = max(level, int(info.get("level", 0) or 0))
-            if info.get("success") and success_at is None:
-                success, success_at = True, t
-        if trunc or (success_at is not None and t - success_at >= LINGER):
+            success = success or bool(info.get("success"))
+            # linger after the top rung, not after success: smelt_food's success (the paper's) is rung 3 of 5
+            if level >= int(info.get("max_level", 0) or 0) and top_at is None:
+                top_at = t
+        if trunc or (top_at is not None and t - top_at >= LINGER):
             break
     meta = {**asdict(job), "frames": len(frames), "level": level, "success": success,
             "max_level": int(info.get("max_level", 0) or 0) if scored else 0,
@@ -285,7 +287,7 @@ def make_dataset(out: Union[str, Path], tasks: Optional[Sequence[str]] = None, e
               help="Folder for the episode folders (groot's format; do not commit it).")
 @click.option("--episodes-per-task", default=3, show_default=True, type=click.IntRange(min=0))
 @click.option("--steps", default=300, show_default=True, type=click.IntRange(min=2),
-              help="Most steps per episode (an expert's episode stops 20 steps after it succeeds).")
+              help="Most steps per episode (an expert's episode stops 20 steps after its top rung).")
 @click.option("--seed", default=0, show_default=True, type=int, help="Base seed of the dataset's world seeds.")
 @click.option("--tasks", default="all", show_default=True, help="all | group:G | comma-separated task ids.")
 @click.option("--travel", default=None, type=click.IntRange(min=0),

@@ -159,7 +159,8 @@ def _expert_clip(task: str, biome: Optional[str], seed: int, size: tuple[int, in
         if lvl > best_level:
             best_level, success = lvl, bool(info.get("success"))
             best_clip = list(buf) if len(first) >= FRAMES else None  # None: the first 128 frames show it
-        if trunc or (success and len(first) >= FRAMES):
+        # stop at the top rung, which for smelt_food comes after success (the paper's success is its rung 3 of 5)
+        if trunc or (lvl >= int(info.get("max_level", 0)) and len(first) >= FRAMES):
             break
     clip = best_clip if best_clip is not None else first
     return np.stack(clip), best_level, success

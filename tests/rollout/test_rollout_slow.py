@@ -48,3 +48,27 @@ def test_reference_made_by_the_expert_in_another_biome(tmp_path):
     bias = refs.make("bias")
     assert bias["frames"] == FRAMES
     assert {r["key"] for r in refs.list()} == {"collect_wood", "bias"}
+
+
+SCREEN_TASKS = ("craft_the_crafting_table", "craft_ladders", "enchant_sword", "smelt_food", "cut_stone",
+                "explore_the_treasure")
+
+
+def test_screen_tasks_references_and_dataset_reach_the_top_rung(tmp_path):
+    """The six screen tasks in the two expert-made products; smelt_food's success is its rung 3 of 5, so both
+    must play on past success to the cooked mutton taken out."""
+    from evalapp.rollout.dataset import make_dataset
+    from evalapp.rollout.references import FRAMES, References
+    from evalapp.rollout.video import read_frames
+    from evalapp.sim.tasks import TASKS
+
+    refs = References(tmp_path / "refs", size=(128, 128))
+    for t in SCREEN_TASKS:
+        entry = refs.make(t)
+        assert entry["level"] == TASKS[t].max_level, (t, entry)
+        assert read_frames(refs.path(t)).shape == (FRAMES, 128, 128, 3)
+    summary = make_dataset(tmp_path / "data", tasks=list(SCREEN_TASKS), episodes_per_task=1, steps=300,
+                           travel=0, random_episodes=1, workers=1, size=32)
+    for t in SCREEN_TASKS:
+        assert summary["per_task"][t]["mean_level"] == TASKS[t].max_level, (t, summary["per_task"][t])
+    assert summary["per_task"]["random"]["episodes"] == 1
