@@ -61,7 +61,10 @@ def test_bench_reports_both_paths():
         assert d[f"steps_per_s_{path}"] > 0 and d[f"cpu_ms_per_step_{path}"] > 0
 
 
-@pytest.mark.parametrize("task", ["collect_dirt", "collect_wood"])
+EXAMPLE_TASKS = ("collect_dirt", "collect_wood")
+
+
+@pytest.mark.parametrize("task", EXAMPLE_TASKS)
 def test_example_experts_reach_the_top_level_and_beat_random(task):
     expert = [play(task, "scripted", seed, 300, (32, 32), until_top=True) for seed in range(4)]
     assert all(e.success and e.level == e.max_level for e in expert), [e.summary() for e in expert]
@@ -70,9 +73,9 @@ def test_example_experts_reach_the_top_level_and_beat_random(task):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("task", ["collect_dirt", "collect_wood"])
+@pytest.mark.parametrize("task", EXAMPLE_TASKS)
 def test_example_experts_top_level_in_8_of_10_seeds_within_600_steps(task):
-    """The issue's full check for the two example tasks (the other 22 are in test_tasks_*.py):
+    """The issue's full check for the two example tasks (the other 28 are in test_tasks_*.py):
     .venv/bin/pytest tests/sim -m slow -q"""
     expert = [play(task, "scripted", seed, 600, (32, 32), until_top=True) for seed in range(10)]
     assert sum(e.level == e.max_level for e in expert) >= 8, [e.summary() for e in expert]

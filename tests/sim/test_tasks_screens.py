@@ -97,6 +97,15 @@ def test_the_scorers_read_the_screen_events():
     assert sc.level == 3 and not sc.success
 
 
+def test_the_per_task_slow_checks_together_cover_all_30_tasks():
+    from tests.sim.test_env_cli_and_tasks import EXAMPLE_TASKS
+    from tests.sim.test_tasks_collect_explore_build import TASK_IDS
+    from tests.sim.test_tasks_tool_survive import MINE
+
+    groups = [EXAMPLE_TASKS, TASK_IDS, MINE, SCREEN_TASKS]
+    assert sorted(t for g in groups for t in g) == sorted(TASKS) and len(TASKS) == 30
+
+
 def test_random_opens_screens_and_leaves_them_again():
     """The random baseline presses inventory and ESC now and then (play.P_SCREEN_KEYS), so the crafting table its
     right click opens does not hold it for the rest of the episode."""
