@@ -17,12 +17,21 @@ if TYPE_CHECKING:
 POLICIES = ("scripted", "random", "noop")
 
 
+# The two keys that open and close screens, held with a small probability each step. A random action in VPT's or
+# MineRL's action space presses them like any other key; without them a random player whose right click opens a
+# crafting table stays in that screen to the end of the episode. At p = 0.15 the inventory would toggle every few
+# steps; at these a screen opens about once per 100 steps and stays open about 25 (about 20% of the time).
+P_SCREEN_KEYS = {"inventory": 0.01, "ESC": 0.03}
+
+
 class RandomPolicy:
-    """Uniform-ish random MineRL actions (each button pressed with p = 0.15, camera ~ N(0, 5 degrees)),
-    seeded so a recording can be replayed. The baseline every expert must beat."""
+    """Uniform-ish random MineRL actions (each button held with p = 0.15, ``inventory`` and ``ESC`` with
+    :data:`P_SCREEN_KEYS`, camera ~ N(0, 5 degrees)), seeded so a recording can be replayed. The baseline every
+    expert must beat."""
 
     def __init__(self, seed: int = 0):
         self.rng = np.random.default_rng([seed, 99])
+        self.screen_rng = np.random.default_rng([seed, 98])   # its own stream: the other draws are unchanged
 
     def reset(self, env: SimEnv) -> None:
         pass
@@ -30,6 +39,8 @@ class RandomPolicy:
     def __call__(self, obs: dict[str, Any], env: SimEnv) -> dict:
         a = {k: int(self.rng.random() < 0.15) for k in BUTTONS if k not in ("ESC", "inventory")}
         a["camera"] = np.clip(self.rng.normal(0, 5, 2), -20, 20)
+        for k, p in P_SCREEN_KEYS.items():
+            a[k] = int(self.screen_rng.random() < p)
         return a
 
 
@@ -69,8 +80,9 @@ class Episode:
 
 def play(task_id: str, policy: str = "scripted", seed: int = 0, steps: int = 600,
          render_size: tuple[int, int] = (640, 360), on_frame: Callable[[np.ndarray], object] | None = None,
-         until_success: bool = False) -> Episode:
-    """Run ``steps`` steps (or until truncation, or the first success with ``until_success``);
+         until_top: bool = False) -> Episode:
+    """Run ``steps`` steps (or until truncation, or with ``until_top`` until the task's top rung, after which no
+    level can rise: the step of success for every task but smelt_food, whose success, the paper's, is rung 3 of 5);
     ``on_frame(pov)`` gets every frame, the first included."""
     from .env import make_env
     env = make_env(task_id, seed=seed, render_size=render_size, max_steps=steps)
@@ -85,7 +97,7 @@ def play(task_id: str, policy: str = "scripted", seed: int = 0, steps: int = 600
         events.append(info["events"])
         if on_frame is not None:
             on_frame(obs["pov"])
-        if truncated or (until_success and info.get("success")):
+        if truncated or (until_top and info["level"] >= info["max_level"]):
             break
     return Episode(task_id, seed, len(events), int(info["level"]), int(info["max_level"]), bool(info["success"]),
                    events)
