@@ -1,5 +1,9 @@
 """Shared fixtures (flaskr style): the one initialised instance (``make_instance``) on a fresh folder with a real
-SQLite file, and the app, client and CLI runner on it."""
+database, and the app, client and CLI runner on it.
+
+The database is a SQLite file; with ``--database=sqlite,postgresql`` (what `make test` passes) every test of the
+store, web and CLI suites that uses ``database`` (``make_instance`` does) runs once on each, PostgreSQL being a
+throwaway server this session starts (``tests/helpers/postgres.py``), one fresh database per test."""
 from __future__ import annotations
 
 import os
@@ -7,11 +11,64 @@ from pathlib import Path
 
 import pytest
 
-from tests.helpers.instance import Instance, instance_config
+from tests.helpers.instance import Databases, Instance, instance_config
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 TESTS = Path(__file__).resolve().parent
+BACKENDS = ("sqlite", "postgresql")
+DATABASE_AREAS = ("store", "web", "cli")  # the suites that run on every selected backend
+
+
+def pytest_addoption(parser):
+    parser.addoption("--database", default=os.environ.get("EVALAPP_TEST_DATABASES", "sqlite"),
+                     help="comma-separated backends the store, web and CLI suites run on: sqlite, postgresql "
+                          "(default: $EVALAPP_TEST_DATABASES or sqlite; `make test` passes both)")
+
+
+def _backends(config) -> list[str]:
+    chosen = [b.strip() for b in config.getoption("--database").split(",") if b.strip()]
+    bad = [b for b in chosen if b not in BACKENDS]
+    if bad or not chosen:
+        raise pytest.UsageError(f"--database: {', '.join(bad) or 'nothing'} is not one of {', '.join(BACKENDS)}")
+    return chosen
+
+
+def pytest_generate_tests(metafunc):
+    """The store, web and CLI tests that touch a database run once per selected backend (ids ``[postgresql]``);
+    with SQLite alone they are not parametrised, so their ids stay as they were."""
+    if "database" not in metafunc.fixturenames:
+        return
+    rel = Path(str(metafunc.definition.path)).resolve().relative_to(TESTS)
+    backends = _backends(metafunc.config)
+    if rel.parts[0] in DATABASE_AREAS and backends != ["sqlite"]:
+        metafunc.parametrize("database", backends, indirect=True)
+
+
+@pytest.fixture(scope="session")
+def postgres_server():
+    """One throwaway PostgreSQL cluster per test process (each xdist worker has its own); skips the tests that
+    need it, with the reason, where it cannot be started."""
+    from tests.helpers import postgres
+
+    try:
+        server = postgres.start()
+    except postgres.NoPostgres as e:
+        pytest.skip(f"PostgreSQL cannot be started here: {e}")
+    yield server
+    server.stop()
+
+
+@pytest.fixture
+def database(request, monkeypatch):
+    """The backend of this test (``request.param``, default sqlite): ``database.url(folder)`` is the URL of a fresh
+    database for an instance folder (its SQLite file, or a new PostgreSQL database dropped after the test);
+    ``database.use(folder)`` makes in-process `evalapp` commands open it (tests/helpers/instance.py)."""
+    backend = getattr(request, "param", "sqlite")
+    server = request.getfixturevalue("postgres_server") if backend == "postgresql" else None
+    dbs = Databases(backend, server, monkeypatch)
+    yield dbs
+    dbs.drop_all()
 
 
 def pytest_collect_file(file_path, parent):
@@ -35,14 +92,15 @@ def instance(tmp_path):
 
 
 @pytest.fixture
-def make_instance(instance):
+def make_instance(instance, database):
     """The one way the suite makes an initialised instance: ``make_instance(folder=None, *, web=False,
     initialised=True, **settings)`` returns an :class:`~tests.helpers.instance.Instance`.
 
     The database is created and migrated, the tasks loaded and the default study made by ``init_db``, exactly as
     `evalapp init` does; ``web=True`` builds the Flask app (``create_app``) on the instance and initialises the app's
     own Database. ``folder`` defaults to the test's ``instance`` folder (pass another for a second instance);
-    ``settings`` override the app configuration (``instance_config``). Asked again for the same folder, it returns
+    ``settings`` override the app configuration (``instance_config``; ``DATABASE_URL`` defaults to the ``database``
+    fixture's, a SQLite file in the folder or a fresh PostgreSQL database). Asked again for the same folder, it returns
     the same instance. The area fixtures (``app``, the store's ``db``/``video_dir``, the rollout's ``inst``, the
     web's ``empty_arena``) are thin wrappers; seeding agents, videos or annotators stays with the area."""
     made: dict[Path, tuple[tuple, Instance]] = {}
@@ -59,7 +117,7 @@ def make_instance(instance):
                 raise ValueError(f"{folder} is already an instance made with other arguments: one instance a folder")
             return made[folder][1]
         folder.mkdir(parents=True, exist_ok=True)
-        config = instance_config(folder, **settings)
+        config = instance_config(folder, **{"DATABASE_URL": database.url(folder), **settings})
         app = create_app(config) if web else None
         db = app.extensions["evalapp.db"] if web else Database(config["DATABASE_URL"])
         inst = Instance(folder=folder, video_dir=Path(config["VIDEO_DIR"]), db=db, app=app)

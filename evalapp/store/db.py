@@ -1,9 +1,19 @@
-"""Database setup: one engine per app, SQLite tuned for concurrent judging.
+"""Database setup: one engine per app, SQLite or PostgreSQL, tuned for concurrent judging.
 
 Why: with pysqlite's default transaction handling, concurrent read-modify-write updates are
 silently lost. SQLite here runs in WAL mode with a busy timeout, SQLAlchemy emits BEGIN itself,
 and write transactions (``Database.write()``) start with ``BEGIN IMMEDIATE`` so that the write
-lock is taken before anything is read. Any other SQLAlchemy URL (PostgreSQL) works unchanged.
+lock is taken before anything is read.
+
+PostgreSQL (``postgresql://`` URLs, driven by psycopg 3) runs at READ COMMITTED, where two such
+transactions would interleave. ``write()`` there takes one transaction-level advisory lock
+(``pg_advisory_xact_lock``) before anything is read: the same one-writer-at-a-time guarantee as
+``BEGIN IMMEDIATE``, across every process and host on the database, released at commit. Readers
+never wait for it. It also keeps what the store relies on: a judgment's id order is its commit
+order (the lock is released only after the commit is visible). ``write(serial=False)`` skips it for
+callers that lock the rows they change themselves (``SELECT ... FOR UPDATE [SKIP LOCKED]``: the job
+queue). ``lock_timeout`` turns a writer stuck behind another into an error after
+``BUSY_TIMEOUT_MS``, as SQLite's busy timeout does.
 
 On SQLite, ``write()`` also takes a per-process lock (one per database URL) before ``BEGIN
 IMMEDIATE``: the threads of one server then queue in Python, woken the moment the writer before them
@@ -17,7 +27,7 @@ import threading
 from contextlib import contextmanager
 from typing import Iterator
 
-from sqlalchemy import create_engine, event
+from sqlalchemy import create_engine, event, text
 from sqlalchemy.engine import Connection, Engine, make_url
 from sqlalchemy.exc import OperationalError, SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
@@ -40,6 +50,20 @@ def safe_url(url: str) -> str:
         return make_url(url).render_as_string(hide_password=True)
     except Exception:  # noqa: BLE001 - a URL that does not parse is reported as such
         return "<unparseable database URL>"
+
+
+# The advisory lock every serial write takes on PostgreSQL (one bigint key; advisory locks are per database).
+WRITE_LOCK_KEY = 0x65766170_70777269  # the ASCII of "evappwri"
+_TAKE_WRITE_LOCK = text("SELECT pg_advisory_xact_lock(:key)").bindparams(key=WRITE_LOCK_KEY)
+
+
+def normalise_url(url: str) -> str:
+    """``postgresql://`` and ``postgres://`` mean psycopg 3 (SQLAlchemy's default PostgreSQL driver is psycopg2,
+    which is not installed); any other URL is returned as given."""
+    for prefix in ("postgresql://", "postgres://"):
+        if url.startswith(prefix):
+            return "postgresql+psycopg://" + url[len(prefix):]
+    return url
 
 
 def _write_lock(url: str) -> threading.RLock:
@@ -68,9 +92,16 @@ class Database:
     """Engine + session factories. ``session()`` for reads, ``write()`` for write transactions."""
 
     def __init__(self, url: str) -> None:
+        url = normalise_url(url)
         self.url = url
         self.is_sqlite = url.startswith("sqlite")
-        kwargs = {"connect_args": {"timeout": BUSY_TIMEOUT_MS / 1000, "check_same_thread": False}} if self.is_sqlite else {}
+        self.is_postgres = url.startswith("postgresql")
+        if self.is_sqlite:
+            kwargs = {"connect_args": {"timeout": BUSY_TIMEOUT_MS / 1000, "check_same_thread": False}}
+        elif self.is_postgres:
+            kwargs = {"connect_args": {"options": f"-c lock_timeout={BUSY_TIMEOUT_MS}"}}
+        else:
+            kwargs = {}
         self.engine = create_engine(url, **kwargs)
         if self.is_sqlite:
             _tune_sqlite(self.engine)
@@ -88,11 +119,14 @@ class Database:
             yield s
 
     @contextmanager
-    def write(self) -> Iterator[Session]:
-        """A write transaction: BEGIN IMMEDIATE on SQLite (after this process's write lock); commits on
-        success, rolls back on error."""
+    def write(self, serial: bool = True) -> Iterator[Session]:
+        """A write transaction: BEGIN IMMEDIATE on SQLite (after this process's write lock), the write advisory
+        lock on PostgreSQL unless ``serial=False`` (the caller row-locks what it changes); commits on success,
+        rolls back on error."""
         if self._lock is None:
             with self._write() as s, s.begin():
+                if serial and self.is_postgres:
+                    s.execute(_TAKE_WRITE_LOCK)
                 yield s
             return
         with self._lock, self._write() as s, s.begin():

@@ -10,6 +10,7 @@ if TYPE_CHECKING:
     from flask import Flask
 
     from evalapp.store.db import Database
+    from tests.helpers.postgres import PostgresServer
 
 
 def instance_config(folder: Path, **settings: Any) -> dict:
@@ -29,3 +30,45 @@ class Instance:
     video_dir: Path
     db: Database
     app: Flask | None = None
+
+
+class Databases:
+    """The databases of one test on one backend: ``url(folder)`` names the folder's (made on first use).
+
+    A command run in-process on an instance folder finds its database as `evalapp` does, by
+    ``EVALAPP_DATABASE_URL`` (else the folder's SQLite file): on PostgreSQL the first folder's URL is put there
+    (``monkeypatch``, restored after the test); :meth:`use` points it at another folder's."""
+
+    def __init__(self, backend: str, server: PostgresServer | None = None, monkeypatch: Any = None) -> None:
+        self.backend = backend
+        self.server = server
+        self.monkeypatch = monkeypatch
+        self._urls: dict[Path, str] = {}
+
+    @property
+    def is_postgres(self) -> bool:
+        return self.backend == "postgresql"
+
+    def url(self, folder: Path) -> str:
+        folder = Path(folder)
+        if folder not in self._urls:
+            self._urls[folder] = (self.server.new_database() if self.is_postgres
+                                  else f"sqlite:///{folder / 'evalapp.db'}")
+            if self.is_postgres and len(self._urls) == 1:
+                self.use(folder)
+        return self._urls[folder]
+
+    def use(self, folder: Path) -> str:
+        """Commands find ``folder``'s database: its URL in ``EVALAPP_DATABASE_URL`` (none on SQLite, where the
+        folder's own file is the default)."""
+        url = self.url(folder)
+        if self.is_postgres:
+            self.monkeypatch.setenv("EVALAPP_DATABASE_URL", url)
+        else:
+            self.monkeypatch.delenv("EVALAPP_DATABASE_URL", raising=False)
+        return url
+
+    def drop_all(self) -> None:
+        if self.is_postgres:
+            for url in self._urls.values():
+                self.server.drop_database(url)

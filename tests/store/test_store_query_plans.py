@@ -4,6 +4,12 @@ benchmarks/app.py measures the latency at 1k and 100k stored judgments; this che
 (``repeat_of_id IS NULL`` made SQLite drive a repeat lookup from that index and sort the study: 117 ms p99 at
 100k) cannot come back unnoticed: SQLite's plan for each per-request query, on a real database file, scans no
 judgment or assignment table and builds no temporary sort.
+
+On PostgreSQL the planner picks a sequential scan for the few rows of a test database whatever the indexes, so
+the plan is asked for with ``enable_seqscan`` and ``enable_sort`` off: it still scans or sorts only where no index
+can serve the query (the planner then has no other plan), which is the property that matters at 100k judgments.
+The same per-request queries must have such a plan: no ``Seq Scan`` of judgment, assignment or either video
+alias, no ``Sort`` node.
 """
 from __future__ import annotations
 
@@ -21,6 +27,27 @@ VALUES = {"after": 10, "study": 1, "from_id": 5, "annotator": 1, "original": 3, 
 
 
 def _plan(db, query):
+    return _pg_plan(db, query) if db.is_postgres else _sqlite_plan(db, query)
+
+
+def _pg_plan(db, query):
+    comp = query.compile(dialect=db.engine.dialect)
+    args = {**comp.params, **{k: v for k, v in VALUES.items() if k in comp.params}}
+    with db.engine.connect() as conn:
+        conn.exec_driver_sql("SET enable_seqscan = off")
+        conn.exec_driver_sql("SET enable_sort = off")
+        return [row[0].strip().removeprefix("-> ") for row in conn.exec_driver_sql("EXPLAIN " + str(comp), args)]
+
+
+def _bad_steps(db, plan):
+    if db.is_postgres:
+        scans = ("Seq Scan on judgment", "Seq Scan on assignment", "Seq Scan on video lv", "Seq Scan on video rv")
+        return [step for step in plan if step.startswith(scans) or step.startswith(("Sort", "Incremental Sort"))]
+    return [step for step in plan
+            if step.startswith(("SCAN judgment", "SCAN assignment", "SCAN lv", "SCAN rv")) or "TEMP B-TREE" in step]
+
+
+def _sqlite_plan(db, query):
     comp = query.compile(dialect=db.engine.dialect)
     args = []
     for name in comp.positiontup:
@@ -36,16 +63,22 @@ def _plan(db, query):
 @pytest.mark.parametrize("name", PER_REQUEST)
 def test_per_request_queries_walk_indexes(db, name):
     plan = _plan(db, getattr(judging, name))
-    bad = [step for step in plan
-           if step.startswith(("SCAN judgment", "SCAN assignment", "SCAN lv", "SCAN rv")) or "TEMP B-TREE" in step]
+    bad = _bad_steps(db, plan)
     assert not bad, f"{name}: {plan}"
 
 
 def test_the_check_sees_a_scan(db):
-    """The test above can fail: the repeat lookup written the plain way (as it once was) is caught."""
+    """The test above can fail: on SQLite the repeat lookup written the plain way (as it once was) is caught; on
+    PostgreSQL (which plans that one well) a lookup that no index serves: the study's judgments by outcome."""
     from sqlalchemy import select
 
     from evalapp.store.models import Assignment, Judgment
+    if db.is_postgres:
+        unindexed = (select(Judgment.id).where(Judgment.outcome == bindparam("token"))
+                     .order_by(Judgment.created_at).limit(16))
+        plan = _plan(db, unindexed)
+        assert any(s.startswith("Seq Scan on judgment") for s in plan) and any(s.startswith("Sort") for s in plan)
+        return
     plain = (select(Assignment.id).join(Judgment, Judgment.assignment_id == Assignment.id)
              .where(Judgment.id >= bindparam("from_id"), Judgment.study_id + 0 == bindparam("study"),
                     Assignment.repeat_of_id.is_(None))
