@@ -13,7 +13,7 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any, Optional
 
-from sqlalchemy import JSON, Boolean, DateTime, Float, ForeignKey, Integer, String, Text, UniqueConstraint
+from sqlalchemy import JSON, Boolean, DateTime, Float, ForeignKey, Index, Integer, String, Text, UniqueConstraint
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
 from ..clock import utcnow  # the column defaults: aware UTC (SQLite stores it naive; always UTC)
@@ -144,10 +144,13 @@ class Assignment(Base):
     """One blinded pair served to one annotator. Video URLs use the opaque per-side tokens."""
 
     __tablename__ = "assignment"
+    # (annotator_id, id): an annotator's assignments newest first in one index walk. SQLite's one-column index
+    # holds the rowid (= id) anyway; PostgreSQL's does not, and would walk every assignment backwards instead.
+    __table_args__ = (Index("ix_assignment_annotator_id", "annotator_id", "id"),)
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     study_id: Mapped[int] = mapped_column(ForeignKey("study.id"), index=True)
-    annotator_id: Mapped[int] = mapped_column(ForeignKey("annotator.id"), index=True)
+    annotator_id: Mapped[int] = mapped_column(ForeignKey("annotator.id"))
     task_id: Mapped[str] = mapped_column(ForeignKey("task.id"), index=True)
     left_video_id: Mapped[int] = mapped_column(ForeignKey("video.id"), index=True)
     right_video_id: Mapped[int] = mapped_column(ForeignKey("video.id"), index=True)
@@ -167,10 +170,13 @@ class Judgment(Base):
     """An annotator's answer to one assignment (unique per assignment: resubmits are idempotent)."""
 
     __tablename__ = "judgment"
+    # (study_id, id): a study's first and last judgment id are one index probe each (repeats, the scheduler's
+    # history), on PostgreSQL as on SQLite, whose one-column index holds the rowid (= id) anyway.
+    __table_args__ = (Index("ix_judgment_study_id", "study_id", "id"),)
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     assignment_id: Mapped[int] = mapped_column(ForeignKey("assignment.id"), unique=True)
-    study_id: Mapped[int] = mapped_column(ForeignKey("study.id"), index=True)
+    study_id: Mapped[int] = mapped_column(ForeignKey("study.id"))
     annotator_id: Mapped[int] = mapped_column(ForeignKey("annotator.id"), index=True)
     outcome: Mapped[str] = mapped_column(String(8))  # left | right | tie
     left_level: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)

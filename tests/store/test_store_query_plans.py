@@ -8,8 +8,9 @@ judgment or assignment table and builds no temporary sort.
 On PostgreSQL the planner picks a sequential scan for the few rows of a test database whatever the indexes, so
 the plan is asked for with ``enable_seqscan`` and ``enable_sort`` off: it still scans or sorts only where no index
 can serve the query (the planner then has no other plan), which is the property that matters at 100k judgments.
-The same per-request queries must have such a plan: no ``Seq Scan`` of judgment, assignment or either video
-alias, no ``Sort`` node.
+The same per-request queries must have such a plan: no ``Seq Scan`` of judgment, assignment or video, no index
+scan of them without an Index Cond (a walk of the whole index), no ``Sort`` node, and a study's judgment-id range
+from two index probes, not an aggregate over the study.
 """
 from __future__ import annotations
 
@@ -31,18 +32,41 @@ def _plan(db, query):
 
 
 def _pg_plan(db, query):
+    """The plan's nodes as ``"<node type> on <table> <alias>"``, with `` [cond]`` where an index scan has an
+    Index Cond (without one it walks the whole index)."""
     comp = query.compile(dialect=db.engine.dialect)
     args = {**comp.params, **{k: v for k, v in VALUES.items() if k in comp.params}}
     with db.engine.connect() as conn:
         conn.exec_driver_sql("SET enable_seqscan = off")
         conn.exec_driver_sql("SET enable_sort = off")
-        return [row[0].strip().removeprefix("-> ") for row in conn.exec_driver_sql("EXPLAIN " + str(comp), args)]
+        tree = conn.exec_driver_sql("EXPLAIN (FORMAT JSON) " + str(comp), args).scalar()[0]["Plan"]
+    steps, todo = [], [tree]
+    while todo:
+        node = todo.pop()
+        todo.extend(node.get("Plans", ()))
+        where = f" on {node['Relation Name']} {node.get('Alias', '')}" if "Relation Name" in node else ""
+        steps.append(node["Node Type"] + where.rstrip() + (" [cond]" if "Index Cond" in node else ""))
+    return steps
 
 
-def _bad_steps(db, plan):
+PG_TABLES = ("judgment", "assignment", "video")
+# min and max of a study's judgment ids: one index probe each (PostgreSQL's min/max rewrite, like SQLite's)
+PG_NO_AGGREGATE = {"_Q_JUDGMENT_ID_RANGE"}
+
+
+def _bad_steps(db, plan, name=""):
     if db.is_postgres:
-        scans = ("Seq Scan on judgment", "Seq Scan on assignment", "Seq Scan on video lv", "Seq Scan on video rv")
-        return [step for step in plan if step.startswith(scans) or step.startswith(("Sort", "Incremental Sort"))]
+        bad = []
+        for step in plan:
+            kind, _, rest = step.partition(" on ")
+            table = rest.split(" ")[0]
+            if kind == "Seq Scan" and table in PG_TABLES:
+                bad.append(step)
+            elif "Index" in kind and table in PG_TABLES and not step.endswith("[cond]"):
+                bad.append(step)
+            elif kind in ("Sort", "Incremental Sort") or (kind == "Aggregate" and name in PG_NO_AGGREGATE):
+                bad.append(step)
+        return bad
     return [step for step in plan
             if step.startswith(("SCAN judgment", "SCAN assignment", "SCAN lv", "SCAN rv")) or "TEMP B-TREE" in step]
 
@@ -63,7 +87,7 @@ def _sqlite_plan(db, query):
 @pytest.mark.parametrize("name", PER_REQUEST)
 def test_per_request_queries_walk_indexes(db, name):
     plan = _plan(db, getattr(judging, name))
-    bad = _bad_steps(db, plan)
+    bad = _bad_steps(db, plan, name)
     assert not bad, f"{name}: {plan}"
 
 
@@ -76,8 +100,7 @@ def test_the_check_sees_a_scan(db):
     if db.is_postgres:
         unindexed = (select(Judgment.id).where(Judgment.outcome == bindparam("token"))
                      .order_by(Judgment.created_at).limit(16))
-        plan = _plan(db, unindexed)
-        assert any(s.startswith("Seq Scan on judgment") for s in plan) and any(s.startswith("Sort") for s in plan)
+        assert _bad_steps(db, _plan(db, unindexed))
         return
     plain = (select(Assignment.id).join(Judgment, Judgment.assignment_id == Assignment.id)
              .where(Judgment.id >= bindparam("from_id"), Judgment.study_id + 0 == bindparam("study"),
