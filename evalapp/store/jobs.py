@@ -1,7 +1,9 @@
 """The ``job`` table: queued, claimed, heartbeating and finished rollout jobs (what ``evalapp.rollout.jobs`` runs).
 
-Claiming is one ``BEGIN IMMEDIATE`` write transaction (``Database.write``), so two workers never take the same job;
-every other change is a short write of a few fields. Jobs are returned as plain dicts (``job_dict``).
+Claiming is one write transaction that locks the rows it takes: ``BEGIN IMMEDIATE`` on SQLite; on PostgreSQL
+``SELECT ... FOR UPDATE SKIP LOCKED`` (``Database.write(serial=False)``: no global write lock), so two workers
+never take the same job and neither waits for the other. Every other change is a short write of a few fields of
+one row, locked (``FOR UPDATE``) before it is read. Jobs are returned as plain dicts (``job_dict``).
 """
 from __future__ import annotations
 
@@ -47,7 +49,7 @@ def job_dict(j: Job) -> dict[str, Any]:
 
 def insert_job(db: Database, kind: str, params: dict[str, Any], total: int) -> int:
     """A new queued job with already validated ``params``; returns its id."""
-    with db.write() as s:
+    with db.write(serial=False) as s:
         job = Job(kind=kind, params=params, status="queued", total=int(total), done=0)
         s.add(job)
         s.flush()
@@ -70,8 +72,8 @@ def get_job(db: Database, job_id: int) -> dict[str, Any]:
 
 def request_cancel(db: Database, job_id: int) -> dict[str, Any]:
     """Cancel: a queued job at once; a running one at the worker's next check (within seconds)."""
-    with db.write() as s:
-        j = s.get(Job, job_id)
+    with db.write(serial=False) as s:
+        j = s.get(Job, job_id, with_for_update=True)
         if j is None:
             raise NoSuchJob(f"no job {job_id}")
         if j.status == "queued":
@@ -94,10 +96,11 @@ def claim_next(db: Database, stale_s: float = STALE_S) -> Optional[int]:
     A dead worker's job that was asked to cancel is cancelled instead. None if there is nothing to run."""
     now = utcnow()
     stale = now - timedelta(seconds=stale_s)
-    with db.write() as s:
+    with db.write(serial=False) as s:
         candidates = s.scalars(select(Job).where(or_(
             Job.status == "queued",
-            (Job.status == "running") & or_(Job.heartbeat_at.is_(None), Job.heartbeat_at < stale))).order_by(Job.id))
+            (Job.status == "running") & or_(Job.heartbeat_at.is_(None), Job.heartbeat_at < stale)))
+            .order_by(Job.id).with_for_update(skip_locked=True))
         for j in candidates:
             if j.cancel_requested:  # its worker died after the cancel: nothing to resume
                 j.status, j.finished_at = "cancelled", now
@@ -118,8 +121,8 @@ def set_job(db: Database, job_id: int, **values: Any) -> None:
     bad = set(values) - _SETTABLE
     if bad:
         raise TypeError(f"set_job: not a settable job field: {', '.join(sorted(bad))}")
-    with db.write() as s:
-        j = s.get(Job, job_id)
+    with db.write(serial=False) as s:
+        j = s.get(Job, job_id, with_for_update=True)
         if j is not None:
             for k, v in values.items():
                 setattr(j, k, v)
@@ -127,8 +130,8 @@ def set_job(db: Database, job_id: int, **values: Any) -> None:
 
 def add_done(db: Database, job_id: int, n: int) -> None:
     """``n`` more units finished (capped at the total); also a heartbeat."""
-    with db.write() as s:
-        j = s.get(Job, job_id)
+    with db.write(serial=False) as s:
+        j = s.get(Job, job_id, with_for_update=True)
         if j is not None:
             j.done = min(j.total, (j.done or 0) + n)
             j.heartbeat_at = utcnow()
