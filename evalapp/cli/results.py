@@ -116,12 +116,13 @@ def db_group() -> None:
 @click.argument("file", type=click.Path(dir_okay=False, path_type=Path))
 @click.pass_context
 def db_backup_cmd(ctx: click.Context, file: Path) -> None:
-    """Copy the SQLite database with SQLite's online backup (safe while the app is serving)."""
+    """Copy the database while the app is serving: SQLite's online backup, or pg_dump's custom format on
+    PostgreSQL (restore with pg_restore)."""
     from ..store.backup import backup_database
 
     url = _cfg(ctx)["DATABASE_URL"]
-    pages = backup_database(url, file)
-    click.echo(f"backed up {safe_url(url)} to {file} ({pages} pages)")
+    written = backup_database(url, file)
+    click.echo(f"backed up {safe_url(url)} to {file} ({written})")
 
 
 COMMANDS = (leaderboard_cmd, export_group, plot_cmd, db_group)

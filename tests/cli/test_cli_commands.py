@@ -4,6 +4,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 import sqlite3
 from pathlib import Path
 
@@ -17,10 +18,12 @@ from tests.helpers.videos import corrupt, decode, h264_with_metadata, opencv_mp4
 
 
 @pytest.fixture
-def inst(tmp_path, monkeypatch):
+def inst(tmp_path, monkeypatch, database):
+    """A bare instance folder; its database (the folder's SQLite file, or a fresh PostgreSQL database in
+    ``EVALAPP_DATABASE_URL``) is what the commands open."""
     folder = tmp_path / "inst"
     monkeypatch.setenv("EVALAPP_INSTANCE", str(folder))  # restored after the test, whatever --instance sets
-    monkeypatch.delenv("EVALAPP_DATABASE_URL", raising=False)
+    database.use(folder)
     return folder
 
 
@@ -35,7 +38,7 @@ def run(*args, ok=True):
 
 
 def _db(inst):
-    return Database(f"sqlite:///{inst / 'evalapp.db'}")
+    return Database(os.environ.get("EVALAPP_DATABASE_URL") or f"sqlite:///{inst / 'evalapp.db'}")
 
 
 def test_init_twice_and_bad_task_file(inst, tmp_path):
@@ -100,7 +103,7 @@ def test_import_list_and_errors(inst, tmp_path):
     assert "cv.mp4: codec mpeg4 (yuv420p) does not play in Chromium" in res.output
 
 
-def test_leaderboard_export_plot_backup(inst, tmp_path):
+def test_leaderboard_export_plot_backup(inst, tmp_path, database):
     run("init")
     db = _db(inst)
     seq = [("VPT(bc)", "GROOT", "right", "collect_wood"), ("STEVE-1(visual)", "VPT(bc)", "left", "build_pillar"),
@@ -142,19 +145,48 @@ def test_leaderboard_export_plot_backup(inst, tmp_path):
         assert img.shape[0] > 100 and img.shape[1] > 100 and img.std() > 0.01  # not blank
 
     backup = tmp_path / "bk" / "copy.db"
-    assert "pages" in run("db", "backup", str(backup)).output
-    with sqlite3.connect(backup) as c:
-        assert c.execute("select count(*) from judgment").fetchone()[0] == 5
-        assert c.execute("select count(*) from task").fetchone()[0] == 30
-        assert c.execute("pragma integrity_check").fetchone()[0] == "ok"
+    out = run("db", "backup", str(backup)).output
+    if database.is_postgres:  # pg_dump's archive, restored into a fresh database by pg_restore
+        assert "pg_dump custom format" in out
+        _restore_and_count(database, backup)
+    else:
+        assert "pages" in out
+        with sqlite3.connect(backup) as c:
+            assert c.execute("select count(*) from judgment").fetchone()[0] == 5
+            assert c.execute("select count(*) from task").fetchone()[0] == 30
+            assert c.execute("pragma integrity_check").fetchone()[0] == "ok"
     db.dispose()
 
 
-def test_backup_refuses_non_sqlite(inst, monkeypatch, tmp_path):
-    monkeypatch.setenv("EVALAPP_DATABASE_URL", "postgresql://u:secret@db.example/arena")
+def _restore_and_count(database, archive):
+    import subprocess
+
+    from sqlalchemy import func, select
+
+    from evalapp.store.models import Judgment, Task
+
+    server = database.server
+    url = database.url(archive.parent / "restored")
+    libpq = url.replace("postgresql+psycopg://", "postgresql://")
+    res = subprocess.run([str(server.bindir / "pg_restore"), "--no-owner", f"--dbname={libpq}", str(archive)],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    restored = Database(url)
+    with restored.session() as s:
+        assert s.scalar(select(func.count(Judgment.id))) == 5 and s.scalar(select(func.count(Task.id))) == 30
+    restored.dispose()
+
+
+def test_backup_refuses_other_databases_and_names_a_failed_dump(inst, monkeypatch, tmp_path):
+    monkeypatch.setenv("EVALAPP_DATABASE_URL", "mysql://u:secret@db.example/arena")
     res = run("db", "backup", str(tmp_path / "x.db"), ok=False)
-    assert "copies SQLite databases only" in res.output and "secret" not in res.output
+    assert "copies SQLite and PostgreSQL databases only" in res.output and "secret" not in res.output
     assert not (tmp_path / "x.db").exists()
+    # a PostgreSQL server that is not there: pg_dump's own reason, one line, the password masked
+    monkeypatch.setenv("EVALAPP_DATABASE_URL", f"postgresql://u:secret@/arena?host={tmp_path / 'nosock'}")
+    res = run("db", "backup", str(tmp_path / "x.db"), ok=False)
+    assert ("pg_dump failed" in res.output or "pg_dump, which is not installed" in res.output), res.output
+    assert "secret" not in res.output and not (tmp_path / "x.db").exists()
 
 
 def test_annotator_add_prints_a_working_link(inst):
@@ -209,12 +241,12 @@ def test_up_makes_demo_data_once(inst, monkeypatch):
     assert find_by_token(_db(inst), second.rsplit("/", 1)[1]).is_admin
 
 
-def test_flask_runner_uses_the_apps_instance(app, runner):
+def test_flask_runner_uses_the_apps_instance(app, runner, database):
     res = runner.invoke(main, ["init"])
     assert res.exit_code == 0 and "30 tasks" in res.output
     res = runner.invoke(main, ["agents", "list", "--format", "json"])
     assert res.exit_code == 0 and json.loads(res.output) == []
-    assert Path(app.config["INSTANCE"], "evalapp.db").exists()
+    assert Path(app.config["INSTANCE"], "evalapp.db").exists() != database.is_postgres
 
 
 def test_other_helpers_commands_are_registered_when_present():

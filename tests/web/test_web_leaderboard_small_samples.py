@@ -31,7 +31,7 @@ def judge(arena, n):
 
 
 def cli(arena, monkeypatch, *args):
-    monkeypatch.delenv("EVALAPP_DATABASE_URL", raising=False)
+    monkeypatch.setenv("EVALAPP_DATABASE_URL", arena.app.config["DATABASE_URL"])  # SQLite file or PostgreSQL
     res = CliRunner().invoke(main, ["--instance", arena.app.config["INSTANCE"], "leaderboard", *args],
                              catch_exceptions=False)
     assert res.exit_code == 0 and "Traceback" not in res.output, res.output

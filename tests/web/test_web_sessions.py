@@ -17,7 +17,7 @@ from tests.helpers.arena import CSRF_META, bearer, signed_in
 def cli(arena, monkeypatch):
     """`evalapp ...` on the arena's instance folder, through its own Database (not the app's)."""
     monkeypatch.setenv("EVALAPP_INSTANCE", arena.app.config["INSTANCE"])
-    monkeypatch.delenv("EVALAPP_DATABASE_URL", raising=False)
+    monkeypatch.setenv("EVALAPP_DATABASE_URL", arena.app.config["DATABASE_URL"])  # SQLite file or PostgreSQL
 
     def run(*args: str, ok: bool = True) -> str:
         res = CliRunner().invoke(main, list(args), catch_exceptions=False)
