@@ -17,7 +17,9 @@ __all__ = ["BIDI_CONTROLS", "MAX_ID", "name_problem", "check_name", "whole_numbe
 
 BIDI_CONTROLS = frozenset(chr(c) for c in (*range(0x202A, 0x202F), *range(0x2066, 0x206A), 0x200E, 0x200F, 0x061C))
 _DIGITS = re.compile(r"[0-9]+")
-MAX_ID = 2**63 - 1  # the largest id (or count) a database integer column holds
+# The largest id (or count) every backend's integer column holds: SQLite's INTEGER is 64-bit, PostgreSQL's 32-bit
+# (an id past it is a DataError there, not a row that is missing).
+MAX_ID = 2**31 - 1
 
 
 def _describe(ch: str) -> str:

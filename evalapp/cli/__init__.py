@@ -53,13 +53,13 @@ class ArenaGroup(click.Group):
         return cmd
 
     def invoke(self, ctx: click.Context) -> object:
-        from ..store.db import DatabaseUnavailable
+        from ..store.db import DatabaseUnavailable, ValueNotStorable
 
         try:
             return super().invoke(ctx)
         except EvalappError as e:
             raise click.ClickException(str(e)) from None
-        except DatabaseUnavailable as e:
+        except (DatabaseUnavailable, ValueNotStorable) as e:
             raise click.ClickException(f"database error: {getattr(e, 'orig', None) or e}") from None
 
 

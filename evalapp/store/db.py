@@ -29,12 +29,14 @@ from typing import Iterator
 
 from sqlalchemy import create_engine, event, text
 from sqlalchemy.engine import Connection, Engine, make_url
-from sqlalchemy.exc import OperationalError, SQLAlchemyError
+from sqlalchemy.exc import DataError, OperationalError, SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
 
 # Re-exported so that callers outside the store catch database errors without importing SQLAlchemy themselves.
 DatabaseError = SQLAlchemyError
 DatabaseUnavailable = OperationalError
+# A value the database cannot hold (PostgreSQL: a NUL byte in text, an integer past the column's range): bad input.
+ValueNotStorable = DataError
 
 BUSY_TIMEOUT_MS = 10_000
 

@@ -11,6 +11,7 @@ from werkzeug.exceptions import HTTPException, InternalServerError
 from werkzeug.http import HTTP_STATUS_CODES
 
 from ..errors import EvalappError
+from ..store.db import ValueNotStorable
 
 
 def wants_json() -> bool:
@@ -37,6 +38,11 @@ def init_app(app: Flask) -> None:
     @app.errorhandler(EvalappError)
     def _domain_error(e: EvalappError):
         return _respond(e.status, HTTP_STATUS_CODES.get(e.status, "Error"), str(e))
+
+    @app.errorhandler(ValueNotStorable)
+    def _not_storable(e: ValueNotStorable):  # PostgreSQL refuses what SQLite would only not find: same answer, 4xx
+        detail = str(getattr(e, "orig", None) or e).splitlines()[0][:200]
+        return _respond(400, "Bad Request", f"a value in the request cannot be stored or looked up: {detail}")
 
     @app.errorhandler(Exception)
     def _unexpected(e: Exception):

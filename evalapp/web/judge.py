@@ -18,6 +18,7 @@ from flask.typing import ResponseReturnValue
 
 from ..arena import judgments, serving, videos
 from ..errors import InvalidInput
+from ..names import MAX_ID
 from .auth import current_user, login_required
 from .db import get_db
 
@@ -25,7 +26,6 @@ bp = Blueprint("judge", __name__)
 
 BODY_KEYS = {"assignment", "outcome", "levels", "watched_ms"}
 SIDE_KEYS = {"left", "right"}
-MAX_ID = 2**62
 
 
 class BadRequest(InvalidInput):

@@ -102,6 +102,8 @@ def test_bad_annotator_and_study_names_are_400_and_store_nothing(arena, bad):
     r = c.post("/admin/studies", data={"name": bad, "csrf_token": c.csrf})
     assert r.status_code == 400 and "study name cannot be" in r.get_data(as_text=True)
     from sqlalchemy import select
+    if "\x00" in bad and arena.db.is_postgres:  # PostgreSQL text holds no NUL at all (nor can a query name one)
+        return
     with arena.db.session() as s:
         assert s.scalar(select(Annotator).where(Annotator.name == bad)) is None
         assert s.scalar(select(Study).where(Study.name == bad)) is None
