@@ -97,7 +97,7 @@ def make_instance(instance, database):
     initialised=True, **settings)`` returns an :class:`~tests.helpers.instance.Instance`.
 
     The database is created and migrated, the tasks loaded and the default study made by ``init_db``, exactly as
-    `evalapp init` does; ``web=True`` builds the Flask app (``create_app``) on the instance and initialises the app's
+    `evalapp init` does (on PostgreSQL, a copy of a database ``init_db`` made this session, ``init_db`` run again); ``web=True`` builds the Flask app (``create_app``) on the instance and initialises the app's
     own Database. ``folder`` defaults to the test's ``instance`` folder (pass another for a second instance);
     ``settings`` override the app configuration (``instance_config``; ``DATABASE_URL`` defaults to the ``database``
     fixture's, a SQLite file in the folder or a fresh PostgreSQL database). Asked again for the same folder, it returns
@@ -117,7 +117,7 @@ def make_instance(instance, database):
                 raise ValueError(f"{folder} is already an instance made with other arguments: one instance a folder")
             return made[folder][1]
         folder.mkdir(parents=True, exist_ok=True)
-        config = instance_config(folder, **{"DATABASE_URL": database.url(folder), **settings})
+        config = instance_config(folder, **{"DATABASE_URL": database.url(folder, initialised), **settings})
         app = create_app(config) if web else None
         db = app.extensions["evalapp.db"] if web else Database(config["DATABASE_URL"])
         inst = Instance(folder=folder, video_dir=Path(config["VIDEO_DIR"]), db=db, app=app)

@@ -49,10 +49,12 @@ class Databases:
     def is_postgres(self) -> bool:
         return self.backend == "postgresql"
 
-    def url(self, folder: Path) -> str:
+    def url(self, folder: Path, initialised: bool = False) -> str:
+        """The folder's database URL; on PostgreSQL a new database, a copy of an initialised one if asked
+        (``make_instance`` asks when it will run `init_db` on it anyway)."""
         folder = Path(folder)
         if folder not in self._urls:
-            self._urls[folder] = (self.server.new_database() if self.is_postgres
+            self._urls[folder] = (self.server.new_database(initialised=initialised) if self.is_postgres
                                   else f"sqlite:///{folder / 'evalapp.db'}")
             if self.is_postgres and len(self._urls) == 1:
                 self.use(folder)

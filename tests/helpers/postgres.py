@@ -47,6 +47,7 @@ class PostgresServer:
     bindir: Path
     user: str = "postgres"
     _names: itertools.count = field(default_factory=itertools.count)
+    _template: str = ""
 
     def url(self, dbname: str) -> str:
         return f"postgresql+psycopg://{self.user}@/{dbname}?host={self.socket_dir}"
@@ -57,10 +58,29 @@ class PostgresServer:
         with psycopg.connect(dbname="postgres", user=self.user, host=str(self.socket_dir), autocommit=True) as c:
             c.execute(sql)
 
-    def new_database(self, prefix: str = "t") -> str:
+    def new_database(self, prefix: str = "t", initialised: bool = False) -> str:
+        """A new database: empty, or (``initialised``) a copy of one that `init_db` made this session (why: the
+        copy takes a file copy instead of running every migration again for each test; `init_db` on the copy
+        then finds nothing to do, and the migrations from an empty database are tested on their own)."""
         name = f"{prefix}_{os.getpid()}_{next(self._names)}"
-        self._admin(f'CREATE DATABASE "{name}" TEMPLATE template0')
+        template = self._initialised_template() if initialised else "template0"
+        self._admin(f'CREATE DATABASE "{name}" TEMPLATE "{template}"')
         return self.url(name)
+
+    def _initialised_template(self) -> str:
+        if not self._template:
+            from evalapp.store.db import Database
+            from evalapp.store.setup import init_db
+
+            name = f"init_{os.getpid()}"
+            self._admin(f'CREATE DATABASE "{name}" TEMPLATE template0')
+            db = Database(self.url(name))
+            try:
+                init_db(db)
+            finally:
+                db.dispose()  # a template may have no open connection while it is copied
+            self._template = name
+        return self._template
 
     def drop_database(self, url: str) -> None:
         name = url.split("/")[-1].split("?")[0]
