@@ -39,9 +39,10 @@ def pytest_generate_tests(metafunc):
     with SQLite alone they are not parametrised, so their ids stay as they were."""
     if "database" not in metafunc.fixturenames:
         return
-    rel = Path(str(metafunc.definition.path)).resolve().relative_to(TESTS)
+    path = Path(str(metafunc.definition.path)).resolve()
+    area = path.relative_to(TESTS).parts[0] if path.is_relative_to(TESTS) else ""
     backends = _backends(metafunc.config)
-    if rel.parts[0] in DATABASE_AREAS and backends != ["sqlite"]:
+    if area in DATABASE_AREAS and backends != ["sqlite"]:
         metafunc.parametrize("database", backends, indirect=True)
 
 
