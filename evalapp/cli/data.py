@@ -38,14 +38,17 @@ def init_cmd(ctx: click.Context, task_files: tuple[Path, ...]) -> None:
 @click.argument("path", type=click.Path(path_type=Path))
 @click.option("--agent", default=None, help="Agent name (required for a single file; overrides the folder's).")
 @click.option("--task", "task_id", default=None, help="Task id (required for a single file; overrides the folder's).")
-@click.option("--no-transcode", is_flag=True, help="Reject files Chromium cannot play instead of transcoding them to H.264.")
+@click.option("--no-transcode", is_flag=True,
+              help="Reject files in another codec, size, frame rate or pixel format than the serving format "
+                   "(H.264 640x360, 20 fps) instead of converting them.")
 @click.pass_context
 def import_cmd(ctx: click.Context, path: Path, agent: Optional[str], task_id: Optional[str], no_transcode: bool) -> None:
     """Import videos: one file, or a folder laid out <agent>/<task>/<file>.mp4|webm|mov.
 
-    Files are probed, made playable (remuxed without metadata, or transcoded to H.264) and
-    stored content-addressed; importing the same file again stores nothing new. An unreadable
-    file is rejected by name and the rest goes on. Exit status 1 when nothing could be stored
+    Files are probed, checked against the limits (64..1920 px per side, 1..600 s), re-encoded
+    into the serving format (H.264 640x360, 20 fps, no metadata) and stored content-addressed;
+    importing the same file again stores nothing new. A file that cannot be read or is outside
+    the limits is rejected by name and the rest goes on. Exit status 1 when nothing could be stored
     and at least one file was rejected (or nothing was found at all).
     """
     from ..store.importer import import_path

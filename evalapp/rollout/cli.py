@@ -75,7 +75,9 @@ class _Progress:
 @click.option("--workers", default=1, show_default=True, type=WholeNumber(1, 64), help="Worker processes.")
 @click.option("--backend", default="embedded", show_default=True, type=click.Choice(["embedded"]),
               help="The world: the embedded SkillForge world (MineRL-compatible interface).")
-@click.option("--size", default="640x360", show_default=True, help="Video size WxH (even numbers).")
+@click.option("--size", default="640x360", show_default=True,
+              help="Render size WxH (even numbers). Videos are always stored as 640x360 (the serving format): "
+                   "frames of another size are scaled into it. The admin page's jobs render at 640x360 only.")
 @click.option("--force", is_flag=True, help="Remake videos that already exist.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 @click.pass_context
@@ -108,7 +110,7 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
             raise
         raise click.ClickException(f"--size: {e}") from None
     click.echo(f"rollout: {len(specs)} agents x {len(tasks)} tasks x {episodes} episodes of {steps} steps "
-               f"at {wh[0]}x{wh[1]}, {workers} worker{'s' if workers > 1 else ''}", err=True)
+               f"rendered at {wh[0]}x{wh[1]}, {workers} worker{'s' if workers > 1 else ''}", err=True)
     bar = _Progress(quiet)
     try:
         summary = run_rollout(db, video_dir, refs, specs, tasks, episodes, steps, seed, workers=workers, size=wh,

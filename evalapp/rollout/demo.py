@@ -2,7 +2,8 @@
 instance has no videos, and a worker process beside the server that runs the jobs started on the admin page.
 
 Demo set (:func:`ensure_demo`): the built-in agents ``GROOT`` (the bundled checkpoint), ``scripted`` (the world's
-expert) and ``random`` on ``collect_wood`` and ``collect_dirt``, 2 episodes of 200 steps (10 s) each at 320x180:
+expert) and ``random`` on ``collect_wood`` and ``collect_dirt``, 2 episodes of 200 steps (10 s) each at the serving
+size (640x360, so that rollout jobs started later at the same size and length are paired with them):
 12 real rollout videos with programmatic levels, so the judging page and the human and programmatic leaderboards
 show true data on a fresh instance. Worker: :func:`start_worker` runs ``evalapp worker`` as a child that exits
 with its parent; :func:`stop_worker` ends it.
@@ -15,6 +16,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional
 
+from ..store.video_format import SERVING
+
 if TYPE_CHECKING:
     from ..store.db import Database
 
@@ -22,7 +25,7 @@ DEMO_AGENTS = ("GROOT", "scripted", "random")  # the bundled model beside the ex
 DEMO_TASKS = ("collect_wood", "collect_dirt")
 DEMO_EPISODES = 2
 DEMO_STEPS = 200
-DEMO_SIZE = (320, 180)
+DEMO_SIZE = SERVING.size
 
 
 def ensure_demo(db: Database, config: Mapping[str, Any], echo: Callable[[str], None] = lambda m: None,

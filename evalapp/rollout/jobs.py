@@ -21,11 +21,12 @@ from ..clock import utcnow
 from ..names import whole_number
 from ..store.db import Database
 from ..store.jobs import STALE_S, JobError, cancel_requested, claim_next, get_job, list_jobs, request_cancel
-from ..store.rollouts import rollout_keys
+from ..store.rollouts import rollout_keys, video_lengths
+from ..store.video_format import SERVING
 from .agents import AgentError, resolve_agents
 from .execute import run_rollout
 from .runner import RolloutError, plan_episodes, resolve_tasks
-from .video import DEFAULT_SIZE, clean_stray, parse_size
+from .video import clean_stray, parse_size
 
 __all__ = ["JobError", "validate_params", "create_job", "list_jobs", "get_job", "request_cancel", "cancel_requested",
            "claim_next", "run_job", "run_worker", "STALE_S"]
@@ -53,14 +54,49 @@ def validate_params(db: Database, params: dict[str, Any]) -> dict[str, Any]:
     for key, default, lo, hi in (("episodes", 2, 1, MAX_EPISODES), ("steps", 600, 1, MAX_STEPS),
                                  ("seed", 0, 0, 2**31 - 1), ("workers", 1, 1, 64)):
         out[key] = whole_number(p.get(key, default), key, lo, hi, error=JobError)
-    size = p.get("size") or f"{DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]}"
+    size = p.get("size") or f"{SERVING.width}x{SERVING.height}"
     try:
         w, h = parse_size(size if isinstance(size, str) else f"{size[0]}x{size[1]}")
     except (ValueError, TypeError, IndexError) as e:
         raise JobError(str(e)) from None
+    if (w, h) != SERVING.size:  # scaled into the format, its pictures would be sharper or blurrier than the rest
+        raise JobError(f"size {w}x{h}: videos are served as {SERVING.describe()} (the one serving format), so a job "
+                       f"renders at {SERVING.width}x{SERVING.height}; leave the size out")
     out["size"] = f"{w}x{h}"
+    check_lengths(db, out["agents"], task_ids, out["steps"])
     out["force"] = bool(p.get("force", False))
     return out
+
+
+def judged_lengths(db: Database, tasks: list[str], agents: Optional[list[str]] = None) -> dict[str, int]:
+    """task -> the length (frames) its videos by agents other than ``agents`` are judged at, for the tasks that
+    have such videos (the rule of :func:`evalapp.arena.candidates.judged_length`)."""
+    from ..arena.candidates import judged_length
+
+    skip = set(agents or ())
+    out = {}
+    for task, by_length in video_lengths(db, tasks, SERVING.key).items():
+        others = {n: {a: k for a, k in per.items() if a not in skip} for n, per in by_length.items()}
+        others = {n: per for n, per in others.items() if per}
+        if others:
+            out[task] = judged_length(others)
+    return out
+
+
+def check_lengths(db: Database, agents: list[str], tasks: list[str], steps: int) -> None:
+    """Refuse a job whose videos (``steps`` frames each) would differ in length from the videos of other agents
+    they would be paired with: a study pairs only videos of equal length, so they would never be judged."""
+    lengths = judged_lengths(db, tasks, agents)
+    off = {t: n for t, n in lengths.items() if n != steps}
+    if not off:
+        return
+    by_length: dict[int, list[str]] = {}
+    for t, n in sorted(off.items()):
+        by_length.setdefault(n, []).append(t)
+    said = "; ".join(f"{', '.join(ts)}: {n} frames ({n / SERVING.fps:g} s)" for n, ts in sorted(by_length.items()))
+    hint = f"set steps to {next(iter(by_length))}" if len(by_length) == 1 else "start one job per length"
+    raise JobError(f"steps {steps}: a rollout step is one frame, and studies pair only videos of equal length; the "
+                   f"videos these would be paired with are {said}; {hint}")
 
 
 def create_job(db: Database, params: dict[str, Any]) -> int:

@@ -3,9 +3,9 @@
 An :class:`EpisodeSpec` is one video to make: agent, task, episode index k, world seed and length.
 Episode k of a task uses the same world seed for every agent (:func:`world_seed`), so two videos of a
 judged pair can show the same world. :func:`run_unit` steps a batch of episodes of one agent in
-lockstep (GROOT then makes one batched forward per step), renders each frame once at the video size,
-encodes it while the episode runs and registers each finished video with its programmatic rubric level and the
-actions that made it.
+lockstep (GROOT then makes one batched forward per step), renders each frame once at the render size,
+encodes it (scaled into the serving format when the sizes differ) while the episode runs and registers each
+finished video with its programmatic rubric level and the actions that made it.
 """
 from __future__ import annotations
 
@@ -115,7 +115,7 @@ def run_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], db: Database, vid
     observations = [env.reset()[0] for env in envs]
     policy = make_policy(spec, references)
     policy.reset(envs, episodes)
-    writers = [VideoWriter(new_tmp_path(video_dir), size) for _ in episodes]
+    writers = [VideoWriter(new_tmp_path(video_dir)) for _ in episodes]  # the serving size, whatever the render size
     infos: list[dict] = [{} for _ in episodes]
     taken: list[list[dict]] = [[] for _ in episodes]  # each episode's actions as stored steps, kept with its video
     rewards: list[list[float]] = [[] for _ in episodes]

@@ -1,9 +1,9 @@
 """Writing rollout videos and putting them into the store without ever leaving half a file behind.
 
-Files: H.264 (libx264), yuv420p, 20 fps, MP4 with ``movflags=+faststart`` (index first, so Chromium
-plays and seeks before the whole file arrived) and ``fflags=+bitexact`` (no encoder tag or creation time:
-the same frames give the same bytes, which is what makes "same seed, same video" testable). x264 runs
-with one thread and no lookahead: its output then depends on nothing but the frames and the options.
+Files: the serving format (:mod:`evalapp.store.video_format`: H.264 640x360, 20 fps, faststart MP4, the app's one
+set of x264 settings, no encoder tag, creation time or SEI). The world may be rendered at another size; its frames
+are scaled into the format, so every rollout video is served like every imported one. x264 runs with one thread
+and no lookahead: the same frames give the same bytes, which is what makes "same seed, same video" testable.
 
 Atomicity, in order:
 1. frames are encoded into ``VIDEO_DIR/.tmp/rollout-<pid>-<id>.mp4``;
@@ -19,7 +19,6 @@ import os
 import re
 import secrets
 from dataclasses import dataclass
-from fractions import Fraction
 from pathlib import Path
 from typing import Optional
 
@@ -29,13 +28,12 @@ import numpy as np
 from ..store.db import Database
 from ..store.rollouts import path_in_use, record_rollout_video
 from ..store.trajectory import Trajectory
+from ..store.video_format import SERVING, FormatWriter
 from ..store.videos import probe, sha256_file
 
-FPS = 20
-DEFAULT_SIZE = (640, 360)
-CRF = 23
-PRESET = "superfast"  # measured here: ~2.4x faster than veryfast at about the same size
-X264_PARAMS = "bframes=0:rc-lookahead=0:mbtree=0:scenecut=0:keyint=40:min-keyint=40"
+FPS = SERVING.fps
+DEFAULT_SIZE = SERVING.size  # the render size that needs no scaling
+VideoWriter = FormatWriter  # rollouts (serving size) and reference videos (their own size) share the one encoder
 TMP_PREFIX = "rollout-"
 _TMP_NAME = re.compile(r"^rollout-(\d+)-[0-9a-f]+\.(mp4|pending)$")
 
@@ -50,57 +48,6 @@ def parse_size(text: str) -> tuple[int, int]:
     if not (16 <= w <= 3840 and 16 <= h <= 2160) or w % 2 or h % 2:
         raise ValueError(f"size must be even, between 16x16 and 3840x2160, got {w}x{h}")
     return w, h
-
-
-class VideoWriter:
-    """Append RGB frames (H, W, 3) uint8; ``close()`` finishes the file and returns the frame count."""
-
-    def __init__(self, path: str | Path, size: tuple[int, int] = DEFAULT_SIZE, fps: int = FPS, crf: int = CRF,
-                 preset: str = PRESET):
-        self.path = Path(path)
-        self.size = (int(size[0]), int(size[1]))
-        rate = Fraction(fps)
-        self._out = av.open(str(self.path), "w", format="mp4",
-                            container_options={"movflags": "+faststart", "fflags": "+bitexact"})
-        self._stream = self._out.add_stream("libx264", rate=rate)
-        self._stream.width, self._stream.height = self.size
-        self._stream.pix_fmt = "yuv420p"
-        self._stream.codec_context.time_base = 1 / rate
-        # x264's lookahead (B-frame decisions, mb-tree, scene cuts) made the bytes differ between runs of the
-        # same frames here; without it they are a function of the frames. A keyframe every 2 s keeps seeking quick.
-        self._stream.options = {"crf": str(crf), "preset": preset, "x264-params": X264_PARAMS}
-        self._stream.codec_context.thread_count = 1  # x264 frame threads make the bytes depend on timing
-        self._stream.codec_context.thread_type = "NONE"
-        self._rate = rate
-        self.frames = 0
-
-    def write(self, frame: np.ndarray) -> None:
-        h, w = frame.shape[:2]
-        if (w, h) != self.size:
-            raise ValueError(f"frame is {w}x{h}, the video {self.size[0]}x{self.size[1]}")
-        img = av.VideoFrame.from_ndarray(np.ascontiguousarray(frame), format="rgb24").reformat(format="yuv420p")
-        img.pts = self.frames
-        img.time_base = 1 / self._rate
-        for pkt in self._stream.encode(img):
-            self._out.mux(pkt)
-        self.frames += 1
-
-    def close(self) -> int:
-        if self._out is not None:
-            for pkt in self._stream.encode():
-                self._out.mux(pkt)
-            self._out.close()
-            self._out = None
-        return self.frames
-
-    def abort(self) -> None:
-        try:
-            if self._out is not None:
-                self._out.close()
-        except Exception:  # noqa: BLE001 - we are throwing the file away anyway
-            pass
-        self._out = None
-        self.path.unlink(missing_ok=True)
 
 
 def tmp_dir(video_dir: str | Path) -> Path:
@@ -168,16 +115,19 @@ class Registered:
 def register_video(db: Database, video_dir: str | Path, tmp: Path, agent: str, agent_kind: str, task: str, seed: int,
                    episode: int, level: Optional[int], success: Optional[bool], frames: int, size: tuple[int, int],
                    force: bool = False, fps: int = FPS, trajectory: Optional[Trajectory] = None) -> Registered:
-    """Move ``tmp`` into the content-addressed store and insert its video row (origin "rollout") with the actions
-    that made it (``trajectory``, in the same transaction).
+    """Move ``tmp`` (written by :class:`VideoWriter` at the serving size) into the content-addressed store and
+    insert its video row (origin "rollout") with the actions that made it (``trajectory``, in the same
+    transaction). ``size`` is the size the world was rendered at (not recorded: the file is in the serving
+    format).
 
     With ``force``, an earlier rollout video of the same agent/task/seed/episode is replaced (its row
     deleted, unless annotators were already served it: then it stays, so judgments keep what they saw).
     """
     video_dir = Path(video_dir)
     info = probe(tmp, decode_all=False)  # it opens, its first frame decodes, it is H.264 yuv420p
-    if info.codec != "h264" or info.frames != frames:
-        raise RuntimeError(f"rollout video {tmp.name}: expected {frames} H.264 frames, found {info.frames} {info.codec}")
+    if info.codec != "h264" or info.frames != frames or (info.width, info.height) != SERVING.size:
+        raise RuntimeError(f"rollout video {tmp.name}: expected {frames} H.264 frames of {SERVING.width}x"
+                           f"{SERVING.height}, found {info.frames} {info.codec} {info.width}x{info.height}")
     sha = sha256_file(tmp)
     rel = f"{sha[:2]}/{sha}.mp4"
     journal = tmp.with_suffix(".pending")
@@ -186,8 +136,9 @@ def register_video(db: Database, video_dir: str | Path, tmp: Path, agent: str, a
     final.parent.mkdir(parents=True, exist_ok=True)
     os.replace(tmp, final)
     row = record_rollout_video(db, sha=sha, rel=rel, agent=agent, agent_kind=agent_kind, task=task, seed=seed,
-                               episode=episode, level=level, success=success, frames=frames, fps=fps, size=size,
-                               size_bytes=final.stat().st_size, force=force, trajectory=trajectory)
+                               episode=episode, level=level, success=success, frames=frames, fps=fps,
+                               size=SERVING.size, size_bytes=final.stat().st_size, force=force, fmt=SERVING.key,
+                               trajectory=trajectory)
     journal.unlink(missing_ok=True)
     for old_rel in row.dropped:  # a replaced video's file goes, unless another row still uses it
         if old_rel != rel and not path_in_use(db, old_rel):

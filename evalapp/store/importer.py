@@ -4,7 +4,7 @@ Layout of a folder: ``<agent>/<task>/<file>.mp4|webm|mov`` (MineStudio's ``episo
 names give the episode number). ``--agent``/``--task`` may stand for the missing levels when the
 folder is an agent's folder or a task folder. Each file is handled on its own: a bad file is
 rejected by name with the reason and the rest goes on. A file already imported for the same
-agent and task (same source SHA-256, or the same content after stripping) is skipped, so an
+agent and task (same source SHA-256, or the same stored file after re-encoding) is skipped, so an
 import can be re-run after fixing a problem.
 
 MineStudio recordings (:mod:`evalapp.store.minestudio`): a v1 ``episode_<i>.mp4`` brings the actions of the
@@ -35,6 +35,7 @@ from .db import Database
 from .import_walk import entry_problem, passed_over
 from .minestudio import PICKLE_SUFFIXES, Recording, pickle_refusal, read_v1_actions
 from .models import Agent, Task, Video
+from .normalise import check_header, output_frames
 from .trajectory import Trajectory, TrajectoryError
 from .video_actions import add_missing_actions, put_actions
 from .videos import VideoError, probe, sha256_file, store_video
@@ -221,10 +222,14 @@ def import_file(db: Database, video_dir: str | Path, c: Candidate, transcode: bo
     if found is not None:
         return _skip(db, found, trajectory, actions_name)
     try:
+        check_header(c.file)  # the size and declared length limits, before anything is decoded
         info = probe(c.file)
         if trajectory is not None and (problem := trajectory.frames_problem(info.frames, actions_name)):
             return "rejected", problem
-        stored = store_video(c.file, video_dir, transcode=transcode, source_probe=info)
+        if trajectory is not None and output_frames(info) != info.frames:  # resampled: no frame has its action
+            return "rejected", (f"{actions_name}: one action per frame at {info.fps:g} fps, but videos are stored "
+                                f"at 20 fps ({output_frames(info)} frames); record at 20 fps to import the actions")
+        stored = store_video(c.file, video_dir, transcode=transcode, source_probe=info)  # limits, re-encode
     except VideoError as e:
         return "rejected", str(e)
     except OSError as e:
@@ -239,7 +244,7 @@ def import_file(db: Database, video_dir: str | Path, c: Candidate, transcode: bo
             video = Video(sha256=stored.sha256, source_sha256=source_sha, agent_id=agent.id, task_id=c.task,
                           original_name=c.label[:500], duration_s=p.duration_s, frames=p.frames, width=p.width,
                           height=p.height, codec=p.codec, size_bytes=p.size_bytes, path=stored.path, origin=origin,
-                          episode=c.episode, **_outcome(c.recording))
+                          episode=c.episode, format=stored.format, **_outcome(c.recording))
             s.add(video)
             s.flush()
             video_id = video.id

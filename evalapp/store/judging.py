@@ -72,6 +72,7 @@ class VideoRow(NamedTuple):
     task_id: str
     agent_name: str
     seed: Optional[int]
+    frames: int
 
 
 class TaskRow(NamedTuple):
@@ -217,9 +218,12 @@ def video_stamp_and_done(conn: Connection, annotator_id: int) -> tuple[tuple, in
     return tuple(stamp), int(done or 0)
 
 
-def judgeable_videos(conn: Connection, agents: Optional[list[str]], tasks: Optional[list[str]]) -> list[VideoRow]:
-    """The videos of these agents (None: all) for these tasks (None: all), by id."""
-    q = select(Video.id, Video.agent_id, Video.task_id, Agent.name, Video.seed).join(Agent, Agent.id == Video.agent_id)
+def judgeable_videos(conn: Connection, agents: Optional[list[str]], tasks: Optional[list[str]],
+                     fmt: str) -> list[VideoRow]:
+    """The videos in the serving format ``fmt`` (``Video.format``) of these agents (None: all) for these tasks
+    (None: all), by id."""
+    q = (select(Video.id, Video.agent_id, Video.task_id, Agent.name, Video.seed, Video.frames)
+         .join(Agent, Agent.id == Video.agent_id).where(Video.format == fmt))
     if agents is not None:
         q = q.where(Agent.name.in_(list(agents)))
     if tasks is not None:

@@ -54,7 +54,8 @@ class Agent(Base):
 
 
 class Video(Base):
-    """One playable file (H.264/VP8/VP9/AV1) in the content-addressed store (``<store>/<sha[:2]>/<sha>.<ext>``)."""
+    """One file in the content-addressed store (``<store>/<sha[:2]>/<sha>.mp4``), H.264 in the serving format
+    (``format``) for every row written by the importer or a rollout."""
 
     __tablename__ = "video"
     __table_args__ = (UniqueConstraint("agent_id", "task_id", "sha256", name="uq_video_agent_task_sha"),)
@@ -77,6 +78,9 @@ class Video(Base):
     episode: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)
     level: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)  # programmatic rubric level, if known
     success: Mapped[Optional[bool]] = mapped_column(Boolean, nullable=True)
+    # the serving format the file was written in (store.video_format.SERVING.key); only rows whose format is the
+    # current one are served, so a file stored before (or by code that bypasses the encoder) never is
+    format: Mapped[Optional[str]] = mapped_column(String(40), nullable=True, index=True)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
 
     agent: Mapped[Agent] = relationship(back_populates="videos")

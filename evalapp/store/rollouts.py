@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Optional, Sequence
 
-from sqlalchemy import or_, select
+from sqlalchemy import func, or_, select
 from sqlalchemy.orm import aliased
 
 from .catalog import get_or_create_agent
@@ -24,6 +24,19 @@ def rollout_keys(db: Database, agents: Sequence[str], tasks: Sequence[str]) -> s
                          .where(Video.origin == "rollout", Agent.name.in_(list(agents)),
                                 Video.task_id.in_(list(tasks))))
         return {tuple(r) for r in rows}
+
+
+def video_lengths(db: Database, tasks: Sequence[str], fmt: str) -> dict[str, dict[int, dict[str, int]]]:
+    """task -> frames -> agent name -> number of videos in the serving format ``fmt``, for these tasks: the
+    lengths a new video of the task would be paired with."""
+    out: dict[str, dict[int, dict[str, int]]] = {}
+    with db.session() as s:
+        rows = s.execute(select(Video.task_id, Video.frames, Agent.name, func.count(Video.id)).join(Agent)
+                         .where(Video.format == fmt, Video.task_id.in_(list(tasks)))
+                         .group_by(Video.task_id, Video.frames, Agent.name))
+        for task, frames, agent, n in rows:
+            out.setdefault(task, {}).setdefault(int(frames), {})[agent] = int(n)
+    return out
 
 
 def path_in_use(db: Database, rel: str) -> bool:
@@ -45,13 +58,14 @@ class RolloutRow:
 def record_rollout_video(db: Database, *, sha: str, rel: str, agent: str, agent_kind: str, task: str, seed: int,
                          episode: int, level: Optional[int], success: Optional[bool], frames: int, fps: int,
                          size: tuple[int, int], size_bytes: int, force: bool,
-                         trajectory: Optional[Trajectory] = None) -> RolloutRow:
+                         trajectory: Optional[Trajectory] = None, fmt: Optional[str] = None) -> RolloutRow:
     """Insert the row of a rollout video already moved to ``rel`` (origin "rollout"), and its actions
     (``trajectory``), in one write transaction.
 
     Identical bytes already stored for this agent and task: that row is refreshed ("updated"). With ``force``, an
     earlier rollout video of the same agent/task/seed/episode is deleted ("replaced") - unless annotators were
-    already served it: then it stays, so their judgments keep what they saw.
+    already served it: then it stays, so their judgments keep what they saw. ``fmt``: the serving format's key
+    (``Video.format``) the file was written in.
     """
     action = "created"
     dropped: list[str] = []
@@ -72,6 +86,7 @@ def record_rollout_video(db: Database, *, sha: str, rel: str, agent: str, agent_
                     action = "replaced"
         if same is not None:
             same.seed, same.episode, same.level, same.success, same.origin = seed, episode, level, success, "rollout"
+            same.format = fmt
             if trajectory is not None:
                 put_actions(s, same.id, trajectory)
             return RolloutRow(same.id, "updated", tuple(dropped))
@@ -79,7 +94,7 @@ def record_rollout_video(db: Database, *, sha: str, rel: str, agent: str, agent_
                   original_name=f"rollout/{agent}/{task}/seed{seed}_episode_{episode}.mp4"[:500],
                   duration_s=frames / fps, frames=frames, width=size[0], height=size[1], codec="h264",
                   size_bytes=size_bytes, path=rel, origin="rollout", seed=seed, episode=episode,
-                  level=level, success=success)
+                  level=level, success=success, format=fmt)
         s.add(v)
         s.flush()
         if trajectory is not None:

@@ -1,21 +1,17 @@
-"""The content-addressed video store: probe, make playable, strip metadata, store atomically.
+"""The content-addressed video store: probe, re-encode into the serving format, store atomically.
 
 Why each step:
 - *probe by decoding* (PyAV): a file that opens but cannot be decoded would break the judging
   page for whoever is served it, so every frame is decoded once at import; the frame count and
   duration shown to admins are then the decoder's, not the container's guess.
-- *playable in Chromium*: H.264 (8-bit 4:2:0), VP9 and AV1 play from MP4; MPEG-4 part 2 (OpenCV's
-  ``mp4v``), VP8 (WebM-only) and the rest are transcoded to H.264 yuv420p (or rejected with
-  ``transcode=False``). Every stored file is an MP4.
-- *remux, never copy*: a playable file is remuxed (packets copied, no re-encode) into a fresh
-  container with no metadata: titles, comments, encoder tags and handler names could name the
-  agent and break the blinding. ``fflags=+bitexact`` keeps the muxer from writing its own encoder
-  tag and a creation time, so the same input always gives the same bytes. Audio is dropped.
-- *faststart*: the MP4 index (moov) goes before the data so the browser can start playing and
-  seek before the whole file arrived.
-- *content-addressed* (``<sha[:2]>/<sha>.<ext>`` of the stored bytes) and *atomic* (temp file +
+- *limits, then re-encode* (:mod:`.normalise`): every stored file is in the one serving format
+  (:mod:`.video_format`: H.264 640x360, 20 fps, the app's own encoder settings, no metadata, no
+  SEI), so no byte of the container or the stream tells which tool - which agent - made it.
+  Audio is dropped.
+- *content-addressed* (``<sha[:2]>/<sha>.mp4`` of the stored bytes) and *atomic* (temp file +
   ``os.replace``): an interrupted import never leaves half a file under a real name, and two
-  identical videos share one file.
+  identical videos share one file. The encoder is deterministic, so the same source gives the
+  same stored bytes and a re-import is recognised.
 """
 from __future__ import annotations
 
@@ -31,16 +27,13 @@ import av
 
 from ..errors import InvalidInput
 
-PLAYABLE_CODECS = {"h264", "vp9", "av1"}  # what Debian's Chromium plays *in MP4* (VP8 only in WebM: transcoded)
-H264_PIX_FMTS = {"yuv420p", "yuvj420p"}  # Chromium decodes 8-bit 4:2:0 H.264 only
 VIDEO_EXTENSIONS = {".mp4", ".webm", ".mov", ".mkv", ".avi", ".m4v"}
-TRANSCODE_CRF = 20  # visually lossless enough for judging; agents' pixel-level details stay visible
-TRANSCODE_PRESET = "veryfast"  # import speed matters more than a few % of file size
 DEFAULT_FPS = 20  # Minecraft agents' videos (VPT/GROOT/MineStudio) are 20 fps
 
 
 class VideoError(InvalidInput, ValueError):
-    """A file that cannot be stored: not a video, undecodable, or (with transcode off) unplayable."""
+    """A file that cannot be stored: not a video, undecodable, outside the limits, or (with transcode off) in
+    another format than the serving one."""
 
 
 @dataclass(frozen=True)
@@ -58,13 +51,6 @@ class Probe:
     container: str  # demuxer name(s)
     has_audio: bool
 
-    @property
-    def playable(self) -> bool:
-        """Whether Chromium can play this stream as it is (after a remux)."""
-        if self.codec == "h264":
-            return self.pix_fmt in H264_PIX_FMTS
-        return self.codec in PLAYABLE_CODECS
-
 
 @dataclass(frozen=True)
 class StoredVideo:
@@ -73,7 +59,8 @@ class StoredVideo:
     path: str  # "<sha[:2]>/<sha>.<ext>", relative to the store root
     sha256: str
     probe: Probe
-    action: str  # "remuxed" | "transcoded"
+    action: str  # "re-encoded" (same codec, size, rate) | "transcoded" (converted into the serving format)
+    format: str = ""  # the serving format's key (video_format.SERVING.key), recorded on the row
 
 
 def sha256_file(path: str | Path, chunk: int = 1 << 20) -> str:
@@ -172,80 +159,27 @@ def _short(e: Exception) -> str:
     return text if len(text) < 200 else text[:197] + "..."
 
 
-def output_format(codec: str) -> tuple[str, str]:
-    """(muxer, extension) for a playable codec. Always MP4 (H.264, VP9 and AV1 all play from MP4 in
-    Chromium), so every stored file is ``<sha[:2]>/<sha>.mp4``; ``Video.path`` records it either way."""
-    return "mp4", ".mp4"
-
-
-def _container_options(fmt: str) -> dict[str, str]:
-    opts = {"fflags": "+bitexact"}  # no encoder tag, no creation time: same input -> same bytes
-    if fmt == "mp4":
-        opts["movflags"] = "+faststart"
-    return opts
-
-
-def remux(src: str | Path, dst: str | Path, fmt: str) -> None:
-    """Copy the first video stream's packets into a fresh ``fmt`` container without any metadata."""
-    with av.open(str(src), metadata_errors="replace") as inp:
-        ist = inp.streams.video[0]
-        with av.open(str(dst), "w", format=fmt, container_options=_container_options(fmt)) as out:
-            ost = out.add_stream_from_template(ist)
-            for key in list(ost.metadata):
-                del ost.metadata[key]
-            for pkt in inp.demux(ist):
-                if pkt.dts is None:  # the demuxer's final flush packet
-                    continue
-                pkt.stream = ost
-                out.mux(pkt)
-
-
-def transcode_h264(src: str | Path, dst: str | Path, fps: float) -> None:
-    """Re-encode the first video stream to H.264 yuv420p (even size), constant ``fps``, faststart MP4."""
-    rate = Fraction(fps).limit_denominator(1001) if fps > 0 else Fraction(DEFAULT_FPS)
-    with av.open(str(src), metadata_errors="replace") as inp:
-        ist = inp.streams.video[0]
-        ist.thread_type = "AUTO"
-        with av.open(str(dst), "w", format="mp4", container_options=_container_options("mp4")) as out:
-            ost = None
-            n = 0
-            for frame in inp.decode(ist):
-                if ost is None:
-                    ost = out.add_stream("libx264", rate=rate)
-                    ost.width, ost.height = frame.width - frame.width % 2, frame.height - frame.height % 2
-                    ost.pix_fmt = "yuv420p"
-                    ost.codec_context.time_base = 1 / rate
-                    ost.options = {"crf": str(TRANSCODE_CRF), "preset": TRANSCODE_PRESET}
-                img = frame.reformat(width=ost.width, height=ost.height, format="yuv420p")
-                img.pts = n
-                img.time_base = 1 / rate
-                n += 1
-                for pkt in ost.encode(img):
-                    out.mux(pkt)
-            if ost is None:
-                raise VideoError("no decodable frames")
-            for pkt in ost.encode():
-                out.mux(pkt)
-
-
 def store_video(src: str | Path, video_dir: str | Path, transcode: bool = True,
                 source_probe: Optional[Probe] = None) -> StoredVideo:
-    """Make ``src`` playable and metadata-free and put it into the store; returns where it went.
+    """Re-encode ``src`` into the serving format and put it into the store; returns where it went.
 
-    Raises :class:`VideoError` if ``src`` cannot be decoded, or is unplayable with ``transcode=False``.
-    Nothing is left behind on failure.
+    Raises :class:`VideoError` if ``src`` cannot be decoded, is outside the limits
+    (:func:`~.normalise.check_limits`), or with ``transcode=False`` is in another codec, size, frame rate or
+    pixel format than the serving one. Nothing is left behind on failure.
     """
+    from .normalise import check_header, check_limits, converts, normalise
+    from .video_format import SERVING
+
     video_dir = Path(video_dir)
+    if source_probe is None:
+        check_header(src)
     info = source_probe or probe(src)
-    if info.playable:
-        fmt, ext = output_format(info.codec)
-        action = "remuxed"
-    elif transcode:
-        fmt, ext = "mp4", ".mp4"
-        action = "transcoded"
-    else:
-        raise VideoError(f"codec {info.codec} ({info.pix_fmt}) does not play in Chromium; "
-                         "import without --no-transcode to convert it to H.264")
+    check_limits(info)
+    if converts(info) and not transcode:
+        raise VideoError(f"the video is {info.codec} {info.width}x{info.height} at {info.fps:g} fps, not the serving "
+                         f"format ({SERVING.describe()}); import without --no-transcode to convert it")
+    action = "transcoded" if converts(info) else "re-encoded"
+    ext = ".mp4"
     tmp_dir = video_dir / ".tmp"
     tmp_dir.mkdir(parents=True, exist_ok=True)
     fd, tmp_name = tempfile.mkstemp(suffix=ext, dir=tmp_dir)
@@ -253,19 +187,14 @@ def store_video(src: str | Path, video_dir: str | Path, transcode: bool = True,
     tmp = Path(tmp_name)
     try:
         try:
-            if action == "remuxed":
-                remux(src, tmp, fmt)
-            else:
-                transcode_h264(src, tmp, info.fps)
+            written = normalise(src, tmp, info)
         except VideoError:
             raise
         except (av.error.FFmpegError, ValueError) as e:
-            raise VideoError(f"cannot {action[:-1]} ({_short(e)})") from None
+            raise VideoError(f"cannot re-encode ({_short(e)})") from None
         stored = probe(tmp, decode_all=False)  # what annotators get opens and decodes; its own size
-        if not stored.playable:
-            raise VideoError(f"the stored file is {stored.codec}, which does not play in Chromium")
-        if stored.frames != info.frames:  # a remux/transcode that lost frames must not pass silently
-            raise VideoError(f"the stored copy has {stored.frames} frames, the source {info.frames}")
+        if stored.frames != written:  # an encoder that lost frames must not pass silently
+            raise VideoError(f"the stored copy has {stored.frames} frames, {written} were written")
         sha = sha256_file(tmp)
         rel = stored_name(sha, ext)
         final = video_dir / rel
@@ -274,7 +203,7 @@ def store_video(src: str | Path, video_dir: str | Path, transcode: bool = True,
     finally:
         if tmp.exists():
             tmp.unlink()
-    return StoredVideo(path=rel, sha256=sha, probe=stored, action=action)
+    return StoredVideo(path=rel, sha256=sha, probe=stored, action=action, format=SERVING.key)
 
 
 def stored_name(sha: str, ext: str = ".mp4") -> str:

@@ -16,6 +16,7 @@ from .auth import admin_required
 from .db import get_db
 
 bp = Blueprint("jobs", __name__)
+DEFAULT_STEPS = 600  # 30 s at 20 fps, for tasks no agent has videos of yet
 
 
 def _refs():
@@ -27,14 +28,22 @@ def _refs():
 
 def _page(error: str | None = None, form: dict | None = None, status: int = 200):
     from ..rollout.agents import list_runnable
-    from ..rollout.jobs import list_jobs
+    from ..rollout.jobs import judged_lengths, list_jobs
     from ..sim.tasks import SPECS, TASKS
+    from ..store.video_format import SERVING
 
     db = get_db()
     tasks = [{"id": t, "group": SPECS[t].group, "title": SPECS[t].title} for t in sorted(TASKS)]
+    lengths = judged_lengths(db, sorted(TASKS))
+    by_length: dict[int, list[str]] = {}
+    for t, n in sorted(lengths.items()):
+        by_length.setdefault(n, []).append(t)
+    # the form proposes the length most tasks with videos are judged at, so that its default pairs with them
+    steps = max(by_length, key=lambda n: (len(by_length[n]), n)) if by_length else DEFAULT_STEPS
     return render_template("jobs/index.html", jobs=list_jobs(db), agents=list_runnable(db), tasks=tasks,
                            groups=sorted({t["group"] for t in tasks}), references=_refs().list(), error=error,
-                           form=form or {}, programmatic=_programmatic()), status
+                           form={"steps": steps, **(form or {})}, programmatic=_programmatic(), serving=SERVING,
+                           lengths=sorted(by_length.items())), status
 
 
 def _programmatic():
@@ -59,8 +68,8 @@ def start() -> ResponseReturnValue:
 
     form = request.form
     params = {"agents": form.getlist("agents") or form.get("agents_text", ""), "tasks": form.get("tasks") or "all",
-              "episodes": form.get("episodes", "2"), "steps": form.get("steps", "600"), "seed": form.get("seed", "0"),
-              "size": form.get("size") or "640x360"}
+              "episodes": form.get("episodes", "2"), "steps": form.get("steps", str(DEFAULT_STEPS)),
+              "seed": form.get("seed", "0"), "size": form.get("size") or ""}
     try:
         job_id = create_job(get_db(), params)
     except JobError as e:

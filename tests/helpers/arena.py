@@ -1,8 +1,9 @@
 """Helpers for the web and browser tests: a real SQLite instance with tasks, agents and real H.264 videos.
 
-Videos are encoded with PyAV once per test session (tiny: 64x64, 1.5 s, 10 fps, each a different
-colour and motion so that every file has its own content hash) and copied into each test's
-content-addressed video store.
+Sources are encoded with PyAV (tiny: 64x64, 1.5 s, 10 fps, each a different colour and motion so that every
+file has its own content hash); they reach a test's store through the real importer (:meth:`Arena.import_videos`)
+or, for the pool of the web tests, as serving-format copies made once per session (:func:`serving_copy`) and
+copied into each test's content-addressed video store (:meth:`Arena.add_videos`).
 """
 from __future__ import annotations
 
@@ -49,6 +50,15 @@ def make_mp4(path: Path, seed: int, seconds: float = 1.5, fps: int = 10, size: i
     return path
 
 
+def serving_copy(src: Path, dst: Path) -> Path:
+    """``src`` re-encoded into the serving format by the app's own normaliser (what the importer stores)."""
+    from evalapp.store.normalise import normalise
+    from evalapp.store.videos import probe
+
+    normalise(src, dst, probe(src))
+    return dst
+
+
 @dataclass
 class Arena:
     """A populated instance: agents with videos for tasks, and helpers to add annotators."""
@@ -62,8 +72,11 @@ class Arena:
         return self.app.extensions["evalapp.db"]
 
     def add_videos(self, pool, agents=AGENTS, tasks=TASKS, per=2, start=0):
+        """Rows for ``pool`` files (serving-format copies, :func:`serving_copy`) copied into the store."""
         from evalapp.store.models import Video
         from evalapp.store.catalog import get_or_create_agent
+        from evalapp.store.video_format import SERVING
+        from evalapp.store.videos import probe
         i = start
         with self.db.write() as s:
             for agent in agents:
@@ -78,9 +91,12 @@ class Arena:
                         dest = self.video_dir / rel
                         dest.parent.mkdir(parents=True, exist_ok=True)
                         shutil.copyfile(src, dest)
+                        p = probe(dest, decode_all=False)
+                        assert (p.width, p.height) == SERVING.size, f"{src} is not a serving-format copy"
                         v = Video(sha256=sha, source_sha256=sha, agent_id=a.id, task_id=task, path=rel,
-                                  original_name=f"{agent}/{task}/episode_{i}.mp4", duration_s=1.5, frames=15,
-                                  width=64, height=64, codec="h264", size_bytes=len(data), origin="demo")
+                                  original_name=f"{agent}/{task}/episode_{i}.mp4", duration_s=p.duration_s,
+                                  frames=p.frames, width=p.width, height=p.height, codec=p.codec,
+                                  size_bytes=len(data), origin="demo", format=SERVING.key)
                         s.add(v)
                         s.flush()
                         self.videos.setdefault((agent, task), []).append(v.id)
@@ -88,7 +104,7 @@ class Arena:
 
     def import_videos(self, folder: Path, agents=AGENTS, tasks=TASKS, per=1, seed=1000, seconds=1.5):
         """Write <agent>/<task>/episode_<n>.mp4 files that name their agent in their metadata and
-        import them with the real importer (probe, remux without metadata, content-addressed store)."""
+        import them with the real importer (probe, re-encode into the serving format, content-addressed store)."""
         from evalapp.store.importer import import_path
         n = seed
         for agent in agents:

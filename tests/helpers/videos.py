@@ -8,7 +8,7 @@ import av
 import cv2
 import numpy as np
 
-W, H, FPS = 64, 48, 20
+W, H, FPS = 96, 64, 20  # the smallest side at the import limit (normalise.MIN_SIDE)
 
 
 def _frame(i: int, seed: int) -> np.ndarray:

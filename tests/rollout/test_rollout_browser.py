@@ -44,7 +44,7 @@ def test_chromium_plays_a_rollout_video(app, tmp_path):
                 page.evaluate("""(url) => { const v = document.createElement('video'); v.id = 'rv'; v.muted = true;
                                  v.src = url; document.body.appendChild(v); v.play(); }""", url)
                 page.wait_for_function("() => document.getElementById('rv').videoWidth > 0", timeout=20000)
-                assert page.evaluate("() => document.getElementById('rv').videoWidth") == 320
+                assert page.evaluate("() => document.getElementById('rv').videoWidth") == 640  # rendered at 320x180
                 t0 = page.evaluate("() => document.getElementById('rv').currentTime")
                 page.wait_for_function(f"() => document.getElementById('rv').currentTime > {t0} + 0.3", timeout=20000)
             finally:

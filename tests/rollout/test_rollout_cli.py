@@ -11,12 +11,14 @@ from pathlib import Path
 import av
 import pytest
 
+from evalapp.store.video_format import SERVING
 from tests.helpers.rollout import SIZE, evalapp, make_clip, rollout_rows, store_files
 
 TASKS = "collect_wood,collect_dirt"
 
 
-def assert_h264(path: Path, frames: int, size=(160, 90)) -> None:
+def assert_h264(path: Path, frames: int, size=SERVING.size) -> None:
+    """Rendered at SIZE, stored in the serving format."""
     data = path.read_bytes()
     assert data.index(b"moov") < data.index(b"mdat"), "not faststart: the index must come first"
     with av.open(str(path)) as c:

@@ -36,7 +36,7 @@ def _worker(app):
 
 def test_job_from_admin_page_completes_and_its_videos_become_judgeable(app, admin):
     db = app.extensions["evalapp.db"]
-    form = {"agents": ["noop", "random"], "tasks": "collect_dirt", "episodes": "1", "steps": "30", "size": "160x90"}
+    form = {"agents": ["noop", "random"], "tasks": "collect_dirt", "episodes": "1", "steps": "30"}
     assert admin.post("/admin/jobs", data=form).status_code == 400  # no CSRF token
     r = admin.post("/admin/jobs", data={**form, "csrf_token": admin.csrf})
     assert r.status_code == 303
@@ -82,7 +82,7 @@ def test_cancel_and_resume_after_a_dead_worker(app, admin):
     from evalapp.store.models import Job
 
     db = app.extensions["evalapp.db"]
-    params = {"agents": ["noop"], "tasks": ["collect_dirt"], "episodes": 1, "steps": 20, "size": "160x90"}
+    params = {"agents": ["noop"], "tasks": ["collect_dirt"], "episodes": 1, "steps": 20}
     queued = create_job(db, params)
     r = admin.post(f"/admin/jobs/{queued}/cancel", data={"csrf_token": admin.csrf})
     assert r.status_code == 303 and get_job(db, queued)["status"] == "cancelled"

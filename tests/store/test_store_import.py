@@ -36,7 +36,7 @@ def test_import_is_idempotent_and_rejects_corrupt_by_name(db, video_dir, tmp_pat
     assert "broken.mp4" in r1.summary() and "imported 3, skipped 0 already present, rejected 1" in r1.summary()
     actions = {label: action for label, _, action in r1.imported}
     assert actions["VPT(bc)/collect_wood/run.mp4"] == "transcoded"
-    assert actions["GROOT/collect_wood/episode_3.mp4"] == "remuxed"
+    assert actions["GROOT/collect_wood/episode_3.mp4"] == "transcoded"  # 96x64 into 640x360
     before = _state(db, video_dir)
     rows, agents, files = before
     assert agents == [("GROOT", "imported"), ("VPT(bc)", "imported")]  # agents created as kind "imported"

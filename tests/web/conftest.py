@@ -6,14 +6,14 @@ from pathlib import Path
 
 import pytest
 
-from tests.helpers.arena import Arena, make_mp4
+from tests.helpers.arena import Arena, make_mp4, serving_copy
 
 
 @pytest.fixture(scope="session")
 def video_pool(tmp_path_factory):
-    """64 distinct tiny H.264 files, made once per session."""
+    """64 distinct short videos in the serving format (re-encoded by the app's normaliser), made once per session."""
     folder = tmp_path_factory.mktemp("video_pool")
-    return [make_mp4(folder / f"clip{i:02d}.mp4", seed=i) for i in range(64)]
+    return [serving_copy(make_mp4(folder / f"src{i:02d}.mp4", seed=i), folder / f"clip{i:02d}.mp4") for i in range(64)]
 
 
 @pytest.fixture
