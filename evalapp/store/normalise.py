@@ -22,7 +22,7 @@ from pathlib import Path
 
 import av
 
-from .video_format import SERVING, FormatWriter
+from .video_format import SERVING, FormatWriter, fit_frame
 from .videos import Probe, VideoError
 
 __all__ = ["MIN_SIDE", "MAX_SIDE", "MIN_SECONDS", "MAX_SECONDS", "check_header", "check_limits", "converts", "output_frames",
@@ -92,13 +92,16 @@ def normalise(src: str | Path, dst: str | Path, source: Probe) -> int:
                 t = frame.time if frame.time is not None else i / source.fps
                 i += 1
                 start = t if start is None else start
+                picture = None  # fitted once, only if some slot shows it (a dropped frame costs no scaling)
                 while shown is not None and writer.frames < total and writer.frames / SERVING.fps < t - start - _EPS:
-                    writer.write(shown)  # the slots before this frame's time show the previous one
+                    picture = fit_frame(shown, SERVING.size) if picture is None else picture
+                    writer.write_fitted(picture)  # the slots before this frame's time show the previous one
                 shown = frame
             if shown is None:
                 raise VideoError("no decodable frames")
+            picture = fit_frame(shown, SERVING.size)
             while writer.frames < total:
-                writer.write(shown)
+                writer.write_fitted(picture)
         return writer.close()
     except BaseException:
         writer.abort()

@@ -62,22 +62,28 @@ class VideoFormat:
 SERVING = VideoFormat()
 
 
-def fit_frame(frame: av.VideoFrame, size: tuple[int, int]) -> np.ndarray:
-    """``frame`` as RGB (H, W, 3) of exactly ``size``: scaled to fit, centred on black when the aspect differs.
+def fit_frame(frame: av.VideoFrame, size: tuple[int, int]) -> av.VideoFrame:
+    """``frame`` as a new yuv420p frame of exactly ``size``: scaled to fit, centred on black when the aspect differs.
 
-    Going through a fresh RGB array also drops whatever the decoder attached to the frame (side data such as
-    SEI user data, colour tags), so nothing but the picture reaches the encoder."""
+    The planes are copied into a fresh frame, so whatever the decoder attached to ``frame`` (side data such as SEI
+    user data, colour tags) is left behind and nothing but the picture reaches the encoder."""
     w, h = frame.width, frame.height
     out_w, out_h = size
     scale = min(out_w / w, out_h / h)
-    sw, sh = min(out_w, max(1, round(w * scale))), min(out_h, max(1, round(h * scale)))
-    rgb = frame.reformat(width=sw, height=sh, format="rgb24", interpolation="BICUBIC").to_ndarray()
+    sw = min(out_w, max(2, 2 * round(w * scale / 2)))
+    sh = min(out_h, max(2, 2 * round(h * scale / 2)))
+    flat = frame.reformat(width=sw, height=sh, format="yuv420p", interpolation="BICUBIC").to_ndarray().reshape(-1)
     if (sw, sh) == (out_w, out_h):
-        return rgb
-    canvas = np.zeros((out_h, out_w, 3), np.uint8)
-    x0, y0 = (out_w - sw) // 2, (out_h - sh) // 2
-    canvas[y0:y0 + sh, x0:x0 + sw] = rgb
-    return canvas
+        return av.VideoFrame.from_ndarray(flat.reshape(-1, out_w).copy(), format="yuv420p")
+    x0, y0 = (out_w - sw) // 4 * 2, (out_h - sh) // 4 * 2  # even: the chroma planes are half size
+    n = sw * sh
+    planes = []
+    for k, (part, black) in enumerate(((flat[:n], 16), (flat[n:n + n // 4], 128), (flat[n + n // 4:], 128))):
+        d = 1 if k == 0 else 2
+        canvas = np.full((out_h // d, out_w // d), black, np.uint8)  # limited-range black, no colour
+        canvas[y0 // d:(y0 + sh) // d, x0 // d:(x0 + sw) // d] = part.reshape(sh // d, sw // d)
+        planes.append(canvas.reshape(-1))
+    return av.VideoFrame.from_ndarray(np.concatenate(planes).reshape(-1, out_w), format="yuv420p")
 
 
 class FormatWriter:
@@ -105,14 +111,17 @@ class FormatWriter:
         self.frames = 0
 
     def write(self, frame: np.ndarray | av.VideoFrame) -> None:
+        """Append an RGB array or a decoded frame (fitted to the size; see :func:`fit_frame`)."""
         if isinstance(frame, np.ndarray):
+            rgb = av.VideoFrame.from_ndarray(np.ascontiguousarray(frame), format="rgb24")
             h, w = frame.shape[:2]
-            if (w, h) != self.size:
-                frame = fit_frame(av.VideoFrame.from_ndarray(np.ascontiguousarray(frame), format="rgb24"), self.size)
-            img = av.VideoFrame.from_ndarray(np.ascontiguousarray(frame), format="rgb24")
+            img = rgb.reformat(format=self.fmt.pix_fmt) if (w, h) == self.size else fit_frame(rgb, self.size)
         else:
-            img = av.VideoFrame.from_ndarray(fit_frame(frame, self.size), format="rgb24")
-        img = img.reformat(format=self.fmt.pix_fmt)
+            img = fit_frame(frame, self.size)
+        self.write_fitted(img)
+
+    def write_fitted(self, img: av.VideoFrame) -> None:
+        """Append a frame :func:`fit_frame` made for this size (a frame shown for several slots is fitted once)."""
         img.pts = self.frames
         img.time_base = 1 / self._rate
         self._mux(self._stream.encode(img))

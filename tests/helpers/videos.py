@@ -1,4 +1,5 @@
-"""Real video files for tests: H.264 with agent-naming metadata (PyAV), OpenCV mp4v, VP9, corrupt."""
+"""Real video files for tests: H.264 with agent-naming metadata (PyAV), OpenCV mp4v, VP9, corrupt, and any frames
+encoded with any PyAV encoder, options and tags (:func:`encode`)."""
 from __future__ import annotations
 
 from fractions import Fraction
@@ -78,6 +79,36 @@ def vp9_webm(path: Path, frames: int = 20, seed: int = 2) -> Path:
         st.width, st.height, st.pix_fmt = W, H, "yuv420p"
         for i in range(frames):
             for p in st.encode(av.VideoFrame.from_ndarray(_frame(i, seed), format="bgr24")):
+                c.mux(p)
+        for p in st.encode():
+            c.mux(p)
+    return path
+
+
+def encode(path: Path, frames, fps: float = 20, codec: str = "libx264", options=None, pix_fmt: str = "yuv420p",
+           tags=None, stream_tags=None) -> Path:
+    """Encode RGB frames (H, W, 3) uint8 with ``codec`` at ``fps``, with encoder ``options`` and container and
+    stream ``tags`` (as recording tools write them: title, encoder, creation_time, handler_name...)."""
+    frames = list(frames)
+    h, w = frames[0].shape[:2]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rate = Fraction(fps).limit_denominator(1001)
+    with av.open(str(path), "w", format="mp4" if path.suffix == ".mp4" else None) as c:
+        for k, v in (tags or {}).items():
+            c.metadata[k] = v
+        st = c.add_stream(codec, rate=rate)
+        st.width, st.height, st.pix_fmt = w, h, pix_fmt
+        st.codec_context.time_base = 1 / rate
+        st.codec_context.thread_count = 1
+        for k, v in (stream_tags or {}).items():
+            st.metadata[k] = v
+        if options:
+            st.options = options
+        for i, img in enumerate(frames):
+            fr = av.VideoFrame.from_ndarray(np.ascontiguousarray(img), format="rgb24")
+            fr.pts = i
+            fr.time_base = 1 / rate
+            for p in st.encode(fr):
                 c.mux(p)
         for p in st.encode():
             c.mux(p)

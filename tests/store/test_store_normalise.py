@@ -2,7 +2,6 @@
 source frame in each output slot, letterboxed), and a source already in the serving format re-encoded anyway."""
 from __future__ import annotations
 
-from fractions import Fraction
 from pathlib import Path
 
 import av
@@ -14,32 +13,7 @@ from evalapp.store.normalise import MAX_SECONDS, MAX_SIDE, MIN_SIDE
 from evalapp.store.video_format import SERVING, FormatWriter
 from evalapp.store.videos import VideoError, store_video
 from tests.helpers.mp4 import sei_units, skeleton, stream_facts
-
-
-def _encode(path: Path, frames, fps: float = 20, codec: str = "libx264", options=None, pix_fmt="yuv420p",
-            tags=None) -> Path:
-    """Encode (H, W, 3) uint8 frames with ``codec`` at ``fps``."""
-    frames = list(frames)
-    h, w = frames[0].shape[:2]
-    path.parent.mkdir(parents=True, exist_ok=True)
-    rate = Fraction(fps).limit_denominator(1001)
-    with av.open(str(path), "w", format="mp4" if path.suffix == ".mp4" else None) as c:
-        for k, v in (tags or {}).items():
-            c.metadata[k] = v
-        st = c.add_stream(codec, rate=rate)
-        st.width, st.height, st.pix_fmt = w, h, pix_fmt
-        st.codec_context.time_base = 1 / rate
-        if options:
-            st.options = options
-        for i, img in enumerate(frames):
-            fr = av.VideoFrame.from_ndarray(img, format="rgb24")
-            fr.pts = i
-            fr.time_base = 1 / rate
-            for p in st.encode(fr):
-                c.mux(p)
-        for p in st.encode():
-            c.mux(p)
-    return path
+from tests.helpers.videos import encode
 
 
 def _grey(n: int, size=(64, 64), step: int = 4):
@@ -81,9 +55,9 @@ def _numbers(path: Path) -> list[int]:
      f"the video lasts {MAX_SECONDS + 2:.2f} s (as its container says); accepted are 1 to 600 s"),
 ])
 def test_limits_reject_the_file_by_name(db, video_dir, tmp_path, size, fps, frames, message):
-    src = _encode(tmp_path / "in" / "A" / "collect_wood" / "episode_0.mp4", _grey(frames, size, step=0), fps=fps,
+    src = encode(tmp_path / "in" / "A" / "collect_wood" / "episode_0.mp4", _grey(frames, size, step=0), fps=fps,
                   codec="mpeg4" if max(size) > 1000 else "libx264")
-    ok = _encode(tmp_path / "in" / "A" / "collect_wood" / "episode_1.mp4", _grey(20, (MIN_SIDE, MIN_SIDE)))
+    ok = encode(tmp_path / "in" / "A" / "collect_wood" / "episode_1.mp4", _grey(20, (MIN_SIDE, MIN_SIDE)))
     report = import_path(db, video_dir, tmp_path / "in")
     assert report.rejected == [("A/collect_wood/episode_0.mp4", message)]
     assert "  rejected A/collect_wood/episode_0.mp4: " + message in report.summary()
@@ -115,14 +89,14 @@ def test_a_4000x4000_file_is_refused_before_it_is_decoded(tmp_path, monkeypatch)
     (20, 25, list(range(25))),  # the serving rate: frame for frame
 ])
 def test_other_frame_rates_show_the_frame_on_screen_at_each_slot(tmp_path, fps, n, expected):
-    stored = store_video(_encode(tmp_path / "src.mp4", _numbered(n), fps=fps), tmp_path / "store")
+    stored = store_video(encode(tmp_path / "src.mp4", _numbered(n), fps=fps), tmp_path / "store")
     assert stored.probe.frames == len(expected) and stored.probe.fps == SERVING.fps
     assert _numbers(tmp_path / "store" / stored.path) == expected
 
 
 def test_another_aspect_ratio_is_centred_on_black(tmp_path):
     white = [np.full((240, 320, 3), 255, np.uint8)] * 20  # 4:3 -> 480x360 in the middle of 640x360
-    stored = store_video(_encode(tmp_path / "w.mp4", white), tmp_path / "store")
+    stored = store_video(encode(tmp_path / "w.mp4", white), tmp_path / "store")
     with av.open(str(tmp_path / "store" / stored.path)) as c:
         img = next(c.decode(video=0)).to_ndarray(format="rgb24")
     assert img.shape == (SERVING.height, SERVING.width, 3)
@@ -135,7 +109,7 @@ def test_a_source_already_in_the_format_is_re_encoded_with_nothing_of_its_encode
     SPS/PPS and every other non-picture byte are those of the app's own encoder, and its SEI string is gone."""
     ramp = np.broadcast_to(np.linspace(0, 255, 640, dtype=np.uint8)[None, :, None], (360, 640, 3))
     frames = [np.roll(ramp, 8 * i, axis=1) for i in range(24)]
-    src = _encode(tmp_path / "foreign.mp4", frames, options={"preset": "slow", "crf": "18", "x264-params": "bframes=3:keyint=12"},
+    src = encode(tmp_path / "foreign.mp4", frames, options={"preset": "slow", "crf": "18", "x264-params": "bframes=3:keyint=12"},
                   tags={"title": "GROOT", "encoder": "GROOT-recorder"})
     assert any(b"x264 - core" in u for u in sei_units(src))  # the test is real: the source carries x264's string
     stored = store_video(src, tmp_path / "store")

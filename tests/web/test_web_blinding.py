@@ -8,6 +8,7 @@ import av
 from sqlalchemy import select
 
 from evalapp.store.models import Agent, Assignment, Video
+from evalapp.store.video_format import SERVING
 from tests.helpers.arena import AGENTS, bearer, signed_in
 
 
@@ -60,7 +61,7 @@ def test_served_video_decodes_and_carries_no_agent_metadata(arena):
             meta.update(s.metadata)
             assert s.codec_context.name == "h264"
             frames = [fr for fr in f.decode(video=0)]
-            assert len(frames) >= 10 and frames[0].width == 64
+            assert len(frames) >= 10 and (frames[0].width, frames[0].height) == SERVING.size
         assert not agent_leaks(" ".join(f"{k}={v}" for k, v in meta.items())), meta
 
 
