@@ -7,13 +7,14 @@ import json
 import sqlite3
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
 from evalapp.cli import main
 from evalapp.store.db import Database
 from tests.helpers.rows import add_judgments
-from tests.helpers.videos import corrupt, decode, h264_with_metadata, opencv_mp4v
+from tests.helpers.videos import corrupt, decode, encode, h264_with_metadata, opencv_mp4v
 
 
 @pytest.fixture
@@ -97,7 +98,11 @@ def test_import_list_and_errors(inst, tmp_path):
     assert "rejected 1" in res.output and "episode_2.mp4" in res.output
     mp4v = opencv_mp4v(tmp_path / "cv.mp4", seed=9)
     res = run("import", str(mp4v), "--agent", "A", "--task", "collect_dirt", "--no-transcode", ok=False)
-    assert "cv.mp4: codec mpeg4 (yuv420p) does not play in Chromium" in res.output
+    assert ("cv.mp4: the video is mpeg4 96x64 at 20 fps, not the serving format (H.264 640x360 at 20 fps); "
+            "import without --no-transcode to convert it") in res.output
+    tiny = encode(tmp_path / "tiny.mp4", [np.zeros((2, 2, 3), np.uint8)] * 20)  # the 2x2 video
+    res = run("import", str(tiny), "--agent", "A", "--task", "collect_dirt", ok=False)
+    assert "rejected tiny.mp4: the video is 2x2; accepted are 64 to 1920 px per side" in res.output
 
 
 def test_leaderboard_export_plot_backup(inst, tmp_path):

@@ -77,6 +77,41 @@ def test_bad_job_forms_get_400_with_the_reason(app, admin):
     assert annot.get("/admin/jobs").status_code == 401
 
 
+def test_a_job_whose_videos_would_not_pair_is_refused_with_400(app, admin, tmp_path):
+    """Two agents already have 1.5 s (30-frame) videos of collect_dirt: a job must make 30-step videos of it, at
+    the serving size; the page says so and proposes 30 steps."""
+    from evalapp.store.importer import import_path
+    from tests.helpers.arena import make_mp4
+
+    db = app.extensions["evalapp.db"]
+    for i, agent in enumerate(("GROOT", "VPT(bc)")):
+        make_mp4(tmp_path / "in" / agent / "collect_dirt" / "episode_0.mp4", seed=i)
+    assert len(import_path(db, app.config["VIDEO_DIR"], tmp_path / "in").imported) == 2
+    page = admin.get("/admin/jobs").get_data(as_text=True)
+    assert "<code>collect_dirt</code> at 30 steps (1.5 s)" in page and 'name="steps" min="1" max="6000" value="30"' in page
+    assert "H.264 640x360 at 20 fps" in page
+
+    base = {"agents": ["noop"], "tasks": "collect_dirt,collect_wood", "episodes": "1", "csrf_token": admin.csrf}
+    r = admin.post("/admin/jobs", data={**base, "steps": "600"})
+    assert r.status_code == 400
+    said = ("steps 600: a rollout step is one frame, and studies pair only videos of equal length; the videos these "
+            "would be paired with are collect_dirt: 30 frames (1.5 s); set steps to 30")
+    assert said in r.get_data(as_text=True)
+    r = admin.post("/admin/jobs", data={**base, "steps": "600"}, headers={"Accept": "application/json"})
+    assert r.status_code == 400 and r.get_json()["error"] == said
+    r = admin.post("/admin/jobs", data={**base, "steps": "30", "size": "320x180"}, headers={"Accept": "application/json"})
+    assert r.status_code == 400
+    assert r.get_json()["error"] == ("size 320x180: videos are served as H.264 640x360 at 20 fps (the one serving "
+                                     "format), so a job renders at 640x360; leave the size out")
+    assert admin.get("/admin/jobs.json").get_json()["jobs"] == []  # nothing queued by the refused forms
+    # the job's own agents do not count: what they have is not what their new videos will be paired with
+    from evalapp.rollout.jobs import judged_lengths
+    assert judged_lengths(db, ["collect_dirt", "collect_wood"], ["GROOT"]) == {"collect_dirt": 30}
+    assert judged_lengths(db, ["collect_dirt"], ["GROOT", "VPT(bc)"]) == {}
+    assert admin.post("/admin/jobs", data={**base, "steps": "30"}).status_code == 303
+    assert [j["params"]["steps"] for j in admin.get("/admin/jobs.json").get_json()["jobs"]] == [30]
+
+
 def test_cancel_and_resume_after_a_dead_worker(app, admin):
     from evalapp.rollout.jobs import claim_next, create_job, get_job
     from evalapp.store.models import Job

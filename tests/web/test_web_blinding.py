@@ -9,7 +9,7 @@ from sqlalchemy import select
 
 from evalapp.store.models import Agent, Assignment, Video
 from evalapp.store.video_format import SERVING
-from tests.helpers.arena import AGENTS, bearer, signed_in
+from tests.helpers.arena import AGENTS, bearer, make_mp4, signed_in
 
 
 def agent_leaks(text: str, names=AGENTS) -> list[str]:
@@ -176,3 +176,52 @@ def test_gold_and_repeats_are_invisible_to_the_annotator(arena):
         assert "gold" not in low and "repeat" not in low and not agent_leaks(b)
     for url in ("/admin/annotators", "/admin/annotators.json"):
         assert c.get(url).status_code == 403
+
+
+def test_pairs_are_two_videos_of_equal_length_in_the_serving_format(empty_arena, tmp_path):
+    """Three agents with 1.5 s videos of a task, one of them also a 2 s one, and a file stored before the serving
+    format (remuxed as it came, ``format`` NULL): only the 1.5 s serving-format videos are ever paired."""
+    import shutil
+
+    from evalapp.store.catalog import get_or_create_agent
+    from evalapp.store.importer import import_path
+
+    arena = empty_arena
+    arena.import_videos(tmp_path / "in", tasks=("collect_wood",), per=1)
+    extra = make_mp4(tmp_path / "long" / "GROOT" / "collect_wood" / "episode_9.mp4", seed=77, seconds=2.0)
+    assert len(import_path(arena.db, arena.video_dir, tmp_path / "long").imported) == 1
+    legacy = make_mp4(tmp_path / "legacy.mp4", seed=78)
+    shutil.copyfile(legacy, arena.video_dir / "legacy.mp4")
+    with arena.db.write() as s:
+        a = get_or_create_agent(s, "STEVE-1")
+        s.add(Video(sha256="0" * 64, source_sha256="0" * 64, agent_id=a.id, task_id="collect_wood", path="legacy.mp4",
+                    frames=30, duration_s=1.5, width=64, height=64, codec="h264", format=None))
+    with arena.db.session() as s:
+        long_id = s.scalar(select(Video.id).where(Video.frames == 40))
+        legacy_id = s.scalar(select(Video.id).where(Video.format.is_(None)))
+    assert long_id and legacy_id and extra.exists()
+
+    _, token = arena.annotator("a")
+    c = signed_in(arena.app, token)
+    served = []
+    for _ in range(10):
+        pair = c.get("/api/next").get_json()
+        if pair["assignment"] is None:
+            break
+        with arena.db.session() as s:
+            asg = s.get(Assignment, pair["assignment"])
+            served.append((s.get(Video, asg.left_video_id), s.get(Video, asg.right_video_id)))
+        c.post("/api/judgments", json={"assignment": pair["assignment"], "outcome": "left"},
+               headers={"X-CSRFToken": c.csrf})
+    assert len(served) == 3  # GROOT-VPT, GROOT-STEVE, VPT-STEVE at 1.5 s; nothing else
+    for left, right in served:
+        assert left.frames == right.frames == 30 and left.format == right.format == SERVING.key
+        assert {left.id, right.id}.isdisjoint({long_id, legacy_id})
+
+
+def test_the_judged_length_is_the_one_most_agents_have():
+    from evalapp.arena.candidates import judged_length
+
+    assert judged_length({40: {1: 1, 2: 1, 3: 1}, 60: {1: 5}}) == 40  # more agents beat more videos
+    assert judged_length({40: {1: 1, 2: 1}, 60: {1: 1, 3: 2}}) == 60  # equal agents: more videos
+    assert judged_length({40: {1: 1, 2: 1}, 60: {3: 1, 4: 1}}) == 60  # all equal: the longer
