@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import json
 
+import numpy as np
 import pytest
 
 from tests.helpers.rollout import SIZE, evalapp, rollout_rows
@@ -33,7 +34,7 @@ def test_stored_actions_replay_to_the_same_video(make_instance, tmp_path):
         assert t is not None and t.steps == v["frames"] == STEPS and not t.reset_frame and t.source == "rollout"
         env = make_env(v["task"], seed=v["seed"], render_size=parse_size(SIZE), max_steps=STEPS)
         env.reset()
-        w = VideoWriter(tmp_path / f"replay-{v['id']}.mp4", parse_size(SIZE))
+        w = VideoWriter(tmp_path / f"replay-{v['id']}.mp4")  # rendered at SIZE, stored in the serving format
         total, info = 0.0, {}
         for step in t.actions:  # a stored step is a MineRL action the world takes as it is
             obs, reward, _, _, info = env.step(step)
@@ -69,7 +70,11 @@ def test_export_then_import_into_a_fresh_instance_gives_the_same_videos_actions_
         with b.db.session() as s:
             source_sha = s.get(Video, w["id"]).source_sha256
         assert source_sha == v["sha"]  # the very file the rollout stored
-        assert (read_frames(b.video_dir / w["path"]) == read_frames(a.video_dir / v["path"])).all()
+        # an import is re-encoded into the serving format (docs/app-data.md), so the pictures are the rollout's
+        # up to the generation loss of one more encode
+        got, want = read_frames(b.video_dir / w["path"]), read_frames(a.video_dir / v["path"])
+        assert got.shape == want.shape and w["path"] != v["path"]
+        assert np.abs(got.astype(int) - want.astype(int)).mean() < 3
         assert (w["seed"], w["episode"], w["level"], w["success"], w["frames"]) == \
             (v["seed"], v["episode"], v["level"], v["success"], v["frames"])
         ta, tb = trajectory_of(a.db, v["id"]), trajectory_of(b.db, w["id"])

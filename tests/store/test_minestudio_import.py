@@ -39,7 +39,7 @@ def _state(inst):
 def test_v1_folder_imports_with_its_actions(make_instance, tmp_path):
     inst = make_instance()
     folder = tmp_path / "v1" / "GROOT" / "collect_wood"
-    acts0, acts1 = steps(12, seed=1), steps(9, seed=2)
+    acts0, acts1 = steps(32, seed=1), steps(29, seed=2)  # 1.65 s and 1.5 s: over the 1 s minimum
     v1_episode(folder, 0, acts0)
     v1_episode(folder, 1, acts1, seed=5, numpy_style=True)  # buttons saved as one-element lists
     (folder / "episode_1_info.json").write_text("[]")  # other RecordCallback files are left alone
@@ -51,7 +51,7 @@ def test_v1_folder_imports_with_its_actions(make_instance, tmp_path):
     assert "GROOT/collect_wood/action_3f2a.pkl: pickle data, never loaded" in r.output
     rows = _rows(inst.db)
     assert [(v["agent"], v["task"], v["episode"], v["frames"]) for v in rows] == [
-        ("GROOT", "collect_wood", 0, 13), ("GROOT", "collect_wood", 1, 10)]
+        ("GROOT", "collect_wood", 0, 33), ("GROOT", "collect_wood", 1, 30)]
     assert rows[0]["actions"] == [stored_step(a) for a in acts0]
     assert rows[1]["actions"] == [stored_step(a) for a in acts1]
     assert all(v["reset_frame"] and v["source"] == "minestudio-v1" and v["steps"] == v["frames"] - 1 for v in rows)
@@ -66,7 +66,7 @@ def test_v1_folder_imports_with_its_actions(make_instance, tmp_path):
 def test_v1_actions_reach_a_video_imported_before_them(make_instance, tmp_path):
     inst = make_instance()
     folder = tmp_path / "v1" / "GROOT" / "collect_wood"
-    acts = steps(6)
+    acts = steps(26)
     v1_episode(folder, 0, acts)
     actions = (folder / "episode_0_action.json").read_bytes()
     (folder / "episode_0_action.json").unlink()
@@ -81,8 +81,8 @@ def test_v1_actions_reach_a_video_imported_before_them(make_instance, tmp_path):
 def test_v2_folder_imports_actions_task_policy_seed_and_outcome(make_instance, tmp_path):
     inst = make_instance()
     run = tmp_path / "runs" / "demo" / "0f3c"
-    a1, a2 = steps(10, seed=3), steps(7, seed=4)
-    v2_attempt(run, "attempt-a", a1, seed=11, success=True, rewards=[0.0] * 4 + [1.0] + [0.0] * 4 + [2.5],
+    a1, a2 = steps(30, seed=3), steps(27, seed=4)
+    v2_attempt(run, "attempt-a", a1, seed=11, success=True, rewards=[0.0] * 4 + [1.0] + [0.0] * 4 + [2.5] + [0.0] * 20,
                extra={2: ["swapHands"]})
     v2_attempt(run, "attempt-b", a2, policy="STEVE-1(visual)", task="collect_dirt", seed=12, success=False,
                image_seed=9)
@@ -91,8 +91,8 @@ def test_v2_folder_imports_actions_task_policy_seed_and_outcome(make_instance, t
     assert "imported 2, skipped 0 already present, rejected 0" in r.output
     by_agent = {v["agent"]: v for v in _rows(inst.db)}
     va, vb = by_agent["VPT(bc)"], by_agent["STEVE-1(visual)"]
-    assert (va["task"], va["seed"], va["success"], va["frames"], va["steps"]) == ("collect_wood", 11, True, 11, 10)
-    assert (vb["task"], vb["seed"], vb["success"], vb["frames"], vb["steps"]) == ("collect_dirt", 12, False, 8, 7)
+    assert (va["task"], va["seed"], va["success"], va["frames"], va["steps"]) == ("collect_wood", 11, True, 31, 30)
+    assert (vb["task"], vb["seed"], vb["success"], vb["frames"], vb["steps"]) == ("collect_dirt", 12, False, 28, 27)
     expected = [stored_step(a) for a in a1]
     expected[2]["swapHands"] = 1  # a button MineStudio lacks, carried in the step's info
     assert va["actions"] == expected and vb["actions"] == [stored_step(a) for a in a2]
@@ -108,14 +108,14 @@ def test_v2_folder_imports_actions_task_policy_seed_and_outcome(make_instance, t
 
 def _good_run(tmp_path, name="runs"):
     run = tmp_path / name / "r1"
-    v2_attempt(run, "att", steps(8, seed=6), image_seed=3)
+    v2_attempt(run, "att", steps(28, seed=6), image_seed=3)
     return run / "att"
 
 
 def test_corrupted_journal_is_named_and_rejected_and_nothing_stored_is_lost(make_instance, tmp_path):
     inst = make_instance()
     first = tmp_path / "first" / "r0"
-    v2_attempt(first, "att", steps(5, seed=8), image_seed=4)
+    v2_attempt(first, "att", steps(25, seed=8), image_seed=4)
     assert evalapp(inst.folder, "import", str(tmp_path / "first")).exit_code == 0
     before = _state(inst)
 
@@ -140,7 +140,7 @@ def test_corrupted_journal_is_named_and_rejected_and_nothing_stored_is_lost(make
     assert _state(inst) == before
 
 
-def _v1(tmp_path, n=5):
+def _v1(tmp_path, n=25):
     folder = tmp_path / "src" / "GROOT" / "collect_wood"
     v1_episode(folder, 0, steps(n))
     return folder
@@ -170,7 +170,7 @@ def _v1_no_reset(tmp_path):
 
 def _v1_bad_key(tmp_path):
     f = _v1(tmp_path)
-    (f / "episode_0_action.json").write_text(json.dumps([{}] + [{"forwrd": 1, "camera": [0, 0]}] * 5))
+    (f / "episode_0_action.json").write_text(json.dumps([{}] + [{"forwrd": 1, "camera": [0, 0]}] * 25))
 
 
 def _v2_missing_journal(tmp_path):
@@ -195,7 +195,7 @@ def _v2_missing_video(tmp_path):
 
 
 def _v2_count(tmp_path):
-    v2_attempt(tmp_path / "src" / "r1", "att", steps(8), video_frames=8)  # MineStudio's videos have T + 1 frames
+    v2_attempt(tmp_path / "src" / "r1", "att", steps(28), video_frames=28)  # MineStudio's videos have T + 1 frames
 
 
 def _v2_pickled_observation(tmp_path):
@@ -218,7 +218,7 @@ def _v2_interrupted(tmp_path):
 
 @pytest.mark.parametrize("make_bad,message", [
     (_v1_bad_json, "GROOT/collect_wood/episode_0_action.json: malformed JSON (line 1"),
-    (_v1_count, "GROOT/collect_wood/episode_0.mp4 actions: 3 actions for a video of 6 frames"),
+    (_v1_count, "GROOT/collect_wood/episode_0.mp4 actions: 23 actions for a video of 26 frames"),
     (_v1_pickled, "GROOT/collect_wood/episode_0_action.json: pickle data, never loaded"),
     (_v1_no_reset, "episode_0_action.json: the first element must be {}"),
     (_v1_bad_key, "episode_0_action.json element 1: unknown action key 'forwrd'; did you mean 'forward'?"),
@@ -227,13 +227,13 @@ def _v2_interrupted(tmp_path):
     (_v2_schema, "r1/att/manifest.json: unknown schema_version 2"),
     (_v2_bad_manifest, "r1/att/manifest.json: malformed JSON"),
     (_v2_missing_video, "r1/att: no video (looked for ../videos/att.mp4"),
-    (_v2_count, "8 actions for a video of 8 frames (expected 9 frames"),
+    (_v2_count, "28 actions for a video of 28 frames (expected 29 frames"),
     (_v2_pickled_observation, "r1/att/observations/00000002.npy: an object array, i.e. pickle data, never loaded"),
     (_v2_interrupted, "r1/att/manifest.json: status 'interrupted'; only completed attempts are imported"),
 ])
 def test_bad_input_is_a_cli_error_naming_the_file(make_instance, tmp_path, make_bad, message):
     inst = make_instance()
-    v2_attempt(tmp_path / "ok" / "r0", "kept", steps(4, seed=9), image_seed=8)
+    v2_attempt(tmp_path / "ok" / "r0", "kept", steps(24, seed=9), image_seed=8)
     assert evalapp(inst.folder, "import", str(tmp_path / "ok")).exit_code == 0
     before = _state(inst)
     make_bad(tmp_path)
@@ -246,7 +246,7 @@ def test_bad_input_is_a_cli_error_naming_the_file(make_instance, tmp_path, make_
 
 def test_a_minestudio_task_id_we_lack_says_how_to_file_it(make_instance, tmp_path):
     inst = make_instance()
-    v2_attempt(tmp_path / "src" / "r1", "att", steps(4), task="collect_wod")
+    v2_attempt(tmp_path / "src" / "r1", "att", steps(24), task="collect_wod")
     r = evalapp(inst.folder, "import", str(tmp_path / "src"))
     assert r.exit_code == 1
     assert "r1/att/manifest.json: task 'collect_wod' is not one of this instance's; did you mean 'collect_wood'" \
