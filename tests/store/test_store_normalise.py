@@ -125,3 +125,20 @@ def test_a_source_already_in_the_format_is_re_encoded_with_nothing_of_its_encode
     facts, mine = stream_facts(out), stream_facts(tmp_path / "ours.mp4")
     assert facts == mine and facts["profile"] == SERVING.profile and facts["keyframes"] == [0]
     assert stream_facts(src)["extradata"] != facts["extradata"]  # the source's SPS/PPS did differ
+
+
+def test_a_recording_with_actions_must_be_at_the_serving_rate(db, video_dir, tmp_path):
+    """MineStudio v1 actions are one per frame: a 30 fps recording would be resampled to 20 fps and its actions
+    would no longer belong to any frame, so it is refused by name and nothing is stored."""
+    import json
+
+    from tests.helpers.minestudio import steps
+
+    folder = tmp_path / "in" / "GROOT" / "collect_wood"
+    encode(folder / "episode_0.mp4", _grey(31, step=8), fps=30)
+    (folder / "episode_0_action.json").write_text(json.dumps([{}] + steps(30)))
+    report = import_path(db, video_dir, tmp_path / "in")
+    assert report.rejected == [("GROOT/collect_wood/episode_0.mp4",
+                                "GROOT/collect_wood/episode_0.mp4 actions: one action per frame at 30 fps, but videos "
+                                "are stored at 20 fps (21 frames); record at 20 fps to import the actions")]
+    assert not list(video_dir.rglob("*.mp4"))
