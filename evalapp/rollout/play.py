@@ -46,7 +46,7 @@ REFERENCE_FRAMES = 128  # what GROOT encodes of a reference video (references.FR
 
 @dataclass(frozen=True)
 class PlaySettings:
-    size: tuple[int, int] = (640, 360)  # the rollouts' default video size
+    size: tuple[int, int] = (640, 360)  # the render size; a played video is stored in the serving format (640x360)
     steps: int = 600                    # the rollouts' default length: 30 s
     pause_s: float = 2.0                # no request from the page this long: the world waits
     abandon_s: float = 900.0            # paused this long: the episode is discarded
@@ -69,8 +69,8 @@ def check_task(task: str) -> None:
 class _Encoder:
     """The rollout writer on a thread of its own, so encoding overlaps the next world step."""
 
-    def __init__(self, path: Path, size: tuple[int, int]):
-        self.writer = VideoWriter(path, size)
+    def __init__(self, path: Path):
+        self.writer = VideoWriter(path)  # the serving format, whatever size the world is rendered at
         self._q: queue.Queue = queue.Queue(maxsize=2 * FPS)
         self.error: Optional[BaseException] = None
         self._t = threading.Thread(target=self._run, name="play-encoder", daemon=True)
@@ -132,7 +132,7 @@ class PlaySession:
         self._publish(obs["pov"], info)
         self._jpeg: tuple[int, bytes] = (-1, b"")
         if mode == "video":
-            self._encoder: Optional[_Encoder] = _Encoder(new_tmp_path(registry.video_dir), tuple(s.size))
+            self._encoder: Optional[_Encoder] = _Encoder(new_tmp_path(registry.video_dir))
         else:
             self._encoder = None
             self._recent: deque = deque(maxlen=REFERENCE_FRAMES)
