@@ -17,6 +17,7 @@ from flask.typing import ResponseReturnValue
 
 from ..arena import crowd
 from ..store.judging import judgeable_videos, reader, task_rows
+from ..store.video_format import SERVING
 from .auth import current_user, login_required
 from .db import get_db
 
@@ -28,7 +29,7 @@ PHONE_UA = re.compile(r"Mobi|Android|iPhone|iPad|iPod")  # what phones and table
 def _study_tasks(st: crowd.StudyRow) -> list[dict]:
     """The study's tasks that have videos to judge, with their rubrics (what the instructions show)."""
     with reader(get_db()) as conn:
-        present = {v.task_id for v in judgeable_videos(conn, st.agents, st.tasks)}
+        present = {v.task_id for v in judgeable_videos(conn, st.agents, st.tasks, SERVING.key)}
         return [{"id": t.id, "title": t.title, "description": t.description, "rubric": t.rubric or []}
                 for t in task_rows(conn) if t.id in present]
 

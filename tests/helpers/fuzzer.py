@@ -298,7 +298,7 @@ def build(arena: object, tmp: Path) -> Fuzzer:
     anon = app.test_client()
     anon_csrf = CSRF_META.search(anon.get("/").get_data(as_text=True)).group(1)
     assert admin.post("/admin/studies", data={"csrf_token": admin.csrf, "name": "second"}).status_code == 302
-    create_job(arena.db, {"agents": "noop", "tasks": "collect_wood", "episodes": "1", "steps": "5"})
+    create_job(arena.db, {"agents": "noop", "tasks": "collect_wood", "episodes": "1", "steps": "30"})  # their length
     upload = make_mp4(tmp / "ref.mp4", seed=7, seconds=0.5).read_bytes()
     assert admin.post("/admin/references/collect_wood", data={"csrf_token": admin.csrf, "file": (
         io.BytesIO(upload), "ref.mp4")}, content_type="multipart/form-data").status_code == 303
