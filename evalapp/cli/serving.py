@@ -68,11 +68,16 @@ def up_cmd(ctx: click.Context, host: str, port: int, no_serve: bool) -> None:
     serve (with a worker for the rollout jobs started on /admin/jobs). (`make run`.)"""
     from ..rollout.demo import ensure_demo, start_worker, stop_worker
     from ..store.catalog import count_videos
+    from ..store.reformat import unformatted_count
 
     inst = _instance(ctx)
     click.echo(run_init(inst))
     if count_videos(inst.db) == 0:  # real rollouts in the embedded world (evalapp.rollout)
         click.echo(ensure_demo(inst.db, inst.config, echo=click.echo))
+    stale = unformatted_count(inst.db)
+    if stale:
+        click.echo(f"{stale} stored videos are not in the serving format (stored before it) and are not served: "
+                   "run `evalapp videos reformat`")
     click.echo("admin sign-in link (keep it private; the previous start's link and its sessions no longer work):")
     click.echo(admin_link(inst.db, base_url(host, port)))
     if not no_serve:
