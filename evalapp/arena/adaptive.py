@@ -9,11 +9,15 @@ database by id; excluded annotators' judgments are left out), rebuilt when the s
 **Queue.** The rating rule is asked for ``QUEUE_SIZE`` (task, agent, agent) picks at a time; requests pop from
 that queue, so the expensive choice (the active rule's covariance updates) runs once per ``QUEUE_SIZE`` pairs,
 not per request. The queue is refilled when empty or when ``QUEUE_SIZE // 2`` judgments arrived since it was
-filled (it must follow the ratings). An entry whose videos this annotator has all seen is skipped (left for
+filled (it must follow the ratings). A fill depends on the study's judgments only (:meth:`RatingsScheduler.fill`),
+so N server processes queue the same picks; each pops its own copy, so between two fills a pick may be served
+up to N times instead of once (the bound docs/deploy.md states). An entry whose videos this annotator has all seen is skipped (left for
 others); with none usable the uniform rule serves.
 """
 from __future__ import annotations
 
+import json
+import logging
 import threading
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
@@ -26,6 +30,8 @@ from .schedulers import HistoryScheduler, PairChoice, PairContext, uniform_sched
 __all__ = ["SchedulerMemory", "RatingsScheduler"]
 
 _SCORE_LEFT = {"left": 1.0, "right": 0.0}  # anything else (a tie) is 0.5
+FILL_SEED = 0x51F7  # with the study and the judgment count: the seed of a queue fill (the same in every process)
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -118,16 +124,26 @@ class RatingsScheduler(HistoryScheduler):
             if not self._feed(ctx, mem):
                 return None
             if not mem.queue or len(mem.history) - mem.filled_at >= max(1, self.QUEUE_SIZE // 2):
-                picks = self.choose(mem.state, self.QUEUE_SIZE, np.random.default_rng(ctx.rng.getrandbits(64)))
-                mem.queue[:] = [(mem.tasks[t], mem.agents[i], mem.agents[j]) for t, i, j in picks]
-                mem.filled_at = len(mem.history)
-                mem.fills += 1
+                self.fill(ctx.study_id, mem)
             for k, (task, left, right) in enumerate(mem.queue):
                 got = ctx.pick_videos(task, left, right)
                 if got is not None:
                     del mem.queue[k]
                     return PairChoice(task, *got)
         return uniform_scheduler(ctx)
+
+    def fill(self, study_id: int, mem: SchedulerMemory) -> None:
+        """Refill the queue from the state as it is: a function of the study and its judgments only (BT refitted
+        exactly, the rng seeded by the study and the number of judgments), so every server process that has read
+        the same judgments queues the same picks as one process would."""
+        mem.state.live.refit()
+        rng = np.random.default_rng((FILL_SEED, study_id, len(mem.history)))
+        picks = self.choose(mem.state, self.QUEUE_SIZE, rng)
+        mem.queue[:] = [(mem.tasks[t], mem.agents[i], mem.agents[j]) for t, i, j in picks]
+        mem.filled_at = len(mem.history)
+        mem.fills += 1
+        log.info("scheduler %s study %d fill after %d judgments (last id %d): %s", self.name, study_id,
+                 len(mem.history), mem.history[-1][0] if mem.history else 0, json.dumps(mem.queue))
 
     def warm(self, ctx: PairContext) -> None:
         mem = ctx.memory if ctx.memory is not None else SchedulerMemory()

@@ -80,25 +80,44 @@ STUDY_LIMIT = 1_000
 
 
 @dataclass
+class SeenPairs:
+    """The pairs served to one annotator in one study that this process knows of: every assignment of theirs up to
+    id ``upto`` (the ones this process served since are in ``pairs`` as well)."""
+
+    pairs: set = field(default_factory=set)
+    upto: int = 0
+
+
+@dataclass
+class LeftCounts:
+    """A study's (left agent, right agent) -> non-repeat assignments, counting every assignment up to id ``upto``;
+    ``lock`` guards both while a write transaction catches them up."""
+
+    counts: dict = field(default_factory=dict)
+    upto: int = 0
+    lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
+
+
+@dataclass
 class ServingCache:
     """What pair serving remembers about one database.
 
     ``candidates``: study id -> the judgeable videos (``evalapp.arena.candidates``). ``seen``: (annotator id,
-    study id) -> the pairs served to them in that study, loaded on first use and extended as pairs are served; only
+    study id) -> :class:`SeenPairs`, caught up with the annotator's newer assignments (any process's) on every request;
     a hint for the scheduler (the write transaction re-checks the chosen pair). ``tokens``: video token ->
     (annotator id, VideoFile): a browser streaming a video sends many Range requests for it. ``schedulers``:
-    study id -> an adaptive scheduler's state. ``left_counts``: study id -> (left agent, right agent) -> pairs
-    served with that agent on the left (counterbalancing), loaded once, then kept up to date by this process
-    (under the database's write lock). ``lock`` guards the sets inside ``seen``; ``load_lock``: one cold-start
+    study id -> an adaptive scheduler's state. ``left_counts``: study id -> :class:`LeftCounts`
+    (counterbalancing), loaded once, then caught up with every process's new assignments inside the write
+    transaction that chooses the sides. ``lock`` guards the sets inside ``seen``; ``load_lock``: one cold-start
     load at a time.
     """
 
     candidates: Bounded[int, Any] = field(default_factory=lambda: Bounded(STUDY_LIMIT))
-    seen: Bounded[tuple[int, int], set] = field(default_factory=lambda: Bounded(SEEN_LIMIT))
+    seen: Bounded[tuple[int, int], SeenPairs] = field(default_factory=lambda: Bounded(SEEN_LIMIT))
     tokens: Bounded[str, tuple] = field(default_factory=lambda: Bounded(TOKEN_LIMIT))
     schedulers: Bounded[int, Any] = field(default_factory=lambda: Bounded(STUDY_LIMIT))
-    left_counts: Bounded[int, dict] = field(default_factory=lambda: Bounded(STUDY_LIMIT))
-    lock: threading.Lock = field(default_factory=threading.Lock)  # guards the sets inside ``seen``
+    left_counts: Bounded[int, LeftCounts] = field(default_factory=lambda: Bounded(STUDY_LIMIT))
+    lock: threading.Lock = field(default_factory=threading.Lock)  # guards the SeenPairs inside ``seen``
     load_lock: threading.Lock = field(default_factory=threading.Lock)
 
 

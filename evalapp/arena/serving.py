@@ -8,9 +8,15 @@
   pair, counterbalanced left/right per agent pair. All three look the same to the annotator.
 * **Blinding.** A :class:`ServedPair` carries no agent name or id; videos are addressed by the assignment's
   per-side random tokens.
+* **Several processes.** Every process may serve any request of any annotator (``evalapp serve --processes N``).
+  What decides a pair is read from the database or re-checked in the write transaction, which every process's
+  writers of a study take in turn (SQLite: ``BEGIN IMMEDIATE``; PostgreSQL: the study's advisory lock): the seen
+  pairs are caught up with the annotator's newest assignments on each request, the left/right counts with the
+  study's newest assignments inside the write transaction, a clash, a pending pair and a repeat are re-checked
+  there. What each process keeps is listed in docs/deploy.md.
 * **Cost.** One read connection of a few indexed queries (the judgeable videos, the annotator's seen pairs and the
-  left/right counts are cached per process, :mod:`evalapp.arena.cache`); a new pair adds one short ``BEGIN
-  IMMEDIATE`` transaction (re-check, insert). The scheduler runs outside the write lock.
+  left/right counts are cached per process and caught up incrementally, :mod:`evalapp.arena.cache`); a new pair
+  adds one short write transaction (catch up the counts, re-check, insert). The scheduler runs outside the lock.
 """
 from __future__ import annotations
 
@@ -27,7 +33,7 @@ from ..store import judging as sql
 from ..store import studies as study_rows
 from ..store.db import Database
 from ..store.studies import StudyRow
-from .cache import ServingCache, serving_cache
+from .cache import LeftCounts, SeenPairs, ServingCache, serving_cache
 from .candidates import Candidates, candidates
 from .schedulers import HistoryScheduler, PairChoice, PairContext, Scheduler, get_scheduler
 
@@ -78,37 +84,43 @@ def _served(row: sql.PendingRow, tasks: dict[str, dict[str, Any]], study: StudyR
 
 
 def _seen_pairs(cache: ServingCache, conn: Any, annotator_id: int, study_id: int) -> set[frozenset]:
-    """A copy of the pairs served to the annotator in the study (loaded from the database on first use)."""
+    """A copy of the pairs served to the annotator in the study, brought up to date with what any process served
+    them since this one last looked (one index walk over their newest assignments)."""
     key = (annotator_id, study_id)
-    pairs = cache.seen.get(key)
-    if pairs is not None:
-        with cache.lock:
-            return set(pairs)
-    loaded = {frozenset(p) for p in sql.seen_pairs(conn, annotator_id, study_id)}
+    got = cache.seen.get(key)
+    after = got.upto if got is not None else 0
+    rows = sql.seen_pairs(conn, annotator_id, study_id, after)
     with cache.lock:
-        pairs = cache.seen.setdefault(key, lambda: loaded)
-        pairs |= loaded
-        return set(pairs)
+        got = cache.seen.setdefault(key, SeenPairs)
+        for aid, a, b in rows:
+            got.pairs.add(frozenset((a, b)))
+            got.upto = max(got.upto, aid)
+        return set(got.pairs)
 
 
 def _remember_seen(cache: ServingCache, annotator_id: int, study_id: int, a: int, b: int) -> None:
-    pairs = cache.seen.get((annotator_id, study_id))
-    if pairs is not None:
-        with cache.lock:
-            pairs.add(frozenset((a, b)))
-
-
-def _left_counts(cache: ServingCache, conn: Any, study_id: int) -> dict[tuple[int, int], int]:
-    """The study's (left agent, right agent) -> served count, loaded once per process, then kept here."""
-    got = cache.left_counts.get(study_id)
+    got = cache.seen.get((annotator_id, study_id))
     if got is not None:
-        return got
-    with cache.load_lock:  # concurrent first requests: one reads the study, the others wait for it
-        got = cache.left_counts.get(study_id)
-        if got is not None:
-            return got
-        loaded = sql.left_counts(conn, study_id)
-        return cache.left_counts.setdefault(study_id, lambda: loaded)
+        with cache.lock:
+            got.pairs.add(frozenset((a, b)))
+
+
+def _left_counts(cache: ServingCache, conn: Any, study_id: int) -> LeftCounts:
+    """The study's (left agent, right agent) -> served count, brought up to date with the assignments any process
+    stored since this one last looked. Called inside the write transaction (whose lock, SQLite's or the study's
+    PostgreSQL advisory lock, every process takes), the counts are then exact when sides are chosen."""
+    got = cache.left_counts.get(study_id)
+    if got is None:
+        with cache.load_lock:  # concurrent first requests: one reads the study, the others wait for it
+            got = cache.left_counts.get(study_id)
+            if got is None:
+                counts, upto = sql.left_counts(conn, study_id)
+                got = cache.left_counts.setdefault(study_id, lambda: LeftCounts(counts, upto))
+    with got.lock:
+        for aid, left, right in sql.left_since(conn, study_id, got.upto):
+            got.counts[(left, right)] = got.counts.get((left, right), 0) + 1
+            got.upto = aid
+    return got
 
 
 def _counterbalanced(counts: dict[tuple[int, int], int], agent_of: dict[int, int], rng: random.Random,
@@ -190,7 +202,6 @@ class _Request:
     study: StudyRow
     annotator_id: int
     cands: Candidates
-    counts: dict[tuple[int, int], int]
     ctx: PairContext
     now: datetime
     ttl_s: float
@@ -202,7 +213,8 @@ def _store_pair(req: _Request, repeat_of: Optional[int], choice: PairChoice) -> 
     st, annotator_id, ctx = req.study, req.annotator_id, req.ctx
     left_token, right_token = secrets.token_urlsafe(24), secrets.token_urlsafe(24)
     a, b = choice.left_video_id, choice.right_video_id
-    with sql.writer(req.db) as conn:  # this process's writers queue here (Database.write), one at a time
+    with sql.writer(req.db) as conn:  # every process's writers of the study queue here, one at a time
+        sql.lock_study(conn, st.id)
         pending = sql.pending(conn, annotator_id, st.id, req.now)  # a concurrent request of the same annotator
         if pending is not None:
             return _served(pending, req.cands.tasks, st, req.done)
@@ -214,14 +226,13 @@ def _store_pair(req: _Request, repeat_of: Optional[int], choice: PairChoice) -> 
                 ctx.seen.add(frozenset((a, b)))
                 _remember_seen(req.cache, annotator_id, st.id, a, b)
                 return None
-            a, b = _counterbalanced(req.counts, req.cands.agent_of, ctx.rng, a, b)
+            counts = _left_counts(req.cache, conn, st.id)
+            a, b = _counterbalanced(counts.counts, req.cands.agent_of, ctx.rng, a, b)
         expires = req.now + timedelta(seconds=req.ttl_s)
         new_id = sql.insert_assignment(
             conn, study_id=st.id, annotator_id=annotator_id, task_id=choice.task_id, repeat_of_id=repeat_of,
             left_video_id=a, right_video_id=b, left_token=left_token, right_token=right_token,
             created_at=req.now, expires_at=expires)
-        key = (req.cands.agent_of.get(a), req.cands.agent_of.get(b))
-        req.counts[key] = req.counts.get(key, 0) + 1  # under the process's write lock
     _remember_seen(req.cache, annotator_id, st.id, a, b)
     return _served(sql.PendingRow(new_id, choice.task_id, left_token, right_token, expires), req.cands.tasks, st,
                    req.done)
@@ -245,11 +256,10 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
         if pending is not None and pending.task_id in cands.tasks:
             return _served(pending, cands.tasks, st, done)
         seen = _seen_pairs(cache, conn, annotator_id, st.id)
-        counts = _left_counts(cache, conn, st.id)
         special = _special(conn, st, annotator_id, cands, seen, rng)
         scheduler = get_scheduler(st.scheduler)
         ctx = _context(db, cache, st, annotator_id, cands, seen, rng, scheduler)
-    req = _Request(db, cache, st, annotator_id, cands, counts, ctx, now, ttl_s, done)
+    req = _Request(db, cache, st, annotator_id, cands, ctx, now, ttl_s, done)
     for _attempt in range(3):
         repeat_of, choice = special if special is not None else (None, scheduler(ctx))
         if choice is None:

@@ -13,7 +13,7 @@ from contextlib import contextmanager
 from datetime import datetime
 from typing import Any, Iterator, NamedTuple, Optional
 
-from sqlalchemy import and_, bindparam, func, or_, select
+from sqlalchemy import and_, bindparam, func, or_, select, text
 from sqlalchemy.engine import Connection
 from sqlalchemy.exc import IntegrityError
 
@@ -135,11 +135,24 @@ _Q_HISTORY = (
            Annotator.excluded.is_(False))
     .order_by(Judgment.id)
 )
-# counterbalancing: how often each agent was on the left against each other agent, per study
+# counterbalancing: how often each agent was on the left against each other agent, per study, up to an
+# assignment id. Repeats are left out: their sides are the original's swapped on purpose, not a choice.
 _Q_LEFT_COUNTS = (
     select(_LV.c.agent_id, _RV.c.agent_id, func.count(Assignment.id))
     .join(_LV, _LV.c.id == Assignment.left_video_id).join(_RV, _RV.c.id == Assignment.right_video_id)
-    .where(Assignment.study_id == bindparam("study")).group_by(_LV.c.agent_id, _RV.c.agent_id)
+    .where(Assignment.study_id == bindparam("study"), Assignment.id <= bindparam("upto"),
+           Assignment.repeat_of_id.is_(None))
+    .group_by(_LV.c.agent_id, _RV.c.agent_id)
+)
+_Q_LAST_ASSIGNMENT = select(func.max(Assignment.id)).where(Assignment.study_id == bindparam("study"))
+# the same, for the assignments stored since ``after`` (by any process): a primary-key walk from ``after``
+# (``study_id + 0``, ``repeat_of_id + 0``: see _Q_REPEAT_FROM)
+_Q_LEFT_SINCE = (
+    select(Assignment.id, _LV.c.agent_id, _RV.c.agent_id)
+    .join(_LV, _LV.c.id == Assignment.left_video_id).join(_RV, _RV.c.id == Assignment.right_video_id)
+    .where(Assignment.id > bindparam("after"), Assignment.study_id + 0 == bindparam("study"),
+           (Assignment.repeat_of_id + 0).is_(None))
+    .order_by(Assignment.id)
 )
 # repeats: judged, non-repeat assignments of the study from a random judgment id on (primary-key walk).
 # ``repeat_of_id + 0``: with a plain ``repeat_of_id IS NULL`` SQLite drove the join from that index (every
@@ -175,8 +188,9 @@ _Q_PENDING = (
 )
 # "Seen" is per study: a new study (another question, another protocol) may show an annotator a pair they
 # judged in an earlier one. Both walk ``ix_assignment_annotator_id`` (``study_id + 0``, as above).
-_Q_SEEN = select(Assignment.left_video_id, Assignment.right_video_id).where(
-    Assignment.annotator_id == bindparam("annotator"), Assignment.study_id + 0 == bindparam("study"))
+_Q_SEEN = select(Assignment.id, Assignment.left_video_id, Assignment.right_video_id).where(
+    Assignment.annotator_id == bindparam("annotator"), Assignment.study_id + 0 == bindparam("study"),
+    Assignment.id > bindparam("after"))
 _Q_CLASH = select(Assignment.id).where(
     Assignment.annotator_id == bindparam("annotator"), Assignment.study_id + 0 == bindparam("study"),
     or_(and_(Assignment.left_video_id == bindparam("a"), Assignment.right_video_id == bindparam("b")),
@@ -236,9 +250,10 @@ def pending(conn: Connection, annotator_id: int, study_id: int, now: datetime) -
     return None if row is None else PendingRow(*row)
 
 
-def seen_pairs(conn: Connection, annotator_id: int, study_id: int) -> list[tuple[int, int]]:
-    """The (left, right) video pairs served to the annotator in the study."""
-    return [tuple(p) for p in conn.execute(_Q_SEEN, {"annotator": annotator_id, "study": study_id})]
+def seen_pairs(conn: Connection, annotator_id: int, study_id: int, after: int = 0) -> list[tuple[int, int, int]]:
+    """(assignment id, left video, right video) of the pairs served to the annotator in the study, with an
+    assignment id above ``after`` (the ones stored since a process last looked, by any process)."""
+    return [tuple(p) for p in conn.execute(_Q_SEEN, {"annotator": annotator_id, "study": study_id, "after": after})]
 
 
 def clash(conn: Connection, annotator_id: int, study_id: int, a: int, b: int) -> bool:
@@ -268,9 +283,28 @@ def insert_assignment(conn: Connection, **values: Any) -> int:
 
 # --------------------------------------------------------------------------- a study's assignments and judgments
 
-def left_counts(conn: Connection, study_id: int) -> dict[tuple[int, int], int]:
-    """(left agent, right agent) -> assignments served so in the study."""
-    return {(left, right): int(n) for left, right, n in conn.execute(_Q_LEFT_COUNTS, {"study": study_id})}
+def left_counts(conn: Connection, study_id: int) -> tuple[dict[tuple[int, int], int], int]:
+    """(left agent, right agent) -> non-repeat assignments served so in the study, and the last assignment id
+    those counts include (0: none yet), read in one transaction."""
+    upto = int(conn.scalar(_Q_LAST_ASSIGNMENT, {"study": study_id}) or 0)
+    rows = conn.execute(_Q_LEFT_COUNTS, {"study": study_id, "upto": upto})
+    return {(left, right): int(n) for left, right, n in rows}, upto
+
+
+def left_since(conn: Connection, study_id: int, after: int) -> list[tuple[int, int, int]]:
+    """(assignment id, left agent, right agent) of the study's non-repeat assignments with an id above ``after``."""
+    return [tuple(r) for r in conn.execute(_Q_LEFT_SINCE, {"study": study_id, "after": after})]
+
+
+# PostgreSQL: one transaction-scoped advisory lock per study serialises the choice of sides and the new
+# assignment across every server process (SQLite's BEGIN IMMEDIATE already serialises all writers).
+_STUDY_LOCK_BASE = 0x5EA7 << 32
+
+
+def lock_study(conn: Connection, study_id: int) -> None:
+    """Hold the study's serving lock until this write transaction ends (a no-op on SQLite, see above)."""
+    if conn.dialect.name == "postgresql":
+        conn.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": _STUDY_LOCK_BASE + study_id})
 
 
 def history(db: Database, study_id: int, after: int) -> list[HistoryRow]:

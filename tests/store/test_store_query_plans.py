@@ -15,7 +15,8 @@ from sqlalchemy import bindparam
 import evalapp.store.judging as judging
 
 PER_REQUEST = ("_Q_HISTORY", "_Q_REPEAT_FROM", "_Q_JUDGMENT_ID_RANGE", "_Q_REPEATED_BY", "_Q_DONE", "_Q_PENDING",
-               "_Q_SEEN", "_Q_CLASH", "_Q_JUDGMENT", "_Q_SUBMIT", "_Q_BY_TOKEN", "_Q_VIDEO_FILE")
+               "_Q_SEEN", "_Q_CLASH", "_Q_JUDGMENT", "_Q_SUBMIT", "_Q_BY_TOKEN", "_Q_VIDEO_FILE",
+               "_Q_LEFT_SINCE")
 VALUES = {"after": 10, "study": 1, "from_id": 5, "annotator": 1, "original": 3, "assignment": 7, "token": "t",
           "video": 2, "a": 1, "b": 2, "now": datetime(2026, 1, 1, tzinfo=timezone.utc)}
 
