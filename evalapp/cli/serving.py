@@ -1,18 +1,29 @@
 """``evalapp serve | up``: the app under waitress; ``up`` also prepares a fresh instance (``make run``)."""
 from __future__ import annotations
 
+import logging
+import os
+from pathlib import Path
+
 import click
 from flask import Flask
 
 from ..store.db import Database
 from .data import run_init
-from .instance import _app, _db, _instance, base_url, login_link
+from .instance import _app, _cfg, _db, _instance, base_url, login_link
+from .processes import reuse_port_socket
 
 
-def serve_app(app: Flask, host: str, port: int, threads: int = 8) -> None:
+def serve_app(app: Flask, host: str, port: int, threads: int = 8, reuse_port: bool = False) -> None:
+    """Serve ``app`` with waitress; ``reuse_port``: on a socket bound with SO_REUSEPORT, beside the other
+    processes of ``serve --processes`` (evalapp.cli.processes)."""
     import waitress
 
     from ..arena.serving import warm_up
+
+    # EVALAPP_LOG_LEVEL=INFO also shows each adaptive-scheduler queue fill (evalapp.arena.adaptive) on stderr
+    logging.basicConfig(level=os.environ.get("EVALAPP_LOG_LEVEL", "WARNING").upper(),
+                        format="%(asctime)s %(process)d %(name)s %(levelname)s %(message)s")
 
     # Build the pair-serving caches (and an adaptive study's live ratings) before the first request.
     warmed = warm_up(app.extensions["evalapp.db"])
@@ -22,18 +33,30 @@ def serve_app(app: Flask, host: str, port: int, threads: int = 8) -> None:
     # waitress reads a whole body before the app sees it: a Content-Length above the largest body any route takes
     # is refused (413) by waitress from the headers alone; the app's own limits (MAX_CONTENT_LENGTH) do the rest.
     largest = max(int(app.config["MAX_CONTENT_LENGTH"]), int(app.config["MAX_REFERENCE_UPLOAD_BYTES"]))
-    waitress.serve(app, host=host, port=port, threads=threads, ident="evalapp", max_request_body_size=largest + 1)
+    where = {"sockets": [reuse_port_socket(host, port)]} if reuse_port else {"host": host, "port": port}
+    waitress.serve(app, threads=threads, ident="evalapp", max_request_body_size=largest + 1, **where)
 
 
 @click.command("serve", epilog="Example: evalapp serve --host 0.0.0.0 --port 8080")
 @click.option("--host", default="127.0.0.1", show_default=True)
 @click.option("--port", default=5000, show_default=True, type=click.IntRange(1, 65535))
-@click.option("--threads", default=8, show_default=True, type=click.IntRange(1, 256))
+@click.option("--threads", default=8, show_default=True, type=click.IntRange(1, 256), help="Threads per process.")
+@click.option("--processes", default=1, show_default=True, type=click.IntRange(1, 64),
+              help="Server processes sharing the port (SO_REUSEPORT); judging state is shared through the database.")
+@click.option("--reuse-port", is_flag=True, hidden=True)  # one child of --processes
 @click.pass_context
-def serve_cmd(ctx: click.Context, host: str, port: int, threads: int) -> None:
-    """Serve the app with waitress (a production WSGI server)."""
+def serve_cmd(ctx: click.Context, host: str, port: int, threads: int, processes: int, reuse_port: bool) -> None:
+    """Serve the app with waitress (a production WSGI server); see docs/deploy.md for several processes."""
     _db(ctx)
-    serve_app(_app(ctx), host, port, threads)
+    if processes > 1:
+        from .processes import serve_processes
+
+        try:
+            status = serve_processes(Path(_cfg(ctx)["INSTANCE"]), host, port, threads, processes, click.echo)
+        except OSError as e:
+            raise click.ClickException(str(e)) from None
+        ctx.exit(status)
+    serve_app(_app(ctx), host, port, threads, reuse_port=reuse_port)
 
 
 def admin_link(db: Database, url: str) -> str:
