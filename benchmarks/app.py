@@ -17,6 +17,8 @@ answered a different judgment), which must both be 0. Target: p99 < 100 ms.
     .venv/bin/python benchmarks/app.py --seconds 10 --preload 100000
     .venv/bin/python benchmarks/app.py --seconds 15 --compare-preload 1000,100000   # both, one after the other
     .venv/bin/python benchmarks/app.py --scheduler active --repeat-fraction 0.1 --compare-preload 1000,100000
+    .venv/bin/python benchmarks/app.py --processes 4                        # 4 server processes on one port
+    .venv/bin/python benchmarks/app.py --processes 4 --think 0              # capacity: compare with --processes 1
 
 ``--compare-preload A,B`` runs the whole benchmark once per preload size (fresh instance each) and
 ends with one table: /api/next p50/p99 at each size and the ratio to the first (issue 6: p99 must not
@@ -147,8 +149,9 @@ def prepare(instance: Path, annotators: int, preload: int, scheduler: str = "uni
     return tokens
 
 
-def serve(instance: str, port: int, threads: int) -> None:
-    """The server process: the real app factory on the benchmark's instance, served by waitress."""
+def serve(instance: str, port: int, threads: int, reuse_port: bool = False) -> None:
+    """The server process: the real app factory on the benchmark's instance, served by waitress (``reuse_port``:
+    one of ``--processes`` on a shared port, as `evalapp serve --processes N` runs them)."""
     os.environ["EVALAPP_INSTANCE"] = instance
     import logging
 
@@ -165,8 +168,13 @@ def serve(instance: str, port: int, threads: int) -> None:
     with app.app_context():
         warmed = warm_up(get_db())  # what `evalapp serve` should do at start (see docs/web.md)
     print(f"server warmed {', '.join(warmed)} in {time.perf_counter() - t0:.2f} s", flush=True)
-    waitress_serve(app, host="127.0.0.1", port=port, threads=threads, connection_limit=1000, channel_timeout=120,
-                   ident="")
+    if reuse_port:
+        from evalapp.cli.processes import reuse_port_socket
+
+        where = {"sockets": [reuse_port_socket("127.0.0.1", port)]}
+    else:
+        where = {"host": "127.0.0.1", "port": port}
+    waitress_serve(app, threads=threads, connection_limit=1000, channel_timeout=120, ident="", **where)
 
 
 def free_port() -> int:
@@ -175,6 +183,25 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def wait_for_servers(servers: list, port: int, timeout: float = 60.0) -> bool:
+    """Whether every server process printed that it warmed up and the port answers, before ``timeout``."""
+    deadline = time.time() + timeout
+    while True:
+        try:
+            c = http.client.HTTPConnection("127.0.0.1", port, timeout=2)
+            c.request("GET", "/api/next")
+            c.getresponse().read()
+            if len(servers) == 1:
+                return True
+            # each child binds its own socket: give the rest time to finish warming (they listen after it)
+            time.sleep(min(5.0, max(0.0, deadline - time.time())))
+            return all(s.poll() is None for s in servers)
+        except OSError:
+            if time.time() > deadline or any(s.poll() is not None for s in servers):
+                return False
+            time.sleep(0.2)
 
 
 class Annotator(threading.Thread):
@@ -303,7 +330,11 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--think", type=float, default=1.0,
                     help="mean seconds between getting a pair and judging it (0 = flat out; default 1)")
-    ap.add_argument("--threads", type=int, default=8, help="waitress worker threads")
+    ap.add_argument("--threads", type=int, default=8, help="waitress worker threads (per process)")
+    ap.add_argument("--processes", type=int, default=1,
+                    help="server processes on one port (SO_REUSEPORT, as `evalapp serve --processes N`)")
+    ap.add_argument("--database", choices=("sqlite", "postgresql"), default="sqlite",
+                    help="the store (postgresql: not available in this checkout yet, see docs/deploy.md)")
     ap.add_argument("--warmup", type=float, default=3.0,
                     help="seconds at the start (annotators arriving, caches filling) left out of the latencies")
     ap.add_argument("--preload", type=int, default=0, help="judgments stored beforehand by other annotators")
@@ -313,11 +344,16 @@ def main() -> int:
     ap.add_argument("--repeat-fraction", type=float, default=0.0, help="share of pairs re-served for agreement")
     ap.add_argument("--gold-fraction", type=float, default=0.0, help="share of pairs drawn from gold pairs")
     ap.add_argument("--instance", type=Path, default=None, help="instance folder (default: a temporary one)")
-    ap.add_argument("--serve", nargs=3, metavar=("INSTANCE", "PORT", "THREADS"), help=argparse.SUPPRESS)
+    ap.add_argument("--serve", nargs=4, metavar=("INSTANCE", "PORT", "THREADS", "REUSE"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.serve:
-        serve(args.serve[0], int(args.serve[1]), int(args.serve[2]))
+        serve(args.serve[0], int(args.serve[1]), int(args.serve[2]), args.serve[3] == "1")
         return 0
+    if args.processes < 1:
+        ap.error(f"--processes must be at least 1, got {args.processes}")
+    if args.database == "postgresql":
+        ap.error("--database postgresql: this checkout has no PostgreSQL store set-up to benchmark against yet "
+                 "(EVALAPP_DATABASE_URL support and a throwaway server land with issue 19's PostgreSQL part)")
     if not args.compare_preload:
         return 0 if run(args, args.preload)["ok"] else 1
     try:
@@ -361,20 +397,13 @@ def run(args, preload: int) -> dict:
           f"{VIDEOS_PER_AGENT_TASK} videos, {args.annotators} annotators, {preload} preloaded judgments, scheduler {args.scheduler}")
 
     port = free_port()
-    server = subprocess.Popen([sys.executable, __file__, "--serve", str(instance), str(port), str(args.threads)])
+    reuse = "1" if args.processes > 1 else "0"
+    servers = [subprocess.Popen([sys.executable, __file__, "--serve", str(instance), str(port), str(args.threads),
+                                 reuse]) for _ in range(args.processes)]
     try:
-        deadline = time.time() + 30
-        while True:
-            try:
-                c = http.client.HTTPConnection("127.0.0.1", port, timeout=2)
-                c.request("GET", "/api/next")
-                c.getresponse().read()
-                break
-            except OSError:
-                if time.time() > deadline or server.poll() is not None:
-                    print("the server did not start", file=sys.stderr)
-                    return {"ok": False}
-                time.sleep(0.2)
+        if not wait_for_servers(servers, port):
+            print("the server did not start", file=sys.stderr)
+            return {"ok": False}
         start = time.perf_counter()
         until = start + args.warmup + args.seconds
         spread = min(args.warmup, max(args.think, 0.5))
@@ -389,8 +418,10 @@ def run(args, preload: int) -> dict:
         probe.join()
         elapsed = time.perf_counter() - start - args.warmup
     finally:
-        server.terminate()
-        server.wait(timeout=10)
+        for server in servers:
+            server.terminate()
+        for server in servers:
+            server.wait(timeout=10)
 
     confirmed = {a: j for w in workers for a, j in w.confirmed.items()}
     measured_judgments = sum(len(w.post_ms) for w in workers)
@@ -401,7 +432,7 @@ def run(args, preload: int) -> dict:
     errors = [e for w in workers for e in w.errors]
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"{args.annotators} annotators, {elapsed:.1f} s measured after {args.warmup:g} s warm-up, think {args.think:g} s, "
-          f"waitress threads {args.threads}, {os.cpu_count()} CPUs, load average {load:.1f}")
+          f"{args.processes} x waitress threads {args.threads}, {os.cpu_count()} CPUs, load average {load:.1f}")
     print(f"judgments/s        {measured_judgments / elapsed:8.1f}   ({len(confirmed)} judgments in all, {stored} stored)")
     print(f"/api/next      p50 {pct(nexts, 50):6.1f} ms   p99 {pct(nexts, 99):6.1f} ms   ({len(nexts)} requests)")
     print(f"/api/judgments p50 {pct(posts, 50):6.1f} ms   p99 {pct(posts, 99):6.1f} ms   ({len(posts)} requests)")
@@ -419,7 +450,8 @@ def run(args, preload: int) -> dict:
     if tmp is not None:
         tmp.cleanup()
     return {"ok": ok, "preload": preload, "next_p50": pct(nexts, 50), "next_p99": pct(nexts, 99),
-            "post_p99": pct(posts, 99), "static_p99": pct(probe.ms, 99), "load": load}
+            "post_p99": pct(posts, 99), "static_p99": pct(probe.ms, 99), "load": load,
+            "judgments_per_s": measured_judgments / elapsed}
 
 
 
