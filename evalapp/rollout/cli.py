@@ -18,6 +18,13 @@ import click
 from ..errors import EvalappError
 
 
+BACKENDS = ["local", "embedded", "ray"]
+
+
+def _backend(name: str) -> str:
+    return "local" if name == "embedded" else name  # "embedded": this option's earlier name for local
+
+
 def _ctx_parts(ctx: click.Context):
     """(database, VIDEO_DIR, references folder) of this invocation's instance."""
     from .. import cli as app_cli
@@ -72,14 +79,18 @@ class _Progress:
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(0, 2**31 - 1),
               help="Base seed: episode k of a task gets the same world for every agent.")
 @click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 64), help="Worker processes.")
-@click.option("--backend", default="embedded", show_default=True, type=click.Choice(["embedded"]),
-              help="The world: the embedded SkillForge world (MineRL-compatible interface).")
+@click.option("--backend", default="local", show_default=True, type=click.Choice(BACKENDS),
+              help="Where episodes of the embedded world run: local = --workers processes here (embedded: the same); "
+                   "ray = one Ray task per unit on the cluster at --address (docs/deploy.md).")
+@click.option("--address", default=None, help="ray: the cluster (auto, host:6379, ray://host:10001); "
+                                              "default: start a local Ray.")
 @click.option("--size", default="640x360", show_default=True, help="Video size WxH (even numbers).")
 @click.option("--force", is_flag=True, help="Remake videos that already exist.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 @click.pass_context
 def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, ...], tasks_text: str, episodes: int,
-                steps: int, seed: int, workers: int, backend: str, size: str, force: bool, quiet: bool) -> None:
+                steps: int, seed: int, workers: int, backend: str, address: Optional[str], size: str, force: bool,
+                quiet: bool) -> None:
     """Run agents on SkillForge tasks in the embedded world and register the H.264 videos.
 
     Each video is registered with its agent, task, world seed, episode index, programmatic rubric
@@ -111,7 +122,7 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
     bar = _Progress(quiet)
     try:
         summary = run_rollout(db, video_dir, refs, specs, tasks, episodes, steps, seed, workers=workers, size=wh,
-                              force=force, progress=bar)
+                              force=force, progress=bar, backend=_backend(backend), address=address)
     except ValueError as e:  # e.g. a reference video that cannot be made
         raise click.ClickException(str(e)) from None
     finally:
@@ -123,14 +134,19 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
 @click.option("--poll", default=2.0, show_default=True, type=click.FloatRange(0.1, 3600), help="Seconds between polls.")
 @click.option("--once", is_flag=True, help="Run the jobs queued now, then exit.")
 @click.option("--parent-pid", type=int, default=None, hidden=True, help="Exit when this process is gone.")
+@click.option("--backend", default="local", show_default=True, type=click.Choice(BACKENDS),
+              help="Where the jobs' episodes run (as `evalapp rollout --backend`).")
+@click.option("--address", default=None, help="ray: the cluster to submit to (default: start a local Ray).")
 @click.pass_context
-def worker_cmd(ctx: click.Context, poll: float, once: bool, parent_pid: Optional[int]) -> None:
+def worker_cmd(ctx: click.Context, poll: float, once: bool, parent_pid: Optional[int], backend: str,
+               address: Optional[str]) -> None:
     """Run rollout jobs started from the admin page (and resume those a stopped worker left running)."""
     from .jobs import run_worker
 
     db, video_dir, refs = _ctx_parts(ctx)
     try:
-        n = run_worker(db, video_dir, refs, poll_s=poll, once=once, parent_pid=parent_pid,
+        n = run_worker(db, video_dir, refs, poll_s=poll, once=once, parent_pid=parent_pid, backend=_backend(backend),
+                       address=address,
                        log=lambda m: click.echo(m, err=True))
     except KeyboardInterrupt:
         click.echo("worker stopped", err=True)

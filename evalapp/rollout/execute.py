@@ -131,10 +131,12 @@ def run_rollout(db: Database, video_dir: str | Path, refs_dir: str | Path, specs
                 size: tuple[int, int] = DEFAULT_SIZE, force: bool = False,
                 progress: Optional[Callable[[int, dict | None], None]] = None,
                 should_stop: Optional[Callable[[], bool]] = None, job_id: Optional[int] = None,
-                threads: Optional[int] = None) -> RolloutSummary:
+                threads: Optional[int] = None, backend: str = "local",
+                address: Optional[str] = None) -> RolloutSummary:
     """Make every missing video of ``specs`` x ``tasks`` x ``episodes``. ``progress(n, video)`` is called with
     the number of episodes just finished and the video's dict (once at the start with 0 and
-    ``{"todo", "skipped", "planned"}``, when the plan is known)."""
+    ``{"todo", "skipped", "planned"}``, when the plan is known). ``backend``: ``local`` (``workers`` processes
+    here) or ``ray`` (one Ray task per unit on the cluster at ``address``, evalapp.rollout.ray_backend)."""
     from .references import BIAS, References
 
     t0 = time.perf_counter()
@@ -167,7 +169,15 @@ def run_rollout(db: Database, video_dir: str | Path, refs_dir: str | Path, specs
             summary.cancelled = True
 
     workers = max(1, min(workers, len(work) or 1))
-    if workers == 1:
+    if backend == "ray":
+        from .ray_backend import run_units_on_ray
+
+        stop = should_stop or _stop_checker(db, job_id)
+        summary.cancelled = run_units_on_ray(db, video_dir, refs_dir, work, tuple(size), force, account, stop,
+                                             address) if work else False
+    elif backend != "local":
+        raise RolloutError(f"unknown rollout backend {backend!r} (local or ray)")
+    elif workers == 1:
         stop = should_stop or _stop_checker(db, job_id)
         for spec, eps in work:
             if stop is not None and stop():

@@ -86,7 +86,7 @@ class _Heartbeat(threading.Thread):
 
 
 def run_job(db: Database, video_dir: str | Path, refs_dir: str | Path, job_id: int,
-            log: Callable[[str], None] = lambda m: None) -> str:
+            log: Callable[[str], None] = lambda m: None, backend: str = "local", address: Optional[str] = None) -> str:
     """Run a claimed job to its end; returns its final status. Errors end as status "failed" with the message."""
     job = get_job(db, job_id)
     p = job["params"]
@@ -98,7 +98,8 @@ def run_job(db: Database, video_dir: str | Path, refs_dir: str | Path, job_id: i
         job_table.set_job(db, job_id, done=0 if p.get("force") else _count_present(p, have))
         summary = run_rollout(db, video_dir, refs_dir, specs, p["tasks"], p["episodes"], p["steps"], p["seed"],
                               workers=p.get("workers", 1), size=parse_size(p["size"]), force=p.get("force", False),
-                              progress=lambda n, v: job_table.add_done(db, job_id, n) if n else None, job_id=job_id)
+                              progress=lambda n, v: job_table.add_done(db, job_id, n) if n else None, job_id=job_id,
+                              backend=backend, address=address)
         status = "cancelled" if summary.cancelled else "done"
         job_table.set_job(db, job_id, status=status, finished_at=utcnow(), cancel_requested=False)
         log(f"job {job_id}: {status}: {summary.text()}")
@@ -124,9 +125,10 @@ def _count_present(p: dict, have: set) -> int:
 
 def run_worker(db: Database, video_dir: str | Path, refs_dir: str | Path, poll_s: float = 2.0, once: bool = False,
                stop: Optional[threading.Event] = None, parent_pid: Optional[int] = None,
-               log: Callable[[str], None] = lambda m: None) -> int:
+               log: Callable[[str], None] = lambda m: None, backend: str = "local", address: Optional[str] = None) -> int:
     """Poll for jobs and run them one after the other. ``once``: run what is queued now, then return.
-    ``parent_pid``: exit when that process is gone (the server that started this worker). Returns jobs run."""
+    ``parent_pid``: exit when that process is gone (the server that started this worker). ``backend`` /
+    ``address``: where the jobs' episodes run (``ray``: tasks on that cluster). Returns jobs run."""
     clean_stray(db, video_dir)
     ran = 0
     log(f"worker {socket.gethostname()}:{os.getpid()} polling every {poll_s:g} s")
@@ -144,6 +146,6 @@ def run_worker(db: Database, video_dir: str | Path, refs_dir: str | Path, poll_s
                 time.sleep(poll_s)
             continue
         log(f"job {job_id}: running")
-        run_job(db, video_dir, refs_dir, job_id, log=log)
+        run_job(db, video_dir, refs_dir, job_id, log=log, backend=backend, address=address)
         ran += 1
     return ran

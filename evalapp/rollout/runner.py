@@ -99,11 +99,25 @@ def plan_episodes(agents: Sequence[str], tasks: Sequence[str], episodes: int, st
             for t in tasks for k in range(episodes) for a in agents]
 
 
-def run_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], db: Database, video_dir: str | Path,
-             size: tuple[int, int] = DEFAULT_SIZE, force: bool = False, references: Optional[References] = None,
-             should_stop: Optional[Callable[[], bool]] = None,
-             on_step: Optional[Callable[[int], None]] = None) -> list[dict]:
-    """Run ``episodes`` of one agent in lockstep and register their videos. Returns one dict per video.
+@dataclass
+class Filmed:
+    """One finished episode's video file (not registered yet) and what its row needs."""
+
+    episode: EpisodeSpec
+    path: Path
+    frames: int
+    level: Optional[int]
+    success: Optional[bool]
+    trajectory: Trajectory
+    seconds: float
+
+
+def film_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], tmp_folder: str | Path,
+              size: tuple[int, int] = DEFAULT_SIZE, references: Optional[References] = None,
+              should_stop: Optional[Callable[[], bool]] = None,
+              on_step: Optional[Callable[[int], None]] = None) -> list[Filmed]:
+    """Run ``episodes`` of one agent in lockstep, each encoded to a temp file under ``tmp_folder``'s store
+    temp folder (``new_tmp_path``). Touches no database: a Ray worker films, the driver registers.
 
     ``should_stop`` is polled every 20 steps; when it answers True the unfinished videos are thrown away and
     :class:`Cancelled` is raised. Any error likewise leaves nothing behind.
@@ -115,7 +129,7 @@ def run_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], db: Database, vid
     observations = [env.reset()[0] for env in envs]
     policy = make_policy(spec, references)
     policy.reset(envs, episodes)
-    writers = [VideoWriter(new_tmp_path(video_dir), size) for _ in episodes]
+    writers = [VideoWriter(new_tmp_path(tmp_folder), size) for _ in episodes]
     infos: list[dict] = [{} for _ in episodes]
     taken: list[list[dict]] = [[] for _ in episodes]  # each episode's actions as stored steps, kept with its video
     rewards: list[list[float]] = [[] for _ in episodes]
@@ -139,20 +153,39 @@ def run_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], db: Database, vid
         for w in writers:
             w.abort()
         raise
+    elapsed = (time.perf_counter() - t0) / len(episodes)
     out = []
-    elapsed = time.perf_counter() - t0
-    try:
-        for e, w, n, info, acts, rs in zip(episodes, writers, frames, infos, taken, rewards):
-            level = info.get("level")
-            success = info.get("success")
-            trajectory = Trajectory(tuple(acts), "rollout", reset_frame=False, rewards=sparse_rewards(rs),
-                                    total_reward=float(sum(rs)))
-            reg = register_video(db, video_dir, w.path, e.agent, spec.kind, e.task, e.seed, e.episode,
-                                 None if level is None else int(level), None if success is None else bool(success),
-                                 n, tuple(size), force=force, trajectory=trajectory)
-            out.append({**asdict(e), "video_id": reg.video_id, "path": reg.path, "action": reg.action,
-                        "level": level, "success": success, "frames": n, "seconds": elapsed / len(episodes)})
-    finally:
-        for w in writers:
-            w.path.unlink(missing_ok=True)  # only left if registering failed half way
+    for e, w, n, info, acts, rs in zip(episodes, writers, frames, infos, taken, rewards):
+        level, success = info.get("level"), info.get("success")
+        trajectory = Trajectory(tuple(acts), "rollout", reset_frame=False, rewards=sparse_rewards(rs),
+                                total_reward=float(sum(rs)))
+        out.append(Filmed(e, w.path, n, None if level is None else int(level),
+                          None if success is None else bool(success), trajectory, elapsed))
     return out
+
+
+def register_filmed(db: Database, video_dir: str | Path, spec: AgentSpec, filmed: Sequence[Filmed],
+                    size: tuple[int, int], force: bool = False) -> list[dict]:
+    """Register filmed episodes (one transaction each); returns one dict per video. Temp files never stay."""
+    out = []
+    try:
+        for f in filmed:
+            e = f.episode
+            reg = register_video(db, video_dir, f.path, e.agent, spec.kind, e.task, e.seed, e.episode, f.level,
+                                 f.success, f.frames, tuple(size), force=force, trajectory=f.trajectory)
+            out.append({**asdict(e), "video_id": reg.video_id, "path": reg.path, "action": reg.action,
+                        "level": f.level, "success": f.success, "frames": f.frames, "seconds": f.seconds})
+    finally:
+        for f in filmed:
+            f.path.unlink(missing_ok=True)  # only left if registering failed half way
+    return out
+
+
+def run_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], db: Database, video_dir: str | Path,
+             size: tuple[int, int] = DEFAULT_SIZE, force: bool = False, references: Optional[References] = None,
+             should_stop: Optional[Callable[[], bool]] = None,
+             on_step: Optional[Callable[[int], None]] = None) -> list[dict]:
+    """Run ``episodes`` of one agent in lockstep and register their videos (:func:`film_unit`, then
+    :func:`register_filmed`). Returns one dict per video."""
+    filmed = film_unit(spec, episodes, video_dir, size, references, should_stop, on_step)
+    return register_filmed(db, video_dir, spec, filmed, size, force)
