@@ -8,22 +8,19 @@ lock is taken before anything is read. Any other SQLAlchemy URL (PostgreSQL) wor
 On SQLite, ``write()`` also takes a per-process lock (one per database URL) before ``BEGIN
 IMMEDIATE``: the threads of one server then queue in Python, woken the moment the writer before them
 commits, instead of in SQLite's busy handler, whose back-off sleeps (up to 100 ms) ruin tail latency.
-Then a ``flock`` on a file beside the database (:mod:`evalapp.store.filelock`) queues the writers of other
-processes the same way; SQLite's lock and busy timeout stay underneath, so correctness never depends on either.
+Writers in other processes still meet SQLite's lock and busy timeout, so correctness never depends on it.
 """
 from __future__ import annotations
 
 import sqlite3
 import threading
-from contextlib import contextmanager, nullcontext
-from typing import Iterator, Optional
+from contextlib import contextmanager
+from typing import Iterator
 
 from sqlalchemy import create_engine, event
 from sqlalchemy.engine import Connection, Engine, make_url
 from sqlalchemy.exc import OperationalError, SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
-
-from .filelock import FileLock, lock_path
 
 # Re-exported so that callers outside the store catch database errors without importing SQLAlchemy themselves.
 DatabaseError = SQLAlchemyError
@@ -45,21 +42,9 @@ def safe_url(url: str) -> str:
         return "<unparseable database URL>"
 
 
-_file_locks: dict[str, Optional[FileLock]] = {}
-
-
 def _write_lock(url: str) -> threading.RLock:
     with _write_locks_guard:
         return _write_locks.setdefault(url, threading.RLock())
-
-
-def _file_lock(url: str) -> Optional[FileLock]:
-    """The lock every process on this SQLite file takes after its own (evalapp.store.filelock); None in memory."""
-    with _write_locks_guard:
-        if url not in _file_locks:
-            path = lock_path(make_url(url).database)
-            _file_locks[url] = FileLock(path) if path is not None else None
-        return _file_locks[url]
 
 
 def _tune_sqlite(engine: Engine) -> None:
@@ -95,7 +80,6 @@ class Database:
         self._read = sessionmaker(bind=self.engine, expire_on_commit=False)
         self._write = sessionmaker(bind=write_engine, expire_on_commit=False)
         self._lock = _write_lock(url) if self.is_sqlite else None
-        self._file_lock = _file_lock(url) if self.is_sqlite else None
 
     @contextmanager
     def session(self) -> Iterator[Session]:
@@ -111,7 +95,7 @@ class Database:
             with self._write() as s, s.begin():
                 yield s
             return
-        with self._lock, self._file_lock or nullcontext(), self._write() as s, s.begin():
+        with self._lock, self._write() as s, s.begin():
             yield s
 
     def dispose(self) -> None:

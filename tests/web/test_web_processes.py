@@ -9,16 +9,23 @@ from __future__ import annotations
 
 import http.client
 import json
+import os
 import random
 import re
+import signal
+import socket
+import subprocess
+import sys
 import threading
+import time
 from collections import Counter
+from pathlib import Path
 
 import pytest
 from sqlalchemy import select
 
 from evalapp.store.models import Assignment, GoldPair, Judgment, Video
-from tests.helpers.server import free_port, start_server, stop_server
+from tests.helpers.server import CHECKOUT, free_port, start_server, stop_server
 
 AGENTS = ("GROOT", "VPT(bc)", "STEVE-1", "random", "scripted")
 TASKS = ("collect_wood", "build_snow_golems", "combat_enemies")
@@ -149,3 +156,58 @@ def test_four_processes_share_one_scheduler(empty_arena, video_pool, tmp_path, m
         if fed != int(m.group(2)) or queue != json.loads(m.group(4)):
             mismatched.append((m.group(2), m.group(3), m.group(4), fed, queue))
     assert not mismatched, mismatched[:3]
+
+
+def _children(pid: int) -> set[int]:
+    found = set()
+    for task in (Path("/proc") / str(pid) / "task").iterdir():
+        found |= {int(c) for c in (task / "children").read_text().split()}
+    return found
+
+
+@pytest.mark.slow
+def test_serve_processes_keeps_n_children_and_ends_them(make_instance, tmp_path):
+    """`evalapp serve --processes 2`: both answer on one port, a dead child is replaced, SIGTERM ends them all."""
+    inst = make_instance()
+    port = free_port()
+    env = {**os.environ, "EVALAPP_INSTANCE": str(inst.folder), "PYTHONPATH": str(CHECKOUT)}
+    log = open(tmp_path / "serve.log", "wb")
+    parent = subprocess.Popen([sys.executable, "-m", "evalapp.cli", "serve", "--port", str(port), "--processes", "2"],
+                              env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and (tmp_path / "serve.log").read_text().count("serving on") < 2:
+            time.sleep(0.2)
+        kids = _children(parent.pid)
+        assert len(kids) == 2, (tmp_path / "serve.log").read_text()
+        conn = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
+        conn.request("GET", "/static/app.css")
+        assert conn.getresponse().status == 200
+        victim = sorted(kids)[0]
+        os.kill(victim, signal.SIGKILL)
+        while time.monotonic() < deadline and (victim in _children(parent.pid) or len(_children(parent.pid)) < 2):
+            time.sleep(0.2)
+        now = _children(parent.pid)
+        assert victim not in now and len(now) == 2
+    finally:
+        parent.send_signal(signal.SIGTERM)
+        parent.wait(timeout=60)
+        log.close()
+    assert parent.returncode == 0
+    assert not any(Path(f"/proc/{k}").exists() for k in now)
+
+
+def test_serve_processes_on_a_taken_port_says_so(make_instance):
+    from click.testing import CliRunner
+
+    from evalapp.cli import main
+
+    inst = make_instance()
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen(1)
+        port = taken.getsockname()[1]
+        result = CliRunner().invoke(main, ["--instance", str(inst.folder), "serve", "--port", str(port),
+                                           "--processes", "2"])
+    assert result.exit_code != 0
+    assert f"cannot bind 127.0.0.1:{port}" in result.output and "Traceback" not in result.output
