@@ -134,9 +134,9 @@ class RatingsScheduler(HistoryScheduler):
 
     def fill(self, study_id: int, mem: SchedulerMemory) -> None:
         """Refill the queue from the state as it is: a function of the study and its judgments only (BT refitted
-        exactly, the rng seeded by the study and the number of judgments), so every server process that has read
+        cold, so not path-dependent on earlier warm fits; the rng seeded by the study and the number of judgments), so every server process that has read
         the same judgments queues the same picks as one process would."""
-        mem.state.live.refit()
+        mem.state.live.refit(cold=True)
         rng = np.random.default_rng((FILL_SEED, study_id, len(mem.history)))
         picks = self.choose(mem.state, self.QUEUE_SIZE, rng)
         mem.queue[:] = [(mem.tasks[t], mem.agents[i], mem.agents[j]) for t, i, j in picks]

@@ -123,9 +123,10 @@ class LiveRatings:
             self.ts_mu[i], self._ts_sig2[i] = rw.mu, rw.sigma ** 2
             self.ts_mu[j], self._ts_sig2[j] = rl.mu, rl.sigma ** 2
 
-    def refit(self) -> None:
-        """Refit BT now (warm start from the last fit)."""
-        self._bt, self._cov = fit_bt_matrix(self.points, self.games, theta0=self._bt)
+    def refit(self, cold: bool = False) -> None:
+        """Refit BT now (warm start from the last fit; ``cold``: from zero, so that the result depends on the
+        counts only, not on when earlier fits ran: bit for bit the same in every process with the same counts)."""
+        self._bt, self._cov = fit_bt_matrix(self.points, self.games, theta0=None if cold else self._bt)
         self._fitted_at = self.n
 
     def _maybe_refit(self):

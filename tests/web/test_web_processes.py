@@ -155,7 +155,7 @@ def test_four_processes_share_one_scheduler(empty_arena, video_pool, tmp_path, m
         fed, queue = _replayed_fill(db, study_id, int(m.group(3)))
         if fed != int(m.group(2)) or queue != json.loads(m.group(4)):
             mismatched.append((m.group(2), m.group(3), m.group(4), fed, queue))
-    assert not mismatched, mismatched[:3]
+    assert not mismatched, [(m[0], m[1], json.loads(m[2]), m[3], m[4]) for m in mismatched[:3]]
 
 
 def _children(pid: int) -> set[int]:
