@@ -91,3 +91,16 @@ def test_a_killed_ray_worker_reruns_its_episode_and_registers_once(local_ray, ma
     videos = _videos(inst.db)
     assert videos == _videos(expected_inst.db)
     assert max(videos.values()) == 1 and len(summary.made) == len(AGENTS) * len(TASKS) * EPISODES
+
+
+@pytest.mark.slow
+def test_the_jobs_worker_runs_a_job_on_ray(local_ray, make_instance):
+    from evalapp.rollout.jobs import create_job, get_job, run_worker
+
+    inst = make_instance()
+    job = create_job(inst.db, {"agents": "scripted", "tasks": "collect_wood", "episodes": 2, "steps": 20,
+                               "size": SIZE})
+    assert run_worker(inst.db, inst.video_dir, inst.folder / "references", once=True, backend="ray") == 1
+    done = get_job(inst.db, job)
+    assert done["status"] == "done", done
+    assert sorted((r["agent"], r["episode"]) for r in rollout_rows(inst.db)) == [("scripted", 0), ("scripted", 1)]
