@@ -8,6 +8,7 @@ from typing import Optional
 import click
 
 from ..errors import EvalappError
+from ..names import WholeNumber
 from ..store.db import safe_url
 from .instance import _cfg, _db, write_text
 
@@ -18,9 +19,9 @@ FORMATS = ["table", "json", "csv", "markdown", "latex"]
 @click.option("--study", default=None, help="Only this study's judgments (default: all studies).")
 @click.option("--group", "group", default=None, help="Only tasks of this group (collect, explore, craft, tool, survive, build).")
 @click.option("--anchor", default=None, help="Agent pinned at 1500 Elo (default: the instance's ANCHOR, VPT(bc)).")
-@click.option("--bootstrap", default=1000, show_default=True, type=click.IntRange(0, 100_000),
+@click.option("--bootstrap", default=1000, show_default=True, type=WholeNumber(0, 100_000),
               help="Bootstrap rounds for the Bradley-Terry intervals.")
-@click.option("--elo-orders", default=100, show_default=True, type=click.IntRange(0, 100_000),
+@click.option("--elo-orders", default=100, show_default=True, type=WholeNumber(0, 100_000),
               help="Random orders of the judgments for the Elo over orders (median and 95% range; 0: none).")
 @click.option("--include-excluded", is_flag=True, help="Also count judgments of annotators marked excluded.")
 @click.option("--format", "fmt", type=click.Choice(FORMATS), default="table")
@@ -68,6 +69,24 @@ def export_judgments_cmd(ctx: click.Context, fmt: str, study: Optional[str], out
         return
     write_text(out, text)
     click.echo(f"wrote {text.count(chr(10)) - (1 if fmt == 'csv' else 0)} judgments to {out}", err=True)
+
+
+@export_group.command("annotators", epilog="Example: evalapp export annotators --study crowd-1 --format csv --out pay.csv")
+@click.option("--study", required=True, help="The study whose annotators to list.")
+@click.option("--format", "fmt", type=click.Choice(["csv", "json"]), default="csv")
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=None, help="File to write (default: stdout).")
+@click.pass_context
+def export_annotators_cmd(ctx: click.Context, study: str, fmt: str, out: Optional[Path]) -> None:
+    """For paying a study's annotators: participant id, judgments, time spent, median seconds per judgment, gold
+    accuracy, flags, excluded, completion code given."""
+    from ..arena.payments import export_annotators
+
+    text = export_annotators(_db(ctx), study, fmt)
+    if out is None:
+        click.echo(text, nl=False)
+        return
+    write_text(out, text)
+    click.echo(f"wrote the annotators of {study} to {out}", err=True)
 
 
 @export_group.command("rollouts", epilog="Example: evalapp export rollouts --format minestudio --out trajectories/")

@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 from flask import Flask
 
+from ..names import WholeNumber
 from ..store.db import Database
 from .data import run_init
 from .instance import _app, _cfg, _db, _instance, base_url, login_link
@@ -32,16 +33,16 @@ def serve_app(app: Flask, host: str, port: int, threads: int = 8, reuse_port: bo
     click.echo(f"serving on {base_url(host, port)} (waitress, {threads} threads; Ctrl+C stops)")
     # waitress reads a whole body before the app sees it: a Content-Length above the largest body any route takes
     # is refused (413) by waitress from the headers alone; the app's own limits (MAX_CONTENT_LENGTH) do the rest.
-    largest = max(int(app.config["MAX_CONTENT_LENGTH"]), int(app.config["MAX_REFERENCE_UPLOAD_BYTES"]))
+    largest = max(int(app.config["MAX_CONTENT_LENGTH"]), int(app.config["MAX_UPLOAD_BYTES"]))
     where = {"sockets": [reuse_port_socket(host, port)]} if reuse_port else {"host": host, "port": port}
     waitress.serve(app, threads=threads, ident="evalapp", max_request_body_size=largest + 1, **where)
 
 
 @click.command("serve", epilog="Example: evalapp serve --host 0.0.0.0 --port 8080")
 @click.option("--host", default="127.0.0.1", show_default=True)
-@click.option("--port", default=5000, show_default=True, type=click.IntRange(1, 65535))
-@click.option("--threads", default=8, show_default=True, type=click.IntRange(1, 256), help="Threads per process.")
-@click.option("--processes", default=1, show_default=True, type=click.IntRange(1, 64),
+@click.option("--port", default=5000, show_default=True, type=WholeNumber(1, 65535))
+@click.option("--threads", default=8, show_default=True, type=WholeNumber(1, 256), help="Threads per process.")
+@click.option("--processes", default=1, show_default=True, type=WholeNumber(1, 64),
               help="Server processes sharing the port (SO_REUSEPORT); judging state is shared through the database.")
 @click.option("--reuse-port", is_flag=True, hidden=True)  # one child of --processes
 @click.pass_context
@@ -82,7 +83,7 @@ def admin_link(db: Database, url: str) -> str:
 
 @click.command("up", epilog="Example: evalapp up --port 8080")
 @click.option("--host", default="127.0.0.1", show_default=True)
-@click.option("--port", default=5000, show_default=True, type=click.IntRange(1, 65535))
+@click.option("--port", default=5000, show_default=True, type=WholeNumber(1, 65535))
 @click.option("--no-serve", is_flag=True, help="Prepare everything and print the link, but do not serve.")
 @click.pass_context
 def up_cmd(ctx: click.Context, host: str, port: int, no_serve: bool) -> None:

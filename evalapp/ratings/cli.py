@@ -13,6 +13,7 @@ from collections.abc import Iterable
 import click
 import numpy as np
 
+from ..names import WholeNumber
 from ..tasks import load_tasks
 from .io import JudgmentFileError, judgment_mask, read_judgments
 from .leaderboard import ELO_ORDERS, FORMATS, build_leaderboard, format_leaderboard
@@ -74,11 +75,11 @@ def rate_file(path: str | os.PathLike[str], anchor: str, anchor_value: float, bo
 @click.argument("file", type=click.Path(dir_okay=False))
 @click.option("--anchor", default="VPT(bc)=1500", show_default=True, metavar="NAME[=RATING]",
               help="Agent whose Elo and BT are shifted to RATING (default 1500).")
-@click.option("--bootstrap", default=1000, show_default=True, type=click.IntRange(0, 100_000),
+@click.option("--bootstrap", default=1000, show_default=True, type=WholeNumber(0, 100_000),
               help="Bootstrap rounds for the BT intervals (0: none).")
-@click.option("--elo-orders", default=ELO_ORDERS, show_default=True, type=click.IntRange(0, 100_000),
+@click.option("--elo-orders", default=ELO_ORDERS, show_default=True, type=WholeNumber(0, 100_000),
               help="Random orders of the judgments for the Elo over orders (median and 95% range; 0: none).")
-@click.option("--seed", default=0, show_default=True, type=int, help="Seed of the bootstrap and the orders.")
+@click.option("--seed", default=0, show_default=True, type=WholeNumber(), help="Seed of the bootstrap and the orders.")
 @click.option("--format", "fmt", default="table", show_default=True, type=click.Choice(FORMATS))
 @click.option("--task", "tasks", multiple=True, help="Only judgments of this task (repeatable).")
 @click.option("--exclude-annotator", "exclude", multiple=True, help="Drop this annotator's judgments (repeatable).")
@@ -99,38 +100,70 @@ def ratings_cmd(file: str, anchor: str, bootstrap: int, elo_orders: int, seed: i
     click.echo(format_leaderboard(board, fmt), nl=False)
 
 
+def _crowd_simulation(strengths: np.ndarray, annotators: int, judgments: int, random_share: float, alpha: float,
+                      studies: int, seed: int, as_json: bool) -> None:
+    """``evalapp simulate --annotators N``: random voters, the outlier check, tau with and without the flagged."""
+    from .crowd_sim import CrowdSimConfig, simulate_crowd_studies
+
+    per = judgments // annotators
+    if per < 1:
+        raise click.BadParameter(f"--judgments {judgments} over {annotators} annotators is less than one each")
+    out = simulate_crowd_studies(CrowdSimConfig(strengths, annotators, per, random_share, alpha), studies, seed)
+    if as_json:
+        click.echo(json.dumps(out, indent=2))
+        return
+    click.echo(f"{studies} crowd stud{'y' if studies == 1 else 'ies'}: {len(strengths)} agents, {annotators} "
+               f"annotators x {per} judgments, {random_share:.0%} voting at random; outlier test alpha {alpha:g}")
+    click.echo(f"random voters flagged: {out['random_flagged']} of {out['random']} "
+               f"({out['random_flagged_share'] if out['random'] else 0:.1%}); honest annotators flagged: "
+               f"{out['honest_flagged']} of {out['honest']} ({out['false_flag_share'] or 0:.1%})")
+    click.echo(f"Kendall tau (mean): clean study {out['tau_clean']:.3f}, as judged {out['tau_judged']:.3f}, "
+               f"flagged excluded {out['tau_excluded']:.3f}")
+
+
 @click.command("simulate")
-@click.option("--agents", "k", default=7, show_default=True, type=click.IntRange(2, 200))
-@click.option("--tasks", "t", default=30, show_default=True, type=click.IntRange(1, 10_000))
-@click.option("--judgments", "n", default=3000, show_default=True, type=click.IntRange(1, 10_000_000),
+@click.option("--agents", "k", default=7, show_default=True, type=WholeNumber(2, 200))
+@click.option("--tasks", "t", default=30, show_default=True, type=WholeNumber(1, 10_000))
+@click.option("--judgments", "n", default=3000, show_default=True, type=WholeNumber(1, 10_000_000),
               help="Judgments per study (the horizon).")
 @click.option("--scheduler", default="active", show_default=True, type=click.Choice(sorted(SCHEDULERS)))
 @click.option("--annotator-noise", default=0.0, show_default=True, type=click.FloatRange(0, 1),
               help="Chance of a random answer.")
 @click.option("--position-bias", default=0.0, show_default=True, type=click.FloatRange(0, 1),
               help="Extra chance of answering 'left'.")
-@click.option("--seed", default=0, show_default=True, type=int)
-@click.option("--studies", default=1, show_default=True, type=click.IntRange(1, 100_000))
+@click.option("--seed", default=0, show_default=True, type=WholeNumber())
+@click.option("--studies", default=1, show_default=True, type=WholeNumber(1, 100_000))
 @click.option("--top", default=1800.0, show_default=True, help="True Elo of the strongest agent.")
 @click.option("--bottom", default=1420.0, show_default=True, help="True Elo of the weakest agent.")
-@click.option("--batch", default=10, show_default=True, type=click.IntRange(1, 10_000),
+@click.option("--batch", default=10, show_default=True, type=WholeNumber(1, 10_000),
               help="Queue size: judgments between BT refits and tau checkpoints.")
-@click.option("--bootstrap", default=1000, show_default=True, type=click.IntRange(0, 100_000),
+@click.option("--bootstrap", default=1000, show_default=True, type=WholeNumber(0, 100_000),
               help="Bootstrap rounds for the final intervals (interval coverage).")
-@click.option("--anchor", "anchor", default=None, type=click.IntRange(1, 200),
+@click.option("--anchor", "anchor", default=None, type=WholeNumber(1, 200),
               help="Agent (1 = strongest) pinned at 1500 in the coverage check [default: the middle one].")
-@click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256),
+@click.option("--workers", default=1, show_default=True, type=WholeNumber(1, 256),
               help="Processes to run the studies in (each study has its own seed: the figures do not change).")
+@click.option("--annotators", default=None, type=WholeNumber(2, 100_000),
+              help="A crowd study instead: this many annotators share the judgments; with --random-annotators.")
+@click.option("--random-annotators", default=0.2, show_default=True, type=click.FloatRange(0, 1),
+              help="With --annotators: the share of annotators who answer at random (the outlier check's prey).")
+@click.option("--outlier-alpha", default=0.01, show_default=True, type=click.FloatRange(1e-9, 0.5),
+              help="With --annotators: the outlier test's false-positive rate.")
 @click.option("--json", "as_json", is_flag=True, help="Print the full summary as JSON.")
 def simulate_cmd(k: int, t: int, n: int, scheduler: str, annotator_noise: float, position_bias: float, seed: int,
                  studies: int, top: float, bottom: float, batch: int, bootstrap: int, anchor: int | None,
-                 workers: int, as_json: bool) -> None:
+                 workers: int, annotators: int | None, random_annotators: float, outlier_alpha: float,
+                 as_json: bool) -> None:
     """Simulated studies with known Bradley-Terry strengths through the real scheduler and rating code.
 
     Reports Kendall tau to the truth, the coverage of the anchored 95% intervals (every bootstrap round anchored)
     of the anchored truth, and the judgments needed to reach and then hold tau >= 0.9.
     Example: evalapp simulate --agents 7 --judgments 2000 --scheduler active --studies 20
     """
+    if annotators is not None:
+        _crowd_simulation(strengths_between(top, bottom, k), annotators, n, random_annotators, outlier_alpha, studies,
+                          seed, as_json)
+        return
     if annotator_noise + position_bias > 1.0:
         raise click.BadParameter("annotator noise + position bias must not exceed 1")
     if anchor is not None and anchor > k:

@@ -7,6 +7,7 @@ Kinds:
   ``random``    seeded random button presses and camera turns: a floor every agent should beat.
   ``noop``      stands still: the other floor.
   ``imported``  videos only (made elsewhere and imported): cannot be rolled out.
+  ``human``     a person playing the embedded world on /play (agent ``HUMAN``, ``evalapp.rollout.play``).
 
 ``scripted``, ``random`` and ``noop`` exist as built-in agents of those names. Researchers add their own
 from a settings file (TOML or JSON, one agent or a list under ``agents``) or from CLI options; the agent
@@ -24,7 +25,7 @@ from ..store.catalog import AgentConflict, agent_names, agent_settings, agents_w
 from ..store.db import Database
 from ..suggest import did_you_mean
 
-KINDS = ("groot", "scripted", "random", "noop", "imported")
+KINDS = ("groot", "scripted", "random", "noop", "imported", "human")
 RUNNABLE = ("groot", "scripted", "random", "noop")
 
 # kind -> {setting: (type(s), default, why)}
@@ -42,12 +43,16 @@ SETTINGS: dict[str, dict[str, tuple[tuple[type, ...], Any, str]]] = {
         "p_forward": ((int, float), 0.5, "probability of holding forward each step"),
         "p_button": ((int, float), 0.08, "probability of pressing each other movement/attack/use button"),
         "camera_deg": ((int, float), 6.0, "largest camera turn per step, degrees"),
+        "p_inventory": ((int, float), 0.01, "probability of pressing inventory (opens the inventory, closes a screen)"),
+        "p_esc": ((int, float), 0.03, "probability of pressing ESC (closes a screen)"),
     },
     "noop": {},
     "imported": {},
+    "human": {},
 }
 BUILTIN = {"GROOT": "groot", "scripted": "scripted", "random": "random", "noop": "noop"}  # agent name -> kind;
 # "GROOT" is the bundled trained checkpoint (groot/weights/), the one `make run` films.
+HUMAN = "HUMAN"  # the agent of the episodes people play on /play: judged and ranked like any agent's videos
 MAX_NAME = 120
 
 
@@ -122,7 +127,7 @@ def make_spec(name: str, kind: str, settings: Optional[dict] = None, where: str 
         if out["cond_scale"] < 0:
             raise AgentError(f"{pre}agent {name!r}: cond_scale must be >= 0, got {out['cond_scale']}")
     if kind == "random":
-        for key in ("p_forward", "p_button"):
+        for key in ("p_forward", "p_button", "p_inventory", "p_esc"):
             if not 0 <= out[key] <= 1:
                 raise AgentError(f"{pre}agent {name!r}: {key} must be between 0 and 1, got {out[key]}")
         if not 0 <= out["camera_deg"] <= 180:
@@ -188,16 +193,17 @@ def save_agent(db: Database, spec: AgentSpec, replace: bool = False) -> int:
         raise AgentError(f"{e}; pass --replace to overwrite it") from None
 
 
-def get_agent(db: Database, name: str) -> AgentSpec:
-    """The agent called ``name``: a stored one, or a built-in (``scripted``, ``random``, ``noop``, created on
-    first use). Unknown names get a "did you mean"; the settings are re-validated (a checkpoint that went
-    missing since is a clear error)."""
+def get_agent(db: Database, name: str, register: bool = True) -> AgentSpec:
+    """The agent called ``name``: a stored one, or a built-in (``scripted``, ``random``, ``noop``, stored on
+    first use unless ``register`` is False: a check must not write). Unknown names get a "did you mean"; the
+    settings are re-validated (a checkpoint that went missing since is a clear error)."""
     row = agent_settings(db, name)
     if row is None:
         names = agent_names(db)
         if name in BUILTIN:
             spec = make_spec(name, BUILTIN[name])
-            save_agent(db, spec)
+            if register:
+                save_agent(db, spec)
             return spec
         raise AgentError(f"unknown agent {name!r}{did_you_mean(name, names + list(BUILTIN))}; add it with "
                          "`evalapp agents add NAME --kind groot --checkpoint FILE` or --agent-file FILE "
@@ -208,11 +214,12 @@ def get_agent(db: Database, name: str) -> AgentSpec:
     return make_spec(name, kind, settings, where=f"agent {name!r}")
 
 
-def resolve_agents(db: Database, names: list[str]) -> list[AgentSpec]:
-    """Specs for ``names``, each one runnable; raises AgentError naming the first bad one."""
+def resolve_agents(db: Database, names: list[str], register: bool = True) -> list[AgentSpec]:
+    """Specs for ``names``, each one runnable; raises AgentError naming the first bad one. Built-ins are stored
+    on first use unless ``register`` is False."""
     specs = []
     for name in names:
-        spec = get_agent(db, name)
+        spec = get_agent(db, name, register)
         if not spec.runnable:
             raise AgentError(f"agent {name!r} is kind {spec.kind!r} (videos only): it cannot make rollouts")
         specs.append(spec)

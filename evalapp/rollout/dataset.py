@@ -29,6 +29,8 @@ from typing import TYPE_CHECKING, Callable, Optional, Sequence, Union
 
 import click
 
+from ..names import WholeNumber
+
 if TYPE_CHECKING:  # for annotations only: the functions import numpy and the simulator where they use them
     import numpy as np
 
@@ -37,7 +39,7 @@ if TYPE_CHECKING:  # for annotations only: the functions import numpy and the si
 SEED_OFFSET = 10_000          # dataset world seeds are >= this (the brief's convention) ...
 EVAL_BASE_SEEDS = range(10)   # ... and never equal an evaluation seed of these base seeds
 EVAL_EPISODES = 1000          # ... for episodes 0..999
-LINGER = 20                   # steps kept after an expert first succeeds (then the episode stops)
+LINGER = 20                   # steps kept after an expert first reaches the top rung (then the episode stops)
 TRAVEL_BIOMES = ("plains", "forest", "stone_shore", "village", "sea")
 REGIMES = ("per-task", "shared-start", "both")
 SHARED = "shared-start"       # the seed namespace of shared-start episodes (one seed per episode index, all tasks)
@@ -138,18 +140,6 @@ def _travel_action(env: SimEnv, rng: np.random.Generator, t: int, state: dict) -
     return a
 
 
-def _random_action(rng: np.random.Generator) -> dict:
-    """The ``random`` agent's distribution (policies.RandomPolicy defaults)."""
-    from ..sim.actions import noop
-
-    a = noop()
-    a["forward"] = int(rng.random() < 0.5)
-    for b in ("attack", "back", "jump", "left", "right", "sneak", "sprint", "use"):
-        a[b] = int(rng.random() < 0.08)
-    a["camera"] = rng.uniform(-6.0, 6.0, 2)
-    return a
-
-
 def run_episode(job: EpisodeJob) -> dict:
     """Play one episode and write it (atomically: a temp folder renamed at the end). Returns its meta."""
     import numpy as np
@@ -157,6 +147,8 @@ def run_episode(job: EpisodeJob) -> dict:
     from groot.data import write_episode
 
     from ..sim.env import make_env
+    from .agents import SETTINGS
+    from .policies import random_action
 
     final = Path(job.folder)
     if (final / "meta.json").is_file():  # made by an earlier run: resumable
@@ -175,6 +167,7 @@ def run_episode(job: EpisodeJob) -> dict:
         env = make_env(job.task, seed=job.seed, render_size=(job.size, job.size), max_steps=job.steps, **where)
     obs, info = env.reset()
     rng = np.random.default_rng(job.seed)
+    screen_rng = np.random.default_rng([job.seed, 1])
     expert = None
     if job.kind == "expert":
         from ..sim.experts import make_expert
@@ -183,7 +176,7 @@ def run_episode(job: EpisodeJob) -> dict:
         expert = make_shared_start_expert(job.task) if job.regime == SHARED else make_expert(job.task)
         expert.reset(env)
     frames, actions, state = [], [], {}
-    level, success, success_at = 0, False, None
+    level, success, top_at = 0, False, None
     scored = job.task is not None  # a shared-start travel episode's env carries a scorer that is not its own
     for t in range(job.steps):
         if expert is not None:
@@ -191,16 +184,18 @@ def run_episode(job: EpisodeJob) -> dict:
         elif job.kind == "travel":
             a = _travel_action(env, rng, t, state)
         else:
-            a = _random_action(rng)
+            a = random_action(rng, screen_rng, {k: v[1] for k, v in SETTINGS["random"].items()})
         frames.append(obs["pov"])
         actions.append({k: (np.asarray(v, dtype=np.float64).tolist() if k == "camera" else int(v))
                         for k, v in a.items()})
         obs, _r, _te, trunc, info = env.step(a)
         if scored:
             level = max(level, int(info.get("level", 0) or 0))
-            if info.get("success") and success_at is None:
-                success, success_at = True, t
-        if trunc or (success_at is not None and t - success_at >= LINGER):
+            success = success or bool(info.get("success"))
+            # linger after the top rung, not after success: smelt_food's success (the paper's) is rung 3 of 5
+            if level >= int(info.get("max_level", 0) or 0) and top_at is None:
+                top_at = t
+        if trunc or (top_at is not None and t - top_at >= LINGER):
             break
     meta = {**asdict(job), "frames": len(frames), "level": level, "success": success,
             "max_level": int(info.get("max_level", 0) or 0) if scored else 0,
@@ -292,18 +287,18 @@ def make_dataset(out: Union[str, Path], tasks: Optional[Sequence[str]] = None, e
 @click.command("dataset", epilog="Example: evalapp dataset --out /tmp/groot-data --episodes-per-task 3 --steps 300")
 @click.option("--out", required=True, type=click.Path(file_okay=False, path_type=Path),
               help="Folder for the episode folders (groot's format; do not commit it).")
-@click.option("--episodes-per-task", default=3, show_default=True, type=click.IntRange(min=0))
-@click.option("--steps", default=300, show_default=True, type=click.IntRange(min=2),
-              help="Most steps per episode (an expert's episode stops 20 steps after it succeeds).")
-@click.option("--seed", default=0, show_default=True, type=int, help="Base seed of the dataset's world seeds.")
+@click.option("--episodes-per-task", default=3, show_default=True, type=WholeNumber(0))
+@click.option("--steps", default=300, show_default=True, type=WholeNumber(2),
+              help="Most steps per episode (an expert's episode stops 20 steps after its top rung).")
+@click.option("--seed", default=0, show_default=True, type=WholeNumber(), help="Base seed of the dataset's world seeds.")
 @click.option("--tasks", default="all", show_default=True, help="all | group:G | comma-separated task ids.")
-@click.option("--travel", default=None, type=click.IntRange(min=0),
+@click.option("--travel", default=None, type=WholeNumber(0),
               help="Free-travel episodes (default 2 x episodes-per-task).")
-@click.option("--random", "random_episodes", default=None, type=click.IntRange(min=0),
+@click.option("--random", "random_episodes", default=None, type=WholeNumber(0),
               help="Random-agent episodes (default 2 x episodes-per-task).")
-@click.option("--size", default=DEFAULT_SIZE, show_default=True, type=click.IntRange(min=16, max=640),
+@click.option("--size", default=DEFAULT_SIZE, show_default=True, type=WholeNumber(16, 640),
               help="Square frame size (the model's input: 128 for groot's small preset).")
-@click.option("--workers", default=2, show_default=True, type=click.IntRange(min=1, max=64))
+@click.option("--workers", default=2, show_default=True, type=WholeNumber(1, 64))
 @click.option("--regime", default="per-task", show_default=True, type=click.Choice(REGIMES),
               help="per-task: each task in its own world; shared-start: the shared-start tasks from identical "
                    "starts (same seed, biome, inventory); both.")

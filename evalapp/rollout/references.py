@@ -105,6 +105,22 @@ class References:
             frames = frames[:, : h - h % 2, : w - w % 2]
         return self._store(key, frames, entry)
 
+    def put(self, key: str, frames: np.ndarray, entry: dict, actions: Optional[list[dict]] = None) -> dict:
+        """Make (T, H, W, 3) uint8 ``frames`` the reference of task ``key`` (a person's played episode), with the
+        MineRL actions behind them as ``<key>.actions.jsonl`` beside the video (one stored step a line)."""
+        from ..sim.tasks import SPECS
+
+        if key not in SPECS:
+            raise ReferenceVideoError(f"unknown task {key!r}{did_you_mean(key, SPECS)}")
+        if actions is not None:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            tmp = self.folder / f".{key}-{os.getpid()}-{secrets.token_hex(4)}.jsonl"
+            tmp.write_text("".join(json.dumps(a, sort_keys=True) + "\n" for a in actions))
+            os.replace(tmp, self.folder / f"{key}.actions.jsonl")
+        else:
+            (self.folder / f"{key}.actions.jsonl").unlink(missing_ok=True)
+        return self._store(key, frames, {**entry, "actions": None if actions is None else f"{key}.actions.jsonl"})
+
     def _store(self, key: str, frames: np.ndarray, entry: dict) -> dict:
         self.folder.mkdir(parents=True, exist_ok=True)
         h, w = frames.shape[1:3]
@@ -159,7 +175,8 @@ def _expert_clip(task: str, biome: Optional[str], seed: int, size: tuple[int, in
         if lvl > best_level:
             best_level, success = lvl, bool(info.get("success"))
             best_clip = list(buf) if len(first) >= FRAMES else None  # None: the first 128 frames show it
-        if trunc or (success and len(first) >= FRAMES):
+        # stop at the top rung, which for smelt_food comes after success (the paper's success is its rung 3 of 5)
+        if trunc or (lvl >= int(info.get("max_level", 0)) and len(first) >= FRAMES):
             break
     clip = best_clip if best_clip is not None else first
     return np.stack(clip), best_level, success

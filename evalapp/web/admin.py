@@ -127,8 +127,9 @@ def exclude_annotator(annotator_id: int) -> ResponseReturnValue:
 
 
 def _annotators_page(error: Optional[str] = None, status: int = 200, notice: Optional[str] = None,
-                     new_link: Optional[dict] = None):
-    study = _study_arg()
+                     new_link: Optional[dict] = None, study: Optional[str] = None):
+    """The annotators page, for ``study`` (a GET's ``?study=``). The POSTs that answer with it show it for all
+    studies: a query string their form never sends must not turn a stored change into a 404."""
     quality = annotator_quality(get_db(), study)
     return render_template("admin/annotators.html", quality=quality, gold=list_gold_pairs(get_db()),
                            studies=catalog_overview(get_db())["studies"], study=study, error=error,
@@ -164,7 +165,7 @@ def annotator_access(annotator_id: int, action: str) -> ResponseReturnValue:
 @admin_required
 def annotators() -> ResponseReturnValue:
     """Annotator quality: agreement on repeats, position bias, time per judgment, gold accuracy."""
-    return _annotators_page()
+    return _annotators_page(study=_study_arg())
 
 
 @bp.get("/admin/annotators.json")
@@ -197,7 +198,18 @@ def _study_form() -> dict[str, Any]:
     return {"agents": agents or None, "tasks": (f.get("tasks") or "").strip() or None,
             "scheduler": (f.get("scheduler") or "uniform").strip(), "allow_ties": f.get("allow_ties") == "on",
             "ask_levels": f.get("ask_levels") == "on", "repeat_fraction": (f.get("repeat_fraction") or "0").strip(),
-            "gold_fraction": (f.get("gold_fraction") or "0").strip()}
+            "gold_fraction": (f.get("gold_fraction") or "0").strip(), **_crowd_form(f)}
+
+
+def _crowd_form(f: Any) -> dict[str, Any]:
+    """The crowd part of the study form (checked by ``evalapp.arena.crowd_settings``)."""
+    out: dict[str, Any] = {k: f.get(k) == "on" for k in ("public", "require_desktop", "allow_both_bad", "ask_reason")}
+    for k in ("participant_params", "quota", "daily_cap", "min_watch", "completion_code", "completion_url",
+              "instructions", "criteria"):
+        out[k] = (f.get(k) or "").strip()
+    out["participant_params"] = out["participant_params"] or None
+    out["criteria"] = out["criteria"] or None
+    return out
 
 
 def _study_page(study: Optional[dict], error: Optional[str] = None, status: int = 200, form: Optional[dict] = None,
@@ -213,7 +225,8 @@ def _study_page(study: Optional[dict], error: Optional[str] = None, status: int 
 @admin_required
 def new_study() -> ResponseReturnValue:
     return _study_page(None, form={"agents": None, "tasks": None, "scheduler": "uniform", "allow_ties": False,
-                                   "ask_levels": False, "repeat_fraction": 0.0, "gold_fraction": 0.0})
+                                   "ask_levels": False, "repeat_fraction": 0.0, "gold_fraction": 0.0,
+                                   "participant_params": None})
 
 
 @bp.post("/admin/studies")
@@ -262,15 +275,8 @@ def update_study(name: str) -> ResponseReturnValue:
 def study_quality(name: str) -> ResponseReturnValue:
     """Set a study's ``repeat_fraction`` and ``gold_fraction`` (shares of served pairs, 0..1)."""
     try:
-        values = {}
-        for key in ("repeat_fraction", "gold_fraction"):
-            raw = (request.form.get(key) or "").strip()
-            if raw:
-                try:
-                    values[key] = float(raw)
-                except ValueError:
-                    raise studies.StudyError(f"{key} must be a number between 0 and 1, got {raw[:40]!r}") from None
-        set_quality_fractions(get_db(), name, **values)
+        values = {k: raw for k in ("repeat_fraction", "gold_fraction") if (raw := (request.form.get(k) or "").strip())}
+        set_quality_fractions(get_db(), name, **values)  # each checked by the studies' one fraction rule
     except studies.StudyError as e:
         return _annotators_page(error=str(e), status=400)
     return redirect(url_for("admin.annotators"))

@@ -56,7 +56,7 @@ def test_100_mb_unauthenticated_multipart_post_is_413_unread(empty_arena, path):
 def test_the_whole_app_has_a_limit_and_uploads_their_own(empty_arena):
     arena = empty_arena
     assert arena.app.config["MAX_CONTENT_LENGTH"] == 1024 * 1024
-    assert arena.app.config["MAX_REFERENCE_UPLOAD_BYTES"] == 64 * 1024 * 1024
+    assert arena.app.config["MAX_UPLOAD_BYTES"] == 64 * 1024 * 1024
     _, token = arena.annotator("annie")
     c = signed_in(arena.app, token)
     r, body = _post(c, "/admin/references/collect_wood", 2 * MB, {"X-CSRFToken": c.csrf})
