@@ -98,8 +98,7 @@ def test_the_jobs_worker_runs_a_job_on_ray(local_ray, make_instance):
     from evalapp.rollout.jobs import create_job, get_job, run_worker
 
     inst = make_instance()
-    job = create_job(inst.db, {"agents": "scripted", "tasks": "collect_wood", "episodes": 2, "steps": 20,
-                               "size": SIZE})
+    job = create_job(inst.db, {"agents": "scripted", "tasks": "collect_wood", "episodes": 2, "steps": 20})
     assert run_worker(inst.db, inst.video_dir, inst.folder / "references", once=True, backend="ray") == 1
     done = get_job(inst.db, job)
     assert done["status"] == "done", done
