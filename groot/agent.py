@@ -4,6 +4,9 @@
     agent.reset(reference_video, bias_video=travel_video, cond_scale=1.5)   # videos: (T, H, W, 3) uint8
     action = agent.act({"pov": frame})                                      # a MineRL action dict
 
+The same class drives the twins (``GrootConfig.conditioning``): VPT(bc) ignores the reference (its actions cannot
+depend on it); STEVE-1(visual) embeds the last 16 frames of the reference instead of the first 128.
+
 Batched episodes: pass a list of B reference videos (or ``batch_size=B``) to ``reset`` and a list of B
 observations to ``act``; you get a list of B action dicts. Each step costs the same at step 600 as at step 10:
 the decoder keeps only the last ``memory`` (128) keys/values per layer.
@@ -34,8 +37,17 @@ VideoLike = Union[np.ndarray, Sequence[np.ndarray]]
 ActionsLike = Union[Sequence[dict], Sequence[Sequence[dict]]]
 # {"pov": HxWx3 uint8} for one episode, or a list of B such dicts (or bare HxWx3 frames)
 ObsLike = Union[dict, Sequence[Union[dict, np.ndarray]]]
-# the trained small-preset checkpoint shipped with the package (how it was made: groot/weights/README.md)
-BUNDLED = Path(__file__).resolve().parent / "weights" / "groot-small-skillforge.pt"
+# the trained small-preset checkpoints shipped with the package (how each was made: groot/weights/README.md)
+WEIGHTS = Path(__file__).resolve().parent / "weights"
+BUNDLED = WEIGHTS / "groot-small-skillforge.pt"
+BUNDLED_FILES = {"bundled": BUNDLED,                                         # GROOT
+                 "bundled:vpt-bc": WEIGHTS / "vpt-bc-small-skillforge.pt",   # VPT(bc), conditioning "none"
+                 "bundled:steve1-visual": WEIGHTS / "steve1-visual-small-skillforge.pt"}  # "last_frames"
+
+
+def checkpoint_path(ckpt: Union[str, Path]) -> Path:
+    """A checkpoint path; the names of ``BUNDLED_FILES`` ("bundled", "bundled:vpt-bc", ...) give the shipped ones."""
+    return BUNDLED_FILES.get(str(ckpt), Path(ckpt))
 
 
 def combine_logits(logp_goal: torch.Tensor, logp_bias: Optional[torch.Tensor], cond_scale: float) -> torch.Tensor:
@@ -75,13 +87,16 @@ class GrootAgent:
         self.temperature = 1.0 if temperature is None else float(temperature)
         self.generator = torch.Generator().manual_seed(seed)
         self.goal: Optional[torch.Tensor] = None
+        self.state: Optional[list] = None  # the decoder's memory, made by reset
+        self.generators: Optional[list] = None  # per-episode samplers (reset with a list of seeds)
         self.cond_scale = 0.0
 
     @classmethod
     def load(cls, ckpt: Union[str, Path], device: Union[str, torch.device] = "cpu", seed: int = 0,
              temperature: Optional[float] = None) -> "GrootAgent":
-        """``ckpt="bundled"``: the trained small-preset checkpoint shipped in groot/weights/."""
-        model, _ = load_checkpoint(BUNDLED if str(ckpt) == "bundled" else ckpt, map_location=device)
+        """``ckpt="bundled"``: the trained small-preset GROOT shipped in groot/weights/ ("bundled:vpt-bc",
+        "bundled:steve1-visual": its twins)."""
+        model, _ = load_checkpoint(checkpoint_path(ckpt), map_location=device)
         return cls(model, device=device, seed=seed, temperature=temperature)
 
     # ------------------------------------------------------------------ episodes
@@ -105,31 +120,56 @@ class GrootAgent:
             if v.ndim != 4 or v.shape[-1] != 3 or len(v) == 0:
                 raise ValueError(f"a reference video must be (T, H, W, 3) uint8 with T >= 1, got {v.shape}")
             v = active_frames(v, None if actions is None else actions[i])
-            clip = torch.from_numpy(resize_frames(v[:n], self.config.image_size)).to(self.device)[None]
+            v = v[-self.config.goal_frames:] if self.config.conditioning == "last_frames" else v[:n]
+            clip = torch.from_numpy(resize_frames(v, self.config.image_size)).to(self.device)[None]
             goals.append(self.model.encode_video(clip))
         goal = torch.cat(goals)  # (B, N, d)
         if single and batch_size:
             goal = goal.expand(batch_size, -1, -1)
         return goal
 
+    @property
+    def conditioned(self) -> bool:
+        """False for VPT(bc) (conditioning "none"): references are then accepted and ignored."""
+        return self.config.conditioning != "none"
+
     @torch.no_grad()
-    def reset(self, reference_video: VideoLike, bias_video: Optional[VideoLike] = None,
+    def reset(self, reference_video: Optional[VideoLike] = None, bias_video: Optional[VideoLike] = None,
               cond_scale: Optional[float] = None, batch_size: Optional[int] = None,
-              seed: Optional[int] = None, reference_actions: Optional[ActionsLike] = None) -> None:
-        """Start new episode(s): encode the reference video(s) once (first 128 frames; goal = mu) and clear memory.
+              seed: Union[int, Sequence[int], None] = None,
+              reference_actions: Optional[ActionsLike] = None) -> None:
+        """Start new episode(s): encode the reference video(s) once (goal = mu) and clear memory.
 
         reference_video: (T, H, W, 3) uint8 for one goal (repeated ``batch_size`` times), or a list of B videos.
         bias_video: same forms; enables the condition scale. cond_scale: lambda (default 1.5, the paper's value,
-        when a bias video is given). seed: reseed the sampler (same seed -> same actions). reference_actions: the
+        when a bias video is given). seed: reseed the sampler (same seed -> same actions); a list of B seeds gives each
+        episode its own sampler, so that its actions depend on its own inputs only, not on the rest of the batch
+        (common random numbers for comparing references or condition scales). reference_actions: the
         MineRL action dicts of the reference video (a list, or a list of lists for B videos), if known: its
         null-action frames are then dropped exactly as in training; without them idle (unchanged) frames are.
+
+        An unconditioned model (VPT(bc)) never looks at the videos: only their number (or ``batch_size``) is used,
+        so its actions are exactly those of any other reference, and the condition scale does not apply.
         """
-        if seed is not None:
+        self.generators = None
+        if isinstance(seed, (list, tuple)):  # one sampler per episode: its actions do not depend on the batch
+            self.generators = [torch.Generator().manual_seed(int(s)) for s in seed]
+        elif seed is not None:
             self.generator.manual_seed(seed)
-        self.goal = self._encode(reference_video, batch_size, reference_actions)  # (B, N, d)
-        B = self.goal.shape[0]
         self.bias_goal = None
         self.cond_scale = 0.0
+        if not self.conditioned:
+            single = reference_video is None or (isinstance(reference_video, np.ndarray) and reference_video.ndim == 4)
+            B = (batch_size or 1) if single else len(reference_video)
+            if B < 1:
+                raise ValueError("reset needs at least one episode")
+            self.goal = None
+            self._start(B)
+            return
+        if reference_video is None:
+            raise ValueError(f"a {self.config.conditioning!r}-conditioned agent needs a reference video")
+        self.goal = self._encode(reference_video, batch_size, reference_actions)  # (B, N, d)
+        B = self.goal.shape[0]
         if bias_video is not None:
             self.cond_scale = 1.5 if cond_scale is None else float(cond_scale)
             bias = self._encode(bias_video, None)
@@ -140,6 +180,11 @@ class GrootAgent:
             self.bias_goal = bias
         elif cond_scale:
             raise ValueError("cond_scale needs a bias_video (the free-travel reference)")
+        self._start(B)
+
+    def _start(self, B: int) -> None:
+        if self.generators is not None and len(self.generators) != B:
+            raise ValueError(f"{len(self.generators)} seeds for {B} episodes")
         self.batch_size = B
         n_branches = 2 if self._two_branches else 1
         self.state = self.model.initial_state(B * n_branches, self.device)
@@ -171,7 +216,7 @@ class GrootAgent:
     def action_logits(self, obs: ObsLike) -> tuple[torch.Tensor, torch.Tensor]:
         """Advance the memory by one step and return the combined log-probs ((B, 8641), (B, 121)) before
         temperature and sampling. ``act`` = this + sampling + bookkeeping of the previous action."""
-        if self.goal is None:
+        if self.state is None:
             raise RuntimeError("call reset(reference_video) before act()")
         povs, _ = self._povs(obs)
         frames = torch.from_numpy(povs).to(self.device)[:, None]  # (B, 1, S, S, 3)
@@ -194,10 +239,27 @@ class GrootAgent:
         """obs: {"pov": HxWx3 uint8} (one episode) or a list of B such dicts -> MineRL action dict(s)."""
         single = isinstance(obs, dict)
         lb, lc = self.action_logits(obs)
-        button = gumbel_max(lb, self.generator, self.temperature)  # (B,)
-        camera = gumbel_max(lc, self.generator, self.temperature)
-        self.prev_button = button.to(self.device)[:, None]
-        self.prev_camera = camera.to(self.device)[:, None]
-        self.steps += 1
+        button, camera = self._sample(lb), self._sample(lc)  # (B,)
+        self._took(button, camera)
         out = A.agent_to_env_batch(button.cpu().numpy(), camera.cpu().numpy())
         return out[0] if single else out
+
+    def _sample(self, logits: torch.Tensor) -> torch.Tensor:
+        if self.generators is None:
+            return gumbel_max(logits, self.generator, self.temperature)
+        return torch.cat([gumbel_max(logits[i:i + 1], g, self.temperature) for i, g in enumerate(self.generators)])
+
+    def observe(self, actions: Union[dict, Sequence[dict]]) -> None:
+        """After ``action_logits``: record the MineRL action(s) actually taken (one per episode) as the previous
+        action, instead of sampling one: lets the agent be driven by actions chosen elsewhere (teacher forcing, or
+        measuring two agents on one trajectory)."""
+        items = [actions] if isinstance(actions, dict) else list(actions)
+        if len(items) != self.batch_size:
+            raise ValueError(f"got {len(items)} actions for {self.batch_size} episodes")
+        button, camera = A.env_to_agent_batch(items)
+        self._took(torch.from_numpy(np.asarray(button)), torch.from_numpy(np.asarray(camera)))
+
+    def _took(self, button: torch.Tensor, camera: torch.Tensor) -> None:
+        self.prev_button = button.to(self.device, torch.long)[:, None]
+        self.prev_camera = camera.to(self.device, torch.long)[:, None]
+        self.steps += 1

@@ -44,6 +44,16 @@ def main() -> None:
 @click.option("--goal-source", default="self", show_default=True, type=click.Choice(["self", "task"]),
               help="self: encode the goal from the segment imitated (the paper); task: from another episode of the "
                    "same task (meta.json 'task').")
+@click.option("--conditioning", default=None, type=click.Choice(["video", "none", "last_frames"]),
+              help="What the policy is given: video (GROOT, the default), none (the VPT(bc) twin: plain BC), "
+                   "last_frames (the STEVE-1(visual) twin: the last frames, hindsight-relabelled). Ignored on "
+                   "--resume (the checkpoint's config wins).")
+@click.option("--init", "init", default=None,
+              help="Start a fresh run from this checkpoint's tensors where name and shape match (a path, or "
+                   "'bundled' for the shipped GROOT): a twin from a GROOT's trunk and heads.")
+@click.option("--init-skip", "init_skip", multiple=True,
+              help="With --init: leave tensors whose name contains this at their fresh init (repeatable; e.g. "
+                   "_gate so the cross-attention gates start at --gate-init).")
 @click.option("--gate-init", default=None, type=float,
               help="Initial pre-tanh value of the cross-attention gates (default: the preset's, 0 = Flamingo's).")
 @click.option("--precision", default="auto", show_default=True, type=click.Choice(["auto", "bf16", "fp32"]),
@@ -58,16 +68,19 @@ def main() -> None:
 @click.option("--threads", default=None, type=click.IntRange(min=1), help="torch CPU threads.")
 def train(data: Path, preset: str, out: Path, steps: int, batch_size: int, accumulate: int, lr: float, warmup: int,
           kl_weight: float, bc_reduction: str, free_bits: float, kl_warmup: int, goal_source: str,
+          conditioning: Optional[str], init: Optional[str], init_skip: tuple[str, ...],
           gate_init: Optional[float], precision: str, device: str, keep_null: bool, resume: bool, save_every: int,
           log_every: int, seed: int, threads: Optional[int]) -> None:
     """Train GROOT (BC + KL) on a folder of episodes and write a self-describing checkpoint.
 
     \b
-    Example:
+    Examples:
       groot train --data episodes/ --preset small --out groot_small.pt --steps 2000 --accumulate 2
+      groot train --data episodes/ --out vpt_bc.pt --conditioning none --init bundled --steps 200
     """
     import torch
 
+    from .agent import checkpoint_path
     from .config import get_preset
     from .data import EpisodeFormatError
     from .train import CheckpointError, TrainArgs, train as run_train
@@ -78,15 +91,21 @@ def train(data: Path, preset: str, out: Path, steps: int, batch_size: int, accum
         get_preset(preset)
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--preset") from exc
+    overrides = {k: v for k, v in (("gate_init", gate_init), ("conditioning", conditioning)) if v is not None}
+    if init_skip and not init:
+        raise click.BadParameter("--init-skip needs --init", param_hint="--init-skip")
     args = TrainArgs(data=str(data), out=str(out), preset=preset, steps=steps, batch_size=batch_size,
                      accumulate=accumulate, lr=lr, warmup=warmup, kl_weight=kl_weight, bc_reduction=bc_reduction,
                      free_bits=free_bits, kl_warmup=kl_warmup, goal_source=goal_source,
-                     config_overrides=None if gate_init is None else {"gate_init": gate_init}, precision=precision,
+                     init=None if init is None else str(checkpoint_path(init)), init_skip=tuple(init_skip),
+                     config_overrides=overrides or None, precision=precision,
                      device=device, drop_null=not keep_null, resume=resume, save_every=save_every,
                      log_every=log_every, seed=seed)
     try:
         summary = run_train(args, log=click.echo)
     except (EpisodeFormatError, CheckpointError) as exc:
+        raise click.ClickException(str(exc)) from exc
+    except ValueError as exc:  # a setting this model cannot take (e.g. --goal-source task for a twin)
         raise click.ClickException(str(exc)) from exc
     click.echo(json.dumps({"out": str(out), "step": summary["step"], "loss": summary["loss"],
                            "bc": summary["bc"], "kl": summary["kl"]}))

@@ -11,6 +11,9 @@ import dataclasses
 from dataclasses import dataclass
 
 
+CONDITIONINGS = ("video", "none", "last_frames")  # GROOT, VPT(bc), STEVE-1(visual): GrootConfig.conditioning
+
+
 @dataclass(frozen=True)
 class GrootConfig:
     # --- observation / backbone
@@ -44,6 +47,15 @@ class GrootConfig:
                                    # head does (groot_eff_1x: 2.0). Sampling from a checkpoint trained before this
                                    # was moved into the head is unchanged: Gumbel-max of (1+l)*ls(x/T) - l*ls(y/T)
                                    # and of ((1+l)*ls(x) - l*ls(y))/T differ by a per-row constant.
+    # --- what the policy is conditioned on (the paper's agent and its two baselines share trunk and heads)
+    conditioning: str = "video"    # "video": GROOT (the posterior's goal from a 128-frame reference video, BC + KL);
+                                   # "none": VPT(bc), the behaviour-cloning baseline: no encoder, no cross-attention,
+                                   # no KL, so its actions cannot depend on any reference; "last_frames":
+                                   # STEVE-1(visual), the goal = a deterministic embedding of the last ``goal_frames``
+                                   # frames of the reference (STEVE-1 embeds 16 frames with MineCLIP), trained by
+                                   # hindsight relabelling. Checkpoints made before this field existed load as
+                                   # "video", which is what they are.
+    goal_frames: int = 16          # last_frames: frames the goal is embedded from (STEVE-1: MineCLIP's 16-frame clip)
     # --- misc
     action_embed_dim: int = 64     # released code: Embedding(2, 64) per key + Linear(2, 64) for the camera
 
@@ -54,6 +66,10 @@ class GrootConfig:
             raise ValueError(f"unknown backbone {self.backbone!r}: use 'impala' or 'efficientnet_b0'")
         if self.memory < 1 or self.chunk < 1 or self.n_slots < 1:
             raise ValueError("memory, chunk and n_slots must be >= 1")
+        if self.conditioning not in CONDITIONINGS:
+            raise ValueError(f"unknown conditioning {self.conditioning!r}: use {', '.join(map(repr, CONDITIONINGS))}")
+        if not 1 <= self.goal_frames <= self.max_video_len:
+            raise ValueError(f"goal_frames must be in 1..max_video_len ({self.max_video_len}), got {self.goal_frames}")
         if not self.temperature > 0:
             raise ValueError(f"temperature must be > 0, got {self.temperature}")
 

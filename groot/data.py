@@ -217,6 +217,23 @@ class EpisodeDataset:
         items = [self[i] for i in indices]
         return {k: np.stack([it[k] for it in items]) for k in items[0]}
 
+    def goal_batch(self, indices: Sequence[int], rng: np.random.Generator, k: int) -> dict:
+        """Hindsight-relabelled goals (STEVE-1): for each segment, the ``k`` kept frames ending at a step drawn
+        uniformly from its own last step to the end of its episode, i.e. a state the episode went on to reach.
+        -> {"goal_frames" (B, k, S, S, 3) uint8, "goal_mask" (B, k) bool}; a window that would start before the
+        episode's first kept step is shorter, left-padded and masked."""
+        frames = np.zeros((len(indices), k, self.image_size, self.image_size, 3), dtype=np.uint8)
+        mask = np.zeros((len(indices), k), dtype=bool)
+        for row, i in enumerate(indices):
+            e, start = self.segments[i]
+            ep = self.episodes[e]
+            last = min(start + self.chunk, len(ep.keep)) - 1  # position (in keep) of the segment's last step
+            end = int(rng.integers(last, len(ep.keep)))        # the goal's last step: this one or a later one
+            idx = ep.keep[max(0, end - k + 1):end + 1]
+            frames[row, k - len(idx):] = resize_frames(np.asarray(ep.frames()[idx]), self.image_size)
+            mask[row, k - len(idx):] = True
+        return {"goal_frames": frames, "goal_mask": mask}
+
 
 # ------------------------------------------------------------------------------------ synthetic episodes
 def write_episode(folder: Union[str, Path], frames: np.ndarray, actions: Sequence[dict], meta: Optional[dict] = None,

@@ -9,7 +9,9 @@ Bottom-up:
   TransformerXLBlock .......... VPT-style recurrent block: clipped-causal attention over a memory of past K/V
   PolicyDecoder ............... M x (gated xattn -> Transformer-XL block), VPT recurrent interface
   PrevActionEmbedding, ActionHeads
-  Groot ....................... the whole agent: frames -> goal -> action logits, forward returns (output, loss)
+  Groot ....................... the whole agent: frames -> goal -> action logits, forward returns (output, loss);
+                                config.conditioning picks the agent: "video" GROOT, "none" VPT(bc) (no encoder,
+                                no cross-attention), "last_frames" STEVE-1(visual) (goal = the last 16 frames)
 
 Paper vs released code (CraftJarvis/GROOT, configs/policy/groot_eff_1x.yaml); docs/groot.md lists every departure:
   * gates: the paper inserts Flamingo *gated* cross-attention dense layers (tanh gates starting at 0); the released
@@ -271,12 +273,13 @@ class TransformerXLBlock(nn.Module):
 
 class PolicyDecoder(nn.Module):
     """M blocks, each = GatedCrossAttentionDense(kv = goal) then TransformerXLBlock. ``goal=None`` skips the
-    cross-attention (the unconditioned policy; with zero gates the two are exactly equal)."""
+    cross-attention (the unconditioned policy; with zero gates the two are exactly equal). With
+    ``conditioning="none"`` (VPT(bc)) there are no cross-attention layers at all: ``xattn`` is None."""
 
     def __init__(self, config: GrootConfig):
         super().__init__()
         d = config.d_model
-        self.xattn = nn.ModuleList(
+        self.xattn = None if config.conditioning == "none" else nn.ModuleList(
             GatedCrossAttentionDense(d, config.n_heads, config.mlp_ratio, config.gate_init)
             for _ in range(config.n_decoder_layers))
         self.xl = nn.ModuleList(
@@ -288,10 +291,12 @@ class PolicyDecoder(nn.Module):
     def forward(self, x: torch.Tensor, first: torch.Tensor, state: list[XLState],
                 goal: Optional[torch.Tensor]) -> tuple[torch.Tensor, list[XLState]]:
         # x (B, T, d), first (B, T) bool, goal (B, N, d) or None
+        if goal is not None and self.xattn is None:
+            raise ValueError("an unconditioned policy (conditioning 'none') takes no goal")
         new_state = []
-        for xattn, xl, s in zip(self.xattn, self.xl, state):
+        for i, (xl, s) in enumerate(zip(self.xl, state)):
             if goal is not None:
-                x = xattn(x, goal)
+                x = self.xattn[i](x, goal)
             x, s = xl(x, first, s)
             new_state.append(s)
         return x, new_state
@@ -351,8 +356,10 @@ class Groot(nn.Module):
         self.backbone = build_backbone(config)
         side = feature_grid(config)
         self.pool = SpatialPool(self.backbone.out_channels, side * side, config)
-        self.posterior = VideoEncoder(config)  # q(g | s_0:T)
-        self.prior = VideoEncoder(config)      # p(g | s_0:tau), same architecture, only for the KL term
+        # video: q(g | s_0:T); last_frames: the goal encoder (its mean, of the last goal_frames frames); none: absent
+        self.posterior = None if config.conditioning == "none" else VideoEncoder(config)
+        # p(g | s_0:tau), same architecture, only for GROOT's KL term
+        self.prior = VideoEncoder(config) if config.conditioning == "video" else None
         self.prev_action = PrevActionEmbedding(config)
         self.decoder = PolicyDecoder(config)
         self.ln_f = nn.LayerNorm(config.d_model)
@@ -370,7 +377,9 @@ class Groot(nn.Module):
 
     def num_params(self, include_prior: bool = True) -> int:
         n = sum(p.numel() for p in self.parameters())
-        return n if include_prior else n - sum(p.numel() for p in self.prior.parameters())
+        if include_prior or self.prior is None:
+            return n
+        return n - sum(p.numel() for p in self.prior.parameters())
 
     # ---------------------------------------------------------------- pieces
     def embed_frames(self, frames: torch.Tensor) -> torch.Tensor:
@@ -386,14 +395,31 @@ class Groot(nn.Module):
     def encode(self, x: torch.Tensor, mask: Optional[torch.Tensor] = None,
                prior: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
         """Frame embeddings (B, T, d) -> (mu, log_sigma), each (B, N, d), from the posterior (or the prior)."""
-        return (self.prior if prior else self.posterior)(x, mask)
+        encoder = self.prior if prior else self.posterior
+        if encoder is None:
+            raise ValueError(f"a {self.config.conditioning!r}-conditioned model has no "
+                             f"{'prior' if prior else 'goal'} encoder")
+        return encoder(x, mask)
+
+    def goal_window(self, frames: torch.Tensor) -> torch.Tensor:
+        """The frames of a reference (B, T, ...) that make its goal: the first max_video_len (GROOT) or the last
+        goal_frames (STEVE-1(visual): the end of the reference is the state to reach)."""
+        if self.config.conditioning == "last_frames":
+            return frames[:, -self.config.goal_frames:]
+        return frames[:, : self.config.max_video_len]
+
+    def embed_goal(self, frames: torch.Tensor, mask: Optional[torch.Tensor] = None) -> torch.Tensor:
+        """STEVE-1(visual)'s goal: goal frames (B, K, H, W, 3) -> the goal encoder's mean (B, N, d), no sampling."""
+        mu, _ = self.encode(self.embed_frames(frames), mask)
+        return mu
 
     @torch.no_grad()
     def encode_video(self, frames: torch.Tensor) -> torch.Tensor:
         """Reference video(s) (B, T, H, W, 3) -> goal embeddings (B, N, d) = mu of q (the paper: mean at inference).
-        Only the first max_video_len (128) frames are used. The frames should be those training would keep (idle
-        ones dropped: ``groot.data.active_frames``); ``GrootAgent`` does that before it calls this."""
-        frames = frames[:, : self.config.max_video_len]
+        Only ``goal_window`` is used (GROOT: the first 128 frames; STEVE-1(visual): the last 16). The frames should
+        be those training would keep (idle ones dropped: ``groot.data.active_frames``); ``GrootAgent`` does that
+        before it calls this."""
+        frames = self.goal_window(frames)
         # embed a few frames at a time: 128 frames of EfficientNet-B0 activations at 224 at once take gigabytes
         x = torch.cat([self.embed_frames(frames[:, i:i + 16]) for i in range(0, frames.shape[1], 16)], dim=1)
         mu, _ = self.encode(x)
@@ -420,12 +446,17 @@ class Groot(nn.Module):
                 mask: Optional[torch.Tensor] = None, goal: Optional[torch.Tensor] = None,
                 state: Optional[list[XLState]] = None, bc_weight: float = 1.0, kl_weight: float = 0.01,
                 generator: Optional[torch.Generator] = None, bc_reduction: str = "mean",
-                free_bits: float = 0.0) -> tuple[dict, Optional[torch.Tensor]]:
+                free_bits: float = 0.0, goal_frames: Optional[torch.Tensor] = None,
+                goal_mask: Optional[torch.Tensor] = None) -> tuple[dict, Optional[torch.Tensor]]:
         """Self-imitation on a segment (paper eq. 3): g ~ q(g | s_0:T) (reparameterised while training, mu in
         eval), pi(a_t | s_0:t, a_<t, g), loss = bc_weight * mean NLL + kl_weight * KL(q || p(g | s_0:tau)).
 
         frames (B, T, H, W, 3); prev_button, prev_camera, first (B, T); button, camera (B, T) targets (optional);
         mask (B, T) bool valid steps. ``goal`` given: skip the encoders (no KL). Returns (output dict, loss or None).
+
+        The twins (``config.conditioning``): "none" (VPT(bc)) = plain BC, no goal, no KL; "last_frames"
+        (STEVE-1(visual)) = BC with goal = ``embed_goal(goal_frames, goal_mask)`` (B, K, H, W, 3), the frames of the
+        hindsight-relabelled goal (``groot.data.EpisodeDataset.goal_batch``), no KL.
 
         bc_reduction: "mean" = the NLL averaged over valid steps (the paper's weights then put KL at 0.01 of a per-step
         NLL); "sum" = summed over the steps of each segment, averaged over segments (MineStudio's convention: the same
@@ -439,7 +470,15 @@ class Groot(nn.Module):
             mask = torch.ones(B, T, dtype=torch.bool, device=frames.device)
         x = self.embed_frames(frames)  # (B, T, d)
         out: dict = {}
-        if goal is None:
+        conditioning = self.config.conditioning
+        if conditioning == "none":
+            if goal is not None or goal_frames is not None:
+                raise ValueError("an unconditioned policy (conditioning 'none') takes no goal")
+        elif goal is None and conditioning == "last_frames":
+            if goal_frames is None:
+                raise ValueError("a 'last_frames' model trains on goal_frames (hindsight-relabelled goals)")
+            goal = self.embed_goal(goal_frames, goal_mask)
+        elif goal is None:
             mu_q, log_sigma_q = self.encode(x, mask)
             if self.training:
                 eps = torch.randn(mu_q.shape, generator=generator, device=mu_q.device, dtype=mu_q.dtype)

@@ -4,6 +4,10 @@ bf16 autocast where the device has it, resumable, self-describing checkpoints.
     from groot.train import TrainArgs, train
     train(TrainArgs(data="DATA", out="ckpt.pt", preset="small", steps=2000))
 
+The twins train on the same data with ``config_overrides={"conditioning": "none"}`` (VPT(bc): plain BC) or
+``{"conditioning": "last_frames"}`` (STEVE-1(visual): BC on hindsight-relabelled goals, ``EpisodeDataset.goal_batch``);
+``init`` starts a fresh run from another checkpoint's matching tensors (a twin from a GROOT's trunk and heads).
+
 Checkpoint (``torch.save`` dict, loaded with ``weights_only=True``):
     format "groot-checkpoint", version, action_space (groot.actions.ACTION_SPACE_VERSION), config (GrootConfig as a
     dict), weights_dtype, model (state dict), and for resuming: step, train_args, optimizer, rng.
@@ -69,7 +73,18 @@ class TrainArgs:
     log_every: int = 10
     resume: bool = False           # continue from ``out`` if it exists
     weights_dtype: str = "float32"  # stored weights: "float32" | "bfloat16" | "float16" (smaller files)
-    config_overrides: Optional[dict] = None  # GrootConfig fields to change from the preset (tests, experiments)
+    config_overrides: Optional[dict] = None  # GrootConfig fields to change from the preset (tests, experiments;
+                                   # {"conditioning": "none" | "last_frames"} trains the VPT(bc) / STEVE-1 twin)
+    init: Optional[str] = None     # a fresh run starts from this checkpoint's tensors where name and shape match
+                                   # (e.g. a twin from a GROOT's trunk and heads); the rest keep their fresh init
+    init_skip: tuple[str, ...] = ()  # ... except tensors whose name contains one of these (e.g. "_gate": the
+                                   # cross-attention gates start at the config's gate_init, not at the source's)
+
+
+def _names(names: Sequence[str], n: int = 4) -> str:
+    """A short summary of parameter names: the distinct first two dotted parts, at most ``n`` of them."""
+    heads = sorted({".".join(k.split(".")[:2]) for k in names})
+    return (", ".join(heads[:n]) + (f" (+{len(heads) - n} more)" if len(heads) > n else "")) or "none"
 
 
 def resolve_device(name: str) -> torch.device:
@@ -143,7 +158,7 @@ def save_checkpoint(path: Union[str, Path], model: Groot, weights_dtype: str = "
     ckpt = {
         "format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION, "action_space": A.ACTION_SPACE_VERSION,
         "n_buttons": A.N_BUTTONS, "n_camera": A.N_CAMERA, "config": model.config.to_dict(),
-        "weights_dtype": weights_dtype, "has_prior": include_prior, "model": state, "step": step,
+        "weights_dtype": weights_dtype, "has_prior": include_prior and model.prior is not None, "model": state, "step": step,
         "params": model.num_params(),
     }
     if optimizer is not None:
@@ -192,6 +207,23 @@ def load_checkpoint(path: Union[str, Path],
         raise CheckpointError(f"{path}: weights do not match the config (missing {missing[:3]}, "
                               f"unexpected {unexpected[:3]})")
     return model.to(map_location).eval(), ckpt
+
+
+def init_from(model: Groot, path: Union[str, Path], skip: Sequence[str] = ()) -> dict:
+    """Copy into ``model`` every tensor of checkpoint ``path`` whose name and shape match, except names containing a
+    ``skip`` substring. Returns {"copied": n, "fresh": [names kept at their init], "dropped": [source names not
+    used]}: a twin made from a GROOT keeps its trunk and heads and drops (or re-initialises) the goal pathway."""
+    src = read_checkpoint(path)["model"]
+    own = model.state_dict()
+    copied, fresh = {}, []
+    for name, tensor in own.items():
+        s = src.get(name)
+        if s is not None and s.shape == tensor.shape and not any(k in name for k in skip):
+            copied[name] = s.to(tensor.dtype)
+        else:
+            fresh.append(name)
+    model.load_state_dict({**own, **copied})
+    return {"copied": len(copied), "fresh": fresh, "dropped": sorted(set(src) - set(copied))}
 
 
 def segment_tasks(ds: EpisodeDataset) -> list:
@@ -260,7 +292,7 @@ def train(args: TrainArgs, log: Callable[[str], None] = print,
     start_step, optimizer_state = 0, None
     if args.resume and out.is_file():
         model, ckpt = load_checkpoint(out, map_location=device)
-        if not ckpt.get("has_prior", True):
+        if model.config.conditioning == "video" and not ckpt.get("has_prior", True):
             raise CheckpointError(f"{out}: an inference checkpoint (no prior encoder) cannot be resumed")
         start_step, optimizer_state = int(ckpt.get("step", 0)), ckpt.get("optimizer")
         if "rng" in ckpt:
@@ -271,6 +303,10 @@ def train(args: TrainArgs, log: Callable[[str], None] = print,
         if args.config_overrides:
             config = config.replace(**args.config_overrides)
         model = Groot(config).to(device)
+        if args.init:
+            r = init_from(model, args.init, args.init_skip)
+            log(f"initialised {r['copied']} tensors from {args.init}; fresh: {_names(r['fresh'])}; "
+                f"not used: {_names(r['dropped'])}")
     config = model.config
     if dataset is None:
         dataset = EpisodeDataset(args.data, config.image_size, config.chunk, drop_null=args.drop_null)
@@ -278,6 +314,8 @@ def train(args: TrainArgs, log: Callable[[str], None] = print,
         f"{model.num_params() / 1e6:.2f}M parameters; device {device}")
     if args.goal_source not in ("self", "task"):
         raise ValueError(f"goal_source {args.goal_source!r}: use 'self' or 'task'")
+    if args.goal_source == "task" and config.conditioning != "video":
+        raise ValueError(f"goal_source 'task' is GROOT's (conditioning 'video'), not {config.conditioning!r}'s")
     seg_task = segment_tasks(dataset) if args.goal_source == "task" else None
     seg_episode = [e for e, _ in dataset.segments]
     optimizer = make_optimizer(model, args)
@@ -299,19 +337,22 @@ def train(args: TrainArgs, log: Callable[[str], None] = print,
             b = _to_device(dataset.batch(idx), device)
             ref = None if seg_task is None else \
                 _to_device(dataset.batch(partners(idx, seg_task, seg_episode, rng)), device)
+            # STEVE-1(visual): each segment's goal = frames from later in its own episode (hindsight relabelling)
+            goals = _to_device(dataset.goal_batch(idx, rng, config.goal_frames), device) \
+                if config.conditioning == "last_frames" else {}
             with torch.autocast(device.type, dtype=amp or torch.float32, enabled=amp is not None):
                 if ref is None:
                     outputs, loss = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"],
                                           b["button"], b["camera"], b["mask"], bc_weight=args.bc_weight,
                                           kl_weight=kl_weight_at(step, args), generator=gen,
-                                          bc_reduction=args.bc_reduction, free_bits=args.free_bits)
+                                          bc_reduction=args.bc_reduction, free_bits=args.free_bits, **goals)
                 else:
                     outputs, bc, kl = loss_terms(model, b, ref, args, gen)
                     loss = bc + kl_weight_at(step, args) * kl
             (loss / args.accumulate).backward()
             totals["loss"] += loss.item() / args.accumulate
             totals["bc"] += outputs["bc"].item() / args.accumulate
-            totals["kl"] += outputs["kl"].item() / args.accumulate
+            totals["kl"] += (outputs["kl"].item() if "kl" in outputs else 0.0) / args.accumulate  # twins: no KL
         torch.nn.utils.clip_grad_norm_(model.parameters(), args.grad_clip)
         optimizer.step()
         optimizer.zero_grad(set_to_none=True)

@@ -35,6 +35,7 @@ LAZY_COMMANDS = {
     "worker": ("evalapp.rollout.cli", "worker_cmd"),
     "references": ("evalapp.rollout.cli", "references_group"),
     "dataset": ("evalapp.rollout.dataset", "dataset_cmd"),
+    "evaluate-agents": ("evalapp.rollout.evaluate_cli", "evaluate_cmd"),
 }
 
 

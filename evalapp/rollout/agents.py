@@ -2,12 +2,15 @@
 
 Kinds:
   ``groot``     a GROOT checkpoint, conditioned on the task's reference video, with the free-travel bias
-                video and the condition scale lambda (paper appendix "Inference").
+                video and the condition scale lambda (paper appendix "Inference"); or one of its twins
+                (``groot.config.GrootConfig.conditioning``): VPT(bc), which ignores the reference, or
+                STEVE-1(visual), which is given the reference's last 16 frames.
   ``scripted``  the embedded world's expert for each task (``evalapp.sim.experts``).
   ``random``    seeded random button presses and camera turns: a floor every agent should beat.
   ``noop``      stands still: the other floor.
   ``imported``  videos only (made elsewhere and imported): cannot be rolled out.
 
+``GROOT``, ``VPT(bc)``, ``STEVE-1(visual)`` (the bundled checkpoints of groot/weights/, kind ``groot``),
 ``scripted``, ``random`` and ``noop`` exist as built-in agents of those names. Researchers add their own
 from a settings file (TOML or JSON, one agent or a list under ``agents``) or from CLI options; the agent
 (kind + settings) is stored in the ``agent`` table, so a job started from the web app finds it.
@@ -46,16 +49,34 @@ SETTINGS: dict[str, dict[str, tuple[tuple[type, ...], Any, str]]] = {
     "noop": {},
     "imported": {},
 }
-BUILTIN = {"GROOT": "groot", "scripted": "scripted", "random": "random", "noop": "noop"}  # agent name -> kind;
-# "GROOT" is the bundled trained checkpoint (groot/weights/), the one `make run` films.
+BUILTIN = {"GROOT": "groot", "VPT(bc)": "groot", "STEVE-1(visual)": "groot", "scripted": "scripted",
+           "random": "random", "noop": "noop"}  # agent name -> kind
+# The paper's agents, shipped in groot/weights/ (how each was made: its README): GROOT, its behaviour-cloning twin
+# VPT(bc) (the leaderboard's anchor) and its goal-image twin STEVE-1(visual); `make run` films all three.
+BUNDLED_FILES = {"GROOT": "groot-small-skillforge.pt", "VPT(bc)": "vpt-bc-small-skillforge.pt",
+                 "STEVE-1(visual)": "steve1-visual-small-skillforge.pt"}
+# VPT(bc) has no goal input, so it gets no bias video either (its condition scale would change nothing)
+BUILTIN_SETTINGS = {"VPT(bc)": {"cond_scale": 0}}
 MAX_NAME = 120
 
 
-def bundled_groot_checkpoint() -> Path:
-    """The trained small-preset GROOT shipped with the groot package (how it was made: groot/weights/README.md)."""
+def bundled_groot_checkpoint(agent: str = "GROOT") -> Path:
+    """A trained small-preset checkpoint shipped with the groot package: GROOT's, or that of its twin ``agent``
+    ("VPT(bc)", "STEVE-1(visual)"). How each was made: groot/weights/README.md."""
     import groot.config  # a module, not the package: a stray namespace "groot" folder cannot shadow __file__
 
-    return Path(groot.config.__file__).resolve().parent / "weights" / "groot-small-skillforge.pt"
+    return Path(groot.config.__file__).resolve().parent / "weights" / BUNDLED_FILES[agent]
+
+
+def builtin_spec(name: str, checkpoint: Optional[str] = None) -> AgentSpec:
+    """The built-in agent ``name`` with its settings (the bundled twins point at their own checkpoints;
+    ``checkpoint`` swaps a groot-kind one's for another file)."""
+    settings = dict(BUILTIN_SETTINGS.get(name, {}))
+    if name in BUNDLED_FILES:
+        settings["checkpoint"] = checkpoint or str(bundled_groot_checkpoint(name))
+    elif checkpoint is not None:
+        raise AgentError(f"agent {name!r} is kind {BUILTIN[name]!r}: it has no checkpoint")
+    return make_spec(name, BUILTIN[name], settings)
 
 
 class AgentError(InvalidInput, ValueError):
@@ -189,14 +210,14 @@ def save_agent(db: Database, spec: AgentSpec, replace: bool = False) -> int:
 
 
 def get_agent(db: Database, name: str) -> AgentSpec:
-    """The agent called ``name``: a stored one, or a built-in (``scripted``, ``random``, ``noop``, created on
-    first use). Unknown names get a "did you mean"; the settings are re-validated (a checkpoint that went
+    """The agent called ``name``: a stored one, or a built-in (``BUILTIN``: the bundled GROOT and its twins,
+    ``scripted``, ``random``, ``noop``; created on first use). Unknown names get a "did you mean"; the settings are re-validated (a checkpoint that went
     missing since is a clear error)."""
     row = agent_settings(db, name)
     if row is None:
         names = agent_names(db)
         if name in BUILTIN:
-            spec = make_spec(name, BUILTIN[name])
+            spec = builtin_spec(name)
             save_agent(db, spec)
             return spec
         raise AgentError(f"unknown agent {name!r}{did_you_mean(name, names + list(BUILTIN))}; add it with "

@@ -7,7 +7,8 @@ view, the same image ``agent_view`` gives from a 640x360 frame), so they are exa
 at evaluation time. Line t of actions.jsonl is the action taken after seeing frame t.
 
 World seeds live in their own namespace (``dataset_seed``) and are checked against the evaluation seeds
-(``runner.world_seed`` for base seeds 0..9, episodes 0..999) and the reference-video seeds, so no
+(``runner.world_seed`` for base seeds 0..9, episodes 0..999, of every task and of the shared start that
+``evaluate-agents`` plays in) and the reference-video seeds (the rollouts' and the shared-start ones), so no
 evaluation world is ever trained on.
 
     evalapp dataset --out /tmp/groot-data --episodes-per-task 3 --steps 300 --seed 0
@@ -67,12 +68,16 @@ def _eval_seeds() -> set:
     global _EVAL_SEEDS
     if _EVAL_SEEDS is None:
         from ..sim.tasks import SIM_TASK_IDS
+        from ..sim.tasks.shared import SHARED_START_TASKS
         from .policies import stable_int
-        from .references import BIAS, reference_seed
+        from .references import BIAS, reference_seed, shared_start_reference_seed
         from .runner import world_seed
 
-        seeds = {world_seed(b, t, k) for b in EVAL_BASE_SEEDS for t in SIM_TASK_IDS for k in range(EVAL_EPISODES)}
+        # the rollouts' worlds (per task) and the evaluation's shared-start worlds (evaluate.evaluation_seed)
+        seeds = {world_seed(b, t, k) for b in EVAL_BASE_SEEDS for t in (*SIM_TASK_IDS, SHARED)
+                 for k in range(EVAL_EPISODES)}
         seeds |= {reference_seed(t) for t in SIM_TASK_IDS} | {stable_int("reference", BIAS)}
+        seeds |= {shared_start_reference_seed(t, k) for t in SHARED_START_TASKS for k in range(EVAL_EPISODES)}
         _EVAL_SEEDS = seeds
     return _EVAL_SEEDS
 

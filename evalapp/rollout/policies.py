@@ -69,14 +69,18 @@ class RandomPolicy(Policy):
 
 
 class ScriptedPolicy(Policy):
-    """The embedded world's expert of each episode's task."""
+    """The embedded world's expert of each episode's task (from the shared start, the shared-start expert, which
+    first picks the task's tool)."""
 
     def reset(self, envs: Sequence, episodes: Sequence) -> None:
         from ..sim.experts import make_expert
+        from ..sim.experts.shared import make_shared_start_expert
+        from ..sim.tasks.shared import SharedStartTask
 
         self.experts = []
         for env, e in zip(envs, episodes):
-            ex = make_expert(e.task)
+            shared = isinstance(getattr(env, "task", None), SharedStartTask)
+            ex = make_shared_start_expert(e.task) if shared else make_expert(e.task)
             ex.reset(env)
             self.experts.append(ex)
 
@@ -91,7 +95,8 @@ class GrootPolicy(Policy):
     """A GROOT checkpoint: the B episodes go through the model as one batch each step.
 
     Goal = the task's reference video (128 frames by the scripted expert in another biome/seed); with
-    ``cond_scale`` > 0 also the free-travel bias video. The observation is resized to the model's input
+    ``cond_scale`` > 0 also the free-travel bias video. The twins run here too: STEVE-1(visual) is given the same
+    reference (and embeds its last frames); VPT(bc) is given nothing. The observation is resized to the model's input
     (128x128 for the small preset) with cv2 INTER_LINEAR, as VPT does; the video keeps the full frame.
     """
 
@@ -122,10 +127,13 @@ class GrootPolicy(Policy):
         self.references = references  # callable task_id -> (T, H, W, 3) uint8; bias() -> (T, H, W, 3)
 
     def reset(self, envs: Sequence, episodes: Sequence) -> None:
+        seed = stable_int(self.spec.name, *[f"{e.task}/{e.seed}" for e in episodes])
+        if not self.agent.conditioned:  # VPT(bc): no reference, no bias video
+            self.agent.reset(None, batch_size=len(episodes), seed=seed)
+            return
         refs = [self.references.frames(e.task) for e in episodes]
         lam = float(self.spec.settings["cond_scale"])
         bias = self.references.frames("bias") if lam > 0 else None
-        seed = stable_int(self.spec.name, *[f"{e.task}/{e.seed}" for e in episodes])
         self.agent.reset(refs, bias_video=bias, cond_scale=lam if lam > 0 else None, seed=seed)
 
     def act(self, observations: Sequence[dict], envs: Sequence) -> list[dict]:

@@ -43,21 +43,32 @@ def programmatic_report(db: Database, group: Optional[str] = None, anchor: Optio
     videos = level_videos(db, group)
     pairs, how = level_pairs(videos, pairing)
     names = sorted({v[1] for v in videos})
+    board = level_leaderboard(names, pairs, anchor, bootstrap, seed) if pairs else None
+    return {"leaderboard": board, "pairs": len(pairs), "pairing": how, "videos": len(videos),
+            "agents": names, "agreement": human_agreement(db, group)}
+
+
+def pair_games(names: list[str], pairs: list[tuple]) -> tuple[np.ndarray, np.ndarray, np.ndarray, list]:
+    """Level pairs as games: (a, b, score, groups) with a = the agent whose name sorts first (as in the human
+    export), score 1 / 0 / 0.5 when a's level is higher / lower / equal."""
     index = {n: i for i, n in enumerate(names)}
     a, b, score, groups = [], [], [], []
     for x, y in pairs:
         if x[1] > y[1]:
-            x, y = y, x  # a = the agent whose name sorts first, as in the human export
+            x, y = y, x
         a.append(index[x[1]])
         b.append(index[y[1]])
         score.append(1.0 if x[4] > y[4] else 0.0 if x[4] < y[4] else 0.5)
         groups.append(x[5])
-    board = None
-    if pairs:
-        board = build_leaderboard(names, np.array(a, np.int64), np.array(b, np.int64), np.array(score, np.float64),
-                                  anchor=anchor, groups=groups, bootstrap=bootstrap, rng=np.random.default_rng(seed))
-    return {"leaderboard": board, "pairs": len(pairs), "pairing": how, "videos": len(videos),
-            "agents": names, "agreement": human_agreement(db, group)}
+    return np.array(a, np.int64), np.array(b, np.int64), np.array(score, np.float64), groups
+
+
+def level_leaderboard(names: list[str], pairs: list[tuple], anchor: Optional[str] = "VPT(bc)", bootstrap: int = 200,
+                      seed: int = 0) -> dict:
+    """``build_leaderboard`` of level pairs (tuples shaped like ``level_videos`` rows)."""
+    a, b, score, groups = pair_games(names, pairs)
+    return build_leaderboard(names, a, b, score, anchor=anchor, groups=groups, bootstrap=bootstrap,
+                             rng=np.random.default_rng(seed))
 
 
 def human_agreement(db: Database, group: Optional[str] = None) -> dict:

@@ -16,7 +16,7 @@ import os
 import secrets
 from collections import deque
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
@@ -25,6 +25,10 @@ from ..errors import InvalidInput
 from ..suggest import did_you_mean
 from .policies import stable_int
 from .video import VideoWriter, read_frames
+
+if TYPE_CHECKING:
+    from ..sim.env import SimEnv
+    from ..sim.experts.base import Expert
 
 FRAMES = 128
 REF_SIZE = (640, 360)
@@ -144,13 +148,17 @@ def _expert_clip(task: str, biome: Optional[str], seed: int, size: tuple[int, in
     env = make_env(task, seed=seed, render_size=size, max_steps=SEARCH_STEPS)
     if biome is not None:
         env.biome = biome  # a biome variant of the same task (the paper: "another biome")
+    return _film_expert(env, make_expert(task), SEARCH_STEPS)
+
+
+def _film_expert(env: SimEnv, expert: Expert, search_steps: int) -> tuple[np.ndarray, int, bool]:
+    """The 128 frames up to the expert's best level in ``env`` (its first 128 if it never progressed)."""
     obs, info = env.reset()
-    expert = make_expert(task)
     expert.reset(env)
     buf: deque = deque(maxlen=FRAMES)
     best_level, best_clip, success = 0, None, False
     first: list[np.ndarray] = []
-    for _ in range(SEARCH_STEPS):
+    for _ in range(search_steps):
         obs, _r, _te, trunc, info = env.step(expert(obs, env))
         buf.append(obs["pov"])
         if len(first) < FRAMES:
@@ -186,6 +194,31 @@ def make_task_reference(task: str, size: tuple[int, int] = REF_SIZE) -> tuple[np
             return frames, {"origin": "generated", "biome": alt, "seed": seed, "level": level, "success": success}
     frames, level, success = _expert_clip(task, None, seed, size)
     return frames, {"origin": "generated", "biome": native, "seed": seed, "level": level, "success": success}
+
+
+def shared_start_reference_seed(task: str, index: int) -> int:
+    """The world seed of reference ``index`` of ``task`` from the shared start: the reference namespace, so no
+    evaluation or training episode uses it."""
+    return stable_int("reference", "shared-start", task, index)
+
+
+def make_shared_start_reference(task: str, index: int = 0, size: tuple[int, int] = (128, 128),
+                                search_steps: int = SEARCH_STEPS) -> tuple[np.ndarray, dict]:
+    """128 frames of the shared-start expert doing ``task`` from the shared start (evalapp/sim/tasks/shared.py) in
+    reference world ``index``: what the goal-following matrix gives an agent, so that a reference differs from
+    another task's only by what is done, not by where."""
+    from ..sim.env import SimEnv
+    from ..sim.experts.shared import make_shared_start_expert
+    from ..sim.tasks.shared import SHARED_BIOME, shared_start_task
+
+    try:
+        spec = shared_start_task(task)
+    except ValueError as e:
+        raise ReferenceVideoError(str(e)) from None
+    seed = shared_start_reference_seed(task, index)
+    env = SimEnv(spec, seed=seed, render_size=size, max_steps=search_steps)
+    frames, level, success = _film_expert(env, make_shared_start_expert(task), search_steps)
+    return frames, {"origin": "generated", "biome": SHARED_BIOME, "seed": seed, "level": level, "success": success}
 
 
 def make_bias(size: tuple[int, int] = REF_SIZE) -> tuple[np.ndarray, dict]:

@@ -1,0 +1,416 @@
+"""Does an agent follow its reference video? The measurements of issue 13, played in the shared start.
+
+Every episode is played in a shared-start world (``evalapp/sim/tasks/shared.py``: one spawn, biome, inventory and
+set of animals from which all ``SHARED_START_TASKS`` can be done), so the world does not tell the task: only the
+reference video can. Worlds are ``evaluation_seed(base_seed, k)``, which ``evalapp dataset`` never trains on
+(``dataset._eval_seeds`` holds them); references are the shared-start experts in their own seed namespace
+(``references.make_shared_start_reference``). Because every task starts from the same state, one episode is scored
+on every task's rubric at once (a scorer per task, each fed the same steps), so one trajectory per (reference,
+world) fills a whole row of the matrix.
+
+  goal_following   rows = the task whose reference the agent is given, columns = the task whose rubric is scored,
+                   cells = mean level over the worlds; claim: the diagonal is its column's largest cell (strictly)
+                   on >= 75 % of the tasks (issue 13: 6 of 8)
+  tournament       GROOT, STEVE-1(visual), VPT(bc), scripted, random on the same (task, world) pairs (the agent is
+                   given the task's reference), higher level wins, equal ties: win rates and Elo with
+                   VPT(bc) = 1500 (``programmatic.level_leaderboard``); claim: GROOT wins >= 70 % against VPT(bc)
+  lambda_sweep     GROOT's mean level over the tasks for lambda in SWEEP; claim: the best lambda > 0 beats lambda = 0
+  goal_space       the goal embeddings of every reference, projected by PCA, and a leave-one-out nearest-centroid
+                   task accuracy (chance = 1 / tasks)
+  composition      GROOT given reference a's last 64 active frames followed by b's, and the levels on a and b
+  goal_tv          per groot-kind agent: the mean total variation between its button distributions under two
+                   tasks' references over 100 steps of one world (VPT(bc): exactly 0 by construction)
+
+``evalapp evaluate-agents`` (``evalapp/rollout/evaluate_cli.py``) is the command; ``evaluate_plots`` draws the figures.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Callable, Optional, Sequence
+
+import numpy as np
+
+from .agents import AgentSpec, builtin_spec
+from .policies import make_policy, stable_int
+from .references import SEARCH_STEPS, make_bias, make_shared_start_reference
+from .runner import EpisodeSpec, RolloutError, world_seed
+
+if TYPE_CHECKING:
+    from groot.agent import GrootAgent
+
+SWEEP = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0)  # the paper's condition-scale figure
+AGENTS = ("GROOT", "STEVE-1(visual)", "VPT(bc)", "scripted", "random")
+ANCHOR = "VPT(bc)"
+FAST = (128, 128)  # the small preset's input = the env's fast path
+COMPOSE_HALF = 64  # frames of each reference in a composed one (GROOT reads the first 128)
+WIN_RATE_CLAIM, DIAGONAL_CLAIM = 0.70, 0.75
+
+
+def evaluation_seed(base_seed: int, episode: int) -> int:
+    """World seed of evaluation episode ``episode``: the rollouts' ``world_seed`` in the shared start's name."""
+    from .dataset import SHARED
+
+    return world_seed(base_seed, SHARED, episode)
+
+
+@dataclass(frozen=True)
+class Settings:
+    tasks: tuple[str, ...]
+    episodes: int = 10              # worlds per task (the issue's claims: 10)
+    steps: int = 300                # steps per episode (15 s of game time)
+    base_seed: int = 0
+    refs_per_task: int = 10         # reference videos per task; episode k is given reference k mod this
+    ref_steps: int = SEARCH_STEPS   # the most steps an expert gets to show its task in a reference
+    lambdas: tuple[float, ...] = SWEEP
+    compose: tuple[tuple[str, str], ...] = ()  # task pairs (default: consecutive pairs of ``tasks``)
+
+    def __post_init__(self) -> None:
+        from ..sim.tasks.shared import SHARED_START_TASKS
+
+        bad = [t for t in self.tasks if t not in SHARED_START_TASKS]
+        if bad or not self.tasks:
+            raise RolloutError(f"tasks {', '.join(bad) or '(none)'}: the evaluation plays shared-start tasks "
+                               f"({', '.join(SHARED_START_TASKS)})")
+        if self.episodes < 1 or self.steps < 1 or self.refs_per_task < 1 or self.ref_steps < 1:
+            raise RolloutError("episodes, steps, refs-per-task and ref-steps must each be at least 1")
+        if any(a not in self.tasks or b not in self.tasks or a == b for a, b in self.compose):
+            raise RolloutError("each composed pair must be two different tasks of --tasks")
+
+    def pairs(self) -> tuple[tuple[str, str], ...]:
+        return self.compose or tuple(zip(self.tasks[0:-1:2], self.tasks[1::2]))
+
+
+@dataclass
+class Run:
+    """One episode: the agent is asked to do ``task`` (its reference, or the scripted expert's task) in world
+    ``seed``; ``levels`` = the level reached on every evaluated task's rubric."""
+
+    task: str
+    seed: int
+    episode: int
+    reference: Optional[np.ndarray] = None
+    levels: dict = field(default_factory=dict)
+
+
+# ---------------------------------------------------------------------------------------------- playing
+def shared_references(tasks: Sequence[str], n: int, ref_steps: int = SEARCH_STEPS,
+                      cache: Optional[Path] = None) -> dict[str, list[np.ndarray]]:
+    """``n`` reference videos per task at 128x128 (reference worlds 0..n-1), cached in an .npz when ``cache``."""
+    stored = dict(np.load(cache)) if cache is not None and cache.is_file() else {}
+    refs, made = {}, False
+    for t in tasks:
+        refs[t] = []
+        for i in range(n):
+            key = f"{t}/{i}/{ref_steps}"
+            if key not in stored:
+                stored[key] = make_shared_start_reference(t, i, FAST, ref_steps)[0]
+                made = True
+            refs[t].append(stored[key])
+    if made and cache is not None:
+        cache.parent.mkdir(parents=True, exist_ok=True)
+        np.savez(cache.with_suffix(".tmp.npz"), **stored)
+        cache.with_suffix(".tmp.npz").replace(cache)
+    return refs
+
+
+_AGENTS: dict = {}
+
+
+def groot_agent(spec: AgentSpec) -> GrootAgent:
+    """The GrootAgent of a groot-kind spec (one per checkpoint per process)."""
+    from groot.agent import GrootAgent
+
+    path = spec.settings["checkpoint"]
+    if path not in _AGENTS:
+        _AGENTS[path] = GrootAgent.load(path, device=spec.settings["device"], temperature=spec.settings["temperature"])
+    return _AGENTS[path]
+
+
+def play(spec: AgentSpec, runs: Sequence[Run], steps: int, score: Sequence[str], bias: Optional[np.ndarray] = None,
+         cond_scale: Optional[float] = None) -> None:
+    """Play ``runs`` (batches of the agent's batch size) and fill each run's ``levels`` for every task of ``score``.
+    ``cond_scale`` overrides a groot-kind agent's own (0: no bias video)."""
+    batch = spec.batch if spec.kind == "groot" else len(runs)
+    for i in range(0, len(runs), max(1, batch)):
+        _play_batch(spec, runs[i:i + batch], steps, score, bias, cond_scale)
+
+
+def _play_batch(spec: AgentSpec, runs: Sequence[Run], steps: int, score: Sequence[str], bias: Optional[np.ndarray],
+                cond_scale: Optional[float]) -> None:
+    from ..sim.env import SimEnv
+    from ..sim.tasks.shared import shared_start_task
+
+    envs = [SimEnv(shared_start_task(r.task), seed=r.seed, render_size=FAST, max_steps=steps) for r in runs]
+    obs = [env.reset()[0] for env in envs]
+    # every task's scorer rides along: the shared start makes the world the same whatever the task
+    scorers = [{t: shared_start_task(t).new_scorer() for t in score} for _ in runs]
+    episodes = [EpisodeSpec(spec.name, r.task, r.episode, r.seed, steps) for r in runs]
+    if spec.kind == "groot":
+        agent = groot_agent(spec)
+        lam = float(spec.settings["cond_scale"] if cond_scale is None else cond_scale)
+        # one sampler per episode, seeded by its world only: the same noise whatever the reference, lambda or batch
+        # (common random numbers), so that differences between rows or lambdas come from the goal alone
+        seed = [stable_int("evaluate", spec.name, r.seed, r.episode) for r in runs]
+        if agent.conditioned:
+            agent.reset([r.reference for r in runs], bias_video=bias if lam > 0 else None,
+                        cond_scale=lam if lam > 0 else None, seed=seed)
+        else:
+            agent.reset(None, batch_size=len(runs), seed=seed)
+
+        def act() -> list[dict]:
+            return agent.act([{"pov": o["pov"]} for o in obs])
+    else:
+        policy = make_policy(spec)
+        policy.reset(envs, episodes)
+
+        def act() -> list[dict]:
+            return policy.act(obs, envs)
+    for _ in range(steps):
+        for i, (env, a) in enumerate(zip(envs, act())):
+            obs[i] = env.step(a)[0]
+            for s in scorers[i].values():
+                s.update(env, env.events)
+    for r, sc in zip(runs, scorers):
+        r.levels = {t: int(s.level) for t, s in sc.items()}
+
+
+# ---------------------------------------------------------------------------------------------- measuring
+def goal_following(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray,
+                   cond_scale: Optional[float] = None) -> dict[tuple[str, int], dict]:
+    """Levels on every task of one episode per (reference task, world k); an agent that cannot see the reference
+    (VPT(bc)) plays each world once and that episode stands for every row."""
+    seeds = [evaluation_seed(s.base_seed, k) for k in range(s.episodes)]
+    if spec.kind == "groot" and groot_agent(spec).conditioned:
+        runs = [Run(r, seeds[k], k, refs[r][k % s.refs_per_task]) for r in s.tasks for k in range(s.episodes)]
+        play(spec, runs, s.steps, s.tasks, bias, cond_scale)
+        return {(run.task, run.episode): run.levels for run in runs}
+    if spec.kind == "groot":
+        runs = [Run(s.tasks[0], seeds[k], k) for k in range(s.episodes)]
+        play(spec, runs, s.steps, s.tasks)
+        return {(r, run.episode): run.levels for run in runs for r in s.tasks}
+    runs = [Run(t, seeds[k], k) for t in s.tasks for k in range(s.episodes)]  # scripted / random: task by task
+    play(spec, runs, s.steps, s.tasks)
+    return {(run.task, run.episode): run.levels for run in runs}
+
+
+def matrix(levels: dict, s: Settings) -> list[list[float]]:
+    """cells[r][c] = mean level on task c given task r's reference."""
+    return [[round(float(np.mean([levels[(r, k)][c] for k in range(s.episodes)])), 3) for c in s.tasks]
+            for r in s.tasks]
+
+
+def diagonal_best(cells: list[list[float]]) -> list[bool]:
+    """Per column: is the diagonal cell strictly larger than every other cell of its column (a column of equal
+    cells shows no following)."""
+    m = np.asarray(cells, dtype=float)
+    return [bool(all(m[c, c] > m[r, c] for r in range(len(m)) if r != c)) for c in range(len(m))]
+
+
+def tournament(diag: dict[str, dict], s: Settings, anchor: str = ANCHOR) -> dict:
+    """Level pairs of the agents on the same (task, world): win rates and the leaderboard (Elo anchored at
+    ``anchor`` = 1500). ``diag[agent][(task, k)]`` = the agent's level on ``task`` when asked to do it."""
+    from .programmatic import level_leaderboard, level_pairs
+
+    names = sorted(diag)
+    rows = []  # shaped like store.rollouts.level_videos: (id, agent, task, world seed, level, task group)
+    for name in names:
+        for (t, k), lv in sorted(diag[name].items()):
+            rows.append((len(rows), name, t, evaluation_seed(s.base_seed, k), lv, "shared-start"))
+    pairs, _ = level_pairs(rows, "seed")
+    board = level_leaderboard(names, pairs, anchor=anchor, bootstrap=200, seed=s.base_seed)
+    wins = {a: {b: [] for b in names if b != a} for a in names}
+    for x, y in pairs:
+        sx = 1.0 if x[4] > y[4] else 0.0 if x[4] < y[4] else 0.5
+        wins[x[1]][y[1]].append(sx)
+        wins[y[1]][x[1]].append(1.0 - sx)
+    rates = {a: {b: (round(float(np.mean(v)), 4) if v else None) for b, v in d.items()} for a, d in wins.items()}
+    return {"pairs": len(pairs), "win_rates": rates,
+            "elo": {r["name"]: r["elo"] for r in board["agents"]}, "anchor": board["anchor"],
+            "leaderboard": board["agents"]}
+
+
+def lambda_sweep(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, at_own: dict) -> dict:
+    """Mean level (over tasks and worlds, on the task asked for) for each lambda; ``at_own`` = the goal-following
+    levels at the agent's own lambda (not replayed)."""
+    own = float(spec.settings["cond_scale"])
+    out = {}
+    for lam in s.lambdas:
+        levels = at_own if lam == own else goal_following(spec, s, refs, bias, cond_scale=lam)
+        per_task = {t: round(float(np.mean([levels[(t, k)][t] for k in range(s.episodes)])), 3) for t in s.tasks}
+        out[str(lam)] = {"mean": round(float(np.mean(list(per_task.values()))), 3), "per_task": per_task}
+    return out
+
+
+def goal_space(spec: AgentSpec, refs: dict) -> dict:
+    """The goal embedding (the encoder's mean) of every reference, its 2-D PCA and the leave-one-out
+    nearest-centroid task accuracy."""
+    agent = groot_agent(spec)
+    labels = [t for t in refs for _ in refs[t]]
+    agent.reset([v for t in refs for v in refs[t]])
+    g = agent.goal[:, 0].float().cpu().numpy().astype(np.float64)  # (n, d)
+    centred = g - g.mean(0)
+    _, sv, vt = np.linalg.svd(centred, full_matrices=False)
+    xy = centred @ vt[:2].T
+    var = sv ** 2 / max(float((sv ** 2).sum()), 1e-300)
+    tasks = sorted(set(labels))
+    y = np.array([tasks.index(t) for t in labels])
+    correct = 0
+    for i in range(len(g)):
+        cents = []
+        for k in range(len(tasks)):
+            m = (y == k)
+            m[i] = False
+            cents.append(g[m].mean(0) if m.any() else np.full(g.shape[1], np.inf))
+        correct += int(np.argmin([np.linalg.norm(g[i] - c) for c in cents]) == y[i])
+    return {"labels": labels, "xy": np.round(xy, 5).tolist(), "explained": [round(float(v), 4) for v in var[:2]],
+            "nc_accuracy": round(correct / len(g), 4), "chance": round(1 / len(tasks), 4),
+            "spread": round(float(np.linalg.norm(centred, axis=1).mean()), 6)}
+
+
+def compose(a: np.ndarray, b: np.ndarray, half: int = COMPOSE_HALF) -> np.ndarray:
+    """A reference that shows task a then task b: the last ``half`` active frames of each, a first."""
+    from groot.data import active_frames
+
+    return np.concatenate([active_frames(a)[-half:], active_frames(b)[-half:]])
+
+
+def composition(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, single: dict) -> list[dict]:
+    """For each pair (a, b): mean levels on a and on b given the composed reference, beside a's and b's own."""
+    out = []
+    for a, b in s.pairs():
+        seeds = [evaluation_seed(s.base_seed, k) for k in range(s.episodes)]
+        runs = [Run(a, seeds[k], k, compose(refs[a][k % s.refs_per_task], refs[b][k % s.refs_per_task]))
+                for k in range(s.episodes)]
+        play(spec, runs, s.steps, s.tasks, bias)
+
+        def mean(rows: list[dict], task: str) -> float:
+            return round(float(np.mean([r[task] for r in rows])), 3)
+
+        row = {"a": a, "b": b, "composed": {t: mean([r.levels for r in runs], t) for t in (a, b)}}
+        for ref in (a, b):
+            row[f"given_{ref}"] = {t: mean([single[(ref, k)] for k in range(s.episodes)], t) for t in (a, b)}
+        out.append(row)
+    return out
+
+
+def goal_tv(agent: GrootAgent, ref_a: np.ndarray, ref_b: np.ndarray, seed: int, steps: int = 100,
+            bias: Optional[np.ndarray] = None, cond_scale: Optional[float] = None) -> float:
+    """Mean total-variation distance between the agent's button distributions (the ones it samples from, condition
+    scale included) under reference a and under reference b, over ``steps`` steps of one shared-start world. Both
+    copies see the same frames and previous actions: the world is driven by the actions sampled under a."""
+    import torch
+
+    from groot import actions as A
+    from groot.agent import GrootAgent, gumbel_max
+
+    from ..sim.env import SimEnv
+    from ..sim.tasks.shared import SHARED_START_TASKS, shared_start_task
+
+    twins = [GrootAgent(agent.model, device=agent.device, temperature=agent.temperature) for _ in range(2)]
+    for twin, ref in zip(twins, (ref_a, ref_b)):
+        twin.reset(ref, bias_video=bias, cond_scale=cond_scale if bias is not None else None, seed=seed)
+    env = SimEnv(shared_start_task(SHARED_START_TASKS[0]), seed=seed, render_size=FAST, max_steps=steps)
+    obs = env.reset()[0]
+    gen = torch.Generator().manual_seed(seed)
+    tvs = []
+    for _ in range(steps):
+        (lb_a, lc_a), (lb_b, _) = (twin.action_logits({"pov": obs["pov"]}) for twin in twins)
+        p_a = torch.softmax(lb_a.double() / twins[0].temperature, -1)
+        p_b = torch.softmax(lb_b.double() / twins[1].temperature, -1)
+        tvs.append(0.5 * float((p_a - p_b).abs().sum()))
+        action = A.agent_to_env(int(gumbel_max(lb_a, gen, twins[0].temperature)),
+                                int(gumbel_max(lc_a, gen, twins[0].temperature)))
+        for twin in twins:
+            twin.observe(action)
+        obs = env.step(action)[0]
+    return float(np.mean(tvs))
+
+
+def claims(result: dict) -> dict:
+    """The issue's three claims, each with its value, threshold and whether it is met (None: not measured)."""
+    out = {}
+    rates = result.get("tournament", {}).get("win_rates", {})
+    wr = rates.get("GROOT", {}).get(ANCHOR)
+    out["groot_beats_vpt"] = {"value": wr, "threshold": WIN_RATE_CLAIM, "met": None if wr is None else wr >= WIN_RATE_CLAIM}
+    m = result.get("goal_following", {}).get("GROOT")
+    if m is not None:
+        best = diagonal_best(m["cells"])
+        need = math.ceil(DIAGONAL_CLAIM * len(best))
+        out["diagonal"] = {"value": sum(best), "threshold": need, "of": len(best), "met": sum(best) >= need}
+    sweep = result.get("lambda_sweep")
+    if sweep and "0.0" in sweep and len(sweep) > 1:
+        best = max((float(k), v["mean"]) for k, v in sweep.items() if float(k) > 0)
+        out["lambda"] = {"value": {"best_lambda": best[0], "best": best[1], "at_0": sweep["0.0"]["mean"]},
+                         "met": best[1] > sweep["0.0"]["mean"]}
+    return out
+
+
+# ---------------------------------------------------------------------------------------------- the whole run
+def resolve_specs(names: Sequence[str], checkpoints: Optional[dict[str, str]] = None) -> dict[str, AgentSpec]:
+    """Built-in agents by name; ``checkpoints`` {name: file} swaps a groot-kind agent's checkpoint."""
+    from ..suggest import did_you_mean
+    from .agents import BUILTIN
+
+    checkpoints = checkpoints or {}
+    specs = {}
+    for name in names:
+        if name not in BUILTIN:
+            raise RolloutError(f"unknown agent {name!r}{did_you_mean(name, AGENTS)}: the evaluation plays built-in "
+                               f"agents ({', '.join(AGENTS)})")
+        specs[name] = builtin_spec(name, checkpoints.get(name))
+    for name in checkpoints:
+        if name not in specs:
+            raise RolloutError(f"--checkpoint {name}=...: {name!r} is not among the evaluated agents")
+    return specs
+
+
+def evaluate(specs: dict[str, AgentSpec], s: Settings, out: Optional[Path] = None,
+             log: Callable[[str], None] = lambda m: None) -> dict:
+    """Every measurement on the agents of ``specs`` (figures and evaluation.json in ``out``)."""
+    import time
+
+    t0 = time.perf_counter()
+    log(f"references: {s.refs_per_task} per task for {len(s.tasks)} tasks")
+    refs = shared_references(s.tasks, s.refs_per_task, s.ref_steps, None if out is None else out / "references.npz")
+    bias = make_bias(FAST)[0]
+    levels = {}
+    for name, spec in specs.items():
+        log(f"{name}: {len(s.tasks)} references x {s.episodes} worlds x {s.steps} steps")
+        levels[name] = goal_following(spec, s, refs, bias)
+    result: dict = {"settings": {**asdict(s), "seeds": [evaluation_seed(s.base_seed, k) for k in range(s.episodes)]},
+                    "goal_following": {}}
+    for name, lv in levels.items():
+        if specs[name].kind == "groot":
+            cells = matrix(lv, s)
+            result["goal_following"][name] = {"rows": list(s.tasks), "cols": list(s.tasks), "cells": cells,
+                                              "diagonal_best": diagonal_best(cells)}
+    diag = {name: {(t, k): lv[(t, k)][t] for t in s.tasks for k in range(s.episodes)} for name, lv in levels.items()}
+    if len(diag) > 1:
+        result["tournament"] = tournament(diag, s)
+    for name, spec in specs.items():
+        if spec.kind == "groot":
+            a, b = s.tasks[0], s.tasks[-1]
+            lam = float(spec.settings["cond_scale"])
+            tv = goal_tv(groot_agent(spec), refs[a][0], refs[b][0], evaluation_seed(s.base_seed, 0), 100,
+                         bias if lam > 0 else None, lam)
+            result.setdefault("goal_tv", {})[name] = {"tasks": [a, b], "steps": 100, "tv": tv}
+        if spec.kind == "groot" and groot_agent(spec).conditioned:
+            result.setdefault("goal_space", {})[name] = goal_space(spec, refs)
+    if "GROOT" in specs:
+        log(f"GROOT: condition scale sweep {', '.join(map(str, s.lambdas))}")
+        result["lambda_sweep"] = lambda_sweep(specs["GROOT"], s, refs, bias, levels["GROOT"])
+        if s.pairs():
+            log(f"GROOT: composed references {', '.join(f'{a}+{b}' for a, b in s.pairs())}")
+            result["composition"] = composition(specs["GROOT"], s, refs, bias, levels["GROOT"])
+    result["claims"] = claims(result)
+    result["seconds"] = round(time.perf_counter() - t0, 1)
+    if out is not None:
+        from .evaluate_plots import write_figures
+
+        out.mkdir(parents=True, exist_ok=True)
+        result["figures"] = write_figures(result, out)
+        (out / "evaluation.json").write_text(json.dumps(result, indent=2))
+    return result

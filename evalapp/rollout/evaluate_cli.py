@@ -1,0 +1,110 @@
+"""``evalapp evaluate-agents``: the issue-13 measurements of the bundled agents (evalapp/rollout/evaluate.py)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional
+
+import click
+
+from .evaluate import AGENTS, SWEEP
+from .references import SEARCH_STEPS
+
+
+def _pairs(text: str) -> tuple[tuple[str, str], ...]:
+    out = []
+    for item in filter(None, (x.strip() for x in text.split(","))):
+        a, plus, b = item.partition("+")
+        if not plus or not a or not b:
+            raise click.BadParameter(f"{item!r}: write a pair as TASK+TASK", param_hint="--compose")
+        out.append((a.strip(), b.strip()))
+    return tuple(out)
+
+
+def _checkpoints(items: tuple[str, ...]) -> dict[str, str]:
+    out = {}
+    for item in items:
+        name, eq, path = item.partition("=")
+        if not eq or not name or not path:
+            raise click.BadParameter(f"{item!r}: write NAME=FILE, e.g. GROOT=run.pt", param_hint="--checkpoint")
+        out[name] = path
+    return out
+
+
+@click.command("evaluate-agents", epilog="Example: evalapp evaluate-agents --episodes 2 --tasks collect_wood,"
+               "collect_dirt --steps 200 --out /tmp/eval")
+@click.option("--tasks", default="shared", show_default=True,
+              help="shared (every shared-start task) or comma-separated shared-start task ids.")
+@click.option("--episodes", default=10, show_default=True, type=click.IntRange(min=1), help="Worlds per task.")
+@click.option("--steps", default=300, show_default=True, type=click.IntRange(min=1), help="Steps per episode.")
+@click.option("--seed", default=0, show_default=True, type=int, help="Base seed of the evaluation worlds.")
+@click.option("--refs-per-task", default=10, show_default=True, type=click.IntRange(min=1),
+              help="Reference videos per task (episode k is given reference k mod this; all go into the goal space).")
+@click.option("--ref-steps", default=SEARCH_STEPS, show_default=True, type=click.IntRange(min=1),
+              help="Most steps an expert gets to show its task in a reference video.")
+@click.option("--lambdas", default=",".join(map(str, SWEEP)), show_default=True,
+              help="Condition scales of GROOT's sweep.")
+@click.option("--compose", default="", help="Task pairs for composed references, A+B,C+D (default: consecutive "
+              "pairs of --tasks).")
+@click.option("--agents", default=",".join(AGENTS), show_default=True, help="Built-in agents to evaluate.")
+@click.option("--checkpoint", "checkpoints", multiple=True,
+              help="NAME=FILE: evaluate this checkpoint as agent NAME (e.g. GROOT=run.pt); repeatable.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Folder for evaluation.json, the figures and the reference cache.")
+@click.option("--json", "as_json", is_flag=True, help="Print the whole result as JSON.")
+@click.option("--threads", default=1, show_default=True, type=click.IntRange(min=1), help="torch CPU threads.")
+def evaluate_cmd(tasks: str, episodes: int, steps: int, seed: int, refs_per_task: int, ref_steps: int, lambdas: str,
+                 compose: str, agents: str, checkpoints: tuple[str, ...], out: Optional[Path], as_json: bool,
+                 threads: int) -> None:
+    """Goal-following matrix, programmatic tournament (Elo with VPT(bc) = 1500), condition-scale sweep, goal space
+    and goal composition of the bundled agents, in shared-start worlds no training episode used."""
+    import torch
+
+    from ..sim.tasks.shared import SHARED_START_TASKS
+    from .evaluate import Settings, evaluate, resolve_specs
+
+    torch.set_num_threads(threads)
+    task_ids = SHARED_START_TASKS if tasks.strip() == "shared" else tuple(t.strip() for t in tasks.split(",")
+                                                                         if t.strip())
+    try:
+        lams = tuple(float(x) for x in lambdas.split(",") if x.strip())
+    except ValueError:
+        raise click.BadParameter(f"{lambdas!r}: a comma-separated list of numbers", param_hint="--lambdas") from None
+    if any(x < 0 for x in lams):
+        raise click.BadParameter("condition scales must be >= 0", param_hint="--lambdas")
+    settings = Settings(tuple(task_ids), episodes, steps, seed, refs_per_task, ref_steps, lams, _pairs(compose))
+    specs = resolve_specs([a.strip() for a in agents.split(",") if a.strip()], _checkpoints(checkpoints))
+    result = evaluate(specs, settings, out, log=lambda m: click.echo(m, err=True))
+    if as_json:
+        click.echo(json.dumps(result, indent=2))
+    else:
+        click.echo(summary(result))
+
+
+def summary(result: dict) -> str:
+    """The result as a few readable tables."""
+    lines = []
+    tasks = result["settings"]["tasks"]
+    for name, m in result.get("goal_following", {}).items():
+        lines.append(f"goal following, {name} (rows: reference given, columns: rubric scored):")
+        lines.append(" " * 32 + " ".join(f"{t[:8]:>8}" for t in tasks))
+        for t, row in zip(tasks, m["cells"]):
+            lines.append(f"{t[:31]:<32}" + " ".join(f"{v:8.2f}" for v in row))
+    if "tournament" in result:
+        tr = result["tournament"]
+        lines.append(f"tournament ({tr['pairs']} pairs; Elo anchored {tr['anchor']['agent']} = 1500):")
+        for row in tr["leaderboard"]:
+            lines.append(f"  {row['name']:<18} Elo {row['elo']:>7}  win rate {row['win_rate']}")
+    for lam, v in result.get("lambda_sweep", {}).items():
+        lines.append(f"GROOT lambda {lam}: mean level {v['mean']}")
+    for name, g in result.get("goal_space", {}).items():
+        lines.append(f"goal space {name}: nearest-centroid accuracy {g['nc_accuracy']} (chance {g['chance']})")
+    for c in result.get("composition", []):
+        lines.append(f"composed {c['a']}+{c['b']}: {c['composed']}; given {c['a']}: {c['given_' + c['a']]}; "
+                     f"given {c['b']}: {c['given_' + c['b']]}")
+    for name, c in result.get("claims", {}).items():
+        lines.append(f"claim {name}: {c['value']} (threshold {c.get('threshold', '> lambda 0')}) "
+                     f"{'MET' if c['met'] else 'NOT MET'}")
+    if result.get("figures"):
+        lines.append("figures: " + ", ".join(result["figures"]))
+    return "\n".join(lines)
