@@ -79,6 +79,16 @@ def builtin_spec(name: str, checkpoint: Optional[str] = None) -> AgentSpec:
     return make_spec(name, BUILTIN[name], settings)
 
 
+def sees_reference(spec: "AgentSpec") -> bool:
+    """Whether the agent is given reference videos: groot-kind agents whose checkpoint is conditioned (not VPT(bc),
+    whose conditioning is "none"). Reads the checkpoint's config."""
+    if spec.kind != "groot":
+        return False
+    from groot.train import read_checkpoint
+
+    return read_checkpoint(spec.settings["checkpoint"])["config"].get("conditioning", "video") != "none"
+
+
 class AgentError(InvalidInput, ValueError):
     """A bad agent definition or name; the message says what and where."""
 

@@ -1,10 +1,11 @@
 """What ``evalapp up`` (``make run``) needs from rollouts: a demo set filmed in the embedded world when the
 instance has no videos, and a worker process beside the server that runs the jobs started on the admin page.
 
-Demo set (:func:`ensure_demo`): the built-in agents ``GROOT`` (the bundled checkpoint), ``scripted`` (the world's
-expert) and ``random`` on ``collect_wood`` and ``collect_dirt``, 2 episodes of 200 steps (10 s) each at 320x180:
-12 real rollout videos with programmatic levels, so the judging page and the human and programmatic leaderboards
-show true data on a fresh instance. Worker: :func:`start_worker` runs ``evalapp worker`` as a child that exits
+Demo set (:func:`ensure_demo`): the built-in agents ``GROOT``, ``STEVE-1(visual)`` and ``VPT(bc)`` (the bundled
+checkpoints of groot/weights/), ``scripted`` (the world's expert) and ``random`` on ``collect_wood`` and
+``collect_dirt``, 2 episodes of 200 steps (10 s) each at 320x180: 20 real rollout videos with programmatic levels,
+so the judging page and the human and programmatic leaderboards show true data on a fresh instance, anchored at
+VPT(bc) as the paper's are. It prints a line per reference video and per finished video while it films. Worker: :func:`start_worker` runs ``evalapp worker`` as a child that exits
 with its parent; :func:`stop_worker` ends it.
 """
 from __future__ import annotations
@@ -18,7 +19,8 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional
 if TYPE_CHECKING:
     from ..store.db import Database
 
-DEMO_AGENTS = ("GROOT", "scripted", "random")  # the bundled model beside the expert and a random baseline
+# the paper's agent and its two baselines (VPT(bc) is the leaderboard's anchor) beside the expert and a random floor
+DEMO_AGENTS = ("GROOT", "STEVE-1(visual)", "VPT(bc)", "scripted", "random")
 DEMO_TASKS = ("collect_wood", "collect_dirt")
 DEMO_EPISODES = 2
 DEMO_STEPS = 200
@@ -28,10 +30,13 @@ DEMO_SIZE = (320, 180)
 def ensure_demo(db: Database, config: Mapping[str, Any], echo: Callable[[str], None] = lambda m: None,
                 workers: Optional[int] = None) -> str:
     """Make the demo rollouts if the instance has no videos at all; returns a one-line summary."""
+    import time
+
     from ..store.catalog import count_videos
     from .agents import resolve_agents
     from .cli import references_dir
     from .execute import run_rollout
+    from .references import BIAS, References
 
     if count_videos(db) > 0:
         return "videos present: no demo needed"
@@ -39,8 +44,25 @@ def ensure_demo(db: Database, config: Mapping[str, Any], echo: Callable[[str], N
     workers = workers or max(1, min(2, os.cpu_count() or 1))
     echo(f"making demo rollouts: {', '.join(DEMO_AGENTS)} x {', '.join(DEMO_TASKS)} x {DEMO_EPISODES} episodes of "
          f"{DEMO_STEPS} steps ({DEMO_SIZE[0]}x{DEMO_SIZE[1]}, {workers} workers) ...")
+    refs = References(references_dir(config))
+    for key in (*DEMO_TASKS, BIAS):  # made here (the rollout would make them silently) so the wait is explained
+        if not refs.exists(key):
+            t0 = time.perf_counter()
+            refs.ensure(key)
+            echo(f"  reference video {key}: {time.perf_counter() - t0:.1f} s")
+    t0 = time.perf_counter()
+    count = {"done": 0, "todo": 0}
+
+    def progress(n: int, video: Optional[dict]) -> None:
+        if n == 0 and video is not None:
+            count["todo"] = video["todo"]
+            return
+        count["done"] += n
+        echo(f"  [{count['done']}/{count['todo']}] {video['agent']} on {video['task']}, episode {video['episode']}: "
+             f"level {video['level']} ({time.perf_counter() - t0:.0f} s)")
+
     summary = run_rollout(db, config["VIDEO_DIR"], references_dir(config), specs, list(DEMO_TASKS), DEMO_EPISODES,
-                          DEMO_STEPS, seed=0, workers=workers, size=DEMO_SIZE)
+                          DEMO_STEPS, seed=0, workers=workers, size=DEMO_SIZE, progress=progress)
     return summary.text()
 
 

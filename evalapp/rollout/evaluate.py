@@ -19,7 +19,7 @@ world) fills a whole row of the matrix.
                    task accuracy (chance = 1 / tasks)
   composition      GROOT given reference a's last 64 active frames followed by b's, and the levels on a and b
   goal_tv          per groot-kind agent: the mean total variation between its button distributions under two
-                   tasks' references over 100 steps of one world (VPT(bc): exactly 0 by construction)
+                   tasks' references over ``tv_steps`` steps of one world (VPT(bc): exactly 0 by construction)
 
 ``evalapp evaluate-agents`` (``evalapp/rollout/evaluate_cli.py``) is the command; ``evaluate_plots`` draws the figures.
 """
@@ -66,6 +66,7 @@ class Settings:
     ref_steps: int = SEARCH_STEPS   # the most steps an expert gets to show its task in a reference
     lambdas: tuple[float, ...] = SWEEP
     compose: tuple[tuple[str, str], ...] = ()  # task pairs (default: consecutive pairs of ``tasks``)
+    tv_steps: int = 100             # steps of the goal-TV measurement (issue 13's fast test: 100)
 
     def __post_init__(self) -> None:
         from ..sim.tasks.shared import SHARED_START_TASKS
@@ -74,8 +75,8 @@ class Settings:
         if bad or not self.tasks:
             raise RolloutError(f"tasks {', '.join(bad) or '(none)'}: the evaluation plays shared-start tasks "
                                f"({', '.join(SHARED_START_TASKS)})")
-        if self.episodes < 1 or self.steps < 1 or self.refs_per_task < 1 or self.ref_steps < 1:
-            raise RolloutError("episodes, steps, refs-per-task and ref-steps must each be at least 1")
+        if min(self.episodes, self.steps, self.refs_per_task, self.ref_steps, self.tv_steps) < 1:
+            raise RolloutError("episodes, steps, refs-per-task, ref-steps and tv-steps must each be at least 1")
         if any(a not in self.tasks or b not in self.tasks or a == b for a, b in self.compose):
             raise RolloutError("each composed pair must be two different tasks of --tasks")
 
@@ -394,9 +395,9 @@ def evaluate(specs: dict[str, AgentSpec], s: Settings, out: Optional[Path] = Non
         if spec.kind == "groot":
             a, b = s.tasks[0], s.tasks[-1]
             lam = float(spec.settings["cond_scale"])
-            tv = goal_tv(groot_agent(spec), refs[a][0], refs[b][0], evaluation_seed(s.base_seed, 0), 100,
+            tv = goal_tv(groot_agent(spec), refs[a][0], refs[b][0], evaluation_seed(s.base_seed, 0), s.tv_steps,
                          bias if lam > 0 else None, lam)
-            result.setdefault("goal_tv", {})[name] = {"tasks": [a, b], "steps": 100, "tv": tv}
+            result.setdefault("goal_tv", {})[name] = {"tasks": [a, b], "steps": s.tv_steps, "tv": tv}
         if spec.kind == "groot" and groot_agent(spec).conditioned:
             result.setdefault("goal_space", {})[name] = goal_space(spec, refs)
     if "GROOT" in specs:

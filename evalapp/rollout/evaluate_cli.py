@@ -46,6 +46,8 @@ def _checkpoints(items: tuple[str, ...]) -> dict[str, str]:
               help="Condition scales of GROOT's sweep.")
 @click.option("--compose", default="", help="Task pairs for composed references, A+B,C+D (default: consecutive "
               "pairs of --tasks).")
+@click.option("--tv-steps", default=100, show_default=True, type=click.IntRange(min=1),
+              help="Steps of the goal-TV measurement (button distributions under two tasks' references).")
 @click.option("--agents", default=",".join(AGENTS), show_default=True, help="Built-in agents to evaluate.")
 @click.option("--checkpoint", "checkpoints", multiple=True,
               help="NAME=FILE: evaluate this checkpoint as agent NAME (e.g. GROOT=run.pt); repeatable.")
@@ -54,7 +56,7 @@ def _checkpoints(items: tuple[str, ...]) -> dict[str, str]:
 @click.option("--json", "as_json", is_flag=True, help="Print the whole result as JSON.")
 @click.option("--threads", default=1, show_default=True, type=click.IntRange(min=1), help="torch CPU threads.")
 def evaluate_cmd(tasks: str, episodes: int, steps: int, seed: int, refs_per_task: int, ref_steps: int, lambdas: str,
-                 compose: str, agents: str, checkpoints: tuple[str, ...], out: Optional[Path], as_json: bool,
+                 compose: str, tv_steps: int, agents: str, checkpoints: tuple[str, ...], out: Optional[Path], as_json: bool,
                  threads: int) -> None:
     """Goal-following matrix, programmatic tournament (Elo with VPT(bc) = 1500), condition-scale sweep, goal space
     and goal composition of the bundled agents, in shared-start worlds no training episode used."""
@@ -72,7 +74,8 @@ def evaluate_cmd(tasks: str, episodes: int, steps: int, seed: int, refs_per_task
         raise click.BadParameter(f"{lambdas!r}: a comma-separated list of numbers", param_hint="--lambdas") from None
     if any(x < 0 for x in lams):
         raise click.BadParameter("condition scales must be >= 0", param_hint="--lambdas")
-    settings = Settings(tuple(task_ids), episodes, steps, seed, refs_per_task, ref_steps, lams, _pairs(compose))
+    settings = Settings(tuple(task_ids), episodes, steps, seed, refs_per_task, ref_steps, lams, _pairs(compose),
+                        tv_steps)
     specs = resolve_specs([a.strip() for a in agents.split(",") if a.strip()], _checkpoints(checkpoints))
     result = evaluate(specs, settings, out, log=lambda m: click.echo(m, err=True))
     if as_json:
@@ -97,6 +100,8 @@ def summary(result: dict) -> str:
             lines.append(f"  {row['name']:<18} Elo {row['elo']:>7}  win rate {row['win_rate']}")
     for lam, v in result.get("lambda_sweep", {}).items():
         lines.append(f"GROOT lambda {lam}: mean level {v['mean']}")
+    for name, g in result.get("goal_tv", {}).items():
+        lines.append(f"goal TV {name} ({' vs '.join(g['tasks'])}, {g['steps']} steps): {g['tv']:.3g}")
     for name, g in result.get("goal_space", {}).items():
         lines.append(f"goal space {name}: nearest-centroid accuracy {g['nc_accuracy']} (chance {g['chance']})")
     for c in result.get("composition", []):

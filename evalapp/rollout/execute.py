@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Callable, Optional, Sequence
 from ..store.catalog import task_ids
 from ..store.jobs import cancel_requested
 from ..store.rollouts import rollout_keys
-from .agents import AgentSpec
+from .agents import AgentSpec, sees_reference
 from .policies import check_experts
 from .runner import Cancelled, EpisodeSpec, RolloutError, plan_episodes, run_unit
 from .video import DEFAULT_SIZE, clean_stray
@@ -148,8 +148,8 @@ def run_rollout(db: Database, video_dir: str | Path, refs_dir: str | Path, specs
     todo = [e for e in plan if e.key() not in have]
     summary.skipped = len(plan) - len(todo)
     refs = References(refs_dir)
-    for spec in specs:  # references are made here, once, before any worker needs them
-        if spec.kind == "groot":
+    for spec in specs:  # references are made here, once, before any worker needs them (VPT(bc) needs none)
+        if sees_reference(spec) and any(e.agent == spec.name for e in todo):
             for t in sorted({e.task for e in todo if e.agent == spec.name}):
                 refs.ensure(t)
             if spec.settings.get("cond_scale", 0) > 0:

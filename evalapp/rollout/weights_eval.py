@@ -37,13 +37,15 @@ def untrained_model(seed: int = 0) -> Groot:
 
 def heldout_bc(model: Groot, data_dir: str | Path, batch: int = 4, seed: int = 0) -> dict:
     """Mean BC loss (NLL of the expert's actions, paper eq. 3's first term; goal = mu of q on the segment
-    itself, as in training) and KL over every segment of the episodes in ``data_dir``."""
+    itself, as in training) and KL over every segment of the episodes in ``data_dir``. The twins: VPT(bc) has no
+    goal (KL 0); STEVE-1(visual)'s goal is a hindsight one drawn as in training, from a seeded generator."""
     import torch
 
     from groot.data import EpisodeDataset
 
     ds = EpisodeDataset(data_dir, model.config.image_size, model.config.chunk)
     gen = torch.Generator().manual_seed(seed)
+    rng = np.random.default_rng(seed)
     tot = {"bc": 0.0, "bc_button": 0.0, "bc_camera": 0.0, "kl": 0.0}
     n = 0
     model.eval()
@@ -51,10 +53,13 @@ def heldout_bc(model: Groot, data_dir: str | Path, batch: int = 4, seed: int = 0
         for i in range(0, len(ds), batch):
             idx = list(range(i, min(i + batch, len(ds))))
             b = {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in ds.batch(idx).items()}
+            goals = {}
+            if model.config.conditioning == "last_frames":
+                goals = {k: torch.from_numpy(v) for k, v in ds.goal_batch(idx, rng, model.config.goal_frames).items()}
             out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"],
-                           b["mask"], generator=gen)
+                           b["mask"], generator=gen, **goals)
             for k in tot:
-                tot[k] += float(out[k]) * len(idx)
+                tot[k] += float(out.get(k, 0.0)) * len(idx)
             n += len(idx)
     return {**{k: round(v / n, 4) for k, v in tot.items()}, "segments": n, "episodes": len(ds.episodes)}
 

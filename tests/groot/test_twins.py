@@ -192,3 +192,21 @@ def test_cli_trains_a_twin_from_another_checkpoint(synthetic_data, tmp_path, mon
     r = CliRunner().invoke(main, ["train", "--data", str(synthetic_data), "--out", str(tmp_path / "x.pt"),
                                   "--conditioning", "none", "--goal-source", "task", "--steps", "1"])
     assert r.exit_code != 0 and "goal_source 'task'" in r.output and "Traceback" not in r.output
+
+
+def test_per_episode_seeds_make_each_episode_independent_of_the_batch(tiny_model, open_gates):
+    open_gates(tiny_model)
+    refs = [_video(11), _video(12)]
+    obs = [_video(200 + t, n=2) for t in range(8)]
+
+    def run(batch_refs, seeds, rows):
+        agent = GrootAgent(tiny_model)
+        agent.reset(batch_refs, seed=seeds)
+        return [[A.env_to_agent(a) for a in agent.act([{"pov": o[i]} for i in rows])] for o in obs]
+
+    together = run(refs, [5, 6], [0, 1])
+    alone = [run([refs[i]], [s], [i]) for i, s in enumerate((5, 6))]
+    assert [step[0] for step in together] == [step[0] for step in alone[0]]
+    assert [step[1] for step in together] == [step[0] for step in alone[1]]
+    with pytest.raises(ValueError, match="2 seeds for 1 episodes"):
+        GrootAgent(tiny_model).reset([refs[0]], seed=[1, 2])

@@ -215,3 +215,15 @@ def test_agent_files_and_their_errors(inst, groot_checkpoint, tmp_path):
         get_or_create_agent(s, "VPT(bc)", "imported")
     r = evalapp(folder, "rollout", "--agents", "VPT(bc)", "--tasks", "collect_wood")
     assert r.exit_code == 1 and "videos only" in r.output
+
+
+def test_builtin_vpt_rolls_out_without_reference_videos(inst):
+    """VPT(bc) is a built-in agent like GROOT; it is given no reference, so none is made for it."""
+    folder, db = inst
+    r = evalapp(folder, "rollout", "--agents", "VPT(bc)", "--tasks", "collect_wood", "--episodes", "2", "--steps", "15",
+                "--size", SIZE, "--quiet")
+    assert r.exit_code == 0, r.output
+    rows = rollout_rows(db)
+    assert [(v["agent"], v["frames"]) for v in rows] == [("VPT(bc)", 15), ("VPT(bc)", 15)]
+    assert all(v["level"] is not None for v in rows)
+    assert not list((folder / "references").glob("*.mp4"))

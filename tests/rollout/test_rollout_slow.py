@@ -16,13 +16,19 @@ def test_up_makes_real_demo_rollouts(tmp_path):
     folder = tmp_path / "instance"
     r = evalapp(folder, "up", "--no-serve")
     assert r.exit_code == 0, r.output
-    assert "made 12 videos" in r.output and "/login/" in r.output
+    n = len(DEMO_AGENTS) * len(DEMO_TASKS) * DEMO_EPISODES
+    assert f"made {n} videos" in r.output and "/login/" in r.output
+    assert "reference video collect_wood" in r.output and f"[{n}/{n}]" in r.output  # progress while it films
     db = Database(f"sqlite:///{folder / 'evalapp.db'}")
     rows = rollout_rows(db)
     assert len(rows) == len(DEMO_AGENTS) * len(DEMO_TASKS) * DEMO_EPISODES
     assert all(v["frames"] == DEMO_STEPS and v["level"] is not None for v in rows)
     assert {v["agent"] for v in rows} == set(DEMO_AGENTS)
     assert sum(v["level"] for v in rows if v["agent"] == "scripted") > 0  # the expert does the task
+    from evalapp.rollout.programmatic import programmatic_report
+
+    anchor = programmatic_report(db)["leaderboard"]["anchor"]  # the first leaderboard: the paper's anchor, no note
+    assert anchor["agent"] == "VPT(bc)" and anchor["note"] is None
     r = evalapp(folder, "up", "--no-serve")
     assert "making demo" not in r.output
     db.dispose()

@@ -1,0 +1,57 @@
+"""The bundled twins of GROOT (groot/weights/README.md): VPT(bc) and STEVE-1(visual) are built-in agents like GROOT,
+self-describing, made from the bundled GROOT's trunk, and all bundled weights together stay within 60 MB."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+TWINS = {"VPT(bc)": "none", "STEVE-1(visual)": "last_frames"}
+
+
+def test_all_bundled_weights_fit_in_60_mb():
+    from evalapp.rollout.agents import BUNDLED_FILES, bundled_groot_checkpoint
+
+    paths = [bundled_groot_checkpoint(n) for n in BUNDLED_FILES]
+    assert all(p.is_file() for p in paths), paths
+    weights = sorted(paths[0].parent.glob("*.pt"))
+    assert weights == sorted(paths)  # nothing else shipped (files are replaced, not versioned)
+    assert sum(p.stat().st_size for p in weights) <= 60e6
+
+
+@pytest.mark.parametrize("name", list(TWINS))
+def test_twin_checkpoint_describes_itself(name):
+    from evalapp.rollout.agents import bundled_groot_checkpoint
+    from groot.config import get_preset
+    from groot.train import read_checkpoint
+
+    ckpt = read_checkpoint(bundled_groot_checkpoint(name))
+    cfg = dict(ckpt["config"])
+    assert cfg.pop("conditioning") == TWINS[name]
+    small = get_preset("small").to_dict()
+    for k in ("conditioning", "gate_init", "goal_frames"):
+        small.pop(k), cfg.pop(k, None)
+    assert {k: (list(v) if isinstance(v, tuple) else v) for k, v in small.items()} == \
+        {k: (list(v) if isinstance(v, tuple) else v) for k, v in cfg.items()}  # the small preset's trunk
+    assert ckpt["weights_dtype"] == "bfloat16" and "optimizer" not in ckpt
+    ta = ckpt["train_args"]
+    assert ta["init"].endswith("groot-small-skillforge.pt") and ta["config_overrides"]["conditioning"] == TWINS[name]
+    assert ckpt["skillforge"]["data_command"].startswith("evalapp dataset")
+
+
+@pytest.mark.parametrize("name", list(TWINS))
+def test_twins_are_built_in_agents_that_act(name, tmp_path):
+    from evalapp.rollout.agents import builtin_spec, bundled_groot_checkpoint
+    from groot.agent import BUNDLED_FILES, GrootAgent
+
+    spec = builtin_spec(name)
+    assert spec.kind == "groot" and spec.settings["checkpoint"] == str(bundled_groot_checkpoint(name))
+    assert spec.settings["cond_scale"] == (0 if name == "VPT(bc)" else 1.5)
+    key = {"VPT(bc)": "bundled:vpt-bc", "STEVE-1(visual)": "bundled:steve1-visual"}[name]
+    assert BUNDLED_FILES[key] == bundled_groot_checkpoint(name)
+    agent = GrootAgent.load(key)
+    assert agent.config.conditioning == TWINS[name] and agent.conditioned == (name != "VPT(bc)")
+    rng = np.random.default_rng(0)
+    ref = rng.integers(0, 256, (40, 128, 128, 3), dtype=np.uint8)
+    agent.reset([ref, ref], bias_video=ref if agent.conditioned else None)
+    acts = agent.act([{"pov": rng.integers(0, 256, (360, 640, 3), dtype=np.uint8)} for _ in range(2)])
+    assert len(acts) == 2 and all(np.asarray(a["camera"]).shape == (2,) for a in acts)

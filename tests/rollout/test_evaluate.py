@@ -1,0 +1,93 @@
+"""`evalapp evaluate-agents` on a tiny sample (2 tasks, 1 world, 5 steps) with the bundled agents: every
+measurement is there, shaped as documented, the figures are real PNGs, the worlds are evaluation worlds."""
+from __future__ import annotations
+
+import json
+from itertools import combinations
+
+import numpy as np
+import pytest
+
+from tests.helpers.rollout import evalapp
+
+TASKS = ("collect_wood", "collect_dirt")
+AGENTS = ("GROOT", "STEVE-1(visual)", "VPT(bc)", "scripted", "random")
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("evaluate")
+    out = root / "out"
+    r = evalapp(root / "inst", "evaluate-agents", "--tasks", ",".join(TASKS), "--episodes", "1", "--steps", "5",
+                "--refs-per-task", "2", "--ref-steps", "30", "--lambdas", "0,1.5", "--tv-steps", "5", "--out", str(out), "--json")
+    assert r.exit_code == 0, r.output
+    return json.loads(r.stdout[r.stdout.index("{"):]), out
+
+
+def test_goal_following_matrices(run):
+    from evalapp.sim.tasks import TASKS as ALL
+
+    result, _ = run
+    assert set(result["goal_following"]) == {"GROOT", "STEVE-1(visual)", "VPT(bc)"}
+    for m in result["goal_following"].values():
+        assert m["rows"] == m["cols"] == list(TASKS)
+        cells = np.asarray(m["cells"])
+        assert cells.shape == (2, 2)
+        assert all(0 <= cells[r, c] <= ALL[t].max_level for r in range(2) for c, t in enumerate(TASKS))
+        assert len(m["diagonal_best"]) == 2
+    vpt = np.asarray(result["goal_following"]["VPT(bc)"]["cells"])
+    assert (vpt[0] == vpt[1]).all()  # it cannot see the reference: every row is the same episode
+    assert result["goal_tv"]["VPT(bc)"]["tv"] == 0.0
+
+
+def test_tournament_pairs_every_agent_on_the_same_worlds(run):
+    result, _ = run
+    tr = result["tournament"]
+    assert tr["pairs"] == len(list(combinations(AGENTS, 2))) * len(TASKS)  # 1 world per task
+    assert tr["anchor"]["agent"] == "VPT(bc)" and tr["anchor"]["note"] is None
+    assert tr["elo"]["VPT(bc)"] == 1500.0 and set(tr["elo"]) == set(AGENTS)
+    for a, b in combinations(AGENTS, 2):
+        assert tr["win_rates"][a][b] + tr["win_rates"][b][a] == pytest.approx(1.0)
+    settings = result["settings"]
+    from evalapp.rollout.dataset import _eval_seeds
+    from evalapp.rollout.evaluate import evaluation_seed
+
+    assert settings["seeds"] == [evaluation_seed(0, 0)] and settings["seeds"][0] in _eval_seeds()
+
+
+def test_sweep_goal_space_composition_and_claims(run):
+    result, _ = run
+    assert set(result["lambda_sweep"]) == {"0.0", "1.5"}
+    assert set(result["lambda_sweep"]["0.0"]["per_task"]) == set(TASKS)
+    for name in ("GROOT", "STEVE-1(visual)"):
+        g = result["goal_space"][name]
+        assert g["labels"] == [t for t in TASKS for _ in range(2)] and np.asarray(g["xy"]).shape == (4, 2)
+        assert 0 <= g["nc_accuracy"] <= 1 and g["chance"] == 0.5
+    (c,) = result["composition"]
+    assert (c["a"], c["b"]) == TASKS and set(c["composed"]) == set(TASKS)
+    assert set(result["claims"]) == {"groot_beats_vpt", "diagonal", "lambda"}
+    assert result["claims"]["diagonal"]["threshold"] == 2  # 75 % of 2 tasks, rounded up
+
+
+def test_figures_are_written(run):
+    from PIL import Image
+
+    result, out = run
+    names = {"matrix_groot.png", "matrix_steve-1-visual.png", "matrix_vpt-bc.png", "lambda_sweep.png",
+             "goal_space.png"}
+    assert set(result["figures"]) == names
+    for n in names:
+        with Image.open(out / n) as im:
+            assert im.format == "PNG" and im.size[0] > 200 and im.size[1] > 150
+    assert json.loads((out / "evaluation.json").read_text())["claims"] == result["claims"]
+
+
+def test_bad_options_are_one_line_errors(tmp_path):
+    r = evalapp(tmp_path, "evaluate-agents", "--tasks", "collect_wood,build_snow_golems", "--episodes", "1")
+    assert r.exit_code != 0 and "shared-start tasks" in r.output and "Traceback" not in r.output
+    r = evalapp(tmp_path, "evaluate-agents", "--agents", "GROOT,VPT", "--episodes", "1")
+    assert r.exit_code != 0 and "unknown agent 'VPT'" in r.output
+    r = evalapp(tmp_path, "evaluate-agents", "--checkpoint", "GROOT", "--episodes", "1")
+    assert r.exit_code != 0 and "NAME=FILE" in r.output
+    r = evalapp(tmp_path, "evaluate-agents", "--checkpoint", f"GROOT={tmp_path / 'none.pt'}", "--episodes", "1")
+    assert r.exit_code != 0 and "none.pt not found" in r.output

@@ -1,0 +1,48 @@
+"""Issue 13's claims, rerun on a smaller sample than the issue's (4 shared-start tasks, 2 worlds each, 150 steps)
+with the bundled agents (``pytest -m slow tests/rollout/test_evaluate_slow.py``, minutes on 2 cores). Each test checks
+a claim at the issue's own threshold; those the bundled agents do not meet today are strict xfails naming issue 13,
+so the day one is met the suite says so."""
+from __future__ import annotations
+
+import pytest
+
+pytestmark = pytest.mark.slow
+
+TASKS = ("collect_wood", "collect_dirt", "hunt_animals", "build_pillar")
+
+
+@pytest.fixture(scope="module")
+def result():
+    import torch
+
+    from evalapp.rollout.evaluate import AGENTS, Settings, evaluate, resolve_specs
+
+    torch.set_num_threads(1)
+    return evaluate(resolve_specs(AGENTS), Settings(TASKS, episodes=2, steps=150, refs_per_task=2))
+
+
+@pytest.mark.xfail(strict=True, reason="issue 13: the bundled GROOT does not follow its reference (goal collapsed); "
+                   "it wins fewer than 70 % of its pairs against VPT(bc)")
+def test_groot_wins_70_percent_against_vpt(result):
+    assert result["tournament"]["win_rates"]["GROOT"]["VPT(bc)"] >= 0.70
+
+
+@pytest.mark.xfail(strict=True, reason="issue 13: the bundled GROOT's rows are the same whatever reference it is "
+                   "given, so no diagonal cell is strictly its column's largest")
+def test_diagonal_is_the_largest_cell_of_most_columns(result):
+    c = result["claims"]["diagonal"]
+    assert c["value"] >= c["threshold"] == 3  # 75 % of 4 tasks, as 6 of 8 in the issue
+
+
+@pytest.mark.xfail(strict=True, reason="issue 13: with a collapsed goal every lambda gives the same levels")
+def test_a_positive_condition_scale_beats_none(result):
+    sweep = result["lambda_sweep"]
+    assert max(v["mean"] for k, v in sweep.items() if float(k) > 0) > sweep["0.0"]["mean"]
+
+
+def test_vpt_is_the_anchor_and_ignores_the_reference(result):
+    import numpy as np
+
+    assert result["tournament"]["anchor"]["agent"] == "VPT(bc)" and result["tournament"]["elo"]["VPT(bc)"] == 1500
+    cells = np.asarray(result["goal_following"]["VPT(bc)"]["cells"])
+    assert (cells == cells[0]).all() and result["goal_tv"]["VPT(bc)"]["tv"] == 0.0
