@@ -25,7 +25,7 @@ def _slug(name: str) -> str:
 
 def matrix_png(name: str, m: dict, top: dict, path: Path) -> str:
     """Heatmap of mean levels; colour = the level as a share of the column task's top rung, so tasks with short
-    and long rubrics read alike; a box marks each column's largest cell."""
+    and long rubrics read alike; a box marks each column's strictly largest cell (none where it ties)."""
     cells = np.asarray(m["cells"], dtype=float)
     tops = np.array([max(1, top.get(t, 1)) for t in m["cols"]], dtype=float)
     n = len(m["rows"])
@@ -36,10 +36,11 @@ def matrix_png(name: str, m: dict, top: dict, path: Path) -> str:
         for c in range(n):
             ax.text(c, r, f"{cells[r, c]:.2f}", ha="center", va="center", fontsize=8,
                     color="white" if cells[r, c] / tops[c] < 0.6 else "black")
-    for c in range(n):
-        best = cells[:, c].max()
-        for r in np.flatnonzero(cells[:, c] == best):
-            ax.add_patch(Rectangle((c - 0.5, r - 0.5), 1, 1, fill=False, lw=1.5,
+    for c in range(n):  # a box on a column's strictly largest cell: red on the diagonal, orange elsewhere
+        top_rows = np.flatnonzero(cells[:, c] == cells[:, c].max())
+        if len(top_rows) == 1:
+            r = int(top_rows[0])
+            ax.add_patch(Rectangle((c - 0.5, r - 0.5), 1, 1, fill=False, lw=2,
                                    edgecolor="red" if r == c else "orange"))
     ax.set_xticks(range(n), m["cols"], rotation=45, ha="right", fontsize=8)
     ax.set_yticks(range(n), m["rows"], fontsize=8)
@@ -72,7 +73,7 @@ def sweep_png(sweep: dict, baseline: float | None, path: Path) -> str:
 def goal_space_png(spaces: dict, path: Path) -> str:
     """One PCA scatter per conditioned agent, coloured by the reference's task."""
     names = sorted(spaces)
-    fig = Figure(figsize=(5.5 * len(names) + 2.5, 5))
+    fig = Figure(figsize=(5.5 * len(names) + 2.5, 5), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(names)))
     tasks = sorted({t for g in spaces.values() for t in g["labels"]})
     colours = {t: f"C{i % 10}" for i, t in enumerate(tasks)}
