@@ -379,7 +379,10 @@ def evaluate(specs: dict[str, AgentSpec], s: Settings, out: Optional[Path] = Non
     bias = make_bias(FAST)[0]
     levels = {}
     for name, spec in specs.items():
-        log(f"{name}: {len(s.tasks)} references x {s.episodes} worlds x {s.steps} steps")
+        sees = spec.kind == "groot" and groot_agent(spec).conditioned
+        what = (f"{len(s.tasks)} tasks' references x" if sees else "no reference," if spec.kind == "groot"
+                else f"{len(s.tasks)} tasks x")
+        log(f"{name}: {what} {s.episodes} worlds, {s.steps} steps, scored on {len(s.tasks)} rubrics")
         levels[name] = goal_following(spec, s, refs, bias)
     result: dict = {"settings": {**asdict(s), "seeds": [evaluation_seed(s.base_seed, k) for k in range(s.episodes)]},
                     "goal_following": {}}

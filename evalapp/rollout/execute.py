@@ -65,7 +65,8 @@ def check_runnable(db: Database, specs: Sequence[AgentSpec], tasks: Sequence[str
 
 
 def units(specs: Sequence[AgentSpec], todo: Sequence[EpisodeSpec]) -> list[tuple[AgentSpec, list[EpisodeSpec]]]:
-    """Work units: batches of one agent's episodes (GROOT: up to its batch size, others: one each)."""
+    """Work units: batches of one agent's episodes (GROOT: up to its batch size, others: one each), the
+    largest batches first."""
     by_name = {s.name: s for s in specs}
     out: list[tuple[AgentSpec, list[EpisodeSpec]]] = []
     pending: dict[str, list[EpisodeSpec]] = {}
@@ -76,7 +77,9 @@ def units(specs: Sequence[AgentSpec], todo: Sequence[EpisodeSpec]) -> list[tuple
             out.append((spec, pending.pop(e.agent)))
     for name, eps in pending.items():
         out.append((by_name[name], eps))
-    return out
+    # longest first (stable: task-major within a size): a GROOT batch left for the end would run alone while the
+    # other workers idle (the demo's three GROOT-kind batches did, after the one-episode units)
+    return sorted(out, key=lambda unit: -len(unit[1]))
 
 
 # ---------------------------------------------------------------------------------------------- child processes
