@@ -20,7 +20,9 @@ def test_up_makes_real_demo_rollouts_where_scripted_beats_random_on_each_task(tm
     folder = tmp_path / "instance"
     r = evalapp(folder, "up", "--no-serve")
     assert r.exit_code == 0, r.output
-    assert "made 12 videos" in r.output and "/login/" in r.output
+    n = len(DEMO_AGENTS) * len(DEMO_TASKS) * DEMO_EPISODES
+    assert f"made {n} videos" in r.output and "/login/" in r.output
+    assert "reference video collect_wood" in r.output and f"[{n}/{n}]" in r.output  # progress while it films
     db = Database(f"sqlite:///{folder / 'evalapp.db'}")
     rows = rollout_rows(db)
     assert len(rows) == len(DEMO_AGENTS) * len(DEMO_TASKS) * DEMO_EPISODES
@@ -32,6 +34,10 @@ def test_up_makes_real_demo_rollouts_where_scripted_beats_random_on_each_task(tm
         scripted = [levels[("scripted", task, s)] for s in seeds]  # a KeyError: not filmed in the same worlds
         rand = [levels[("random", task, s)] for s in seeds]
         assert sum(scripted) > sum(rand), (task, seeds, scripted, rand)
+    from evalapp.rollout.programmatic import programmatic_report
+
+    anchor = programmatic_report(db)["leaderboard"]["anchor"]  # the first leaderboard: the paper's anchor, no note
+    assert anchor["agent"] == "VPT(bc)" and anchor["note"] is None
     r = evalapp(folder, "up", "--no-serve")
     assert "making demo" not in r.output
     db.dispose()
