@@ -4,9 +4,6 @@ redirect to the completion URL; the same ids again resume the same annotator; a 
 first one's pairs or progress; a desktop-only study tells a phone participant before they start."""
 from __future__ import annotations
 
-import os
-import shutil
-import threading
 from pathlib import Path
 
 import pytest
@@ -15,43 +12,25 @@ from sqlalchemy import func, select
 from evalapp.arena.studies import create_study
 from evalapp.store.models import Assignment, Judgment, Participant
 from tests.helpers.arena import Arena
+from tests.helpers.browser import SIZES, chromium, serving, shoot
 
 pytestmark = pytest.mark.browser
 
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                 "--autoplay-policy=no-user-gesture-required"]
-SIZES = {"desktop": (1280, 720), "phone": (390, 844)}
 NO_SIDEWAYS = "() => document.documentElement.scrollWidth <= window.innerWidth"
 
 
 @pytest.fixture
 def served(app, tmp_path):
-    from waitress import create_server
-
     arena = Arena(app, Path(app.config["VIDEO_DIR"]))
     arena.import_videos(tmp_path / "incoming", per=2, seconds=1.5)
-    server = create_server(app, host="127.0.0.1", port=0, threads=4)
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    yield arena, f"http://127.0.0.1:{server.effective_port}"
-    server.close()
-    thread.join(timeout=5)
+    with serving(app) as base:
+        yield arena, base
 
 
 @pytest.fixture
 def browser():
-    from playwright.sync_api import sync_playwright
-
-    chromium = shutil.which("chromium")
-    if not chromium:
-        pytest.fail("Debian chromium is not installed (`apt-get install -y chromium`); deselect with -m 'not browser'")
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=chromium, headless=True, args=CHROMIUM_ARGS)
-        try:
-            yield b
-        finally:
-            b.close()
+    with chromium(autoplay=True) as b:
+        yield b
 
 
 def new_page(browser, kind):
@@ -60,15 +39,6 @@ def new_page(browser, kind):
     ctx = browser.new_context(viewport={"width": w, "height": h}, has_touch=phone, is_mobile=phone,
                               device_scale_factor=1)
     return ctx, ctx.new_page()
-
-
-def shoot(page, tmp_path, name):
-    path = tmp_path / f"{name}.png"
-    page.screenshot(path=str(path), full_page=True)
-    out = os.environ.get("EVALAPP_SCREENSHOTS")
-    if out:
-        Path(out).mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(path, Path(out) / path.name)
 
 
 def press(page, kind, selector):
@@ -90,7 +60,7 @@ def judge_quota(page, kind, tmp_path, quota):
             for sel in ("#video-left", "#video-right", "#btn-left", "#btn-right"):
                 box = page.locator(sel).bounding_box()
                 assert box and box["x"] >= 0 and box["x"] + box["width"] <= SIZES[kind][0] + 1, sel
-            shoot(page, tmp_path, f"crowd-judge-{kind}")
+            shoot(page, tmp_path, f"crowd-judge-{kind}", full_page=True)
         press(page, kind, "#btn-left")
 
 
@@ -104,13 +74,13 @@ def test_crowd_path(served, browser, tmp_path, kind):
     page.goto(link(base, "5f1a2b3c4d5e6f7a8b9c0d1e"))
     assert "Watch both videos to the end" in page.inner_text("#study-text")
     assert page.locator(".task-rubric").count() == 2 and page.evaluate(NO_SIDEWAYS)
-    shoot(page, tmp_path, f"crowd-instructions-{kind}")
+    shoot(page, tmp_path, f"crowd-instructions-{kind}", full_page=True)
     press(page, kind, "#start")
     page.wait_for_url("**/judge?study=crowd")
     assert page.inner_text("#quota") == "2"
     judge_quota(page, kind, tmp_path, 2)
     page.wait_for_selector("#completion-code:text('CROWD42')")
-    shoot(page, tmp_path, f"crowd-complete-{kind}")
+    shoot(page, tmp_path, f"crowd-complete-{kind}", full_page=True)
     page.wait_for_url(done_url, timeout=15_000)  # then the platform's completion URL
     ctx.close()
     with arena.db.session() as s:
@@ -151,7 +121,7 @@ def test_desktop_only_study_tells_a_phone_before_starting(served, browser, tmp_p
         assert page.locator("#desktop-needed").is_visible() and not page.locator("#start").is_visible()
     else:
         assert not page.locator("#desktop-needed").is_visible() and page.locator("#start").is_visible()
-    shoot(page, tmp_path, f"crowd-desktop-only-{kind}")
+    shoot(page, tmp_path, f"crowd-desktop-only-{kind}", full_page=True)
     ctx.close()
 
 
@@ -170,7 +140,7 @@ def test_criteria_reason_and_both_bad_in_the_browser(served, browser, tmp_path, 
     assert page.locator("#btn-both_bad").is_disabled()  # the reason is still missing
     page.fill("#reason", "neither finished the task")
     assert page.evaluate(NO_SIDEWAYS)
-    shoot(page, tmp_path, f"crowd-questions-{kind}")
+    shoot(page, tmp_path, f"crowd-questions-{kind}", full_page=True)
     press(page, kind, "#btn-both_bad")
     page.wait_for_selector("#completion-code:text('DONE1')")
     ctx.close()

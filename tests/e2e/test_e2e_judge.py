@@ -6,23 +6,17 @@ $EVALAPP_SCREENSHOTS when set, for a person to look at).
 """
 from __future__ import annotations
 
-import os
 import re
-import shutil
-import threading
 from pathlib import Path
 
 import pytest
 from sqlalchemy import func, select
 
 from tests.helpers.arena import Arena
+from tests.helpers.browser import chromium_profile, serving, shoot, signed_in
 from evalapp.store.models import Assignment, Judgment
 
 pytestmark = pytest.mark.browser
-
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                 "--autoplay-policy=no-user-gesture-required"]
 
 BOTH_PLAYING = """() => {
   const l = document.getElementById('video-left'), r = document.getElementById('video-right');
@@ -34,44 +28,16 @@ TIMES = "() => [document.getElementById('video-left').currentTime, document.getE
 @pytest.fixture
 def served(app, tmp_path):
     """The populated app served by waitress on a free loopback port."""
-    from waitress import create_server
-
     arena = Arena(app, Path(app.config["VIDEO_DIR"]))
     arena.import_videos(tmp_path / "incoming", per=2, seconds=4.0)
-    server = create_server(app, host="127.0.0.1", port=0, threads=4)
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    yield arena, f"http://127.0.0.1:{server.effective_port}"
-    server.close()
-    thread.join(timeout=5)
+    with serving(app) as base:
+        yield arena, base
 
 
 @pytest.fixture
 def browser_context(tmp_path):
-    from playwright.sync_api import sync_playwright
-
-    chromium = shutil.which("chromium")
-    if not chromium:
-        pytest.fail("Debian chromium is not installed (`make chromium` or `apt-get install -y chromium`); "
-                    "deselect browser tests with -m 'not browser'")
-    with sync_playwright() as p:
-        ctx = p.chromium.launch_persistent_context(
-            user_data_dir=str(tmp_path / "chromium-profile"), executable_path=chromium, headless=True,
-            args=CHROMIUM_ARGS, viewport={"width": 1280, "height": 720})
-        try:
-            yield ctx
-        finally:
-            ctx.close()
-
-
-def shoot(page, tmp_path, name):
-    path = tmp_path / f"{name}.png"
-    page.screenshot(path=str(path))
-    out = os.environ.get("EVALAPP_SCREENSHOTS")
-    if out:
-        Path(out).mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(path, Path(out) / path.name)
-    return path
+    with chromium_profile(tmp_path / "chromium-profile", autoplay=True, viewport={"width": 1280, "height": 720}) as ctx:
+        yield ctx
 
 
 def assert_fits(page, size):
@@ -167,8 +133,7 @@ def test_levels_and_ties_in_the_browser(served, browser_context, tmp_path):
     arena, base = served
     arena.set_study(allow_ties=True, ask_levels=True)
     _, token = arena.annotator("bob")
-    page = browser_context.new_page()
-    page.goto(f"{base}/login/{token}")
+    page = signed_in(browser_context, base, token)
     page.wait_for_function(BOTH_PLAYING, timeout=20000)
     assert page.locator("#btn-tie").is_visible()
     assert page.locator("#btn-tie").is_disabled()  # levels first
@@ -219,8 +184,7 @@ def test_admin_creates_a_study_in_the_browser_and_its_link_serves_only_it(served
                                                                        "active", True)
 
     _, alice = arena.annotator("alice")
-    judge = browser_context.new_page()
-    judge.goto(f"{base}/login/{alice}")
+    judge = signed_in(browser_context, base, alice)
     judge.goto(link)
     judge.wait_for_function(BOTH_PLAYING, timeout=20000)
     assert judge.locator("#task-title").inner_text() == "Build snow golems"

@@ -3,65 +3,34 @@ annotators' open browser sessions get 401 on their next request. Screenshots of 
 go to tmp_path (and to $EVALAPP_SCREENSHOTS when set)."""
 from __future__ import annotations
 
-import os
-import shutil
-import threading
 from pathlib import Path
 
 import pytest
 
 from tests.helpers.arena import Arena
+from tests.helpers.browser import SIZES, chromium, serving, shoot, signed_in
 
 pytestmark = pytest.mark.browser
 
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
-SIZES = {"desktop": (1280, 720), "phone": (390, 844)}
 NEXT_STATUS = "() => fetch('/api/next').then(r => r.status)"
 
 
 @pytest.fixture
 def served(app, tmp_path):
-    from waitress import create_server
-
     arena = Arena(app, Path(app.config["VIDEO_DIR"]))
     arena.import_videos(tmp_path / "incoming", per=1)
-    server = create_server(app, host="127.0.0.1", port=0, threads=4)
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    yield arena, f"http://127.0.0.1:{server.effective_port}"
-    server.close()
-    thread.join(timeout=5)
+    with serving(app) as base:
+        yield arena, base
 
 
 @pytest.fixture
-def chromium():
-    from playwright.sync_api import sync_playwright
-
-    exe = shutil.which("chromium")
-    if not exe:
-        pytest.fail("Debian chromium is not installed (`make chromium`); deselect with -m 'not browser'")
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=exe, headless=True, args=CHROMIUM_ARGS)
-        try:
-            yield browser
-        finally:
-            browser.close()
+def browser():
+    with chromium() as b:
+        yield b
 
 
-def _shoot(page, tmp_path: Path, name: str) -> None:
-    """The viewport (the page scrolls inside <main>, so a "full page" shot is the viewport too)."""
-    path = tmp_path / f"{name}.png"
-    page.screenshot(path=str(path))
-    out = os.environ.get("EVALAPP_SCREENSHOTS")
-    if out:
-        Path(out).mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(path, Path(out) / path.name)
-
-
-def _signed_in(chromium, base: str, token: str, size: tuple[int, int]):
-    page = chromium.new_context(viewport={"width": size[0], "height": size[1]}).new_page()
-    assert page.goto(f"{base}/login/{token}").status == 200  # redirected to /judge
+def _signed_in(browser, base: str, token: str, size: tuple[int, int]):
+    page = signed_in(browser, base, token, viewport={"width": size[0], "height": size[1]})  # at /judge
     assert page.evaluate(NEXT_STATUS) == 200
     return page
 
@@ -70,12 +39,12 @@ def _row(page, name: str):
     return page.locator(f'#access tr[data-annotator="{name}"]')
 
 
-def test_disable_and_remove_from_the_page_end_open_browser_sessions(served, chromium, tmp_path):
+def test_disable_and_remove_from_the_page_end_open_browser_sessions(served, browser, tmp_path):
     arena, base = served
     _, boss = arena.annotator("boss", is_admin=True)
     tokens = {name: arena.annotator(name)[1] for name in ("alice", "bob", "carol")}
-    admin = _signed_in(chromium, base, boss, SIZES["desktop"])
-    people = {name: _signed_in(chromium, base, tokens[name], SIZES["desktop"]) for name in ("alice", "bob")}
+    admin = _signed_in(browser, base, boss, SIZES["desktop"])
+    people = {name: _signed_in(browser, base, tokens[name], SIZES["desktop"]) for name in ("alice", "bob")}
 
     for label, (w, h) in SIZES.items():
         admin.set_viewport_size({"width": w, "height": h})
@@ -85,9 +54,10 @@ def test_disable_and_remove_from_the_page_end_open_browser_sessions(served, chro
             box = actions.get_by_role("button", name=button).bounding_box()
             assert box is not None and 0 <= box["x"] and box["x"] + box["width"] <= w, (label, button, box)
         assert "you" in _row(admin, "boss").locator("td.actions").inner_text()
-        _shoot(admin, tmp_path, f"annotators-{label}-{w}x{h}")
+        # the viewport: the page scrolls inside <main>, so a "full page" shot is the viewport too
+        shoot(admin, tmp_path, f"annotators-{label}-{w}x{h}")
         admin.locator("#access").scroll_into_view_if_needed()
-        _shoot(admin, tmp_path, f"annotators-access-{label}-{w}x{h}")
+        shoot(admin, tmp_path, f"annotators-access-{label}-{w}x{h}")
     admin.set_viewport_size({"width": 1280, "height": 720})
     admin.goto(f"{base}/admin/annotators")
 
@@ -111,4 +81,4 @@ def test_disable_and_remove_from_the_page_end_open_browser_sessions(served, chro
     assert people["alice"].goto(link).status == 200 and people["alice"].evaluate(NEXT_STATUS) == 200
     assert admin.evaluate(NEXT_STATUS) == 200  # the admin's own session went on throughout
     admin.locator("#access").scroll_into_view_if_needed()
-    _shoot(admin, tmp_path, "annotators-after-1280x720")
+    shoot(admin, tmp_path, "annotators-after-1280x720")

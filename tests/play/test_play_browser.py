@@ -3,53 +3,33 @@ reference video that GROOT's next rollout is conditioned on."""
 from __future__ import annotations
 
 import json
-import shutil
-import threading
 import time
 from contextlib import contextmanager
 
 import pytest
 
+from tests.helpers.browser import chromium, serving, signed_in
 from tests.helpers.rollout import evalapp
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
-
 
 @contextmanager
 def playing(app, tmp_path):
-    """A signed-in admin's page on the app served by waitress (what `make run` serves with)."""
-    from playwright.sync_api import sync_playwright
-    from waitress import create_server
-
+    """A signed-in admin's page at /play on the app served by waitress (what `make run` serves with)."""
     from evalapp.store.annotators import create_annotator
 
-    chromium = shutil.which("chromium")
-    if not chromium:
-        pytest.fail("Debian chromium is not installed (`apt-get install -y chromium`); deselect with -m 'not browser'")
     _, token = create_annotator(app.extensions["evalapp.db"], "boss", is_admin=True)
-    server = create_server(app, host="127.0.0.1", port=0, threads=8)
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    base = f"http://127.0.0.1:{server.effective_port}"
-    try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=chromium, headless=True, args=CHROMIUM_ARGS)
-            try:
-                page = browser.new_page(viewport={"width": 1280, "height": 720})
-                page.goto(f"{base}/login/{token}")
+    with serving(app, threads=8) as base:
+        try:
+            with chromium() as browser:
+                page = signed_in(browser, base, token, viewport={"width": 1280, "height": 720})
                 page.goto(f"{base}/play?task=collect_wood")
                 yield page
-            finally:
-                browser.close()
-    finally:
-        reg = app.extensions.get("evalapp.play")
-        if reg is not None:
-            reg.close()
-        server.close()
-        thread.join(timeout=5)
+        finally:
+            reg = app.extensions.get("evalapp.play")
+            if reg is not None:
+                reg.close()
 
 
 def play_a_while(page, seconds: float) -> float:
