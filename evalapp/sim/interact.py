@@ -290,7 +290,7 @@ def drop_one(env: SimEnv) -> None:
     s = p.inventory.mainhand
     if s is None:
         return
-    one = ItemStack(s.item, 1, s.damage, dict(s.tags))
+    one = s.copy(1)
     p.inventory.consume("mainhand")
     look = p.look()
     env.spawn_item(one, p.eye - np.array([0, 0.3, 0]), vel=look * 0.3 + np.array([0, 0.1, 0]), pickup_delay=40)

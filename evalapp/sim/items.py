@@ -161,8 +161,9 @@ class ItemStack:
     def kind(self) -> Item:
         return get_item(self.item)
 
-    def copy(self) -> "ItemStack":
-        return ItemStack(self.item, self.count, self.damage, dict(self.tags))
+    def copy(self, count: int | None = None) -> "ItemStack":
+        """The same item, wear and tags (their own dict), ``count`` of it (default: as many as this stack)."""
+        return ItemStack(self.item, self.count if count is None else count, self.damage, dict(self.tags))
 
 
 class Container:
@@ -195,7 +196,7 @@ class Container:
         for i in order:
             if self.slots[i] is None:
                 n = min(cap, left)
-                self.slots[i] = ItemStack(stack.item, n, stack.damage, dict(stack.tags))
+                self.slots[i] = stack.copy(n)
                 left -= n
                 if left == 0:
                     return 0
@@ -269,7 +270,7 @@ class Inventory(Container):
             self.offhand.count += n
             left -= n
         if left:
-            left = self.add(ItemStack(stack.item, left, stack.damage, dict(stack.tags)))
+            left = self.add(stack.copy(left))
         return left
 
     def total(self, item: str) -> int:

@@ -141,10 +141,8 @@ class Screen:
             self._take_output(env, inv, shift)
         elif shift:
             self._quick_move(env, inv, w.section, w.index)
-        elif button == "left":
-            self._left(env, inv, w.section, w.index)
         else:
-            self._right(env, inv, w.section, w.index)
+            self._click_slot(env, inv, w.section, w.index, right=button != "left")
 
     def _inside(self) -> bool:
         x0, y0, x1, y1 = layout.window_rect(self.kind, self.book_open)
@@ -161,61 +159,37 @@ class Screen:
             return 1
         return stack.kind.max_stack
 
-    def _left(self, env: SimEnv, inv: Inventory, section: str, index: int) -> None:
+    def _click_slot(self, env: SimEnv, inv: Inventory, section: str, index: int, right: bool) -> None:
+        """A plain click on a slot, as Minecraft does it: with nothing carried, a left click picks up the stack and
+        a right click half of it (rounded up); carrying, a left click puts down as many as fit and a right click
+        one, onto an empty slot or the same item; onto a different item either button swaps the two stacks."""
         s, c = self.get(inv, section, index), self.carried
         if c is None:
             if s is not None:
-                self.carried = s
-                self._set(inv, section, index, None)
-                env.emit(f"take_item:{section}:{s.item}")
-            return
-        limit = self._limit(section, c)
-        if limit == 0:
-            return
-        if s is None:
-            n = min(c.count, limit)
-            self._set(inv, section, index, ItemStack(c.item, n, c.damage, dict(c.tags)))
-            c.count -= n
-        elif _same(s, c):
-            n = min(c.count, limit - s.count)
-            if n <= 0:
-                return
-            s.count += n
-            c.count -= n
-        elif c.count <= limit:
-            self._set(inv, section, index, c)
-            self.carried = s
-            env.emit(f"put_item:{section}:{c.item}")
-            env.emit(f"take_item:{section}:{s.item}")
-            return
-        else:
-            return
-        env.emit(f"put_item:{section}:{c.item}")
-        if c.count == 0:
-            self.carried = None
-
-    def _right(self, env: SimEnv, inv: Inventory, section: str, index: int) -> None:
-        s, c = self.get(inv, section, index), self.carried
-        if c is None:
-            if s is not None:
-                n = (s.count + 1) // 2
-                self.carried = ItemStack(s.item, n, s.damage, dict(s.tags))
+                n = (s.count + 1) // 2 if right else s.count
+                self.carried = s.copy(n)
                 s.count -= n
-                if s.count == 0:
-                    self._set(inv, section, index, None)
+                self._set(inv, section, index, s)       # the slot empties when all of it is taken
                 env.emit(f"take_item:{section}:{s.item}")
             return
         limit = self._limit(section, c)
         if limit == 0:
             return
-        if s is None:
-            self._set(inv, section, index, ItemStack(c.item, 1, c.damage, dict(c.tags)))
-        elif _same(s, c) and s.count < limit:
-            s.count += 1
-        else:
-            self._left(env, inv, section, index)      # a different item: Minecraft swaps, as a left click does
+        if s is not None and not _same(s, c):
+            if c.count <= limit:
+                self._set(inv, section, index, c)
+                self.carried = s
+                env.emit(f"put_item:{section}:{c.item}")
+                env.emit(f"take_item:{section}:{s.item}")
             return
-        c.count -= 1
+        n = min(1 if right else c.count, limit - (s.count if s is not None else 0))
+        if n <= 0:
+            return
+        if s is None:
+            self._set(inv, section, index, c.copy(n))
+        else:
+            s.count += n
+        c.count -= n
         env.emit(f"put_item:{section}:{c.item}")
         if c.count == 0:
             self.carried = None
@@ -239,7 +213,7 @@ class Screen:
             order = range(9, 36) if index < 9 else range(9)
             left = inv.add(s, order)
             if left != s.count:
-                inv.slots[index] = ItemStack(s.item, left, s.damage, dict(s.tags)) if left else None
+                inv.slots[index] = s.copy(left) if left else None
                 env.emit(f"put_item:inventory:{s.item}")
             return
         tsec, tindex = target
@@ -250,7 +224,7 @@ class Screen:
             limit = self._limit(tsec, s)
             if t is None:
                 n = min(limit, s.count)
-                self._set(inv, tsec, tindex, ItemStack(s.item, n, s.damage, dict(s.tags)))
+                self._set(inv, tsec, tindex, s.copy(n))
             elif _same(t, s):
                 n = max(0, min(s.count, limit - t.count))
                 t.count += n
@@ -258,7 +232,7 @@ class Screen:
                 n = 0
             left = s.count - n
         if left != s.count:
-            inv.slots[index] = ItemStack(s.item, left, s.damage, dict(s.tags)) if left else None
+            inv.slots[index] = s.copy(left) if left else None
             env.emit(f"put_item:{tsec}:{s.item}")
 
     def _quick_target(self, s: ItemStack) -> tuple[str, int] | None:
@@ -286,7 +260,7 @@ class Screen:
             if shift:
                 self._quick_move(env, inv, "output", 0)
             elif self.carried is None and self.machine.slots[OUTPUT] is not None:
-                self._left(env, inv, "output", 0)
+                self._click_slot(env, inv, "output", 0, right=False)
             return
         for _ in range(64 if shift else 1):
             out = self.output()
@@ -387,7 +361,7 @@ class Screen:
     def _throw(self, env: SimEnv, button: str) -> None:
         c = self.carried
         n = c.count if button == "left" else 1
-        throw(env, ItemStack(c.item, n, c.damage, dict(c.tags)))
+        throw(env, c.copy(n))
         c.count -= n
         if c.count == 0:
             self.carried = None
@@ -397,9 +371,9 @@ class Screen:
             if s is not None:
                 left = inv.add(s)
                 if left and env is not None:
-                    throw(env, ItemStack(s.item, left, s.damage, dict(s.tags)))
+                    throw(env, s.copy(left))
                     left = 0
-                self.work.slots[i] = ItemStack(s.item, left, s.damage, dict(s.tags)) if left else None
+                self.work.slots[i] = s.copy(left) if left else None
 
     def close(self, env: SimEnv) -> None:
         """Put the carried stack and the screen's own slots back into the inventory (or on the ground)."""
@@ -408,7 +382,7 @@ class Screen:
             c = self.carried
             left = inv.pickup(c)
             if left:
-                throw(env, ItemStack(c.item, left, c.damage, dict(c.tags)))
+                throw(env, c.copy(left))
             env.emit(f"return_item:{c.item}")
             self.carried = None
         self._return_work(inv, env)
