@@ -43,6 +43,16 @@ def click(env, button: str = "attack", shift: bool = False) -> list[str]:
     return info["events"]
 
 
+def open_inventory(env, stacks: dict[int, tuple[str, int]]):
+    """Put ``stacks`` (inventory slot -> item, count) in, then open the inventory with its key; the inventory and
+    the screen."""
+    inv = env.player.inventory
+    for slot, (item, count) in stacks.items():
+        inv.slots[slot] = ItemStack(item, count)
+    env.step(act(inventory=1))
+    return inv, env.player.gui
+
+
 def total(env, item: str) -> int:
     g = env.player.gui
     inv = env.player.inventory
@@ -83,12 +93,7 @@ def test_camera_moves_the_cursor_by_the_amount_it_says_and_not_the_view(env):
 
 
 def test_left_click_picks_up_places_merges_and_swaps(env):
-    inv = env.player.inventory
-    inv.slots[9] = ItemStack("oak_planks", 10)
-    inv.slots[10] = ItemStack("oak_planks", 60)
-    inv.slots[11] = ItemStack("stick", 3)
-    env.step(act(inventory=1))
-    g = env.player.gui
+    inv, g = open_inventory(env, {9: ("oak_planks", 10), 10: ("oak_planks", 60), 11: ("stick", 3)})
     point(env, "inventory", 9)
     ev = click(env)
     assert g.carried.count == 10 and inv.slots[9] is None and "take_item:inventory:oak_planks" in ev
@@ -106,10 +111,7 @@ def test_left_click_picks_up_places_merges_and_swaps(env):
 
 
 def test_right_click_takes_half_and_puts_one(env):
-    inv = env.player.inventory
-    inv.slots[9] = ItemStack("oak_planks", 7)
-    env.step(act(inventory=1))
-    g = env.player.gui
+    inv, g = open_inventory(env, {9: ("oak_planks", 7)})
     point(env, "inventory", 9)
     click(env, "use")
     assert g.carried.count == 4 and inv.slots[9].count == 3     # half, rounded up, to the cursor
@@ -124,9 +126,7 @@ def test_right_click_takes_half_and_puts_one(env):
 
 
 def test_shift_click_moves_between_sections(env):
-    inv = env.player.inventory
-    inv.slots[20] = ItemStack("stick", 5)
-    env.step(act(inventory=1))
+    inv, _ = open_inventory(env, {20: ("stick", 5)})
     point(env, "inventory", 20)
     click(env, shift=True)                                # main -> hotbar
     assert inv.slots[20] is None and sum(s.count for s in inv.slots[:9] if s) == 5
@@ -148,11 +148,7 @@ def test_shift_click_moves_between_sections(env):
 
 
 def test_output_slot_crafts_only_gives_and_shift_crafts_all(env):
-    inv = env.player.inventory
-    inv.slots[9] = ItemStack("oak_planks", 3)
-    inv.slots[10] = ItemStack("stick", 1)
-    env.step(act(inventory=1))
-    g = env.player.gui
+    inv, g = open_inventory(env, {9: ("oak_planks", 3), 10: ("stick", 1)})
     for i in (0, 2):                                      # two planks stacked vertically: sticks
         point(env, "inventory", 9)
         click(env, "use") if g.carried is None else None
@@ -178,10 +174,7 @@ def test_output_slot_crafts_only_gives_and_shift_crafts_all(env):
 
 
 def test_recipe_book_fills_the_grid_and_shift_click_crafts_what_fits(env):
-    inv = env.player.inventory
-    inv.slots[9] = ItemStack("oak_planks", 64)
-    env.step(act(inventory=1))
-    g = env.player.gui
+    inv, g = open_inventory(env, {9: ("oak_planks", 64)})
     point(env, "book")
     ev = click(env)
     assert "click_button:recipe_book" in ev and g.book_open
@@ -315,10 +308,7 @@ def test_chest_holds_items_between_openings(env):
 
 
 def test_malformed_gui_input_loses_nothing(env):
-    inv = env.player.inventory
-    inv.slots[9] = ItemStack("oak_planks", 20)
-    env.step(act(inventory=1))
-    g = env.player.gui
+    inv, g = open_inventory(env, {9: ("oak_planks", 20)})
     x0, y0, x1, y1 = layout.window_rect("inventory", False)
     g.cursor = [x0 + 60.0, y0 + 161.0]                 # on the window, between the player box and the slots
     assert g.hovered() is None
@@ -336,10 +326,7 @@ def test_malformed_gui_input_loses_nothing(env):
 
 
 def test_click_outside_the_window_throws_the_stack_into_the_world(env):
-    inv = env.player.inventory
-    inv.slots[9] = ItemStack("oak_planks", 20)
-    env.step(act(inventory=1))
-    g = env.player.gui
+    inv, g = open_inventory(env, {9: ("oak_planks", 20)})
     point(env, "inventory", 9)
     click(env)
     g.cursor = [5.0, 5.0]
