@@ -137,3 +137,12 @@ def write_text(out: Path, text: str) -> None:
         os.replace(tmp, out)
     except OSError as e:
         raise click.ClickException(f"cannot write {out}: {e.strerror or e}") from None
+
+
+def echo_or_write(text: str, out: Optional[Path], wrote: str) -> None:
+    """``text`` on stdout, or written to the file ``out`` (as :func:`write_text` does) with ``wrote`` on stderr."""
+    if out is None:
+        click.echo(text, nl=False)
+        return
+    write_text(out, text)
+    click.echo(wrote, err=True)

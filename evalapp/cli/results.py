@@ -10,7 +10,7 @@ import click
 from ..errors import EvalappError
 from ..names import WholeNumber
 from ..store.db import safe_url
-from .instance import _cfg, _db, write_text
+from .instance import _cfg, _db, echo_or_write
 
 FORMATS = ["table", "json", "csv", "markdown", "latex"]
 
@@ -64,11 +64,7 @@ def export_judgments_cmd(ctx: click.Context, fmt: str, study: Optional[str], out
     from ..arena.exports import export_judgments
 
     text = export_judgments(_db(ctx), fmt, study=study)
-    if out is None:
-        click.echo(text, nl=False)
-        return
-    write_text(out, text)
-    click.echo(f"wrote {text.count(chr(10)) - (1 if fmt == 'csv' else 0)} judgments to {out}", err=True)
+    echo_or_write(text, out, f"wrote {text.count(chr(10)) - (1 if fmt == 'csv' else 0)} judgments to {out}")
 
 
 @export_group.command("annotators", epilog="Example: evalapp export annotators --study crowd-1 --format csv --out pay.csv")
@@ -81,12 +77,7 @@ def export_annotators_cmd(ctx: click.Context, study: str, fmt: str, out: Optiona
     accuracy, flags, excluded, completion code given."""
     from ..arena.payments import export_annotators
 
-    text = export_annotators(_db(ctx), study, fmt)
-    if out is None:
-        click.echo(text, nl=False)
-        return
-    write_text(out, text)
-    click.echo(f"wrote the annotators of {study} to {out}", err=True)
+    echo_or_write(export_annotators(_db(ctx), study, fmt), out, f"wrote the annotators of {study} to {out}")
 
 
 @export_group.command("rollouts", epilog="Example: evalapp export rollouts --format minestudio --out trajectories/")

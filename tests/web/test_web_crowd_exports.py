@@ -4,6 +4,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+from pathlib import Path
 
 from click.testing import CliRunner
 
@@ -64,6 +65,10 @@ def test_payment_export_and_every_count_agree(arena):
     assert r.exit_code == 0, r.output
     rows = list(csv.DictReader(io.StringIO(r.output)))
     assert rows[0]["participant_id"] == "alice" and rows[0]["completion_code"] == "PAYME"
+    out = Path(arena.app.config["INSTANCE"]) / "pay" / "crowd.csv"
+    to_file = CliRunner().invoke(main, [*inst, "export", "annotators", "--study", "crowd", "--out", str(out)])
+    assert to_file.exit_code == 0 and f"wrote the annotators of crowd to {out}" in to_file.output, to_file.output
+    assert out.read_text(encoding="utf-8") == r.output
     bad = CliRunner().invoke(main, [*inst, "export", "annotators", "--study", "nope"])
     assert bad.exit_code == 1 and "no study called 'nope'" in bad.output
 
