@@ -13,7 +13,7 @@ import pytest
 from sqlalchemy import func, select
 
 from tests.helpers.arena import Arena
-from tests.helpers.browser import chromium_profile, serving, shoot, signed_in
+from tests.helpers.browser import chromium_profile, serving, shoot, signed_in_page
 from evalapp.store.models import Assignment, Judgment
 
 pytestmark = pytest.mark.browser
@@ -133,7 +133,7 @@ def test_levels_and_ties_in_the_browser(served, browser_context, tmp_path):
     arena, base = served
     arena.set_study(allow_ties=True, ask_levels=True)
     _, token = arena.annotator("bob")
-    page = signed_in(browser_context, base, token)
+    page = signed_in_page(browser_context, base, token)
     page.wait_for_function(BOTH_PLAYING, timeout=20000)
     assert page.locator("#btn-tie").is_visible()
     assert page.locator("#btn-tie").is_disabled()  # levels first
@@ -184,7 +184,7 @@ def test_admin_creates_a_study_in_the_browser_and_its_link_serves_only_it(served
                                                                        "active", True)
 
     _, alice = arena.annotator("alice")
-    judge = signed_in(browser_context, base, alice)
+    judge = signed_in_page(browser_context, base, alice)
     judge.goto(link)
     judge.wait_for_function(BOTH_PLAYING, timeout=20000)
     assert judge.locator("#task-title").inner_text() == "Build snow golems"

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from tests.helpers.arena import Arena
-from tests.helpers.browser import SIZES, chromium, serving, shoot, signed_in
+from tests.helpers.browser import SIZES, chromium, serving, shoot, signed_in_page
 
 pytestmark = pytest.mark.browser
 
@@ -30,7 +30,7 @@ def browser():
 
 
 def _signed_in(browser, base: str, token: str, size: tuple[int, int]):
-    page = signed_in(browser, base, token, viewport={"width": size[0], "height": size[1]})  # at /judge
+    page = signed_in_page(browser, base, token, viewport={"width": size[0], "height": size[1]})  # at /judge
     assert page.evaluate(NEXT_STATUS) == 200
     return page
 

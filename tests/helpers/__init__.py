@@ -7,5 +7,7 @@ in pyproject.toml.
 - ``videos``: real video files (H.264 with agent-naming metadata, OpenCV mp4v, VP9, corrupt) and a decoder probe
 - ``rollout``: `evalapp ...` run in-process, the rollout rows of a database, the files of a video store, a clip
 - ``sim``: staging the embedded world (give an item, place the player, step with one action)
+- ``browser``: the app served by waitress in a thread, Debian's Chromium (plain or on a profile), a signed-in
+  page, screenshots
 - ``instance``: the initialised instance that the ``make_instance`` fixture of tests/conftest.py returns
 """

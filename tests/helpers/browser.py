@@ -76,7 +76,7 @@ def chromium_profile(profile: Path, *, autoplay: bool = False, **options) -> Ite
             ctx.close()
 
 
-def signed_in(opener, base: str, token: str, **page_options):
+def signed_in_page(opener, base: str, token: str, **page_options):
     """A new page of ``opener`` (a Browser or a BrowserContext) that opened the annotator's login link
     (which redirects to /judge); ``page_options`` are Playwright's ``new_page`` options (``viewport=...``)."""
     page = opener.new_page(**page_options)

@@ -8,7 +8,7 @@ from contextlib import contextmanager
 
 import pytest
 
-from tests.helpers.browser import chromium, serving, signed_in
+from tests.helpers.browser import chromium, serving, signed_in_page
 from tests.helpers.rollout import evalapp
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
@@ -23,7 +23,7 @@ def playing(app, tmp_path):
     with serving(app, threads=8) as base:
         try:
             with chromium() as browser:
-                page = signed_in(browser, base, token, viewport={"width": 1280, "height": 720})
+                page = signed_in_page(browser, base, token, viewport={"width": 1280, "height": 720})
                 page.goto(f"{base}/play?task=collect_wood")
                 yield page
         finally:

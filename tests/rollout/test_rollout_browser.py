@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from tests.helpers.browser import chromium_profile, serving, signed_in
+from tests.helpers.browser import chromium_profile, serving, signed_in_page
 from tests.helpers.rollout import evalapp
 
 pytestmark = pytest.mark.browser
@@ -18,7 +18,7 @@ def test_chromium_plays_a_rollout_video(app, tmp_path):
     assert r.exit_code == 0 and "made 2 videos" in r.output, r.output
     _, token = create_annotator(app.extensions["evalapp.db"], "viewer")
     with serving(app) as base, chromium_profile(tmp_path / "profile", autoplay=True) as ctx:
-        page = signed_in(ctx, base, token)
+        page = signed_in_page(ctx, base, token)
         url = page.evaluate("async () => (await (await fetch('/api/next')).json()).left.url")
         page.evaluate("""(url) => { const v = document.createElement('video'); v.id = 'rv'; v.muted = true;
                          v.src = url; document.body.appendChild(v); v.play(); }""", url)
