@@ -35,4 +35,4 @@ test-slow: $(VENV)/.test chromium
 	OMP_NUM_THREADS=1 $(BIN)/pytest -n 2 -q -m slow  # one BLAS/torch thread per xdist worker: 2 workers on 2 cores
 
 bench: $(VENV)/.test
-	for b in benchmarks/*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+	for b in benchmarks/[!_]*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done  # _*.py: shared modules

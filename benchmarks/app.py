@@ -32,7 +32,6 @@ import json
 import os
 import random
 import shutil
-import subprocess
 import sys
 import tempfile
 import threading
@@ -41,6 +40,7 @@ from datetime import timedelta
 from pathlib import Path
 
 import numpy as np
+from _loopback import free_port, start_server, stop_server
 
 AGENTS = ("GROOT", "VPT(bc)", "STEVE-1", "random", "scripted")
 VIDEOS_PER_AGENT_TASK = 3
@@ -167,14 +167,6 @@ def serve(instance: str, port: int, threads: int) -> None:
     print(f"server warmed {', '.join(warmed)} in {time.perf_counter() - t0:.2f} s", flush=True)
     waitress_serve(app, host="127.0.0.1", port=port, threads=threads, connection_limit=1000, channel_timeout=120,
                    ident="")
-
-
-def free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class Annotator(threading.Thread):
@@ -361,20 +353,12 @@ def run(args, preload: int) -> dict:
           f"{VIDEOS_PER_AGENT_TASK} videos, {args.annotators} annotators, {preload} preloaded judgments, scheduler {args.scheduler}")
 
     port = free_port()
-    server = subprocess.Popen([sys.executable, __file__, "--serve", str(instance), str(port), str(args.threads)])
+    server = start_server([sys.executable, __file__, "--serve", str(instance), str(port), str(args.threads)], port,
+                          "/api/next", timeout=30)
+    if server is None:
+        print("the server did not start", file=sys.stderr)
+        return {"ok": False}
     try:
-        deadline = time.time() + 30
-        while True:
-            try:
-                c = http.client.HTTPConnection("127.0.0.1", port, timeout=2)
-                c.request("GET", "/api/next")
-                c.getresponse().read()
-                break
-            except OSError:
-                if time.time() > deadline or server.poll() is not None:
-                    print("the server did not start", file=sys.stderr)
-                    return {"ok": False}
-                time.sleep(0.2)
         start = time.perf_counter()
         until = start + args.warmup + args.seconds
         spread = min(args.warmup, max(args.think, 0.5))
@@ -389,8 +373,7 @@ def run(args, preload: int) -> dict:
         probe.join()
         elapsed = time.perf_counter() - start - args.warmup
     finally:
-        server.terminate()
-        server.wait(timeout=10)
+        stop_server(server)
 
     confirmed = {a: j for w in workers for a, j in w.confirmed.items()}
     measured_judgments = sum(len(w.post_ms) for w in workers)

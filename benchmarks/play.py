@@ -16,12 +16,13 @@ import argparse
 import http.client
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import threading
 import time
 from pathlib import Path
+
+from _loopback import free_port, start_server, stop_server
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -130,32 +131,19 @@ def percentile(xs: list[float], p: float) -> float:
 def bench(players: int, args: argparse.Namespace) -> dict:
     with tempfile.TemporaryDirectory(prefix="evalapp-play-bench-") as tmp:
         tokens = prepare(Path(tmp), players)
-        import socket
-
-        with socket.socket() as sock:
-            sock.bind(("127.0.0.1", 0))
-            port = sock.getsockname()[1]
-        server = subprocess.Popen([sys.executable, __file__, "--serve", tmp, str(port), args.size])
+        port = free_port()
+        server = start_server([sys.executable, __file__, "--serve", tmp, str(port), args.size], port,
+                              "/static/play.js", timeout=60)
+        if server is None:
+            raise SystemExit("the server did not start")
         try:
-            deadline = time.time() + 60
-            while True:
-                try:
-                    c = http.client.HTTPConnection("127.0.0.1", port, timeout=2)
-                    c.request("GET", "/static/play.js")
-                    c.getresponse().read()
-                    break
-                except OSError:
-                    if time.time() > deadline or server.poll() is not None:
-                        raise SystemExit("the server did not start") from None
-                    time.sleep(0.2)
             ps = [Player(port, t, args.warmup, args.seconds) for t in tokens]
             for p in ps:
                 p.start()
             for p in ps:
                 p.join()
         finally:
-            server.terminate()
-            server.wait(timeout=10)
+            stop_server(server)
     lat = [x for p in ps for x in p.latencies]
     return {"players": players, "fps": [p.frames / args.seconds for p in ps],
             "sps": [p.steps / args.seconds for p in ps], "p50": percentile(lat, 50),
