@@ -4,15 +4,12 @@ redirect to the completion URL; the same ids again resume the same annotator; a 
 first one's pairs or progress; a desktop-only study tells a phone participant before they start."""
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 from sqlalchemy import func, select
 
 from evalapp.arena.studies import create_study
 from evalapp.store.models import Assignment, Judgment, Participant
-from tests.helpers.arena import Arena
-from tests.helpers.browser import SIZES, chromium, serving, shoot
+from tests.helpers.browser import SIZES, chromium, served_arena, shoot
 
 pytestmark = pytest.mark.browser
 
@@ -21,10 +18,8 @@ NO_SIDEWAYS = "() => document.documentElement.scrollWidth <= window.innerWidth"
 
 @pytest.fixture
 def served(app, tmp_path):
-    arena = Arena(app, Path(app.config["VIDEO_DIR"]))
-    arena.import_videos(tmp_path / "incoming", per=2, seconds=1.5)
-    with serving(app) as base:
-        yield arena, base
+    with served_arena(app, tmp_path / "incoming", per=2, seconds=1.5) as served:
+        yield served
 
 
 @pytest.fixture

@@ -7,13 +7,11 @@ $EVALAPP_SCREENSHOTS when set, for a person to look at).
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import pytest
 from sqlalchemy import func, select
 
-from tests.helpers.arena import Arena
-from tests.helpers.browser import chromium_profile, serving, shoot, signed_in_page
+from tests.helpers.browser import chromium_profile, served_arena, shoot, signed_in_page
 from evalapp.store.models import Assignment, Judgment
 
 pytestmark = pytest.mark.browser
@@ -28,10 +26,8 @@ TIMES = "() => [document.getElementById('video-left').currentTime, document.getE
 @pytest.fixture
 def served(app, tmp_path):
     """The populated app served by waitress on a free loopback port."""
-    arena = Arena(app, Path(app.config["VIDEO_DIR"]))
-    arena.import_videos(tmp_path / "incoming", per=2, seconds=4.0)
-    with serving(app) as base:
-        yield arena, base
+    with served_arena(app, tmp_path / "incoming", per=2, seconds=4.0) as served:
+        yield served
 
 
 @pytest.fixture

@@ -3,12 +3,9 @@ annotators' open browser sessions get 401 on their next request. Screenshots of 
 go to tmp_path (and to $EVALAPP_SCREENSHOTS when set)."""
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
-from tests.helpers.arena import Arena
-from tests.helpers.browser import SIZES, chromium, serving, shoot, signed_in_page
+from tests.helpers.browser import SIZES, chromium, served_arena, shoot, signed_in_page
 
 pytestmark = pytest.mark.browser
 
@@ -17,10 +14,8 @@ NEXT_STATUS = "() => fetch('/api/next').then(r => r.status)"
 
 @pytest.fixture
 def served(app, tmp_path):
-    arena = Arena(app, Path(app.config["VIDEO_DIR"]))
-    arena.import_videos(tmp_path / "incoming", per=1)
-    with serving(app) as base:
-        yield arena, base
+    with served_arena(app, tmp_path / "incoming", per=1) as served:
+        yield served
 
 
 @pytest.fixture

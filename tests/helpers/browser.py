@@ -47,6 +47,18 @@ def serving(app, threads: int = 4) -> Iterator[str]:
 
 
 @contextmanager
+def served_arena(app, incoming: Path, **videos) -> Iterator[tuple]:
+    """The app with videos made in ``incoming`` and imported (``Arena.import_videos(incoming, **videos)``), served
+    as :func:`serving` does: the :class:`~tests.helpers.arena.Arena` and the base URL."""
+    from tests.helpers.arena import Arena
+
+    arena = Arena(app, Path(app.config["VIDEO_DIR"]))
+    arena.import_videos(incoming, **videos)
+    with serving(app) as base:
+        yield arena, base
+
+
+@contextmanager
 def chromium(*, autoplay: bool = False) -> Iterator:
     """A headless Chromium ``Browser`` (each ``new_context``/``new_page`` starts with no cookies)."""
     from playwright.sync_api import sync_playwright
