@@ -43,6 +43,7 @@ from datetime import timedelta
 from pathlib import Path
 
 import numpy as np
+from _loopback import free_port, stop_server
 
 AGENTS = ("GROOT", "VPT(bc)", "STEVE-1", "random", "scripted")
 VIDEOS_PER_AGENT_TASK = 3
@@ -175,14 +176,6 @@ def serve(instance: str, port: int, threads: int, reuse_port: bool = False) -> N
     else:
         where = {"host": "127.0.0.1", "port": port}
     waitress_serve(app, threads=threads, connection_limit=1000, channel_timeout=120, ident="", **where)
-
-
-def free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def wait_for_servers(servers: list, port: int, timeout: float = 60.0) -> bool:
@@ -419,9 +412,7 @@ def run(args, preload: int) -> dict:
         elapsed = time.perf_counter() - start - args.warmup
     finally:
         for server in servers:
-            server.terminate()
-        for server in servers:
-            server.wait(timeout=10)
+            stop_server(server)
 
     confirmed = {a: j for w in workers for a, j in w.confirmed.items()}
     measured_judgments = sum(len(w.post_ms) for w in workers)
