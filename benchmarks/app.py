@@ -327,7 +327,7 @@ def main() -> int:
     ap.add_argument("--processes", type=int, default=1,
                     help="server processes on one port (SO_REUSEPORT, as `evalapp serve --processes N`)")
     ap.add_argument("--database", choices=("sqlite", "postgresql"), default="sqlite",
-                    help="the store (postgresql: not available in this checkout yet, see docs/deploy.md)")
+                    help="the store (postgresql: a throwaway cluster started as the tests start it, fsync off)")
     ap.add_argument("--warmup", type=float, default=3.0,
                     help="seconds at the start (annotators arriving, caches filling) left out of the latencies")
     ap.add_argument("--preload", type=int, default=0, help="judgments stored beforehand by other annotators")
@@ -345,8 +345,7 @@ def main() -> int:
     if args.processes < 1:
         ap.error(f"--processes must be at least 1, got {args.processes}")
     if args.database == "postgresql":
-        ap.error("--database postgresql: this checkout has no PostgreSQL store set-up to benchmark against yet "
-                 "(EVALAPP_DATABASE_URL support and a throwaway server land with issue 19's PostgreSQL part)")
+        return on_postgresql(args)
     if not args.compare_preload:
         return 0 if run(args, args.preload)["ok"] else 1
     try:
@@ -372,6 +371,27 @@ def main() -> int:
     print("(p99/static: /api/next's p99 over a static file's p99 measured at the same time, the figure that"
           " survives a loaded machine)")
     return 0 if all(r.get("ok") for r in results) else 1
+
+
+def on_postgresql(args) -> int:
+    """One run against a throwaway PostgreSQL cluster (tests/helpers/postgres.py: Debian's server, a Unix socket,
+    fsync and synchronous commit off, so the figures are the app's, not a disk's); the servers find it through
+    EVALAPP_DATABASE_URL, as a deployment does (docs/deploy.md)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from tests.helpers.postgres import NoPostgres, start
+
+    try:
+        cluster = start()
+    except NoPostgres as e:
+        print(f"PostgreSQL cannot be started here: {e}", file=sys.stderr)
+        return 1
+    try:
+        os.environ["EVALAPP_DATABASE_URL"] = cluster.new_database("bench")
+        print(f"database: {os.environ['EVALAPP_DATABASE_URL']} (throwaway cluster, fsync off)")
+        return 0 if run(args, args.preload)["ok"] else 1
+    finally:
+        os.environ.pop("EVALAPP_DATABASE_URL", None)
+        cluster.stop()
 
 
 def run(args, preload: int) -> dict:

@@ -7,6 +7,7 @@ from typing import Optional
 
 import click
 
+from ..names import WholeNumber
 from .evaluate import AGENTS, SWEEP
 from .references import SEARCH_STEPS
 
@@ -35,18 +36,18 @@ def _checkpoints(items: tuple[str, ...]) -> dict[str, str]:
                "collect_dirt --steps 200 --out /tmp/eval")
 @click.option("--tasks", default="shared", show_default=True,
               help="shared (every shared-start task) or comma-separated shared-start task ids.")
-@click.option("--episodes", default=10, show_default=True, type=click.IntRange(min=1), help="Worlds per task.")
-@click.option("--steps", default=300, show_default=True, type=click.IntRange(min=1), help="Steps per episode.")
-@click.option("--seed", default=0, show_default=True, type=int, help="Base seed of the evaluation worlds.")
-@click.option("--refs-per-task", default=10, show_default=True, type=click.IntRange(min=1),
+@click.option("--episodes", default=10, show_default=True, type=WholeNumber(1), help="Worlds per task.")
+@click.option("--steps", default=300, show_default=True, type=WholeNumber(1), help="Steps per episode.")
+@click.option("--seed", default=0, show_default=True, type=WholeNumber(), help="Base seed of the evaluation worlds.")
+@click.option("--refs-per-task", default=10, show_default=True, type=WholeNumber(1),
               help="Reference videos per task (episode k is given reference k mod this; all go into the goal space).")
-@click.option("--ref-steps", default=SEARCH_STEPS, show_default=True, type=click.IntRange(min=1),
+@click.option("--ref-steps", default=SEARCH_STEPS, show_default=True, type=WholeNumber(1),
               help="Most steps an expert gets to show its task in a reference video.")
 @click.option("--lambdas", default=",".join(map(str, SWEEP)), show_default=True,
               help="Condition scales of GROOT's sweep.")
 @click.option("--compose", default="", help="Task pairs for composed references, A+B,C+D (default: consecutive "
               "pairs of --tasks).")
-@click.option("--tv-steps", default=100, show_default=True, type=click.IntRange(min=1),
+@click.option("--tv-steps", default=100, show_default=True, type=WholeNumber(1),
               help="Steps of the goal-TV measurement (button distributions under two tasks' references).")
 @click.option("--agents", default=",".join(AGENTS), show_default=True, help="Built-in agents to evaluate.")
 @click.option("--checkpoint", "checkpoints", multiple=True,
@@ -54,7 +55,7 @@ def _checkpoints(items: tuple[str, ...]) -> dict[str, str]:
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for evaluation.json, the figures and the reference cache.")
 @click.option("--json", "as_json", is_flag=True, help="Print the whole result as JSON.")
-@click.option("--threads", default=1, show_default=True, type=click.IntRange(min=1), help="torch CPU threads.")
+@click.option("--threads", default=1, show_default=True, type=WholeNumber(1), help="torch CPU threads.")
 def evaluate_cmd(tasks: str, episodes: int, steps: int, seed: int, refs_per_task: int, ref_steps: int, lambdas: str,
                  compose: str, tv_steps: int, agents: str, checkpoints: tuple[str, ...], out: Optional[Path], as_json: bool,
                  threads: int) -> None:
