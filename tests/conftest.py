@@ -42,6 +42,8 @@ def pytest_generate_tests(metafunc):
     path = Path(str(metafunc.definition.path)).resolve()
     area = path.relative_to(TESTS).parts[0] if path.is_relative_to(TESTS) else ""
     backends = _backends(metafunc.config)
+    if metafunc.definition.get_closest_marker("sqlite_only"):
+        return
     if area in DATABASE_AREAS and backends != ["sqlite"]:
         metafunc.parametrize("database", backends, indirect=True)
 

@@ -152,6 +152,7 @@ def run_episode(job: EpisodeJob) -> dict:
     from groot.data import write_episode
 
     from ..sim.env import make_env
+    from ..sim.tasks.base import finished
     from .agents import SETTINGS
     from .policies import random_action
 
@@ -197,8 +198,7 @@ def run_episode(job: EpisodeJob) -> dict:
         if scored:
             level = max(level, int(info.get("level", 0) or 0))
             success = success or bool(info.get("success"))
-            # linger after the top rung, not after success: smelt_food's success (the paper's) is rung 3 of 5
-            if level >= int(info.get("max_level", 0) or 0) and top_at is None:
+            if finished(info) and top_at is None:  # linger after the top rung and success, whichever comes last
                 top_at = t
         if trunc or (top_at is not None and t - top_at >= LINGER):
             break

@@ -169,6 +169,8 @@ def _expert_clip(task: str, biome: Optional[str], seed: int, size: tuple[int, in
 
 def _film_expert(env: SimEnv, expert: Expert, search_steps: int) -> tuple[np.ndarray, int, bool]:
     """The 128 frames up to the expert's best level in ``env`` (its first 128 if it never progressed)."""
+    from ..sim.tasks.base import finished
+
     obs, info = env.reset()
     expert.reset(env)
     buf: deque = deque(maxlen=FRAMES)
@@ -183,8 +185,7 @@ def _film_expert(env: SimEnv, expert: Expert, search_steps: int) -> tuple[np.nda
         if lvl > best_level:
             best_level, success = lvl, bool(info.get("success"))
             best_clip = list(buf) if len(first) >= FRAMES else None  # None: the first 128 frames show it
-        # stop at the top rung, which for smelt_food comes after success (the paper's success is its rung 3 of 5)
-        if trunc or (lvl >= int(info.get("max_level", 0)) and len(first) >= FRAMES):
+        if trunc or (finished(info) and len(first) >= FRAMES):  # top rung and success, whichever comes last
             break
     clip = best_clip if best_clip is not None else first
     return np.stack(clip), best_level, success

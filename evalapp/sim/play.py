@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .actions import BUTTONS, noop
+from .tasks.base import finished
 
 if TYPE_CHECKING:
     from .env import SimEnv
@@ -81,8 +82,8 @@ class Episode:
 def play(task_id: str, policy: str = "scripted", seed: int = 0, steps: int = 600,
          render_size: tuple[int, int] = (640, 360), on_frame: Callable[[np.ndarray], object] | None = None,
          until_top: bool = False) -> Episode:
-    """Run ``steps`` steps (or until truncation, or with ``until_top`` until the task's top rung, after which no
-    level can rise: the step of success for every task but smelt_food, whose success, the paper's, is rung 3 of 5);
+    """Run ``steps`` steps (or until truncation, or with ``until_top`` until the task's top rung and its success are
+    both reached: :func:`~.tasks.base.finished`);
     ``on_frame(pov)`` gets every frame, the first included."""
     from .env import make_env
     env = make_env(task_id, seed=seed, render_size=render_size, max_steps=steps)
@@ -97,7 +98,7 @@ def play(task_id: str, policy: str = "scripted", seed: int = 0, steps: int = 600
         events.append(info["events"])
         if on_frame is not None:
             on_frame(obs["pov"])
-        if truncated or (until_top and info["level"] >= info["max_level"]):
+        if truncated or (until_top and finished(info)):
             break
     return Episode(task_id, seed, len(events), int(info["level"]), int(info["max_level"]), bool(info["success"]),
                    events)

@@ -11,6 +11,10 @@ import pytest
 from tests.helpers import fuzz
 from tests.helpers.fuzzer import Probe, build
 
+# The sweep puts the database back after every request that wrote by restoring a SQLite backup (tests/helpers/
+# fuzz.py Snapshot), which has no PostgreSQL counterpart here; what PostgreSQL refuses that SQLite takes (NUL bytes,
+# ids past its 32-bit integer) is tested on both backends by tests/web/test_web_values.py.
+pytestmark = pytest.mark.sqlite_only
 
 @pytest.fixture
 def fuzzer(arena, tmp_path):

@@ -133,6 +133,13 @@ def apply_precondition(env: SimEnv, pre: Precondition, rng: np.random.Generator)
 TASKS: dict[str, Task] = {}
 
 
+def finished(info: dict) -> bool:
+    """Whether an episode has nothing left to show: the task's top rung and its success (the paper's) are both
+    reached. Neither implies the other: smelt_food's success is its rung 3 of 5, and sleep_on_the_bed's top rung
+    (lying down) comes before its success (the night skipped)."""
+    return int(info.get("level", 0) or 0) >= int(info.get("max_level", 0) or 0) and bool(info.get("success"))
+
+
 def register(cls: type) -> type:
     """Class decorator: instantiate and add the task to ``TASKS``."""
     inst = cls()
