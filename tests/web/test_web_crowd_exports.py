@@ -28,6 +28,22 @@ def _judge(c, n, outcome="left"):
         assert vote(c, pair["assignment"], outcome).status_code == 201
 
 
+def _judge_preferring(arena, c, n):
+    """n votes, each for the side whose agent's name sorts first: a consistent preference, so the others' consensus
+    has a favourite in every agent pair (always "left" has none once sides are counterbalanced)."""
+    from sqlalchemy import select
+
+    from evalapp.store.models import Agent, Assignment, Video
+
+    for _ in range(n):
+        pair = c.get("/api/next").get_json()
+        with arena.db.session() as s:
+            a = s.get(Assignment, pair["assignment"])
+            names = [s.scalar(select(Agent.name).join(Video, Video.agent_id == Agent.id).where(Video.id == v))
+                     for v in (a.left_video_id, a.right_video_id)]
+        assert vote(c, pair["assignment"], "left" if names[0] <= names[1] else "right").status_code == 201
+
+
 def _counted(db) -> tuple[int, int, int, int]:
     board = leaderboard(db, "crowd", bootstrap=0)
     rows = list(csv.DictReader(io.StringIO(export_judgments(db, "csv", study="crowd"))))
@@ -78,7 +94,7 @@ def test_admin_annotators_page_shows_the_outlier_test_with_exclude(arena):
     crowd_study(arena, quota=12)
     _, token = arena.annotator("boss", is_admin=True)
     for who in ("p1", "p2", "p3"):
-        _judge(participant(arena.app, "crowd", ids(who)), 12)
+        _judge_preferring(arena, participant(arena.app, "crowd", ids(who)), 12)
     admin = signed_in(arena.app, token)
     page = admin.get("/admin/annotators?study=crowd").get_data(as_text=True)
     assert "Consensus agreement" in page and 'class="outlier" data-outlier=' in page
