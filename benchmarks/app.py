@@ -28,12 +28,10 @@ study's protocol (the queue of ``balanced``/``active``, repeats and gold pairs a
 from __future__ import annotations
 
 import argparse
-import hashlib
 import http.client
 import json
 import os
 import random
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -81,6 +79,8 @@ def prepare(instance: Path, annotators: int, preload: int, scheduler: str = "uni
     from evalapp.store.studies import ensure_default_study
     from evalapp.store.models import Assignment, GoldPair, Judgment, Study, Task, Video, utcnow
     from evalapp.store.setup import init_db
+    from evalapp.store.video_format import SERVING
+    from evalapp.store.videos import store_video
 
     cfg = config.default_config(instance)
     video_dir = Path(cfg["VIDEO_DIR"])
@@ -94,19 +94,17 @@ def prepare(instance: Path, annotators: int, preload: int, scheduler: str = "uni
         for i in range(VIDEOS_PER_AGENT_TASK):
             src = Path(tmp) / f"clip{i}.mp4"
             make_clip(src, i)
-            sha = hashlib.sha256(src.read_bytes()).hexdigest()
-            rel = f"{sha[:2]}/{sha}.mp4"
-            (video_dir / rel).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(src, video_dir / rel)
-            files.append((sha, rel, (video_dir / rel).stat().st_size))
+            stored = store_video(src, video_dir)  # into the serving format: only such rows are served
+            files.append((stored.sha256, stored.path, stored.probe))
     with db.write() as s:
         tasks = list(s.scalars(select(Task.id)))
         for name in AGENTS:
             agent = get_or_create_agent(s, name)
             for t in tasks:
-                for sha, rel, size in files:
-                    s.add(Video(sha256=sha, source_sha256=sha, agent_id=agent.id, task_id=t, path=rel, duration_s=2.0,
-                                frames=20, width=64, height=64, codec="h264", size_bytes=size, origin="demo"))
+                for sha, rel, p in files:
+                    s.add(Video(sha256=sha, source_sha256=sha, agent_id=agent.id, task_id=t, path=rel,
+                                duration_s=p.duration_s, frames=p.frames, width=p.width, height=p.height, codec=p.codec,
+                                size_bytes=p.size_bytes, origin="demo", format=SERVING.key))
     with db.write() as s:
         st = s.get(Study, study.id)
         st.scheduler, st.repeat_fraction, st.gold_fraction = scheduler, repeat_fraction, gold_fraction
