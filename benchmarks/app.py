@@ -79,7 +79,6 @@ def prepare(instance: Path, annotators: int, preload: int, scheduler: str = "uni
     from evalapp.store.studies import ensure_default_study
     from evalapp.store.models import Assignment, GoldPair, Judgment, Study, Task, Video, utcnow
     from evalapp.store.setup import init_db
-    from evalapp.store.video_format import SERVING
     from evalapp.store.videos import store_video
 
     cfg = config.default_config(instance)
@@ -95,16 +94,15 @@ def prepare(instance: Path, annotators: int, preload: int, scheduler: str = "uni
             src = Path(tmp) / f"clip{i}.mp4"
             make_clip(src, i)
             stored = store_video(src, video_dir)  # into the serving format: only such rows are served
-            files.append((stored.sha256, stored.path, stored.probe))
+            files.append(stored)
     with db.write() as s:
         tasks = list(s.scalars(select(Task.id)))
         for name in AGENTS:
             agent = get_or_create_agent(s, name)
             for t in tasks:
-                for sha, rel, p in files:
-                    s.add(Video(sha256=sha, source_sha256=sha, agent_id=agent.id, task_id=t, path=rel,
-                                duration_s=p.duration_s, frames=p.frames, width=p.width, height=p.height, codec=p.codec,
-                                size_bytes=p.size_bytes, origin="demo", format=SERVING.key))
+                for stored in files:
+                    s.add(Video(**stored.columns(), source_sha256=stored.sha256, agent_id=agent.id, task_id=t,
+                                origin="demo"))
     with db.write() as s:
         st = s.get(Study, study.id)
         st.scheduler, st.repeat_fraction, st.gold_fraction = scheduler, repeat_fraction, gold_fraction

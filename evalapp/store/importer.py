@@ -237,14 +237,11 @@ def import_file(db: Database, video_dir: str | Path, c: Candidate, transcode: bo
     found = _existing(db, c.agent, c.task, Video.sha256, stored.sha256)  # same content, other metadata
     if found is not None:
         return _skip(db, found, trajectory, actions_name)
-    p = stored.probe
     try:
         with db.write() as s:
             agent = get_or_create_agent(s, c.agent, "imported")
-            video = Video(sha256=stored.sha256, source_sha256=source_sha, agent_id=agent.id, task_id=c.task,
-                          original_name=c.label[:500], duration_s=p.duration_s, frames=p.frames, width=p.width,
-                          height=p.height, codec=p.codec, size_bytes=p.size_bytes, path=stored.path, origin=origin,
-                          episode=c.episode, format=stored.format, **_outcome(c.recording))
+            video = Video(**stored.columns(), source_sha256=source_sha, agent_id=agent.id, task_id=c.task,
+                          original_name=c.label[:500], origin=origin, episode=c.episode, **_outcome(c.recording))
             s.add(video)
             s.flush()
             video_id = video.id

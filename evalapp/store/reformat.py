@@ -61,10 +61,8 @@ def reformat_videos(db: Database, video_dir: str | Path,
             continue
         with db.write() as s:
             v = s.get(Video, vid)
-            v.sha256, v.path, v.format = stored.sha256, stored.path, stored.format
-            p = stored.probe
-            v.frames, v.duration_s, v.width, v.height = p.frames, p.duration_s, p.width, p.height
-            v.codec, v.size_bytes = p.codec, p.size_bytes
+            for column, value in stored.columns().items():
+                setattr(v, column, value)
         report.done.append((vid, f"{path or src.name} -> {stored.path}"))
         if progress is not None:
             progress(f"  video {vid}: re-encoded ({stored.probe.frames} frames)")

@@ -62,6 +62,12 @@ class StoredVideo:
     action: str  # "re-encoded" (same codec, size, rate) | "transcoded" (converted into the serving format)
     format: str = ""  # the serving format's key (video_format.SERVING.key), recorded on the row
 
+    def columns(self) -> dict:
+        """The ``Video`` row's columns that describe this file (the rest say whose video it is)."""
+        p = self.probe
+        return {"sha256": self.sha256, "path": self.path, "format": self.format, "duration_s": p.duration_s,
+                "frames": p.frames, "width": p.width, "height": p.height, "codec": p.codec, "size_bytes": p.size_bytes}
+
 
 def sha256_file(path: str | Path, chunk: int = 1 << 20) -> str:
     h = hashlib.sha256()
