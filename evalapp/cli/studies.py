@@ -5,6 +5,7 @@ from typing import Any, Callable, Optional
 
 import click
 
+from ..names import DecimalNumber
 from .instance import _db, echo_rows, echo_table
 
 STUDY_COLUMNS = ["name", "open", "agents", "tasks", "scheduler", "ties", "levels", "repeats", "gold", "public",
@@ -43,8 +44,8 @@ def _study_options(f: Callable) -> Callable:
         click.option("--scheduler", default=None, help="uniform (the paper's), balanced or active."),
         click.option("--ties/--no-ties", "ties", default=None, help="Allow ties (default: forced choice, as the paper)."),
         click.option("--levels/--no-levels", "levels", default=None, help="Also ask the rubric level each video reached."),
-        click.option("--repeat-fraction", type=float, default=None, help="Share of pairs re-served (sides swapped) to measure agreement."),
-        click.option("--gold-fraction", type=float, default=None, help="Share of pairs drawn from the gold pairs."),
+        click.option("--repeat-fraction", type=DecimalNumber(0, 1), default=None, help="Share of pairs re-served (sides swapped) to measure agreement."),
+        click.option("--gold-fraction", type=DecimalNumber(0, 1), default=None, help="Share of pairs drawn from the gold pairs."),
         *CROWD_OPTIONS,
     ]):
         f = opt(f)

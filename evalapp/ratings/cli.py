@@ -13,7 +13,7 @@ from collections.abc import Iterable
 import click
 import numpy as np
 
-from ..names import WholeNumber
+from ..names import DecimalNumber, WholeNumber
 from ..tasks import load_tasks
 from .io import JudgmentFileError, judgment_mask, read_judgments
 from .leaderboard import ELO_ORDERS, FORMATS, build_leaderboard, format_leaderboard
@@ -127,14 +127,14 @@ def _crowd_simulation(strengths: np.ndarray, annotators: int, judgments: int, ra
 @click.option("--judgments", "n", default=3000, show_default=True, type=WholeNumber(1, 10_000_000),
               help="Judgments per study (the horizon).")
 @click.option("--scheduler", default="active", show_default=True, type=click.Choice(sorted(SCHEDULERS)))
-@click.option("--annotator-noise", default=0.0, show_default=True, type=click.FloatRange(0, 1),
+@click.option("--annotator-noise", default=0.0, show_default=True, type=DecimalNumber(0, 1),
               help="Chance of a random answer.")
-@click.option("--position-bias", default=0.0, show_default=True, type=click.FloatRange(0, 1),
+@click.option("--position-bias", default=0.0, show_default=True, type=DecimalNumber(0, 1),
               help="Extra chance of answering 'left'.")
 @click.option("--seed", default=0, show_default=True, type=WholeNumber())
 @click.option("--studies", default=1, show_default=True, type=WholeNumber(1, 100_000))
-@click.option("--top", default=1800.0, show_default=True, help="True Elo of the strongest agent.")
-@click.option("--bottom", default=1420.0, show_default=True, help="True Elo of the weakest agent.")
+@click.option("--top", default=1800.0, show_default=True, type=DecimalNumber(0, 10_000), help="True Elo of the strongest agent.")
+@click.option("--bottom", default=1420.0, show_default=True, type=DecimalNumber(0, 10_000), help="True Elo of the weakest agent.")
 @click.option("--batch", default=10, show_default=True, type=WholeNumber(1, 10_000),
               help="Queue size: judgments between BT refits and tau checkpoints.")
 @click.option("--bootstrap", default=1000, show_default=True, type=WholeNumber(0, 100_000),
@@ -145,9 +145,9 @@ def _crowd_simulation(strengths: np.ndarray, annotators: int, judgments: int, ra
               help="Processes to run the studies in (each study has its own seed: the figures do not change).")
 @click.option("--annotators", default=None, type=WholeNumber(2, 100_000),
               help="A crowd study instead: this many annotators share the judgments; with --random-annotators.")
-@click.option("--random-annotators", default=0.2, show_default=True, type=click.FloatRange(0, 1),
+@click.option("--random-annotators", default=0.2, show_default=True, type=DecimalNumber(0, 1),
               help="With --annotators: the share of annotators who answer at random (the outlier check's prey).")
-@click.option("--outlier-alpha", default=0.01, show_default=True, type=click.FloatRange(1e-9, 0.5),
+@click.option("--outlier-alpha", default=0.01, show_default=True, type=DecimalNumber(0, 0.5, lo_open=True),
               help="With --annotators: the outlier test's false-positive rate.")
 @click.option("--json", "as_json", is_flag=True, help="Print the full summary as JSON.")
 def simulate_cmd(k: int, t: int, n: int, scheduler: str, annotator_noise: float, position_bias: float, seed: int,

@@ -16,7 +16,7 @@ from typing import Any, Mapping, Optional
 import click
 
 from ..errors import EvalappError
-from ..names import WholeNumber
+from ..names import DecimalNumber, WholeNumber
 
 
 BACKENDS = ["local", "embedded", "ray"]
@@ -134,7 +134,7 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
 
 
 @click.command("worker", epilog="Example: evalapp worker --poll 2")
-@click.option("--poll", default=2.0, show_default=True, type=click.FloatRange(0.1, 3600), help="Seconds between polls.")
+@click.option("--poll", default=2.0, show_default=True, type=DecimalNumber(0.1, 3600), help="Seconds between polls.")
 @click.option("--once", is_flag=True, help="Run the jobs queued now, then exit.")
 @click.option("--parent-pid", type=WholeNumber(), default=None, hidden=True, help="Exit when this process is gone.")
 @click.option("--backend", default="local", show_default=True, type=click.Choice(BACKENDS),
@@ -162,8 +162,8 @@ def worker_cmd(ctx: click.Context, poll: float, once: bool, parent_pid: Optional
 @click.argument("name", required=False)
 @click.option("--kind", type=click.Choice(["groot", "scripted", "random", "noop"]), default=None)
 @click.option("--checkpoint", type=click.Path(dir_okay=False, path_type=Path), default=None, help="groot: checkpoint file.")
-@click.option("--cond-scale", type=float, default=None, help="groot: condition scale lambda (default 1.5; 0 = off).")
-@click.option("--temperature", type=float, default=None, help="groot: sampling temperature.")
+@click.option("--cond-scale", type=DecimalNumber(0, 100), default=None, help="groot: condition scale lambda (default 1.5; 0 = off).")
+@click.option("--temperature", type=DecimalNumber(0, 100, lo_open=True), default=None, help="groot: sampling temperature.")
 @click.option("--batch", type=WholeNumber(), default=None, help="groot: episodes per batched forward (default 8).")
 @click.option("--device", default=None, help="groot: torch device (default cpu).")
 @click.option("--file", "file", type=click.Path(dir_okay=False, path_type=Path), default=None,

@@ -7,7 +7,8 @@ from typing import Optional
 
 import click
 
-from ..names import WholeNumber
+from ..errors import InvalidInput
+from ..names import WholeNumber, decimal_number
 from .evaluate import AGENTS, SWEEP
 from .references import SEARCH_STEPS
 
@@ -70,11 +71,10 @@ def evaluate_cmd(tasks: str, episodes: int, steps: int, seed: int, refs_per_task
     task_ids = SHARED_START_TASKS if tasks.strip() == "shared" else tuple(t.strip() for t in tasks.split(",")
                                                                          if t.strip())
     try:
-        lams = tuple(float(x) for x in lambdas.split(",") if x.strip())
-    except ValueError:
-        raise click.BadParameter(f"{lambdas!r}: a comma-separated list of numbers", param_hint="--lambdas") from None
-    if any(x < 0 for x in lams):
-        raise click.BadParameter("condition scales must be >= 0", param_hint="--lambdas")
+        lams = tuple(decimal_number(x, "a condition scale", 0, 100) for x in lambdas.split(",") if x.strip())
+    except InvalidInput as e:
+        raise click.BadParameter(f"{lambdas!r}: a comma-separated list of numbers from 0 to 100 ({e})",
+                                 param_hint="--lambdas") from None
     settings = Settings(tuple(task_ids), episodes, steps, seed, refs_per_task, ref_steps, lams, _pairs(compose),
                         tv_steps)
     specs = resolve_specs([a.strip() for a in agents.split(",") if a.strip()], _checkpoints(checkpoints))
