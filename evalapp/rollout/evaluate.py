@@ -343,7 +343,8 @@ def claims(result: dict) -> dict:
         out["diagonal"] = {"value": sum(best), "threshold": need, "of": len(best), "met": sum(best) >= need}
     sweep = result.get("lambda_sweep")
     if sweep and "0.0" in sweep and len(sweep) > 1:
-        best = max((float(k), v["mean"]) for k, v in sweep.items() if float(k) > 0)
+        # the positive lambda with the highest mean level (the smallest such lambda on a tie)
+        best = max(((float(k), v["mean"]) for k, v in sweep.items() if float(k) > 0), key=lambda kv: (kv[1], -kv[0]))
         out["lambda"] = {"value": {"best_lambda": best[0], "best": best[1], "at_0": sweep["0.0"]["mean"]},
                          "met": best[1] > sweep["0.0"]["mean"]}
     return out

@@ -91,3 +91,19 @@ def test_bad_options_are_one_line_errors(tmp_path):
     assert r.exit_code != 0 and "NAME=FILE" in r.output
     r = evalapp(tmp_path, "evaluate-agents", "--checkpoint", f"GROOT={tmp_path / 'none.pt'}", "--episodes", "1")
     assert r.exit_code != 0 and "none.pt not found" in r.output
+
+
+def test_lambda_claim_takes_the_best_positive_lambda_not_the_largest():
+    """Hand-checked: the sweep measured on 2026-12-17 (0.78 at lambda 0, 0.99 at 0.5, falling to 0.55 at 3) meets
+    the claim through lambda 0.5; a sweep whose positive lambdas all stay at or below lambda 0 does not."""
+    from evalapp.rollout.evaluate import claims
+
+    def sweep(means):
+        return {"lambda_sweep": {str(k): {"mean": v, "per_task": {}} for k, v in means.items()}}
+
+    c = claims(sweep({0.0: 0.78, 0.5: 0.99, 1.0: 0.85, 1.5: 0.55, 2.0: 0.57, 3.0: 0.55}))["lambda"]
+    assert c["value"] == {"best_lambda": 0.5, "best": 0.99, "at_0": 0.78} and c["met"] is True
+    c = claims(sweep({0.0: 0.5, 1.0: 0.5, 2.0: 0.4}))["lambda"]
+    assert c["value"]["best_lambda"] == 1.0 and c["met"] is False  # a tie with lambda 0 is not "higher"
+    c = claims(sweep({0.0: 0.2, 1.0: 0.3, 2.0: 0.3}))["lambda"]
+    assert c["value"]["best_lambda"] == 1.0 and c["met"] is True  # on a tie the smaller lambda is named
