@@ -59,8 +59,10 @@ BUILTIN = {"GROOT": "groot", "VPT(bc)": "groot", "STEVE-1(visual)": "groot", "sc
 # VPT(bc) (the leaderboard's anchor) and its goal-image twin STEVE-1(visual); `make run` films all three.
 BUNDLED_FILES = {"GROOT": "groot-small-skillforge.pt", "VPT(bc)": "vpt-bc-small-skillforge.pt",
                  "STEVE-1(visual)": "steve1-visual-small-skillforge.pt"}
-# VPT(bc) has no goal input, so it gets no bias video either (its condition scale would change nothing)
-BUILTIN_SETTINGS = {"VPT(bc)": {"cond_scale": 0}}
+# VPT(bc) has no goal input, so it gets no bias video either (its condition scale would change nothing). GROOT's
+# lambda was chosen on validation worlds (evaluation base seed 1, 5 per task: 0.5 gave mean level 0.92, 1.0 0.90,
+# 0 0.86, the paper's 1.5 0.60; groot/weights/README.md), not on the base-seed-0 worlds its claims are measured on.
+BUILTIN_SETTINGS = {"VPT(bc)": {"cond_scale": 0}, "GROOT": {"cond_scale": 0.5}}
 HUMAN = "HUMAN"  # the agent of the episodes people play on /play: judged and ranked like any agent's videos
 MAX_NAME = 120
 

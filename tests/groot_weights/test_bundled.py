@@ -12,7 +12,8 @@ def test_bundled_checkpoint_is_the_small_preset_in_a_shippable_size(bundled_path
 
     ckpt = read_checkpoint(bundled_path)
     # fields added since it was made (gate_init) take their defaults, which are what it was built with
-    assert GrootConfig.from_dict(ckpt["config"]) == get_preset("small")
+    # the small preset with its gates opened at 1.0: the recipe that keeps the goal in use (docs/groot.md)
+    assert GrootConfig.from_dict(ckpt["config"]) == get_preset("small").replace(gate_init=1.0)
     assert ckpt["weights_dtype"] in ("bfloat16", "float16")
     assert "optimizer" not in ckpt and ckpt["step"] > 0
     assert bundled_path.stat().st_size <= 40e6

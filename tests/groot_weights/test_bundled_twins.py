@@ -1,5 +1,6 @@
 """The bundled twins of GROOT (groot/weights/README.md): VPT(bc) and STEVE-1(visual) are built-in agents like GROOT,
-self-describing, made from the bundled GROOT's trunk, and all bundled weights together stay within 60 MB."""
+self-describing (VPT(bc) trained from fresh weights by GROOT's own recipe on its data, STEVE-1(visual) fine-tuned
+from the previous GROOT's trunk), and all bundled weights together stay within 60 MB."""
 from __future__ import annotations
 
 import numpy as np
@@ -34,8 +35,16 @@ def test_twin_checkpoint_describes_itself(name):
         {k: (list(v) if isinstance(v, tuple) else v) for k, v in cfg.items()}  # the small preset's trunk
     assert ckpt["weights_dtype"] == "bfloat16" and "optimizer" not in ckpt
     ta = ckpt["train_args"]
-    assert ta["init"].endswith("groot-small-skillforge.pt") and ta["config_overrides"]["conditioning"] == TWINS[name]
+    assert ta["config_overrides"]["conditioning"] == TWINS[name]
     assert ckpt["skillforge"]["data_command"].startswith("evalapp dataset")
+    if name == "VPT(bc)":  # GROOT's own recipe and data, from fresh weights: the goal pathway is all that differs
+        bundled = read_checkpoint(bundled_groot_checkpoint("GROOT"))
+        assert ta["init"] is None and ta["data"] == bundled["train_args"]["data"]
+        same = ("steps", "batch_size", "lr", "warmup", "bc_reduction", "bc_weight", "drop_null", "seed")
+        assert {k: ta[k] for k in same} == {k: bundled["train_args"][k] for k in same}
+        assert ckpt["step"] == bundled["step"]
+    else:  # STEVE-1(visual): fine-tuned from the previous bundled GROOT's trunk (groot/weights/README.md)
+        assert ta["init"].endswith("groot-small-skillforge.pt")
 
 
 @pytest.mark.parametrize("name", list(TWINS))

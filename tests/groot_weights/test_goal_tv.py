@@ -26,9 +26,8 @@ def _tv(agent_name, refs):
     return goal_tv(groot_agent(spec), a, b, evaluation_seed(0, 0), 100, bias if lam > 0 else None, lam)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 13: the bundled GROOT's goal collapsed (cross-attention gates "
-                   "|tanh| <= 0.006); measured TV 1.4e-6 on 2026-12-17, the claim is >= 0.05")
 def test_bundled_groot_actions_depend_on_the_reference(refs):
+    # measured 0.164 for the GROOT bundled on 2026-12-17 (its predecessor, whose goal had collapsed: 1.4e-6)
     assert _tv("GROOT", refs) >= 0.05
 
 

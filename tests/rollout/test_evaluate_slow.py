@@ -21,20 +21,19 @@ def result():
     return evaluate(resolve_specs(AGENTS), Settings(TASKS, episodes=2, steps=150, refs_per_task=2))
 
 
-@pytest.mark.xfail(strict=True, reason="issue 13: the bundled GROOT does not follow its reference (goal collapsed); "
-                   "it wins fewer than 70 % of its pairs against VPT(bc)")
 def test_groot_wins_70_percent_against_vpt(result):
+    # met on this sample (4 tasks x 2 worlds, 2026-12-17), but NOT on the issue's 10 tasks x 10 worlds x 300 steps,
+    # where the bundled GROOT won 63.5 % (groot/weights/README.md): issue 13 stays open on that figure
     assert result["tournament"]["win_rates"]["GROOT"]["VPT(bc)"] >= 0.70
 
 
-@pytest.mark.xfail(strict=True, reason="issue 13: the bundled GROOT's rows are the same whatever reference it is "
-                   "given, so no diagonal cell is strictly its column's largest")
+@pytest.mark.xfail(strict=True, reason="issue 13: the bundled GROOT's rows differ by reference, but mostly in the wrong "
+                   "columns: fewer than 75 % of the diagonal cells are strictly their column's largest")
 def test_diagonal_is_the_largest_cell_of_most_columns(result):
     c = result["claims"]["diagonal"]
     assert c["value"] >= c["threshold"] == 3  # 75 % of 4 tasks, as 6 of 8 in the issue
 
 
-@pytest.mark.xfail(strict=True, reason="issue 13: with a collapsed goal every lambda gives the same levels")
 def test_a_positive_condition_scale_beats_none(result):
     sweep = result["lambda_sweep"]
     assert max(v["mean"] for k, v in sweep.items() if float(k) > 0) > sweep["0.0"]["mean"]
