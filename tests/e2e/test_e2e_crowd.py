@@ -15,6 +15,10 @@ pytestmark = pytest.mark.browser
 
 NO_SIDEWAYS = "() => document.documentElement.scrollWidth <= window.innerWidth"
 
+# /judge has served a pair. typeof first: right after a click that navigates, the new page's script may not have run
+# yet, and a predicate that throws (judgeState undefined) makes wait_for_function fail instead of polling again.
+PAIR_SERVED = "() => typeof window.judgeState === 'function' && window.judgeState().assignment !== null"
+
 
 @pytest.fixture
 def served(app, tmp_path):
@@ -47,7 +51,7 @@ def link(base, pid, session=None):
 def judge_quota(page, kind, tmp_path, quota):
     for k in range(quota):
         page.wait_for_function(f"() => document.getElementById('done').textContent === '{k}'")
-        page.wait_for_function("() => window.judgeState().assignment !== null")
+        page.wait_for_function(PAIR_SERVED)
         assert page.locator("#btn-left").is_disabled()  # the watch rule holds the vote back at first
         page.wait_for_selector("#btn-left:not([disabled])", timeout=20_000)
         if k == 0:
@@ -95,7 +99,7 @@ def test_crowd_path(served, browser, tmp_path, kind):
     assert page.locator("#progress-done").count() == 0
     press(page, kind, "#start")
     page.wait_for_url("**/judge?study=crowd")
-    page.wait_for_function("() => window.judgeState().assignment !== null")
+    page.wait_for_function(PAIR_SERVED)
     assert page.inner_text("#done") == "0"
     mine = page.evaluate("() => window.judgeState().assignment")
     ctx.close()
@@ -128,7 +132,7 @@ def test_criteria_reason_and_both_bad_in_the_browser(served, browser, tmp_path, 
     ctx, page = new_page(browser, kind)
     page.goto(link(base, "p1"))
     press(page, kind, "#start")
-    page.wait_for_function("() => window.judgeState().assignment !== null")
+    page.wait_for_function(PAIR_SERVED)
     assert page.locator("#btn-both_bad").is_visible() and page.locator("#btn-both_bad").is_disabled()
     press(page, kind, ".criterion[aria-label='task progress'] button[data-answer='left']")
     press(page, kind, ".criterion[aria-label='human-likeness'] button[data-answer='same']")
