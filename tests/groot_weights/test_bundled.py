@@ -11,7 +11,6 @@ def test_bundled_checkpoint_is_the_small_preset_in_a_shippable_size(bundled_path
     from groot.train import read_checkpoint
 
     ckpt = read_checkpoint(bundled_path)
-    # fields added since it was made (gate_init) take their defaults, which are what it was built with
     # the small preset with its gates opened at 1.0: the recipe that keeps the goal in use (docs/groot.md)
     assert GrootConfig.from_dict(ckpt["config"]) == get_preset("small").replace(gate_init=1.0)
     assert ckpt["weights_dtype"] in ("bfloat16", "float16")
