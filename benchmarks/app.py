@@ -20,6 +20,13 @@ answered a different judgment), which must both be 0. Target: p99 < 100 ms.
     .venv/bin/python benchmarks/app.py --processes 4                        # 4 server processes on one port
     .venv/bin/python benchmarks/app.py --processes 4 --think 0              # capacity: compare with --processes 1
 
+``--rate R`` sets the load instead of the think time: the annotators together start R judgment cycles a second
+(each every ``annotators/R`` s on average), so one run says what latency a given throughput costs; a server that
+cannot keep up makes fewer judgments than R.
+
+``--clients K`` spreads the annotators over K client processes (threads in each): real annotators are separate
+browsers, and 50 threads in one process wait for its one GIL, a wait every latency measured then includes.
+
 ``--compare-preload A,B`` runs the whole benchmark once per preload size (fresh instance each) and
 ends with one table: /api/next p50/p99 at each size and the ratio to the first (issue 6: p99 must not
 grow with stored judgments). ``--scheduler`` / ``--repeat-fraction`` / ``--gold-fraction`` set the
@@ -30,6 +37,7 @@ from __future__ import annotations
 import argparse
 import http.client
 import json
+import multiprocessing
 import os
 import random
 import subprocess
@@ -39,6 +47,7 @@ import threading
 import time
 from datetime import timedelta
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 from _loopback import free_port, stop_server
@@ -195,13 +204,15 @@ def wait_for_servers(servers: list, port: int, timeout: float = 60.0) -> bool:
 
 class Annotator(threading.Thread):
     def __init__(self, port: int, token: str, start: float, measure_from: float, until: float, think: float,
-                 seed: int) -> None:
+                 seed: int, period: float = 0.0) -> None:
         super().__init__(daemon=True)
         self.port, self.start_at, self.measure_from, self.until, self.think = port, start, measure_from, until, think
+        self.period = period  # > 0: one judgment cycle every ``period`` s on average (``--rate``), think is ignored
         self.headers = {"Authorization": f"Bearer {token}", "Content-Type": "application/json"}
         self.rng = random.Random(seed)
         self.next_ms: list[float] = []
         self.post_ms: list[float] = []
+        self.in_window = 0  # judgments POSTed (201) between measure_from and until: the throughput
         self.confirmed: dict[int, int] = {}  # assignment -> judgment id (201s)
         self.errors: list[str] = []
         self.mismatched_retries = 0
@@ -241,7 +252,9 @@ class Annotator(threading.Thread):
                     st, _ = self.request("GET", pair[side]["url"], headers=dict(self.headers, Range="bytes=0-65535"))
                     if st not in (200, 206):
                         self.errors.append(f"video {st}")
-                if self.think:
+                if self.period:  # watch for whatever is left of this cycle's period
+                    time.sleep(max(0.0, self.rng.uniform(0.5, 1.5) * self.period - (time.perf_counter() - t0)))
+                elif self.think:
                     time.sleep(self.rng.uniform(0.5, 1.5) * self.think)
                 body = json.dumps({"assignment": pair["assignment"], "outcome": self.rng.choice(("left", "right")),
                                    "watched_ms": {"left": 2000, "right": 2000}})
@@ -254,6 +267,7 @@ class Annotator(threading.Thread):
                     continue
                 jid = json.loads(data)["judgment"]["id"]
                 self.confirmed[pair["assignment"]] = jid
+                self.in_window += self.measure_from <= t0 < self.until
                 n += 1
                 if n % 10 == 0:
                     status, data = self.request("POST", "/api/judgments", body=body)
@@ -263,6 +277,21 @@ class Annotator(threading.Thread):
             self.errors.append(repr(e))
         finally:
             self.conn.close()
+
+
+def annotators_in_process(port: int, tokens: list[tuple[int, str]], start_epoch: float, warmup: float, seconds: float,
+                          think: float, spread: float, n_all: int, period: float, out) -> None:
+    """One client process's share of the annotators (``--clients``): their threads, results put on ``out``.
+    Times travel as wall-clock epochs (perf_counter is per process)."""
+    start = start_epoch + (time.perf_counter() - time.time())
+    workers = [Annotator(port, tok, start + spread * i / n_all, start + warmup, start + warmup + seconds, think, seed=i,
+                         period=period) for i, tok in tokens]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join()
+    out.put([{"next_ms": w.next_ms, "post_ms": w.post_ms, "in_window": w.in_window, "confirmed": w.confirmed, "errors": w.errors,
+              "mismatched_retries": w.mismatched_retries, "exhausted": w.exhausted} for w in workers])
 
 
 class Probe(threading.Thread):
@@ -319,9 +348,15 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--think", type=float, default=1.0,
                     help="mean seconds between getting a pair and judging it (0 = flat out; default 1)")
+    ap.add_argument("--rate", type=float, default=None,
+                    help="judgments/s the annotators together offer (each starts a cycle every annotators/rate s on "
+                         "average, jittered x0.5-1.5; replaces --think): the load is set, the latency measured")
     ap.add_argument("--threads", type=int, default=8, help="waitress worker threads (per process)")
     ap.add_argument("--processes", type=int, default=1,
                     help="server processes on one port (SO_REUSEPORT, as `evalapp serve --processes N`)")
+    ap.add_argument("--clients", type=int, default=1,
+                    help="client processes the annotators are spread over (1: all threads of this process, whose "
+                         "one GIL then adds its own waits to every latency measured)")
     ap.add_argument("--database", choices=("sqlite", "postgresql"), default="sqlite",
                     help="the store (postgresql: a throwaway cluster started as the tests start it, fsync off)")
     ap.add_argument("--warmup", type=float, default=3.0,
@@ -340,6 +375,10 @@ def main() -> int:
         return 0
     if args.processes < 1:
         ap.error(f"--processes must be at least 1, got {args.processes}")
+    if args.rate is not None and args.rate <= 0:
+        ap.error(f"--rate must be above 0 judgments/s, got {args.rate}")
+    if not 1 <= args.clients <= args.annotators:
+        ap.error(f"--clients must be between 1 and --annotators ({args.annotators}), got {args.clients}")
     if args.database == "postgresql":
         return on_postgresql(args)
     if not args.compare_preload:
@@ -415,31 +454,52 @@ def run(args, preload: int) -> dict:
             return {"ok": False}
         start = time.perf_counter()
         until = start + args.warmup + args.seconds
-        spread = min(args.warmup, max(args.think, 0.5))
-        workers = [Annotator(port, tok, start + spread * i / len(tokens), start + args.warmup, until, args.think, seed=i)
-                   for i, tok in enumerate(tokens)]
+        period = args.annotators / args.rate if args.rate else 0.0
+        spread = min(args.warmup, max(period or args.think, 0.5))
         probe = Probe(port, start + args.warmup, until)
-        probe.start()
-        for w in workers:
-            w.start()
-        for w in workers:
-            w.join()
+        if args.clients == 1:
+            workers = [Annotator(port, tok, start + spread * i / len(tokens), start + args.warmup, until, args.think,
+                                 seed=i, period=period) for i, tok in enumerate(tokens)]
+            probe.start()
+            for w in workers:
+                w.start()
+            for w in workers:
+                w.join()
+        else:
+            ctx = multiprocessing.get_context("spawn")
+            out = ctx.Queue()
+            start_epoch = time.time() + 2.0  # after the client processes have started
+            start += 2.0
+            until += 2.0
+            probe = Probe(port, start + args.warmup, until)
+            shares = [list(enumerate(tokens))[k::args.clients] for k in range(args.clients)]
+            clients = [ctx.Process(target=annotators_in_process, args=(port, share, start_epoch, args.warmup,
+                                                                       args.seconds, args.think, spread, len(tokens), period, out))
+                       for share in shares]
+            for c in clients:
+                c.start()
+            probe.start()
+            workers = [SimpleNamespace(**r) for _ in clients for r in out.get()]
+            for c in clients:
+                c.join()
         probe.join()
-        elapsed = time.perf_counter() - start - args.warmup
     finally:
         for server in servers:
             stop_server(server)
 
     confirmed = {a: j for w in workers for a, j in w.confirmed.items()}
-    measured_judgments = sum(len(w.post_ms) for w in workers)
+    elapsed = args.seconds
+    measured_judgments = sum(w.in_window for w in workers)
     lost, dup, stored = check_database(instance, confirmed)
     dup += sum(w.mismatched_retries for w in workers)
     nexts = [x for w in workers for x in w.next_ms]
     posts = [x for w in workers for x in w.post_ms]
     errors = [e for w in workers for e in w.errors]
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"{args.annotators} annotators, {elapsed:.1f} s measured after {args.warmup:g} s warm-up, think {args.think:g} s, "
-          f"{args.processes} x waitress threads {args.threads}, {os.cpu_count()} CPUs, load average {load:.1f}")
+    print(f"{args.annotators} annotators, {elapsed:.1f} s measured after {args.warmup:g} s warm-up, "
+          + (f"offered {args.rate:g} judgments/s, " if args.rate else f"think {args.think:g} s, ")
+          + f"{args.processes} x waitress threads {args.threads}, {args.clients} client process(es), {os.cpu_count()} CPUs, "
+          f"load average {load:.1f}")
     print(f"judgments/s        {measured_judgments / elapsed:8.1f}   ({len(confirmed)} judgments in all, {stored} stored)")
     print(f"/api/next      p50 {pct(nexts, 50):6.1f} ms   p99 {pct(nexts, 99):6.1f} ms   ({len(nexts)} requests)")
     print(f"/api/judgments p50 {pct(posts, 50):6.1f} ms   p99 {pct(posts, 99):6.1f} ms   ({len(posts)} requests)")

@@ -17,13 +17,18 @@ queue). ``lock_timeout`` turns a writer stuck behind another into an error after
 
 On SQLite, ``write()`` also takes a per-process lock (one per database URL) before ``BEGIN
 IMMEDIATE``: the threads of one server then queue in Python, woken the moment the writer before them
-commits, instead of in SQLite's busy handler, whose back-off sleeps (up to 100 ms) ruin tail latency.
-Writers in other processes still meet SQLite's lock and busy timeout, so correctness never depends on it.
+commits, instead of in SQLite's busy handler, whose back-off sleeps (1, 2, 5, 10, 15, 20, 25 ... up to
+100 ms each) ruin tail latency. Writers in other processes (``serve --processes N``, the worker, the CLI)
+still meet SQLite's lock: ``BEGIN IMMEDIATE`` there is retried by :func:`_begin_immediate` every
+``WRITE_POLL_S`` at most, instead of by that handler, so a writer starts within about 2 ms of the lock's
+release rather than up to 25-100 ms after it, and gives up after the same ``BUSY_TIMEOUT_MS``.
+Correctness never depends on either: SQLite's lock decides.
 """
 from __future__ import annotations
 
 import sqlite3
 import threading
+import time
 from contextlib import contextmanager
 from typing import Iterator
 
@@ -39,6 +44,10 @@ DatabaseUnavailable = OperationalError
 ValueNotStorable = DataError
 
 BUSY_TIMEOUT_MS = 10_000
+# How often a writer blocked by another process retries BEGIN IMMEDIATE: from 0.1 ms, doubling, at most every
+# 2 ms. A retry is one failed lock probe (microseconds), so polling this often costs nothing worth measuring;
+# ``benchmarks/sqlite_writers.py`` prints the wait it saves against SQLite's own handler.
+WRITE_POLL_S = (0.0001, 0.002)
 
 # One lock per database URL in this process (several ``Database`` objects on one file share it).
 # Re-entrant: a nested ``write()`` in one thread behaves as before (SQLite decides), it does not hang here.
@@ -87,7 +96,40 @@ def _tune_sqlite(engine: Engine) -> None:
     @event.listens_for(engine, "begin")
     def _on_begin(conn: Connection) -> None:
         mode = conn.get_execution_options().get("sqlite_begin", "DEFERRED")
-        conn.exec_driver_sql(f"BEGIN {mode}")
+        if mode == "IMMEDIATE":
+            _begin_immediate(conn, conn.get_execution_options().get("sqlite_poll", True))
+        else:
+            conn.exec_driver_sql(f"BEGIN {mode}")
+
+
+def _begin_immediate(conn: Connection, poll: bool = True) -> None:
+    """BEGIN IMMEDIATE, retried every ``WRITE_POLL_S`` while another connection holds the write lock.
+
+    Only the BEGIN polls (the busy timeout is 0 for it and restored at once): the statements inside the
+    transaction keep SQLite's busy timeout. Once ``BUSY_TIMEOUT_MS`` has passed, or on any error but "busy", one last
+    attempt goes through SQLAlchemy (still with timeout 0) so that the caller gets SQLAlchemy's
+    ``OperationalError``, as from SQLite's handler.
+    ``poll=False`` leaves the wait to SQLite's handler (for the benchmark that compares the two)."""
+    if not poll:
+        conn.exec_driver_sql("BEGIN IMMEDIATE")
+        return
+    raw = conn.connection.driver_connection
+    raw.execute("PRAGMA busy_timeout=0")
+    try:
+        deadline = time.monotonic() + BUSY_TIMEOUT_MS / 1000
+        delay, longest = WRITE_POLL_S
+        while True:
+            try:
+                raw.execute("BEGIN IMMEDIATE")
+                return
+            except sqlite3.OperationalError as e:
+                if e.sqlite_errorcode != sqlite3.SQLITE_BUSY or time.monotonic() + delay > deadline:
+                    break
+            time.sleep(delay)
+            delay = min(2 * delay, longest)
+        conn.exec_driver_sql("BEGIN IMMEDIATE")  # at once (timeout 0): succeeds, or raises SQLAlchemy's error
+    finally:
+        raw.execute(f"PRAGMA busy_timeout={BUSY_TIMEOUT_MS}")
 
 
 class Database:
