@@ -164,7 +164,9 @@ def serve(instance: str, port: int, threads: int, reuse_port: bool = False) -> N
     from waitress import serve as waitress_serve
 
     from evalapp import create_app
+    from evalapp.cli.serving import GIL_SWITCH_INTERVAL_S
 
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)  # as `evalapp serve` runs
     logging.getLogger("waitress.queue").setLevel(logging.ERROR)  # "task queue depth" warnings are the point here
     app = create_app()
     from evalapp.arena.serving import warm_up
@@ -318,6 +320,23 @@ class Probe(threading.Thread):
         conn.close()
 
 
+def cpu_times() -> list[int]:
+    """The machine's CPU time counters (/proc/stat's first line; [] where there is none)."""
+    try:
+        with open("/proc/stat") as f:
+            return [int(x) for x in f.readline().split()[1:]]
+    except OSError:
+        return []
+
+
+def stolen_share(before: list[int], after: list[int]) -> float:
+    """The share of CPU time the hypervisor took between two :func:`cpu_times` (field 8, steal)."""
+    if len(before) < 8 or len(after) < 8:
+        return float("nan")
+    d = [b - a for a, b in zip(before, after)]
+    return d[7] / max(1, sum(d[:8]))
+
+
 def check_database(instance: Path, confirmed: dict[int, int]) -> tuple[int, int, int]:
     """(lost, duplicated, stored) for the benchmark annotators' judgments."""
     from sqlalchemy import func, select
@@ -457,6 +476,7 @@ def run(args, preload: int) -> dict:
         period = args.annotators / args.rate if args.rate else 0.0
         spread = min(args.warmup, max(period or args.think, 0.5))
         probe = Probe(port, start + args.warmup, until)
+        cpu_before = cpu_times()
         if args.clients == 1:
             workers = [Annotator(port, tok, start + spread * i / len(tokens), start + args.warmup, until, args.think,
                                  seed=i, period=period) for i, tok in enumerate(tokens)]
@@ -483,6 +503,7 @@ def run(args, preload: int) -> dict:
             for c in clients:
                 c.join()
         probe.join()
+        stolen = stolen_share(cpu_before, cpu_times())
     finally:
         for server in servers:
             stop_server(server)
@@ -499,7 +520,7 @@ def run(args, preload: int) -> dict:
     print(f"{args.annotators} annotators, {elapsed:.1f} s measured after {args.warmup:g} s warm-up, "
           + (f"offered {args.rate:g} judgments/s, " if args.rate else f"think {args.think:g} s, ")
           + f"{args.processes} x waitress threads {args.threads}, {args.clients} client process(es), {os.cpu_count()} CPUs, "
-          f"load average {load:.1f}")
+          f"load average {load:.1f}, CPU stolen by the hypervisor {100 * stolen:.1f} %")
     print(f"judgments/s        {measured_judgments / elapsed:8.1f}   ({len(confirmed)} judgments in all, {stored} stored)")
     print(f"/api/next      p50 {pct(nexts, 50):6.1f} ms   p99 {pct(nexts, 99):6.1f} ms   ({len(nexts)} requests)")
     print(f"/api/judgments p50 {pct(posts, 50):6.1f} ms   p99 {pct(posts, 99):6.1f} ms   ({len(posts)} requests)")
@@ -517,7 +538,7 @@ def run(args, preload: int) -> dict:
     if tmp is not None:
         tmp.cleanup()
     return {"ok": ok, "preload": preload, "next_p50": pct(nexts, 50), "next_p99": pct(nexts, 99),
-            "post_p99": pct(posts, 99), "static_p99": pct(probe.ms, 99), "load": load,
+            "post_p99": pct(posts, 99), "stolen": stolen, "static_p99": pct(probe.ms, 99), "load": load,
             "judgments_per_s": measured_judgments / elapsed}
 
 

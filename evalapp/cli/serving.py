@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import logging
 import os
+import sys
 from pathlib import Path
 
 import click
@@ -13,6 +14,14 @@ from ..store.db import Database
 from .data import run_init
 from .instance import _app, _cfg, _db, _instance, base_url, login_link
 from .processes import reuse_port_socket
+
+
+# How long a thread may hold the GIL while another waits for it (Python's default: 5 ms). A server process is
+# waitress's I/O thread plus its worker threads: each request hands the GIL back and forth several times, and at
+# 5 ms a thread back from a socket or SQLite call waits behind whichever thread is running Python. One process
+# flat out (`benchmarks/app.py --processes 1 --think 0 --clients 2 --seconds 20`): 81.5 judgments/s at 5 ms,
+# 91.0 at 1 ms, 90.0 at 0.2 ms, 75.3 at 20 ms.
+GIL_SWITCH_INTERVAL_S = 0.001
 
 
 def serve_app(app: Flask, host: str, port: int, threads: int = 8, reuse_port: bool = False) -> None:
@@ -26,6 +35,7 @@ def serve_app(app: Flask, host: str, port: int, threads: int = 8, reuse_port: bo
     logging.basicConfig(level=os.environ.get("EVALAPP_LOG_LEVEL", "WARNING").upper(),
                         format="%(asctime)s %(process)d %(name)s %(levelname)s %(message)s")
 
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
     # Build the pair-serving caches (and an adaptive study's live ratings) before the first request.
     warmed = warm_up(app.extensions["evalapp.db"])
     if warmed:
