@@ -55,18 +55,18 @@ def sweep_png(sweep: dict, baseline: float | None, path: Path) -> str:
     """Mean level against lambda (GROOT); a dashed line at VPT(bc)'s mean level on the same tasks and worlds."""
     lams = sorted(sweep, key=float)
     x = [float(k) for k in lams]
-    fig = Figure(figsize=(6, 4))
+    fig = Figure(figsize=(8.5, 4.2), layout="constrained")
     ax = fig.subplots()
-    ax.plot(x, [sweep[k]["mean"] for k in lams], "o-", color="#4c72b0", label="GROOT, mean over tasks")
     tasks = sorted(sweep[lams[0]]["per_task"])
-    for t in tasks:
-        ax.plot(x, [sweep[k]["per_task"][t] for k in lams], "-", lw=0.7, alpha=0.45)
+    for i, t in enumerate(tasks):  # one colour per task, named in the legend beside the axes
+        ax.plot(x, [sweep[k]["per_task"][t] for k in lams], "-", lw=0.9, alpha=0.6, color=f"C{i % 10}", label=t)
+    ax.plot(x, [sweep[k]["mean"] for k in lams], "o-", lw=2.2, color="black", label="mean over tasks")
     if baseline is not None:
-        ax.axhline(baseline, ls="--", color="#c44e52", label="VPT(bc)")
+        ax.axhline(baseline, ls="--", color="#c44e52", label="VPT(bc), mean")
     ax.set_xlabel("condition scale λ")
     ax.set_ylabel("mean rubric level (task asked for)")
-    ax.set_title("Condition-scale sweep (thin lines: single tasks)")
-    ax.legend(fontsize=8)
+    ax.set_title("GROOT: condition-scale sweep")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     return _save(fig, path)
 
 
