@@ -20,11 +20,15 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def start_server(folder: Path, port: int, log: Path, threads: int = 8, timeout: float = 90.0) -> subprocess.Popen:
-    """Start `evalapp serve` on 127.0.0.1:``port`` for the instance ``folder`` and wait until it answers; its
-    output goes to ``log`` (appended). Raises RuntimeError with the log's tail if it never answers."""
+def start_server(folder: Path, port: int, log: Path, threads: int = 8, timeout: float = 90.0,
+                 database_url: str | None = None) -> subprocess.Popen:
+    """Start `evalapp serve` on 127.0.0.1:``port`` for the instance ``folder`` (on ``database_url`` when given, else
+    the instance's own SQLite file) and wait until it answers; its output goes to ``log`` (appended). Raises
+    RuntimeError with the log's tail if it never answers."""
     env = {**os.environ, "EVALAPP_INSTANCE": str(folder), "PYTHONPATH": str(CHECKOUT), "OMP_NUM_THREADS": "1"}
     env.pop("EVALAPP_DATABASE_URL", None)
+    if database_url is not None:
+        env["EVALAPP_DATABASE_URL"] = database_url
     with open(log, "ab") as out:
         proc = subprocess.Popen([sys.executable, "-m", "evalapp.cli", "serve", "--port", str(port),
                                  "--threads", str(threads)], env=env, stdout=out, stderr=subprocess.STDOUT,

@@ -80,7 +80,7 @@ def test_four_processes_share_one_scheduler(empty_arena, video_pool, tmp_path, m
     logs = [tmp_path / f"server{k}.log" for k in range(PROCESSES)]
     servers = []
     try:
-        starters = [threading.Thread(target=lambda p=p, lg=lg: servers.append(start_server(folder, p, lg)))
+        starters = [threading.Thread(target=lambda p=p, lg=lg: servers.append(start_server(folder, p, lg, database_url=db.url)))
                     for p, lg in zip(ports, logs)]
         for t in starters:
             t.start()
