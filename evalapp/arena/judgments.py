@@ -112,7 +112,9 @@ def submit_judgment(db: Database, annotator_id: int, assignment_id: int, outcome
     if outcome not in OUTCOMES:
         raise InvalidJudgment(f"outcome must be one of {', '.join(OUTCOMES)}, got {outcome!r}")
     try:
-        with sql.writer(db) as conn:
+        # On PostgreSQL the study's judging lock instead of the global write lock (evalapp.store.judging.lock_study):
+        # what is checked and written here is the study's. A retry racing this one loses on the unique assignment_id.
+        with sql.writer(db, serial=False) as conn:
             row = sql.submit_row(conn, assignment_id)
             if row is None:
                 raise NoAssignment(f"there is no assignment {assignment_id}")
@@ -120,6 +122,7 @@ def submit_judgment(db: Database, annotator_id: int, assignment_id: int, outcome
                 raise NotYours(f"assignment {assignment_id} was served to another annotator")
             if row.judgment is not None:
                 return dict(judgment_view(row.judgment), done=sql.count_done(conn, annotator_id)), False
+            sql.lock_study(conn, row.study_id, "judging")  # before the quota and cap are counted
             values = _check(row, assignment_id, outcome, levels or {}, watched_ms or {})
             values.update(votes.check_vote(
                 conn, assignment_id, annotator_id, outcome,

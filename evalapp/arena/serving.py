@@ -213,7 +213,12 @@ def _store_pair(req: _Request, repeat_of: Optional[int], choice: PairChoice) -> 
     st, annotator_id, ctx = req.study, req.annotator_id, req.ctx
     left_token, right_token = secrets.token_urlsafe(24), secrets.token_urlsafe(24)
     a, b = choice.left_video_id, choice.right_video_id
-    with sql.writer(req.db) as conn:  # every process's writers of the study queue here, one at a time
+    # Every process's writers of the study queue here, one at a time: SQLite's BEGIN IMMEDIATE, or on PostgreSQL the
+    # study's lock alone. What this transaction reads and writes is the study's (its annotator's pending and seen
+    # pairs, its repeats, its left/right counts and its new assignment, whose ids then follow commit order within
+    # the study, as the counts' catch-up needs), so the global write lock would only queue it behind other
+    # studies' writes and every judgment: with it, 4 processes made no more judgments/s than one on PostgreSQL.
+    with sql.writer(req.db, serial=False) as conn:
         sql.lock_study(conn, st.id)
         pending = sql.pending(conn, annotator_id, st.id, req.now)  # a concurrent request of the same annotator
         if pending is not None:

@@ -9,10 +9,10 @@ PostgreSQL (``postgresql://`` URLs, driven by psycopg 3) runs at READ COMMITTED,
 transactions would interleave. ``write()`` there takes one transaction-level advisory lock
 (``pg_advisory_xact_lock``) before anything is read: the same one-writer-at-a-time guarantee as
 ``BEGIN IMMEDIATE``, across every process and host on the database, released at commit. Readers
-never wait for it. It also keeps what the store relies on: a judgment's id order is its commit
-order (the lock is released only after the commit is visible). ``write(serial=False)`` skips it for
-callers that lock the rows they change themselves (``SELECT ... FOR UPDATE [SKIP LOCKED]``: the job
-queue). ``lock_timeout`` turns a writer stuck behind another into an error after
+never wait for it (the lock is released only after the commit is visible, so ids follow commit order).
+``write(serial=False)`` skips it for callers that take a narrower lock themselves: the job queue's
+``SELECT ... FOR UPDATE [SKIP LOCKED]``, and pair serving and judging, which take their study's advisory
+lock (``evalapp.store.judging.lock_study``). ``lock_timeout`` turns a writer stuck behind another into an error after
 ``BUSY_TIMEOUT_MS``, as SQLite's busy timeout does.
 
 On SQLite, ``write()`` also takes a per-process lock (one per database URL) before ``BEGIN

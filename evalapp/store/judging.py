@@ -37,10 +37,12 @@ def reader(db: Database) -> Iterator[Connection]:
 
 
 @contextmanager
-def writer(db: Database) -> Iterator[Connection]:
-    """A write transaction's connection; a unique-constraint violation comes out as :class:`Duplicate`."""
+def writer(db: Database, serial: bool = True) -> Iterator[Connection]:
+    """A write transaction's connection; a unique-constraint violation comes out as :class:`Duplicate`.
+    ``serial=False``: on PostgreSQL without the global write lock, for a caller that takes its own (see
+    ``Database.write``); on SQLite every write transaction is serial anyway."""
     try:
-        with db.write() as session:
+        with db.write(serial=serial) as session:
             yield session.connection()
     except IntegrityError as e:
         raise Duplicate(f"a concurrent request stored this first ({e.orig})") from e
@@ -303,15 +305,19 @@ def left_since(conn: Connection, study_id: int, after: int) -> list[tuple[int, i
     return [tuple(r) for r in conn.execute(_Q_LEFT_SINCE, {"study": study_id, "after": after})]
 
 
-# PostgreSQL: one transaction-scoped advisory lock per study serialises the choice of sides and the new
-# assignment across every server process (SQLite's BEGIN IMMEDIATE already serialises all writers).
-_STUDY_LOCK_BASE = 0x5EA7 << 32
+# PostgreSQL: transaction-scoped advisory locks per study, one for serving (the choice of sides and the new
+# assignment) and one for judging (the quota and daily-cap checks and the new judgment), taken instead of the
+# global write lock: a study's assignments, and its judgments, are then made one at a time across every server
+# process and their ids follow commit order within the study, which is what the incremental readers (left/right
+# counts, scheduler history) walk. SQLite's BEGIN IMMEDIATE already serialises all writers.
+_STUDY_LOCK_BASE = {"serving": 0x5EA7 << 32, "judging": 0x5EA8 << 32}
 
 
-def lock_study(conn: Connection, study_id: int) -> None:
-    """Hold the study's serving lock until this write transaction ends (a no-op on SQLite, see above)."""
+def lock_study(conn: Connection, study_id: int, what: str = "serving") -> None:
+    """Hold the study's ``what`` lock ("serving" or "judging") until this write transaction ends (a no-op on SQLite,
+    see above)."""
     if conn.dialect.name == "postgresql":
-        conn.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": _STUDY_LOCK_BASE + study_id})
+        conn.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": _STUDY_LOCK_BASE[what] + study_id})
 
 
 def history(db: Database, study_id: int, after: int) -> list[HistoryRow]:
