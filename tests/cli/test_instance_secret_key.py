@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import multiprocessing
 import stat
+from pathlib import Path
 
 from evalapp.config import load_secret_key
 
@@ -11,15 +12,17 @@ from evalapp.config import load_secret_key
 def _key(folder: str, start, out) -> None:
     start.wait()
     try:
-        out.put(load_secret_key(__import__("pathlib").Path(folder)))
+        out.put(load_secret_key(Path(folder)))
     except Exception as e:  # noqa: BLE001 - the test reports it
         out.put(f"error: {e!r}")
 
 
 def test_processes_opening_a_fresh_folder_at_once_share_one_key(tmp_path):
-    for attempt in range(40):  # a fresh folder each time: the race is at the first open
+    for attempt in range(100):  # a fresh folder each time: the race is at the first open
         folder = tmp_path / f"inst{attempt}"
-        ctx = multiprocessing.get_context("fork")
+        # not fork: this process may have threads (a fork can deadlock); the server preloads the module (fast forks)
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload([__name__])
         start, out = ctx.Event(), ctx.Queue()
         procs = [ctx.Process(target=_key, args=(str(folder), start, out)) for _ in range(8)]
         for p in procs:
