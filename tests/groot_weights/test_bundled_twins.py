@@ -1,6 +1,6 @@
 """The bundled twins of GROOT (groot/weights/README.md): VPT(bc) and STEVE-1(visual) are built-in agents like GROOT,
-self-describing (VPT(bc) trained from fresh weights by GROOT's own recipe on its data, STEVE-1(visual) fine-tuned
-from the previous GROOT's trunk), and all bundled weights together stay within 60 MB."""
+self-describing (both trained from fresh weights by GROOT's own recipe on its data, each with its own goal
+pathway), and all bundled weights together stay within 60 MB."""
 from __future__ import annotations
 
 import numpy as np
@@ -37,14 +37,14 @@ def test_twin_checkpoint_describes_itself(name):
     ta = ckpt["train_args"]
     assert ta["config_overrides"]["conditioning"] == TWINS[name]
     assert ckpt["skillforge"]["data_command"].startswith("evalapp dataset")
-    if name == "VPT(bc)":  # GROOT's own recipe and data, from fresh weights: the goal pathway is all that differs
-        bundled = read_checkpoint(bundled_groot_checkpoint("GROOT"))
-        assert ta["init"] is None and ta["data"] == bundled["train_args"]["data"]
-        same = ("steps", "batch_size", "lr", "warmup", "bc_reduction", "bc_weight", "drop_null", "seed")
-        assert {k: ta[k] for k in same} == {k: bundled["train_args"][k] for k in same}
-        assert ckpt["step"] == bundled["step"]
-    else:  # STEVE-1(visual): fine-tuned from the previous bundled GROOT's trunk (groot/weights/README.md)
-        assert ta["init"].endswith("groot-small-skillforge.pt")
+    # GROOT's own recipe and data, from fresh weights: the goal pathway is all that differs
+    bundled = read_checkpoint(bundled_groot_checkpoint("GROOT"))
+    assert ta["init"] is None and ta["data"] == bundled["train_args"]["data"]
+    same = ("steps", "batch_size", "lr", "warmup", "bc_reduction", "bc_weight", "drop_null", "seed")
+    assert {k: ta[k] for k in same} == {k: bundled["train_args"][k] for k in same}
+    assert ckpt["step"] == bundled["step"]
+    if name == "STEVE-1(visual)":  # its goal pathway starts open, as GROOT's (gates at 1.0)
+        assert ta["config_overrides"]["gate_init"] == bundled["train_args"]["config_overrides"]["gate_init"] == 1.0
 
 
 @pytest.mark.parametrize("name", list(TWINS))
@@ -54,7 +54,7 @@ def test_twins_are_built_in_agents_that_act(name, tmp_path):
 
     spec = builtin_spec(name)
     assert spec.kind == "groot" and spec.settings["checkpoint"] == str(bundled_groot_checkpoint(name))
-    assert spec.settings["cond_scale"] == (0 if name == "VPT(bc)" else 1.5)
+    assert spec.settings["cond_scale"] == {"VPT(bc)": 0, "STEVE-1(visual)": 1.0}[name]  # chosen on validation
     key = {"VPT(bc)": "bundled:vpt-bc", "STEVE-1(visual)": "bundled:steve1-visual"}[name]
     assert BUNDLED_FILES[key] == bundled_groot_checkpoint(name)
     agent = GrootAgent.load(key)
