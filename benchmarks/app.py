@@ -281,19 +281,30 @@ class Annotator(threading.Thread):
             self.conn.close()
 
 
+def make_annotators(port: int, tokens: list[tuple[int, str]], start: float, warmup: float, seconds: float,
+                    think: float, spread: float, n_all: int, period: float) -> list[Annotator]:
+    """The annotators of (index, token) pairs; annotator i arrives at ``start + spread * i / n_all`` (perf_counter)."""
+    return [Annotator(port, tok, start + spread * i / n_all, start + warmup, start + warmup + seconds, think, seed=i,
+                      period=period) for i, tok in tokens]
+
+
+def run_all(workers: list[Annotator]) -> None:
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join()
+
+
 def annotators_in_process(port: int, tokens: list[tuple[int, str]], start_epoch: float, warmup: float, seconds: float,
                           think: float, spread: float, n_all: int, period: float, out) -> None:
     """One client process's share of the annotators (``--clients``): their threads, results put on ``out``.
     Times travel as wall-clock epochs (perf_counter is per process)."""
     start = start_epoch + (time.perf_counter() - time.time())
-    workers = [Annotator(port, tok, start + spread * i / n_all, start + warmup, start + warmup + seconds, think, seed=i,
-                         period=period) for i, tok in tokens]
-    for w in workers:
-        w.start()
-    for w in workers:
-        w.join()
-    out.put([{"next_ms": w.next_ms, "post_ms": w.post_ms, "in_window": w.in_window, "confirmed": w.confirmed, "errors": w.errors,
-              "mismatched_retries": w.mismatched_retries, "exhausted": w.exhausted} for w in workers])
+    workers = make_annotators(port, tokens, start, warmup, seconds, think, spread, n_all, period)
+    run_all(workers)
+    out.put([{"next_ms": w.next_ms, "post_ms": w.post_ms, "in_window": w.in_window, "confirmed": w.confirmed,
+              "errors": w.errors, "mismatched_retries": w.mismatched_retries, "exhausted": w.exhausted}
+             for w in workers])
 
 
 class Probe(threading.Thread):
@@ -471,31 +482,27 @@ def run(args, preload: int) -> dict:
         if not wait_for_servers(servers, port):
             print("the server did not start", file=sys.stderr)
             return {"ok": False}
-        start = time.perf_counter()
+        # several client processes need a moment to start: the run begins 2 s later for them
+        start = time.perf_counter() + (2.0 if args.clients > 1 else 0.0)
         until = start + args.warmup + args.seconds
         period = args.annotators / args.rate if args.rate else 0.0
         spread = min(args.warmup, max(period or args.think, 0.5))
+        indexed = list(enumerate(tokens))
         probe = Probe(port, start + args.warmup, until)
         cpu_before = cpu_times()
         if args.clients == 1:
-            workers = [Annotator(port, tok, start + spread * i / len(tokens), start + args.warmup, until, args.think,
-                                 seed=i, period=period) for i, tok in enumerate(tokens)]
+            workers = make_annotators(port, indexed, start, args.warmup, args.seconds, args.think, spread,
+                                      len(tokens), period)
             probe.start()
-            for w in workers:
-                w.start()
-            for w in workers:
-                w.join()
+            run_all(workers)
         else:
             ctx = multiprocessing.get_context("spawn")
             out = ctx.Queue()
-            start_epoch = time.time() + 2.0  # after the client processes have started
-            start += 2.0
-            until += 2.0
-            probe = Probe(port, start + args.warmup, until)
-            shares = [list(enumerate(tokens))[k::args.clients] for k in range(args.clients)]
-            clients = [ctx.Process(target=annotators_in_process, args=(port, share, start_epoch, args.warmup,
-                                                                       args.seconds, args.think, spread, len(tokens), period, out))
-                       for share in shares]
+            start_epoch = time.time() + (start - time.perf_counter())
+            clients = [ctx.Process(target=annotators_in_process,
+                                   args=(port, indexed[k::args.clients], start_epoch, args.warmup, args.seconds,
+                                         args.think, spread, len(tokens), period, out))
+                       for k in range(args.clients)]
             for c in clients:
                 c.start()
             probe.start()

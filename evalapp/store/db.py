@@ -95,9 +95,10 @@ def _tune_sqlite(engine: Engine) -> None:
 
     @event.listens_for(engine, "begin")
     def _on_begin(conn: Connection) -> None:
-        mode = conn.get_execution_options().get("sqlite_begin", "DEFERRED")
+        options = conn.get_execution_options()
+        mode = options.get("sqlite_begin", "DEFERRED")
         if mode == "IMMEDIATE":
-            _begin_immediate(conn, conn.get_execution_options().get("sqlite_poll", True))
+            _begin_immediate(conn, options.get("sqlite_poll", True))
         else:
             conn.exec_driver_sql(f"BEGIN {mode}")
 
