@@ -1,6 +1,7 @@
 """``evalapp serve | up``: the app under waitress; ``up`` also prepares a fresh instance (``make run``)."""
 from __future__ import annotations
 
+import gc
 import logging
 import os
 import sys
@@ -24,6 +25,19 @@ from .processes import reuse_port_socket
 GIL_SWITCH_INTERVAL_S = 0.001
 
 
+def tune_for_serving() -> None:
+    """Process-wide settings of a serving process, once it has imported everything and warmed its caches.
+
+    The GIL switch interval (above). Then ``gc.freeze()``: the ~90,000 objects alive after start-up (modules, the app,
+    the caches) move to a generation the collector never walks again. Without it every full collection walks them
+    all, a pause of 23 ms on an idle process and 45-70 ms under load, one per process about every 40 s, in which
+    none of the process's threads runs (measured with gc.callbacks in `benchmarks/app.py --processes 4 --rate 140`).
+    """
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
+    gc.collect()
+    gc.freeze()
+
+
 def serve_app(app: Flask, host: str, port: int, threads: int = 8, reuse_port: bool = False) -> None:
     """Serve ``app`` with waitress; ``reuse_port``: on a socket bound with SO_REUSEPORT, beside the other
     processes of ``serve --processes`` (evalapp.cli.processes)."""
@@ -35,9 +49,9 @@ def serve_app(app: Flask, host: str, port: int, threads: int = 8, reuse_port: bo
     logging.basicConfig(level=os.environ.get("EVALAPP_LOG_LEVEL", "WARNING").upper(),
                         format="%(asctime)s %(process)d %(name)s %(levelname)s %(message)s")
 
-    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
     # Build the pair-serving caches (and an adaptive study's live ratings) before the first request.
     warmed = warm_up(app.extensions["evalapp.db"])
+    tune_for_serving()
     if warmed:
         click.echo(f"warmed pair serving for: {', '.join(warmed)}")
     click.echo(f"serving on {base_url(host, port)} (waitress, {threads} threads; Ctrl+C stops)")
