@@ -48,6 +48,7 @@ import time
 from datetime import timedelta
 from pathlib import Path
 from types import SimpleNamespace
+from typing import Callable
 
 import numpy as np
 from _loopback import free_port, stop_server
@@ -164,9 +165,8 @@ def serve(instance: str, port: int, threads: int, reuse_port: bool = False) -> N
     from waitress import serve as waitress_serve
 
     from evalapp import create_app
-    from evalapp.cli.serving import GIL_SWITCH_INTERVAL_S
+    from evalapp.cli.serving import tune_for_serving
 
-    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)  # as `evalapp serve` runs
     logging.getLogger("waitress.queue").setLevel(logging.ERROR)  # "task queue depth" warnings are the point here
     app = create_app()
     from evalapp.arena.serving import warm_up
@@ -175,6 +175,7 @@ def serve(instance: str, port: int, threads: int, reuse_port: bool = False) -> N
     t0 = time.perf_counter()
     with app.app_context():
         warmed = warm_up(get_db())  # what `evalapp serve` should do at start (see docs/web.md)
+    tune_for_serving()  # as `evalapp serve` runs: the GIL switch interval, the start-up objects frozen
     print(f"server warmed {', '.join(warmed)} in {time.perf_counter() - t0:.2f} s", flush=True)
     if reuse_port:
         from evalapp.cli.processes import reuse_port_socket
@@ -348,6 +349,62 @@ def stolen_share(before: list[int], after: list[int]) -> float:
     return d[7] / max(1, sum(d[:8]))
 
 
+def process_cpu_s(pid: int) -> float:
+    """CPU seconds (user + system) a live process has used so far; 0 for one that has gone."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime, stime (stat fields 14, 15)
+
+
+def database_pids() -> list[int]:
+    """The throwaway PostgreSQL cluster's processes (the postmaster named by ``BENCH_POSTMASTER_PID`` and its
+    children: one backend per pooled connection, the writer, the WAL writer ...); [] on SQLite, whose work is done
+    inside the server processes."""
+    root = os.environ.get("BENCH_POSTMASTER_PID")
+    if not root:
+        return []
+    pids = [int(root)]
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    ppid = int(f.read().rsplit(")", 1)[1].split()[1])
+            except OSError:
+                continue
+            if ppid == int(root):
+                pids.append(int(entry))
+    return pids
+
+
+class CpuByRole(threading.Thread):
+    """CPU seconds used by the servers, the clients (this process included) and the database over the measured
+    window (from ``measure_from`` to ``until``, perf_counter times): on a machine of few cores the ratio of N server
+    processes to one is bounded by how the CPU splits (docs/deploy.md, "Where the CPU goes")."""
+
+    def __init__(self, roles: dict[str, "list[int] | Callable[[], list[int]]"], measure_from: float,
+                 until: float) -> None:
+        super().__init__(daemon=True)
+        self.roles, self.measure_from, self.until = roles, measure_from, until
+        self.used: dict[str, float] = {}
+
+    def snapshot(self) -> dict[str, dict[int, float]]:
+        # the database's processes are listed again each time: a pool opens backends under load
+        return {role: {pid: process_cpu_s(pid) for pid in (pids() if callable(pids) else pids)}
+                for role, pids in self.roles.items()}
+
+    def run(self) -> None:
+        time.sleep(max(0.0, self.measure_from - time.perf_counter()))
+        before = self.snapshot()
+        time.sleep(max(0.0, self.until - time.perf_counter()))
+        after = self.snapshot()
+        # a process first seen at the end started inside the window: all its CPU time is the window's
+        self.used = {role: sum(t - before[role].get(pid, 0.0) for pid, t in after[role].items() if t)
+                     for role in self.roles}
+
+
 def check_database(instance: Path, confirmed: dict[int, int]) -> tuple[int, int, int]:
     """(lost, duplicated, stored) for the benchmark annotators' judgments."""
     from sqlalchemy import func, select
@@ -452,10 +509,12 @@ def on_postgresql(args) -> int:
         return 1
     try:
         os.environ["EVALAPP_DATABASE_URL"] = cluster.new_database("bench")
+        os.environ["BENCH_POSTMASTER_PID"] = (cluster.root / "data" / "postmaster.pid").read_text().split()[0]
         print(f"database: {os.environ['EVALAPP_DATABASE_URL']} (throwaway cluster, fsync off)")
         return 0 if run(args, args.preload)["ok"] else 1
     finally:
         os.environ.pop("EVALAPP_DATABASE_URL", None)
+        os.environ.pop("BENCH_POSTMASTER_PID", None)
         cluster.stop()
 
 
@@ -490,9 +549,12 @@ def run(args, preload: int) -> dict:
         indexed = list(enumerate(tokens))
         probe = Probe(port, start + args.warmup, until)
         cpu_before = cpu_times()
+        roles = {"server": [s.pid for s in servers], "clients": [os.getpid()], "database": database_pids}
         if args.clients == 1:
             workers = make_annotators(port, indexed, start, args.warmup, args.seconds, args.think, spread,
                                       len(tokens), period)
+            cpu = CpuByRole(roles, start + args.warmup, until)
+            cpu.start()
             probe.start()
             run_all(workers)
         else:
@@ -505,11 +567,15 @@ def run(args, preload: int) -> dict:
                        for k in range(args.clients)]
             for c in clients:
                 c.start()
+            roles["clients"] += [c.pid for c in clients]
+            cpu = CpuByRole(roles, start + args.warmup, until)
+            cpu.start()
             probe.start()
             workers = [SimpleNamespace(**r) for _ in clients for r in out.get()]
             for c in clients:
                 c.join()
         probe.join()
+        cpu.join()
         stolen = stolen_share(cpu_before, cpu_times())
     finally:
         for server in servers:
@@ -533,6 +599,10 @@ def run(args, preload: int) -> dict:
     print(f"/api/judgments p50 {pct(posts, 50):6.1f} ms   p99 {pct(posts, 99):6.1f} ms   ({len(posts)} requests)")
     print(f"static file (floor) p50 {pct(probe.ms, 50):6.1f} ms   p99 {pct(probe.ms, 99):6.1f} ms   "
           f"(ratio p99 next/static {pct(nexts, 99) / pct(probe.ms, 99):.1f})")
+    if measured_judgments and cpu.used:
+        split = ", ".join(f"{role} {1000 * sec / measured_judgments:.1f}" for role, sec in cpu.used.items()
+                          if role != "database" or args.database == "postgresql")
+        print(f"CPU per judgment   {split} ms ({sum(cpu.used.values()) / elapsed:.2f} of {os.cpu_count()} CPUs busy)")
     print(f"lost judgments     {lost}")
     print(f"duplicated         {dup}")
     if errors:
