@@ -153,7 +153,13 @@ class Database:
             write_engine = self.engine.execution_options(sqlite_begin="IMMEDIATE")
         else:
             write_engine = self.engine
-        self._read = sessionmaker(bind=self.engine, expire_on_commit=False)
+        # Reads on PostgreSQL run in autocommit: at READ COMMITTED every statement takes its own snapshot whether or
+        # not a transaction surrounds it, so a read transaction buys nothing and costs a BEGIN and a ROLLBACK, two
+        # round trips per read (benchmarks/app.py, docs/deploy.md "Where the CPU goes"). SQLite keeps its deferred
+        # read transaction: there it is one WAL snapshot for the whole read, at no extra cost.
+        self.read_engine = (self.engine.execution_options(isolation_level="AUTOCOMMIT") if self.is_postgres
+                            else self.engine)
+        self._read = sessionmaker(bind=self.read_engine, expire_on_commit=False)
         self._write = sessionmaker(bind=write_engine, expire_on_commit=False)
         self._lock = _write_lock(url) if self.is_sqlite else None
 
@@ -162,6 +168,12 @@ class Database:
         """A read session (deferred transaction, rolled back at the end)."""
         with self._read() as s:
             yield s
+
+    @contextmanager
+    def connect(self) -> Iterator[Connection]:
+        """A read connection (Core), as ``session()`` reads."""
+        with self.read_engine.connect() as conn:
+            yield conn
 
     @contextmanager
     def write(self, serial: bool = True) -> Iterator[Session]:

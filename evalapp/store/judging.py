@@ -32,7 +32,7 @@ class Duplicate(Conflict):
 @contextmanager
 def reader(db: Database) -> Iterator[Connection]:
     """A plain read connection."""
-    with db.engine.connect() as conn:
+    with db.connect() as conn:
         yield conn
 
 

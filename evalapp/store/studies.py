@@ -78,12 +78,12 @@ def active_studies(conn: Connection) -> list[StudyRow]:
 
 def all_studies(db: Database) -> list[StudyRow]:
     """Every study, oldest first."""
-    with db.engine.connect() as conn:
+    with db.connect() as conn:
         return [StudyRow(*r) for r in conn.execute(_Q_ALL)]
 
 
 def find_study(db: Database, name: str) -> Optional[StudyRow]:
-    with db.engine.connect() as conn:
+    with db.connect() as conn:
         return study_by_name(conn, name)
 
 
