@@ -30,8 +30,9 @@ def tune_for_serving() -> None:
 
     The GIL switch interval (above). Then ``gc.freeze()``: the ~90,000 objects alive after start-up (modules, the app,
     the caches) move to a generation the collector never walks again. Without it every full collection walks them
-    all, a pause of 23 ms on an idle process and 45-70 ms under load, one per process about every 40 s, in which
-    none of the process's threads runs (measured with gc.callbacks in `benchmarks/app.py --processes 4 --rate 140`).
+    all, a pause of 23 ms on an idle process and 45-164 ms under load, one or two per process every 40 s, in which
+    none of the process's threads runs (timed with gc.callbacks in `benchmarks/app.py --processes 4 --rate 140`;
+    with the freeze there were none).
     """
     sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
     gc.collect()

@@ -31,7 +31,7 @@ class Duplicate(Conflict):
 
 @contextmanager
 def reader(db: Database) -> Iterator[Connection]:
-    """A plain read connection."""
+    """A plain read connection (``Database.connect``: on PostgreSQL in autocommit), the pair of :func:`writer`."""
     with db.connect() as conn:
         yield conn
 
