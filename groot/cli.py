@@ -132,6 +132,39 @@ def export(src: Path, dst: Path, dtype: str, with_prior: bool) -> None:
     click.echo(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
 
 
+@main.command("goal-probe")
+@click.option("--data", "data", required=True, type=click.Path(file_okay=False, path_type=Path),
+              help="Held-out episode folders, several per task (named <task>_<number>, as `evalapp dataset` names them).")
+@click.option("--checkpoint", "checkpoints", multiple=True, default=("bundled", "bundled:vpt-bc", "bundled:steve1-visual"),
+              show_default=True, help="A checkpoint file or bundled name; repeat for several.")
+@click.option("--threads", default=2, show_default=True, type=click.IntRange(min=1), help="torch CPU threads.")
+def goal_probe_cmd(data: Path, checkpoints: tuple[str, ...], threads: int) -> None:
+    """Does the goal carry the task? BC loss by step of the episode with each segment's own goal, another
+    episode's of the same task and another task's (groot/goal_probe.py); one JSON line per checkpoint.
+
+    \b
+    Example:
+      evalapp dataset --out /tmp/probe --regime shared-start --episodes-per-task 8 --travel 0 --random 0 --seed 7
+      groot goal-probe --data /tmp/probe
+    """
+    import torch
+
+    from .agent import checkpoint_path
+    from .data import EpisodeFormatError
+    from .goal_probe import goal_probe
+    from .train import CheckpointError, load_checkpoint
+
+    torch.set_num_threads(threads)
+    for name in checkpoints:
+        try:
+            model, _ = load_checkpoint(checkpoint_path(name))
+            result = goal_probe(model, data)
+        except (EpisodeFormatError, CheckpointError, FileNotFoundError) as exc:
+            raise click.ClickException(f"{name}: {exc}") from exc
+        click.echo(json.dumps({"checkpoint": name, "conditioning": model.config.conditioning, **result}))
+        sys.stdout.flush()
+
+
 @main.command()
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per preset, one per line.")
 @click.option("--preset", "presets", multiple=True, type=click.Choice(list(PRESETS)),
