@@ -104,8 +104,8 @@ class Client:
 
 @pytest.mark.slow
 def test_kill_9_midway_keeps_every_201_and_duplicates_none(empty_arena, video_pool, tmp_path):
-    """`evalapp serve` on a real SQLite instance, 4 client threads making 200 judgments in all; the server is killed
-    with SIGKILL after the 100th 201 and started again. A POST whose answer was lost is sent again (the same
+    """`evalapp serve` on the test's database (a SQLite file, or PostgreSQL), 4 client threads making 200 judgments
+    in all; the server is killed with SIGKILL after the 100th 201 and started again. A POST whose answer was lost is sent again (the same
     assignment): it is 201 if the kill came before the commit, 200 with the stored judgment if after."""
     empty_arena.add_videos(video_pool, agents=("GROOT", "VPT(bc)", "STEVE-1", "random"),
                            tasks=("collect_wood", "build_snow_golems"), per=4)  # 96 pairs per annotator >= 50
@@ -139,7 +139,7 @@ def test_kill_9_midway_keeps_every_201_and_duplicates_none(empty_arena, video_po
         if done < per_client:
             errors.append((i, "gave up", done))
 
-    server = start_server(folder, port, log)
+    server = start_server(folder, port, log, database_url=empty_arena.db.url)
     threads = [threading.Thread(target=annotate, args=(i,)) for i in range(KILL_CLIENTS)]
     try:
         for t in threads:
@@ -149,7 +149,7 @@ def test_kill_9_midway_keeps_every_201_and_duplicates_none(empty_arena, video_po
         os.kill(server.pid, signal.SIGKILL)
         server.wait(timeout=30)
         killed_at = len(created)
-        server = start_server(folder, port, log)
+        server = start_server(folder, port, log, database_url=empty_arena.db.url)
         for t in threads:
             t.join(timeout=300)
     finally:
@@ -175,7 +175,7 @@ def test_waitress_refuses_a_100_mb_body_from_its_headers(empty_arena, tmp_path):
     """Under `evalapp serve`, a Content-Length above the largest body any route takes is answered 413 without the
     body being sent at all (waitress reads a whole body before the app sees it, so this is where it must stop)."""
     folder, port = Path(empty_arena.app.config["INSTANCE"]), free_port()
-    server = start_server(folder, port, tmp_path / "serve.log")
+    server = start_server(folder, port, tmp_path / "serve.log", database_url=empty_arena.db.url)
     try:
         with socket.create_connection(("127.0.0.1", port), timeout=30) as sock:
             sock.sendall(b"POST /admin/gold HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 100000000\r\n"
