@@ -349,12 +349,19 @@ def stolen_share(before: list[int], after: list[int]) -> float:
     return d[7] / max(1, sum(d[:8]))
 
 
-def process_cpu_s(pid: int) -> float:
-    """CPU seconds (user + system) a live process has used so far; 0 for one that has gone."""
+def proc_stat(pid: int | str) -> list[str]:
+    """/proc/PID/stat's fields after the command name (state, ppid, ...); [] for a process that has gone."""
     try:
         with open(f"/proc/{pid}/stat") as f:
-            fields = f.read().rsplit(")", 1)[1].split()
+            return f.read().rsplit(")", 1)[1].split()
     except OSError:
+        return []
+
+
+def process_cpu_s(pid: int) -> float:
+    """CPU seconds (user + system) a live process has used so far; 0 for one that has gone."""
+    fields = proc_stat(pid)
+    if not fields:
         return 0.0
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime, stime (stat fields 14, 15)
 
@@ -366,17 +373,8 @@ def database_pids() -> list[int]:
     root = os.environ.get("BENCH_POSTMASTER_PID")
     if not root:
         return []
-    pids = [int(root)]
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as f:
-                    ppid = int(f.read().rsplit(")", 1)[1].split()[1])
-            except OSError:
-                continue
-            if ppid == int(root):
-                pids.append(int(entry))
-    return pids
+    children = [int(e) for e in os.listdir("/proc") if e.isdigit() and proc_stat(e)[1:2] == [root]]
+    return [int(root), *children]
 
 
 class CpuByRole(threading.Thread):

@@ -85,10 +85,8 @@ def goal_probe(model: Groot, data_dir: Union[str, Path], buckets: Sequence[tuple
     sums = {k: np.zeros((len(buckets), 2)) for k in kinds}
     for idx, b in batches.items():
         for kind in kinds:
-            goal = None
-            if kind != "own" or model.config.conditioning != "none":
-                chosen = list(idx) if kind == "own" else [partner(i, kind == "same_task") for i in idx]
-                goal = torch.stack([goals[i] for i in chosen])
+            chosen = list(idx) if kind == "own" else [partner(i, kind == "same_task") for i in idx]
+            goal = torch.stack([goals[i] for i in chosen]) if goals else None  # VPT(bc): no goal at all
             nll = step_nll(model, b, goal)
             for j, (lo, hi) in enumerate(buckets):
                 m = b["mask"][:, lo:hi]
