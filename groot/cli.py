@@ -56,6 +56,8 @@ def main() -> None:
                    "_gate so the cross-attention gates start at --gate-init).")
 @click.option("--gate-init", default=None, type=float,
               help="Initial pre-tanh value of the cross-attention gates (default: the preset's, 0 = Flamingo's).")
+@click.option("--posterior-sigma-init", default=None, type=click.FloatRange(min=0, min_open=True),
+              help="GROOT's posterior sigma at initialisation (default 1; the preset's). Ignored on --resume.")
 @click.option("--precision", default="auto", show_default=True, type=click.Choice(["auto", "bf16", "fp32"]),
               help="auto = bf16 autocast where the device supports it, else fp32.")
 @click.option("--device", default="auto", show_default=True, help="auto, cpu, cuda, cuda:1, ...")
@@ -69,7 +71,7 @@ def main() -> None:
 def train(data: Path, preset: str, out: Path, steps: int, batch_size: int, accumulate: int, lr: float, warmup: int,
           kl_weight: float, bc_reduction: str, free_bits: float, kl_warmup: int, goal_source: str,
           conditioning: Optional[str], init: Optional[str], init_skip: tuple[str, ...],
-          gate_init: Optional[float], precision: str, device: str, keep_null: bool, resume: bool, save_every: int,
+          gate_init: Optional[float], posterior_sigma_init: Optional[float], precision: str, device: str, keep_null: bool, resume: bool, save_every: int,
           log_every: int, seed: int, threads: Optional[int]) -> None:
     """Train GROOT (BC + KL) on a folder of episodes and write a self-describing checkpoint.
 
@@ -91,7 +93,8 @@ def train(data: Path, preset: str, out: Path, steps: int, batch_size: int, accum
         get_preset(preset)
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--preset") from exc
-    overrides = {k: v for k, v in (("gate_init", gate_init), ("conditioning", conditioning)) if v is not None}
+    overrides = {k: v for k, v in (("gate_init", gate_init), ("conditioning", conditioning),
+                                   ("posterior_sigma_init", posterior_sigma_init)) if v is not None}
     if init_skip and not init:
         raise click.BadParameter("--init-skip needs --init", param_hint="--init-skip")
     args = TrainArgs(data=str(data), out=str(out), preset=preset, steps=steps, batch_size=batch_size,

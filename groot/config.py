@@ -42,6 +42,12 @@ class GrootConfig:
                                    # can start at 0 because its vision encoder is pretrained; here nothing is. The
                                    # released code has no gate (= a gate of 1). Checkpoints made before this field
                                    # existed load with 0, which is what they were built with.
+    posterior_sigma_init: float = 1.0  # GROOT's posterior sigma at initialisation (the log-sigma head's bias is
+                                   # log of this). 1 = a standard-normal-sized noise on every goal dimension from the
+                                   # first step, against goal means of rms ~0.5: the decoder learns from goals that
+                                   # are mostly noise (issue 13, measured on the bundled GROOT: sigma 0.57-2.2 on
+                                   # every dimension, task accuracy 0.86 from mu, 0.66 from a sample). Checkpoints
+                                   # made before this field existed load with 1, which is what they were built with.
     # --- action heads
     temperature: float = 1.0       # divides the head's logits, in training and at sampling, as the released pi
                                    # head does (groot_eff_1x: 2.0). Sampling from a checkpoint trained before this
@@ -70,6 +76,8 @@ class GrootConfig:
             raise ValueError(f"unknown conditioning {self.conditioning!r}: use {', '.join(map(repr, CONDITIONINGS))}")
         if not 1 <= self.goal_frames <= self.max_video_len:
             raise ValueError(f"goal_frames must be in 1..max_video_len ({self.max_video_len}), got {self.goal_frames}")
+        if not self.posterior_sigma_init > 0:
+            raise ValueError(f"posterior_sigma_init must be > 0, got {self.posterior_sigma_init}")
         if not self.temperature > 0:
             raise ValueError(f"temperature must be > 0, got {self.temperature}")
 

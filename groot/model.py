@@ -374,6 +374,8 @@ class Groot(nn.Module):
                 if name.endswith(".proj") and ("attn" in name or "mlp" in name or "ffw" in name or ".xl." in name):
                     nn.init.normal_(m.weight, std=0.02 / math.sqrt(n_res))  # nanoGPT's residual scaling
                 nn.init.zeros_(m.bias)
+        if self.config.conditioning == "video" and self.config.posterior_sigma_init != 1.0:
+            nn.init.constant_(self.posterior.log_sigma.bias, math.log(self.config.posterior_sigma_init))
 
     def num_params(self, include_prior: bool = True) -> int:
         n = sum(p.numel() for p in self.parameters())

@@ -3,6 +3,8 @@ kind, reference videos filtered as training filters segments, and the posterior-
 bits, KL warm-up, BC reduction)."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import torch
@@ -93,11 +95,29 @@ def test_temperature_divides_the_head_logits_in_training_and_sampling(tiny_confi
 def test_checkpoints_without_the_new_fields_still_load(tiny_model, tmp_path):
     path = save_checkpoint(tmp_path / "old.pt", tiny_model)
     ckpt = torch.load(path, weights_only=True)
-    for k in ("gate_init",):  # written before these fields existed
+    for k in ("gate_init", "posterior_sigma_init"):  # written before these fields existed
         ckpt["config"].pop(k)
     torch.save(ckpt, path)
     model, _ = load_checkpoint(path)
     assert model.config.gate_init == 0.0 and model.config.temperature == tiny_model.config.temperature
+    assert model.config.posterior_sigma_init == 1.0
+
+
+def test_posterior_sigma_init_sets_the_posterior_noise_and_nothing_else(tiny_config):
+    x = torch.randn(4, 16, tiny_config.d_model, generator=torch.Generator().manual_seed(0))
+    torch.manual_seed(0)
+    wide = Groot(tiny_config).eval()
+    torch.manual_seed(0)
+    narrow = Groot(tiny_config.replace(posterior_sigma_init=0.05)).eval()
+    with torch.no_grad():
+        (mu_w, ls_w), (mu_n, ls_n) = wide.encode(x), narrow.encode(x)
+        prior_w, prior_n = wide.encode(x, prior=True), narrow.encode(x, prior=True)
+    # the head's bias is log(0.05): every sigma is 0.05 times what it is at the default, to float precision
+    assert torch.allclose(ls_n - ls_w, torch.full_like(ls_w, math.log(0.05)), atol=1e-5)
+    assert 0.01 < ls_n.exp().median().item() < 0.1 < 0.5 < ls_w.exp().median().item()
+    assert torch.equal(mu_w, mu_n) and all(torch.equal(a, b) for a, b in zip(prior_w, prior_n))
+    with pytest.raises(ValueError, match="posterior_sigma_init"):
+        tiny_config.replace(posterior_sigma_init=0.0)
 
 
 # ------------------------------------------------------------------------------------------- (c) weight decay
