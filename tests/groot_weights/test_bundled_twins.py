@@ -29,7 +29,7 @@ def test_twin_checkpoint_describes_itself(name):
     cfg = dict(ckpt["config"])
     assert cfg.pop("conditioning") == TWINS[name]
     small = get_preset("small").to_dict()
-    for k in ("conditioning", "gate_init", "goal_frames"):
+    for k in ("conditioning", "gate_init", "goal_frames", "posterior_sigma_init"):  # the goal pathway's fields
         small.pop(k), cfg.pop(k, None)
     assert {k: (list(v) if isinstance(v, tuple) else v) for k, v in small.items()} == \
         {k: (list(v) if isinstance(v, tuple) else v) for k, v in cfg.items()}  # the small preset's trunk
