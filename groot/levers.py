@@ -15,6 +15,8 @@ and at the end, from one reference per episode (its first frames, idle ones drop
   nc_acc     leave-one-out nearest-centroid accuracy of the task from the goal (chance = 1 / tasks)
   tv         mean total-variation distance between the button distributions the policy gives on the same
              frames under two different tasks' references (0 = the goal changes nothing)
+  sigma_*    GROOT only: quantiles of the posterior's sigma over references and goal dimensions, and sampled_acc,
+             the task accuracy of one sample mu + sigma * eps per reference (the goal training feeds the decoder)
   bc_gain    BC NLL with each segment's goal swapped for another segment's, minus with its own (32 segments, mu
              as at inference): > 0 = the decoder uses what the goal carries
 
@@ -125,10 +127,29 @@ def goal_metrics(model: Groot, labels: list[str], refs: list[np.ndarray], raw: l
         probs.append(F.softmax(lb[0].float(), -1))
     tvs = [0.5 * float((probs[a] - probs[b]).abs().sum(-1).mean()) for a in range(len(tasks))
            for b in range(a + 1, len(tasks))]
+    out = {"sep": between / within if within > 0 else float("nan"), "nc_acc": correct / len(mus),
+           "tv": float(np.mean(tvs)) if tvs else 0.0, "per_task": per_task,
+           "mu_norm": float(mus.norm(dim=1).mean()), "n_refs": len(mus), "n_tasks": len(tasks)}
+    if model.config.conditioning == "video":
+        out.update(posterior_noise(model, refs, y, cent))
     model.train()
-    return {"sep": between / within if within > 0 else float("nan"), "nc_acc": correct / len(mus),
-            "tv": float(np.mean(tvs)) if tvs else 0.0, "per_task": per_task,
-            "mu_norm": float(mus.norm(dim=1).mean()), "n_refs": len(mus), "n_tasks": len(tasks)}
+    return out
+
+
+@torch.no_grad()
+def posterior_noise(model: Groot, refs: list[np.ndarray], y: np.ndarray, cent: torch.Tensor, seed: int = 0) -> dict:
+    """How noisy the goal is that GROOT's decoder trains on: the posterior's sigma over every reference and goal
+    dimension (quantiles), and the nearest-centroid task accuracy of one sample g = mu + sigma * eps per reference
+    (``sampled_acc``; centroids of mu, as ``nc_acc`` uses, without leaving the reference out)."""
+    gen = torch.Generator().manual_seed(seed)
+    sig, hits = [], 0
+    for r, k in zip(refs, y):
+        mu, log_sigma = model.encode(model.embed_frames(torch.from_numpy(model.goal_window(r[None]).copy())))
+        sig.append(log_sigma[0, 0].exp())
+        g = mu[0, 0] + log_sigma[0, 0].exp() * torch.randn(mu.shape[-1], generator=gen)
+        hits += int(int((cent - g).norm(dim=1).argmin()) == k)
+    q = torch.quantile(torch.cat(sig), torch.tensor([0.1, 0.5, 0.9])).tolist()
+    return {"sigma_q10": q[0], "sigma_median": q[1], "sigma_q90": q[2], "sampled_acc": hits / len(refs)}
 
 
 @torch.no_grad()

@@ -243,6 +243,7 @@ def test_lever_probe_of_a_checkpoint(trained_ckpt, synthetic_data, tmp_path):
         (ep / "meta.json").write_text(json.dumps({"task": f"skill{meta['skill']}"}))
     r = probe_checkpoint(trained_ckpt[0], data, n_segments=3)
     assert r["n_refs"] == 3 and r["step"] == 120 and set(r["per_task"]) == {"skill0", "skill1", "skill2"}
+    assert 0 < r["sigma_q10"] <= r["sigma_median"] <= r["sigma_q90"] and 0 <= r["sampled_acc"] <= 1
 
 
 def test_goal_from_another_episode_of_the_task(tmp_path, tiny_overrides):
@@ -270,3 +271,25 @@ def test_goal_from_another_episode_of_the_task(tmp_path, tiny_overrides):
     with pytest.raises(ValueError, match="goal_source"):
         train(TrainArgs(data=str(root), out=str(tmp_path / "u.pt"), steps=1, goal_source="other",
                         config_overrides={**tiny_overrides, "chunk": 16}), log=lambda s: None)
+
+
+def test_posterior_noise_reads_the_posterior_sigma(tiny_config):
+    from groot.levers import posterior_noise
+
+    rng = np.random.default_rng(0)
+    side = tiny_config.image_size  # two dark and two bright references: their means lie far apart
+    refs = [rng.integers(lo, lo + 30, (8, side, side, 3), dtype=np.uint8) for lo in (0, 0, 225, 225)]
+    y = np.array([0, 0, 1, 1])
+    out = {}
+    for s in (1.0, 0.01):
+        torch.manual_seed(0)
+        model = Groot(tiny_config.replace(posterior_sigma_init=s)).eval()
+        with torch.no_grad():
+            mus = torch.cat([model.encode_video(torch.from_numpy(r)[None])[:, 0] for r in refs])
+        cent = torch.stack([mus[y == k].mean(0) for k in (0, 1)])
+        out[s] = posterior_noise(model, refs, y, cent)
+        out[s]["mu_acc"] = float(((torch.cdist(mus, cent).argmin(1)).numpy() == y).mean())
+    # the same weights but the bias: every sigma scales by 0.01, so the quantiles do too
+    assert out[0.01]["sigma_median"] == pytest.approx(0.01 * out[1.0]["sigma_median"], rel=1e-4)
+    # with (almost) no noise a sample is its mean: the accuracy is that of the means themselves
+    assert out[0.01]["sampled_acc"] == out[0.01]["mu_acc"]
