@@ -71,8 +71,8 @@ def main() -> None:
 def train(data: Path, preset: str, out: Path, steps: int, batch_size: int, accumulate: int, lr: float, warmup: int,
           kl_weight: float, bc_reduction: str, free_bits: float, kl_warmup: int, goal_source: str,
           conditioning: Optional[str], init: Optional[str], init_skip: tuple[str, ...],
-          gate_init: Optional[float], posterior_sigma_init: Optional[float], precision: str, device: str, keep_null: bool, resume: bool, save_every: int,
-          log_every: int, seed: int, threads: Optional[int]) -> None:
+          gate_init: Optional[float], posterior_sigma_init: Optional[float], precision: str, device: str,
+          keep_null: bool, resume: bool, save_every: int, log_every: int, seed: int, threads: Optional[int]) -> None:
     """Train GROOT (BC + KL) on a folder of episodes and write a self-describing checkpoint.
 
     \b

@@ -44,10 +44,11 @@ class GrootConfig:
                                    # existed load with 0, which is what they were built with.
     posterior_sigma_init: float = 1.0  # GROOT's posterior sigma at initialisation (the log-sigma head's bias is
                                    # log of this). 1 = a standard-normal-sized noise on every goal dimension from the
-                                   # first step, against goal means of rms ~0.5: the decoder learns from goals that
-                                   # are mostly noise (issue 13, measured on the bundled GROOT: sigma 0.57-2.2 on
-                                   # every dimension, task accuracy 0.86 from mu, 0.66 from a sample). Checkpoints
-                                   # made before this field existed load with 1, which is what they were built with.
+                                   # first step, against goal means of rms ~0.7: the decoder learns from goals that
+                                   # are mostly noise (issue 13, the bundled GROOT: sigma 0.80-2.16 from the 10th to
+                                   # the 90th percentile, task accuracy 0.89 from mu, 0.70 from a sample; narrower
+                                   # starts measured in docs/groot.md). Checkpoints made before this field existed
+                                   # load with 1, which is what they were built with.
     # --- action heads
     temperature: float = 1.0       # divides the head's logits, in training and at sampling, as the released pi
                                    # head does (groot_eff_1x: 2.0). Sampling from a checkpoint trained before this

@@ -94,7 +94,8 @@ def goal_metrics(model: Groot, labels: list[str], refs: list[np.ndarray], raw: l
         return {"sep": float("nan"), "nc_acc": float("nan"), "tv": float("nan"), "mu_norm": float("nan"),
                 "n_refs": 0, "n_tasks": 0}
     model.eval()
-    mus = torch.cat([model.encode_video(torch.from_numpy(r)[None])[:, 0] for r in refs])  # (E, d)
+    dists = [model.goal_distribution(torch.from_numpy(r)[None]) for r in refs]
+    mus = torch.cat([mu[:, 0] for mu, _ in dists])  # (E, d)
     tasks = sorted(set(labels))
     y = np.array([tasks.index(t) for t in labels])
     cent = torch.stack([mus[y == k].mean(0) for k in range(len(tasks))])
@@ -131,25 +132,21 @@ def goal_metrics(model: Groot, labels: list[str], refs: list[np.ndarray], raw: l
            "tv": float(np.mean(tvs)) if tvs else 0.0, "per_task": per_task,
            "mu_norm": float(mus.norm(dim=1).mean()), "n_refs": len(mus), "n_tasks": len(tasks)}
     if model.config.conditioning == "video":
-        out.update(posterior_noise(model, refs, y, cent))
+        out.update(posterior_noise(mus, torch.cat([ls[:, 0] for _, ls in dists]).exp(), y, cent))
     model.train()
     return out
 
 
-@torch.no_grad()
-def posterior_noise(model: Groot, refs: list[np.ndarray], y: np.ndarray, cent: torch.Tensor, seed: int = 0) -> dict:
-    """How noisy the goal is that GROOT's decoder trains on: the posterior's sigma over every reference and goal
-    dimension (quantiles), and the nearest-centroid task accuracy of one sample g = mu + sigma * eps per reference
-    (``sampled_acc``; centroids of mu, as ``nc_acc`` uses, without leaving the reference out)."""
-    gen = torch.Generator().manual_seed(seed)
-    sig, hits = [], 0
-    for r, k in zip(refs, y):
-        mu, log_sigma = model.encode(model.embed_frames(torch.from_numpy(model.goal_window(r[None]).copy())))
-        sig.append(log_sigma[0, 0].exp())
-        g = mu[0, 0] + log_sigma[0, 0].exp() * torch.randn(mu.shape[-1], generator=gen)
-        hits += int(int((cent - g).norm(dim=1).argmin()) == k)
-    q = torch.quantile(torch.cat(sig), torch.tensor([0.1, 0.5, 0.9])).tolist()
-    return {"sigma_q10": q[0], "sigma_median": q[1], "sigma_q90": q[2], "sampled_acc": hits / len(refs)}
+def posterior_noise(mus: torch.Tensor, sigmas: torch.Tensor, y: np.ndarray, cent: torch.Tensor,
+                    seed: int = 0) -> dict:
+    """How noisy the goal is that GROOT's decoder trains on, from the posterior's mu and sigma of every reference
+    (E, d): sigma's quantiles over references and goal dimensions, and the nearest-centroid task accuracy of one
+    sample g = mu + sigma * eps per reference (``sampled_acc``; centroids of mu, as ``nc_acc`` uses, without
+    leaving the reference out)."""
+    g = mus + sigmas * torch.randn(mus.shape, generator=torch.Generator().manual_seed(seed))
+    hits = int((torch.cdist(g, cent).argmin(1).numpy() == y).sum())
+    q = torch.quantile(sigmas.flatten(), torch.tensor([0.1, 0.5, 0.9])).tolist()
+    return {"sigma_q10": q[0], "sigma_median": q[1], "sigma_q90": q[2], "sampled_acc": hits / len(mus)}
 
 
 @torch.no_grad()

@@ -374,7 +374,7 @@ class Groot(nn.Module):
                 if name.endswith(".proj") and ("attn" in name or "mlp" in name or "ffw" in name or ".xl." in name):
                     nn.init.normal_(m.weight, std=0.02 / math.sqrt(n_res))  # nanoGPT's residual scaling
                 nn.init.zeros_(m.bias)
-        if self.config.conditioning == "video" and self.config.posterior_sigma_init != 1.0:
+        if self.config.conditioning == "video":
             nn.init.constant_(self.posterior.log_sigma.bias, math.log(self.config.posterior_sigma_init))
 
     def num_params(self, include_prior: bool = True) -> int:
@@ -421,11 +421,15 @@ class Groot(nn.Module):
         Only ``goal_window`` is used (GROOT: the first 128 frames; STEVE-1(visual): the last 16). The frames should
         be those training would keep (idle ones dropped: ``groot.data.active_frames``); ``GrootAgent`` does that
         before it calls this."""
+        return self.goal_distribution(frames)[0]
+
+    @torch.no_grad()
+    def goal_distribution(self, frames: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """``encode_video`` with the posterior's log sigma too: (mu, log_sigma), each (B, N, d)."""
         frames = self.goal_window(frames)
         # embed a few frames at a time: 128 frames of EfficientNet-B0 activations at 224 at once take gigabytes
         x = torch.cat([self.embed_frames(frames[:, i:i + 16]) for i in range(0, frames.shape[1], 16)], dim=1)
-        mu, _ = self.encode(x)
-        return mu
+        return self.encode(x)
 
     def initial_state(self, batch: int, device: Union[str, torch.device, None] = None) -> list[XLState]:
         return self.decoder.initial_state(batch, device)

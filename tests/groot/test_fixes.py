@@ -284,10 +284,10 @@ def test_posterior_noise_reads_the_posterior_sigma(tiny_config):
     for s in (1.0, 0.01):
         torch.manual_seed(0)
         model = Groot(tiny_config.replace(posterior_sigma_init=s)).eval()
-        with torch.no_grad():
-            mus = torch.cat([model.encode_video(torch.from_numpy(r)[None])[:, 0] for r in refs])
+        dists = [model.goal_distribution(torch.from_numpy(r)[None]) for r in refs]
+        mus = torch.cat([mu[:, 0] for mu, _ in dists])
         cent = torch.stack([mus[y == k].mean(0) for k in (0, 1)])
-        out[s] = posterior_noise(model, refs, y, cent)
+        out[s] = posterior_noise(mus, torch.cat([ls[:, 0] for _, ls in dists]).exp(), y, cent)
         out[s]["mu_acc"] = float(((torch.cdist(mus, cent).argmin(1)).numpy() == y).mean())
     # the same weights but the bias: every sigma scales by 0.01, so the quantiles do too
     assert out[0.01]["sigma_median"] == pytest.approx(0.01 * out[1.0]["sigma_median"], rel=1e-4)
