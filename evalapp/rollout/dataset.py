@@ -41,6 +41,8 @@ SEED_OFFSET = 10_000          # dataset world seeds are >= this (the brief's con
 EVAL_BASE_SEEDS = range(10)   # ... and never equal an evaluation seed of these base seeds
 EVAL_EPISODES = 1000          # ... for episodes 0..999
 LINGER = 20                   # steps kept after an expert first reaches the top rung (then the episode stops)
+SLIP_WINDOW = 60              # a shared-start expert's tool slips happen in its first this many steps, where the
+                              # tool is chosen (the choice only the goal can make)
 TRAVEL_BIOMES = ("plains", "forest", "stone_shore", "village", "sea")
 REGIMES = ("per-task", "shared-start", "both")
 SHARED = "shared-start"       # the seed namespace of shared-start episodes (one seed per episode index, all tasks)
@@ -60,6 +62,7 @@ class EpisodeJob:
     size: int
     folder: str
     regime: str = "per-task"  # "shared-start": the task from evalapp.sim.tasks.shared's common start
+    slips: int = 0           # shared-start experts: tool slips (``run_episode``)
 
 
 _EVAL_SEEDS: Optional[set] = None
@@ -100,7 +103,7 @@ def dataset_seed(base_seed: int, name: str, episode: int) -> int:
 
 def plan_dataset(out: Path, tasks: Sequence[str], episodes_per_task: int, steps: int, seed: int,
                  travel: int, random_episodes: int, size: int = DEFAULT_SIZE,
-                 regime: str = "per-task") -> list[EpisodeJob]:
+                 regime: str = "per-task", slips: int = 0) -> list[EpisodeJob]:
     if regime not in REGIMES:
         raise ValueError(f"unknown regime {regime!r}: choose from {', '.join(REGIMES)}")
     jobs = []
@@ -112,7 +115,7 @@ def plan_dataset(out: Path, tasks: Sequence[str], episodes_per_task: int, steps:
             s = dataset_seed(seed, SHARED, k)  # one world seed for episode k of every task: identical starts
             for t in shared:
                 jobs.append(EpisodeJob("expert", t, SHARED_BIOME, k, s, steps, size, str(out / f"shared_{t}_{k:03d}"),
-                                       SHARED))
+                                       SHARED, slips))
         for kind, n in (("travel", travel), ("random", random_episodes)):
             for k in range(n):
                 jobs.append(EpisodeJob(kind, None, SHARED_BIOME, k, dataset_seed(seed, SHARED, k), steps, size,
@@ -142,6 +145,33 @@ def _travel_action(env: SimEnv, rng: np.random.Generator, t: int, state: dict) -
     a["forward"], a["sprint"] = 1, int(t % 40 < 20)
     a["jump"] = int(bool(env.player.body.hit_wall))
     a["camera"] = np.array([float(np.clip(-env.player.pitch, -3, 3)), state.get("turn", 0.0)])
+    return a
+
+
+def _slip_steps(job: EpisodeJob) -> set:
+    """The steps at which a shared-start expert's selected hotbar slot is changed behind its back (DART's idea:
+    perturb the expert's states and record the expert's correction). The only data that shows the task's tool
+    chosen is the one key press at the start, so a policy whose first choice goes wrong (or that later presses a
+    stray hotbar key) lands in states no episode shows; each slip is one such state followed by the expert
+    selecting its slot again. Seeded by the world seed and the task, apart from the expert's own draws."""
+    import zlib
+
+    import numpy as np
+
+    if job.slips <= 0 or job.kind != "expert" or job.regime != SHARED:
+        return set()
+    rng = np.random.default_rng([job.seed, 2, zlib.crc32(str(job.task).encode())])
+    return set(rng.choice(SLIP_WINDOW, size=min(job.slips, SLIP_WINDOW), replace=False).tolist())
+
+
+def _slip(env: SimEnv, rng: np.random.Generator) -> dict:
+    """A hotbar key other than the selected slot's, pressed in the world; the episode records a null action in
+    its place, so behaviour cloning (which drops null actions) never learns to slip, only to recover."""
+    from ..sim.actions import noop
+
+    held = env.player.inventory.selected
+    a = noop()
+    a[f"hotbar.{int(rng.choice([s for s in range(9) if s != held])) + 1}"] = 1
     return a
 
 
@@ -182,18 +212,26 @@ def run_episode(job: EpisodeJob) -> dict:
         expert = make_shared_start_expert(job.task) if job.regime == SHARED else make_expert(job.task)
         expert.reset(env)
     frames, actions, state = [], [], {}
+    slips, slip_rng, slipped = _slip_steps(job), np.random.default_rng([job.seed, 3]), []
     level, success, top_at = 0, False, None
     scored = job.task is not None  # a shared-start travel episode's env carries a scorer that is not its own
     for t in range(job.steps):
-        if expert is not None:
+        slip = t in slips
+        if slip:
+            held = env.player.inventory.selected
+            a = _slip(env, slip_rng)
+            expert.slipped(held)
+            slipped.append(t)
+        elif expert is not None:
             a = expert(obs, env)
         elif job.kind == "travel":
             a = _travel_action(env, rng, t, state)
         else:
             a = random_action(rng, screen_rng, {k: v[1] for k, v in SETTINGS["random"].items()})
         frames.append(obs["pov"])
-        actions.append({k: (np.asarray(v, dtype=np.float64).tolist() if k == "camera" else int(v))
-                        for k, v in a.items()})
+        # a slip is recorded as the null action (every key 0, the camera still)
+        actions.append({k: (([0.0, 0.0] if slip else np.asarray(v, dtype=np.float64).tolist()) if k == "camera"
+                            else 0 if slip else int(v)) for k, v in a.items()})
         obs, _r, _te, trunc, info = env.step(a)
         if scored:
             level = max(level, int(info.get("level", 0) or 0))
@@ -206,6 +244,8 @@ def run_episode(job: EpisodeJob) -> dict:
             "max_level": int(info.get("max_level", 0) or 0) if scored else 0,
             "seconds": round(time.perf_counter() - t0, 2)}
     meta.pop("folder")
+    if job.slips:
+        meta["slipped_at"] = slipped
     tmp = final.with_name(final.name + f".tmp{os.getpid()}")
     write_episode(tmp, np.stack(frames), actions, meta)
     if final.exists():
@@ -229,7 +269,8 @@ def _init_worker(threads: int) -> None:
 def make_dataset(out: Union[str, Path], tasks: Optional[Sequence[str]] = None, episodes_per_task: int = 3, steps: int = 300,
                  seed: int = 0, travel: Optional[int] = None, random_episodes: Optional[int] = None,
                  workers: int = 2, size: int = DEFAULT_SIZE,
-                 progress: Optional[Callable[[dict], None]] = None, regime: str = "per-task") -> dict:
+                 progress: Optional[Callable[[dict], None]] = None, regime: str = "per-task",
+                 slips: int = 0) -> dict:
     """Make the data set in ``out`` (resumable: finished episodes are kept). ``tasks`` defaults to every task
     of ``SIM_TASK_IDS`` that has a scripted expert; ``travel``/``random_episodes`` default to
     ``episodes_per_task * 2`` each. Returns a summary (episodes, frames, per-task success, bytes, seconds)."""
@@ -244,12 +285,14 @@ def make_dataset(out: Union[str, Path], tasks: Optional[Sequence[str]] = None, e
     bad = [t for t in tasks if t not in EXPERTS]
     if bad:
         raise ValueError(f"no scripted expert for {', '.join(bad)} (experts exist for: {', '.join(sorted(EXPERTS))})")
-    if episodes_per_task < 0 or steps < 2 or workers < 1:
-        raise ValueError("episodes-per-task must be >= 0, steps >= 2, workers >= 1")
+    if episodes_per_task < 0 or steps < 2 or workers < 1 or not 0 <= slips <= SLIP_WINDOW:
+        raise ValueError(f"episodes-per-task must be >= 0, steps >= 2, workers >= 1, slips 0..{SLIP_WINDOW}")
+    if slips and regime == "per-task":
+        raise ValueError("--slips acts on shared-start experts: use --regime shared-start or both")
     travel = episodes_per_task * 2 if travel is None else travel
     random_episodes = episodes_per_task * 2 if random_episodes is None else random_episodes
     out.mkdir(parents=True, exist_ok=True)
-    jobs = plan_dataset(out, tasks, episodes_per_task, steps, seed, travel, random_episodes, size, regime)
+    jobs = plan_dataset(out, tasks, episodes_per_task, steps, seed, travel, random_episodes, size, regime, slips)
     if not jobs:
         raise ValueError(f"nothing to make: no task of {', '.join(tasks)} has a shared start")
     t0 = time.perf_counter()
@@ -284,7 +327,7 @@ def make_dataset(out: Union[str, Path], tasks: Optional[Sequence[str]] = None, e
     nbytes = sum(f.stat().st_size for f in out.rglob("*") if f.is_file())
     summary = {"out": str(out), "episodes": len(metas), "frames": sum(m["frames"] for m in metas),
                "bytes": nbytes, "seconds": round(time.perf_counter() - t0, 1), "seed": seed, "steps": steps,
-               "size": size, "regime": regime, "per_task": per_task}
+               "size": size, "regime": regime, "slips": slips, "per_task": per_task}
     (out / "dataset.json").write_text(json.dumps(summary, indent=2))
     return summary
 
@@ -307,8 +350,12 @@ def make_dataset(out: Union[str, Path], tasks: Optional[Sequence[str]] = None, e
 @click.option("--regime", default="per-task", show_default=True, type=click.Choice(REGIMES),
               help="per-task: each task in its own world; shared-start: the shared-start tasks from identical "
                    "starts (same seed, biome, inventory); both.")
+@click.option("--slips", default=0, show_default=True, type=WholeNumber(0, SLIP_WINDOW),
+              help=f"Shared-start experts: this many times in the first {SLIP_WINDOW} steps the selected hotbar slot "
+                   "is changed behind the expert's back (recorded as a null action) and the expert selects its "
+                   "own again: recoveries for the policy to learn.")
 def dataset_cmd(out: Path, episodes_per_task: int, steps: int, seed: int, tasks: str, travel: Optional[int],
-                random_episodes: Optional[int], size: int, workers: int, regime: str) -> None:
+                random_episodes: Optional[int], size: int, workers: int, regime: str, slips: int) -> None:
     """Make GROOT training episodes: scripted experts on every task with one, plus free travel and random play,
     in world seeds no evaluation episode uses."""
     from .runner import resolve_tasks
@@ -322,7 +369,7 @@ def dataset_cmd(out: Path, episodes_per_task: int, steps: int, seed: int, tasks:
 
     try:
         summary = make_dataset(out, task_ids, episodes_per_task, steps, seed, travel, random_episodes, workers,
-                               size, progress=progress, regime=regime)
+                               size, progress=progress, regime=regime, slips=slips)
     except (ValueError, OSError) as e:
         raise click.ClickException(str(e)) from None
     click.echo(json.dumps({k: v for k, v in summary.items() if k != "per_task"}))

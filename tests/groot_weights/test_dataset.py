@@ -75,3 +75,47 @@ def test_shared_start_episode_is_written_with_its_regime(tmp_path):
     travel = json.loads((tmp_path / "d" / "shared_travel_000" / "meta.json").read_text())
     assert travel["task"] is None and travel["seed"] == meta["seed"] and travel["frames"] == 30
     assert len(EpisodeDataset(tmp_path / "d", 32, 16).episodes) == 2
+
+
+def test_tool_slips_are_recorded_as_null_and_followed_by_the_experts_own_key(tmp_path):
+    from evalapp.rollout.dataset import make_dataset
+    from evalapp.sim.tasks.shared import SHARED_HOTBAR
+    from groot.data import Episode
+
+    key = {None: "hotbar.1", **{item: f"hotbar.{i + 2}" for i, (item, _) in enumerate(SHARED_HOTBAR)}}
+    summary = make_dataset(tmp_path / "d", ["collect_wood", "collect_dirt"], 1, 60, 0, travel=0, random_episodes=0,
+                           workers=1, size=32, regime="shared-start", slips=3)
+    assert summary["slips"] == 3
+    for task, tool in (("collect_wood", "iron_axe"), ("collect_dirt", None)):
+        folder = tmp_path / "d" / f"shared_{task}_000"
+        meta = json.loads((folder / "meta.json").read_text())
+        acts = [json.loads(line) for line in (folder / "actions.jsonl").read_text().splitlines()]
+        assert len(meta["slipped_at"]) == 3 and meta["level"] >= 1
+        for t in meta["slipped_at"]:
+            assert not any(v for k, v in acts[t].items() if k != "camera") and acts[t]["camera"] == [0.0, 0.0]
+            # the expert's next action selects its tool again: the task's own key, whatever the slip pressed
+            assert [k for k, v in acts[t + 1].items() if k.startswith("hotbar") and v] == [key[tool]]
+        kept = set(Episode.open(folder).keep.tolist())
+        assert not kept & set(meta["slipped_at"]) and {t + 1 for t in meta["slipped_at"]} <= kept  # training drops
+        # the slips and keeps the recoveries
+    with pytest.raises(ValueError, match="shared-start"):
+        make_dataset(tmp_path / "e", ["collect_wood"], 1, 30, 0, 0, 0, workers=1, size=32, slips=1)
+
+
+def test_a_slip_before_the_tool_is_chosen_leaves_nothing_to_restore():
+    from evalapp.sim.env import SimEnv
+    from evalapp.sim.experts.shared import make_shared_start_expert
+    from evalapp.sim.tasks.shared import shared_start_task
+
+    env = SimEnv(shared_start_task("hunt_animals"), seed=3, render_size=(32, 32), max_steps=10)
+    obs = env.reset()[0]
+    expert = make_shared_start_expert("hunt_animals")
+    expert.reset(env)
+    expert.slipped(0)
+    assert expert.restore is None  # the first key press picks the sword from any slot
+    a = expert(obs, env)
+    assert a["hotbar.3"] == 1
+    obs = env.step(a)[0]
+    expert(obs, env)  # ready now: the sword is in hand
+    expert.slipped(2)
+    assert expert.restore == 2

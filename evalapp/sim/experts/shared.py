@@ -1,6 +1,6 @@
 """The scripted expert of a task from the shared start (evalapp/sim/tasks/shared.py): first select the task's
 tool on the hotbar (the empty hand for tasks that start with none), as a player would, then the task's own
-expert."""
+expert. After a slip (``slipped``: something else changed the selected slot) it presses back the slot it held."""
 from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
@@ -21,6 +21,13 @@ class SharedStartExpert(Expert):
         super().reset(env)
         self.inner.reset(env)
         self.ready = False
+        self.restore: int | None = None
+
+    def slipped(self, held: int) -> None:
+        """The selected slot was changed from ``held`` behind the expert's back: select it again first. Before the
+        tool is chosen there is nothing to restore: the first key press picks the task's tool from any slot."""
+        if self.ready:
+            self.restore = held
 
     def _slot(self, env: SimEnv) -> int | None:
         """Hotbar slot (0-8) holding the tool, or an empty one for the bare hand; None if there is none."""
@@ -31,14 +38,22 @@ class SharedStartExpert(Expert):
         return None
 
     def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
+        if self.restore is not None:
+            slot, self.restore = self.restore, None
+            if env.player.inventory.selected != slot:
+                return _press(slot)
         if not self.ready:
             slot = self._slot(env)
             if slot is not None and env.player.inventory.selected != slot:
-                a = noop()
-                a[f"hotbar.{slot + 1}"] = 1
-                return a
+                return _press(slot)
             self.ready = True
         return self.inner(obs, env)
+
+
+def _press(slot: int) -> dict:
+    a = noop()
+    a[f"hotbar.{slot + 1}"] = 1
+    return a
 
 
 def make_shared_start_expert(task_id: str) -> SharedStartExpert:
