@@ -18,6 +18,8 @@ world) fills a whole row of the matrix.
   goal_space       the goal embeddings of every reference, projected by PCA, and a leave-one-out nearest-centroid
                    task accuracy (chance = 1 / tasks)
   composition      GROOT given reference a's last 64 active frames followed by b's, and the levels on a and b
+  tool_choice      per agent and task: the fraction of steps at which the selected hotbar slot holds the task's
+                   tool (``tool_slot``), the one choice the shared start leaves to the goal alone
   goal_tv          per groot-kind agent: the mean total variation between its button distributions under two
                    tasks' references over ``tv_steps`` steps of one world (VPT(bc): exactly 0 by construction)
 
@@ -94,6 +96,7 @@ class Run:
     episode: int
     reference: Optional[np.ndarray] = None
     levels: dict = field(default_factory=dict)
+    slots: list = field(default_factory=list)  # the selected hotbar slot after each step
 
 
 # ---------------------------------------------------------------------------------------------- playing
@@ -174,27 +177,45 @@ def _play_batch(spec: AgentSpec, runs: Sequence[Run], steps: int, score: Sequenc
             obs[i] = env.step(a)[0]
             for s in scorers[i].values():
                 s.update(env, env.events)
+            runs[i].slots.append(int(env.player.inventory.selected))
     for r, sc in zip(runs, scorers):
         r.levels = {t: int(s.level) for t, s in sc.items()}
 
 
 # ---------------------------------------------------------------------------------------------- measuring
-def goal_following(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray,
-                   cond_scale: Optional[float] = None) -> dict[tuple[str, int], dict]:
-    """Levels on every task of one episode per (reference task, world k); an agent that cannot see the reference
+def goal_runs(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray,
+              cond_scale: Optional[float] = None) -> dict[tuple[str, int], Run]:
+    """One played episode per (reference task, world k), every task scored; an agent that cannot see the reference
     (VPT(bc)) plays each world once and that episode stands for every row."""
     seeds = [evaluation_seed(s.base_seed, k) for k in range(s.episodes)]
     if spec.kind == "groot" and groot_agent(spec).conditioned:
         runs = [Run(r, seeds[k], k, refs[r][k % s.refs_per_task]) for r in s.tasks for k in range(s.episodes)]
         play(spec, runs, s.steps, s.tasks, bias, cond_scale)
-        return {(run.task, run.episode): run.levels for run in runs}
+        return {(run.task, run.episode): run for run in runs}
     if spec.kind == "groot":
         runs = [Run(s.tasks[0], seeds[k], k) for k in range(s.episodes)]
         play(spec, runs, s.steps, s.tasks)
-        return {(r, run.episode): run.levels for run in runs for r in s.tasks}
+        return {(r, run.episode): run for run in runs for r in s.tasks}
     runs = [Run(t, seeds[k], k) for t in s.tasks for k in range(s.episodes)]  # scripted / random: task by task
     play(spec, runs, s.steps, s.tasks)
-    return {(run.task, run.episode): run.levels for run in runs}
+    return {(run.task, run.episode): run for run in runs}
+
+
+def goal_following(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray,
+                   cond_scale: Optional[float] = None) -> dict[tuple[str, int], dict]:
+    """Levels on every task of one episode per (reference task, world k) (``goal_runs``)."""
+    return {key: run.levels for key, run in goal_runs(spec, s, refs, bias, cond_scale).items()}
+
+
+def tool_choice(runs: dict[tuple[str, int], Run], s: Settings) -> dict:
+    """Per task asked for: the mean fraction of steps holding its tool; ``tool_tasks`` = the mean over the tasks
+    whose tool is not the empty hand the episode starts with (there the agent must press the right key)."""
+    from ..sim.tasks.shared import tool_slot
+
+    per_task = {t: round(float(np.mean([np.mean(np.asarray(runs[(t, k)].slots) == tool_slot(t))
+                                        for k in range(s.episodes)])), 3) for t in s.tasks}
+    tools = [v for t, v in per_task.items() if tool_slot(t) != 0]
+    return {"per_task": per_task, "tool_tasks": round(float(np.mean(tools)), 3) if tools else None}
 
 
 def matrix(levels: dict, s: Settings) -> list[list[float]]:
@@ -378,15 +399,17 @@ def evaluate(specs: dict[str, AgentSpec], s: Settings, out: Optional[Path] = Non
     log(f"references: {s.refs_per_task} per task for {len(s.tasks)} tasks")
     refs = shared_references(s.tasks, s.refs_per_task, s.ref_steps, None if out is None else out / "references.npz")
     bias = make_bias(FAST)[0]
-    levels = {}
+    levels, tools = {}, {}
     for name, spec in specs.items():
         sees = spec.kind == "groot" and groot_agent(spec).conditioned
         what = (f"{len(s.tasks)} tasks' references x" if sees else "no reference," if spec.kind == "groot"
                 else f"{len(s.tasks)} tasks x")
         log(f"{name}: {what} {s.episodes} worlds, {s.steps} steps, scored on {len(s.tasks)} rubrics")
-        levels[name] = goal_following(spec, s, refs, bias)
+        runs = goal_runs(spec, s, refs, bias)
+        levels[name] = {key: run.levels for key, run in runs.items()}
+        tools[name] = tool_choice(runs, s)
     result: dict = {"settings": {**asdict(s), "seeds": [evaluation_seed(s.base_seed, k) for k in range(s.episodes)]},
-                    "goal_following": {}}
+                    "goal_following": {}, "tool_choice": tools}
     for name, lv in levels.items():
         if specs[name].kind == "groot":
             cells = matrix(lv, s)

@@ -101,6 +101,9 @@ def summary(result: dict) -> str:
             lines.append(f"  {row['name']:<18} Elo {row['elo']:>7}  win rate {row['win_rate']}")
     for lam, v in result.get("lambda_sweep", {}).items():
         lines.append(f"GROOT lambda {lam}: mean level {v['mean']}")
+    for name, c in result.get("tool_choice", {}).items():
+        lines.append(f"tool held {name} (fraction of steps; tool tasks {c['tool_tasks']}): "
+                     + ", ".join(f"{t} {v}" for t, v in c["per_task"].items()))
     for name, g in result.get("goal_tv", {}).items():
         lines.append(f"goal TV {name} ({' vs '.join(g['tasks'])}, {g['steps']} steps): {g['tv']:.3g}")
     for name, g in result.get("goal_space", {}).items():

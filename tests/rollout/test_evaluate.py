@@ -107,3 +107,16 @@ def test_lambda_claim_takes_the_best_positive_lambda_not_the_largest():
     assert c["value"]["best_lambda"] == 1.0 and c["met"] is False  # a tie with lambda 0 is not "higher"
     c = claims(sweep({0.0: 0.2, 1.0: 0.3, 2.0: 0.3}))["lambda"]
     assert c["value"]["best_lambda"] == 1.0 and c["met"] is True  # on a tie the smaller lambda is named
+
+
+def test_tool_choice_reads_the_slot_held_after_each_step(run):
+    from evalapp.sim.tasks.shared import tool_slot
+
+    assert (tool_slot("collect_wood"), tool_slot("hunt_animals"), tool_slot("collect_dirt")) == (1, 2, 0)
+    result, _ = run
+    tc = result["tool_choice"]
+    assert set(tc) == set(AGENTS)
+    # the scripted expert presses the axe's key on its first step and the bare hand is where every episode starts
+    assert tc["scripted"]["per_task"] == {"collect_wood": 1.0, "collect_dirt": 1.0}
+    assert tc["scripted"]["tool_tasks"] == 1.0  # collect_wood is the one task here with a tool
+    assert all(0 <= v <= 1 for c in tc.values() for v in c["per_task"].values())

@@ -56,6 +56,12 @@ class SharedStartTask(Task):
         apply_precondition(env, SHARED_PRECONDITION, rng)
 
 
+def tool_slot(task_id: str) -> int:
+    """The hotbar slot (0-8) of the task's tool in the shared start (0, the empty slot, for the bare hand)."""
+    tool = shared_start_task(task_id).tool
+    return 0 if tool is None else 1 + [item for item, _ in SHARED_HOTBAR].index(tool)
+
+
 def shared_start_task(task_id: str) -> SharedStartTask:
     """The shared-start version of ``task_id`` (one of ``SHARED_START_TASKS``)."""
     if task_id not in SHARED_START_TASKS:
