@@ -181,6 +181,7 @@ def run_episode(job: EpisodeJob) -> dict:
 
     from groot.data import write_episode
 
+    from ..sim.actions import noop
     from ..sim.env import make_env
     from ..sim.tasks.base import finished
     from .agents import SETTINGS
@@ -229,9 +230,9 @@ def run_episode(job: EpisodeJob) -> dict:
         else:
             a = random_action(rng, screen_rng, {k: v[1] for k, v in SETTINGS["random"].items()})
         frames.append(obs["pov"])
-        # a slip is recorded as the null action (every key 0, the camera still)
-        actions.append({k: (([0.0, 0.0] if slip else np.asarray(v, dtype=np.float64).tolist()) if k == "camera"
-                            else 0 if slip else int(v)) for k, v in a.items()})
+        taken = noop() if slip else a  # a slip is recorded as the null action
+        actions.append({k: (np.asarray(v, dtype=np.float64).tolist() if k == "camera" else int(v))
+                        for k, v in taken.items()})
         obs, _r, _te, trunc, info = env.step(a)
         if scored:
             level = max(level, int(info.get("level", 0) or 0))
