@@ -25,7 +25,9 @@ from torch.nn import functional as F
 from .data import EpisodeDataset
 from .model import Groot
 
-BUCKETS = ((0, 4), (4, 16), (16, 48), (48, 128))  # step ranges within the episode's first segment
+# step ranges within the episode's first segment; step 0 alone is the first choice (in the shared start: which
+# tool to take, the one decision the frames cannot make)
+BUCKETS = ((0, 1), (1, 4), (4, 16), (16, 48), (48, 128))
 
 
 def task_of(folder: Union[str, Path]) -> str:
