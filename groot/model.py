@@ -453,7 +453,7 @@ class Groot(nn.Module):
                 state: Optional[list[XLState]] = None, bc_weight: float = 1.0, kl_weight: float = 0.01,
                 generator: Optional[torch.Generator] = None, bc_reduction: str = "mean",
                 free_bits: float = 0.0, goal_frames: Optional[torch.Tensor] = None,
-                goal_mask: Optional[torch.Tensor] = None) -> tuple[dict, Optional[torch.Tensor]]:
+                goal_mask: Optional[torch.Tensor] = None, goal_noise: float = 1.0) -> tuple[dict, Optional[torch.Tensor]]:
         """Self-imitation on a segment (paper eq. 3): g ~ q(g | s_0:T) (reparameterised while training, mu in
         eval), pi(a_t | s_0:t, a_<t, g), loss = bc_weight * mean NLL + kl_weight * KL(q || p(g | s_0:tau)).
 
@@ -468,6 +468,8 @@ class Groot(nn.Module):
         NLL); "sum" = summed over the steps of each segment, averaged over segments (MineStudio's convention: the same
         kl_weight is then T times weaker relative to BC). free_bits: nats per goal slot below which the KL is not
         penalised (Kingma et al. 2016: max(free_bits, batch-mean KL of the slot)); out["kl"] stays the raw KL.
+        goal_noise: in training the decoder's goal is mu + goal_noise * sigma * eps (1: the paper's sample; 0: the
+        posterior mean, as at inference); the KL does not depend on it.
         """
         if bc_reduction not in ("mean", "sum"):
             raise ValueError(f"bc_reduction {bc_reduction!r}: use 'mean' or 'sum'")
@@ -488,7 +490,7 @@ class Groot(nn.Module):
             mu_q, log_sigma_q = self.encode(x, mask)
             if self.training:
                 eps = torch.randn(mu_q.shape, generator=generator, device=mu_q.device, dtype=mu_q.dtype)
-                goal = mu_q + torch.exp(log_sigma_q) * eps  # reparameterisation trick
+                goal = mu_q + goal_noise * torch.exp(log_sigma_q) * eps  # reparameterisation trick
             else:
                 goal = mu_q
             # prior on a prefix s_0:tau, tau ~ U{1..length} per sequence: an unbiased estimate of the mean over tau

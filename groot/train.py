@@ -60,6 +60,11 @@ class TrainArgs:
                                    # posterior keep a little information instead of being pulled onto the prior
     kl_warmup: int = 0             # steps over which the KL weight ramps linearly from 0 to kl_weight (KL annealing;
                                    # 0 = off): the goal can become informative before the KL pulls it back
+    goal_noise: float = 1.0        # scale of the reparameterisation noise in the goal the decoder trains on:
+                                   # goal = mu + goal_noise * sigma * eps. 1 = the paper's sample; 0 = the posterior
+                                   # mean, the goal it gets at inference. The KL term is the same either way. At 1
+                                   # the bundled posterior's noise is ~5x its signal per dimension and the decoder
+                                   # never learns the shared start's first choice (docs/groot.md "The first choice")
     goal_source: str = "self"      # "self": the goal is encoded from the segment being imitated (the paper's
                                    # self-imitation; the goal can then carry the segment, not the task: docs/groot.md);
                                    # "task": from a segment of another episode of the same task (meta.json "task";
@@ -255,14 +260,14 @@ def loss_terms(model: Groot, b: dict, ref: Optional[dict], args: TrainArgs,
     B = b["frames"].shape[0]
     if ref is None:
         out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"], b["mask"],
-                       generator=gen, free_bits=args.free_bits)
+                       generator=gen, free_bits=args.free_bits, goal_noise=args.goal_noise)
         kl = out["kl_penalised"]
     else:
         x = model.embed_frames(ref["frames"])
         mask = ref["mask"]
         mu_q, ls_q = model.encode(x, mask)
         eps = torch.randn(mu_q.shape, generator=gen, device=mu_q.device, dtype=mu_q.dtype)
-        goal = mu_q + torch.exp(ls_q) * eps
+        goal = mu_q + args.goal_noise * torch.exp(ls_q) * eps
         T = mask.shape[1]
         tau = 1 + (torch.rand(B, generator=gen, device=x.device) * mask.sum(1)).long().clamp(max=T - 1)
         prefix = mask & (torch.arange(T, device=x.device)[None, :] < tau[:, None])
@@ -345,7 +350,8 @@ def train(args: TrainArgs, log: Callable[[str], None] = print,
                     outputs, loss = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"],
                                           b["button"], b["camera"], b["mask"], bc_weight=args.bc_weight,
                                           kl_weight=kl_weight_at(step, args), generator=gen,
-                                          bc_reduction=args.bc_reduction, free_bits=args.free_bits, **goals)
+                                          bc_reduction=args.bc_reduction, free_bits=args.free_bits,
+                                          goal_noise=args.goal_noise, **goals)
                 else:
                     outputs, bc, kl = loss_terms(model, b, ref, args, gen)
                     loss = bc + kl_weight_at(step, args) * kl

@@ -120,6 +120,28 @@ def test_posterior_sigma_init_sets_the_posterior_noise_and_nothing_else(tiny_con
         tiny_config.replace(posterior_sigma_init=0.0)
 
 
+
+def test_goal_noise_zero_trains_the_decoder_on_the_posterior_mean(tiny_config):
+    cfg = tiny_config.replace(gate_init=1.0)
+    torch.manual_seed(0)
+    model = Groot(cfg).train()
+    frames, button, camera, first = _segment(cfg)
+
+    def run(seed, noise):
+        out, loss = model(frames, button, camera, first, button, camera, generator=torch.Generator().manual_seed(seed),
+                          goal_noise=noise)
+        return out["bc"].item(), out["kl"].item()
+
+    (bc0a, kl0a), (bc0b, kl0b) = run(1, 0.0), run(2, 0.0)
+    (bc1a, kl1a), (bc1b, _) = run(1, 1.0), run(2, 1.0)
+    assert bc0a == pytest.approx(bc0b, abs=1e-6) and bc1a != pytest.approx(bc1b, abs=1e-6)  # no noise: no draw matters
+    assert kl0a == pytest.approx(kl1a, abs=1e-6)  # the KL is the same whatever the decoder's goal
+    with torch.no_grad():  # and the noiseless training goal is the one inference uses
+        model.eval()
+        out_eval, _ = model(frames, button, camera, first, button, camera)
+    assert out_eval["bc"].item() == pytest.approx(bc0a, abs=1e-5)
+
+
 # ------------------------------------------------------------------------------------------- (c) weight decay
 def test_weight_decay_goes_to_every_matrix_and_nothing_else(tiny_model):
     names = decay_parameter_names(tiny_model)
