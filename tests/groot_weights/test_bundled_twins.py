@@ -1,7 +1,9 @@
 """The bundled twins of GROOT (groot/weights/README.md): VPT(bc) and STEVE-1(visual) are built-in agents like GROOT,
-self-describing (both trained from fresh weights by GROOT's own recipe on its data, each with its own goal
-pathway), and all bundled weights together stay within 60 MB."""
+self-describing (all three trained by one recipe on the same data, each with its own goal pathway), and all bundled
+weights together stay within 60 MB."""
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -37,9 +39,14 @@ def test_twin_checkpoint_describes_itself(name):
     ta = ckpt["train_args"]
     assert ta["config_overrides"]["conditioning"] == TWINS[name]
     assert ckpt["skillforge"]["data_command"].startswith("evalapp dataset")
-    # GROOT's own recipe and data, from fresh weights: the goal pathway is all that differs
+    # GROOT's own recipe and data: each agent continued from its own predecessor (made by one recipe from fresh
+    # weights, its record says) for the same steps; the goal pathway is all that differs
     bundled = read_checkpoint(bundled_groot_checkpoint("GROOT"))
-    assert ta["init"] is None and ta["data"] == bundled["train_args"]["data"]
+    assert ta["data"] == bundled["train_args"]["data"]
+    assert Path(ta["init"]).name == bundled_groot_checkpoint(name).name
+    assert Path(bundled["train_args"]["init"]).name == bundled_groot_checkpoint("GROOT").name
+    for record in (ckpt["skillforge"], bundled["skillforge"]):
+        assert "--steps 1200" in record["initialised_from"] and "--seed 0" in record["initialised_from"]
     same = ("steps", "batch_size", "lr", "warmup", "bc_reduction", "bc_weight", "drop_null", "seed")
     assert {k: ta[k] for k in same} == {k: bundled["train_args"][k] for k in same}
     assert ckpt["step"] == bundled["step"]
