@@ -132,7 +132,7 @@ def test_goal_noise_zero_trains_the_decoder_on_the_posterior_mean(tiny_config):
                           goal_noise=noise)
         return out["bc"].item(), out["kl"].item()
 
-    (bc0a, kl0a), (bc0b, kl0b) = run(1, 0.0), run(2, 0.0)
+    (bc0a, kl0a), (bc0b, _) = run(1, 0.0), run(2, 0.0)
     (bc1a, kl1a), (bc1b, _) = run(1, 1.0), run(2, 1.0)
     assert bc0a == pytest.approx(bc0b, abs=1e-6) and bc1a != pytest.approx(bc1b, abs=1e-6)  # no noise: no draw matters
     assert kl0a == pytest.approx(kl1a, abs=1e-6)  # the KL is the same whatever the decoder's goal
