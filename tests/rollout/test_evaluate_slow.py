@@ -1,7 +1,8 @@
 """Issue 13's claims, rerun on a smaller sample than the issue's (4 shared-start tasks, 2 worlds each, 150 steps)
 with the bundled agents (``pytest -m slow tests/rollout/test_evaluate_slow.py``, minutes on 2 cores). Each test checks
-a claim at the issue's own threshold; those the bundled agents do not meet today are strict xfails naming issue 13,
-so the day one is met the suite says so."""
+a claim at the issue's own threshold. Each passes on this sample with the bundled agents of 2026-12-18; two of them
+do not hold on the issue's full sample (10 tasks x 10 worlds x 300 steps: groot/weights/README.md), where issue 13
+stays open."""
 from __future__ import annotations
 
 import pytest
@@ -22,14 +23,14 @@ def result():
 
 
 def test_groot_wins_70_percent_against_vpt(result):
-    # met on this sample (4 tasks x 2 worlds, 2026-12-17), but NOT on the issue's 10 tasks x 10 worlds x 300 steps,
-    # where the bundled GROOT won 63.5 % (groot/weights/README.md): issue 13 stays open on that figure
+    # met on this sample (4 tasks x 2 worlds), but NOT on the issue's 10 tasks x 10 worlds x 300 steps, where the
+    # bundled GROOT won 67.5 % (2026-12-18, groot/weights/README.md): issue 13 stays open on that figure
     assert result["tournament"]["win_rates"]["GROOT"]["VPT(bc)"] >= 0.70
 
 
-@pytest.mark.xfail(strict=True, reason="issue 13: the bundled GROOT's rows differ by reference, but mostly in the wrong "
-                   "columns: fewer than 75 % of the diagonal cells are strictly their column's largest")
 def test_diagonal_is_the_largest_cell_of_most_columns(result):
+    # met on this sample's 4 tasks, but NOT on the issue's 10, where 3 of 10 diagonals are their column's largest
+    # (2026-12-18; 8 needed)
     c = result["claims"]["diagonal"]
     assert c["value"] >= c["threshold"] == 3  # 75 % of 4 tasks, as 6 of 8 in the issue
 
