@@ -39,14 +39,16 @@ def test_twin_checkpoint_describes_itself(name):
     ta = ckpt["train_args"]
     assert ta["config_overrides"]["conditioning"] == TWINS[name]
     assert ckpt["skillforge"]["data_command"].startswith("evalapp dataset")
-    # GROOT's own recipe and data: each agent continued from its own predecessor (made by one recipe from fresh
-    # weights, its record says) for the same steps; the goal pathway is all that differs
+    # GROOT's own recipe and data: each agent is the same 200 steps on top of a 1200-step run from fresh weights
+    # by one recipe (its record gives that run's command); the goal pathway (and GROOT's goal noise) is all that
+    # differs
     bundled = read_checkpoint(bundled_groot_checkpoint("GROOT"))
     assert ta["data"] == bundled["train_args"]["data"]
-    assert Path(ta["init"]).name == bundled_groot_checkpoint(name).name
-    assert Path(bundled["train_args"]["init"]).name == bundled_groot_checkpoint("GROOT").name
+    assert Path(ta["init"]).name == bundled_groot_checkpoint(name).name  # the twin's own 1200-step file
     for record in (ckpt["skillforge"], bundled["skillforge"]):
-        assert "--steps 1200" in record["initialised_from"] and "--seed 0" in record["initialised_from"]
+        first = record["initialised_from"]
+        assert all(f in first for f in ("--steps 1200", "--lr 3e-4", "--warmup 100", "--seed 0")), first
+        assert "--init" not in first, first  # from fresh weights
     same = ("steps", "batch_size", "lr", "warmup", "bc_reduction", "bc_weight", "drop_null", "seed")
     assert {k: ta[k] for k in same} == {k: bundled["train_args"][k] for k in same}
     assert ckpt["step"] == bundled["step"]

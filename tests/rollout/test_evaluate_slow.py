@@ -24,7 +24,7 @@ def result():
 
 def test_groot_wins_70_percent_against_vpt(result):
     # met on this sample (4 tasks x 2 worlds), but NOT on the issue's 10 tasks x 10 worlds x 300 steps, where the
-    # bundled GROOT won 67.5 % (2026-12-18, groot/weights/README.md): issue 13 stays open on that figure
+    # bundled GROOT won 69.5 % (2026-12-18, groot/weights/README.md): issue 13 stays open on that figure
     assert result["tournament"]["win_rates"]["GROOT"]["VPT(bc)"] >= 0.70
 
 
