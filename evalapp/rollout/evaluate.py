@@ -12,8 +12,9 @@ world) fills a whole row of the matrix.
                    cells = mean level over the worlds; claim: the diagonal is its column's largest cell (strictly)
                    on >= 75 % of the tasks (issue 13: 6 of 8)
   tournament       GROOT, STEVE-1(visual), VPT(bc), scripted, random on the same (task, world) pairs (the agent is
-                   given the task's reference), higher level wins, equal ties: win rates and Elo with
-                   VPT(bc) = 1500 (``programmatic.level_leaderboard``); claim: GROOT wins >= 70 % against VPT(bc)
+                   given the task's reference), higher level wins, equal ties: win rates (and their
+                   wins / ties / losses, ``head_to_head``) and Elo with VPT(bc) = 1500
+                   (``programmatic.level_leaderboard``); claim: GROOT wins >= 70 % against VPT(bc)
   lambda_sweep     GROOT's mean level over the tasks for lambda in SWEEP; claim: the best lambda > 0 beats lambda = 0
   goal_space       the goal embeddings of every reference, projected by PCA, and a leave-one-out nearest-centroid
                    task accuracy (chance = 1 / tasks)
@@ -249,7 +250,10 @@ def tournament(diag: dict[str, dict], s: Settings, anchor: str = ANCHOR) -> dict
         wins[x[1]][y[1]].append(sx)
         wins[y[1]][x[1]].append(1.0 - sx)
     rates = {a: {b: (round(float(np.mean(v)), 4) if v else None) for b, v in d.items()} for a, d in wins.items()}
-    return {"pairs": len(pairs), "win_rates": rates,
+    # the counts behind each rate, so a reader can see how close a rate is to a threshold in pairs, not just in %
+    counts = {a: {b: {"wins": v.count(1.0), "ties": v.count(0.5), "losses": v.count(0.0)} for b, v in d.items()}
+              for a, d in wins.items()}
+    return {"pairs": len(pairs), "win_rates": rates, "head_to_head": counts,
             "elo": {r["name"]: r["elo"] for r in board["agents"]}, "anchor": board["anchor"],
             "leaderboard": board["agents"]}
 

@@ -48,6 +48,10 @@ def test_tournament_pairs_every_agent_on_the_same_worlds(run):
     assert tr["elo"]["VPT(bc)"] == 1500.0 and set(tr["elo"]) == set(AGENTS)
     for a, b in combinations(AGENTS, 2):
         assert tr["win_rates"][a][b] + tr["win_rates"][b][a] == pytest.approx(1.0)
+        h, g = tr["head_to_head"][a][b], tr["head_to_head"][b][a]
+        assert (h["wins"], h["ties"], h["losses"]) == (g["losses"], g["ties"], g["wins"])
+        assert sum(h.values()) == len(TASKS)  # one pair per task and world
+        assert tr["win_rates"][a][b] == pytest.approx((h["wins"] + h["ties"] / 2) / len(TASKS), abs=1e-4)
     settings = result["settings"]
     from evalapp.rollout.dataset import _eval_seeds
     from evalapp.rollout.evaluate import evaluation_seed
