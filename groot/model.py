@@ -165,6 +165,14 @@ def gaussian_kl(mu_q: torch.Tensor, log_sigma_q: torch.Tensor, mu_p: torch.Tenso
     return kl.sum(-1)
 
 
+def sample_goal(mu: torch.Tensor, log_sigma: torch.Tensor, noise: float = 1.0,
+                generator: Optional[torch.Generator] = None) -> torch.Tensor:
+    """The reparameterised training goal mu + noise * sigma * eps (noise 1: the paper's sample; 0: the posterior
+    mean, the goal inference uses). (..., d) -> (..., d)."""
+    eps = torch.randn(mu.shape, generator=generator, device=mu.device, dtype=mu.dtype)
+    return mu + noise * torch.exp(log_sigma) * eps
+
+
 # ============================================================================================ policy decoder
 class GatedCrossAttentionDense(nn.Module):
     """Flamingo (Alayrac et al. 2022): x += tanh(a) * xattn(ln(x), goal); x += tanh(b) * ffw(ln(x)). Flamingo starts
@@ -488,11 +496,7 @@ class Groot(nn.Module):
             goal = self.embed_goal(goal_frames, goal_mask)
         elif goal is None:
             mu_q, log_sigma_q = self.encode(x, mask)
-            if self.training:
-                eps = torch.randn(mu_q.shape, generator=generator, device=mu_q.device, dtype=mu_q.dtype)
-                goal = mu_q + goal_noise * torch.exp(log_sigma_q) * eps  # reparameterisation trick
-            else:
-                goal = mu_q
+            goal = sample_goal(mu_q, log_sigma_q, goal_noise, generator) if self.training else mu_q
             # prior on a prefix s_0:tau, tau ~ U{1..length} per sequence: an unbiased estimate of the mean over tau
             length = mask.sum(1)  # (B,)
             u = torch.rand(B, generator=generator, device=frames.device)

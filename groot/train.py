@@ -28,7 +28,7 @@ import torch
 
 from . import actions as A
 from .config import GrootConfig, get_preset
-from .model import Groot, gaussian_kl
+from .model import Groot, gaussian_kl, sample_goal
 
 if TYPE_CHECKING:  # for annotations only: train() imports groot.data where it uses it
     from .data import EpisodeDataset
@@ -266,8 +266,7 @@ def loss_terms(model: Groot, b: dict, ref: Optional[dict], args: TrainArgs,
         x = model.embed_frames(ref["frames"])
         mask = ref["mask"]
         mu_q, ls_q = model.encode(x, mask)
-        eps = torch.randn(mu_q.shape, generator=gen, device=mu_q.device, dtype=mu_q.dtype)
-        goal = mu_q + args.goal_noise * torch.exp(ls_q) * eps
+        goal = sample_goal(mu_q, ls_q, args.goal_noise, gen)
         T = mask.shape[1]
         tau = 1 + (torch.rand(B, generator=gen, device=x.device) * mask.sum(1)).long().clamp(max=T - 1)
         prefix = mask & (torch.arange(T, device=x.device)[None, :] < tau[:, None])

@@ -120,7 +120,6 @@ def test_posterior_sigma_init_sets_the_posterior_noise_and_nothing_else(tiny_con
         tiny_config.replace(posterior_sigma_init=0.0)
 
 
-
 def test_goal_noise_zero_trains_the_decoder_on_the_posterior_mean(tiny_config):
     cfg = tiny_config.replace(gate_init=1.0)
     torch.manual_seed(0)
