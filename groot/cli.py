@@ -44,6 +44,9 @@ def main() -> None:
 @click.option("--goal-noise", default=1.0, show_default=True, type=click.FloatRange(min=0),
               help="Scale of the posterior's sampling noise in the goal the decoder trains on (1: the paper's "
                    "sample; 0: the posterior mean, the goal it gets at inference).")
+@click.option("--start-weight", default=1.0, show_default=True, type=click.FloatRange(min=0),
+              help="How much an episode's first step (the shared start's choice of tool) counts in the BC loss "
+                   "(1 = like every other step).")
 @click.option("--goal-source", default="self", show_default=True, type=click.Choice(["self", "task"]),
               help="self: encode the goal from the segment imitated (the paper); task: from another episode of the "
                    "same task (meta.json 'task').")
@@ -72,8 +75,8 @@ def main() -> None:
 @click.option("--seed", default=0, show_default=True, type=int)
 @click.option("--threads", default=None, type=click.IntRange(min=1), help="torch CPU threads.")
 def train(data: Path, preset: str, out: Path, steps: int, batch_size: int, accumulate: int, lr: float, warmup: int,
-          kl_weight: float, bc_reduction: str, free_bits: float, kl_warmup: int, goal_noise: float, goal_source: str,
-          conditioning: Optional[str], init: Optional[str], init_skip: tuple[str, ...],
+          kl_weight: float, bc_reduction: str, free_bits: float, kl_warmup: int, goal_noise: float, start_weight: float,
+          goal_source: str, conditioning: Optional[str], init: Optional[str], init_skip: tuple[str, ...],
           gate_init: Optional[float], posterior_sigma_init: Optional[float], precision: str, device: str,
           keep_null: bool, resume: bool, save_every: int, log_every: int, seed: int, threads: Optional[int]) -> None:
     """Train GROOT (BC + KL) on a folder of episodes and write a self-describing checkpoint.
@@ -102,8 +105,8 @@ def train(data: Path, preset: str, out: Path, steps: int, batch_size: int, accum
         raise click.BadParameter("--init-skip needs --init", param_hint="--init-skip")
     args = TrainArgs(data=str(data), out=str(out), preset=preset, steps=steps, batch_size=batch_size,
                      accumulate=accumulate, lr=lr, warmup=warmup, kl_weight=kl_weight, bc_reduction=bc_reduction,
-                     free_bits=free_bits, kl_warmup=kl_warmup, goal_noise=goal_noise, goal_source=goal_source,
-                     init=None if init is None else str(checkpoint_path(init)), init_skip=tuple(init_skip),
+                     free_bits=free_bits, kl_warmup=kl_warmup, goal_noise=goal_noise, start_weight=start_weight,
+                     goal_source=goal_source, init=None if init is None else str(checkpoint_path(init)), init_skip=tuple(init_skip),
                      config_overrides=overrides or None, precision=precision,
                      device=device, drop_null=not keep_null, resume=resume, save_every=save_every,
                      log_every=log_every, seed=seed)

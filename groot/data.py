@@ -163,7 +163,8 @@ class EpisodeDataset:
     """Segments of T steps over a folder of episodes, read lazily. ``dataset[i]`` -> dict of NumPy arrays:
 
     frames (T, S, S, 3) uint8, button / camera (T,) int64 targets, prev_button / prev_camera (T,) int64
-    (a_{t-1} among the kept steps; null at the episode start), first (T,) bool (segment start), mask (T,) bool.
+    (a_{t-1} among the kept steps; null at the episode start), first (T,) bool (segment start), start (T,) bool
+    (the episode's first kept step: only in its first segment), mask (T,) bool.
     """
 
     def __init__(self, root: Union[str, Path], image_size: int, chunk: int = 128, drop_null: bool = True,
@@ -205,12 +206,14 @@ class EpisodeDataset:
 
         first = np.zeros(T, dtype=bool)
         first[0] = True
+        episode_start = np.zeros(T, dtype=bool)
+        episode_start[0] = start == 0
         mask = np.zeros(T, dtype=bool)
         mask[:n] = True
         return {
             "frames": pad(frames, 0), "button": pad(ep.buttons[idx], A.NULL_BUTTON),
             "camera": pad(ep.cameras[idx], A.NULL_CAMERA), "prev_button": pad(prev_button, A.NULL_BUTTON),
-            "prev_camera": pad(prev_camera, A.NULL_CAMERA), "first": first, "mask": mask,
+            "prev_camera": pad(prev_camera, A.NULL_CAMERA), "first": first, "start": episode_start, "mask": mask,
         }
 
     def batch(self, indices: Sequence[int]) -> dict:

@@ -461,7 +461,8 @@ class Groot(nn.Module):
                 state: Optional[list[XLState]] = None, bc_weight: float = 1.0, kl_weight: float = 0.01,
                 generator: Optional[torch.Generator] = None, bc_reduction: str = "mean",
                 free_bits: float = 0.0, goal_frames: Optional[torch.Tensor] = None,
-                goal_mask: Optional[torch.Tensor] = None, goal_noise: float = 1.0) -> tuple[dict, Optional[torch.Tensor]]:
+                goal_mask: Optional[torch.Tensor] = None, goal_noise: float = 1.0,
+                step_weight: Optional[torch.Tensor] = None) -> tuple[dict, Optional[torch.Tensor]]:
         """Self-imitation on a segment (paper eq. 3): g ~ q(g | s_0:T) (reparameterised while training, mu in
         eval), pi(a_t | s_0:t, a_<t, g), loss = bc_weight * mean NLL + kl_weight * KL(q || p(g | s_0:tau)).
 
@@ -478,6 +479,9 @@ class Groot(nn.Module):
         penalised (Kingma et al. 2016: max(free_bits, batch-mean KL of the slot)); out["kl"] stays the raw KL.
         goal_noise: in training the decoder's goal is mu + goal_noise * sigma * eps (1: the paper's sample; 0: the
         posterior mean, as at inference); the KL does not depend on it.
+        step_weight (B, T) float: how much each step's NLL counts in the loss (None: 1 each; e.g. more on an
+        episode's first step, where the shared start's tool is chosen). out["bc"] stays the unweighted per-step
+        mean, so held-out numbers compare across recipes; out["bc_loss"] is the weighted one the loss uses.
         """
         if bc_reduction not in ("mean", "sum"):
             raise ValueError(f"bc_reduction {bc_reduction!r}: use 'mean' or 'sum'")
@@ -522,7 +526,12 @@ class Groot(nn.Module):
         nll_c = -(lp_c * cam_on.float()).sum() / m.sum().clamp(min=1)
         out["bc"] = nll_b + nll_c  # always the per-step mean (comparable across conventions)
         out["bc_button"], out["bc_camera"] = nll_b.detach(), nll_c.detach()
-        bc = out["bc"] if bc_reduction == "mean" else out["bc"] * m.sum() / B  # sum over steps, mean over segments
+        if step_weight is None:
+            out["bc_loss"] = out["bc"]
+        else:
+            w = m * step_weight.float()
+            out["bc_loss"] = -((lp_b * w).sum() + (lp_c * cam_on.float() * w).sum()) / m.sum().clamp(min=1)
+        bc = out["bc_loss"] if bc_reduction == "mean" else out["bc_loss"] * m.sum() / B  # sum over steps, mean over segments
         loss = bc_weight * bc
         if "kl" in out:
             loss = loss + kl_weight * out["kl_penalised"]

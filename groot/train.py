@@ -65,6 +65,9 @@ class TrainArgs:
                                    # mean, the goal it gets at inference. The KL term is the same either way. At 1
                                    # the bundled posterior's noise is ~5x its signal per dimension and the decoder
                                    # never learns the shared start's first choice (docs/groot.md "The first choice")
+    start_weight: float = 1.0      # how much an episode's first step counts in the BC loss (1 = like every step):
+                                   # in the shared start that step is the choice of tool, made once and then visible
+                                   # in the hand, so it is the one step where only the goal can say what to do
     goal_source: str = "self"      # "self": the goal is encoded from the segment being imitated (the paper's
                                    # self-imitation; the goal can then carry the segment, not the task: docs/groot.md);
                                    # "task": from a segment of another episode of the same task (meta.json "task";
@@ -252,15 +255,23 @@ def partners(idx: Union[Sequence[int], np.ndarray], seg_task: list, seg_episode:
     return out
 
 
+def step_weights(b: dict, args: TrainArgs) -> Optional[torch.Tensor]:
+    """(B, T) weights of the BC loss: ``start_weight`` at an episode's first step, 1 elsewhere (None when all 1)."""
+    if args.start_weight == 1.0:
+        return None
+    return 1.0 + (args.start_weight - 1.0) * b["start"].float()
+
+
 def loss_terms(model: Groot, b: dict, ref: Optional[dict], args: TrainArgs,
                 gen: Optional[torch.Generator]) -> tuple[dict, torch.Tensor, torch.Tensor]:
     # goal_source "task": the goal comes from ``ref``, a segment of another episode of the same task
     """-> (outputs, BC term as the loss counts it, penalised KL). ``ref`` given: the goal is encoded from it (its prior
     from a prefix of it); otherwise from ``b`` itself (GROOT's self-imitation, Groot.forward)."""
     B = b["frames"].shape[0]
+    w = step_weights(b, args)
     if ref is None:
         out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"], b["mask"],
-                       generator=gen, free_bits=args.free_bits, goal_noise=args.goal_noise)
+                       generator=gen, free_bits=args.free_bits, goal_noise=args.goal_noise, step_weight=w)
         kl = out["kl_penalised"]
     else:
         x = model.embed_frames(ref["frames"])
@@ -274,9 +285,9 @@ def loss_terms(model: Groot, b: dict, ref: Optional[dict], args: TrainArgs,
         kl_slots = gaussian_kl(mu_q.float(), ls_q.float(), mu_p.float(), ls_p.float()).mean(0)
         kl = kl_slots.clamp(min=args.free_bits).sum() if args.free_bits > 0 else kl_slots.sum()
         out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"], b["mask"],
-                       goal=goal)
+                       goal=goal, step_weight=w)
         out["kl"] = kl_slots.sum()
-    bc = out["bc"] if args.bc_reduction == "mean" else out["bc"] * b["mask"].float().sum() / B
+    bc = out["bc_loss"] if args.bc_reduction == "mean" else out["bc_loss"] * b["mask"].float().sum() / B
     return out, args.bc_weight * bc, kl
 
 
@@ -350,7 +361,8 @@ def train(args: TrainArgs, log: Callable[[str], None] = print,
                                           b["button"], b["camera"], b["mask"], bc_weight=args.bc_weight,
                                           kl_weight=kl_weight_at(step, args), generator=gen,
                                           bc_reduction=args.bc_reduction, free_bits=args.free_bits,
-                                          goal_noise=args.goal_noise, **goals)
+                                          goal_noise=args.goal_noise, step_weight=step_weights(b, args),
+                                          **goals)
                 else:
                     outputs, bc, kl = loss_terms(model, b, ref, args, gen)
                     loss = bc + kl_weight_at(step, args) * kl

@@ -25,8 +25,10 @@ def test_segments_targets_and_previous_actions(tmp_path):
     assert seg["prev_camera"][1:].tolist() == [c for _, c in expect[:-1]]
     assert np.array_equal(seg["frames"][3], resize_frames(frames[5:6], 16)[0])  # frame 5 follows frame 2
     assert seg["first"].tolist() == [True, False, False, False] and seg["mask"].all()
+    assert seg["start"].tolist() == [True, False, False, False]  # the episode's first step
     seg2 = ds[1]  # the second segment's first previous action is the first segment's last action
     assert seg2["prev_camera"][0] == expect[-1][1]
+    assert seg2["first"][0] and not seg2["start"].any()  # a segment start, not the episode's
     keep_all = EpisodeDataset(tmp_path, image_size=16, chunk=4, drop_null=False)
     assert len(keep_all) == 3 and keep_all[2]["mask"].tolist() == [True, True, False, False]
 

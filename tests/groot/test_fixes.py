@@ -16,7 +16,7 @@ from groot.config import GrootConfig
 from groot.data import active_frames, resize_frames
 from groot.model import Groot
 from groot.train import (TrainArgs, decay_parameter_names, kl_weight_at, load_checkpoint, make_optimizer,
-                         save_checkpoint)
+                         save_checkpoint, step_weights)
 
 
 def _video(seed, n=20, h=32, w=32):
@@ -223,6 +223,28 @@ def test_free_bits_and_bc_reduction_and_kl_warmup(tiny_config):
     args = TrainArgs(data="-", out="-", kl_weight=0.01, kl_warmup=10)
     assert kl_weight_at(0, args) == pytest.approx(0.001) and kl_weight_at(9, args) == kl_weight_at(50, args) == 0.01
     assert kl_weight_at(0, TrainArgs(data="-", out="-")) == 0.01
+
+
+def test_start_weight_counts_the_episode_start_more_and_leaves_the_reported_bc_alone(tiny_config):
+    torch.manual_seed(0)
+    model = Groot(tiny_config).eval()  # eval: the goal is the posterior mean, the same in every call
+    frames, button, camera, first = _segment(tiny_config, T=10)
+    start = torch.zeros_like(first)
+    start[0, 0] = True  # row 0 begins its episode, row 1 is a later segment of one
+    b = {"start": start}
+    w = step_weights(b, TrainArgs(data="-", out="-", start_weight=5.0))
+    assert w.tolist()[0][:2] == [5.0, 1.0] and w[1].eq(1).all()
+    assert step_weights(b, TrainArgs(data="-", out="-")) is None
+    with torch.no_grad():
+        out, loss = model(frames, button, camera, first, button, camera, kl_weight=0.0)
+        out_w, loss_w = model(frames, button, camera, first, button, camera, kl_weight=0.0, step_weight=w)
+    lp_b = F.log_softmax(out["button_logits"].float(), -1).gather(-1, button[..., None])[..., 0]
+    lp_c = F.log_softmax(out["camera_logits"].float(), -1).gather(-1, camera[..., None])[..., 0]
+    nll = -(lp_b + lp_c * model.prev_action.camera_on[button].float())  # (B, T) per-step NLL
+    assert out_w["bc"].item() == pytest.approx(out["bc"].item(), rel=1e-6)  # the reported BC is unweighted
+    assert out["bc_loss"].item() == pytest.approx(nll.mean().item(), rel=1e-5)
+    assert loss_w.item() == pytest.approx(((nll * w).sum() / nll.numel()).item(), rel=1e-5)
+    assert loss_w.item() == pytest.approx(loss.item() + 4.0 * nll[0, 0].item() / nll.numel(), rel=1e-5)
 
 
 def test_bad_temperature_is_refused():
