@@ -35,8 +35,9 @@ def main() -> None:
 @click.option("--lr", default=3e-4, show_default=True, type=click.FloatRange(min=0, min_open=True), help="Peak learning rate.")
 @click.option("--warmup", default=100, show_default=True, type=click.IntRange(min=1), help="Linear warm-up steps.")
 @click.option("--kl-weight", default=0.01, show_default=True, type=float, help="lambda_KL (paper: 0.01).")
-@click.option("--bc-reduction", default="mean", show_default=True, type=click.Choice(["mean", "sum"]),
-              help="BC NLL averaged over steps (mean) or summed over a segment's steps (sum, MineStudio's).")
+@click.option("--bc-reduction", default="mean", show_default=True, type=click.Choice(["mean", "sum", "segment"]),
+              help="BC NLL averaged over steps (mean), summed over a segment's steps (sum, MineStudio's), or each "
+                   "segment's mean times its length T (segment: short episodes count as much as long ones).")
 @click.option("--free-bits", default=0.0, show_default=True, type=click.FloatRange(min=0),
               help="Nats per goal slot the KL may hold unpenalised (0 = off).")
 @click.option("--kl-warmup", default=0, show_default=True, type=click.IntRange(min=0),

@@ -165,6 +165,23 @@ def gaussian_kl(mu_q: torch.Tensor, log_sigma_q: torch.Tensor, mu_p: torch.Tenso
     return kl.sum(-1)
 
 
+BC_REDUCTIONS = ("mean", "sum", "segment")
+
+
+def bc_term(nll_steps: torch.Tensor, mask: torch.Tensor, reduction: str) -> torch.Tensor:
+    """The BC term from per-step NLL (B, T) (0 where ``mask`` is False). "mean": over all valid steps (the paper's
+    per-step NLL); "sum": summed over each segment's steps, averaged over segments (MineStudio's; a long episode
+    then counts more than a short one); "segment": each segment's mean times T, so every segment counts the same
+    (the shared start's short tool episodes as much as a long walk) with the KL as weak relative to BC as "sum"
+    gives a full segment."""
+    m = mask.float()
+    if reduction == "mean":
+        return nll_steps.sum() / m.sum().clamp(min=1)
+    if reduction == "sum":
+        return nll_steps.sum() / nll_steps.shape[0]
+    return (nll_steps.sum(1) / m.sum(1).clamp(min=1)).mean() * nll_steps.shape[1]
+
+
 def sample_goal(mu: torch.Tensor, log_sigma: torch.Tensor, noise: float = 1.0,
                 generator: Optional[torch.Generator] = None) -> torch.Tensor:
     """The reparameterised training goal mu + noise * sigma * eps (noise 1: the paper's sample; 0: the posterior
@@ -483,8 +500,8 @@ class Groot(nn.Module):
         episode's first step, where the shared start's tool is chosen). out["bc"] stays the unweighted per-step
         mean, so held-out numbers compare across recipes; out["bc_loss"] is the weighted one the loss uses.
         """
-        if bc_reduction not in ("mean", "sum"):
-            raise ValueError(f"bc_reduction {bc_reduction!r}: use 'mean' or 'sum'")
+        if bc_reduction not in BC_REDUCTIONS:
+            raise ValueError(f"bc_reduction {bc_reduction!r}: use one of {', '.join(BC_REDUCTIONS)}")
         B, T = frames.shape[:2]
         if mask is None:
             mask = torch.ones(B, T, dtype=torch.bool, device=frames.device)
@@ -526,12 +543,10 @@ class Groot(nn.Module):
         nll_c = -(lp_c * cam_on.float()).sum() / m.sum().clamp(min=1)
         out["bc"] = nll_b + nll_c  # always the per-step mean (comparable across conventions)
         out["bc_button"], out["bc_camera"] = nll_b.detach(), nll_c.detach()
-        if step_weight is None:
-            out["bc_loss"] = out["bc"]
-        else:
-            w = m * step_weight.float()
-            out["bc_loss"] = -((lp_b * w).sum() + (lp_c * cam_on.float() * w).sum()) / m.sum().clamp(min=1)
-        bc = out["bc_loss"] if bc_reduction == "mean" else out["bc_loss"] * m.sum() / B  # sum over steps, mean over segments
+        w = m if step_weight is None else m * step_weight.float()
+        out["nll_steps"] = -(lp_b + lp_c * cam_on.float()) * w  # (B, T) weighted per-step NLL, 0 where masked
+        out["bc_loss"] = out["nll_steps"].sum() / m.sum().clamp(min=1)
+        bc = bc_term(out["nll_steps"], mask, bc_reduction)
         loss = bc_weight * bc
         if "kl" in out:
             loss = loss + kl_weight * out["kl_penalised"]

@@ -28,7 +28,7 @@ import torch
 
 from . import actions as A
 from .config import GrootConfig, get_preset
-from .model import Groot, gaussian_kl, sample_goal
+from .model import Groot, bc_term, gaussian_kl, sample_goal
 
 if TYPE_CHECKING:  # for annotations only: train() imports groot.data where it uses it
     from .data import EpisodeDataset
@@ -55,7 +55,8 @@ class TrainArgs:
     bc_weight: float = 1.0         # paper lambda_BC
     kl_weight: float = 0.01        # paper lambda_KL
     bc_reduction: str = "mean"     # "mean": NLL averaged over steps (paper's weights on a per-step NLL); "sum": summed
-                                   # over a segment's steps (MineStudio): the same kl_weight is then T x weaker vs BC
+                                   # over a segment's steps (MineStudio): the same kl_weight is then T x weaker vs BC;
+                                   # "segment": each segment's mean x T, every segment counting the same (bc_term)
     free_bits: float = 0.0         # nats per goal slot the KL may hold unpenalised (free bits; 0 = off): lets the
                                    # posterior keep a little information instead of being pulled onto the prior
     kl_warmup: int = 0             # steps over which the KL weight ramps linearly from 0 to kl_weight (KL annealing;
@@ -287,7 +288,7 @@ def loss_terms(model: Groot, b: dict, ref: Optional[dict], args: TrainArgs,
         out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"], b["mask"],
                        goal=goal, step_weight=w)
         out["kl"] = kl_slots.sum()
-    bc = out["bc_loss"] if args.bc_reduction == "mean" else out["bc_loss"] * b["mask"].float().sum() / B
+    bc = bc_term(out["nll_steps"], b["mask"], args.bc_reduction)
     return out, args.bc_weight * bc, kl
 
 

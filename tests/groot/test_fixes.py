@@ -14,7 +14,7 @@ from groot import actions as A
 from groot.agent import GrootAgent, gumbel_max, gumbel_noise
 from groot.config import GrootConfig
 from groot.data import active_frames, resize_frames
-from groot.model import Groot
+from groot.model import Groot, bc_term
 from groot.train import (TrainArgs, decay_parameter_names, kl_weight_at, load_checkpoint, make_optimizer,
                          save_checkpoint, step_weights)
 
@@ -220,6 +220,19 @@ def test_free_bits_and_bc_reduction_and_kl_warmup(tiny_config):
     assert torch.allclose(loss_s, out["bc"] * 10 + 0.5 * out["kl"], rtol=1e-5)
     with pytest.raises(ValueError, match="bc_reduction"):
         run(bc_reduction="max")
+    # "segment": every segment counts the same. Mask the second one to 2 of its 10 steps: "sum" then gives it a
+    # fifth of the first one's weight, "segment" the same weight, each at the scale of a full 10-step segment
+    mask = torch.ones(2, 10, dtype=torch.bool)
+    mask[1, 2:] = False
+    out_m, _ = model(frames, button, camera, first, button, camera, mask, kl_weight=0.0,
+                     generator=torch.Generator().manual_seed(1))
+    per = out_m["nll_steps"].sum(1) / mask.sum(1)  # each segment's mean NLL
+    assert bc_term(out_m["nll_steps"], mask, "segment").item() == pytest.approx((per.mean() * 10).item(), rel=1e-5)
+    assert bc_term(out_m["nll_steps"], mask, "sum").item() == \
+        pytest.approx(((per[0] * 10 + per[1] * 2) / 2).item(), rel=1e-5)
+    _, loss_seg = model(frames, button, camera, first, button, camera, mask, kl_weight=0.0,
+                        generator=torch.Generator().manual_seed(1), bc_reduction="segment")
+    assert loss_seg.item() == pytest.approx((per.mean() * 10).item(), rel=1e-5)
     args = TrainArgs(data="-", out="-", kl_weight=0.01, kl_warmup=10)
     assert kl_weight_at(0, args) == pytest.approx(0.001) and kl_weight_at(9, args) == kl_weight_at(50, args) == 0.01
     assert kl_weight_at(0, TrainArgs(data="-", out="-")) == 0.01
