@@ -3,12 +3,26 @@ self-describing (all three trained by one recipe on the same data, each with its
 weights together stay within 60 MB."""
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 TWINS = {"VPT(bc)": "none", "STEVE-1(visual)": "last_frames"}
+# the flags of a `groot train` command that name the agent rather than the recipe
+AGENT_FLAGS = ("--out", "--init", "--conditioning", "--goal-noise", "--gate-init", "--threads")
+
+
+def _recipe(command: str) -> dict:
+    """A recorded `groot train` command as {flag: value}, without the flags that name the agent."""
+    words = command.split("groot train", 1)[1].split()
+    out, k = {}, 0
+    while k < len(words):
+        flag = words[k]
+        value = words[k + 1] if k + 1 < len(words) and not words[k + 1].startswith("--") else True
+        k += 1 if value is True else 2
+        if flag not in AGENT_FLAGS:
+            out[flag] = value
+    return out
 
 
 def test_all_bundled_weights_fit_in_60_mb():
@@ -39,17 +53,18 @@ def test_twin_checkpoint_describes_itself(name):
     ta = ckpt["train_args"]
     assert ta["config_overrides"]["conditioning"] == TWINS[name]
     assert ckpt["skillforge"]["data_command"].startswith("evalapp dataset")
-    # GROOT's own recipe and data: each agent is the same 200 steps on top of a 1200-step run from fresh weights
-    # by one recipe (its record gives that run's command); the goal pathway (and GROOT's goal noise) is all that
-    # differs
+    # one recipe for all three: the same stages (the commands in each record, less what names the agent: its files,
+    # conditioning, goal noise, gates and threads) on top of a 1200-step run from fresh weights
     bundled = read_checkpoint(bundled_groot_checkpoint("GROOT"))
     assert ta["data"] == bundled["train_args"]["data"]
-    assert Path(ta["init"]).name == bundled_groot_checkpoint(name).name  # the twin's own 1200-step file
     for record in (ckpt["skillforge"], bundled["skillforge"]):
-        first = record["initialised_from"]
+        first = record["stages"][0]
         assert all(f in first for f in ("--steps 1200", "--lr 3e-4", "--warmup 100", "--seed 0")), first
         assert "--init" not in first, first  # from fresh weights
-    same = ("steps", "batch_size", "lr", "warmup", "bc_reduction", "bc_weight", "drop_null", "seed")
+    assert [_recipe(c) for c in ckpt["skillforge"]["stages"][1:]] == \
+        [_recipe(c) for c in bundled["skillforge"]["stages"][1:]]
+    assert len(ckpt["skillforge"]["stages"]) >= 2
+    same = ("steps", "batch_size", "lr", "warmup", "bc_reduction", "bc_weight", "drop_null", "seed", "start_weight")
     assert {k: ta[k] for k in same} == {k: bundled["train_args"][k] for k in same}
     assert ckpt["step"] == bundled["step"]
     if name == "STEVE-1(visual)":  # its goal pathway starts open, as GROOT's (gates at 1.0)
