@@ -23,14 +23,14 @@ def result():
 
 
 def test_groot_wins_70_percent_against_vpt(result):
-    # met on this sample (4 tasks x 2 worlds), but NOT on the issue's 10 tasks x 10 worlds x 300 steps, where the
-    # bundled GROOT won 69.5 % (2026-12-18, groot/weights/README.md): issue 13 stays open on that figure
+    # met on this sample (4 tasks x 2 worlds) and on the issue's 10 tasks x 10 worlds x 300 steps, where the bundled
+    # GROOT won 73.5 % (2026-12-18, groot/weights/README.md)
     assert result["tournament"]["win_rates"]["GROOT"]["VPT(bc)"] >= 0.70
 
 
 def test_diagonal_is_the_largest_cell_of_most_columns(result):
-    # met on this sample's 4 tasks, but NOT on the issue's 10, where 3 of 10 diagonals are their column's largest
-    # (2026-12-18; 8 needed)
+    # met on this sample's 4 tasks, but NOT on the issue's 10, where 7 of 10 diagonals are their column's largest
+    # (2026-12-18; 8 needed): issue 13 stays open on that figure
     c = result["claims"]["diagonal"]
     assert c["value"] >= c["threshold"] == 3  # 75 % of 4 tasks, as 6 of 8 in the issue
 
