@@ -107,8 +107,8 @@ def train(data: Path, preset: str, out: Path, steps: int, batch_size: int, accum
     args = TrainArgs(data=str(data), out=str(out), preset=preset, steps=steps, batch_size=batch_size,
                      accumulate=accumulate, lr=lr, warmup=warmup, kl_weight=kl_weight, bc_reduction=bc_reduction,
                      free_bits=free_bits, kl_warmup=kl_warmup, goal_noise=goal_noise, start_weight=start_weight,
-                     goal_source=goal_source, init=None if init is None else str(checkpoint_path(init)), init_skip=tuple(init_skip),
-                     config_overrides=overrides or None, precision=precision,
+                     goal_source=goal_source, init=None if init is None else str(checkpoint_path(init)),
+                     init_skip=tuple(init_skip), config_overrides=overrides or None, precision=precision,
                      device=device, drop_null=not keep_null, resume=resume, save_every=save_every,
                      log_every=log_every, seed=seed)
     try:

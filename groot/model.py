@@ -498,7 +498,8 @@ class Groot(nn.Module):
         posterior mean, as at inference); the KL does not depend on it.
         step_weight (B, T) float: how much each step's NLL counts in the loss (None: 1 each; e.g. more on an
         episode's first step, where the shared start's tool is chosen). out["bc"] stays the unweighted per-step
-        mean, so held-out numbers compare across recipes; out["bc_loss"] is the weighted one the loss uses.
+        mean, so held-out numbers compare across recipes; out["nll_steps"] (B, T) is the weighted per-step NLL the
+        loss reduces (``bc_term``), out["bc_loss"] its per-step mean.
         """
         if bc_reduction not in BC_REDUCTIONS:
             raise ValueError(f"bc_reduction {bc_reduction!r}: use one of {', '.join(BC_REDUCTIONS)}")
@@ -538,14 +539,13 @@ class Groot(nn.Module):
         lp_c = F.log_softmax(camera_logits.float(), -1).gather(-1, camera[..., None])[..., 0]
         # The camera head only matters when the chosen button has camera-meta on (VPT's hierarchy): mask it otherwise.
         cam_on = self.prev_action.camera_on[button] & mask
-        m = mask.float()
-        nll_b = -(lp_b * m).sum() / m.sum().clamp(min=1)
-        nll_c = -(lp_c * cam_on.float()).sum() / m.sum().clamp(min=1)
-        out["bc"] = nll_b + nll_c  # always the per-step mean (comparable across conventions)
+        step_b, step_c = -lp_b * mask.float(), -lp_c * cam_on.float()  # (B, T) per-step NLL, 0 where masked
+        n = mask.float().sum().clamp(min=1)
+        nll_b, nll_c = step_b.sum() / n, step_c.sum() / n
+        out["bc"] = nll_b + nll_c  # always the unweighted per-step mean (comparable across conventions)
         out["bc_button"], out["bc_camera"] = nll_b.detach(), nll_c.detach()
-        w = m if step_weight is None else m * step_weight.float()
-        out["nll_steps"] = -(lp_b + lp_c * cam_on.float()) * w  # (B, T) weighted per-step NLL, 0 where masked
-        out["bc_loss"] = out["nll_steps"].sum() / m.sum().clamp(min=1)
+        out["nll_steps"] = step_b + step_c if step_weight is None else (step_b + step_c) * step_weight.float()
+        out["bc_loss"] = bc_term(out["nll_steps"], mask, "mean")
         bc = bc_term(out["nll_steps"], mask, bc_reduction)
         loss = bc_weight * bc
         if "kl" in out:

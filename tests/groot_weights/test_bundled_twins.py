@@ -3,7 +3,6 @@ self-describing (all three trained by one recipe on the same data, each with its
 weights together stay within 60 MB."""
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 
