@@ -27,8 +27,8 @@ def _tv(agent_name, refs):
 
 
 def test_bundled_groot_actions_depend_on_the_reference(refs):
-    # measured 0.099 for the GROOT bundled last on 2026-12-18 (0.093, 0.131 and 0.074 for the three before it; the
-    # first wave's, whose goal had collapsed: 1.4e-6)
+    # measured 0.184 for the GROOT bundled last on 2026-12-18 (0.099, 0.093, 0.131 and 0.074 for the four before it;
+    # the first wave's, whose goal had collapsed: 1.4e-6)
     assert _tv("GROOT", refs) >= 0.05
 
 
