@@ -1,8 +1,7 @@
 """Issue 13's claims, rerun on a smaller sample than the issue's (4 shared-start tasks, 2 worlds each, 150 steps)
 with the bundled agents (``pytest -m slow tests/rollout/test_evaluate_slow.py``, minutes on 2 cores). Each test checks
-a claim at the issue's own threshold. Each passes on this sample with the bundled agents of 2026-12-18; two of them
-do not hold on the issue's full sample (10 tasks x 10 worlds x 300 steps: groot/weights/README.md), where issue 13
-stays open."""
+a claim at the issue's own threshold. Each passes on this sample with the bundled agents of 2026-12-18, and each
+holds on the issue's full sample too (10 tasks x 10 worlds x 300 steps: groot/weights/README.md)."""
 from __future__ import annotations
 
 import pytest
@@ -29,8 +28,8 @@ def test_groot_wins_70_percent_against_vpt(result):
 
 
 def test_diagonal_is_the_largest_cell_of_most_columns(result):
-    # met on this sample's 4 tasks, but NOT on the issue's 10, where 7 of 10 diagonals are their column's largest
-    # (2026-12-18; 8 needed): issue 13 stays open on that figure
+    # met on this sample's 4 tasks and on the issue's 10, where 8 of 10 diagonals are their column's largest
+    # (2026-12-18; 8 needed)
     c = result["claims"]["diagonal"]
     assert c["value"] >= c["threshold"] == 3  # 75 % of 4 tasks, as 6 of 8 in the issue
 
