@@ -96,7 +96,8 @@ def leaderboard_arrays(db: Database, study: Optional[str] = None, group: Optiona
 
 def leaderboard(db: Database, study: Optional[str] = None, group: Optional[str] = None,
                 anchor: Optional[str] = "VPT(bc)", bootstrap: int = 1000, include_excluded: bool = False,
-                anchor_value: float = 1500.0, elo_k: float = 8.0, seed: int = 0, elo_orders: int = 100) -> dict:
+                anchor_value: float = 1500.0, elo_k: float = 8.0, seed: int = 0, elo_orders: int = 100,
+                ties: str = "half") -> dict:
     """The leaderboard dict of :func:`evalapp.ratings.leaderboard.build_leaderboard`, plus the filters used.
 
     JSON: ``{"anchor": {"agent", "rating", "requested", "note"}, "agents": [{"name", "elo", "elo_median",
@@ -111,7 +112,7 @@ def leaderboard(db: Database, study: Optional[str] = None, group: Optional[str] 
         return empty_leaderboard(anchor, anchor_value, bootstrap, study, group, include_excluded)
     board = build_leaderboard(arr.agent_names, arr.a, arr.b, arr.score, anchor=anchor, groups=arr.groups,
                               bootstrap=bootstrap, rng=np.random.default_rng(seed), anchor_value=anchor_value,
-                              left=arr.left, elo_k=elo_k, elo_orders=elo_orders)
+                              left=arr.left, elo_k=elo_k, elo_orders=elo_orders, ties=ties)
     board["filters"] = {"study": study, "group": group, "include_excluded": include_excluded}
     return board
 

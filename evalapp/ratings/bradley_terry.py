@@ -37,7 +37,7 @@ from .elo import anchor_shift, elo_win_probability
 
 __all__ = ["PairCounts", "aggregate_pairs", "fit_bt", "bootstrap_bt", "bt_with_intervals", "BTResult",
            "replicate_ranks", "predicted_win_matrix", "observed_win_matrix", "ALPHA", "bt_log_likelihood",
-           "fit_bt_matrix", "count_matrices"]
+           "fit_bt_matrix", "count_matrices", "anchored_summary"]
 
 ALPHA = np.log(10.0) / 400.0  # Elo points -> natural logit
 
@@ -257,7 +257,8 @@ class BTResult:
     """BT point estimates and intervals, anchored. ratings, ci_low, ci_high: float64[K] Elo points (with an anchor,
     the anchor's interval is exactly its value, the others are intervals of the gap to it); rank_low, rank_high:
     int64[K] from the rounds' ranks (0 for an agent without judgments); position_effect / position_ci: Elo points
-    (None without sides); boot: float64[rounds, K], each round anchored on its own; games: int64[K]."""
+    (None without sides); boot: float64[rounds, K], each round anchored on its own; games: int64[K]; ties: "half"
+    (a tie is half a win) or "davidson" (``davidson.py``), then nu is the fitted tie parameter with its interval."""
 
     ratings: np.ndarray
     ci_low: np.ndarray
@@ -268,32 +269,24 @@ class BTResult:
     position_ci: tuple[float, float] | None
     boot: np.ndarray
     games: np.ndarray
+    ties: str = "half"
+    nu: float | None = None
+    nu_ci: tuple[float, float] | None = None
 
 
-def bt_with_intervals(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int,
-                      rng: np.random.Generator | None = None, rounds: int = 1000,
-                      level: float = 0.95, anchor_index: int | None = None, anchor_value: float = 1500.0,
-                      left: ArrayLike | None = None, l2: float = 1e-3) -> BTResult:
-    """Aggregate, fit, bootstrap, anchor: the whole BT column of a leaderboard in one call.
+def anchored_summary(point: np.ndarray, boot: np.ndarray, games: np.ndarray, rounds: int, level: float,
+                     anchor_index: int | None, anchor_value: float) -> tuple[np.ndarray, ...]:
+    """Anchor the point fit and every round on its own, then percentile intervals and rank intervals.
 
-    a, b: int64[n]; score: float64[n]; left: optional bool[n] (a shown on the left) -> fits the position term.
-    anchor_index: every round (and the point fit) is shifted so that this agent sits at exactly ``anchor_value``;
-    None -> the mean-zero gauge shifted to mean ``anchor_value``. rng: seeded Generator (default seed 0).
+    point: float64[K] mean-zero ratings; boot: float64[R, K] rounds. Returns (ratings, ci_low, ci_high, rank_low,
+    rank_high, anchored rounds); anchor_index None: the mean-zero gauge shifted to mean ``anchor_value``.
     """
-    rng = np.random.default_rng(0) if rng is None else rng
-    pc = aggregate_pairs(a, b, score, n_agents, left=left)
-    position = left is not None
-    r, h = fit_bt(pc, position, l2)
-    point = np.concatenate([r, [h]]) if position else r
-    boot = bootstrap_bt(pc, rounds, rng, position, l2, point=point)
-    games = np.bincount(pc.i, weights=pc.count, minlength=n_agents) + np.bincount(pc.j, weights=pc.count,
-                                                                                    minlength=n_agents)
     if anchor_index is not None:
-        ratings = anchor_shift(r, anchor_index, anchor_value)
-        anchored = anchor_shift(boot[:, :n_agents], anchor_index, anchor_value)
+        ratings = anchor_shift(point, anchor_index, anchor_value)
+        anchored = anchor_shift(boot, anchor_index, anchor_value)
     else:
-        ratings = r + anchor_value
-        anchored = boot[:, :n_agents] + anchor_value
+        ratings = point + anchor_value
+        anchored = boot + anchor_value
     q = [(1.0 - level) / 2.0, 1.0 - (1.0 - level) / 2.0]
     if rounds > 0:
         lo, hi = np.quantile(anchored, q, axis=0, method="weibull")
@@ -303,11 +296,49 @@ def bt_with_intervals(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: in
         rl, rh = replicate_ranks(ratings[None, :], level, played=games > 0)
     if anchor_index is not None:  # exactly its value, not a quantile of values that are all equal to it
         lo[anchor_index] = hi[anchor_index] = anchor_value
+    return ratings, lo, hi, rl, rh, anchored
+
+
+def bt_with_intervals(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int,
+                      rng: np.random.Generator | None = None, rounds: int = 1000,
+                      level: float = 0.95, anchor_index: int | None = None, anchor_value: float = 1500.0,
+                      left: ArrayLike | None = None, l2: float = 1e-3, ties: str = "half") -> BTResult:
+    """Aggregate, fit, bootstrap, anchor: the whole BT column of a leaderboard in one call.
+
+    a, b: int64[n]; score: float64[n]; left: optional bool[n] (a shown on the left) -> fits the position term.
+    anchor_index: every round (and the point fit) is shifted so that this agent sits at exactly ``anchor_value``;
+    None -> the mean-zero gauge shifted to mean ``anchor_value``. rng: seeded Generator (default seed 0).
+    ties: "half" (BT, a tie is half a win) or "davidson" (the Davidson model: nu and its interval are returned too).
+    """
+    rng = np.random.default_rng(0) if rng is None else rng
+    pc = aggregate_pairs(a, b, score, n_agents, left=left)
+    position = left is not None
+    nu = nu_ci = None
+    if ties == "davidson":
+        from .davidson import bootstrap_davidson, fit_davidson
+
+        r, h, nu = fit_davidson(pc, position, l2)
+        point = np.concatenate([r, [h] if position else [], [nu]])
+        boot = bootstrap_davidson(pc, rounds, rng, position, l2, point=point)
+        if rounds > 0:
+            nlo, nhi = np.quantile(boot[:, -1], [(1.0 - level) / 2.0, 1.0 - (1.0 - level) / 2.0], method="weibull")
+            nu_ci = (float(nlo), float(nhi))
+    elif ties == "half":
+        r, h = fit_bt(pc, position, l2)
+        point = np.concatenate([r, [h]]) if position else r
+        boot = bootstrap_bt(pc, rounds, rng, position, l2, point=point)
+    else:
+        raise ValueError(f"ties must be 'half' or 'davidson', got {ties!r}")
+    games = np.bincount(pc.i, weights=pc.count, minlength=n_agents) + np.bincount(pc.j, weights=pc.count,
+                                                                                    minlength=n_agents)
+    ratings, lo, hi, rl, rh, anchored = anchored_summary(r, boot[:, :n_agents], games, rounds, level, anchor_index,
+                                                         anchor_value)
+    q = [(1.0 - level) / 2.0, 1.0 - (1.0 - level) / 2.0]
     pos_ci = None
     if position and rounds > 0:
         plo, phi = np.quantile(boot[:, n_agents], q, method="weibull")
         pos_ci = (float(plo), float(phi))
-    return BTResult(ratings, lo, hi, rl, rh, h, pos_ci, anchored, games.astype(np.int64))
+    return BTResult(ratings, lo, hi, rl, rh, h, pos_ci, anchored, games.astype(np.int64), ties, nu, nu_ci)
 
 
 def predicted_win_matrix(ratings: ArrayLike) -> np.ndarray:

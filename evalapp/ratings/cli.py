@@ -16,7 +16,7 @@ import numpy as np
 from ..names import DecimalNumber, WholeNumber
 from ..tasks import load_tasks
 from .io import JudgmentFileError, judgment_mask, read_judgments
-from .leaderboard import ELO_ORDERS, FORMATS, build_leaderboard, format_leaderboard
+from .leaderboard import ELO_ORDERS, FORMATS, TIES_MODELS, build_leaderboard, format_leaderboard
 from .scheduling import SCHEDULERS
 from .simulate import SimConfig, simulate_studies, strengths_between
 
@@ -45,7 +45,8 @@ def skillforge_groups() -> dict[str, str]:
 
 
 def rate_file(path: str | os.PathLike[str], anchor: str, anchor_value: float, bootstrap: int, seed: int,
-              tasks: Iterable[str] = (), exclude_annotators: Iterable[str] = (), elo_orders: int = ELO_ORDERS) -> dict:
+              tasks: Iterable[str] = (), exclude_annotators: Iterable[str] = (), elo_orders: int = ELO_ORDERS,
+              ties: str = "half") -> dict:
     """Read, filter, rate: returns the leaderboard dict extended with "source" (file, rows used, bad rows)."""
     try:
         j = read_judgments(path)
@@ -65,7 +66,7 @@ def rate_file(path: str | os.PathLike[str], anchor: str, anchor_value: float, bo
         groups = [reg.get(t, t) for t in j.task]
     board = build_leaderboard(j.agents, j.a, j.b, j.score, anchor=anchor, groups=groups, bootstrap=bootstrap,
                               rng=np.random.default_rng(seed), anchor_value=anchor_value, left=j.left,
-                              elo_orders=elo_orders)
+                              elo_orders=elo_orders, ties=ties)
     board["source"] = {"file": str(path), "judgments": len(j), "seed": seed,
                        "bad_rows": [{"line": b.line, "reason": b.reason} for b in j.bad]}
     return board
@@ -80,11 +81,13 @@ def rate_file(path: str | os.PathLike[str], anchor: str, anchor_value: float, bo
 @click.option("--elo-orders", default=ELO_ORDERS, show_default=True, type=WholeNumber(0, 100_000),
               help="Random orders of the judgments for the Elo over orders (median and 95% range; 0: none).")
 @click.option("--seed", default=0, show_default=True, type=WholeNumber(), help="Seed of the bootstrap and the orders.")
+@click.option("--ties", default="half", show_default=True, type=click.Choice(TIES_MODELS),
+              help="How BT counts a tie: half a win, or the Davidson model (a tie parameter nu, reported).")
 @click.option("--format", "fmt", default="table", show_default=True, type=click.Choice(FORMATS))
 @click.option("--task", "tasks", multiple=True, help="Only judgments of this task (repeatable).")
 @click.option("--exclude-annotator", "exclude", multiple=True, help="Drop this annotator's judgments (repeatable).")
-def ratings_cmd(file: str, anchor: str, bootstrap: int, elo_orders: int, seed: int, fmt: str, tasks: tuple[str, ...],
-                exclude: tuple[str, ...]) -> None:
+def ratings_cmd(file: str, anchor: str, bootstrap: int, elo_orders: int, seed: int, ties: str, fmt: str,
+                tasks: tuple[str, ...], exclude: tuple[str, ...]) -> None:
     """Leaderboard (Elo, Elo over random orders, TrueSkill, Bradley-Terry with anchored intervals) from a
     judgments FILE (CSV or JSONL).
 
@@ -94,7 +97,7 @@ def ratings_cmd(file: str, anchor: str, bootstrap: int, elo_orders: int, seed: i
     Example: evalapp ratings judgments.csv --anchor "VPT(bc)=1500" --format markdown
     """
     name, value = parse_anchor(anchor)
-    board = rate_file(file, name, value, bootstrap, seed, tasks, exclude, elo_orders)
+    board = rate_file(file, name, value, bootstrap, seed, tasks, exclude, elo_orders, ties)
     for b in board["source"]["bad_rows"] if fmt != "json" else []:
         click.echo(f"{file}: line {b['line']}: {b['reason']} (skipped)", err=True)
     click.echo(format_leaderboard(board, fmt), nl=False)

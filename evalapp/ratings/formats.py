@@ -53,6 +53,11 @@ def footer(board: dict) -> list[str]:
     if pe:
         text = pe["too_few"] or f"{_cell(pe['elo'])} Elo [{_cell(pe['ci_low'])}, {_cell(pe['ci_high'])}]"
         out.append(f"Position effect (left advantage): {text}")
+    if board.get("ties") == "davidson":
+        nu = board.get("nu")
+        ci = f" [{_cell(board['nu_ci_low'])}, {_cell(board['nu_ci_high'])}]" if board.get("nu_ci_low") is not None else ""
+        out.append("Ties: Davidson model (BT columns), nu = " + (f"{_cell(nu)}{ci}" if nu is not None else "-")
+                   + " (tie odds of two equal agents)")
     return out
 
 

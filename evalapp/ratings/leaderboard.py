@@ -29,8 +29,10 @@ from .minimums import (MIN_AGENT_JUDGMENTS, MIN_POSITION_JUDGMENTS, MIN_WIN_RATE
                        minimums_note, too_few)
 from .trueskill_rating import trueskill_ratings
 
-__all__ = ["build_leaderboard", "format_leaderboard", "choose_anchor", "board_notes", "FORMATS", "ELO_ORDERS"]
+__all__ = ["build_leaderboard", "format_leaderboard", "choose_anchor", "board_notes", "FORMATS", "ELO_ORDERS",
+           "TIES_MODELS"]
 
+TIES_MODELS = ("half", "davidson")  # how the BT column counts a tie
 ELO_ORDERS = 100  # random orders for the Elo over orders (the issue asks for at least 100)
 
 
@@ -59,7 +61,8 @@ def choose_anchor(agent_names: list[str], games: np.ndarray, requested: str | No
 
 def _agent_rows(agent_names: Sequence[str], a: np.ndarray, b: np.ndarray, score: np.ndarray,
                 anchor_idx: int | None, anchor_value: float, bootstrap: int, rng: np.random.Generator, elo_k: float,
-                left: ArrayLike | None = None, elo_orders: int = ELO_ORDERS) -> tuple[list[dict], BTResult]:
+                left: ArrayLike | None = None, elo_orders: int = ELO_ORDERS,
+                ties_model: str = "half") -> tuple[list[dict], BTResult]:
     K = len(agent_names)
     elo = online_elo(a, b, score, K, k=elo_k)
     if anchor_idx is not None:
@@ -72,7 +75,7 @@ def _agent_rows(agent_names: Sequence[str], a: np.ndarray, b: np.ndarray, score:
     # the position term only from enough sided judgments: below that it is the ridge's limit, not an estimate
     sided = left is not None and enough(len(a), MIN_POSITION_JUDGMENTS)
     bt = bt_with_intervals(a, b, score, K, rng=rng, rounds=bootstrap, anchor_index=anchor_idx,
-                           anchor_value=anchor_value, left=left if sided else None)
+                           anchor_value=anchor_value, left=left if sided else None, ties=ties_model)
     orders = elo_over_orders(a, b, score, K, rng, orders=elo_orders, k=elo_k, anchor_index=anchor_idx,
                              anchor_value=anchor_value) if elo_orders > 0 else None
     rows = []
@@ -164,14 +167,15 @@ def build_leaderboard(agent_names: list[str], a: ArrayLike, b: ArrayLike, score:
                       anchor: str | None = "VPT(bc)",
                       groups: list[str] | None = None, bootstrap: int = 1000, rng: np.random.Generator | None = None,
                       anchor_value: float = 1500.0, left: ArrayLike | None = None, elo_k: float = 8.0,
-                      elo_orders: int = ELO_ORDERS) -> dict:
+                      elo_orders: int = ELO_ORDERS, ties: str = "half") -> dict:
     """Everything the leaderboard shows, JSON-ready.
 
     agent_names: list[str] of K names (index = agent id in a, b); a, b: int64[n]; score: float64[n] in {1, 0, 0.5};
     groups: optional list[str] of n task-group names (one per judgment) -> per-group tables and win-rate matrices;
     bootstrap: BT bootstrap rounds (0 = no intervals); rng: seeded Generator (default seed 0, so output is stable);
     left: optional bool[n] (a shown on the left) -> the position effect; elo_orders: random orders for the Elo
-    over orders (0: not computed).
+    over orders (0: not computed); ties: "half" (BT: a tie is half a win) or "davidson" (the BT column is the
+    Davidson model's, and "nu", "nu_ci_low", "nu_ci_high" give its tie parameter).
     Returns {"anchor": {"agent", "rating", "requested", "note"}, "agents": [...sorted by Elo desc...],
     "groups": {group: [...]}, "win_rate_matrix": {"agents", "overall", "predicted", "games", "by_group",
     "games_by_group", "min_games"}, "position_effect": {"elo", "ci_low", "ci_high", "judgments", "too_few"} | None,
@@ -185,7 +189,8 @@ def build_leaderboard(agent_names: list[str], a: ArrayLike, b: ArrayLike, score:
                 "agents": [], "groups": {}, "win_rate_matrix": {"agents": [], "overall": [], "predicted": [],
                                                                 "games": [], "by_group": {}, "games_by_group": {},
                                                                 "min_games": MIN_WIN_RATE_GAMES},
-                "position_effect": None, "settled": False, "judgments": 0, "bootstrap": int(bootstrap),
+                "position_effect": None, "ties": ties, "nu": None, "nu_ci_low": None, "nu_ci_high": None,
+                "settled": False, "judgments": 0, "bootstrap": int(bootstrap),
                 "elo_orders": int(elo_orders), "minimums": minimums(),
                 "notes": board_notes(None, anchor_value, bootstrap, elo_orders, elo_k)}
     a, b, score, K = check_judgments(a, b, score, K)
@@ -193,7 +198,7 @@ def build_leaderboard(agent_names: list[str], a: ArrayLike, b: ArrayLike, score:
     games = np.bincount(a, minlength=K) + np.bincount(b, minlength=K)
     anchor_idx, note = choose_anchor(list(agent_names), games, anchor)
     rows, bt = _agent_rows(agent_names, a, b, score, anchor_idx, anchor_value, bootstrap, rng, elo_k, left,
-                           elo_orders)
+                           elo_orders, ties)
     obs, obs_games = observed_win_matrix(a, b, score, K)
     anchor_name = agent_names[anchor_idx] if anchor_idx is not None else None
     board = {
@@ -205,6 +210,10 @@ def build_leaderboard(agent_names: list[str], a: ArrayLike, b: ArrayLike, score:
                             "games": obs_games.tolist(), "by_group": {}, "games_by_group": {},
                             "min_games": MIN_WIN_RATE_GAMES},
         "position_effect": _position(left, bt),
+        "ties": bt.ties,
+        "nu": _f(bt.nu, 4),
+        "nu_ci_low": _f(bt.nu_ci[0], 4) if bt.nu_ci else None,
+        "nu_ci_high": _f(bt.nu_ci[1], 4) if bt.nu_ci else None,
         "settled": _settled(rows),
         "judgments": int(a.shape[0]),
         "bootstrap": int(bootstrap),
@@ -220,7 +229,7 @@ def build_leaderboard(agent_names: list[str], a: ArrayLike, b: ArrayLike, score:
             m = g == name
             gl = None if left is None else np.asarray(left, dtype=bool)[m]
             grows, _ = _agent_rows(agent_names, a[m], b[m], score[m], anchor_idx, anchor_value, bootstrap, rng,
-                                   elo_k, gl, elo_orders)
+                                   elo_k, gl, elo_orders, ties)
             board["groups"][name] = grows
             rate, n_pair = observed_win_matrix(a[m], b[m], score[m], K)
             board["win_rate_matrix"]["by_group"][name] = _matrix(rate, n_pair)
