@@ -105,6 +105,12 @@ def _kappa(r1: list[int], r2: list[int]) -> float | None:
         return _finite(cohens_kappa(r1, r2, n_categories=3))
 
 
+def _alpha(r1: list[int], r2: list[int]) -> float | None:
+    from ..ratings.agreement import krippendorff_alpha_pairs
+
+    return _finite(krippendorff_alpha_pairs(r1, r2, 3)) if r1 else None
+
+
 _NO_GOLD = {"gold": 0, "correct": 0, "accuracy": None, "ci_low": None, "ci_high": None}
 
 
@@ -136,6 +142,7 @@ def _annotator_row(a: dict, mine: list[JudgmentRow], repeats: tuple[list[int], l
         "id": a["id"], "name": a["name"], "is_admin": a["is_admin"], "excluded": a["excluded"], "access": a["access"],
         "judgments": len(mine),
         "repeats": len(r1), "agreement": _finite(ag.raw_agreement(r1, r2)) if r1 else None, "kappa": _kappa(r1, r2),
+        "alpha": _alpha(r1, r2),
         "left": pb["left"], "decided": pb["decided"], "left_share": _finite(pb["share"]),
         "left_ci_low": _finite(pb["ci_low"]), "left_ci_high": _finite(pb["ci_high"]), "position_biased": pb["biased"],
         "median_seconds": tpj["median"], "too_fast": tpj["too_fast"],
@@ -150,13 +157,7 @@ def _overall(repeats: dict[str, tuple[list[int], list[int]]], g_ans: list[str], 
 
     p1 = [x for r1, _ in repeats.values() for x in r1]
     p2 = [x for _, r2 in repeats.values() for x in r2]
-    alpha = None
-    if p1:
-        table = np.zeros((len(p1), 3), dtype=np.int64)
-        table[np.arange(len(p1)), p1] += 1
-        table[np.arange(len(p2)), p2] += 1
-        with np.errstate(divide="ignore", invalid="ignore"):
-            alpha = _finite(ag.krippendorff_alpha_nominal(table))
+    alpha = _alpha(p1, p2)
     return {"repeats": len(p1), "agreement": _finite(ag.raw_agreement(p1, p2)) if p1 else None,
             "kappa": _kappa(p1, p2), "alpha": alpha, "gold": len(g_ans),
             "gold_accuracy": _finite(ag.gold_accuracy(g_ans, g_exp)) if g_ans else None}

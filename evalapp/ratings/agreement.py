@@ -2,7 +2,7 @@
 
 Labels are small integers (categories), e.g. 0 = b better, 1 = tie, 2 = a better, always expressed about the same
 two videos (a repeat served with sides swapped is mapped back before comparing). Pure NumPy/SciPy; the tests compare
-with statsmodels (a test-only dependency) to 1e-9.
+with statsmodels and, for Krippendorff's alpha, the ``krippendorff`` package (test-only dependencies) to 1e-9.
 """
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ from numpy.typing import ArrayLike
 from scipy.stats import beta as beta_dist
 from scipy.stats import norm
 
-__all__ = ["raw_agreement", "cohens_kappa", "fleiss_kappa", "krippendorff_alpha_nominal", "position_bias",
+__all__ = ["raw_agreement", "cohens_kappa", "fleiss_kappa", "krippendorff_alpha_nominal",
+           "krippendorff_alpha_pairs", "position_bias",
            "binomial_interval", "gold_accuracy", "per_annotator_gold", "ratings_table", "time_per_judgment"]
 
 
@@ -76,6 +77,20 @@ def krippendorff_alpha_nominal(table: ArrayLike) -> float:
     d_o = (n - np.trace(o)) / n
     d_e = (n * n - np.sum(n_c * n_c)) / (n * (n - 1))
     return float(1.0 - d_o / d_e)
+
+
+def krippendorff_alpha_pairs(r1: ArrayLike, r2: ArrayLike, n_categories: int) -> float:
+    """Krippendorff's alpha (nominal) of paired ratings: item u rated r1[u] and r2[u] (int64[n], labels 0..C-1),
+    e.g. a judgment and its repeat. NaN when every rating falls in one category (no disagreement is possible)."""
+    r1 = np.asarray(r1, dtype=np.int64).reshape(-1)
+    r2 = np.asarray(r2, dtype=np.int64).reshape(-1)
+    if r1.shape != r2.shape:
+        raise ValueError("r1 and r2 must rate the same items")
+    table = np.zeros((r1.shape[0], int(n_categories)), dtype=np.int64)
+    np.add.at(table, (np.arange(r1.shape[0]), r1), 1)
+    np.add.at(table, (np.arange(r2.shape[0]), r2), 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return krippendorff_alpha_nominal(table)
 
 
 def binomial_interval(k: int, n: int, level: float = 0.95, method: str = "wilson") -> tuple[float, float]:

@@ -15,7 +15,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..ratings.agreement import cohens_kappa, raw_agreement
+from ..ratings.agreement import cohens_kappa, krippendorff_alpha_pairs, raw_agreement
 from ..ratings.leaderboard import build_leaderboard
 from ..store.db import Database
 from ..store.rollouts import judged_levels, level_videos
@@ -74,18 +74,21 @@ def level_leaderboard(names: list[str], pairs: list[tuple], anchor: Optional[str
 def human_agreement(db: Database, group: Optional[str] = None) -> dict:
     """Human judgment vs programmatic level on judged pairs whose two videos both have a level.
 
-    raw = share of judgments with the same answer (left / right / tie); kappa = Cohen's kappa of the two;
+    raw = share of judgments with the same answer (left / right / tie); kappa = Cohen's kappa of the two; alpha =
+    Krippendorff's alpha (nominal) of the two;
     decisive = share of judgments where the levels differ that picked the higher-level video.
     """
     rows = judged_levels(db, group)
     human = np.array([LABELS[o] for o, _, _ in rows], np.int64)
     prog = np.array([0 if lv > rv else 2 if lv < rv else 1 for _, lv, rv in rows], np.int64)
-    out = {"judgments": len(rows), "raw": None, "kappa": None, "decisive": None, "decisive_n": 0}
+    out = {"judgments": len(rows), "raw": None, "kappa": None, "alpha": None, "decisive": None, "decisive_n": 0}
     if len(rows):
         out["raw"] = round(raw_agreement(human, prog), 4)
         with np.errstate(divide="ignore", invalid="ignore"):
             k = cohens_kappa(human, prog, 3)
         out["kappa"] = None if not np.isfinite(k) else round(float(k), 4)
+        al = krippendorff_alpha_pairs(human, prog, 3)
+        out["alpha"] = None if not np.isfinite(al) else round(float(al), 4)
         d = prog != 1
         out["decisive_n"] = int(d.sum())
         if d.any():

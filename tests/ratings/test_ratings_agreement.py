@@ -1,4 +1,5 @@
-"""Agreement statistics equal statsmodels within 1e-9 on a planted data set."""
+"""Agreement statistics equal statsmodels (and Krippendorff's alpha the ``krippendorff`` package) within 1e-9 on a
+planted data set."""
 import itertools
 
 import numpy as np
@@ -9,7 +10,7 @@ from statsmodels.stats.inter_rater import fleiss_kappa as sm_fleiss
 from statsmodels.stats.proportion import proportion_confint
 
 from evalapp.ratings.agreement import (binomial_interval, cohens_kappa, fleiss_kappa, gold_accuracy,
-                                       krippendorff_alpha_nominal, per_annotator_gold, position_bias, raw_agreement,
+                                       krippendorff_alpha_nominal, krippendorff_alpha_pairs, per_annotator_gold, position_bias, raw_agreement,
                                        ratings_table)
 
 
@@ -70,6 +71,28 @@ def test_krippendorff_with_missing_ratings(planted):
     # with complete data alpha ~ Fleiss' kappa (they differ by O(1/N))
     full, _ = aggregate_raters(R, n_cat=3)
     assert abs(krippendorff_alpha_nominal(full) - fleiss_kappa(full)) < 0.01
+
+
+def test_krippendorff_equals_the_reference_package(planted):
+    krippendorff = pytest.importorskip("krippendorff")  # the test extra installs it; a reference, not our code
+    _, R = planted
+    rng = np.random.default_rng(1)
+    keep = rng.random(R.shape) < 0.6
+    # the package takes raters x units with NaN for a missing rating
+    data = np.where(keep, R, np.nan).T.astype(float)
+    table = np.array([np.bincount(R[i][keep[i]], minlength=3) for i in range(300)])
+    ref = krippendorff.alpha(reliability_data=data, level_of_measurement="nominal", value_domain=[0, 1, 2])
+    assert abs(krippendorff_alpha_nominal(table) - ref) < 1e-9
+    # two raters, complete: the pairs form the leaderboards use (a judgment and its repeat)
+    for x, y in itertools.combinations(range(5), 2):
+        ref = krippendorff.alpha(reliability_data=R[:, [x, y]].T.astype(float), level_of_measurement="nominal",
+                                 value_domain=[0, 1, 2])
+        assert abs(krippendorff_alpha_pairs(R[:, x], R[:, y], 3) - ref) < 1e-9
+    # by hand: 4 items, one disagreement (0 vs 2): D_o = 2 / 8, D_e = (8^2 - 7^2 - 1^2) / (8 * 7)
+    a = krippendorff_alpha_pairs([0, 0, 0, 2], [0, 0, 0, 0], 3)
+    n, n0, n2 = 8, 7, 1
+    assert abs(a - (1 - (2 / n) / ((n * n - n0 * n0 - n2 * n2) / (n * (n - 1))))) < 1e-12
+    assert np.isnan(krippendorff_alpha_pairs([1, 1], [1, 1], 3))  # one category only: undefined
 
 
 def test_binomial_intervals_equal_statsmodels():

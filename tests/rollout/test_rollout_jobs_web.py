@@ -196,6 +196,8 @@ def test_programmatic_board_and_agreement_by_hand(app):
     # kappa by hand: human labels (0=left,1=tie,2=right) [0, 0, 1], programmatic [0, 2, 1]
     po, pe = 2 / 3, (2 / 3) * (1 / 3) + (1 / 3) * (1 / 3) + 0 * (1 / 3)
     assert ag["kappa"] == pytest.approx((po - pe) / (1 - pe), abs=1e-4)
+    # Krippendorff's alpha by hand: 6 values (0: 3, 1: 2, 2: 1), one disagreeing item: D_o = 2/6, D_e = 22/30
+    assert ag["alpha"] == pytest.approx(1 - (2 / 6) / (22 / 30), abs=1e-4)
 
 
 SCREEN_TASKS = ("craft_the_crafting_table", "craft_ladders", "enchant_sword", "smelt_food", "cut_stone",

@@ -7,6 +7,7 @@ import io
 import json
 from collections import Counter
 
+import numpy as np
 import pytest
 from sqlalchemy import select, update
 
@@ -157,6 +158,8 @@ def test_repeats_come_back_swapped_and_the_annotators_page_shows_agreement(empty
         assert q[name]["agreement"] == pytest.approx(ag.raw_agreement(r1, r2), abs=1e-12)
         k = ag.cohens_kappa(r1, r2, n_categories=3) if len(set(r1) | set(r2)) > 1 else None
         assert (q[name]["kappa"] is None) if k is None else q[name]["kappa"] == pytest.approx(k, abs=1e-12)
+        al = ag.krippendorff_alpha_pairs(r1, r2, 3)
+        assert (q[name]["alpha"] is None) if not np.isfinite(al) else q[name]["alpha"] == pytest.approx(al, abs=1e-12)
     # position bias: lefty said left every time
     lefty = [j for a, j, n in jrows if n == "lefty"]
     pb = ag.position_bias([1.0 if j.outcome == "left" else 0.0 for j in lefty])
@@ -170,6 +173,7 @@ def test_repeats_come_back_swapped_and_the_annotators_page_shows_agreement(empty
     assert f"{100 * q['lefty']['left_ci_low']:.1f}%" in html and "<strong>biased</strong>" in html
     for name in expected:
         assert f"{100 * q[name]['agreement']:.1f}%" in html
+    assert "Krippendorff's α" in html and 'class="alpha"' in html
 
 
 def test_gold_pairs_served_unmarked_and_accuracy_on_a_planted_case(arena):
