@@ -22,7 +22,7 @@ from ..store.judgments import JudgmentRow
 from ..suggest import did_you_mean
 
 __all__ = ["LeaderboardError", "JudgmentArrays", "judgment_rows", "to_arrays", "leaderboard_arrays", "leaderboard",
-           "empty_leaderboard", "elo_over_time"]
+           "empty_leaderboard", "elo_over_time", "style_covariates_of", "seed_difficulty"]
 
 
 class LeaderboardError(errors.NotFound, ValueError):
@@ -40,6 +40,8 @@ class JudgmentArrays:
     left: np.ndarray  # bool[n]: a was shown on the left
     groups: list[str]  # n task-group names
     judgment_ids: np.ndarray  # int64[n], increasing (judging order)
+    video_a: np.ndarray | None = None  # int64[n]: the video of agent a in each judgment
+    video_b: np.ndarray | None = None  # int64[n]: the video of agent b
 
 
 def _study_id(db: Database, study: Optional[str]) -> Optional[int]:
@@ -84,6 +86,10 @@ def to_arrays(rows: list[JudgmentRow], agents: Optional[list[str]] = None) -> Ju
         left=np.fromiter((r.a_on_left for r in rows), dtype=bool, count=n),
         groups=[r.group for r in rows],
         judgment_ids=np.fromiter((r.id for r in rows), dtype=np.int64, count=n),
+        video_a=np.fromiter((r.video_left_id if r.a_on_left else r.video_right_id for r in rows), dtype=np.int64,
+                            count=n),
+        video_b=np.fromiter((r.video_right_id if r.a_on_left else r.video_left_id for r in rows), dtype=np.int64,
+                            count=n),
     )
 
 
@@ -97,7 +103,7 @@ def leaderboard_arrays(db: Database, study: Optional[str] = None, group: Optiona
 def leaderboard(db: Database, study: Optional[str] = None, group: Optional[str] = None,
                 anchor: Optional[str] = "VPT(bc)", bootstrap: int = 1000, include_excluded: bool = False,
                 anchor_value: float = 1500.0, elo_k: float = 8.0, seed: int = 0, elo_orders: int = 100,
-                ties: str = "half") -> dict:
+                ties: str = "half", style_control: bool = False) -> dict:
     """The leaderboard dict of :func:`evalapp.ratings.leaderboard.build_leaderboard`, plus the filters used.
 
     JSON: ``{"anchor": {"agent", "rating", "requested", "note"}, "agents": [{"name", "elo", "elo_median",
@@ -112,9 +118,42 @@ def leaderboard(db: Database, study: Optional[str] = None, group: Optional[str] 
         return empty_leaderboard(anchor, anchor_value, bootstrap, study, group, include_excluded)
     board = build_leaderboard(arr.agent_names, arr.a, arr.b, arr.score, anchor=anchor, groups=arr.groups,
                               bootstrap=bootstrap, rng=np.random.default_rng(seed), anchor_value=anchor_value,
-                              left=arr.left, elo_k=elo_k, elo_orders=elo_orders, ties=ties)
+                              left=arr.left, elo_k=elo_k, elo_orders=elo_orders, ties=ties,
+                              style=style_covariates_of(db, arr) if style_control else None)
     board["filters"] = {"study": study, "group": group, "include_excluded": include_excluded}
     return board
+
+
+def seed_difficulty(facts: dict[int, tuple[str, int, Optional[int], Optional[int]]]) -> dict[tuple[str, int], float]:
+    """{(task, world seed): the mean programmatic level of all videos on it} over the videos whose level is known."""
+    sums: dict[tuple[str, int], list[float]] = {}
+    for task, _, seed, level in facts.values():
+        if seed is not None and level is not None:
+            acc = sums.setdefault((task, seed), [0.0, 0.0])
+            acc[0] += level
+            acc[1] += 1
+    return {k: total / n for k, (total, n) in sums.items()}
+
+
+def style_covariates_of(db: Database, arr: JudgmentArrays) -> dict[str, np.ndarray]:
+    """Style-control covariates of a leaderboard's judgments: the side, the two videos' lengths (frames) and the
+    difficulty of each video's world seed (NaN, so 0, where a seed or its levels are unknown)."""
+    from ..ratings.style import style_covariates
+
+    facts = rows_sql.video_style_facts(db)
+    diff = seed_difficulty(facts)
+
+    def column(videos: np.ndarray, pick: int) -> np.ndarray:
+        return np.array([facts[v][pick] if v in facts and facts[v][pick] else np.nan for v in videos.tolist()],
+                        dtype=np.float64)
+
+    def hardness(videos: np.ndarray) -> np.ndarray:
+        return np.array([diff.get((facts[v][0], facts[v][2]), np.nan) if v in facts else np.nan
+                         for v in videos.tolist()], dtype=np.float64)
+
+    return style_covariates(len(arr.a), left=arr.left, frames_a=column(arr.video_a, 1),
+                            frames_b=column(arr.video_b, 1), difficulty_a=hardness(arr.video_a),
+                            difficulty_b=hardness(arr.video_b))
 
 
 def empty_leaderboard(anchor: Optional[str], anchor_value: float, bootstrap: int, study: Optional[str] = None,

@@ -26,10 +26,14 @@ FORMATS = ["table", "json", "csv", "markdown", "latex"]
 @click.option("--include-excluded", is_flag=True, help="Also count judgments of annotators marked excluded.")
 @click.option("--ties", default="half", show_default=True, type=click.Choice(["half", "davidson"]),
               help="How BT counts a tie: half a win, or the Davidson model (a tie parameter nu, reported).")
+@click.option("--style-control", is_flag=True,
+              help="Also fit BT with covariates (side, length difference, ended early, seed difficulty): "
+                   "controlled ratings and each covariate's coefficient.")
 @click.option("--format", "fmt", type=click.Choice(FORMATS), default="table")
 @click.pass_context
 def leaderboard_cmd(ctx: click.Context, study: Optional[str], group: Optional[str], anchor: Optional[str],
-                    bootstrap: int, elo_orders: int, include_excluded: bool, ties: str, fmt: str) -> None:
+                    bootstrap: int, elo_orders: int, include_excluded: bool, ties: str, style_control: bool,
+                    fmt: str) -> None:
     """Elo (K=8, anchored at 1500) with its median and 95% range over random orders, TrueSkill and
     Bradley-Terry ratings (intervals anchored in every bootstrap round) from the judgments."""
     from ..arena.leaderboards import leaderboard
@@ -40,7 +44,7 @@ def leaderboard_cmd(ctx: click.Context, study: Optional[str], group: Optional[st
         board = leaderboard(_db(ctx), study=study, group=group, anchor=anchor or cfg.get("ANCHOR", "VPT(bc)"),
                             bootstrap=bootstrap, include_excluded=include_excluded,
                             anchor_value=cfg.get("ANCHOR_RATING", 1500.0), elo_k=cfg.get("ELO_K", 8.0),
-                            elo_orders=elo_orders, ties=ties)
+                            elo_orders=elo_orders, ties=ties, style_control=style_control)
     except EvalappError:  # an unknown study or group: the group's one handler says so
         raise
     except ValueError as e:  # the rating code refusing its input: say so in one line

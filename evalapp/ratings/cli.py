@@ -15,8 +15,8 @@ import numpy as np
 
 from ..names import DecimalNumber, WholeNumber
 from ..tasks import load_tasks
-from .io import JudgmentFileError, judgment_mask, read_judgments
-from .leaderboard import ELO_ORDERS, FORMATS, TIES_MODELS, build_leaderboard, format_leaderboard
+from .io import JudgmentFileError, Judgments, judgment_mask, read_judgments
+from .leaderboard import ELO_ORDERS, FORMATS, TIES_MODELS, build_leaderboard, format_leaderboard, style_note
 from .scheduling import SCHEDULERS
 from .simulate import SimConfig, simulate_studies, strengths_between
 
@@ -39,6 +39,13 @@ def parse_anchor(text: str) -> tuple[str, float]:
     return text, 1500.0
 
 
+def file_covariates(j: Judgments) -> dict[str, np.ndarray]:
+    """Style-control covariates from a judgments file's optional columns (left, frames_a, frames_b)."""
+    from .style import style_covariates
+
+    return style_covariates(len(j), left=j.left, frames_a=j.frames_a, frames_b=j.frames_b)
+
+
 def skillforge_groups() -> dict[str, str]:
     """{task id: group} of the bundled SkillForge registry (``evalapp.tasks``)."""
     return {tid: t.group for tid, t in load_tasks().items()}
@@ -46,7 +53,7 @@ def skillforge_groups() -> dict[str, str]:
 
 def rate_file(path: str | os.PathLike[str], anchor: str, anchor_value: float, bootstrap: int, seed: int,
               tasks: Iterable[str] = (), exclude_annotators: Iterable[str] = (), elo_orders: int = ELO_ORDERS,
-              ties: str = "half") -> dict:
+              ties: str = "half", style_control: bool = False) -> dict:
     """Read, filter, rate: returns the leaderboard dict extended with "source" (file, rows used, bad rows)."""
     try:
         j = read_judgments(path)
@@ -66,7 +73,11 @@ def rate_file(path: str | os.PathLike[str], anchor: str, anchor_value: float, bo
         groups = [reg.get(t, t) for t in j.task]
     board = build_leaderboard(j.agents, j.a, j.b, j.score, anchor=anchor, groups=groups, bootstrap=bootstrap,
                               rng=np.random.default_rng(seed), anchor_value=anchor_value, left=j.left,
-                              elo_orders=elo_orders, ties=ties)
+                              elo_orders=elo_orders, ties=ties, style=file_covariates(j) if style_control else None)
+    if style_control and any(s is not None for s in j.seed or []):
+        board["style"]["not_fitted"]["difficulty"] = ("a judgments file gives one seed for both videos and no "
+                                                      "programmatic levels: a seed's difficulty is not known")
+        board["notes"]["style"] = style_note(board["style"])
     board["source"] = {"file": str(path), "judgments": len(j), "seed": seed,
                        "bad_rows": [{"line": b.line, "reason": b.reason} for b in j.bad]}
     return board
@@ -83,21 +94,25 @@ def rate_file(path: str | os.PathLike[str], anchor: str, anchor_value: float, bo
 @click.option("--seed", default=0, show_default=True, type=WholeNumber(), help="Seed of the bootstrap and the orders.")
 @click.option("--ties", default="half", show_default=True, type=click.Choice(TIES_MODELS),
               help="How BT counts a tie: half a win, or the Davidson model (a tie parameter nu, reported).")
+@click.option("--style-control", is_flag=True,
+              help="Also fit BT with covariates (side, length difference, ended early) from the optional columns "
+                   "left, frames_a, frames_b: controlled ratings and each covariate's coefficient.")
 @click.option("--format", "fmt", default="table", show_default=True, type=click.Choice(FORMATS))
 @click.option("--task", "tasks", multiple=True, help="Only judgments of this task (repeatable).")
 @click.option("--exclude-annotator", "exclude", multiple=True, help="Drop this annotator's judgments (repeatable).")
-def ratings_cmd(file: str, anchor: str, bootstrap: int, elo_orders: int, seed: int, ties: str, fmt: str,
-                tasks: tuple[str, ...], exclude: tuple[str, ...]) -> None:
+def ratings_cmd(file: str, anchor: str, bootstrap: int, elo_orders: int, seed: int, ties: str, style_control: bool,
+                fmt: str, tasks: tuple[str, ...], exclude: tuple[str, ...]) -> None:
     """Leaderboard (Elo, Elo over random orders, TrueSkill, Bradley-Terry with anchored intervals) from a
     judgments FILE (CSV or JSONL).
 
-    Columns: agent_a, agent_b, outcome (a|b|tie); optional task, annotator, left (agent on the left), time.
+    Columns: agent_a, agent_b, outcome (a|b|tie); optional task, annotator, left (agent on the left), time,
+    frames_a, frames_b (video lengths, for --style-control), seed.
     Bad rows are reported by line number and skipped.
 
     Example: evalapp ratings judgments.csv --anchor "VPT(bc)=1500" --format markdown
     """
     name, value = parse_anchor(anchor)
-    board = rate_file(file, name, value, bootstrap, seed, tasks, exclude, elo_orders, ties)
+    board = rate_file(file, name, value, bootstrap, seed, tasks, exclude, elo_orders, ties, style_control)
     for b in board["source"]["bad_rows"] if fmt != "json" else []:
         click.echo(f"{file}: line {b['line']}: {b['reason']} (skipped)", err=True)
     click.echo(format_leaderboard(board, fmt), nl=False)

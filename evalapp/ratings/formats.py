@@ -12,7 +12,7 @@ import json
 
 from ..escape import csv_cell, latex_text, markdown_text
 
-__all__ = ["FORMATS", "format_leaderboard", "footer", "COLUMNS"]
+__all__ = ["FORMATS", "format_leaderboard", "footer", "COLUMNS", "STYLE_COLUMNS", "columns"]
 
 FORMATS = ("table", "json", "csv", "markdown", "latex")
 
@@ -22,9 +22,18 @@ COLUMNS = [("name", "Agent"), ("elo", "Elo"), ("elo_median", "Elo med"), ("elo_l
            ("rank_high", "Rank hi"), ("games", "Games"), ("wins", "W"), ("losses", "L"), ("ties", "T"),
            ("win_rate", "Win rate")]
 
+STYLE_COLUMNS = [("style_bt", "BT style"), ("style_ci_low", "Style low"), ("style_ci_high", "Style high")]
+
 # which cells each "too_few" entry of a row stands for
-WITHHELD = {"bt": ("bt",), "intervals": ("elo_low", "elo_high", "bt_ci_low", "bt_ci_high", "rank_low", "rank_high"),
+WITHHELD = {"bt": ("bt", "style_bt"),
+            "intervals": ("elo_low", "elo_high", "bt_ci_low", "bt_ci_high", "rank_low", "rank_high", "style_ci_low",
+                          "style_ci_high"),
             "win_rate": ("win_rate",)}
+
+
+def columns(board: dict) -> list[tuple[str, str]]:
+    """The board's columns: the fixed ones, and the style-controlled ones when the board has them."""
+    return COLUMNS + (STYLE_COLUMNS if board.get("style") else [])
 
 
 def _cell(v: str | int | float | None) -> str:
@@ -48,7 +57,7 @@ def footer(board: dict) -> list[str]:
     out = [f"Anchor: {anchor['agent']} = {anchor['rating']:g}" + (f" ({anchor['note']})" if anchor.get("note") else ""),
            f"Ranking settled (adjacent BT intervals disjoint): {'yes' if board['settled'] else 'no'}"]
     notes = board.get("notes") or {}
-    out += [notes[k] for k in ("intervals", "elo_orders", "minimums") if notes.get(k)]
+    out += [notes[k] for k in ("intervals", "elo_orders", "minimums", "style") if notes.get(k)]
     pe = board.get("position_effect")
     if pe:
         text = pe["too_few"] or f"{_cell(pe['elo'])} Elo [{_cell(pe['ci_low'])}, {_cell(pe['ci_high'])}]"
@@ -68,8 +77,8 @@ def format_leaderboard(board: dict, fmt: str = "table") -> str:
     if fmt == "json":
         return json.dumps(board, indent=2, allow_nan=False)
     rows = board["agents"]
-    keys = [k for k, _ in COLUMNS]
-    heads = [h for _, h in COLUMNS]
+    keys = [k for k, _ in columns(board)]
+    heads = [h for _, h in columns(board)]
     if fmt == "csv":
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")

@@ -2,7 +2,8 @@
 
 Columns/keys: ``agent_a``, ``agent_b``, ``outcome`` in {a, b, tie} (case-insensitive; always about a and b, never
 about sides), optional ``task``, ``annotator``, ``left`` (the agent shown on the left: its name, or "a"/"b"),
-``time`` (ISO 8601 or POSIX seconds). The position effect is fitted only when every row says which side was left. Bad rows are collected with their line
+``time`` (ISO 8601 or POSIX seconds), ``frames_a``, ``frames_b`` (the two videos' lengths in frames, for style
+control) and ``seed`` (the world seed of the pair). The position effect is fitted only when every row says which side was left. Bad rows are collected with their line
 number and reason and skipped; the rest are returned. A missing, unreadable or header-less file raises
 ``JudgmentFileError`` naming the file.
 """
@@ -44,7 +45,9 @@ class Judgments:
 
     agents: list[str] (index = agent id, in order of first appearance); a, b: int64[n]; score: float64[n];
     task, annotator: list[str | None] of n; left: bool[n] (a shown on the left) or None when no row says;
-    time: float64[n] POSIX seconds (NaN where absent); lines: int64[n] source line of each judgment; bad: list[BadRow].
+    time: float64[n] POSIX seconds (NaN where absent); lines: int64[n] source line of each judgment; bad: list[BadRow];
+    frames_a, frames_b: float64[n] video lengths (NaN where absent) or None when no row gives them; seed: list of n
+    (str | None).
     """
 
     agents: list[str]
@@ -57,6 +60,9 @@ class Judgments:
     time: np.ndarray
     lines: np.ndarray
     bad: list[BadRow] = field(default_factory=list)
+    frames_a: np.ndarray | None = None
+    frames_b: np.ndarray | None = None
+    seed: list | None = None
 
     def __len__(self) -> int:
         return int(self.a.shape[0])
@@ -67,7 +73,10 @@ class Judgments:
         idx = np.flatnonzero(m)
         return Judgments(self.agents, self.a[m], self.b[m], self.score[m], [self.task[i] for i in idx],
                          [self.annotator[i] for i in idx], None if self.left is None else self.left[m], self.time[m],
-                         self.lines[m], list(self.bad))
+                         self.lines[m], list(self.bad),
+                         None if self.frames_a is None else self.frames_a[m],
+                         None if self.frames_b is None else self.frames_b[m],
+                         None if self.seed is None else [self.seed[i] for i in idx])
 
 
 def _parse_time(v: object) -> float:
@@ -87,10 +96,23 @@ def _parse_time(v: object) -> float:
     return as_utc(dt).timestamp()  # a time without a zone is UTC
 
 
+def _frames(v: object, name: str) -> float:
+    """A video length in frames: a positive whole number, or NaN when absent."""
+    if v is None or v == "":
+        return float("nan")
+    try:
+        x = float(str(v).strip()) if not isinstance(v, (int, float)) or isinstance(v, bool) else float(v)
+    except ValueError:
+        raise ValueError(f"{name} {v!r} is not a number of frames") from None
+    if not (x >= 1 and x == int(x)) or x > 1e9:
+        raise ValueError(f"{name} {v!r} is not a number of frames (a whole number >= 1)")
+    return x
+
+
 def judgments_from_records(records: Iterable[tuple[int, object]], source: str = "<records>") -> Judgments:
     """Build ``Judgments`` from an iterable of (line number, dict) pairs; bad rows are collected, not raised."""
     agents: dict[str, int] = {}
-    a, b, sc, task, ann, left, tm, lines = [], [], [], [], [], [], [], []
+    a, b, sc, task, ann, left, tm, lines, fr_a, fr_b, seeds = [], [], [], [], [], [], [], [], [], [], []
     bad: list[BadRow] = []
     any_left = False
     for line, rec in records:
@@ -122,6 +144,7 @@ def judgments_from_records(records: Iterable[tuple[int, object]], source: str = 
                 continue
         try:
             t = _parse_time(rec.get("time"))
+            fa, fb = _frames(rec.get("frames_a"), "frames_a"), _frames(rec.get("frames_b"), "frames_b")
         except ValueError as e:
             bad.append(BadRow(line, str(e)))
             continue
@@ -136,15 +159,21 @@ def judgments_from_records(records: Iterable[tuple[int, object]], source: str = 
         left.append(lf)
         tm.append(t)
         lines.append(line)
+        fr_a.append(fa)
+        fr_b.append(fb)
+        seeds.append(None if rec.get("seed") in (None, "") else str(rec["seed"]).strip())
         any_left = any_left or lf is not None
     left_arr = None
     if any_left:
         # sides are used only when every row gives one (inventing the missing ones would invent data)
         if all(x is not None for x in left):
             left_arr = np.array(left, dtype=bool)
+    fa_arr, fb_arr = np.array(fr_a, dtype=np.float64), np.array(fr_b, dtype=np.float64)
+    has_frames = bool(np.any(np.isfinite(fa_arr) & np.isfinite(fb_arr)))
     return Judgments(list(agents), np.array(a, dtype=np.int64), np.array(b, dtype=np.int64),
                      np.array(sc, dtype=np.float64), task, ann, left_arr, np.array(tm, dtype=np.float64),
-                     np.array(lines, dtype=np.int64), bad)
+                     np.array(lines, dtype=np.int64), bad, fa_arr if has_frames else None,
+                     fb_arr if has_frames else None, seeds)
 
 
 def _csv_records(path: str, f: TextIO) -> Iterator[tuple[int, dict]]:

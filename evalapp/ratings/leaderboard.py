@@ -144,6 +144,40 @@ def _position(left: ArrayLike | None, bt: BTResult) -> dict | None:
             "ci_high": _f(bt.position_ci[1], 2) if bt.position_ci else None, "judgments": n, "too_few": None}
 
 
+def _style(rows: list[dict], agent_names: Sequence[str], a: np.ndarray, b: np.ndarray, score: np.ndarray,
+           covariates: dict[str, ArrayLike], anchor_idx: int | None, anchor_value: float, bootstrap: int,
+           rng: np.random.Generator) -> dict:
+    """Style-controlled BT: adds "style_bt", "style_ci_low", "style_ci_high" to the rows (withheld as "bt" and
+    "intervals" are) and returns the board's "style" object."""
+    from .style import style_with_intervals
+
+    res = style_with_intervals(a, b, score, len(agent_names), covariates, rng=rng, rounds=bootstrap,
+                               anchor_index=anchor_idx, anchor_value=anchor_value)
+    index = {n: k for k, n in enumerate(agent_names)}
+    for r in rows:
+        k = index[r["name"]]
+        shown = r["bt"] is not None
+        spread = "intervals" not in r["too_few"]
+        r["style_bt"] = _f(res.ratings[k], 2) if shown else None
+        r["style_ci_low"] = _f(res.ci_low[k], 2) if spread else None
+        r["style_ci_high"] = _f(res.ci_high[k], 2) if spread else None
+    cov = {name: {"coef": _f(res.coef[c], 4), "ci_low": _f(res.coef_ci[c, 0], 4) if bootstrap > 0 else None,
+                  "ci_high": _f(res.coef_ci[c, 1], 4) if bootstrap > 0 else None}
+           for c, name in enumerate(res.names)}
+    return {"covariates": cov, "not_fitted": dict(res.not_fitted), "unit": "logit", "cells": res.cells}
+
+
+def style_note(style: dict) -> str:
+    """The footer line of the style control: each covariate's coefficient [interval] and what was not fitted."""
+    parts = [f"{name} {c['coef']:+.3f}" + (f" [{c['ci_low']:+.3f}, {c['ci_high']:+.3f}]" if c["ci_low"] is not None
+                                           else "") for name, c in style["covariates"].items()]
+    out = ("Style control (BT with covariates; controlled ratings hold every covariate at 0, intervals anchored "
+           "round by round): coefficients in logits: " + ("; ".join(parts) or "none fitted"))
+    if style["not_fitted"]:
+        out += "; not fitted: " + "; ".join(f"{k} ({v})" for k, v in style["not_fitted"].items())
+    return out
+
+
 def board_notes(anchor: str | None, anchor_value: float, bootstrap: int, elo_orders: int, elo_k: float,
                 level: float = 0.95) -> dict[str, str]:
     """The footer lines every surface prints: how the intervals and the Elo over orders were made, and the
@@ -167,7 +201,8 @@ def build_leaderboard(agent_names: list[str], a: ArrayLike, b: ArrayLike, score:
                       anchor: str | None = "VPT(bc)",
                       groups: list[str] | None = None, bootstrap: int = 1000, rng: np.random.Generator | None = None,
                       anchor_value: float = 1500.0, left: ArrayLike | None = None, elo_k: float = 8.0,
-                      elo_orders: int = ELO_ORDERS, ties: str = "half") -> dict:
+                      elo_orders: int = ELO_ORDERS, ties: str = "half",
+                      style: dict[str, ArrayLike] | None = None) -> dict:
     """Everything the leaderboard shows, JSON-ready.
 
     agent_names: list[str] of K names (index = agent id in a, b); a, b: int64[n]; score: float64[n] in {1, 0, 0.5};
@@ -175,7 +210,9 @@ def build_leaderboard(agent_names: list[str], a: ArrayLike, b: ArrayLike, score:
     bootstrap: BT bootstrap rounds (0 = no intervals); rng: seeded Generator (default seed 0, so output is stable);
     left: optional bool[n] (a shown on the left) -> the position effect; elo_orders: random orders for the Elo
     over orders (0: not computed); ties: "half" (BT: a tie is half a win) or "davidson" (the BT column is the
-    Davidson model's, and "nu", "nu_ci_low", "nu_ci_high" give its tie parameter).
+    Davidson model's, and "nu", "nu_ci_low", "nu_ci_high" give its tie parameter); style: optional covariates
+    {name: float64[n]} (``style.style_covariates``) -> style-controlled BT: rows get "style_bt", "style_ci_low",
+    "style_ci_high" and the board a "style" object (each covariate's coefficient and interval).
     Returns {"anchor": {"agent", "rating", "requested", "note"}, "agents": [...sorted by Elo desc...],
     "groups": {group: [...]}, "win_rate_matrix": {"agents", "overall", "predicted", "games", "by_group",
     "games_by_group", "min_games"}, "position_effect": {"elo", "ci_low", "ci_high", "judgments", "too_few"} | None,
@@ -210,6 +247,7 @@ def build_leaderboard(agent_names: list[str], a: ArrayLike, b: ArrayLike, score:
                             "games": obs_games.tolist(), "by_group": {}, "games_by_group": {},
                             "min_games": MIN_WIN_RATE_GAMES},
         "position_effect": _position(left, bt),
+        "style": None,
         "ties": bt.ties,
         "nu": _f(bt.nu, 4),
         "nu_ci_low": _f(bt.nu_ci[0], 4) if bt.nu_ci else None,
@@ -221,6 +259,9 @@ def build_leaderboard(agent_names: list[str], a: ArrayLike, b: ArrayLike, score:
         "minimums": minimums(),
         "notes": board_notes(anchor_name, anchor_value, bootstrap, elo_orders, elo_k),
     }
+    if style is not None:
+        board["style"] = _style(rows, agent_names, a, b, score, style, anchor_idx, anchor_value, bootstrap, rng)
+        board["notes"]["style"] = style_note(board["style"])
     if groups is not None:
         g = np.asarray(groups, dtype=object)
         if g.shape[0] != a.shape[0]:

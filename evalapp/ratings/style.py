@@ -105,7 +105,7 @@ def aggregate_style(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int,
             not_fitted[name] = "zero in every judgment (nothing to separate it from the ratings)"
             continue
         lo, width = q.min(), int(q.max() - q.min()) + 1
-        if width > 1 and key.max() > np.iinfo(np.int64).max // width:
+        if width > 1 and key.size and key.max() > np.iinfo(np.int64).max // width:
             raise ValueError(f"too many distinct covariate values to aggregate ({name!r})")
         key = key * width + (q - lo)
         names.append(name)

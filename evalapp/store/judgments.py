@@ -134,3 +134,11 @@ def competitors(db: Database, study: Optional[str] = None, group: Optional[str] 
             if st is not None and st.agents is not None:
                 q = q.where(Agent.name.in_(list(st.agents)))
         return sorted(s.scalars(q))
+
+
+def video_style_facts(db: Database) -> dict[int, tuple[str, int, Optional[int], Optional[int]]]:
+    """{video id: (task id, frames, world seed, programmatic level)} of every video: what style control needs to
+    know about the two videos of a judgment (their lengths, and how hard their world seeds were)."""
+    with db.session() as s:
+        rows = s.execute(select(Video.id, Video.task_id, Video.frames, Video.seed, Video.level)).all()
+    return {r[0]: (r[1], int(r[2] or 0), r[3], r[4]) for r in rows}

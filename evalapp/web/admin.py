@@ -67,7 +67,7 @@ def compute_leaderboard(study: Optional[str] = None, group: Optional[str] = None
     if board is None:
         board = _boards.put(key, leaderboards.leaderboard(
             get_db(), study=study, group=group, anchor=cfg["ANCHOR"], anchor_value=float(cfg["ANCHOR_RATING"]),
-            elo_k=float(cfg["ELO_K"])))
+            elo_k=float(cfg["ELO_K"]), style_control=True))
     return board
 
 

@@ -111,3 +111,37 @@ def test_controlled_ranking_recovers_the_order_plain_bt_gets_wrong():
     np.testing.assert_array_less(np.abs(ctrl.ratings - truth), 20.0)
     assert ctrl.ci_low[1] == ctrl.ci_high[1] == 1500.0  # anchored, round by round
     assert np.all((ctrl.ci_low <= truth) & (truth <= ctrl.ci_high))
+
+
+def test_ratings_command_style_control_from_file_columns(tmp_path):
+    import csv
+    import json
+
+    from click.testing import CliRunner
+
+    from evalapp.ratings.cli import ratings_cmd
+
+    truth = np.array([1530.0, 1500.0, 1450.0])
+    a, b, s, a_left, fa, fb = draw_styled(truth, 1500, np.random.default_rng(3), [0.8, 0.1, 0.2])
+    names = ["GROOT", "VPT(bc)", "random"]
+    f = tmp_path / "j.csv"
+    with open(f, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["agent_a", "agent_b", "outcome", "left", "frames_a", "frames_b", "seed"])
+        for x, y, z, lf, p, q in zip(a, b, s, a_left, fa, fb):
+            w.writerow([names[x], names[y], {1.0: "a", 0.0: "b"}[z], "a" if lf else "b", int(p), int(q), 7])
+        w.writerow(["GROOT", "random", "a", "a", "long", 600, 7])  # a bad row: named, skipped
+    r = CliRunner().invoke(ratings_cmd, [str(f), "--style-control", "--bootstrap", "100", "--elo-orders", "0",
+                                         "--format", "json"])
+    assert r.exit_code == 0, r.output
+    board = json.loads(r.output)
+    cov = board["style"]["covariates"]
+    assert set(cov) == {"left", "length", "ended_early"}
+    assert cov["left"]["ci_low"] < LEFT < cov["left"]["ci_high"]
+    assert "difficulty" in board["style"]["not_fitted"]
+    assert board["source"]["bad_rows"] == [{"line": 1502, "reason": "frames_a 'long' is not a number of frames"}]
+    rows = {x["name"]: x for x in board["agents"]}
+    assert rows["VPT(bc)"]["style_bt"] == 1500.0
+    assert rows["GROOT"]["style_bt"] > rows["GROOT"]["bt"]  # its short videos cost it under plain BT
+    r = CliRunner().invoke(ratings_cmd, [str(f), "--style-control", "--bootstrap", "20", "--elo-orders", "0"])
+    assert "Style control (BT with covariates" in r.output and "BT style" in r.output
