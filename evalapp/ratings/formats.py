@@ -57,7 +57,7 @@ def footer(board: dict) -> list[str]:
     out = [f"Anchor: {anchor['agent']} = {anchor['rating']:g}" + (f" ({anchor['note']})" if anchor.get("note") else ""),
            f"Ranking settled (adjacent BT intervals disjoint): {'yes' if board['settled'] else 'no'}"]
     notes = board.get("notes") or {}
-    out += [notes[k] for k in ("intervals", "elo_orders", "minimums", "style") if notes.get(k)]
+    out += [notes[k] for k in ("intervals", "elo_orders", "minimums", "robustness", "style") if notes.get(k)]
     pe = board.get("position_effect")
     if pe:
         text = pe["too_few"] or f"{_cell(pe['elo'])} Elo [{_cell(pe['ci_low'])}, {_cell(pe['ci_high'])}]"

@@ -109,6 +109,7 @@ def _agent_rows(agent_names: Sequence[str], a: np.ndarray, b: np.ndarray, score:
             "bt_ci_high": _f(bt.ci_high[k], 2) if spread else None,
             "rank_low": int(bt.rank_low[k]) if spread else None,
             "rank_high": int(bt.rank_high[k]) if spread else None,
+            "holds_unless": None,
             "too_few": withheld,
         })
     rows.sort(key=lambda r: (-(r["elo"] if r["elo"] is not None else -1e300), r["name"]))
@@ -167,6 +168,34 @@ def _style(rows: list[dict], agent_names: Sequence[str], a: np.ndarray, b: np.nd
     return {"covariates": cov, "not_fitted": dict(res.not_fitted), "unit": "logit", "cells": res.cells}
 
 
+def _robustness(rows: list[dict], agent_names: Sequence[str], a: np.ndarray, b: np.ndarray,
+                score: np.ndarray) -> list[dict]:
+    """The audit over the agents with BT intervals (enough judgments), ranked by BT; sets each row's
+    "holds_unless" (None for the last, and for agents outside the ranking)."""
+    from .robustness import ranking_robustness
+
+    index = {n: k for k, n in enumerate(agent_names)}
+    ranked = [index[r["name"]] for r in rows if r["bt_ci_low"] is not None]
+    if len(ranked) < 2:
+        return []
+    audit = ranking_robustness(a, b, score, len(agent_names), agents=ranked)
+    by_name = {r["name"]: r for r in rows}
+    out = []
+    for rank, p in enumerate(audit, start=1):
+        by_name[agent_names[p.above]]["holds_unless"] = p.drop
+        out.append({"rank": rank, "above": agent_names[p.above], "below": agent_names[p.below], "drop": p.drop,
+                    "estimate": p.estimate, "of": int(a.shape[0])})
+    return out
+
+
+def robustness_note(audit: list[dict], n: int) -> str:
+    """"Robustness ...: rank 1 holds unless 37 of 1,512 judgments are dropped; ..." (the footer line)."""
+    parts = [f"rank {x['rank']} holds unless {x['drop']:,} of {n:,} judgments are dropped" if x["drop"] is not None
+             else f"rank {x['rank']}: no swapping set found" for x in audit]
+    return ("Robustness (BT ranking; the fewest judgments found whose removal swaps each adjacent pair, confirmed by "
+            "a refit): " + "; ".join(parts))
+
+
 def style_note(style: dict) -> str:
     """The footer line of the style control: each covariate's coefficient [interval] and what was not fitted."""
     parts = [f"{name} {c['coef']:+.3f}" + (f" [{c['ci_low']:+.3f}, {c['ci_high']:+.3f}]" if c["ci_low"] is not None
@@ -202,7 +231,7 @@ def build_leaderboard(agent_names: list[str], a: ArrayLike, b: ArrayLike, score:
                       groups: list[str] | None = None, bootstrap: int = 1000, rng: np.random.Generator | None = None,
                       anchor_value: float = 1500.0, left: ArrayLike | None = None, elo_k: float = 8.0,
                       elo_orders: int = ELO_ORDERS, ties: str = "half",
-                      style: dict[str, ArrayLike] | None = None) -> dict:
+                      style: dict[str, ArrayLike] | None = None, robustness: bool = True) -> dict:
     """Everything the leaderboard shows, JSON-ready.
 
     agent_names: list[str] of K names (index = agent id in a, b); a, b: int64[n]; score: float64[n] in {1, 0, 0.5};
@@ -212,7 +241,9 @@ def build_leaderboard(agent_names: list[str], a: ArrayLike, b: ArrayLike, score:
     over orders (0: not computed); ties: "half" (BT: a tie is half a win) or "davidson" (the BT column is the
     Davidson model's, and "nu", "nu_ci_low", "nu_ci_high" give its tie parameter); style: optional covariates
     {name: float64[n]} (``style.style_covariates``) -> style-controlled BT: rows get "style_bt", "style_ci_low",
-    "style_ci_high" and the board a "style" object (each covariate's coefficient and interval).
+    "style_ci_high" and the board a "style" object (each covariate's coefficient and interval); robustness: the
+    audit of ``robustness.py`` -> "robustness": [{"rank", "above", "below", "drop", "estimate", "of"}] (how many
+    judgments must be dropped to swap each adjacent pair of the BT ranking) and each row's "holds_unless".
     Returns {"anchor": {"agent", "rating", "requested", "note"}, "agents": [...sorted by Elo desc...],
     "groups": {group: [...]}, "win_rate_matrix": {"agents", "overall", "predicted", "games", "by_group",
     "games_by_group", "min_games"}, "position_effect": {"elo", "ci_low", "ci_high", "judgments", "too_few"} | None,
@@ -226,7 +257,7 @@ def build_leaderboard(agent_names: list[str], a: ArrayLike, b: ArrayLike, score:
                 "agents": [], "groups": {}, "win_rate_matrix": {"agents": [], "overall": [], "predicted": [],
                                                                 "games": [], "by_group": {}, "games_by_group": {},
                                                                 "min_games": MIN_WIN_RATE_GAMES},
-                "position_effect": None, "ties": ties, "nu": None, "nu_ci_low": None, "nu_ci_high": None,
+                "position_effect": None, "robustness": None, "ties": ties, "nu": None, "nu_ci_low": None, "nu_ci_high": None,
                 "settled": False, "judgments": 0, "bootstrap": int(bootstrap),
                 "elo_orders": int(elo_orders), "minimums": minimums(),
                 "notes": board_notes(None, anchor_value, bootstrap, elo_orders, elo_k)}
@@ -259,6 +290,9 @@ def build_leaderboard(agent_names: list[str], a: ArrayLike, b: ArrayLike, score:
         "minimums": minimums(),
         "notes": board_notes(anchor_name, anchor_value, bootstrap, elo_orders, elo_k),
     }
+    board["robustness"] = _robustness(rows, agent_names, a, b, score) if robustness else None
+    if board["robustness"]:
+        board["notes"]["robustness"] = robustness_note(board["robustness"], int(a.shape[0]))
     if style is not None:
         board["style"] = _style(rows, agent_names, a, b, score, style, anchor_idx, anchor_value, bootstrap, rng)
         board["notes"]["style"] = style_note(board["style"])

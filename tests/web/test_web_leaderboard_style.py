@@ -1,4 +1,4 @@
-"""Style control on a real instance: the /leaderboard page's style-controlled column and note, its JSON ``style``
+"""Style control and the robustness audit on a real instance: the /leaderboard page's style-controlled column and note, its JSON ``style``
 object (each covariate with its coefficient and interval), and `evalapp leaderboard --style-control`, from stored
 judgments whose videos have different lengths and world seeds of known difficulty."""
 from __future__ import annotations
@@ -46,6 +46,12 @@ def test_page_json_and_cli_show_the_style_controlled_ratings(arena, monkeypatch)
     assert "BT style-controlled [95% CI]" in html and 'id="style-note"' in html
     cells = re.findall(r'<td class="style-bt">([^<]*)</td>', html)
     assert len(cells) == 3 and all(re.fullmatch(r"-?\d+\.\d \[-?\d+\.\d, -?\d+\.\d\]", x.strip()) for x in cells)
+    # the robustness audit beside the intervals: a column and the footer sentence
+    assert "Rank holds unless" in html and 'id="robustness-note"' in html
+    holds = re.findall(r'<td class="holds">([^<]*)</td>', html)
+    assert len(holds) == 3 and holds.count("–") == 1  # the last by BT has no one below it
+    assert all(re.fullmatch(r"[\d,]+ of 90 dropped", x) for x in holds if x != "–"), holds
+    assert re.search(r"rank 1 holds unless [\d,]+ of 90 judgments are dropped", html)
     assert "style_ci_high" in c.get("/leaderboard.csv").get_data(as_text=True).splitlines()[0]
 
     monkeypatch.setenv("EVALAPP_DATABASE_URL", arena.app.config["DATABASE_URL"])
