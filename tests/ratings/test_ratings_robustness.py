@@ -3,7 +3,6 @@ to 3 judgments on small data sets, hand-checked cases, and the leaderboard's sen
 import itertools
 
 import numpy as np
-import pytest
 
 from evalapp.ratings.bradley_terry import PairCounts, aggregate_pairs, count_matrices, fit_bt, fit_bt_matrix
 from evalapp.ratings.leaderboard import build_leaderboard, format_leaderboard
