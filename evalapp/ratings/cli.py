@@ -18,7 +18,8 @@ from ..tasks import load_tasks
 from .io import JudgmentFileError, Judgments, judgment_mask, read_judgments
 from .leaderboard import ELO_ORDERS, FORMATS, TIES_MODELS, build_leaderboard, format_leaderboard, style_note
 from .scheduling import SCHEDULERS
-from .simulate import SimConfig, simulate_studies, strengths_between
+from .minimums import PROVISIONAL_JUDGMENTS, PROVISIONAL_WIDTH
+from .simulate import SimConfig, compare_schedulers, simulate_studies, strengths_between
 
 __all__ = ["ratings_cmd", "simulate_cmd", "parse_anchor", "skillforge_groups"]
 
@@ -139,6 +140,33 @@ def _crowd_simulation(strengths: np.ndarray, annotators: int, judgments: int, ra
                f"flagged excluded {out['tau_excluded']:.3f}")
 
 
+def _compare(names: str, strengths: np.ndarray, studies: int, n: int, seed: int, workers: int, common: dict,
+             as_json: bool) -> None:
+    """``evalapp simulate --compare a,b,c``: the same studies under each scheduler, judgments needed side by side."""
+    scheds = [x.strip() for x in names.split(",") if x.strip()]
+    unknown = [x for x in scheds if x not in SCHEDULERS]
+    if len(scheds) < 2 or unknown:
+        why = f"unknown scheduler {unknown[0]!r}" if unknown else "name at least two schedulers"
+        raise click.BadParameter(f"{why}; choose from {', '.join(sorted(SCHEDULERS))}", param_hint="--compare")
+    out = compare_schedulers(strengths, studies, n, seed, schedulers=scheds, workers=workers, **common)
+    if as_json:
+        click.echo(json.dumps(out, indent=2))
+        return
+    click.echo(f"{studies} stud{'y' if studies == 1 else 'ies'} per scheduler, {len(strengths)} agents, horizon {n}; "
+               f"judgments needed to reach and hold tau >= 0.9 (failures count as above the horizon)")
+    click.echo(f"{'scheduler':<10} {'median':>7} {'p90':>7} {'held':>6} {'ratio median':>13} {'ratio p90':>10}")
+
+    def fmt(x: float | None, spec: str) -> str:
+        return "-" if x is None else format(x, spec)
+
+    for name in scheds:
+        r = out["schedulers"][name]
+        base = name == scheds[0]
+        click.echo(f"{name:<10} {fmt(r['needed_median'], '.0f'):>7} {fmt(r['needed_p90'], '.0f'):>7} "
+                   f"{r['reached_and_held']:>6} {'1' if base else fmt(r.get('ratio_median'), '.2f'):>13} "
+                   f"{'1' if base else fmt(r.get('ratio_p90'), '.2f'):>10}")
+
+
 @click.command("simulate")
 @click.option("--agents", "k", default=7, show_default=True, type=WholeNumber(2, 200))
 @click.option("--tasks", "t", default=30, show_default=True, type=WholeNumber(1, 10_000))
@@ -167,11 +195,18 @@ def _crowd_simulation(strengths: np.ndarray, annotators: int, judgments: int, ra
               help="With --annotators: the share of annotators who answer at random (the outlier check's prey).")
 @click.option("--outlier-alpha", default=0.01, show_default=True, type=DecimalNumber(0, 0.5, lo_open=True),
               help="With --annotators: the outlier test's false-positive rate.")
+@click.option("--compare", default=None, metavar="S1,S2,...",
+              help="Run these schedulers on the same simulated studies (same seeds) and compare the judgments each "
+                   "needs with the first's, e.g. uniform,balanced,active.")
+@click.option("--provisional-judgments", default=PROVISIONAL_JUDGMENTS, show_default=True, type=WholeNumber(0),
+              help="Stability rule checked on the final intervals: provisional below this many judgments...")
+@click.option("--provisional-width", default=PROVISIONAL_WIDTH, show_default=True,
+              type=DecimalNumber(0, 100_000), help="...or with a 95% BT interval at least this wide (Elo).")
 @click.option("--json", "as_json", is_flag=True, help="Print the full summary as JSON.")
 def simulate_cmd(k: int, t: int, n: int, scheduler: str, annotator_noise: float, position_bias: float, seed: int,
                  studies: int, top: float, bottom: float, batch: int, bootstrap: int, anchor: int | None,
                  workers: int, annotators: int | None, random_annotators: float, outlier_alpha: float,
-                 as_json: bool) -> None:
+                 compare: str | None, provisional_judgments: int, provisional_width: float, as_json: bool) -> None:
     """Simulated studies with known Bradley-Terry strengths through the real scheduler and rating code.
 
     Reports Kendall tau to the truth, the coverage of the anchored 95% intervals (every bootstrap round anchored)
@@ -186,9 +221,13 @@ def simulate_cmd(k: int, t: int, n: int, scheduler: str, annotator_noise: float,
         raise click.BadParameter("annotator noise + position bias must not exceed 1")
     if anchor is not None and anchor > k:
         raise click.BadParameter(f"--anchor {anchor}: there are only {k} agents (1 = strongest)")
-    cfg = SimConfig(strengths=strengths_between(top, bottom, k), judgments=n, scheduler=scheduler, n_tasks=t,
-                    n_groups=min(6, t), annotator_noise=annotator_noise, position_bias=position_bias, batch=batch,
-                    bootstrap=bootstrap, anchor=None if anchor is None else anchor - 1)
+    common = dict(n_tasks=t, n_groups=min(6, t), annotator_noise=annotator_noise, position_bias=position_bias,
+                  batch=batch, bootstrap=bootstrap, anchor=None if anchor is None else anchor - 1,
+                  provisional_judgments=provisional_judgments, provisional_width=provisional_width)
+    if compare is not None:
+        _compare(compare, strengths_between(top, bottom, k), studies, n, seed, workers, common, as_json)
+        return
+    cfg = SimConfig(strengths=strengths_between(top, bottom, k), judgments=n, scheduler=scheduler, **common)
     out = simulate_studies(cfg, studies, seed, workers)
     if as_json:
         click.echo(json.dumps(out, indent=2))
@@ -206,3 +245,10 @@ def simulate_cmd(k: int, t: int, n: int, scheduler: str, annotator_noise: float,
     click.echo(f"reached and held tau >= 0.9: {out['reached_and_held']} of {studies}; judgments needed: median "
                f"{'-' if med is None else int(med)}, 90th percentile {'-' if p90 is None else int(p90)}")
     click.echo(f"share of 'left' answers: {out['left_share_mean']:.3f}")
+    st = out.get("stability")
+    if st is not None:
+        cov = "-" if st["stable_coverage"] is None else f"{st['stable_coverage']:.1%}"
+        err = "-" if st["stable_error_p95"] is None else f"{st['stable_error_p95']:.1f}"
+        click.echo(f"stability rule (provisional below {st['judgments']} judgments or with an interval >= "
+                   f"{st['width']:g} Elo): {st['provisional_share']:.1%} of non-anchor agents provisional; the "
+                   f"{st['stable_agents']} stable: coverage {cov}, 95th percentile |error| {err} Elo")

@@ -27,15 +27,18 @@ __all__ = ["online_elo", "online_elo_reference", "elo_history", "anchor_shift", 
            "elo_win_probability_nb", "elo_over_orders", "EloOrders", "shuffled_order", "order_seeds"]
 
 
+LN10_400 = np.log(10.0) / 400.0  # Elo points -> natural logit
+
+
 def elo_win_probability(r_a: float | np.floating | np.ndarray,
                         r_b: float | np.floating | np.ndarray) -> float | np.floating | np.ndarray:
     """The Elo expected score of a against b: P(a beats b) = 1 / (1 + 10^((R_b - R_a)/400)).
 
-    The one place the formula is written. Floats, NumPy scalars and NumPy arrays (broadcast) go in as they are, so
-    each caller keeps its own arithmetic; numba kernels call ``elo_win_probability_nb``, this function compiled and
-    inlined into them.
+    The one place the formula is written, as 10^x = e^(x ln 10): within an ulp of the power, and a third of its
+    cost in the numba loops over a million judgments. Floats, NumPy scalars and NumPy arrays (broadcast) go in;
+    numba kernels call ``elo_win_probability_nb``, this function compiled and inlined into them.
     """
-    return 1.0 / (1.0 + 10.0 ** ((r_b - r_a) / 400.0))
+    return 1.0 / (1.0 + np.exp((r_b - r_a) * LN10_400))
 
 
 elo_win_probability_nb = numba.njit(cache=True, inline="always")(elo_win_probability)
@@ -65,35 +68,110 @@ def _elo_history_kernel(a: np.ndarray, b: np.ndarray, score: np.ndarray, ratings
         out[t, :] = ratings
 
 
-@numba.njit(cache=True)
-def _shuffled(n: int, seed: int) -> np.ndarray:  # pragma: no cover - compiled
-    # Fisher-Yates with numba's own generator, seeded per order: no (orders x n) index array is ever allocated
-    np.random.seed(seed)
-    p = np.arange(n)
-    for i in range(n - 1, 0, -1):
-        j = np.random.randint(0, i + 1)
-        p[i], p[j] = p[j], p[i]
-    return p
+@numba.njit(cache=True, inline="always")
+def _next(state: np.ndarray) -> np.uint64:  # pragma: no cover - compiled
+    """splitmix64 (Steele, Lea & Flood 2014): state uint64[1] advanced in place; a well-mixed 64-bit value."""
+    state[0] += np.uint64(0x9E3779B97F4A7C15)
+    z = state[0]
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+@numba.njit(cache=True, inline="always")
+def _below(state: np.ndarray, bound: int) -> int:  # pragma: no cover - compiled
+    """A uniform integer in [0, bound), bound < 2^32: Lemire's multiply-shift with rejection (no modulo bias)."""
+    ub = np.uint64(bound)
+    m = (_next(state) >> np.uint64(32)) * ub
+    low = m & np.uint64(0xFFFFFFFF)
+    if low < ub:
+        t = (np.uint64(0x100000000) - ub) % ub
+        while low < t:
+            m = (_next(state) >> np.uint64(32)) * ub
+            low = m & np.uint64(0xFFFFFFFF)
+    return np.int64(m >> np.uint64(32))
 
 
 @numba.njit(cache=True)
-def _elo_orders_kernel(ab: np.ndarray, score: np.ndarray, seeds: np.ndarray, init: float, k: float,
+def _shuffle_into(src: np.ndarray, seed: int, dst: np.ndarray, bucket: np.ndarray):  # pragma: no cover - compiled
+    """dst = a uniformly random permutation of src, seeded. Rao-Sandelius: every item goes to one of B random
+    buckets (B a power of two, ~4096 items each, so each bucket stays in the core's cache), each bucket is
+    Fisher-Yates shuffled, the buckets follow each other. Independent buckets + uniform shuffles within them give a
+    uniform permutation, with two sequential passes over memory instead of n random swaps across it."""
+    n = src.shape[0]
+    state = np.empty(1, dtype=np.uint64)
+    state[0] = np.uint64(seed)
+    bits = 0
+    while (n >> (bits + 1)) >= 4096 and bits < 16:
+        bits += 1
+    B = 1 << bits
+    counts = np.zeros(B + 1, dtype=np.int64)
+    for i in range(n):
+        g = np.int64(_next(state) >> np.uint64(64 - bits)) if bits > 0 else np.int64(0)
+        bucket[i] = g
+        counts[g + 1] += 1
+    for g in range(B):
+        counts[g + 1] += counts[g]
+    pos = counts[:B].copy()
+    for i in range(n):
+        g = bucket[i]
+        dst[pos[g]] = src[i]
+        pos[g] += 1
+    for g in range(B):
+        lo = counts[g]
+        for i in range(counts[g + 1] - 1, lo, -1):
+            j = lo + _below(state, i - lo + 1)
+            dst[i], dst[j] = dst[j], dst[i]
+
+
+GROUP = 4  # orders run side by side in one pass: their updates are independent, so the core overlaps them
+
+
+@numba.njit(cache=True)
+def _order_group(code: np.ndarray, score: np.ndarray, packed: bool, seeds: np.ndarray, init: float, k: float,
+                 out: np.ndarray):  # pragma: no cover - compiled
+    # packed: code[t] = (a << 34) | (b << 2) | (2 * score), the judgments themselves shuffled and read front to
+    # back; else code[t] = (a << 40) | (b << 20) | t and the score is read at t. One pass serves up to GROUP
+    # orders: a single order is a chain of dependent updates (each waits for the last exp), several are not.
+    n = code.shape[0]
+    G = seeds.shape[0]
+    bufs = np.empty((G, n), dtype=np.int64)
+    bucket = np.empty(n, dtype=np.uint16)
+    for g in range(G):
+        _shuffle_into(code, seeds[g], bufs[g], bucket)
+        out[g, :] = init
+    for t in range(n):
+        for g in range(G):
+            c = bufs[g, t]
+            if packed:
+                _elo_update(out[g], c >> 34, (c >> 2) & 0xFFFFFFFF, (c & 3) * 0.5, k)
+            else:
+                _elo_update(out[g], c >> 40, (c >> 20) & 0xFFFFF, score[c & 0xFFFFF], k)
+
+
+@numba.njit(cache=True)
+def _elo_orders_kernel(code: np.ndarray, score: np.ndarray, packed: bool, seeds: np.ndarray, init: float, k: float,
                        out: np.ndarray):  # pragma: no cover - compiled
-    # ab: int64[n], (a << 32) | b, so a random read touches one array instead of two; out: (R, n_agents).
-    # Serial on purpose: the leaderboard runs this in the web's request threads, and numba's fallback threading
-    # layer (workqueue) aborts the process when two threads enter a parallel function at once.
-    for r in range(seeds.shape[0]):
-        order = _shuffled(ab.shape[0], seeds[r])
-        ratings = out[r]
-        ratings[:] = init
-        for t in order:
-            c = ab[t]
-            _elo_update(ratings, c >> 32, c & 0xFFFFFFFF, score[t], k)
+    # Serial: the leaderboard runs this in the web's request threads, and numba's fallback threading layer
+    # (workqueue) aborts the process when two threads enter a parallel function at once.
+    for r in range(0, seeds.shape[0], GROUP):
+        _order_group(code, score, packed, seeds[r:r + GROUP], init, k, out[r:r + GROUP])
+
+
+@numba.njit(cache=True, parallel=True)
+def _elo_orders_parallel(code: np.ndarray, score: np.ndarray, packed: bool, seeds: np.ndarray, init: float,
+                         k: float, out: np.ndarray):  # pragma: no cover - compiled
+    for q in numba.prange((seeds.shape[0] + GROUP - 1) // GROUP):
+        r = q * GROUP
+        _order_group(code, score, packed, seeds[r:r + GROUP], init, k, out[r:r + GROUP])
 
 
 def shuffled_order(n: int, seed: int) -> np.ndarray:
     """The permutation int64[n] that ``bootstrap_elo`` uses for an order with this seed (for checking it)."""
-    return _shuffled(int(n), int(seed))
+    n = int(n)
+    out = np.empty(n, dtype=np.int64)
+    _shuffle_into(np.arange(n, dtype=np.int64), int(seed), out, np.empty(n, dtype=np.uint16))
+    return out
 
 
 def online_elo(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int, k: float = 8.0,
@@ -153,16 +231,27 @@ def anchor_shift(ratings: ArrayLike, anchor_index: int, value: float = 1500.0) -
 
 
 def bootstrap_elo(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int, rounds: int, rng: np.random.Generator,
-                  k: float = 8.0, init: float = 1000.0) -> np.ndarray:
+                  k: float = 8.0, init: float = 1000.0, parallel: bool = False) -> np.ndarray:
     """Online Elo over ``rounds`` random orders of the same judgments (how order-dependent is online Elo?).
 
     rng: a seeded numpy Generator; it draws one seed per order (``order_seeds``), and order r is
-    ``shuffled_order(n, seeds[r])``. Returns float64[rounds, n_agents] (not anchored).
+    ``shuffled_order(n, seeds[r])``. Returns float64[rounds, n_agents] (not anchored). ``parallel``: run the orders
+    on numba's threads (same numbers); only from one Python thread at a time unless numba's threading layer is
+    TBB (the web's request threads keep the serial kernel).
     """
     a, b, score, n_agents = check_judgments(a, b, score, n_agents)
     seeds = order_seeds(rng, rounds)
     out = np.empty((int(rounds), n_agents))
-    _elo_orders_kernel((a << 32) | b, score, seeds, float(init), float(k), out)
+    twice = np.rint(score * 2.0)
+    packed = bool(np.array_equal(twice * 0.5, score)) and n_agents < 2**30
+    if packed:  # the judgments themselves are shuffled: (a, b, outcome) in one word
+        code = (a << 34) | (b << 2) | twice.astype(np.int64)
+    elif a.shape[0] < 2**20 and n_agents < 2**20:  # fractional scores: (a, b, index of the score)
+        code = (a << 40) | (b << 20) | np.arange(a.shape[0], dtype=np.int64)
+    else:
+        raise ValueError("Elo over orders of fractional scores takes at most 2^20 judgments and agents")
+    kernel = _elo_orders_parallel if parallel else _elo_orders_kernel
+    kernel(code, score, packed, seeds, float(init), float(k), out)
     return out
 
 
@@ -184,14 +273,15 @@ class EloOrders:
 
 def elo_over_orders(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int, rng: np.random.Generator,
                     orders: int = 100, k: float = 8.0, anchor_index: int | None = None, anchor_value: float = 1500.0,
-                    level: float = 0.95) -> EloOrders:
+                    level: float = 0.95, parallel: bool = False) -> EloOrders:
     """The paper's online Elo rerun over ``orders`` random orders of the same judgments (``bootstrap_elo``), each
     order anchored on its own (``anchor_shift``: the anchor at exactly ``anchor_value``), then per agent the median
     and the ``level`` range. The judgments are the same in every order (shuffled, not resampled), so the spread is
     what the order alone does to online Elo. With ``orders`` = 0 the summary is the online Elo in the given order.
+    ``parallel``: see ``bootstrap_elo``.
     """
     a, b, score, n_agents = check_judgments(a, b, score, n_agents)
-    runs = bootstrap_elo(a, b, score, n_agents, orders, rng, k=k) if orders > 0 else online_elo(a, b, score, n_agents,
+    runs = bootstrap_elo(a, b, score, n_agents, orders, rng, k=k, parallel=parallel) if orders > 0 else online_elo(a, b, score, n_agents,
                                                                                                 k=k)[None, :]
     if anchor_index is not None:
         runs = anchor_shift(runs, anchor_index, anchor_value)

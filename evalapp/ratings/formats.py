@@ -57,7 +57,8 @@ def footer(board: dict) -> list[str]:
     out = [f"Anchor: {anchor['agent']} = {anchor['rating']:g}" + (f" ({anchor['note']})" if anchor.get("note") else ""),
            f"Ranking settled (adjacent BT intervals disjoint): {'yes' if board['settled'] else 'no'}"]
     notes = board.get("notes") or {}
-    out += [notes[k] for k in ("intervals", "elo_orders", "minimums", "robustness", "style") if notes.get(k)]
+    out += [notes[k] for k in ("intervals", "elo_orders", "minimums", "provisional", "robustness", "style")
+            if notes.get(k)]
     pe = board.get("position_effect")
     if pe:
         text = pe["too_few"] or f"{_cell(pe['elo'])} Elo [{_cell(pe['ci_low'])}, {_cell(pe['ci_high'])}]"
@@ -82,11 +83,14 @@ def format_leaderboard(board: dict, fmt: str = "table") -> str:
     if fmt == "csv":
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
-        w.writerow(keys)
+        w.writerow(keys + ["provisional"])
         for r in rows:
-            w.writerow([csv_cell(v) for v in _row(r, keys)])
+            w.writerow([csv_cell(v) for v in _row(r, keys)] + ["true" if r.get("provisional") else "false"])
         return buf.getvalue()
     cells = [[_cell(v) for v in _row(r, keys)] for r in rows]
+    for r, c in zip(rows, cells):  # the provisional marker, explained in the footer
+        if r.get("provisional"):
+            c[0] += " *"
     foot = footer(board)
     if fmt == "markdown":
         out = ["| " + " | ".join(heads) + " |", "|" + "|".join("---" if i == 0 else "---:" for i in range(len(heads))) + "|"]

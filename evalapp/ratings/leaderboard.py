@@ -26,7 +26,7 @@ from .bradley_terry import BTResult, bt_with_intervals, observed_win_matrix, pre
 from .elo import anchor_shift, elo_over_orders, online_elo
 from .formats import FORMATS, format_leaderboard
 from .minimums import (MIN_AGENT_JUDGMENTS, MIN_POSITION_JUDGMENTS, MIN_WIN_RATE_GAMES, enough, minimums,
-                       minimums_note, too_few)
+                       minimums_note, provisional, provisional_note, too_few)
 from .trueskill_rating import trueskill_ratings
 
 __all__ = ["build_leaderboard", "format_leaderboard", "choose_anchor", "board_notes", "FORMATS", "ELO_ORDERS",
@@ -110,6 +110,8 @@ def _agent_rows(agent_names: Sequence[str], a: np.ndarray, b: np.ndarray, score:
             "rank_low": int(bt.rank_low[k]) if spread else None,
             "rank_high": int(bt.rank_high[k]) if spread else None,
             "holds_unless": None,
+            "provisional": provisional(g, bt.ci_low[k] if spread else None, bt.ci_high[k] if spread else None,
+                                       k == anchor_idx),
             "too_few": withheld,
         })
     rows.sort(key=lambda r: (-(r["elo"] if r["elo"] is not None else -1e300), r["name"]))
@@ -223,7 +225,7 @@ def board_notes(anchor: str | None, anchor_value: float, bootstrap: int, elo_ord
                   f"[{level:.0%} range] over {elo_orders} random orders of the same judgments, each anchored at {at}")
     else:
         orders = f"Elo (K = {elo_k:g}) is the paper's online Elo in judging order; Elo over orders: not computed"
-    return {"intervals": intervals, "elo_orders": orders, "minimums": minimums_note()}
+    return {"intervals": intervals, "elo_orders": orders, "minimums": minimums_note(), "provisional": provisional_note()}
 
 
 def build_leaderboard(agent_names: list[str], a: ArrayLike, b: ArrayLike, score: ArrayLike,

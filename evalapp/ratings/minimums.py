@@ -22,11 +22,17 @@ Below a minimum the leaderboard (page, ``evalapp leaderboard``, ``evalapp rating
 from __future__ import annotations
 
 __all__ = ["MIN_POSITION_JUDGMENTS", "MIN_AGENT_JUDGMENTS", "MIN_WIN_RATE_GAMES", "too_few", "enough",
-           "minimums", "minimums_note"]
+           "minimums", "minimums_note", "PROVISIONAL_JUDGMENTS", "PROVISIONAL_WIDTH", "provisional",
+           "provisional_note"]
 
 MIN_POSITION_JUDGMENTS = 30
 MIN_AGENT_JUDGMENTS = 10
 MIN_WIN_RATE_GAMES = 5
+# The stability rule: an agent is provisional until it has >= PROVISIONAL_JUDGMENTS judgments and its anchored 95% BT
+# interval is narrower than PROVISIONAL_WIDTH Elo points; chosen with `evalapp simulate` (docs/ratings.md, "The
+# stability rule").
+PROVISIONAL_JUDGMENTS = 30
+PROVISIONAL_WIDTH = 150.0
 
 
 def too_few(n: int) -> str:
@@ -49,3 +55,23 @@ def minimums_note() -> str:
     """One line for the leaderboard's footer."""
     return (f"Too few judgments: an agent's BT and intervals need >= {MIN_AGENT_JUDGMENTS} judgments of it, a win rate "
             f">= {MIN_WIN_RATE_GAMES} games, the position effect >= {MIN_POSITION_JUDGMENTS} judgments with sides")
+
+
+def provisional(games: int, ci_low: float | None, ci_high: float | None, is_anchor: bool = False,
+                judgments: int = PROVISIONAL_JUDGMENTS, width: float = PROVISIONAL_WIDTH) -> bool:
+    """True while an agent's rating is provisional: fewer than ``judgments`` judgments, or a BT interval (of the gap
+    to the anchor) no narrower than ``width`` Elo, or none. The anchor's interval is its value by definition, so
+    only the count applies to it."""
+    if int(games) < int(judgments):
+        return True
+    if is_anchor:
+        return False
+    if ci_low is None or ci_high is None:
+        return True
+    return not (float(ci_high) - float(ci_low) < float(width))
+
+
+def provisional_note() -> str:
+    """The footer line that explains the marker."""
+    return (f"* provisional: fewer than {PROVISIONAL_JUDGMENTS} judgments, or a BT interval {PROVISIONAL_WIDTH:g} Elo "
+            "wide or wider")

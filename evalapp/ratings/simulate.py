@@ -27,10 +27,11 @@ from scipy.stats import kendalltau
 
 from .bradley_terry import bt_with_intervals
 from .elo import anchor_shift, elo_win_probability
+from .minimums import PROVISIONAL_JUDGMENTS, PROVISIONAL_WIDTH, provisional
 from .scheduling import SchedulerState, get_scheduler
 
 __all__ = ["SimConfig", "StudyResult", "simulate_study", "simulate_studies", "compare_schedulers", "strengths_between",
-           "reach_and_hold", "run_studies", "needed_ratios", "sim_anchor"]
+           "reach_and_hold", "run_studies", "needed_ratios", "sim_anchor", "stability"]
 
 
 def strengths_between(top: float, bottom: float, k: int) -> np.ndarray:
@@ -56,6 +57,8 @@ class SimConfig:
     anchor: int | None = None        # agent pinned at anchor_value in the coverage check; None: the middle one (K // 2)
     anchor_value: float = 1500.0
     scheduler_options: dict = field(default_factory=dict)
+    provisional_judgments: int = PROVISIONAL_JUDGMENTS  # the stability rule checked in the summary
+    provisional_width: float = PROVISIONAL_WIDTH
 
 
 @dataclass
@@ -75,6 +78,8 @@ class StudyResult:
     ci_high: np.ndarray | None
     left_share: float
     anchor: int = 0
+    games: np.ndarray | None = None  # int64[K] judgments of each agent
+    truth: np.ndarray | None = None  # float64[K] the anchored truth the intervals are checked against
 
 
 def _tau_fast(est: np.ndarray, truth_sign: np.ndarray, iu: np.ndarray, ju: np.ndarray) -> float:
@@ -140,8 +145,10 @@ def simulate_study(cfg: SimConfig, rng: np.random.Generator) -> StudyResult:
         truth = anchor_shift(s, anchor, cfg.anchor_value)
         bt, lo, hi = res.ratings, res.ci_low, res.ci_high
         covered = np.delete((lo <= truth) & (truth <= hi), anchor)
+    games = np.bincount(A, minlength=K) + np.bincount(B, minlength=K)
     return StudyResult(checkpoints, taus, reach_and_hold(checkpoints, taus, cfg.tau_target), final_tau, covered,
-                       bt, lo, hi, float(S.mean()) if pos else float("nan"), anchor)
+                       bt, lo, hi, float(S.mean()) if pos else float("nan"), anchor, games,
+                       anchor_shift(s, anchor, cfg.anchor_value))
 
 
 def sim_anchor(cfg: SimConfig) -> int:
@@ -151,6 +158,30 @@ def sim_anchor(cfg: SimConfig) -> int:
     if not 0 <= anchor < K:
         raise ValueError(f"anchor must be an agent index in 0..{K - 1}, got {anchor}")
     return anchor
+
+
+def stability(results: list[StudyResult], judgments: int = PROVISIONAL_JUDGMENTS,
+              width: float = PROVISIONAL_WIDTH) -> dict | None:
+    """How the stability rule (provisional until >= ``judgments`` judgments and an interval narrower than ``width``)
+    sorts the non-anchor agents of finished studies: the share marked provisional, and for the agents it calls
+    stable the coverage of the anchored truth by their intervals and the 95th percentile of |error| (Elo)."""
+    stable_cov, stable_err, n_prov, n_all = [], [], 0, 0
+    for r in results:
+        if r.ci_low is None or r.games is None:
+            return None
+        for k in range(len(r.bt)):
+            if k == r.anchor:
+                continue
+            n_all += 1
+            if provisional(r.games[k], r.ci_low[k], r.ci_high[k], False, judgments, width):
+                n_prov += 1
+                continue
+            stable_cov.append(r.ci_low[k] <= r.truth[k] <= r.ci_high[k])
+            stable_err.append(abs(r.bt[k] - r.truth[k]))
+    return {"judgments": int(judgments), "width": float(width),
+            "provisional_share": n_prov / n_all if n_all else None, "stable_agents": len(stable_cov),
+            "stable_coverage": float(np.mean(stable_cov)) if stable_cov else None,
+            "stable_error_p95": float(np.quantile(stable_err, 0.95)) if stable_err else None}
 
 
 def _summary(results: list[StudyResult], horizon: int) -> dict:
@@ -200,6 +231,7 @@ def simulate_studies(cfg: SimConfig, studies: int, seed: int = 0, workers: int =
     processes to spread the studies over (the summary does not depend on it)."""
     results = run_studies(cfg, studies, seed, workers)
     out = _summary(results, cfg.judgments)
+    out["stability"] = stability(results, cfg.provisional_judgments, cfg.provisional_width)
     out["config"] = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(cfg).items()}
     return out
 

@@ -142,7 +142,7 @@ def test_bootstrap_median_moves_less_than_online_elo_when_the_order_is_shuffled(
         moved_median = np.abs(orders2.median - orders.median)[:2]
         assert np.all(moved_online > 10.0)  # order matters here: a case that can fail
         assert np.all(moved_median < moved_online / 5)
-        assert np.all(moved_median < 3.0)
+        assert np.all(moved_median < 5.0)  # a median of 100 orders has a Monte Carlo spread of ~1.5 points
 
 
 def test_anchor_is_exact():

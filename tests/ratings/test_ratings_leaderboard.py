@@ -49,7 +49,7 @@ def test_fields_sorting_counts_and_exact_anchor():
         assert r["elo_low"] <= r["elo_median"] <= r["elo_high"] and r["too_few"] == {}
         assert set(r) == {"name", "elo", "elo_median", "elo_low", "elo_high", "trueskill_mu", "trueskill_sigma",
                           "games", "wins", "losses", "ties", "win_rate", "bt", "bt_ci_low", "bt_ci_high", "rank_low",
-                          "rank_high", "holds_unless", "too_few"}
+                          "rank_high", "holds_unless", "provisional", "too_few"}
     # the anchor's intervals are its value, exactly: every bootstrap round and every order is anchored
     v = rows["VPT(bc)"]
     assert v["bt_ci_low"] == v["bt_ci_high"] == v["elo_median"] == v["elo_low"] == v["elo_high"] == 1500.0
