@@ -6,14 +6,17 @@ folder, each subsystem hooked in by its ``init_app``, blueprints imported inside
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Mapping, Optional
+from typing import TYPE_CHECKING, Any, Mapping, Optional
 
-from flask import Flask
+if TYPE_CHECKING:  # Flask is imported by the factory, so that `evalapp --help` does not wait for it
+    from flask import Flask
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 
 
 def create_app(test_config: Optional[Mapping[str, Any]] = None) -> Flask:
+    from flask import Flask
+
     from . import config, web
     from .web import db
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import sys
 from pathlib import Path
 from typing import Optional
 
@@ -26,16 +27,26 @@ from .instance import Instance, _cfg, _db, _instance, login_link
 __all__ = ["main", "ArenaGroup", "Instance", "login_link", "_cfg", "_db", "_instance"]
 
 # Commands written in other packages, loaded only when asked for (the ratings and the world import
-# NumPy/SciPy/numba, which `evalapp init` has no need to wait for).
+# NumPy/SciPy/numba, which `evalapp init` has no need to wait for), with the line `evalapp --help` shows for each,
+# so that listing them loads none (tests/cli/test_cli_startup.py checks each line against its command's own).
 LAZY_COMMANDS = {
-    "ratings": ("evalapp.ratings.cli", "ratings_cmd"),
-    "simulate": ("evalapp.ratings.cli", "simulate_cmd"),
-    "sim": ("evalapp.sim.cli", "sim_group"),
-    "rollout": ("evalapp.rollout.cli", "rollout_cmd"),
-    "worker": ("evalapp.rollout.cli", "worker_cmd"),
-    "references": ("evalapp.rollout.cli", "references_group"),
-    "dataset": ("evalapp.rollout.dataset", "dataset_cmd"),
-    "evaluate-agents": ("evalapp.rollout.evaluate_cli", "evaluate_cmd"),
+    "ratings": ("evalapp.ratings.cli", "ratings_cmd", "Leaderboard (Elo, Elo over random orders, TrueSkill, "
+                "Bradley-Terry with anchored intervals) from a judgments FILE (CSV or JSONL)."),
+    "simulate": ("evalapp.ratings.cli", "simulate_cmd", "Simulated studies with known Bradley-Terry strengths "
+                 "through the real scheduler and rating code."),
+    "sim": ("evalapp.sim.cli", "sim_group", "The embedded SkillForge world: record episodes, draw a contact sheet, "
+            "benchmark."),
+    "rollout": ("evalapp.rollout.cli", "rollout_cmd", "Run agents on SkillForge tasks in the embedded world and "
+                "register the H.264 videos."),
+    "worker": ("evalapp.rollout.cli", "worker_cmd", "Run rollout jobs started from the admin page (and resume those "
+               "a stopped worker left running)."),
+    "references": ("evalapp.rollout.cli", "references_group", "Reference videos GROOT is conditioned on (one per "
+                   "task) and the free-travel bias video."),
+    "dataset": ("evalapp.rollout.dataset", "dataset_cmd", "Make GROOT training episodes: scripted experts on every "
+                "task with one, plus free travel and random play, in world seeds no evaluation episode uses."),
+    "evaluate-agents": ("evalapp.rollout.evaluate_cli", "evaluate_cmd", "Goal-following matrix, programmatic "
+                        "tournament (Elo with VPT(bc) = 1500), condition-scale sweep, goal space and goal composition "
+                        "of the bundled agents, in shared-start worlds no training episode used."),
 }
 
 
@@ -49,19 +60,36 @@ class ArenaGroup(click.Group):
     def get_command(self, ctx: click.Context, name: str) -> Optional[click.Command]:
         cmd = super().get_command(ctx, name)
         if cmd is None and name in LAZY_COMMANDS:
-            module, attr = LAZY_COMMANDS[name]
+            module, attr, _ = LAZY_COMMANDS[name]
             cmd = getattr(importlib.import_module(module), attr)
         return cmd
 
-    def invoke(self, ctx: click.Context) -> object:
-        from ..store.db import DatabaseUnavailable, ValueNotStorable
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """click's listing, with the lazy commands' stored lines instead of importing them."""
+        names = self.list_commands(ctx)
+        limit = formatter.width - 6 - max((len(n) for n in names), default=0)
+        rows = []
+        for name in names:
+            if name in LAZY_COMMANDS and name not in self.commands:
+                rows.append((name, click.Command(name, help=LAZY_COMMANDS[name][2]).get_short_help_str(limit)))
+                continue
+            cmd = self.get_command(ctx, name)
+            if cmd is not None and not cmd.hidden:
+                rows.append((name, cmd.get_short_help_str(limit)))
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
 
+    def invoke(self, ctx: click.Context) -> object:
         try:
             return super().invoke(ctx)
         except EvalappError as e:
             raise click.ClickException(str(e)) from None
-        except (DatabaseUnavailable, ValueNotStorable) as e:
-            raise click.ClickException(f"database error: {getattr(e, 'orig', None) or e}") from None
+        except Exception as e:
+            db = sys.modules.get("evalapp.store.db")  # not loaded: then no database error can have happened
+            if db is not None and isinstance(e, (db.DatabaseUnavailable, db.ValueNotStorable)):
+                raise click.ClickException(f"database error: {getattr(e, 'orig', None) or e}") from None
+            raise
 
 
 @click.group(cls=ArenaGroup, context_settings={"help_option_names": ["-h", "--help"]})

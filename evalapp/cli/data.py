@@ -2,18 +2,20 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import click
 
 from ..rollout.cli import agents_add_cmd
-from ..store.db import Database, DatabaseError, safe_url
+if TYPE_CHECKING:
+    from ..store.db import Database
 from .instance import Instance, _cfg, _db, _instance, base_url, echo_rows, login_link
 
 EPILOG_INIT = "Example: evalapp init --tasks my_tasks.json"
 
 
 def run_init(inst: Instance, task_files: tuple[Path, ...] = ()) -> str:
+    from ..store.db import DatabaseError, safe_url
     from ..store.setup import init_db
 
     files = [*inst.config.get("TASK_FILES", []), *task_files]

@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 from pathlib import Path
-from typing import Any, Callable, Mapping, Optional
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional
 
 import click
-from flask import Flask
-from flask.cli import ScriptInfo
 
-from ..store.db import Database, safe_url
+if TYPE_CHECKING:  # Flask and SQLAlchemy load when a command uses them, not for `evalapp --help`
+    from flask import Flask
+
+    from ..store.db import Database
 
 
 class Instance:
@@ -25,6 +27,8 @@ class Instance:
     @property
     def db(self) -> Database:
         if self._db is None:
+            from ..store.db import Database, safe_url
+
             url = self.config["DATABASE_URL"]
             try:
                 self._db = Database(url)
@@ -46,7 +50,8 @@ def _instance(ctx: Optional[click.Context] = None) -> Instance:
     ctx = ctx or click.get_current_context()
     root = ctx.find_root()
     if "evalapp.instance" not in root.meta:
-        if isinstance(root.obj, ScriptInfo):
+        runner = sys.modules.get("flask.cli")  # only a Flask test runner (which has loaded Flask) passes one
+        if runner is not None and isinstance(root.obj, runner.ScriptInfo):
             app = root.obj.load_app()
             inst = Instance(app.config, app.extensions["evalapp.db"], app)
         else:
@@ -80,6 +85,7 @@ def _app(ctx: Optional[click.Context] = None) -> Flask:
 def _db(ctx: Optional[click.Context] = None, require_schema: bool = True) -> Database:
     """The instance's :class:`Database`; with ``require_schema``, refuses an uninitialised one."""
     from ..store import schema
+    from ..store.db import safe_url
 
     inst = _instance(ctx)
     db = inst.db

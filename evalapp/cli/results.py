@@ -9,7 +9,6 @@ import click
 
 from ..errors import EvalappError
 from ..names import WholeNumber
-from ..store.db import safe_url
 from .instance import _cfg, _db, echo_or_write
 
 FORMATS = ["table", "json", "csv", "markdown", "latex"]
@@ -135,6 +134,7 @@ def db_backup_cmd(ctx: click.Context, file: Path) -> None:
     """Copy the database while the app is serving: SQLite's online backup, or pg_dump's custom format on
     PostgreSQL (restore with pg_restore)."""
     from ..store.backup import backup_database
+    from ..store.db import safe_url
 
     url = _cfg(ctx)["DATABASE_URL"]
     written = backup_database(url, file)

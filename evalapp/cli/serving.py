@@ -6,12 +6,15 @@ import logging
 import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
-from flask import Flask
 
 from ..names import WholeNumber
-from ..store.db import Database
+if TYPE_CHECKING:  # loaded by the commands that serve, not for `evalapp --help`
+    from flask import Flask
+
+    from ..store.db import Database
 from .data import run_init
 from .instance import _app, _cfg, _db, _instance, base_url, login_link
 from .processes import reuse_port_socket

@@ -1,7 +1,8 @@
 """``evalapp ratings FILE`` and ``evalapp simulate``: thin click wrappers over the plain functions of this package.
 
 ``evalapp/cli.py`` loads both onto the main ``evalapp`` group when they are asked for. Errors are
-``click.ClickException`` naming the file (and line), never a traceback.
+``click.ClickException`` naming the file (and line), never a traceback. NumPy and the rating code are imported by
+the commands' bodies, so that ``--help`` answers at once (the choices come from ``defaults``).
 """
 from __future__ import annotations
 
@@ -10,16 +11,19 @@ import math
 import os
 from collections.abc import Iterable
 
+from typing import TYPE_CHECKING
+
 import click
-import numpy as np
 
 from ..names import DecimalNumber, WholeNumber
-from ..tasks import load_tasks
-from .io import JudgmentFileError, Judgments, judgment_mask, read_judgments
-from .leaderboard import ELO_ORDERS, FORMATS, TIES_MODELS, build_leaderboard, format_leaderboard, style_note
-from .scheduling import SCHEDULERS
+from .defaults import ELO_ORDERS, SCHEDULER_NAMES, TIES_MODELS
+from .formats import FORMATS
 from .minimums import PROVISIONAL_JUDGMENTS, PROVISIONAL_WIDTH
-from .simulate import SimConfig, compare_schedulers, simulate_studies, strengths_between
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from .io import Judgments
 
 __all__ = ["ratings_cmd", "simulate_cmd", "parse_anchor", "skillforge_groups"]
 
@@ -49,6 +53,8 @@ def file_covariates(j: Judgments) -> dict[str, np.ndarray]:
 
 def skillforge_groups() -> dict[str, str]:
     """{task id: group} of the bundled SkillForge registry (``evalapp.tasks``)."""
+    from ..tasks import load_tasks
+
     return {tid: t.group for tid, t in load_tasks().items()}
 
 
@@ -56,6 +62,11 @@ def rate_file(path: str | os.PathLike[str], anchor: str, anchor_value: float, bo
               tasks: Iterable[str] = (), exclude_annotators: Iterable[str] = (), elo_orders: int = ELO_ORDERS,
               ties: str = "half", style_control: bool = False) -> dict:
     """Read, filter, rate: returns the leaderboard dict extended with "source" (file, rows used, bad rows)."""
+    import numpy as np
+
+    from .io import JudgmentFileError, judgment_mask, read_judgments
+    from .leaderboard import build_leaderboard, style_note
+
     try:
         j = read_judgments(path)
     except JudgmentFileError as e:
@@ -112,6 +123,8 @@ def ratings_cmd(file: str, anchor: str, bootstrap: int, elo_orders: int, seed: i
 
     Example: evalapp ratings judgments.csv --anchor "VPT(bc)=1500" --format markdown
     """
+    from .leaderboard import format_leaderboard
+
     name, value = parse_anchor(anchor)
     board = rate_file(file, name, value, bootstrap, seed, tasks, exclude, elo_orders, ties, style_control)
     for b in board["source"]["bad_rows"] if fmt != "json" else []:
@@ -144,10 +157,12 @@ def _compare(names: str, strengths: np.ndarray, studies: int, n: int, seed: int,
              as_json: bool) -> None:
     """``evalapp simulate --compare a,b,c``: the same studies under each scheduler, judgments needed side by side."""
     scheds = [x.strip() for x in names.split(",") if x.strip()]
-    unknown = [x for x in scheds if x not in SCHEDULERS]
+    from .simulate import compare_schedulers
+
+    unknown = [x for x in scheds if x not in SCHEDULER_NAMES]
     if len(scheds) < 2 or unknown:
         why = f"unknown scheduler {unknown[0]!r}" if unknown else "name at least two schedulers"
-        raise click.BadParameter(f"{why}; choose from {', '.join(sorted(SCHEDULERS))}", param_hint="--compare")
+        raise click.BadParameter(f"{why}; choose from {', '.join(SCHEDULER_NAMES)}", param_hint="--compare")
     out = compare_schedulers(strengths, studies, n, seed, schedulers=scheds, workers=workers, **common)
     if as_json:
         click.echo(json.dumps(out, indent=2))
@@ -172,7 +187,7 @@ def _compare(names: str, strengths: np.ndarray, studies: int, n: int, seed: int,
 @click.option("--tasks", "t", default=30, show_default=True, type=WholeNumber(1, 10_000))
 @click.option("--judgments", "n", default=3000, show_default=True, type=WholeNumber(1, 10_000_000),
               help="Judgments per study (the horizon).")
-@click.option("--scheduler", default="active", show_default=True, type=click.Choice(sorted(SCHEDULERS)))
+@click.option("--scheduler", default="active", show_default=True, type=click.Choice(SCHEDULER_NAMES))
 @click.option("--annotator-noise", default=0.0, show_default=True, type=DecimalNumber(0, 1),
               help="Chance of a random answer.")
 @click.option("--position-bias", default=0.0, show_default=True, type=DecimalNumber(0, 1),
@@ -213,6 +228,8 @@ def simulate_cmd(k: int, t: int, n: int, scheduler: str, annotator_noise: float,
     of the anchored truth, and the judgments needed to reach and then hold tau >= 0.9.
     Example: evalapp simulate --agents 7 --judgments 2000 --scheduler active --studies 20
     """
+    from .simulate import SimConfig, simulate_studies, strengths_between
+
     if annotators is not None:
         _crowd_simulation(strengths_between(top, bottom, k), annotators, n, random_annotators, outlier_alpha, studies,
                           seed, as_json)

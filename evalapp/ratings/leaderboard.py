@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike
 
 from ._validate import check_judgments
 from .bradley_terry import BTResult, bt_with_intervals, observed_win_matrix, predicted_win_matrix
+from .defaults import ELO_ORDERS, TIES_MODELS
 from .elo import anchor_shift, elo_over_orders, online_elo
 from .formats import FORMATS, format_leaderboard
 from .minimums import (MIN_AGENT_JUDGMENTS, MIN_POSITION_JUDGMENTS, MIN_WIN_RATE_GAMES, enough, minimums,
@@ -32,8 +33,6 @@ from .trueskill_rating import trueskill_ratings
 __all__ = ["build_leaderboard", "format_leaderboard", "choose_anchor", "board_notes", "FORMATS", "ELO_ORDERS",
            "TIES_MODELS"]
 
-TIES_MODELS = ("half", "davidson")  # how the BT column counts a tie
-ELO_ORDERS = 100  # random orders for the Elo over orders (the issue asks for at least 100)
 
 
 def _f(x: float | None, nd: int | None = None) -> float | None:
