@@ -215,13 +215,14 @@ def _compare(names: str, strengths: np.ndarray, studies: int, n: int, seed: int,
                    "needs with the first's, e.g. uniform,balanced,active.")
 @click.option("--provisional-judgments", default=PROVISIONAL_JUDGMENTS, show_default=True, type=WholeNumber(0),
               help="Stability rule checked on the final intervals: provisional below this many judgments...")
-@click.option("--provisional-width", default=PROVISIONAL_WIDTH, show_default=True,
-              type=DecimalNumber(0, 100_000), help="...or with a 95% BT interval at least this wide (Elo).")
+@click.option("--provisional-width", "provisional_widths", default=(PROVISIONAL_WIDTH,), show_default=True,
+              multiple=True, type=DecimalNumber(0, 100_000), help="(repeatable: a line for each) ...or with a 95% BT interval at least this wide (Elo).")
 @click.option("--json", "as_json", is_flag=True, help="Print the full summary as JSON.")
 def simulate_cmd(k: int, t: int, n: int, scheduler: str, annotator_noise: float, position_bias: float, seed: int,
                  studies: int, top: float, bottom: float, batch: int, bootstrap: int, anchor: int | None,
                  workers: int, annotators: int | None, random_annotators: float, outlier_alpha: float,
-                 compare: str | None, provisional_judgments: int, provisional_width: float, as_json: bool) -> None:
+                 compare: str | None, provisional_judgments: int, provisional_widths: tuple[float, ...],
+                 as_json: bool) -> None:
     """Simulated studies with known Bradley-Terry strengths through the real scheduler and rating code.
 
     Reports Kendall tau to the truth, the coverage of the anchored 95% intervals (every bootstrap round anchored)
@@ -240,12 +241,12 @@ def simulate_cmd(k: int, t: int, n: int, scheduler: str, annotator_noise: float,
         raise click.BadParameter(f"--anchor {anchor}: there are only {k} agents (1 = strongest)")
     common = dict(n_tasks=t, n_groups=min(6, t), annotator_noise=annotator_noise, position_bias=position_bias,
                   batch=batch, bootstrap=bootstrap, anchor=None if anchor is None else anchor - 1,
-                  provisional_judgments=provisional_judgments, provisional_width=provisional_width)
+                  provisional_judgments=provisional_judgments, provisional_width=provisional_widths[0])
     if compare is not None:
         _compare(compare, strengths_between(top, bottom, k), studies, n, seed, workers, common, as_json)
         return
     cfg = SimConfig(strengths=strengths_between(top, bottom, k), judgments=n, scheduler=scheduler, **common)
-    out = simulate_studies(cfg, studies, seed, workers)
+    out = simulate_studies(cfg, studies, seed, workers, extra_widths=provisional_widths[1:])
     if as_json:
         click.echo(json.dumps(out, indent=2))
         return
@@ -262,8 +263,7 @@ def simulate_cmd(k: int, t: int, n: int, scheduler: str, annotator_noise: float,
     click.echo(f"reached and held tau >= 0.9: {out['reached_and_held']} of {studies}; judgments needed: median "
                f"{'-' if med is None else int(med)}, 90th percentile {'-' if p90 is None else int(p90)}")
     click.echo(f"share of 'left' answers: {out['left_share_mean']:.3f}")
-    st = out.get("stability")
-    if st is not None:
+    for st in [out["stability"], *out.get("stability_more", [])] if out.get("stability") else []:
         cov = "-" if st["stable_coverage"] is None else f"{st['stable_coverage']:.1%}"
         err = "-" if st["stable_error_p95"] is None else f"{st['stable_error_p95']:.1f}"
         click.echo(f"stability rule (provisional below {st['judgments']} judgments or with an interval >= "

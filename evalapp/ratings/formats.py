@@ -57,8 +57,11 @@ def footer(board: dict) -> list[str]:
     out = [f"Anchor: {anchor['agent']} = {anchor['rating']:g}" + (f" ({anchor['note']})" if anchor.get("note") else ""),
            f"Ranking settled (adjacent BT intervals disjoint): {'yes' if board['settled'] else 'no'}"]
     notes = board.get("notes") or {}
-    out += [notes[k] for k in ("intervals", "elo_orders", "minimums", "provisional", "robustness", "style")
-            if notes.get(k)]
+    out += [notes[k] for k in ("intervals", "elo_orders", "minimums") if notes.get(k)]
+    shaky = [r["name"] for r in board.get("agents", []) if r.get("provisional")]
+    if notes.get("provisional"):
+        out.append(f"{notes['provisional']}: {', '.join(shaky) if shaky else 'none'}")
+    out += [notes[k] for k in ("robustness", "style") if notes.get(k)]
     pe = board.get("position_effect")
     if pe:
         text = pe["too_few"] or f"{_cell(pe['elo'])} Elo [{_cell(pe['ci_low'])}, {_cell(pe['ci_high'])}]"
@@ -88,9 +91,6 @@ def format_leaderboard(board: dict, fmt: str = "table") -> str:
             w.writerow([csv_cell(v) for v in _row(r, keys)] + ["true" if r.get("provisional") else "false"])
         return buf.getvalue()
     cells = [[_cell(v) for v in _row(r, keys)] for r in rows]
-    for r, c in zip(rows, cells):  # the provisional marker, explained in the footer
-        if r.get("provisional"):
-            c[0] += " *"
     foot = footer(board)
     if fmt == "markdown":
         out = ["| " + " | ".join(heads) + " |", "|" + "|".join("---" if i == 0 else "---:" for i in range(len(heads))) + "|"]

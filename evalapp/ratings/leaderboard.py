@@ -28,6 +28,7 @@ from .elo import anchor_shift, elo_over_orders, online_elo
 from .formats import FORMATS, format_leaderboard
 from .minimums import (MIN_AGENT_JUDGMENTS, MIN_POSITION_JUDGMENTS, MIN_WIN_RATE_GAMES, enough, minimums,
                        minimums_note, provisional, provisional_note, too_few)
+from .glicko2 import glicko2_ratings
 from .trueskill_rating import trueskill_ratings
 
 __all__ = ["build_leaderboard", "format_leaderboard", "choose_anchor", "board_notes", "FORMATS", "ELO_ORDERS",
@@ -67,6 +68,8 @@ def _agent_rows(agent_names: Sequence[str], a: np.ndarray, b: np.ndarray, score:
     if anchor_idx is not None:
         elo = anchor_shift(elo, anchor_idx, anchor_value)
     mu, sig = trueskill_ratings(a, b, score, K)
+    glicko = glicko2_ratings(a, b, score, K)
+    glicko_r = anchor_shift(glicko.rating, anchor_idx, anchor_value) if anchor_idx is not None else glicko.rating
     games = np.bincount(a, minlength=K) + np.bincount(b, minlength=K)
     wins = np.bincount(a, weights=score == 1.0, minlength=K) + np.bincount(b, weights=score == 0.0, minlength=K)
     losses = np.bincount(a, weights=score == 0.0, minlength=K) + np.bincount(b, weights=score == 1.0, minlength=K)
@@ -98,6 +101,9 @@ def _agent_rows(agent_names: Sequence[str], a: np.ndarray, b: np.ndarray, score:
             "elo_high": _f(orders.high[k], 2) if orders is not None and spread else None,
             "trueskill_mu": _f(mu[k], 3),
             "trueskill_sigma": _f(sig[k], 3),
+            "glicko2": _f(glicko_r[k], 2),
+            "glicko2_rd": _f(glicko.rd[k], 2),
+            "glicko2_volatility": _f(glicko.volatility[k], 5),
             "games": g,
             "wins": int(wins[k]),
             "losses": int(losses[k]),

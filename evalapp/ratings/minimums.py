@@ -73,5 +73,5 @@ def provisional(games: int, ci_low: float | None, ci_high: float | None, is_anch
 
 def provisional_note() -> str:
     """The footer line that explains the marker."""
-    return (f"* provisional: fewer than {PROVISIONAL_JUDGMENTS} judgments, or a BT interval {PROVISIONAL_WIDTH:g} Elo "
-            "wide or wider")
+    return (f"Provisional (fewer than {PROVISIONAL_JUDGMENTS} judgments, or a BT interval {PROVISIONAL_WIDTH:g} Elo "
+            "wide or wider)")

@@ -226,12 +226,16 @@ def run_studies(cfg: SimConfig, studies: int, seed: int = 0, workers: int = 1) -
         return list(pool.map(_run_one, jobs, chunksize=max(1, len(jobs) // (8 * int(workers)))))
 
 
-def simulate_studies(cfg: SimConfig, studies: int, seed: int = 0, workers: int = 1) -> dict:
+def simulate_studies(cfg: SimConfig, studies: int, seed: int = 0, workers: int = 1,
+                     extra_widths: Sequence[float] = ()) -> dict:
     """``studies`` independent studies (study m uses seed [seed, m]); returns a JSON-ready summary. ``workers``:
-    processes to spread the studies over (the summary does not depend on it)."""
+    processes to spread the studies over (the summary does not depend on it). ``extra_widths``: further interval
+    widths of the stability rule to check on the same studies ("stability_more")."""
     results = run_studies(cfg, studies, seed, workers)
     out = _summary(results, cfg.judgments)
     out["stability"] = stability(results, cfg.provisional_judgments, cfg.provisional_width)
+    if extra_widths:
+        out["stability_more"] = [stability(results, cfg.provisional_judgments, w) for w in extra_widths]
     out["config"] = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(cfg).items()}
     return out
 

@@ -87,3 +87,19 @@ def test_bad_periods_are_refused():
         glicko2_ratings([0, 1], [1, 0], [1.0, 1.0], 2, period=[1, 0])
     with pytest.raises(ValueError, match="one entry per judgment"):
         glicko2_ratings([0, 1], [1, 0], [1.0, 1.0], 2, period=[0])
+
+
+def test_leaderboard_rows_carry_glicko2_anchored():
+    from evalapp.ratings.leaderboard import build_leaderboard
+
+    rng = np.random.default_rng(1)
+    a = rng.integers(0, 3, 600)
+    b = (a + rng.integers(1, 3, 600)) % 3
+    truth = np.array([1650.0, 1500.0, 1400.0])
+    s = (rng.random(600) < 1 / (1 + 10 ** ((truth[b] - truth[a]) / 400))).astype(float)
+    board = build_leaderboard(["A", "VPT(bc)", "C"], a, b, s, bootstrap=0, elo_orders=0)
+    rows = {r["name"]: r for r in board["agents"]}
+    direct = glicko2_ratings(a, b, s, 3)
+    assert rows["VPT(bc)"]["glicko2"] == 1500.0  # shifted like Elo and BT: the anchor at its value
+    assert rows["A"]["glicko2"] == pytest.approx(direct.rating[0] - direct.rating[1] + 1500, abs=0.01)
+    assert rows["C"]["glicko2_rd"] == pytest.approx(direct.rd[2], abs=0.01) and rows["C"]["glicko2_volatility"] > 0

@@ -48,6 +48,7 @@ def test_fields_sorting_counts_and_exact_anchor():
         assert r["bt_ci_low"] <= r["bt"] <= r["bt_ci_high"] and 1 <= r["rank_low"] <= r["rank_high"] <= 4
         assert r["elo_low"] <= r["elo_median"] <= r["elo_high"] and r["too_few"] == {}
         assert set(r) == {"name", "elo", "elo_median", "elo_low", "elo_high", "trueskill_mu", "trueskill_sigma",
+                          "glicko2", "glicko2_rd", "glicko2_volatility",
                           "games", "wins", "losses", "ties", "win_rate", "bt", "bt_ci_low", "bt_ci_high", "rank_low",
                           "rank_high", "holds_unless", "provisional", "too_few"}
     # the anchor's intervals are its value, exactly: every bootstrap round and every order is anchored

@@ -37,8 +37,8 @@ def test_leaderboard_marks_provisional_agents_on_every_surface():
     csv_rows = {r["name"]: r for r in csv.DictReader(io.StringIO(format_leaderboard(board, "csv")))}
     assert csv_rows["C"]["provisional"] == "true" and csv_rows["A"]["provisional"] == "false"
     table = format_leaderboard(board, "table")
-    assert "\nC *" in table and "\nA *" not in table
-    assert f"* provisional: fewer than {PROVISIONAL_JUDGMENTS} judgments" in table
+    assert f"Provisional (fewer than {PROVISIONAL_JUDGMENTS} judgments, or a BT interval" in table
+    assert table.rstrip().splitlines()[-1] != "" and "wide or wider): C\n" in table
 
 
 def test_simulator_checks_the_rule():

@@ -52,6 +52,10 @@ def test_page_json_and_cli_show_the_style_controlled_ratings(arena, monkeypatch)
     assert len(holds) == 3 and holds.count("–") == 1  # the last by BT has no one below it
     assert all(re.fullmatch(r"[\d,]+ of 90 dropped", x) for x in holds if x != "–"), holds
     assert re.search(r"rank 1 holds unless [\d,]+ of 90 judgments are dropped", html)
+    # provisional agents (the stability rule) are marked beside their names, as the JSON says
+    shaky = [r["name"] for r in board["agents"] if r["provisional"]]
+    assert shaky and html.count('<span class="provisional"') == len(shaky)
+    assert 'id="provisional-note"' in html
     assert "style_ci_high" in c.get("/leaderboard.csv").get_data(as_text=True).splitlines()[0]
 
     monkeypatch.setenv("EVALAPP_DATABASE_URL", arena.app.config["DATABASE_URL"])
