@@ -54,7 +54,8 @@ def test_page_json_and_cli_show_the_style_controlled_ratings(arena, monkeypatch)
     assert re.search(r"rank 1 holds unless [\d,]+ of 90 judgments are dropped", html)
     # provisional agents (the stability rule) are marked beside their names, as the JSON says
     shaky = [r["name"] for r in board["agents"] if r["provisional"]]
-    assert shaky and html.count('<span class="provisional"') == len(shaky)
+    overall = html.split("<h2>Overall</h2>")[1].split("</table>")[0]
+    assert shaky and overall.count('<span class="provisional"') == len(shaky)
     assert 'id="provisional-note"' in html
     assert "style_ci_high" in c.get("/leaderboard.csv").get_data(as_text=True).splitlines()[0]
 
