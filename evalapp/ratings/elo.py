@@ -128,14 +128,16 @@ GROUP = 4  # orders run side by side in one pass: their updates are independent,
 
 
 @numba.njit(cache=True)
-def _order_group(code: np.ndarray, score: np.ndarray, packed: bool, seeds: np.ndarray, init: float, k: float,
+def _order_group(code: np.ndarray, score: np.ndarray, packed: bool, sa: int, seeds: np.ndarray, init: float, k: float,
                  out: np.ndarray):  # pragma: no cover - compiled
-    # packed: code[t] = (a << 34) | (b << 2) | (2 * score), the judgments themselves shuffled and read front to
+    # packed: code[t] = (a << 17) | (b << 2) | (2 * score) in 32 bits (fewer than 2^14 agents: half the memory to
+    # shuffle and read) or (a << 34) | (b << 2) | (2 * score) in 64, the judgments themselves shuffled and read front to
     # back; else code[t] = (a << 40) | (b << 20) | t and the score is read at t. One pass serves up to GROUP
     # orders: a single order is a chain of dependent updates (each waits for the last exp), several are not.
     n = code.shape[0]
     G = seeds.shape[0]
-    bufs = np.empty((G, n), dtype=np.int64)
+    bufs = np.empty((G, n), dtype=code.dtype)
+    mb = (1 << (sa - 2)) - 1
     bucket = np.empty(n, dtype=np.uint16)
     for g in range(G):
         _shuffle_into(code, seeds[g], bufs[g], bucket)
@@ -144,26 +146,27 @@ def _order_group(code: np.ndarray, score: np.ndarray, packed: bool, seeds: np.nd
         for g in range(G):
             c = bufs[g, t]
             if packed:
-                _elo_update(out[g], c >> 34, (c >> 2) & 0xFFFFFFFF, (c & 3) * 0.5, k)
+                _elo_update(out[g], c >> sa, (c >> 2) & mb, (c & 3) * 0.5, k)
             else:
                 _elo_update(out[g], c >> 40, (c >> 20) & 0xFFFFF, score[c & 0xFFFFF], k)
 
 
 @numba.njit(cache=True)
-def _elo_orders_kernel(code: np.ndarray, score: np.ndarray, packed: bool, seeds: np.ndarray, init: float, k: float,
+def _elo_orders_kernel(code: np.ndarray, score: np.ndarray, packed: bool, sa: int, seeds: np.ndarray, init: float,
+                       k: float,
                        out: np.ndarray):  # pragma: no cover - compiled
     # Serial: the leaderboard runs this in the web's request threads, and numba's fallback threading layer
     # (workqueue) aborts the process when two threads enter a parallel function at once.
     for r in range(0, seeds.shape[0], GROUP):
-        _order_group(code, score, packed, seeds[r:r + GROUP], init, k, out[r:r + GROUP])
+        _order_group(code, score, packed, sa, seeds[r:r + GROUP], init, k, out[r:r + GROUP])
 
 
 @numba.njit(cache=True, parallel=True)
-def _elo_orders_parallel(code: np.ndarray, score: np.ndarray, packed: bool, seeds: np.ndarray, init: float,
+def _elo_orders_parallel(code: np.ndarray, score: np.ndarray, packed: bool, sa: int, seeds: np.ndarray, init: float,
                          k: float, out: np.ndarray):  # pragma: no cover - compiled
     for q in numba.prange((seeds.shape[0] + GROUP - 1) // GROUP):
         r = q * GROUP
-        _order_group(code, score, packed, seeds[r:r + GROUP], init, k, out[r:r + GROUP])
+        _order_group(code, score, packed, sa, seeds[r:r + GROUP], init, k, out[r:r + GROUP])
 
 
 def shuffled_order(n: int, seed: int) -> np.ndarray:
@@ -246,12 +249,14 @@ def bootstrap_elo(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int, r
     packed = bool(np.array_equal(twice * 0.5, score)) and n_agents < 2**30
     if packed:  # the judgments themselves are shuffled: (a, b, outcome) in one word
         code = (a << 34) | (b << 2) | twice.astype(np.int64)
+        if n_agents < 2**14:
+            code = ((a << 17) | (b << 2) | twice.astype(np.int64)).astype(np.int32)
     elif a.shape[0] < 2**20 and n_agents < 2**20:  # fractional scores: (a, b, index of the score)
         code = (a << 40) | (b << 20) | np.arange(a.shape[0], dtype=np.int64)
     else:
         raise ValueError("Elo over orders of fractional scores takes at most 2^20 judgments and agents")
     kernel = _elo_orders_parallel if parallel else _elo_orders_kernel
-    kernel(code, score, packed, seeds, float(init), float(k), out)
+    kernel(code, score, packed, 17 if code.dtype == np.int32 else 34, seeds, float(init), float(k), out)
     return out
 
 

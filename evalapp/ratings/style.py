@@ -151,7 +151,7 @@ def fit_style(sc: StyleCounts, l2: float = 1e-3) -> tuple[np.ndarray, np.ndarray
 
 
 def bootstrap_style(sc: StyleCounts, rounds: int, rng: np.random.Generator, l2: float = 1e-3,
-                    point: tuple[np.ndarray, np.ndarray] | None = None, batch: int = 250,
+                    point: tuple[np.ndarray, np.ndarray] | None = None, batch: int = 64,
                     iters: int = 40, tol: float = 1e-7) -> np.ndarray:
     """Style-controlled BT on ``rounds`` multinomial resamples of the cells. Returns float64[rounds, K + C]:
     ratings (Elo points, each round mean zero) then coefficients (logits)."""
