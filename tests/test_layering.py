@@ -50,8 +50,8 @@ def test_the_import_reader_sees_relative_and_lazy_imports():
     pkg = ROOT / "evalapp" / "rollout" / "video.py"
     mods = {m for _, m in _imports(pkg)}
     assert "evalapp.store.rollouts" in mods  # "from ..store.rollouts import ..." resolved
-    lazy = {m for _, m in _imports(ROOT / "evalapp" / "cli" / "__init__.py")}
-    assert "evalapp.store.db" in lazy  # imported inside a method only
+    lazy = {m for _, m in _imports(ROOT / "evalapp" / "cli" / "instance.py")}
+    assert "evalapp.store.db" in lazy  # imported inside functions only
 
 
 @pytest.mark.parametrize("rule,folders,banned,allowed", [
