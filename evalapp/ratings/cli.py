@@ -86,9 +86,14 @@ def rate_file(path: str | os.PathLike[str], anchor: str, anchor_value: float, bo
     board = build_leaderboard(j.agents, j.a, j.b, j.score, anchor=anchor, groups=groups, bootstrap=bootstrap,
                               rng=np.random.default_rng(seed), anchor_value=anchor_value, left=j.left,
                               elo_orders=elo_orders, ties=ties, style=file_covariates(j) if style_control else None)
-    if style_control and any(s is not None for s in j.seed or []):
-        board["style"]["not_fitted"]["difficulty"] = ("a judgments file gives one seed for both videos and no "
-                                                      "programmatic levels: a seed's difficulty is not known")
+    if style_control:
+        missing = board["style"]["not_fitted"]
+        if j.left is None:
+            missing["left"] = "the file does not say in every row which agent was shown on the left"
+        if j.frames_a is None:
+            missing["length"] = missing["ended_early"] = "the file has no frames_a and frames_b"
+        missing["difficulty"] = ("a judgments file gives one seed for both videos and no programmatic levels: a "
+                                 "seed's difficulty is not known")
         board["notes"]["style"] = style_note(board["style"])
     board["source"] = {"file": str(path), "judgments": len(j), "seed": seed,
                        "bad_rows": [{"line": b.line, "reason": b.reason} for b in j.bad]}

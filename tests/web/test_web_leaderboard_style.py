@@ -67,7 +67,11 @@ def test_page_json_and_cli_show_the_style_controlled_ratings(arena, monkeypatch)
     res = CliRunner().invoke(main_cmd(), [*args, "--style-control"], catch_exceptions=False)
     assert "Style control (BT with covariates" in res.output and "BT style" in res.output
     plain = CliRunner().invoke(main_cmd(), [*args, "--format", "json"], catch_exceptions=False)
-    assert json.loads(plain.output)["style"] is None
+    assert json.loads(plain.output)["style"] is None and json.loads(plain.output)["nu"] is None
+    # the ties model on the instance's judgments (a quarter of them are ties)
+    dav = CliRunner().invoke(main_cmd(), [*args, "--ties", "davidson", "--format", "json"], catch_exceptions=False)
+    board = json.loads(dav.output)
+    assert board["ties"] == "davidson" and board["nu_ci_low"] < board["nu"] < board["nu_ci_high"]
 
 
 def main_cmd():
