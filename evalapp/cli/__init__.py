@@ -36,6 +36,7 @@ LAZY_COMMANDS = {
     "references": ("evalapp.rollout.cli", "references_group"),
     "dataset": ("evalapp.rollout.dataset", "dataset_cmd"),
     "evaluate-agents": ("evalapp.rollout.evaluate_cli", "evaluate_cmd"),
+    "agent-serve": ("evalapp.cli.agent_serve", "agent_serve_cmd"),
 }
 
 

@@ -1,6 +1,6 @@
 """The agent registry: who can make rollout videos, as data (name, kind, settings) plus the code of each kind.
 
-Kinds:
+The kinds are one table, ``KIND`` (name -> :class:`Kind`: settings, the policy that acts, its checks):
   ``groot``     a GROOT checkpoint, conditioned on the task's reference video, with the free-travel bias
                 video and the condition scale lambda (paper appendix "Inference"); or one of its twins
                 (``groot.config.GrootConfig.conditioning``): VPT(bc), which ignores the reference, or
@@ -8,6 +8,9 @@ Kinds:
   ``scripted``  the embedded world's expert for each task (``evalapp.sim.experts``).
   ``random``    seeded random button presses and camera turns: a floor every agent should beat.
   ``noop``      stands still: the other floor.
+  ``python``    a researcher's own Python agent, ``package.module:factory`` (``evalapp.agents.protocol``).
+  ``remote``    an agent served over HTTP/JSON by ``evalapp agent-serve`` or anything speaking its protocol
+                (``evalapp.agents.wire``).
   ``imported``  videos only (made elsewhere and imported): cannot be rolled out.
   ``human``     a person playing the embedded world on /play (agent ``HUMAN``, ``evalapp.rollout.play``).
 
@@ -18,41 +21,131 @@ from a settings file (TOML or JSON, one agent or a list under ``agents``) or fro
 """
 from __future__ import annotations
 
+import copy
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Callable, Optional, Sequence
 
 from ..errors import InvalidInput
 from ..store.catalog import AgentConflict, agent_names, agent_settings, agents_with_settings, save_agent_settings
 from ..store.db import Database
 from ..suggest import did_you_mean
 
-KINDS = ("groot", "scripted", "random", "noop", "imported", "human")
-RUNNABLE = ("groot", "scripted", "random", "noop")
+Setting = tuple[tuple[type, ...], Any, str]  # (accepted types, default, why)
 
-# kind -> {setting: (type(s), default, why)}
-SETTINGS: dict[str, dict[str, tuple[tuple[type, ...], Any, str]]] = {
-    "groot": {
-        "checkpoint": ((str,), None, "path of a GROOT checkpoint (groot train / groot export); none: the bundled one"),
-        "cond_scale": ((int, float), 1.5, "lambda of (1+l) f(o,g_goal) - l f(o,g_bias); paper ~1.5; 0 = no bias video"),
-        "temperature": ((int, float, type(None)), None,
-                        "extra sampling temperature on top of the checkpoint's own, which its heads apply (None: 1)"),
-        "batch": ((int,), 8, "episodes stepped together through the model (one batched forward per step)"),
-        "device": ((str,), "cpu", "torch device"),
-    },
-    "scripted": {},
-    "random": {
-        "p_forward": ((int, float), 0.5, "probability of holding forward each step"),
-        "p_button": ((int, float), 0.08, "probability of pressing each other movement/attack/use button"),
-        "camera_deg": ((int, float), 6.0, "largest camera turn per step, degrees"),
-        "p_inventory": ((int, float), 0.01, "probability of pressing inventory (opens the inventory, closes a screen)"),
-        "p_esc": ((int, float), 0.03, "probability of pressing ESC (closes a screen)"),
-    },
-    "noop": {},
-    "imported": {},
-    "human": {},
+
+@dataclass(frozen=True)
+class Kind:
+    """One agent kind, as data: its settings, the code that acts (``policy``: "module:callable(spec, references)";
+    None for a kind that only has videos) and the rules of its settings. Every question about a kind is answered
+    from this table (``KIND``), so a new kind is one entry here and one policy class."""
+
+    about: str
+    settings: dict[str, Setting] = field(default_factory=dict)
+    policy: Optional[str] = None
+    check: Optional[Callable[[dict, Callable[[str], "AgentError"], Optional[Path], bool], None]] = None
+    batch_of: Callable[[dict], int] = lambda settings: 1  # episodes one unit steps in lockstep
+    sees_reference: Callable[[dict], bool] = lambda settings: False  # whether its episodes need reference videos
+    cannot_run: Optional[Callable[[Sequence[str]], Optional[str]]] = None  # tasks -> why not, checked at start
+
+
+def _check_groot(out: dict, say: Callable[[str], "AgentError"], base_dir: Optional[Path], check_files: bool) -> None:
+    ckpt = out.get("checkpoint") or str(bundled_groot_checkpoint())  # none given: the bundled trained model
+    path = Path(ckpt).expanduser()
+    if not path.is_absolute() and base_dir is not None:
+        path = base_dir / path
+    path = path.resolve()
+    if check_files and not path.is_file():
+        raise say(f"checkpoint {ckpt} not found (looked at {path})")
+    out["checkpoint"] = str(path)
+    if out["batch"] < 1 or out["batch"] > 64:
+        raise say(f"batch must be between 1 and 64, got {out['batch']}")
+    if out["cond_scale"] < 0:
+        raise say(f"cond_scale must be >= 0, got {out['cond_scale']}")
+
+
+def _check_random(out: dict, say: Callable[[str], "AgentError"], base_dir: Optional[Path], check_files: bool) -> None:
+    for key in ("p_forward", "p_button", "p_inventory", "p_esc"):
+        if not 0 <= out[key] <= 1:
+            raise say(f"{key} must be between 0 and 1, got {out[key]}")
+    if not 0 <= out["camera_deg"] <= 180:
+        raise say(f"camera_deg must be between 0 and 180, got {out['camera_deg']}")
+
+
+def _groot_sees_reference(settings: dict) -> bool:
+    """A groot-kind checkpoint is given reference videos unless it is unconditioned (VPT(bc)); reads its config."""
+    from groot.train import read_checkpoint
+
+    return read_checkpoint(settings["checkpoint"])["config"].get("conditioning", "video") != "none"
+
+
+def _cannot_script(tasks: Sequence[str]) -> Optional[str]:
+    from .policies import check_experts
+
+    return check_experts(tasks)
+
+
+def _check_python(out: dict, say: Callable[[str], "AgentError"], base_dir: Optional[Path], check_files: bool) -> None:
+    from ..agents.python_agent import check_python_settings
+
+    check_python_settings(out, say, base_dir, check_files)
+
+
+def _check_remote(out: dict, say: Callable[[str], "AgentError"], base_dir: Optional[Path], check_files: bool) -> None:
+    from ..agents.remote import check_remote_settings
+
+    check_remote_settings(out, say)
+
+
+_REFERENCE: Setting = ((bool,), True, "give the agent the task's reference video at reset (false: None)")
+KIND: dict[str, Kind] = {
+    "groot": Kind(
+        "a GROOT checkpoint conditioned on the task's reference video, or one of its twins",
+        {"checkpoint": ((str,), None, "path of a GROOT checkpoint (groot train / groot export); none: the bundled one"),
+         "cond_scale": ((int, float), 1.5, "lambda of (1+l) f(o,g_goal) - l f(o,g_bias); paper ~1.5; 0 = no bias video"),
+         "temperature": ((int, float, type(None)), None,
+                         "extra sampling temperature on top of the checkpoint's own, which its heads apply (None: 1)"),
+         "batch": ((int,), 8, "episodes stepped together through the model (one batched forward per step)"),
+         "device": ((str,), "cpu", "torch device")},
+        "evalapp.rollout.policies:GrootPolicy", _check_groot, lambda s: int(s.get("batch", 1)), _groot_sees_reference),
+    "scripted": Kind("the embedded world's expert of each task", {}, "evalapp.rollout.policies:ScriptedPolicy",
+                     cannot_run=_cannot_script),
+    "random": Kind(
+        "seeded random buttons and camera turns: a floor every agent should beat",
+        {"p_forward": ((int, float), 0.5, "probability of holding forward each step"),
+         "p_button": ((int, float), 0.08, "probability of pressing each other movement/attack/use button"),
+         "camera_deg": ((int, float), 6.0, "largest camera turn per step, degrees"),
+         "p_inventory": ((int, float), 0.01,
+                         "probability of pressing inventory (opens the inventory, closes a screen)"),
+         "p_esc": ((int, float), 0.03, "probability of pressing ESC (closes a screen)")},
+        "evalapp.rollout.policies:RandomPolicy", _check_random),
+    "noop": Kind("stands still: the other floor", {}, "evalapp.rollout.policies:NoopPolicy"),
+    "python": Kind(
+        "a researcher's Python agent: factory(**options) returns an object with reset(task, reference) and "
+        "act(observation) (evalapp/agents/protocol.py)",
+        {"entry": ((str,), None, "package.module:factory"),
+         "options": ((dict,), {}, "keyword arguments of the factory"),
+         "path": ((str, type(None)), None, "folder put first on sys.path to import the entry (default: the folder "
+                                           "`agents add` ran in, or the settings file's)"),
+         "batch": ((int,), 1, "episodes stepped together through reset_batch/act_batch (1: reset/act)"),
+         "reference": _REFERENCE},
+        "evalapp.agents.python_agent:PythonPolicy", _check_python, lambda s: int(s.get("batch", 1)),
+        lambda s: bool(s.get("reference", True))),
+    "remote": Kind(
+        "an agent served over HTTP/JSON (evalapp agent-serve, docs/rollout.md \"Remote agents\")",
+        {"url": ((str,), None, "http://host:port of the agent server"),
+         "timeout": ((int, float), 10.0, "seconds to wait for each answer"),
+         "retries": ((int,), 2, "tries after the first when the server does not answer (or answers 502-504)"),
+         "frame": ((str,), "png", "how each frame is sent: png or raw (uint8 bytes)"),
+         "reference": _REFERENCE},
+        "evalapp.agents.remote:RemotePolicy", _check_remote, sees_reference=lambda s: bool(s.get("reference", True))),
+    "imported": Kind("videos only (made elsewhere and imported): cannot be rolled out"),
+    "human": Kind("a person playing the embedded world on /play (agent HUMAN, evalapp.rollout.play)"),
 }
+KINDS = tuple(KIND)
+RUNNABLE = tuple(k for k, v in KIND.items() if v.policy is not None)
+SETTINGS: dict[str, dict[str, Setting]] = {k: v.settings for k, v in KIND.items()}
 BUILTIN = {"GROOT": "groot", "VPT(bc)": "groot", "STEVE-1(visual)": "groot", "scripted": "scripted",
            "random": "random", "noop": "noop"}  # agent name -> kind
 # The paper's agents, shipped in groot/weights/ (how each was made: its README): GROOT, its behaviour-cloning twin
@@ -88,13 +181,9 @@ def builtin_spec(name: str, checkpoint: Optional[str] = None) -> AgentSpec:
 
 
 def sees_reference(spec: "AgentSpec") -> bool:
-    """Whether the agent is given reference videos: groot-kind agents whose checkpoint is conditioned (not VPT(bc),
-    whose conditioning is "none"). Reads the checkpoint's config."""
-    if spec.kind != "groot":
-        return False
-    from groot.train import read_checkpoint
-
-    return read_checkpoint(spec.settings["checkpoint"])["config"].get("conditioning", "video") != "none"
+    """Whether the agent is given reference videos (its kind says: a conditioned GROOT checkpoint, not VPT(bc);
+    python and remote agents unless their ``reference`` setting is false)."""
+    return KIND[spec.kind].sees_reference(spec.settings)
 
 
 class AgentError(InvalidInput, ValueError):
@@ -116,7 +205,7 @@ class AgentSpec:
     @property
     def batch(self) -> int:
         """Episodes run in lockstep in one process (GROOT batches them through the model)."""
-        return int(self.settings.get("batch", 1)) if self.kind == "groot" else 1
+        return KIND[self.kind].batch_of(self.settings)
 
 
 def make_spec(name: str, kind: str, settings: Optional[dict] = None, where: str = "", base_dir: Optional[Path] = None,
@@ -132,7 +221,7 @@ def make_spec(name: str, kind: str, settings: Optional[dict] = None, where: str 
     if kind not in KINDS:
         raise AgentError(f"{pre}agent {name!r}: unknown kind {kind!r} (choose from {', '.join(KINDS)})"
                          f"{did_you_mean(kind, KINDS)}")
-    allowed = SETTINGS[kind]
+    allowed = KIND[kind].settings
     given = dict(settings or {})
     out = {}
     for key, value in given.items():
@@ -141,31 +230,15 @@ def make_spec(name: str, kind: str, settings: Optional[dict] = None, where: str 
             raise AgentError(f"{pre}agent {name!r}: unknown setting {key!r} for kind {kind!r} "
                              f"(settings: {known}){did_you_mean(key, allowed)}")
         types = allowed[key][0]
-        if isinstance(value, bool) or not isinstance(value, types):
+        if (isinstance(value, bool) and bool not in types) or not isinstance(value, types):
             raise AgentError(f"{pre}agent {name!r}: setting {key!r} must be "
                              f"{' or '.join(t.__name__ for t in types if t is not type(None))}, got {value!r}")
         out[key] = value
     for key, (_, default, _why) in allowed.items():
-        out.setdefault(key, default)
-    if kind == "groot":
-        ckpt = out.get("checkpoint") or str(bundled_groot_checkpoint())  # none given: the bundled trained model
-        path = Path(ckpt).expanduser()
-        if not path.is_absolute() and base_dir is not None:
-            path = base_dir / path
-        path = path.resolve()
-        if check_files and not path.is_file():
-            raise AgentError(f"{pre}agent {name!r}: checkpoint {ckpt} not found (looked at {path})")
-        out["checkpoint"] = str(path)
-        if out["batch"] < 1 or out["batch"] > 64:
-            raise AgentError(f"{pre}agent {name!r}: batch must be between 1 and 64, got {out['batch']}")
-        if out["cond_scale"] < 0:
-            raise AgentError(f"{pre}agent {name!r}: cond_scale must be >= 0, got {out['cond_scale']}")
-    if kind == "random":
-        for key in ("p_forward", "p_button", "p_inventory", "p_esc"):
-            if not 0 <= out[key] <= 1:
-                raise AgentError(f"{pre}agent {name!r}: {key} must be between 0 and 1, got {out[key]}")
-        if not 0 <= out["camera_deg"] <= 180:
-            raise AgentError(f"{pre}agent {name!r}: camera_deg must be between 0 and 180, got {out['camera_deg']}")
+        out.setdefault(key, copy.deepcopy(default))
+    check = KIND[kind].check
+    if check is not None:
+        check(out, lambda message: AgentError(f"{pre}agent {name!r}: {message}"), base_dir, check_files)
     return AgentSpec(name, kind, out)
 
 

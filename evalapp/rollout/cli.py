@@ -15,11 +15,34 @@ from typing import Any, Mapping, Optional
 
 import click
 
+from ..agents.failures import AgentFailed
 from ..errors import EvalappError
 from ..names import DecimalNumber, WholeNumber
+from .agents import RUNNABLE, AgentError
 
 
 BACKENDS = ["local", "embedded", "ray"]
+
+
+class KeyValue(click.ParamType):
+    """``KEY=VALUE`` -> (key, value), the value read as a TOML value (``64``, ``0.5``, ``true``, ``[32, 32]``,
+    ``"64"``), as in an agent settings file; anything TOML cannot read stays the text it is (``name=fast``)."""
+
+    name = "key=value"
+
+    def convert(self, value: object, param: Optional[click.Parameter], ctx: Optional[click.Context]) -> tuple:
+        if isinstance(value, tuple):
+            return value
+        key, sep, text = str(value).partition("=")
+        if not sep or not key.strip():
+            self.fail(f"expected KEY=VALUE, got {value!r}", param, ctx)
+        import tomllib
+
+        try:
+            parsed = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            parsed = text
+        return key.strip(), parsed
 
 
 def _backend(name: str) -> str:
@@ -67,8 +90,8 @@ class _Progress:
 @click.command("rollout", epilog="Example: evalapp rollout --agents scripted,random --tasks group:collect "
                                  "--episodes 10 --steps 600 --workers 2")
 @click.option("--agents", "agents_text", required=True,
-              help="Comma-separated agent names (built-in: scripted, random, noop; or agents added with "
-                   "`evalapp agents add` / --agent-file).")
+              help="Comma-separated agent names (built-in: GROOT, VPT(bc), STEVE-1(visual), scripted, random, noop; "
+                   "or agents added with `evalapp agents add` (groot, python, remote ...) / --agent-file).")
 @click.option("--agent-file", "agent_files", multiple=True, type=click.Path(dir_okay=False, path_type=Path),
               help="TOML/JSON settings file defining agents (registered, then usable in --agents). Repeatable.")
 @click.option("--tasks", "tasks_text", default="all", show_default=True,
@@ -98,7 +121,8 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
 
     Each video is registered with its agent, task, world seed, episode index, programmatic rubric
     level and success. Rerunning skips what exists (use --force to remake); an interrupted run
-    leaves no half video and resumes where it stopped.
+    leaves no half video and resumes where it stopped. An episode its agent fails (a python agent's bad
+    action, a remote agent that stops answering) is named and not kept; the others go on; exit status 1.
     """
     from .agents import AgentError, load_agent_file, resolve_agents, save_agent
     from .execute import run_rollout
@@ -131,6 +155,9 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
     finally:
         bar.close()
     click.echo(summary.text())
+    if summary.failed:  # the others' videos are stored; a rerun retries only what is missing
+        raise click.ClickException(f"{len(summary.failed)} episode{'s' if len(summary.failed) != 1 else ''} failed "
+                                   f"(the other videos are stored; rerun to retry them):\n{summary.failures()}")
 
 
 @click.command("worker", epilog="Example: evalapp worker --poll 2")
@@ -158,23 +185,40 @@ def worker_cmd(ctx: click.Context, poll: float, once: bool, parent_pid: Optional
 
 
 @click.command("add", epilog="Examples: evalapp agents add GROOT --kind groot --checkpoint ckpt/groot_small.pt "
-                             "--cond-scale 1.5  |  evalapp agents add --file my_agents.toml")
+                             "--cond-scale 1.5  |  evalapp agents add mine --kind python --entry mypkg.agent:make "
+                             "--option hidden=64  |  evalapp agents add far --kind remote --url http://gpu1:8765  |  "
+                             "evalapp agents add --file my_agents.toml")
 @click.argument("name", required=False)
-@click.option("--kind", type=click.Choice(["groot", "scripted", "random", "noop"]), default=None)
+@click.option("--kind", type=click.Choice(list(RUNNABLE)), default=None)
 @click.option("--checkpoint", type=click.Path(dir_okay=False, path_type=Path), default=None, help="groot: checkpoint file.")
 @click.option("--cond-scale", type=DecimalNumber(0, 100), default=None, help="groot: condition scale lambda (default 1.5; 0 = off).")
 @click.option("--temperature", type=DecimalNumber(0, 100, lo_open=True), default=None, help="groot: sampling temperature.")
-@click.option("--batch", type=WholeNumber(), default=None, help="groot: episodes per batched forward (default 8).")
+@click.option("--batch", type=WholeNumber(), default=None,
+              help="groot: episodes per batched forward (default 8); python: episodes per act_batch (default 1).")
 @click.option("--device", default=None, help="groot: torch device (default cpu).")
+@click.option("--entry", default=None, help="python: package.module:factory (imported from the current folder or an "
+                                            "installed package; evalapp/agents/protocol.py).")
+@click.option("--option", "options", multiple=True, type=KeyValue(),
+              help="python: a keyword argument of the factory, KEY=VALUE (a TOML value: 64, 0.5, true, \"text\"). "
+                   "Repeatable.")
+@click.option("--url", default=None, help="remote: the agent server, http://host:port (evalapp agent-serve).")
+@click.option("--set", "extra", multiple=True, type=KeyValue(),
+              help="Any other setting of the kind, KEY=VALUE (remote: timeout=5, retries=1, frame=raw; python, "
+                   "remote: reference=false). Repeatable.")
 @click.option("--file", "file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="A TOML/JSON settings file with one or more agents.")
 @click.option("--replace", is_flag=True, help="Overwrite an existing agent of that name.")
 @click.pass_context
 def agents_add_cmd(ctx: click.Context, name: Optional[str], kind: Optional[str], checkpoint: Optional[Path],
                    cond_scale: Optional[float], temperature: Optional[float], batch: Optional[int],
-                   device: Optional[str], file: Optional[Path], replace: bool) -> None:
-    """Register an agent that rollouts can run (from options or a settings file)."""
-    from .agents import AgentError, load_agent_file, make_spec, save_agent
+                   device: Optional[str], entry: Optional[str], options: tuple, url: Optional[str], extra: tuple,
+                   file: Optional[Path], replace: bool) -> None:
+    """Register an agent that rollouts can run (from options or a settings file).
+
+    A python agent's entry is imported now (a missing module or factory is an error here, not in the rollout);
+    its folder (the current one) is stored, so a worker started elsewhere imports the same code."""
+    from ..agents.python_agent import load_entry
+    from .agents import load_agent_file, make_spec, save_agent
 
     db, _, _ = _ctx_parts(ctx)
     if file is not None:
@@ -186,9 +230,16 @@ def agents_add_cmd(ctx: click.Context, name: Optional[str], kind: Optional[str],
             raise AgentError("give NAME and --kind (or --file FILE)")
         settings = {k: v for k, v in (("checkpoint", str(checkpoint) if checkpoint else None),
                                       ("cond_scale", cond_scale), ("temperature", temperature),
-                                      ("batch", batch), ("device", device)) if v is not None}
+                                      ("batch", batch), ("device", device), ("entry", entry), ("url", url),
+                                      ("options", dict(options) if options else None)) if v is not None}
+        settings.update(dict(extra))
         specs = [make_spec(name, kind, settings, where="evalapp agents add", base_dir=Path.cwd())]
     for spec in specs:
+        if spec.kind == "python":
+            try:
+                load_entry(spec.settings["entry"], spec.settings["path"])
+            except AgentFailed as e:
+                raise AgentError(f"agent {spec.name!r}: {e}") from None
         save_agent(db, spec, replace=replace)
         click.echo(f"agent {spec.name!r}: kind {spec.kind}, settings {spec.settings}")
 

@@ -19,8 +19,7 @@ from typing import TYPE_CHECKING, Callable, Optional, Sequence
 from ..store.catalog import task_ids
 from ..store.jobs import cancel_requested
 from ..store.rollouts import rollout_keys
-from .agents import AgentSpec, sees_reference
-from .policies import check_experts
+from .agents import KIND, AgentSpec, sees_reference
 from .runner import Cancelled, EpisodeSpec, RolloutError, plan_episodes, run_unit
 from .video import DEFAULT_SIZE, clean_stray
 
@@ -33,6 +32,7 @@ class RolloutSummary:
     planned: int = 0
     skipped: int = 0
     made: list = field(default_factory=list)  # one dict per registered video
+    failed: list = field(default_factory=list)  # one dict per episode its agent failed (runner.Failed.row)
     cleaned: list = field(default_factory=list)  # stray files removed at start
     cancelled: bool = False
     seconds: float = 0.0
@@ -47,19 +47,27 @@ class RolloutSummary:
                 f"; {self.frames} frames in {self.seconds:.1f} s ({fps:.1f} frames/s)")
         if self.cleaned:
             head += f"; removed {len(self.cleaned)} stray files of an interrupted run"
+        if self.failed:
+            head += f"; {len(self.failed)} episode{'s' if len(self.failed) != 1 else ''} FAILED"
         if self.cancelled:
             head += "; CANCELLED before the end"
         return head
 
+    def failures(self) -> str:
+        """One line per failed episode (empty when none failed)."""
+        return "\n".join(f["error"] for f in self.failed)
+
 
 def check_runnable(db: Database, specs: Sequence[AgentSpec], tasks: Sequence[str]) -> None:
-    """Refuse early what would fail later: tasks not in the database, scripted agents without experts."""
+    """Refuse early what would fail later: tasks not in the database, a kind that cannot run some of the tasks
+    (scripted agents without experts)."""
     known = set(task_ids(db))
     missing = [t for t in tasks if t not in known]
     if missing:
         raise RolloutError(f"tasks {', '.join(missing)} are not in the database; run `evalapp init` first")
-    if any(s.kind == "scripted" for s in specs):
-        msg = check_experts(tasks)
+    for kind in sorted({s.kind for s in specs}):
+        cannot_run = KIND[kind].cannot_run
+        msg = cannot_run(tasks) if cannot_run is not None else None
         if msg:
             raise RolloutError(msg)
 
@@ -120,11 +128,11 @@ def _child_unit(db_url: str, video_dir: str, refs_dir: str, spec: dict, episodes
         _CHILD["refs"] = References(refs_dir)
     db = _CHILD["db"]
     try:
-        made = run_unit(AgentSpec(**spec), [EpisodeSpec(**e) for e in episodes], db, video_dir, size=size,
-                        force=force, references=_CHILD["refs"], should_stop=_stop_checker(db, job_id))
+        got = run_unit(AgentSpec(**spec), [EpisodeSpec(**e) for e in episodes], db, video_dir, size=size,
+                       force=force, references=_CHILD["refs"], should_stop=_stop_checker(db, job_id))
     except Cancelled:
-        return {"cancelled": True, "made": []}
-    return {"cancelled": False, "made": made}
+        return {"cancelled": True, "made": [], "failed": []}
+    return {"cancelled": False, "made": got.made, "failed": got.failed}
 
 
 # ---------------------------------------------------------------------------------------------- the rollout
@@ -137,8 +145,9 @@ def run_rollout(db: Database, video_dir: str | Path, refs_dir: str | Path, specs
                 threads: Optional[int] = None, backend: str = "local",
                 address: Optional[str] = None) -> RolloutSummary:
     """Make every missing video of ``specs`` x ``tasks`` x ``episodes``. ``progress(n, video)`` is called with
-    the number of episodes just finished and the video's dict (once at the start with 0 and
-    ``{"todo", "skipped", "planned"}``, when the plan is known). ``backend``: ``local`` (``workers`` processes
+    the number of episodes just finished and the video's dict, or a failed episode's (with ``error``; once at the
+    start with 0 and ``{"todo", "skipped", "planned"}``, when the plan is known). An episode its agent failed is
+    in ``summary.failed``; the other episodes and agents go on. ``backend``: ``local`` (``workers`` processes
     here) or ``ray`` (one Ray task per unit on the cluster at ``address``, evalapp.rollout.ray_backend)."""
     from .references import BIAS, References
 
@@ -168,6 +177,10 @@ def run_rollout(db: Database, video_dir: str | Path, refs_dir: str | Path, specs
             summary.made.append(m)
             if progress is not None:
                 progress(1, m)
+        for f in result.get("failed", ()):
+            summary.failed.append(f)
+            if progress is not None:
+                progress(1, f)
         if result["cancelled"]:
             summary.cancelled = True
 
@@ -187,11 +200,11 @@ def run_rollout(db: Database, video_dir: str | Path, refs_dir: str | Path, specs
                 summary.cancelled = True
                 break
             try:
-                made = run_unit(spec, eps, db, video_dir, size=size, force=force, references=refs, should_stop=stop)
+                got = run_unit(spec, eps, db, video_dir, size=size, force=force, references=refs, should_stop=stop)
             except Cancelled:
                 summary.cancelled = True
                 break
-            account({"cancelled": False, "made": made})
+            account({"cancelled": False, "made": got.made, "failed": got.failed})
     else:
         threads = threads or max(1, (os.cpu_count() or 1) // workers)
         db_url = db.url

@@ -1,7 +1,8 @@
 """Rollout jobs: persisted in the ``job`` table, run by ``evalapp worker``, resumable, cancellable.
 
 Life of a job: ``queued`` (created by the admin page or :func:`create_job`) -> ``running`` (claimed by a
-worker, which heartbeats every few seconds) -> ``done`` | ``failed`` (with the error) | ``cancelled``.
+worker, which heartbeats every few seconds) -> ``done`` | ``failed`` (with the error) | ``cancelled``. A job
+some of whose episodes its agents failed is ``done`` with those episodes named in its error.
 A job left ``running`` whose heartbeat is older than ``STALE_S`` belonged to a worker that died: the next
 worker claims it again and, since a rollout skips what already exists, it picks up where it stopped.
 Claiming runs in one ``BEGIN IMMEDIATE`` transaction, so two workers never take the same job.
@@ -138,8 +139,11 @@ def run_job(db: Database, video_dir: str | Path, refs_dir: str | Path, job_id: i
                               progress=lambda n, v: job_table.add_done(db, job_id, n) if n else None, job_id=job_id,
                               backend=backend, address=address)
         status = "cancelled" if summary.cancelled else "done"
-        job_table.set_job(db, job_id, status=status, finished_at=utcnow(), cancel_requested=False)
-        log(f"job {job_id}: {status}: {summary.text()}")
+        # the other episodes' videos are stored: the job is done, and its error says which episodes are not
+        error = (f"{len(summary.failed)} episode{'s' if len(summary.failed) != 1 else ''} failed (rerun the job to "
+                 f"retry them): {summary.failures()}" if summary.failed else "")
+        job_table.set_job(db, job_id, status=status, finished_at=utcnow(), cancel_requested=False, error=error[:4000])
+        log(f"job {job_id}: {status}: {summary.text()}" + (f"\n{summary.failures()}" if summary.failed else ""))
         return status
     except (AgentError, RolloutError, JobError) as e:
         job_table.set_job(db, job_id, status="failed", error=str(e), finished_at=utcnow())

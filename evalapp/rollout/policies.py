@@ -1,12 +1,16 @@
 """The code behind each agent kind: policies that act for B episodes stepped in lockstep.
 
-A policy sees what an agent may see (the observation dict) plus, for ``scripted`` only, the env's
-privileged state (the world's experts read it, as MineRL's scripted baselines read the simulator).
-``reset(envs, episodes)`` starts B episodes; ``act(observations, envs)`` returns B MineRL action dicts.
+A policy sees what an agent may see (the observation dict and the step's info) plus, for ``scripted`` only, the
+env's privileged state (the world's experts read it, as MineRL's scripted baselines read the simulator).
+``Policy(spec, references)`` makes one (the kind table, ``agents.KIND``, names the class of each kind);
+``reset(envs, episodes)`` starts B episodes; ``act(observations, envs, infos)`` returns B MineRL action dicts.
+A kind whose code is not ours (python, remote) may put an :class:`evalapp.agents.failures.AgentFailed` in place of
+an episode's action, or raise one for all of them: that fails those episodes, never the rollout.
 """
 from __future__ import annotations
 
 import hashlib
+import importlib
 from typing import TYPE_CHECKING, Optional, Sequence
 
 import numpy as np
@@ -24,11 +28,17 @@ def stable_int(*parts) -> int:
 
 
 class Policy:
+    def __init__(self, spec: AgentSpec, references: Optional[References] = None):
+        self.spec = spec
+
     def reset(self, envs: Sequence, episodes: Sequence) -> None:  # episodes: EpisodeSpec
         raise NotImplementedError
 
-    def act(self, observations: Sequence[dict], envs: Sequence) -> list[dict]:
+    def act(self, observations: Sequence[dict], envs: Sequence, infos: Sequence[dict] = ()) -> list:
         raise NotImplementedError
+
+    def close(self) -> None:
+        """The unit is over (finished, failed or cancelled): release what the episodes held."""
 
 
 class NoopPolicy(Policy):
@@ -37,7 +47,7 @@ class NoopPolicy(Policy):
 
         self._noop = noop
 
-    def act(self, observations: Sequence[dict], envs: Sequence) -> list[dict]:
+    def act(self, observations: Sequence[dict], envs: Sequence, infos: Sequence[dict] = ()) -> list[dict]:
         return [self._noop() for _ in observations]
 
 
@@ -47,7 +57,8 @@ class RandomPolicy(Policy):
     crafting table would keep the agent in its screen to the end), camera uniform in +-camera_deg.
     Seeded by the episode's world seed and the agent name, so a rerun makes the same video."""
 
-    def __init__(self, spec: AgentSpec):
+    def __init__(self, spec: AgentSpec, references: Optional[References] = None):
+        super().__init__(spec)
         self.s = spec.settings
         self.name = spec.name
 
@@ -56,7 +67,7 @@ class RandomPolicy(Policy):
         # the screen keys draw from their own streams, so the buttons and camera are those of the same seed without them
         self.screen_rngs = [np.random.default_rng([stable_int(self.name, e.task, e.seed), 1]) for e in episodes]
 
-    def act(self, observations: Sequence[dict], envs: Sequence) -> list[dict]:
+    def act(self, observations: Sequence[dict], envs: Sequence, infos: Sequence[dict] = ()) -> list[dict]:
         return [random_action(rng, srng, self.s) for rng, srng in zip(self.rngs, self.screen_rngs)]
 
 
@@ -94,7 +105,7 @@ class ScriptedPolicy(Policy):
             ex.reset(env)
             self.experts.append(ex)
 
-    def act(self, observations: Sequence[dict], envs: Sequence) -> list[dict]:
+    def act(self, observations: Sequence[dict], envs: Sequence, infos: Sequence[dict] = ()) -> list[dict]:
         return [ex(o, env) for ex, o, env in zip(self.experts, observations, envs)]
 
 
@@ -110,10 +121,15 @@ class GrootPolicy(Policy):
     (128x128 for the small preset) with cv2 INTER_LINEAR, as VPT does; the video keeps the full frame.
     """
 
-    def __init__(self, spec: AgentSpec, references: References):
+    def __init__(self, spec: AgentSpec, references: Optional[References] = None):
         from groot.agent import GrootAgent
 
         import torch
+
+        if references is None:
+            from .agents import AgentError
+
+            raise AgentError(f"agent {spec.name!r}: GROOT needs reference videos")
 
         # One torch thread: with two, OpenMP's spinning threads fought the renderer's numba threads and a
         # batch-4 step took 2.4 s instead of 0.07 s here. Parallelism comes from --workers instead.
@@ -146,7 +162,7 @@ class GrootPolicy(Policy):
         bias = self.references.frames("bias") if lam > 0 else None
         self.agent.reset(refs, bias_video=bias, cond_scale=lam if lam > 0 else None, seed=seed)
 
-    def act(self, observations: Sequence[dict], envs: Sequence) -> list[dict]:
+    def act(self, observations: Sequence[dict], envs: Sequence, infos: Sequence[dict] = ()) -> list[dict]:
         import cv2
 
         povs = [{"pov": cv2.resize(o["pov"], (self.size, self.size), interpolation=cv2.INTER_LINEAR)}
@@ -155,19 +171,14 @@ class GrootPolicy(Policy):
 
 
 def make_policy(spec: AgentSpec, references: Optional[References] = None) -> Policy:
-    from .agents import AgentError
+    """The policy of ``spec``'s kind (``agents.KIND[kind].policy``, imported when first needed)."""
+    from .agents import KIND, AgentError
 
-    if spec.kind == "noop":
-        return NoopPolicy()
-    if spec.kind == "random":
-        return RandomPolicy(spec)
-    if spec.kind == "scripted":
-        return ScriptedPolicy()
-    if spec.kind == "groot":
-        if references is None:
-            raise AgentError(f"agent {spec.name!r}: GROOT needs reference videos")
-        return GrootPolicy(spec, references)
-    raise AgentError(f"agent {spec.name!r} of kind {spec.kind!r} cannot act (videos only)")
+    where = KIND[spec.kind].policy
+    if where is None:
+        raise AgentError(f"agent {spec.name!r} of kind {spec.kind!r} cannot act (videos only)")
+    module, attr = where.split(":")
+    return getattr(importlib.import_module(module), attr)(spec, references)
 
 
 def check_experts(tasks: Sequence[str]) -> Optional[str]:

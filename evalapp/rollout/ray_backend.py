@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Optional, Sequence
 
 from .agents import AgentSpec
-from .runner import EpisodeSpec, Filmed, RolloutError, film_unit, register_filmed
+from .runner import EpisodeSpec, Failed, Filmed, RolloutError, UnitOutcome, film_unit, register_filmed
 from .video import new_tmp_path
 
 if TYPE_CHECKING:
@@ -32,7 +32,8 @@ def _film_task(spec: dict, episodes: list[dict], size: tuple[int, int], refs_dir
     refs = References(refs_dir) if Path(refs_dir).is_dir() else None
     with tempfile.TemporaryDirectory(prefix="evalapp-ray-") as tmp:
         filmed = film_unit(AgentSpec(**spec), [EpisodeSpec(**e) for e in episodes], tmp, size, refs)
-        return [{"episode": asdict(f.episode), "data": f.path.read_bytes(), "frames": f.frames, "level": f.level,
+        return [{"episode": asdict(f.episode), "error": f.error} if isinstance(f, Failed) else
+                {"episode": asdict(f.episode), "data": f.path.read_bytes(), "frames": f.frames, "level": f.level,
                  "success": f.success, "trajectory": f.trajectory, "seconds": f.seconds} for f in filmed]
 
 
@@ -66,7 +67,8 @@ def run_units_on_ray(db: Database, video_dir: str | Path, refs_dir: str | Path,
             done, _ = ray.wait(list(pending), num_returns=1, timeout=1.0)
             for ref in done:
                 spec = pending.pop(ref)
-                account({"cancelled": False, "made": _register(db, video_dir, spec, ray.get(ref), size, force)})
+                got = _register(db, video_dir, spec, ray.get(ref), size, force)
+                account({"cancelled": False, "made": got.made, "failed": got.failed})
             if should_stop is not None and should_stop():
                 return True
         return False
@@ -76,9 +78,12 @@ def run_units_on_ray(db: Database, video_dir: str | Path, refs_dir: str | Path,
 
 
 def _register(db: Database, video_dir: str | Path, spec: AgentSpec, results: list[dict], size: tuple[int, int],
-              force: bool) -> list[dict]:
-    filmed = []
+              force: bool) -> UnitOutcome:
+    filmed: list[Filmed | Failed] = []
     for r in results:
+        if "error" in r:
+            filmed.append(Failed(EpisodeSpec(**r["episode"]), r["error"]))
+            continue
         tmp = new_tmp_path(video_dir)
         tmp.write_bytes(r["data"])
         filmed.append(Filmed(EpisodeSpec(**r["episode"]), tmp, r["frames"], r["level"], r["success"],

@@ -5,7 +5,10 @@ Episode k of a task uses the same world seed for every agent (:func:`world_seed`
 judged pair can show the same world. :func:`run_unit` steps a batch of episodes of one agent in
 lockstep (GROOT then makes one batched forward per step), renders each frame once at the render size,
 encodes it (scaled into the serving format when the sizes differ) while the episode runs and registers each
-finished video with its programmatic rubric level and the actions that made it.
+finished video with its programmatic rubric level and the actions that made it. An agent that fails an episode
+(:class:`~evalapp.agents.failures.AgentFailed`: a python agent's bad action, a remote agent that stopped answering)
+fails that episode alone: its half video is thrown away, the unit's other episodes go on, and the failure is
+returned beside the videos.
 """
 from __future__ import annotations
 
@@ -14,6 +17,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
+from ..agents.failures import AgentFailed
 from ..errors import InvalidInput
 from ..store.trajectory import Trajectory, compact_action, sparse_rewards
 from ..suggest import did_you_mean
@@ -112,34 +116,73 @@ class Filmed:
     seconds: float
 
 
+@dataclass
+class Failed:
+    """One episode the agent failed (nothing of it was kept): why, in a sentence naming agent and step."""
+
+    episode: EpisodeSpec
+    error: str
+
+    def row(self) -> dict:
+        return {**asdict(self.episode), "error": self.error}
+
+
+@dataclass
+class UnitOutcome:
+    """What one unit gave: the registered videos' dicts and the failed episodes' (``Failed.row``)."""
+
+    made: list[dict]
+    failed: list[dict]
+
+
 def film_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], tmp_folder: str | Path,
               size: tuple[int, int] = DEFAULT_SIZE, references: Optional[References] = None,
               should_stop: Optional[Callable[[], bool]] = None,
-              on_step: Optional[Callable[[int], None]] = None) -> list[Filmed]:
+              on_step: Optional[Callable[[int], None]] = None) -> list[Filmed | Failed]:
     """Run ``episodes`` of one agent in lockstep, each encoded to a temp file under ``tmp_folder``'s store
-    temp folder (``new_tmp_path``). Touches no database: a Ray worker films, the driver registers.
+    temp folder (``new_tmp_path``). Touches no database: a Ray worker films, the driver registers. Returns one
+    :class:`Filmed` or :class:`Failed` per episode, in order.
 
     ``should_stop`` is polled every 20 steps; when it answers True the unfinished videos are thrown away and
-    :class:`Cancelled` is raised. Any error likewise leaves nothing behind.
+    :class:`Cancelled` is raised. Any other error likewise leaves nothing behind.
     """
     from ..sim.env import make_env
 
     t0 = time.perf_counter()
     envs = [make_env(e.task, seed=e.seed, render_size=tuple(size), max_steps=e.steps) for e in episodes]
-    observations = [env.reset()[0] for env in envs]
-    policy = make_policy(spec, references)
-    policy.reset(envs, episodes)
-    writers = [VideoWriter(new_tmp_path(tmp_folder)) for _ in episodes]  # the serving size, whatever the render size
-    infos: list[dict] = [{} for _ in episodes]
+    started = [env.reset() for env in envs]
+    observations, infos = [o for o, _ in started], [i for _, i in started]
+    failed: dict[int, str] = {}
+    writers: list[VideoWriter] = []
+    policy = None
+    try:
+        policy = make_policy(spec, references)
+        policy.reset(envs, episodes)
+    except AgentFailed as e:
+        failed = {i: str(e) for i in range(len(episodes))}
     taken: list[list[dict]] = [[] for _ in episodes]  # each episode's actions as stored steps, kept with its video
     rewards: list[list[float]] = [[] for _ in episodes]
     steps = episodes[0].steps
     try:
+        writers = [VideoWriter(new_tmp_path(tmp_folder)) for _ in episodes]  # the serving size, whatever the render size
+        for i in failed:
+            writers[i].abort()
         for t in range(steps):
+            if len(failed) == len(episodes):
+                break
             if should_stop is not None and t % 20 == 0 and should_stop():
                 raise Cancelled()
-            actions = policy.act(observations, envs)
+            try:
+                actions = policy.act(observations, envs, infos)
+            except AgentFailed as e:
+                actions = [e] * len(episodes)
             for i, (env, a) in enumerate(zip(envs, actions)):
+                if i in failed:
+                    continue
+                if isinstance(a, AgentFailed):
+                    failed[i] = str(a)
+                    writers[i].abort()  # the half video is never kept
+                    continue
                 obs, reward, _term, _trunc, info = env.step(a)  # a bad action fails here, before it is stored
                 taken[i].append(compact_action(a))
                 rewards[i].append(reward)
@@ -147,15 +190,22 @@ def film_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], tmp_folder: str 
                 infos[i] = info
                 writers[i].write(obs["pov"])
             if on_step is not None:
-                on_step(len(episodes))
-        frames = [w.close() for w in writers]
+                on_step(len(episodes) - len(failed))
+        frames = [0 if i in failed else w.close() for i, w in enumerate(writers)]
     except BaseException:
         for w in writers:
             w.abort()
         raise
+    finally:
+        if policy is not None:
+            policy.close()
     elapsed = (time.perf_counter() - t0) / len(episodes)
-    out = []
-    for e, w, n, info, acts, rs in zip(episodes, writers, frames, infos, taken, rewards):
+    out: list[Filmed | Failed] = []
+    for i, (e, w, n, info, acts, rs) in enumerate(zip(episodes, writers, frames, infos, taken, rewards)):
+        if i in failed:
+            out.append(Failed(e, f"agent {spec.name!r} on {e.task} episode {e.episode} (world seed {e.seed}): "
+                                 f"{failed[i]}"))
+            continue
         level, success = info.get("level"), info.get("success")
         trajectory = Trajectory(tuple(acts), "rollout", reset_frame=False, rewards=sparse_rewards(rs),
                                 total_reward=float(sum(rs)))
@@ -164,19 +214,20 @@ def film_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], tmp_folder: str 
     return out
 
 
-def register_filmed(db: Database, video_dir: str | Path, spec: AgentSpec, filmed: Sequence[Filmed],
-                    size: tuple[int, int], force: bool = False) -> list[dict]:
-    """Register filmed episodes (one transaction each); returns one dict per video. Temp files never stay."""
-    out = []
+def register_filmed(db: Database, video_dir: str | Path, spec: AgentSpec, filmed: Sequence[Filmed | Failed],
+                    size: tuple[int, int], force: bool = False) -> UnitOutcome:
+    """Register filmed episodes (one transaction each); failed ones are passed on. Temp files never stay."""
+    out = UnitOutcome([], [f.row() for f in filmed if isinstance(f, Failed)])
+    videos = [f for f in filmed if isinstance(f, Filmed)]
     try:
-        for f in filmed:
+        for f in videos:
             e = f.episode
             reg = register_video(db, video_dir, f.path, e.agent, spec.kind, e.task, e.seed, e.episode, f.level,
                                  f.success, f.frames, tuple(size), force=force, trajectory=f.trajectory)
-            out.append({**asdict(e), "video_id": reg.video_id, "path": reg.path, "action": reg.action,
-                        "level": f.level, "success": f.success, "frames": f.frames, "seconds": f.seconds})
+            out.made.append({**asdict(e), "video_id": reg.video_id, "path": reg.path, "action": reg.action,
+                             "level": f.level, "success": f.success, "frames": f.frames, "seconds": f.seconds})
     finally:
-        for f in filmed:
+        for f in videos:
             f.path.unlink(missing_ok=True)  # only left if registering failed half way
     return out
 
@@ -184,8 +235,8 @@ def register_filmed(db: Database, video_dir: str | Path, spec: AgentSpec, filmed
 def run_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], db: Database, video_dir: str | Path,
              size: tuple[int, int] = DEFAULT_SIZE, force: bool = False, references: Optional[References] = None,
              should_stop: Optional[Callable[[], bool]] = None,
-             on_step: Optional[Callable[[int], None]] = None) -> list[dict]:
+             on_step: Optional[Callable[[int], None]] = None) -> UnitOutcome:
     """Run ``episodes`` of one agent in lockstep and register their videos (:func:`film_unit`, then
-    :func:`register_filmed`). Returns one dict per video."""
+    :func:`register_filmed`). Returns the videos' dicts and the failed episodes'."""
     filmed = film_unit(spec, episodes, video_dir, size, references, should_stop, on_step)
     return register_filmed(db, video_dir, spec, filmed, size, force)
