@@ -290,3 +290,27 @@ def test_the_agent_server_answers_bad_requests_with_4xx_and_a_retried_step_with_
     assert r.status_code == 400 and "holds 3 bytes" in r.get_json()["error"]
     assert c.post("/close", json={"session": sid}).get_json() == {}
     assert c.get("/").get_json()["sessions"] == 0
+
+
+def test_the_kind_table_is_the_one_list_of_kinds():
+    import importlib
+
+    import click
+
+    from evalapp.rollout.agents import KIND, KINDS, RUNNABLE, SETTINGS, make_spec
+    from evalapp.rollout.cli import agents_add_cmd
+
+    assert RUNNABLE == ("groot", "scripted", "random", "noop", "python", "remote") and KINDS[-2:] == ("imported",
+                                                                                                       "human")
+    kind_option = next(p for p in agents_add_cmd.params if p.name == "kind")
+    assert isinstance(kind_option.type, click.Choice) and tuple(kind_option.type.choices) == RUNNABLE
+    for name, kind in KIND.items():
+        assert SETTINGS[name] is kind.settings
+        if kind.policy is not None:
+            module, attr = kind.policy.split(":")
+            assert callable(getattr(importlib.import_module(module), attr)), name
+    spec = make_spec("far", "remote", {"url": "http://127.0.0.1:9/"})
+    assert (spec.batch, spec.runnable, spec.settings["url"]) == (1, True, "http://127.0.0.1:9")
+    mine = make_spec("mine", "python", {"entry": f"{TINY}:make_batch", "batch": 4}, base_dir=ROOT)
+    assert (mine.batch, mine.settings["path"], mine.settings["options"]) == (4, str(ROOT), {})
+    assert make_spec("other", "python", {"entry": f"{TINY}:make"}).settings["options"] is not mine.settings["options"]
