@@ -3,7 +3,9 @@ no time (a no-op agent served by `evalapp agent-serve` in another process), fram
 
 Run:  .venv/bin/python benchmarks/remote_agent.py [--steps 300] [--size 640x360]
 Prints p50 and p95 of the time one step's ``RemotePolicy.act`` takes (encode the observation, POST /act, the server
-decodes it and asks the agent, the answer comes back and is checked), with the frames of a real episode.
+decodes it and asks the agent, the answer comes back and is checked), with the frames of a real episode, and the CPU
+each step costs the rollout's process and the server's (read from /proc): on a loaded machine the wall figures are
+mostly waiting for a core, the CPU figures what the protocol itself costs.
 """
 from __future__ import annotations
 
@@ -39,8 +41,15 @@ def _port() -> int:
         return s.getsockname()[1]
 
 
-def measure(url: str, frame: str, size: tuple[int, int], steps: int) -> np.ndarray:
-    """Milliseconds per step of a remote no-op agent."""
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of process ``pid`` so far."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def measure(url: str, frame: str, size: tuple[int, int], steps: int, server_pid: int) -> tuple[np.ndarray, float,
+                                                                                                 float]:
+    """(milliseconds per step, rollout CPU ms per step, server CPU ms per step) of a remote no-op agent."""
     from evalapp.rollout.agents import make_spec
     from evalapp.rollout.runner import EpisodeSpec
     from evalapp.agents.remote import RemotePolicy
@@ -51,15 +60,17 @@ def measure(url: str, frame: str, size: tuple[int, int], steps: int) -> np.ndarr
     obs, info = env.reset()
     policy = RemotePolicy(spec)
     policy.reset([env], [EpisodeSpec("bench", "collect_wood", 0, 0, steps)])
-    times = []
+    times, cpu, served = [], 0.0, -_cpu_s(server_pid)
     rng = np.random.default_rng(0)
     for _ in range(steps):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         policy.act([obs], [env], [info])
         times.append((time.perf_counter() - t0) * 1000)
+        cpu += time.process_time() - c0
         obs, _, _, _, info = env.step({"forward": 1, "camera": [0.0, float(rng.normal(0, 5))]})
+    served += _cpu_s(server_pid)
     policy.close()
-    return np.array(times[10:])  # the first steps open the connection
+    return np.array(times[10:]), cpu / steps * 1000, served / steps * 1000  # the first steps open the connection
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -84,9 +95,11 @@ def main(argv: list[str] | None = None) -> dict:
         print(f"load average {os.getloadavg()[0]:.1f}; {args.steps} steps at {size[0]}x{size[1]}, no-op agent on "
               f"loopback")
         for frame in ("png", "raw"):
-            ms = measure(url, frame, size, args.steps)
-            out[frame] = {"p50": float(np.percentile(ms, 50)), "p95": float(np.percentile(ms, 95))}
-            print(f"frame {frame}: per-step overhead p50 {out[frame]['p50']:.1f} ms, p95 {out[frame]['p95']:.1f} ms")
+            ms, cpu, served = measure(url, frame, size, args.steps, server.pid)
+            out[frame] = {"p50": float(np.percentile(ms, 50)), "p95": float(np.percentile(ms, 95)), "cpu_ms": cpu,
+                          "server_cpu_ms": served}
+            print(f"frame {frame}: per-step overhead p50 {out[frame]['p50']:.1f} ms, p95 {out[frame]['p95']:.1f} ms; "
+                  f"CPU per step: rollout {cpu:.1f} ms, server {served:.1f} ms")
     finally:
         server.kill()
         server.wait()
