@@ -103,3 +103,23 @@ def test_the_jobs_worker_runs_a_job_on_ray(local_ray, make_instance):
     done = get_job(inst.db, job)
     assert done["status"] == "done", done
     assert sorted((r["agent"], r["episode"]) for r in rollout_rows(inst.db)) == [("scripted", 0), ("scripted", 1)]
+
+
+@pytest.mark.slow
+def test_on_ray_an_agent_that_fails_an_episode_fails_only_that_episode(local_ray, make_instance, tmp_path):
+    from evalapp.rollout.agents import make_spec, resolve_agents, save_agent
+    from evalapp.rollout.execute import run_rollout
+    from evalapp.rollout.video import parse_size
+
+    inst = make_instance(tmp_path / "ray")
+    root = Path(__file__).resolve().parents[2]
+    save_agent(inst.db, make_spec("badkey", "python", {"entry": "tests.rollout.agents.tiny_torch:make_bad",
+                                                       "reference": False}, base_dir=root))
+    summary = run_rollout(inst.db, inst.video_dir, inst.folder / "references",
+                          resolve_agents(inst.db, ["badkey", "noop"]), ["collect_dirt"], 1, 20, seed=3,
+                          size=parse_size(SIZE), backend="ray")
+    assert [m["agent"] for m in summary.made] == ["noop"]
+    assert [f["agent"] for f in summary.failed] == ["badkey"]
+    assert "step 3: unknown action key 'jumpp'" in summary.failed[0]["error"]
+    assert [r["agent"] for r in rollout_rows(inst.db)] == ["noop"]
+    assert store_files(inst.video_dir) == {r["path"] for r in rollout_rows(inst.db)}
