@@ -48,6 +48,7 @@ class Kind:
     batch_of: Callable[[dict], int] = lambda settings: 1  # episodes one unit steps in lockstep
     sees_reference: Callable[[dict], bool] = lambda settings: False  # whether its episodes need reference videos
     cannot_run: Optional[Callable[[Sequence[str]], Optional[str]]] = None  # tasks -> why not, checked at start
+    on_add: Optional[Callable[[dict], None]] = None  # settings -> raises AgentFailed; run by `evalapp agents add`
 
 
 def _check_groot(out: dict, say: Callable[[str], "AgentError"], base_dir: Optional[Path], check_files: bool) -> None:
@@ -92,6 +93,12 @@ def _check_python(out: dict, say: Callable[[str], "AgentError"], base_dir: Optio
     check_python_settings(out, say, base_dir, check_files)
 
 
+def _python_imports(settings: dict) -> None:
+    from ..agents.python_agent import load_entry
+
+    load_entry(settings["entry"], settings["path"])
+
+
 def _check_remote(out: dict, say: Callable[[str], "AgentError"], base_dir: Optional[Path], check_files: bool) -> None:
     from ..agents.remote import check_remote_settings
 
@@ -131,7 +138,7 @@ KIND: dict[str, Kind] = {
          "batch": ((int,), 1, "episodes stepped together through reset_batch/act_batch (1: reset/act)"),
          "reference": _REFERENCE},
         "evalapp.agents.python_agent:PythonPolicy", _check_python, lambda s: int(s.get("batch", 1)),
-        lambda s: bool(s.get("reference", True))),
+        lambda s: bool(s.get("reference", True)), on_add=_python_imports),
     "remote": Kind(
         "an agent served over HTTP/JSON (evalapp agent-serve, docs/rollout.md \"Remote agents\")",
         {"url": ((str,), None, "http://host:port of the agent server"),

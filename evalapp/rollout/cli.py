@@ -18,7 +18,7 @@ import click
 from ..agents.failures import AgentFailed
 from ..errors import EvalappError
 from ..names import DecimalNumber, WholeNumber
-from .agents import RUNNABLE, AgentError
+from .agents import KIND, RUNNABLE, AgentError
 
 
 BACKENDS = ["local", "embedded", "ray"]
@@ -189,7 +189,8 @@ def worker_cmd(ctx: click.Context, poll: float, once: bool, parent_pid: Optional
                              "--option hidden=64  |  evalapp agents add far --kind remote --url http://gpu1:8765  |  "
                              "evalapp agents add --file my_agents.toml")
 @click.argument("name", required=False)
-@click.option("--kind", type=click.Choice(list(RUNNABLE)), default=None)
+@click.option("--kind", type=click.Choice(list(RUNNABLE)), default=None,
+              help="What acts: " + "; ".join(f"{k}: {KIND[k].about}" for k in RUNNABLE) + ".")
 @click.option("--checkpoint", type=click.Path(dir_okay=False, path_type=Path), default=None, help="groot: checkpoint file.")
 @click.option("--cond-scale", type=DecimalNumber(0, 100), default=None, help="groot: condition scale lambda (default 1.5; 0 = off).")
 @click.option("--temperature", type=DecimalNumber(0, 100, lo_open=True), default=None, help="groot: sampling temperature.")
@@ -217,7 +218,6 @@ def agents_add_cmd(ctx: click.Context, name: Optional[str], kind: Optional[str],
 
     A python agent's entry is imported now (a missing module or factory is an error here, not in the rollout);
     its folder (the current one) is stored, so a worker started elsewhere imports the same code."""
-    from ..agents.python_agent import load_entry
     from .agents import load_agent_file, make_spec, save_agent
 
     db, _, _ = _ctx_parts(ctx)
@@ -235,11 +235,12 @@ def agents_add_cmd(ctx: click.Context, name: Optional[str], kind: Optional[str],
         settings.update(dict(extra))
         specs = [make_spec(name, kind, settings, where="evalapp agents add", base_dir=Path.cwd())]
     for spec in specs:
-        if spec.kind == "python":
-            try:
-                load_entry(spec.settings["entry"], spec.settings["path"])
-            except AgentFailed as e:
-                raise AgentError(f"agent {spec.name!r}: {e}") from None
+        on_add = KIND[spec.kind].on_add
+        try:
+            if on_add is not None:
+                on_add(spec.settings)
+        except AgentFailed as e:
+            raise AgentError(f"agent {spec.name!r}: {e}") from None
         save_agent(db, spec, replace=replace)
         click.echo(f"agent {spec.name!r}: kind {spec.kind}, settings {spec.settings}")
 
