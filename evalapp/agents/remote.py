@@ -70,7 +70,7 @@ class RemoteClient:
         where = f"step {step}: {self.url}" if step is not None else f"{route.strip('/')}: {self.url}"
         data = dumps(body)
         tries = 1 + (self.retries if retries is None else retries)
-        why = ""
+        whys: list[str] = []  # each try's trouble, in order: "closed mid-answer, then connection refused"
         for attempt in range(tries):
             if attempt:
                 time.sleep(min(0.1 * 2 ** (attempt - 1), 2.0))
@@ -78,13 +78,13 @@ class RemoteClient:
                 r = self.http.post(self.url + route, data=data, timeout=self.timeout,
                                    headers={"Content-Type": "application/json"})
             except requests.Timeout:
-                why = f"no answer within {self.timeout:g} s"
+                whys.append(f"no answer within {self.timeout:g} s")
                 continue
             except requests.ConnectionError as e:
-                why = _why(e)
+                whys.append(_why(e))
                 continue
             if r.status_code in RETRY_STATUS:
-                why = f"HTTP {r.status_code}"
+                whys.append(f"HTTP {r.status_code}")
                 continue
             try:
                 got = r.json()
@@ -96,7 +96,8 @@ class RemoteClient:
             if not isinstance(got, dict):
                 raise AgentFailed(f"{where}: the answer is not a JSON object: {r.text[:120]!r}")
             return got
-        raise AgentFailed(f"{where}: {why} ({tries} tr{'ies' if tries > 1 else 'y'})")
+        said = ", then ".join(w for i, w in enumerate(whys) if w not in whys[:i])
+        raise AgentFailed(f"{where}: {said} ({tries} tr{'ies' if tries > 1 else 'y'})")
 
     def close(self) -> None:
         self.http.close()
