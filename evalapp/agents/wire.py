@@ -59,7 +59,10 @@ def dumps(body: dict) -> bytes:
 def encode_frame(pov: np.ndarray, encoding: str = "png") -> dict:
     """An (H, W, 3) uint8 RGB frame as the protocol's frame object."""
     if encoding == "png":
-        ok, buf = cv2.imencode(".png", cv2.cvtColor(pov, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_PNG_COMPRESSION, 1])
+        # zlib level 1 with run-length matching: the world's flat-shaded frames compress about as well (85 KB at
+        # 640x360) for a quarter less CPU than level 1's default strategy
+        ok, buf = cv2.imencode(".png", cv2.cvtColor(pov, cv2.COLOR_RGB2BGR),
+                               [cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_STRATEGY, cv2.IMWRITE_PNG_STRATEGY_RLE])
         data = buf.tobytes()
     elif encoding == "raw":
         data = np.ascontiguousarray(pov, dtype=np.uint8).tobytes()
