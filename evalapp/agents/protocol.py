@@ -23,7 +23,7 @@ unknown key, a button other than 0/1 or a bad camera fails that episode with a m
 and agents go on; nothing of a failed episode is kept.
 
 An agent that steps several episodes at once as one batch defines :class:`BatchAgent`'s two methods as well and
-is added with ``--set batch=B``: the rollout then calls ``reset_batch`` with B tasks and references and
+is added with ``--batch B``: the rollout then calls ``reset_batch`` with B tasks and references and
 ``act_batch`` with B observations, in the same order, and expects B actions back. After one of the B episodes
 fails, its last observation keeps coming (so the batch keeps its shape) and its actions are ignored.
 """
