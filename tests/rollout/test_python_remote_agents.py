@@ -314,3 +314,34 @@ def test_the_kind_table_is_the_one_list_of_kinds():
     mine = make_spec("mine", "python", {"entry": f"{TINY}:make_batch", "batch": 4}, base_dir=ROOT)
     assert (mine.batch, mine.settings["path"], mine.settings["options"]) == (4, str(ROOT), {})
     assert make_spec("other", "python", {"entry": f"{TINY}:make"}).settings["options"] is not mine.settings["options"]
+
+
+def test_a_python_agent_from_a_researchers_own_folder_by_a_settings_file(inst, tmp_path):
+    folder, db = inst
+    mine = tmp_path / "my-research"
+    mine.mkdir()
+    (mine / "walker_policy.py").write_text(
+        "class Walker:\n"
+        "    def __init__(self, turn):\n"
+        "        self.turn = turn\n"
+        "    def reset(self, task, reference):\n"
+        "        self.task = task\n"
+        "    def act(self, observation):\n"
+        "        return {'forward': 1, 'camera': [0.0, self.turn]}\n"
+        "def make(turn=0.0):\n"
+        "    return Walker(turn)\n")
+    (mine / "agents.toml").write_text('[[agents]]\nname = "walker"\nkind = "python"\nentry = "walker_policy:make"\n'
+                                      'reference = false\noptions = { turn = 2.5 }\n')
+    r = _add(folder, "--file", str(mine / "agents.toml"))
+    assert r.exit_code == 0, r.output
+    from evalapp.rollout.agents import get_agent
+
+    assert get_agent(db, "walker").settings["path"] == str(mine.resolve())  # the file's folder, not the cwd
+    r = evalapp(folder, "rollout", "--agents", "walker", "--tasks", "collect_dirt", "--episodes", "1", "--steps", "10",
+                "--size", SIZE, "--quiet")
+    assert r.exit_code == 0, r.output
+    from evalapp.store.video_actions import trajectory_of
+
+    (row,) = rollout_rows(db)
+    steps = trajectory_of(db, row["id"]).actions
+    assert len(steps) == 10 and all(s.get("forward") == 1 and s["camera"] == [0.0, 2.5] for s in steps), steps[:2]
