@@ -47,6 +47,8 @@ LAZY_COMMANDS = {
     "evaluate-agents": ("evalapp.rollout.evaluate_cli", "evaluate_cmd", "Goal-following matrix, programmatic "
                         "tournament (Elo with VPT(bc) = 1500), condition-scale sweep, goal space and goal composition "
                         "of the bundled agents, in shared-start worlds no training episode used."),
+    "agent-serve": ("evalapp.cli.agent_serve", "agent_serve_cmd", "Serve the Python agent ENTRY (package.module:factory) "
+                    "over HTTP/JSON, for `--kind remote` agents."),
 }
 
 
