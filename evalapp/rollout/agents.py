@@ -25,12 +25,13 @@ import copy
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Optional, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Optional, Sequence
 
 from ..errors import InvalidInput
-from ..store.catalog import AgentConflict, agent_names, agent_settings, agents_with_settings, save_agent_settings
-from ..store.db import Database
 from ..suggest import did_you_mean
+
+if TYPE_CHECKING:  # the store (SQLAlchemy) is imported by the functions that use it: `evalapp --help` lists
+    from ..store.db import Database  # `agents add`'s kinds from this table without loading it
 
 Setting = tuple[tuple[type, ...], Any, str]  # (accepted types, default, why)
 
@@ -301,6 +302,8 @@ def save_agent(db: Database, spec: AgentSpec, replace: bool = False) -> int:
     An existing agent of another kind (e.g. an imported one with videos) is never silently turned into
     something else: that is an error unless ``replace``.
     """
+    from ..store.catalog import AgentConflict, save_agent_settings
+
     try:
         return save_agent_settings(db, spec.name, spec.kind, dict(spec.settings), replace=replace)
     except AgentConflict as e:
@@ -312,6 +315,8 @@ def get_agent(db: Database, name: str, register: bool = True) -> AgentSpec:
     ``scripted``, ``random``, ``noop``; stored on first use unless ``register`` is False: a check must not write).
     Unknown names get a "did you mean"; the settings are re-validated (a checkpoint that went missing since is a
     clear error)."""
+    from ..store.catalog import agent_names, agent_settings
+
     row = agent_settings(db, name)
     if row is None:
         names = agent_names(db)
@@ -345,6 +350,8 @@ def resolve_agents(db: Database, names: list[str], register: bool = True) -> lis
 
 def list_runnable(db: Database) -> list[AgentSpec]:
     """Built-ins first, then stored runnable agents (for the web form)."""
+    from ..store.catalog import agents_with_settings
+
     rows = agents_with_settings(db)
     out = {n: AgentSpec(n, k, {}) for n, k in BUILTIN.items()}
     for name, kind, settings in rows:
