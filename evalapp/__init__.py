@@ -11,6 +11,16 @@ from typing import Any, Mapping, Optional
 from flask import Flask
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
+PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def asset_folder(name: str) -> Path:
+    """``templates`` or ``static``: the copy an installed wheel carries inside the package (``evalapp/templates``,
+    ``evalapp/static``: pyproject.toml's force-include), else the clone's top-level folder (checkouts and editable
+    installs). The package's own copy first: beside an installed package, ``site-packages/templates`` could be
+    anyone's."""
+    inside = PACKAGE_DIR / name
+    return inside if inside.is_dir() else PROJECT_ROOT / name
 
 
 def create_app(test_config: Optional[Mapping[str, Any]] = None) -> Flask:
@@ -21,8 +31,8 @@ def create_app(test_config: Optional[Mapping[str, Any]] = None) -> Flask:
     app = Flask(
         __name__,
         instance_path=str(folder),
-        template_folder=str(PROJECT_ROOT / "templates"),
-        static_folder=str(PROJECT_ROOT / "static"),
+        template_folder=str(asset_folder("templates")),
+        static_folder=str(asset_folder("static")),
     )
     app.config.update(config.default_config(folder))
     if test_config is not None:
