@@ -34,7 +34,8 @@ from ..store import studies as study_rows
 from ..store.db import Database
 from ..store.studies import StudyRow
 from .cache import LeftCounts, SeenPairs, ServingCache, serving_cache
-from .candidates import Candidates, candidates
+from .candidates import Candidates, candidates, serving_report
+from .lengths import served_frames
 from .schedulers import HistoryScheduler, PairChoice, PairContext, Scheduler, get_scheduler
 
 __all__ = ["ServedPair", "NoStudy", "next_assignment", "warm_up", "count_judgments"]
@@ -208,6 +209,14 @@ class _Request:
     done: int
 
 
+def _pair_frames(cands: Candidates, task_id: str, a: int, b: int) -> Optional[int]:
+    """The length both videos are served at under the task's length rule (None: each as stored)."""
+    fa, fb = cands.frames_of.get(a), cands.frames_of.get(b)
+    if fa is None or fb is None:  # a gold pair's video outside the study's current videos
+        return None
+    return served_frames(cands.rules.get(task_id, "pad"), fa, fb)
+
+
 def _store_pair(req: _Request, repeat_of: Optional[int], choice: PairChoice) -> Optional[ServedPair]:
     """Write the chosen pair as a new assignment (or re-serve a pending one); None: it clashed, choose again."""
     st, annotator_id, ctx = req.study, req.annotator_id, req.ctx
@@ -237,7 +246,7 @@ def _store_pair(req: _Request, repeat_of: Optional[int], choice: PairChoice) -> 
         new_id = sql.insert_assignment(
             conn, study_id=st.id, annotator_id=annotator_id, task_id=choice.task_id, repeat_of_id=repeat_of,
             left_video_id=a, right_video_id=b, left_token=left_token, right_token=right_token,
-            created_at=req.now, expires_at=expires)
+            created_at=req.now, expires_at=expires, frames=_pair_frames(req.cands, choice.task_id, a, b))
     _remember_seen(req.cache, annotator_id, st.id, a, b)
     return _served(sql.PendingRow(new_id, choice.task_id, left_token, right_token, expires), req.cands.tasks, st,
                    req.done)
@@ -274,6 +283,13 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
             return served
         special = None
     return None
+
+
+def why_nothing(db: Database, study: Optional[str] = None) -> str:
+    """For an admin's empty judging page: why the study serves no pair, with numbers ("" where it can serve pairs,
+    so the annotator has simply seen them all)."""
+    with sql.reader(db) as conn:
+        return serving_report(conn, find_study(db, conn, study))["message"]
 
 
 def warm_up(db: Database) -> list[str]:

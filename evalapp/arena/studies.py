@@ -17,16 +17,19 @@ from ..store.db import Database
 from ..store.studies import StudyRow
 from ..suggest import close_matches
 from .crowd_settings import CROWD_DEFAULTS, CROWD_FIELDS, CrowdSettingError, check_crowd_fields, crowd_dict
+from ..store import judging as judging_sql
+from .candidates import serving_report
+from .lengths import DEFAULT_RULE, LengthRuleError, describe_rules, parse_length_rules
 from .schedulers import scheduler_names
 
 __all__ = ["FIELDS", "StudyError", "StudyExists", "NoSuchStudy", "study_dict", "create_study", "update_study",
-           "get_study", "list_studies"]
+           "get_study", "list_studies", "serving_status"]
 
 # the fields a study may be created or updated with (anything else is a programming error)
 FIELDS = ("agents", "tasks", "scheduler", "allow_ties", "ask_levels", "repeat_fraction", "gold_fraction",
-          "active") + CROWD_FIELDS
+          "active", "length_rules") + CROWD_FIELDS
 DEFAULTS = {"agents": None, "tasks": None, "allow_ties": False, "ask_levels": False, "scheduler": "uniform",
-            "repeat_fraction": 0.0, "gold_fraction": 0.0, "active": True, **CROWD_DEFAULTS}
+            "repeat_fraction": 0.0, "gold_fraction": 0.0, "active": True, "length_rules": None, **CROWD_DEFAULTS}
 
 
 class StudyError(errors.InvalidInput, ValueError):
@@ -121,6 +124,12 @@ def _checked(db: Database, current: dict[str, Any], fields: dict[str, Any]) -> d
             raise StudyError(f"scheduler: {name!r} is not a scheduler (one of {', '.join(known)})."
                              f"{_hint(name, known)}")
         out["scheduler"] = name
+    if "length_rules" in fields:
+        try:
+            out["length_rules"] = parse_length_rules(fields["length_rules"],
+                                                     [t for t, _ in rows.task_ids_and_groups(db)])
+        except LengthRuleError as e:
+            raise StudyError(str(e)) from None
     for flag in ("allow_ties", "ask_levels", "active"):
         if flag in fields:
             out[flag] = bool(fields[flag])
@@ -142,6 +151,7 @@ def study_dict(st: StudyRow) -> dict[str, Any]:
     return {"id": st.id, "name": st.name, "agents": st.agents, "tasks": st.tasks, "scheduler": st.scheduler,
             "allow_ties": st.allow_ties, "ask_levels": st.ask_levels, "repeat_fraction": st.repeat_fraction,
             "gold_fraction": st.gold_fraction or 0.0, "active": st.active,
+            "length_rules": dict(st.length_rules or {"*": DEFAULT_RULE}), "length": describe_rules(st.length_rules),
             "created_at": st.created_at.isoformat() if st.created_at else None, **crowd_dict(st)}
 
 
@@ -190,6 +200,20 @@ def get_study(db: Database, name: str) -> dict[str, Any]:
     return study_dict(_find(db, name))
 
 
-def list_studies(db: Database) -> list[dict[str, Any]]:
-    """Every study as :func:`study_dict`, oldest first."""
-    return [study_dict(st) for st in rows.all_studies(db)]
+def list_studies(db: Database, serving: bool = False) -> list[dict[str, Any]]:
+    """Every study as :func:`study_dict`, oldest first; with ``serving``, each with what it can serve and why not
+    (:func:`evalapp.arena.candidates.serving_report`) under ``"serving"``."""
+    out = []
+    for st in rows.all_studies(db):
+        d = study_dict(st)
+        if serving:
+            d["serving"] = serving_status(db, st)
+        out.append(d)
+    return out
+
+
+def serving_status(db: Database, study: str | StudyRow) -> dict[str, Any]:
+    """What the study can serve and why not where it cannot (see :func:`~evalapp.arena.candidates.serving_report`)."""
+    st = _find(db, study) if isinstance(study, str) else study
+    with judging_sql.reader(db) as conn:
+        return serving_report(conn, st)

@@ -9,6 +9,7 @@ from typing import Optional
 from ..clock import as_utc
 from ..store import judging as sql
 from ..store.db import Database
+from ..store.fitted import fitted_video
 from ..store.videos import video_path
 from .cache import serving_cache
 
@@ -47,7 +48,10 @@ def video_for_token(db: Database, token: str, annotator_id: Optional[int], video
         found = sql.video_file(conn, a.left_video_id if side == "left" else a.right_video_id)
     if found is None:
         return None
-    sha, rel = found
-    vf = VideoFile((Path(video_dir) / rel) if rel else video_path(video_dir, sha), side, as_utc(a.created_at))
+    sha, rel, frames = found
+    path = (Path(video_dir) / rel) if rel else video_path(video_dir, sha)
+    if a.frames is not None and a.frames != frames and path.is_file():  # padded or trimmed to the pair's length
+        path = fitted_video(video_dir, sha, path, a.frames)
+    vf = VideoFile(path, side, as_utc(a.created_at))
     tokens.put(token, (a.annotator_id, vf))
     return vf

@@ -8,30 +8,35 @@ import click
 from ..names import DecimalNumber
 from .instance import _db, echo_rows, echo_table
 
-STUDY_COLUMNS = ["name", "open", "agents", "tasks", "scheduler", "ties", "levels", "repeats", "gold", "public",
-                 "quota", "cap", "watch"]
+STUDY_COLUMNS = ["name", "open", "agents", "tasks", "length", "scheduler", "ties", "levels", "repeats", "gold",
+                 "public", "quota", "cap", "watch"]
 
 
 def _study_row(d: dict) -> dict:
     return {"name": d["name"], "open": "yes" if d["active"] else "no",
             "agents": ",".join(d["agents"]) if d["agents"] is not None else "all",
-            "tasks": f"{len(d['tasks'])} tasks" if d["tasks"] is not None else "all", "scheduler": d["scheduler"],
+            "tasks": f"{len(d['tasks'])} tasks" if d["tasks"] is not None else "all", "length": d["length"],
+            "scheduler": d["scheduler"],
             "ties": "allowed" if d["allow_ties"] else "forced", "levels": "asked" if d["ask_levels"] else "",
             "repeats": f"{d['repeat_fraction']:g}", "gold": f"{d['gold_fraction']:g}",
             "public": "yes" if d["public"] else "no", "quota": d["quota"] or "", "cap": d["daily_cap"] or "",
-            "watch": d["min_watch"]}
+            "watch": d["min_watch"],
+            "serves": "" if "serving" not in d else (f"{d['serving']['tasks']} task"
+                                                       f"{'' if d['serving']['tasks'] == 1 else 's'}"
+                                                       if d["serving"]["tasks"] else "nothing")}
 
 
 def _study_fields(agents: Optional[str], tasks: Optional[str], scheduler: Optional[str], ties: Optional[bool],
                   levels: Optional[bool], repeat_fraction: Optional[float], gold_fraction: Optional[float],
-                  is_open: Optional[bool], **crowd: Any) -> dict:
+                  is_open: Optional[bool], length: Optional[str] = None, **crowd: Any) -> dict:
     """The options given (None = not given); ``all`` for agents or tasks means every one."""
     fields: dict[str, Any] = {k: v for k, v in crowd.items() if v is not None}
     for key, v in (("agents", agents), ("tasks", tasks)):
         if v is not None:
             fields[key] = None if v.strip().lower() == "all" else v
     for key, v in (("scheduler", scheduler), ("allow_ties", ties), ("ask_levels", levels),
-                   ("repeat_fraction", repeat_fraction), ("gold_fraction", gold_fraction), ("active", is_open)):
+                   ("repeat_fraction", repeat_fraction), ("gold_fraction", gold_fraction), ("active", is_open),
+                   ("length_rules", length)):
         if v is not None:
             fields[key] = v
     return fields
@@ -42,6 +47,10 @@ def _study_options(f: Callable) -> Callable:
         click.option("--agents", default=None, help="Comma-separated agent names, or 'all' (default: all)."),
         click.option("--tasks", default=None, help="Comma-separated task ids and/or group:NAME (e.g. group:build), or 'all'."),
         click.option("--scheduler", default=None, help="uniform (the paper's), balanced or active."),
+        click.option("--length", default=None,
+                     help="Videos of different lengths: pad (default: the shorter holds its last frame, marked "
+                          "'episode ended'), trim (both at the shorter's length) or equal (only the judged length); "
+                          "per task: pad,collect_wood=trim."),
         click.option("--ties/--no-ties", "ties", default=None, help="Allow ties (default: forced choice, as the paper)."),
         click.option("--levels/--no-levels", "levels", default=None, help="Also ask the rubric level each video reached."),
         click.option("--repeat-fraction", type=DecimalNumber(0, 1), default=None, help="Share of pairs re-served (sides swapped) to measure agreement."),
@@ -84,7 +93,12 @@ def study_list_cmd(ctx: click.Context, fmt: str) -> None:
     """List the studies (annotators judge the first open one unless their link names another)."""
     from ..arena.studies import list_studies
 
-    echo_rows(list_studies(_db(ctx)), fmt, STUDY_COLUMNS, _study_row)
+    studies = list_studies(_db(ctx), serving=True)
+    echo_rows(studies, fmt, STUDY_COLUMNS + ["serves"], _study_row)
+    if fmt == "table":
+        for d in studies:
+            if d["serving"]["gaps"] or not d["serving"]["tasks"]:
+                click.echo(f"{d['name']}: {d['serving']['message']}")
 
 
 @study_group.command("create", epilog="Example: evalapp study create build-active --agents GROOT,STEVE-1,VPT(bc) "

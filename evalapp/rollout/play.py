@@ -104,19 +104,20 @@ class PlaySession:
     """One episode being played. ``state``: running | finishing | finished | discarded | failed."""
 
     def __init__(self, registry: PlayRegistry, user_id: int, user_name: str, task: str, episode: int,
-                 base_seed: int, mode: str):
+                 base_seed: int, mode: str, steps: Optional[int] = None):
         from ..sim.env import make_env
         from ..sim.tasks import TASKS
 
         s = registry.settings
         self.registry, self.settings = registry, s
+        self.steps = int(steps or s.steps)  # the episode's length unless Finish comes first
         self.id = secrets.token_urlsafe(12)
         self.tab = secrets.token_urlsafe(12)
         self.user_id, self.user_name = user_id, user_name
         self.task, self.episode, self.base_seed, self.mode = task, episode, base_seed, mode
         self.seed = world_seed(base_seed, task, episode)
         self.rubric = tuple(TASKS[task].rubric)
-        self.env = make_env(task, seed=self.seed, render_size=tuple(s.size), max_steps=s.steps)
+        self.env = make_env(task, seed=self.seed, render_size=tuple(s.size), max_steps=self.steps)
         obs, info = self.env.reset()
         self.start_pos = [float(x) for x in self.env.player.pos]
         self.input = LatestInput()
@@ -176,7 +177,7 @@ class PlaySession:
                     self._stop.wait(next_t - now)
                     continue
                 self._step_once()
-                if self.env.steps >= self.settings.steps:
+                if self.env.steps >= self.steps:
                     threading.Thread(target=self._complete_quietly, daemon=True).start()
                     return
                 next_t += period
@@ -236,7 +237,7 @@ class PlaySession:
     def status(self) -> dict:
         return {"session": self.id, "task": self.task, "episode": self.episode, "seed": self.seed, "mode": self.mode,
                 "state": self.state, "message": self.message, "paused": self.paused, "step": self.step,
-                "steps": self.settings.steps, "seconds_left": round((self.settings.steps - self.step) / FPS, 2),
+                "steps": self.steps, "seconds_left": round((self.steps - self.step) / FPS, 2),
                 "level": self.level, "max_level": self.max_level, "level_name": self.rubric[self.level],
                 "success": self.success, "input_seq": self.shown_seq, "hotbar": self.hotbar,
                 "screen": self.screen, "position": self.position,
@@ -351,7 +352,7 @@ class PlayRegistry:
         self._cleaned = False
 
     def start(self, user_id: int, user_name: str, task: str, episode: int, base_seed: int = 0,
-              mode: str = "video") -> PlaySession:
+              mode: str = "video", steps: Optional[int] = None) -> PlaySession:
         check_task(task)
         if mode not in MODES:
             raise InvalidInput(f"mode must be one of {', '.join(MODES)}, got {str(mode)[:40]!r}")
@@ -369,7 +370,7 @@ class PlayRegistry:
                 self._cleaned = True
             self._starting.add(user_id)
         try:  # making the world takes a while: other players' requests do not wait for it
-            s = PlaySession(self, user_id, user_name, task, episode, base_seed, mode)
+            s = PlaySession(self, user_id, user_name, task, episode, base_seed, mode, steps)
             with self._lock:
                 self._sessions[s.id] = s
             return s

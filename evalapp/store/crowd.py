@@ -20,6 +20,7 @@ from .annotators import hash_token
 from .db import Database
 from .judging import reader
 from .models import Annotator, Assignment, Judgment, Participant, Study, Video
+from .video_format import SERVING
 
 __all__ = ["ParticipantRow", "VoteRules", "participant_of", "find_participant", "add_participant", "mark",
            "study_done", "done_since", "vote_rules", "participants_of_study"]
@@ -71,7 +72,7 @@ _Q_DONE_SINCE = select(func.count(Judgment.id)).where(
 _LV, _RV = Video.__table__.alias("lv"), Video.__table__.alias("rv")
 _Q_RULES = (select(Study.id, Study.quota, Study.daily_cap, Study.min_watch_s, Study.min_watch_share,
                    Study.allow_both_bad, Study.criteria, Study.ask_reason, Assignment.created_at,
-                   _LV.c.duration_s, _RV.c.duration_s)
+                   _LV.c.duration_s, _RV.c.duration_s, Assignment.frames)
             .join(Study, Study.id == Assignment.study_id)
             .join(_LV, _LV.c.id == Assignment.left_video_id).join(_RV, _RV.c.id == Assignment.right_video_id)
             .where(Assignment.id == bindparam("assignment")))
@@ -135,8 +136,10 @@ def vote_rules(conn: Connection, assignment_id: int) -> Optional[VoteRules]:
     r = conn.execute(_Q_RULES, {"assignment": assignment_id}).first()
     if r is None:
         return None
-    return VoteRules(r[0], r[1], r[2], r[3], r[4], bool(r[5]), r[6], bool(r[7]), as_utc(r[8]), float(r[9] or 0),
-                     float(r[10] or 0))
+    # a pair trimmed to a length is watched to that length; a padded side's held frames need no watching
+    served = r[11] / SERVING.fps if r[11] else float("inf")
+    return VoteRules(r[0], r[1], r[2], r[3], r[4], bool(r[5]), r[6], bool(r[7]), as_utc(r[8]),
+                     min(float(r[9] or 0), served), min(float(r[10] or 0), served))
 
 
 def participants_of_study(db: Database, study_id: int) -> list[ParticipantRow]:

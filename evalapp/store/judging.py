@@ -118,6 +118,7 @@ class TokenRow(NamedTuple):
     left_video_id: int
     right_video_id: int
     created_at: datetime
+    frames: Optional[int] = None  # the length both videos are served at (None: each as stored)
 
 
 # --------------------------------------------------------------------------- prepared statements
@@ -212,9 +213,9 @@ _Q_SUBMIT = (
     .where(Assignment.id == bindparam("assignment"))
 )
 _Q_BY_TOKEN = select(Assignment.annotator_id, Assignment.left_token, Assignment.left_video_id,
-                     Assignment.right_video_id, Assignment.created_at).where(
+                     Assignment.right_video_id, Assignment.created_at, Assignment.frames).where(
     or_(Assignment.left_token == bindparam("token"), Assignment.right_token == bindparam("token")))
-_Q_VIDEO_FILE = select(Video.sha256, Video.path).where(Video.id == bindparam("video"))
+_Q_VIDEO_FILE = select(Video.sha256, Video.path, Video.frames).where(Video.id == bindparam("video"))
 _Q_JUDGMENT_STAMP = select(
     select(func.count(Judgment.id)).scalar_subquery(), select(func.max(Judgment.id)).scalar_subquery(),
     select(func.count(Annotator.id)).where(Annotator.excluded.is_(True)).scalar_subquery(),
@@ -245,6 +246,15 @@ def judgeable_videos(conn: Connection, agents: Optional[list[str]], tasks: Optio
     if tasks is not None:
         q = q.where(Video.task_id.in_(list(tasks)))
     return [VideoRow(*r) for r in conn.execute(q.order_by(Video.id))]
+
+
+def usual_frames(db: Database, task_id: str, fmt: str) -> Optional[int]:
+    """The length most of the task's videos in format ``fmt`` have (the longer on a tie); None without videos."""
+    q = (select(Video.frames, func.count(Video.id)).where(Video.task_id == task_id, Video.format == fmt)
+         .group_by(Video.frames))
+    with db.connect() as conn:
+        counts = [(int(n), int(f)) for f, n in conn.execute(q) if f]
+    return max(counts)[1] if counts else None
 
 
 def task_rows(conn: Connection) -> list[TaskRow]:
@@ -372,7 +382,7 @@ def token_row(conn: Connection, token: str) -> Optional[TokenRow]:
     return None if row is None else TokenRow(*row)
 
 
-def video_file(conn: Connection, video_id: int) -> Optional[tuple[str, str]]:
-    """(sha256, path under the video store) of a video."""
+def video_file(conn: Connection, video_id: int) -> Optional[tuple[str, str, int]]:
+    """(sha256, path under the video store, frames) of a video."""
     row = conn.execute(_Q_VIDEO_FILE, {"video": video_id}).first()
-    return None if row is None else (row[0], row[1])
+    return None if row is None else (row[0], row[1], int(row[2] or 0))

@@ -135,6 +135,8 @@ class Study(Base):
     allow_both_bad: Mapped[bool] = mapped_column(Boolean, default=False, server_default="0")
     criteria: Mapped[Optional[list[Any]]] = mapped_column(JSON, nullable=True)  # questions answered left/right/same
     ask_reason: Mapped[bool] = mapped_column(Boolean, default=False, server_default="0")
+    # videos of different lengths (``evalapp.arena.lengths``): {"*": rule, task id: rule}, None = pad everywhere
+    length_rules: Mapped[Optional[dict[str, Any]]] = mapped_column(JSON, nullable=True)
 
 
 class Participant(Base):
@@ -206,6 +208,8 @@ class Assignment(Base):
     repeat_of_id: Mapped[Optional[int]] = mapped_column(ForeignKey("assignment.id"), nullable=True, index=True)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
     expires_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+    # the length both videos are served at when one is padded or trimmed to it (None: each as stored)
+    frames: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)
 
     left_video: Mapped[Video] = relationship(foreign_keys=[left_video_id])
     right_video: Mapped[Video] = relationship(foreign_keys=[right_video_id])

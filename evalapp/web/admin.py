@@ -18,6 +18,7 @@ from ..arena import exports, leaderboards, studies
 from ..arena.cache import Bounded
 from ..arena.overview import catalog_overview
 from ..arena.quality import GoldPairError, add_gold_pair, annotator_quality, set_quality_fractions
+from ..arena.lengths import RULES as LENGTH_RULES
 from ..arena.schedulers import scheduler_names
 from ..arena.video_list import PAGE_SIZE, video_listing
 from ..names import whole_number
@@ -198,7 +199,8 @@ def _study_form() -> dict[str, Any]:
     return {"agents": agents or None, "tasks": (f.get("tasks") or "").strip() or None,
             "scheduler": (f.get("scheduler") or "uniform").strip(), "allow_ties": f.get("allow_ties") == "on",
             "ask_levels": f.get("ask_levels") == "on", "repeat_fraction": (f.get("repeat_fraction") or "0").strip(),
-            "gold_fraction": (f.get("gold_fraction") or "0").strip(), **_crowd_form(f)}
+            "gold_fraction": (f.get("gold_fraction") or "0").strip(),
+            "length_rules": (f.get("length_rules") or "").strip() or None, **_crowd_form(f)}
 
 
 def _crowd_form(f: Any) -> dict[str, Any]:
@@ -216,9 +218,10 @@ def _study_page(study: Optional[dict], error: Optional[str] = None, status: int 
                 notice: Optional[str] = None):
     overview = catalog_overview(get_db())
     groups = sorted({t["group"] for t in overview["tasks"]})
+    serving = studies.serving_status(get_db(), study["name"]) if study else None
     return render_template("admin/study.html", study=study, form=form or study, agents=overview["agents"],
                            groups=groups, tasks=overview["tasks"], schedulers=scheduler_names(), error=error,
-                           notice=notice), status
+                           notice=notice, serving=serving, length_rules=LENGTH_RULES), status
 
 
 @bp.get("/admin/studies/new")
@@ -226,7 +229,7 @@ def _study_page(study: Optional[dict], error: Optional[str] = None, status: int 
 def new_study() -> ResponseReturnValue:
     return _study_page(None, form={"agents": None, "tasks": None, "scheduler": "uniform", "allow_ties": False,
                                    "ask_levels": False, "repeat_fraction": 0.0, "gold_fraction": 0.0,
-                                   "participant_params": None})
+                                   "participant_params": None, "length": "pad"})
 
 
 @bp.post("/admin/studies")

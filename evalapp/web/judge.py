@@ -88,8 +88,10 @@ def api_next() -> ResponseReturnValue:
                         "completion": g.completion, "message": g.capped or "You have finished this study. Thank you!"})
     p = serving.next_assignment(db, user.id, ttl_s=float(current_app.config["ASSIGNMENT_TTL_S"]), study=g.study)
     if p is None:
+        message = "There are no more pairs for you to judge right now. Thank you!"
+        why = serving.why_nothing(db, g.study) if user.is_admin else ""
         return jsonify({"assignment": None, "done": serving.count_judgments(db, user.id),
-                        "message": "There are no more pairs for you to judge right now. Thank you!"})
+                        "message": f"{message} {why}" if why else message})
     out = _served_json(p)
     if g.progress is not None:
         out["done"], out["progress"] = g.progress["done"], g.progress

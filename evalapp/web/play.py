@@ -52,13 +52,30 @@ def registry() -> PlayRegistry:
             if reg is None:
                 c = current_app.config
                 settings = PlaySettings(size=parse_size(c.get("PLAY_SIZE", "640x360")),
-                                        steps=int(c.get("PLAY_STEPS", 600)),
+                                        steps=int(c.get("PLAY_STEPS") or 600),
                                         pause_s=float(c.get("PLAY_PAUSE_S", 2.0)),
                                         abandon_s=float(c.get("PLAY_ABANDON_S", 900.0)),
                                         max_sessions=int(c.get("PLAY_MAX_SESSIONS", 4)))
                 reg = PlayRegistry(get_db(), c["VIDEO_DIR"], References(references_dir(c)), settings)
                 current_app.extensions[EXTENSION] = reg
     return reg
+
+
+def episode_steps(task: str, mode: str = "video") -> tuple[int, str]:
+    """How many steps an episode of ``task`` records, and why: the length most of the task's videos in the instance
+    have (so the HUMAN video is judged beside theirs without padding), else the default (``PLAY_STEPS``, 600). A
+    ``PLAY_STEPS`` set in the configuration, or a reference video (GROOT's 128-frame goal is cut from it), takes
+    the configured length."""
+    from ..store.judging import usual_frames
+    from ..store.video_format import SERVING
+
+    steps = registry().settings.steps
+    if mode == "video" and not current_app.config.get("PLAY_STEPS"):
+        usual = usual_frames(get_db(), task, SERVING.key)
+        if usual:
+            return usual, f"the length most of the {task} videos here have ({usual} frames)"
+        return steps, f"no {task} video is stored yet, so the default length"
+    return steps, "the configured length"
 
 
 def _player() -> User:
@@ -97,6 +114,12 @@ def _session(sid: str) -> PlaySession:
     return registry().get(sid, _player().id)
 
 
+def _known_tasks() -> set[str]:
+    from ..sim.tasks import TASKS
+
+    return set(TASKS)
+
+
 @bp.get("/play")
 @login_required
 def page() -> ResponseReturnValue:
@@ -116,8 +139,9 @@ def page() -> ResponseReturnValue:
         from ..store.play_permissions import players
 
         people = players(get_db())
+    steps, steps_why = episode_steps(task) if task else (registry().settings.steps, "")
     return render_template("play.html", task=task, spec=spec, episode=episode, base=base, tasks=tasks,
-                           settings=registry().settings, people=people)
+                           settings=registry().settings, people=people, steps=steps, steps_why=steps_why)
 
 
 @bp.post("/play/permissions")
@@ -155,7 +179,9 @@ def start() -> ResponseReturnValue:
     mode = body.get("mode", "video")
     if mode == "reference" and not user.is_admin:
         raise Forbidden("only admins may replace a task's reference video (what GROOT is asked to do)")
-    s = registry().start(user.id, user.name, task, episode, base, mode if isinstance(mode, str) else repr(mode))
+    mode = mode if isinstance(mode, str) else repr(mode)
+    steps = episode_steps(task, mode)[0] if isinstance(task, str) and task in _known_tasks() else None
+    s = registry().start(user.id, user.name, task, episode, base, mode, steps)
     return jsonify({"tab": s.tab, **s.status()}), 201
 
 

@@ -5,11 +5,13 @@ import io
 import re
 
 import av
+import pytest
 from sqlalchemy import select
 
 from evalapp.store.models import Agent, Assignment, Video
 from evalapp.store.video_format import SERVING
 from tests.helpers.arena import AGENTS, bearer, make_mp4, signed_in
+from tests.helpers.videos import decode
 
 
 def agent_leaks(text: str, names=AGENTS) -> list[str]:
@@ -178,9 +180,11 @@ def test_gold_and_repeats_are_invisible_to_the_annotator(arena):
         assert c.get(url).status_code == 403
 
 
-def test_pairs_are_two_videos_of_equal_length_in_the_serving_format(empty_arena, tmp_path):
+@pytest.mark.parametrize("rule", ["equal", "pad", "trim"])
+def test_pairs_are_served_at_one_length_in_the_serving_format(empty_arena, tmp_path, rule):
     """Three agents with 1.5 s videos of a task, one of them also a 2 s one, and a file stored before the serving
-    format (remuxed as it came, ``format`` NULL): only the 1.5 s serving-format videos are ever paired."""
+    format (remuxed as it came, ``format`` NULL): under ``equal`` only the 1.5 s serving-format videos are paired;
+    under ``pad`` / ``trim`` the 2 s one is paired too, both served at 2 s / 1.5 s; the legacy file never."""
     import shutil
 
     from evalapp.store.catalog import get_or_create_agent
@@ -201,6 +205,7 @@ def test_pairs_are_two_videos_of_equal_length_in_the_serving_format(empty_arena,
         legacy_id = s.scalar(select(Video.id).where(Video.format.is_(None)))
     assert long_id and legacy_id and extra.exists()
 
+    arena.set_study(length_rules={"*": rule})
     _, token = arena.annotator("a")
     c = signed_in(arena.app, token)
     served = []
@@ -211,12 +216,23 @@ def test_pairs_are_two_videos_of_equal_length_in_the_serving_format(empty_arena,
         with arena.db.session() as s:
             asg = s.get(Assignment, pair["assignment"])
             served.append((s.get(Video, asg.left_video_id), s.get(Video, asg.right_video_id)))
+            at = asg.frames
+        for side in ("left", "right"):
+            r = c.get(pair[side]["url"])
+            assert r.status_code == 200
+            (tmp_path / "got.mp4").write_bytes(r.data)
+            _, frames, _, _ = decode(tmp_path / "got.mp4")
+            assert frames == (at or served[-1][0].frames)
         c.post("/api/judgments", json={"assignment": pair["assignment"], "outcome": "left"},
                headers={"X-CSRFToken": c.csrf})
-    assert len(served) == 3  # GROOT-VPT, GROOT-STEVE, VPT-STEVE at 1.5 s; nothing else
     for left, right in served:
-        assert left.frames == right.frames == 30 and left.format == right.format == SERVING.key
-        assert {left.id, right.id}.isdisjoint({long_id, legacy_id})
+        assert left.format == right.format == SERVING.key and legacy_id not in (left.id, right.id)
+    if rule == "equal":
+        assert len(served) == 3  # GROOT-VPT, GROOT-STEVE, VPT-STEVE at 1.5 s; nothing else
+        for left, right in served:
+            assert left.frames == right.frames == 30 and long_id not in (left.id, right.id)
+    else:  # and the 2 s GROOT video against VPT's and STEVE's
+        assert len(served) == 5 and sum(long_id in (left.id, right.id) for left, right in served) == 2
 
 
 def test_the_judged_length_is_the_one_most_agents_have():
