@@ -25,14 +25,22 @@ FORMATS = ["table", "json", "csv", "markdown", "latex"]
               help="Random orders of the judgments for the Elo over orders (median and 95% range; 0: none).")
 @click.option("--include-excluded", is_flag=True, help="Also count judgments of annotators marked excluded.")
 @click.option("--format", "fmt", type=click.Choice(FORMATS), default="table")
+@click.option("--columns", default=None,
+              help="Comma-separated columns to print, or 'all' (default: all; latex: name,elo,bt,bt_ci_low,"
+                   "bt_ci_high,games,win_rate, what fits a paper's column).")
 @click.pass_context
 def leaderboard_cmd(ctx: click.Context, study: Optional[str], group: Optional[str], anchor: Optional[str],
-                    bootstrap: int, elo_orders: int, include_excluded: bool, fmt: str) -> None:
+                    bootstrap: int, elo_orders: int, include_excluded: bool, fmt: str, columns: Optional[str]) -> None:
     """Elo (K=8, anchored at 1500) with its median and 95% range over random orders, TrueSkill and
     Bradley-Terry ratings (intervals anchored in every bootstrap round) from the judgments."""
     from ..arena.leaderboards import leaderboard
+    from ..ratings.formats import parse_columns
     from ..ratings.leaderboard import format_leaderboard
 
+    try:
+        keys = parse_columns(columns, fmt)
+    except ValueError as e:
+        raise click.ClickException(str(e)) from None
     cfg = _cfg(ctx)
     try:
         board = leaderboard(_db(ctx), study=study, group=group, anchor=anchor or cfg.get("ANCHOR", "VPT(bc)"),
@@ -46,7 +54,7 @@ def leaderboard_cmd(ctx: click.Context, study: Optional[str], group: Optional[st
     if fmt == "json":
         click.echo(json.dumps(board, indent=2, default=str))
     else:
-        click.echo(format_leaderboard(board, fmt), nl=False)
+        click.echo(format_leaderboard(board, fmt, keys), nl=False)
 
 
 @click.group("export")

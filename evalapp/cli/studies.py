@@ -101,8 +101,9 @@ def study_list_cmd(ctx: click.Context, fmt: str) -> None:
                 click.echo(f"{d['name']}: {d['serving']['message']}")
 
 
-@study_group.command("create", epilog="Example: evalapp study create build-active --agents GROOT,STEVE-1,VPT(bc) "
-                                       "--tasks group:build --scheduler active --repeat-fraction 0.1")
+@study_group.command("create", epilog="Example: evalapp study create build-active "
+                                       "--agents 'GROOT,STEVE-1(visual),VPT(bc)' --tasks group:build "
+                                       "--scheduler active --repeat-fraction 0.1 --length pad")
 @click.argument("name")
 @_study_options
 @click.pass_context

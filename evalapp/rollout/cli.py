@@ -122,6 +122,11 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
         raise click.ClickException(f"--size: {e}") from None
     click.echo(f"rollout: {len(specs)} agents x {len(tasks)} tasks x {episodes} episodes of {steps} steps "
                f"rendered at {wh[0]}x{wh[1]}, {workers} worker{'s' if workers > 1 else ''}", err=True)
+    from .jobs import length_warning
+
+    warning = length_warning(db, [s.name for s in specs], list(tasks), steps)
+    if warning:
+        click.echo(f"Warning: {warning}", err=True)
     bar = _Progress(quiet)
     try:
         summary = run_rollout(db, video_dir, refs, specs, tasks, episodes, steps, seed, workers=workers, size=wh,

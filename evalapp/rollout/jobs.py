@@ -63,7 +63,6 @@ def validate_params(db: Database, params: dict[str, Any]) -> dict[str, Any]:
         raise JobError(f"size {w}x{h}: videos are served as {SERVING.describe()} (the one serving format), so a job "
                        f"renders at {SERVING.width}x{SERVING.height}; leave the size out")
     out["size"] = f"{w}x{h}"
-    check_lengths(db, out["agents"], task_ids, out["steps"])
     out["force"] = bool(p.get("force", False))
     return out
 
@@ -83,20 +82,32 @@ def judged_lengths(db: Database, tasks: list[str], agents: Optional[list[str]] =
     return out
 
 
-def check_lengths(db: Database, agents: list[str], tasks: list[str], steps: int) -> None:
-    """Refuse a job whose videos (``steps`` frames each) would differ in length from the videos of other agents
-    they would be paired with: a study pairs only videos of equal length, so they would never be judged."""
+def length_warning(db: Database, agents: list[str], tasks: list[str], steps: int) -> str:
+    """What to know when a job's videos (``steps`` frames each) differ in length from the videos of other agents
+    they would be paired with ("" when they match): a study with the length rule ``pad`` (the default) or ``trim``
+    serves such pairs at one length; one with ``equal`` never pairs them. The web form and `evalapp rollout` say
+    the same sentence."""
     lengths = judged_lengths(db, tasks, agents)
     off = {t: n for t, n in lengths.items() if n != steps}
     if not off:
-        return
+        return ""
     by_length: dict[int, list[str]] = {}
     for t, n in sorted(off.items()):
         by_length.setdefault(n, []).append(t)
     said = "; ".join(f"{', '.join(ts)}: {n} frames ({n / SERVING.fps:g} s)" for n, ts in sorted(by_length.items()))
-    hint = f"set steps to {next(iter(by_length))}" if len(by_length) == 1 else "start one job per length"
-    raise JobError(f"steps {steps}: a rollout step is one frame, and studies pair only videos of equal length; the "
-                   f"videos these would be paired with are {said}; {hint}")
+    hint = f"steps {next(iter(by_length))} would match" if len(by_length) == 1 else "one job per length would match"
+    return (f"steps {steps}: a rollout step is one frame, and the videos these would be paired with are {said}; "
+            f"studies with the length rule pad (the default) serve such a pair at the longer length, the shorter "
+            f"held on its last frame, trim at the shorter; a study with equal never pairs them ({hint})")
+
+
+def job_length_warning(db: Database, job_id: int) -> str:
+    """:func:`length_warning` for a queued job ("" for no such job, or one that matches)."""
+    try:
+        p = job_table.get_job(db, job_id)["params"]
+    except JobError:
+        return ""
+    return length_warning(db, p["agents"], p["tasks"], p["steps"])
 
 
 def create_job(db: Database, params: dict[str, Any]) -> int:

@@ -26,7 +26,7 @@ def _refs():
     return References(references_dir(current_app.config))
 
 
-def _page(error: str | None = None, form: dict | None = None, status: int = 200):
+def _page(error: str | None = None, form: dict | None = None, status: int = 200, notice: str = ""):
     from ..rollout.agents import list_runnable
     from ..rollout.jobs import judged_lengths, list_jobs
     from ..sim.tasks import SPECS, TASKS
@@ -43,7 +43,7 @@ def _page(error: str | None = None, form: dict | None = None, status: int = 200)
     return render_template("jobs/index.html", jobs=list_jobs(db), agents=list_runnable(db), tasks=tasks,
                            groups=sorted({t["group"] for t in tasks}), references=_refs().list(), error=error,
                            form={"steps": steps, **(form or {})}, programmatic=_programmatic(), serving=SERVING,
-                           lengths=sorted(by_length.items())), status
+                           lengths=sorted(by_length.items()), notice=notice), status
 
 
 def _programmatic():
@@ -58,7 +58,10 @@ def _programmatic():
 @bp.get("/admin/jobs")
 @admin_required
 def index() -> ResponseReturnValue:
-    return _page()
+    from ..rollout.jobs import job_length_warning
+
+    started = request.args.get("started", "")
+    return _page(notice=job_length_warning(get_db(), int(started)) if started.isdigit() and len(started) < 12 else "")
 
 
 @bp.post("/admin/jobs")
@@ -77,7 +80,9 @@ def start() -> ResponseReturnValue:
             return jsonify({"error": str(e)}), 400
         return _page(error=str(e), form=params, status=400)
     if request.accept_mimetypes.best == "application/json":
-        return jsonify({"job": job_id}), 201
+        from ..rollout.jobs import job_length_warning
+
+        return jsonify({"job": job_id, "warning": job_length_warning(get_db(), job_id)}), 201
     return redirect(url_for("jobs.index", started=job_id), code=303)
 
 

@@ -161,8 +161,10 @@ def test_three_judgments_say_too_few_instead_of_numbers():
     assert "Position effect (left advantage): too few judgments (n = 3)" in table and "1034" not in table
     assert "too few judgments (n = 2)" in table.splitlines()[2]
     rec = {r["name"]: r for r in csv.DictReader(io.StringIO(format_leaderboard(board, "csv")))}
-    assert rec["HUMAN"]["bt"] == rec["HUMAN"]["bt_ci_low"] == rec["HUMAN"]["win_rate"] == "too few judgments (n = 2)"
-    assert rec["VPT(bc)"]["bt"] == "1500.0" and rec["VPT(bc)"]["rank_low"] == "too few judgments (n = 2)"
+    assert rec["HUMAN"]["bt"] == rec["HUMAN"]["bt_ci_low"] == rec["HUMAN"]["win_rate"] == ""
+    assert rec["HUMAN"]["note"] == "too few judgments (n = 2): BT, intervals, win rate withheld"
+    assert rec["VPT(bc)"]["bt"] == "1500.0" and rec["VPT(bc)"]["rank_low"] == ""
+    assert rec["VPT(bc)"]["note"].startswith("too few judgments (n = 2): intervals")
     assert rec["HUMAN"]["games"] == "2" and float(rec["HUMAN"]["elo"]) > 1500
     for fmt in ("markdown", "latex"):
         out = format_leaderboard(board, fmt)

@@ -77,9 +77,10 @@ def test_bad_job_forms_get_400_with_the_reason(app, admin):
     assert annot.get("/admin/jobs").status_code == 401
 
 
-def test_a_job_whose_videos_would_not_pair_is_refused_with_400(app, admin, tmp_path):
-    """Two agents already have 1.5 s (30-frame) videos of collect_dirt: a job must make 30-step videos of it, at
-    the serving size; the page says so and proposes 30 steps."""
+def test_a_job_of_another_length_is_queued_with_a_warning_and_a_wrong_size_refused(app, admin, tmp_path):
+    """Two agents already have 1.5 s (30-frame) videos of collect_dirt: a 600-step job is queued with a warning
+    (its videos are padded or trimmed against those, never paired under ``equal``), a size other than the serving
+    size refused; the page proposes 30 steps."""
     from evalapp.store.importer import import_path
     from tests.helpers.arena import make_mp4
 
@@ -92,24 +93,27 @@ def test_a_job_whose_videos_would_not_pair_is_refused_with_400(app, admin, tmp_p
     assert "H.264 640x360 at 20 fps" in page
 
     base = {"agents": ["noop"], "tasks": "collect_dirt,collect_wood", "episodes": "1", "csrf_token": admin.csrf}
-    r = admin.post("/admin/jobs", data={**base, "steps": "600"})
-    assert r.status_code == 400
-    said = ("steps 600: a rollout step is one frame, and studies pair only videos of equal length; the videos these "
-            "would be paired with are collect_dirt: 30 frames (1.5 s); set steps to 30")
-    assert said in r.get_data(as_text=True)
+    said = ("steps 600: a rollout step is one frame, and the videos these would be paired with are collect_dirt: 30 "
+            "frames (1.5 s); studies with the length rule pad (the default) serve such a pair at the longer length, "
+            "the shorter held on its last frame, trim at the shorter; a study with equal never pairs them (steps 30 "
+            "would match)")
     r = admin.post("/admin/jobs", data={**base, "steps": "600"}, headers={"Accept": "application/json"})
-    assert r.status_code == 400 and r.get_json()["error"] == said
+    assert r.status_code == 201 and r.get_json()["warning"] == said  # queued, with the same warning as the CLI
+    job = r.get_json()["job"]
+    page = admin.get(f"/admin/jobs?started={job}").get_data(as_text=True)
+    assert f"Queued. {said}" in page
+    assert admin.post(f"/admin/jobs/{job}/cancel", data={"csrf_token": admin.csrf}).status_code in (200, 303)
     r = admin.post("/admin/jobs", data={**base, "steps": "30", "size": "320x180"}, headers={"Accept": "application/json"})
     assert r.status_code == 400
     assert r.get_json()["error"] == ("size 320x180: videos are served as H.264 640x360 at 20 fps (the one serving "
                                      "format), so a job renders at 640x360; leave the size out")
-    assert admin.get("/admin/jobs.json").get_json()["jobs"] == []  # nothing queued by the refused forms
+    assert len(admin.get("/admin/jobs.json").get_json()["jobs"]) == 1  # nothing queued by the refused form
     # the job's own agents do not count: what they have is not what their new videos will be paired with
     from evalapp.rollout.jobs import judged_lengths
     assert judged_lengths(db, ["collect_dirt", "collect_wood"], ["GROOT"]) == {"collect_dirt": 30}
     assert judged_lengths(db, ["collect_dirt"], ["GROOT", "VPT(bc)"]) == {}
     assert admin.post("/admin/jobs", data={**base, "steps": "30"}).status_code == 303
-    assert [j["params"]["steps"] for j in admin.get("/admin/jobs.json").get_json()["jobs"]] == [30]
+    assert [j["params"]["steps"] for j in admin.get("/admin/jobs.json").get_json()["jobs"]] == [30, 600]
 
 
 def test_cancel_and_resume_after_a_dead_worker(app, admin):

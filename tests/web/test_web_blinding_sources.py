@@ -1,11 +1,13 @@
 """Blinding over mixed sources: rollouts rendered at two sizes and two lengths, imports made by two different encoders
 (x264 with its own settings at 30 fps, MPEG-4 part 2 at 25 fps, other sizes, tags naming the agent), all served through
 the real app. What an annotator receives for one agent cannot be told apart from what they receive for another by
-anything but the pictures: the same container and stream facts, no SEI, equal lengths in every pair, and every
-non-picture byte of the files identical (tests/helpers/mp4.py's skeleton)."""
+anything but the pictures: the same container and stream facts, no SEI, equal lengths in every pair (a video of
+another length padded to its partner's by the study's default ``pad`` rule), and every non-picture byte of the files
+of one served length identical (tests/helpers/mp4.py's skeleton)."""
 from __future__ import annotations
 
 import re
+import time
 from email.utils import parsedate_to_datetime
 from pathlib import Path
 
@@ -71,7 +73,7 @@ def _rollouts(app) -> None:
     for name, size in RENDER.items():
         for task, steps in LENGTHS.items():
             run_rollout(db, video_dir, refs, resolve_agents(db, [name]), [task], 1, steps, seed=0, size=size)
-    # a video of another length for one agent: never paired, so never served
+    # a video of another length for one agent: served padded against the others' 40-frame videos (pad, the default)
     run_rollout(db, video_dir, refs, resolve_agents(db, ["random"]), ["collect_wood"], 1, 60, seed=1,
                 size=RENDER["random"])
 
@@ -89,7 +91,7 @@ def _serve_everything(app, token: str) -> list[dict]:
             a = s.get(Assignment, pair["assignment"])
             created = a.created_at
             videos = {"left": s.get(Video, a.left_video_id), "right": s.get(Video, a.right_video_id)}
-            who = {side: (s.get(Agent, v.agent_id).name, v.id, v.frames) for side, v in videos.items()}
+            who = {side: (s.get(Agent, v.agent_id).name, v.id, a.frames or v.frames) for side, v in videos.items()}
         for side in ("left", "right"):
             r = c.get(pair[side]["url"])
             assert r.status_code == 200
@@ -115,6 +117,13 @@ def _features(path: Path, item: dict) -> dict:
     assert item["token"] in h.pop("ETag")
     assert parsedate_to_datetime(h.pop("Last-Modified")).timestamp() == int(as_utc(item["served_at"]).timestamp())
     assert int(h.pop("Content-Length")) == len(item["data"])  # the size: see the picture-bytes check
+    # the moment of the request (Date, and Expires = Date + max-age) and the session cookie a response may refresh
+    # say when and for whom a request was answered, not which file: made of the clock and the session only
+    date = parsedate_to_datetime(h.pop("Date"))
+    assert abs(date.timestamp() - time.time()) < 3600
+    assert parsedate_to_datetime(h.pop("Expires")).timestamp() - date.timestamp() == 3600
+    cookie = h.pop("Set-Cookie", None)
+    assert cookie is None or cookie.startswith("session=")
     out.update({f"header:{k}": v for k, v in h.items()})
     return out
 
@@ -155,16 +164,19 @@ def test_served_files_for_different_agents_differ_in_nothing_but_their_pictures(
         item["path"] = files / f"{i}.mp4"
         item["path"].write_bytes(item["data"])
 
-    # every agent pair of each task was served once, and only videos of the task's length: not the 60-frame extra
-    pairs = {(served[i]["task"], frozenset((served[i]["agent"], served[i + 1]["agent"])))
+    # every agent pair of each task was served once at the task's length, and the 60-frame extra against the three
+    # other agents' 40-frame videos, both sides at 60 frames (the 40-frame side padded)
+    pairs = {(served[i]["task"], frozenset((served[i]["agent"], served[i + 1]["agent"])), served[i]["frames"])
              for i in range(0, len(served), 2)}
-    assert len(served) == 2 * 2 * 6 and pairs == {(t, frozenset((a, b))) for t in LENGTHS
-                                                   for i, a in enumerate(NAMES) for b in NAMES[i + 1:]}
-    assert all(item["frames"] == LENGTHS[item["task"]] for item in served)
+    expected = {(t, frozenset((a, b)), f) for t, f in LENGTHS.items() for i, a in enumerate(NAMES) for b in NAMES[i + 1:]}
+    expected |= {("collect_wood", frozenset(("random", b)), 60) for b in NAMES if b != "random"}
+    assert len(served) == 2 * (6 + 6 + 3) and pairs == expected
+    assert all(served[i]["frames"] == served[i + 1]["frames"] for i in range(0, len(served), 2))
+    groups = {(t, f) for t, _, f in expected}  # (task, served length)
 
     feats = [(item, _features(item["path"], item)) for item in served]
-    for task, frames in LENGTHS.items():
-        group = [(item["agent"], f) for item, f in feats if item["task"] == task]
+    for task, frames in sorted(groups):
+        group = [(item["agent"], f) for item, f in feats if (item["task"], item["frames"]) == (task, frames)]
         assert correlated(group) == {}, f"{task}: these differ between served files: {correlated(group)}"
         facts = group[0][1]
         assert (facts["fact:width"], facts["fact:height"], facts["fact:fps"], facts["fact:pix_fmt"],
@@ -181,8 +193,8 @@ def test_served_files_for_different_agents_differ_in_nothing_but_their_pictures(
         # the size class: a file is its (identical) non-picture bytes plus its pictures' bytes, nothing else
         pictures = sum(len(u) + 4 for units in samples(item["path"]) for t, u in units if t in VCL)
         item["other_bytes"] = len(item["data"]) - pictures
-    for task in LENGTHS:
-        assert len({item["other_bytes"] for item in served if item["task"] == task}) == 1
+    for task, frames in groups:
+        assert len({item["other_bytes"] for item in served if (item["task"], item["frames"]) == (task, frames)}) == 1
 
 
 def test_the_correlation_check_finds_what_sources_would_have_given_away(app, tmp_path):

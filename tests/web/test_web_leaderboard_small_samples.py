@@ -58,8 +58,9 @@ def test_three_judgments_say_too_few_on_the_page_downloads_and_cli(arena, monkey
     assert "[" not in overall  # no interval anywhere in the rows
 
     rows = list(csv.DictReader(io.StringIO(c.get("/leaderboard.csv").get_data(as_text=True))))
-    for r in rows:
-        assert r["bt_ci_low"] == r["win_rate"] == f"too few judgments (n = {games[r['name']]})"
+    for r in rows:  # number columns hold numbers or nothing; the note says why
+        assert r["bt_ci_low"] == r["win_rate"] == ""
+        assert f"too few judgments (n = {games[r['name']]})" in r["note"] and "win rate withheld" in r["note"]
     for fmt in ("markdown", "latex"):
         text = c.get(f"/leaderboard.{fmt}").get_data(as_text=True)
         assert "Position effect (left advantage): too few judgments (n = 3)" in text and "random orders" in text
@@ -95,3 +96,35 @@ def test_enough_judgments_give_numbers(arena, monkeypatch):
     out = cli(arena, monkeypatch, "--bootstrap", "200")
     assert re.search(r"Position effect \(left advantage\): -?[\d.]+ Elo \[", out)
     assert "Intervals: 95% bootstrap (200 rounds), " + ANCHORED in out
+
+
+def test_the_csv_reads_into_numeric_columns_with_agents_below_the_minimums(empty_arena, monkeypatch):
+    """`evalapp leaderboard --format csv` as a data scientist reads it: every number column is numeric in pandas
+    (empty where a number was withheld), and the note column says why. HUMAN has 2 judgments, GROOT 12, the anchor
+    14: below and above the minimums in one table."""
+    import pandas as pd
+
+    from evalapp.ratings.formats import COLUMNS
+
+    judgments = [("GROOT", "VPT(bc)", "left" if i % 3 else "right", "collect_wood") for i in range(12)]
+    judgments += [("HUMAN", "VPT(bc)", "left", "collect_wood"), ("VPT(bc)", "HUMAN", "right", "collect_wood")]
+    add_judgments(empty_arena.db, judgments)
+    out = cli(empty_arena, monkeypatch, "--format", "csv", "--bootstrap", "50", "--elo-orders", "10")
+    frame = pd.read_csv(io.StringIO(out))
+    assert list(frame.columns) == [k for k, _ in COLUMNS] + ["note"]
+    for key, _ in COLUMNS[1:]:
+        assert pd.api.types.is_numeric_dtype(frame[key]), (key, frame[key].tolist())
+    rows = frame.set_index("name")
+    assert pd.isna(rows.loc["HUMAN", "bt_ci_low"]) and pd.isna(rows.loc["HUMAN", "win_rate"])
+    assert rows.loc["HUMAN", "note"].startswith("too few judgments (n = 2)")
+    assert rows.loc["GROOT", "bt_ci_low"] < rows.loc["GROOT", "bt"] < rows.loc["GROOT", "bt_ci_high"]
+    assert pd.isna(rows.loc["GROOT", "note"])
+    # the LaTeX table: the essential columns by default, a mark and a footnote for what was withheld
+    tex = cli(empty_arena, monkeypatch, "--format", "latex", "--bootstrap", "50", "--elo-orders", "0")
+    assert r"\begin{tabular}{lrrrrrr}" in tex and "HUMAN$^{1}$" in tex
+    assert r"\footnotesize $^{1}$ too few judgments (n = 2)" in tex and "too few judgments (n = 2) &" not in tex
+    wide = cli(empty_arena, monkeypatch, "--format", "latex", "--columns", "all", "--bootstrap", "0")
+    assert r"\begin{tabular}{l" + "r" * (len(COLUMNS) - 1) + "}" in wide
+    res = CliRunner().invoke(main, ["--instance", empty_arena.app.config["INSTANCE"], "leaderboard", "--columns",
+                                    "bt_low"])
+    assert res.exit_code == 1 and "'bt_low' is not a column" in res.output and "Did you mean 'bt_ci_low'?" in res.output

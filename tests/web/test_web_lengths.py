@@ -6,7 +6,6 @@ import json
 
 import numpy as np
 import pytest
-from sqlalchemy import select
 
 from evalapp.store.models import Agent, Assignment, Video
 from tests.helpers.arena import signed_in
