@@ -215,6 +215,9 @@
     ui.status.classList.toggle("error", !!isError);
   }
 
+  // Level 0 is where every episode starts, not something to do: it reads as the floor, "none of the below"
+  function rung(i, text) { return i === 0 ? "none of the below" : text; }
+
   function buildLevels(side, rubric) {
     const box = ui.levels[side];
     box.innerHTML = "";
@@ -222,7 +225,7 @@
       const b = document.createElement("button");
       b.type = "button";
       b.textContent = String(i);
-      b.title = `${i}: ${text}` + (i < 9 ? ` (${side === "left" ? "" : "Shift+"}${i + 1})` : "");
+      b.title = `${i}: ${rung(i, text)}` + (i < 9 ? ` (${side === "left" ? "" : "Shift+"}${i + 1})` : "");
       b.setAttribute("role", "radio");
       b.setAttribute("aria-checked", "false");
       b.addEventListener("click", () => chooseLevel(side, i));
@@ -306,11 +309,12 @@
     ui.title.textContent = pair.task.title;
     ui.description.textContent = pair.task.description;
     ui.rubric.innerHTML = "";
-    for (const step of pair.task.rubric) {
+    pair.task.rubric.forEach((step, i) => {
       const li = document.createElement("li");
-      li.textContent = step;
+      li.textContent = rung(i, step);
+      if (i === 0) li.className = "floor";
       ui.rubric.appendChild(li);
-    }
+    });
     const ties = !!pair.study.allow_ties, ask = !!pair.study.ask_levels;
     ui.buttons.tie.hidden = !ties;
     document.querySelector(".tie-help").hidden = !ties;
@@ -344,12 +348,15 @@
     }
   }
 
-  function finished(message) {
+  function finished(message, nextUrl) {
     current = null;
     pause();
     for (const side of ["left", "right"]) { videos[side].removeAttribute("src"); videos[side].load(); }
     root.classList.add("finished");
     ui.emptyMessage.textContent = message || "There are no more pairs for you to judge right now. Thank you!";
+    const next = $("next-study");
+    next.hidden = !nextUrl;
+    if (nextUrl) next.href = nextUrl;
     ui.empty.hidden = false;
     updateButtons();
   }
@@ -370,7 +377,7 @@
       if (!res.ok) { status(body.message || `Could not load a pair (HTTP ${res.status}).`, true); return; }
       if (typeof body.done === "number") ui.done.textContent = String(body.done);
       if (body.completion) { completed(body.completion); return; }
-      if (body.assignment === null) { finished(body.message); return; }
+      if (body.assignment === null) { finished(body.message, body.next_url); return; }
       root.classList.remove("finished");
       ui.empty.hidden = true;
       busy = false;

@@ -37,10 +37,10 @@
 
   function show(meta) {
     $("level").textContent = meta.level;
-    $("level-name").textContent = meta.level_name;
+    $("level-name").textContent = meta.level === 0 ? "none of the below" : meta.level_name;
     $("time-left").textContent = meta.seconds_left.toFixed(1);
     $("step").textContent = meta.step;
-    document.querySelectorAll("#rubric li").forEach((li) => li.classList.toggle("reached", +li.dataset.level <= meta.level));
+    document.querySelectorAll("#rubric li").forEach((li) => li.classList.toggle("reached", +li.dataset.level > 0 && +li.dataset.level <= meta.level));
     slot = meta.hotbar;
   }
 

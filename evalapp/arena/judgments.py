@@ -121,7 +121,7 @@ def submit_judgment(db: Database, annotator_id: int, assignment_id: int, outcome
             if row.annotator_id != annotator_id:
                 raise NotYours(f"assignment {assignment_id} was served to another annotator")
             if row.judgment is not None:
-                return dict(judgment_view(row.judgment), done=sql.count_done(conn, annotator_id)), False
+                return dict(judgment_view(row.judgment), done=sql.count_done(conn, annotator_id, row.study_id)), False
             sql.lock_study(conn, row.study_id, "judging")  # before the quota and cap are counted
             values = _check(row, assignment_id, outcome, levels or {}, watched_ms or {})
             values.update(votes.check_vote(
@@ -133,10 +133,11 @@ def submit_judgment(db: Database, annotator_id: int, assignment_id: int, outcome
                                                     values["right_level"], values["left_watched_ms"],
                                                     values["right_watched_ms"], values["created_at"],
                                                     values["criteria"], values["reason"]))
-            return dict(view, done=sql.count_done(conn, annotator_id)), True
+            return dict(view, done=sql.count_done(conn, annotator_id, row.study_id)), True
     except sql.Duplicate:  # lost a race on the unique assignment_id (databases without BEGIN IMMEDIATE)
         with sql.reader(db) as conn:
             existing = sql.judgment_of(conn, assignment_id)
             if existing is None:
                 raise
-            return dict(judgment_view(existing), done=sql.count_done(conn, annotator_id)), False
+            study_id = sql.submit_row(conn, assignment_id).study_id
+            return dict(judgment_view(existing), done=sql.count_done(conn, annotator_id, study_id)), False

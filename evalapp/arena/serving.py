@@ -38,7 +38,8 @@ from .candidates import Candidates, candidates, serving_report
 from .lengths import served_frames
 from .schedulers import HistoryScheduler, PairChoice, PairContext, Scheduler, get_scheduler
 
-__all__ = ["ServedPair", "NoStudy", "next_assignment", "warm_up", "count_judgments"]
+__all__ = ["ServedPair", "NoStudy", "next_assignment", "warm_up", "count_judgments", "judging_status",
+           "why_nothing"]
 
 count_judgments = sql.count_judgments
 
@@ -264,7 +265,7 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
     now = utcnow()
     with sql.reader(db) as conn:
         st = find_study(db, conn, study)
-        stamp, done = sql.video_stamp_and_done(conn, annotator_id)
+        stamp, done = sql.video_stamp_and_done(conn, annotator_id, st.id)
         cands = candidates(cache, conn, st, stamp)
         pending = sql.pending(conn, annotator_id, st.id, now)
         if pending is not None and pending.task_id in cands.tasks:
@@ -283,6 +284,34 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
             return served
         special = None
     return None
+
+
+def _pairs_left(cands: Candidates, seen: set[frozenset]) -> bool:
+    """Whether a pair of two agents' videos is left that the annotator was not served."""
+    for per_agent in cands.videos.values():
+        groups = list(per_agent.values())
+        for i, a in enumerate(groups):
+            for b in groups[i + 1:]:
+                if any(frozenset((va, vb)) not in seen for va in a for vb in b):
+                    return True
+    return False
+
+
+def judging_status(db: Database, annotator_id: int, study: Optional[str] = None) -> dict[str, Any]:
+    """For the judging page: the study judged (``study``, else the first open one), the annotator's judgments in
+    it, and ``next_study``: another open, private study that still has pairs for them (None if none)."""
+    cache = serving_cache(db)
+    with sql.reader(db) as conn:
+        st = find_study(db, conn, study)
+        out: dict[str, Any] = {"study": st.name, "done": sql.count_done(conn, annotator_id, st.id),
+                               "next_study": None}
+        for other in study_rows.active_studies(conn):
+            if other.id == st.id or other.public:
+                continue
+            if _pairs_left(candidates(cache, conn, other), _seen_pairs(cache, conn, annotator_id, other.id)):
+                out["next_study"] = other.name
+                break
+    return out
 
 
 def why_nothing(db: Database, study: Optional[str] = None) -> str:

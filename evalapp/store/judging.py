@@ -126,10 +126,11 @@ class TokenRow(NamedTuple):
 _Q_TASKS = select(Task.id, Task.group, Task.title, Task.description, Task.rubric)
 _Q_STAMP = select(select(func.count(Video.id)).scalar_subquery(), select(func.max(Video.id)).scalar_subquery(),
                  select(func.count(Task.id)).scalar_subquery(), select(func.max(Task.updated_at)).scalar_subquery())
-# the same stamp and the annotator's done count in one round trip
-_Q_STAMP_DONE = select(*_Q_STAMP.selected_columns,
-                       select(func.count(Judgment.id)).where(Judgment.annotator_id == bindparam("annotator"))
-                       .scalar_subquery())
+# ``study_id + 0``: count along the annotator's judgments, not the whole study's index
+_Q_DONE_IN_STUDY = select(func.count(Judgment.id)).where(Judgment.annotator_id == bindparam("annotator"),
+                                                         Judgment.study_id + 0 == bindparam("study"))
+# the same stamp and the annotator's done count in the study in one round trip
+_Q_STAMP_DONE = select(*_Q_STAMP.selected_columns, _Q_DONE_IN_STUDY.scalar_subquery())
 _LV, _RV = Video.__table__.alias("lv"), Video.__table__.alias("rv")
 # ``study_id + 0``: walk the judgment primary key from ``after`` instead of the whole study's index.
 _Q_HISTORY = (
@@ -229,9 +230,9 @@ def video_stamp(conn: Connection) -> tuple:
     return tuple(conn.execute(_Q_STAMP).one())
 
 
-def video_stamp_and_done(conn: Connection, annotator_id: int) -> tuple[tuple, int]:
-    """:func:`video_stamp` and the annotator's number of judgments, in one round trip."""
-    *stamp, done = conn.execute(_Q_STAMP_DONE, {"annotator": annotator_id}).one()
+def video_stamp_and_done(conn: Connection, annotator_id: int, study_id: int) -> tuple[tuple, int]:
+    """:func:`video_stamp` and the annotator's number of judgments in the study, in one round trip."""
+    *stamp, done = conn.execute(_Q_STAMP_DONE, {"annotator": annotator_id, "study": study_id}).one()
     return tuple(stamp), int(done or 0)
 
 
@@ -285,14 +286,17 @@ def already_repeated(conn: Connection, annotator_id: int, original: int) -> bool
     return conn.execute(_Q_REPEATED_BY, {"annotator": annotator_id, "original": original}).first() is not None
 
 
-def count_done(conn: Connection, annotator_id: int) -> int:
-    return int(conn.scalar(_Q_DONE, {"annotator": annotator_id}) or 0)
+def count_done(conn: Connection, annotator_id: int, study_id: Optional[int] = None) -> int:
+    """The annotator's judgments, in one study or (``study_id`` None) in all."""
+    if study_id is None:
+        return int(conn.scalar(_Q_DONE, {"annotator": annotator_id}) or 0)
+    return int(conn.scalar(_Q_DONE_IN_STUDY, {"annotator": annotator_id, "study": study_id}) or 0)
 
 
-def count_judgments(db: Database, annotator_id: int) -> int:
-    """How many judgments this annotator has made (all studies)."""
+def count_judgments(db: Database, annotator_id: int, study_id: Optional[int] = None) -> int:
+    """How many judgments this annotator has made (in ``study_id``, or in all studies)."""
     with reader(db) as conn:
-        return count_done(conn, annotator_id)
+        return count_done(conn, annotator_id, study_id)
 
 
 def insert_assignment(conn: Connection, **values: Any) -> int:

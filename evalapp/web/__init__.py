@@ -101,4 +101,7 @@ def init_app(app: Flask) -> None:
     from . import play  # people playing the embedded world: HUMAN videos and GROOT reference videos
 
     app.register_blueprint(play.bp)
+    from . import pagetext
+
+    pagetext.init_app(app)
     errors.init_app(app)

@@ -48,6 +48,8 @@ def open_link(name: str) -> ResponseReturnValue:
     session["credential_generation"] = p.generation
     session.permanent = True
     _, progress = crowd.completion_for(db, p.annotator_id, st.name)
+    if progress["met"]:  # a participant coming back after finishing gets their code again, not "Continue"
+        return redirect(url_for("crowd.complete", name=st.name))
     return render_template("crowd/instructions.html", study=st, tasks=_study_tasks(st), progress=progress,
                            resumed=p.started_at is not None, phone=_phone())
 

@@ -55,7 +55,7 @@ def page() -> ResponseReturnValue:
     g = crowd.gate(get_db(), current_user().id, study)
     if g.completion is not None and crowd.participant_for(get_db(), current_user().id) is not None:
         return redirect(url_for("crowd.complete", name=g.study))
-    done = g.progress["done"] if g.progress else serving.count_judgments(get_db(), current_user().id)
+    done = g.progress["done"] if g.progress else serving.judging_status(get_db(), current_user().id, g.study)["done"]
     return render_template("judge.html", done=done, quota=(g.progress or {}).get("quota"),
                            study=study or (g.study if g.progress else None))
 
@@ -88,9 +88,13 @@ def api_next() -> ResponseReturnValue:
                         "completion": g.completion, "message": g.capped or "You have finished this study. Thank you!"})
     p = serving.next_assignment(db, user.id, ttl_s=float(current_app.config["ASSIGNMENT_TTL_S"]), study=g.study)
     if p is None:
-        message = "There are no more pairs for you to judge right now. Thank you!"
+        status = serving.judging_status(db, user.id, g.study)
+        message = f"There are no more pairs for you to judge in {status['study']!r} right now. Thank you!"
+        if status["next_study"]:
+            message += f" The study {status['next_study']!r} still has pairs for you."
         why = serving.why_nothing(db, g.study) if user.is_admin else ""
-        return jsonify({"assignment": None, "done": serving.count_judgments(db, user.id),
+        return jsonify({"assignment": None, "done": status["done"], "next_study": status["next_study"],
+                        "next_url": url_for("judge.page", study=status["next_study"]) if status["next_study"] else None,
                         "message": f"{message} {why}" if why else message})
     out = _served_json(p)
     if g.progress is not None:

@@ -100,7 +100,8 @@ def test_equal_serves_nothing_here_and_says_why_with_numbers(empty_arena, tmp_pa
     # an annotator who is not an admin is told nothing about agents
     _, token2 = empty_arena.annotator("ann")
     c = signed_in(empty_arena.app, token2)
-    assert c.get("/api/next").get_json()["message"] == "There are no more pairs for you to judge right now. Thank you!"
+    said = c.get("/api/next").get_json()["message"]
+    assert said == "There are no more pairs for you to judge in 'default' right now. Thank you!"
     # the study page says the same
     c = signed_in(empty_arena.app, token)
     page = c.get("/admin/studies/default").get_data(as_text=True)
