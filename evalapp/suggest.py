@@ -6,8 +6,14 @@ from collections.abc import Iterable
 
 
 def close_matches(word: object, options: Iterable[str], n: int = 3, cutoff: float = 0.5) -> list[str]:
-    """Up to ``n`` known names close to ``word``, best first."""
-    return difflib.get_close_matches(str(word), [str(o) for o in options], n=n, cutoff=cutoff)
+    """Up to ``n`` known names close to ``word``, best first, case aside (``grot`` finds ``GROOT``: names such as
+    agents' are written in capitals, and people type them in lower case)."""
+    names = list(dict.fromkeys(str(o) for o in options))
+    by_folded: dict[str, str] = {}
+    for name in names:
+        by_folded.setdefault(name.casefold(), name)
+    found = difflib.get_close_matches(str(word).casefold(), list(by_folded), n=n, cutoff=cutoff)
+    return [by_folded[f] for f in found]
 
 
 def did_you_mean(word: object, options: Iterable[str], n: int = 1, cutoff: float = 0.5) -> str:

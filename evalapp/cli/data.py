@@ -8,7 +8,8 @@ import click
 
 from ..rollout.cli import agents_add_cmd
 from ..store.db import Database, DatabaseError, safe_url
-from .instance import Instance, _cfg, _db, _instance, base_url, echo_rows, login_link
+from .instance import Instance, _cfg, _db, _instance, echo_rows, login_link
+from .server_url import link_base
 
 EPILOG_INIT = "Example: evalapp init --tasks my_tasks.json"
 
@@ -140,7 +141,8 @@ def add_annotator(db: Database, name: str, is_admin: bool, url: str) -> str:
 
 
 _URL_OPTION = click.option("--url", "url", default=None,
-                           help="Base URL of the app for the link (default http://127.0.0.1:5000).")
+                           help="Base URL of the app for the link (default: the running server's address, "
+                                "else http://127.0.0.1:5000).")
 
 
 @annotator_group.command("add", epilog="Example: evalapp annotator add alice --url https://arena.example.org")
@@ -150,7 +152,7 @@ _URL_OPTION = click.option("--url", "url", default=None,
 @click.pass_context
 def annotator_add_cmd(ctx: click.Context, name: str, admin: bool, url: Optional[str]) -> None:
     """Register an annotator and print their sign-in link (the token is shown only now)."""
-    link = add_annotator(_db(ctx), name, admin, url or base_url("127.0.0.1", 5000))
+    link = add_annotator(_db(ctx), name, admin, link_base(_cfg(ctx)["INSTANCE"], url))
     click.echo(f"{'admin' if admin else 'annotator'} {name!r} created; sign-in link (keep it private):")
     click.echo(link)
 
@@ -169,7 +171,7 @@ def annotator_link_cmd(ctx: click.Context, name: str, url: Optional[str]) -> Non
     except NoSuchAnnotator as e:  # the message says how to add one
         raise click.ClickException(f"{e}; `evalapp annotator add {name}` registers one") from None
     click.echo(f"new sign-in link for {name!r} (keep it private; the old one and its sessions no longer work):")
-    click.echo(login_link(url or base_url("127.0.0.1", 5000), token))
+    click.echo(login_link(link_base(_cfg(ctx)["INSTANCE"], url), token))
 
 
 @annotator_group.command("list", epilog="Example: evalapp annotator list --format json")
@@ -203,7 +205,7 @@ def annotator_enable_cmd(ctx: click.Context, name: str, url: Optional[str]) -> N
 
     a, token = enable_annotator(_db(ctx), name)
     click.echo(f"{a.name!r} is enabled; new sign-in link (keep it private):")
-    click.echo(login_link(url or base_url("127.0.0.1", 5000), token))
+    click.echo(login_link(link_base(_cfg(ctx)["INSTANCE"], url), token))
 
 
 @annotator_group.command("remove", epilog="Example: evalapp annotator remove alice")

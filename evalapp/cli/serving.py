@@ -15,6 +15,7 @@ from ..store.db import Database
 from .data import run_init
 from .instance import _app, _cfg, _db, _instance, base_url, login_link
 from .processes import reuse_port_socket
+from .server_url import forget_server, record_server
 
 
 # How long a thread may hold the GIL while another waits for it (Python's default: 5 ms). A server process is
@@ -60,7 +61,11 @@ def serve_app(app: Flask, host: str, port: int, threads: int = 8, reuse_port: bo
     # is refused (413) by waitress from the headers alone; the app's own limits (MAX_CONTENT_LENGTH) do the rest.
     largest = max(int(app.config["MAX_CONTENT_LENGTH"]), int(app.config["MAX_UPLOAD_BYTES"]))
     where = {"sockets": [reuse_port_socket(host, port)]} if reuse_port else {"host": host, "port": port}
-    waitress.serve(app, threads=threads, ident="evalapp", max_request_body_size=largest + 1, **where)
+    record_server(app.config["INSTANCE"], base_url(host, port))  # the CLI's links use this address from now on
+    try:
+        waitress.serve(app, threads=threads, ident="evalapp", max_request_body_size=largest + 1, **where)
+    finally:
+        forget_server(app.config["INSTANCE"])
 
 
 @click.command("serve", epilog="Example: evalapp serve --host 0.0.0.0 --port 8080")

@@ -132,13 +132,17 @@ def study_set_cmd(ctx: click.Context, name: str, **opts: Any) -> None:
 
 @study_group.command("link", epilog="Example: evalapp study link crowd-1 --url https://arena.example.org")
 @click.argument("name")
-@click.option("--url", "base", default=None, help="The address the app is served at (default: http://127.0.0.1:5000).")
+@click.option("--url", "base", default=None,
+              help="The address the app is served at (default: the running server's, else http://127.0.0.1:5000).")
 @click.pass_context
 def study_link_cmd(ctx: click.Context, name: str, base: Optional[str]) -> None:
     """Print the study's public link for a crowd platform (its id parameters as placeholders)."""
     from ..arena.crowd import public_link
 
-    click.echo(public_link(_db(ctx), name, base or "http://127.0.0.1:5000"))
+    from .instance import _cfg
+    from .server_url import link_base
+
+    click.echo(public_link(_db(ctx), name, link_base(_cfg(ctx)["INSTANCE"], base)))
 
 
 COMMANDS = (study_group,)

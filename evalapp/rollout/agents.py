@@ -240,9 +240,9 @@ def get_agent(db: Database, name: str, register: bool = True) -> AgentSpec:
             if register:
                 save_agent(db, spec)
             return spec
-        raise AgentError(f"unknown agent {name!r}{did_you_mean(name, names + list(BUILTIN))}; add it with "
-                         "`evalapp agents add NAME --kind groot --checkpoint FILE` or --agent-file FILE "
-                         f"(built-in: {', '.join(BUILTIN)})")
+        raise AgentError(f"unknown agent {name!r}{did_you_mean(name, names + list(BUILTIN))} (built-in: "
+                         f"{', '.join(BUILTIN)}; add another with `evalapp agents add NAME --kind groot --checkpoint "
+                         "FILE` or --agent-file FILE)")
     kind, settings = row
     if kind not in KINDS:
         raise AgentError(f"agent {name!r}: unknown kind {kind!r} in the database (choose from {', '.join(KINDS)})")

@@ -29,6 +29,14 @@ DEMO_TASKS = ("collect_wood", "collect_dirt")
 DEMO_EPISODES = 2
 DEMO_STEPS = 200
 DEMO_SIZE = SERVING.size
+REFERENCE_WHAT = {"task": "what GROOT is shown of {task}",
+                  "bias": "free walking and turning, the unconditioned clip GROOT's guidance is measured against"}
+
+
+def _duration(seconds: float) -> str:
+    """``45 s`` or ``3 min 20 s``."""
+    s = int(round(seconds))
+    return f"{s} s" if s < 60 else f"{s // 60} min {s % 60:02d} s"
 
 
 def ensure_demo(db: Database, config: Mapping[str, Any], echo: Callable[[str], None] = lambda m: None,
@@ -49,21 +57,26 @@ def ensure_demo(db: Database, config: Mapping[str, Any], echo: Callable[[str], N
     echo(f"making demo rollouts: {', '.join(DEMO_AGENTS)} x {', '.join(DEMO_TASKS)} x {DEMO_EPISODES} episodes of "
          f"{DEMO_STEPS} steps ({DEMO_SIZE[0]}x{DEMO_SIZE[1]}, {workers} workers) ...")
     refs = References(references_dir(config))
-    for key in (*DEMO_TASKS, BIAS):  # made here (the rollout would make them silently) so the wait is explained
-        if not refs.exists(key):
-            t0 = time.perf_counter()
-            refs.ensure(key)
-            echo(f"  reference video {key}: {time.perf_counter() - t0:.1f} s")
+    missing = [key for key in (*DEMO_TASKS, BIAS) if not refs.exists(key)]
+    for i, key in enumerate(missing, 1):  # made here (the rollout would make them silently) so the wait is explained
+        t0 = time.perf_counter()
+        refs.ensure(key)
+        what = (REFERENCE_WHAT[BIAS] if key == BIAS else REFERENCE_WHAT["task"].format(task=key))
+        echo(f"  [{i}/{len(missing)}] reference video {key} ({what}): {time.perf_counter() - t0:.1f} s")
     t0 = time.perf_counter()
     count = {"done": 0, "todo": 0}
 
     def progress(n: int, video: Optional[dict]) -> None:
         if n == 0 and video is not None:
             count["todo"] = video["todo"]
+            echo(f"  filming {count['todo']} videos; the first ones load the models (can take a minute)")
             return
         count["done"] += n
+        elapsed = time.perf_counter() - t0
+        left = elapsed / count["done"] * (count["todo"] - count["done"]) if count["done"] else 0.0
+        eta = f", about {_duration(left)} left" if count["done"] < count["todo"] else ""
         echo(f"  [{count['done']}/{count['todo']}] {video['agent']} on {video['task']}, episode {video['episode']}: "
-             f"level {video['level']} ({time.perf_counter() - t0:.0f} s)")
+             f"level {video['level']} ({_duration(elapsed)} so far{eta})")
 
     summary = run_rollout(db, config["VIDEO_DIR"], references_dir(config), specs, list(DEMO_TASKS), DEMO_EPISODES,
                           DEMO_STEPS, seed=0, workers=workers, size=DEMO_SIZE, progress=progress)

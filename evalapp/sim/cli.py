@@ -34,8 +34,8 @@ def _task(task_id: str) -> Task:
     from .tasks import get_task
     try:
         return get_task(task_id)
-    except ValueError as e:
-        raise click.BadParameter(str(e), param_hint="--task") from None
+    except ValueError as e:  # an unknown name is exit 1 with a "did you mean", as in every other command
+        raise click.ClickException(f"--task: {e}") from None
 
 
 def _out_path(out: str | None, suffix: str) -> Path | None:

@@ -229,6 +229,8 @@ def test_up_makes_demo_data_once(inst, monkeypatch):
     assert "making demo rollouts" in out and "/login/" in out
     n = len(demo.DEMO_AGENTS) * len(demo.DEMO_TASKS)
     assert "reference video bias" in out and f"[1/{n}]" in out and f"[{n}/{n}]" in out  # progress while it films
+    assert "reference video bias (free walking and turning" in out  # what the bias video is
+    assert f"filming {n} videos" in out and "so far, about " in out and " left)" in out  # a count and an estimate
     vids = json.loads(run("videos", "list", "--format", "json").output)
     assert {v["agent"] for v in vids} == set(demo.DEMO_AGENTS)
     assert {v["task"] for v in vids} == set(demo.DEMO_TASKS)

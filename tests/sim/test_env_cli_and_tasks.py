@@ -28,8 +28,13 @@ def test_record_writes_a_playable_h264_mp4_and_prints_json(tmp_path):
     assert np.abs(frames[-1].astype(int) - frames[0].astype(int)).mean() > 5   # something happened
 
 
+def test_an_unknown_task_is_exit_1_with_did_you_mean_as_in_every_command():
+    r = CliRunner().invoke(sim_group, ["record", "--task", "collect_woodd"])
+    assert r.exit_code == 1 and "unknown task 'collect_woodd'; did you mean 'collect_wood'?" in r.output
+    assert "Usage:" not in r.output and "Traceback" not in r.output
+
+
 @pytest.mark.parametrize("args, needle", [
-    (["record", "--task", "collect_woodd"], "Did you mean 'collect_wood'"),
     (["record", "--task", "collect_wood", "--out", "/nonexistent/dir/x.mp4"], "does not exist"),
     (["record", "--task", "collect_wood", "--out", "x.avi"], "must end in .mp4"),
     (["record", "--task", "collect_wood", "--size", "big"], "not WIDTHxHEIGHT"),

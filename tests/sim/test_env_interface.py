@@ -94,5 +94,5 @@ def test_task_registry_lists_the_30_sim_tasks_and_says_did_you_mean():
     assert len(SIM_TASK_IDS) == 30 and set(SIM_TASK_IDS) <= set(TASKS)
     assert "explore_the_treasure" in SIM_TASK_IDS and "craft_ladders" in SIM_TASK_IDS
     assert {"collect_dirt", "collect_wood"} <= set(TASKS)
-    with pytest.raises(ValueError, match="Did you mean 'collect_wood'"):
+    with pytest.raises(ValueError, match="did you mean 'collect_wood'"):
         get_task("collect_woood")
