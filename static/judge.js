@@ -414,6 +414,7 @@
       });
       if (res.status === 201 || res.status === 200) {
         ui.done.textContent = String(body.done);
+        offerUndo(current);
         busy = false;
         await loadNext();
       } else if (res.status === 410) {
@@ -434,11 +435,52 @@
 
   for (const k of ["left", "right", "tie", "both_bad"]) ui.buttons[k].addEventListener("click", () => judge(k));
 
+  // ------------------------------------------------------------------ undo: the last vote, for UNDO_MS
+  const UNDO_MS = 10000;
+  const undoButton = $("undo");
+  let undoable = null, undoTimer = null;
+
+  function offerUndo(pair) {
+    undoable = pair;
+    undoButton.hidden = false;
+    clearTimeout(undoTimer);
+    undoTimer = setTimeout(() => { undoable = null; undoButton.hidden = true; }, UNDO_MS);
+  }
+
+  async function undo() {
+    if (!undoable || busy) return;
+    const pair = undoable;
+    undoable = null;
+    undoButton.hidden = true;
+    clearTimeout(undoTimer);
+    busy = true;
+    try {
+      const { res, body } = await api(`${POST_URL}/${pair.assignment}/undo`, {
+        method: "POST", headers: { "X-CSRFToken": CSRF },
+      });
+      if (!res.ok) { status(body.message || `The vote could not be undone (HTTP ${res.status}).`, true); return; }
+      ui.done.textContent = String(body.done);
+      root.classList.remove("finished");
+      ui.empty.hidden = true;
+      busy = false;
+      show(pair);  // the same pair again: the next vote on it replaces the one taken back
+      status("Vote taken back: judge this pair again.");
+    } catch (e) {
+      status("The server could not be reached; the vote stands.", true);
+    } finally {
+      busy = false;
+      updateButtons();
+    }
+  }
+  undoButton.addEventListener("click", undo);
+
   // ------------------------------------------------------------------ keyboard
   document.addEventListener("keydown", (e) => {
     if (e.ctrlKey || e.metaKey || e.altKey) return;
     const tag = (e.target && e.target.tagName) || "";
     if (tag === "INPUT" && e.target.type === "text") return;
+    // the seek bar has focus after a click on it: its arrow keys move it (the browser's own), they never vote
+    if (tag === "INPUT" && e.target.type === "range" && e.key.startsWith("Arrow")) return;
     let handled = true;
     if (e.code === "Space") togglePlay();
     else if (e.key === "ArrowLeft") judge("left");
@@ -446,6 +488,7 @@
     else if (e.key === "ArrowDown") judge("tie");
     else if (e.key === ",") seekAll(masterTime(performance.now()) - 1);
     else if (e.key === ".") seekAll(masterTime(performance.now()) + 1);
+    else if (e.key === "u" || e.key === "U") undo();
     else if (e.key === "x" || e.key === "X") setRate(RATES[(RATES.indexOf(clock.rate) + 1) % RATES.length]);
     else if (/^Digit[1-9]$/.test(e.code)) chooseLevel(e.shiftKey ? "right" : "left", Number(e.code.slice(5)) - 1);
     else handled = false;

@@ -7,6 +7,7 @@ carries no agent and no video id.
 """
 from __future__ import annotations
 
+from datetime import timedelta
 from typing import Any, Optional
 
 from .. import errors
@@ -16,7 +17,7 @@ from ..store.db import Database
 from . import votes
 
 __all__ = ["OUTCOMES", "MAX_WATCHED_MS", "JudgingError", "NoAssignment", "NotYours", "Expired", "InvalidJudgment",
-           "judgment_view", "submit_judgment"]
+           "TooLateToUndo", "UNDO_S", "judgment_view", "submit_judgment", "undo_judgment"]
 
 OUTCOMES = ("left", "right", "tie", "both_bad")  # both_bad: only where the study offers it; rated as a tie
 MAX_WATCHED_MS = 24 * 3600 * 1000  # a day; anything above is a client bug, not a viewing time
@@ -40,6 +41,36 @@ class Expired(JudgingError, errors.Gone):
 
 class InvalidJudgment(JudgingError, errors.InvalidInput):
     status = 400
+
+
+UNDO_S = 10.0  # how long after a vote its Undo is offered (the page shows the button as long)
+UNDO_SLACK_S = 5.0  # a click at the last moment, a slow network
+
+
+class TooLateToUndo(JudgingError, errors.Conflict):
+    """The vote is older than the undo window, or there is no vote to undo."""
+
+
+def undo_judgment(db: Database, annotator_id: int, assignment_id: int, ttl_s: float = 1800.0) -> dict[str, Any]:
+    """Take back the annotator's vote on ``assignment_id`` within :data:`UNDO_S` of casting it: the judgment is
+    deleted and the assignment stays open (for ``ttl_s`` more), so the next vote on it is the one stored. Never two
+    judgments of one pair: the export shows the final answer. Returns ``{"assignment", "undone", "done"}``."""
+    now = utcnow()
+    with sql.writer(db, serial=False) as conn:
+        row = sql.submit_row(conn, assignment_id)
+        if row is None:
+            raise NoAssignment(f"there is no assignment {assignment_id}")
+        if row.annotator_id != annotator_id:
+            raise NotYours(f"assignment {assignment_id} was served to another annotator")
+        if row.judgment is None:
+            raise TooLateToUndo(f"assignment {assignment_id} has no vote to undo")
+        age = (now - as_utc(row.judgment.created_at)).total_seconds()
+        if age > UNDO_S + UNDO_SLACK_S:
+            raise TooLateToUndo(f"a vote can be undone for {UNDO_S:g} s; this one was cast {age:.0f} s ago")
+        sql.lock_study(conn, row.study_id, "judging")
+        sql.undo_judgment_row(conn, assignment_id, annotator_id, now,
+                              max(as_utc(row.expires_at), now + timedelta(seconds=ttl_s)))
+        return {"assignment": assignment_id, "undone": True, "done": sql.count_done(conn, annotator_id, row.study_id)}
 
 
 def judgment_view(j: sql.JudgmentValues) -> dict[str, Any]:

@@ -368,6 +368,20 @@ def insert_judgment(conn: Connection, **values: Any) -> int:
     return conn.execute(_INSERT_JUDGMENT, values).inserted_primary_key[0]
 
 
+def undo_judgment_row(conn: Connection, assignment_id: int, annotator_id: int, now: datetime,
+                      expires_at: datetime) -> Optional[tuple[int, datetime]]:
+    """Delete the judgment of the assignment and keep the assignment open until ``expires_at`` (the caller checked
+    who may); the deleted judgment's (id, created_at), or None when it had none."""
+    row = conn.execute(select(Judgment.id, Judgment.created_at).where(
+        Judgment.assignment_id == assignment_id, Judgment.annotator_id == annotator_id)).first()
+    if row is None:
+        return None
+    conn.execute(Judgment.__table__.delete().where(Judgment.id == row[0]))
+    conn.execute(Assignment.__table__.update().where(Assignment.id == assignment_id)
+                 .values(expires_at=expires_at))
+    return int(row[0]), row[1]
+
+
 def judgment_of(conn: Connection, assignment_id: int) -> Optional[JudgmentValues]:
     row = conn.execute(_Q_JUDGMENT, {"assignment": assignment_id}).first()
     return None if row is None else JudgmentValues(*row)

@@ -3,6 +3,7 @@
 ``GET /api/next``        the next pair (re-serves an unanswered one), or ``{"assignment": null}``
 ``POST /api/judgments``  one answer; 201 first time, 200 with the same judgment on a repeat
 ``GET /v/<token>``       the video behind an opaque per-side token; only for its annotator
+``POST /api/judgments/<id>/undo``  take back one's vote within 10 s (the pair is open again)
 
 Request bodies are parsed here into plain values (types, shape, unknown keys); what a value may be
 for this study and task (ties, rubric levels) is checked by :mod:`evalapp.arena.judgments`. Errors are raised as
@@ -153,6 +154,16 @@ def api_judgments() -> ResponseReturnValue:
     view, created = judgments.submit_judgment(get_db(), current_user().id, **args)
     done = view.pop("done")
     return jsonify({"judgment": view, "created": created, "done": done}), (201 if created else 200)
+
+
+@bp.post("/api/judgments/<int:assignment_id>/undo")
+@login_required
+def api_undo(assignment_id: int) -> ResponseReturnValue:
+    """Take back one's vote within 10 s of casting it (the page's Undo): the pair is open again, and the next vote
+    on it is the one stored (409 once too late or when there is no vote)."""
+    out = judgments.undo_judgment(get_db(), current_user().id, assignment_id,
+                                  ttl_s=float(current_app.config["ASSIGNMENT_TTL_S"]))
+    return jsonify(out)
 
 
 _MIMETYPES = {".mp4": "video/mp4", ".webm": "video/webm", ".mov": "video/mp4", ".m4v": "video/mp4"}

@@ -87,11 +87,9 @@ def test_crowd_path(served, browser, tmp_path, kind):
         first = s.scalar(select(Participant.annotator_id))
 
     ctx, page = new_page(browser, kind)  # the same ids in a fresh browser: the same annotator, resumed
-    page.goto(link(base, "5f1a2b3c4d5e6f7a8b9c0d1e"))
-    assert page.inner_text("#progress-done") == "2"
-    press(page, kind, "#start")
+    page.goto(link(base, "5f1a2b3c4d5e6f7a8b9c0d1e"))  # finished: straight to the code, not "Continue"
     page.wait_for_url("**/s/crowd/complete**")
-    assert "CROWD42" in page.inner_text("#complete")
+    assert "CROWD42" in page.inner_text("#complete") and page.locator("#complete button.copy").count() == 1
     ctx.close()
 
     ctx, page = new_page(browser, kind)  # a second participant: nothing of the first one's
