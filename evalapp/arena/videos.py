@@ -13,7 +13,7 @@ from ..store.fitted import fitted_video
 from ..store.videos import video_path
 from .cache import serving_cache
 
-__all__ = ["VideoFile", "video_for_token"]
+__all__ = ["VideoFile", "video_for_token", "stored_video_path"]
 
 
 @dataclass(frozen=True)
@@ -27,6 +27,17 @@ class VideoFile:
     path: Path
     side: str
     served_at: datetime
+
+
+def stored_video_path(db: Database, video_id: int, video_dir: str | Path) -> Optional[Path]:
+    """Where stored video ``video_id``'s file is (for admins, who see which agent made it), or None."""
+    with sql.reader(db) as conn:
+        found = sql.video_file(conn, video_id)
+    if found is None:
+        return None
+    sha, rel, _ = found
+    path = (Path(video_dir) / rel) if rel else video_path(video_dir, sha)
+    return path if path.is_file() else None
 
 
 def video_for_token(db: Database, token: str, annotator_id: Optional[int], video_dir: str | Path) -> Optional[VideoFile]:

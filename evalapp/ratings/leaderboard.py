@@ -76,16 +76,23 @@ def _agent_rows(agent_names: Sequence[str], a: np.ndarray, b: np.ndarray, score:
     orders = elo_over_orders(a, b, score, K, rng, orders=elo_orders, k=elo_k, anchor_index=anchor_idx,
                              anchor_value=anchor_value) if elo_orders > 0 else None
     rows = []
+    # every BT interval is of the gap to the anchor: an anchor with too few judgments makes all of them its noise
+    anchor_games = int(games[anchor_idx]) if anchor_idx is not None else None
+    anchor_short = anchor_games is not None and not enough(anchor_games, MIN_AGENT_JUDGMENTS)
     for k, name in enumerate(agent_names):
         g = int(games[k])
         has = g > 0
         spread = enough(g, MIN_AGENT_JUDGMENTS)  # intervals of any kind
+        bt_spread = spread and not anchor_short
         rate = enough(g, MIN_WIN_RATE_GAMES)
         withheld = {}
         if not spread and k != anchor_idx:  # the anchor's BT is its value by definition, not an estimate
             withheld["bt"] = too_few(g)
         if not spread:
             withheld["intervals"] = too_few(g)
+        elif anchor_short:
+            withheld["intervals"] = (f"the anchor {agent_names[anchor_idx]} has too few judgments "
+                                     f"(n = {anchor_games})")
         if not rate:
             withheld["win_rate"] = too_few(g)
         rows.append({
@@ -102,10 +109,10 @@ def _agent_rows(agent_names: Sequence[str], a: np.ndarray, b: np.ndarray, score:
             "ties": int(ties[k]),
             "win_rate": _f((wins[k] + 0.5 * ties[k]) / g, 4) if rate else None,
             "bt": _f(bt.ratings[k], 2) if spread or k == anchor_idx else None,
-            "bt_ci_low": _f(bt.ci_low[k], 2) if spread else None,
-            "bt_ci_high": _f(bt.ci_high[k], 2) if spread else None,
-            "rank_low": int(bt.rank_low[k]) if spread else None,
-            "rank_high": int(bt.rank_high[k]) if spread else None,
+            "bt_ci_low": _f(bt.ci_low[k], 2) if bt_spread else None,
+            "bt_ci_high": _f(bt.ci_high[k], 2) if bt_spread else None,
+            "rank_low": int(bt.rank_low[k]) if bt_spread else None,
+            "rank_high": int(bt.rank_high[k]) if bt_spread else None,
             "too_few": withheld,
         })
     rows.sort(key=lambda r: (-(r["elo"] if r["elo"] is not None else -1e300), r["name"]))

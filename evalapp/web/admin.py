@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from typing import Any, Optional
 
-from flask import Blueprint, Response, abort, current_app, redirect, render_template, request, url_for
+from flask import Blueprint, Response, abort, current_app, redirect, render_template, request, send_file, url_for
 from flask.typing import ResponseReturnValue
 
 from ..arena import exports, leaderboards, studies
@@ -96,6 +96,34 @@ def videos() -> ResponseReturnValue:
     listing = video_listing(get_db(), _filter_arg("agent"), _filter_arg("task"), page, per_page)
     overview = catalog_overview(get_db())
     return render_template("admin/videos.html", listing=listing, agents=overview["agents"], tasks=overview["tasks"])
+
+
+@bp.get("/admin/videos/<int:video_id>.mp4")
+@admin_required
+def stored_video(video_id: int) -> ResponseReturnValue:
+    """A stored video as it is (the admin's player on /admin/videos; names nothing an admin does not see there)."""
+    from ..arena.videos import stored_video_path
+
+    path = stored_video_path(get_db(), video_id, current_app.config["VIDEO_DIR"])
+    if path is None:
+        abort(404, description=f"no stored video {video_id}")
+    return send_file(path, mimetype="video/mp4", conditional=True, max_age=3600)
+
+
+@bp.get("/admin/videos/<int:video_id>.jpg")
+@admin_required
+def video_poster(video_id: int) -> ResponseReturnValue:
+    from ..arena.videos import stored_video_path
+    from ..store.posters import poster_jpeg
+
+    path = stored_video_path(get_db(), video_id, current_app.config["VIDEO_DIR"])
+    if path is None:
+        abort(404, description=f"no stored video {video_id}")
+    try:
+        still = poster_jpeg(path)
+    except ValueError:  # a stored file that does not decode: no still to show, the page stays up
+        abort(404, description=f"video {video_id} has no frame to show")
+    return Response(still, mimetype="image/jpeg", headers={"Cache-Control": "private, max-age=3600"})
 
 
 @bp.post("/admin/annotators")
@@ -292,7 +320,7 @@ def leaderboard() -> ResponseReturnValue:
     board = compute_leaderboard(study, group)
     return render_template("admin/leaderboard.html", board=board, study=study, group=group, plots=PLOTS,
                            formats=list(LEADERBOARD_FORMATS), exports=list(EXPORT_FORMATS),
-                           plots_available=True)
+                           plots_available=True, study_names=[s["name"] for s in studies.list_studies(get_db())])
 
 
 @bp.get("/leaderboard.<fmt>")

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from flask import Blueprint, abort, current_app, jsonify, redirect, render_template, request, send_file, url_for
+from flask import (Blueprint, Response, abort, current_app, jsonify, redirect, render_template, request, send_file,
+                   url_for)
 from flask.typing import ResponseReturnValue
 
 from . import upload_limit
@@ -118,6 +119,23 @@ def reference_video(key: str) -> ResponseReturnValue:
     if key not in {r["key"] for r in refs.list()}:
         abort(404, description=f"no reference video {key!r}")
     return send_file(Path(refs.path(key)), mimetype="video/mp4", conditional=True)
+
+
+@bp.get("/admin/references/<key>.jpg")
+@admin_required
+def reference_poster(key: str) -> ResponseReturnValue:
+    """The middle frame of a reference video: the poster its player shows before it is played."""
+    from ..rollout.references import FRAMES
+    from ..store.posters import poster_jpeg
+
+    refs = _refs()
+    if key not in {r["key"] for r in refs.list()}:
+        abort(404, description=f"no reference video {key!r}")
+    try:
+        still = poster_jpeg(Path(refs.path(key)), at_frame=FRAMES // 2)
+    except ValueError:
+        abort(404, description=f"the reference video {key!r} has no frame to show")
+    return Response(still, mimetype="image/jpeg", headers={"Cache-Control": "private, no-cache"})
 
 
 @bp.post("/admin/references/<key>")

@@ -191,10 +191,33 @@ def test_minimums_at_their_boundaries():
     rows = {r["name"]: r for r in lo["agents"]}
     assert rows["HUMAN"]["bt_ci_low"] is None and rows["HUMAN"]["win_rate"] is not None  # 9 games: a rate, no interval
     assert lo["win_rate_matrix"]["overall"][0][1] is None  # GROOT vs VPT(bc): 4 games
-    hi = board_of(MIN_POSITION_JUDGMENTS, MIN_AGENT_JUDGMENTS, MIN_WIN_RATE_GAMES)
+    # the anchor VPT(bc) needs enough judgments too, or every BT interval (of the gap to it) is withheld
+    hi = board_of(MIN_POSITION_JUDGMENTS, MIN_AGENT_JUDGMENTS, max(MIN_WIN_RATE_GAMES, MIN_AGENT_JUDGMENTS))
     assert hi["position_effect"]["too_few"] is None and hi["position_effect"]["elo"] is not None
     assert hi["position_effect"]["judgments"] == MIN_POSITION_JUDGMENTS
     rows = {r["name"]: r for r in hi["agents"]}
     assert rows["HUMAN"]["bt_ci_low"] is not None and rows["HUMAN"]["rank_low"] is not None
     assert rows["HUMAN"]["too_few"] == {}
     assert hi["win_rate_matrix"]["overall"][0][1] is not None
+
+
+def test_no_interval_when_the_anchor_itself_has_too_few_judgments():
+    """GROOT and HUMAN have 12 judgments each against each other, the anchor VPT(bc) only 3: every BT interval is of
+    the gap to the anchor, so none is shown (it would read "BT 238.8 [-1226.2, 1485.0]"), and the row says why."""
+    names = ["GROOT", "HUMAN", "VPT(bc)"]
+    a = [0] * 12 + [2, 0, 1]
+    b = [1] * 12 + [0, 2, 2]
+    s = [1.0, 0.0, 1.0, 1.0] * 3 + [0.0, 1.0, 0.0]
+    board = build_leaderboard(names, a, b, s, bootstrap=100, anchor="VPT(bc)")
+    rows = {r["name"]: r for r in board["agents"]}
+    for name in ("GROOT", "HUMAN"):
+        r = rows[name]
+        assert r["games"] >= 10 and r["bt"] is not None  # enough judgments of its own: the rating is shown
+        assert r["bt_ci_low"] is None and r["bt_ci_high"] is None and r["rank_low"] is None
+        assert r["too_few"]["intervals"] == "the anchor VPT(bc) has too few judgments (n = 3)"
+    text = format_leaderboard(board, "csv")
+    assert "the anchor VPT(bc) has too few judgments (n = 3): intervals withheld" in text
+    # with enough judgments of the anchor the intervals are back
+    a2, b2, s2 = a + [2] * 10, b + [0] * 10, s + [1.0, 0.0] * 5
+    rows = {r["name"]: r for r in build_leaderboard(names, a2, b2, s2, bootstrap=100, anchor="VPT(bc)")["agents"]}
+    assert rows["GROOT"]["bt_ci_low"] is not None and "intervals" not in rows["GROOT"]["too_few"]
