@@ -54,4 +54,4 @@ def test_a_participant_sees_their_own_id_and_gets_their_code_back(empty_arena, t
     back = c.get(link)  # coming back after the quota: the code, not "Continue"
     assert back.status_code == 302 and back.headers["Location"].endswith("/s/crowd/complete")
     done = c.get("/s/crowd/complete").get_data(as_text=True)
-    assert 'id="completion-code" data-copy>DONE42</code>' in done
+    assert 'data-copy id="completion-code">DONE42</code>' in done
