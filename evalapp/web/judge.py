@@ -56,7 +56,13 @@ def page() -> ResponseReturnValue:
     g = crowd.gate(get_db(), current_user().id, study)
     if g.completion is not None and crowd.participant_for(get_db(), current_user().id) is not None:
         return redirect(url_for("crowd.complete", name=g.study))
-    done = g.progress["done"] if g.progress else serving.judging_status(get_db(), current_user().id, g.study)["done"]
+    if g.progress:
+        done = g.progress["done"]
+    else:
+        try:
+            done = serving.judging_status(get_db(), current_user().id, g.study)["done"]
+        except serving.NoStudy:  # the page says so once it asks for a pair
+            done = serving.count_judgments(get_db(), current_user().id)
     return render_template("judge.html", done=done, quota=(g.progress or {}).get("quota"),
                            study=study or (g.study if g.progress else None))
 

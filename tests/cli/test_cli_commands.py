@@ -199,8 +199,9 @@ def test_annotator_add_prints_a_working_link(inst):
 
     run("init")
     out = run("annotator", "add", "alice", "--admin").output
-    link = [w for w in out.split() if w.startswith("http://")][0]
+    link = [w for w in out.split() if w.startswith("http://") and "/login/" in w][0]
     assert link.startswith("http://127.0.0.1:5000/login/")
+    assert "no running server of this instance found: the link assumes http://127.0.0.1:5000" in out
     a = find_by_token(_db(inst), link.rsplit("/", 1)[1])
     assert a is not None and a.name == "alice" and a.is_admin
     assert "already exists" in run("annotator", "add", "alice", ok=False).output

@@ -289,6 +289,10 @@ def build(arena: object, tmp: Path) -> Fuzzer:
 
     app = arena.app
     app.request_class = fuzz.RecordingRequest
+    # /play episodes last as long as the task's videos (1.5 s here) unless PLAY_STEPS says otherwise: one started by
+    # a probe would then end and store its video in the background during a later request, which would read as that
+    # request's write. At 600 steps an episode nobody polls pauses (PLAY_PAUSE_S) long before it ends.
+    app.config["PLAY_STEPS"] = 600
     judge_some(arena, 6)
     rename(arena.db, Agent, "GROOT", r"m$\bogus{$x")
     rename(arena.db, Annotator, "judge", "=cmd|\u202e")

@@ -48,7 +48,7 @@ def test_job_from_admin_page_completes_and_its_videos_become_judgeable(app, admi
     made = {v["id"] for v in rollout_rows(db)}
     assert len(made) == 2
     page = admin.get("/admin/jobs").get_data(as_text=True)
-    assert "Programmatic leaderboard" in page and "1 pairs" in page
+    assert "Programmatic leaderboard" in page and "1 pair (" in page
 
     from evalapp.store.annotators import create_annotator
     _, token = create_annotator(db, "ann")
