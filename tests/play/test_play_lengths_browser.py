@@ -44,13 +44,21 @@ def test_a_human_episode_finished_early_is_served_against_agent_videos(make_inst
 
             page.goto(f"{base}/judge")
             seen_human = 0
+            shown = None
             for i in range(8):  # 4 HUMAN pairs among the 8 of this study (2 + 2 agent videos, 1 human)
+                page.wait_for_function(f"() => typeof window.judgeState === 'function' && "
+                                       f"(!document.getElementById('empty').hidden || "
+                                       f"![null, {shown or 'null'}].includes(window.judgeState().assignment))",
+                                       timeout=30000)
+                if page.is_visible("#empty"):
+                    break
+                shown = page.evaluate("() => window.judgeState().assignment")  # its videos' src are set with it
                 page.wait_for_function("() => ['left', 'right'].every(s => "
                                        "document.getElementById('video-' + s).readyState >= 1)", timeout=30000)
                 durations = page.evaluate("() => ['left', 'right'].map(s => "
                                           "document.getElementById('video-' + s).duration)")
                 with inst.db.session() as s:
-                    a = s.scalars(select(Assignment).order_by(Assignment.id.desc())).first()
+                    a = s.get(Assignment, shown)
                     ids, frames = {a.left_video_id, a.right_video_id}, a.frames
                 if human.id in ids:
                     seen_human += 1
@@ -61,8 +69,6 @@ def test_a_human_episode_finished_early_is_served_against_agent_videos(make_inst
                 page.click("#btn-left")
                 page.wait_for_function(f"() => document.getElementById('done').textContent === '{i + 1}'",
                                        timeout=30000)
-                if page.is_visible("#empty"):
-                    break
             assert seen_human >= 1
     finally:
         reg = app.extensions.get("evalapp.play")
