@@ -18,7 +18,7 @@ EXPORT_COLUMNS = ["judgment_id", "assignment_id", "study", "task", "task_group",
                   "video_left_id", "video_right_id", "video_left_file", "video_right_file", "outcome", "winner",
                   "agent_a", "agent_b", "outcome_ab", "score_a", "left_level", "right_level", "left_watched_ms",
                   "right_watched_ms", "annotator", "annotator_excluded", "repeat_of_assignment", "served_at",
-                  "judged_at", "criteria", "reason", "counted"]
+                  "judged_at", "criteria", "reason", "counted", "served_frames"]
 EXPORT_FORMATS = ("csv", "jsonl")
 
 
@@ -41,6 +41,8 @@ def export_record(r: JudgmentRow) -> dict:
         # per-criterion answers as one JSON object ({} where the study asked none); counted: in the leaderboards
         "criteria": json.dumps(r.criteria or {}, ensure_ascii=False, sort_keys=True), "reason": r.reason or "",
         "counted": not r.annotator_excluded,
+        # the length both videos were shown at when one was padded or trimmed to it (empty: each as stored)
+        "served_frames": r.served_frames,
     }
 
 

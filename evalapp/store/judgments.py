@@ -50,6 +50,7 @@ class JudgmentRow:
     judged_at: Optional[datetime]
     criteria: Optional[dict] = None  # per-criterion answers: question -> left | right | same
     reason: Optional[str] = None
+    served_frames: Optional[int] = None  # both videos served at this length (one padded or trimmed); None: as stored
 
     @property
     def agent_a(self) -> str:
@@ -89,7 +90,7 @@ def judgments_query(study_id: Optional[int] = None, group: Optional[str] = None,
                 lv.id, rv.id, lv.path, rv.path, Judgment.outcome, Judgment.left_level, Judgment.right_level,
                 Judgment.left_watched_ms, Judgment.right_watched_ms, Annotator.name, Annotator.excluded,
                 Assignment.repeat_of_id, Assignment.created_at, Judgment.created_at, Judgment.criteria,
-                Judgment.reason)
+                Judgment.reason, Assignment.frames)
          .join(Assignment, Judgment.assignment_id == Assignment.id)
          .join(Study, Judgment.study_id == Study.id)
          .join(Task, Assignment.task_id == Task.id)
@@ -111,7 +112,8 @@ def judgment_rows_of(db: Database, study_id: Optional[int] = None, group: Option
     """De-blinded judgments in judging order (of one study / task group, if given)."""
     with db.session() as s:
         rows = s.execute(judgments_query(study_id, group, include_excluded)).all()
-    return [JudgmentRow(*r[:19], served_at=as_utc(r[19]), judged_at=as_utc(r[20]), criteria=r[21], reason=r[22])
+    return [JudgmentRow(*r[:19], served_at=as_utc(r[19]), judged_at=as_utc(r[20]), criteria=r[21], reason=r[22],
+                        served_frames=r[23])
             for r in rows]
 
 

@@ -64,6 +64,13 @@ def test_nine_videos_of_41_to_120_frames_are_all_served_padded(empty_arena, tmp_
     assert len(shortest) == 18
     for p in served:
         assert p["served"] == max(p["frames"]) and p["decoded"] == [max(p["frames"])] * 2
+    # the export says at which length each pair was shown
+    import csv
+    import io
+
+    from evalapp.arena.exports import export_judgments
+    rows = list(csv.DictReader(io.StringIO(export_judgments(empty_arena.db, "csv"))))
+    assert sorted(int(r["served_frames"]) for r in rows) == sorted(max(p["frames"]) for p in served)
     # the padded side holds its last frame, marked: the band at the bottom is dark with white letters
     p = next(p for p in served if p["frames"][0] != p["frames"][1])
     short_side = int(np.argmin(p["frames"]))
