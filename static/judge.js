@@ -215,6 +215,9 @@
     ui.status.classList.toggle("error", !!isError);
   }
 
+  // Level 0 is where every episode starts, not something to do: it reads as the floor, "none of the below"
+  function rung(i, text) { return i === 0 ? "none of the below" : text; }
+
   function buildLevels(side, rubric) {
     const box = ui.levels[side];
     box.innerHTML = "";
@@ -222,7 +225,7 @@
       const b = document.createElement("button");
       b.type = "button";
       b.textContent = String(i);
-      b.title = `${i}: ${text}` + (i < 9 ? ` (${side === "left" ? "" : "Shift+"}${i + 1})` : "");
+      b.title = `${i}: ${rung(i, text)}` + (i < 9 ? ` (${side === "left" ? "" : "Shift+"}${i + 1})` : "");
       b.setAttribute("role", "radio");
       b.setAttribute("aria-checked", "false");
       b.addEventListener("click", () => chooseLevel(side, i));
@@ -306,11 +309,12 @@
     ui.title.textContent = pair.task.title;
     ui.description.textContent = pair.task.description;
     ui.rubric.innerHTML = "";
-    for (const step of pair.task.rubric) {
+    pair.task.rubric.forEach((step, i) => {
       const li = document.createElement("li");
-      li.textContent = step;
+      li.textContent = rung(i, step);
+      if (i === 0) li.className = "floor";
       ui.rubric.appendChild(li);
-    }
+    });
     const ties = !!pair.study.allow_ties, ask = !!pair.study.ask_levels;
     ui.buttons.tie.hidden = !ties;
     document.querySelector(".tie-help").hidden = !ties;
@@ -344,12 +348,15 @@
     }
   }
 
-  function finished(message) {
+  function finished(message, nextUrl) {
     current = null;
     pause();
     for (const side of ["left", "right"]) { videos[side].removeAttribute("src"); videos[side].load(); }
     root.classList.add("finished");
     ui.emptyMessage.textContent = message || "There are no more pairs for you to judge right now. Thank you!";
+    const next = $("next-study");
+    next.hidden = !nextUrl;
+    if (nextUrl) next.href = nextUrl;
     ui.empty.hidden = false;
     updateButtons();
   }
@@ -370,7 +377,7 @@
       if (!res.ok) { status(body.message || `Could not load a pair (HTTP ${res.status}).`, true); return; }
       if (typeof body.done === "number") ui.done.textContent = String(body.done);
       if (body.completion) { completed(body.completion); return; }
-      if (body.assignment === null) { finished(body.message); return; }
+      if (body.assignment === null) { finished(body.message, body.next_url); return; }
       root.classList.remove("finished");
       ui.empty.hidden = true;
       busy = false;
@@ -407,6 +414,7 @@
       });
       if (res.status === 201 || res.status === 200) {
         ui.done.textContent = String(body.done);
+        offerUndo(current);
         busy = false;
         await loadNext();
       } else if (res.status === 410) {
@@ -427,11 +435,52 @@
 
   for (const k of ["left", "right", "tie", "both_bad"]) ui.buttons[k].addEventListener("click", () => judge(k));
 
+  // ------------------------------------------------------------------ undo: the last vote, for UNDO_MS
+  const UNDO_MS = 10000;
+  const undoButton = $("undo");
+  let undoable = null, undoTimer = null;
+
+  function offerUndo(pair) {
+    undoable = pair;
+    undoButton.hidden = false;
+    clearTimeout(undoTimer);
+    undoTimer = setTimeout(() => { undoable = null; undoButton.hidden = true; }, UNDO_MS);
+  }
+
+  async function undo() {
+    if (!undoable || busy) return;
+    const pair = undoable;
+    undoable = null;
+    undoButton.hidden = true;
+    clearTimeout(undoTimer);
+    busy = true;
+    try {
+      const { res, body } = await api(`${POST_URL}/${pair.assignment}/undo`, {
+        method: "POST", headers: { "X-CSRFToken": CSRF },
+      });
+      if (!res.ok) { status(body.message || `The vote could not be undone (HTTP ${res.status}).`, true); return; }
+      ui.done.textContent = String(body.done);
+      root.classList.remove("finished");
+      ui.empty.hidden = true;
+      busy = false;
+      show(pair);  // the same pair again: the next vote on it replaces the one taken back
+      status("Vote taken back: judge this pair again.");
+    } catch (e) {
+      status("The server could not be reached; the vote stands.", true);
+    } finally {
+      busy = false;
+      updateButtons();
+    }
+  }
+  undoButton.addEventListener("click", undo);
+
   // ------------------------------------------------------------------ keyboard
   document.addEventListener("keydown", (e) => {
     if (e.ctrlKey || e.metaKey || e.altKey) return;
     const tag = (e.target && e.target.tagName) || "";
     if (tag === "INPUT" && e.target.type === "text") return;
+    // the seek bar has focus after a click on it: its arrow keys move it (the browser's own), they never vote
+    if (tag === "INPUT" && e.target.type === "range" && e.key.startsWith("Arrow")) return;
     let handled = true;
     if (e.code === "Space") togglePlay();
     else if (e.key === "ArrowLeft") judge("left");
@@ -439,6 +488,7 @@
     else if (e.key === "ArrowDown") judge("tie");
     else if (e.key === ",") seekAll(masterTime(performance.now()) - 1);
     else if (e.key === ".") seekAll(masterTime(performance.now()) + 1);
+    else if (e.key === "u" || e.key === "U") undo();
     else if (e.key === "x" || e.key === "X") setRate(RATES[(RATES.indexOf(clock.rate) + 1) % RATES.length]);
     else if (/^Digit[1-9]$/.test(e.code)) chooseLevel(e.shiftKey ? "right" : "left", Number(e.code.slice(5)) - 1);
     else handled = false;

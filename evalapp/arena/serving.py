@@ -34,10 +34,12 @@ from ..store import studies as study_rows
 from ..store.db import Database
 from ..store.studies import StudyRow
 from .cache import LeftCounts, SeenPairs, ServingCache, serving_cache
-from .candidates import Candidates, candidates
+from .candidates import Candidates, candidates, serving_report
+from .lengths import served_frames
 from .schedulers import HistoryScheduler, PairChoice, PairContext, Scheduler, get_scheduler
 
-__all__ = ["ServedPair", "NoStudy", "next_assignment", "warm_up", "count_judgments"]
+__all__ = ["ServedPair", "NoStudy", "next_assignment", "warm_up", "count_judgments", "judging_status",
+           "why_nothing"]
 
 count_judgments = sql.count_judgments
 
@@ -208,6 +210,14 @@ class _Request:
     done: int
 
 
+def _pair_frames(cands: Candidates, task_id: str, a: int, b: int) -> Optional[int]:
+    """The length both videos are served at under the task's length rule (None: each as stored)."""
+    fa, fb = cands.frames_of.get(a), cands.frames_of.get(b)
+    if fa is None or fb is None:  # a gold pair's video outside the study's current videos
+        return None
+    return served_frames(cands.rules.get(task_id, "pad"), fa, fb)
+
+
 def _store_pair(req: _Request, repeat_of: Optional[int], choice: PairChoice) -> Optional[ServedPair]:
     """Write the chosen pair as a new assignment (or re-serve a pending one); None: it clashed, choose again."""
     st, annotator_id, ctx = req.study, req.annotator_id, req.ctx
@@ -237,7 +247,7 @@ def _store_pair(req: _Request, repeat_of: Optional[int], choice: PairChoice) -> 
         new_id = sql.insert_assignment(
             conn, study_id=st.id, annotator_id=annotator_id, task_id=choice.task_id, repeat_of_id=repeat_of,
             left_video_id=a, right_video_id=b, left_token=left_token, right_token=right_token,
-            created_at=req.now, expires_at=expires)
+            created_at=req.now, expires_at=expires, frames=_pair_frames(req.cands, choice.task_id, a, b))
     _remember_seen(req.cache, annotator_id, st.id, a, b)
     return _served(sql.PendingRow(new_id, choice.task_id, left_token, right_token, expires), req.cands.tasks, st,
                    req.done)
@@ -255,7 +265,7 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
     now = utcnow()
     with sql.reader(db) as conn:
         st = find_study(db, conn, study)
-        stamp, done = sql.video_stamp_and_done(conn, annotator_id)
+        stamp, done = sql.video_stamp_and_done(conn, annotator_id, st.id)
         cands = candidates(cache, conn, st, stamp)
         pending = sql.pending(conn, annotator_id, st.id, now)
         if pending is not None and pending.task_id in cands.tasks:
@@ -274,6 +284,41 @@ def next_assignment(db: Database, annotator_id: int, *, ttl_s: float = 1800, stu
             return served
         special = None
     return None
+
+
+def _pairs_left(cands: Candidates, seen: set[frozenset]) -> bool:
+    """Whether a pair of two agents' videos is left that the annotator was not served."""
+    for per_agent in cands.videos.values():
+        groups = list(per_agent.values())
+        for i, a in enumerate(groups):
+            for b in groups[i + 1:]:
+                if any(frozenset((va, vb)) not in seen for va in a for vb in b):
+                    return True
+    return False
+
+
+def judging_status(db: Database, annotator_id: int, study: Optional[str] = None) -> dict[str, Any]:
+    """For the judging page: the study judged (``study``, else the first open one), the annotator's judgments in
+    it, and ``next_study``: another open, private study that still has pairs for them (None if none)."""
+    cache = serving_cache(db)
+    with sql.reader(db) as conn:
+        st = find_study(db, conn, study)
+        out: dict[str, Any] = {"study": st.name, "done": sql.count_done(conn, annotator_id, st.id),
+                               "next_study": None}
+        for other in study_rows.active_studies(conn):
+            if other.id == st.id or other.public:
+                continue
+            if _pairs_left(candidates(cache, conn, other), _seen_pairs(cache, conn, annotator_id, other.id)):
+                out["next_study"] = other.name
+                break
+    return out
+
+
+def why_nothing(db: Database, study: Optional[str] = None) -> str:
+    """For an admin's empty judging page: why the study serves no pair, with numbers ("" where it can serve pairs,
+    so the annotator has simply seen them all)."""
+    with sql.reader(db) as conn:
+        return serving_report(conn, find_study(db, conn, study))["message"]
 
 
 def warm_up(db: Database) -> list[str]:

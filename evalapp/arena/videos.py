@@ -9,10 +9,11 @@ from typing import Optional
 from ..clock import as_utc
 from ..store import judging as sql
 from ..store.db import Database
+from ..store.fitted import fitted_video
 from ..store.videos import video_path
 from .cache import serving_cache
 
-__all__ = ["VideoFile", "video_for_token"]
+__all__ = ["VideoFile", "video_for_token", "stored_video_path"]
 
 
 @dataclass(frozen=True)
@@ -26,6 +27,17 @@ class VideoFile:
     path: Path
     side: str
     served_at: datetime
+
+
+def stored_video_path(db: Database, video_id: int, video_dir: str | Path) -> Optional[Path]:
+    """Where stored video ``video_id``'s file is (for admins, who see which agent made it), or None."""
+    with sql.reader(db) as conn:
+        found = sql.video_file(conn, video_id)
+    if found is None:
+        return None
+    sha, rel, _ = found
+    path = (Path(video_dir) / rel) if rel else video_path(video_dir, sha)
+    return path if path.is_file() else None
 
 
 def video_for_token(db: Database, token: str, annotator_id: Optional[int], video_dir: str | Path) -> Optional[VideoFile]:
@@ -47,7 +59,10 @@ def video_for_token(db: Database, token: str, annotator_id: Optional[int], video
         found = sql.video_file(conn, a.left_video_id if side == "left" else a.right_video_id)
     if found is None:
         return None
-    sha, rel = found
-    vf = VideoFile((Path(video_dir) / rel) if rel else video_path(video_dir, sha), side, as_utc(a.created_at))
+    sha, rel, frames = found
+    path = (Path(video_dir) / rel) if rel else video_path(video_dir, sha)
+    if a.frames is not None and a.frames != frames and path.is_file():  # padded or trimmed to the pair's length
+        path = fitted_video(video_dir, sha, path, a.frames)
+    vf = VideoFile(path, side, as_utc(a.created_at))
     tokens.put(token, (a.annotator_id, vf))
     return vf

@@ -118,6 +118,7 @@ class TokenRow(NamedTuple):
     left_video_id: int
     right_video_id: int
     created_at: datetime
+    frames: Optional[int] = None  # the length both videos are served at (None: each as stored)
 
 
 # --------------------------------------------------------------------------- prepared statements
@@ -125,10 +126,11 @@ class TokenRow(NamedTuple):
 _Q_TASKS = select(Task.id, Task.group, Task.title, Task.description, Task.rubric)
 _Q_STAMP = select(select(func.count(Video.id)).scalar_subquery(), select(func.max(Video.id)).scalar_subquery(),
                  select(func.count(Task.id)).scalar_subquery(), select(func.max(Task.updated_at)).scalar_subquery())
-# the same stamp and the annotator's done count in one round trip
-_Q_STAMP_DONE = select(*_Q_STAMP.selected_columns,
-                       select(func.count(Judgment.id)).where(Judgment.annotator_id == bindparam("annotator"))
-                       .scalar_subquery())
+# ``study_id + 0``: count along the annotator's judgments, not the whole study's index
+_Q_DONE_IN_STUDY = select(func.count(Judgment.id)).where(Judgment.annotator_id == bindparam("annotator"),
+                                                         Judgment.study_id + 0 == bindparam("study"))
+# the same stamp and the annotator's done count in the study in one round trip
+_Q_STAMP_DONE = select(*_Q_STAMP.selected_columns, _Q_DONE_IN_STUDY.scalar_subquery())
 _LV, _RV = Video.__table__.alias("lv"), Video.__table__.alias("rv")
 # ``study_id + 0``: walk the judgment primary key from ``after`` instead of the whole study's index.
 _Q_HISTORY = (
@@ -212,9 +214,9 @@ _Q_SUBMIT = (
     .where(Assignment.id == bindparam("assignment"))
 )
 _Q_BY_TOKEN = select(Assignment.annotator_id, Assignment.left_token, Assignment.left_video_id,
-                     Assignment.right_video_id, Assignment.created_at).where(
+                     Assignment.right_video_id, Assignment.created_at, Assignment.frames).where(
     or_(Assignment.left_token == bindparam("token"), Assignment.right_token == bindparam("token")))
-_Q_VIDEO_FILE = select(Video.sha256, Video.path).where(Video.id == bindparam("video"))
+_Q_VIDEO_FILE = select(Video.sha256, Video.path, Video.frames).where(Video.id == bindparam("video"))
 _Q_JUDGMENT_STAMP = select(
     select(func.count(Judgment.id)).scalar_subquery(), select(func.max(Judgment.id)).scalar_subquery(),
     select(func.count(Annotator.id)).where(Annotator.excluded.is_(True)).scalar_subquery(),
@@ -228,9 +230,9 @@ def video_stamp(conn: Connection) -> tuple:
     return tuple(conn.execute(_Q_STAMP).one())
 
 
-def video_stamp_and_done(conn: Connection, annotator_id: int) -> tuple[tuple, int]:
-    """:func:`video_stamp` and the annotator's number of judgments, in one round trip."""
-    *stamp, done = conn.execute(_Q_STAMP_DONE, {"annotator": annotator_id}).one()
+def video_stamp_and_done(conn: Connection, annotator_id: int, study_id: int) -> tuple[tuple, int]:
+    """:func:`video_stamp` and the annotator's number of judgments in the study, in one round trip."""
+    *stamp, done = conn.execute(_Q_STAMP_DONE, {"annotator": annotator_id, "study": study_id}).one()
     return tuple(stamp), int(done or 0)
 
 
@@ -245,6 +247,15 @@ def judgeable_videos(conn: Connection, agents: Optional[list[str]], tasks: Optio
     if tasks is not None:
         q = q.where(Video.task_id.in_(list(tasks)))
     return [VideoRow(*r) for r in conn.execute(q.order_by(Video.id))]
+
+
+def usual_frames(db: Database, task_id: str, fmt: str) -> Optional[int]:
+    """The length most of the task's videos in format ``fmt`` have (the longer on a tie); None without videos."""
+    q = (select(Video.frames, func.count(Video.id)).where(Video.task_id == task_id, Video.format == fmt)
+         .group_by(Video.frames))
+    with db.connect() as conn:
+        counts = [(int(n), int(f)) for f, n in conn.execute(q) if f]
+    return max(counts)[1] if counts else None
 
 
 def task_rows(conn: Connection) -> list[TaskRow]:
@@ -275,14 +286,17 @@ def already_repeated(conn: Connection, annotator_id: int, original: int) -> bool
     return conn.execute(_Q_REPEATED_BY, {"annotator": annotator_id, "original": original}).first() is not None
 
 
-def count_done(conn: Connection, annotator_id: int) -> int:
-    return int(conn.scalar(_Q_DONE, {"annotator": annotator_id}) or 0)
+def count_done(conn: Connection, annotator_id: int, study_id: Optional[int] = None) -> int:
+    """The annotator's judgments, in one study or (``study_id`` None) in all."""
+    if study_id is None:
+        return int(conn.scalar(_Q_DONE, {"annotator": annotator_id}) or 0)
+    return int(conn.scalar(_Q_DONE_IN_STUDY, {"annotator": annotator_id, "study": study_id}) or 0)
 
 
-def count_judgments(db: Database, annotator_id: int) -> int:
-    """How many judgments this annotator has made (all studies)."""
+def count_judgments(db: Database, annotator_id: int, study_id: Optional[int] = None) -> int:
+    """How many judgments this annotator has made (in ``study_id``, or in all studies)."""
     with reader(db) as conn:
-        return count_done(conn, annotator_id)
+        return count_done(conn, annotator_id, study_id)
 
 
 def insert_assignment(conn: Connection, **values: Any) -> int:
@@ -354,6 +368,20 @@ def insert_judgment(conn: Connection, **values: Any) -> int:
     return conn.execute(_INSERT_JUDGMENT, values).inserted_primary_key[0]
 
 
+def undo_judgment_row(conn: Connection, assignment_id: int, annotator_id: int, now: datetime,
+                      expires_at: datetime) -> Optional[tuple[int, datetime]]:
+    """Delete the judgment of the assignment and keep the assignment open until ``expires_at`` (the caller checked
+    who may); the deleted judgment's (id, created_at), or None when it had none."""
+    row = conn.execute(select(Judgment.id, Judgment.created_at).where(
+        Judgment.assignment_id == assignment_id, Judgment.annotator_id == annotator_id)).first()
+    if row is None:
+        return None
+    conn.execute(Judgment.__table__.delete().where(Judgment.id == row[0]))
+    conn.execute(Assignment.__table__.update().where(Assignment.id == assignment_id)
+                 .values(expires_at=expires_at))
+    return int(row[0]), row[1]
+
+
 def judgment_of(conn: Connection, assignment_id: int) -> Optional[JudgmentValues]:
     row = conn.execute(_Q_JUDGMENT, {"assignment": assignment_id}).first()
     return None if row is None else JudgmentValues(*row)
@@ -372,7 +400,7 @@ def token_row(conn: Connection, token: str) -> Optional[TokenRow]:
     return None if row is None else TokenRow(*row)
 
 
-def video_file(conn: Connection, video_id: int) -> Optional[tuple[str, str]]:
-    """(sha256, path under the video store) of a video."""
+def video_file(conn: Connection, video_id: int) -> Optional[tuple[str, str, int]]:
+    """(sha256, path under the video store, frames) of a video."""
     row = conn.execute(_Q_VIDEO_FILE, {"video": video_id}).first()
-    return None if row is None else (row[0], row[1])
+    return None if row is None else (row[0], row[1], int(row[2] or 0))

@@ -11,13 +11,14 @@ from __future__ import annotations
 import json
 from typing import Any, Optional
 
-from flask import Blueprint, Response, abort, current_app, redirect, render_template, request, url_for
+from flask import Blueprint, Response, abort, current_app, redirect, render_template, request, send_file, url_for
 from flask.typing import ResponseReturnValue
 
 from ..arena import exports, leaderboards, studies
 from ..arena.cache import Bounded
 from ..arena.overview import catalog_overview
 from ..arena.quality import GoldPairError, add_gold_pair, annotator_quality, set_quality_fractions
+from ..arena.lengths import RULES as LENGTH_RULES
 from ..arena.schedulers import scheduler_names
 from ..arena.video_list import PAGE_SIZE, video_listing
 from ..names import whole_number
@@ -95,6 +96,34 @@ def videos() -> ResponseReturnValue:
     listing = video_listing(get_db(), _filter_arg("agent"), _filter_arg("task"), page, per_page)
     overview = catalog_overview(get_db())
     return render_template("admin/videos.html", listing=listing, agents=overview["agents"], tasks=overview["tasks"])
+
+
+@bp.get("/admin/videos/<int:video_id>.mp4")
+@admin_required
+def stored_video(video_id: int) -> ResponseReturnValue:
+    """A stored video as it is (the admin's player on /admin/videos; names nothing an admin does not see there)."""
+    from ..arena.videos import stored_video_path
+
+    path = stored_video_path(get_db(), video_id, current_app.config["VIDEO_DIR"])
+    if path is None:
+        abort(404, description=f"no stored video {video_id}")
+    return send_file(path, mimetype="video/mp4", conditional=True, max_age=3600)
+
+
+@bp.get("/admin/videos/<int:video_id>.jpg")
+@admin_required
+def video_poster(video_id: int) -> ResponseReturnValue:
+    from ..arena.videos import stored_video_path
+    from ..store.posters import poster_jpeg
+
+    path = stored_video_path(get_db(), video_id, current_app.config["VIDEO_DIR"])
+    if path is None:
+        abort(404, description=f"no stored video {video_id}")
+    try:
+        still = poster_jpeg(path)
+    except ValueError:  # a stored file that does not decode: no still to show, the page stays up
+        abort(404, description=f"video {video_id} has no frame to show")
+    return Response(still, mimetype="image/jpeg", headers={"Cache-Control": "private, max-age=3600"})
 
 
 @bp.post("/admin/annotators")
@@ -198,7 +227,8 @@ def _study_form() -> dict[str, Any]:
     return {"agents": agents or None, "tasks": (f.get("tasks") or "").strip() or None,
             "scheduler": (f.get("scheduler") or "uniform").strip(), "allow_ties": f.get("allow_ties") == "on",
             "ask_levels": f.get("ask_levels") == "on", "repeat_fraction": (f.get("repeat_fraction") or "0").strip(),
-            "gold_fraction": (f.get("gold_fraction") or "0").strip(), **_crowd_form(f)}
+            "gold_fraction": (f.get("gold_fraction") or "0").strip(),
+            "length_rules": (f.get("length_rules") or "").strip() or None, **_crowd_form(f)}
 
 
 def _crowd_form(f: Any) -> dict[str, Any]:
@@ -216,9 +246,10 @@ def _study_page(study: Optional[dict], error: Optional[str] = None, status: int 
                 notice: Optional[str] = None):
     overview = catalog_overview(get_db())
     groups = sorted({t["group"] for t in overview["tasks"]})
+    serving = studies.serving_status(get_db(), study["name"]) if study else None
     return render_template("admin/study.html", study=study, form=form or study, agents=overview["agents"],
                            groups=groups, tasks=overview["tasks"], schedulers=scheduler_names(), error=error,
-                           notice=notice), status
+                           notice=notice, serving=serving, length_rules=LENGTH_RULES), status
 
 
 @bp.get("/admin/studies/new")
@@ -226,7 +257,7 @@ def _study_page(study: Optional[dict], error: Optional[str] = None, status: int 
 def new_study() -> ResponseReturnValue:
     return _study_page(None, form={"agents": None, "tasks": None, "scheduler": "uniform", "allow_ties": False,
                                    "ask_levels": False, "repeat_fraction": 0.0, "gold_fraction": 0.0,
-                                   "participant_params": None})
+                                   "participant_params": None, "length": "pad"})
 
 
 @bp.post("/admin/studies")
@@ -289,7 +320,7 @@ def leaderboard() -> ResponseReturnValue:
     board = compute_leaderboard(study, group)
     return render_template("admin/leaderboard.html", board=board, study=study, group=group, plots=PLOTS,
                            formats=list(LEADERBOARD_FORMATS), exports=list(EXPORT_FORMATS),
-                           plots_available=True)
+                           plots_available=True, study_names=[s["name"] for s in studies.list_studies(get_db())])
 
 
 @bp.get("/leaderboard.<fmt>")

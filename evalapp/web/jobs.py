@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from flask import Blueprint, abort, current_app, jsonify, redirect, render_template, request, send_file, url_for
+from flask import (Blueprint, Response, abort, current_app, jsonify, redirect, render_template, request, send_file,
+                   url_for)
 from flask.typing import ResponseReturnValue
 
 from . import upload_limit
@@ -26,7 +27,7 @@ def _refs():
     return References(references_dir(current_app.config))
 
 
-def _page(error: str | None = None, form: dict | None = None, status: int = 200):
+def _page(error: str | None = None, form: dict | None = None, status: int = 200, notice: str = ""):
     from ..rollout.agents import list_runnable
     from ..rollout.jobs import judged_lengths, list_jobs
     from ..sim.tasks import SPECS, TASKS
@@ -43,7 +44,7 @@ def _page(error: str | None = None, form: dict | None = None, status: int = 200)
     return render_template("jobs/index.html", jobs=list_jobs(db), agents=list_runnable(db), tasks=tasks,
                            groups=sorted({t["group"] for t in tasks}), references=_refs().list(), error=error,
                            form={"steps": steps, **(form or {})}, programmatic=_programmatic(), serving=SERVING,
-                           lengths=sorted(by_length.items())), status
+                           lengths=sorted(by_length.items()), notice=notice), status
 
 
 def _programmatic():
@@ -58,7 +59,10 @@ def _programmatic():
 @bp.get("/admin/jobs")
 @admin_required
 def index() -> ResponseReturnValue:
-    return _page()
+    from ..rollout.jobs import job_length_warning
+
+    started = request.args.get("started", "")
+    return _page(notice=job_length_warning(get_db(), int(started)) if started.isdigit() and len(started) < 12 else "")
 
 
 @bp.post("/admin/jobs")
@@ -77,7 +81,9 @@ def start() -> ResponseReturnValue:
             return jsonify({"error": str(e)}), 400
         return _page(error=str(e), form=params, status=400)
     if request.accept_mimetypes.best == "application/json":
-        return jsonify({"job": job_id}), 201
+        from ..rollout.jobs import job_length_warning
+
+        return jsonify({"job": job_id, "warning": job_length_warning(get_db(), job_id)}), 201
     return redirect(url_for("jobs.index", started=job_id), code=303)
 
 
@@ -113,6 +119,23 @@ def reference_video(key: str) -> ResponseReturnValue:
     if key not in {r["key"] for r in refs.list()}:
         abort(404, description=f"no reference video {key!r}")
     return send_file(Path(refs.path(key)), mimetype="video/mp4", conditional=True)
+
+
+@bp.get("/admin/references/<key>.jpg")
+@admin_required
+def reference_poster(key: str) -> ResponseReturnValue:
+    """The middle frame of a reference video: the poster its player shows before it is played."""
+    from ..rollout.references import FRAMES
+    from ..store.posters import poster_jpeg
+
+    refs = _refs()
+    if key not in {r["key"] for r in refs.list()}:
+        abort(404, description=f"no reference video {key!r}")
+    try:
+        still = poster_jpeg(Path(refs.path(key)), at_frame=FRAMES // 2)
+    except ValueError:
+        abort(404, description=f"the reference video {key!r} has no frame to show")
+    return Response(still, mimetype="image/jpeg", headers={"Cache-Control": "private, no-cache"})
 
 
 @bp.post("/admin/references/<key>")

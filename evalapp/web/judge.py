@@ -3,6 +3,7 @@
 ``GET /api/next``        the next pair (re-serves an unanswered one), or ``{"assignment": null}``
 ``POST /api/judgments``  one answer; 201 first time, 200 with the same judgment on a repeat
 ``GET /v/<token>``       the video behind an opaque per-side token; only for its annotator
+``POST /api/judgments/<id>/undo``  take back one's vote within 10 s (the pair is open again)
 
 Request bodies are parsed here into plain values (types, shape, unknown keys); what a value may be
 for this study and task (ties, rubric levels) is checked by :mod:`evalapp.arena.judgments`. Errors are raised as
@@ -55,7 +56,13 @@ def page() -> ResponseReturnValue:
     g = crowd.gate(get_db(), current_user().id, study)
     if g.completion is not None and crowd.participant_for(get_db(), current_user().id) is not None:
         return redirect(url_for("crowd.complete", name=g.study))
-    done = g.progress["done"] if g.progress else serving.count_judgments(get_db(), current_user().id)
+    if g.progress:
+        done = g.progress["done"]
+    else:
+        try:
+            done = serving.judging_status(get_db(), current_user().id, g.study)["done"]
+        except serving.NoStudy:  # the page says so once it asks for a pair
+            done = serving.count_judgments(get_db(), current_user().id)
     return render_template("judge.html", done=done, quota=(g.progress or {}).get("quota"),
                            study=study or (g.study if g.progress else None))
 
@@ -88,8 +95,14 @@ def api_next() -> ResponseReturnValue:
                         "completion": g.completion, "message": g.capped or "You have finished this study. Thank you!"})
     p = serving.next_assignment(db, user.id, ttl_s=float(current_app.config["ASSIGNMENT_TTL_S"]), study=g.study)
     if p is None:
-        return jsonify({"assignment": None, "done": serving.count_judgments(db, user.id),
-                        "message": "There are no more pairs for you to judge right now. Thank you!"})
+        status = serving.judging_status(db, user.id, g.study)
+        message = f"There are no more pairs for you to judge in {status['study']!r} right now. Thank you!"
+        if status["next_study"]:
+            message += f" The study {status['next_study']!r} still has pairs for you."
+        why = serving.why_nothing(db, g.study) if user.is_admin else ""
+        return jsonify({"assignment": None, "done": status["done"], "next_study": status["next_study"],
+                        "next_url": url_for("judge.page", study=status["next_study"]) if status["next_study"] else None,
+                        "message": f"{message} {why}" if why else message})
     out = _served_json(p)
     if g.progress is not None:
         out["done"], out["progress"] = g.progress["done"], g.progress
@@ -147,6 +160,16 @@ def api_judgments() -> ResponseReturnValue:
     view, created = judgments.submit_judgment(get_db(), current_user().id, **args)
     done = view.pop("done")
     return jsonify({"judgment": view, "created": created, "done": done}), (201 if created else 200)
+
+
+@bp.post("/api/judgments/<int:assignment_id>/undo")
+@login_required
+def api_undo(assignment_id: int) -> ResponseReturnValue:
+    """Take back one's vote within 10 s of casting it (the page's Undo): the pair is open again, and the next vote
+    on it is the one stored (409 once too late or when there is no vote)."""
+    out = judgments.undo_judgment(get_db(), current_user().id, assignment_id,
+                                  ttl_s=float(current_app.config["ASSIGNMENT_TTL_S"]))
+    return jsonify(out)
 
 
 _MIMETYPES = {".mp4": "video/mp4", ".webm": "video/webm", ".mov": "video/mp4", ".m4v": "video/mp4"}

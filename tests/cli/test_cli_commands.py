@@ -199,8 +199,9 @@ def test_annotator_add_prints_a_working_link(inst):
 
     run("init")
     out = run("annotator", "add", "alice", "--admin").output
-    link = [w for w in out.split() if w.startswith("http://")][0]
+    link = [w for w in out.split() if w.startswith("http://") and "/login/" in w][0]
     assert link.startswith("http://127.0.0.1:5000/login/")
+    assert "no running server of this instance found: the link assumes http://127.0.0.1:5000" in out
     a = find_by_token(_db(inst), link.rsplit("/", 1)[1])
     assert a is not None and a.name == "alice" and a.is_admin
     assert "already exists" in run("annotator", "add", "alice", ok=False).output
@@ -229,6 +230,8 @@ def test_up_makes_demo_data_once(inst, monkeypatch):
     assert "making demo rollouts" in out and "/login/" in out
     n = len(demo.DEMO_AGENTS) * len(demo.DEMO_TASKS)
     assert "reference video bias" in out and f"[1/{n}]" in out and f"[{n}/{n}]" in out  # progress while it films
+    assert "reference video bias (free walking and turning" in out  # what the bias video is
+    assert f"filming {n} videos" in out and "so far, about " in out and " left)" in out  # a count and an estimate
     vids = json.loads(run("videos", "list", "--format", "json").output)
     assert {v["agent"] for v in vids} == set(demo.DEMO_AGENTS)
     assert {v["task"] for v in vids} == set(demo.DEMO_TASKS)
