@@ -59,7 +59,7 @@ def leaderboard_cmd(ctx: click.Context, study: Optional[str], group: Optional[st
     if fmt == "json":
         click.echo(json.dumps(board, indent=2, default=str))
     else:
-        click.echo(format_leaderboard(board, fmt, keys), nl=False)
+        click.echo(format_leaderboard(board, fmt, keys if columns else None), nl=False)  # None: the board's own
 
 
 @click.group("export")

@@ -111,14 +111,16 @@ def test_the_csv_reads_into_numeric_columns_with_agents_below_the_minimums(empty
     add_judgments(empty_arena.db, judgments)
     out = cli(empty_arena, monkeypatch, "--format", "csv", "--bootstrap", "50", "--elo-orders", "10")
     frame = pd.read_csv(io.StringIO(out))
-    assert list(frame.columns) == [k for k, _ in COLUMNS] + ["note"]
+    assert list(frame.columns) == [k for k, _ in COLUMNS] + ["provisional", "note"]
     for key, _ in COLUMNS[1:]:
         assert pd.api.types.is_numeric_dtype(frame[key]), (key, frame[key].tolist())
+    assert pd.api.types.is_bool_dtype(frame["provisional"])
     rows = frame.set_index("name")
     assert pd.isna(rows.loc["HUMAN", "bt_ci_low"]) and pd.isna(rows.loc["HUMAN", "win_rate"])
     assert rows.loc["HUMAN", "note"].startswith("too few judgments (n = 2)")
     assert rows.loc["GROOT", "bt_ci_low"] < rows.loc["GROOT", "bt"] < rows.loc["GROOT", "bt_ci_high"]
     assert pd.isna(rows.loc["GROOT", "note"])
+    assert rows.loc["HUMAN", "provisional"]
     # the LaTeX table: the essential columns by default, a mark and a footnote for what was withheld
     tex = cli(empty_arena, monkeypatch, "--format", "latex", "--bootstrap", "50", "--elo-orders", "0")
     assert r"\begin{tabular}{lrrrrrr}" in tex and "HUMAN$^{1}$" in tex
