@@ -26,6 +26,9 @@ PICKUP_BELOW, PICKUP_ABOVE = -0.5, 2.3   # ... and within these heights of the f
 PLACE_TRIES = 60
 
 
+AHEAD = {"front": (4.0, 8.0), "far": (14.0, 20.0)}     # where -> distance range of mobs placed ahead
+
+
 class Spawner:
     def __init__(self, entities: list, rng: np.random.Generator, world: World, player: Player,
                  emit: Callable[[str], None]):
@@ -49,13 +52,14 @@ class Spawner:
         return self.spawn(MOBS[kind](np.asarray(pos, np.float64), yaw, **kw))
 
     def spawn_mob_around(self, kind: str, where: str, rng: np.random.Generator) -> Mob:
-        """Place a mob on free ground near the player ("near": 3-8 blocks all around; "front": ahead)."""
+        """Place a mob on free ground near the player ("near": 3-8 blocks all around; "front": 4-8 blocks ahead;
+        "far": 14-20 blocks ahead, beyond a bed's 8-block check for monsters)."""
         p, w = self.player, self.world
         cls = MOBS[kind]
         for _ in range(PLACE_TRIES):
-            if where == "front":
+            if where in AHEAD:
                 a = math.radians(p.yaw + rng.uniform(-35, 35))
-                r = rng.uniform(4, 8)
+                r = rng.uniform(*AHEAD[where])
             else:
                 a = rng.uniform(0, 2 * math.pi)
                 r = rng.uniform(3, 8)
@@ -65,7 +69,7 @@ class Spawner:
             pos = np.array([x, float(y), z])
             if box_free(w.blocks, SOLID_LUT, BOX_LUT, pos, cls.half_w, cls.height) and \
                     w.name(int(math.floor(x)), y, int(math.floor(z))) not in ("water", "lava"):
-                yaw = math.degrees(math.atan2(-(p.pos[0] - x), p.pos[2] - z)) if where == "front" else rng.uniform(0, 360)
+                yaw = math.degrees(math.atan2(-(p.pos[0] - x), p.pos[2] - z)) if where in AHEAD else rng.uniform(0, 360)
                 return self.spawn_mob(kind, pos, yaw)
         return self.spawn_mob(kind, p.pos + np.array([2.0, 0, 2.0]))
 

@@ -4,7 +4,8 @@ Each task asks for the biome the player spawns in; ``generate(biome, seed)`` bui
 wrapped world around that biome with the landmark the task needs (trees, the sea, a climbable
 mountain, a deep cave, a village house with a door) placed in front of the spawn point.
 ``forest_edge`` is the shared start of many tasks at once (evalapp/sim/tasks/shared.py): an open
-grass field with a tree line on one side (+x), a sand patch and a stone outcrop on the other.
+grass field with a tree line on one side (+x), a sand patch and a stone outcrop on the other. ``coast`` and
+``highlands`` (evalapp/sim/worldgen_groups.py) are the group starts' own worlds (evalapp/sim/tasks/groups.py).
 Noise is periodic so the wrapped world has no seams. Everything is vectorised NumPy: a world
 takes well under a second.
 """
@@ -16,7 +17,7 @@ from ..suggest import did_you_mean
 from .blocks import BLOCKS as B
 from .world import SEA_LEVEL, SIZE_XZ, SIZE_Y, World
 
-BIOMES = ("plains", "forest", "sea", "stone_shore", "cave", "village", "flat", "forest_edge")
+BIOMES = ("plains", "forest", "sea", "stone_shore", "cave", "village", "flat", "forest_edge", "coast", "highlands")
 
 
 def periodic_noise(rng: np.random.Generator, size: int, cell: int) -> np.ndarray:
@@ -115,8 +116,10 @@ def generate(biome: str, seed: int, size_xz: int = SIZE_XZ, size_y: int = SIZE_Y
     w = World(size_xz, size_y)
     w.biome = biome
     c = size_xz // 2
+    from . import worldgen_groups
     gen = {"plains": _plains, "forest": _forest, "sea": _sea, "stone_shore": _stone_shore,
-           "cave": _cave, "village": _village, "flat": _flat, "forest_edge": _forest_edge}[biome]
+           "cave": _cave, "village": _village, "flat": _flat, "forest_edge": _forest_edge,
+           "coast": worldgen_groups.coast, "highlands": worldgen_groups.highlands}[biome]
     gen(w, rng, c)
     w.recompute_heightmap()
     w.recompute_max_y()
@@ -168,8 +171,12 @@ def _forest(w: World, rng: np.random.Generator, c: int) -> None:
     _set_spawn(w, c, c, 0.0)
 
 
-def _shore(w: World, rng: np.random.Generator, c: int, shore_block: str, mountain: bool = False) -> np.ndarray:
-    """Land for z < c + ~4, a beach, then sea for z beyond; the sea floor slopes down to about 12 deep."""
+def _shore(w: World, rng: np.random.Generator, c: int, shore_block: str, mountain: bool = False,
+           sea_beside_mountain: bool = False, mountain_z: int = 22) -> np.ndarray:
+    """Land for z < c + ~4, a beach, then sea for z beyond; the sea floor slopes down to about 12 deep.
+    With ``mountain`` the mountain's floor (sea level + 2) covers the sea as well, as stone_shore has always been
+    generated; ``sea_beside_mountain`` raises the ground only under the mountain, so the sea stays. The mountain
+    stands ``mountain_z`` blocks inland (-z) of the world's centre."""
     size = w.sx
     xx, zz = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
     coast = c + 4 + (4 * periodic_noise(rng, size, 32))[:, 0:1]           # wobbly coastline per x
@@ -187,10 +194,11 @@ def _shore(w: World, rng: np.random.Generator, c: int, shore_block: str, mountai
     top = np.where(far, B["grass_block"], top)
     sub = np.where(dz > -5, B[shore_block] if shore_block != "stone" else B["stone"], B["dirt"])
     if mountain:
-        mx, mz = c, c - 22
+        mx, mz = c, c - mountain_z
         r = np.hypot(xx - mx, zz - mz)
         m = np.clip(1 - r / 28.0, 0, None) * 24 + np.where(r < 28, 1.5 * periodic_noise(rng, size, 8), 0)
-        h = np.maximum(h, (SEA_LEVEL + 2 + m).astype(int))
+        raised = np.maximum(h, (SEA_LEVEL + 2 + m).astype(int))
+        h = np.where(r < 28, raised, h) if sea_beside_mountain else raised
         rocky = r < 28
         top = np.where(rocky, np.where(m > 16, B["snow_block"], np.where(m > 8, B["stone"], B["grass_block"])), top)
         top = np.where(rocky & (rng.random((size, size)) < 0.15), B["gravel"], top)
@@ -263,8 +271,18 @@ def _village(w: World, rng: np.random.Generator, c: int) -> None:
     xs, zs = _jittered(rng, w.sx, 16, 0.35, (c, c), 22)
     _place_trees(w, rng, h, xs, zs)
     g = int(h[c, c])
-    # house: 7 x 7, front wall at z = c + 6 facing the player (who looks +z)
-    x0, x1, z0, z1 = c - 3, c + 3, c + 6, c + 12
+    build_house(w, c, c + 6, g)
+    # gravel path to the door
+    for z in range(c + 1, c + 6):
+        w.blocks[c, g - 1, z] = B["gravel"]
+        w.blocks[c, g, z] = 0
+    _set_spawn(w, c, c, 0.0)
+
+
+def build_house(w: World, c: int, z0: int, g: int) -> None:
+    """A 7 x 7 log-and-plank house on floor height ``g``, its front wall at ``z0`` (facing -z) centred on x = ``c``,
+    a door in the middle of the front wall and a chest inside holding the treasure; sets the house landmarks."""
+    x0, x1, z1 = c - 3, c + 3, z0 + 6
     for x in range(x0, x1 + 1):
         for z in range(z0, z1 + 1):
             w.blocks[x, g - 1, z] = B["cobblestone"]
@@ -274,7 +292,7 @@ def _village(w: World, rng: np.random.Generator, c: int) -> None:
                 if corner:
                     w.blocks[x, y, z] = B["oak_log"]
                 elif edge:
-                    window = y == g + 1 and (x in (x0, x1) and z == c + 9 or z == z1 and x == c)
+                    window = y == g + 1 and (x in (x0, x1) and z == z0 + 3 or z == z1 and x == c)
                     w.blocks[x, y, z] = B["glass"] if window else B["oak_planks"]
                 else:
                     w.blocks[x, y, z] = 0
@@ -293,14 +311,9 @@ def _village(w: World, rng: np.random.Generator, c: int) -> None:
     chest.slots[13] = ItemStack("diamond", 3)
     chest.slots[4] = ItemStack("iron_ingot", 5)
     w.block_entities[(c, g, z1 - 1)] = chest
-    # gravel path to the door
-    for z in range(c + 1, z0):
-        w.blocks[c, g - 1, z] = B["gravel"]
-        w.blocks[c, g, z] = 0
     w.landmarks["house_door"] = (c, g, z0)
     w.landmarks["house_chest"] = (c, g, z1 - 1)
     w.landmarks["house_box"] = (x0, g, z0, x1, g + 4, z1)
-    _set_spawn(w, c, c, 0.0)
 
 
 def _flat(w: World, rng: np.random.Generator, c: int) -> None:

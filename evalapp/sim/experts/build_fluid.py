@@ -8,8 +8,8 @@ import numpy as np
 
 from ..actions import noop
 from .base import Expert, look_at, register_expert
-from .tool import (PLANTS, TURN, click, click_on, forward_xz, ground_cell, hotbar, look_level, targets_cell,
-                   top_centre)
+from .tool import (PLANTS, TURN, click, click_on, forward_xz, ground_cell, hotbar, hotbar_slot, look_level,
+                   targets_cell, top_centre)
 
 if TYPE_CHECKING:
     from ..env import SimEnv
@@ -96,7 +96,7 @@ class BuildSnowGolemsExpert(Expert):
             if w.name(*S1) == "snow_block":
                 m["phase"], m["wait"] = "snow2", 4
                 return a
-            hotbar(a, 1)
+            hotbar(a, hotbar_slot(env, "snow_block") + 1)
             return click_on(self, env, a, (g, S1), top_centre(g))
         if m["phase"] == "snow2":
             if w.name(*S2) == "snow_block":
@@ -105,22 +105,23 @@ class BuildSnowGolemsExpert(Expert):
             if w.name(*S1) != "snow_block":
                 m["phase"] = "snow1"
                 return a
-            hotbar(a, 1)
+            hotbar(a, hotbar_slot(env, "snow_block") + 1)
             return click_on(self, env, a, (S1,), top_centre(S1))
         if m["phase"] == "pumpkin":
             if w.name(*S2) != "snow_block":       # the golem came to life (or the stack is gone)
                 m["phase"] = "admire"
                 return a
-            hotbar(a, 3)
+            pumpkin = hotbar_slot(env, "carved_pumpkin")
+            hotbar(a, pumpkin + 1)
             a["camera"] = look_at(env, top_centre(S2), TURN)
             d = math.hypot(S2[0] + 0.5 - p.pos[0], S2[2] + 0.5 - p.pos[2])
             if d < 2.0:
                 a["back"] = 1
             elif d > 3.2:
                 a["forward"] = 1
-            elif p.body.on_ground and p.inventory.selected == 2 and abs(p.pitch - look_pitch(env, S2)) < 8:
+            elif p.body.on_ground and p.inventory.selected == pumpkin and abs(p.pitch - look_pitch(env, S2)) < 8:
                 a["jump"] = 1                    # the top of a two-block stack is above eye level
-            if p.inventory.selected == 2 and targets_cell(env, S2, 3):
+            if p.inventory.selected == pumpkin and targets_cell(env, S2, 3):
                 click(self, a)
             return a
         return look_level(env, 10.0)

@@ -10,6 +10,7 @@ from .base import EXPERTS, Expert
 
 if TYPE_CHECKING:
     from ..env import SimEnv
+    from ..tasks.shared import SharedStartTask
 
 
 class SharedStartExpert(Expert):
@@ -60,3 +61,8 @@ def make_shared_start_expert(task_id: str) -> SharedStartExpert:
     from ..tasks.shared import shared_start_task
 
     return SharedStartExpert(task_id, shared_start_task(task_id).tool)
+
+
+def make_start_expert(task: SharedStartTask) -> SharedStartExpert:
+    """The expert of a task played from a shared or group start (``task`` as the env holds it)."""
+    return SharedStartExpert(task.id, task.tool)

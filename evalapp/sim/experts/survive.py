@@ -8,9 +8,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..actions import noop
+from ..blocks import SOLID
+from ..entities import Mob
 from ..items import HAND
 from .base import Expert, look_at, register_expert
 from .collect import find_blocks
+from .explore import _Walker
 from .tool import (TURN, approach_and_aim, click, click_on, ground_cell, look_level, mob_centre, nearest_mob,
                    top_centre)
 
@@ -97,13 +100,44 @@ class PlantWheatsExpert(Expert):
         return click_on(self, env, a, (g,), top_centre(g))
 
 
+FLEE_TO = 32.0        # monsters chase within 24 blocks; a bed will not do with one within 8
+FLEE_AGAIN = 12.0     # once away, run again only if a monster comes this near before the bed is down
+
+
+def open_heading(env: SimEnv, yaw: float, reach: int = 40) -> float:
+    """Of the headings within 60 degrees of ``yaw``, the one whose way ahead has the fewest blocks at head height and
+    above (trees, walls): open ground to run over and to put a bed down on."""
+    p, w = env.player, env.world
+    feet = int(math.floor(p.pos[1] + 1e-6))
+
+    def blocked(h: float) -> int:
+        r = math.radians(h)
+        cells = {(int(math.floor(p.pos[0] - math.sin(r) * k)), int(math.floor(p.pos[2] + math.cos(r) * k)))
+                 for k in range(2, reach)}
+        return sum(int(SOLID[w.get(x, y, z)]) for x, z in cells for y in range(feet + 1, feet + 5))
+
+    offsets = (0, -20, 20, -40, 40, -60, 60)            # nearest to straight away first: min keeps the first best
+    return (yaw + min(offsets, key=lambda off: blocked(yaw + off))) % 360
+
+
 @register_expert("sleep_on_the_bed")
-class SleepExpert(Expert):
-    """Put the bed down two blocks ahead, right-click it, and sleep through the night."""
+class SleepExpert(_Walker):
+    """If monsters are about, first run from them until none is near enough to chase; then put the bed down two
+    blocks ahead, right-click it, and sleep through the night."""
 
     def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p, m, w = env.player, self.mem, env.world
         a = noop()
+        monster = nearest_mob(env, ("zombie", "spider"), radius=math.inf)
+        d = math.inf if monster is None else math.dist(monster.pos, p.pos)
+        limit = FLEE_TO if m.get("fleeing") or not m.get("fled") else FLEE_AGAIN
+        if d < limit and p.inventory.total("white_bed") > 0 and not p.sleeping:
+            if not m.get("fleeing"):             # one heading away from the monsters as they stand now
+                c = np.mean([e.pos for e in env.entities if isinstance(e, Mob) and e.hostile and e.alive], axis=0)
+                m["away"] = open_heading(env, math.degrees(math.atan2(-(p.pos[0] - c[0]), p.pos[2] - c[2])))
+            m["fleeing"], m["fled"] = True, True
+            return self.heading_action(env, m["away"], sprint=True)
+        m["fleeing"] = False
         if p.sleeping:
             m["slept"] = True
             return a

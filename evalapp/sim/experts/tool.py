@@ -80,6 +80,12 @@ def click_on(expert: Expert, env: SimEnv, a: dict, cells: tuple[tuple[int, int, 
     return a
 
 
+def hotbar_slot(env: SimEnv, item: str) -> int:
+    """The first hotbar slot (0-8) holding ``item`` (0 if none does: the key press then does no harm)."""
+    slots = env.player.inventory.slots[:9]
+    return next((i for i, s in enumerate(slots) if s is not None and s.item == item), 0)
+
+
 def hotbar(a: dict, slot: int) -> dict:
     """Select hotbar slot ``slot`` (1-based, as the MineRL key)."""
     a[f"hotbar.{slot}"] = 1

@@ -35,7 +35,7 @@ class MobSpawn:
 
     kind: str
     count: int
-    where: str = "near"
+    where: str = "near"       # "near" | "front" | "far" (evalapp/sim/spawner.py)
 
 
 @dataclass

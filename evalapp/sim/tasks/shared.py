@@ -36,12 +36,13 @@ SHARED_START_TASKS = ("collect_wood", "collect_dirt", "collect_grass", "collect_
 
 
 class SharedStartTask(Task):
-    """``base`` (a registered task) with the shared precondition: same id, rubric, scorer and step limit."""
+    """``base`` (a registered task) with a start shared with other tasks (``SHARED_PRECONDITION`` unless told;
+    the group starts of evalapp/sim/tasks/groups.py are the others): same id, rubric, scorer and step limit."""
 
-    def __init__(self, base: Task):
+    def __init__(self, base: Task, precondition: Precondition = SHARED_PRECONDITION):
         self.id = base.id
         self.base = base
-        self.precondition = SHARED_PRECONDITION
+        self.precondition = precondition
         self.scorer = base.scorer
         self.max_steps = base.max_steps
         super().__init__()
@@ -53,7 +54,7 @@ class SharedStartTask(Task):
         return None if mh is None else mh[0]
 
     def setup(self, env: SimEnv, rng: np.random.Generator) -> None:
-        apply_precondition(env, SHARED_PRECONDITION, rng)
+        apply_precondition(env, self.precondition, rng)
 
 
 def tool_slot(task_id: str) -> int:
