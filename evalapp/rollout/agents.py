@@ -271,3 +271,21 @@ def list_runnable(db: Database) -> list[AgentSpec]:
         if kind in RUNNABLE:
             out[name] = AgentSpec(name, kind, dict(settings))
     return list(out.values())
+
+
+def agent_listing(db: Database) -> list[dict]:
+    """Every agent ``evalapp rollout --agents`` can name or the store holds: the stored ones (id, name, kind, videos,
+    tasks) and the built-ins not stored yet (id None, no videos), each with ``files``, the checkpoint it runs
+    (groot kind) or None, and ``builtin``. Sorted by name."""
+    from ..store.catalog import list_agents
+
+    settings = {name: dict(st) for name, _kind, st in agents_with_settings(db)}
+    rows = {r["name"]: {**r, "builtin": r["name"] in BUILTIN} for r in list_agents(db)}
+    for name, kind in BUILTIN.items():
+        if name not in rows:
+            rows[name] = {"id": None, "name": name, "kind": kind, "videos": 0, "tasks": 0, "created_at": None,
+                          "builtin": True}
+            settings[name] = builtin_spec(name).settings if name in BUNDLED_FILES else {}
+    for name, r in rows.items():
+        r["files"] = settings.get(name, {}).get("checkpoint")
+    return [rows[n] for n in sorted(rows)]

@@ -57,11 +57,18 @@ def _checkpoints(items: tuple[str, ...]) -> dict[str, str]:
               help="Folder for evaluation.json, the figures and the reference cache.")
 @click.option("--json", "as_json", is_flag=True, help="Print the whole result as JSON.")
 @click.option("--threads", default=1, show_default=True, type=WholeNumber(1), help="torch CPU threads.")
+@click.option("--start-probe", is_flag=True,
+              help="Only the start probe: a linear probe on the first frame and inventory of --episodes rollout "
+                   "worlds per task tells each group's tasks apart how well, from the group starts and (to show "
+                   "that it can) from the tasks' own starts.")
 def evaluate_cmd(tasks: str, episodes: int, steps: int, seed: int, refs_per_task: int, ref_steps: int, lambdas: str,
                  compose: str, tv_steps: int, agents: str, checkpoints: tuple[str, ...], out: Optional[Path], as_json: bool,
-                 threads: int) -> None:
+                 threads: int, start_probe: bool) -> None:
     """Goal-following matrix, programmatic tournament (Elo with VPT(bc) = 1500), condition-scale sweep, goal space
     and goal composition of the bundled agents, in shared-start worlds no training episode used."""
+    if start_probe:
+        _start_probe(episodes, seed, out, as_json)
+        return
     import torch
 
     from ..sim.tasks.shared import SHARED_START_TASKS
@@ -83,6 +90,24 @@ def evaluate_cmd(tasks: str, episodes: int, steps: int, seed: int, refs_per_task
         click.echo(json.dumps(result, indent=2))
     else:
         click.echo(summary(result))
+
+
+def _start_probe(episodes: int, seed: int, out: Optional[Path], as_json: bool) -> None:
+    from ..research.start_probe import start_probe
+
+    log = lambda m: click.echo(m, err=True)  # noqa: E731
+    result = {"group": start_probe(episodes=episodes, base_seed=seed, start="group", log=log),
+              "task": start_probe(episodes=episodes, base_seed=seed, start="task", log=log)}
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "start_probe.json").write_text(json.dumps(result, indent=2))
+    if as_json:
+        click.echo(json.dumps(result, indent=2))
+        return
+    click.echo(f"start probe ({episodes} episodes a task; held-out accuracy of a linear probe, {'/'.join(result)} starts):")
+    for g, r in result["group"].items():
+        click.echo(f"  {g:<8} group start {r['accuracy']:.3f}  own starts {result['task'][g]['accuracy']:.3f}  "
+                   f"chance {r['chance']:.3f}  {'MET' if r['margin'] <= 0.1 else 'NOT MET'} (<= chance + 0.10)")
 
 
 def summary(result: dict) -> str:

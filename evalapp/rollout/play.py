@@ -107,6 +107,7 @@ class PlaySession:
                  base_seed: int, mode: str):
         from ..sim.env import make_env
         from ..sim.tasks import TASKS
+        from .runner import ARENA_START
 
         s = registry.settings
         self.registry, self.settings = registry, s
@@ -116,7 +117,7 @@ class PlaySession:
         self.task, self.episode, self.base_seed, self.mode = task, episode, base_seed, mode
         self.seed = world_seed(base_seed, task, episode)
         self.rubric = tuple(TASKS[task].rubric)
-        self.env = make_env(task, seed=self.seed, render_size=tuple(s.size), max_steps=s.steps)
+        self.env = make_env(task, seed=self.seed, render_size=tuple(s.size), max_steps=s.steps, start=ARENA_START)
         obs, info = self.env.reset()
         self.start_pos = [float(x) for x in self.env.player.pos]
         self.input = LatestInput()

@@ -79,18 +79,18 @@ def random_action(rng: np.random.Generator, screen_rng: np.random.Generator, s: 
 
 
 class ScriptedPolicy(Policy):
-    """The embedded world's expert of each episode's task (from the shared start, the shared-start expert, which
-    first picks the task's tool)."""
+    """The embedded world's expert of each episode's task (from a shared or group start, the expert that first
+    picks the task's tool)."""
 
     def reset(self, envs: Sequence, episodes: Sequence) -> None:
         from ..sim.experts import make_expert
-        from ..sim.experts.shared import make_shared_start_expert
+        from ..sim.experts.shared import make_start_expert
         from ..sim.tasks.shared import SharedStartTask
 
         self.experts = []
         for env, e in zip(envs, episodes):
-            shared = isinstance(getattr(env, "task", None), SharedStartTask)
-            ex = make_shared_start_expert(e.task) if shared else make_expert(e.task)
+            task = getattr(env, "task", None)
+            ex = make_start_expert(task) if isinstance(task, SharedStartTask) else make_expert(e.task)
             ex.reset(env)
             self.experts.append(ex)
 

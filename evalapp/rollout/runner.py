@@ -99,6 +99,11 @@ def plan_episodes(agents: Sequence[str], tasks: Sequence[str], episodes: int, st
             for t in tasks for k in range(episodes) for a in agents]
 
 
+# where the arena's episodes start: every task of a group from the group's one start (evalapp/sim/tasks/groups.py),
+# so the first frames do not tell the task; reference videos come from each task's own start
+ARENA_START = "group"
+
+
 @dataclass
 class Filmed:
     """One finished episode's video file (not registered yet) and what its row needs."""
@@ -125,7 +130,8 @@ def film_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], tmp_folder: str 
     from ..sim.env import make_env
 
     t0 = time.perf_counter()
-    envs = [make_env(e.task, seed=e.seed, render_size=tuple(size), max_steps=e.steps) for e in episodes]
+    envs = [make_env(e.task, seed=e.seed, render_size=tuple(size), max_steps=e.steps, start=ARENA_START)
+            for e in episodes]
     observations = [env.reset()[0] for env in envs]
     policy = make_policy(spec, references)
     policy.reset(envs, episodes)

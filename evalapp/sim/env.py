@@ -180,15 +180,26 @@ def agent_view(pov: np.ndarray, size: tuple[int, int] = (128, 128)) -> np.ndarra
     return cv2.resize(pov, tuple(size), interpolation=cv2.INTER_LINEAR)
 
 
-def make_env(task_id: str | None = None, seed: int = 0, render_size: tuple[int, int] = (640, 360), **kw) -> SimEnv:
+START_KINDS = ("task", "group")
+
+
+def make_env(task_id: str | None = None, seed: int = 0, render_size: tuple[int, int] = (640, 360),
+             start: str = "task", **kw) -> SimEnv:
     """Build the env for a SkillForge task id (see ``evalapp.sim.tasks.TASKS``) or free play (None).
 
     ``render_size`` = (width, height) of ``obs["pov"]``; (128, 128) is the fast path that renders the
     agent's 128x128 view directly (same 16:9 camera, as if the 640x360 frame had been resized).
+    ``start`` = "task": the task's own precondition (the paper's; reference videos are recorded there) or
+    "group": its group's shared start (evalapp/sim/tasks/groups.py), where the arena's rollouts play it.
     """
+    if start not in START_KINDS:
+        raise ValueError(f"unknown start {start!r}; starts: {', '.join(START_KINDS)}")
     task = None
     if task_id is not None:
         from .tasks import get_task
         task = get_task(task_id)
+        if start == "group":
+            from .tasks.groups import group_start_task
+            task = group_start_task(task_id)
     env = SimEnv(task, seed=seed, render_size=render_size, **kw)
     return env

@@ -62,6 +62,28 @@ def test_commands_refuse_an_uninitialised_database(inst):
     assert "is empty; run `evalapp init` first" in res.output
 
 
+def test_a_fresh_instance_lists_the_builtin_agents_with_their_kind_and_files(inst, tmp_path):
+    from evalapp.rollout.agents import BUILTIN, BUNDLED_FILES
+
+    run("init")
+    rows = json.loads(run("agents", "list", "--format", "json").output)
+    assert [r["name"] for r in rows] == sorted(BUILTIN)
+    by = {r["name"]: r for r in rows}
+    for name, kind in BUILTIN.items():
+        assert by[name]["kind"] == kind and by[name]["builtin"] and by[name]["id"] is None
+        if name in BUNDLED_FILES:
+            assert Path(by[name]["files"]).name == BUNDLED_FILES[name] and Path(by[name]["files"]).is_file()
+        else:
+            assert by[name]["files"] is None
+    table = run("agents", "list").output
+    assert "groot-small-skillforge.pt" in table and "scripted" in table and "(none)" not in table
+    h264_with_metadata(tmp_path / "src" / "GROOT" / "collect_wood" / "episode_1.mp4", "GROOT", seed=1)
+    run("import", str(tmp_path / "src"))
+    rows = json.loads(run("agents", "list", "--format", "json").output)
+    groot = [r for r in rows if r["name"] == "GROOT"]
+    assert len(groot) == 1 and groot[0]["id"] is not None and groot[0]["videos"] == 1 and groot[0]["builtin"]
+
+
 def test_fresh_instance_has_an_empty_leaderboard_and_plots(inst, tmp_path):
     run("init")
     board = json.loads(run("leaderboard", "--format", "json").output)
@@ -252,7 +274,7 @@ def test_flask_runner_uses_the_apps_instance(app, runner, database):
     res = runner.invoke(main, ["init"])
     assert res.exit_code == 0 and "30 tasks" in res.output
     res = runner.invoke(main, ["agents", "list", "--format", "json"])
-    assert res.exit_code == 0 and json.loads(res.output) == []
+    assert res.exit_code == 0 and [(r["id"], r["videos"]) for r in json.loads(res.output)] == [(None, 0)] * 6
     assert Path(app.config["INSTANCE"], "evalapp.db").exists() != database.is_postgres
 
 
