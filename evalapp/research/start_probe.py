@@ -2,8 +2,8 @@
 
 For every task of a group, the first observation of many episodes is taken exactly as the arena's rollouts start
 them (``make_env(task, seed=world_seed(base, task, k), start=...)``, the rollout's own seeds): the 128x128 frame
-shrunk to 16x16 and the inventory and main-hand item. A linear probe (ridge-regularised least squares on one-hot
-labels, features standardised) is trained and tested by k-fold cross-validation; its held-out accuracy, against
+shrunk to 16x16 and the inventory and main-hand item. A linear probe (softmax regression with a small L2 penalty,
+features standardised) is trained and tested by k-fold cross-validation; its held-out accuracy, against
 chance (1 / the group's tasks), is the figure. With ``start="task"`` (each task's own precondition) the same probe
 tells the tasks apart, which shows that it can.
 
@@ -19,7 +19,7 @@ import numpy as np
 FRAME = (128, 128)           # the agent's view
 SHRUNK = (16, 16)            # what the probe sees of it (INTER_AREA: a mean over 8x8 pixels)
 FOLDS = 5
-RIDGE = 1.0
+RIDGE = 0.01
 
 
 def first_observation(task: str, seed: int, start: str) -> dict:
@@ -43,9 +43,33 @@ def features(observations: Sequence[dict]) -> np.ndarray:
     return np.asarray(rows, np.float64)
 
 
+def _fit_softmax(a: np.ndarray, y: np.ndarray, classes: int, ridge: float) -> np.ndarray:
+    """Multinomial logistic regression (the last column of ``a`` is the bias, not penalised) by L-BFGS."""
+    from scipy.optimize import minimize
+
+    n, d = a.shape
+    onehot = np.eye(classes)[y]
+    penal = np.ones((d, 1))
+    penal[-1] = 0.0
+
+    def loss(flat: np.ndarray) -> tuple[float, np.ndarray]:
+        w = flat.reshape(d, classes)
+        z = a @ w
+        z -= z.max(1, keepdims=True)
+        p = np.exp(z)
+        p /= p.sum(1, keepdims=True)
+        nll = -np.sum(onehot * np.log(p + 1e-12)) / n
+        grad = a.T @ (p - onehot) / n + ridge * penal * w
+        return nll + 0.5 * ridge * float(np.sum(penal * w * w)), grad.reshape(-1)
+
+    res = minimize(loss, np.zeros(d * classes), jac=True, method="L-BFGS-B", options={"maxiter": 300})
+    return res.x.reshape(d, classes)
+
+
 def probe_accuracy(x: np.ndarray, y: np.ndarray, folds: int = FOLDS, ridge: float = RIDGE,
                    seed: int = 0) -> float:
-    """Held-out accuracy of the linear probe by ``folds``-fold cross-validation (folds drawn with ``seed``)."""
+    """Held-out accuracy of the linear probe (softmax regression on standardised features, L2 weight ``ridge``)
+    by ``folds``-fold cross-validation (folds drawn with ``seed``)."""
     n, classes = len(y), int(y.max()) + 1
     order = np.random.default_rng(seed).permutation(n)
     right = 0
@@ -55,9 +79,7 @@ def probe_accuracy(x: np.ndarray, y: np.ndarray, folds: int = FOLDS, ridge: floa
         mu, sd = x[train].mean(0), x[train].std(0) + 1e-6
         a = np.hstack([(x[train] - mu) / sd, np.ones((len(train), 1))])
         b = np.hstack([(x[test] - mu) / sd, np.ones((len(test), 1))])
-        target = np.eye(classes)[y[train]]
-        # the dual form: n_train x n_train, cheaper than d x d for a few hundred episodes of ~800 features
-        w = a.T @ np.linalg.solve(a @ a.T + ridge * np.eye(len(train)), target)
+        w = _fit_softmax(a, y[train], classes, ridge)
         right += int(np.sum(np.argmax(b @ w, 1) == y[test]))
     return right / n
 
