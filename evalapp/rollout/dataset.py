@@ -75,7 +75,7 @@ def _eval_seeds() -> set:
         from ..sim.tasks import SIM_TASK_IDS
         from ..sim.tasks.shared import SHARED_START_TASKS
         from .policies import stable_int
-        from .references import BIAS, reference_seed, shared_start_reference_seed
+        from .references import BIAS, reference_seed, shared_start_reference_seed, task_reference_seed
         from .runner import world_seed
 
         # the rollouts' worlds (per task) and the evaluation's shared-start worlds (evaluate.evaluation_seed)
@@ -83,6 +83,7 @@ def _eval_seeds() -> set:
                  for k in range(EVAL_EPISODES)}
         seeds |= {reference_seed(t) for t in SIM_TASK_IDS} | {stable_int("reference", BIAS)}
         seeds |= {shared_start_reference_seed(t, k) for t in SHARED_START_TASKS for k in range(EVAL_EPISODES)}
+        seeds |= {task_reference_seed(t, k) for t in SIM_TASK_IDS for k in range(EVAL_EPISODES)}
         _EVAL_SEEDS = seeds
     return _EVAL_SEEDS
 

@@ -1,6 +1,15 @@
-"""Does an agent follow its reference video? The measurements of issue 13, played in the shared start.
+"""Does an agent follow its reference video? Measured in the arena's own starts, or in issue 13's shared start.
 
-Every episode is played in a shared-start world (``evalapp/sim/tasks/shared.py``: one spawn, biome, inventory and
+Regime ``groups`` (the default: all 30 tasks): every episode starts from its task's group start
+(``evalapp/sim/tasks/groups.py``), made by the same ``make_env(task, seed, start="group")`` the rollouts use, in the
+rollouts' own worlds (``world_seed(base_seed, task, k)``, which ``evalapp dataset`` never trains on); references
+are each task's scripted expert in its own start (another biome: ``references.make_task_reference``, reference
+worlds ``task_reference_seed``). A group's tasks share their start, so an episode in a world of column task c is
+scored on every rubric of c's group, and the goal-following matrix is one matrix per group: cell [r][c] = the mean
+level on c's rubric given r's reference in c's worlds. The claims count columns over all groups.
+
+Regime ``shared-start`` (what the shipped weights' claims were measured in): every episode is played in a
+shared-start world (``evalapp/sim/tasks/shared.py``: one spawn, biome, inventory and
 set of animals from which all ``SHARED_START_TASKS`` can be done), so the world does not tell the task: only the
 reference video can. Worlds are ``evaluation_seed(base_seed, k)``, which ``evalapp dataset`` never trains on
 (``dataset._eval_seeds`` holds them); references are the shared-start experts in their own seed namespace
@@ -38,11 +47,13 @@ import numpy as np
 
 from .agents import AgentSpec, builtin_spec
 from .policies import make_policy, stable_int
-from .references import SEARCH_STEPS, make_bias, make_shared_start_reference
+from .references import SEARCH_STEPS, make_bias, make_shared_start_reference, make_task_reference
 from .runner import EpisodeSpec, RolloutError, world_seed
 
 if TYPE_CHECKING:
     from groot.agent import GrootAgent
+
+    from ..sim.env import SimEnv
 
 SWEEP = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0)  # the paper's condition-scale figure
 AGENTS = ("GROOT", "STEVE-1(visual)", "VPT(bc)", "scripted", "random")
@@ -50,6 +61,8 @@ ANCHOR = "VPT(bc)"
 FAST = (128, 128)  # the small preset's input = the env's fast path
 COMPOSE_HALF = 64  # frames of each reference in a composed one (GROOT reads the first 128)
 WIN_RATE_CLAIM, DIAGONAL_CLAIM = 0.70, 0.75
+GROUP_DIAGONAL_CLAIM = 2 / 3    # issue 31: the diagonal best in >= 20 of the 30 columns
+REGIMES = ("groups", "shared-start")
 
 
 def evaluation_seed(base_seed: int, episode: int) -> int:
@@ -70,21 +83,60 @@ class Settings:
     lambdas: tuple[float, ...] = SWEEP
     compose: tuple[tuple[str, str], ...] = ()  # task pairs (default: consecutive pairs of ``tasks``)
     tv_steps: int = 100             # steps of the goal-TV measurement (issue 13's fast test: 100)
+    regime: str = "groups"          # groups: the arena's group starts; shared-start: issue 13's
 
     def __post_init__(self) -> None:
+        from ..sim.tasks import SIM_TASK_IDS
         from ..sim.tasks.shared import SHARED_START_TASKS
 
-        bad = [t for t in self.tasks if t not in SHARED_START_TASKS]
+        if self.regime not in REGIMES:
+            raise RolloutError(f"unknown regime {self.regime!r}; regimes: {', '.join(REGIMES)}")
+        known = SHARED_START_TASKS if self.regime == "shared-start" else SIM_TASK_IDS
+        bad = [t for t in self.tasks if t not in known]
         if bad or not self.tasks:
-            raise RolloutError(f"tasks {', '.join(bad) or '(none)'}: the evaluation plays shared-start tasks "
-                               f"({', '.join(SHARED_START_TASKS)})")
+            raise RolloutError(f"tasks {', '.join(bad) or '(none)'}: the {self.regime} evaluation plays "
+                               f"{'shared-start tasks' if self.regime == 'shared-start' else 'tasks'} "
+                               f"({', '.join(known)})")
         if min(self.episodes, self.steps, self.refs_per_task, self.ref_steps, self.tv_steps) < 1:
             raise RolloutError("episodes, steps, refs-per-task, ref-steps and tv-steps must each be at least 1")
-        if any(a not in self.tasks or b not in self.tasks or a == b for a, b in self.compose):
-            raise RolloutError("each composed pair must be two different tasks of --tasks")
+        if any(a not in self.tasks or b not in self.tasks or a == b or b not in self.mates(a) for a, b in self.compose):
+            raise RolloutError("each composed pair must be two different tasks of --tasks (of one group)")
+
+    def mates(self, task: str) -> tuple[str, ...]:
+        """The evaluated tasks whose rubrics an episode of ``task`` is scored on: those that share its start."""
+        if self.regime == "shared-start":
+            return self.tasks
+        from ..sim.tasks import SPECS
+
+        return tuple(t for t in self.tasks if SPECS[t].group == SPECS[task].group)
+
+    def groups(self) -> list[tuple[str, ...]]:
+        """The evaluated tasks by shared start, in order (one group in the shared-start regime)."""
+        out: list[tuple[str, ...]] = []
+        for t in self.tasks:
+            if not any(t in g for g in out):
+                out.append(self.mates(t))
+        return out
+
+    def worlds(self, task: str) -> list[int]:
+        """World seeds of ``task``'s episodes: the rollouts' own (groups) or the shared-start evaluation's."""
+        if self.regime == "shared-start":
+            return [evaluation_seed(self.base_seed, k) for k in range(self.episodes)]
+        return [world_seed(self.base_seed, task, k) for k in range(self.episodes)]
+
+    def make_env(self, task: str, seed: int, steps: int) -> SimEnv:
+        """The episode's env, as the rollouts make it (groups) or from the shared start."""
+        from ..sim.env import SimEnv, make_env
+        from ..sim.tasks.shared import shared_start_task
+
+        if self.regime == "shared-start":
+            return SimEnv(shared_start_task(task), seed=seed, render_size=FAST, max_steps=steps)
+        from .runner import ARENA_START
+
+        return make_env(task, seed=seed, render_size=FAST, max_steps=steps, start=ARENA_START)
 
     def pairs(self) -> tuple[tuple[str, str], ...]:
-        return self.compose or tuple(zip(self.tasks[0:-1:2], self.tasks[1::2]))
+        return self.compose or tuple(p for g in self.groups() for p in zip(g[0:-1:2], g[1::2]))
 
 
 @dataclass
@@ -102,16 +154,18 @@ class Run:
 
 # ---------------------------------------------------------------------------------------------- playing
 def shared_references(tasks: Sequence[str], n: int, ref_steps: int = SEARCH_STEPS,
-                      cache: Optional[Path] = None) -> dict[str, list[np.ndarray]]:
-    """``n`` reference videos per task at 128x128 (reference worlds 0..n-1), cached in an .npz when ``cache``."""
+                      cache: Optional[Path] = None, regime: str = "shared-start") -> dict[str, list[np.ndarray]]:
+    """``n`` reference videos per task at 128x128 (reference worlds 0..n-1), cached in an .npz when ``cache``: from
+    the shared start, or (regime groups) from each task's own start, in another biome than its group start."""
     stored = dict(np.load(cache)) if cache is not None and cache.is_file() else {}
     refs, made = {}, False
     for t in tasks:
         refs[t] = []
         for i in range(n):
-            key = f"{t}/{i}/{ref_steps}"
+            key = f"{t}/{i}/{ref_steps}" if regime == "shared-start" else f"own/{t}/{i}"
             if key not in stored:
-                stored[key] = make_shared_start_reference(t, i, FAST, ref_steps)[0]
+                stored[key] = (make_shared_start_reference(t, i, FAST, ref_steps)[0] if regime == "shared-start"
+                               else make_task_reference(t, FAST, index=i, search_steps=ref_steps)[0])
                 made = True
             refs[t].append(stored[key])
     if made and cache is not None:
@@ -134,24 +188,24 @@ def groot_agent(spec: AgentSpec) -> GrootAgent:
     return _AGENTS[path]
 
 
-def play(spec: AgentSpec, runs: Sequence[Run], steps: int, score: Sequence[str], bias: Optional[np.ndarray] = None,
+def play(spec: AgentSpec, runs: Sequence[Run], s: Settings, bias: Optional[np.ndarray] = None,
          cond_scale: Optional[float] = None) -> None:
-    """Play ``runs`` (batches of the agent's batch size) and fill each run's ``levels`` for every task of ``score``.
-    ``cond_scale`` overrides a groot-kind agent's own (0: no bias video)."""
+    """Play ``runs`` (batches of the agent's batch size) and fill each run's ``levels`` for every task its episode
+    shares a start with (``s.mates``). ``cond_scale`` overrides a groot-kind agent's own (0: no bias video)."""
     batch = spec.batch if spec.kind == "groot" else len(runs)
     for i in range(0, len(runs), max(1, batch)):
-        _play_batch(spec, runs[i:i + batch], steps, score, bias, cond_scale)
+        _play_batch(spec, runs[i:i + batch], s, bias, cond_scale)
 
 
-def _play_batch(spec: AgentSpec, runs: Sequence[Run], steps: int, score: Sequence[str], bias: Optional[np.ndarray],
+def _play_batch(spec: AgentSpec, runs: Sequence[Run], s: Settings, bias: Optional[np.ndarray],
                 cond_scale: Optional[float]) -> None:
-    from ..sim.env import SimEnv
-    from ..sim.tasks.shared import shared_start_task
+    from ..sim.tasks import TASKS
 
-    envs = [SimEnv(shared_start_task(r.task), seed=r.seed, render_size=FAST, max_steps=steps) for r in runs]
+    steps = s.steps
+    envs = [s.make_env(r.task, r.seed, steps) for r in runs]
     obs = [env.reset()[0] for env in envs]
-    # every task's scorer rides along: the shared start makes the world the same whatever the task
-    scorers = [{t: shared_start_task(t).new_scorer() for t in score} for _ in runs]
+    # the scorers of every task sharing the start ride along: the world is the same whatever the task
+    scorers = [{t: TASKS[t].new_scorer() for t in s.mates(r.task)} for r in runs]
     episodes = [EpisodeSpec(spec.name, r.task, r.episode, r.seed, steps) for r in runs]
     if spec.kind == "groot":
         agent = groot_agent(spec)
@@ -185,44 +239,55 @@ def _play_batch(spec: AgentSpec, runs: Sequence[Run], steps: int, score: Sequenc
 
 # ---------------------------------------------------------------------------------------------- measuring
 def goal_runs(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray,
-              cond_scale: Optional[float] = None) -> dict[tuple[str, int], Run]:
-    """One played episode per (reference task, world k), every task scored; an agent that cannot see the reference
-    (VPT(bc)) plays each world once and that episode stands for every row."""
-    seeds = [evaluation_seed(s.base_seed, k) for k in range(s.episodes)]
-    if spec.kind == "groot" and groot_agent(spec).conditioned:
-        runs = [Run(r, seeds[k], k, refs[r][k % s.refs_per_task]) for r in s.tasks for k in range(s.episodes)]
-        play(spec, runs, s.steps, s.tasks, bias, cond_scale)
-        return {(run.task, run.episode): run for run in runs}
-    if spec.kind == "groot":
-        runs = [Run(s.tasks[0], seeds[k], k) for k in range(s.episodes)]
-        play(spec, runs, s.steps, s.tasks)
-        return {(r, run.episode): run for run in runs for r in s.tasks}
-    runs = [Run(t, seeds[k], k) for t in s.tasks for k in range(s.episodes)]  # scripted / random: task by task
-    play(spec, runs, s.steps, s.tasks)
-    return {(run.task, run.episode): run for run in runs}
+              cond_scale: Optional[float] = None) -> dict[tuple[str, str, int], Run]:
+    """{(reference task r, column task c, k): the episode given r's reference in c's k-th world}, for r sharing c's
+    start; every such task scored. In the shared start every column has the same worlds, so (r, c, k) is one
+    episode for all c. An agent that cannot see the reference (VPT(bc)) plays each world once and that episode
+    stands for every row; scripted and random agents play each world with its column's task."""
+    conditioned = spec.kind == "groot" and groot_agent(spec).conditioned
+    played: dict[tuple[str, int], Run] = {}
+    keys: dict[tuple[str, str, int], tuple[str, int]] = {}
+    for c in s.tasks:
+        for k, seed in enumerate(s.worlds(c)):
+            for r in s.mates(c):
+                who = r if conditioned else c if spec.kind != "groot" else s.mates(c)[0]
+                if (who, seed) not in played:
+                    played[(who, seed)] = Run(who, seed, k, refs[who][k % s.refs_per_task] if conditioned else None)
+                keys[(r, c, k)] = (who, seed)
+    todo = list(played.values())
+    play(spec, todo, s, bias, cond_scale)
+    return {key: played[v] for key, v in keys.items()}
 
 
 def goal_following(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray,
-                   cond_scale: Optional[float] = None) -> dict[tuple[str, int], dict]:
-    """Levels on every task of one episode per (reference task, world k) (``goal_runs``)."""
+                   cond_scale: Optional[float] = None) -> dict[tuple[str, str, int], dict]:
+    """Levels on every task sharing the start, of one episode per (reference r, column c, world k) (``goal_runs``)."""
     return {key: run.levels for key, run in goal_runs(spec, s, refs, bias, cond_scale).items()}
 
 
-def tool_choice(runs: dict[tuple[str, int], Run], s: Settings) -> dict:
-    """Per task asked for: the mean fraction of steps holding its tool; ``tool_tasks`` = the mean over the tasks
-    whose tool is not the empty hand the episode starts with (there the agent must press the right key)."""
-    from ..sim.tasks.shared import tool_slot
+def own_levels(levels: dict, s: Settings) -> dict[tuple[str, int], int]:
+    """{(task, k): the level on ``task`` when asked to do it in its k-th world} (the tournament's and the sweep's)."""
+    return {(t, k): levels[(t, t, k)][t] for t in s.tasks for k in range(s.episodes)}
 
-    per_task = {t: round(float(np.mean([np.mean(np.asarray(runs[(t, k)].slots) == tool_slot(t))
+
+def tool_choice(runs: dict[tuple[str, str, int], Run], s: Settings) -> dict:
+    """Per task asked for: the mean fraction of steps holding its tool; ``tool_tasks`` = the mean over the tasks
+    whose tool is not in the slot the episode starts with (there the agent must press the right key)."""
+    from ..sim.tasks.groups import group_start_task
+    from ..sim.tasks.shared import shared_start_task, start_tool_slot
+
+    start = shared_start_task if s.regime == "shared-start" else group_start_task
+    slot = {t: start_tool_slot(start(t)) for t in s.tasks}
+    per_task = {t: round(float(np.mean([np.mean(np.asarray(runs[(t, t, k)].slots) == slot[t])
                                         for k in range(s.episodes)])), 3) for t in s.tasks}
-    tools = [v for t, v in per_task.items() if tool_slot(t) != 0]
+    tools = [v for t, v in per_task.items() if slot[t] != 0]     # every start selects slot 0
     return {"per_task": per_task, "tool_tasks": round(float(np.mean(tools)), 3) if tools else None}
 
 
-def matrix(levels: dict, s: Settings) -> list[list[float]]:
-    """cells[r][c] = mean level on task c given task r's reference."""
-    return [[round(float(np.mean([levels[(r, k)][c] for k in range(s.episodes)])), 3) for c in s.tasks]
-            for r in s.tasks]
+def matrix(levels: dict, s: Settings, tasks: Sequence[str]) -> list[list[float]]:
+    """cells[r][c] = mean level on task c given task r's reference, in c's worlds (``tasks`` share a start)."""
+    return [[round(float(np.mean([levels[(r, c, k)][c] for k in range(s.episodes)])), 3) for c in tasks]
+            for r in tasks]
 
 
 def diagonal_best(cells: list[list[float]]) -> list[bool]:
@@ -232,28 +297,52 @@ def diagonal_best(cells: list[list[float]]) -> list[bool]:
     return [bool(all(m[c, c] > m[r, c] for r in range(len(m)) if r != c)) for c in range(len(m))]
 
 
+def goal_matrices(levels: dict, s: Settings) -> dict:
+    """The goal-following matrix of each start's tasks; ``diagonal_best`` lists every column's, in task order. The
+    shared-start regime has one matrix (its rows, cols and cells at the top level, as issue 13 had them)."""
+    mats = {}
+    for g in s.groups():
+        cells = matrix(levels, s, g)
+        mats[g[0]] = {"rows": list(g), "cols": list(g), "cells": cells, "diagonal_best": diagonal_best(cells)}
+    best = {t: m["diagonal_best"][i] for m in mats.values() for i, t in enumerate(m["cols"])}
+    if s.regime == "shared-start":
+        return next(iter(mats.values()))
+    from ..sim.tasks import SPECS
+
+    return {"groups": {SPECS[first].group: m for first, m in mats.items()},
+            "diagonal_best": [best[t] for t in s.tasks]}
+
+
 def tournament(diag: dict[str, dict], s: Settings, anchor: str = ANCHOR) -> dict:
     """Level pairs of the agents on the same (task, world): win rates and the leaderboard (Elo anchored at
     ``anchor`` = 1500). ``diag[agent][(task, k)]`` = the agent's level on ``task`` when asked to do it."""
+    from ..sim.tasks import SPECS
     from .programmatic import level_leaderboard, level_pairs
 
     names = sorted(diag)
     rows = []  # shaped like store.rollouts.level_videos: (id, agent, task, world seed, level, task group)
     for name in names:
         for (t, k), lv in sorted(diag[name].items()):
-            rows.append((len(rows), name, t, evaluation_seed(s.base_seed, k), lv, "shared-start"))
+            group = "shared-start" if s.regime == "shared-start" else SPECS[t].group
+            rows.append((len(rows), name, t, s.worlds(t)[k], lv, group))
     pairs, _ = level_pairs(rows, "seed")
     board = level_leaderboard(names, pairs, anchor=anchor, bootstrap=200, seed=s.base_seed)
     wins = {a: {b: [] for b in names if b != a} for a in names}
+    by_group: dict = {}
     for x, y in pairs:
         sx = 1.0 if x[4] > y[4] else 0.0 if x[4] < y[4] else 0.5
         wins[x[1]][y[1]].append(sx)
         wins[y[1]][x[1]].append(1.0 - sx)
+        g = by_group.setdefault(x[5], {})
+        g.setdefault(x[1], {}).setdefault(y[1], []).append(sx)
+        g.setdefault(y[1], {}).setdefault(x[1], []).append(1.0 - sx)
     rates = {a: {b: (round(float(np.mean(v)), 4) if v else None) for b, v in d.items()} for a, d in wins.items()}
+    group_rates = {g: {a: {b: round(float(np.mean(v)), 4) for b, v in d.items()} for a, d in m.items()}
+                   for g, m in by_group.items()}
     # the counts behind each rate, so a reader can see how close a rate is to a threshold in pairs, not just in %
     counts = {a: {b: {"wins": v.count(1.0), "ties": v.count(0.5), "losses": v.count(0.0)} for b, v in d.items()}
               for a, d in wins.items()}
-    return {"pairs": len(pairs), "win_rates": rates, "head_to_head": counts,
+    return {"pairs": len(pairs), "win_rates": rates, "win_rates_by_group": group_rates, "head_to_head": counts,
             "elo": {r["name"]: r["elo"] for r in board["agents"]}, "anchor": board["anchor"],
             "leaderboard": board["agents"]}
 
@@ -264,8 +353,8 @@ def lambda_sweep(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, at_
     own = float(spec.settings["cond_scale"])
     out = {}
     for lam in s.lambdas:
-        levels = at_own if lam == own else goal_following(spec, s, refs, bias, cond_scale=lam)
-        per_task = {t: round(float(np.mean([levels[(t, k)][t] for k in range(s.episodes)])), 3) for t in s.tasks}
+        asked = own_levels(at_own if lam == own else goal_following(spec, s, refs, bias, cond_scale=lam), s)
+        per_task = {t: round(float(np.mean([asked[(t, k)] for k in range(s.episodes)])), 3) for t in s.tasks}
         out[str(lam)] = {"mean": round(float(np.mean(list(per_task.values()))), 3), "per_task": per_task}
     return out
 
@@ -304,29 +393,32 @@ def compose(a: np.ndarray, b: np.ndarray, half: int = COMPOSE_HALF) -> np.ndarra
 
 
 def composition(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, single: dict) -> list[dict]:
-    """For each pair (a, b): mean levels on a and on b given the composed reference, beside a's and b's own."""
+    """For each pair (a, b) (sharing a start): mean levels on a and on b given the composed reference, in a's
+    worlds, beside a's and b's own references' there."""
     out = []
     for a, b in s.pairs():
-        seeds = [evaluation_seed(s.base_seed, k) for k in range(s.episodes)]
+        seeds = s.worlds(a)
         runs = [Run(a, seeds[k], k, compose(refs[a][k % s.refs_per_task], refs[b][k % s.refs_per_task]))
                 for k in range(s.episodes)]
-        play(spec, runs, s.steps, s.tasks, bias)
+        play(spec, runs, s, bias)
 
         def mean(rows: list[dict], task: str) -> float:
             return round(float(np.mean([r[task] for r in rows])), 3)
 
         row = {"a": a, "b": b, "composed": {t: mean([r.levels for r in runs], t) for t in (a, b)}}
         for ref in (a, b):
-            row[f"given_{ref}"] = {t: mean([single[(ref, k)] for k in range(s.episodes)], t) for t in (a, b)}
+            row[f"given_{ref}"] = {t: mean([single[(ref, a, k)] for k in range(s.episodes)], t) for t in (a, b)}
         out.append(row)
     return out
 
 
 def goal_tv(agent: GrootAgent, ref_a: np.ndarray, ref_b: np.ndarray, seed: int, steps: int = 100,
-            bias: Optional[np.ndarray] = None, cond_scale: Optional[float] = None) -> float:
+            bias: Optional[np.ndarray] = None, cond_scale: Optional[float] = None,
+            env: Optional[object] = None) -> float:
     """Mean total-variation distance between the agent's button distributions (the ones it samples from, condition
-    scale included) under reference a and under reference b, over ``steps`` steps of one shared-start world. Both
-    copies see the same frames and previous actions: the world is driven by the actions sampled under a."""
+    scale included) under reference a and under reference b, over ``steps`` steps of one world (``env``, by default
+    a shared-start one). Both copies see the same frames and previous actions: the world is driven by the actions
+    sampled under a."""
     import torch
 
     from groot import actions as A
@@ -338,7 +430,8 @@ def goal_tv(agent: GrootAgent, ref_a: np.ndarray, ref_b: np.ndarray, seed: int, 
     twins = [GrootAgent(agent.model, device=agent.device, temperature=agent.temperature) for _ in range(2)]
     for twin, ref in zip(twins, (ref_a, ref_b)):
         twin.reset(ref, bias_video=bias, cond_scale=cond_scale if bias is not None else None, seed=seed)
-    env = SimEnv(shared_start_task(SHARED_START_TASKS[0]), seed=seed, render_size=FAST, max_steps=steps)
+    if env is None:
+        env = SimEnv(shared_start_task(SHARED_START_TASKS[0]), seed=seed, render_size=FAST, max_steps=steps)
     obs = env.reset()[0]
     gen = torch.Generator().manual_seed(seed)
     tvs = []
@@ -363,8 +456,9 @@ def claims(result: dict) -> dict:
     out["groot_beats_vpt"] = {"value": wr, "threshold": WIN_RATE_CLAIM, "met": None if wr is None else wr >= WIN_RATE_CLAIM}
     m = result.get("goal_following", {}).get("GROOT")
     if m is not None:
-        best = diagonal_best(m["cells"])
-        need = math.ceil(DIAGONAL_CLAIM * len(best))
+        best = m["diagonal_best"]
+        share = GROUP_DIAGONAL_CLAIM if "groups" in m else DIAGONAL_CLAIM
+        need = math.ceil(share * len(best) - 1e-9)
         out["diagonal"] = {"value": sum(best), "threshold": need, "of": len(best), "met": sum(best) >= need}
     sweep = result.get("lambda_sweep")
     if sweep and "0.0" in sweep and len(sweep) > 1:
@@ -401,7 +495,8 @@ def evaluate(specs: dict[str, AgentSpec], s: Settings, out: Optional[Path] = Non
 
     t0 = time.perf_counter()
     log(f"references: {s.refs_per_task} per task for {len(s.tasks)} tasks")
-    refs = shared_references(s.tasks, s.refs_per_task, s.ref_steps, None if out is None else out / "references.npz")
+    refs = shared_references(s.tasks, s.refs_per_task, s.ref_steps, None if out is None else out / "references.npz",
+                             s.regime)
     bias = make_bias(FAST)[0]
     levels, tools = {}, {}
     for name, spec in specs.items():
@@ -412,22 +507,24 @@ def evaluate(specs: dict[str, AgentSpec], s: Settings, out: Optional[Path] = Non
         runs = goal_runs(spec, s, refs, bias)
         levels[name] = {key: run.levels for key, run in runs.items()}
         tools[name] = tool_choice(runs, s)
-    result: dict = {"settings": {**asdict(s), "seeds": [evaluation_seed(s.base_seed, k) for k in range(s.episodes)]},
-                    "goal_following": {}, "tool_choice": tools}
+    seeds = ([evaluation_seed(s.base_seed, k) for k in range(s.episodes)] if s.regime == "shared-start"
+             else {t: s.worlds(t) for t in s.tasks})
+    result: dict = {"settings": {**asdict(s), "seeds": seeds}, "goal_following": {}, "tool_choice": tools}
     for name, lv in levels.items():
         if specs[name].kind == "groot":
-            cells = matrix(lv, s)
-            result["goal_following"][name] = {"rows": list(s.tasks), "cols": list(s.tasks), "cells": cells,
-                                              "diagonal_best": diagonal_best(cells)}
-    diag = {name: {(t, k): lv[(t, k)][t] for t in s.tasks for k in range(s.episodes)} for name, lv in levels.items()}
+            result["goal_following"][name] = goal_matrices(lv, s)
+    diag = {name: own_levels(lv, s) for name, lv in levels.items()}
     if len(diag) > 1:
         result["tournament"] = tournament(diag, s)
     for name, spec in specs.items():
         if spec.kind == "groot":
-            a, b = s.tasks[0], s.tasks[-1]
+            group = max(s.groups(), key=len)         # two tasks of one start, in its first world
+            a, b = group[0], group[-1]
             lam = float(spec.settings["cond_scale"])
-            tv = goal_tv(groot_agent(spec), refs[a][0], refs[b][0], evaluation_seed(s.base_seed, 0), s.tv_steps,
-                         bias if lam > 0 else None, lam)
+            seed = s.worlds(a)[0]
+            env = None if s.regime == "shared-start" else s.make_env(a, seed, s.tv_steps)
+            tv = goal_tv(groot_agent(spec), refs[a][0], refs[b][0], seed, s.tv_steps, bias if lam > 0 else None, lam,
+                         env)
             result.setdefault("goal_tv", {})[name] = {"tasks": [a, b], "steps": s.tv_steps, "tv": tv}
         if spec.kind == "groot" and groot_agent(spec).conditioned:
             result.setdefault("goal_space", {})[name] = goal_space(spec, refs)

@@ -9,7 +9,7 @@ import click
 
 from ..errors import InvalidInput
 from ..names import WholeNumber, decimal_number
-from .evaluate import AGENTS, SWEEP
+from .evaluate import AGENTS, REGIMES, SWEEP
 from .references import SEARCH_STEPS
 
 
@@ -33,10 +33,13 @@ def _checkpoints(items: tuple[str, ...]) -> dict[str, str]:
     return out
 
 
-@click.command("evaluate-agents", epilog="Example: evalapp evaluate-agents --episodes 2 --tasks collect_wood,"
-               "collect_dirt --steps 200 --out /tmp/eval")
-@click.option("--tasks", default="shared", show_default=True,
-              help="shared (every shared-start task) or comma-separated shared-start task ids.")
+@click.command("evaluate-agents", epilog="Example: evalapp evaluate-agents --episodes 2 --tasks group:collect "
+               "--steps 200 --out /tmp/eval")
+@click.option("--regime", type=click.Choice(REGIMES), default="groups", show_default=True,
+              help="groups: every task from its group start in the rollouts' own worlds (the arena's episodes); "
+                   "shared-start: issue 13's shared start of 10 tasks (what the shipped weights' claims measured).")
+@click.option("--tasks", default="all", show_default=True,
+              help="all, group:G or comma-separated task ids (shared-start regime: all or shared = its 10 tasks).")
 @click.option("--episodes", default=10, show_default=True, type=WholeNumber(1), help="Worlds per task.")
 @click.option("--steps", default=300, show_default=True, type=WholeNumber(1), help="Steps per episode.")
 @click.option("--seed", default=0, show_default=True, type=WholeNumber(), help="Base seed of the evaluation worlds.")
@@ -61,11 +64,12 @@ def _checkpoints(items: tuple[str, ...]) -> dict[str, str]:
               help="Only the start probe: a linear probe on the first frame and inventory of --episodes rollout "
                    "worlds per task tells each group's tasks apart how well, from the group starts and (to show "
                    "that it can) from the tasks' own starts.")
-def evaluate_cmd(tasks: str, episodes: int, steps: int, seed: int, refs_per_task: int, ref_steps: int, lambdas: str,
+def evaluate_cmd(regime: str, tasks: str, episodes: int, steps: int, seed: int, refs_per_task: int, ref_steps: int, lambdas: str,
                  compose: str, tv_steps: int, agents: str, checkpoints: tuple[str, ...], out: Optional[Path], as_json: bool,
                  threads: int, start_probe: bool) -> None:
-    """Goal-following matrix, programmatic tournament (Elo with VPT(bc) = 1500), condition-scale sweep, goal space
-    and goal composition of the bundled agents, in shared-start worlds no training episode used."""
+    """Goal-following matrices, programmatic tournament (Elo with VPT(bc) = 1500), condition-scale sweep, goal space
+    and goal composition of the bundled agents, in worlds no training episode used: by default every task from its
+    group start, as the rollouts play it; with --regime shared-start, issue 13's shared start."""
     if start_probe:
         _start_probe(episodes, seed, out, as_json)
         return
@@ -75,15 +79,21 @@ def evaluate_cmd(tasks: str, episodes: int, steps: int, seed: int, refs_per_task
     from .evaluate import Settings, evaluate, resolve_specs
 
     torch.set_num_threads(threads)
-    task_ids = SHARED_START_TASKS if tasks.strip() == "shared" else tuple(t.strip() for t in tasks.split(",")
-                                                                         if t.strip())
+    if regime == "shared-start" and tasks.strip() in ("all", "shared"):
+        task_ids: tuple[str, ...] = SHARED_START_TASKS
+    elif regime == "shared-start":
+        task_ids = tuple(t.strip() for t in tasks.split(",") if t.strip())
+    else:
+        from .runner import resolve_tasks
+
+        task_ids = tuple(resolve_tasks(tasks))
     try:
         lams = tuple(decimal_number(x, "a condition scale", 0, 100) for x in lambdas.split(",") if x.strip())
     except InvalidInput as e:
         raise click.BadParameter(f"{lambdas!r}: a comma-separated list of numbers from 0 to 100 ({e})",
                                  param_hint="--lambdas") from None
     settings = Settings(tuple(task_ids), episodes, steps, seed, refs_per_task, ref_steps, lams, _pairs(compose),
-                        tv_steps)
+                        tv_steps, regime)
     specs = resolve_specs([a.strip() for a in agents.split(",") if a.strip()], _checkpoints(checkpoints))
     result = evaluate(specs, settings, out, log=lambda m: click.echo(m, err=True))
     if as_json:
@@ -113,17 +123,22 @@ def _start_probe(episodes: int, seed: int, out: Optional[Path], as_json: bool) -
 def summary(result: dict) -> str:
     """The result as a few readable tables."""
     lines = []
-    tasks = result["settings"]["tasks"]
-    for name, m in result.get("goal_following", {}).items():
-        lines.append(f"goal following, {name} (rows: reference given, columns: rubric scored):")
-        lines.append(" " * 32 + " ".join(f"{t[:8]:>8}" for t in tasks))
-        for t, row in zip(tasks, m["cells"]):
-            lines.append(f"{t[:31]:<32}" + " ".join(f"{v:8.2f}" for v in row))
+    for name, gm in result.get("goal_following", {}).items():
+        for group, m in (gm["groups"].items() if "groups" in gm else [("", gm)]):
+            lines.append(f"goal following, {name}{' in the ' + group + ' start' if group else ''} "
+                         "(rows: reference given, columns: rubric scored):")
+            lines.append(" " * 32 + " ".join(f"{t[:8]:>8}" for t in m["cols"]))
+            for t, row in zip(m["rows"], m["cells"]):
+                lines.append(f"{t[:31]:<32}" + " ".join(f"{v:8.2f}" for v in row))
     if "tournament" in result:
         tr = result["tournament"]
         lines.append(f"tournament ({tr['pairs']} pairs; Elo anchored {tr['anchor']['agent']} = 1500):")
         for row in tr["leaderboard"]:
             lines.append(f"  {row['name']:<18} Elo {row['elo']:>7}  win rate {row['win_rate']}")
+        for group, rates in tr.get("win_rates_by_group", {}).items():
+            vs = rates.get("GROOT", {}).get("VPT(bc)")
+            if vs is not None:
+                lines.append(f"  GROOT against VPT(bc) in {group}: {vs}")
     for lam, v in result.get("lambda_sweep", {}).items():
         lines.append(f"GROOT lambda {lam}: mean level {v['mean']}")
     for name, c in result.get("tool_choice", {}).items():

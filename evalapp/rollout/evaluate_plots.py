@@ -97,11 +97,16 @@ def write_figures(result: dict, out: Path) -> list[str]:
 
     files = []
     top = {t: int(TASKS[t].max_level) for t in result["settings"]["tasks"]}
-    for name, m in result.get("goal_following", {}).items():
-        files.append(matrix_png(name, m, top, out / f"matrix_{_slug(name)}.png"))
+    for name, gm in result.get("goal_following", {}).items():
+        if "groups" in gm:
+            for group, m in gm["groups"].items():
+                files.append(matrix_png(f"{name}, {group}", m, top, out / f"matrix_{_slug(name)}_{group}.png"))
+        else:
+            files.append(matrix_png(name, gm, top, out / f"matrix_{_slug(name)}.png"))
     if "lambda_sweep" in result:
         vpt = result.get("goal_following", {}).get("VPT(bc)")
-        base = None if vpt is None else float(np.mean(np.diag(np.asarray(vpt["cells"], dtype=float))))
+        mats = [] if vpt is None else list(vpt["groups"].values()) if "groups" in vpt else [vpt]
+        base = None if not mats else float(np.mean([v for m in mats for v in np.diag(np.asarray(m["cells"], float))]))
         files.append(sweep_png(result["lambda_sweep"], base, out / "lambda_sweep.png"))
     if result.get("goal_space"):
         files.append(goal_space_png(result["goal_space"], out / "goal_space.png"))

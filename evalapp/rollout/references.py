@@ -157,14 +157,15 @@ def reference_seed(task: str) -> int:
     return stable_int("reference", task)
 
 
-def _expert_clip(task: str, biome: Optional[str], seed: int, size: tuple[int, int]) -> tuple[np.ndarray, int, bool]:
+def _expert_clip(task: str, biome: Optional[str], seed: int, size: tuple[int, int],
+                 search_steps: int = SEARCH_STEPS) -> tuple[np.ndarray, int, bool]:
     from ..sim.env import make_env
     from ..sim.experts import make_expert
 
-    env = make_env(task, seed=seed, render_size=size, max_steps=SEARCH_STEPS)
+    env = make_env(task, seed=seed, render_size=size, max_steps=search_steps)
     if biome is not None:
         env.biome = biome  # a biome variant of the same task (the paper: "another biome")
-    return _film_expert(env, make_expert(task), SEARCH_STEPS)
+    return _film_expert(env, make_expert(task), search_steps)
 
 
 def _film_expert(env: SimEnv, expert: Expert, search_steps: int) -> tuple[np.ndarray, int, bool]:
@@ -191,8 +192,16 @@ def _film_expert(env: SimEnv, expert: Expert, search_steps: int) -> tuple[np.nda
     return np.stack(clip), best_level, success
 
 
-def make_task_reference(task: str, size: tuple[int, int] = REF_SIZE) -> tuple[np.ndarray, dict]:
-    """128 frames of the scripted expert doing ``task`` in another biome (or another seed)."""
+def task_reference_seed(task: str, index: int) -> int:
+    """The world seed of the ``index``-th of several references of ``task`` from its own start (evaluate-agents'
+    groups regime): the reference namespace, so no evaluation or training episode uses it."""
+    return stable_int("reference", task, index)
+
+
+def make_task_reference(task: str, size: tuple[int, int] = REF_SIZE, index: Optional[int] = None,
+                        search_steps: int = SEARCH_STEPS) -> tuple[np.ndarray, dict]:
+    """128 frames of the scripted expert doing ``task`` in another biome (or another seed): the task's one
+    reference (``index`` None) or the ``index``-th of several (``task_reference_seed``)."""
     from ..sim.experts import EXPERTS
     from ..sim.tasks import get_task
 
@@ -203,14 +212,14 @@ def make_task_reference(task: str, size: tuple[int, int] = REF_SIZE) -> tuple[np
     if task not in EXPERTS:
         raise ReferenceVideoError(f"no scripted expert for task {task!r} to make its reference video; import one with "
                               f"`evalapp references import FILE --task {task}`")
-    seed = reference_seed(task)
+    seed = reference_seed(task) if index is None else task_reference_seed(task, index)
     native = t.precondition.biome
     alt = ALT_BIOME.get(native)
     if alt is not None:
-        frames, level, success = _expert_clip(task, alt, seed, size)
+        frames, level, success = _expert_clip(task, alt, seed, size, search_steps)
         if level > 0:
             return frames, {"origin": "generated", "biome": alt, "seed": seed, "level": level, "success": success}
-    frames, level, success = _expert_clip(task, None, seed, size)
+    frames, level, success = _expert_clip(task, None, seed, size, search_steps)
     return frames, {"origin": "generated", "biome": native, "seed": seed, "level": level, "success": success}
 
 

@@ -1,5 +1,7 @@
-"""`evalapp evaluate-agents` on a tiny sample (2 tasks, 1 world, 5 steps) with the bundled agents: every
-measurement is there, shaped as documented, the figures are real PNGs, the worlds are evaluation worlds."""
+"""`evalapp evaluate-agents --regime shared-start` (issue 13's, where the shipped weights' claims were measured) on a
+tiny sample (2 tasks, 1 world, 5 steps) with the bundled agents: every measurement is there, shaped as documented,
+the figures are real PNGs, the worlds are evaluation worlds. The default (group starts) regime:
+test_evaluate_groups.py."""
 from __future__ import annotations
 
 import json
@@ -18,7 +20,7 @@ AGENTS = ("GROOT", "STEVE-1(visual)", "VPT(bc)", "scripted", "random")
 def run(tmp_path_factory):
     root = tmp_path_factory.mktemp("evaluate")
     out = root / "out"
-    r = evalapp(root / "inst", "evaluate-agents", "--tasks", ",".join(TASKS), "--episodes", "1", "--steps", "5",
+    r = evalapp(root / "inst", "evaluate-agents", "--regime", "shared-start", "--tasks", ",".join(TASKS), "--episodes", "1", "--steps", "5",
                 "--refs-per-task", "2", "--ref-steps", "30", "--lambdas", "0,1.5", "--tv-steps", "5", "--out", str(out), "--json")
     assert r.exit_code == 0, r.output
     return json.loads(r.stdout[r.stdout.index("{"):]), out
@@ -87,8 +89,11 @@ def test_figures_are_written(run):
 
 
 def test_bad_options_are_one_line_errors(tmp_path):
-    r = evalapp(tmp_path, "evaluate-agents", "--tasks", "collect_wood,build_snow_golems", "--episodes", "1")
+    r = evalapp(tmp_path, "evaluate-agents", "--regime", "shared-start", "--tasks", "collect_wood,build_snow_golems",
+                "--episodes", "1")
     assert r.exit_code != 0 and "shared-start tasks" in r.output and "Traceback" not in r.output
+    r = evalapp(tmp_path, "evaluate-agents", "--tasks", "collect_wood,build_snow_golem", "--episodes", "1")
+    assert r.exit_code != 0 and "build_snow_golems" in r.output and "Traceback" not in r.output
     r = evalapp(tmp_path, "evaluate-agents", "--agents", "GROOT,VPT", "--episodes", "1")
     assert r.exit_code != 0 and "unknown agent 'VPT'" in r.output
     r = evalapp(tmp_path, "evaluate-agents", "--checkpoint", "GROOT", "--episodes", "1")

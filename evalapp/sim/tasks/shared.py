@@ -59,8 +59,15 @@ class SharedStartTask(Task):
 
 def tool_slot(task_id: str) -> int:
     """The hotbar slot (0-8) of the task's tool in the shared start (0, the empty slot, for the bare hand)."""
-    tool = shared_start_task(task_id).tool
-    return 0 if tool is None else 1 + [item for item, _ in SHARED_HOTBAR].index(tool)
+    return start_tool_slot(shared_start_task(task_id))
+
+
+def start_tool_slot(task: SharedStartTask) -> int:
+    """The first hotbar slot (0-8) of ``task``'s start that holds its tool (the first empty one for the bare hand)."""
+    pre = task.precondition
+    slots = [pre.mainhand, *pre.hotbar] + [None] * (8 - len(pre.hotbar))
+    held = [None if it is None else it[0] for it in slots]
+    return held.index(task.tool)
 
 
 def shared_start_task(task_id: str) -> SharedStartTask:

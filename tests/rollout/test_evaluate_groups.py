@@ -1,0 +1,64 @@
+"""`evalapp evaluate-agents` in its default regime on a tiny sample (two tasks of each of two groups, 1 world, 5
+steps): every episode is the arena's own (the group start, made as the rollouts make it, in the rollouts' worlds),
+the goal-following matrices are one per group, the tournament has its per-group win rates."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from tests.helpers.rollout import evalapp
+
+TASKS = ("collect_wood", "collect_dirt", "use_bow", "set_fires")
+AGENTS = ("GROOT", "STEVE-1(visual)", "VPT(bc)", "scripted", "random")
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("evaluate-groups")
+    out = root / "out"
+    r = evalapp(root / "inst", "evaluate-agents", "--tasks", ",".join(TASKS), "--episodes", "1", "--steps", "5",
+                "--refs-per-task", "1", "--ref-steps", "30", "--lambdas", "0", "--tv-steps", "5", "--out", str(out),
+                "--json")
+    assert r.exit_code == 0, r.output
+    return json.loads(r.stdout[r.stdout.index("{"):]), out
+
+
+def test_matrices_are_per_group_and_the_worlds_are_the_rollouts(run):
+    from evalapp.rollout.dataset import _eval_seeds
+    from evalapp.rollout.runner import world_seed
+
+    result, out = run
+    assert result["settings"]["regime"] == "groups"
+    for name in ("GROOT", "STEVE-1(visual)", "VPT(bc)"):
+        m = result["goal_following"][name]
+        assert set(m["groups"]) == {"collect", "tool"} and len(m["diagonal_best"]) == 4
+        assert m["groups"]["collect"]["rows"] == ["collect_wood", "collect_dirt"]
+        assert np.asarray(m["groups"]["tool"]["cells"]).shape == (2, 2)
+    assert result["settings"]["seeds"] == {t: [world_seed(0, t, 0)] for t in TASKS}
+    assert all(s[0] in _eval_seeds() for s in result["settings"]["seeds"].values())
+    assert result["claims"]["diagonal"]["threshold"] == 3          # 2/3 of 4 columns, rounded up
+    tr = result["tournament"]
+    assert tr["pairs"] == 10 * len(TASKS) and set(tr["win_rates_by_group"]) == {"collect", "tool"}
+    assert result["tool_choice"]["scripted"]["per_task"]["use_bow"] == 1.0   # it presses the bow's key first
+    assert {f for f in result["figures"] if f.startswith("matrix_groot")} == {"matrix_groot_collect.png",
+                                                                            "matrix_groot_tool.png"}
+    assert all((out / f).is_file() for f in result["figures"])
+
+
+def test_an_evaluation_episode_is_the_rollouts_episode_and_its_references_come_from_another_biome():
+    from evalapp.rollout.evaluate import FAST, Settings
+    from evalapp.rollout.references import make_task_reference
+    from evalapp.rollout.runner import ARENA_START, world_seed
+    from evalapp.sim.env import make_env
+    from evalapp.sim.tasks.groups import GROUP_STARTS
+
+    s = Settings(("use_bow", "set_fires"), episodes=1, steps=5)
+    seed = s.worlds("use_bow")[0]
+    assert seed == world_seed(0, "use_bow", 0)
+    mine = s.make_env("use_bow", seed, 5).reset()[0]
+    rollout = make_env("use_bow", seed=seed, render_size=FAST, max_steps=5, start=ARENA_START).reset()[0]
+    assert np.array_equal(mine["pov"], rollout["pov"]) and mine["inventory"] == rollout["inventory"]
+    _, entry = make_task_reference("use_bow", FAST, index=0, search_steps=60)
+    assert entry["biome"] != GROUP_STARTS["tool"].biome and entry["level"] >= 1
