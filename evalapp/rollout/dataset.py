@@ -13,11 +13,14 @@ evaluation world is ever trained on.
 
     evalapp dataset --out /tmp/groot-data --episodes-per-task 3 --steps 300 --seed 0
     evalapp dataset --out /tmp/groot-shared --regime shared-start --episodes-per-task 8 --steps 300
+    evalapp dataset --out /tmp/groot-groups --regime groups --episodes-per-task 8 --steps 600
 
 Regimes: ``per-task`` (each task in the world its own precondition builds: the frames alone tell the task),
 ``shared-start`` (the tasks of ``evalapp.sim.tasks.shared.SHARED_START_TASKS`` from one start: episode k of
 every task uses the same world seed, biome, inventory and animals, so only the goal tells them apart; free
-travel and random play start there too) and ``both``.
+travel and random play start there too), ``both``, and ``groups`` (all 30 tasks, each from its group's start,
+evalapp/sim/tasks/groups.py, as the arena's rollouts play them: episode k of a group's five tasks shares one world
+seed; free travel and random play start from the six group starts in turn).
 """
 from __future__ import annotations
 
@@ -44,8 +47,9 @@ LINGER = 20                   # steps kept after an expert first reaches the top
 SLIP_WINDOW = 60              # a shared-start expert's tool slips happen in its first this many steps, where the
                               # tool is chosen (the choice only the goal can make)
 TRAVEL_BIOMES = ("plains", "forest", "stone_shore", "village", "sea")
-REGIMES = ("per-task", "shared-start", "both")
+REGIMES = ("per-task", "shared-start", "both", "groups")
 SHARED = "shared-start"       # the seed namespace of shared-start episodes (one seed per episode index, all tasks)
+GROUPS = "groups"             # group-start episodes; seed namespace "group:<group>" (one seed per index and group)
 DEFAULT_SIZE = 128            # groot's small preset input
 
 
@@ -61,8 +65,9 @@ class EpisodeJob:
     steps: int
     size: int
     folder: str
-    regime: str = "per-task"  # "shared-start": the task from evalapp.sim.tasks.shared's common start
-    slips: int = 0           # shared-start experts: tool slips (``run_episode``)
+    regime: str = "per-task"  # "shared-start": the task from evalapp.sim.tasks.shared's common start; "groups"
+    slips: int = 0           # shared-start and group-start experts: tool slips (``run_episode``)
+    group: Optional[str] = None  # groups regime: the group whose start the episode plays from
 
 
 _EVAL_SEEDS: Optional[set] = None
@@ -108,6 +113,8 @@ def plan_dataset(out: Path, tasks: Sequence[str], episodes_per_task: int, steps:
     if regime not in REGIMES:
         raise ValueError(f"unknown regime {regime!r}: choose from {', '.join(REGIMES)}")
     jobs = []
+    if regime == GROUPS:
+        return _plan_groups(out, tasks, episodes_per_task, steps, seed, travel, random_episodes, size, slips)
     if regime in (SHARED, "both"):
         from ..sim.tasks.shared import SHARED_BIOME, SHARED_START_TASKS
 
@@ -131,6 +138,26 @@ def plan_dataset(out: Path, tasks: Sequence[str], episodes_per_task: int, steps:
         for k in range(n):
             jobs.append(EpisodeJob(kind, None, TRAVEL_BIOMES[k % len(TRAVEL_BIOMES)], k,
                                    dataset_seed(seed, kind, k), steps, size, str(out / f"{kind}_{k:03d}")))
+    return jobs
+
+
+def _plan_groups(out: Path, tasks: Sequence[str], episodes_per_task: int, steps: int, seed: int, travel: int,
+                 random_episodes: int, size: int, slips: int) -> list[EpisodeJob]:
+    from ..sim.tasks import SPECS
+    from ..sim.tasks.groups import GROUP_STARTS
+
+    jobs = []
+    for k in range(episodes_per_task):
+        for t in tasks:
+            g = SPECS[t].group
+            jobs.append(EpisodeJob("expert", t, GROUP_STARTS[g].biome, k, dataset_seed(seed, f"group:{g}", k), steps,
+                                   size, str(out / f"groups_{t}_{k:03d}"), GROUPS, slips, g))
+    groups = list(GROUP_STARTS)
+    for kind, n in (("travel", travel), ("random", random_episodes)):
+        for k in range(n):
+            g = groups[k % len(groups)]
+            jobs.append(EpisodeJob(kind, None, GROUP_STARTS[g].biome, k, dataset_seed(seed, f"{kind}:{g}", k), steps,
+                                   size, str(out / f"groups_{kind}_{k:03d}"), GROUPS, 0, g))
     return jobs
 
 
@@ -159,7 +186,7 @@ def _slip_steps(job: EpisodeJob) -> set:
 
     import numpy as np
 
-    if job.slips <= 0 or job.kind != "expert" or job.regime != SHARED:
+    if job.slips <= 0 or job.kind != "expert" or job.regime not in (SHARED, GROUPS):
         return set()
     rng = np.random.default_rng([job.seed, 2, zlib.crc32(str(job.task).encode())])
     return set(rng.choice(SLIP_WINDOW, size=min(job.slips, SLIP_WINDOW), replace=False).tolist())
@@ -201,6 +228,12 @@ def run_episode(job: EpisodeJob) -> dict:
         # their meta says task None)
         env = SimEnv(shared_start_task(job.task or "run_and_explore"), seed=job.seed,
                      render_size=(job.size, job.size), max_steps=job.steps)
+    elif job.regime == GROUPS:
+        from ..sim.tasks.groups import group_tasks
+
+        # travel and random play: the group's start, with its first task's scorer riding along unread
+        env = make_env(job.task or group_tasks(job.group)[0], seed=job.seed, render_size=(job.size, job.size),
+                       max_steps=job.steps, start="group")
     else:
         env = make_env(job.task, seed=job.seed, render_size=(job.size, job.size), max_steps=job.steps, **where)
     obs, info = env.reset()
@@ -209,9 +242,10 @@ def run_episode(job: EpisodeJob) -> dict:
     expert = None
     if job.kind == "expert":
         from ..sim.experts import make_expert
-        from ..sim.experts.shared import make_shared_start_expert
+        from ..sim.experts.shared import make_shared_start_expert, make_start_expert
 
-        expert = make_shared_start_expert(job.task) if job.regime == SHARED else make_expert(job.task)
+        expert = (make_shared_start_expert(job.task) if job.regime == SHARED else
+                  make_start_expert(env.task) if job.regime == GROUPS else make_expert(job.task))
         expert.reset(env)
     frames, actions, state = [], [], {}
     slips, slip_rng, slipped = _slip_steps(job), np.random.default_rng([job.seed, 3]), []
@@ -290,7 +324,7 @@ def make_dataset(out: Union[str, Path], tasks: Optional[Sequence[str]] = None, e
     if episodes_per_task < 0 or steps < 2 or workers < 1 or not 0 <= slips <= SLIP_WINDOW:
         raise ValueError(f"episodes-per-task must be >= 0, steps >= 2, workers >= 1, slips 0..{SLIP_WINDOW}")
     if slips and regime == "per-task":
-        raise ValueError("--slips acts on shared-start experts: use --regime shared-start or both")
+        raise ValueError("--slips acts on shared- and group-start experts: use --regime shared-start, both or groups")
     travel = episodes_per_task * 2 if travel is None else travel
     random_episodes = episodes_per_task * 2 if random_episodes is None else random_episodes
     out.mkdir(parents=True, exist_ok=True)
@@ -317,8 +351,8 @@ def make_dataset(out: Union[str, Path], tasks: Optional[Sequence[str]] = None, e
     per_task: dict = {}
     for m in metas:
         key = m["task"] or m["kind"]
-        if m.get("regime") == SHARED:
-            key = f"shared:{key}"
+        if m.get("regime") in (SHARED, GROUPS):
+            key = f"{'shared' if m['regime'] == SHARED else 'groups'}:{key}"
         d = per_task.setdefault(key, {"episodes": 0, "frames": 0, "success": 0, "mean_level": 0.0})
         d["episodes"] += 1
         d["frames"] += m["frames"]
@@ -351,7 +385,8 @@ def make_dataset(out: Union[str, Path], tasks: Optional[Sequence[str]] = None, e
 @click.option("--workers", default=2, show_default=True, type=WholeNumber(1, 64))
 @click.option("--regime", default="per-task", show_default=True, type=click.Choice(REGIMES),
               help="per-task: each task in its own world; shared-start: the shared-start tasks from identical "
-                   "starts (same seed, biome, inventory); both.")
+                   "starts (same seed, biome, inventory); both; groups: every task from its group's start, as the "
+                   "arena plays it, with travel and random play from the six group starts.")
 @click.option("--slips", default=0, show_default=True, type=WholeNumber(0, SLIP_WINDOW),
               help=f"Shared-start experts: this many times in the first {SLIP_WINDOW} steps the selected hotbar slot "
                    "is changed behind the expert's back (recorded as a null action) and the expert selects its "

@@ -119,3 +119,43 @@ def test_a_slip_before_the_tool_is_chosen_leaves_nothing_to_restore():
     expert(obs, env)  # ready now: the sword is in hand
     expert.slipped(2)
     assert expert.restore == 2
+
+
+def test_groups_regime_plays_every_task_from_its_group_start_with_one_seed_per_group_and_episode(tmp_path):
+    from evalapp.rollout.dataset import _eval_seeds, plan_dataset
+    from evalapp.sim.tasks import SIM_TASK_IDS, SPECS
+    from evalapp.sim.tasks.groups import GROUP_STARTS
+
+    jobs = plan_dataset(tmp_path, list(SIM_TASK_IDS), 2, 100, 0, travel=12, random_episodes=6, regime="groups")
+    experts = [j for j in jobs if j.kind == "expert"]
+    assert len(experts) == 60 and {j.task for j in experts} == set(SIM_TASK_IDS)
+    assert all(j.regime == "groups" and j.biome == GROUP_STARTS[j.group].biome for j in jobs)
+    for k in range(2):
+        by_group = {}
+        for j in experts:
+            if j.index == k:
+                assert j.group == SPECS[j.task].group
+                by_group.setdefault(j.group, set()).add(j.seed)
+        assert all(len(v) == 1 for v in by_group.values()) and len(set().union(*by_group.values())) == 6
+    assert [j.group for j in jobs if j.kind == "travel"] == list(GROUP_STARTS) * 2   # every start in turn
+    seeds = [j.seed for j in jobs]
+    assert not set(seeds) & _eval_seeds() and len({j.folder for j in jobs}) == len(jobs)
+
+
+def test_groups_regime_episodes_are_written_resumably_from_the_group_start(tmp_path):
+    from evalapp.rollout.dataset import make_dataset
+    from groot.data import EpisodeDataset
+
+    first = make_dataset(tmp_path / "d", ["use_bow", "lead_animals"], 1, 60, 0, travel=1, random_episodes=1,
+                         workers=1, size=32, regime="groups")
+    assert first["episodes"] == 4 and first["regime"] == "groups"
+    meta = json.loads((tmp_path / "d" / "groups_use_bow_000" / "meta.json").read_text())
+    assert meta["biome"] == "forest_edge" and meta["group"] == "tool" and meta["level"] == meta["max_level"] == 2
+    lead = json.loads((tmp_path / "d" / "groups_lead_animals_000" / "meta.json").read_text())
+    assert lead["seed"] == meta["seed"] and lead["success"]
+    travel = json.loads((tmp_path / "d" / "groups_travel_000" / "meta.json").read_text())
+    assert travel["task"] is None and travel["group"] == "collect" and travel["biome"] == "coast"
+    again = make_dataset(tmp_path / "d", ["use_bow", "lead_animals"], 1, 60, 0, travel=1, random_episodes=1,
+                         workers=1, size=32, regime="groups")
+    assert again["per_task"] == first["per_task"] and again["seconds"] < first["seconds"]  # nothing replayed
+    assert len(EpisodeDataset(tmp_path / "d", 32, 16).episodes) == 4
