@@ -1,0 +1,84 @@
+"""One GROOT training step's time (issue 31: the training recipe's cost is steps x this), for the three bundled
+agents' conditionings (GROOT: video, VPT(bc): none, STEVE-1(visual): last_frames), on group-start data.
+
+Run: .venv/bin/python benchmarks/groot_train_step.py [--threads N] [--batch-size 8] [--steps 5] [--data DIR] [--json]
+Without --data it first makes a small group-start data set (``evalapp dataset --regime groups``: one episode of
+each of the 30 tasks, 300 steps at 128x128) in a temporary folder. The step time is (time of a run of 1 + N steps
+- time of a run of 1 step) / N on the same loaded data set, so loading and model setup are not counted; the CPU
+time per step is printed beside the wall time (the machine is shared) with the load average.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+
+# This folder holds a groot.py: drop it from the path so `import groot` finds the package.
+sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != os.path.dirname(os.path.abspath(__file__))]
+
+CONDITIONINGS = {"GROOT": "video", "VPT(bc)": "none", "STEVE-1(visual)": "last_frames"}
+
+
+def _timed_run(data: object, out: str, steps: int, conditioning: str, batch: int) -> tuple[float, float]:
+    from groot.train import TrainArgs, train
+
+    args = TrainArgs(data="-", out=out, preset="small", steps=steps, batch_size=batch, save_every=10**9,
+                     log_every=10**9, seed=0, config_overrides={"conditioning": conditioning},
+                     bc_reduction="sum", goal_noise=0.0)
+    w, c = time.perf_counter(), time.process_time()
+    train(args, log=lambda m: None, dataset=data)
+    return time.perf_counter() - w, time.process_time() - c
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--batch-size", type=int, default=8)
+    ap.add_argument("--steps", type=int, default=5)
+    ap.add_argument("--data", default=None)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    import torch
+
+    from evalapp.rollout.dataset import make_dataset
+    from groot.config import get_preset
+    from groot.data import EpisodeDataset
+
+    torch.set_num_threads(args.threads)
+    tmp = tempfile.TemporaryDirectory()
+    data_dir = args.data
+    made = None
+    if data_dir is None:
+        data_dir = os.path.join(tmp.name, "data")
+        made = make_dataset(data_dir, None, 1, 300, 0, travel=0, random_episodes=0, workers=1, regime="groups")
+    cfg = get_preset("small")
+    data = EpisodeDataset(data_dir, cfg.image_size, cfg.chunk)
+    out = {"threads": args.threads, "batch_size": args.batch_size, "segments": len(data),
+           "episodes": len(data.episodes), "made_data_s": None if made is None else made["seconds"], "agents": {}}
+    load = os.getloadavg()[0]
+    for name, cond in CONDITIONINGS.items():
+        ckpt = os.path.join(tmp.name, f"{cond}.pt")
+        one = _timed_run(data, ckpt, 1, cond, args.batch_size)
+        os.remove(ckpt)
+        more = _timed_run(data, ckpt, 1 + args.steps, cond, args.batch_size)
+        os.remove(ckpt)
+        out["agents"][name] = {"conditioning": cond, "step_s": round((more[0] - one[0]) / args.steps, 3),
+                               "cpu_s": round((more[1] - one[1]) / args.steps, 3)}
+    out["loadavg_1min"] = round(max(load, os.getloadavg()[0]), 2)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"small preset, batch {args.batch_size} segments of {cfg.chunk} steps, {args.threads} torch thread(s), "
+              f"{out['segments']} segments of {out['episodes']} group-start episodes, load {out['loadavg_1min']}:")
+        for name, r in out["agents"].items():
+            print(f"  {name:<16} ({r['conditioning']:<11}) {r['step_s']:.2f} s / training step "
+                  f"(CPU {r['cpu_s']:.2f} s)")
+    tmp.cleanup()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
