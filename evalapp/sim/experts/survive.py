@@ -11,7 +11,7 @@ from ..actions import noop
 from ..blocks import SOLID
 from ..entities import Mob
 from ..items import HAND
-from .base import Expert, look_at, register_expert
+from .base import Expert, look_at, register_expert, walk_to
 from .collect import find_blocks
 from .explore import _Walker
 from .tool import (TURN, approach_and_aim, click, click_on, ground_cell, look_level, mob_centre, nearest_mob,
@@ -50,9 +50,13 @@ class CombatEnemiesExpert(Expert):
         return melee(self, env, ("spider",), sprint=False)
 
 
+APPROACH_ZOMBIE = 9.0     # farther than a "front" spawn (4-8 blocks): walk up to the zombie
+
+
 @register_expert("use_shield")
 class UseShieldExpert(Expert):
-    """Turn to the nearest zombie and hold the shield up while it is close; lower it when none is."""
+    """Turn to the nearest zombie and hold the shield up while it is close; lower it when none is. A zombie that
+    stays away (held up behind another mob or the ground) is walked up to."""
 
     def act(self, obs: dict[str, Any], env: SimEnv) -> dict:
         p = env.player
@@ -60,8 +64,13 @@ class UseShieldExpert(Expert):
         a = noop()
         if e is None:
             return look_level(env)
-        a["camera"] = look_at(env, mob_centre(e), TURN)
         d = math.hypot(e.pos[0] - p.pos[0], e.pos[2] - p.pos[2])
+        if d > APPROACH_ZOMBIE:
+            w = walk_to(env, e.pos, stop=APPROACH_ZOMBIE - 1.0)
+            if w is not None:
+                w["camera"] = look_at(env, mob_centre(e), TURN)
+                return w
+        a["camera"] = look_at(env, mob_centre(e), TURN)
         if d < 5.0:
             a["use"] = 1
         return a
