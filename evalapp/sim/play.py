@@ -81,13 +81,17 @@ class Episode:
 
 def play(task_id: str, policy: str = "scripted", seed: int = 0, steps: int = 600,
          render_size: tuple[int, int] = (640, 360), on_frame: Callable[[np.ndarray], object] | None = None,
-         until_top: bool = False) -> Episode:
+         until_top: bool = False, start: str = "task") -> Episode:
     """Run ``steps`` steps (or until truncation, or with ``until_top`` until the task's top rung and its success are
-    both reached: :func:`~.tasks.base.finished`);
+    both reached: :func:`~.tasks.base.finished`) from the task's own start or (``start="group"``) its group's;
     ``on_frame(pov)`` gets every frame, the first included."""
     from .env import make_env
-    env = make_env(task_id, seed=seed, render_size=render_size, max_steps=steps)
-    pol = make_policy(policy, task_id, seed)
+    env = make_env(task_id, seed=seed, render_size=render_size, max_steps=steps, start=start)
+    if policy == "scripted" and start == "group":
+        from .experts.shared import make_start_expert
+        pol = make_start_expert(env.task)
+    else:
+        pol = make_policy(policy, task_id, seed)
     obs, info = env.reset()
     pol.reset(env)
     if on_frame is not None:

@@ -3,6 +3,7 @@
 The evaluation worlds are the rollout's (``evalapp.rollout.runner.world_seed(0, task, k)``, k = 0..9: the worlds
 ``evalapp rollout`` films with its default base seed). The all-task check plays the noop agent for 600 steps in
 each of them and is slow:  pytest -m slow tests/sim/test_rungs_from_spawn.py
+The rollouts play each task from its group start; the same checks run there too.
 """
 from __future__ import annotations
 
@@ -24,8 +25,8 @@ def eval_worlds(task: str, n: int = 10) -> list[int]:
     return [world_seed(0, task, k) for k in range(n)]
 
 
-def noop_levels(task: str, steps: int) -> list[int]:
-    return [play(task, "noop", seed=s, steps=steps, render_size=SIZE).level for s in eval_worlds(task)]
+def noop_levels(task: str, steps: int, start: str = "task") -> list[int]:
+    return [play(task, "noop", seed=s, steps=steps, render_size=SIZE, start=start).level for s in eval_worlds(task)]
 
 
 # collect_wood gave its rung 1 at the spawn in 7 of these 10 worlds before "approach" meant getting nearer
@@ -39,6 +40,20 @@ def test_noop_gets_no_rung_in_the_evaluation_worlds(task):
 @pytest.mark.parametrize("task", sorted(TASKS))
 def test_noop_reaches_rung_1_in_at_most_1_of_10_evaluation_worlds(task):
     levels = noop_levels(task, steps=600)
+    assert sum(lv >= 1 for lv in levels) <= 1, levels
+
+
+# the rollouts play every task from its group start (evalapp.rollout.runner.ARENA_START): no rung there either
+@pytest.mark.parametrize("task", ["collect_wood", "climb_the_mountain", "travel_by_boat", "use_shield"])
+def test_noop_gets_no_rung_from_the_group_starts(task):
+    levels = noop_levels(task, steps=20, start="group")
+    assert sum(lv >= 1 for lv in levels) <= 1, levels
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", sorted(TASKS))
+def test_noop_reaches_rung_1_in_at_most_1_of_10_group_start_worlds(task):
+    levels = noop_levels(task, steps=600, start="group")
     assert sum(lv >= 1 for lv in levels) <= 1, levels
 
 
