@@ -62,8 +62,8 @@ def _checkpoints(items: tuple[str, ...]) -> dict[str, str]:
 @click.option("--threads", default=1, show_default=True, type=WholeNumber(1), help="torch CPU threads.")
 @click.option("--start-probe", is_flag=True,
               help="Only the start probe: a linear probe on the first frame and inventory of --episodes rollout "
-                   "worlds per task tells each group's tasks apart how well, from the group starts and (to show "
-                   "that it can) from the tasks' own starts.")
+                   "worlds per task tells each group's tasks apart how well (the groups of --tasks), from the group "
+                   "starts and (to show that it can) from the tasks' own starts.")
 def evaluate_cmd(regime: str, tasks: str, episodes: int, steps: int, seed: int, refs_per_task: int, ref_steps: int, lambdas: str,
                  compose: str, tv_steps: int, agents: str, checkpoints: tuple[str, ...], out: Optional[Path], as_json: bool,
                  threads: int, start_probe: bool) -> None:
@@ -71,7 +71,7 @@ def evaluate_cmd(regime: str, tasks: str, episodes: int, steps: int, seed: int, 
     and goal composition of the bundled agents, in worlds no training episode used: by default every task from its
     group start, as the rollouts play it; with --regime shared-start, issue 13's shared start."""
     if start_probe:
-        _start_probe(episodes, seed, out, as_json)
+        _start_probe(tasks, episodes, seed, out, as_json)
         return
     import torch
 
@@ -102,12 +102,15 @@ def evaluate_cmd(regime: str, tasks: str, episodes: int, steps: int, seed: int, 
         click.echo(summary(result))
 
 
-def _start_probe(episodes: int, seed: int, out: Optional[Path], as_json: bool) -> None:
+def _start_probe(tasks: str, episodes: int, seed: int, out: Optional[Path], as_json: bool) -> None:
     from ..research.start_probe import start_probe
+    from ..sim.tasks import SPECS
+    from .runner import resolve_tasks
 
+    groups = list(dict.fromkeys(SPECS[t].group for t in resolve_tasks(tasks)))   # the groups of --tasks, in order
     log = lambda m: click.echo(m, err=True)  # noqa: E731
-    result = {"group": start_probe(episodes=episodes, base_seed=seed, start="group", log=log),
-              "task": start_probe(episodes=episodes, base_seed=seed, start="task", log=log)}
+    result = {"group": start_probe(groups, episodes=episodes, base_seed=seed, start="group", log=log),
+              "task": start_probe(groups, episodes=episodes, base_seed=seed, start="task", log=log)}
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "start_probe.json").write_text(json.dumps(result, indent=2))

@@ -41,10 +41,12 @@ def test_from_the_group_start_the_probe_is_at_chance_and_from_the_tasks_own_star
 def test_the_command_prints_and_writes_the_probe(tmp_path):
     from evalapp.cli import main
 
-    res = CliRunner().invoke(main, ["evaluate-agents", "--start-probe", "--episodes", "2", "--out", str(tmp_path)],
-                             catch_exceptions=False)
+    res = CliRunner().invoke(main, ["evaluate-agents", "--start-probe", "--tasks", "group:build,use_bow", "--episodes",
+                                    "2", "--out", str(tmp_path)], catch_exceptions=False)
     assert res.exit_code == 0, res.output
     saved = json.loads((tmp_path / "start_probe.json").read_text())
-    assert set(saved) == {"group", "task"} and set(saved["group"]) == {"collect", "explore", "craft", "tool",
-                                                                        "survive", "build"}
-    assert "collect" in res.output and "chance 0.200" in res.output
+    assert set(saved) == {"group", "task"} and list(saved["group"]) == ["build", "tool"]
+    assert saved["group"]["tool"]["episodes"] == 2 and len(saved["task"]["build"]["tasks"]) == 5
+    assert "build" in res.output and "chance 0.200" in res.output
+    bad = CliRunner().invoke(main, ["evaluate-agents", "--start-probe", "--tasks", "use_bwo"])
+    assert bad.exit_code != 0 and "use_bow" in bad.output and "Traceback" not in bad.output
