@@ -62,3 +62,19 @@ def test_an_evaluation_episode_is_the_rollouts_episode_and_its_references_come_f
     assert np.array_equal(mine["pov"], rollout["pov"]) and mine["inventory"] == rollout["inventory"]
     _, entry = make_task_reference("use_bow", FAST, index=0, search_steps=60)
     assert entry["biome"] != GROUP_STARTS["tool"].biome and entry["level"] >= 1
+
+
+def test_the_rollout_films_each_task_from_its_group_start(tmp_path):
+    """The rollout's own loop (film_unit): the scripted agent's first action is the hotbar key of its task's tool in
+    the group start (the bow in slot 3 of the tool start; in use_bow's own start the bow is already in the hand)."""
+    from evalapp.rollout.agents import builtin_spec
+    from evalapp.rollout.runner import EpisodeSpec, film_unit, world_seed
+
+    eps = [EpisodeSpec("scripted", t, 0, world_seed(0, t, 0), 3) for t in ("use_bow", "travel_by_boat")]
+    filmed = film_unit(builtin_spec("scripted"), eps, tmp_path, size=(64, 64))
+    try:
+        first = [f.trajectory.actions[0] for f in filmed]
+        assert first[0].get("hotbar.3") == 1 and first[1].get("hotbar.3") == 1   # bow; oak boat (explore slot 2)
+    finally:
+        for f in filmed:
+            f.path.unlink(missing_ok=True)
