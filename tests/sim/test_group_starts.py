@@ -50,6 +50,14 @@ def test_a_groups_tasks_start_from_the_same_observation_in_another_biome_than_th
     assert any(not np.array_equal(o["pov"], own[0]["pov"]) or o["inventory"] != own[0]["inventory"] for o in own[1:])
 
 
+def test_no_reference_video_is_recorded_in_its_tasks_group_start_biome():
+    from evalapp.rollout.references import ALT_BIOME
+
+    for task in SIM_TASK_IDS:
+        own = TASKS[task].precondition.biome           # references: the task's own start, or ALT_BIOME's variant
+        assert GROUP_STARTS[TASKS[task].spec.group].biome not in {own, ALT_BIOME.get(own)}, task
+
+
 def test_an_unknown_start_is_refused():
     with pytest.raises(ValueError, match="unknown start 'grup'; starts: task, group"):
         make_env("collect_wood", start="grup")
