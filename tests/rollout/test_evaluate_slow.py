@@ -18,7 +18,7 @@ def result():
     from evalapp.rollout.evaluate import AGENTS, Settings, evaluate, resolve_specs
 
     torch.set_num_threads(1)
-    return evaluate(resolve_specs(AGENTS), Settings(TASKS, episodes=2, steps=150, refs_per_task=2))
+    return evaluate(resolve_specs(AGENTS), Settings(TASKS, episodes=2, steps=150, refs_per_task=2, regime="shared-start"))
 
 
 def test_groot_wins_70_percent_against_vpt(result):
