@@ -254,7 +254,8 @@ def goal_runs(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray,
                 if (who, seed) not in played:
                     played[(who, seed)] = Run(who, seed, k, refs[who][k % s.refs_per_task] if conditioned else None)
                 keys[(r, c, k)] = (who, seed)
-    todo = list(played.values())
+    # batched by reference task, then world: the order issue 13's measurements were played in
+    todo = sorted(played.values(), key=lambda run: (s.tasks.index(run.task), run.episode, run.seed))
     play(spec, todo, s, bias, cond_scale)
     return {key: played[v] for key, v in keys.items()}
 
