@@ -254,7 +254,7 @@ def goal_runs(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray,
                 if (who, seed) not in played:
                     played[(who, seed)] = Run(who, seed, k, refs[who][k % s.refs_per_task] if conditioned else None)
                 keys[(r, c, k)] = (who, seed)
-    # batched by reference task, then world: the order issue 13's measurements were played in
+    # batched by reference task, then world: the shared-start regime's batches stay those its figures came from
     todo = sorted(played.values(), key=lambda run: (s.tasks.index(run.task), run.episode, run.seed))
     play(spec, todo, s, bias, cond_scale)
     return {key: played[v] for key, v in keys.items()}
@@ -300,7 +300,7 @@ def diagonal_best(cells: list[list[float]]) -> list[bool]:
 
 def goal_matrices(levels: dict, s: Settings) -> dict:
     """The goal-following matrix of each start's tasks; ``diagonal_best`` lists every column's, in task order. The
-    shared-start regime has one matrix (its rows, cols and cells at the top level, as issue 13 had them)."""
+    shared-start regime has one matrix (rows, cols and cells at the top level, as its evaluation files have them)."""
     mats = {}
     for g in s.groups():
         cells = matrix(levels, s, g)
