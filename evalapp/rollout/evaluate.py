@@ -504,7 +504,8 @@ def evaluate(specs: dict[str, AgentSpec], s: Settings, out: Optional[Path] = Non
         sees = spec.kind == "groot" and groot_agent(spec).conditioned
         what = (f"{len(s.tasks)} tasks' references x" if sees else "no reference," if spec.kind == "groot"
                 else f"{len(s.tasks)} tasks x")
-        log(f"{name}: {what} {s.episodes} worlds, {s.steps} steps, scored on {len(s.tasks)} rubrics")
+        log(f"{name}: {what} {s.episodes} worlds, {s.steps} steps, scored on "
+            + (f"{len(s.tasks)} rubrics" if s.regime == "shared-start" else "the rubrics of its group"))
         runs = goal_runs(spec, s, refs, bias)
         levels[name] = {key: run.levels for key, run in runs.items()}
         tools[name] = tool_choice(runs, s)
