@@ -36,12 +36,13 @@ SHARED_START_TASKS = ("collect_wood", "collect_dirt", "collect_grass", "collect_
 
 
 class SharedStartTask(Task):
-    """``base`` (a registered task) with the shared precondition: same id, rubric, scorer and step limit."""
+    """``base`` (a registered task) with a start shared with other tasks (``SHARED_PRECONDITION`` unless told;
+    the group starts of evalapp/sim/tasks/groups.py are the others): same id, rubric, scorer and step limit."""
 
-    def __init__(self, base: Task):
+    def __init__(self, base: Task, precondition: Precondition = SHARED_PRECONDITION):
         self.id = base.id
         self.base = base
-        self.precondition = SHARED_PRECONDITION
+        self.precondition = precondition
         self.scorer = base.scorer
         self.max_steps = base.max_steps
         super().__init__()
@@ -53,13 +54,20 @@ class SharedStartTask(Task):
         return None if mh is None else mh[0]
 
     def setup(self, env: SimEnv, rng: np.random.Generator) -> None:
-        apply_precondition(env, SHARED_PRECONDITION, rng)
+        apply_precondition(env, self.precondition, rng)
 
 
 def tool_slot(task_id: str) -> int:
     """The hotbar slot (0-8) of the task's tool in the shared start (0, the empty slot, for the bare hand)."""
-    tool = shared_start_task(task_id).tool
-    return 0 if tool is None else 1 + [item for item, _ in SHARED_HOTBAR].index(tool)
+    return start_tool_slot(shared_start_task(task_id))
+
+
+def start_tool_slot(task: SharedStartTask) -> int:
+    """The first hotbar slot (0-8) of ``task``'s start that holds its tool (the first empty one for the bare hand)."""
+    pre = task.precondition
+    slots = [pre.mainhand, *pre.hotbar] + [None] * (8 - len(pre.hotbar))
+    held = [None if it is None else it[0] for it in slots]
+    return held.index(task.tool)
 
 
 def shared_start_task(task_id: str) -> SharedStartTask:
