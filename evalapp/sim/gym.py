@@ -120,16 +120,19 @@ def _info(info: dict) -> dict:
 
 class SkillForgeEnv(gymnasium.Env):
     """One SkillForge task of the embedded world. ``size`` = (width, height) of ``pov``; ``seed``: the world of the
-    first ``reset()``; ``max_steps``: the step limit (default: the task's); other keywords go to ``make_env``."""
+    first ``reset()``; ``max_steps``: the step limit (default: the task's); ``start``: "group" (the group's shared
+    start, where the arena's rollouts play the task, so a policy is tried where it is judged) or "task" (the task's
+    own start, where its reference video is recorded); other keywords go to ``make_env``."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
     def __init__(self, task: str, size: tuple[int, int] = (640, 360), seed: Optional[int] = None,
-                 max_steps: Optional[int] = None, render_mode: Optional[str] = None, **kw: Any):
+                 max_steps: Optional[int] = None, render_mode: Optional[str] = None, start: str = "group",
+                 **kw: Any):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.sim: SimEnv = make_env(task, seed=0 if seed is None else int(seed), render_size=tuple(size),
-                                    max_steps=max_steps, **kw)
+                                    max_steps=max_steps, start=start, **kw)
         self.task_id, self.render_mode = task, render_mode
         self._first_seed = seed
         self.action_space = action_space()
