@@ -42,8 +42,7 @@ def parse_post(body: object) -> InputPost:
     if isinstance(seq, bool) or not isinstance(seq, int) or not 0 <= seq < 2**53:
         raise BadInput(f"seq must be a whole number >= 0, got {seq!r}")
     action = body.get("action", {})
-    if isinstance(action, dict) and len(action) > MAX_BATCH_KEYS:
-        raise BadInput(f"action has {len(action)} keys; a MineRL action has {len(BUTTONS) + 1}")
+    _check_json_action(action)
     try:
         held, pitch, yaw = validate(action)
     except ValueError as e:
@@ -52,9 +51,37 @@ def parse_post(body: object) -> InputPost:
     if not isinstance(pressed, list) or len(pressed) > MAX_BATCH_KEYS:
         raise BadInput("pressed must be a list of MineRL button names")
     for b in pressed:
-        if b not in BUTTONS:
+        if not isinstance(b, str) or b not in BUTTONS:
             raise BadInput(f"pressed: {str(b)[:40]!r} is not a MineRL button")
     return InputPost(seq, held, pitch, yaw, frozenset(pressed))
+
+
+def _check_json_action(action: object) -> None:
+    """The JSON types of an action, before :func:`~evalapp.sim.actions.validate` reads its values: a button is the
+    number 0 or 1, the camera two finite numbers within +-180 (JSON's strings, booleans and 400-digit integers are
+    not numbers a browser's mouse makes)."""
+    if not isinstance(action, dict):
+        raise BadInput(f"action must be an object of MineRL keys, got {type(action).__name__}")
+    if len(action) > MAX_BATCH_KEYS:
+        raise BadInput(f"action has {len(action)} keys; a MineRL action has {len(BUTTONS) + 1}")
+    for k, v in action.items():
+        if k == "camera":
+            if not isinstance(v, list) or len(v) != 2 or not all(_finite_within(x, CAMERA_LIMIT) for x in v):
+                raise BadInput(f"action: camera must be two numbers [pitch, yaw] within +-{CAMERA_LIMIT:g} degrees, "
+                               f"got {_short(v)}")
+        elif k in BUTTONS and not (type(v) in (int, float) and v in (0, 1)):
+            raise BadInput(f"action: {k} must be 0 or 1, got {_short(v)}")
+
+
+def _finite_within(x: object, limit: float) -> bool:
+    if type(x) is int:
+        return -limit <= x <= limit  # compared as an int: float() of a 400-digit int overflows
+    return type(x) is float and math.isfinite(x) and -limit <= x <= limit
+
+
+def _short(v: object) -> str:
+    text = repr(v)
+    return text if len(text) <= 60 else f"{text[:60]}... ({len(text)} characters)"
 
 
 class LatestInput:

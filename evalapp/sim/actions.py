@@ -39,15 +39,18 @@ def validate(action: object) -> tuple[dict, float, float]:
             buttons[k] = v
             continue
         if k == "camera" and v.__class__ in (list, tuple) and len(v) == 2 and v[0].__class__ in (float, int) \
-                and v[1].__class__ in (float, int):
-            pitch, yaw = float(v[0]), float(v[1])
-            if math.isfinite(pitch) and math.isfinite(yaw) and abs(pitch) <= CAMERA_LIMIT and abs(yaw) <= CAMERA_LIMIT:
+                and v[1].__class__ in (float, int) and abs(v[0]) <= CAMERA_LIMIT and abs(v[1]) <= CAMERA_LIMIT:
+            pitch, yaw = float(v[0]), float(v[1])  # (an int is compared before float(), which overflows past 1e308)
+            if math.isfinite(pitch) and math.isfinite(yaw):
                 continue
         if k == "camera":
+            if isinstance(v, (list, tuple)) and any(isinstance(x, (str, bytes, bool)) for x in v):
+                raise ValueError(f"action key 'camera' must be two numbers [pitch, yaw] in degrees, got {v!r:.80}")
             try:
                 arr = np.asarray(v, dtype=np.float64)
-            except (TypeError, ValueError):
-                raise ValueError(f"action key 'camera' must be two numbers [pitch, yaw] in degrees, got {v!r}") from None
+            except (TypeError, ValueError, OverflowError):
+                raise ValueError(f"action key 'camera' must be two numbers [pitch, yaw] in degrees, got {v!r:.80}") \
+                    from None
             if arr.shape != (2,):
                 raise ValueError(f"action key 'camera' must have shape (2,) = [pitch, yaw], got shape {arr.shape}")
             if not np.all(np.isfinite(arr)):

@@ -1,0 +1,56 @@
+"""A fuzz over every field of a play input post (types, sizes, huge and non-finite numbers, extra keys), sent over
+HTTP to a live episode: each answer is a 200 (a well-formed post) or a 400 naming the problem, never a 5xx."""
+from __future__ import annotations
+
+import json
+
+from tests.helpers.fuzz import JSON_VALUES
+from tests.play.test_play import play, start  # noqa: F401  (the fixture)
+
+HUGE = int("9" * 400)
+NUMBERS = (0, 1, -1, 0.5, 1.0, 180, 180.0001, -181, 1e308, -1e308, 10**19, HUGE, -HUGE, 2**53, 2**64)
+VALUES = (*JSON_VALUES, *NUMBERS, "1", "0", "", "forward", "x" * 5_000, ["1", "2"], [1], [1, 2, 3], [[1], [2]],
+          [None, None], [True, False], [HUGE, 0], [0, HUGE], [1e308, 1e308], {"camera": [0, 0]})
+# What json.dumps cannot write but a client can send: non-finite numbers, a number too long for a float.
+RAW = (b'"action": {"camera": [NaN, 0]}', b'"action": {"camera": [Infinity, -Infinity]}',
+       b'"action": {"camera": [1e999, 0]}', b'"action": {"forward": NaN}', b'"seq": Infinity',
+       b'"seq": 1e999', b'"action": {"camera": [' + b"9" * 5000 + b', 0]}', b'"seq": ' + b"9" * 4000)
+
+
+def bodies(tab: str):
+    """(label, raw JSON body) for every field x every value, plus extra keys and raw non-JSON numbers."""
+    base = {"tab": tab, "seq": 1, "action": {"forward": 1, "camera": [0, 1]}, "pressed": ["jump"]}
+    for field in ("tab", "seq", "action", "pressed"):
+        for v in VALUES:
+            yield f"{field}={v!r:.40}", json.dumps({**base, field: v})
+    for key in ("camera", "forward", "hotbar.1", "ESC", "attack"):
+        for v in VALUES:
+            yield f"action.{key}={v!r:.40}", json.dumps({**base, "action": {key: v}})
+    for v in VALUES:
+        yield f"pressed=[{v!r:.40}]", json.dumps({**base, "pressed": [v]})
+    yield "extra key", json.dumps({**base, "speed": 2})
+    yield "extra action key", json.dumps({**base, "action": {"fly": 1}})
+    yield "many action keys", json.dumps({**base, "action": {f"k{i}": 1 for i in range(100)}})
+    yield "many presses", json.dumps({**base, "pressed": ["jump"] * 100})
+    for raw in RAW:
+        yield raw.decode()[:40], '{"tab": "%s", "seq": 2, %s}' % (tab, raw.decode())
+
+
+def test_every_field_of_a_play_input_is_type_checked_and_bounded(play):  # noqa: F811
+    inst, c, admin, _ = play(steps=10_000, PLAY_PAUSE_S=0.5)  # the world waits while no frame is asked for
+    s = start(c, admin).get_json()
+    sid, tab = s["session"], s["tab"]
+    url = f"/api/play/{sid}/input"
+    answers: dict[int, int] = {}
+    for label, body in bodies(tab):
+        r = c.post(url, data=body, headers={**admin, "Content-Type": "application/json"})
+        answers[r.status_code] = answers.get(r.status_code, 0) + 1
+        assert r.status_code in (200, 400, 409), (label, r.status_code, r.get_data(as_text=True)[:300])
+        if r.status_code != 200:
+            assert r.get_json()["message"], label
+    assert answers.get(200) and answers.get(400, 0) > 100, answers
+    for label, bad in [("camera as strings", {"camera": ["1", "2"]}), ("a 400-digit camera", {"camera": [HUGE, 0]}),
+                       ("a button as a string", {"forward": "1"}), ("a button as true", {"forward": True}),
+                       ("a camera beyond 180", {"camera": [0, 180.5]})]:
+        r = c.post(url, json={"tab": tab, "seq": 9, "action": bad}, headers=admin)
+        assert r.status_code == 400 and "action" in r.get_json()["message"], (label, r.get_json())
