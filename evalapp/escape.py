@@ -8,9 +8,10 @@ the CLI, all go through here.
 from __future__ import annotations
 
 import re
+import unicodedata
 from typing import Union
 
-__all__ = ["csv_cell", "markdown_text", "latex_text"]
+__all__ = ["csv_cell", "markdown_text", "latex_text", "terminal_text"]
 
 Cell = Union[str, int, float, None]
 
@@ -44,3 +45,16 @@ def latex_text(s: str) -> str:
     """``s`` as LaTeX text (also safe inside a ``%`` comment line): every special character escaped in one pass,
     line breaks as spaces."""
     return _LATEX_RE.sub(lambda m: _LATEX[m.group(0)], s)
+
+
+def _unprintable(ch: str) -> bool:
+    return ch not in "\n\t" and unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Co", "Zl", "Zp")
+
+
+def terminal_text(s: str) -> str:
+    """``s`` for a terminal line: control characters (escape sequences, carriage returns), bidirectional controls
+    (U+202E turns the rest of a line around) and other invisible format characters as ``\\uXXXX``, so a file or
+    study name a message quotes cannot rewrite what the terminal shows. Line breaks and tabs stay."""
+    if s.isprintable():
+        return s
+    return "".join(f"\\u{ord(ch):04x}" if _unprintable(ch) else ch for ch in s)

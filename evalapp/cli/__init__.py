@@ -20,6 +20,7 @@ from typing import Optional
 import click
 
 from ..errors import EvalappError
+from ..escape import terminal_text
 from . import data, play, results, serving, studies
 from .instance import Instance, _cfg, _db, _instance, login_link
 
@@ -59,9 +60,12 @@ class ArenaGroup(click.Group):
         try:
             return super().invoke(ctx)
         except EvalappError as e:
-            raise click.ClickException(str(e)) from None
+            raise click.ClickException(terminal_text(str(e))) from None
+        except click.ClickException as e:  # (a click usage error quotes what was typed)
+            e.message = terminal_text(e.message)
+            raise
         except (DatabaseUnavailable, ValueNotStorable) as e:
-            raise click.ClickException(f"database error: {getattr(e, 'orig', None) or e}") from None
+            raise click.ClickException(terminal_text(f"database error: {getattr(e, 'orig', None) or e}")) from None
 
 
 @click.group(cls=ArenaGroup, context_settings={"help_option_names": ["-h", "--help"]})

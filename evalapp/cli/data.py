@@ -8,7 +8,7 @@ import click
 
 from ..rollout.cli import agents_add_cmd
 from ..store.db import Database, DatabaseError, safe_url
-from .instance import Instance, _cfg, _db, _instance, base_url, echo_rows, login_link
+from .instance import Instance, _cfg, _db, _instance, base_url, echo_rows, login_link, say
 
 EPILOG_INIT = "Example: evalapp init --tasks my_tasks.json"
 
@@ -54,8 +54,8 @@ def import_cmd(ctx: click.Context, path: Path, agent: Optional[str], task_id: Op
     from ..store.importer import import_path
 
     report = import_path(_db(ctx), _cfg(ctx)["VIDEO_DIR"], path, agent=agent, task_id=task_id,
-                         transcode=not no_transcode, progress=lambda msg: click.echo(msg))
-    click.echo(report.summary())
+                         transcode=not no_transcode, progress=say)
+    say(report.summary())
     if report.failed:
         raise click.exceptions.Exit(1)
 
@@ -120,8 +120,8 @@ def videos_reformat_cmd(ctx: click.Context) -> None:
     again; ids, levels and judgments stay. Only videos in the one format are served (docs/app-data.md)."""
     from ..store.reformat import reformat_videos
 
-    report = reformat_videos(_db(ctx), _cfg(ctx)["VIDEO_DIR"], progress=click.echo)
-    click.echo(report.summary())
+    report = reformat_videos(_db(ctx), _cfg(ctx)["VIDEO_DIR"], progress=say)
+    say(report.summary())
     if report.failed:
         ctx.exit(1)
 

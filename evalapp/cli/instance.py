@@ -11,6 +11,7 @@ import click
 from flask import Flask
 from flask.cli import ScriptInfo
 
+from ..escape import terminal_text
 from ..store.db import Database, safe_url
 
 
@@ -109,15 +110,22 @@ def login_link(url: str, token: str) -> str:
     return f"{url.rstrip('/')}/login/{token}"
 
 
+def say(message: object, err: bool = False) -> None:
+    """A message for the person at the terminal: names it quotes (files, studies, annotators) cannot carry a
+    control or bidirectional character to the screen (:func:`evalapp.escape.terminal_text`)."""
+    click.echo(terminal_text(str(message)), err=err)
+
+
 def echo_table(rows: list[dict], columns: list[str]) -> None:
     if not rows:
         click.echo("(none)")
         return
-    widths = {c: max(len(c), *(len(str(r.get(c, ""))) for r in rows)) for c in columns}
+    cells = [{c: terminal_text(str(r.get(c, ""))) for c in columns} for r in rows]
+    widths = {c: max(len(c), *(len(r[c]) for r in cells)) for c in columns}
     click.echo("  ".join(c.ljust(widths[c]) for c in columns))
     click.echo("  ".join("-" * widths[c] for c in columns))
-    for r in rows:
-        click.echo("  ".join(str(r.get(c, "")).ljust(widths[c]) for c in columns))
+    for r in cells:
+        click.echo("  ".join(r[c].ljust(widths[c]) for c in columns))
 
 
 def echo_rows(rows: list[dict], fmt: str, columns: list[str], table_row: Callable[[dict], dict] = dict) -> None:
@@ -145,4 +153,4 @@ def echo_or_write(text: str, out: Optional[Path], wrote: str) -> None:
         click.echo(text, nl=False)
         return
     write_text(out, text)
-    click.echo(wrote, err=True)
+    say(wrote, err=True)

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-from flask import Flask, Response, current_app, request
+from flask import Flask, Response, abort, current_app, request
 from flask_wtf.csrf import CSRFProtect
 from werkzeug.routing import IntegerConverter
 
@@ -76,8 +76,15 @@ def init_app(app: Flask) -> None:
                 request.max_content_length = int(current_app.config["MAX_UPLOAD_BYTES"])
 
     @app.before_request
+    def _no_nul_bytes():  # no text column of either database holds one: the same 400 on SQLite and PostgreSQL
+        if "\x00" in request.path or any("\x00" in k or "\x00" in v for k, v in request.args.items(multi=True)):
+            abort(400, description="a NUL byte (%00) in the address is not a value this app can look up")
+
+    @app.before_request
     def _csrf_for_cookie_sessions():
-        if request.method in UNSAFE_METHODS and not auth.bearer_token():
+        # An Authorization: Bearer header, even an empty one, is the request's only credential (a wrong one is a
+        # 401 from the view), so it is never checked as a cookie session is.
+        if request.method in UNSAFE_METHODS and auth.bearer_token() is None:
             csrf.protect()
 
     @app.after_request

@@ -43,3 +43,21 @@ def test_bad_names_are_one_line_errors(inst, bad):  # noqa: F811
     assert res.exit_code == 1 and "study name cannot be" in res.output
     res = run("agents", "add", bad, "--kind", "noop", ok=False)
     assert res.exit_code == 1 and "agent name cannot be" in res.output
+
+
+UNPRINTABLE = ("\u202e", "\u2066", "\x1b", "\r", "\x07", "\u200f")
+
+
+def test_no_cli_message_carries_a_control_or_bidi_character_to_the_terminal(inst, tmp_path):  # noqa: F811
+    from tests.helpers.arena import make_mp4
+
+    run("init")
+    make_mp4(tmp_path / "in" / "evil\u202egpj.exe" / "collect_wood" / "a.mp4", seed=1)
+    make_mp4(tmp_path / "in" / "GROOT" / "collect_wood" / "b\x1b[2Jc.mp4", seed=2)
+    outputs = [run("import", str(tmp_path / "in"), ok=None).output,
+               run("study", "set", "no\u202eone", "--close", ok=False).output,
+               run("annotator", "disable", "x\u2066\x07y", ok=False).output,
+               run("leaderboard", "--study", "s\u200ft", ok=False).output]
+    for out in outputs:
+        assert not any(ch in out for ch in UNPRINTABLE), repr(out)
+    assert "evil\\u202egpj.exe" in outputs[0] and "no\\u202eone" in outputs[1]

@@ -185,3 +185,9 @@ def test_up_rotates_the_admin_link_and_ends_the_old_admin_sessions(arena, cli):
     assert signed_in(arena.app, _link_token(out)).get("/admin").status_code == 200
     cli("annotator", "disable", "admin")
     assert "disabled" in cli("up", "--no-serve", ok=False)  # never silently revived
+
+
+@pytest.mark.parametrize("header", ["Bearer", "Bearer ", "bearer    "])
+def test_logout_with_an_empty_bearer_header_is_401(arena, header):
+    r = arena.app.test_client().post("/logout", headers={"Authorization": header})
+    assert r.status_code == 401 and "Bearer" in r.get_data(as_text=True)

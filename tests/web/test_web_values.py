@@ -20,6 +20,8 @@ def test_nul_bytes_and_huge_ids_are_4xx(arena, url):
     post = url.endswith(("/exclude", "/cancel", "/disable", "/quality"))
     r = c.post(url, data={"csrf_token": c.csrf}) if post else c.get(url)
     assert 400 <= r.status_code < 500, (url, r.status_code, r.get_data(as_text=True)[:300])
+    if NUL in url:  # docs/deploy.md: a NUL byte in a URL or query string is a 400, on every backend
+        assert r.status_code == 400 and "NUL" in r.get_data(as_text=True), (url, r.status_code)
 
 
 def test_a_judgment_for_an_id_past_the_integer_range_is_4xx(arena):
