@@ -31,25 +31,31 @@ def _describe(ch: str) -> str:
 
 
 def name_problem(name: str) -> Optional[str]:
-    """Why ``name`` cannot be a name (a sentence naming the character), or None when it can."""
-    for ch in name:
-        if ch in "/\\":
-            return f"it contains {ch!r} (a path separator)"
-        if ch in BIDI_CONTROLS:
-            return f"it contains the bidirectional control {_describe(ch)}"
-        if unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp"):
-            return f"it contains the control or unprintable character {_describe(ch)}"
-    if name in (".", ".."):
-        return f"{name!r} is a path segment"
+    """Why ``name`` cannot be a name (a sentence naming the character), or None when it can. Checked as typed and
+    as NFKC makes it (a full-width solidus is a "/" then)."""
+    for text in (name, unicodedata.normalize("NFKC", name)):
+        for ch in text:
+            if ch in "/\\":
+                return f"it contains {ch!r} (a path separator)"
+            if ch in BIDI_CONTROLS:
+                return f"it contains the bidirectional control {_describe(ch)}"
+            category = unicodedata.category(ch)
+            if category in ("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp"):
+                return f"it contains the control or unprintable character {_describe(ch)}"
+            if category == "Zs" and ch != " ":
+                return f"it contains the look-alike space {_describe(ch)}: type an ordinary space"
+        if text in (".", ".."):
+            return f"{text!r} is a path segment"
     return None
 
 
 def check_name(kind: str, name: str, error: type[InvalidInput] = InvalidInput) -> str:
-    """``name`` itself when it may name a ``kind`` ("study", "annotator", "agent"); else ``error`` (400) saying why."""
+    """``name`` in Unicode's NFKC form (so "ｂｏｂ" and "bob", or "ﬁle" and "file", are one name) when it may name a
+    ``kind`` ("study", "annotator", "agent"); else ``error`` (400) saying why."""
     problem = name_problem(name)
     if problem is not None:
         raise error(f"a{'n' if kind[:1] in 'aeiou' else ''} {kind} name cannot be {name[:60]!r}: {problem}")
-    return name
+    return unicodedata.normalize("NFKC", name)
 
 
 def whole_number(raw: object, what: str, lo: int = 0, hi: int = MAX_ID,

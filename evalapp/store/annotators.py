@@ -73,7 +73,7 @@ def create_annotator(db: Database, name: str, is_admin: bool = False) -> tuple[A
         raise InvalidAnnotator("an annotator needs a non-empty name")
     if len(name) > 120:
         raise InvalidAnnotator("an annotator's name is at most 120 characters")
-    check_name("annotator", name, InvalidAnnotator)
+    name = check_name("annotator", name, InvalidAnnotator)
     token = secrets.token_urlsafe(32)
     try:
         with db.write() as s:

@@ -8,18 +8,26 @@ from sqlalchemy import Select, func, select
 from sqlalchemy.orm import Session
 
 from ..errors import Conflict
-from ..names import check_name
+from ..names import check_name, name_problem
 from .db import Database
 from .models import Agent, Annotator, Assignment, Judgment, Task, Video
 
 
 def get_or_create_agent(s: Session, name: str, kind: str = "imported") -> Agent:
     """The agent called ``name``, created (with ``kind``) if new. Call inside ``db.write()``."""
-    agent = s.scalar(select(Agent).where(Agent.name == name))
+    agent = _agent_named(s, name)
     if agent is None:
         agent = Agent(name=check_name("agent", name), kind=kind)
         s.add(agent)
         s.flush()
+    return agent
+
+
+def _agent_named(s: Session, name: str) -> Optional[Agent]:
+    """The agent called ``name`` as stored, or as its NFKC form (what a new agent of that name is stored as)."""
+    agent = s.scalar(select(Agent).where(Agent.name == name))
+    if agent is None and name_problem(name) is None:
+        agent = s.scalar(select(Agent).where(Agent.name == check_name("agent", name)))
     return agent
 
 
@@ -50,7 +58,7 @@ def save_agent_settings(db: Database, name: str, kind: str, settings: dict, repl
     or other settings is AgentConflict otherwise (an imported agent is never silently made something else).
     Returns its id."""
     with db.write() as s:
-        row = s.scalar(select(Agent).where(Agent.name == name))
+        row = _agent_named(s, name)
         if row is None:
             row = Agent(name=check_name("agent", name), kind=kind, settings=dict(settings))
             s.add(row)

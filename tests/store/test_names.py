@@ -24,6 +24,38 @@ def test_ordinary_names_pass(ok):
     assert name_problem(ok) is None and check_name("study", ok) == ok
 
 
+@pytest.mark.parametrize("space", ["\u00a0", "\u2007", "\u202f", "\u3000", "\u2002", "\u1680", "\u205f"])
+def test_look_alike_spaces_are_refused(space):
+    assert "look-alike space" in name_problem(f"a{space}b")
+    with pytest.raises(InvalidInput, match="ordinary space"):
+        check_name("annotator", f"a{space}b")
+
+
+@pytest.mark.parametrize("typed,stored", [("ａｌｉｃｅ", "alice"), ("ﬁle", "file"), ("Ⅻ", "XII"), ("x²", "x2"),
+                                          ("e\u0301", "\u00e9")])
+def test_names_are_stored_in_nfkc(typed, stored):
+    assert check_name("study", typed) == stored
+
+
+def test_a_full_width_solidus_is_a_path_separator():
+    assert "path separator" in name_problem("a\uff0fb")
+
+
+def test_one_name_whatever_the_unicode_form(db):
+    from evalapp.store.annotators import AnnotatorExists, create_annotator
+
+    a, _ = create_annotator(db, "ｂｏｂ")
+    assert a.name == "bob"
+    with pytest.raises(AnnotatorExists):
+        create_annotator(db, "bob")
+    with pytest.raises(InvalidInput, match="look-alike"):
+        create_annotator(db, "a\u00a0b")
+    with db.write() as s:
+        first = get_or_create_agent(s, "ＧＲＯＯＴ").id
+    with db.write() as s:
+        assert get_or_create_agent(s, "GROOT").id == first
+
+
 def test_agents_with_bad_names_are_not_created(db):
     with pytest.raises(InvalidInput, match="U\\+202E"):
         with db.write() as s:
