@@ -50,4 +50,10 @@ def default_config(folder: Path) -> dict:
         "ASSIGNMENT_TTL_S": 1800,  # an unanswered pair expires after 30 minutes (as BASALT's server)
         "TASK_FILES": [],  # extra task registry files (researchers' own tasks)
         "VIDEOS_PER_PAGE": 100,  # rows a page of /admin/videos shows (the CLI's `videos list` shows all)
+        # proxies whose X-Forwarded-For is believed (addresses or networks, comma-separated; docs/deploy.md)
+        "TRUSTED_PROXIES": os.environ.get("EVALAPP_TRUSTED_PROXIES", ""),
+        # new crowd participants one client address may make (any study) within the window: a NAT'd lab of
+        # people gets through, a script inventing ids does not
+        "CROWD_NEW_PER_ADDRESS": int(os.environ.get("EVALAPP_CROWD_NEW_PER_ADDRESS") or 10),
+        "CROWD_NEW_WINDOW_S": float(os.environ.get("EVALAPP_CROWD_NEW_WINDOW_S") or 600),
     }

@@ -22,15 +22,15 @@ from .. import errors
 from ..clock import utcnow
 from ..store import crowd as sql
 from ..store import studies as study_rows
-from ..store.crowd import ParticipantRow
+from ..store.crowd import ParticipantRow, StudyFull, TooManyNew
 from ..store.db import Database
 from ..store.judging import reader
 from ..store.studies import StudyRow
 from .crowd_settings import PROLIFIC_PARAMS
-from .serving import NoStudy, find_study
+from .serving import NoStudy, StudyClosed, find_study
 
-__all__ = ["StudyRow", "ParticipantRow", "ID_PATTERN", "CrowdError", "Gate", "params_of", "public_link",
-           "open_participant", "gate",
+__all__ = ["StudyRow", "ParticipantRow", "StudyFull", "TooManyNew", "ID_PATTERN", "CrowdError", "Gate", "params_of", "public_link",
+           "link_ids", "peek_participant", "open_participant", "gate",
            "day_start", "participant_for", "vote_options", "start", "completion_for"]
 
 ID_PATTERN = re.compile(r"[A-Za-z0-9_-]{1,64}")  # Prolific ids are 24 hex digits; MTurk's upper-case alphanumerics
@@ -95,13 +95,30 @@ def _id(args: Mapping[str, str], param: str) -> str:
     return value
 
 
-def open_participant(db: Database, name: str, args: Mapping[str, str]) -> tuple[StudyRow, ParticipantRow]:
-    """The public study ``name`` and the participant its link's ``args`` name: made on the first visit, the same one
-    after (see the module doc). Raises NotPublic (404), CrowdError (400), ForgedIds (403)."""
+def link_ids(db: Database, name: str, args: Mapping[str, str]) -> tuple[StudyRow, dict[str, str]]:
+    """The public study ``name`` and its link's ids from ``args`` (``{query parameter: value}``, the study's own
+    parameters only), checked; nothing is made. Raises NotPublic (404), CrowdError (400)."""
     st = _public_study(db, name)
+    return st, {param: _id(args, param) for param in params_of(st) if param}
+
+
+def peek_participant(db: Database, name: str, args: Mapping[str, str]) -> tuple[StudyRow, Optional[ParticipantRow]]:
+    """As :func:`open_participant`, but without making one: None for ids the study has not seen yet."""
+    st, _ = link_ids(db, name, args)
+    return st, sql.find_participant(db, st.id, _id(args, params_of(st)[0]))
+
+
+def open_participant(db: Database, name: str, args: Mapping[str, str], address_key: str = "",
+                     per_address: Optional[int] = None, window_s: float = 600.0) -> tuple[StudyRow, ParticipantRow]:
+    """The public study ``name`` and the participant its link's ``args`` name: made on the first visit, the same one
+    after (see the module doc). A new participant must fit the study's places and the limit of ``per_address`` new
+    participants from ``address_key`` (a client address, hashed) within ``window_s``. Raises NotPublic (404),
+    CrowdError (400), ForgedIds (403), StudyFull (409), TooManyNew (429)."""
+    st, _ = link_ids(db, name, args)
     pid_param, study_param, session_param = params_of(st)
     pid, platform_study, session = _id(args, pid_param), _id(args, study_param), _id(args, session_param)
-    p = sql.find_participant(db, st.id, pid) or sql.add_participant(db, st.id, pid, platform_study, session)
+    p = sql.find_participant(db, st.id, pid) or sql.add_participant(
+        db, st.id, pid, platform_study, session, sql.Admission(st.places, address_key, per_address, window_s))
     if p.platform_study_id != platform_study or p.session_id != session:
         raise ForgedIds(f"this {pid_param} was first used with another {study_param or 'study'} or "
                         f"{session_param or 'session'}: open the study from your own crowd platform link")
@@ -140,16 +157,21 @@ def gate(db: Database, annotator_id: int, study: Optional[str]) -> Gate:
     with reader(db) as conn:
         try:
             st = find_study(db, conn, study)
+            if p is not None and not st.public:
+                raise StudyClosed("made private")
         except NoStudy:
             if p is None:
                 raise
-            raise NoStudy("this study is closed: thank you for taking part") from None
+            raise StudyClosed("this study is closed: thank you for taking part") from None
         vote = vote_options(st)
         if not st.quota and not st.daily_cap:
             return Gate(study, vote=vote)
         done = sql.study_done(conn, annotator_id, st.id)
         today = sql.done_since(conn, annotator_id, st.id, day_start(utcnow())) if st.daily_cap else 0
+        unearned = _unearned(conn, p, annotator_id, st) if st.quota and done >= st.quota else None
     progress = {"done": done, "quota": st.quota}
+    if unearned is not None:
+        return Gate(st.name, progress, capped=unearned, vote=vote)
     if st.quota and done >= st.quota:
         if p is not None and p.completed_at is None:
             sql.mark(db, p.id, "completed")
@@ -158,6 +180,19 @@ def gate(db: Database, annotator_id: int, study: Optional[str]) -> Gate:
         return Gate(st.name, progress, capped=f"You have made {today} judgments today, this study's daily limit: "
                                               "thank you! Come back tomorrow (UTC) for more.", vote=vote)
     return Gate(st.name, progress, vote=vote)
+
+
+def _unearned(conn: Any, p: Optional[ParticipantRow], annotator_id: int, st: StudyRow) -> Optional[str]:
+    """Why a participant who made the quota gets no completion code (a vote short of the watch rule), or None."""
+    from .votes import watch_record
+
+    if p is None or p.completed_at is not None:  # a code once shown stays shown
+        return None
+    short = watch_record(conn, annotator_id, st)
+    if short is None:
+        return None
+    return (f"You made this study's {st.quota} judgments, but {short}: the completion code is only for judgments "
+            "made after watching as the instructions asked. Please contact the researchers.")
 
 
 def start(db: Database, p: ParticipantRow) -> None:
@@ -174,7 +209,9 @@ def completion_for(db: Database, annotator_id: int, name: str) -> tuple[StudyRow
     st = study_rows.find_study(db, name)
     with reader(db) as conn:
         done = sql.study_done(conn, annotator_id, st.id)
-    met = bool(st.quota) and done >= st.quota
+        unearned = _unearned(conn, p, annotator_id, st) if st.quota and done >= st.quota else None
+    met = bool(st.quota) and done >= st.quota and unearned is None
     if met and p.completed_at is None:
         sql.mark(db, p.id, "completed")
-    return st, {"done": done, "quota": st.quota, "met": met, **(_completion(st) if met else {"code": "", "url": ""})}
+    return st, {"done": done, "quota": st.quota, "met": met, "unearned": unearned,
+                **(_completion(st) if met else {"code": "", "url": ""})}

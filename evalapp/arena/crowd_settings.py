@@ -19,11 +19,13 @@ __all__ = ["CROWD_FIELDS", "CROWD_DEFAULTS", "PROLIFIC_PARAMS", "check_crowd_fie
 
 PROLIFIC_PARAMS = ["PROLIFIC_PID", "STUDY_ID", "SESSION_ID"]
 CROWD_FIELDS = ("public", "participant_params", "quota", "daily_cap", "min_watch", "completion_code",
-                "completion_url", "instructions", "require_desktop", "allow_both_bad", "criteria", "ask_reason")
+                "completion_url", "instructions", "require_desktop", "allow_both_bad", "criteria", "ask_reason",
+                "places", "return_url")
 CROWD_DEFAULTS: dict[str, Any] = {
     "public": False, "participant_params": None, "quota": None, "daily_cap": None, "min_watch_s": None,
     "min_watch_share": None, "completion_code": "", "completion_url": "", "instructions": "",
-    "require_desktop": False, "allow_both_bad": False, "criteria": None, "ask_reason": False}
+    "require_desktop": False, "allow_both_bad": False, "criteria": None, "ask_reason": False, "places": None,
+    "return_url": ""}
 _PARAM = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]{0,39}")
 _SECONDS = re.compile(r"[0-9]{1,5}(\.[0-9]{1,3})?")
 _PERCENT = re.compile(r"([0-9]{1,3}(\.[0-9]{1,2})?)%")
@@ -95,13 +97,13 @@ def _text(name: str, value: Any, limit: int, one_line: bool = True) -> str:
     return text
 
 
-def _url(value: Any) -> str:
-    url = _text("completion_url", value, 1000)
+def _url(value: Any, name: str = "completion_url") -> str:
+    url = _text(name, value, 1000)
     if not url:
         return ""
     parts = urlsplit(url)
     if parts.scheme not in ("http", "https") or not parts.netloc or any(c.isspace() for c in url):
-        raise CrowdSettingError(f"completion_url must be an http(s) address, got {url[:60]!r}")
+        raise CrowdSettingError(f"{name} must be an http(s) address, got {url[:60]!r}")
     return url
 
 
@@ -129,7 +131,7 @@ def check_crowd_fields(current: dict[str, Any], fields: dict[str, Any]) -> dict[
             out[flag] = bool(fields[flag])
     if "participant_params" in fields:
         out["participant_params"] = _params(fields["participant_params"])
-    for key in ("quota", "daily_cap"):
+    for key in ("quota", "daily_cap", "places"):
         if key in fields:
             out[key] = _count(key, fields[key])
     if "min_watch" in fields:
@@ -138,6 +140,8 @@ def check_crowd_fields(current: dict[str, Any], fields: dict[str, Any]) -> dict[
         out["completion_code"] = _text("completion_code", fields["completion_code"], 200)
     if "completion_url" in fields:
         out["completion_url"] = _url(fields["completion_url"])
+    if "return_url" in fields:
+        out["return_url"] = _url(fields["return_url"], "return_url")
     if "instructions" in fields:
         out["instructions"] = _text("instructions", fields["instructions"], MAX_INSTRUCTIONS, one_line=False)
     if "criteria" in fields:
@@ -166,4 +170,4 @@ def crowd_dict(st: Any) -> dict[str, Any]:
             "completion_code": st.completion_code or "", "completion_url": st.completion_url or "",
             "instructions": st.instructions or "", "require_desktop": bool(st.require_desktop),
             "allow_both_bad": bool(st.allow_both_bad), "criteria": st.criteria or [],
-            "ask_reason": bool(st.ask_reason)}
+            "ask_reason": bool(st.ask_reason), "places": st.places, "return_url": st.return_url or ""}

@@ -14,6 +14,7 @@ from ..clock import as_utc, utcnow
 from ..store import judging as sql
 from ..store.db import Database
 from . import votes
+from .serving import StudyClosed
 
 __all__ = ["OUTCOMES", "MAX_WATCHED_MS", "JudgingError", "NoAssignment", "NotYours", "Expired", "InvalidJudgment",
            "judgment_view", "submit_judgment"]
@@ -78,6 +79,9 @@ def _check_watched(side: str, value: Any) -> Optional[int]:
 def _check(row: sql.SubmitRow, assignment_id: int, outcome: str, levels: dict[str, Any],
            watched_ms: dict[str, Any]) -> dict[str, Any]:
     """The judgment's values, if the study and the task's rubric allow them (else :class:`InvalidJudgment`)."""
+    if not row.open_to_annotator:
+        raise StudyClosed(f"the study of assignment {assignment_id} was closed: this pair can no longer be judged; "
+                          "thank you")
     expires_at = as_utc(row.expires_at)
     if expires_at <= utcnow():
         raise Expired(f"assignment {assignment_id} expired at {expires_at.isoformat()}; "

@@ -17,15 +17,17 @@ from ..escape import csv_cell
 from ..store import crowd as crowd_rows
 from ..store import studies as study_rows
 from ..store.db import Database
+from ..store.judging import reader
 from .leaderboards import judgment_rows
 from .quality import annotator_quality
 from .studies import get_study
+from .votes import watch_record
 
 __all__ = ["PAYMENT_COLUMNS", "PAYMENT_FORMATS", "payment_records", "export_annotators"]
 
 PAYMENT_COLUMNS = ["participant_id", "annotator", "judgments", "counted_judgments", "time_spent_s",
                    "median_seconds_per_judgment", "gold", "gold_accuracy", "flags", "excluded", "started_at",
-                   "completed_at", "completion_code"]
+                   "completed_at", "completion_code", "watch_rule"]
 PAYMENT_FORMATS = ("csv", "json")
 
 
@@ -44,6 +46,14 @@ def _flags(q: dict[str, Any]) -> list[str]:
     if q.get("gold") and q.get("gold_accuracy") is not None and q["gold_accuracy"] < 0.5:
         out.append("gold-failures")
     return out
+
+
+def _watch_rule(db: Database, st: study_rows.StudyRow, annotator_id: int) -> str:
+    """``met``, ``no rule``, or which votes were short of the study's watch rule (why no completion code)."""
+    if not st.min_watch_s and not st.min_watch_share:
+        return "no rule"
+    with reader(db) as conn:
+        return watch_record(conn, annotator_id, st) or "met"
 
 
 def payment_records(db: Database, study: str) -> list[dict[str, Any]]:
@@ -74,6 +84,7 @@ def payment_records(db: Database, study: str) -> list[dict[str, Any]]:
             "started_at": p.started_at.isoformat() if p is not None and p.started_at else None,
             "completed_at": completed.isoformat() if completed else None,
             "completion_code": st_dict["completion_code"] if completed else "",
+            "watch_rule": _watch_rule(db, st, q["id"]),
         })
     return out
 

@@ -46,6 +46,12 @@ class NoStudy(NotFound, LookupError):
     """No study of that name, a closed one, or none open at all."""
 
 
+class StudyClosed(NoStudy):
+    """The study was closed (or a crowd study made private): nothing more is served or accepted in it (410)."""
+
+    status = 410
+
+
 @dataclass(frozen=True)
 class ServedPair:
     """One blinded pair as an annotator may see it: no agent, no video id, only opaque tokens."""
@@ -68,7 +74,7 @@ def find_study(db: Database, conn: Any, name: Optional[str]) -> StudyRow:
         if study is None:
             raise NoStudy(f"there is no study called {name!r}")
         if not study.active:
-            raise NoStudy(f"the study {name!r} is closed")
+            raise StudyClosed(f"the study {name!r} is closed")
         return study
     study = study_rows.first_active_study(conn)
     if study is not None:

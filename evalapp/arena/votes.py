@@ -15,7 +15,8 @@ from .. import errors
 from ..store import crowd as sql
 from .crowd import day_start
 
-__all__ = ["CRITERION_ANSWERS", "MAX_REASON", "MAX_RATE", "TooEarly", "QuotaMet", "DailyCapMet", "check_vote"]
+__all__ = ["CRITERION_ANSWERS", "MAX_REASON", "MAX_RATE", "TooEarly", "QuotaMet", "DailyCapMet", "check_vote",
+           "shortfall", "watch_record"]
 
 CRITERION_ANSWERS = ("left", "right", "same")
 MAX_REASON = 2000
@@ -41,6 +42,43 @@ class BadDetails(errors.InvalidInput):
     """Criteria answers or a reason the study does not take (400)."""
 
 
+def shortfall(min_watch_s: Optional[float], share: Optional[float], durations_s: tuple[float, float],
+              elapsed_ms: float, watched: dict[str, Optional[int]]) -> Optional[str]:
+    """What a vote ``elapsed_ms`` after its pair was served, with the watch report ``watched``, lacks of the rule
+    (``"2.4 s left"``, ``"left 0.9 s more"``), or None when it meets it. Also what completion re-checks each stored
+    vote against (:func:`evalapp.arena.crowd.watch_record`)."""
+    if min_watch_s:
+        left_s = min_watch_s - elapsed_ms / 1000
+        if left_s > 0:
+            return f"{left_s:.1f} s left"
+    if share:
+        missing = []
+        for side, dur in zip(("left", "right"), durations_s):
+            need = share * dur * 1000 - SLACK_MS
+            got = watched.get(side) or 0
+            if got < need:
+                missing.append(f"{side} {(need - got) / 1000:.1f} s more")
+        floor_s = share * max(durations_s) / MAX_RATE - elapsed_ms / 1000
+        if missing or floor_s > 0.05:
+            return ", ".join(missing) or f"{floor_s:.1f} s more"
+    return None
+
+
+def watch_record(conn: Any, annotator_id: int, st: Any) -> Optional[str]:
+    """None when every vote the annotator made in the study ``st`` meets its watch rule as it is now (or there is no
+    rule); else what was short (``"2 of 3 pairs short of the watch rule (first: assignment 17, left 0.9 s
+    more)"``). A rule tightened after some votes counts against them too: the code is for the rule announced."""
+    if not st.min_watch_s and not st.min_watch_share:
+        return None
+    votes = sql.watches(conn, annotator_id, st.id)
+    short = [(w.assignment_id, lacking) for w in votes
+             if (lacking := shortfall(st.min_watch_s, st.min_watch_share, (w.left_duration_s, w.right_duration_s),
+                                      w.elapsed_ms, {"left": w.left_watched_ms, "right": w.right_watched_ms}))]
+    if not short:
+        return None
+    return f"{len(short)} of {len(votes)} pairs short of the watch rule (first: assignment {short[0][0]}, {short[0][1]})"
+
+
 def _watch(rules: sql.VoteRules, watched: dict[str, Optional[int]], now: datetime) -> None:
     if not rules.min_watch_s and not rules.min_watch_share:
         return  # no rule: the report is stored as sent (it is only a figure then)
@@ -50,23 +88,13 @@ def _watch(rules: sql.VoteRules, watched: dict[str, Optional[int]], now: datetim
         if w is not None and w > elapsed_ms * MAX_RATE + 1000:
             raise BadDetails(f"watched_ms.{side} ({w} ms) is more than could have played since the pair was served "
                              f"({elapsed_ms / 1000:.1f} s ago)")
-    if rules.min_watch_s:
-        left_s = rules.min_watch_s - elapsed_ms / 1000
-        if left_s > 0:
-            raise TooEarly(f"too early: this study asks you to watch each pair for {rules.min_watch_s:g} s; "
-                           f"{left_s:.1f} s left")
-    if rules.min_watch_share:
-        share = rules.min_watch_share
-        missing = []
-        for side, dur in (("left", rules.left_duration_s), ("right", rules.right_duration_s)):
-            need = share * dur * 1000 - SLACK_MS
-            got = watched.get(side) or 0
-            if got < need:
-                missing.append(f"{side} {(need - got) / 1000:.1f} s more")
-        floor_s = share * max(rules.left_duration_s, rules.right_duration_s) / MAX_RATE - elapsed_ms / 1000
-        if missing or floor_s > 0.05:
-            more = ", ".join(missing) or f"{floor_s:.1f} s more"
-            raise TooEarly(f"too early: play both videos to {share * 100:g}% of their length first ({more})")
+    lacking = shortfall(rules.min_watch_s, rules.min_watch_share, (rules.left_duration_s, rules.right_duration_s),
+                        elapsed_ms, watched)
+    if lacking is not None and rules.min_watch_s:
+        raise TooEarly(f"too early: this study asks you to watch each pair for {rules.min_watch_s:g} s; {lacking}")
+    if lacking is not None:
+        raise TooEarly(f"too early: play both videos to {rules.min_watch_share * 100:g}% of their length first "
+                       f"({lacking})")
 
 
 def _criteria(rules: sql.VoteRules, answers: Any) -> Optional[dict[str, str]]:

@@ -60,7 +60,10 @@ def serve_app(app: Flask, host: str, port: int, threads: int = 8, reuse_port: bo
     # is refused (413) by waitress from the headers alone; the app's own limits (MAX_CONTENT_LENGTH) do the rest.
     largest = max(int(app.config["MAX_CONTENT_LENGTH"]), int(app.config["MAX_UPLOAD_BYTES"]))
     where = {"sockets": [reuse_port_socket(host, port)]} if reuse_port else {"host": host, "port": port}
-    waitress.serve(app, threads=threads, ident="evalapp", max_request_body_size=largest + 1, **where)
+    # waitress drops X-Forwarded-* unless told otherwise; the app believes them only from EVALAPP_TRUSTED_PROXIES
+    # (evalapp.web.addresses), so with that set they are passed through to it
+    proxied = {"clear_untrusted_proxy_headers": False} if app.config.get("TRUSTED_PROXIES") else {}
+    waitress.serve(app, threads=threads, ident="evalapp", max_request_body_size=largest + 1, **where, **proxied)
 
 
 @click.command("serve", epilog="Example: evalapp serve --host 0.0.0.0 --port 8080")

@@ -19,7 +19,7 @@ from sqlalchemy.exc import IntegrityError
 
 from ..errors import Conflict
 from .db import Database
-from .models import Agent, Annotator, Assignment, GoldPair, Judgment, Study, Task, Video
+from .models import Agent, Annotator, Assignment, GoldPair, Judgment, Participant, Study, Task, Video
 
 __all__ = ["Duplicate", "reader", "writer", "HistoryRow",
            "JudgmentValues", "PendingRow", "VideoRow", "TaskRow", "SubmitRow", "TokenRow"]
@@ -110,6 +110,7 @@ class SubmitRow(NamedTuple):
     ask_levels: bool
     rubric: Optional[list]
     judgment: Optional[JudgmentValues]
+    open_to_annotator: bool = True  # the study is open, and public where the annotator is its participant
 
 
 class TokenRow(NamedTuple):
@@ -206,9 +207,11 @@ _JUDGMENT_COLS = (Judgment.id, Judgment.assignment_id, Judgment.outcome, Judgmen
 _Q_JUDGMENT = select(*_JUDGMENT_COLS).where(Judgment.assignment_id == bindparam("assignment"))
 _Q_SUBMIT = (
     select(Assignment.annotator_id, Assignment.study_id, Assignment.expires_at, Study.allow_ties,
-           Study.ask_levels, Task.rubric, *_JUDGMENT_COLS)
+           Study.ask_levels, Task.rubric, *_JUDGMENT_COLS,
+           Study.active & (Study.public | (Participant.id.is_(None))))
     .join(Study, Study.id == Assignment.study_id).join(Task, Task.id == Assignment.task_id)
     .outerjoin(Judgment, Judgment.assignment_id == Assignment.id)
+    .outerjoin(Participant, Participant.annotator_id == Assignment.annotator_id)
     .where(Assignment.id == bindparam("assignment"))
 )
 _Q_BY_TOKEN = select(Assignment.annotator_id, Assignment.left_token, Assignment.left_video_id,
@@ -345,8 +348,8 @@ def submit_row(conn: Connection, assignment_id: int) -> Optional[SubmitRow]:
     row = conn.execute(_Q_SUBMIT, {"assignment": assignment_id}).first()
     if row is None:
         return None
-    judgment = JudgmentValues(*row[6:]) if row[6] is not None else None
-    return SubmitRow(*row[:6], judgment)
+    judgment = JudgmentValues(*row[6:-1]) if row[6] is not None else None
+    return SubmitRow(*row[:6], judgment, bool(row[-1]))
 
 
 def insert_judgment(conn: Connection, **values: Any) -> int:

@@ -135,6 +135,8 @@ class Study(Base):
     allow_both_bad: Mapped[bool] = mapped_column(Boolean, default=False, server_default="0")
     criteria: Mapped[Optional[list[Any]]] = mapped_column(JSON, nullable=True)  # questions answered left/right/same
     ask_reason: Mapped[bool] = mapped_column(Boolean, default=False, server_default="0")
+    places: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)  # at most this many participants
+    return_url: Mapped[str] = mapped_column(String(1000), default="", server_default="")  # for a full study
 
 
 class Participant(Base):
@@ -143,7 +145,8 @@ class Participant(Base):
     another session is refused, so knowing someone's participant id alone does not open their work."""
 
     __tablename__ = "participant"
-    __table_args__ = (UniqueConstraint("study_id", "participant_id", name="uq_participant_study_pid"),)
+    __table_args__ = (UniqueConstraint("study_id", "participant_id", name="uq_participant_study_pid"),
+                      Index("ix_participant_address_key", "address_key", "created_at"))
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     study_id: Mapped[int] = mapped_column(ForeignKey("study.id"), index=True)
@@ -154,6 +157,8 @@ class Participant(Base):
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
     started_at: Mapped[Optional[datetime]] = mapped_column(DateTime(timezone=True), nullable=True)
     completed_at: Mapped[Optional[datetime]] = mapped_column(DateTime(timezone=True), nullable=True)  # code shown
+    # a keyed hash of the client address that made the participant (the per-address limit; never the address)
+    address_key: Mapped[str] = mapped_column(String(64), default="", server_default="")
 
 
 class Annotator(Base):

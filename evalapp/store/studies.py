@@ -42,13 +42,15 @@ class StudyRow(NamedTuple):
     allow_both_bad: bool = False
     criteria: Optional[list[str]] = None
     ask_reason: bool = False
+    places: Optional[int] = None
+    return_url: str = ""
 
 
 STUDY_COLS = (Study.id, Study.name, Study.agents, Study.tasks, Study.allow_ties, Study.ask_levels, Study.scheduler,
               Study.repeat_fraction, Study.gold_fraction, Study.active, Study.created_at, Study.public,
               Study.participant_params, Study.quota, Study.daily_cap, Study.min_watch_s, Study.min_watch_share,
               Study.completion_code, Study.completion_url, Study.instructions, Study.require_desktop,
-              Study.allow_both_bad, Study.criteria, Study.ask_reason)
+              Study.allow_both_bad, Study.criteria, Study.ask_reason, Study.places, Study.return_url)
 _Q_STUDY_BY_NAME = select(*STUDY_COLS).where(Study.name == bindparam("name"))
 _Q_FIRST_ACTIVE = select(*STUDY_COLS).where(Study.active.is_(True)).order_by(Study.id).limit(1)
 _Q_ACTIVE = select(*STUDY_COLS).where(Study.active.is_(True)).order_by(Study.id)

@@ -205,7 +205,7 @@ def _crowd_form(f: Any) -> dict[str, Any]:
     """The crowd part of the study form (checked by ``evalapp.arena.crowd_settings``)."""
     out: dict[str, Any] = {k: f.get(k) == "on" for k in ("public", "require_desktop", "allow_both_bad", "ask_reason")}
     for k in ("participant_params", "quota", "daily_cap", "min_watch", "completion_code", "completion_url",
-              "instructions", "criteria"):
+              "instructions", "criteria", "places", "return_url"):
         out[k] = (f.get(k) or "").strip()
     out["participant_params"] = out["participant_params"] or None
     out["criteria"] = out["criteria"] or None

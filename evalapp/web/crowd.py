@@ -11,13 +11,16 @@ The rules (which ids, quota, completion) are :mod:`evalapp.arena.crowd`'s.
 from __future__ import annotations
 
 import re
+from typing import Mapping
 
-from flask import Blueprint, abort, redirect, render_template, request, session, url_for
+from flask import Blueprint, abort, current_app, redirect, render_template, request, session, url_for
 from flask.typing import ResponseReturnValue
 
 from ..arena import crowd
+from ..store import studies as study_rows
 from ..store.judging import judgeable_videos, reader, task_rows
 from ..store.video_format import SERVING
+from .addresses import address_key, client_address
 from .auth import current_user, login_required
 from .db import get_db
 
@@ -40,10 +43,51 @@ def _phone() -> bool:
 
 @bp.get("/s/<name>")
 def open_link(name: str) -> ResponseReturnValue:
+    """A browser signed in as someone else (an admin, another participant) is asked before it switches: a link in
+    an email or on another site must not replace a session (login CSRF). Switching is the CSRF-checked POST."""
     db = get_db()
-    st, p = crowd.open_participant(db, name, request.args)
+    user = current_user()
+    if user is not None and user.via == "session":
+        st, p = crowd.peek_participant(db, name, request.args)
+        if p is None or p.annotator_id != user.id:
+            _, link = crowd.link_ids(db, name, request.args)
+            return render_template("crowd/switch.html", study=st, signed_in=user.name, link=link)
+    return _sign_in_and_instruct(name, request.args)
+
+
+@bp.post("/s/<name>")
+def switch(name: str) -> ResponseReturnValue:
+    """The participant chose to leave the session this browser had for this study's (CSRF-checked)."""
+    _, link = crowd.link_ids(get_db(), name, request.form)
+    _open(name, request.form)
+    session.clear()
+    return redirect(url_for("crowd.open_link", name=name, **link))
+
+
+def _open(name: str, args: Mapping[str, str]) -> tuple[crowd.StudyRow, crowd.ParticipantRow]:
+    """The participant, made (within the study's places and the per-address limit) on the first visit."""
+    c = current_app.config
+    return crowd.open_participant(get_db(), name, args, address_key(client_address()),
+                                  int(c["CROWD_NEW_PER_ADDRESS"]) or None, float(c["CROWD_NEW_WINDOW_S"]))
+
+
+@bp.errorhandler(crowd.StudyFull)
+def _full(e: crowd.StudyFull) -> ResponseReturnValue:
+    st = study_rows.find_study(get_db(), request.view_args.get("name", "")) if request.view_args else None
+    return render_template("crowd/full.html", message=str(e), return_url=(st.return_url if st else "")), e.status
+
+
+@bp.errorhandler(crowd.TooManyNew)
+def _too_many(e: crowd.TooManyNew) -> ResponseReturnValue:
+    return render_template("error.html", code=e.status, title="Too many new participants", message=str(e)), \
+        e.status, {"Retry-After": str(e.retry_after_s)}
+
+
+def _sign_in_and_instruct(name: str, args: Mapping[str, str]) -> ResponseReturnValue:
+    db = get_db()
+    st, p = _open(name, args)
     if (session.get("annotator_id"), session.get("credential_generation")) != (p.annotator_id, p.generation):
-        session.clear()  # someone else's session (a shared computer): this participant's replaces it
+        session.clear()  # an ended session of someone else (a shared computer): this participant's replaces it
     session["annotator_id"] = p.annotator_id
     session["credential_generation"] = p.generation
     session.permanent = True

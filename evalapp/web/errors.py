@@ -7,7 +7,7 @@ unexpected exception is logged with its traceback on the server and answered wit
 from __future__ import annotations
 
 from flask import Flask, jsonify, make_response, render_template, request
-from werkzeug.exceptions import HTTPException, InternalServerError
+from werkzeug.exceptions import HTTPException
 from werkzeug.http import HTTP_STATUS_CODES
 
 from ..errors import EvalappError
@@ -49,4 +49,4 @@ def init_app(app: Flask) -> None:
         if isinstance(e, HTTPException):  # pragma: no cover - routed above
             return _http_error(e)
         app.logger.exception("unexpected error on %s %s", request.method, request.path)
-        return _respond(500, InternalServerError.name, "something went wrong on the server; it has been logged")
+        return _respond(500, HTTP_STATUS_CODES[500], "something went wrong on the server; it has been logged")

@@ -32,11 +32,13 @@ def _args(autoplay: bool) -> list[str]:
 
 
 @contextmanager
-def serving(app, threads: int = 4) -> Iterator[str]:
-    """The app served by waitress (what `make run` serves with) on a free loopback port; yields its base URL."""
+def serving(app, threads: int = 4, **options) -> Iterator[str]:
+    """The app served by waitress (what `make run` serves with) on a free loopback port; yields its base URL.
+    ``options`` are waitress's own (``clear_untrusted_proxy_headers=False``, as `evalapp serve` passes behind a
+    trusted proxy)."""
     from waitress import create_server
 
-    server = create_server(app, host="127.0.0.1", port=0, threads=threads)
+    server = create_server(app, host="127.0.0.1", port=0, threads=threads, **options)
     closing = threading.Event()
 
     def run() -> None:

@@ -60,10 +60,10 @@ def test_admin_creates_a_study_judged_through_its_link_and_edits_it(arena):
         build = sorted(s.scalars(select(Task.id).where(Task.group == "build")))
         assert st.scheduler == "uniform" and st.tasks == build + ["collect_wood"]   # group:G expanded, in order
         assert s.scalar(select(func.count(Assignment.id)).where(Assignment.study_id == st.id)) == 24
-    # closing it: its link serves nothing (a clear 404), the default study still serves
+    # closing it: its link serves nothing (a clear 410), the default study still serves
     assert c.post("/admin/studies/golems", data={"csrf_token": c.csrf, "active": "0"}).status_code == 302
     r = arena.app.test_client().get("/api/next?study=golems", headers=bearer(alice))
-    assert r.status_code == 404 and "closed" in r.get_json()["message"]
+    assert r.status_code == 410 and "closed" in r.get_json()["message"]
     # "seen" is per study: alice, who judged every pair in golems, gets them again in the default study
     agents, tasks = _served_agents(arena, alice, "default")
     assert agents == {"GROOT", "STEVE-1", "VPT(bc)"} and tasks == {"build_snow_golems", "collect_wood"}

@@ -1,0 +1,38 @@
+"""Add study.places (at most N participants), study.return_url (where a participant of a full study is sent back
+to) and participant.address_key (a keyed hash of the client address that made it, for the per-address limit on
+new participants), indexed with its time.
+
+Revision ID: 0010
+Revises: 0009
+Create Date: 2026-12-23 21:00:00
+
+"""
+from typing import Sequence, Union
+
+from alembic import op
+import sqlalchemy as sa
+
+
+# revision identifiers, used by Alembic.
+revision: str = '0010'
+down_revision: Union[str, Sequence[str], None] = '0009'
+branch_labels: Union[str, Sequence[str], None] = None
+depends_on: Union[str, Sequence[str], None] = None
+
+
+def upgrade() -> None:
+    with op.batch_alter_table('study', schema=None) as batch_op:
+        batch_op.add_column(sa.Column('places', sa.Integer(), nullable=True))
+        batch_op.add_column(sa.Column('return_url', sa.String(length=1000), server_default='', nullable=False))
+    with op.batch_alter_table('participant', schema=None) as batch_op:
+        batch_op.add_column(sa.Column('address_key', sa.String(length=64), server_default='', nullable=False))
+        batch_op.create_index('ix_participant_address_key', ['address_key', 'created_at'], unique=False)
+
+
+def downgrade() -> None:
+    with op.batch_alter_table('participant', schema=None) as batch_op:
+        batch_op.drop_index('ix_participant_address_key')
+        batch_op.drop_column('address_key')
+    with op.batch_alter_table('study', schema=None) as batch_op:
+        batch_op.drop_column('return_url')
+        batch_op.drop_column('places')
