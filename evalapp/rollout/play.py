@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
-from ..errors import Conflict, Forbidden, Gone, InvalidInput, NotFound, Unavailable
+from ..errors import Conflict, EvalappError, Forbidden, Gone, InvalidInput, NotFound, Unavailable
 from ..store.trajectory import Trajectory, compact_action, sparse_rewards
 from ..suggest import did_you_mean
 from .agents import HUMAN
@@ -42,6 +42,18 @@ if TYPE_CHECKING:
 
 MODES = ("video", "reference")
 REFERENCE_FRAMES = 128  # what GROOT encodes of a reference video (references.FRAMES)
+# A frame request waits for the next world step at most this long (one step and its slack), and at most this many
+# are open at once on one episode: the page has one in flight, so more are a script, refused (429) without work.
+# Why: each waiting request holds a server thread, and the threads are every user's (a static file waited 1.7 s
+# behind 16 requests asking for a step far ahead).
+FRAME_WAIT_S = 2.0 / FPS
+FRAME_WAITERS = 2
+
+
+class TooManyFrameRequests(EvalappError):
+    """More frame requests of one episode open at once than a page makes (429)."""
+
+    status = 429
 
 
 @dataclass(frozen=True)
@@ -51,6 +63,8 @@ class PlaySettings:
     pause_s: float = 2.0                # no request from the page this long: the world waits
     abandon_s: float = 900.0            # paused this long: the episode is discarded
     max_sessions: int = 4               # episodes stepping at once in this server process
+    keep_ended: int = 16                # ended episodes whose result the page may still read, newest kept
+    keep_ended_s: float = 600.0         # ... and for at most this long after they ended
     jpeg_quality: int = 80
 
 
@@ -127,6 +141,7 @@ class PlaySession:
         self.ended_at: Optional[float] = None
         self.last_contact = time.monotonic()
         self._cond = threading.Condition()
+        self._waiters = 0  # frame requests waiting on _cond
         self._stop = threading.Event()
         self._done = threading.Lock()  # one completion (Finish, the step limit or a discard), whoever comes first
         self._publish(obs["pov"], info)
@@ -219,19 +234,32 @@ class PlaySession:
         if self.state != "running":
             raise Conflict(f"this episode is {self.state}")
 
-    def frame(self, tab: str, after: int, timeout: float = 1.0) -> tuple[bytes, dict]:
-        """The first frame newer than step ``after`` (waiting up to ``timeout``), as JPEG, and its state."""
-        import cv2
-
+    def frame(self, tab: str, after: int, timeout: float = FRAME_WAIT_S) -> tuple[bytes, dict]:
+        """The first frame newer than step ``after`` as JPEG, and its state: waits for the next world step at most
+        (a step further ahead than the world is counts as the next one), for at most ``timeout``, and only while
+        fewer than ``FRAME_WAITERS`` other requests are open on this episode (else :class:`TooManyFrameRequests`)."""
         self.touch(tab)
         with self._cond:
-            self._cond.wait_for(lambda: self.step > after or self.state != "running", timeout)
+            if self._waiters >= FRAME_WAITERS:
+                raise TooManyFrameRequests(f"{self._waiters} frame requests of this episode are open: the page needs "
+                                           "one at a time")
+            after = min(after, self.step)
+            self._waiters += 1
+            try:
+                self._cond.wait_for(lambda: self.step > after or self.state != "running", min(timeout, FRAME_WAIT_S))
+            finally:
+                self._waiters -= 1
             step, pov, meta = self.step, self.pov, self.status()
-        if self._jpeg[0] != step:
-            ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(pov[:, :, ::-1]),
-                                   [cv2.IMWRITE_JPEG_QUALITY, self.settings.jpeg_quality])
-            self._jpeg = (step, buf.tobytes())
+        if self._jpeg[0] != step and pov is not None:
+            self._jpeg = (step, self._encode(pov))
         return self._jpeg[1], meta
+
+    def _encode(self, pov: np.ndarray) -> bytes:
+        import cv2
+
+        ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(pov[:, :, ::-1]),
+                               [cv2.IMWRITE_JPEG_QUALITY, self.settings.jpeg_quality])
+        return buf.tobytes()
 
     def status(self) -> dict:
         return {"session": self.id, "task": self.task, "episode": self.episode, "seed": self.seed, "mode": self.mode,
@@ -338,6 +366,18 @@ class PlaySession:
         with self._cond:
             self._cond.notify_all()
 
+    def release(self) -> None:
+        """Drop what only a running episode needs; its status and last frame (as JPEG) stay."""
+        with self._cond:
+            if self.pov is not None and self._jpeg[0] != self.step:
+                self._jpeg = (self.step, self._encode(self.pov))
+            self.pov = None
+        self.env, self._encoder = None, None
+        self.actions, self.rewards = [], []
+        if self.mode != "video":
+            self._recent.clear()
+            self._first, self._clip = [], None
+
 
 class PlayRegistry:
     """The episodes being played in this server process, by id; at most one unfinished episode per player."""
@@ -394,14 +434,24 @@ class PlayRegistry:
         return s
 
     def ended(self, session: PlaySession) -> None:
-        """Forget what finished long ago (its result stays readable for an hour)."""
+        """An episode ended: what only playing needed goes now (the world, its frames, actions and encoder: several
+        MiB), and of the ended episodes only the newest ``keep_ended``, for at most ``keep_ended_s``, stay for the
+        page to read their result; an older one answers 410 like an episode never seen."""
+        session.release()
         now = time.monotonic()
         session.ended_at = now
-        session.env = None  # the world is no longer needed (the last frame stays for the page)
         with self._lock:
-            for sid, s in list(self._sessions.items()):
-                if s.ended_at is not None and now - s.ended_at > 3600:
-                    del self._sessions[sid]
+            ended = sorted((s for s in self._sessions.values() if s.ended_at is not None), key=lambda s: s.ended_at)
+            stale = [s for s in ended if now - s.ended_at > self.settings.keep_ended_s]
+            stale += [s for s in ended if s not in stale][:max(0, len(ended) - len(stale) - self.settings.keep_ended)]
+            for s in stale:
+                self._sessions.pop(s.id, None)
+
+    def held(self) -> tuple[int, int]:
+        """(episodes running, ended episodes still held) in this process."""
+        with self._lock:
+            done = sum(s.ended_at is not None for s in self._sessions.values())
+            return len(self._sessions) - done, done
 
     def close(self) -> None:
         """Discard every unfinished episode (the server is stopping)."""

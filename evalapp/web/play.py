@@ -55,7 +55,9 @@ def registry() -> PlayRegistry:
                                         steps=int(c.get("PLAY_STEPS", 600)),
                                         pause_s=float(c.get("PLAY_PAUSE_S", 2.0)),
                                         abandon_s=float(c.get("PLAY_ABANDON_S", 900.0)),
-                                        max_sessions=int(c.get("PLAY_MAX_SESSIONS", 4)))
+                                        max_sessions=int(c.get("PLAY_MAX_SESSIONS", 4)),
+                                        keep_ended=int(c.get("PLAY_KEEP_ENDED", 16)),
+                                        keep_ended_s=float(c.get("PLAY_KEEP_ENDED_S", 600.0)))
                 reg = PlayRegistry(get_db(), c["VIDEO_DIR"], References(references_dir(c)), settings)
                 current_app.extensions[EXTENSION] = reg
     return reg

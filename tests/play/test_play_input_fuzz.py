@@ -54,3 +54,67 @@ def test_every_field_of_a_play_input_is_type_checked_and_bounded(play):  # noqa:
                        ("a camera beyond 180", {"camera": [0, 180.5]})]:
         r = c.post(url, json={"tab": tab, "seq": 9, "action": bad}, headers=admin)
         assert r.status_code == 400 and "action" in r.get_json()["message"], (label, r.get_json())
+
+
+def test_ended_episodes_are_held_by_count_and_age_and_without_their_world(play):  # noqa: F811
+    import dataclasses
+
+    inst, c, admin, _ = play(steps=10_000, PLAY_KEEP_ENDED=2, PLAY_KEEP_ENDED_S=600)
+    reg = lambda: inst.app.extensions["evalapp.play"]  # noqa: E731
+    sids = []
+    for _ in range(4):
+        s = start(c, admin).get_json()
+        assert c.post(f"/api/play/{s['session']}/discard", json={"tab": s["tab"]}, headers=admin).status_code == 200
+        sids.append(s["session"])
+    assert reg().held() == (0, 2)  # the newest two of four
+    kept = reg()._sessions[sids[-1]]
+    assert kept.env is None and kept.pov is None and kept.actions == [] and kept._encoder is None
+    assert c.get(f"/api/play/{sids[-1]}", headers=admin).get_json()["state"] == "discarded"
+    r = c.get(f"/api/play/{sids[-1]}/frame?tab={kept.tab}&after=-1", headers=admin)
+    assert r.status_code == 200 and r.data[:2] == b"\xff\xd8"  # the last frame, kept as JPEG
+    assert c.get(f"/api/play/{sids[0]}", headers=admin).status_code == 410
+    reg().settings = dataclasses.replace(reg().settings, keep_ended_s=0.0)  # time passing: the two kept grow old
+    s = start(c, admin).get_json()
+    c.post(f"/api/play/{s['session']}/discard", json={"tab": s["tab"]}, headers=admin)
+    assert reg().held() == (0, 1)  # the two kept are past the age: only the one that just ended stays
+
+
+def test_a_frame_request_holds_a_thread_at_most_one_step_and_few_wait_at_once(play):  # noqa: F811
+    import threading
+    import time
+
+    from evalapp.rollout.play import FRAME_WAITERS, TooManyFrameRequests
+
+    inst, c, admin, _ = play(steps=10_000)
+    s = start(c, admin).get_json()
+    session = inst.app.extensions["evalapp.play"]._sessions[s["session"]]
+    waits, refused, peak, lock = [], [], [0], threading.Lock()
+    real_wait = session._cond.wait_for
+
+    def counting_wait(predicate, timeout=None):
+        with lock:
+            peak[0] = max(peak[0], session._waiters)
+        return real_wait(predicate, timeout)
+
+    session._cond.wait_for = counting_wait
+
+    def ask():
+        t0 = time.monotonic()
+        try:
+            jpeg, meta = session.frame(s["tab"], 999_999_999)  # a step the world will not reach for hours
+        except TooManyFrameRequests:
+            refused.append(time.monotonic() - t0)
+            return
+        waits.append(time.monotonic() - t0)
+        assert jpeg[:2] == b"\xff\xd8" and meta["step"] < 999_999_999
+
+    threads = [threading.Thread(target=ask) for _ in range(16)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(waits) + len(refused) == 16 and waits and peak[0] <= FRAME_WAITERS
+    assert max(waits + refused) < 0.5, sorted(waits)  # before: each waited its whole second for that step
+    r = c.get(f"/api/play/{s['session']}/frame?tab={s['tab']}&after=-1", headers=admin)
+    assert r.status_code == 200  # one at a time, as the page asks, is served
+    c.post(f"/api/play/{s['session']}/discard", json={"tab": s["tab"]}, headers=admin)
