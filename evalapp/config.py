@@ -50,6 +50,7 @@ def default_config(folder: Path) -> dict:
         "ASSIGNMENT_TTL_S": 1800,  # an unanswered pair expires after 30 minutes (as BASALT's server)
         "TASK_FILES": [],  # extra task registry files (researchers' own tasks)
         "VIDEOS_PER_PAGE": 100,  # rows a page of /admin/videos shows (the CLI's `videos list` shows all)
+        "ANNOTATORS_PER_PAGE": 100,  # rows a page of an admin list of annotators (or gold pairs) shows
         # proxies whose X-Forwarded-For is believed (addresses or networks, comma-separated; docs/deploy.md)
         "TRUSTED_PROXIES": os.environ.get("EVALAPP_TRUSTED_PROXIES", ""),
         # new crowd participants one client address may make (any study) within the window: a NAT'd lab of

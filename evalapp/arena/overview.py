@@ -4,16 +4,25 @@ from __future__ import annotations
 from typing import Any
 
 from ..store.catalog import catalog_counts
+from ..store.judging import reader, video_stamp
 from ..store.db import Database
 from ..store.studies import all_studies
+from .cache import Bounded
 from .schedulers import scheduler_names
 
 __all__ = ["catalog_overview"]
 
 
+_video_counts: Bounded[tuple, tuple] = Bounded(8)
+
+
 def catalog_overview(db: Database) -> dict[str, Any]:
-    """Agents, tasks with video counts (and whether two agents have videos: judgeable), studies and totals."""
-    counts = catalog_counts(db)
+    """Agents, tasks with video counts (and whether two agents have videos: judgeable), studies and totals. The
+    video counts are remembered until a video or task changes (every admin page shows them)."""
+    with reader(db) as conn:
+        key = (db.url, video_stamp(conn))
+    counts = catalog_counts(db, _video_counts.get(key))
+    _video_counts.put(key, (counts.agents, counts.videos_per_task_agent))
     agents = [{"id": i, "name": n, "kind": k, "videos": c} for i, n, k, c in counts.agents]
     per_task: dict[str, dict[str, int]] = {}
     for tid, aname, c in counts.videos_per_task_agent:

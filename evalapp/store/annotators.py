@@ -30,7 +30,7 @@ from .models import Agent, Annotator, GoldPair, Judgment, Video
 
 __all__ = ["AnnotatorExists", "InvalidAnnotator", "NoSuchAnnotator", "AccessEnded", "Credential", "hash_token",
            "create_annotator", "new_token", "disable_annotator", "enable_annotator", "remove_annotator",
-           "session_user", "token_user", "find_by_token", "get_annotator", "list_annotators", "access_of",
+           "session_user", "token_user", "find_by_token", "get_annotator", "count_annotators", "list_annotators", "access_of",
            "set_excluded", "video_tasks", "gold_pair_id", "insert_gold_pair", "list_gold_pairs"]
 
 
@@ -213,12 +213,23 @@ def get_annotator(db: Database, annotator_id: int) -> Optional[Annotator]:
         return s.get(Annotator, annotator_id)
 
 
-def list_annotators(db: Database) -> list[dict]:
-    """Every annotator (removed ones too: their judgments stay) with the number of judgments made and their
-    ``access`` ("active", "disabled", "removed"), for the admin pages."""
+def count_annotators(db: Database) -> int:
     with db.session() as s:
-        counts = dict(s.execute(select(Judgment.annotator_id, func.count()).group_by(Judgment.annotator_id)).all())
-        rows = s.scalars(select(Annotator).order_by(Annotator.id)).all()
+        return int(s.scalar(select(func.count(Annotator.id))) or 0)
+
+
+def list_annotators(db: Database, limit: Optional[int] = None, offset: int = 0,
+                    ids: Optional[list[int]] = None) -> list[dict]:
+    """Every annotator (removed ones too: their judgments stay), or ``limit`` of them from ``offset`` on, or those
+    of ``ids``, by id, with the number of judgments made and their ``access`` ("active", "disabled", "removed"),
+    for the admin pages."""
+    with db.session() as s:
+        q = select(Annotator).order_by(Annotator.id).offset(offset).limit(limit)
+        rows = s.scalars(q.where(Annotator.id.in_(ids)) if ids is not None else q).all()
+        counted = select(Judgment.annotator_id, func.count()).group_by(Judgment.annotator_id)
+        if limit is not None or ids is not None:
+            counted = counted.where(Judgment.annotator_id.in_([a.id for a in rows]))
+        counts = dict(s.execute(counted).all())
         return [
             {"id": a.id, "name": a.name, "is_admin": a.is_admin, "excluded": a.excluded, "access": access_of(a),
              "created_at": a.created_at, "judgments": int(counts.get(a.id, 0))}

@@ -104,12 +104,27 @@ def _video_filter(q: Select, agent: Optional[str], task_id: Optional[str]) -> Se
 
 def list_videos(db: Database, agent: Optional[str] = None, task_id: Optional[str] = None,
                 limit: Optional[int] = None, offset: int = 0) -> list[dict]:
-    """Stored videos (admin view: names the agent), by agent, task, id; ``limit`` rows from ``offset`` on."""
-    q = _video_filter(select(Video, Agent.name, Task.rubric).join(Agent, Video.agent_id == Agent.id)
-                      .join(Task, Video.task_id == Task.id), agent, task_id)
-    q = q.order_by(Agent.name, Video.task_id, Video.id).offset(offset).limit(limit)
+    """Stored videos (admin view: names the agent), by agent name, task, id; ``limit`` rows from ``offset`` on.
+
+    A page is read agent by agent (agents are few), each from the (agent_id, task_id, id) index: ordering the
+    whole join by the agent's name sorted every video for every page (2 s for page 900 of 100,000)."""
+    base = _video_filter(select(Video, Agent.name, Task.rubric).join(Agent, Video.agent_id == Agent.id)
+                         .join(Task, Video.task_id == Task.id), None, task_id)
+    out: list[dict] = []
     with db.session() as s:
-        return [video_row(v, name, rubric or ()) for v, name, rubric in s.execute(q)]
+        blocks = s.execute(_video_filter(select(Agent.id, func.count(Video.id)).join(Video, Video.agent_id == Agent.id),
+                                         agent, task_id).group_by(Agent.id, Agent.name).order_by(Agent.name)).all()
+        for agent_id, n in blocks:
+            if offset >= n:
+                offset -= n
+                continue
+            q = base.where(Video.agent_id == agent_id).order_by(Video.task_id, Video.id).offset(offset)
+            q = q.limit(None if limit is None else limit - len(out))
+            out += [video_row(v, name, rubric or ()) for v, name, rubric in s.execute(q)]
+            offset = 0
+            if limit is not None and len(out) >= limit:
+                break
+    return out
 
 
 def count_videos(db: Database, agent: Optional[str] = None, task_id: Optional[str] = None) -> int:
@@ -134,14 +149,18 @@ class CatalogCounts:
     totals: dict[str, int]
 
 
-def catalog_counts(db: Database) -> CatalogCounts:
+def catalog_counts(db: Database, videos: Optional[tuple] = None) -> CatalogCounts:
+    """The counts; ``videos``: the (agents, videos per task and agent) of an earlier call, where the caller knows
+    the videos have not changed since (counting 100,000 videos takes a tenth of a second)."""
     with db.session() as s:
-        agents = [(i, n, k, int(c)) for i, n, k, c in s.execute(
-            select(Agent.id, Agent.name, Agent.kind, func.count(Video.id))
-            .outerjoin(Video, Video.agent_id == Agent.id).group_by(Agent.id).order_by(Agent.name))]
-        per = [(t, a, int(c)) for t, a, c in s.execute(
-            select(Video.task_id, Agent.name, func.count(Video.id)).join(Agent, Agent.id == Video.agent_id)
-            .group_by(Video.task_id, Agent.name))]
+        if videos is None:
+            videos = ([(i, n, k, int(c)) for i, n, k, c in s.execute(
+                select(Agent.id, Agent.name, Agent.kind, func.count(Video.id))
+                .outerjoin(Video, Video.agent_id == Agent.id).group_by(Agent.id).order_by(Agent.name))],
+                [(t, a, int(c)) for t, a, c in s.execute(
+                    select(Video.task_id, Agent.name, func.count(Video.id)).join(Agent, Agent.id == Video.agent_id)
+                    .group_by(Video.task_id, Agent.name))])
+        agents, per = videos
         tasks = [tuple(r) for r in s.execute(select(Task.id, Task.group, Task.title).order_by(Task.group, Task.id))]
         totals = {name: int(s.scalar(select(func.count(col))) or 0) for name, col in (
             ("judgments", Judgment.id), ("assignments", Assignment.id), ("annotators", Annotator.id),

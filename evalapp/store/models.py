@@ -58,7 +58,8 @@ class Video(Base):
     (``format``) for every row written by the importer or a rollout."""
 
     __tablename__ = "video"
-    __table_args__ = (UniqueConstraint("agent_id", "task_id", "sha256", name="uq_video_agent_task_sha"),)
+    __table_args__ = (UniqueConstraint("agent_id", "task_id", "sha256", name="uq_video_agent_task_sha"),
+                      Index("ix_video_agent_task_id", "agent_id", "task_id", "id"))  # the admin list's order
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     sha256: Mapped[str] = mapped_column(String(64), index=True)  # of the stored (stripped/transcoded) file

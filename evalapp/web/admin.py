@@ -21,12 +21,13 @@ from ..arena.quality import GoldPairError, add_gold_pair, annotator_quality, set
 from ..arena.schedulers import scheduler_names
 from ..arena.video_list import PAGE_SIZE, video_listing
 from ..names import whole_number
-from ..store.annotators import (AnnotatorExists, InvalidAnnotator, create_annotator, disable_annotator,
-                                enable_annotator, list_annotators, list_gold_pairs, new_token, remove_annotator,
-                                set_excluded)
+from ..store.annotators import (AnnotatorExists, InvalidAnnotator, count_annotators, create_annotator,
+                                disable_annotator, enable_annotator, list_annotators, list_gold_pairs, new_token,
+                                remove_annotator, set_excluded)
 from ..store.judging import judgment_stamp
 from .auth import admin_required, current_user
 from .db import get_db
+from .pages import Page, page_arg
 
 bp = Blueprint("admin", __name__)
 
@@ -71,11 +72,18 @@ def compute_leaderboard(study: Optional[str] = None, group: Optional[str] = None
     return board
 
 
+def _annotator_page() -> tuple[Page, list[dict]]:
+    """The page of the annotator list ``?page=`` asks for, and its rows."""
+    page = page_arg(count_annotators(get_db()), int(current_app.config.get("ANNOTATORS_PER_PAGE", 100)))
+    return page, list_annotators(get_db(), limit=page.per_page, offset=page.offset)
+
+
 @bp.get("/admin")
 @admin_required
 def home() -> ResponseReturnValue:
-    return render_template("admin/home.html", overview=catalog_overview(get_db()),
-                           annotators=list_annotators(get_db()), new_link=None)
+    page, rows = _annotator_page()
+    return render_template("admin/home.html", overview=catalog_overview(get_db()), annotators=rows, page=page,
+                           new_link=None)
 
 
 def _filter_arg(name: str) -> Optional[str]:
@@ -109,8 +117,9 @@ def add_annotator() -> ResponseReturnValue:
     except (AnnotatorExists, InvalidAnnotator) as e:  # a taken or bad name: the form again, with the message
         error = str(e)
     status = 201 if link else 400
-    return render_template("admin/home.html", overview=catalog_overview(get_db()),
-                           annotators=list_annotators(get_db()), new_link=link, error=error), status
+    page, rows = _annotator_page()
+    return render_template("admin/home.html", overview=catalog_overview(get_db()), annotators=rows, page=page,
+                           new_link=link, error=error), status
 
 
 @bp.post("/admin/annotators/<int:annotator_id>/exclude")
@@ -130,10 +139,30 @@ def _annotators_page(error: Optional[str] = None, status: int = 200, notice: Opt
                      new_link: Optional[dict] = None, study: Optional[str] = None):
     """The annotators page, for ``study`` (a GET's ``?study=``). The POSTs that answer with it show it for all
     studies: a query string their form never sends must not turn a stored change into a 404."""
-    quality = annotator_quality(get_db(), study)
-    return render_template("admin/annotators.html", quality=quality, gold=list_gold_pairs(get_db()),
-                           studies=catalog_overview(get_db())["studies"], study=study, error=error,
-                           notice=notice, new_link=new_link), status
+    db = get_db()
+    gold = list_gold_pairs(db)
+    quality = _quality(study, len(gold))
+    per_page = int(current_app.config.get("ANNOTATORS_PER_PAGE", 100))
+    page = page_arg(len(quality["annotators"]), per_page)
+    rows = page.of(quality["annotators"])
+    fresh = {a["id"]: a for a in list_annotators(db, ids=[r["id"] for r in rows])}  # access changes: not cached
+    rows = [{**r, **{k: fresh[r["id"]][k] for k in ("access", "is_admin", "excluded")}} for r in rows]
+    gold_page = page_arg(len(gold), per_page, "gold_page")
+    return render_template("admin/annotators.html", quality={**quality, "annotators": rows}, page=page,
+                           gold=gold_page.of(gold), gold_page=gold_page, studies=catalog_overview(db)["studies"],
+                           study=study, error=error, notice=notice, new_link=new_link), status
+
+
+_qualities: Bounded[tuple, dict[str, Any]] = Bounded(16)
+
+
+def _quality(study: Optional[str], gold_pairs: int) -> dict[str, Any]:
+    """``annotator_quality``, remembered until a judgment is stored, an annotator is (un)excluded or added, or a
+    gold pair is marked: with thousands of annotators it takes seconds (the consensus test refits per annotator)."""
+    db = get_db()
+    key = (db.url, study, judgment_stamp(db), count_annotators(db), gold_pairs)
+    got = _qualities.get(key)
+    return got if got is not None else _qualities.put(key, annotator_quality(db, study))
 
 
 ACCESS_DONE = {"disable": "is disabled: their link, sessions and token no longer work",

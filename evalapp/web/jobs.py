@@ -11,6 +11,8 @@ from pathlib import Path
 from flask import Blueprint, abort, current_app, jsonify, redirect, render_template, request, send_file, url_for
 from flask.typing import ResponseReturnValue
 
+from ..arena.cache import Bounded
+from ..store.db import Database
 from . import upload_limit
 from .auth import admin_required
 from .db import get_db
@@ -28,13 +30,13 @@ def _refs():
 
 def _page(error: str | None = None, form: dict | None = None, status: int = 200):
     from ..rollout.agents import list_runnable
-    from ..rollout.jobs import judged_lengths, list_jobs
+    from ..rollout.jobs import list_jobs
     from ..sim.tasks import SPECS, TASKS
     from ..store.video_format import SERVING
 
     db = get_db()
     tasks = [{"id": t, "group": SPECS[t].group, "title": SPECS[t].title} for t in sorted(TASKS)]
-    lengths = judged_lengths(db, sorted(TASKS))
+    lengths = _lengths(db, sorted(TASKS))
     by_length: dict[int, list[str]] = {}
     for t, n in sorted(lengths.items()):
         by_length.setdefault(n, []).append(t)
@@ -46,11 +48,35 @@ def _page(error: str | None = None, form: dict | None = None, status: int = 200)
                            lengths=sorted(by_length.items())), status
 
 
-def _programmatic():
-    from ..rollout.programmatic import programmatic_report
+_reports: Bounded[tuple, dict] = Bounded(8)
+_judged_lengths: Bounded[tuple, dict] = Bounded(8)
 
+
+def _lengths(db: Database, tasks: list[str]) -> dict:
+    """``judged_lengths``, remembered until the videos change (it reads every video's length)."""
+    from ..rollout.jobs import judged_lengths
+    from ..store.judging import reader, video_stamp
+
+    with reader(db) as conn:
+        key = (db.url, tuple(tasks), video_stamp(conn))
+    got = _judged_lengths.get(key)
+    return got if got is not None else _judged_lengths.put(key, judged_lengths(db, tasks))
+
+
+def _programmatic():
+    """The programmatic leaderboard (levels the scorer gave every rollout video), remembered until the videos
+    change: with 100,000 videos its bootstrap took seconds on every visit of the page."""
+    from ..rollout.programmatic import programmatic_report
+    from ..store.judging import reader, video_stamp
+
+    db, anchor = get_db(), current_app.config.get("ANCHOR")
+    with reader(db) as conn:
+        key = (db.url, anchor, video_stamp(conn))
+    got = _reports.get(key)
+    if got is not None:
+        return got
     try:
-        return programmatic_report(get_db(), anchor=current_app.config.get("ANCHOR"))
+        return _reports.put(key, programmatic_report(db, anchor=anchor))
     except ValueError as e:  # the rating code refusing its input: say so instead of failing the page
         return {"error": str(e)}
 

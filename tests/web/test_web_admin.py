@@ -115,3 +115,34 @@ def test_excluding_an_annotator_leaves_their_judgments_out_of_the_leaderboard(ar
     assert json.loads(c.get("/leaderboard.json").data)["judgments"] == 6
     assert c.post("/admin/annotators/9999/exclude", data={"excluded": "1", "csrf_token": c.csrf}).status_code == 404
     assert c.post(f"/admin/annotators/{judge_id}/exclude", data={"excluded": "x", "csrf_token": c.csrf}).status_code == 400
+
+
+def test_every_admin_list_of_annotators_and_gold_pairs_is_paginated(arena):
+    from itertools import combinations
+
+    from sqlalchemy import insert
+
+    from evalapp.store.annotators import hash_token
+    from evalapp.store.models import Annotator, GoldPair
+    from tests.helpers.arena import bearer
+
+    _, token = arena.annotator("boss", is_admin=True)
+    arena.app.config["ANNOTATORS_PER_PAGE"] = 40
+    with arena.db.write() as s:
+        s.execute(insert(Annotator), [{"name": f"ann{i:03d}", "token_hash": hash_token(f"t{i}")} for i in range(249)])
+        ids = sorted(v for vs in arena.videos.values() for v in vs)
+        s.execute(insert(GoldPair), [{"video_a_id": a, "video_b_id": b, "expected": "a"}
+                                     for a, b in list(combinations(ids, 2))[:60]])
+    c = arena.app.test_client()
+    h = bearer(token)
+    home = c.get("/admin", headers=h).get_data(as_text=True)
+    assert home.count("/exclude") == 40 and "page 1 of 7 (250 in all)" in home and "ann038" in home
+    last = c.get("/admin?page=7", headers=h).get_data(as_text=True)
+    assert last.count("/exclude") == 10 and "ann248" in last and "ann038" not in last
+    page = c.get("/admin/annotators?page=2", headers=h).get_data(as_text=True)
+    assert 'data-annotator="ann039"' in page and 'data-annotator="ann038"' not in page
+    assert page.count('data-annotator="ann050"') == 2  # the quality table and the access table, same page
+    assert "page 2 of 7 (250 in all)" in page and "page 1 of 2 (60 in all)" in page  # gold pairs: their own pager
+    assert "page 2 of 2 (60 in all)" in c.get("/admin/annotators?gold_page=2", headers=h).get_data(as_text=True)
+    assert c.get("/admin?page=x", headers=h).status_code == 400
+    assert c.get("/admin?page=99", headers=h).status_code == 200  # past the end: an empty page
