@@ -35,10 +35,15 @@ def reuse_port_socket(host: str, port: int, listen: bool = True) -> socket.socke
     return sock
 
 
-def _child(instance: Path, host: str, port: int, threads: int) -> subprocess.Popen:
+def _child(instance: Path, host: str, port: int, threads: int, play_port: int, plays: bool) -> subprocess.Popen:
+    """A child ``evalapp serve``. The one that ``plays`` (the first) holds every /play episode of the instance and
+    also listens on 127.0.0.1:``play_port``; the others forward /api/play/ there (evalapp.web.play): an episode lives
+    in one process's memory, and SO_REUSEPORT sends each new connection to any child."""
     cmd = [sys.executable, "-m", "evalapp.cli", "--instance", str(instance), "serve", "--host", host, "--port",
            str(port), "--threads", str(threads), "--reuse-port"]
-    return subprocess.Popen(cmd, env={**os.environ, "EVALAPP_INSTANCE": str(instance)})
+    env = {**os.environ, "EVALAPP_INSTANCE": str(instance), "EVALAPP_PLAY_PORT": str(play_port),
+           "EVALAPP_PLAY_OWNER": "1" if plays else ""}
+    return subprocess.Popen(cmd, env=env)
 
 
 def serve_processes(instance: Path, host: str, port: int, threads: int, processes: int,
@@ -53,8 +58,10 @@ def serve_processes(instance: Path, host: str, port: int, threads: int, processe
     def stop(signum: int, _frame: object) -> None:
         stopping.append(signum)
 
+    play_hold = reuse_port_socket("127.0.0.1", 0, listen=False)  # the playing child's own port, kept for it
+    play_port = play_hold.getsockname()[1]
     old = {s: signal.signal(s, stop) for s in (signal.SIGTERM, signal.SIGINT)}
-    children = [(_child(instance, host, port, threads), time.monotonic()) for _ in range(processes)]
+    children = [(_child(instance, host, port, threads, play_port, k == 0), time.monotonic()) for k in range(processes)]
     echo(f"serving with {processes} processes (pids {', '.join(str(p.pid) for p, _ in children)}), "
          f"{threads} threads each")
     quick_deaths, status = 0, 0
@@ -71,7 +78,7 @@ def serve_processes(instance: Path, host: str, port: int, threads: int, processe
                     stopping.append(0)
                     break
                 echo(f"process {proc.pid} exited with {proc.returncode}; starting another")
-                children[k] = (_child(instance, host, port, threads), time.monotonic())
+                children[k] = (_child(instance, host, port, threads, play_port, k == 0), time.monotonic())
     finally:
         for proc, _ in children:
             if proc.poll() is None:
@@ -83,6 +90,7 @@ def serve_processes(instance: Path, host: str, port: int, threads: int, processe
                 proc.kill()
                 proc.wait(timeout=15)
         hold.close()
+        play_hold.close()
         for s, handler in old.items():
             signal.signal(s, handler)
     return status

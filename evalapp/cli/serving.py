@@ -60,6 +60,11 @@ def serve_app(app: Flask, host: str, port: int, threads: int = 8, reuse_port: bo
     # is refused (413) by waitress from the headers alone; the app's own limits (MAX_CONTENT_LENGTH) do the rest.
     largest = max(int(app.config["MAX_CONTENT_LENGTH"]), int(app.config["MAX_UPLOAD_BYTES"]))
     where = {"sockets": [reuse_port_socket(host, port)]} if reuse_port else {"host": host, "port": port}
+    play_port = int(os.environ.get("EVALAPP_PLAY_PORT") or 0)
+    if reuse_port and play_port and os.environ.get("EVALAPP_PLAY_OWNER"):
+        where["sockets"].append(reuse_port_socket("127.0.0.1", play_port))  # where the others forward /api/play/
+    elif reuse_port and play_port:
+        app.config["PLAY_FORWARD_PORT"] = play_port
     # waitress drops X-Forwarded-* unless told otherwise; the app believes them only from EVALAPP_TRUSTED_PROXIES
     # (evalapp.web.addresses), so with that set they are passed through to it
     proxied = {"clear_untrusted_proxy_headers": False} if app.config.get("TRUSTED_PROXIES") else {}

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 from flask import Blueprint, Response, current_app, jsonify, redirect, render_template, request, url_for
 from flask.typing import ResponseReturnValue
 
-from ..errors import Forbidden, InvalidInput
+from ..errors import Forbidden, InvalidInput, Unavailable
 from ..names import whole_number
 from .auth import admin_required, current_user, login_required
 from .db import get_db
@@ -71,6 +71,43 @@ def _player() -> User:
         raise Forbidden("you may not play here: an admin can allow you on /play (or `evalapp play allow "
                         f"{user.name}`)")
     return user
+
+
+# What a forwarded /api/play/ request and its answer carry (the rest is the hop's own).
+FORWARD_HEADERS = ("Authorization", "Cookie", "X-CSRFToken", "Content-Type", "Accept", "User-Agent")
+ANSWER_HEADERS = ("Content-Type", "X-Play", "Cache-Control", "Set-Cookie", "Retry-After")
+
+
+@bp.before_app_request
+def _forward_play() -> ResponseReturnValue | None:
+    """Under ``serve --processes N`` every episode lives in the first child (``PLAY_FORWARD_PORT`` is its loopback
+    port in the others): an /api/play/ request that reached another child is sent there as it came, with its
+    cookie or token (that child checks it, and the CSRF token, as for any request) and answered with what it says.
+    A frame request waits there at most one world step, so the forwarding thread is held no longer."""
+    port = current_app.config.get("PLAY_FORWARD_PORT")
+    if not port or not request.path.startswith("/api/play/"):
+        return None
+    import http.client
+
+    body = request.get_data() if request.method == "POST" else None  # bounded by MAX_CONTENT_LENGTH
+    headers = {k: v for k in FORWARD_HEADERS if (v := request.headers.get(k)) is not None}
+    conn = http.client.HTTPConnection("127.0.0.1", int(port), timeout=120)  # a start makes a world: seconds
+    try:
+        conn.request(request.method, request.full_path if request.query_string else request.path, body, headers)
+        answer = conn.getresponse()
+        data = answer.read()
+    except OSError as e:
+        raise Unavailable(f"the process that runs /play episodes does not answer ({e}): try again shortly") from None
+    finally:
+        conn.close()
+    out = Response(data, status=answer.status)
+    for k in ANSWER_HEADERS:
+        for v in answer.headers.get_all(k) or []:
+            if k == "Content-Type":
+                out.headers[k] = v
+            else:
+                out.headers.add(k, v)
+    return out
 
 
 def _body() -> dict:
