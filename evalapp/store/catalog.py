@@ -118,8 +118,10 @@ def list_videos(db: Database, agent: Optional[str] = None, task_id: Optional[str
             if offset >= n:
                 offset -= n
                 continue
-            q = base.where(Video.agent_id == agent_id).order_by(Video.task_id, Video.id).offset(offset)
-            q = q.limit(None if limit is None else limit - len(out))
+            # the page's ids from the index alone (an OFFSET walks index entries, not joined rows), then their rows
+            ids = _video_filter(select(Video.id).where(Video.agent_id == agent_id), None, task_id)
+            ids = ids.order_by(Video.task_id, Video.id).offset(offset).limit(None if limit is None else limit - len(out))
+            q = base.where(Video.id.in_(ids.scalar_subquery())).order_by(Video.task_id, Video.id)
             out += [video_row(v, name, rubric or ()) for v, name, rubric in s.execute(q)]
             offset = 0
             if limit is not None and len(out) >= limit:

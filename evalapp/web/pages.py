@@ -36,6 +36,9 @@ class Page:
 
 
 def page_arg(total: int, per_page: int, arg: str = "page") -> Page:
-    """The page ``?<arg>=`` asks for (1 when absent; past the last: the last page shown empty, not an error)."""
-    number = whole_number(request.args.get(arg) or "1", arg, lo=1, hi=MAX_ID)
+    """The page ``?<arg>=`` of a GET asks for (1 when absent; past the last: shown empty, not an error). A POST that
+    answers with a list shows its first page: its form sends no page, and a query string it never sends must not
+    turn a change already stored into a 400."""
+    raw = request.args.get(arg) if request.method == "GET" else None
+    number = whole_number(raw or "1", arg, lo=1, hi=MAX_ID)
     return Page(number, max(1, per_page), total, arg)
