@@ -1,5 +1,6 @@
-"""A fuzz over every field of a play input post (types, sizes, huge and non-finite numbers, extra keys), sent over
-HTTP to a live episode: each answer is a 200 (a well-formed post) or a 400 naming the problem, never a 5xx."""
+"""What a player's script can throw at a live episode: a fuzz over every field of an input post (types, sizes, huge
+and non-finite numbers, extra keys), each answered 200 (well-formed) or 400 naming the problem, never a 5xx; ended
+episodes held only by count and age, without their world; frame requests far ahead held one step at most."""
 from __future__ import annotations
 
 import json
