@@ -39,16 +39,24 @@ def _set(arena, name, **fields):
 
 
 def test_closing_a_study_refuses_its_pending_pairs_and_serves_nothing_more(arena):
+    from evalapp import create_app
+    from evalapp.arena.studies import update_study
+
     crowd_study(arena)
+    other = create_app(dict(arena.app.config))  # a second server process: its own database engine and caches
     c = participant(arena.app, "crowd", ids("p1"))
     pending = c.get("/api/next").get_json()["assignment"]
-    _set(arena, "crowd", active=False)
+    other_pair = participant(other, "crowd", ids("p2"))
+    other_pending = other_pair.get("/api/next").get_json()["assignment"]
+    update_study(other.extensions["evalapp.db"], "crowd", active=False)  # closed through the other one
     r = vote(c, pending)
     assert r.status_code == 410 and "closed" in r.get_json()["message"]
+    assert vote(other_pair, other_pending).status_code == 410
     r = c.get("/api/next")
     assert r.status_code == 410 and "closed" in r.get_json()["message"]
     _set(arena, "crowd", active=True)
     assert vote(c, c.get("/api/next").get_json()["assignment"]).status_code == 201
+    other.extensions["evalapp.db"].dispose()
 
 
 def test_making_a_crowd_study_private_closes_it_for_its_participants(arena):
