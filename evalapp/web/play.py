@@ -3,7 +3,7 @@ annotators an admin allowed.
 
 ``GET  /play?task=ID[&episode=K][&base=S]``  the page (task, rubric, level, time left, Start, Finish)
 ``POST /api/play/start``                     ``{"task", "episode", "base", "mode": "video"|"reference"}`` -> tab token
-``GET  /api/play/<sid>/frame?tab=&after=N``  the first frame after step N as JPEG (long poll, up to 1 s); its state
+``GET  /api/play/<sid>/frame?tab=&after=N``  the first frame after step N as JPEG (long poll, up to 2 steps); its state
                                              as JSON in the ``X-Play`` header
 ``POST /api/play/<sid>/input``               ``{"tab", "seq", "action": {MineRL dict}, "pressed": [...]}``
 ``POST /api/play/<sid>/finish | discard``    ``{"tab"}``; ``resume`` gives a new tab token once the old tab went quiet
