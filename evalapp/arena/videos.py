@@ -49,5 +49,6 @@ def video_for_token(db: Database, token: str, annotator_id: Optional[int], video
         return None
     sha, rel = found
     vf = VideoFile((Path(video_dir) / rel) if rel else video_path(video_dir, sha), side, as_utc(a.created_at))
+    sql.mark_fetched(db, token, side)  # once a process (a browser's many Range requests hit the cache below)
     tokens.put(token, (a.annotator_id, vf))
     return vf

@@ -67,16 +67,23 @@ def shortfall(min_watch_s: Optional[float], share: Optional[float], durations_s:
 def watch_record(conn: Any, annotator_id: int, st: Any) -> Optional[str]:
     """None when every vote the annotator made in the study ``st`` meets its watch rule as it is now (or there is no
     rule); else what was short (``"2 of 3 pairs short of the watch rule (first: assignment 17, left 0.9 s
-    more)"``). A rule tightened after some votes counts against them too: the code is for the rule announced."""
+    more)"``). A rule tightened after some votes counts against them too: the code is for the rule announced. And a
+    video the annotator's browser never asked for was not watched, whatever the page reported."""
     if not st.min_watch_s and not st.min_watch_share:
         return None
     votes = sql.watches(conn, annotator_id, st.id)
     short = [(w.assignment_id, lacking) for w in votes
-             if (lacking := shortfall(st.min_watch_s, st.min_watch_share, (w.left_duration_s, w.right_duration_s),
-                                      w.elapsed_ms, {"left": w.left_watched_ms, "right": w.right_watched_ms}))]
+             if (lacking := _never_loaded(w) or shortfall(
+                 st.min_watch_s, st.min_watch_share, (w.left_duration_s, w.right_duration_s), w.elapsed_ms,
+                 {"left": w.left_watched_ms, "right": w.right_watched_ms}))]
     if not short:
         return None
     return f"{len(short)} of {len(votes)} pairs short of the watch rule (first: assignment {short[0][0]}, {short[0][1]})"
+
+
+def _never_loaded(w: sql.Watch) -> Optional[str]:
+    missing = [side for side, loaded in zip(("left", "right"), w.loaded) if not loaded]
+    return f"the {' and '.join(missing)} video never loaded" if missing else None
 
 
 def _watch(rules: sql.VoteRules, watched: dict[str, Optional[int]], now: datetime) -> None:

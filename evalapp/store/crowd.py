@@ -205,7 +205,8 @@ def vote_rules(conn: Connection, assignment_id: int) -> Optional[VoteRules]:
 
 
 _Q_WATCHES = (select(Judgment.assignment_id, Assignment.created_at, Judgment.created_at, Judgment.left_watched_ms,
-                     Judgment.right_watched_ms, _LV.c.duration_s, _RV.c.duration_s)
+                     Judgment.right_watched_ms, _LV.c.duration_s, _RV.c.duration_s,
+                     Assignment.left_fetched_at.is_not(None), Assignment.right_fetched_at.is_not(None))
               .join(Assignment, Assignment.id == Judgment.assignment_id)
               .join(_LV, _LV.c.id == Assignment.left_video_id).join(_RV, _RV.c.id == Assignment.right_video_id)
               .where(Judgment.annotator_id == bindparam("annotator"), Judgment.study_id + 0 == bindparam("study"))
@@ -221,12 +222,13 @@ class Watch(NamedTuple):
     right_watched_ms: Optional[int]
     left_duration_s: float
     right_duration_s: float
+    loaded: tuple[bool, bool]  # whether the browser ever asked for the left and the right video
 
 
 def watches(conn: Connection, annotator_id: int, study_id: int) -> list[Watch]:
     """The annotator's votes in the study, first first."""
     return [Watch(r[0], max(0.0, (as_utc(r[2]) - as_utc(r[1])).total_seconds() * 1000), r[3], r[4],
-                  float(r[5] or 0), float(r[6] or 0))
+                  float(r[5] or 0), float(r[6] or 0), (bool(r[7]), bool(r[8])))
             for r in conn.execute(_Q_WATCHES, {"annotator": annotator_id, "study": study_id})]
 
 

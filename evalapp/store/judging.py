@@ -13,10 +13,11 @@ from contextlib import contextmanager
 from datetime import datetime
 from typing import Any, Iterator, NamedTuple, Optional
 
-from sqlalchemy import and_, bindparam, func, or_, select, text
+from sqlalchemy import and_, bindparam, func, or_, select, text, update
 from sqlalchemy.engine import Connection
 from sqlalchemy.exc import IntegrityError
 
+from ..clock import utcnow
 from ..errors import Conflict
 from .db import Database
 from .models import Agent, Annotator, Assignment, GoldPair, Judgment, Participant, Study, Task, Video
@@ -369,6 +370,14 @@ def judgment_stamp(db: Database) -> tuple:
 
 
 # --------------------------------------------------------------------------- video tokens
+
+def mark_fetched(db: Database, token: str, side: str) -> None:
+    """Note when the annotator's browser first asked for the ``side`` video of the assignment ``token`` names."""
+    col = Assignment.left_fetched_at if side == "left" else Assignment.right_fetched_at
+    by = Assignment.left_token if side == "left" else Assignment.right_token
+    with writer(db, serial=False) as conn:
+        conn.execute(update(Assignment).where(by == token, col.is_(None)).values({col.key: utcnow()}))
+
 
 def token_row(conn: Connection, token: str) -> Optional[TokenRow]:
     row = conn.execute(_Q_BY_TOKEN, {"token": token}).first()

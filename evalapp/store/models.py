@@ -212,6 +212,9 @@ class Assignment(Base):
     repeat_of_id: Mapped[Optional[int]] = mapped_column(ForeignKey("assignment.id"), nullable=True, index=True)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
     expires_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+    # when the annotator's browser first asked for each video (a crowd completion needs both loaded)
+    left_fetched_at: Mapped[Optional[datetime]] = mapped_column(DateTime(timezone=True), nullable=True)
+    right_fetched_at: Mapped[Optional[datetime]] = mapped_column(DateTime(timezone=True), nullable=True)
 
     left_video: Mapped[Video] = relationship(foreign_keys=[left_video_id])
     right_video: Mapped[Video] = relationship(foreign_keys=[right_video_id])

@@ -145,14 +145,17 @@ def test_the_completion_code_is_only_for_votes_that_met_the_watch_rule(arena):
 
     crowd_study(arena, quota=2, completion_code="CODE9")
     lazy = participant(arena.app, "crowd", ids("lazy"))
-    assert vote(lazy, lazy.get("/api/next").get_json()["assignment"]).status_code == 201  # no rule yet
+    first = lazy.get("/api/next").get_json()
+    assert all(lazy.get(first[side]["url"]).status_code == 200 for side in ("left", "right"))
+    assert vote(lazy, first["assignment"]).status_code == 201  # at once: there is no rule yet
     _set(arena, "crowd", min_watch="30")
     careful = participant(arena.app, "crowd", ids("careful"))
     for c in (lazy, careful):
         for _ in range(2 if c is careful else 1):
-            a = c.get("/api/next").get_json()["assignment"]
-            backdate(arena.db, a, 31)
-            assert vote(c, a).status_code == 201
+            pair = c.get("/api/next").get_json()
+            assert all(c.get(pair[side]["url"]).status_code == 200 for side in ("left", "right"))  # watched
+            backdate(arena.db, pair["assignment"], 31)
+            assert vote(c, pair["assignment"]).status_code == 201
     got = lazy.get("/api/next").get_json()
     assert got["completion"] is None and "1 of 2 pairs short of the watch rule" in got["message"]
     page = lazy.get("/s/crowd/complete").get_data(as_text=True)
@@ -162,3 +165,25 @@ def test_the_completion_code_is_only_for_votes_that_met_the_watch_rule(arena):
     assert rows["careful"]["watch_rule"] == "met" and rows["careful"]["completion_code"] == "CODE9"
     assert rows["lazy"]["completion_code"] == "" and rows["lazy"]["watch_rule"].startswith("1 of 2 pairs short")
     assert "s left" in rows["lazy"]["watch_rule"]
+
+
+def test_a_script_that_reports_watching_videos_it_never_loaded_gets_no_code(arena):
+    from evalapp.arena.payments import payment_records
+    from tests.helpers.crowd import backdate
+
+    crowd_study(arena, quota=2, min_watch="80%", completion_code="CODE9")
+    bot, person = participant(arena.app, "crowd", ids("bot")), participant(arena.app, "crowd", ids("person"))
+    for c in (bot, person):
+        for _ in range(2):
+            pair = c.get("/api/next").get_json()
+            if c is person:  # a browser asks for both videos; the script only reports having watched them
+                assert all(c.get(pair[side]["url"], headers={"Range": "bytes=0-99"}).status_code == 206
+                           for side in ("left", "right"))
+            backdate(arena.db, pair["assignment"], 30)
+            assert vote(c, pair["assignment"], watched_ms={"left": 60_000, "right": 60_000}).status_code == 201
+    got = bot.get("/api/next").get_json()
+    assert got["completion"] is None and "the left and right video never loaded" in got["message"]
+    assert person.get("/api/next").get_json()["completion"]["code"] == "CODE9"
+    rows = {r["participant_id"]: r for r in payment_records(arena.db, "crowd")}
+    assert rows["bot"]["watch_rule"].startswith("2 of 2 pairs short") and rows["bot"]["completion_code"] == ""
+    assert rows["person"]["watch_rule"] == "met"
