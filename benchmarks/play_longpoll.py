@@ -3,8 +3,9 @@
 The app runs in its own process under waitress with `evalapp serve`'s 8 threads and process settings. One player (admin, Bearer token)
 starts an episode of collect_wood; then ``--attackers`` threads each loop ``GET /api/play/<sid>/frame?after=
 999999999`` on a keep-alive connection of their own, while this process times ``GET /static/app.css`` (a fresh
-connection each, ``--requests`` of them). Three phases, each timed the same way: idle (no episode), one page-like
-poller (the world stepping), and the attack. Target: the static file's p50 under attack within 2x its idle p50.
+connection each, ``--requests`` of them). Four phases, each timed the same way: idle (no episode), one page-like
+poller (the world stepping), the same attackers looping on ``GET /api/play/<sid>`` (a route that never waits: what
+any flood costs), and the attack. Target: the static file's p50 under attack within 2x its idle p50.
 
     .venv/bin/python benchmarks/play_longpoll.py
     .venv/bin/python benchmarks/play_longpoll.py --attackers 16 --requests 200 --size 320x180
@@ -65,11 +66,12 @@ def poller(port: int, headers: dict, sid: str, tab: str, after: str, stop: threa
     c = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
     step = -1
     while not stop.is_set():
-        c.request("GET", f"/api/play/{sid}/frame?tab={tab}&after={after or step}", headers=headers)
+        path = f"/api/play/{sid}" if after == "state" else f"/api/play/{sid}/frame?tab={tab}&after={after or step}"
+        c.request("GET", path, headers=headers)
         r = c.getresponse()
         r.read()
         count[0] += 1
-        if not after:
+        if not after and r.status == 200:
             step = json.loads(r.getheader("X-Play"))["step"]
 
 
@@ -104,6 +106,8 @@ def main() -> int:
             c.request("POST", "/api/play/start", json.dumps({"task": "collect_wood"}), headers)
             s = json.loads(c.getresponse().read())
             for name, pollers, after in (("one page polling", 1, ""),
+                                         (f"{args.attackers} loops on GET /api/play/<sid> (a flood)",
+                                          args.attackers, "state"),
                                          (f"{args.attackers} polls after=999999999", args.attackers, "999999999")):
                 stop, count = threading.Event(), [0]
                 ts = [threading.Thread(target=poller, args=(port, headers, s["session"], s["tab"], after, stop, count),
@@ -126,10 +130,11 @@ def main() -> int:
     print(f"{'phase':<58} {'p50 ms':>7} {'p95 ms':>7} {'p50 / idle':>10}")
     for name, xs in phases.items():
         print(f"{name:<58} {pct(xs, 50):7.2f} {pct(xs, 95):7.2f} {pct(xs, 50) / idle:10.2f}")
-    polling, attack = (pct(xs, 50) for xs in list(phases.values())[1:])
+    polling, flood, attack = (pct(xs, 50) for xs in list(phases.values())[1:])
     met = attack <= 2 * idle
     print(f"target: p50 under attack within 2x idle: {'met' if met else 'NOT met'} ({attack / idle:.2f}x; "
-          f"{attack / polling:.2f}x the one-page phase, where the world steps as under attack)")
+          f"{attack / polling:.2f}x the one-page phase, where the world steps as under attack; "
+          f"{attack / flood:.2f}x the same clients flooding a route that never waits)")
     return 0 if met else 1
 
 
