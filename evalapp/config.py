@@ -51,6 +51,7 @@ def default_config(folder: Path) -> dict:
         "TASK_FILES": [],  # extra task registry files (researchers' own tasks)
         "VIDEOS_PER_PAGE": 100,  # rows a page of /admin/videos shows (the CLI's `videos list` shows all)
         "ANNOTATORS_PER_PAGE": 100,  # rows a page of an admin list of annotators (or gold pairs) shows
+        "QUALITY_MAX_AGE_S": 30.0,  # how old /admin/annotators' quality figures may be while judgments come in
         # proxies whose X-Forwarded-For is believed (addresses or networks, comma-separated; docs/deploy.md)
         "TRUSTED_PROXIES": os.environ.get("EVALAPP_TRUSTED_PROXIES", ""),
         # new crowd participants one client address may make (any study) within the window: a NAT'd lab of

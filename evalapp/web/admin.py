@@ -9,6 +9,7 @@ are answered by the one handler in :mod:`evalapp.web.errors`; a route catches on
 from __future__ import annotations
 
 import json
+import time
 from typing import Any, Optional
 
 from flask import Blueprint, Response, abort, current_app, redirect, render_template, request, url_for
@@ -153,16 +154,20 @@ def _annotators_page(error: Optional[str] = None, status: int = 200, notice: Opt
                            study=study, error=error, notice=notice, new_link=new_link), status
 
 
-_qualities: Bounded[tuple, dict[str, Any]] = Bounded(16)
+_qualities: Bounded[tuple, tuple[tuple, float, dict[str, Any]]] = Bounded(16)
 
 
 def _quality(study: Optional[str], gold_pairs: int) -> dict[str, Any]:
-    """``annotator_quality``, remembered until a judgment is stored, an annotator is (un)excluded or added, or a
-    gold pair is marked: with thousands of annotators it takes seconds (the consensus test refits per annotator)."""
+    """``annotator_quality``, remembered while no judgment is stored and no annotator (un)excluded, and for at most
+    ``QUALITY_MAX_AGE_S`` (30 s) when they are: with thousands of annotators it takes seconds (the consensus test
+    refits per annotator), and a study being judged stores judgments all the time. A new annotator or gold pair
+    recomputes it at once; access and exclusion are read fresh for the rows shown."""
     db = get_db()
-    key = (db.url, study, judgment_stamp(db), count_annotators(db), gold_pairs)
+    key, stamp, now = (db.url, study, count_annotators(db), gold_pairs), judgment_stamp(db), time.monotonic()
     got = _qualities.get(key)
-    return got if got is not None else _qualities.put(key, annotator_quality(db, study))
+    if got is not None and (got[0] == stamp or now - got[1] < float(current_app.config["QUALITY_MAX_AGE_S"])):
+        return got[2]
+    return _qualities.put(key, (stamp, now, annotator_quality(db, study)))[2]
 
 
 ACCESS_DONE = {"disable": "is disabled: their link, sessions and token no longer work",

@@ -15,8 +15,9 @@ if TYPE_CHECKING:
 
 def instance_config(folder: Path, **settings: Any) -> dict:
     """The app's configuration for a test instance in ``folder``: its SQLite file, its video store, a fixed secret
-    key; ``settings`` override any of it."""
-    return {"TESTING": True, "INSTANCE": str(folder), "SECRET_KEY": "test",
+    key; the admin's quality figures recomputed on every new judgment (``QUALITY_MAX_AGE_S`` 0: tests that judge
+    and then look must see it); ``settings`` override any of it."""
+    return {"TESTING": True, "INSTANCE": str(folder), "SECRET_KEY": "test", "QUALITY_MAX_AGE_S": 0.0,
             "DATABASE_URL": f"sqlite:///{folder / 'evalapp.db'}", "VIDEO_DIR": str(folder / "videos"), **settings}
 
 

@@ -146,3 +146,25 @@ def test_every_admin_list_of_annotators_and_gold_pairs_is_paginated(arena):
     assert "page 2 of 2 (60 in all)" in c.get("/admin/annotators?gold_page=2", headers=h).get_data(as_text=True)
     assert c.get("/admin?page=x", headers=h).status_code == 400
     assert c.get("/admin?page=99", headers=h).status_code == 200  # past the end: an empty page
+
+
+def test_quality_figures_may_lag_judgments_by_their_max_age_but_never_access(arena):
+    from tests.helpers.arena import bearer
+
+    _, token = arena.annotator("boss", is_admin=True)
+    ann_id, ann = arena.annotator("ann")
+    arena.app.config["QUALITY_MAX_AGE_S"] = 3600
+    c, h = arena.app.test_client(), bearer(token)
+    assert c.get("/admin/annotators", headers=h).status_code == 200
+    pair = c.get("/api/next", headers=bearer(ann)).get_json()
+    assert c.post("/api/judgments", json={"assignment": pair["assignment"], "outcome": "left"},
+                  headers=bearer(ann)).status_code == 201
+    def judged(page: str) -> int:  # the judgments cell of ann's row in the quality table
+        return int(re.search(r'data-annotator="ann"><td>ann</td>\s*<td>(\d+)</td>', page).group(1))
+
+    assert judged(c.get("/admin/annotators", headers=h).get_data(as_text=True)) == 0  # within the age: as it was
+    c.post(f"/admin/annotators/{ann_id}/disable", headers=h)
+    access = c.get("/admin/annotators", headers=h).get_data(as_text=True).split('id="access"')[1]
+    assert 'data-access="disabled"' in access  # access is read fresh
+    arena.app.config["QUALITY_MAX_AGE_S"] = 0
+    assert judged(c.get("/admin/annotators", headers=h).get_data(as_text=True)) == 1
