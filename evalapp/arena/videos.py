@@ -64,5 +64,6 @@ def video_for_token(db: Database, token: str, annotator_id: Optional[int], video
     if a.frames is not None and a.frames != frames and path.is_file():  # padded or trimmed to the pair's length
         path = fitted_video(video_dir, sha, path, a.frames)
     vf = VideoFile(path, side, as_utc(a.created_at))
+    sql.mark_fetched(db, token, side)  # once a process (a browser's many Range requests hit the cache below)
     tokens.put(token, (a.annotator_id, vf))
     return vf

@@ -21,6 +21,7 @@ from typing import Optional
 import click
 
 from ..errors import EvalappError
+from ..escape import terminal_text
 from . import data, play, results, serving, studies
 from .instance import Instance, _cfg, _db, _instance, login_link
 
@@ -86,11 +87,14 @@ class ArenaGroup(click.Group):
         try:
             return super().invoke(ctx)
         except EvalappError as e:
-            raise click.ClickException(str(e)) from None
+            raise click.ClickException(terminal_text(str(e))) from None
+        except click.ClickException as e:  # (a click usage error quotes what was typed)
+            e.message = terminal_text(e.message)
+            raise
         except Exception as e:
             db = sys.modules.get("evalapp.store.db")  # not loaded: then no database error can have happened
             if db is not None and isinstance(e, (db.DatabaseUnavailable, db.ValueNotStorable)):
-                raise click.ClickException(f"database error: {getattr(e, 'orig', None) or e}") from None
+                raise click.ClickException(terminal_text(f"database error: {getattr(e, 'orig', None) or e}")) from None
             raise
 
 

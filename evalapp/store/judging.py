@@ -13,13 +13,14 @@ from contextlib import contextmanager
 from datetime import datetime
 from typing import Any, Iterator, NamedTuple, Optional
 
-from sqlalchemy import and_, bindparam, func, or_, select, text
+from sqlalchemy import and_, bindparam, func, or_, select, text, update
 from sqlalchemy.engine import Connection
 from sqlalchemy.exc import IntegrityError
 
+from ..clock import utcnow
 from ..errors import Conflict
 from .db import Database
-from .models import Agent, Annotator, Assignment, GoldPair, Judgment, Study, Task, Video
+from .models import Agent, Annotator, Assignment, GoldPair, Judgment, Participant, Study, Task, Video
 
 __all__ = ["Duplicate", "reader", "writer", "HistoryRow",
            "JudgmentValues", "PendingRow", "VideoRow", "TaskRow", "SubmitRow", "TokenRow"]
@@ -110,6 +111,7 @@ class SubmitRow(NamedTuple):
     ask_levels: bool
     rubric: Optional[list]
     judgment: Optional[JudgmentValues]
+    open_to_annotator: bool = True  # the study is open, and public where the annotator is its participant
 
 
 class TokenRow(NamedTuple):
@@ -208,9 +210,11 @@ _JUDGMENT_COLS = (Judgment.id, Judgment.assignment_id, Judgment.outcome, Judgmen
 _Q_JUDGMENT = select(*_JUDGMENT_COLS).where(Judgment.assignment_id == bindparam("assignment"))
 _Q_SUBMIT = (
     select(Assignment.annotator_id, Assignment.study_id, Assignment.expires_at, Study.allow_ties,
-           Study.ask_levels, Task.rubric, *_JUDGMENT_COLS)
+           Study.ask_levels, Task.rubric, *_JUDGMENT_COLS,
+           Study.active & (Study.public | (Participant.id.is_(None))))
     .join(Study, Study.id == Assignment.study_id).join(Task, Task.id == Assignment.task_id)
     .outerjoin(Judgment, Judgment.assignment_id == Assignment.id)
+    .outerjoin(Participant, Participant.annotator_id == Assignment.annotator_id)
     .where(Assignment.id == bindparam("assignment"))
 )
 _Q_BY_TOKEN = select(Assignment.annotator_id, Assignment.left_token, Assignment.left_video_id,
@@ -359,8 +363,8 @@ def submit_row(conn: Connection, assignment_id: int) -> Optional[SubmitRow]:
     row = conn.execute(_Q_SUBMIT, {"assignment": assignment_id}).first()
     if row is None:
         return None
-    judgment = JudgmentValues(*row[6:]) if row[6] is not None else None
-    return SubmitRow(*row[:6], judgment)
+    judgment = JudgmentValues(*row[6:-1]) if row[6] is not None else None
+    return SubmitRow(*row[:6], judgment, bool(row[-1]))
 
 
 def insert_judgment(conn: Connection, **values: Any) -> int:
@@ -394,6 +398,14 @@ def judgment_stamp(db: Database) -> tuple:
 
 
 # --------------------------------------------------------------------------- video tokens
+
+def mark_fetched(db: Database, token: str, side: str) -> None:
+    """Note when the annotator's browser first asked for the ``side`` video of the assignment ``token`` names."""
+    col = Assignment.left_fetched_at if side == "left" else Assignment.right_fetched_at
+    by = Assignment.left_token if side == "left" else Assignment.right_token
+    with writer(db, serial=False) as conn:
+        conn.execute(update(Assignment).where(by == token, col.is_(None)).values({col.key: utcnow()}))
+
 
 def token_row(conn: Connection, token: str) -> Optional[TokenRow]:
     row = conn.execute(_Q_BY_TOKEN, {"token": token}).first()

@@ -58,7 +58,8 @@ class Video(Base):
     (``format``) for every row written by the importer or a rollout."""
 
     __tablename__ = "video"
-    __table_args__ = (UniqueConstraint("agent_id", "task_id", "sha256", name="uq_video_agent_task_sha"),)
+    __table_args__ = (UniqueConstraint("agent_id", "task_id", "sha256", name="uq_video_agent_task_sha"),
+                      Index("ix_video_agent_task_id", "agent_id", "task_id", "id"))  # the admin list's order
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     sha256: Mapped[str] = mapped_column(String(64), index=True)  # of the stored (stripped/transcoded) file
@@ -137,6 +138,8 @@ class Study(Base):
     ask_reason: Mapped[bool] = mapped_column(Boolean, default=False, server_default="0")
     # videos of different lengths (``evalapp.arena.lengths``): {"*": rule, task id: rule}, None = pad everywhere
     length_rules: Mapped[Optional[dict[str, Any]]] = mapped_column(JSON, nullable=True)
+    places: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)  # at most this many participants
+    return_url: Mapped[str] = mapped_column(String(1000), default="", server_default="")  # for a full study
 
 
 class Participant(Base):
@@ -145,7 +148,8 @@ class Participant(Base):
     another session is refused, so knowing someone's participant id alone does not open their work."""
 
     __tablename__ = "participant"
-    __table_args__ = (UniqueConstraint("study_id", "participant_id", name="uq_participant_study_pid"),)
+    __table_args__ = (UniqueConstraint("study_id", "participant_id", name="uq_participant_study_pid"),
+                      Index("ix_participant_address_key", "address_key", "created_at"))
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     study_id: Mapped[int] = mapped_column(ForeignKey("study.id"), index=True)
@@ -156,6 +160,8 @@ class Participant(Base):
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
     started_at: Mapped[Optional[datetime]] = mapped_column(DateTime(timezone=True), nullable=True)
     completed_at: Mapped[Optional[datetime]] = mapped_column(DateTime(timezone=True), nullable=True)  # code shown
+    # a keyed hash of the client address that made the participant (the per-address limit; never the address)
+    address_key: Mapped[str] = mapped_column(String(64), default="", server_default="")
 
 
 class Annotator(Base):
@@ -210,6 +216,9 @@ class Assignment(Base):
     expires_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
     # the length both videos are served at when one is padded or trimmed to it (None: each as stored)
     frames: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)
+    # when the annotator's browser first asked for each video (a crowd completion needs both loaded)
+    left_fetched_at: Mapped[Optional[datetime]] = mapped_column(DateTime(timezone=True), nullable=True)
+    right_fetched_at: Mapped[Optional[datetime]] = mapped_column(DateTime(timezone=True), nullable=True)
 
     left_video: Mapped[Video] = relationship(foreign_keys=[left_video_id])
     right_video: Mapped[Video] = relationship(foreign_keys=[right_video_id])

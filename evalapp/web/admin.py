@@ -9,6 +9,7 @@ are answered by the one handler in :mod:`evalapp.web.errors`; a route catches on
 from __future__ import annotations
 
 import json
+import time
 from typing import Any, Optional
 
 from flask import Blueprint, Response, abort, current_app, redirect, render_template, request, send_file, url_for
@@ -22,12 +23,13 @@ from ..arena.lengths import RULES as LENGTH_RULES
 from ..arena.schedulers import scheduler_names
 from ..arena.video_list import PAGE_SIZE, video_listing
 from ..names import whole_number
-from ..store.annotators import (AnnotatorExists, InvalidAnnotator, create_annotator, disable_annotator,
-                                enable_annotator, list_annotators, list_gold_pairs, new_token, remove_annotator,
-                                set_excluded)
+from ..store.annotators import (AnnotatorExists, InvalidAnnotator, count_annotators, create_annotator,
+                                disable_annotator, enable_annotator, list_annotators, list_gold_pairs, new_token,
+                                remove_annotator, set_excluded)
 from ..store.judging import judgment_stamp
 from .auth import admin_required, current_user
 from .db import get_db
+from .pages import Page, page_arg
 
 bp = Blueprint("admin", __name__)
 
@@ -72,11 +74,18 @@ def compute_leaderboard(study: Optional[str] = None, group: Optional[str] = None
     return board
 
 
+def _annotator_page() -> tuple[Page, list[dict]]:
+    """The page of the annotator list ``?page=`` asks for, and its rows."""
+    page = page_arg(count_annotators(get_db()), int(current_app.config.get("ANNOTATORS_PER_PAGE", 100)))
+    return page, list_annotators(get_db(), limit=page.per_page, offset=page.offset)
+
+
 @bp.get("/admin")
 @admin_required
 def home() -> ResponseReturnValue:
-    return render_template("admin/home.html", overview=catalog_overview(get_db()),
-                           annotators=list_annotators(get_db()), new_link=None)
+    page, rows = _annotator_page()
+    return render_template("admin/home.html", overview=catalog_overview(get_db()), annotators=rows, page=page,
+                           new_link=None)
 
 
 def _filter_arg(name: str) -> Optional[str]:
@@ -138,8 +147,9 @@ def add_annotator() -> ResponseReturnValue:
     except (AnnotatorExists, InvalidAnnotator) as e:  # a taken or bad name: the form again, with the message
         error = str(e)
     status = 201 if link else 400
-    return render_template("admin/home.html", overview=catalog_overview(get_db()),
-                           annotators=list_annotators(get_db()), new_link=link, error=error), status
+    page, rows = _annotator_page()
+    return render_template("admin/home.html", overview=catalog_overview(get_db()), annotators=rows, page=page,
+                           new_link=link, error=error), status
 
 
 @bp.post("/admin/annotators/<int:annotator_id>/exclude")
@@ -159,10 +169,34 @@ def _annotators_page(error: Optional[str] = None, status: int = 200, notice: Opt
                      new_link: Optional[dict] = None, study: Optional[str] = None):
     """The annotators page, for ``study`` (a GET's ``?study=``). The POSTs that answer with it show it for all
     studies: a query string their form never sends must not turn a stored change into a 404."""
-    quality = annotator_quality(get_db(), study)
-    return render_template("admin/annotators.html", quality=quality, gold=list_gold_pairs(get_db()),
-                           studies=catalog_overview(get_db())["studies"], study=study, error=error,
-                           notice=notice, new_link=new_link), status
+    db = get_db()
+    gold = list_gold_pairs(db)
+    quality = _quality(study, len(gold))
+    per_page = int(current_app.config.get("ANNOTATORS_PER_PAGE", 100))
+    page = page_arg(len(quality["annotators"]), per_page)
+    rows = page.of(quality["annotators"])
+    fresh = {a["id"]: a for a in list_annotators(db, ids=[r["id"] for r in rows])}  # access changes: not cached
+    rows = [{**r, **{k: fresh[r["id"]][k] for k in ("access", "is_admin", "excluded")}} for r in rows]
+    gold_page = page_arg(len(gold), per_page, "gold_page")
+    return render_template("admin/annotators.html", quality={**quality, "annotators": rows}, page=page,
+                           gold=gold_page.of(gold), gold_page=gold_page, studies=catalog_overview(db)["studies"],
+                           study=study, error=error, notice=notice, new_link=new_link), status
+
+
+_qualities: Bounded[tuple, tuple[tuple, float, dict[str, Any]]] = Bounded(16)
+
+
+def _quality(study: Optional[str], gold_pairs: int) -> dict[str, Any]:
+    """``annotator_quality``, remembered while no judgment is stored and no annotator (un)excluded, and for at most
+    ``QUALITY_MAX_AGE_S`` (30 s) when they are: with thousands of annotators it takes seconds (the consensus test
+    refits per annotator), and a study being judged stores judgments all the time. A new annotator or gold pair
+    recomputes it at once; access and exclusion are read fresh for the rows shown."""
+    db = get_db()
+    key, stamp, now = (db.url, study, count_annotators(db), gold_pairs), judgment_stamp(db), time.monotonic()
+    got = _qualities.get(key)
+    if got is not None and (got[0] == stamp or now - got[1] < float(current_app.config["QUALITY_MAX_AGE_S"])):
+        return got[2]
+    return _qualities.put(key, (stamp, now, annotator_quality(db, study)))[2]
 
 
 ACCESS_DONE = {"disable": "is disabled: their link, sessions and token no longer work",
@@ -235,7 +269,7 @@ def _crowd_form(f: Any) -> dict[str, Any]:
     """The crowd part of the study form (checked by ``evalapp.arena.crowd_settings``)."""
     out: dict[str, Any] = {k: f.get(k) == "on" for k in ("public", "require_desktop", "allow_both_bad", "ask_reason")}
     for k in ("participant_params", "quota", "daily_cap", "min_watch", "completion_code", "completion_url",
-              "instructions", "criteria"):
+              "instructions", "criteria", "places", "return_url"):
         out[k] = (f.get(k) or "").strip()
     out["participant_params"] = out["participant_params"] or None
     out["criteria"] = out["criteria"] or None
