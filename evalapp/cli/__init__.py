@@ -45,9 +45,10 @@ LAZY_COMMANDS = {
                    "task) and the free-travel bias video."),
     "dataset": ("evalapp.rollout.dataset", "dataset_cmd", "Make GROOT training episodes: scripted experts on every "
                 "task with one, plus free travel and random play, in world seeds no evaluation episode uses."),
-    "evaluate-agents": ("evalapp.rollout.evaluate_cli", "evaluate_cmd", "Goal-following matrix, programmatic "
+    "evaluate-agents": ("evalapp.rollout.evaluate_cli", "evaluate_cmd", "Goal-following matrices, programmatic "
                         "tournament (Elo with VPT(bc) = 1500), condition-scale sweep, goal space and goal composition "
-                        "of the bundled agents, in shared-start worlds no training episode used."),
+                        "of the bundled agents, in worlds no training episode used: by default every task from its "
+                        "group start, as the rollouts play it; with --regime shared-start, the 10-task shared start."),
     "agent-serve": ("evalapp.cli.agent_serve", "agent_serve_cmd", "Serve the Python agent ENTRY (package.module:factory) "
                     "over HTTP/JSON, for `--kind remote` agents."),
 }

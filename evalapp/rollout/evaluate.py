@@ -1,4 +1,5 @@
-"""Does an agent follow its reference video? Measured in the arena's own starts, or in issue 13's shared start.
+"""Does an agent follow its reference video? Measured in the arena's own starts, or in the 10-task shared start
+the shipped weights were trained in.
 
 Regime ``groups`` (the default: all 30 tasks): every episode starts from its task's group start
 (``evalapp/sim/tasks/groups.py``), made by the same ``make_env(task, seed, start="group")`` the rollouts use, in the

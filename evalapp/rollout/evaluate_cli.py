@@ -37,7 +37,8 @@ def _checkpoints(items: tuple[str, ...]) -> dict[str, str]:
                "--steps 200 --out /tmp/eval")
 @click.option("--regime", type=click.Choice(REGIMES), default="groups", show_default=True,
               help="groups: every task from its group start in the rollouts' own worlds (the arena's episodes); "
-                   "shared-start: issue 13's shared start of 10 tasks (what the shipped weights' claims measured).")
+                   "shared-start: the one start of 10 tasks the shipped weights were trained in (where their claims "
+                   "were measured).")
 @click.option("--tasks", default="all", show_default=True,
               help="all, group:G or comma-separated task ids (shared-start regime: all or shared = its 10 tasks).")
 @click.option("--episodes", default=10, show_default=True, type=WholeNumber(1), help="Worlds per task.")
@@ -69,7 +70,7 @@ def evaluate_cmd(regime: str, tasks: str, episodes: int, steps: int, seed: int, 
                  threads: int, start_probe: bool) -> None:
     """Goal-following matrices, programmatic tournament (Elo with VPT(bc) = 1500), condition-scale sweep, goal space
     and goal composition of the bundled agents, in worlds no training episode used: by default every task from its
-    group start, as the rollouts play it; with --regime shared-start, issue 13's shared start."""
+    group start, as the rollouts play it; with --regime shared-start, the 10-task shared start."""
     if start_probe:
         _start_probe(tasks, episodes, seed, out, as_json)
         return
