@@ -13,7 +13,7 @@ from __future__ import annotations
 import re
 from typing import Mapping
 
-from flask import Blueprint, abort, current_app, redirect, render_template, request, session, url_for
+from flask import Blueprint, abort, current_app, g, redirect, render_template, request, session, url_for
 from flask.typing import ResponseReturnValue
 
 from ..arena import crowd
@@ -91,6 +91,7 @@ def _sign_in_and_instruct(name: str, args: Mapping[str, str]) -> ResponseReturnV
     session["annotator_id"] = p.annotator_id
     session["credential_generation"] = p.generation
     session.permanent = True
+    g.pop("user", None)  # looked up before the sign-in (open_link's check): the page shows who is signed in now
     _, progress = crowd.completion_for(db, p.annotator_id, st.name)
     if progress["met"]:  # a participant coming back after finishing gets their code again, not "Continue"
         return redirect(url_for("crowd.complete", name=st.name))

@@ -88,7 +88,7 @@ def index() -> ResponseReturnValue:
     from ..rollout.jobs import job_length_warning
 
     started = request.args.get("started", "")
-    return _page(notice=job_length_warning(get_db(), int(started)) if started.isdigit() and len(started) < 12 else "")
+    return _page(notice=job_length_warning(get_db(), int(started)) if started.isascii() and started.isdigit() and len(started) < 12 else "")
 
 
 @bp.post("/admin/jobs")
