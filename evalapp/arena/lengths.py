@@ -22,7 +22,11 @@ from .. import errors
 from ..suggest import close_matches
 
 __all__ = ["RULES", "DEFAULT_RULE", "LengthRuleError", "parse_length_rules", "rule_for", "served_frames",
-           "describe_rules", "serving_gaps"]
+           "level_at", "describe_rules", "serving_gaps"]
+
+# Videos whose stored per-step rewards are the rubric levels gained that step: the embedded world's episodes (an
+# agent's rollout, a person's /play). An imported recording's rewards are its own environment's, not levels.
+LEVEL_REWARD_SOURCES = ("rollout", "play")
 
 RULES = ("pad", "trim", "equal")
 DEFAULT_RULE = "pad"
@@ -85,6 +89,20 @@ def served_frames(rule: str, frames_a: int, frames_b: int) -> Optional[int]:
     if frames_a == frames_b or rule == "equal":
         return None
     return max(frames_a, frames_b) if rule == "pad" else min(frames_a, frames_b)
+
+
+def level_at(level: Optional[int], frames: int, cut: Optional[int], source: Optional[str], reset_frame: bool,
+             rewards: Optional[list]) -> Optional[int]:
+    """The programmatic level a video shows in its first ``cut`` frames (a trimmed pair): the final ``level`` less
+    the levels gained at the steps cut off. None where it cannot be known: no level, or a cut video whose per-step
+    rewards are not levels (``LEVEL_REWARD_SOURCES``) or were not kept. ``rewards``: [[step, reward], ...] (the
+    steps whose reward was not 0); frame k shows the world after step k, or after step k - 1 with a reset frame."""
+    if level is None or cut is None or cut >= frames:
+        return level
+    if source not in LEVEL_REWARD_SOURCES or rewards is None:
+        return None
+    shown = cut - (1 if reset_frame else 0)  # steps whose result is on screen in the first ``cut`` frames
+    return int(round(level - sum(float(r) for step, r in rewards if int(step) >= shown)))
 
 
 def _plural(n: int, word: str) -> str:

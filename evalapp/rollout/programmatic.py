@@ -15,6 +15,7 @@ from typing import Optional
 
 import numpy as np
 
+from ..arena.lengths import level_at
 from ..ratings.agreement import cohens_kappa, raw_agreement
 from ..ratings.leaderboard import build_leaderboard
 from ..store.db import Database
@@ -77,7 +78,11 @@ def human_agreement(db: Database, group: Optional[str] = None) -> dict:
     raw = share of judgments with the same answer (left / right / tie); kappa = Cohen's kappa of the two;
     decisive = share of judgments where the levels differ that picked the higher-level video.
     """
-    rows = judged_levels(db, group)
+    rows = []
+    for j in judged_levels(db, group):  # a trimmed pair is compared at the levels its served frames show
+        lv, rv = (level_at(side[1], side[0], j.cut, *side[2:]) for side in (j.left, j.right))
+        if lv is not None and rv is not None:
+            rows.append((j.outcome, lv, rv))
     human = np.array([LABELS[o] for o, _, _ in rows], np.int64)
     prog = np.array([0 if lv > rv else 2 if lv < rv else 1 for _, lv, rv in rows], np.int64)
     out = {"judgments": len(rows), "raw": None, "kappa": None, "decisive": None, "decisive_n": 0}

@@ -5,14 +5,14 @@ programmatic leaderboard compares. The files themselves are ``evalapp.rollout.vi
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Sequence
+from typing import NamedTuple, Optional, Sequence
 
 from sqlalchemy import func, or_, select
 from sqlalchemy.orm import aliased
 
 from .catalog import get_or_create_agent
 from .db import Database
-from .models import Agent, Assignment, Judgment, Task, Video
+from .models import Agent, Assignment, Judgment, Task, Video, VideoActions
 from .trajectory import Trajectory
 from .video_actions import put_actions
 
@@ -113,15 +113,30 @@ def level_videos(db: Database, group: Optional[str] = None) -> list[tuple]:
         return [tuple(r) for r in s.execute(q)]
 
 
-def judged_levels(db: Database, group: Optional[str] = None) -> list[tuple[str, int, int]]:
-    """(outcome "left" | "tie" | "right", left video's level, right video's level) of every judgment whose two
-    videos both have a level, in judgment order."""
+class JudgedLevels(NamedTuple):
+    """A judgment whose two videos both have a level: its outcome ("left" | "tie" | "right"), the length the pair
+    was served at (``cut``; None: each as stored), and per side the video's frames, final level and what its
+    stored steps say (source, reset frame, [[step, reward], ...]; None where no steps are stored)."""
+
+    outcome: str
+    cut: Optional[int]
+    left: tuple[int, int, Optional[str], bool, Optional[list]]
+    right: tuple[int, int, Optional[str], bool, Optional[list]]
+
+
+def judged_levels(db: Database, group: Optional[str] = None) -> list[JudgedLevels]:
+    """Every judgment whose two videos both have a level, in judgment order."""
     lv, rv = aliased(Video), aliased(Video)
-    q = (select(Judgment.outcome, lv.level, rv.level).join(Assignment, Judgment.assignment_id == Assignment.id)
+    la, ra = aliased(VideoActions), aliased(VideoActions)
+    q = (select(Judgment.outcome, Assignment.frames, lv.frames, lv.level, la.source, la.reset_frame, la.rewards,
+                rv.frames, rv.level, ra.source, ra.reset_frame, ra.rewards)
+         .join(Assignment, Judgment.assignment_id == Assignment.id)
          .join(lv, Assignment.left_video_id == lv.id).join(rv, Assignment.right_video_id == rv.id)
+         .outerjoin(la, la.video_id == lv.id).outerjoin(ra, ra.video_id == rv.id)
          .join(Task, Assignment.task_id == Task.id)
          .where(lv.level.is_not(None), rv.level.is_not(None)).order_by(Judgment.id))
     if group is not None:
         q = q.where(Task.group == group)
     with db.session() as s:
-        return [tuple(r) for r in s.execute(q)]
+        return [JudgedLevels(r[0], r[1], (r[2], r[3], r[4], bool(r[5]), r[6]), (r[7], r[8], r[9], bool(r[10]), r[11]))
+                for r in s.execute(q)]
