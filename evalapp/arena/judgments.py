@@ -52,17 +52,23 @@ class TooLateToUndo(JudgingError, errors.Conflict):
     """The vote is older than the undo window, or there is no vote to undo."""
 
 
+def _own_row(conn: Any, assignment_id: int, annotator_id: int) -> Any:
+    """The assignment's row as judging reads it (``sql.submit_row``), when it exists and is this annotator's."""
+    row = sql.submit_row(conn, assignment_id)
+    if row is None:
+        raise NoAssignment(f"there is no assignment {assignment_id}")
+    if row.annotator_id != annotator_id:
+        raise NotYours(f"assignment {assignment_id} was served to another annotator")
+    return row
+
+
 def undo_judgment(db: Database, annotator_id: int, assignment_id: int, ttl_s: float = 1800.0) -> dict[str, Any]:
     """Take back the annotator's vote on ``assignment_id`` within :data:`UNDO_S` of casting it: the judgment is
     deleted and the assignment stays open (for ``ttl_s`` more), so the next vote on it is the one stored. Never two
     judgments of one pair: the export shows the final answer. Returns ``{"assignment", "undone", "done"}``."""
     now = utcnow()
     with sql.writer(db, serial=False) as conn:
-        row = sql.submit_row(conn, assignment_id)
-        if row is None:
-            raise NoAssignment(f"there is no assignment {assignment_id}")
-        if row.annotator_id != annotator_id:
-            raise NotYours(f"assignment {assignment_id} was served to another annotator")
+        row = _own_row(conn, assignment_id, annotator_id)
         if row.judgment is None:
             raise TooLateToUndo(f"assignment {assignment_id} has no vote to undo")
         age = (now - as_utc(row.judgment.created_at)).total_seconds()
@@ -150,11 +156,7 @@ def submit_judgment(db: Database, annotator_id: int, assignment_id: int, outcome
         # On PostgreSQL the study's judging lock instead of the global write lock (evalapp.store.judging.lock_study):
         # what is checked and written here is the study's. A retry racing this one loses on the unique assignment_id.
         with sql.writer(db, serial=False) as conn:
-            row = sql.submit_row(conn, assignment_id)
-            if row is None:
-                raise NoAssignment(f"there is no assignment {assignment_id}")
-            if row.annotator_id != annotator_id:
-                raise NotYours(f"assignment {assignment_id} was served to another annotator")
+            row = _own_row(conn, assignment_id, annotator_id)
             if row.judgment is not None:
                 return dict(judgment_view(row.judgment), done=sql.count_done(conn, annotator_id, row.study_id)), False
             sql.lock_study(conn, row.study_id, "judging")  # before the quota and cap are counted

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import time
+from pathlib import Path
 from typing import Any, Optional
 
 from flask import Blueprint, Response, abort, current_app, redirect, render_template, request, send_file, url_for
@@ -107,27 +108,29 @@ def videos() -> ResponseReturnValue:
     return render_template("admin/videos.html", listing=listing, agents=overview["agents"], tasks=overview["tasks"])
 
 
-@bp.get("/admin/videos/<int:video_id>.mp4")
-@admin_required
-def stored_video(video_id: int) -> ResponseReturnValue:
-    """A stored video as it is (the admin's player on /admin/videos; names nothing an admin does not see there)."""
+def _stored_path(video_id: int) -> Path:
+    """The stored file of video ``video_id`` (404 when there is none)."""
     from ..arena.videos import stored_video_path
 
     path = stored_video_path(get_db(), video_id, current_app.config["VIDEO_DIR"])
     if path is None:
         abort(404, description=f"no stored video {video_id}")
-    return send_file(path, mimetype="video/mp4", conditional=True, max_age=3600)
+    return path
+
+
+@bp.get("/admin/videos/<int:video_id>.mp4")
+@admin_required
+def stored_video(video_id: int) -> ResponseReturnValue:
+    """A stored video as it is (the admin's player on /admin/videos; names nothing an admin does not see there)."""
+    return send_file(_stored_path(video_id), mimetype="video/mp4", conditional=True, max_age=3600)
 
 
 @bp.get("/admin/videos/<int:video_id>.jpg")
 @admin_required
 def video_poster(video_id: int) -> ResponseReturnValue:
-    from ..arena.videos import stored_video_path
     from ..store.posters import poster_jpeg
 
-    path = stored_video_path(get_db(), video_id, current_app.config["VIDEO_DIR"])
-    if path is None:
-        abort(404, description=f"no stored video {video_id}")
+    path = _stored_path(video_id)
     try:
         still = poster_jpeg(path)
     except ValueError:  # a stored file that does not decode: no still to show, the page stays up
