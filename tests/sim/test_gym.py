@@ -36,7 +36,9 @@ def test_check_env_passes_and_a_few_steps_stay_in_the_spaces(task):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         check_env(env.unwrapped)
-    others = [str(w.message) for w in caught if CAMERA_ADVICE not in str(w.message)]
+    # ResourceWarnings are the garbage collector's about files of earlier tests, not check_env's findings
+    others = [str(w.message) for w in caught
+              if CAMERA_ADVICE not in str(w.message) and not issubclass(w.category, ResourceWarning)]
     assert not others, others
     obs, info = env.reset(seed=5)
     assert obs in env.observation_space and info["level"] == 0 and info["task"] == task
