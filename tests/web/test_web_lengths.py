@@ -55,6 +55,9 @@ def _serve_all(arena, token, tmp_path, fetch=True):
     raise AssertionError("the study never ran out of pairs")
 
 
+# sqlite_only: what is checked is which pairs are served and the files' pictures (the SQL is the same queries
+# the other tests here run on both backends); each run decodes dozens of videos
+@pytest.mark.sqlite_only
 def test_nine_videos_of_41_to_120_frames_are_all_served_padded(empty_arena, tmp_path):
     _import_nine(empty_arena, tmp_path / "in")
     _, token = empty_arena.annotator("ann")
@@ -84,6 +87,9 @@ def test_nine_videos_of_41_to_120_frames_are_all_served_padded(empty_arena, tmp_
     assert np.abs(pics[-1].astype(int) - pics[-2].astype(int)).mean() < 2  # held, not moving
 
 
+# sqlite_only: what is checked is which pairs are served and the files' pictures (the SQL is the same queries
+# the other tests here run on both backends); each run decodes dozens of videos
+@pytest.mark.sqlite_only
 def test_trim_serves_both_at_the_shorter_length(empty_arena, tmp_path):
     _import_nine(empty_arena, tmp_path / "in")
     empty_arena.set_study(length_rules={"*": "trim"})
