@@ -9,15 +9,12 @@ from sqlalchemy import func, select
 
 from evalapp.arena.studies import create_study
 from evalapp.store.models import Assignment, Judgment, Participant
-from tests.helpers.browser import SIZES, chromium, served_arena, shoot
+from tests.helpers.browser import PAIR_SERVED, SIZES, chromium, served_arena, shoot
 
 pytestmark = pytest.mark.browser
 
 NO_SIDEWAYS = "() => document.documentElement.scrollWidth <= window.innerWidth"
 
-# /judge has served a pair. typeof first: right after a click that navigates, the new page's script may not have run
-# yet, and a predicate that throws (judgeState undefined) makes wait_for_function fail instead of polling again.
-PAIR_SERVED = "() => typeof window.judgeState === 'function' && window.judgeState().assignment !== null"
 
 
 @pytest.fixture

@@ -12,11 +12,10 @@ import pytest
 from sqlalchemy import func, select
 
 from evalapp.store.models import Judgment
-from tests.helpers.browser import SIZES, chromium, served_arena, shoot, signed_in_page
+from tests.helpers.browser import PAIR_SERVED, SIZES, chromium, served_arena, shoot, signed_in_page
 
 pytestmark = pytest.mark.browser
 
-PAIR_SERVED = "() => typeof window.judgeState === 'function' && window.judgeState().assignment !== null"
 
 
 @pytest.fixture

@@ -19,6 +19,11 @@ AUTOPLAY = "--autoplay-policy=no-user-gesture-required"  # videos start without 
 SIZES = {"desktop": (1280, 720), "phone": (390, 844)}  # the two sizes every changed page is looked at
 
 
+# /judge has served a pair. typeof first: right after a click that navigates, the new page's script may not have run
+# yet, and a predicate that throws (judgeState undefined) makes wait_for_function fail instead of polling again.
+PAIR_SERVED = "() => typeof window.judgeState === 'function' && window.judgeState().assignment !== null"
+
+
 def chromium_executable() -> str:
     exe = shutil.which("chromium")
     if not exe:
