@@ -26,7 +26,7 @@ from .raycast import ray_block, ray_entity
 from .spawner import Spawner
 from .view import View
 from .vitals import Vitals
-from .worldgen import generate
+from .generate import generate
 
 if TYPE_CHECKING:
     from .entities import Entity, ItemEntity, Mob

@@ -1,6 +1,6 @@
 """Deterministic biome generation from a seed.
 
-Each task asks for the biome the player spawns in; ``generate(biome, seed)`` builds a whole
+Each task asks for the biome the player spawns in; ``generate(biome, seed)`` (evalapp/sim/generate.py) builds a whole
 wrapped world around that biome with the landmark the task needs (trees, the sea, a climbable
 mountain, a deep cave, a village house with a door) placed in front of the spawn point.
 ``forest_edge`` is the shared start of many tasks at once (evalapp/sim/tasks/shared.py): an open
@@ -13,12 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..suggest import did_you_mean
 from .blocks import BLOCKS as B
-from .world import SEA_LEVEL, SIZE_XZ, SIZE_Y, World
-
-BIOMES = ("plains", "forest", "sea", "stone_shore", "cave", "village", "flat", "forest_edge", "coast", "highlands")
-
+from .world import SEA_LEVEL, World
 
 def periodic_noise(rng: np.random.Generator, size: int, cell: int) -> np.ndarray:
     """Smooth value noise in [0, 1) on a size x size torus with feature size ``cell``."""
@@ -106,25 +102,6 @@ def _jittered(rng: np.random.Generator, size: int, spacing: int, p: float,
 
 def _terrain(rng: np.random.Generator, size: int, base: float, amp1: float, amp2: float) -> np.ndarray:
     return (base + amp1 * periodic_noise(rng, size, 64) + amp2 * periodic_noise(rng, size, 16)).astype(int)
-
-
-def generate(biome: str, seed: int, size_xz: int = SIZE_XZ, size_y: int = SIZE_Y) -> World:
-    """Build the world for ``biome`` from ``seed``. The player spawns near the centre, facing the landmark."""
-    if biome not in BIOMES:
-        raise ValueError(f"unknown biome {biome!r}{did_you_mean(biome, BIOMES)} (choose one of {', '.join(BIOMES)})")
-    rng = np.random.default_rng([int(seed), BIOMES.index(biome)])
-    w = World(size_xz, size_y)
-    w.biome = biome
-    c = size_xz // 2
-    from . import worldgen_groups
-    gen = {"plains": _plains, "forest": _forest, "sea": _sea, "stone_shore": _stone_shore,
-           "cave": _cave, "village": _village, "flat": _flat, "forest_edge": _forest_edge,
-           "coast": worldgen_groups.coast, "highlands": worldgen_groups.highlands}[biome]
-    gen(w, rng, c)
-    w.recompute_heightmap()
-    w.recompute_max_y()
-    w.changes.clear()
-    return w
 
 
 def _full(w: World, name: str) -> np.ndarray:
@@ -355,3 +332,8 @@ def _forest_edge(w: World, rng: np.random.Generator, c: int) -> None:
     w.landmarks["sand"] = (c - 9, c + 7)
     w.landmarks["stone"] = (c - 8, c - 6)
     _set_spawn(w, c, c, 0.0)
+
+
+# the tasks' own biomes, by name (evalapp/sim/generate.py joins them with the group starts')
+BUILDERS = {"plains": _plains, "forest": _forest, "sea": _sea, "stone_shore": _stone_shore, "cave": _cave,
+            "village": _village, "flat": _flat, "forest_edge": _forest_edge}

@@ -62,3 +62,6 @@ def highlands(w: World, rng: np.random.Generator, c: int) -> None:
     _level_site(w, hx - 5, hx + 5, hz - 8, hz + 7, g)
     build_house(w, hx, hz, g)
     _set_spawn(w, c, sz, 90.0)          # facing -x, along the coast
+
+
+BUILDERS = {"coast": coast, "highlands": highlands}
