@@ -150,7 +150,7 @@ def export(src: Path, dst: Path, dtype: str, with_prior: bool) -> None:
 @click.option("--threads", default=2, show_default=True, type=click.IntRange(min=1), help="torch CPU threads.")
 def goal_probe_cmd(data: Path, checkpoints: tuple[str, ...], threads: int) -> None:
     """Does the goal carry the task? BC loss by step of the episode with each segment's own goal, another
-    episode's of the same task and another task's (groot/goal_probe.py); one JSON line per checkpoint.
+    episode's of the same task and another task's (groot/experiments/goal_probe.py); one JSON line per checkpoint.
 
     \b
     Example:
@@ -161,7 +161,7 @@ def goal_probe_cmd(data: Path, checkpoints: tuple[str, ...], threads: int) -> No
 
     from .agent import checkpoint_path
     from .data import EpisodeFormatError
-    from .goal_probe import goal_probe
+    from .experiments.goal_probe import goal_probe
     from .train import CheckpointError, load_checkpoint
 
     torch.set_num_threads(threads)

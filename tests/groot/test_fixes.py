@@ -269,7 +269,7 @@ def test_lever_probe_runs_and_sees_the_zero_gradient_of_zero_gates(tmp_path):
     import json
 
     from groot.data import make_synthetic_episodes
-    from groot.levers import SETTINGS, TINY, run_setting
+    from groot.experiments.levers import SETTINGS, TINY, run_setting
 
     root = make_synthetic_episodes(tmp_path / "eps", n_episodes=6, length=40, size=32)
     for ep in sorted(root.iterdir()):
@@ -290,7 +290,7 @@ def test_lever_probe_of_a_checkpoint(trained_ckpt, synthetic_data, tmp_path):
     import json
     import shutil
 
-    from groot.levers import probe_checkpoint
+    from groot.experiments.levers import probe_checkpoint
 
     data = tmp_path / "eps"
     shutil.copytree(synthetic_data, data)
@@ -330,7 +330,7 @@ def test_goal_from_another_episode_of_the_task(tmp_path, tiny_overrides):
 
 
 def test_posterior_noise_reads_the_posterior_sigma(tiny_config):
-    from groot.levers import posterior_noise
+    from groot.experiments.levers import posterior_noise
 
     rng = np.random.default_rng(0)
     side = tiny_config.image_size  # two dark and two bright references: their means lie far apart

@@ -1,4 +1,4 @@
-"""groot.goal_probe: the BC loss by step under a segment's own goal, another same-task episode's and another task's."""
+"""groot.experiments.goal_probe: the BC loss by step under a segment's own goal, another same-task episode's and another task's."""
 from __future__ import annotations
 
 import math
@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from groot.data import make_synthetic_episodes
-from groot.goal_probe import goal_probe, task_of
+from groot.experiments.goal_probe import goal_probe, task_of
 from groot.model import Groot
 
 

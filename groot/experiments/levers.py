@@ -40,10 +40,10 @@ import numpy as np
 import torch
 from torch.nn import functional as F
 
-from .config import GrootConfig
-from .data import EpisodeDataset, active_frames, resize_frames
-from .model import Groot
-from .train import TrainArgs, kl_weight_at, loss_terms, lr_at, make_optimizer, partners, segment_tasks
+from ..config import GrootConfig
+from ..data import EpisodeDataset, active_frames, resize_frames
+from ..model import Groot
+from ..train import TrainArgs, kl_weight_at, loss_terms, lr_at, make_optimizer, partners, segment_tasks
 
 TINY = GrootConfig(image_size=32, backbone="impala", cnn_widths=(16, 32, 32), cnn_stem=4, d_model=64, n_heads=4,
                    mlp_ratio=2, n_pool_layers=1, n_encoder_layers=2, n_slots=1, max_video_len=64,
@@ -229,7 +229,7 @@ def run_setting(name: str, data: Path, steps: int, batch: int, probe_every: int,
 
 def probe_checkpoint(path: Union[str, Path], data: Path, n_segments: int = 32, seed: int = 0) -> dict:
     """The end-of-run goal metrics (sep, nc_acc, tv, bc_gain, per_task) of a saved checkpoint on ``data``."""
-    from .train import load_checkpoint
+    from ..train import load_checkpoint
 
     model, ckpt = load_checkpoint(path)
     cfg = model.config

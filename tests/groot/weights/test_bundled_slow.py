@@ -1,4 +1,4 @@
-"""Slow (``pytest -m slow tests/groot_weights``, ~10 s on a quiet 2-core machine): the bundled checkpoint records how it
+"""Slow (``pytest -m slow tests/groot/weights``, ~10 s on a quiet 2-core machine): the bundled checkpoint records how it
 was trained, predicts fresh expert episodes far better than an untrained model of its own config that the test
 builds, and plays in the world through the rollout registry's default GROOT agent."""
 from __future__ import annotations

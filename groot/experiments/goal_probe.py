@@ -22,8 +22,8 @@ import numpy as np
 import torch
 from torch.nn import functional as F
 
-from .data import EpisodeDataset
-from .model import Groot
+from ..data import EpisodeDataset
+from ..model import Groot
 
 # step ranges within the episode's first segment; step 0 alone is the first choice (in the shared start: which
 # tool to take, the one decision the frames cannot make)
