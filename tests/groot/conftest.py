@@ -1,4 +1,5 @@
-"""Fixtures for the GROOT tests: tiny configs (seconds on 2 cores), one torch thread."""
+"""Fixtures for the GROOT tests: tiny configs (seconds on 2 cores), the bundled checkpoint, one torch thread (the
+machine is shared)."""
 from __future__ import annotations
 
 import pytest
@@ -74,3 +75,12 @@ def trained_ckpt(synthetic_data, tmp_path_factory):
     summary = train(TrainArgs(data=str(synthetic_data), out=str(out), steps=120, batch_size=4, lr=3e-3, warmup=10,
                               log_every=1000, config_overrides=TINY_OVERRIDES), log=lambda s: None)
     return out, summary
+
+
+@pytest.fixture(scope="module")
+def bundled_path():
+    from evalapp.rollout.agents import bundled_groot_checkpoint
+
+    path = bundled_groot_checkpoint()
+    assert path.is_file(), f"the bundled checkpoint is missing: {path} (see groot/weights/README.md)"
+    return path
