@@ -24,7 +24,7 @@ def untrained_checkpoint(folder: Path) -> Path:
 
     from groot.config import get_preset
     from groot.model import Groot
-    from groot.train import save_checkpoint
+    from groot.checkpoint import save_checkpoint
 
     torch.manual_seed(0)
     return save_checkpoint(folder / "groot_small_untrained.pt", Groot(get_preset("small")), include_prior=False)

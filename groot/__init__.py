@@ -27,7 +27,7 @@ def __getattr__(name: str):
 
         return getattr(config, name)
     if name == "load_checkpoint":
-        from .train import load_checkpoint
+        from .checkpoint import load_checkpoint
 
         return load_checkpoint
     raise AttributeError(f"module 'groot' has no attribute {name!r}")

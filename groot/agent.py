@@ -28,26 +28,15 @@ import torch
 from torch.nn import functional as F
 
 from . import actions as A
-from .data import active_frames, resize_frames
+from .checkpoint import checkpoint_path, load_checkpoint
+from .frames import active_frames, resize_frames
 from .model import Groot
-from .train import load_checkpoint
 
 VideoLike = Union[np.ndarray, Sequence[np.ndarray]]
 # one MineRL action list per reference video (a list of lists for B videos)
 ActionsLike = Union[Sequence[dict], Sequence[Sequence[dict]]]
 # {"pov": HxWx3 uint8} for one episode, or a list of B such dicts (or bare HxWx3 frames)
 ObsLike = Union[dict, Sequence[Union[dict, np.ndarray]]]
-# the trained small-preset checkpoints shipped with the package (how each was made: groot/weights/README.md)
-WEIGHTS = Path(__file__).resolve().parent / "weights"
-BUNDLED = WEIGHTS / "groot-small-skillforge.pt"
-BUNDLED_FILES = {"bundled": BUNDLED,                                         # GROOT
-                 "bundled:vpt-bc": WEIGHTS / "vpt-bc-small-skillforge.pt",   # VPT(bc), conditioning "none"
-                 "bundled:steve1-visual": WEIGHTS / "steve1-visual-small-skillforge.pt"}  # "last_frames"
-
-
-def checkpoint_path(ckpt: Union[str, Path]) -> Path:
-    """A checkpoint path; the names of ``BUNDLED_FILES`` ("bundled", "bundled:vpt-bc", ...) give the shipped ones."""
-    return BUNDLED_FILES.get(str(ckpt), Path(ckpt))
 
 
 def combine_logits(logp_goal: torch.Tensor, logp_bias: Optional[torch.Tensor], cond_scale: float) -> torch.Tensor:
@@ -103,7 +92,7 @@ class GrootAgent:
     def _encode(self, video: VideoLike, batch_size: Optional[int],
                 actions: Optional[ActionsLike] = None) -> torch.Tensor:
         """One video (T, H, W, 3) -> its goal repeated batch_size times; a list of B videos -> B goals (B, N, d).
-        Idle frames are dropped first, as training drops null-action steps (``groot.data.active_frames``; with the
+        Idle frames are dropped first, as training drops null-action steps (``groot.frames.active_frames``; with the
         video's ``actions`` the rule is exactly training's)."""
         single = isinstance(video, np.ndarray) and video.ndim == 4
         videos = [video] if single else list(video)

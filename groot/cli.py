@@ -89,10 +89,10 @@ def train(data: Path, preset: str, out: Path, steps: int, batch_size: int, accum
     """
     import torch
 
-    from .agent import checkpoint_path
+    from .checkpoint import CheckpointError, checkpoint_path
     from .config import get_preset
     from .data import EpisodeFormatError
-    from .train import CheckpointError, TrainArgs, train as run_train
+    from .train import TrainArgs, train as run_train
 
     if threads:
         torch.set_num_threads(threads)
@@ -133,7 +133,7 @@ def export(src: Path, dst: Path, dtype: str, with_prior: bool) -> None:
     Example:
       groot export groot_small.pt groot/assets/groot_small.pt --dtype bfloat16
     """
-    from .train import CheckpointError, export as run_export
+    from .checkpoint import CheckpointError, export as run_export
 
     try:
         path = run_export(src, dst, dtype, include_prior=with_prior)
@@ -159,10 +159,9 @@ def goal_probe_cmd(data: Path, checkpoints: tuple[str, ...], threads: int) -> No
     """
     import torch
 
-    from .agent import checkpoint_path
+    from .checkpoint import CheckpointError, checkpoint_path, load_checkpoint
     from .data import EpisodeFormatError
     from .experiments.goal_probe import goal_probe
-    from .train import CheckpointError, load_checkpoint
 
     torch.set_num_threads(threads)
     for name in checkpoints:

@@ -414,7 +414,7 @@ class Groot(nn.Module):
         B, T, H, W, _ = frames.shape
         size = self.config.image_size
         if (H, W) != (size, size):
-            raise ValueError(f"frames are {H}x{W}, this model takes {size}x{size} (resize with groot.data.resize)")
+            raise ValueError(f"frames are {H}x{W}, this model takes {size}x{size} (resize with groot.frames.resize_frames)")
         img = frames.reshape(B * T, H, W, 3).permute(0, 3, 1, 2)
         img = img.float() / 255.0 if img.dtype == torch.uint8 else img.float()
         return self.pool(self.backbone(img)).view(B, T, -1)
@@ -444,7 +444,7 @@ class Groot(nn.Module):
     def encode_video(self, frames: torch.Tensor) -> torch.Tensor:
         """Reference video(s) (B, T, H, W, 3) -> goal embeddings (B, N, d) = mu of q (the paper: mean at inference).
         Only ``goal_window`` is used (GROOT: the first 128 frames; STEVE-1(visual): the last 16). The frames should
-        be those training would keep (idle ones dropped: ``groot.data.active_frames``); ``GrootAgent`` does that
+        be those training would keep (idle ones dropped: ``groot.frames.active_frames``); ``GrootAgent`` does that
         before it calls this."""
         return self.goal_distribution(frames)[0]
 

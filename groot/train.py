@@ -1,5 +1,5 @@
 """Training: behaviour cloning under a KL constraint (paper eq. 3), AdamW with warm-up, gradient accumulation,
-bf16 autocast where the device has it, resumable, self-describing checkpoints.
+bf16 autocast where the device has it, resumable (checkpoints: groot/checkpoint.py).
 
     from groot.train import TrainArgs, train
     train(TrainArgs(data="DATA", out="ckpt.pt", preset="small", steps=2000))
@@ -7,17 +7,11 @@ bf16 autocast where the device has it, resumable, self-describing checkpoints.
 The twins train on the same data with ``config_overrides={"conditioning": "none"}`` (VPT(bc): plain BC) or
 ``{"conditioning": "last_frames"}`` (STEVE-1(visual): BC on hindsight-relabelled goals, ``EpisodeDataset.goal_batch``);
 ``init`` starts a fresh run from another checkpoint's matching tensors (a twin from a GROOT's trunk and heads).
-
-Checkpoint (``torch.save`` dict, loaded with ``weights_only=True``):
-    format "groot-checkpoint", version, action_space (groot.actions.ACTION_SPACE_VERSION), config (GrootConfig as a
-    dict), weights_dtype, model (state dict), and for resuming: step, train_args, optimizer, rng.
 """
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,20 +20,12 @@ from typing import TYPE_CHECKING, Callable, Optional, Sequence, Union
 import numpy as np
 import torch
 
-from . import actions as A
-from .config import GrootConfig, get_preset
+from .checkpoint import CheckpointError, load_checkpoint, read_checkpoint, save_checkpoint
+from .config import get_preset
 from .model import Groot, bc_term, gaussian_kl, sample_goal
 
 if TYPE_CHECKING:  # for annotations only: train() imports groot.data where it uses it
     from .data import EpisodeDataset
-
-CHECKPOINT_FORMAT = "groot-checkpoint"
-CHECKPOINT_VERSION = 1
-
-
-class CheckpointError(ValueError):
-    """A file that is not a usable GROOT checkpoint (the message names the file and the problem)."""
-
 
 @dataclass
 class TrainArgs:
@@ -149,75 +135,6 @@ def make_optimizer(model: Groot, args: TrainArgs) -> torch.optim.AdamW:
                               {"params": no_decay, "weight_decay": 0.0}], lr=args.lr, betas=(0.9, 0.95))
 
 
-# ------------------------------------------------------------------------------------------ checkpoints
-_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16, "float16": torch.float16}
-
-
-def save_checkpoint(path: Union[str, Path], model: Groot, weights_dtype: str = "float32", step: int = 0,
-                    optimizer: Optional[torch.optim.Optimizer] = None, train_args: Optional[TrainArgs] = None, extra: Optional[dict] = None,
-                    include_prior: bool = True) -> Path:
-    """Write a self-describing checkpoint atomically (tmp file + rename, so a crash never leaves half a file).
-
-    ``include_prior=False`` drops the prior encoder (used only by the training loss): an inference checkpoint.
-    """
-    if weights_dtype not in _DTYPES:
-        raise ValueError(f"weights_dtype {weights_dtype!r}: choose from {', '.join(_DTYPES)}")
-    state = {k: (v.to(_DTYPES[weights_dtype]) if v.is_floating_point() else v)
-             for k, v in model.state_dict().items() if include_prior or not k.startswith("prior.")}
-    ckpt = {
-        "format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION, "action_space": A.ACTION_SPACE_VERSION,
-        "n_buttons": A.N_BUTTONS, "n_camera": A.N_CAMERA, "config": model.config.to_dict(),
-        "weights_dtype": weights_dtype, "has_prior": include_prior and model.prior is not None, "model": state, "step": step,
-        "params": model.num_params(),
-    }
-    if optimizer is not None:
-        ckpt["optimizer"] = optimizer.state_dict()
-        ckpt["rng"] = torch.get_rng_state()
-    if train_args is not None:
-        ckpt["train_args"] = dataclasses.asdict(train_args)
-    if extra:
-        ckpt.update(extra)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(ckpt, tmp)
-    os.replace(tmp, path)
-    return path
-
-
-def read_checkpoint(path: Union[str, Path], map_location: Union[str, torch.device] = "cpu") -> dict:
-    path = Path(path)
-    if not path.is_file():
-        raise CheckpointError(f"{path}: no such checkpoint file")
-    try:
-        ckpt = torch.load(path, map_location=map_location, weights_only=True)
-    except Exception as exc:  # torch raises many types for a corrupt / foreign file
-        raise CheckpointError(f"{path}: not a readable torch checkpoint ({type(exc).__name__}: {exc})") from exc
-    if not isinstance(ckpt, dict) or ckpt.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(f"{path}: not a GROOT checkpoint (no format={CHECKPOINT_FORMAT!r})")
-    if ckpt.get("action_space") != A.ACTION_SPACE_VERSION:
-        raise CheckpointError(f"{path}: action space {ckpt.get('action_space')!r}, this code speaks "
-                              f"{A.ACTION_SPACE_VERSION!r}")
-    if ckpt.get("version", 0) > CHECKPOINT_VERSION:
-        raise CheckpointError(f"{path}: checkpoint version {ckpt['version']} is newer than this code "
-                              f"({CHECKPOINT_VERSION})")
-    return ckpt
-
-
-def load_checkpoint(path: Union[str, Path],
-                    map_location: Union[str, torch.device] = "cpu") -> tuple[Groot, dict]:
-    """-> (model in fp32, eval mode, on map_location; the raw checkpoint dict)."""
-    ckpt = read_checkpoint(path, map_location)
-    model = Groot(GrootConfig.from_dict(ckpt["config"]))
-    state = {k: v.float() if v.is_floating_point() else v for k, v in ckpt["model"].items()}
-    missing, unexpected = model.load_state_dict(state, strict=False)
-    missing = [k for k in missing if not (k.startswith("prior.") and not ckpt.get("has_prior", True))]
-    if missing or unexpected:
-        raise CheckpointError(f"{path}: weights do not match the config (missing {missing[:3]}, "
-                              f"unexpected {unexpected[:3]})")
-    return model.to(map_location).eval(), ckpt
-
-
 def init_from(model: Groot, path: Union[str, Path], skip: Sequence[str] = ()) -> dict:
     """Copy into ``model`` every tensor of checkpoint ``path`` whose name and shape match, except names containing a
     ``skip`` substring. Returns {"copied": n, "fresh": [names kept at their init], "dropped": [source names not
@@ -308,7 +225,7 @@ def train(args: TrainArgs, log: Callable[[str], None] = print,
     start_step, optimizer_state = 0, None
     if args.resume and out.is_file():
         model, ckpt = load_checkpoint(out, map_location=device)
-        if model.config.conditioning == "video" and not ckpt.get("has_prior", True):
+        if model.config.conditioning == "video" and not ckpt["has_prior"]:
             raise CheckpointError(f"{out}: an inference checkpoint (no prior encoder) cannot be resumed")
         start_step, optimizer_state = int(ckpt.get("step", 0)), ckpt.get("optimizer")
         if "rng" in ckpt:
@@ -390,10 +307,3 @@ def train(args: TrainArgs, log: Callable[[str], None] = print,
     return {"step": final_step, "loss": last.get("loss"), "bc": last.get("bc"), "kl": last.get("kl"),
             "history": history, "model": model}
 
-
-def export(src: Union[str, Path], dst: Union[str, Path], weights_dtype: str = "bfloat16",
-           include_prior: bool = False) -> Path:
-    """Slim inference checkpoint: weights in ``weights_dtype``, no optimizer, no prior encoder by default."""
-    model, ckpt = load_checkpoint(src)
-    return save_checkpoint(dst, model, weights_dtype, int(ckpt.get("step", 0)), include_prior=include_prior,
-                           extra={"exported_from": Path(src).name})

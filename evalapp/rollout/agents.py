@@ -77,9 +77,9 @@ def _check_random(out: dict, say: Callable[[str], "AgentError"], base_dir: Optio
 
 def _groot_sees_reference(settings: dict) -> bool:
     """A groot-kind checkpoint is given reference videos unless it is unconditioned (VPT(bc)); reads its config."""
-    from groot.train import read_checkpoint
+    from groot.checkpoint import read_checkpoint
 
-    return read_checkpoint(settings["checkpoint"])["config"].get("conditioning", "video") != "none"
+    return read_checkpoint(settings["checkpoint"])["config"]["conditioning"] != "none"
 
 
 def _cannot_script(tasks: Sequence[str]) -> Optional[str]:

@@ -389,7 +389,7 @@ def goal_space(spec: AgentSpec, refs: dict) -> dict:
 
 def compose(a: np.ndarray, b: np.ndarray, half: int = COMPOSE_HALF) -> np.ndarray:
     """A reference that shows task a then task b: the last ``half`` active frames of each, a first."""
-    from groot.data import active_frames
+    from groot.frames import active_frames
 
     return np.concatenate([active_frames(a)[-half:], active_frames(b)[-half:]])
 

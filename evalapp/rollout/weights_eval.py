@@ -113,7 +113,8 @@ def run_agent(kind: str, task: str, seeds: Sequence[int], steps: int, agent: Opt
 def ship_checkpoint(src: str | Path, dst: str | Path, record: dict, weights_dtype: str = "bfloat16") -> Path:
     """The bundled file from a training checkpoint: weights in bf16, prior kept (so it can be trained further),
     no optimizer; ``train_args`` and ``record`` (how it was made, its measured quality) stored inside."""
-    from groot.train import TrainArgs, load_checkpoint, save_checkpoint
+    from groot.checkpoint import load_checkpoint, save_checkpoint
+    from groot.train import TrainArgs
 
     model, ckpt = load_checkpoint(src)
     args = TrainArgs(**ckpt["train_args"]) if "train_args" in ckpt else None
@@ -173,7 +174,7 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
     p.add_argument("--out", default=None, help="write the JSON result here too")
     a = p.parse_args(argv)
     torch.set_num_threads(a.threads)
-    from groot.train import load_checkpoint
+    from groot.checkpoint import load_checkpoint
 
     from .agents import bundled_groot_checkpoint
 

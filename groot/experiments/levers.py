@@ -41,7 +41,8 @@ import torch
 from torch.nn import functional as F
 
 from ..config import GrootConfig
-from ..data import EpisodeDataset, active_frames, resize_frames
+from ..data import EpisodeDataset
+from ..frames import active_frames, resize_frames
 from ..model import Groot
 from ..train import TrainArgs, kl_weight_at, loss_terms, lr_at, make_optimizer, partners, segment_tasks
 
@@ -229,7 +230,7 @@ def run_setting(name: str, data: Path, steps: int, batch: int, probe_every: int,
 
 def probe_checkpoint(path: Union[str, Path], data: Path, n_segments: int = 32, seed: int = 0) -> dict:
     """The end-of-run goal metrics (sep, nc_acc, tv, bc_gain, per_task) of a saved checkpoint on ``data``."""
-    from ..train import load_checkpoint
+    from ..checkpoint import load_checkpoint
 
     model, ckpt = load_checkpoint(path)
     cfg = model.config

@@ -8,8 +8,9 @@ from torch.nn import functional as F
 
 from groot import actions as A
 from groot.agent import GrootAgent, combine_logits, gumbel_max
-from groot.data import EpisodeDataset, resize_frames
-from groot.train import load_checkpoint, save_checkpoint
+from groot.data import EpisodeDataset
+from groot.frames import resize_frames
+from groot.checkpoint import load_checkpoint, save_checkpoint
 
 
 def _video(seed, n=20, h=60, w=80):

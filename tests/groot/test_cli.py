@@ -7,7 +7,7 @@ import pytest
 from click.testing import CliRunner
 
 from groot.cli import main
-from groot.train import read_checkpoint
+from groot.checkpoint import read_checkpoint
 
 
 def test_train_and_export_on_the_documented_format(synthetic_data, tmp_path, monkeypatch):

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from groot import actions as A
-from groot.data import EpisodeDataset, EpisodeFormatError, make_synthetic_episodes, resize_frames, write_episode
+from groot.data import EpisodeDataset, EpisodeFormatError, make_synthetic_episodes, write_episode
+from groot.frames import resize_frames
 
 
 def test_segments_targets_and_previous_actions(tmp_path):

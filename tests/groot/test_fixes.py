@@ -13,10 +13,10 @@ from torch.nn import functional as F
 from groot import actions as A
 from groot.agent import GrootAgent, gumbel_max, gumbel_noise
 from groot.config import GrootConfig
-from groot.data import active_frames, resize_frames
+from groot.frames import active_frames, resize_frames
 from groot.model import Groot, bc_term
-from groot.train import (TrainArgs, decay_parameter_names, kl_weight_at, load_checkpoint, make_optimizer,
-                         save_checkpoint, step_weights)
+from groot.checkpoint import load_checkpoint, save_checkpoint
+from groot.train import TrainArgs, decay_parameter_names, kl_weight_at, make_optimizer, step_weights
 
 
 def _video(seed, n=20, h=32, w=32):

@@ -5,8 +5,8 @@ import torch
 import pytest
 
 from groot import actions as A
-from groot.train import (CheckpointError, TrainArgs, export, load_checkpoint, lr_at, read_checkpoint,
-                         save_checkpoint, train)
+from groot.checkpoint import CheckpointError, export, load_checkpoint, read_checkpoint, save_checkpoint
+from groot.train import TrainArgs, lr_at, train
 
 
 def test_small_model_overfits_a_tiny_data_set(trained_ckpt):

@@ -14,7 +14,8 @@ from groot import actions as A
 from groot.agent import GrootAgent
 from groot.data import EpisodeDataset
 from groot.model import Groot
-from groot.train import TrainArgs, init_from, load_checkpoint, read_checkpoint, save_checkpoint, train
+from groot.checkpoint import load_checkpoint, read_checkpoint, save_checkpoint
+from groot.train import TrainArgs, init_from, train
 
 
 def _video(seed, n=40, size=32):

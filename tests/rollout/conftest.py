@@ -24,7 +24,7 @@ def groot_checkpoint(tmp_path_factory):
 
     from groot.config import get_preset
     from groot.model import Groot
-    from groot.train import save_checkpoint
+    from groot.checkpoint import save_checkpoint
 
     torch.manual_seed(0)
     path = tmp_path_factory.mktemp("groot") / "groot_small_untrained.pt"

@@ -8,7 +8,7 @@ from groot import actions as A
 
 def test_bundled_checkpoint_is_the_small_preset_in_a_shippable_size(bundled_path):
     from groot.config import GrootConfig, get_preset
-    from groot.train import read_checkpoint
+    from groot.checkpoint import read_checkpoint
 
     ckpt = read_checkpoint(bundled_path)
     # the small preset with its gates opened at 1.0: the recipe that keeps the goal in use (docs/groot.md)
@@ -40,7 +40,8 @@ def test_bundled_agent_acts_with_valid_minerl_actions(bundled_path):
 
 
 def test_groot_agent_finds_the_bundled_checkpoint_by_name(bundled_path):
-    from groot.agent import BUNDLED, GrootAgent
+    from groot.agent import GrootAgent
+    from groot.checkpoint import BUNDLED
 
     assert BUNDLED == bundled_path.resolve()
     agent = GrootAgent.load("bundled")

@@ -10,7 +10,7 @@ pytestmark = pytest.mark.slow
 
 
 def test_bundled_checkpoint_records_its_training(bundled_path):
-    from groot.train import read_checkpoint
+    from groot.checkpoint import read_checkpoint
 
     ckpt = read_checkpoint(bundled_path)
     ta = ckpt["train_args"]
@@ -32,7 +32,7 @@ def test_bundled_predicts_fresh_expert_episodes_better_than_an_untrained_model_o
     from evalapp.rollout.weights_eval import heldout_bc
     from groot.config import GrootConfig
     from groot.model import Groot
-    from groot.train import load_checkpoint
+    from groot.checkpoint import load_checkpoint
 
     trained, ckpt = load_checkpoint(bundled_path)
     torch.manual_seed(0)

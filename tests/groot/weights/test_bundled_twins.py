@@ -38,7 +38,7 @@ def test_all_bundled_weights_fit_in_60_mb():
 def test_twin_checkpoint_describes_itself(name):
     from evalapp.rollout.agents import bundled_groot_checkpoint
     from groot.config import get_preset
-    from groot.train import read_checkpoint
+    from groot.checkpoint import read_checkpoint
 
     ckpt = read_checkpoint(bundled_groot_checkpoint(name))
     cfg = dict(ckpt["config"])
@@ -73,7 +73,8 @@ def test_twin_checkpoint_describes_itself(name):
 @pytest.mark.parametrize("name", list(TWINS))
 def test_twins_are_built_in_agents_that_act(name, tmp_path):
     from evalapp.rollout.agents import builtin_spec, bundled_groot_checkpoint
-    from groot.agent import BUNDLED_FILES, GrootAgent
+    from groot.agent import GrootAgent
+    from groot.checkpoint import BUNDLED_FILES
 
     spec = builtin_spec(name)
     assert spec.kind == "groot" and spec.settings["checkpoint"] == str(bundled_groot_checkpoint(name))
