@@ -9,9 +9,11 @@ Bottom-up:
   TransformerXLBlock .......... VPT-style recurrent block: clipped-causal attention over a memory of past K/V
   PolicyDecoder ............... M x (gated xattn -> Transformer-XL block), VPT recurrent interface
   PrevActionEmbedding, ActionHeads
-  Groot ....................... the whole agent: frames -> goal -> action logits, forward returns (output, loss);
-                                config.conditioning picks the agent: "video" GROOT, "none" VPT(bc) (no encoder,
-                                no cross-attention), "last_frames" STEVE-1(visual) (goal = the last 16 frames)
+  Groot ....................... the whole agent: reference -> goal, frames + goal -> action logits; VPT's recurrent
+                                interface ``forward(obs, goal, state) -> (logits, state)``. config.conditioning
+                                picks the agent: "video" GROOT, "none" VPT(bc) (no encoder, no cross-attention),
+                                "last_frames" STEVE-1(visual) (goal = the last 16 frames). The losses and their
+                                options are training's: groot/losses.py.
 
 Paper vs released code (CraftJarvis/GROOT, configs/policy/groot_eff_1x.yaml); docs/groot.md lists every departure:
   * gates: the paper inserts Flamingo *gated* cross-attention dense layers (tanh gates starting at 0); the released
@@ -20,8 +22,8 @@ Paper vs released code (CraftJarvis/GROOT, configs/policy/groot_eff_1x.yaml); do
   * spatial pooling: the paper's policy "reuses the visual embeddings extracted by the video encoder"
     (x^(0) = x), i.e. pooling is goal-independent and shared; the released code conditions pooling on the goal.
     Here: one goal-independent [sp] pooling shared by the encoders and the policy.
-  * prior: the paper's KL is a sum over tau of KL(q(g|s_0:T) || p(g|s_0:tau)); we estimate its mean with one
-    tau drawn uniformly per sequence (the released code draws tau in [T/2, T] only, and groot_eff_1x.yaml turns the
+  * prior: the paper's KL is a sum over tau of KL(q(g|s_0:T) || p(g|s_0:tau)); training (groot/losses.py)
+    estimates its mean with one tau drawn uniformly per sequence (the released code draws tau in [T/2, T] only, and groot_eff_1x.yaml turns the
     prior off: enable_aux_encoder False).
   * heads: NOT the released ones. Released: relu -> LayerNorm -> Linear (no bias, fan-in init) -> relu (VPT's
     FanInInitReLULayer with layer_norm) -> final LayerNorm -> pi head Linear (std 0.01) / temperature. Here:
@@ -155,39 +157,6 @@ class VideoEncoder(nn.Module):
             h = block(h, attn_mask=attn_mask)
         c = self.ln_f(h[:, T:])  # (B, N, d) the summary outputs c_hat
         return self.mu(c), self.log_sigma(c).clamp(-8.0, 4.0)
-
-
-def gaussian_kl(mu_q: torch.Tensor, log_sigma_q: torch.Tensor, mu_p: torch.Tensor,
-                log_sigma_p: torch.Tensor) -> torch.Tensor:
-    """KL(N(mu_q, sigma_q) || N(mu_p, sigma_p)) summed over the last dim. (..., d) -> (...)."""
-    var_q, var_p = torch.exp(2 * log_sigma_q), torch.exp(2 * log_sigma_p)
-    kl = log_sigma_p - log_sigma_q + (var_q + (mu_q - mu_p) ** 2) / (2 * var_p) - 0.5
-    return kl.sum(-1)
-
-
-BC_REDUCTIONS = ("mean", "sum", "segment")
-
-
-def bc_term(nll_steps: torch.Tensor, mask: torch.Tensor, reduction: str) -> torch.Tensor:
-    """The BC term from per-step NLL (B, T) (0 where ``mask`` is False). "mean": over all valid steps (the paper's
-    per-step NLL); "sum": summed over each segment's steps, averaged over segments (MineStudio's; a long episode
-    then counts more than a short one); "segment": each segment's mean times T, so every segment counts the same
-    (the shared start's short tool episodes as much as a long walk) with the KL as weak relative to BC as "sum"
-    gives a full segment."""
-    m = mask.float()
-    if reduction == "mean":
-        return nll_steps.sum() / m.sum().clamp(min=1)
-    if reduction == "sum":
-        return nll_steps.sum() / nll_steps.shape[0]
-    return (nll_steps.sum(1) / m.sum(1).clamp(min=1)).mean() * nll_steps.shape[1]
-
-
-def sample_goal(mu: torch.Tensor, log_sigma: torch.Tensor, noise: float = 1.0,
-                generator: Optional[torch.Generator] = None) -> torch.Tensor:
-    """The reparameterised training goal mu + noise * sigma * eps (noise 1: the paper's sample; 0: the posterior
-    mean, the goal inference uses). (..., d) -> (..., d)."""
-    eps = torch.randn(mu.shape, generator=generator, device=mu.device, dtype=mu.dtype)
-    return mu + noise * torch.exp(log_sigma) * eps
 
 
 # ============================================================================================ policy decoder
@@ -408,17 +377,21 @@ class Groot(nn.Module):
             return n
         return n - sum(p.numel() for p in self.prior.parameters())
 
-    # ---------------------------------------------------------------- pieces
+    # ---------------------------------------------------------------- frames -> state embeddings
     def embed_frames(self, frames: torch.Tensor) -> torch.Tensor:
         """frames (B, T, H, W, 3) uint8 (or float in [0, 1]) -> state embeddings x (B, T, d)."""
         B, T, H, W, _ = frames.shape
         size = self.config.image_size
         if (H, W) != (size, size):
             raise ValueError(f"frames are {H}x{W}, this model takes {size}x{size} (resize with groot.frames.resize_frames)")
-        img = frames.reshape(B * T, H, W, 3).permute(0, 3, 1, 2)
+        img = frames.reshape(B * T, H, W, 3).permute(0, 3, 1, 2)  # (B*T, 3, H, W)
         img = img.float() / 255.0 if img.dtype == torch.uint8 else img.float()
         return self.pool(self.backbone(img)).view(B, T, -1)
 
+    # ---------------------------------------------------------------- the goal, by config.conditioning
+    #   video ....... GROOT: the posterior q(g | s_0:T) of the reference's first max_video_len frames
+    #   none ........ VPT(bc): no goal (no encoder, no cross-attention)
+    #   last_frames . STEVE-1(visual): the goal encoder's mean of the reference's last goal_frames frames
     def encode(self, x: torch.Tensor, mask: Optional[torch.Tensor] = None,
                prior: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
         """Frame embeddings (B, T, d) -> (mu, log_sigma), each (B, N, d), from the posterior (or the prior)."""
@@ -456,13 +429,15 @@ class Groot(nn.Module):
         x = torch.cat([self.embed_frames(frames[:, i:i + 16]) for i in range(0, frames.shape[1], 16)], dim=1)
         return self.encode(x)
 
+    # ---------------------------------------------------------------- the goal-conditioned recurrent policy
     def initial_state(self, batch: int, device: Union[str, torch.device, None] = None) -> list[XLState]:
         return self.decoder.initial_state(batch, device)
 
     def policy(self, x: torch.Tensor, prev_button: torch.Tensor, prev_camera: torch.Tensor, first: torch.Tensor,
                goal: Optional[torch.Tensor],
                state: list[XLState]) -> tuple[tuple[torch.Tensor, torch.Tensor], list[XLState]]:
-        """One recurrent call of the goal-conditioned policy.
+        """One recurrent call of the goal-conditioned policy on state embeddings (callers that embed the frames
+        once for several uses: the condition scale's two branches, the training loss's encoder).
 
         x (B, T, d) state embeddings, prev_button / prev_camera (B, T) joint indices of a_{t-1}, first (B, T) bool,
         goal (B, N, d) or None, state from ``initial_state``. Returns ((button (B,T,8641), camera (B,T,121)), state).
@@ -471,83 +446,14 @@ class Groot(nn.Module):
         h, state = self.decoder(h, first, state, goal)
         return self.heads(self.ln_f(h)), state
 
-    # ---------------------------------------------------------------- training forward
-    def forward(self, frames: torch.Tensor, prev_button: torch.Tensor, prev_camera: torch.Tensor, first: torch.Tensor,
-                button: Optional[torch.Tensor] = None, camera: Optional[torch.Tensor] = None,
-                mask: Optional[torch.Tensor] = None, goal: Optional[torch.Tensor] = None,
-                state: Optional[list[XLState]] = None, bc_weight: float = 1.0, kl_weight: float = 0.01,
-                generator: Optional[torch.Generator] = None, bc_reduction: str = "mean",
-                free_bits: float = 0.0, goal_frames: Optional[torch.Tensor] = None,
-                goal_mask: Optional[torch.Tensor] = None, goal_noise: float = 1.0,
-                step_weight: Optional[torch.Tensor] = None) -> tuple[dict, Optional[torch.Tensor]]:
-        """Self-imitation on a segment (paper eq. 3): g ~ q(g | s_0:T) (reparameterised while training, mu in
-        eval), pi(a_t | s_0:t, a_<t, g), loss = bc_weight * mean NLL + kl_weight * KL(q || p(g | s_0:tau)).
+    def forward(self, obs: dict, goal: Optional[torch.Tensor],
+                state: list[XLState]) -> tuple[tuple[torch.Tensor, torch.Tensor], list[XLState]]:
+        """pi(a_t | s_0:t, a_<t, g): the action logits of T steps of B episodes, and the memory after them.
 
-        frames (B, T, H, W, 3); prev_button, prev_camera, first (B, T); button, camera (B, T) targets (optional);
-        mask (B, T) bool valid steps. ``goal`` given: skip the encoders (no KL). Returns (output dict, loss or None).
-
-        The twins (``config.conditioning``): "none" (VPT(bc)) = plain BC, no goal, no KL; "last_frames"
-        (STEVE-1(visual)) = BC with goal = ``embed_goal(goal_frames, goal_mask)`` (B, K, H, W, 3), the frames of the
-        hindsight-relabelled goal (``groot.data.EpisodeDataset.goal_batch``), no KL.
-
-        bc_reduction: "mean" = the NLL averaged over valid steps (the paper's weights then put KL at 0.01 of a per-step
-        NLL); "sum" = summed over the steps of each segment, averaged over segments (MineStudio's convention: the same
-        kl_weight is then T times weaker relative to BC). free_bits: nats per goal slot below which the KL is not
-        penalised (Kingma et al. 2016: max(free_bits, batch-mean KL of the slot)); out["kl"] stays the raw KL.
-        goal_noise: in training the decoder's goal is mu + goal_noise * sigma * eps (1: the paper's sample; 0: the
-        posterior mean, as at inference); the KL does not depend on it.
-        step_weight (B, T) float: how much each step's NLL counts in the loss (None: 1 each; e.g. more on an
-        episode's first step, where the shared start's tool is chosen). out["bc"] stays the unweighted per-step
-        mean, so held-out numbers compare across recipes; out["nll_steps"] (B, T) is the weighted per-step NLL the
-        loss reduces (``bc_term``), out["bc_loss"] its per-step mean.
+        obs: "frames" (B, T, H, W, 3) uint8, "prev_button" / "prev_camera" (B, T) joint indices of a_{t-1},
+        "first" (B, T) bool (episode starts; a ``groot.data.EpisodeDataset`` batch has these keys). goal (B, N, d)
+        from ``encode_video`` (None for VPT(bc)); state from ``initial_state`` or the previous call. Returns
+        ((button (B, T, 8641), camera (B, T, 121)), state). The losses are training's (groot/losses.py).
         """
-        if bc_reduction not in BC_REDUCTIONS:
-            raise ValueError(f"bc_reduction {bc_reduction!r}: use one of {', '.join(BC_REDUCTIONS)}")
-        B, T = frames.shape[:2]
-        if mask is None:
-            mask = torch.ones(B, T, dtype=torch.bool, device=frames.device)
-        x = self.embed_frames(frames)  # (B, T, d)
-        out: dict = {}
-        conditioning = self.config.conditioning
-        if conditioning == "none":
-            if goal is not None or goal_frames is not None:
-                raise ValueError("an unconditioned policy (conditioning 'none') takes no goal")
-        elif goal is None and conditioning == "last_frames":
-            if goal_frames is None:
-                raise ValueError("a 'last_frames' model trains on goal_frames (hindsight-relabelled goals)")
-            goal = self.embed_goal(goal_frames, goal_mask)
-        elif goal is None:
-            mu_q, log_sigma_q = self.encode(x, mask)
-            goal = sample_goal(mu_q, log_sigma_q, goal_noise, generator) if self.training else mu_q
-            # prior on a prefix s_0:tau, tau ~ U{1..length} per sequence: an unbiased estimate of the mean over tau
-            length = mask.sum(1)  # (B,)
-            u = torch.rand(B, generator=generator, device=frames.device)
-            tau = 1 + (u * length).long().clamp(max=T - 1)  # (B,) in [1, length]
-            prefix = mask & (torch.arange(T, device=frames.device)[None, :] < tau[:, None])
-            mu_p, log_sigma_p = self.encode(x, prefix, prior=True)
-            kl_slots = gaussian_kl(mu_q.float(), log_sigma_q.float(), mu_p.float(), log_sigma_p.float()).mean(0)  # (N,)
-            out["kl"] = kl_slots.sum()
-            out["kl_penalised"] = kl_slots.clamp(min=free_bits).sum() if free_bits > 0 else out["kl"]
-            out["goal_mu"] = mu_q
-        if state is None:
-            state = self.initial_state(B, frames.device)
-        (button_logits, camera_logits), state = self.policy(x, prev_button, prev_camera, first, goal, state)
-        out.update(button_logits=button_logits, camera_logits=camera_logits, state=state)
-        if button is None:
-            return out, None
-        lp_b = F.log_softmax(button_logits.float(), -1).gather(-1, button[..., None])[..., 0]  # (B, T)
-        lp_c = F.log_softmax(camera_logits.float(), -1).gather(-1, camera[..., None])[..., 0]
-        # The camera head only matters when the chosen button has camera-meta on (VPT's hierarchy): mask it otherwise.
-        cam_on = self.prev_action.camera_on[button] & mask
-        step_b, step_c = -lp_b * mask.float(), -lp_c * cam_on.float()  # (B, T) per-step NLL, 0 where masked
-        n = mask.float().sum().clamp(min=1)
-        nll_b, nll_c = step_b.sum() / n, step_c.sum() / n
-        out["bc"] = nll_b + nll_c  # always the unweighted per-step mean (comparable across conventions)
-        out["bc_button"], out["bc_camera"] = nll_b.detach(), nll_c.detach()
-        out["nll_steps"] = step_b + step_c if step_weight is None else (step_b + step_c) * step_weight.float()
-        out["bc_loss"] = bc_term(out["nll_steps"], mask, "mean")
-        bc = bc_term(out["nll_steps"], mask, bc_reduction)
-        loss = bc_weight * bc
-        if "kl" in out:
-            loss = loss + kl_weight * out["kl_penalised"]
-        return out, loss
+        x = self.embed_frames(obs["frames"])  # (B, T, d)
+        return self.policy(x, obs["prev_button"], obs["prev_camera"], obs["first"], goal, state)

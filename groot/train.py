@@ -22,7 +22,8 @@ import torch
 
 from .checkpoint import CheckpointError, load_checkpoint, read_checkpoint, save_checkpoint
 from .config import get_preset
-from .model import Groot, bc_term, gaussian_kl, sample_goal
+from .losses import segment_loss
+from .model import Groot
 
 if TYPE_CHECKING:  # for annotations only: train() imports groot.data where it uses it
     from .data import EpisodeDataset
@@ -181,32 +182,14 @@ def step_weights(b: dict, args: TrainArgs) -> Optional[torch.Tensor]:
 
 
 def loss_terms(model: Groot, b: dict, ref: Optional[dict], args: TrainArgs,
-                gen: Optional[torch.Generator]) -> tuple[dict, torch.Tensor, torch.Tensor]:
-    # goal_source "task": the goal comes from ``ref``, a segment of another episode of the same task
-    """-> (outputs, BC term as the loss counts it, penalised KL). ``ref`` given: the goal is encoded from it (its prior
-    from a prefix of it); otherwise from ``b`` itself (GROOT's self-imitation, Groot.forward)."""
-    B = b["frames"].shape[0]
-    w = step_weights(b, args)
-    if ref is None:
-        out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"], b["mask"],
-                       generator=gen, free_bits=args.free_bits, goal_noise=args.goal_noise, step_weight=w)
-        kl = out["kl_penalised"]
-    else:
-        x = model.embed_frames(ref["frames"])
-        mask = ref["mask"]
-        mu_q, ls_q = model.encode(x, mask)
-        goal = sample_goal(mu_q, ls_q, args.goal_noise, gen)
-        T = mask.shape[1]
-        tau = 1 + (torch.rand(B, generator=gen, device=x.device) * mask.sum(1)).long().clamp(max=T - 1)
-        prefix = mask & (torch.arange(T, device=x.device)[None, :] < tau[:, None])
-        mu_p, ls_p = model.encode(x, prefix, prior=True)
-        kl_slots = gaussian_kl(mu_q.float(), ls_q.float(), mu_p.float(), ls_p.float()).mean(0)
-        kl = kl_slots.clamp(min=args.free_bits).sum() if args.free_bits > 0 else kl_slots.sum()
-        out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"], b["mask"],
-                       goal=goal, step_weight=w)
-        out["kl"] = kl_slots.sum()
-    bc = bc_term(out["nll_steps"], b["mask"], args.bc_reduction)
-    return out, args.bc_weight * bc, kl
+               gen: Optional[torch.Generator]) -> tuple[dict, torch.Tensor, Optional[torch.Tensor]]:
+    """-> (outputs, bc_weight x the BC term as the loss counts it, the penalised KL or None for the twins): the loss
+    is their sum with the KL weighted by ``kl_weight_at``. ``ref`` (goal_source "task", a segment of another episode
+    of the same task per segment): GROOT's goal and KL come from it; otherwise from ``b`` itself (self-imitation).
+    STEVE-1(visual)'s hindsight goals are ``b``'s goal_frames and goal_mask."""
+    r = segment_loss(model, b, gen, goal_from=ref, bc_reduction=args.bc_reduction, free_bits=args.free_bits,
+                     goal_noise=args.goal_noise, step_weight=step_weights(b, args))
+    return r.out, args.bc_weight * r.bc, r.kl
 
 
 # ------------------------------------------------------------------------------------------ the loop
@@ -274,16 +257,8 @@ def train(args: TrainArgs, log: Callable[[str], None] = print,
             goals = _to_device(dataset.goal_batch(idx, rng, config.goal_frames), device) \
                 if config.conditioning == "last_frames" else {}
             with torch.autocast(device.type, dtype=amp or torch.float32, enabled=amp is not None):
-                if ref is None:
-                    outputs, loss = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"],
-                                          b["button"], b["camera"], b["mask"], bc_weight=args.bc_weight,
-                                          kl_weight=kl_weight_at(step, args), generator=gen,
-                                          bc_reduction=args.bc_reduction, free_bits=args.free_bits,
-                                          goal_noise=args.goal_noise, step_weight=step_weights(b, args),
-                                          **goals)
-                else:
-                    outputs, bc, kl = loss_terms(model, b, ref, args, gen)
-                    loss = bc + kl_weight_at(step, args) * kl
+                outputs, bc, kl = loss_terms(model, {**b, **goals}, ref, args, gen)
+                loss = bc if kl is None else bc + kl_weight_at(step, args) * kl
             (loss / args.accumulate).backward()
             totals["loss"] += loss.item() / args.accumulate
             totals["bc"] += outputs["bc"].item() / args.accumulate

@@ -42,6 +42,7 @@ def heldout_bc(model: Groot, data_dir: str | Path, batch: int = 4, seed: int = 0
     import torch
 
     from groot.data import EpisodeDataset
+    from groot.losses import segment_loss
 
     ds = EpisodeDataset(data_dir, model.config.image_size, model.config.chunk)
     gen = torch.Generator().manual_seed(seed)
@@ -56,8 +57,7 @@ def heldout_bc(model: Groot, data_dir: str | Path, batch: int = 4, seed: int = 0
             goals = {}
             if model.config.conditioning == "last_frames":
                 goals = {k: torch.from_numpy(v) for k, v in ds.goal_batch(idx, rng, model.config.goal_frames).items()}
-            out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"],
-                           b["mask"], generator=gen, **goals)
+            out = segment_loss(model, {**b, **goals}, gen).out
             for k in tot:
                 tot[k] += float(out.get(k, 0.0)) * len(idx)
             n += len(idx)

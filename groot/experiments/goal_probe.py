@@ -20,9 +20,9 @@ from typing import Sequence, Union
 
 import numpy as np
 import torch
-from torch.nn import functional as F
 
 from ..data import EpisodeDataset
+from .. import losses
 from ..model import Groot
 
 # step ranges within the episode's first segment; step 0 alone is the first choice (in the shared start: which
@@ -35,13 +35,12 @@ def task_of(folder: Union[str, Path]) -> str:
 
 
 def step_nll(model: Groot, batch: dict, goal: torch.Tensor | None) -> torch.Tensor:
-    """(B, T) NLL of the expert's button and (where its button turns the camera on) camera, per step."""
-    out, _ = model(batch["frames"], batch["prev_button"], batch["prev_camera"], batch["first"], mask=batch["mask"],
-                   goal=goal)
-    lp_b = F.log_softmax(out["button_logits"].float(), -1).gather(-1, batch["button"][..., None])[..., 0]
-    lp_c = F.log_softmax(out["camera_logits"].float(), -1).gather(-1, batch["camera"][..., None])[..., 0]
-    cam_on = model.prev_action.camera_on[batch["button"]] & batch["mask"]
-    return -(lp_b + lp_c * cam_on.float())
+    """(B, T) NLL of the expert's button and (where its button turns the camera on) camera, per step (0 where the
+    batch's mask is False)."""
+    frames = batch["frames"]
+    logits, _ = model(batch, goal, model.initial_state(frames.shape[0], frames.device))
+    nll_b, nll_c = losses.step_nll(*logits, batch["button"], batch["camera"], batch["mask"], model.prev_action.camera_on)
+    return nll_b + nll_c
 
 
 def _goals(model: Groot, ds: EpisodeDataset, idx: list[int], batch: dict, rng: np.random.Generator) -> torch.Tensor:

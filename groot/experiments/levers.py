@@ -43,6 +43,7 @@ from torch.nn import functional as F
 from ..config import GrootConfig
 from ..data import EpisodeDataset
 from ..frames import active_frames, resize_frames
+from ..losses import segment_loss
 from ..model import Groot
 from ..train import TrainArgs, kl_weight_at, loss_terms, lr_at, make_optimizer, partners, segment_tasks
 
@@ -154,9 +155,8 @@ def posterior_noise(mus: torch.Tensor, sigmas: torch.Tensor, y: np.ndarray, cent
 def bc_gain(model: Groot, b: dict) -> float:
     """BC NLL (per step) with the goals of the batch rolled by one segment, minus with each segment's own goal."""
     model.eval()
-    args = (b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"], b["mask"])
-    own, _ = model(*args)
-    swapped, _ = model(*args, goal=own["goal_mu"].roll(1, 0))
+    own = segment_loss(model, b).out
+    swapped = segment_loss(model, b, goal=own["goal_mu"].roll(1, 0)).out
     model.train()
     return float(swapped["bc"] - own["bc"])
 

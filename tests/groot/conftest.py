@@ -48,6 +48,22 @@ def open_gates():
     return _open_gates
 
 
+def _training_loss(model, frames, prev_button, prev_camera, first, button, camera, mask=None, *, bc_weight=1.0,
+                   kl_weight=0.01, **options):
+    """(outputs, loss) of groot.losses.segment_loss on one batch, weighed as training weighs it."""
+    from groot.losses import segment_loss
+
+    batch = {"frames": frames, "prev_button": prev_button, "prev_camera": prev_camera, "first": first,
+             "button": button, "camera": camera, "mask": torch.ones_like(first) if mask is None else mask}
+    terms = segment_loss(model, batch, **options)
+    return terms.out, terms.total(bc_weight, kl_weight)
+
+
+@pytest.fixture
+def training_loss():
+    return _training_loss
+
+
 TINY_OVERRIDES = dict(image_size=32, cnn_widths=(8, 16, 16), cnn_stem=4, d_model=32, n_heads=4, mlp_ratio=2,
                       n_pool_layers=1, n_encoder_layers=1, max_video_len=64, n_decoder_layers=2, memory=20, chunk=24,
                       action_embed_dim=8)

@@ -14,7 +14,8 @@ from groot import actions as A
 from groot.agent import GrootAgent, gumbel_max, gumbel_noise
 from groot.config import GrootConfig
 from groot.frames import active_frames, resize_frames
-from groot.model import Groot, bc_term
+from groot.losses import bc_term
+from groot.model import Groot
 from groot.checkpoint import load_checkpoint, save_checkpoint
 from groot.train import TrainArgs, decay_parameter_names, kl_weight_at, make_optimizer, step_weights
 
@@ -73,15 +74,15 @@ def test_agent_on_cuda_acts_like_the_agent_on_cpu(tiny_model, open_gates):  # pr
 
 
 # ------------------------------------------------------------------------------------------- (b) temperature
-def test_temperature_divides_the_head_logits_in_training_and_sampling(tiny_config):
+def test_temperature_divides_the_head_logits_in_training_and_sampling(tiny_config, training_loss):
     torch.manual_seed(0)
     m1 = Groot(tiny_config).eval()
     m2 = Groot(tiny_config.replace(temperature=2.0)).eval()
     m2.load_state_dict(m1.state_dict())
     frames, button, camera, first = _segment(tiny_config)
     with torch.no_grad():
-        o1, _ = m1(frames, button, camera, first, button, camera)
-        o2, l2 = m2(frames, button, camera, first, button, camera)
+        o1, _ = training_loss(m1, frames, button, camera, first, button, camera)
+        o2, l2 = training_loss(m2, frames, button, camera, first, button, camera)
     assert torch.allclose(o2["button_logits"], o1["button_logits"] / 2, atol=1e-6)
     assert torch.allclose(o2["camera_logits"], o1["camera_logits"] / 2, atol=1e-6)
     # the BC loss is the NLL of the tempered distribution
@@ -120,15 +121,15 @@ def test_posterior_sigma_init_sets_the_posterior_noise_and_nothing_else(tiny_con
         tiny_config.replace(posterior_sigma_init=0.0)
 
 
-def test_goal_noise_zero_trains_the_decoder_on_the_posterior_mean(tiny_config):
+def test_goal_noise_zero_trains_the_decoder_on_the_posterior_mean(tiny_config, training_loss):
     cfg = tiny_config.replace(gate_init=1.0)
     torch.manual_seed(0)
     model = Groot(cfg).train()
     frames, button, camera, first = _segment(cfg)
 
     def run(seed, noise):
-        out, loss = model(frames, button, camera, first, button, camera, generator=torch.Generator().manual_seed(seed),
-                          goal_noise=noise)
+        out, loss = training_loss(model, frames, button, camera, first, button, camera,
+                                  generator=torch.Generator().manual_seed(seed), goal_noise=noise)
         return out["bc"].item(), out["kl"].item()
 
     (bc0a, kl0a), (bc0b, _) = run(1, 0.0), run(2, 0.0)
@@ -137,7 +138,7 @@ def test_goal_noise_zero_trains_the_decoder_on_the_posterior_mean(tiny_config):
     assert kl0a == pytest.approx(kl1a, abs=1e-6)  # the KL is the same whatever the decoder's goal
     with torch.no_grad():  # and the noiseless training goal is the one inference uses
         model.eval()
-        out_eval, _ = model(frames, button, camera, first, button, camera)
+        out_eval, _ = training_loss(model, frames, button, camera, first, button, camera)
     assert out_eval["bc"].item() == pytest.approx(bc0a, abs=1e-5)
 
 
@@ -186,30 +187,31 @@ def test_a_still_video_keeps_its_frames():
 
 
 # ------------------------------------------------------------------------------------------- levers
-def _goal_grad_from_bc(cfg):
+def _goal_grad_from_bc(cfg, training_loss):
     torch.manual_seed(0)
     model = Groot(cfg).train()
     frames, button, camera, first = _segment(cfg)
-    out, _ = model(frames, button, camera, first, button, camera, generator=torch.Generator().manual_seed(0))
+    out, _ = training_loss(model, frames, button, camera, first, button, camera, generator=torch.Generator().manual_seed(0))
     out["bc"].backward()
     return sum(float(p.grad.norm() ** 2) for n, p in model.named_parameters()
                if n.startswith("posterior.") and p.grad is not None) ** 0.5
 
 
-def test_zero_gates_send_no_bc_gradient_into_the_goal_encoder_and_open_ones_do(tiny_config):
-    assert _goal_grad_from_bc(tiny_config) == 0.0
-    assert _goal_grad_from_bc(tiny_config.replace(gate_init=1.0)) > 1e-4
+def test_zero_gates_send_no_bc_gradient_into_the_goal_encoder_and_open_ones_do(tiny_config, training_loss):
+    assert _goal_grad_from_bc(tiny_config, training_loss) == 0.0
+    assert _goal_grad_from_bc(tiny_config.replace(gate_init=1.0), training_loss) > 1e-4
     model = Groot(tiny_config.replace(gate_init=0.5))
     assert all(x.attn_gate.item() == 0.5 and x.ffw_gate.item() == 0.5 for x in model.decoder.xattn)
 
 
-def test_free_bits_and_bc_reduction_and_kl_warmup(tiny_config):
+def test_free_bits_and_bc_reduction_and_kl_warmup(tiny_config, training_loss):
     torch.manual_seed(0)
     model = Groot(tiny_config).train()
     frames, button, camera, first = _segment(tiny_config, T=10)
 
     def run(**kw):
-        return model(frames, button, camera, first, button, camera, generator=torch.Generator().manual_seed(1), **kw)
+        return training_loss(model, frames, button, camera, first, button, camera,
+                             generator=torch.Generator().manual_seed(1), **kw)
 
     out, loss = run(kl_weight=0.5)
     assert torch.allclose(loss, out["bc"] + 0.5 * out["kl"])
@@ -224,21 +226,21 @@ def test_free_bits_and_bc_reduction_and_kl_warmup(tiny_config):
     # fifth of the first one's weight, "segment" the same weight, each at the scale of a full 10-step segment
     mask = torch.ones(2, 10, dtype=torch.bool)
     mask[1, 2:] = False
-    out_m, _ = model(frames, button, camera, first, button, camera, mask, kl_weight=0.0,
-                     generator=torch.Generator().manual_seed(1))
+    out_m, _ = training_loss(model, frames, button, camera, first, button, camera, mask, kl_weight=0.0,
+                             generator=torch.Generator().manual_seed(1))
     per = out_m["nll_steps"].sum(1) / mask.sum(1)  # each segment's mean NLL
     assert bc_term(out_m["nll_steps"], mask, "segment").item() == pytest.approx((per.mean() * 10).item(), rel=1e-5)
     assert bc_term(out_m["nll_steps"], mask, "sum").item() == \
         pytest.approx(((per[0] * 10 + per[1] * 2) / 2).item(), rel=1e-5)
-    _, loss_seg = model(frames, button, camera, first, button, camera, mask, kl_weight=0.0,
-                        generator=torch.Generator().manual_seed(1), bc_reduction="segment")
+    _, loss_seg = training_loss(model, frames, button, camera, first, button, camera, mask, kl_weight=0.0,
+                                generator=torch.Generator().manual_seed(1), bc_reduction="segment")
     assert loss_seg.item() == pytest.approx((per.mean() * 10).item(), rel=1e-5)
     args = TrainArgs(data="-", out="-", kl_weight=0.01, kl_warmup=10)
     assert kl_weight_at(0, args) == pytest.approx(0.001) and kl_weight_at(9, args) == kl_weight_at(50, args) == 0.01
     assert kl_weight_at(0, TrainArgs(data="-", out="-")) == 0.01
 
 
-def test_start_weight_counts_the_episode_start_more_and_leaves_the_reported_bc_alone(tiny_config):
+def test_start_weight_counts_the_episode_start_more_and_leaves_the_reported_bc_alone(tiny_config, training_loss):
     torch.manual_seed(0)
     model = Groot(tiny_config).eval()  # eval: the goal is the posterior mean, the same in every call
     frames, button, camera, first = _segment(tiny_config, T=10)
@@ -249,8 +251,9 @@ def test_start_weight_counts_the_episode_start_more_and_leaves_the_reported_bc_a
     assert w.tolist()[0][:2] == [5.0, 1.0] and w[1].eq(1).all()
     assert step_weights(b, TrainArgs(data="-", out="-")) is None
     with torch.no_grad():
-        out, loss = model(frames, button, camera, first, button, camera, kl_weight=0.0)
-        out_w, loss_w = model(frames, button, camera, first, button, camera, kl_weight=0.0, step_weight=w)
+        out, loss = training_loss(model, frames, button, camera, first, button, camera, kl_weight=0.0)
+        out_w, loss_w = training_loss(model, frames, button, camera, first, button, camera, kl_weight=0.0,
+                                      step_weight=w)
     lp_b = F.log_softmax(out["button_logits"].float(), -1).gather(-1, button[..., None])[..., 0]
     lp_c = F.log_softmax(out["camera_logits"].float(), -1).gather(-1, camera[..., None])[..., 0]
     nll = -(lp_b + lp_c * model.prev_action.camera_on[button].float())  # (B, T) per-step NLL

@@ -24,10 +24,11 @@ def test_heads_have_vpt_sizes(tiny_model):
     cfg = tiny_model.config
     frames = torch.randint(0, 256, (2, 5, 32, 32, 3), dtype=torch.uint8)
     pb = torch.zeros(2, 5, dtype=torch.long)
-    out, loss = tiny_model(frames, pb, pb + 60, torch.ones(2, 5, dtype=torch.bool))
-    assert loss is None
-    assert out["button_logits"].shape == (2, 5, 8641) and out["camera_logits"].shape == (2, 5, 121)
-    assert out["goal_mu"].shape == (2, cfg.n_slots, cfg.d_model)
+    goal = tiny_model.encode_video(frames)
+    obs = {"frames": frames, "prev_button": pb, "prev_camera": pb + 60, "first": torch.ones(2, 5, dtype=torch.bool)}
+    (button_logits, camera_logits), state = tiny_model(obs, goal, tiny_model.initial_state(2))
+    assert button_logits.shape == (2, 5, 8641) and camera_logits.shape == (2, 5, 121)
+    assert goal.shape == (2, cfg.n_slots, cfg.d_model) and len(state) == cfg.n_decoder_layers
 
 
 def test_decoder_is_causal(tiny_model, open_gates):
@@ -145,7 +146,7 @@ def test_encoder_ignores_padding(tiny_model):
     assert torch.allclose(mu_masked, mu_masked2, atol=1e-6) and torch.allclose(mu_masked, mu_short, atol=1e-5)
 
 
-def test_training_loss_has_bc_and_kl(tiny_model):
+def test_training_loss_has_bc_and_kl(tiny_model, training_loss):
     tiny_model.train()
     frames = torch.randint(0, 256, (2, 10, 32, 32, 3), dtype=torch.uint8)
     pb = torch.zeros(2, 10, dtype=torch.long)
@@ -153,7 +154,7 @@ def test_training_loss_has_bc_and_kl(tiny_model):
     first[:, 0] = True
     button = torch.randint(0, A.N_BUTTONS, (2, 10))
     camera = torch.randint(0, A.N_CAMERA, (2, 10))
-    out, loss = tiny_model(frames, pb, pb + 60, first, button, camera, kl_weight=0.01)
+    out, loss = training_loss(tiny_model, frames, pb, pb + 60, first, button, camera, kl_weight=0.01)
     assert torch.isfinite(loss) and out["kl"] >= 0
     assert loss.item() == pytest.approx(out["bc"].item() + 0.01 * out["kl"].item(), rel=1e-5)
     loss.backward()
@@ -184,3 +185,22 @@ def test_small_preset_shapes():
 def test_bad_frame_size_is_a_clear_error(tiny_model):
     with pytest.raises(ValueError, match="this model takes 32x32"):
         tiny_model.embed_frames(torch.zeros(1, 1, 64, 64, 3, dtype=torch.uint8))
+
+
+def test_forward_is_the_recurrent_policy_on_the_frames(tiny_model, open_gates):
+    open_gates(tiny_model)
+    g = torch.Generator().manual_seed(3)
+    frames = torch.randint(0, 256, (2, 8, 32, 32, 3), generator=g, dtype=torch.uint8)
+    _, pb, pc, first = _inputs(tiny_model.config, T=8)
+    obs = {"frames": frames, "prev_button": pb, "prev_camera": pc, "first": first}
+    goal = tiny_model.encode_video(frames)
+    with torch.no_grad():
+        (b, c), _ = tiny_model(obs, goal, tiny_model.initial_state(2))
+        (b2, c2), _ = tiny_model.policy(tiny_model.embed_frames(frames), pb, pc, first, goal,
+                                        tiny_model.initial_state(2))
+        state, steps = tiny_model.initial_state(2), []
+        for t in range(8):  # one step at a time, the state carried: the same logits
+            (bt, _), state = tiny_model({k: v[:, t:t + 1] for k, v in obs.items()}, goal, state)
+            steps.append(bt)
+    assert torch.equal(b, b2) and torch.equal(c, c2)
+    assert (torch.cat(steps, 1) - b).abs().max() < 1e-4

@@ -31,7 +31,7 @@ def _trained_like(model):
     return model
 
 
-def test_vpt_twin_has_no_goal_pathway(tiny_config):
+def test_vpt_twin_has_no_goal_pathway(tiny_config, training_loss):
     model = Groot(tiny_config.replace(conditioning="none"))
     names = [n for n, _ in model.named_parameters()]
     assert model.posterior is None and model.prior is None and model.decoder.xattn is None
@@ -42,10 +42,11 @@ def test_vpt_twin_has_no_goal_pathway(tiny_config):
     frames = torch.zeros(1, 4, 32, 32, 3, dtype=torch.uint8)
     b = torch.zeros(1, 4, dtype=torch.long)
     first = torch.ones(1, 4, dtype=torch.bool)
-    out, loss = model(frames, b, b, first, b + 1, b)
+    out, loss = training_loss(model, frames, b, b, first, b + 1, b)
     assert "kl" not in out and loss is not None
     with pytest.raises(ValueError, match="takes no goal"):
-        model(frames, b, b, first, goal=torch.zeros(1, 1, 32))
+        model({"frames": frames, "prev_button": b, "prev_camera": b, "first": first}, torch.zeros(1, 1, 32),
+              model.initial_state(1))
     with pytest.raises(ValueError, match="no goal encoder"):
         model.encode_video(frames)
 
