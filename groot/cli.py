@@ -1,4 +1,5 @@
-"""The ``groot`` command: thin click wrappers over groot.train / groot.bench."""
+"""The ``groot`` command, every subcommand: thin click wrappers over groot.train, groot.checkpoint, groot.bench and
+groot.experiments."""
 from __future__ import annotations
 
 import json
@@ -13,13 +14,16 @@ from .config import PRESETS
 
 @click.group()
 def main() -> None:
-    """GROOT: train the video-instructed policy on episode folders, export it, benchmark its speed.
+    """GROOT: train the video-instructed policy on episode folders, export it, benchmark its speed, and run the
+    research experiments on it (goal-probe, levers).
 
     \b
     Examples:
       groot train --data episodes/ --preset small --out groot_small.pt --steps 2000
       groot export groot_small.pt groot_small_bf16.pt
       groot bench --json
+      groot goal-probe --data /tmp/probe
+      groot levers --data /work/groot-data/shared-128 --steps 300 --json
     """
 
 
@@ -171,6 +175,43 @@ def goal_probe_cmd(data: Path, checkpoints: tuple[str, ...], threads: int) -> No
         except (EpisodeFormatError, CheckpointError, FileNotFoundError) as exc:
             raise click.ClickException(f"{name}: {exc}") from exc
         click.echo(json.dumps({"checkpoint": name, "conditioning": model.config.conditioning, **result}))
+        sys.stdout.flush()
+
+
+@main.command()
+@click.option("--data", required=True, type=click.Path(path_type=Path),
+              help="Episode folders; their meta.json 'task' groups the references (`evalapp dataset` writes it).")
+@click.option("--steps", default=300, show_default=True, type=int, help="Training steps per setting.")
+@click.option("--batch", default=8, show_default=True, type=int, help="Segments per step.")
+@click.option("--probe-every", default=50, show_default=True, type=int, help="Steps between probes.")
+@click.option("--settings", default="all", show_default=True, help="Comma-separated indices into SETTINGS, or all.")
+@click.option("--threads", default=1, show_default=True, type=int, help="torch CPU threads.")
+@click.option("--json", "as_json", is_flag=True, help="One JSON object per setting on stdout.")
+@click.option("--checkpoint", default=None, type=click.Path(path_type=Path),
+              help="Instead of training: the goal metrics of this checkpoint on --data (one JSON line).")
+def levers(data: Path, steps: int, batch: int, probe_every: int, settings: str, threads: int, as_json: bool,
+           checkpoint: Optional[Path]) -> None:
+    """Measure the levers against posterior collapse on a tiny model and a little data: per setting (gate init, KL
+    weight and BC reduction, free bits, KL warm-up, the goal's source) the gradients into the goal encoder, the
+    goals' separation by task and the policy's TV under two goals (groot/experiments/levers.py). Progress goes to
+    stderr, one result per setting to stdout.
+
+    \b
+    Examples:
+      groot levers --data /work/groot-data/shared-128 --steps 300 --json > levers.jsonl
+      groot levers --data HELDOUT --checkpoint run.pt
+    """
+    import torch
+
+    from .experiments.levers import probe_checkpoint, run_settings, setting_names, summary
+
+    torch.set_num_threads(threads)
+    if checkpoint is not None:
+        click.echo(json.dumps(probe_checkpoint(checkpoint, data)))
+        return
+    for r in run_settings(data, setting_names(settings), steps, batch, probe_every,
+                          log=lambda s: click.echo(s, err=True)):
+        click.echo(json.dumps(r) if as_json else summary(r))
         sys.stdout.flush()
 
 

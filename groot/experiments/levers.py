@@ -1,4 +1,4 @@
-"""Measure the levers against posterior collapse (issue 13 step 2) on a tiny model and a little data.
+"""Measure the levers against posterior collapse on a tiny model and a little data.
 
 For each setting (gate init, KL weight and BC reduction, free bits, KL warm-up) the same tiny model is trained
 from the same seed on the same segments, and every ``probe_every`` steps it records, on one fixed probe batch:
@@ -23,8 +23,8 @@ and at the end, from one reference per episode (its first frames, idle ones drop
 ``init`` holds the same goal metrics for the untrained model: a random encoder already maps different videos to
 different points, so separation only counts as far as it beats ``init``.
 
-    python -m groot.levers --data /work/groot-data/shared-128 --steps 300 --json > levers.jsonl
-    python -m groot.levers --data /work/groot-data/shared-128 --checkpoint run.pt      # a trained model's goal metrics
+    groot levers --data /work/groot-data/shared-128 --steps 300 --json > levers.jsonl
+    groot levers --data /work/groot-data/shared-128 --checkpoint run.pt      # a trained model's goal metrics
 
 Episodes are grouped by the ``task`` of their meta.json (evalapp dataset writes it); ones without a task (travel,
 random) are trained on but give no reference.
@@ -34,7 +34,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from typing import Callable, Optional, Sequence, Union
+from typing import Callable, Iterator, Optional, Sequence, Union
 
 import numpy as np
 import torch
@@ -244,40 +244,25 @@ def probe_checkpoint(path: Union[str, Path], data: Path, n_segments: int = 32, s
     return r
 
 
-def main(argv: Optional[Sequence[str]] = None) -> None:
-    import argparse
+def setting_names(spec: str) -> list[str]:
+    """"all", or comma-separated indices into ``SETTINGS`` -> the settings' names."""
+    return list(SETTINGS) if spec == "all" else [list(SETTINGS)[int(i)] for i in spec.split(",")]
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--data", required=True, type=Path)
-    ap.add_argument("--steps", type=int, default=300)
-    ap.add_argument("--batch", type=int, default=8)
-    ap.add_argument("--probe-every", type=int, default=50)
-    ap.add_argument("--settings", default="all", help="comma-separated indices into SETTINGS, or all")
-    ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--json", action="store_true", help="one JSON object per setting on stdout")
-    ap.add_argument("--checkpoint", type=Path, default=None,
-                    help="instead of training: the goal metrics of this checkpoint on --data (one JSON line)")
-    a = ap.parse_args(argv)
-    torch.set_num_threads(a.threads)
-    if a.checkpoint is not None:
-        print(json.dumps(probe_checkpoint(a.checkpoint, a.data)))
-        return
-    import sys
 
-    names = list(SETTINGS) if a.settings == "all" else [list(SETTINGS)[int(i)] for i in a.settings.split(",")]
-    ds = EpisodeDataset(a.data, TINY.image_size, TINY.chunk)
-    refs = references(a.data, TINY.image_size, TINY.max_video_len)
-    print(f"{len(ds)} segments from {len(ds.episodes)} episodes; {len(refs[0])} references of "
-          f"{len(set(refs[0]))} tasks", file=sys.stderr)
+def run_settings(data: Path, names: Sequence[str], steps: int, batch: int, probe_every: int,
+                 log: Callable[[str], None]) -> Iterator[dict]:
+    """``run_setting`` for each name, on one dataset and one set of references, as each finishes."""
+    ds = EpisodeDataset(data, TINY.image_size, TINY.chunk)
+    refs = references(data, TINY.image_size, TINY.max_video_len)
+    log(f"{len(ds)} segments from {len(ds.episodes)} episodes; {len(refs[0])} references of "
+        f"{len(set(refs[0]))} tasks")
     for name in names:
-        r = run_setting(name, a.data, a.steps, a.batch, a.probe_every, log=lambda s: print(s, file=sys.stderr),
-                        dataset=ds, refs=refs)
-        print(json.dumps(r) if a.json else
-              f"{name}: g_bc_enc {r['g_bc_enc_mean']:.3g} g_kl_enc {r['g_kl_enc_mean']:.3g} "
-              f"kl {r['curve'][-1]['kl']:.3g} "
-              f"bc {r['curve'][-1]['bc']:.3g} sep {r['sep']:.3f} nc_acc {r['nc_acc']:.2f} tv {r['tv']:.4f} "
-              f"bc_gain {r['bc_gain']:.4f}", flush=True)
+        yield run_setting(name, data, steps, batch, probe_every, log=log, dataset=ds, refs=refs)
 
 
-if __name__ == "__main__":
-    main()
+def summary(r: dict) -> str:
+    """One setting's result in a line."""
+    return (f"{r['setting']}: g_bc_enc {r['g_bc_enc_mean']:.3g} g_kl_enc {r['g_kl_enc_mean']:.3g} "
+            f"kl {r['curve'][-1]['kl']:.3g} "
+            f"bc {r['curve'][-1]['bc']:.3g} sep {r['sep']:.3f} nc_acc {r['nc_acc']:.2f} tv {r['tv']:.4f} "
+            f"bc_gain {r['bc_gain']:.4f}")

@@ -1,4 +1,4 @@
-"""The `groot` command: train on episode folders, export, clear errors."""
+"""The `groot` command: train on episode folders, export, the experiments, clear errors."""
 from __future__ import annotations
 
 import json
@@ -6,8 +6,8 @@ import json
 import pytest
 from click.testing import CliRunner
 
-from groot.cli import main
 from groot.checkpoint import read_checkpoint
+from groot.cli import main
 
 
 def test_train_and_export_on_the_documented_format(synthetic_data, tmp_path, monkeypatch):
@@ -44,6 +44,29 @@ def test_errors_name_the_problem(tmp_path):
 def test_help_has_examples():
     r = CliRunner().invoke(main, ["--help"])
     assert r.exit_code == 0 and "groot train --data" in r.output and "bench" in r.output
+    for command in ("train", "export", "bench", "goal-probe", "levers"):
+        r = CliRunner().invoke(main, [command, "--help"])
+        assert r.exit_code == 0 and f"groot {command}" in r.output, command
+
+
+def test_levers_prints_a_line_per_setting_and_the_goal_metrics_of_a_checkpoint(trained_ckpt, synthetic_data, tmp_path):
+    import shutil
+
+    data = tmp_path / "eps"
+    shutil.copytree(synthetic_data, data)
+    for ep in sorted(data.iterdir()):
+        meta = json.loads((ep / "meta.json").read_text())
+        (ep / "meta.json").write_text(json.dumps({"task": f"skill{meta['skill']}"}))
+    r = CliRunner().invoke(main, ["levers", "--data", str(data), "--steps", "2", "--batch", "2", "--probe-every", "1",
+                                  "--settings", "0,1"])
+    assert r.exit_code == 0, r.output
+    lines = r.stdout.strip().splitlines()
+    assert [line.split(":")[0] for line in lines] == ["baseline (gate 0, KL 0.01, mean BC)", "gate_init 1.0"]
+    assert "3 segments from 3 episodes; 3 references of 3 tasks" in r.stderr and "g_bc_enc" in r.stderr
+    r = CliRunner().invoke(main, ["levers", "--data", str(data), "--checkpoint", str(trained_ckpt[0])])
+    assert r.exit_code == 0, r.output
+    row = json.loads(r.stdout)
+    assert row["n_refs"] == 3 and row["step"] == 120 and set(row["per_task"]) == {"skill0", "skill1", "skill2"}
 
 
 @pytest.mark.slow  # ~10 s of CPU (600+ agent steps): run with `pytest -m slow tests/groot`
