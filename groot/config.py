@@ -1,4 +1,5 @@
-"""GROOT configuration: one dataclass, a reason per field, and the two presets.
+"""GROOT configuration: one dataclass, a reason per field, and the two presets. (What older checkpoints lack of
+it, and how they load, is groot/checkpoint.py's.)
 
 ``paper``  the paper's Table "Hyperparameters for training GROOT" (+ the released groot_eff_1x.yaml where the
            paper is silent: 16 heads, pointwise ratio 4, pi-head temperature 2.0).
@@ -19,8 +20,10 @@ class GrootConfig:
     # --- observation / backbone
     image_size: int = 128          # square input; VPT resizes to 128, the paper to 224 (to read item icons)
     backbone: str = "impala"       # "efficientnet_b0" (paper) or "impala" (small, cheap strided CNN)
-    cnn_widths: tuple[int, ...] = (16, 32, 64)  # impala: stem width, then one /2 stage per further width
-    cnn_stem: int = 4              # impala patchify stem (kernel = stride): 128 -> 32 before the stages
+    cnn_widths: tuple[int, ...] = (16, 32, 64)  # impala: stem width, then one /2 stage per further width; narrow
+                                   # enough for ~13 MMAC a frame at 128, so a CPU steps a batch of episodes fast
+    cnn_stem: int = 4              # impala patchify stem (kernel = stride): 128 -> 32 before the stages, the cheap
+                                   # way down to a grid the stages can afford at full width
     # --- widths
     d_model: int = 256             # hidden size everywhere (paper: 1024); goal embeddings have this size too
     n_heads: int = 8               # attention heads of every attention layer (released: 16 at d=1024)
@@ -38,30 +41,26 @@ class GrootConfig:
     gate_init: float = 0.0         # initial pre-tanh value of every cross-attention gate. 0 = Flamingo's init: the
                                    # policy starts exactly unconditioned, and then the BC loss sends exactly zero
                                    # gradient into the goal encoder (d loss / d goal = tanh(0) * ... = 0), so only
-                                   # the KL term moves it and the goal collapses onto the prior (issue 13). Flamingo
-                                   # can start at 0 because its vision encoder is pretrained; here nothing is. The
-                                   # released code has no gate (= a gate of 1). Checkpoints made before this field
-                                   # existed load with 0, which is what they were built with.
+                                   # the KL term moves it and the goal collapses onto the prior. Flamingo can start
+                                   # at 0 because its vision encoder is pretrained; here nothing is, so the bundled
+                                   # GROOT opens them at 1. The released code has no gate (= a gate of 1).
     posterior_sigma_init: float = 1.0  # GROOT's posterior sigma at initialisation (the log-sigma head's bias is
                                    # log of this). 1 = a standard-normal-sized noise on every goal dimension from the
-                                   # first step, against goal means of rms ~0.7: the decoder learns from goals that
-                                   # are mostly noise (issue 13, the bundled GROOT: sigma 0.80-2.16 from the 10th to
-                                   # the 90th percentile, task accuracy 0.89 from mu, 0.70 from a sample; narrower
-                                   # starts measured in docs/groot.md). Checkpoints made before this field existed
-                                   # load with 1, which is what they were built with.
+                                   # first step, against goal means of rms ~0.7: the decoder then learns from goals
+                                   # that are mostly noise; a narrower start lets the goal carry its task sooner
+                                   # (docs/groot.md measures both).
     # --- action heads
     temperature: float = 1.0       # divides the head's logits, in training and at sampling, as the released pi
-                                   # head does (groot_eff_1x: 2.0). Sampling from a checkpoint trained before this
-                                   # was moved into the head is unchanged: Gumbel-max of (1+l)*ls(x/T) - l*ls(y/T)
-                                   # and of ((1+l)*ls(x) - l*ls(y))/T differ by a per-row constant.
+                                   # head does (groot_eff_1x: 2.0), so that a model is trained on the very
+                                   # distribution it samples from
     # --- what the policy is conditioned on (the paper's agent and its two baselines share trunk and heads)
     conditioning: str = "video"    # "video": GROOT (the posterior's goal from a 128-frame reference video, BC + KL);
                                    # "none": VPT(bc), the behaviour-cloning baseline: no encoder, no cross-attention,
                                    # no KL, so its actions cannot depend on any reference; "last_frames":
                                    # STEVE-1(visual), the goal = a deterministic embedding of the last ``goal_frames``
                                    # frames of the reference (STEVE-1 embeds 16 frames with MineCLIP), trained by
-                                   # hindsight relabelling. Checkpoints made before this field existed load as
-                                   # "video", which is what they are.
+                                   # hindsight relabelling. One field, so that the twins differ from GROOT in the
+                                   # goal pathway only.
     goal_frames: int = 16          # last_frames: frames the goal is embedded from (STEVE-1: MineCLIP's 16-frame clip)
     # --- misc
     action_embed_dim: int = 64     # released code: Embedding(2, 64) per key + Linear(2, 64) for the camera

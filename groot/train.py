@@ -111,7 +111,7 @@ def decay_parameter_names(model: torch.nn.Module) -> set[str]:
     """Names of the parameters that get weight decay: the weight matrices of linear and convolution layers. Not
     biases, norms, gates, relative-position biases, or embedding-like tables (positional embeddings, summary
     slots, the [sp] token, the previous-action key table): chosen by the kind of module that owns the parameter,
-    not by its name (a name filter "pos" not in name once also excluded every posterior.* matrix)."""
+    not by its name (a name filter such as "pos" would also catch every posterior.* matrix)."""
     names = set()
     for mod_name, m in model.named_modules():
         if isinstance(m, (torch.nn.Linear, torch.nn.Conv1d, torch.nn.Conv2d)) and m.weight.dim() >= 2:
