@@ -69,3 +69,30 @@ def test_the_import_reader_sees_relative_and_lazy_imports():
 def test_layering(rule, folders, banned, allowed):
     bad = _violations(folders, banned, allowed)
     assert not bad, f"{rule}:\n" + "\n".join(bad)
+
+
+# groot's inference side: what GrootAgent needs to load a checkpoint and act. It imports no training code, neither
+# directly nor through another groot module (every groot module it imports is on this list too).
+GROOT_INFERENCE = ["groot/agent.py", "groot/model.py", "groot/backbone.py", "groot/config.py", "groot/actions.py",
+                   "groot/checkpoint.py", "groot/frames.py"]
+GROOT_TRAINING = ["groot.train", "groot.losses", "groot.data", "groot.experiments"]
+
+
+def _groot_modules(path: Path) -> set[str]:
+    """The groot modules ``path`` imports ("from . import actions" and "from .model import Groot" both name one)."""
+    known = {p.relative_to(ROOT).with_suffix("").as_posix().replace("/", ".") for p in (ROOT / "groot").rglob("*.py")}
+    return {mod for _, mod in _imports(path) if mod in known}
+
+
+@pytest.mark.parametrize("path", GROOT_INFERENCE)
+def test_groot_inference_imports_no_training_code(path):
+    bad = [f"{path}:{line} imports {mod}" for line, mod in _imports(ROOT / path)
+           if any(mod == b or mod.startswith(b + ".") for b in GROOT_TRAINING)]
+    assert not bad, "groot.agent imports no training code:\n" + "\n".join(bad)
+    inference = {p[:-3].replace("/", ".") for p in GROOT_INFERENCE}
+    assert _groot_modules(ROOT / path) <= inference, "imports a groot module the inference list does not hold"
+
+
+def test_the_groot_rule_sees_training_imports():
+    assert "groot.train" in _groot_modules(ROOT / "groot" / "experiments" / "levers.py")
+    assert {"groot.model", "groot.checkpoint", "groot.frames", "groot.actions"} <= _groot_modules(ROOT / "groot" / "agent.py")
