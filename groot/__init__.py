@@ -1,14 +1,22 @@
 """GROOT: a video-instructed Minecraft agent (Cai et al.), in plain PyTorch.
 
-Stand-alone: imports nothing from ``evalapp``. The pieces:
+Stand-alone: imports nothing from ``evalapp``; inference (agent and what it loads) imports no training code. The
+pieces:
 
-    groot.actions   VPT's action space (8641 joint buttons x 121 joint camera bins), MineRL dict conversion
-    groot.config    GrootConfig and the presets "paper" and "small"
-    groot.model     the model: video encoder (goal space), prior, gated-xattn Transformer-XL policy, heads
-    groot.agent     GrootAgent: load, reset(reference_video, bias_video, cond_scale), act(obs)
-    groot.data      the episode format, the lazy segment loader, synthetic episodes for tests
-    groot.train     the BC + KL training loop and self-describing checkpoints
-    groot.cli       the ``groot`` command (train, export, bench)
+    groot.actions      VPT's action space (8641 joint buttons x 121 joint camera bins), MineRL dict conversion
+    groot.config       GrootConfig and the presets "paper" and "small"
+    groot.backbone     the CNNs (EfficientNet-B0, a cheap IMPALA-style one)
+    groot.model        the model: video encoder (goal space), prior, gated-xattn Transformer-XL policy, heads;
+                       forward(obs, goal, state) -> (logits, state)
+    groot.frames       what the model is shown: frames resized to its input, idle frames dropped
+    groot.checkpoint   saving and loading checkpoints, the bundled files, the compatibility of older files
+    groot.agent        GrootAgent: load, reset(reference_video, bias_video, cond_scale), act(obs)
+    groot.data         the episode format, the lazy segment loader, synthetic episodes for tests
+    groot.losses       the training losses (BC + KL) and their options
+    groot.train        the training loop
+    groot.bench        the speed measurements behind ``groot bench``
+    groot.experiments  research experiments: levers, goal_probe
+    groot.cli          the ``groot`` command, every subcommand (train, export, bench, goal-probe, levers)
 
 ``from groot import GrootAgent`` works too (imported on first use, so ``import groot`` stays cheap).
 """
