@@ -98,7 +98,6 @@ class GrootAgent:
         videos = [video] if single else list(video)
         if not single and batch_size is not None and len(videos) != batch_size:
             raise ValueError(f"{len(videos)} reference videos for batch_size {batch_size}")
-        n = self.config.max_video_len
         if actions is not None and single:
             actions = [actions]
         if actions is not None and len(actions) != len(videos):
@@ -109,7 +108,7 @@ class GrootAgent:
             if v.ndim != 4 or v.shape[-1] != 3 or len(v) == 0:
                 raise ValueError(f"a reference video must be (T, H, W, 3) uint8 with T >= 1, got {v.shape}")
             v = active_frames(v, None if actions is None else actions[i])
-            v = v[-self.config.goal_frames:] if self.config.conditioning == "last_frames" else v[:n]
+            v = self.model.goal_window(v[None])[0]  # only the frames the goal is made of are resized
             clip = torch.from_numpy(resize_frames(v, self.config.image_size)).to(self.device)[None]
             goals.append(self.model.encode_video(clip))
         goal = torch.cat(goals)  # (B, N, d)

@@ -81,6 +81,20 @@ def synthetic_data(tmp_path_factory):
     return make_synthetic_episodes(tmp_path_factory.mktemp("groot") / "episodes", n_episodes=3, length=48, size=32)
 
 
+@pytest.fixture
+def tasked_data(synthetic_data, tmp_path):
+    """A copy of the synthetic episodes whose meta.json names a task (their skill), as `evalapp dataset` writes it."""
+    import json
+    import shutil
+
+    data = tmp_path / "eps"
+    shutil.copytree(synthetic_data, data)
+    for ep in sorted(data.iterdir()):
+        meta = json.loads((ep / "meta.json").read_text())
+        (ep / "meta.json").write_text(json.dumps({"task": f"skill{meta['skill']}"}))
+    return data
+
+
 @pytest.fixture(scope="session")
 def trained_ckpt(synthetic_data, tmp_path_factory):
     """A tiny model trained until it has overfit the synthetic episodes (shared by the train/agent tests)."""

@@ -49,14 +49,8 @@ def test_help_has_examples():
         assert r.exit_code == 0 and f"groot {command}" in r.output, command
 
 
-def test_levers_prints_a_line_per_setting_and_the_goal_metrics_of_a_checkpoint(trained_ckpt, synthetic_data, tmp_path):
-    import shutil
-
-    data = tmp_path / "eps"
-    shutil.copytree(synthetic_data, data)
-    for ep in sorted(data.iterdir()):
-        meta = json.loads((ep / "meta.json").read_text())
-        (ep / "meta.json").write_text(json.dumps({"task": f"skill{meta['skill']}"}))
+def test_levers_prints_a_line_per_setting_and_the_goal_metrics_of_a_checkpoint(trained_ckpt, tasked_data):
+    data = tasked_data
     r = CliRunner().invoke(main, ["levers", "--data", str(data), "--steps", "2", "--batch", "2", "--probe-every", "1",
                                   "--settings", "0,1"])
     assert r.exit_code == 0, r.output

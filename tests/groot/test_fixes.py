@@ -289,18 +289,10 @@ def test_lever_probe_runs_and_sees_the_zero_gradient_of_zero_gates(tmp_path):
     assert r7["curve"][0]["g_bc_enc"] > 0 and r7["n_refs"] == 6
 
 
-def test_lever_probe_of_a_checkpoint(trained_ckpt, synthetic_data, tmp_path):
-    import json
-    import shutil
-
+def test_lever_probe_of_a_checkpoint(trained_ckpt, tasked_data):
     from groot.experiments.levers import probe_checkpoint
 
-    data = tmp_path / "eps"
-    shutil.copytree(synthetic_data, data)
-    for ep in sorted(data.iterdir()):
-        meta = json.loads((ep / "meta.json").read_text())
-        (ep / "meta.json").write_text(json.dumps({"task": f"skill{meta['skill']}"}))
-    r = probe_checkpoint(trained_ckpt[0], data, n_segments=3)
+    r = probe_checkpoint(trained_ckpt[0], tasked_data, n_segments=3)
     assert r["n_refs"] == 3 and r["step"] == 120 and set(r["per_task"]) == {"skill0", "skill1", "skill2"}
     assert 0 < r["sigma_q10"] <= r["sigma_median"] <= r["sigma_q90"] and 0 <= r["sampled_acc"] <= 1
 
