@@ -22,9 +22,9 @@ def inst(make_instance):
 def groot_checkpoint(tmp_path_factory):
     import torch
 
+    from groot.checkpoint import save_checkpoint
     from groot.config import get_preset
     from groot.model import Groot
-    from groot.checkpoint import save_checkpoint
 
     torch.manual_seed(0)
     path = tmp_path_factory.mktemp("groot") / "groot_small_untrained.pt"
