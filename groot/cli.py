@@ -1,4 +1,5 @@
-"""The ``groot`` command: thin click wrappers over groot.train / groot.bench."""
+"""The ``groot`` command, every subcommand: thin click wrappers over groot.train, groot.checkpoint, groot.bench and
+groot.experiments."""
 from __future__ import annotations
 
 import json
@@ -13,13 +14,16 @@ from .config import PRESETS
 
 @click.group()
 def main() -> None:
-    """GROOT: train the video-instructed policy on episode folders, export it, benchmark its speed.
+    """GROOT: train the video-instructed policy on episode folders, export it, benchmark its speed, and run the
+    research experiments on it (goal-probe, levers).
 
     \b
     Examples:
       groot train --data episodes/ --preset small --out groot_small.pt --steps 2000
       groot export groot_small.pt groot_small_bf16.pt
       groot bench --json
+      groot goal-probe --data /tmp/probe
+      groot levers --data /work/groot-data/shared-128 --steps 300 --json
     """
 
 
@@ -89,10 +93,10 @@ def train(data: Path, preset: str, out: Path, steps: int, batch_size: int, accum
     """
     import torch
 
-    from .agent import checkpoint_path
+    from .checkpoint import CheckpointError, checkpoint_path
     from .config import get_preset
     from .data import EpisodeFormatError
-    from .train import CheckpointError, TrainArgs, train as run_train
+    from .train import TrainArgs, train as run_train
 
     if threads:
         torch.set_num_threads(threads)
@@ -133,7 +137,7 @@ def export(src: Path, dst: Path, dtype: str, with_prior: bool) -> None:
     Example:
       groot export groot_small.pt groot/assets/groot_small.pt --dtype bfloat16
     """
-    from .train import CheckpointError, export as run_export
+    from .checkpoint import CheckpointError, export as run_export
 
     try:
         path = run_export(src, dst, dtype, include_prior=with_prior)
@@ -150,7 +154,7 @@ def export(src: Path, dst: Path, dtype: str, with_prior: bool) -> None:
 @click.option("--threads", default=2, show_default=True, type=click.IntRange(min=1), help="torch CPU threads.")
 def goal_probe_cmd(data: Path, checkpoints: tuple[str, ...], threads: int) -> None:
     """Does the goal carry the task? BC loss by step of the episode with each segment's own goal, another
-    episode's of the same task and another task's (groot/goal_probe.py); one JSON line per checkpoint.
+    episode's of the same task and another task's (groot/experiments/goal_probe.py); one JSON line per checkpoint.
 
     \b
     Example:
@@ -159,10 +163,9 @@ def goal_probe_cmd(data: Path, checkpoints: tuple[str, ...], threads: int) -> No
     """
     import torch
 
-    from .agent import checkpoint_path
+    from .checkpoint import CheckpointError, checkpoint_path, load_checkpoint
     from .data import EpisodeFormatError
-    from .goal_probe import goal_probe
-    from .train import CheckpointError, load_checkpoint
+    from .experiments.goal_probe import goal_probe
 
     torch.set_num_threads(threads)
     for name in checkpoints:
@@ -172,6 +175,43 @@ def goal_probe_cmd(data: Path, checkpoints: tuple[str, ...], threads: int) -> No
         except (EpisodeFormatError, CheckpointError, FileNotFoundError) as exc:
             raise click.ClickException(f"{name}: {exc}") from exc
         click.echo(json.dumps({"checkpoint": name, "conditioning": model.config.conditioning, **result}))
+        sys.stdout.flush()
+
+
+@main.command()
+@click.option("--data", required=True, type=click.Path(path_type=Path),
+              help="Episode folders; their meta.json 'task' groups the references (`evalapp dataset` writes it).")
+@click.option("--steps", default=300, show_default=True, type=int, help="Training steps per setting.")
+@click.option("--batch", default=8, show_default=True, type=int, help="Segments per step.")
+@click.option("--probe-every", default=50, show_default=True, type=int, help="Steps between probes.")
+@click.option("--settings", default="all", show_default=True, help="Comma-separated indices into SETTINGS, or all.")
+@click.option("--threads", default=1, show_default=True, type=int, help="torch CPU threads.")
+@click.option("--json", "as_json", is_flag=True, help="One JSON object per setting on stdout.")
+@click.option("--checkpoint", default=None, type=click.Path(path_type=Path),
+              help="Instead of training: the goal metrics of this checkpoint on --data (one JSON line).")
+def levers(data: Path, steps: int, batch: int, probe_every: int, settings: str, threads: int, as_json: bool,
+           checkpoint: Optional[Path]) -> None:
+    """Measure the levers against posterior collapse on a tiny model and a little data: per setting (gate init, KL
+    weight and BC reduction, free bits, KL warm-up, the goal's source) the gradients into the goal encoder, the
+    goals' separation by task and the policy's TV under two goals (groot/experiments/levers.py). Progress goes to
+    stderr, one result per setting to stdout.
+
+    \b
+    Examples:
+      groot levers --data /work/groot-data/shared-128 --steps 300 --json > levers.jsonl
+      groot levers --data HELDOUT --checkpoint run.pt
+    """
+    import torch
+
+    from .experiments.levers import probe_checkpoint, run_settings, setting_names, summary
+
+    torch.set_num_threads(threads)
+    if checkpoint is not None:
+        click.echo(json.dumps(probe_checkpoint(checkpoint, data)))
+        return
+    for r in run_settings(data, setting_names(settings), steps, batch, probe_every,
+                          log=lambda s: click.echo(s, err=True)):
+        click.echo(json.dumps(r) if as_json else summary(r))
         sys.stdout.flush()
 
 

@@ -1,5 +1,5 @@
 """Training: behaviour cloning under a KL constraint (paper eq. 3), AdamW with warm-up, gradient accumulation,
-bf16 autocast where the device has it, resumable, self-describing checkpoints.
+bf16 autocast where the device has it, resumable (checkpoints: groot/checkpoint.py).
 
     from groot.train import TrainArgs, train
     train(TrainArgs(data="DATA", out="ckpt.pt", preset="small", steps=2000))
@@ -7,17 +7,11 @@ bf16 autocast where the device has it, resumable, self-describing checkpoints.
 The twins train on the same data with ``config_overrides={"conditioning": "none"}`` (VPT(bc): plain BC) or
 ``{"conditioning": "last_frames"}`` (STEVE-1(visual): BC on hindsight-relabelled goals, ``EpisodeDataset.goal_batch``);
 ``init`` starts a fresh run from another checkpoint's matching tensors (a twin from a GROOT's trunk and heads).
-
-Checkpoint (``torch.save`` dict, loaded with ``weights_only=True``):
-    format "groot-checkpoint", version, action_space (groot.actions.ACTION_SPACE_VERSION), config (GrootConfig as a
-    dict), weights_dtype, model (state dict), and for resuming: step, train_args, optimizer, rng.
 """
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,20 +20,13 @@ from typing import TYPE_CHECKING, Callable, Optional, Sequence, Union
 import numpy as np
 import torch
 
-from . import actions as A
-from .config import GrootConfig, get_preset
-from .model import Groot, bc_term, gaussian_kl, sample_goal
+from .checkpoint import CheckpointError, load_checkpoint, read_checkpoint, save_checkpoint
+from .config import get_preset
+from .losses import segment_loss
+from .model import Groot
 
 if TYPE_CHECKING:  # for annotations only: train() imports groot.data where it uses it
     from .data import EpisodeDataset
-
-CHECKPOINT_FORMAT = "groot-checkpoint"
-CHECKPOINT_VERSION = 1
-
-
-class CheckpointError(ValueError):
-    """A file that is not a usable GROOT checkpoint (the message names the file and the problem)."""
-
 
 @dataclass
 class TrainArgs:
@@ -124,7 +111,7 @@ def decay_parameter_names(model: torch.nn.Module) -> set[str]:
     """Names of the parameters that get weight decay: the weight matrices of linear and convolution layers. Not
     biases, norms, gates, relative-position biases, or embedding-like tables (positional embeddings, summary
     slots, the [sp] token, the previous-action key table): chosen by the kind of module that owns the parameter,
-    not by its name (a name filter "pos" not in name once also excluded every posterior.* matrix)."""
+    not by its name (a name filter such as "pos" would also catch every posterior.* matrix)."""
     names = set()
     for mod_name, m in model.named_modules():
         if isinstance(m, (torch.nn.Linear, torch.nn.Conv1d, torch.nn.Conv2d)) and m.weight.dim() >= 2:
@@ -147,75 +134,6 @@ def make_optimizer(model: Groot, args: TrainArgs) -> torch.optim.AdamW:
         (decay if name in names else no_decay).append(p)
     return torch.optim.AdamW([{"params": decay, "weight_decay": args.weight_decay},
                               {"params": no_decay, "weight_decay": 0.0}], lr=args.lr, betas=(0.9, 0.95))
-
-
-# ------------------------------------------------------------------------------------------ checkpoints
-_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16, "float16": torch.float16}
-
-
-def save_checkpoint(path: Union[str, Path], model: Groot, weights_dtype: str = "float32", step: int = 0,
-                    optimizer: Optional[torch.optim.Optimizer] = None, train_args: Optional[TrainArgs] = None, extra: Optional[dict] = None,
-                    include_prior: bool = True) -> Path:
-    """Write a self-describing checkpoint atomically (tmp file + rename, so a crash never leaves half a file).
-
-    ``include_prior=False`` drops the prior encoder (used only by the training loss): an inference checkpoint.
-    """
-    if weights_dtype not in _DTYPES:
-        raise ValueError(f"weights_dtype {weights_dtype!r}: choose from {', '.join(_DTYPES)}")
-    state = {k: (v.to(_DTYPES[weights_dtype]) if v.is_floating_point() else v)
-             for k, v in model.state_dict().items() if include_prior or not k.startswith("prior.")}
-    ckpt = {
-        "format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION, "action_space": A.ACTION_SPACE_VERSION,
-        "n_buttons": A.N_BUTTONS, "n_camera": A.N_CAMERA, "config": model.config.to_dict(),
-        "weights_dtype": weights_dtype, "has_prior": include_prior and model.prior is not None, "model": state, "step": step,
-        "params": model.num_params(),
-    }
-    if optimizer is not None:
-        ckpt["optimizer"] = optimizer.state_dict()
-        ckpt["rng"] = torch.get_rng_state()
-    if train_args is not None:
-        ckpt["train_args"] = dataclasses.asdict(train_args)
-    if extra:
-        ckpt.update(extra)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(ckpt, tmp)
-    os.replace(tmp, path)
-    return path
-
-
-def read_checkpoint(path: Union[str, Path], map_location: Union[str, torch.device] = "cpu") -> dict:
-    path = Path(path)
-    if not path.is_file():
-        raise CheckpointError(f"{path}: no such checkpoint file")
-    try:
-        ckpt = torch.load(path, map_location=map_location, weights_only=True)
-    except Exception as exc:  # torch raises many types for a corrupt / foreign file
-        raise CheckpointError(f"{path}: not a readable torch checkpoint ({type(exc).__name__}: {exc})") from exc
-    if not isinstance(ckpt, dict) or ckpt.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(f"{path}: not a GROOT checkpoint (no format={CHECKPOINT_FORMAT!r})")
-    if ckpt.get("action_space") != A.ACTION_SPACE_VERSION:
-        raise CheckpointError(f"{path}: action space {ckpt.get('action_space')!r}, this code speaks "
-                              f"{A.ACTION_SPACE_VERSION!r}")
-    if ckpt.get("version", 0) > CHECKPOINT_VERSION:
-        raise CheckpointError(f"{path}: checkpoint version {ckpt['version']} is newer than this code "
-                              f"({CHECKPOINT_VERSION})")
-    return ckpt
-
-
-def load_checkpoint(path: Union[str, Path],
-                    map_location: Union[str, torch.device] = "cpu") -> tuple[Groot, dict]:
-    """-> (model in fp32, eval mode, on map_location; the raw checkpoint dict)."""
-    ckpt = read_checkpoint(path, map_location)
-    model = Groot(GrootConfig.from_dict(ckpt["config"]))
-    state = {k: v.float() if v.is_floating_point() else v for k, v in ckpt["model"].items()}
-    missing, unexpected = model.load_state_dict(state, strict=False)
-    missing = [k for k in missing if not (k.startswith("prior.") and not ckpt.get("has_prior", True))]
-    if missing or unexpected:
-        raise CheckpointError(f"{path}: weights do not match the config (missing {missing[:3]}, "
-                              f"unexpected {unexpected[:3]})")
-    return model.to(map_location).eval(), ckpt
 
 
 def init_from(model: Groot, path: Union[str, Path], skip: Sequence[str] = ()) -> dict:
@@ -264,32 +182,14 @@ def step_weights(b: dict, args: TrainArgs) -> Optional[torch.Tensor]:
 
 
 def loss_terms(model: Groot, b: dict, ref: Optional[dict], args: TrainArgs,
-                gen: Optional[torch.Generator]) -> tuple[dict, torch.Tensor, torch.Tensor]:
-    # goal_source "task": the goal comes from ``ref``, a segment of another episode of the same task
-    """-> (outputs, BC term as the loss counts it, penalised KL). ``ref`` given: the goal is encoded from it (its prior
-    from a prefix of it); otherwise from ``b`` itself (GROOT's self-imitation, Groot.forward)."""
-    B = b["frames"].shape[0]
-    w = step_weights(b, args)
-    if ref is None:
-        out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"], b["mask"],
-                       generator=gen, free_bits=args.free_bits, goal_noise=args.goal_noise, step_weight=w)
-        kl = out["kl_penalised"]
-    else:
-        x = model.embed_frames(ref["frames"])
-        mask = ref["mask"]
-        mu_q, ls_q = model.encode(x, mask)
-        goal = sample_goal(mu_q, ls_q, args.goal_noise, gen)
-        T = mask.shape[1]
-        tau = 1 + (torch.rand(B, generator=gen, device=x.device) * mask.sum(1)).long().clamp(max=T - 1)
-        prefix = mask & (torch.arange(T, device=x.device)[None, :] < tau[:, None])
-        mu_p, ls_p = model.encode(x, prefix, prior=True)
-        kl_slots = gaussian_kl(mu_q.float(), ls_q.float(), mu_p.float(), ls_p.float()).mean(0)
-        kl = kl_slots.clamp(min=args.free_bits).sum() if args.free_bits > 0 else kl_slots.sum()
-        out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"], b["mask"],
-                       goal=goal, step_weight=w)
-        out["kl"] = kl_slots.sum()
-    bc = bc_term(out["nll_steps"], b["mask"], args.bc_reduction)
-    return out, args.bc_weight * bc, kl
+               gen: Optional[torch.Generator]) -> tuple[dict, torch.Tensor, Optional[torch.Tensor]]:
+    """-> (outputs, bc_weight x the BC term as the loss counts it, the penalised KL or None for the twins): the loss
+    is their sum with the KL weighted by ``kl_weight_at``. ``ref`` (goal_source "task", a segment of another episode
+    of the same task per segment): GROOT's goal and KL come from it; otherwise from ``b`` itself (self-imitation).
+    STEVE-1(visual)'s hindsight goals are ``b``'s goal_frames and goal_mask."""
+    r = segment_loss(model, b, gen, goal_from=ref, bc_reduction=args.bc_reduction, free_bits=args.free_bits,
+                     goal_noise=args.goal_noise, step_weight=step_weights(b, args))
+    return r.out, args.bc_weight * r.bc, r.kl
 
 
 # ------------------------------------------------------------------------------------------ the loop
@@ -308,7 +208,7 @@ def train(args: TrainArgs, log: Callable[[str], None] = print,
     start_step, optimizer_state = 0, None
     if args.resume and out.is_file():
         model, ckpt = load_checkpoint(out, map_location=device)
-        if model.config.conditioning == "video" and not ckpt.get("has_prior", True):
+        if model.config.conditioning == "video" and not ckpt["has_prior"]:
             raise CheckpointError(f"{out}: an inference checkpoint (no prior encoder) cannot be resumed")
         start_step, optimizer_state = int(ckpt.get("step", 0)), ckpt.get("optimizer")
         if "rng" in ckpt:
@@ -357,16 +257,8 @@ def train(args: TrainArgs, log: Callable[[str], None] = print,
             goals = _to_device(dataset.goal_batch(idx, rng, config.goal_frames), device) \
                 if config.conditioning == "last_frames" else {}
             with torch.autocast(device.type, dtype=amp or torch.float32, enabled=amp is not None):
-                if ref is None:
-                    outputs, loss = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"],
-                                          b["button"], b["camera"], b["mask"], bc_weight=args.bc_weight,
-                                          kl_weight=kl_weight_at(step, args), generator=gen,
-                                          bc_reduction=args.bc_reduction, free_bits=args.free_bits,
-                                          goal_noise=args.goal_noise, step_weight=step_weights(b, args),
-                                          **goals)
-                else:
-                    outputs, bc, kl = loss_terms(model, b, ref, args, gen)
-                    loss = bc + kl_weight_at(step, args) * kl
+                outputs, bc, kl = loss_terms(model, {**b, **goals}, ref, args, gen)
+                loss = bc if kl is None else bc + kl_weight_at(step, args) * kl
             (loss / args.accumulate).backward()
             totals["loss"] += loss.item() / args.accumulate
             totals["bc"] += outputs["bc"].item() / args.accumulate
@@ -390,10 +282,3 @@ def train(args: TrainArgs, log: Callable[[str], None] = print,
     return {"step": final_step, "loss": last.get("loss"), "bc": last.get("bc"), "kl": last.get("kl"),
             "history": history, "model": model}
 
-
-def export(src: Union[str, Path], dst: Union[str, Path], weights_dtype: str = "bfloat16",
-           include_prior: bool = False) -> Path:
-    """Slim inference checkpoint: weights in ``weights_dtype``, no optimizer, no prior encoder by default."""
-    model, ckpt = load_checkpoint(src)
-    return save_checkpoint(dst, model, weights_dtype, int(ckpt.get("step", 0)), include_prior=include_prior,
-                           extra={"exported_from": Path(src).name})

@@ -42,6 +42,7 @@ def heldout_bc(model: Groot, data_dir: str | Path, batch: int = 4, seed: int = 0
     import torch
 
     from groot.data import EpisodeDataset
+    from groot.losses import segment_loss
 
     ds = EpisodeDataset(data_dir, model.config.image_size, model.config.chunk)
     gen = torch.Generator().manual_seed(seed)
@@ -56,8 +57,7 @@ def heldout_bc(model: Groot, data_dir: str | Path, batch: int = 4, seed: int = 0
             goals = {}
             if model.config.conditioning == "last_frames":
                 goals = {k: torch.from_numpy(v) for k, v in ds.goal_batch(idx, rng, model.config.goal_frames).items()}
-            out, _ = model(b["frames"], b["prev_button"], b["prev_camera"], b["first"], b["button"], b["camera"],
-                           b["mask"], generator=gen, **goals)
+            out = segment_loss(model, {**b, **goals}, gen).out
             for k in tot:
                 tot[k] += float(out.get(k, 0.0)) * len(idx)
             n += len(idx)
@@ -113,7 +113,8 @@ def run_agent(kind: str, task: str, seeds: Sequence[int], steps: int, agent: Opt
 def ship_checkpoint(src: str | Path, dst: str | Path, record: dict, weights_dtype: str = "bfloat16") -> Path:
     """The bundled file from a training checkpoint: weights in bf16, prior kept (so it can be trained further),
     no optimizer; ``train_args`` and ``record`` (how it was made, its measured quality) stored inside."""
-    from groot.train import TrainArgs, load_checkpoint, save_checkpoint
+    from groot.checkpoint import load_checkpoint, save_checkpoint
+    from groot.train import TrainArgs
 
     model, ckpt = load_checkpoint(src)
     args = TrainArgs(**ckpt["train_args"]) if "train_args" in ckpt else None
@@ -173,7 +174,7 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
     p.add_argument("--out", default=None, help="write the JSON result here too")
     a = p.parse_args(argv)
     torch.set_num_threads(a.threads)
-    from groot.train import load_checkpoint
+    from groot.checkpoint import load_checkpoint
 
     from .agents import bundled_groot_checkpoint
 

@@ -1,4 +1,5 @@
-"""Fixtures for the GROOT tests: tiny configs (seconds on 2 cores), one torch thread."""
+"""Fixtures for the GROOT tests: tiny configs (seconds on 2 cores), the bundled checkpoint, one torch thread (the
+machine is shared)."""
 from __future__ import annotations
 
 import pytest
@@ -47,6 +48,22 @@ def open_gates():
     return _open_gates
 
 
+def _training_loss(model, frames, prev_button, prev_camera, first, button, camera, mask=None, *, bc_weight=1.0,
+                   kl_weight=0.01, **options):
+    """(outputs, loss) of groot.losses.segment_loss on one batch, weighed as training weighs it."""
+    from groot.losses import segment_loss
+
+    batch = {"frames": frames, "prev_button": prev_button, "prev_camera": prev_camera, "first": first,
+             "button": button, "camera": camera, "mask": torch.ones_like(first) if mask is None else mask}
+    terms = segment_loss(model, batch, **options)
+    return terms.out, terms.total(bc_weight, kl_weight)
+
+
+@pytest.fixture
+def training_loss():
+    return _training_loss
+
+
 TINY_OVERRIDES = dict(image_size=32, cnn_widths=(8, 16, 16), cnn_stem=4, d_model=32, n_heads=4, mlp_ratio=2,
                       n_pool_layers=1, n_encoder_layers=1, max_video_len=64, n_decoder_layers=2, memory=20, chunk=24,
                       action_embed_dim=8)
@@ -64,6 +81,20 @@ def synthetic_data(tmp_path_factory):
     return make_synthetic_episodes(tmp_path_factory.mktemp("groot") / "episodes", n_episodes=3, length=48, size=32)
 
 
+@pytest.fixture
+def tasked_data(synthetic_data, tmp_path):
+    """A copy of the synthetic episodes whose meta.json names a task (their skill), as `evalapp dataset` writes it."""
+    import json
+    import shutil
+
+    data = tmp_path / "eps"
+    shutil.copytree(synthetic_data, data)
+    for ep in sorted(data.iterdir()):
+        meta = json.loads((ep / "meta.json").read_text())
+        (ep / "meta.json").write_text(json.dumps({"task": f"skill{meta['skill']}"}))
+    return data
+
+
 @pytest.fixture(scope="session")
 def trained_ckpt(synthetic_data, tmp_path_factory):
     """A tiny model trained until it has overfit the synthetic episodes (shared by the train/agent tests)."""
@@ -74,3 +105,12 @@ def trained_ckpt(synthetic_data, tmp_path_factory):
     summary = train(TrainArgs(data=str(synthetic_data), out=str(out), steps=120, batch_size=4, lr=3e-3, warmup=10,
                               log_every=1000, config_overrides=TINY_OVERRIDES), log=lambda s: None)
     return out, summary
+
+
+@pytest.fixture(scope="module")
+def bundled_path():
+    from evalapp.rollout.agents import bundled_groot_checkpoint
+
+    path = bundled_groot_checkpoint()
+    assert path.is_file(), f"the bundled checkpoint is missing: {path} (see groot/weights/README.md)"
+    return path
