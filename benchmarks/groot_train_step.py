@@ -43,7 +43,7 @@ def main() -> int:
     args = ap.parse_args()
     import torch
 
-    from evalapp.rollout.dataset import make_dataset
+    from evalapp.research.dataset import make_dataset
     from groot.config import get_preset
     from groot.data import EpisodeDataset
 

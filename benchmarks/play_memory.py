@@ -1,5 +1,5 @@
 """Memory held by ended /play episodes: start an episode, let it step a moment, discard it; ``--cycles`` times, in
-one process, through the app's own registry (``evalapp.rollout.play.PlayRegistry``) on a fresh instance. Prints the
+one process, through the app's own registry (``evalapp.play.session.PlayRegistry``) on a fresh instance. Prints the
 process's resident memory (VmRSS) before, every quarter and after, and how many ended episodes are still held.
 Target (issue 35): bounded, whatever the number of cycles.
 
@@ -34,8 +34,8 @@ def main() -> None:
     args = ap.parse_args()
 
     from evalapp import create_app
-    from evalapp.rollout.play import PlayRegistry, PlaySettings
-    from evalapp.rollout.references import References
+    from evalapp.play.session import PlayRegistry, PlaySettings
+    from evalapp.agents.references import References
     from evalapp.rollout.video import parse_size
     from evalapp.store.annotators import create_annotator
     from evalapp.store.setup import init_db

@@ -31,9 +31,9 @@ def untrained_checkpoint(folder: Path) -> Path:
 
 
 def run(kind: str, workers: int, args, ckpt: Path, tasks: list[str]) -> tuple[float, int, float]:
-    from evalapp.rollout.agents import make_spec, save_agent
+    from evalapp.agents.registry import make_spec, save_agent
     from evalapp.rollout.execute import run_rollout
-    from evalapp.rollout.references import BIAS, References
+    from evalapp.agents.references import BIAS, References
     from evalapp.store.db import Database
     from evalapp.store.setup import init_db
 

@@ -30,7 +30,7 @@ def seed_list(task: str, spec: str) -> list[int]:
 
 
 def measure(task: str, policy: str, seeds: list[int], steps: int) -> list[int]:
-    from evalapp.sim.play import play
+    from evalapp.agents.episodes import play
     return [play(task, policy, seed=s, steps=steps, render_size=(8, 8), until_top=True).level for s in seeds]
 
 

@@ -18,8 +18,8 @@ from ..sim.actions import validate
 from .failures import AgentFailed
 
 if TYPE_CHECKING:
-    from ..rollout.agents import AgentError, AgentSpec
-    from ..rollout.references import References
+    from .registry import AgentError, AgentSpec
+    from .references import References
 
 ENTRY = re.compile(r"^[A-Za-z_][\w]*(\.[A-Za-z_][\w]*)*:[A-Za-z_][\w]*(\.[A-Za-z_][\w]*)*$")
 _AGENTS: dict[str, Any] = {}  # one object per process and settings: a model is loaded once

@@ -16,8 +16,8 @@ from .python_agent import checked_action
 from .wire import FRAME_ENCODINGS, PROTOCOL, dumps, encode_observation, encode_reference
 
 if TYPE_CHECKING:
-    from ..rollout.agents import AgentError, AgentSpec
-    from ..rollout.references import References
+    from .registry import AgentError, AgentSpec
+    from .references import References
 
 RETRY_STATUS = (502, 503, 504)  # a proxy or a busy server: worth asking again
 

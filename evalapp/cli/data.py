@@ -79,7 +79,7 @@ agents_group.add_command(agents_add_cmd, "add")  # `evalapp agents add`: rollout
 def agents_list_cmd(ctx: click.Context, fmt: str) -> None:
     """List agents with their kind, files (a groot-kind agent's checkpoint) and number of videos: the stored ones and
     the built-ins (the bundled GROOT, VPT(bc) and STEVE-1(visual), scripted, random, noop), stored or not yet."""
-    from ..rollout.agents import agent_listing
+    from ..agents.registry import agent_listing
 
     echo_rows(agent_listing(_db(ctx)), fmt, ["id", "name", "kind", "builtin", "videos", "tasks", "files"],
               lambda r: {**r, "id": "-" if r["id"] is None else r["id"], "builtin": "yes" if r["builtin"] else "no",

@@ -18,7 +18,7 @@ import click
 from ..agents.failures import AgentFailed
 from ..errors import EvalappError
 from ..names import DecimalNumber, WholeNumber
-from .agents import KIND, RUNNABLE, AgentError
+from ..agents.registry import KIND, RUNNABLE, AgentError
 
 
 BACKENDS = ["local", "embedded", "ray"]
@@ -124,7 +124,7 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
     leaves no half video and resumes where it stopped. An episode its agent fails (a python agent's bad
     action, a remote agent that stops answering) is named and not kept; the others go on; exit status 1.
     """
-    from .agents import AgentError, load_agent_file, resolve_agents, save_agent
+    from ..agents.registry import AgentError, load_agent_file, resolve_agents, save_agent
     from .execute import run_rollout
     from .runner import resolve_tasks
     from .video import parse_size
@@ -223,7 +223,7 @@ def agents_add_cmd(ctx: click.Context, name: Optional[str], kind: Optional[str],
 
     A python agent's entry is imported now (a missing module or factory is an error here, not in the rollout);
     its folder (the current one) is stored, so a worker started elsewhere imports the same code."""
-    from .agents import load_agent_file, make_spec, save_agent
+    from ..agents.registry import load_agent_file, make_spec, save_agent
 
     db, _, _ = _ctx_parts(ctx)
     if file is not None:
@@ -259,7 +259,7 @@ def references_group() -> None:
 @click.pass_context
 def references_list_cmd(ctx: click.Context) -> None:
     """List the stored reference videos (origin, biome, seed, frames)."""
-    from .references import References
+    from ..agents.references import References
 
     _, _, refs = _ctx_parts(ctx)
     rows = References(refs).list()
@@ -276,7 +276,7 @@ def references_list_cmd(ctx: click.Context) -> None:
 @click.pass_context
 def references_make_cmd(ctx: click.Context, tasks_text: str, force: bool) -> None:
     """Make the reference videos by the scripted experts (another biome or seed) and the bias video."""
-    from .references import BIAS, References
+    from ..agents.references import BIAS, References
     from .runner import resolve_tasks
 
     _, _, folder = _ctx_parts(ctx)
@@ -296,7 +296,7 @@ def references_make_cmd(ctx: click.Context, tasks_text: str, force: bool) -> Non
 @click.pass_context
 def references_import_cmd(ctx: click.Context, file: Path, task_id: Optional[str], bias: bool) -> None:
     """Replace a task's reference video (or the bias video) by your own (first 128 frames used)."""
-    from .references import BIAS, References
+    from ..agents.references import BIAS, References
 
     if bool(task_id) == bool(bias):
         raise click.ClickException("give exactly one of --task ID or --bias")

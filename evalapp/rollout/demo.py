@@ -45,10 +45,10 @@ def ensure_demo(db: Database, config: Mapping[str, Any], echo: Callable[[str], N
     import time
 
     from ..store.catalog import count_videos
-    from .agents import resolve_agents
+    from ..agents.registry import resolve_agents
     from .cli import references_dir
     from .execute import run_rollout
-    from .references import BIAS, References
+    from ..agents.references import BIAS, References
 
     if count_videos(db) > 0:
         return "videos present: no demo needed"

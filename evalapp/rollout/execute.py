@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Callable, Optional, Sequence
 from ..store.catalog import task_ids
 from ..store.jobs import cancel_requested
 from ..store.rollouts import rollout_keys
-from .agents import KIND, AgentSpec, sees_reference
+from ..agents.registry import KIND, AgentSpec, sees_reference
 from .runner import Cancelled, EpisodeSpec, RolloutError, plan_episodes, run_unit
 from .video import DEFAULT_SIZE, clean_stray
 
@@ -121,7 +121,7 @@ def _child_unit(db_url: str, video_dir: str, refs_dir: str, spec: dict, episodes
                 force: bool,
                 job_id: Optional[int]) -> dict:
     from ..store.db import Database
-    from .references import References
+    from ..agents.references import References
 
     if "db" not in _CHILD or _CHILD["db"].url != db_url:
         _CHILD["db"] = Database(db_url)
@@ -149,7 +149,7 @@ def run_rollout(db: Database, video_dir: str | Path, refs_dir: str | Path, specs
     start with 0 and ``{"todo", "skipped", "planned"}``, when the plan is known). An episode its agent failed is
     in ``summary.failed``; the other episodes and agents go on. ``backend``: ``local`` (``workers`` processes
     here) or ``ray`` (one Ray task per unit on the cluster at ``address``, evalapp.rollout.ray_backend)."""
-    from .references import BIAS, References
+    from ..agents.references import BIAS, References
 
     t0 = time.perf_counter()
     if workers < 1:

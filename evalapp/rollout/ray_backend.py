@@ -15,7 +15,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Optional, Sequence
 
-from .agents import AgentSpec
+from ..agents.registry import AgentSpec
 from .runner import EpisodeSpec, Failed, Filmed, RolloutError, UnitOutcome, film_unit, register_filmed
 from .video import new_tmp_path
 
@@ -27,7 +27,7 @@ MAX_RETRIES = 3  # reruns of a unit whose worker died (Ray's own retry on worker
 
 def _film_task(spec: dict, episodes: list[dict], size: tuple[int, int], refs_dir: str) -> list[dict]:
     """On a Ray worker: film the unit in a temporary folder and return each video's bytes and row values."""
-    from .references import References
+    from ..agents.references import References
 
     refs = References(refs_dir) if Path(refs_dir).is_dir() else None
     with tempfile.TemporaryDirectory(prefix="evalapp-ray-") as tmp:

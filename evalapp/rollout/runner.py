@@ -21,13 +21,13 @@ from ..agents.failures import AgentFailed
 from ..errors import InvalidInput
 from ..store.trajectory import Trajectory, compact_action, sparse_rewards
 from ..suggest import did_you_mean
-from .agents import AgentSpec
-from .policies import make_policy, stable_int
+from ..agents.registry import AgentSpec
+from ..agents.policies import make_policy, stable_int
 from .video import DEFAULT_SIZE, VideoWriter, new_tmp_path, register_video
 
 if TYPE_CHECKING:
     from ..store.db import Database
-    from .references import References
+    from ..agents.references import References
 
 
 class RolloutError(InvalidInput, ValueError):

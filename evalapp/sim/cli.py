@@ -10,7 +10,7 @@ import click
 import numpy as np
 
 from ..names import WholeNumber
-from .play import POLICIES
+from ..agents.episodes import POLICIES
 
 if TYPE_CHECKING:
     from .env import SimEnv
@@ -69,7 +69,7 @@ def record_cmd(task_id: str, policy: str, seed: int, steps: int, out: str | None
     _task(task_id)
     path = _out_path(out, ".mp4")
     w, h = _size(size)
-    from .play import play
+    from ..agents.episodes import play
     writer = _Mp4(path, w, h) if path is not None else None
     try:
         ep = play(task_id, policy, seed, steps, (w, h), on_frame=writer.write if writer else None)

@@ -24,13 +24,13 @@ DEFAULT_STEPS = 600  # 30 s at 20 fps, for tasks no agent has videos of yet
 
 def _refs():
     from ..rollout.cli import references_dir
-    from ..rollout.references import References
+    from ..agents.references import References
 
     return References(references_dir(current_app.config))
 
 
 def _page(error: str | None = None, form: dict | None = None, status: int = 200, notice: str = ""):
-    from ..rollout.agents import list_runnable
+    from ..agents.registry import list_runnable
     from ..rollout.jobs import list_jobs
     from ..sim.tasks import SPECS, TASKS
     from ..store.video_format import SERVING
@@ -151,7 +151,7 @@ def reference_video(key: str) -> ResponseReturnValue:
 @admin_required
 def reference_poster(key: str) -> ResponseReturnValue:
     """The middle frame of a reference video: the poster its player shows before it is played."""
-    from ..rollout.references import FRAMES
+    from ..agents.references import FRAMES
     from ..store.posters import poster_jpeg
 
     refs = _refs()
@@ -171,7 +171,7 @@ def reference_upload(key: str) -> ResponseReturnValue:
     """Replace a task's reference (or "bias") by an uploaded video."""
     import tempfile
 
-    from ..rollout.references import ReferenceVideoError
+    from ..agents.references import ReferenceVideoError
 
     f = request.files.get("file")
     if f is None or not f.filename:

@@ -1,4 +1,4 @@
-"""The play page: a person plays a task in the embedded world (:mod:`evalapp.rollout.play`) for admins and the
+"""The play page: a person plays a task in the embedded world (:mod:`evalapp.play.session`) for admins and the
 annotators an admin allowed.
 
 ``GET  /play?task=ID[&episode=K][&base=S]``  the page (task, rubric, level, time left, Start, Finish)
@@ -28,7 +28,7 @@ from .auth import admin_required, current_user, login_required
 from .db import get_db
 
 if TYPE_CHECKING:
-    from ..rollout.play import PlayRegistry, PlaySession
+    from ..play.session import PlayRegistry, PlaySession
     from .auth import User
 
 bp = Blueprint("play", __name__)
@@ -39,10 +39,10 @@ _make_lock = threading.Lock()
 
 
 def registry() -> PlayRegistry:
-    """The app's :class:`~evalapp.rollout.play.PlayRegistry`, made on first use from the PLAY_* settings."""
+    """The app's :class:`~evalapp.play.session.PlayRegistry`, made on first use from the PLAY_* settings."""
     from ..rollout.cli import references_dir
-    from ..rollout.play import PlayRegistry, PlaySettings
-    from ..rollout.references import References
+    from ..play.session import PlayRegistry, PlaySettings
+    from ..agents.references import References
     from ..rollout.video import parse_size
 
     reg = current_app.extensions.get(EXTENSION)
@@ -162,7 +162,7 @@ def _known_tasks() -> set[str]:
 @bp.get("/play")
 @login_required
 def page() -> ResponseReturnValue:
-    from ..rollout.play import check_task
+    from ..play.session import check_task
     from ..sim.tasks import SPECS, TASKS
 
     user = _player()
@@ -246,7 +246,7 @@ def frame(sid: str) -> ResponseReturnValue:
 @bp.post("/api/play/<sid>/input")
 @login_required
 def post_input(sid: str) -> ResponseReturnValue:
-    from ..rollout.play_input import parse_post
+    from ..play.input import parse_post
 
     s = _session(sid)
     body = _body()

@@ -63,7 +63,7 @@ def test_commands_refuse_an_uninitialised_database(inst):
 
 
 def test_a_fresh_instance_lists_the_builtin_agents_with_their_kind_and_files(inst, tmp_path):
-    from evalapp.rollout.agents import BUILTIN, BUNDLED_FILES
+    from evalapp.agents.registry import BUILTIN, BUNDLED_FILES
 
     run("init")
     rows = json.loads(run("agents", "list", "--format", "json").output)

@@ -55,7 +55,7 @@ def test_unknown_names_get_did_you_mean_and_exit_1_everywhere(tmp_path, monkeypa
     assert run("init").exit_code == 0
     res = run("rollout", "--agents", "grot", "--tasks", "collect_wood", "--episodes", "1", "--steps", "5")
     assert res.exit_code == 1 and "unknown agent 'grot'; did you mean 'GROOT'?" in res.output
-    from evalapp.rollout.agents import resolve_agents
+    from evalapp.agents.registry import resolve_agents
 
     resolve_agents(_db(folder), ["GROOT"])  # stored, as on its first rollout
     res = run("videos", "list", "--agent", "grot")
@@ -85,7 +85,7 @@ def test_the_study_create_help_example_runs(tmp_path, monkeypatch, database):
     example = re.search(r"Example: evalapp (study create .*)", " ".join(help_text.split())).group(1)
     import shlex
 
-    from evalapp.rollout.agents import resolve_agents
+    from evalapp.agents.registry import resolve_agents
 
     args = shlex.split(example)
     agents = args[args.index("--agents") + 1].split(",")

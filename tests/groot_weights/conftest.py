@@ -9,7 +9,7 @@ torch.set_num_threads(1)
 
 @pytest.fixture(scope="module")
 def bundled_path():
-    from evalapp.rollout.agents import bundled_groot_checkpoint
+    from evalapp.agents.registry import bundled_groot_checkpoint
 
     path = bundled_groot_checkpoint()
     assert path.is_file(), f"the bundled checkpoint is missing: {path} (see groot/weights/README.md)"

@@ -28,8 +28,8 @@ def test_bundled_predicts_fresh_expert_episodes_better_than_an_untrained_model_o
     config initialised with a fixed seed here, not a number from the checkpoint's record."""
     import torch
 
-    from evalapp.rollout.dataset import make_dataset
-    from evalapp.rollout.weights_eval import heldout_bc
+    from evalapp.research.dataset import make_dataset
+    from evalapp.research.weights_eval import heldout_bc
     from groot.config import GrootConfig
     from groot.model import Groot
     from groot.train import load_checkpoint
@@ -51,8 +51,8 @@ def test_bundled_predicts_fresh_expert_episodes_better_than_an_untrained_model_o
 
 
 def test_default_groot_agent_uses_the_bundled_checkpoint_and_plays(bundled_path):
-    from evalapp.rollout.agents import make_spec
-    from evalapp.rollout.policies import make_policy
+    from evalapp.agents.registry import make_spec
+    from evalapp.agents.policies import make_policy
     from evalapp.rollout.runner import EpisodeSpec, world_seed
     from evalapp.sim.env import make_env
 

@@ -25,7 +25,7 @@ def _recipe(command: str) -> dict:
 
 
 def test_all_bundled_weights_fit_in_60_mb():
-    from evalapp.rollout.agents import BUNDLED_FILES, bundled_groot_checkpoint
+    from evalapp.agents.registry import BUNDLED_FILES, bundled_groot_checkpoint
 
     paths = [bundled_groot_checkpoint(n) for n in BUNDLED_FILES]
     assert all(p.is_file() for p in paths), paths
@@ -36,7 +36,7 @@ def test_all_bundled_weights_fit_in_60_mb():
 
 @pytest.mark.parametrize("name", list(TWINS))
 def test_twin_checkpoint_describes_itself(name):
-    from evalapp.rollout.agents import bundled_groot_checkpoint
+    from evalapp.agents.registry import bundled_groot_checkpoint
     from groot.config import get_preset
     from groot.train import read_checkpoint
 
@@ -72,7 +72,7 @@ def test_twin_checkpoint_describes_itself(name):
 
 @pytest.mark.parametrize("name", list(TWINS))
 def test_twins_are_built_in_agents_that_act(name, tmp_path):
-    from evalapp.rollout.agents import builtin_spec, bundled_groot_checkpoint
+    from evalapp.agents.registry import builtin_spec, bundled_groot_checkpoint
     from groot.agent import BUNDLED_FILES, GrootAgent
 
     spec = builtin_spec(name)

@@ -7,8 +7,8 @@ import pytest
 
 
 def test_dataset_seeds_never_equal_an_evaluation_or_reference_seed(tmp_path):
-    from evalapp.rollout.dataset import SEED_OFFSET, _eval_seeds, plan_dataset
-    from evalapp.rollout.references import reference_seed
+    from evalapp.research.dataset import SEED_OFFSET, _eval_seeds, plan_dataset
+    from evalapp.agents.references import reference_seed
     from evalapp.rollout.runner import world_seed
 
     jobs = plan_dataset(tmp_path, ["collect_wood", "build_pillar"], 50, 100, 0, travel=5, random_episodes=5)
@@ -44,7 +44,7 @@ def test_dataset_command_writes_episodes_groot_trains_on(tmp_path):
 
 
 def test_shared_start_regime_gives_every_task_the_same_world_seed_per_episode(tmp_path):
-    from evalapp.rollout.dataset import _eval_seeds, plan_dataset
+    from evalapp.research.dataset import _eval_seeds, plan_dataset
     from evalapp.sim.tasks.shared import SHARED_BIOME, SHARED_START_TASKS
 
     tasks = ["collect_wood", "build_pillar", "collect_seagrass", "hunt_animals"]  # seagrass has no shared start
@@ -64,7 +64,7 @@ def test_shared_start_regime_gives_every_task_the_same_world_seed_per_episode(tm
 
 
 def test_shared_start_episode_is_written_with_its_regime(tmp_path):
-    from evalapp.rollout.dataset import make_dataset
+    from evalapp.research.dataset import make_dataset
     from groot.data import EpisodeDataset
 
     summary = make_dataset(tmp_path / "d", ["lead_animals"], 1, 30, 0, travel=1, random_episodes=0, workers=1,
@@ -78,7 +78,7 @@ def test_shared_start_episode_is_written_with_its_regime(tmp_path):
 
 
 def test_tool_slips_are_recorded_as_null_and_followed_by_the_experts_own_key(tmp_path):
-    from evalapp.rollout.dataset import make_dataset
+    from evalapp.research.dataset import make_dataset
     from evalapp.sim.tasks.shared import SHARED_HOTBAR
     from groot.data import Episode
 
@@ -122,7 +122,7 @@ def test_a_slip_before_the_tool_is_chosen_leaves_nothing_to_restore():
 
 
 def test_groups_regime_plays_every_task_from_its_group_start_with_one_seed_per_group_and_episode(tmp_path):
-    from evalapp.rollout.dataset import _eval_seeds, plan_dataset
+    from evalapp.research.dataset import _eval_seeds, plan_dataset
     from evalapp.sim.tasks import SIM_TASK_IDS, SPECS
     from evalapp.sim.tasks.groups import GROUP_STARTS
 
@@ -143,7 +143,7 @@ def test_groups_regime_plays_every_task_from_its_group_start_with_one_seed_per_g
 
 
 def test_groups_regime_episodes_are_written_resumably_from_the_group_start(tmp_path):
-    from evalapp.rollout.dataset import make_dataset
+    from evalapp.research.dataset import make_dataset
     from groot.data import EpisodeDataset
 
     first = make_dataset(tmp_path / "d", ["use_bow", "lead_animals"], 1, 60, 0, travel=1, random_episodes=1,

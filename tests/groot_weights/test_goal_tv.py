@@ -10,15 +10,15 @@ TASKS = ("collect_wood", "collect_dirt")
 
 @pytest.fixture(scope="module")
 def refs():
-    from evalapp.rollout.evaluate import FAST
-    from evalapp.rollout.references import make_bias, make_shared_start_reference
+    from evalapp.research.evaluate import FAST
+    from evalapp.agents.references import make_bias, make_shared_start_reference
 
     return [make_shared_start_reference(t, 0, FAST)[0] for t in TASKS], make_bias(FAST)[0]
 
 
 def _tv(agent_name, refs):
-    from evalapp.rollout.agents import builtin_spec
-    from evalapp.rollout.evaluate import evaluation_seed, goal_tv, groot_agent
+    from evalapp.agents.registry import builtin_spec
+    from evalapp.research.evaluate import evaluation_seed, goal_tv, groot_agent
 
     (a, b), bias = refs
     spec = builtin_spec(agent_name)

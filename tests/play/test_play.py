@@ -191,7 +191,7 @@ def test_an_abandoned_episode_pauses_can_be_resumed_in_another_tab_and_is_then_d
 
 
 def test_a_key_tapped_between_two_steps_is_held_for_one_step():
-    from evalapp.rollout.play_input import LatestInput, parse_post
+    from evalapp.play.input import LatestInput, parse_post
 
     inp = LatestInput()
     inp.post(parse_post({"seq": 2, "action": {"forward": 1, "camera": [1.0, 100.0]}, "pressed": ["forward"]}))

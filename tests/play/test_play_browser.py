@@ -86,9 +86,9 @@ def test_chromium_plays_collect_wood_into_a_human_video(make_instance, tmp_path)
 def test_a_played_reference_video_is_what_groots_next_rollout_is_conditioned_on(make_instance, tmp_path):
     import numpy as np
 
-    from evalapp.rollout.agents import bundled_groot_checkpoint
-    from evalapp.rollout.policies import _GROOT_CACHE
-    from evalapp.rollout.references import References
+    from evalapp.agents.registry import bundled_groot_checkpoint
+    from evalapp.agents.policies import _GROOT_CACHE
+    from evalapp.agents.references import References
     from evalapp.rollout.video import read_frames
 
     inst = make_instance(web=True, PLAY_SIZE="320x180")

@@ -84,7 +84,7 @@ def test_a_frame_request_holds_a_thread_at_most_one_step_and_few_wait_at_once(pl
     import threading
     import time
 
-    from evalapp.rollout.play import FRAME_WAITERS, TooManyFrameRequests
+    from evalapp.play.session import FRAME_WAITERS, TooManyFrameRequests
 
     inst, c, admin, _ = play(steps=10_000)
     s = start(c, admin).get_json()

@@ -55,8 +55,8 @@ def test_tournament_pairs_every_agent_on_the_same_worlds(run):
         assert sum(h.values()) == len(TASKS)  # one pair per task and world
         assert tr["win_rates"][a][b] == pytest.approx((h["wins"] + h["ties"] / 2) / len(TASKS), abs=1e-4)
     settings = result["settings"]
-    from evalapp.rollout.dataset import _eval_seeds
-    from evalapp.rollout.evaluate import evaluation_seed
+    from evalapp.research.dataset import _eval_seeds
+    from evalapp.research.evaluate import evaluation_seed
 
     assert settings["seeds"] == [evaluation_seed(0, 0)] and settings["seeds"][0] in _eval_seeds()
 
@@ -105,7 +105,7 @@ def test_bad_options_are_one_line_errors(tmp_path):
 def test_lambda_claim_takes_the_best_positive_lambda_not_the_largest():
     """Hand-checked: the sweep measured on 2026-12-17 (0.78 at lambda 0, 0.99 at 0.5, falling to 0.55 at 3) meets
     the claim through lambda 0.5; a sweep whose positive lambdas all stay at or below lambda 0 does not."""
-    from evalapp.rollout.evaluate import claims
+    from evalapp.research.evaluate import claims
 
     def sweep(means):
         return {"lambda_sweep": {str(k): {"mean": v, "per_task": {}} for k, v in means.items()}}

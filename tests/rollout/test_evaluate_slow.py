@@ -15,7 +15,7 @@ TASKS = ("collect_wood", "collect_dirt", "hunt_animals", "build_pillar")
 def result():
     import torch
 
-    from evalapp.rollout.evaluate import AGENTS, Settings, evaluate, resolve_specs
+    from evalapp.research.evaluate import AGENTS, Settings, evaluate, resolve_specs
 
     torch.set_num_threads(1)
     return evaluate(resolve_specs(AGENTS), Settings(TASKS, episodes=2, steps=150, refs_per_task=2, regime="shared-start"))

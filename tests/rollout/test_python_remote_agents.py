@@ -86,7 +86,7 @@ def test_agents_add_stores_python_and_remote_settings_and_refuses_bad_ones(inst)
     r = _add(folder, "tiny", "--kind", "python", "--entry", f"{TINY}:make", "--option", "hidden=8",
              "--option", "seed=3", "--set", "reference=false")
     assert r.exit_code == 0, r.output
-    from evalapp.rollout.agents import get_agent
+    from evalapp.agents.registry import get_agent
 
     spec = get_agent(db, "tiny")
     assert (spec.kind, spec.settings["entry"], spec.settings["options"]) == ("python", f"{TINY}:make",
@@ -166,7 +166,7 @@ def test_a_batch_python_agent_loses_only_the_episode_it_got_wrong(inst):
 def test_python_agent_through_the_jobs_page_and_the_worker(app, tmp_path):
     from tests.rollout.test_rollout_jobs_web import CSRF, _worker
 
-    from evalapp.rollout.agents import make_spec, save_agent
+    from evalapp.agents.registry import make_spec, save_agent
     from evalapp.store.annotators import create_annotator
 
     db = app.extensions["evalapp.db"]
@@ -297,7 +297,7 @@ def test_the_kind_table_is_the_one_list_of_kinds():
 
     import click
 
-    from evalapp.rollout.agents import KIND, KINDS, RUNNABLE, SETTINGS, make_spec
+    from evalapp.agents.registry import KIND, KINDS, RUNNABLE, SETTINGS, make_spec
     from evalapp.rollout.cli import agents_add_cmd
 
     assert RUNNABLE == ("groot", "scripted", "random", "noop", "python", "remote") and KINDS[-2:] == ("imported",
@@ -334,7 +334,7 @@ def test_a_python_agent_from_a_researchers_own_folder_by_a_settings_file(inst, t
                                       'reference = false\noptions = { turn = 2.5 }\n')
     r = _add(folder, "--file", str(mine / "agents.toml"))
     assert r.exit_code == 0, r.output
-    from evalapp.rollout.agents import get_agent
+    from evalapp.agents.registry import get_agent
 
     assert get_agent(db, "walker").settings["path"] == str(mine.resolve())  # the file's folder, not the cwd
     r = evalapp(folder, "rollout", "--agents", "walker", "--tasks", "collect_dirt", "--episodes", "1", "--steps", "10",

@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from evalapp.rollout.agents import AgentError, make_spec
-from evalapp.rollout.policies import RandomPolicy
+from evalapp.agents.registry import AgentError, make_spec
+from evalapp.agents.policies import RandomPolicy
 
 
 class Episode:

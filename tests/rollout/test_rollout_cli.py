@@ -205,7 +205,7 @@ def test_agent_files_and_their_errors(inst, groot_checkpoint, tmp_path):
         r = evalapp(folder, "agents", "add", "--file", str(f))
         assert r.exit_code == 1, (fname, r.output)
         assert str(f) in r.output and message in r.output, (fname, r.output)
-    from evalapp.rollout.agents import bundled_groot_checkpoint
+    from evalapp.agents.registry import bundled_groot_checkpoint
     r = evalapp(folder, "agents", "add", "G2", "--kind", "groot")  # no checkpoint: the bundled one, if shipped
     if bundled_groot_checkpoint().is_file():
         assert r.exit_code == 0 and str(bundled_groot_checkpoint()) in r.output, r.output

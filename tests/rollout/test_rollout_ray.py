@@ -27,7 +27,7 @@ def local_ray():
 
 
 def _rollout(inst, backend: str, steps: int):
-    from evalapp.rollout.agents import resolve_agents
+    from evalapp.agents.registry import resolve_agents
     from evalapp.rollout.execute import run_rollout
     from evalapp.rollout.video import parse_size
 
@@ -107,7 +107,7 @@ def test_the_jobs_worker_runs_a_job_on_ray(local_ray, make_instance):
 
 @pytest.mark.slow
 def test_on_ray_an_agent_that_fails_an_episode_fails_only_that_episode(local_ray, make_instance, tmp_path):
-    from evalapp.rollout.agents import make_spec, resolve_agents, save_agent
+    from evalapp.agents.registry import make_spec, resolve_agents, save_agent
     from evalapp.rollout.execute import run_rollout
     from evalapp.rollout.video import parse_size
 

@@ -44,7 +44,7 @@ def test_up_makes_real_demo_rollouts_where_scripted_beats_random_on_each_task(tm
 
 
 def test_reference_made_by_the_expert_in_another_biome(tmp_path):
-    from evalapp.rollout.references import FRAMES, References
+    from evalapp.agents.references import FRAMES, References
     from evalapp.rollout.video import read_frames
 
     refs = References(tmp_path / "refs", size=(320, 180))
@@ -63,8 +63,8 @@ SCREEN_TASKS = ("craft_the_crafting_table", "craft_ladders", "enchant_sword", "s
 def test_screen_tasks_references_and_dataset_reach_the_top_rung(tmp_path):
     """The six screen tasks in the two expert-made products; smelt_food's success is its rung 3 of 5, so both
     must play on past success to the cooked mutton taken out."""
-    from evalapp.rollout.dataset import make_dataset
-    from evalapp.rollout.references import FRAMES, References
+    from evalapp.research.dataset import make_dataset
+    from evalapp.agents.references import FRAMES, References
     from evalapp.rollout.video import read_frames
     from evalapp.sim.tasks import TASKS
 

@@ -10,7 +10,7 @@ import pytest
 from click.testing import CliRunner
 
 from evalapp.sim.cli import sim_group
-from evalapp.sim.play import play
+from evalapp.agents.episodes import play
 
 
 def test_record_writes_a_playable_h264_mp4_and_prints_json(tmp_path):

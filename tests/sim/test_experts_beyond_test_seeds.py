@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import pytest
 
-from evalapp.sim.play import play
+from evalapp.agents.episodes import play
 from evalapp.sim.tasks import TASKS
 
 SIZE = (8, 8)

@@ -51,7 +51,7 @@ def test_a_groups_tasks_start_from_the_same_observation_in_another_biome_than_th
 
 
 def test_no_reference_video_is_recorded_in_its_tasks_group_start_biome():
-    from evalapp.rollout.references import ALT_BIOME
+    from evalapp.agents.references import ALT_BIOME
 
     for task in SIM_TASK_IDS:
         own = TASKS[task].precondition.biome           # references: the task's own start, or ALT_BIOME's variant

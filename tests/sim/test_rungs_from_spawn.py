@@ -12,7 +12,7 @@ import pytest
 
 from evalapp.rollout.runner import world_seed
 from evalapp.sim.env import make_env
-from evalapp.sim.play import play
+from evalapp.agents.episodes import play
 from evalapp.sim.tasks import TASKS
 from evalapp.sim.tasks.base import log_columns
 from evalapp.sim.tasks.collect import APPROACH_GAIN, TRUNK_SEARCH

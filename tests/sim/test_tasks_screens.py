@@ -8,7 +8,7 @@ import pytest
 from evalapp.sim.actions import KEYS
 from evalapp.sim.env import make_env
 from evalapp.sim.experts import make_expert
-from evalapp.sim.play import play
+from evalapp.agents.episodes import play
 from evalapp.sim.tasks import TASKS
 
 SCREEN_TASKS = ("craft_the_crafting_table", "craft_ladders", "enchant_sword", "smelt_food", "cut_stone",

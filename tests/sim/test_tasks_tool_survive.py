@@ -18,7 +18,7 @@ from evalapp.sim.actions import noop
 from evalapp.sim.entities import Mob
 from evalapp.sim.env import make_env
 from evalapp.sim.experts import EXPERTS
-from evalapp.sim.play import play
+from evalapp.agents.episodes import play
 from evalapp.sim.tasks import TASKS
 
 TOOL = ("use_bow", "set_fires", "lead_animals", "carve_pumpkins", "use_trident")
@@ -38,7 +38,7 @@ def one_numba_thread():
 
 
 def run_episode(task_id: str, seed: int, policy: str, steps: int = 600) -> dict:
-    """One episode through ``evalapp.sim.play`` (what ``evalapp sim record`` runs): the scripted
+    """One episode through ``evalapp.agents.episodes`` (what ``evalapp sim record`` runs): the scripted
     expert stops at the top rung (the level only goes up), the random baseline plays on."""
     ep = play(task_id, "scripted" if policy == "expert" else "random", seed=seed, steps=steps,
               render_size=SIZE, until_top=policy == "expert")

@@ -65,7 +65,7 @@ def _imports(folder: Path, tools=("imp-x264", "imp-mpeg4")) -> None:
 
 
 def _rollouts(app) -> None:
-    from evalapp.rollout.agents import resolve_agents
+    from evalapp.agents.registry import resolve_agents
     from evalapp.rollout.cli import references_dir
     from evalapp.rollout.execute import run_rollout
 
@@ -200,7 +200,7 @@ def test_served_files_for_different_agents_differ_in_nothing_but_their_pictures(
 def test_the_correlation_check_finds_what_sources_would_have_given_away(app, tmp_path):
     """The check above is not vacuous: on the files as their tools made them (an x264 recording, and the app's
     own rollout of the same length), it names the SPS/PPS, the SEI, the size, the frame rate and the tags."""
-    from evalapp.rollout.agents import resolve_agents
+    from evalapp.agents.registry import resolve_agents
     from evalapp.rollout.cli import references_dir
     from evalapp.rollout.execute import run_rollout
 

@@ -12,7 +12,7 @@ The kinds are one table, ``KIND`` (name -> :class:`Kind`: settings, the policy t
   ``remote``    an agent served over HTTP/JSON by ``evalapp agent-serve`` or anything speaking its protocol
                 (``evalapp.agents.wire``).
   ``imported``  videos only (made elsewhere and imported): cannot be rolled out.
-  ``human``     a person playing the embedded world on /play (agent ``HUMAN``, ``evalapp.rollout.play``).
+  ``human``     a person playing the embedded world on /play (agent ``HUMAN``, ``evalapp.play.session``).
 
 ``GROOT``, ``VPT(bc)``, ``STEVE-1(visual)`` (the bundled checkpoints of groot/weights/, kind ``groot``),
 ``scripted``, ``random`` and ``noop`` exist as built-in agents of those names. Researchers add their own
@@ -89,19 +89,19 @@ def _cannot_script(tasks: Sequence[str]) -> Optional[str]:
 
 
 def _check_python(out: dict, say: Callable[[str], "AgentError"], base_dir: Optional[Path], check_files: bool) -> None:
-    from ..agents.python_agent import check_python_settings
+    from .python_agent import check_python_settings
 
     check_python_settings(out, say, base_dir, check_files)
 
 
 def _python_imports(settings: dict) -> None:
-    from ..agents.python_agent import load_entry
+    from .python_agent import load_entry
 
     load_entry(settings["entry"], settings["path"])
 
 
 def _check_remote(out: dict, say: Callable[[str], "AgentError"], base_dir: Optional[Path], check_files: bool) -> None:
-    from ..agents.remote import check_remote_settings
+    from .remote import check_remote_settings
 
     check_remote_settings(out, say)
 
@@ -116,8 +116,8 @@ KIND: dict[str, Kind] = {
                          "extra sampling temperature on top of the checkpoint's own, which its heads apply (None: 1)"),
          "batch": ((int,), 8, "episodes stepped together through the model (one batched forward per step)"),
          "device": ((str,), "cpu", "torch device")},
-        "evalapp.rollout.policies:GrootPolicy", _check_groot, lambda s: int(s.get("batch", 1)), _groot_sees_reference),
-    "scripted": Kind("the embedded world's expert of each task", {}, "evalapp.rollout.policies:ScriptedPolicy",
+        "evalapp.agents.policies:GrootPolicy", _check_groot, lambda s: int(s.get("batch", 1)), _groot_sees_reference),
+    "scripted": Kind("the embedded world's expert of each task", {}, "evalapp.agents.policies:ScriptedPolicy",
                      cannot_run=_cannot_script),
     "random": Kind(
         "seeded random buttons and camera turns: a floor every agent should beat",
@@ -127,8 +127,8 @@ KIND: dict[str, Kind] = {
          "p_inventory": ((int, float), 0.01,
                          "probability of pressing inventory (opens the inventory, closes a screen)"),
          "p_esc": ((int, float), 0.03, "probability of pressing ESC (closes a screen)")},
-        "evalapp.rollout.policies:RandomPolicy", _check_random),
-    "noop": Kind("stands still: the other floor", {}, "evalapp.rollout.policies:NoopPolicy"),
+        "evalapp.agents.policies:RandomPolicy", _check_random),
+    "noop": Kind("stands still: the other floor", {}, "evalapp.agents.policies:NoopPolicy"),
     "python": Kind(
         "a researcher's Python agent: factory(**options) returns an object with reset(task, reference) and "
         "act(observation) (evalapp/agents/protocol.py)",
@@ -149,7 +149,7 @@ KIND: dict[str, Kind] = {
          "reference": _REFERENCE},
         "evalapp.agents.remote:RemotePolicy", _check_remote, sees_reference=lambda s: bool(s.get("reference", True))),
     "imported": Kind("videos only (made elsewhere and imported): cannot be rolled out"),
-    "human": Kind("a person playing the embedded world on /play (agent HUMAN, evalapp.rollout.play)"),
+    "human": Kind("a person playing the embedded world on /play (agent HUMAN, evalapp.play.session)"),
 }
 KINDS = tuple(KIND)
 RUNNABLE = tuple(k for k, v in KIND.items() if v.policy is not None)

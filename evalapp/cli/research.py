@@ -9,8 +9,8 @@ import click
 
 from ..errors import InvalidInput
 from ..names import WholeNumber, decimal_number
-from .evaluate import AGENTS, REGIMES, SWEEP
-from .references import SEARCH_STEPS
+from ..research.evaluate import AGENTS, REGIMES, SWEEP
+from ..agents.references import SEARCH_STEPS
 
 
 def _pairs(text: str) -> tuple[tuple[str, str], ...]:
@@ -77,7 +77,7 @@ def evaluate_cmd(regime: str, tasks: str, episodes: int, steps: int, seed: int, 
     import torch
 
     from ..sim.tasks.shared import SHARED_START_TASKS
-    from .evaluate import Settings, evaluate, resolve_specs
+    from ..research.evaluate import Settings, evaluate, resolve_specs
 
     torch.set_num_threads(threads)
     if regime == "shared-start" and tasks.strip() in ("all", "shared"):
@@ -85,7 +85,7 @@ def evaluate_cmd(regime: str, tasks: str, episodes: int, steps: int, seed: int, 
     elif regime == "shared-start":
         task_ids = tuple(t.strip() for t in tasks.split(",") if t.strip())
     else:
-        from .runner import resolve_tasks
+        from ..rollout.runner import resolve_tasks
 
         task_ids = tuple(resolve_tasks(tasks))
     try:
@@ -106,7 +106,7 @@ def evaluate_cmd(regime: str, tasks: str, episodes: int, steps: int, seed: int, 
 def _start_probe(tasks: str, episodes: int, seed: int, out: Optional[Path], as_json: bool) -> None:
     from ..research.start_probe import start_probe
     from ..sim.tasks import SPECS
-    from .runner import resolve_tasks
+    from ..rollout.runner import resolve_tasks
 
     groups = list(dict.fromkeys(SPECS[t].group for t in resolve_tasks(tasks)))   # the groups of --tasks, in order
     log = lambda m: click.echo(m, err=True)  # noqa: E731

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Optional, Sequence
 
 import numpy as np
 
-from .agents import AgentSpec
+from .registry import AgentSpec
 
 if TYPE_CHECKING:
     from .references import References
@@ -127,7 +127,7 @@ class GrootPolicy(Policy):
         import torch
 
         if references is None:
-            from .agents import AgentError
+            from .registry import AgentError
 
             raise AgentError(f"agent {spec.name!r}: GROOT needs reference videos")
 
@@ -140,11 +140,11 @@ class GrootPolicy(Policy):
             try:
                 _GROOT_CACHE[key] = GrootAgent.load(s["checkpoint"], device=s["device"], temperature=s["temperature"])
             except FileNotFoundError:
-                from .agents import AgentError
+                from .registry import AgentError
 
                 raise AgentError(f"agent {spec.name!r}: checkpoint {s['checkpoint']} not found") from None
             except (ValueError, RuntimeError, KeyError, OSError) as e:
-                from .agents import AgentError
+                from .registry import AgentError
 
                 raise AgentError(f"agent {spec.name!r}: cannot load checkpoint {s['checkpoint']}: {e}") from None
         self.agent = _GROOT_CACHE[key]
@@ -172,7 +172,7 @@ class GrootPolicy(Policy):
 
 def make_policy(spec: AgentSpec, references: Optional[References] = None) -> Policy:
     """The policy of ``spec``'s kind (``agents.KIND[kind].policy``, imported when first needed)."""
-    from .agents import KIND, AgentError
+    from .registry import KIND, AgentError
 
     where = KIND[spec.kind].policy
     if where is None:

@@ -79,9 +79,9 @@ def _eval_seeds() -> set:
     if _EVAL_SEEDS is None:
         from ..sim.tasks import SIM_TASK_IDS
         from ..sim.tasks.shared import SHARED_START_TASKS
-        from .policies import stable_int
-        from .references import BIAS, reference_seed, shared_start_reference_seed, task_reference_seed
-        from .runner import world_seed
+        from ..agents.policies import stable_int
+        from ..agents.references import BIAS, reference_seed, shared_start_reference_seed, task_reference_seed
+        from ..rollout.runner import world_seed
 
         # the rollouts' worlds (per task) and the evaluation's shared-start worlds (evaluate.evaluation_seed)
         seeds = {world_seed(b, t, k) for b in EVAL_BASE_SEEDS for t in (*SIM_TASK_IDS, SHARED)
@@ -96,7 +96,7 @@ def _eval_seeds() -> set:
 def dataset_seed(base_seed: int, name: str, episode: int) -> int:
     """World seed of training episode ``episode`` of ``name`` (a task id, "travel" or "random"): its own
     hash namespace offset past SEED_OFFSET, re-drawn in the (astronomically rare) case it hits an eval seed."""
-    from .policies import stable_int
+    from ..agents.policies import stable_int
 
     taken = _eval_seeds()
     salt = 0
@@ -212,8 +212,8 @@ def run_episode(job: EpisodeJob) -> dict:
     from ..sim.actions import noop
     from ..sim.env import make_env
     from ..sim.tasks.base import finished
-    from .agents import SETTINGS
-    from .policies import random_action
+    from ..agents.registry import SETTINGS
+    from ..agents.policies import random_action
 
     final = Path(job.folder)
     if (final / "meta.json").is_file():  # made by an earlier run: resumable
@@ -395,7 +395,7 @@ def dataset_cmd(out: Path, episodes_per_task: int, steps: int, seed: int, tasks:
                 random_episodes: Optional[int], size: int, workers: int, regime: str, slips: int) -> None:
     """Make GROOT training episodes: scripted experts on every task with one, plus free travel and random play,
     in world seeds no evaluation episode uses."""
-    from .runner import resolve_tasks
+    from ..rollout.runner import resolve_tasks
 
     task_ids = resolve_tasks(tasks)  # an unknown task is a RolloutError: the evalapp group reports it
 

@@ -31,14 +31,14 @@ import numpy as np
 from ..errors import Conflict, EvalappError, Forbidden, Gone, InvalidInput, NotFound, Unavailable
 from ..store.trajectory import Trajectory, compact_action, sparse_rewards
 from ..suggest import did_you_mean
-from .agents import HUMAN
-from .play_input import InputPost, LatestInput
-from .runner import world_seed
-from .video import FPS, VideoWriter, clean_stray, new_tmp_path, register_video
+from ..agents.registry import HUMAN
+from .input import InputPost, LatestInput
+from ..rollout.runner import world_seed
+from ..rollout.video import FPS, VideoWriter, clean_stray, new_tmp_path, register_video
 
 if TYPE_CHECKING:
     from ..store.db import Database
-    from .references import References
+    from ..agents.references import References
 
 MODES = ("video", "reference")
 REFERENCE_FRAMES = 128  # what GROOT encodes of a reference video (references.FRAMES)
@@ -121,7 +121,7 @@ class PlaySession:
                  base_seed: int, mode: str, steps: Optional[int] = None):
         from ..sim.env import make_env
         from ..sim.tasks import TASKS
-        from .runner import ARENA_START
+        from ..rollout.runner import ARENA_START
 
         s = registry.settings
         self.registry, self.settings = registry, s

@@ -46,10 +46,10 @@ from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 import numpy as np
 
-from .agents import AgentSpec, builtin_spec
-from .policies import make_policy, stable_int
-from .references import SEARCH_STEPS, make_bias, make_shared_start_reference, make_task_reference
-from .runner import EpisodeSpec, RolloutError, world_seed
+from ..agents.registry import AgentSpec, builtin_spec
+from ..agents.policies import make_policy, stable_int
+from ..agents.references import SEARCH_STEPS, make_bias, make_shared_start_reference, make_task_reference
+from ..rollout.runner import EpisodeSpec, RolloutError, world_seed
 
 if TYPE_CHECKING:
     from groot.agent import GrootAgent
@@ -132,7 +132,7 @@ class Settings:
 
         if self.regime == "shared-start":
             return SimEnv(shared_start_task(task), seed=seed, render_size=FAST, max_steps=steps)
-        from .runner import ARENA_START
+        from ..rollout.runner import ARENA_START
 
         return make_env(task, seed=seed, render_size=FAST, max_steps=steps, start=ARENA_START)
 
@@ -319,7 +319,7 @@ def tournament(diag: dict[str, dict], s: Settings, anchor: str = ANCHOR) -> dict
     """Level pairs of the agents on the same (task, world): win rates and the leaderboard (Elo anchored at
     ``anchor`` = 1500). ``diag[agent][(task, k)]`` = the agent's level on ``task`` when asked to do it."""
     from ..sim.tasks import SPECS
-    from .programmatic import level_leaderboard, level_pairs
+    from ..rollout.programmatic import level_leaderboard, level_pairs
 
     names = sorted(diag)
     rows = []  # shaped like store.rollouts.level_videos: (id, agent, task, world seed, level, task group)
@@ -475,7 +475,7 @@ def claims(result: dict) -> dict:
 def resolve_specs(names: Sequence[str], checkpoints: Optional[dict[str, str]] = None) -> dict[str, AgentSpec]:
     """Built-in agents by name; ``checkpoints`` {name: file} swaps a groot-kind agent's checkpoint."""
     from ..suggest import did_you_mean
-    from .agents import BUILTIN
+    from ..agents.registry import BUILTIN
 
     checkpoints = checkpoints or {}
     specs = {}

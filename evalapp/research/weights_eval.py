@@ -4,7 +4,7 @@ Used to measure the bundled checkpoint (groot/weights/README.md) against the unt
 agent. Everything is seeded; the behavioural check uses the rollout's evaluation world seeds
 (``runner.world_seed``), which the training data never uses (``dataset.dataset_seed``).
 
-    .venv/bin/python -m evalapp.rollout.weights_eval --heldout /tmp/groot-run/heldout \\
+    .venv/bin/python -m evalapp.research.weights_eval --heldout /tmp/groot-run/heldout \\
         --tasks collect_wood,collect_dirt,build_pillar,hunt_animals --seeds 3 --steps 300
 """
 from __future__ import annotations
@@ -67,7 +67,7 @@ def heldout_bc(model: Groot, data_dir: str | Path, batch: int = 4, seed: int = 0
 def _references(tasks: Sequence[str], cache: Optional[str] = None):
     """Reference videos (the rollout's: the expert in another biome/seed) and the free-travel bias video, made on
     the fast path (identical to resizing the 640x360 ones); cached in an .npz when ``cache`` is given."""
-    from .references import make_bias, make_task_reference
+    from ..agents.references import make_bias, make_task_reference
 
     if cache and Path(cache).is_file():
         z = np.load(cache)
@@ -85,8 +85,8 @@ def run_agent(kind: str, task: str, seeds: Sequence[int], steps: int, agent: Opt
               cond_scale: float = 1.5) -> list[int]:
     """Best rubric level reached in each world seed. kind: 'groot' (``agent`` = GrootAgent) or 'random'."""
     from ..sim.env import make_env
-    from .agents import make_spec
-    from .policies import RandomPolicy, stable_int
+    from ..agents.registry import make_spec
+    from ..agents.policies import RandomPolicy, stable_int
 
     envs = [make_env(task, seed=s, render_size=FAST, max_steps=steps) for s in seeds]
     obs = [e.reset()[0] for e in envs]
@@ -131,7 +131,7 @@ def behaviour_check(checkpoint: str | Path, tasks: Sequence[str], n_seeds: int =
     """Mean programmatic rubric level per task for: the checkpoint, the untrained model, the random agent."""
     from groot.agent import GrootAgent
 
-    from .runner import world_seed
+    from ..rollout.runner import world_seed
 
     refs, bias = _references(tasks, ref_cache)
     models = {}
@@ -175,7 +175,7 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
     torch.set_num_threads(a.threads)
     from groot.train import load_checkpoint
 
-    from .agents import bundled_groot_checkpoint
+    from ..agents.registry import bundled_groot_checkpoint
 
     ckpt = a.checkpoint or str(bundled_groot_checkpoint())
     res: dict = {"checkpoint": ckpt}

@@ -8,12 +8,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .actions import BUTTONS, noop
-from .tasks.base import finished
+from ..sim.actions import BUTTONS, noop
+from ..sim.tasks.base import finished
 
 if TYPE_CHECKING:
-    from .env import SimEnv
-    from .experts import Expert
+    from ..sim.env import SimEnv
+    from ..sim.experts import Expert
 
 POLICIES = ("scripted", "random", "noop")
 
@@ -55,7 +55,7 @@ class NoopPolicy:
 
 def make_policy(name: str, task_id: str, seed: int = 0) -> Expert | RandomPolicy | NoopPolicy:
     if name == "scripted":
-        from .experts import make_expert
+        from ..sim.experts import make_expert
         return make_expert(task_id)
     if name == "random":
         return RandomPolicy(seed)
@@ -85,10 +85,10 @@ def play(task_id: str, policy: str = "scripted", seed: int = 0, steps: int = 600
     """Run ``steps`` steps (or until truncation, or with ``until_top`` until the task's top rung and its success are
     both reached: :func:`~.tasks.base.finished`) from the task's own start or (``start="group"``) its group's;
     ``on_frame(pov)`` gets every frame, the first included."""
-    from .env import make_env
+    from ..sim.env import make_env
     env = make_env(task_id, seed=seed, render_size=render_size, max_steps=steps, start=start)
     if policy == "scripted" and start == "group":
-        from .experts.shared import make_start_expert
+        from ..sim.experts.shared import make_start_expert
         pol = make_start_expert(env.task)
     else:
         pol = make_policy(policy, task_id, seed)
