@@ -1,5 +1,5 @@
 """Memory held by ended /play episodes: start an episode, let it step a moment, discard it; ``--cycles`` times, in
-one process, through the app's own registry (``evalapp.play.session.PlayRegistry``) on a fresh instance. Prints the
+one process, through the app's own registry (``evalapp.play.registry.PlayRegistry``) on a fresh instance. Prints the
 process's resident memory (VmRSS) before, every quarter and after, and how many ended episodes are still held.
 Target (issue 35): bounded, whatever the number of cycles.
 
@@ -34,7 +34,8 @@ def main() -> None:
     args = ap.parse_args()
 
     from evalapp import create_app
-    from evalapp.play.session import PlayRegistry, PlaySettings
+    from evalapp.play.registry import PlayRegistry
+    from evalapp.play.session import PlaySettings
     from evalapp.agents.references import References
     from evalapp.rollout.video import parse_size
     from evalapp.store.annotators import create_annotator

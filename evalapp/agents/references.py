@@ -22,9 +22,9 @@ import numpy as np
 
 from ..clock import utcnow
 from ..errors import InvalidInput
-from ..suggest import did_you_mean
-from .policies import stable_int
 from ..rollout.video import VideoWriter, read_frames
+from ..suggest import did_you_mean
+from .seeds import BIAS_SEED, reference_seed, shared_start_reference_seed, task_reference_seed
 
 if TYPE_CHECKING:
     from ..sim.env import SimEnv
@@ -152,11 +152,6 @@ class References:
         return self._frames[key]
 
 
-def reference_seed(task: str) -> int:
-    """A seed no evaluation episode uses (its own namespace)."""
-    return stable_int("reference", task)
-
-
 def _expert_clip(task: str, biome: Optional[str], seed: int, size: tuple[int, int],
                  search_steps: int = SEARCH_STEPS) -> tuple[np.ndarray, int, bool]:
     from ..sim.env import make_env
@@ -172,30 +167,28 @@ def _film_expert(env: SimEnv, expert: Expert, search_steps: int) -> tuple[np.nda
     """The 128 frames up to the expert's best level in ``env`` (its first 128 if it never progressed)."""
     from ..sim.tasks.base import finished
 
+    from .episodes import Step, run_players
+
     obs, info = env.reset()
     expert.reset(env)
     buf: deque = deque(maxlen=FRAMES)
-    best_level, best_clip, success = 0, None, False
+    best = {"level": 0, "clip": None, "success": False}
     first: list[np.ndarray] = []
-    for _ in range(search_steps):
-        obs, _r, _te, trunc, info = env.step(expert(obs, env))
-        buf.append(obs["pov"])
+
+    def after(s: Step) -> bool:
+        buf.append(s.obs["pov"])
         if len(first) < FRAMES:
-            first.append(obs["pov"])
-        lvl = int(info.get("level", 0))
-        if lvl > best_level:
-            best_level, success = lvl, bool(info.get("success"))
-            best_clip = list(buf) if len(first) >= FRAMES else None  # None: the first 128 frames show it
-        if trunc or (finished(info) and len(first) >= FRAMES):  # top rung and success, whichever comes last
-            break
+            first.append(s.obs["pov"])
+        lvl = int(s.info.get("level", 0))
+        if lvl > best["level"]:
+            best.update(level=lvl, success=bool(s.info.get("success")),
+                        clip=list(buf) if len(first) >= FRAMES else None)  # None: the first 128 frames show it
+        return s.truncated or (finished(s.info) and len(first) >= FRAMES)  # top rung and success, whichever last
+
+    run_players([env], [expert], search_steps, [obs], [info], after)
+    best_level, best_clip, success = best["level"], best["clip"], best["success"]
     clip = best_clip if best_clip is not None else first
     return np.stack(clip), best_level, success
-
-
-def task_reference_seed(task: str, index: int) -> int:
-    """The world seed of the ``index``-th of several references of ``task`` from its own start (evaluate-agents'
-    groups regime): the reference namespace, so no evaluation or training episode uses it."""
-    return stable_int("reference", task, index)
 
 
 def make_task_reference(task: str, size: tuple[int, int] = REF_SIZE, index: Optional[int] = None,
@@ -223,12 +216,6 @@ def make_task_reference(task: str, size: tuple[int, int] = REF_SIZE, index: Opti
     return frames, {"origin": "generated", "biome": native, "seed": seed, "level": level, "success": success}
 
 
-def shared_start_reference_seed(task: str, index: int) -> int:
-    """The world seed of reference ``index`` of ``task`` from the shared start: the reference namespace, so no
-    evaluation or training episode uses it."""
-    return stable_int("reference", "shared-start", task, index)
-
-
 def make_shared_start_reference(task: str, index: int = 0, size: tuple[int, int] = (128, 128),
                                 search_steps: int = SEARCH_STEPS) -> tuple[np.ndarray, dict]:
     """128 frames of the shared-start expert doing ``task`` from the shared start (evalapp/sim/tasks/shared.py) in
@@ -253,18 +240,26 @@ def make_bias(size: tuple[int, int] = REF_SIZE) -> tuple[np.ndarray, dict]:
     from ..sim.actions import noop
     from ..sim.env import make_env
 
-    seed = stable_int("reference", BIAS)
+    from .episodes import Step, run_episodes
+
+    seed = BIAS_SEED
     env = make_env(None, seed=seed, render_size=size, max_steps=FRAMES)
-    obs, _ = env.reset()
+    obs, info = env.reset()
     rng = np.random.default_rng(seed)
-    frames, turn = [], 0.0
-    for t in range(FRAMES):
+    frames, turn = [], [0.0]
+
+    def act(t: int, _obs: list, _infos: list) -> list[dict]:
         if t % 16 == 0:
-            turn = float(rng.uniform(-6, 6))
+            turn[0] = float(rng.uniform(-6, 6))
         a = noop()
         a["forward"], a["sprint"] = 1, int(t % 40 < 20)
         a["jump"] = int(bool(env.player.body.hit_wall))
-        a["camera"] = np.array([float(np.clip(-env.player.pitch, -3, 3)), turn])
-        obs, *_ = env.step(a)
-        frames.append(obs["pov"])
+        a["camera"] = np.array([float(np.clip(-env.player.pitch, -3, 3)), turn[0]])
+        return [a]
+
+    def after(s: Step) -> bool:
+        frames.append(s.obs["pov"])
+        return False
+
+    run_episodes([env], act, FRAMES, [obs], [info], after)
     return np.stack(frames), {"origin": "generated", "biome": "plains", "seed": seed, "level": None}

@@ -6,8 +6,8 @@ from evalapp. Frames come from the env's fast path (``render_size=(S, S)``: the 
 view, the same image ``agent_view`` gives from a 640x360 frame), so they are exactly what the policy sees
 at evaluation time. Line t of actions.jsonl is the action taken after seeing frame t.
 
-World seeds live in their own namespace (``dataset_seed``) and are checked against the evaluation seeds
-(``runner.world_seed`` for base seeds 0..9, episodes 0..999, of every task and of the shared start that
+World seeds live in their own namespace (``agents.seeds.dataset_seed``) and are checked against the evaluation seeds
+(``agents.seeds.world_seed`` for base seeds 0..9, episodes 0..999, of every task and of the shared start that
 ``evaluate-agents`` plays in) and the reference-video seeds (the rollouts' and the shared-start ones), so no
 evaluation world is ever trained on.
 
@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Callable, Optional, Sequence, Union
 
 import click
 
+from ..agents.seeds import SHARED, dataset_seed
 from ..names import WholeNumber
 
 if TYPE_CHECKING:  # for annotations only: the functions import numpy and the simulator where they use them
@@ -40,15 +41,11 @@ if TYPE_CHECKING:  # for annotations only: the functions import numpy and the si
 
     from ..sim.env import SimEnv
 
-SEED_OFFSET = 10_000          # dataset world seeds are >= this (the brief's convention) ...
-EVAL_BASE_SEEDS = range(10)   # ... and never equal an evaluation seed of these base seeds
-EVAL_EPISODES = 1000          # ... for episodes 0..999
 LINGER = 20                   # steps kept after an expert first reaches the top rung (then the episode stops)
 SLIP_WINDOW = 60              # a shared-start expert's tool slips happen in its first this many steps, where the
                               # tool is chosen (the choice only the goal can make)
 TRAVEL_BIOMES = ("plains", "forest", "stone_shore", "village", "sea")
 REGIMES = ("per-task", "shared-start", "both", "groups")
-SHARED = "shared-start"       # the seed namespace of shared-start episodes (one seed per episode index, all tasks)
 GROUPS = "groups"             # group-start episodes; seed namespace "group:<group>" (one seed per index and group)
 DEFAULT_SIZE = 128            # groot's small preset input
 
@@ -68,43 +65,6 @@ class EpisodeJob:
     regime: str = "per-task"  # "shared-start": the task from evalapp.sim.tasks.shared's common start; "groups"
     slips: int = 0           # shared-start and group-start experts: tool slips (``run_episode``)
     group: Optional[str] = None  # groups regime: the group whose start the episode plays from
-
-
-_EVAL_SEEDS: Optional[set] = None
-
-
-def _eval_seeds() -> set:
-    """Every world seed the rollout (and the reference videos) could use for the default base seeds."""
-    global _EVAL_SEEDS
-    if _EVAL_SEEDS is None:
-        from ..sim.tasks import SIM_TASK_IDS
-        from ..sim.tasks.shared import SHARED_START_TASKS
-        from ..agents.policies import stable_int
-        from ..agents.references import BIAS, reference_seed, shared_start_reference_seed, task_reference_seed
-        from ..rollout.runner import world_seed
-
-        # the rollouts' worlds (per task) and the evaluation's shared-start worlds (evaluate.evaluation_seed)
-        seeds = {world_seed(b, t, k) for b in EVAL_BASE_SEEDS for t in (*SIM_TASK_IDS, SHARED)
-                 for k in range(EVAL_EPISODES)}
-        seeds |= {reference_seed(t) for t in SIM_TASK_IDS} | {stable_int("reference", BIAS)}
-        seeds |= {shared_start_reference_seed(t, k) for t in SHARED_START_TASKS for k in range(EVAL_EPISODES)}
-        seeds |= {task_reference_seed(t, k) for t in SIM_TASK_IDS for k in range(EVAL_EPISODES)}
-        _EVAL_SEEDS = seeds
-    return _EVAL_SEEDS
-
-
-def dataset_seed(base_seed: int, name: str, episode: int) -> int:
-    """World seed of training episode ``episode`` of ``name`` (a task id, "travel" or "random"): its own
-    hash namespace offset past SEED_OFFSET, re-drawn in the (astronomically rare) case it hits an eval seed."""
-    from ..agents.policies import stable_int
-
-    taken = _eval_seeds()
-    salt = 0
-    while True:
-        s = SEED_OFFSET + stable_int("dataset", base_seed, name, episode, salt) % (2**31 - 1 - SEED_OFFSET)
-        if s not in taken:
-            return s
-        salt += 1
 
 
 def plan_dataset(out: Path, tasks: Sequence[str], episodes_per_task: int, steps: int, seed: int,
@@ -211,9 +171,10 @@ def run_episode(job: EpisodeJob) -> dict:
 
     from ..sim.actions import noop
     from ..sim.env import make_env
-    from ..sim.tasks.base import finished
+    from ..agents.episodes import Step, run_episodes
+    from ..agents.policies import RandomPlayer, kind_random
     from ..agents.registry import SETTINGS
-    from ..agents.policies import random_action
+    from ..sim.tasks.base import finished
 
     final = Path(job.folder)
     if (final / "meta.json").is_file():  # made by an earlier run: resumable
@@ -247,35 +208,40 @@ def run_episode(job: EpisodeJob) -> dict:
         expert = (make_shared_start_expert(job.task) if job.regime == SHARED else
                   make_start_expert(env.task) if job.regime == GROUPS else make_expert(job.task))
         expert.reset(env)
+    player = expert if expert is not None else None if job.kind == "travel" else RandomPlayer(
+        kind_random({k: v[1] for k, v in SETTINGS["random"].items()}), rng, screen_rng)
     frames, actions, state = [], [], {}
     slips, slip_rng, slipped = _slip_steps(job), np.random.default_rng([job.seed, 3]), []
-    level, success, top_at = 0, False, None
+    score = {"level": 0, "success": False, "top_at": None}
     scored = job.task is not None  # a shared-start travel episode's env carries a scorer that is not its own
-    for t in range(job.steps):
+
+    def act(t: int, obs: list, _infos: list) -> list[dict]:
         slip = t in slips
         if slip:
             held = env.player.inventory.selected
             a = _slip(env, slip_rng)
             expert.slipped(held)
             slipped.append(t)
-        elif expert is not None:
-            a = expert(obs, env)
-        elif job.kind == "travel":
-            a = _travel_action(env, rng, t, state)
+        elif player is not None:
+            a = player(obs[0], env)
         else:
-            a = random_action(rng, screen_rng, {k: v[1] for k, v in SETTINGS["random"].items()})
-        frames.append(obs["pov"])
+            a = _travel_action(env, rng, t, state)
+        frames.append(obs[0]["pov"])
         taken = noop() if slip else a  # a slip is recorded as the null action
         actions.append({k: (np.asarray(v, dtype=np.float64).tolist() if k == "camera" else int(v))
                         for k, v in taken.items()})
-        obs, _r, _te, trunc, info = env.step(a)
+        return [a]
+
+    def after(s: Step) -> bool:
         if scored:
-            level = max(level, int(info.get("level", 0) or 0))
-            success = success or bool(info.get("success"))
-            if finished(info) and top_at is None:  # linger after the top rung and success, whichever comes last
-                top_at = t
-        if trunc or (top_at is not None and t - top_at >= LINGER):
-            break
+            score["level"] = max(score["level"], int(s.info.get("level", 0) or 0))
+            score["success"] = score["success"] or bool(s.info.get("success"))
+            if finished(s.info) and score["top_at"] is None:  # linger after the top rung and success, whichever last
+                score["top_at"] = s.t
+        return s.truncated or (score["top_at"] is not None and s.t - score["top_at"] >= LINGER)
+
+    _, (info,) = run_episodes([env], act, job.steps, [obs], [info], after)
+    level, success = score["level"], score["success"]
     meta = {**asdict(job), "frames": len(frames), "level": level, "success": success,
             "max_level": int(info.get("max_level", 0) or 0) if scored else 0,
             "seconds": round(time.perf_counter() - t0, 2)}

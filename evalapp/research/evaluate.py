@@ -13,7 +13,7 @@ Regime ``shared-start`` (what the shipped weights' claims were measured in): eve
 shared-start world (``evalapp/sim/tasks/shared.py``: one spawn, biome, inventory and
 set of animals from which all ``SHARED_START_TASKS`` can be done), so the world does not tell the task: only the
 reference video can. Worlds are ``evaluation_seed(base_seed, k)``, which ``evalapp dataset`` never trains on
-(``dataset._eval_seeds`` holds them); references are the shared-start experts in their own seed namespace
+(``agents.seeds.eval_seeds`` holds them); references are the shared-start experts in their own seed namespace
 (``references.make_shared_start_reference``). Because every task starts from the same state, one episode is scored
 on every task's rubric at once (a scorer per task, each fed the same steps), so one trajectory per (reference,
 world) fills a whole row of the matrix.
@@ -34,7 +34,7 @@ world) fills a whole row of the matrix.
   goal_tv          per groot-kind agent: the mean total variation between its button distributions under two
                    tasks' references over ``tv_steps`` steps of one world (VPT(bc): exactly 0 by construction)
 
-``evalapp evaluate-agents`` (``evalapp/rollout/evaluate_cli.py``) is the command; ``evaluate_plots`` draws the figures.
+``evalapp evaluate-agents`` (``evalapp/cli/research.py``) is the command; ``evaluate_plots`` draws the figures.
 """
 from __future__ import annotations
 
@@ -46,10 +46,12 @@ from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 import numpy as np
 
-from ..agents.registry import AgentSpec, builtin_spec
-from ..agents.policies import make_policy, stable_int
+from ..agents.episodes import Step, run_episodes
+from ..agents.policies import groot_agent, make_policy
 from ..agents.references import SEARCH_STEPS, make_bias, make_shared_start_reference, make_task_reference
-from ..rollout.runner import EpisodeSpec, RolloutError, world_seed
+from ..agents.registry import AgentSpec, builtin_spec
+from ..agents.seeds import evaluation_seed, stable_int, world_seed
+from ..rollout.runner import EpisodeSpec, RolloutError
 
 if TYPE_CHECKING:
     from groot.agent import GrootAgent
@@ -64,13 +66,6 @@ COMPOSE_HALF = 64  # frames of each reference in a composed one (GROOT reads the
 WIN_RATE_CLAIM, DIAGONAL_CLAIM = 0.70, 0.75
 GROUP_DIAGONAL_CLAIM = 2 / 3    # issue 31: the diagonal best in >= 20 of the 30 columns
 REGIMES = ("groups", "shared-start")
-
-
-def evaluation_seed(base_seed: int, episode: int) -> int:
-    """World seed of evaluation episode ``episode``: the rollouts' ``world_seed`` in the shared start's name."""
-    from .dataset import SHARED
-
-    return world_seed(base_seed, SHARED, episode)
 
 
 @dataclass(frozen=True)
@@ -176,19 +171,6 @@ def shared_references(tasks: Sequence[str], n: int, ref_steps: int = SEARCH_STEP
     return refs
 
 
-_AGENTS: dict = {}
-
-
-def groot_agent(spec: AgentSpec) -> GrootAgent:
-    """The GrootAgent of a groot-kind spec (one per checkpoint per process)."""
-    from groot.agent import GrootAgent
-
-    path = spec.settings["checkpoint"]
-    if path not in _AGENTS:
-        _AGENTS[path] = GrootAgent.load(path, device=spec.settings["device"], temperature=spec.settings["temperature"])
-    return _AGENTS[path]
-
-
 def play(spec: AgentSpec, runs: Sequence[Run], s: Settings, bias: Optional[np.ndarray] = None,
          cond_scale: Optional[float] = None) -> None:
     """Play ``runs`` (batches of the agent's batch size) and fill each run's ``levels`` for every task its episode
@@ -204,7 +186,8 @@ def _play_batch(spec: AgentSpec, runs: Sequence[Run], s: Settings, bias: Optiona
 
     steps = s.steps
     envs = [s.make_env(r.task, r.seed, steps) for r in runs]
-    obs = [env.reset()[0] for env in envs]
+    started = [env.reset() for env in envs]
+    obs, infos = [o for o, _ in started], [i for _, i in started]
     # the scorers of every task sharing the start ride along: the world is the same whatever the task
     scorers = [{t: TASKS[t].new_scorer() for t in s.mates(r.task)} for r in runs]
     episodes = [EpisodeSpec(spec.name, r.task, r.episode, r.seed, steps) for r in runs]
@@ -220,20 +203,23 @@ def _play_batch(spec: AgentSpec, runs: Sequence[Run], s: Settings, bias: Optiona
         else:
             agent.reset(None, batch_size=len(runs), seed=seed)
 
-        def act() -> list[dict]:
+        def act(t: int, obs: list, _infos: list) -> list[dict]:
             return agent.act([{"pov": o["pov"]} for o in obs])
     else:
         policy = make_policy(spec)
         policy.reset(envs, episodes)
 
-        def act() -> list[dict]:
+        def act(t: int, obs: list, _infos: list) -> list[dict]:
             return policy.act(obs, envs)
-    for _ in range(steps):
-        for i, (env, a) in enumerate(zip(envs, act())):
-            obs[i] = env.step(a)[0]
-            for s in scorers[i].values():
-                s.update(env, env.events)
-            runs[i].slots.append(int(env.player.inventory.selected))
+
+    def after(step: Step) -> bool:
+        env = envs[step.i]
+        for s in scorers[step.i].values():
+            s.update(env, env.events)
+        runs[step.i].slots.append(int(env.player.inventory.selected))
+        return False
+
+    run_episodes(envs, act, steps, obs, infos, after)
     for r, sc in zip(runs, scorers):
         r.levels = {t: int(s.level) for t, s in sc.items()}
 
@@ -434,11 +420,12 @@ def goal_tv(agent: GrootAgent, ref_a: np.ndarray, ref_b: np.ndarray, seed: int, 
         twin.reset(ref, bias_video=bias, cond_scale=cond_scale if bias is not None else None, seed=seed)
     if env is None:
         env = SimEnv(shared_start_task(SHARED_START_TASKS[0]), seed=seed, render_size=FAST, max_steps=steps)
-    obs = env.reset()[0]
+    obs, info = env.reset()
     gen = torch.Generator().manual_seed(seed)
     tvs = []
-    for _ in range(steps):
-        (lb_a, lc_a), (lb_b, _) = (twin.action_logits({"pov": obs["pov"]}) for twin in twins)
+
+    def act(t: int, obs: list, _infos: list) -> list[dict]:
+        (lb_a, lc_a), (lb_b, _) = (twin.action_logits({"pov": obs[0]["pov"]}) for twin in twins)
         p_a = torch.softmax(lb_a.double() / twins[0].temperature, -1)
         p_b = torch.softmax(lb_b.double() / twins[1].temperature, -1)
         tvs.append(0.5 * float((p_a - p_b).abs().sum()))
@@ -446,7 +433,9 @@ def goal_tv(agent: GrootAgent, ref_a: np.ndarray, ref_b: np.ndarray, seed: int, 
                                 int(gumbel_max(lc_a, gen, twins[0].temperature)))
         for twin in twins:
             twin.observe(action)
-        obs = env.step(action)[0]
+        return [action]
+
+    run_episodes([env], act, steps, [obs], [info])
     return float(np.mean(tvs))
 
 

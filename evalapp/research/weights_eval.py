@@ -2,15 +2,14 @@
 
 Used to measure the bundled checkpoint (groot/weights/README.md) against the untrained model and the random
 agent. Everything is seeded; the behavioural check uses the rollout's evaluation world seeds
-(``runner.world_seed``), which the training data never uses (``dataset.dataset_seed``).
+(``agents.seeds.world_seed``), which the training data never uses (``agents.seeds.dataset_seed``)::
 
-    .venv/bin/python -m evalapp.research.weights_eval --heldout /tmp/groot-run/heldout \\
-        --tasks collect_wood,collect_dirt,build_pillar,hunt_animals --seeds 3 --steps 300
+    from evalapp.research.weights_eval import behaviour_check, heldout_bc, untrained_model
+    heldout_bc(untrained_model(), "/tmp/groot-run/heldout")
+    behaviour_check("groot/weights/groot-small-skillforge.pt", ["collect_wood", "build_pillar"], n_seeds=3, steps=300)
 """
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Optional, Sequence
@@ -84,15 +83,20 @@ def run_agent(kind: str, task: str, seeds: Sequence[int], steps: int, agent: Opt
               reference: Optional[np.ndarray] = None, bias: Optional[np.ndarray] = None,
               cond_scale: float = 1.5) -> list[int]:
     """Best rubric level reached in each world seed. kind: 'groot' (``agent`` = GrootAgent) or 'random'."""
-    from ..sim.env import make_env
+    from ..agents.episodes import Step, run_episodes
+    from ..agents.policies import RandomPolicy
     from ..agents.registry import make_spec
-    from ..agents.policies import RandomPolicy, stable_int
+    from ..agents.seeds import stable_int
+    from ..sim.env import make_env
 
     envs = [make_env(task, seed=s, render_size=FAST, max_steps=steps) for s in seeds]
-    obs = [e.reset()[0] for e in envs]
+    started = [e.reset() for e in envs]
     if kind == "groot":
         agent.reset(reference, bias_video=bias, cond_scale=cond_scale, batch_size=len(seeds),
                     seed=stable_int("weights_eval", task))
+
+        def act(t: int, obs: list, _infos: list) -> list[dict]:
+            return agent.act([{"pov": o["pov"]} for o in obs])
     else:
         policy = RandomPolicy(make_spec("random", "random"))
 
@@ -101,12 +105,16 @@ def run_agent(kind: str, task: str, seeds: Sequence[int], steps: int, agent: Opt
                 self.task, self.seed = task, s
 
         policy.reset(envs, [_E(s) for s in seeds])
+
+        def act(t: int, obs: list, _infos: list) -> list[dict]:
+            return policy.act(obs, envs)
     levels = [0] * len(seeds)
-    for _ in range(steps):
-        acts = agent.act([{"pov": o["pov"]} for o in obs]) if kind == "groot" else policy.act(obs, envs)
-        for i, (env, a) in enumerate(zip(envs, acts)):
-            obs[i], _r, _te, _tr, info = env.step(a)
-            levels[i] = max(levels[i], int(info.get("level", 0) or 0))
+
+    def after(s: Step) -> bool:
+        levels[s.i] = max(levels[s.i], int(s.info.get("level", 0) or 0))
+        return False
+
+    run_episodes(envs, act, steps, [o for o, _ in started], [i for _, i in started], after)
     return levels
 
 
@@ -131,7 +139,7 @@ def behaviour_check(checkpoint: str | Path, tasks: Sequence[str], n_seeds: int =
     """Mean programmatic rubric level per task for: the checkpoint, the untrained model, the random agent."""
     from groot.agent import GrootAgent
 
-    from ..rollout.runner import world_seed
+    from ..agents.seeds import world_seed
 
     refs, bias = _references(tasks, ref_cache)
     models = {}
@@ -154,46 +162,3 @@ def behaviour_check(checkpoint: str | Path, tasks: Sequence[str], n_seeds: int =
             log(f"{task} random {lv}")
         result[task] = row
     return result
-
-
-def main(argv: Optional[Sequence[str]] = None) -> None:
-    import torch
-
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--checkpoint", default=None, help="default: the bundled groot/weights checkpoint")
-    p.add_argument("--heldout", default=None, help="episode folder for the held-out BC loss")
-    p.add_argument("--tasks", default="collect_wood,collect_dirt,build_pillar,hunt_animals")
-    p.add_argument("--seeds", type=int, default=3)
-    p.add_argument("--steps", type=int, default=300)
-    p.add_argument("--cond-scale", type=float, default=1.5)
-    p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--skip-behaviour", action="store_true")
-    p.add_argument("--agents", default=",".join(AGENTS), help=f"subset of {','.join(AGENTS)}")
-    p.add_argument("--ref-cache", default=None, help=".npz cache of the reference videos")
-    p.add_argument("--out", default=None, help="write the JSON result here too")
-    a = p.parse_args(argv)
-    torch.set_num_threads(a.threads)
-    from groot.train import load_checkpoint
-
-    from ..agents.registry import bundled_groot_checkpoint
-
-    ckpt = a.checkpoint or str(bundled_groot_checkpoint())
-    res: dict = {"checkpoint": ckpt}
-    if a.heldout:
-        res["heldout_bc_untrained"] = heldout_bc(untrained_model(), a.heldout)
-        print(json.dumps({"untrained": res["heldout_bc_untrained"]}), flush=True)
-        res["heldout_bc_trained"] = heldout_bc(load_checkpoint(ckpt)[0], a.heldout)
-        print(json.dumps({"trained": res["heldout_bc_trained"]}), flush=True)
-    if not a.skip_behaviour:
-        res["behaviour"] = behaviour_check(ckpt, a.tasks.split(","), a.seeds, a.steps, a.cond_scale,
-                                           agents=a.agents.split(","), ref_cache=a.ref_cache,
-                                           log=lambda m: print(m, flush=True))
-        res["behaviour_settings"] = {"seeds": a.seeds, "steps": a.steps, "cond_scale": a.cond_scale}
-    text = json.dumps(res, indent=2)
-    print(text)
-    if a.out:
-        Path(a.out).write_text(text)
-
-
-if __name__ == "__main__":
-    main()

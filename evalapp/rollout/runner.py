@@ -22,7 +22,9 @@ from ..errors import InvalidInput
 from ..store.trajectory import Trajectory, compact_action, sparse_rewards
 from ..suggest import did_you_mean
 from ..agents.registry import AgentSpec
-from ..agents.policies import make_policy, stable_int
+from ..agents.episodes import Step, run_episodes
+from ..agents.policies import make_policy
+from ..agents.seeds import world_seed
 from .video import DEFAULT_SIZE, VideoWriter, new_tmp_path, register_video
 
 if TYPE_CHECKING:
@@ -48,11 +50,6 @@ class EpisodeSpec:
 
     def key(self) -> tuple:
         return (self.agent, self.task, self.seed, self.episode)
-
-
-def world_seed(base_seed: int, task: str, episode: int) -> int:
-    """The world seed of episode ``episode`` of ``task``: the same for every agent, stable across machines."""
-    return stable_int("world", base_seed, task, episode)
 
 
 def resolve_tasks(text: str | Sequence[str]) -> list[str]:
@@ -169,34 +166,33 @@ def film_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], tmp_folder: str 
     taken: list[list[dict]] = [[] for _ in episodes]  # each episode's actions as stored steps, kept with its video
     rewards: list[list[float]] = [[] for _ in episodes]
     steps = episodes[0].steps
+
+    def before(t: int) -> None:
+        if should_stop is not None and t % 20 == 0 and should_stop():
+            raise Cancelled()
+
+    def act(t: int, observations: list, infos: list) -> list:
+        try:
+            actions = policy.act(observations, envs, infos)
+        except AgentFailed as e:
+            actions = [e] * len(episodes)
+        for i, a in enumerate(actions):
+            if isinstance(a, AgentFailed) and i not in failed:
+                failed[i] = str(a)
+                writers[i].abort()  # the half video is never kept
+        return [None if isinstance(a, AgentFailed) else a for a in actions]
+
+    def after(s: Step) -> bool:  # a bad action failed in the step, before it is stored
+        taken[s.i].append(compact_action(s.action))
+        rewards[s.i].append(s.reward)
+        writers[s.i].write(s.obs["pov"])
+        return False
+
     try:
         writers = [VideoWriter(new_tmp_path(tmp_folder)) for _ in episodes]  # the serving size, whatever the render size
         for i in failed:
             writers[i].abort()
-        for t in range(steps):
-            if len(failed) == len(episodes):
-                break
-            if should_stop is not None and t % 20 == 0 and should_stop():
-                raise Cancelled()
-            try:
-                actions = policy.act(observations, envs, infos)
-            except AgentFailed as e:
-                actions = [e] * len(episodes)
-            for i, (env, a) in enumerate(zip(envs, actions)):
-                if i in failed:
-                    continue
-                if isinstance(a, AgentFailed):
-                    failed[i] = str(a)
-                    writers[i].abort()  # the half video is never kept
-                    continue
-                obs, reward, _term, _trunc, info = env.step(a)  # a bad action fails here, before it is stored
-                taken[i].append(compact_action(a))
-                rewards[i].append(reward)
-                observations[i] = obs
-                infos[i] = info
-                writers[i].write(obs["pov"])
-            if on_step is not None:
-                on_step(len(episodes) - len(failed))
+        _, infos = run_episodes(envs, act, steps, observations, infos, after, before, on_step, ended=list(failed))
         frames = [0 if i in failed else w.close() for i, w in enumerate(writers)]
     except BaseException:
         for w in writers:

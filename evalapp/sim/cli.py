@@ -141,16 +141,22 @@ def _play_expert(tid: str, seed: int, steps: int, size: tuple[int, int]) -> tupl
     stopping at the top level; returns (env, the step that reached the top level or None)."""
     from .env import make_env
     from .experts import EXPERTS, make_expert
+    from ..agents.episodes import Step, run_players
+
     env = make_env(tid, seed=seed, render_size=size)
-    obs, _ = env.reset()
+    obs, info = env.reset()
+    top: list[int] = []
     if tid in EXPERTS and steps > 0:
         ex = make_expert(tid)
         ex.reset(env)
-        for k in range(1, steps + 1):
-            obs, _, _, _, info = env.step(ex(obs, env))
-            if info["level"] >= info["max_level"]:
-                return env, k
-    return env, None
+
+        def after(s: Step) -> bool:
+            if s.info["level"] >= s.info["max_level"]:
+                top.append(s.t + 1)
+            return bool(top)
+
+        run_players([env], [ex], steps, [obs], [info], after)
+    return env, top[0] if top else None
 
 
 @sim_group.command("sheet", help="Draw one frame of every implemented task on a contact sheet (PNG).\n\n"

@@ -28,7 +28,8 @@ from .auth import admin_required, current_user, login_required
 from .db import get_db
 
 if TYPE_CHECKING:
-    from ..play.session import PlayRegistry, PlaySession
+    from ..play.registry import PlayRegistry
+    from ..play.session import PlaySession
     from .auth import User
 
 bp = Blueprint("play", __name__)
@@ -39,9 +40,10 @@ _make_lock = threading.Lock()
 
 
 def registry() -> PlayRegistry:
-    """The app's :class:`~evalapp.play.session.PlayRegistry`, made on first use from the PLAY_* settings."""
+    """The app's :class:`~evalapp.play.registry.PlayRegistry`, made on first use from the PLAY_* settings."""
     from ..rollout.cli import references_dir
-    from ..play.session import PlayRegistry, PlaySettings
+    from ..play.registry import PlayRegistry
+    from ..play.session import PlaySettings
     from ..agents.references import References
     from ..rollout.video import parse_size
 
