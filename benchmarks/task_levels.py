@@ -4,7 +4,7 @@
     .venv/bin/python benchmarks/task_levels.py --policy noop --seeds eval                # rungs nobody should get free
 
 ``--seeds`` is a comma-separated list of ranges ``A-B`` (world seeds A..B) and ``eval``: the rollout's evaluation
-worlds of each task, ``evalapp.rollout.runner.world_seed(0, task, k)`` for episodes k = 0..9 (base seed 0, the
+worlds of each task, ``evalapp.agents.seeds.world_seed(0, task, k)`` for episodes k = 0..9 (base seed 0, the
 default of ``evalapp rollout``). An episode runs ``--steps`` steps or stops at the top rung (``play(..., until_top=True)``).
 Prints one markdown row per task and seed range: episodes at rung >= 1, at the top rung, and every level.
 """
@@ -23,7 +23,7 @@ EVAL_EPISODES = 10
 def seed_list(task: str, spec: str) -> list[int]:
     """World seeds of one range spec (``A-B`` or ``eval``) for ``task``."""
     if spec == "eval":
-        from evalapp.rollout.runner import world_seed
+        from evalapp.agents.seeds import world_seed
         return [world_seed(0, task, k) for k in range(EVAL_EPISODES)]
     lo, _, hi = spec.partition("-")
     return list(range(int(lo), int(hi or lo) + 1))

@@ -29,6 +29,7 @@ from torch.nn import functional as F
 
 from . import actions as A
 from .data import active_frames, resize_frames
+from .config import BUNDLED_WEIGHTS
 from .model import Groot
 from .train import load_checkpoint
 
@@ -39,10 +40,8 @@ ActionsLike = Union[Sequence[dict], Sequence[Sequence[dict]]]
 ObsLike = Union[dict, Sequence[Union[dict, np.ndarray]]]
 # the trained small-preset checkpoints shipped with the package (how each was made: groot/weights/README.md)
 WEIGHTS = Path(__file__).resolve().parent / "weights"
-BUNDLED = WEIGHTS / "groot-small-skillforge.pt"
-BUNDLED_FILES = {"bundled": BUNDLED,                                         # GROOT
-                 "bundled:vpt-bc": WEIGHTS / "vpt-bc-small-skillforge.pt",   # VPT(bc), conditioning "none"
-                 "bundled:steve1-visual": WEIGHTS / "steve1-visual-small-skillforge.pt"}  # "last_frames"
+BUNDLED_FILES = {name: WEIGHTS / file for name, file in BUNDLED_WEIGHTS.items()}
+BUNDLED = BUNDLED_FILES["bundled"]
 
 
 def checkpoint_path(ckpt: Union[str, Path]) -> Path:

@@ -12,6 +12,11 @@ from dataclasses import dataclass
 
 
 CONDITIONINGS = ("video", "none", "last_frames")  # GROOT, VPT(bc), STEVE-1(visual): GrootConfig.conditioning
+# the trained small-preset checkpoints shipped in groot/weights/ (how each was made: its README), by the name a
+# checkpoint argument takes them by; here, apart from the model code, so that a registry can list them cheaply
+BUNDLED_WEIGHTS = {"bundled": "groot-small-skillforge.pt",                 # GROOT
+                   "bundled:vpt-bc": "vpt-bc-small-skillforge.pt",         # VPT(bc), conditioning "none"
+                   "bundled:steve1-visual": "steve1-visual-small-skillforge.pt"}  # STEVE-1(visual), "last_frames"
 
 
 @dataclass(frozen=True)

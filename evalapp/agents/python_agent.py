@@ -8,6 +8,7 @@ returns wrongly becomes an :class:`AgentFailed` naming the agent and the step, w
 from __future__ import annotations
 
 import importlib
+from collections import OrderedDict
 import json
 import re
 import sys
@@ -22,7 +23,8 @@ if TYPE_CHECKING:
     from .references import References
 
 ENTRY = re.compile(r"^[A-Za-z_][\w]*(\.[A-Za-z_][\w]*)*:[A-Za-z_][\w]*(\.[A-Za-z_][\w]*)*$")
-_AGENTS: dict[str, Any] = {}  # one object per process and settings: a model is loaded once
+_AGENTS: OrderedDict[str, Any] = OrderedDict()  # one object per process and settings: a model is loaded once
+PYTHON_AGENTS = 8  # such objects kept in one process, the least recently used dropped first
 
 
 def check_python_settings(out: dict, say: Callable[[str], "AgentError"], base_dir: Optional[Path],
@@ -102,9 +104,10 @@ class PythonPolicy:
         self.name, self.references, self.batch = spec.name, references, int(s["batch"])
         self.sees = bool(s["reference"])
         key = json.dumps([s["entry"], s["path"], s["options"], self.batch], sort_keys=True)
-        if key not in _AGENTS:
-            _AGENTS[key] = make_agent(s["entry"], dict(s["options"]), s["path"], self.batch)
-        self.agent = _AGENTS[key]
+        from .policies import kept
+
+        self.agent = kept(_AGENTS, key, lambda: make_agent(s["entry"], dict(s["options"]), s["path"], self.batch),
+                          PYTHON_AGENTS)
         self.step = 0
 
     def _call(self, method: str, *args: Any) -> Any:

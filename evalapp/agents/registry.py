@@ -27,6 +27,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Optional, Sequence
 
+from groot.config import BUNDLED_WEIGHTS
+
 from ..errors import InvalidInput
 from ..suggest import did_you_mean
 
@@ -157,14 +159,17 @@ SETTINGS: dict[str, dict[str, Setting]] = {k: v.settings for k, v in KIND.items(
 BUILTIN = {"GROOT": "groot", "VPT(bc)": "groot", "STEVE-1(visual)": "groot", "scripted": "scripted",
            "random": "random", "noop": "noop"}  # agent name -> kind
 # The paper's agents, shipped in groot/weights/ (how each was made: its README): GROOT, its behaviour-cloning twin
-# VPT(bc) (the leaderboard's anchor) and its goal-image twin STEVE-1(visual); `make run` films all three.
-BUNDLED_FILES = {"GROOT": "groot-small-skillforge.pt", "VPT(bc)": "vpt-bc-small-skillforge.pt",
-                 "STEVE-1(visual)": "steve1-visual-small-skillforge.pt"}
+# VPT(bc) (the leaderboard's anchor) and its goal-image twin STEVE-1(visual); `make run` films all three. Their
+# files are groot's (groot.config.BUNDLED_WEIGHTS), by the names groot takes them by.
+BUNDLED_AS = {"GROOT": "bundled", "VPT(bc)": "bundled:vpt-bc", "STEVE-1(visual)": "bundled:steve1-visual"}
+BUNDLED_FILES = {name: BUNDLED_WEIGHTS[key] for name, key in BUNDLED_AS.items()}  # agent name -> file name
 # VPT(bc) has no goal input, so it gets no bias video either (its condition scale would change nothing). GROOT's
 # and STEVE-1(visual)'s condition scales were each chosen on validation worlds (evaluate-agents --seed 1
 # --episodes 5: GROOT best at 0.5, STEVE-1(visual) at 1.0; groot/weights/README.md), not on the base-seed-0 worlds
 # their claims are measured on.
 BUILTIN_SETTINGS = {"VPT(bc)": {"cond_scale": 0}, "GROOT": {"cond_scale": 0.5}, "STEVE-1(visual)": {"cond_scale": 1.0}}
+# the agents the demo set films and evaluate-agents measures: the bundled three and the two embedded baselines
+PAPER_AGENTS = ("GROOT", "STEVE-1(visual)", "VPT(bc)", "scripted", "random")
 HUMAN = "HUMAN"  # the agent of the episodes people play on /play: judged and ranked like any agent's videos
 MAX_NAME = 120
 

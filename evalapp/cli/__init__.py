@@ -43,7 +43,7 @@ LAZY_COMMANDS = {
                "a stopped worker left running)."),
     "references": ("evalapp.rollout.cli", "references_group", "Reference videos GROOT is conditioned on (one per "
                    "task) and the free-travel bias video."),
-    "dataset": ("evalapp.research.dataset", "dataset_cmd", "Make GROOT training episodes: scripted experts on every "
+    "dataset": ("evalapp.cli.research", "dataset_cmd", "Make GROOT training episodes: scripted experts on every "
                 "task with one, plus free travel and random play, in world seeds no evaluation episode uses."),
     "evaluate-agents": ("evalapp.cli.research", "evaluate_cmd", "Goal-following matrices, programmatic "
                         "tournament (Elo with VPT(bc) = 1500), condition-scale sweep, goal space and goal composition "

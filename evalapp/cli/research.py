@@ -1,4 +1,4 @@
-"""``evalapp evaluate-agents``: the issue-13 measurements of the bundled agents (evalapp/rollout/evaluate.py)."""
+"""``evalapp evaluate-agents`` and ``evalapp dataset``: the research commands (evalapp/research)."""
 from __future__ import annotations
 
 import json
@@ -9,8 +9,10 @@ import click
 
 from ..errors import InvalidInput
 from ..names import WholeNumber, decimal_number
-from ..research.evaluate import AGENTS, REGIMES, SWEEP
 from ..agents.references import SEARCH_STEPS
+from ..research.dataset import DEFAULT_SIZE, SLIP_WINDOW
+from ..research.dataset import REGIMES as DATASET_REGIMES
+from ..research.evaluate import AGENTS, REGIMES, SWEEP
 
 
 def _pairs(text: str) -> tuple[tuple[str, str], ...]:
@@ -161,3 +163,48 @@ def summary(result: dict) -> str:
     if result.get("figures"):
         lines.append("figures: " + ", ".join(result["figures"]))
     return "\n".join(lines)
+
+
+@click.command("dataset", epilog="Example: evalapp dataset --out /tmp/groot-data --episodes-per-task 3 --steps 300")
+@click.option("--out", required=True, type=click.Path(file_okay=False, path_type=Path),
+              help="Folder for the episode folders (groot's format; do not commit it).")
+@click.option("--episodes-per-task", default=3, show_default=True, type=WholeNumber(0))
+@click.option("--steps", default=300, show_default=True, type=WholeNumber(2),
+              help="Most steps per episode (an expert's episode stops 20 steps after its top rung).")
+@click.option("--seed", default=0, show_default=True, type=WholeNumber(), help="Base seed of the dataset's world seeds.")
+@click.option("--tasks", default="all", show_default=True, help="all | group:G | comma-separated task ids.")
+@click.option("--travel", default=None, type=WholeNumber(0),
+              help="Free-travel episodes (default 2 x episodes-per-task).")
+@click.option("--random", "random_episodes", default=None, type=WholeNumber(0),
+              help="Random-agent episodes (default 2 x episodes-per-task).")
+@click.option("--size", default=DEFAULT_SIZE, show_default=True, type=WholeNumber(16, 640),
+              help="Square frame size (the model's input: 128 for groot's small preset).")
+@click.option("--workers", default=2, show_default=True, type=WholeNumber(1, 64))
+@click.option("--regime", default="per-task", show_default=True, type=click.Choice(DATASET_REGIMES),
+              help="per-task: each task in its own world; shared-start: the shared-start tasks from identical "
+                   "starts (same seed, biome, inventory); both; groups: every task from its group's start, as the "
+                   "arena plays it, with travel and random play from the six group starts.")
+@click.option("--slips", default=0, show_default=True, type=WholeNumber(0, SLIP_WINDOW),
+              help=f"Shared-start experts: this many times in the first {SLIP_WINDOW} steps the selected hotbar slot "
+                   "is changed behind the expert's back (recorded as a null action) and the expert selects its "
+                   "own again: recoveries for the policy to learn.")
+def dataset_cmd(out: Path, episodes_per_task: int, steps: int, seed: int, tasks: str, travel: Optional[int],
+                random_episodes: Optional[int], size: int, workers: int, regime: str, slips: int) -> None:
+    """Make GROOT training episodes: scripted experts on every task with one, plus free travel and random play,
+    in world seeds no evaluation episode uses."""
+    from ..research.dataset import make_dataset
+    from ..rollout.runner import resolve_tasks
+
+    task_ids = resolve_tasks(tasks)  # an unknown task is a RolloutError: the evalapp group reports it
+
+    def progress(m: dict) -> None:
+        click.echo(f"{m['kind']:>6} {m['task'] or m['biome']:<32} seed {m['seed']:<10} {m['frames']:>4} frames "
+                   f"level {m['level']}/{m['max_level']} {'success' if m['success'] else ''} ({m['seconds']} s)",
+                   err=True)
+
+    try:
+        summary = make_dataset(out, task_ids, episodes_per_task, steps, seed, travel, random_episodes, workers,
+                               size, progress=progress, regime=regime, slips=slips)
+    except (ValueError, OSError) as e:
+        raise click.ClickException(str(e)) from None
+    click.echo(json.dumps({k: v for k, v in summary.items() if k != "per_task"}))

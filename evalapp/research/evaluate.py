@@ -49,7 +49,7 @@ import numpy as np
 from ..agents.episodes import Step, run_episodes
 from ..agents.policies import groot_agent, make_policy
 from ..agents.references import SEARCH_STEPS, make_bias, make_shared_start_reference, make_task_reference
-from ..agents.registry import AgentSpec, builtin_spec
+from ..agents.registry import PAPER_AGENTS, AgentSpec, builtin_spec
 from ..agents.seeds import evaluation_seed, stable_int, world_seed
 from ..rollout.runner import EpisodeSpec, RolloutError
 
@@ -59,7 +59,7 @@ if TYPE_CHECKING:
     from ..sim.env import SimEnv
 
 SWEEP = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0)  # the paper's condition-scale figure
-AGENTS = ("GROOT", "STEVE-1(visual)", "VPT(bc)", "scripted", "random")
+AGENTS = PAPER_AGENTS  # evaluated by default
 ANCHOR = "VPT(bc)"
 FAST = (128, 128)  # the small preset's input = the env's fast path
 COMPOSE_HALF = 64  # frames of each reference in a composed one (GROOT reads the first 128)

@@ -88,7 +88,7 @@ def start_probe(groups: Sequence[str] | None = None, episodes: int = 30, base_se
                 log: Callable[[str], None] | None = None) -> dict:
     """{group: {"tasks", "episodes", "accuracy", "chance", "margin"}}: the probe on the first observations of
     ``episodes`` rollout worlds of each task (seeds ``world_seed(base_seed, task, k)``), from ``start``."""
-    from ..rollout.runner import world_seed
+    from ..agents.seeds import world_seed
     from ..sim.tasks.groups import GROUP_STARTS, group_tasks
 
     out = {}

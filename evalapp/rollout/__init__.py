@@ -4,7 +4,8 @@ the video writer, reference videos, and persisted jobs run by a worker. See docs
 Public API::
 
     from evalapp.agents.registry import AgentSpec, make_spec, load_agent_file, save_agent, get_agent, resolve_agents
-    from evalapp.rollout.runner import EpisodeSpec, world_seed, resolve_tasks, plan_episodes, run_unit
+    from evalapp.agents.seeds import world_seed
+    from evalapp.rollout.runner import EpisodeSpec, resolve_tasks, plan_episodes, run_unit
     from evalapp.rollout.execute import run_rollout, RolloutSummary
     from evalapp.rollout.jobs import create_job, list_jobs, get_job, request_cancel, claim_next, run_job, run_worker
     from evalapp.agents.references import References

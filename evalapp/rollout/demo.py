@@ -18,13 +18,14 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional
 
+from ..agents.registry import PAPER_AGENTS
 from ..store.video_format import SERVING
 
 if TYPE_CHECKING:
     from ..store.db import Database
 
 # the paper's agent and its two baselines (VPT(bc) is the leaderboard's anchor) beside the expert and a random floor
-DEMO_AGENTS = ("GROOT", "STEVE-1(visual)", "VPT(bc)", "scripted", "random")
+DEMO_AGENTS = PAPER_AGENTS
 DEMO_TASKS = ("collect_wood", "collect_dirt")
 DEMO_EPISODES = 2
 DEMO_STEPS = 200

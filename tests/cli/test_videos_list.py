@@ -28,7 +28,7 @@ def listed(folder: Path, *args: str) -> list[dict]:
 
 
 def test_rollouts_show_seed_episode_level_and_success_imports_show_none(make_instance, tmp_path):
-    from evalapp.rollout.runner import world_seed
+    from evalapp.agents.seeds import world_seed
 
     inst = make_instance()
     r = evalapp(inst.folder, "rollout", "--agents", "scripted,noop", "--tasks", "collect_dirt", "--episodes", "2",

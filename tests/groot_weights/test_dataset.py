@@ -7,9 +7,11 @@ import pytest
 
 
 def test_dataset_seeds_never_equal_an_evaluation_or_reference_seed(tmp_path):
-    from evalapp.research.dataset import SEED_OFFSET, _eval_seeds, plan_dataset
-    from evalapp.agents.references import reference_seed
-    from evalapp.rollout.runner import world_seed
+    from evalapp.agents.seeds import SEED_OFFSET
+    from evalapp.agents.seeds import eval_seeds as _eval_seeds
+    from evalapp.research.dataset import plan_dataset
+    from evalapp.agents.seeds import reference_seed
+    from evalapp.agents.seeds import world_seed
 
     jobs = plan_dataset(tmp_path, ["collect_wood", "build_pillar"], 50, 100, 0, travel=5, random_episodes=5)
     seeds = [j.seed for j in jobs]
@@ -44,7 +46,8 @@ def test_dataset_command_writes_episodes_groot_trains_on(tmp_path):
 
 
 def test_shared_start_regime_gives_every_task_the_same_world_seed_per_episode(tmp_path):
-    from evalapp.research.dataset import _eval_seeds, plan_dataset
+    from evalapp.agents.seeds import eval_seeds as _eval_seeds
+    from evalapp.research.dataset import plan_dataset
     from evalapp.sim.tasks.shared import SHARED_BIOME, SHARED_START_TASKS
 
     tasks = ["collect_wood", "build_pillar", "collect_seagrass", "hunt_animals"]  # seagrass has no shared start
@@ -122,7 +125,8 @@ def test_a_slip_before_the_tool_is_chosen_leaves_nothing_to_restore():
 
 
 def test_groups_regime_plays_every_task_from_its_group_start_with_one_seed_per_group_and_episode(tmp_path):
-    from evalapp.research.dataset import _eval_seeds, plan_dataset
+    from evalapp.agents.seeds import eval_seeds as _eval_seeds
+    from evalapp.research.dataset import plan_dataset
     from evalapp.sim.tasks import SIM_TASK_IDS, SPECS
     from evalapp.sim.tasks.groups import GROUP_STARTS
 

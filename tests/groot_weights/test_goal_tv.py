@@ -18,7 +18,9 @@ def refs():
 
 def _tv(agent_name, refs):
     from evalapp.agents.registry import builtin_spec
-    from evalapp.research.evaluate import evaluation_seed, goal_tv, groot_agent
+    from evalapp.agents.policies import groot_agent
+    from evalapp.agents.seeds import evaluation_seed
+    from evalapp.research.evaluate import goal_tv
 
     (a, b), bias = refs
     spec = builtin_spec(agent_name)

@@ -58,7 +58,7 @@ def hold_forward(c, who, sid, tab, seq=1):
 @pytest.mark.slow
 def test_an_episode_played_to_the_step_limit_is_a_human_rollout_video_of_episode_k(play):
     inst, c, admin, _ = play()
-    from evalapp.rollout.runner import world_seed
+    from evalapp.agents.seeds import world_seed
     from evalapp.sim.env import make_env
     from evalapp.store.video_actions import trajectory_of
 

@@ -55,8 +55,8 @@ def test_tournament_pairs_every_agent_on_the_same_worlds(run):
         assert sum(h.values()) == len(TASKS)  # one pair per task and world
         assert tr["win_rates"][a][b] == pytest.approx((h["wins"] + h["ties"] / 2) / len(TASKS), abs=1e-4)
     settings = result["settings"]
-    from evalapp.research.dataset import _eval_seeds
-    from evalapp.research.evaluate import evaluation_seed
+    from evalapp.agents.seeds import eval_seeds as _eval_seeds
+    from evalapp.agents.seeds import evaluation_seed
 
     assert settings["seeds"] == [evaluation_seed(0, 0)] and settings["seeds"][0] in _eval_seeds()
 

@@ -26,8 +26,8 @@ def run(tmp_path_factory):
 
 
 def test_matrices_are_per_group_and_the_worlds_are_the_rollouts(run):
-    from evalapp.research.dataset import _eval_seeds
-    from evalapp.rollout.runner import world_seed
+    from evalapp.agents.seeds import eval_seeds as _eval_seeds
+    from evalapp.agents.seeds import world_seed
 
     result, out = run
     assert result["settings"]["regime"] == "groups"
@@ -50,7 +50,8 @@ def test_matrices_are_per_group_and_the_worlds_are_the_rollouts(run):
 def test_an_evaluation_episode_is_the_rollouts_episode_and_its_references_come_from_another_biome():
     from evalapp.research.evaluate import FAST, Settings
     from evalapp.agents.references import make_task_reference
-    from evalapp.rollout.runner import ARENA_START, world_seed
+    from evalapp.agents.seeds import world_seed
+    from evalapp.rollout.runner import ARENA_START
     from evalapp.sim.env import make_env
     from evalapp.sim.tasks.groups import GROUP_STARTS
 
@@ -68,7 +69,8 @@ def test_the_rollout_films_each_task_from_its_group_start(tmp_path):
     """The rollout's own loop (film_unit): the scripted agent's first action is the hotbar key of its task's tool in
     the group start (the bow in slot 3 of the tool start; in use_bow's own start the bow is already in the hand)."""
     from evalapp.agents.registry import builtin_spec
-    from evalapp.rollout.runner import EpisodeSpec, film_unit, world_seed
+    from evalapp.agents.seeds import world_seed
+    from evalapp.rollout.runner import EpisodeSpec, film_unit
 
     eps = [EpisodeSpec("scripted", t, 0, world_seed(0, t, 0), 3) for t in ("use_bow", "travel_by_boat")]
     filmed = film_unit(builtin_spec("scripted"), eps, tmp_path, size=(64, 64))

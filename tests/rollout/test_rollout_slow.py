@@ -14,7 +14,7 @@ def test_up_makes_real_demo_rollouts_where_scripted_beats_random_on_each_task(tm
     ``world_seed(0, task, k)``, the same for every agent), 200 steps. On each of the two tasks the expert's mean
     rubric level over those two worlds is above the random agent's."""
     from evalapp.rollout.demo import DEMO_AGENTS, DEMO_EPISODES, DEMO_STEPS, DEMO_TASKS
-    from evalapp.rollout.runner import world_seed
+    from evalapp.agents.seeds import world_seed
     from evalapp.store.db import Database
 
     folder = tmp_path / "instance"

@@ -1,6 +1,6 @@
 """No rung for doing nothing: rubric levels reward progress from the spawn, not a state the spawn already has.
 
-The evaluation worlds are the rollout's (``evalapp.rollout.runner.world_seed(0, task, k)``, k = 0..9: the worlds
+The evaluation worlds are the rollout's (``evalapp.agents.seeds.world_seed(0, task, k)``, k = 0..9: the worlds
 ``evalapp rollout`` films with its default base seed). The all-task check plays the noop agent for 600 steps in
 each of them and is slow:  pytest -m slow tests/sim/test_rungs_from_spawn.py
 The rollouts play each task from its group start; the same checks run there too.
@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from evalapp.rollout.runner import world_seed
+from evalapp.agents.seeds import world_seed
 from evalapp.sim.env import make_env
 from evalapp.agents.episodes import play
 from evalapp.sim.tasks import TASKS

@@ -107,7 +107,7 @@ def test_the_per_task_slow_checks_together_cover_all_30_tasks():
 
 
 def test_random_opens_screens_and_leaves_them_again():
-    """The random baseline presses inventory and ESC now and then (play.P_SCREEN_KEYS), so the crafting table its
+    """The random baseline presses inventory and ESC now and then (evalapp/agents/policies.py), so the crafting table its
     right click opens does not hold it for the rest of the episode."""
     ep = play("craft_ladders", "random", seed=0, steps=200, render_size=SIZE)
     seen = [e for step in ep.events for e in step if e.startswith(("open_screen:", "close_screen:"))]
