@@ -69,3 +69,39 @@ def test_the_import_reader_sees_relative_and_lazy_imports():
 def test_layering(rule, folders, banned, allowed):
     bad = _violations(folders, banned, allowed)
     assert not bad, f"{rule}:\n" + "\n".join(bad)
+
+
+def _step_calls(path: Path):
+    """(line, source) of every call of an attribute named ``step`` in ``path``: ``env.step(a)``,
+    ``self.env.step(a)``, ``envs[i].step(a)`` and ``e.step(a)`` alike."""
+    text = path.read_text()
+    for node in ast.walk(ast.parse(text, filename=str(path))):
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "step":
+            yield node.lineno, ast.get_source_segment(text, node)
+
+
+def test_the_step_reader_sees_a_world_being_stepped():
+    calls = [src for _, src in _step_calls(ROOT / "evalapp" / "agents" / "episodes.py")]
+    assert calls == ["env.step(action)"]  # step_world: the one step of run_episodes and of human play
+
+
+def test_only_the_agents_step_a_world():
+    """Outside evalapp/agents and evalapp/sim no module of evalapp calls ``.step(...)`` at all: a world is stepped
+    through ``evalapp.agents.episodes.run_episodes`` (or ``step_world``, for human play's one action at a time). The
+    rule is on the call, not on what the world is called, so a new episode loop is caught whatever its variable's
+    name; nothing else in evalapp has a ``step`` method to call (an optimizer's lives in groot)."""
+    bad = []
+    for path in sorted((ROOT / "evalapp").rglob("*.py")):
+        rel = path.relative_to(ROOT).as_posix()
+        if rel.startswith(("evalapp/agents/", "evalapp/sim/")):
+            continue
+        bad += [f"{rel}:{line} {src}" for line, src in _step_calls(path)]
+    assert not bad, "a world stepped outside evalapp/agents:\n" + "\n".join(bad)
+
+
+def test_the_world_knows_nothing_of_agents():
+    """evalapp/sim is an environment with MineRL's interface: it imports no agent, rollout, play, research or model
+    code (its commands, evalapp/sim/cli.py, are a front end like evalapp/cli, not the world)."""
+    bad = _violations(["evalapp/sim"], ["evalapp.agents", "evalapp.rollout", "evalapp.play", "evalapp.research",
+                                        "groot"], ["evalapp/sim/cli.py"])
+    assert not bad, "the world imports agents:\n" + "\n".join(bad)
