@@ -1,8 +1,8 @@
 """Training episodes for GROOT from the embedded world: scripted experts (plus free travel and random play)
 written in groot's episode format (``groot/data.py``: frames.npy + actions.jsonl + meta.json per folder).
 
-Why here: ``evalapp/rollout`` is the one place that puts an agent in a world; groot itself imports nothing
-from evalapp. Frames come from the env's fast path (``render_size=(S, S)``: the agent's squashed 70-degree
+Why here: groot imports nothing from evalapp; the episodes are played by ``evalapp.agents.episodes.run_episodes``,
+the one place that puts an agent in a world. Frames come from the env's fast path (``render_size=(S, S)``: the agent's squashed 70-degree
 view, the same image ``agent_view`` gives from a 640x360 frame), so they are exactly what the policy sees
 at evaluation time. Line t of actions.jsonl is the action taken after seeing frame t.
 

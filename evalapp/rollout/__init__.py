@@ -1,5 +1,6 @@
-"""Rollout generation: agents (as data + code), the episode runner joining an agent to the embedded world,
-the video writer, reference videos, and persisted jobs run by a worker. See docs/rollout.md.
+"""Rollout generation: the episode runner that films an agent's episodes (through evalapp.agents.episodes), the
+video writer, and persisted jobs run by a worker; agents and reference videos live in evalapp.agents. See
+docs/rollout.md.
 
 Public API::
 

@@ -1,7 +1,7 @@
-"""The episode runner: the one place that joins an agent to the embedded world and films it.
+"""The episode runner: films one agent's episodes in the embedded world (:func:`evalapp.agents.episodes.run_episodes`).
 
 An :class:`EpisodeSpec` is one video to make: agent, task, episode index k, world seed and length.
-Episode k of a task uses the same world seed for every agent (:func:`world_seed`), so two videos of a
+Episode k of a task uses the same world seed for every agent (:func:`evalapp.agents.seeds.world_seed`), so two videos of a
 judged pair can show the same world. :func:`run_unit` steps a batch of episodes of one agent in
 lockstep (GROOT then makes one batched forward per step), renders each frame once at the render size,
 encodes it (scaled into the serving format when the sizes differ) while the episode runs and registers each
