@@ -1,5 +1,5 @@
 """Issue 13's claims, rerun on a smaller sample than the issue's (4 shared-start tasks, 2 worlds each, 150 steps)
-with the bundled agents (``pytest -m slow tests/rollout/test_evaluate_slow.py``, minutes on 2 cores). Each test checks
+with the bundled agents (``pytest -m slow tests/research/test_evaluate_slow.py``, minutes on 2 cores). Each test checks
 a claim at the issue's own threshold. Each passes on this sample with the bundled agents of 2026-12-18, and each
 holds on the issue's full sample too (10 tasks x 10 worlds x 300 steps: groot/weights/README.md)."""
 from __future__ import annotations
