@@ -30,7 +30,7 @@ from typing import Any, Optional, Union
 import torch
 
 from . import actions as A
-from .config import GrootConfig
+from .config import BUNDLED_WEIGHTS, GrootConfig
 from .model import Groot
 
 CHECKPOINT_FORMAT = "groot-checkpoint"
@@ -41,10 +41,8 @@ FIELDS_ADDED = {"gate_init": 0.0, "posterior_sigma_init": 1.0, "conditioning": "
 
 # the trained small-preset checkpoints shipped with the package (how each was made: groot/weights/README.md)
 WEIGHTS = Path(__file__).resolve().parent / "weights"
-BUNDLED = WEIGHTS / "groot-small-skillforge.pt"
-BUNDLED_FILES = {"bundled": BUNDLED,                                         # GROOT
-                 "bundled:vpt-bc": WEIGHTS / "vpt-bc-small-skillforge.pt",   # VPT(bc), conditioning "none"
-                 "bundled:steve1-visual": WEIGHTS / "steve1-visual-small-skillforge.pt"}  # "last_frames"
+BUNDLED_FILES = {name: WEIGHTS / file for name, file in BUNDLED_WEIGHTS.items()}  # "bundled", "bundled:vpt-bc", ...
+BUNDLED = BUNDLED_FILES["bundled"]
 
 
 class CheckpointError(ValueError):

@@ -18,13 +18,14 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional
 
+from ..agents.registry import PAPER_AGENTS
 from ..store.video_format import SERVING
 
 if TYPE_CHECKING:
     from ..store.db import Database
 
 # the paper's agent and its two baselines (VPT(bc) is the leaderboard's anchor) beside the expert and a random floor
-DEMO_AGENTS = ("GROOT", "STEVE-1(visual)", "VPT(bc)", "scripted", "random")
+DEMO_AGENTS = PAPER_AGENTS
 DEMO_TASKS = ("collect_wood", "collect_dirt")
 DEMO_EPISODES = 2
 DEMO_STEPS = 200
@@ -45,10 +46,10 @@ def ensure_demo(db: Database, config: Mapping[str, Any], echo: Callable[[str], N
     import time
 
     from ..store.catalog import count_videos
-    from .agents import resolve_agents
+    from ..agents.registry import resolve_agents
     from .cli import references_dir
     from .execute import run_rollout
-    from .references import BIAS, References
+    from ..agents.references import BIAS, References
 
     if count_videos(db) > 0:
         return "videos present: no demo needed"

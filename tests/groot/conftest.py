@@ -109,7 +109,7 @@ def trained_ckpt(synthetic_data, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def bundled_path():
-    from evalapp.rollout.agents import bundled_groot_checkpoint
+    from evalapp.agents.registry import bundled_groot_checkpoint
 
     path = bundled_groot_checkpoint()
     assert path.is_file(), f"the bundled checkpoint is missing: {path} (see groot/weights/README.md)"

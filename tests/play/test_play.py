@@ -58,7 +58,7 @@ def hold_forward(c, who, sid, tab, seq=1):
 @pytest.mark.slow
 def test_an_episode_played_to_the_step_limit_is_a_human_rollout_video_of_episode_k(play):
     inst, c, admin, _ = play()
-    from evalapp.rollout.runner import world_seed
+    from evalapp.agents.seeds import world_seed
     from evalapp.sim.env import make_env
     from evalapp.store.video_actions import trajectory_of
 
@@ -191,7 +191,7 @@ def test_an_abandoned_episode_pauses_can_be_resumed_in_another_tab_and_is_then_d
 
 
 def test_a_key_tapped_between_two_steps_is_held_for_one_step():
-    from evalapp.rollout.play_input import LatestInput, parse_post
+    from evalapp.play.input import LatestInput, parse_post
 
     inp = LatestInput()
     inp.post(parse_post({"seq": 2, "action": {"forward": 1, "camera": [1.0, 100.0]}, "pressed": ["forward"]}))
