@@ -59,6 +59,7 @@ def hold_forward(c, who, sid, tab, seq=1):
 def test_an_episode_played_to_the_step_limit_is_a_human_rollout_video_of_episode_k(play):
     inst, c, admin, _ = play()
     from evalapp.agents.seeds import world_seed
+    from evalapp.rollout.runner import ARENA_START
     from evalapp.sim.env import make_env
     from evalapp.store.video_actions import trajectory_of
 
@@ -77,10 +78,11 @@ def test_an_episode_played_to_the_step_limit_is_a_human_rollout_video_of_episode
         [("collect_wood", 1, s["seed"], STEPS, "rollout")]
     assert listed[0]["level"] == res["level"] and listed[0]["level"] is not None
 
-    # the stored actions are what made the video: replayed in the same world they end where the player stood
+    # the stored actions are what made the video: replayed in the same world, from the start the arena plays the
+    # task from, they end where the player stood
     t = trajectory_of(inst.db, res["video_id"])
     assert t.source == "play" and t.steps == STEPS and t.actions[-1].get("forward") == 1
-    env = make_env("collect_wood", seed=s["seed"], render_size=(64, 36), max_steps=STEPS)
+    env = make_env("collect_wood", seed=s["seed"], render_size=(64, 36), max_steps=STEPS, start=ARENA_START)
     env.reset()
     for a in t.actions:
         env.step(a)
