@@ -10,6 +10,7 @@ import os
 import secrets
 import tempfile
 from pathlib import Path
+from typing import Any, Mapping
 
 DEFAULT_INSTANCE = Path.cwd() / "instance"
 
@@ -59,3 +60,8 @@ def default_config(folder: Path) -> dict:
         "CROWD_NEW_PER_ADDRESS": int(os.environ.get("EVALAPP_CROWD_NEW_PER_ADDRESS") or 10),
         "CROWD_NEW_WINDOW_S": float(os.environ.get("EVALAPP_CROWD_NEW_WINDOW_S") or 600),
     }
+
+
+def references_dir(cfg: Mapping[str, Any]) -> Path:
+    """The folder of an instance's reference videos: ``REFERENCE_DIR``, else ``<instance>/references``."""
+    return Path(cfg.get("REFERENCE_DIR") or Path(cfg["INSTANCE"]) / "references")

@@ -11,12 +11,9 @@ import re
 import unicodedata
 from typing import Optional
 
-import click
-
 from .errors import InvalidInput
 
-__all__ = ["BIDI_CONTROLS", "MAX_ID", "WholeNumber", "DecimalNumber", "name_problem", "check_name", "whole_number",
-           "decimal_number"]
+__all__ = ["BIDI_CONTROLS", "MAX_ID", "name_problem", "check_name", "whole_number", "decimal_number"]
 
 BIDI_CONTROLS = frozenset(chr(c) for c in (*range(0x202A, 0x202F), *range(0x2066, 0x206A), 0x200E, 0x200F, 0x061C))
 _DIGITS = re.compile(r"[0-9]+")
@@ -89,50 +86,3 @@ def decimal_number(raw: object, what: str, lo: float, hi: float, error: type[Inv
     if not lo <= raw <= hi:  # (False for NaN too)
         raise error(f"{what} must be between {lo:g} and {hi:g}, got {raw:g}")
     return float(raw)
-
-
-class WholeNumber(click.ParamType):
-    """Every integer option of the CLI: :func:`whole_number` in ``lo..hi``. Why not click's INT or IntRange: they
-    call Python's int(), which takes "٣" and "²" as numbers (and "1_000", and digits from any script)."""
-
-    name = "integer"
-
-    def __init__(self, lo: int = 0, hi: int = MAX_ID) -> None:
-        self.lo, self.hi = lo, hi
-
-    def convert(self, value: object, param: Optional[click.Parameter], ctx: Optional[click.Context]) -> int:
-        try:
-            return whole_number(value, "the value", self.lo, self.hi)
-        except InvalidInput as e:
-            self.fail(str(e), param, ctx)
-
-    def __repr__(self) -> str:
-        return f"WholeNumber({self.lo}, {self.hi})"
-
-    def get_metavar(self, param: click.Parameter, ctx: Optional[click.Context] = None) -> str:
-        return f"{self.lo}..{self.hi}" if self.hi < MAX_ID else f"{self.lo}.."
-
-
-class DecimalNumber(click.ParamType):
-    """Every decimal option of the CLI: :func:`decimal_number` in ``lo..hi`` (``lo_open``: greater than ``lo``). Why
-    not click's FLOAT or FloatRange: they call float(), which takes "٠.٥", "1e3", "nan" and "1_0"."""
-
-    name = "number"
-
-    def __init__(self, lo: float, hi: float, lo_open: bool = False) -> None:
-        self.lo, self.hi, self.lo_open = lo, hi, lo_open
-
-    def convert(self, value: object, param: Optional[click.Parameter], ctx: Optional[click.Context]) -> float:
-        try:
-            x = decimal_number(value, "the value", self.lo, self.hi)
-        except InvalidInput as e:
-            self.fail(str(e), param, ctx)
-        if self.lo_open and x <= self.lo:
-            self.fail(f"the value must be greater than {self.lo:g} (and at most {self.hi:g}), got {x:g}", param, ctx)
-        return x
-
-    def __repr__(self) -> str:
-        return f"DecimalNumber({self.lo:g}, {self.hi:g}{', lo_open' if self.lo_open else ''})"
-
-    def get_metavar(self, param: click.Parameter, ctx: Optional[click.Context] = None) -> str:
-        return f"{self.lo:g}..{self.hi:g}"

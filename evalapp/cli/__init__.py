@@ -8,7 +8,9 @@ uninitialised database) end as a one-line ``Error: ...`` and exit status 1, neve
 
 Commands by group: :mod:`~evalapp.cli.data` (init, import, agents, videos, annotator), :mod:`~evalapp.cli.studies`
 (study), :mod:`~evalapp.cli.results` (leaderboard, export, plot, db), :mod:`~evalapp.cli.serving` (serve, up);
-the ratings', the world's and the rollouts' commands are loaded from their packages when asked for.
+:mod:`~evalapp.cli.ratings` (ratings, simulate), :mod:`~evalapp.cli.sim` (sim ...) and :mod:`~evalapp.cli.rollout`
+(rollout, worker, references, agents add) are loaded when asked for; click parameter types are in
+:mod:`~evalapp.cli.params`.
 """
 from __future__ import annotations
 
@@ -27,21 +29,21 @@ from .instance import Instance, _cfg, _db, _instance, login_link
 
 __all__ = ["main", "ArenaGroup", "Instance", "login_link", "_cfg", "_db", "_instance"]
 
-# Commands written in other packages, loaded only when asked for (the ratings and the world import
+# Commands loaded only when asked for (the ratings and the world import
 # NumPy/SciPy/numba, which `evalapp init` has no need to wait for), with the line `evalapp --help` shows for each,
 # so that listing them loads none (tests/cli/test_cli_startup.py checks each line against its command's own).
 LAZY_COMMANDS = {
-    "ratings": ("evalapp.ratings.cli", "ratings_cmd", "Leaderboard (Elo, Elo over random orders, TrueSkill, "
+    "ratings": ("evalapp.cli.ratings", "ratings_cmd", "Leaderboard (Elo, Elo over random orders, TrueSkill, "
                 "Bradley-Terry with anchored intervals) from a judgments FILE (CSV or JSONL)."),
-    "simulate": ("evalapp.ratings.cli", "simulate_cmd", "Simulated studies with known Bradley-Terry strengths "
+    "simulate": ("evalapp.cli.ratings", "simulate_cmd", "Simulated studies with known Bradley-Terry strengths "
                  "through the real scheduler and rating code."),
-    "sim": ("evalapp.sim.cli", "sim_group", "The embedded SkillForge world: record episodes, draw a contact sheet, "
+    "sim": ("evalapp.cli.sim", "sim_group", "The embedded SkillForge world: record episodes, draw a contact sheet, "
             "benchmark."),
-    "rollout": ("evalapp.rollout.cli", "rollout_cmd", "Run agents on SkillForge tasks in the embedded world and "
+    "rollout": ("evalapp.cli.rollout", "rollout_cmd", "Run agents on SkillForge tasks in the embedded world and "
                 "register the H.264 videos."),
-    "worker": ("evalapp.rollout.cli", "worker_cmd", "Run rollout jobs started from the admin page (and resume those "
+    "worker": ("evalapp.cli.rollout", "worker_cmd", "Run rollout jobs started from the admin page (and resume those "
                "a stopped worker left running)."),
-    "references": ("evalapp.rollout.cli", "references_group", "Reference videos GROOT is conditioned on (one per "
+    "references": ("evalapp.cli.rollout", "references_group", "Reference videos GROOT is conditioned on (one per "
                    "task) and the free-travel bias video."),
     "dataset": ("evalapp.rollout.dataset", "dataset_cmd", "Make GROOT training episodes: scripted experts on every "
                 "task with one, plus free travel and random play, in world seeds no evaluation episode uses."),

@@ -6,8 +6,7 @@ from pathlib import Path
 import click
 
 from ..agents.failures import AgentFailed
-from ..names import WholeNumber
-from ..rollout.cli import KeyValue
+from .params import KeyValue, WholeNumber
 
 
 @click.command("agent-serve", epilog="Example: evalapp agent-serve mypkg.agent:make --port 8765 --option hidden=64 "

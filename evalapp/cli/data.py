@@ -6,7 +6,7 @@ from typing import TYPE_CHECKING, Optional
 
 import click
 
-from ..rollout.cli import agents_add_cmd
+from .rollout import agents_add_cmd
 if TYPE_CHECKING:
     from ..store.db import Database
 from .instance import Instance, _cfg, _db, _instance, echo_rows, login_link, say

@@ -8,7 +8,7 @@ from typing import Optional
 import click
 
 from ..errors import EvalappError
-from ..names import WholeNumber
+from .params import WholeNumber
 from .instance import _cfg, _db, echo_or_write
 
 FORMATS = ["table", "json", "csv", "markdown", "latex"]

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import click
 
-from ..names import WholeNumber
+from .params import WholeNumber
 if TYPE_CHECKING:  # loaded by the commands that serve, not for `evalapp --help`
     from flask import Flask
 

@@ -5,7 +5,7 @@ from typing import Any, Callable, Optional
 
 import click
 
-from ..names import DecimalNumber
+from .params import DecimalNumber
 from .instance import _db, echo_rows, echo_table
 
 STUDY_COLUMNS = ["name", "open", "agents", "tasks", "length", "scheduler", "ties", "levels", "repeats", "gold",

@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Callable, Optional, Sequence, Union
 
 import click
 
-from ..names import WholeNumber
+from ..cli.params import WholeNumber
 
 if TYPE_CHECKING:  # for annotations only: the functions import numpy and the simulator where they use them
     import numpy as np

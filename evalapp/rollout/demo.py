@@ -46,7 +46,7 @@ def ensure_demo(db: Database, config: Mapping[str, Any], echo: Callable[[str], N
 
     from ..store.catalog import count_videos
     from .agents import resolve_agents
-    from .cli import references_dir
+    from ..config import references_dir
     from .execute import run_rollout
     from .references import BIAS, References
 

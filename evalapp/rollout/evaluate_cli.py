@@ -8,7 +8,8 @@ from typing import Optional
 import click
 
 from ..errors import InvalidInput
-from ..names import WholeNumber, decimal_number
+from ..cli.params import WholeNumber
+from ..names import decimal_number
 from .evaluate import AGENTS, REGIMES, SWEEP
 from .references import SEARCH_STEPS
 

@@ -23,7 +23,7 @@ DEFAULT_STEPS = 600  # 30 s at 20 fps, for tasks no agent has videos of yet
 
 
 def _refs():
-    from ..rollout.cli import references_dir
+    from ..config import references_dir
     from ..rollout.references import References
 
     return References(references_dir(current_app.config))

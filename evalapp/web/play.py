@@ -40,7 +40,7 @@ _make_lock = threading.Lock()
 
 def registry() -> PlayRegistry:
     """The app's :class:`~evalapp.rollout.play.PlayRegistry`, made on first use from the PLAY_* settings."""
-    from ..rollout.cli import references_dir
+    from ..config import references_dir
     from ..rollout.play import PlayRegistry, PlaySettings
     from ..rollout.references import References
     from ..rollout.video import parse_size

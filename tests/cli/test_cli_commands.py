@@ -290,8 +290,8 @@ def test_other_helpers_commands_are_registered_when_present():
     listed = main.list_commands(ctx)
     assert {"init", "import", "agents", "videos", "annotator", "leaderboard", "export", "plot", "db", "serve",
             "up"} <= set(listed)
-    for name, module in [("ratings", "evalapp.ratings.cli"), ("simulate", "evalapp.ratings.cli"),
-                         ("sim", "evalapp.sim.cli")]:
+    for name, module in [("ratings", "evalapp.cli.ratings"), ("simulate", "evalapp.cli.ratings"),
+                         ("sim", "evalapp.cli.sim")]:
         if importlib.util.find_spec(module) is not None:
             assert name in listed and main.get_command(ctx, name) is not None
     assert main.get_command(ctx, "no-such-command") is None

@@ -8,7 +8,7 @@ import pytest
 from click.testing import CliRunner
 
 from evalapp.cli import main
-from evalapp.names import DecimalNumber
+from evalapp.cli.params import DecimalNumber
 
 from .test_cli_integers import _commands
 

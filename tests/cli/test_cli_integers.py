@@ -8,7 +8,8 @@ import pytest
 from click.testing import CliRunner
 
 from evalapp.cli import main
-from evalapp.names import MAX_ID, WholeNumber
+from evalapp.cli.params import WholeNumber
+from evalapp.names import MAX_ID
 
 
 def _commands(group: click.Group, path: tuple[str, ...] = ()):

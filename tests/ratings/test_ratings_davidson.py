@@ -146,7 +146,7 @@ def test_ratings_command_ties_davidson(tmp_path):
 
     from click.testing import CliRunner
 
-    from evalapp.ratings.cli import ratings_cmd
+    from evalapp.cli.ratings import ratings_cmd
 
     a, b, s = draw_davidson(np.array([1600.0, 1500.0, 1400.0]), 0.7, 600, np.random.default_rng(9))
     names = ["GROOT", "VPT(bc)", "random"]

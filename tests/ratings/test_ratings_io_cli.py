@@ -4,7 +4,7 @@ import json
 import pytest
 from click.testing import CliRunner
 
-from evalapp.ratings.cli import parse_anchor, ratings_cmd, simulate_cmd
+from evalapp.cli.ratings import parse_anchor, ratings_cmd, simulate_cmd
 from evalapp.ratings.io import JudgmentFileError, judgment_mask, read_judgments
 
 CSV = """agent_a,agent_b,outcome,task,annotator,left,time

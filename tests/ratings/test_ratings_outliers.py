@@ -7,7 +7,7 @@ import json
 import numpy as np
 from click.testing import CliRunner
 
-from evalapp.ratings.cli import simulate_cmd
+from evalapp.cli.ratings import simulate_cmd
 from evalapp.ratings.elo import elo_win_probability
 from evalapp.ratings.outliers import consensus_outliers, shared_pair_agreement
 

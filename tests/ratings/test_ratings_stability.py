@@ -7,7 +7,7 @@ import json
 import numpy as np
 from click.testing import CliRunner
 
-from evalapp.ratings.cli import simulate_cmd
+from evalapp.cli.ratings import simulate_cmd
 from evalapp.ratings.leaderboard import build_leaderboard, format_leaderboard
 from evalapp.ratings.minimums import PROVISIONAL_JUDGMENTS, PROVISIONAL_WIDTH, provisional
 from evalapp.ratings.simulate import SimConfig, run_studies, stability, strengths_between

@@ -119,7 +119,7 @@ def test_ratings_command_style_control_from_file_columns(tmp_path):
 
     from click.testing import CliRunner
 
-    from evalapp.ratings.cli import ratings_cmd
+    from evalapp.cli.ratings import ratings_cmd
 
     truth = np.array([1530.0, 1500.0, 1450.0])
     a, b, s, a_left, fa, fb = draw_styled(truth, 1500, np.random.default_rng(3), [0.8, 0.1, 0.2])

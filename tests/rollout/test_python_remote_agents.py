@@ -298,7 +298,7 @@ def test_the_kind_table_is_the_one_list_of_kinds():
     import click
 
     from evalapp.rollout.agents import KIND, KINDS, RUNNABLE, SETTINGS, make_spec
-    from evalapp.rollout.cli import agents_add_cmd
+    from evalapp.cli.rollout import agents_add_cmd
 
     assert RUNNABLE == ("groot", "scripted", "random", "noop", "python", "remote") and KINDS[-2:] == ("imported",
                                                                                                        "human")

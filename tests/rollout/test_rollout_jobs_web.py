@@ -28,7 +28,7 @@ def admin(app):
 
 
 def _worker(app):
-    from evalapp.rollout.cli import references_dir
+    from evalapp.config import references_dir
     from evalapp.rollout.jobs import run_worker
 
     return run_worker(app.extensions["evalapp.db"], app.config["VIDEO_DIR"], references_dir(app.config), once=True)
@@ -144,7 +144,7 @@ def test_cancel_and_resume_after_a_dead_worker(app, admin):
     assert claim_next(db) == running
     r = admin.post(f"/admin/jobs/{running}/cancel", data={"csrf_token": admin.csrf}, headers={"Accept": "application/json"})
     assert r.get_json()["job"]["cancel_requested"] is True
-    from evalapp.rollout.cli import references_dir
+    from evalapp.config import references_dir
     from evalapp.rollout.jobs import run_job
     assert run_job(db, app.config["VIDEO_DIR"], references_dir(app.config), running) == "cancelled"
     assert len(rollout_rows(db)) == 1

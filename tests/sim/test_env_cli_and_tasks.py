@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from evalapp.sim.cli import sim_group
+from evalapp.cli.sim import sim_group
 from evalapp.sim.play import play
 
 
@@ -90,7 +90,7 @@ def test_example_experts_top_level_in_8_of_10_seeds_within_600_steps(task):
 
 def test_sheet_films_a_task_before_its_aftermath():
     """sleep_on_the_bed is done by step ~20; at step 60 the screen has faded in sleep. The tile shows the bed."""
-    from evalapp.sim.cli import contact_sheet
+    from evalapp.cli.sim import contact_sheet
     tile = contact_sheet(["sleep_on_the_bed"], seed=0, at_step=60)[18:180, :320].astype(int)
     red = (tile[..., 0] > 150) & (tile[..., 1] < 90) & (tile[..., 2] < 90)
     assert tile.mean() > 60 and red.mean() > 0.02, (tile.mean(), red.mean())

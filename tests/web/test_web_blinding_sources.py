@@ -66,7 +66,7 @@ def _imports(folder: Path, tools=("imp-x264", "imp-mpeg4")) -> None:
 
 def _rollouts(app) -> None:
     from evalapp.rollout.agents import resolve_agents
-    from evalapp.rollout.cli import references_dir
+    from evalapp.config import references_dir
     from evalapp.rollout.execute import run_rollout
 
     db, video_dir, refs = app.extensions["evalapp.db"], app.config["VIDEO_DIR"], references_dir(app.config)
@@ -201,7 +201,7 @@ def test_the_correlation_check_finds_what_sources_would_have_given_away(app, tmp
     """The check above is not vacuous: on the files as their tools made them (an x264 recording, and the app's
     own rollout of the same length), it names the SPS/PPS, the SEI, the size, the frame rate and the tags."""
     from evalapp.rollout.agents import resolve_agents
-    from evalapp.rollout.cli import references_dir
+    from evalapp.config import references_dir
     from evalapp.rollout.execute import run_rollout
 
     db, video_dir = app.extensions["evalapp.db"], Path(app.config["VIDEO_DIR"])

@@ -1,6 +1,7 @@
-"""``evalapp ratings FILE`` and ``evalapp simulate``: thin click wrappers over the plain functions of this package.
+"""``evalapp ratings FILE`` and ``evalapp simulate``: thin click wrappers over the plain functions of
+:mod:`evalapp.ratings`.
 
-``evalapp/cli.py`` loads both onto the main ``evalapp`` group when they are asked for. Errors are
+The ``evalapp`` group loads both when they are asked for (``LAZY_COMMANDS``). Errors are
 ``click.ClickException`` naming the file (and line), never a traceback. NumPy and the rating code are imported by
 the commands' bodies, so that ``--help`` answers at once (the choices come from ``defaults``).
 """
@@ -15,15 +16,15 @@ from typing import TYPE_CHECKING
 
 import click
 
-from ..names import DecimalNumber, WholeNumber
-from .defaults import ELO_ORDERS, SCHEDULER_NAMES, TIES_MODELS
-from .formats import FORMATS
-from .minimums import PROVISIONAL_JUDGMENTS, PROVISIONAL_WIDTH
+from .params import DecimalNumber, WholeNumber
+from ..ratings.defaults import ELO_ORDERS, SCHEDULER_NAMES, TIES_MODELS
+from ..ratings.formats import FORMATS
+from ..ratings.minimums import PROVISIONAL_JUDGMENTS, PROVISIONAL_WIDTH
 
 if TYPE_CHECKING:
     import numpy as np
 
-    from .io import Judgments
+    from ..ratings.io import Judgments
 
 __all__ = ["ratings_cmd", "simulate_cmd", "parse_anchor", "skillforge_groups"]
 
@@ -46,7 +47,7 @@ def parse_anchor(text: str) -> tuple[str, float]:
 
 def file_covariates(j: Judgments) -> dict[str, np.ndarray]:
     """Style-control covariates from a judgments file's optional columns (left, frames_a, frames_b)."""
-    from .style import style_covariates
+    from ..ratings.style import style_covariates
 
     return style_covariates(len(j), left=j.left, frames_a=j.frames_a, frames_b=j.frames_b)
 
@@ -64,8 +65,8 @@ def rate_file(path: str | os.PathLike[str], anchor: str, anchor_value: float, bo
     """Read, filter, rate: returns the leaderboard dict extended with "source" (file, rows used, bad rows)."""
     import numpy as np
 
-    from .io import JudgmentFileError, judgment_mask, read_judgments
-    from .leaderboard import build_leaderboard, style_note
+    from ..ratings.io import JudgmentFileError, judgment_mask, read_judgments
+    from ..ratings.leaderboard import build_leaderboard, style_note
 
     try:
         j = read_judgments(path)
@@ -128,7 +129,7 @@ def ratings_cmd(file: str, anchor: str, bootstrap: int, elo_orders: int, seed: i
 
     Example: evalapp ratings judgments.csv --anchor "VPT(bc)=1500" --format markdown
     """
-    from .leaderboard import format_leaderboard
+    from ..ratings.leaderboard import format_leaderboard
 
     name, value = parse_anchor(anchor)
     board = rate_file(file, name, value, bootstrap, seed, tasks, exclude, elo_orders, ties, style_control)
@@ -140,7 +141,7 @@ def ratings_cmd(file: str, anchor: str, bootstrap: int, elo_orders: int, seed: i
 def _crowd_simulation(strengths: np.ndarray, annotators: int, judgments: int, random_share: float, alpha: float,
                       studies: int, seed: int, as_json: bool) -> None:
     """``evalapp simulate --annotators N``: random voters, the outlier check, tau with and without the flagged."""
-    from .crowd_sim import CrowdSimConfig, simulate_crowd_studies
+    from ..ratings.crowd_sim import CrowdSimConfig, simulate_crowd_studies
 
     per = judgments // annotators
     if per < 1:
@@ -162,7 +163,7 @@ def _compare(names: str, strengths: np.ndarray, studies: int, n: int, seed: int,
              as_json: bool) -> None:
     """``evalapp simulate --compare a,b,c``: the same studies under each scheduler, judgments needed side by side."""
     scheds = [x.strip() for x in names.split(",") if x.strip()]
-    from .simulate import compare_schedulers
+    from ..ratings.simulate import compare_schedulers
 
     unknown = [x for x in scheds if x not in SCHEDULER_NAMES]
     if len(scheds) < 2 or unknown:
@@ -234,7 +235,7 @@ def simulate_cmd(k: int, t: int, n: int, scheduler: str, annotator_noise: float,
     of the anchored truth, and the judgments needed to reach and then hold tau >= 0.9.
     Example: evalapp simulate --agents 7 --judgments 2000 --scheduler active --studies 20
     """
-    from .simulate import SimConfig, simulate_studies, strengths_between
+    from ..ratings.simulate import SimConfig, simulate_studies, strengths_between
 
     if annotators is not None:
         _crowd_simulation(strengths_between(top, bottom, k), annotators, n, random_annotators, outlier_alpha, studies,

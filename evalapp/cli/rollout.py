@@ -1,48 +1,30 @@
-"""Click commands of the rollout package, registered by ``evalapp/cli.py``:
+"""The rollout commands (loaded by the ``evalapp`` group when asked for, ``LAZY_COMMANDS``):
 
 ``evalapp rollout``            make agents' videos on SkillForge tasks in the embedded world
 ``evalapp worker``             run the rollout jobs started from the admin page
 ``evalapp agents add``         register an agent (a GROOT checkpoint, a random agent with other settings ...)
 ``evalapp references ...``     list / make / import the reference and bias videos GROOT is conditioned on
 
-Thin wrappers: the work is in :mod:`evalapp.rollout.execute`, ``.jobs``, ``.agents`` and ``.references``.
+Thin wrappers: the work is in :mod:`evalapp.rollout.execute`, ``evalapp.rollout.jobs``, ``.agents`` and
+``.references``.
 """
 from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Any, Mapping, Optional
+from typing import Optional
 
 import click
 
 from ..agents.failures import AgentFailed
+from ..config import references_dir
 from ..errors import EvalappError
-from ..names import DecimalNumber, WholeNumber
-from .agents import KIND, RUNNABLE, AgentError
+from ..rollout.agents import KIND, RUNNABLE, AgentError
+from .instance import _cfg, _db
+from .params import DecimalNumber, KeyValue, WholeNumber
 
 
 BACKENDS = ["local", "embedded", "ray"]
-
-
-class KeyValue(click.ParamType):
-    """``KEY=VALUE`` -> (key, value), the value read as a TOML value (``64``, ``0.5``, ``true``, ``[32, 32]``,
-    ``"64"``), as in an agent settings file; anything TOML cannot read stays the text it is (``name=fast``)."""
-
-    name = "key=value"
-
-    def convert(self, value: object, param: Optional[click.Parameter], ctx: Optional[click.Context]) -> tuple:
-        if isinstance(value, tuple):
-            return value
-        key, sep, text = str(value).partition("=")
-        if not sep or not key.strip():
-            self.fail(f"expected KEY=VALUE, got {value!r}", param, ctx)
-        import tomllib
-
-        try:
-            parsed = tomllib.loads(f"v = {text}")["v"]
-        except tomllib.TOMLDecodeError:
-            parsed = text
-        return key.strip(), parsed
 
 
 def _backend(name: str) -> str:
@@ -51,15 +33,8 @@ def _backend(name: str) -> str:
 
 def _ctx_parts(ctx: click.Context):
     """(database, VIDEO_DIR, references folder) of this invocation's instance."""
-    from .. import cli as app_cli
-
-    db = app_cli._db(ctx)
-    cfg = app_cli._cfg(ctx)
-    return db, Path(cfg["VIDEO_DIR"]), references_dir(cfg)
-
-
-def references_dir(cfg: Mapping[str, Any]) -> Path:
-    return Path(cfg.get("REFERENCE_DIR") or Path(cfg["INSTANCE"]) / "references")
+    cfg = _cfg(ctx)
+    return _db(ctx), Path(cfg["VIDEO_DIR"]), references_dir(cfg)
 
 
 class _Progress:
@@ -124,10 +99,10 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
     leaves no half video and resumes where it stopped. An episode its agent fails (a python agent's bad
     action, a remote agent that stops answering) is named and not kept; the others go on; exit status 1.
     """
-    from .agents import AgentError, load_agent_file, resolve_agents, save_agent
-    from .execute import run_rollout
-    from .runner import resolve_tasks
-    from .video import parse_size
+    from ..rollout.agents import AgentError, load_agent_file, resolve_agents, save_agent
+    from ..rollout.execute import run_rollout
+    from ..rollout.runner import resolve_tasks
+    from ..rollout.video import parse_size
 
     db, video_dir, refs = _ctx_parts(ctx)
     try:
@@ -146,7 +121,7 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
         raise click.ClickException(f"--size: {e}") from None
     click.echo(f"rollout: {len(specs)} agents x {len(tasks)} tasks x {episodes} episodes of {steps} steps "
                f"rendered at {wh[0]}x{wh[1]}, {workers} worker{'s' if workers > 1 else ''}", err=True)
-    from .jobs import length_warning
+    from ..rollout.jobs import length_warning
 
     warning = length_warning(db, [s.name for s in specs], list(tasks), steps)
     if warning:
@@ -176,7 +151,7 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
 def worker_cmd(ctx: click.Context, poll: float, once: bool, parent_pid: Optional[int], backend: str,
                address: Optional[str]) -> None:
     """Run rollout jobs started from the admin page (and resume those a stopped worker left running)."""
-    from .jobs import run_worker
+    from ..rollout.jobs import run_worker
 
     db, video_dir, refs = _ctx_parts(ctx)
     try:
@@ -223,7 +198,7 @@ def agents_add_cmd(ctx: click.Context, name: Optional[str], kind: Optional[str],
 
     A python agent's entry is imported now (a missing module or factory is an error here, not in the rollout);
     its folder (the current one) is stored, so a worker started elsewhere imports the same code."""
-    from .agents import load_agent_file, make_spec, save_agent
+    from ..rollout.agents import load_agent_file, make_spec, save_agent
 
     db, _, _ = _ctx_parts(ctx)
     if file is not None:
@@ -259,7 +234,7 @@ def references_group() -> None:
 @click.pass_context
 def references_list_cmd(ctx: click.Context) -> None:
     """List the stored reference videos (origin, biome, seed, frames)."""
-    from .references import References
+    from ..rollout.references import References
 
     _, _, refs = _ctx_parts(ctx)
     rows = References(refs).list()
@@ -276,8 +251,8 @@ def references_list_cmd(ctx: click.Context) -> None:
 @click.pass_context
 def references_make_cmd(ctx: click.Context, tasks_text: str, force: bool) -> None:
     """Make the reference videos by the scripted experts (another biome or seed) and the bias video."""
-    from .references import BIAS, References
-    from .runner import resolve_tasks
+    from ..rollout.references import BIAS, References
+    from ..rollout.runner import resolve_tasks
 
     _, _, folder = _ctx_parts(ctx)
     refs = References(folder)
@@ -296,7 +271,7 @@ def references_make_cmd(ctx: click.Context, tasks_text: str, force: bool) -> Non
 @click.pass_context
 def references_import_cmd(ctx: click.Context, file: Path, task_id: Optional[str], bias: bool) -> None:
     """Replace a task's reference video (or the bias video) by your own (first 128 frames used)."""
-    from .references import BIAS, References
+    from ..rollout.references import BIAS, References
 
     if bool(task_id) == bool(bias):
         raise click.ClickException("give exactly one of --task ID or --bias")

@@ -9,12 +9,12 @@ from typing import TYPE_CHECKING
 import click
 import numpy as np
 
-from ..names import WholeNumber
-from .play import POLICIES
+from ..sim.play import POLICIES
+from .params import WholeNumber
 
 if TYPE_CHECKING:
-    from .env import SimEnv
-    from .tasks.base import Task
+    from ..sim.env import SimEnv
+    from ..sim.tasks.base import Task
 
 
 def _size(value: str) -> tuple[int, int]:
@@ -31,7 +31,7 @@ def _size(value: str) -> tuple[int, int]:
 
 
 def _task(task_id: str) -> Task:
-    from .tasks import get_task
+    from ..sim.tasks import get_task
     try:
         return get_task(task_id)
     except ValueError as e:  # an unknown name is exit 1 with a "did you mean", as in every other command
@@ -69,7 +69,7 @@ def record_cmd(task_id: str, policy: str, seed: int, steps: int, out: str | None
     _task(task_id)
     path = _out_path(out, ".mp4")
     w, h = _size(size)
-    from .play import play
+    from ..sim.play import play
     writer = _Mp4(path, w, h) if path is not None else None
     try:
         ep = play(task_id, policy, seed, steps, (w, h), on_frame=writer.write if writer else None)
@@ -118,7 +118,7 @@ def contact_sheet(task_ids: Iterable[str] | None = None, seed: int = 0, at_step:
     ``at_step`` is filmed one step before it does (e.g. the bed placed, not the screen faded in sleep). The world
     is deterministic, so the episode is simply replayed to that step."""
     import cv2
-    from .tasks import TASKS
+    from ..sim.tasks import TASKS
     ids = sorted(TASKS) if task_ids is None else list(task_ids)
     tiles = []
     for tid in ids:
@@ -139,8 +139,8 @@ def contact_sheet(task_ids: Iterable[str] | None = None, seed: int = 0, at_step:
 def _play_expert(tid: str, seed: int, steps: int, size: tuple[int, int]) -> tuple[SimEnv, int | None]:
     """A fresh episode of ``tid`` after up to ``steps`` steps of its scripted expert (none: the first frame),
     stopping at the top level; returns (env, the step that reached the top level or None)."""
-    from .env import make_env
-    from .experts import EXPERTS, make_expert
+    from ..sim.env import make_env
+    from ..sim.experts import EXPERTS, make_expert
     env = make_env(tid, seed=seed, render_size=size)
     obs, _ = env.reset()
     if tid in EXPERTS and steps > 0:
@@ -178,6 +178,6 @@ def sheet_cmd(out: str, seed: int, at_step: int, tasks: tuple[str, ...]) -> None
 @click.option("--json", "as_json", is_flag=True)
 def bench_cmd(steps: int, task_id: str, as_json: bool) -> None:
     _task(task_id)
-    from .bench import format_bench, run_bench
+    from ..sim.bench import format_bench, run_bench
     r = run_bench(task_id, steps)
     click.echo(json.dumps(r) if as_json else format_bench(r))
