@@ -69,3 +69,21 @@ def test_the_import_reader_sees_relative_and_lazy_imports():
 def test_layering(rule, folders, banned, allowed):
     bad = _violations(folders, banned, allowed)
     assert not bad, f"{rule}:\n" + "\n".join(bad)
+
+
+@pytest.mark.parametrize("rule,folders,banned,allowed", [
+    ("nothing imports the CLI: its one way in is the entry point", ["evalapp", "groot"], ["evalapp.cli"],
+     ["evalapp/cli/"]),
+    ("commands (click, argparse) live in evalapp/cli and groot/cli.py", ["evalapp", "groot"], ["click", "argparse"],
+     ["evalapp/cli/", "groot/cli.py"]),
+])
+def test_commands_live_in_the_cli(rule, folders, banned, allowed):
+    bad = _violations(folders, banned, allowed)
+    assert not bad, f"{rule}:\n" + "\n".join(bad)
+
+
+def test_the_entry_points_are_the_cli_modules():
+    import tomllib
+
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    assert scripts == {"evalapp": "evalapp.cli:main", "groot": "groot.cli:main"}

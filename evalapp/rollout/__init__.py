@@ -1,11 +1,14 @@
-"""Rollout generation: agents (as data + code), the episode runner joining an agent to the embedded world,
-the video writer, reference videos, and persisted jobs run by a worker. See docs/rollout.md.
+"""Rollout generation: a rollout as plan -> references -> run -> register (``execute``), the backends that
+film its units (``backends``: here, worker processes, Ray), the episode runner joining an agent to the embedded
+world (``runner``), persisted jobs run by a worker (``jobs``) and the demo set of ``evalapp up`` (``demo``). See
+docs/rollout.md; the commands are in :mod:`evalapp.cli.rollout`.
 
 Public API::
 
     from evalapp.rollout.agents import AgentSpec, make_spec, load_agent_file, save_agent, get_agent, resolve_agents
-    from evalapp.rollout.runner import EpisodeSpec, world_seed, resolve_tasks, plan_episodes, run_unit
-    from evalapp.rollout.execute import run_rollout, RolloutSummary
+    from evalapp.rollout.runner import EpisodeSpec, world_seed, resolve_tasks, plan_episodes, film_unit
+    from evalapp.rollout.execute import run_rollout, plan_rollout, make_references, run_plan, RolloutSummary
+    from evalapp.rollout.backends import backend_for, Inline, ProcessPool, Ray, Filming
     from evalapp.rollout.jobs import create_job, list_jobs, get_job, request_cancel, claim_next, run_job, run_worker
     from evalapp.rollout.references import References
     from evalapp.rollout.programmatic import programmatic_report

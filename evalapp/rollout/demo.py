@@ -43,11 +43,12 @@ def ensure_demo(db: Database, config: Mapping[str, Any], echo: Callable[[str], N
                 workers: Optional[int] = None) -> str:
     """Make the demo rollouts if the instance has no videos at all; returns a one-line summary."""
     import time
+    from dataclasses import replace
 
+    from ..config import references_dir
     from ..store.catalog import count_videos
     from .agents import resolve_agents
-    from ..config import references_dir
-    from .execute import run_rollout
+    from .execute import plan_rollout, run_plan
     from .references import BIAS, References
 
     if count_videos(db) > 0:
@@ -56,9 +57,10 @@ def ensure_demo(db: Database, config: Mapping[str, Any], echo: Callable[[str], N
     workers = workers or max(1, min(2, os.cpu_count() or 1))
     echo(f"making demo rollouts: {', '.join(DEMO_AGENTS)} x {', '.join(DEMO_TASKS)} x {DEMO_EPISODES} episodes of "
          f"{DEMO_STEPS} steps ({DEMO_SIZE[0]}x{DEMO_SIZE[1]}, {workers} workers) ...")
+    plan = plan_rollout(db, specs, list(DEMO_TASKS), DEMO_EPISODES, DEMO_STEPS, seed=0, size=DEMO_SIZE)
     refs = References(references_dir(config))
-    missing = [key for key in (*DEMO_TASKS, BIAS) if not refs.exists(key)]
-    for i, key in enumerate(missing, 1):  # made here (the rollout would make them silently) so the wait is explained
+    missing = [key for key in dict.fromkeys([*DEMO_TASKS, BIAS, *plan.references()]) if not refs.exists(key)]
+    for i, key in enumerate(missing, 1):  # the plan's references, one line each, so that the wait is explained
         t0 = time.perf_counter()
         refs.ensure(key)
         what = (REFERENCE_WHAT[BIAS] if key == BIAS else REFERENCE_WHAT["task"].format(task=key))
@@ -78,8 +80,8 @@ def ensure_demo(db: Database, config: Mapping[str, Any], echo: Callable[[str], N
         echo(f"  [{count['done']}/{count['todo']}] {video['agent']} on {video['task']}, episode {video['episode']}: "
              f"level {video['level']} ({_duration(elapsed)} so far{eta})")
 
-    summary = run_rollout(db, config["VIDEO_DIR"], references_dir(config), specs, list(DEMO_TASKS), DEMO_EPISODES,
-                          DEMO_STEPS, seed=0, workers=workers, size=DEMO_SIZE, progress=progress)
+    # the summary's time is the filming's, as the progress lines' is (the references had lines of their own)
+    summary = run_plan(replace(plan, started=t0), db, config["VIDEO_DIR"], refs, workers, progress=progress)
     return summary.text()
 
 

@@ -1,30 +1,35 @@
-"""A whole rollout: plan, skip what exists, run the rest in worker processes, report progress.
+"""A whole rollout, in four steps that each run once, in this order:
 
-Workers are separate processes (``spawn``: a clean interpreter each, no forked numba/torch thread pools),
-each with ``cores // workers`` threads for the renderer and torch. Every process opens its own database
-connection and registers the videos it made, one transaction per video, so a run killed at any moment
-has registered only whole videos; :func:`~evalapp.rollout.video.clean_stray` tidies the rest at the next
-start. Rerunning skips (agent, task, world seed, episode) already present; ``force`` remakes them.
+1. plan (:func:`plan_rollout`): what to film (agents, episodes, world seeds, lengths, size), from one read of the
+   store (the tasks it knows, the videos it has: those are skipped, unless ``force`` remakes them);
+2. references (:func:`make_references`): every reference video the plan's agents are conditioned on, made up
+   front, before any episode runs;
+3. run (:func:`run_plan`): a backend (:mod:`evalapp.rollout.backends`: here, worker processes, or Ray) films the
+   plan's units (one agent's batch of episodes each);
+4. register: each unit's videos stored as it ends, one transaction per video, so a run killed at any moment has
+   registered only whole videos; :func:`~evalapp.rollout.video.clean_stray` tidies the rest when the next run
+   starts.
+
+:func:`run_rollout` is the four in one call.
 """
 from __future__ import annotations
 
-import os
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from dataclasses import asdict, dataclass, field
-from multiprocessing import get_context
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
-from ..store.catalog import task_ids
-from ..store.jobs import cancel_requested
-from ..store.rollouts import rollout_keys
+from ..store.rollouts import rollout_plan_facts
 from .agents import KIND, AgentSpec, sees_reference
-from .runner import Cancelled, EpisodeSpec, RolloutError, plan_episodes, run_unit
+from .backends import Filming, Unit, backend_for
+from .runner import EpisodeSpec, RolloutError, UnitOutcome, plan_episodes
 from .video import DEFAULT_SIZE, clean_stray
 
 if TYPE_CHECKING:
     from ..store.db import Database
+    from .references import References
+
+Progress = Callable[[int, Optional[dict]], None]
 
 
 @dataclass
@@ -58,11 +63,60 @@ class RolloutSummary:
         return "\n".join(f["error"] for f in self.failed)
 
 
-def check_runnable(db: Database, specs: Sequence[AgentSpec], tasks: Sequence[str]) -> None:
-    """Refuse early what would fail later: tasks not in the database, a kind that cannot run some of the tasks
-    (scripted agents without experts)."""
-    known = set(task_ids(db))
-    missing = [t for t in tasks if t not in known]
+@dataclass(frozen=True)
+class RolloutPlan:
+    """What a rollout films: the episodes of ``specs`` not present yet (``todo``, task-major), of ``planned`` in
+    all, rendered at ``size``; ``force``: present ones are remade (then ``todo`` is every planned episode)."""
+
+    specs: tuple[AgentSpec, ...]
+    todo: tuple[EpisodeSpec, ...]
+    planned: int
+    size: tuple[int, int] = DEFAULT_SIZE
+    force: bool = False
+    started: float = field(default_factory=time.perf_counter, compare=False)  # when planning began
+
+    @property
+    def skipped(self) -> int:
+        return self.planned - len(self.todo)
+
+    def references(self) -> list[str]:
+        """The reference videos the episodes to film are conditioned on (VPT(bc) needs none): each GROOT-kind
+        agent's tasks, and the bias video for those with a condition scale."""
+        from .references import BIAS
+
+        keys: list[str] = []
+        for spec in self.specs:
+            tasks = sorted({e.task for e in self.todo if e.agent == spec.name})
+            if sees_reference(spec) and tasks:
+                keys += tasks + ([BIAS] if spec.settings.get("cond_scale", 0) > 0 else [])
+        return list(dict.fromkeys(keys))
+
+    def units(self) -> list[Unit]:
+        """Work units: batches of one agent's episodes (GROOT: up to its batch size, others: one each), the
+        largest batches first."""
+        by_name = {s.name: s for s in self.specs}
+        out: list[Unit] = []
+        pending: dict[str, list[EpisodeSpec]] = {}
+        for e in self.todo:
+            spec = by_name[e.agent]
+            pending.setdefault(e.agent, []).append(e)
+            if len(pending[e.agent]) >= spec.batch:
+                out.append((spec, pending.pop(e.agent)))
+        for name, eps in pending.items():
+            out.append((by_name[name], eps))
+        # longest first (stable: task-major within a size): a GROOT batch left for the end would run alone while
+        # the other workers idle (the demo's three GROOT-kind batches did, after the one-episode units)
+        return sorted(out, key=lambda unit: -len(unit[1]))
+
+
+def plan_rollout(db: Database, specs: Sequence[AgentSpec], tasks: Sequence[str], episodes: int, steps: int,
+                 seed: int = 0, size: tuple[int, int] = DEFAULT_SIZE, force: bool = False) -> RolloutPlan:
+    """Every (agent, task, episode) of ``specs`` x ``tasks`` x ``episodes`` not stored yet. Refuses early what
+    would fail later: tasks not in the database, a kind that cannot run some of the tasks (scripted agents
+    without experts)."""
+    started = time.perf_counter()
+    facts = rollout_plan_facts(db, [s.name for s in specs], tasks)
+    missing = [t for t in tasks if t not in facts.tasks]
     if missing:
         raise RolloutError(f"tasks {', '.join(missing)} are not in the database; run `evalapp init` first")
     for kind in sorted({s.kind for s in specs}):
@@ -70,161 +124,61 @@ def check_runnable(db: Database, specs: Sequence[AgentSpec], tasks: Sequence[str
         msg = cannot_run(tasks) if cannot_run is not None else None
         if msg:
             raise RolloutError(msg)
+    plan = plan_episodes([s.name for s in specs], tasks, episodes, steps, seed)
+    have = set() if force else facts.present
+    return RolloutPlan(tuple(specs), tuple(e for e in plan if e.key() not in have), len(plan), tuple(size), force,
+                       started)
 
 
-def units(specs: Sequence[AgentSpec], todo: Sequence[EpisodeSpec]) -> list[tuple[AgentSpec, list[EpisodeSpec]]]:
-    """Work units: batches of one agent's episodes (GROOT: up to its batch size, others: one each), the
-    largest batches first."""
-    by_name = {s.name: s for s in specs}
-    out: list[tuple[AgentSpec, list[EpisodeSpec]]] = []
-    pending: dict[str, list[EpisodeSpec]] = {}
-    for e in todo:
-        spec = by_name[e.agent]
-        pending.setdefault(e.agent, []).append(e)
-        if len(pending[e.agent]) >= spec.batch:
-            out.append((spec, pending.pop(e.agent)))
-    for name, eps in pending.items():
-        out.append((by_name[name], eps))
-    # longest first (stable: task-major within a size): a GROOT batch left for the end would run alone while the
-    # other workers idle (the demo's three GROOT-kind batches did, after the one-episode units)
-    return sorted(out, key=lambda unit: -len(unit[1]))
-
-
-# ---------------------------------------------------------------------------------------------- child processes
-
-_CHILD: dict = {}
-
-
-def _init_child(threads: int) -> None:
-    os.environ["NUMBA_NUM_THREADS"] = str(threads)
-    os.environ["OMP_NUM_THREADS"] = str(threads)
-    os.environ["MKL_NUM_THREADS"] = str(threads)
-    import torch  # loaded after the variables above, which it reads; the web and CLI import this module torch-free
-
-    torch.set_num_threads(threads)
-
-
-def _stop_checker(db: Database, job_id: Optional[int]) -> Optional[Callable[[], bool]]:
-    if job_id is None:
-        return None
-    last = [0.0, False]
-
-    def check() -> bool:
-        now = time.monotonic()
-        if now - last[0] >= 2.0:
-            last[0], last[1] = now, cancel_requested(db, job_id)
-        return last[1]
-    return check
-
-
-def _child_unit(db_url: str, video_dir: str, refs_dir: str, spec: dict, episodes: list[dict], size: tuple[int, int],
-                force: bool,
-                job_id: Optional[int]) -> dict:
-    from ..store.db import Database
+def make_references(plan: RolloutPlan, refs_dir: str | Path) -> References:
+    """The instance's reference videos, with every one the plan needs made now (before any worker needs them)."""
     from .references import References
 
-    if "db" not in _CHILD or _CHILD["db"].url != db_url:
-        _CHILD["db"] = Database(db_url)
-        _CHILD["refs"] = References(refs_dir)
-    db = _CHILD["db"]
-    try:
-        got = run_unit(AgentSpec(**spec), [EpisodeSpec(**e) for e in episodes], db, video_dir, size=size,
-                       force=force, references=_CHILD["refs"], should_stop=_stop_checker(db, job_id))
-    except Cancelled:
-        return {"cancelled": True, "made": [], "failed": []}
-    return {"cancelled": False, "made": got.made, "failed": got.failed}
-
-
-# ---------------------------------------------------------------------------------------------- the rollout
-
-def run_rollout(db: Database, video_dir: str | Path, refs_dir: str | Path, specs: Sequence[AgentSpec],
-                tasks: Sequence[str], episodes: int, steps: int, seed: int = 0, workers: int = 1,
-                size: tuple[int, int] = DEFAULT_SIZE, force: bool = False,
-                progress: Optional[Callable[[int, dict | None], None]] = None,
-                should_stop: Optional[Callable[[], bool]] = None, job_id: Optional[int] = None,
-                threads: Optional[int] = None, backend: str = "local",
-                address: Optional[str] = None) -> RolloutSummary:
-    """Make every missing video of ``specs`` x ``tasks`` x ``episodes``. ``progress(n, video)`` is called with
-    the number of episodes just finished and the video's dict, or a failed episode's (with ``error``; once at the
-    start with 0 and ``{"todo", "skipped", "planned"}``, when the plan is known). An episode its agent failed is
-    in ``summary.failed``; the other episodes and agents go on. ``backend``: ``local`` (``workers`` processes
-    here) or ``ray`` (one Ray task per unit on the cluster at ``address``, evalapp.rollout.ray_backend)."""
-    from .references import BIAS, References
-
-    t0 = time.perf_counter()
-    if workers < 1:
-        raise RolloutError(f"--workers must be at least 1, got {workers}")
-    check_runnable(db, specs, tasks)
-    summary = RolloutSummary(cleaned=clean_stray(db, video_dir))
-    plan = plan_episodes([s.name for s in specs], tasks, episodes, steps, seed)
-    summary.planned = len(plan)
-    have = set() if force else rollout_keys(db, [s.name for s in specs], tasks)
-    todo = [e for e in plan if e.key() not in have]
-    summary.skipped = len(plan) - len(todo)
     refs = References(refs_dir)
-    for spec in specs:  # references are made here, once, before any worker needs them (VPT(bc) needs none)
-        if sees_reference(spec) and any(e.agent == spec.name for e in todo):
-            for t in sorted({e.task for e in todo if e.agent == spec.name}):
-                refs.ensure(t)
-            if spec.settings.get("cond_scale", 0) > 0:
-                refs.ensure(BIAS)
-    work = units(specs, todo)
-    if progress is not None:
-        progress(0, {"todo": len(todo), "skipped": summary.skipped, "planned": summary.planned})
+    for key in plan.references():
+        refs.ensure(key)
+    return refs
 
-    def account(result: dict) -> None:
-        for m in result["made"]:
+
+def run_plan(plan: RolloutPlan, db: Database, video_dir: str | Path, references: References, workers: int = 1,
+             backend: str = "local", address: Optional[str] = None, job_id: Optional[int] = None,
+             progress: Optional[Progress] = None) -> RolloutSummary:
+    """Film and register the plan's episodes on ``backend`` (:func:`~evalapp.rollout.backends.backend_for`).
+    ``progress(n, video)`` is called once at the start with 0 and ``{"todo", "skipped", "planned"}``, then with
+    the number of episodes just finished and each video's dict, or a failed episode's (with ``error``). A cancel
+    of job ``job_id`` ends the run (``summary.cancelled``)."""
+    summary = RolloutSummary(planned=plan.planned, skipped=plan.skipped, cleaned=clean_stray(db, video_dir))
+    work = plan.units()
+    if progress is not None:
+        progress(0, {"todo": len(plan.todo), "skipped": summary.skipped, "planned": summary.planned})
+
+    def account(got: UnitOutcome) -> None:
+        for m in got.made:
             summary.made.append(m)
             if progress is not None:
                 progress(1, m)
-        for f in result.get("failed", ()):
+        for f in got.failed:
             summary.failed.append(f)
             if progress is not None:
                 progress(1, f)
-        if result["cancelled"]:
-            summary.cancelled = True
 
-    workers = max(1, min(workers, len(work) or 1))
-    if backend == "ray":
-        from .ray_backend import run_units_on_ray
-
-        stop = should_stop or _stop_checker(db, job_id)
-        summary.cancelled = run_units_on_ray(db, video_dir, refs_dir, work, tuple(size), force, account, stop,
-                                             address) if work else False
-    elif backend != "local":
-        raise RolloutError(f"unknown rollout backend {backend!r} (local or ray)")
-    elif workers == 1:
-        stop = should_stop or _stop_checker(db, job_id)
-        for spec, eps in work:
-            if stop is not None and stop():
-                summary.cancelled = True
-                break
-            try:
-                got = run_unit(spec, eps, db, video_dir, size=size, force=force, references=refs, should_stop=stop)
-            except Cancelled:
-                summary.cancelled = True
-                break
-            account({"cancelled": False, "made": got.made, "failed": got.failed})
-    else:
-        threads = threads or max(1, (os.cpu_count() or 1) // workers)
-        db_url = db.url
-        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_init_child,
-                                 initargs=(threads,)) as pool:
-            futures = {pool.submit(_child_unit, db_url, str(video_dir), str(refs_dir), asdict(spec),
-                                   [asdict(e) for e in eps], tuple(size), force, job_id) for spec, eps in work}
-            try:
-                while futures:
-                    done, futures = wait(futures, timeout=1.0, return_when=FIRST_COMPLETED)
-                    for f in done:
-                        account(f.result())
-                    if summary.cancelled or (should_stop is not None and should_stop()):
-                        summary.cancelled = True
-                        for f in futures:
-                            f.cancel()
-                        break
-            except BaseException:
-                for f in futures:
-                    f.cancel()
-                raise
-    summary.seconds = time.perf_counter() - t0
+    filming = Filming(db, Path(video_dir), references, plan.size, plan.force, job_id)
+    runner = backend_for(backend, workers, len(work), address)
+    summary.cancelled = runner.run(work, filming, account) if work else False
+    summary.seconds = time.perf_counter() - plan.started
     return summary
+
+
+def run_rollout(db: Database, video_dir: str | Path, refs_dir: str | Path, specs: Sequence[AgentSpec],
+                tasks: Sequence[str], episodes: int, steps: int, seed: int = 0, workers: int = 1,
+                size: tuple[int, int] = DEFAULT_SIZE, force: bool = False, progress: Optional[Progress] = None,
+                job_id: Optional[int] = None, backend: str = "local", address: Optional[str] = None) -> RolloutSummary:
+    """Make every missing video of ``specs`` x ``tasks`` x ``episodes``: plan, references, run and register
+    (:func:`run_plan` says what ``progress`` hears). An episode its agent failed is in ``summary.failed``; the
+    other episodes and agents go on. ``backend``: ``local`` (``workers`` processes here) or ``ray`` (one Ray task
+    per unit on the cluster at ``address``)."""
+    if workers < 1:
+        raise RolloutError(f"--workers must be at least 1, got {workers}")
+    plan = plan_rollout(db, specs, tasks, episodes, steps, seed, size, force)
+    refs = make_references(plan, refs_dir)
+    return run_plan(plan, db, video_dir, refs, workers, backend, address, job_id, progress)

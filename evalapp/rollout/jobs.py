@@ -22,11 +22,11 @@ from ..clock import utcnow
 from ..names import whole_number
 from ..store.db import Database
 from ..store.jobs import STALE_S, JobError, cancel_requested, claim_next, get_job, list_jobs, request_cancel
-from ..store.rollouts import rollout_keys, video_lengths
+from ..store.rollouts import video_lengths
 from ..store.video_format import SERVING
 from .agents import AgentError, resolve_agents
-from .execute import run_rollout
-from .runner import RolloutError, plan_episodes, resolve_tasks
+from .execute import make_references, plan_rollout, run_plan
+from .runner import RolloutError, resolve_tasks
 from .video import clean_stray, parse_size
 
 __all__ = ["JobError", "validate_params", "create_job", "list_jobs", "get_job", "request_cancel", "cancel_requested",
@@ -143,12 +143,11 @@ def run_job(db: Database, video_dir: str | Path, refs_dir: str | Path, job_id: i
     beat.start()
     try:
         specs = resolve_agents(db, p["agents"])
-        have = rollout_keys(db, p["agents"], p["tasks"])
-        job_table.set_job(db, job_id, done=0 if p.get("force") else _count_present(p, have))
-        summary = run_rollout(db, video_dir, refs_dir, specs, p["tasks"], p["episodes"], p["steps"], p["seed"],
-                              workers=p.get("workers", 1), size=parse_size(p["size"]), force=p.get("force", False),
-                              progress=lambda n, v: job_table.add_done(db, job_id, n) if n else None, job_id=job_id,
-                              backend=backend, address=address)
+        plan = plan_rollout(db, specs, p["tasks"], p["episodes"], p["steps"], p["seed"], parse_size(p["size"]),
+                            p.get("force", False))
+        job_table.set_job(db, job_id, done=plan.skipped)  # what a resumed job had made before counts as done
+        summary = run_plan(plan, db, video_dir, make_references(plan, refs_dir), p.get("workers", 1), backend,
+                           address, job_id, progress=lambda n, v: job_table.add_done(db, job_id, n) if n else None)
         status = "cancelled" if summary.cancelled else "done"
         # the other episodes' videos are stored: the job is done, and its error says which episodes are not
         error = (f"{len(summary.failed)} episode{'s' if len(summary.failed) != 1 else ''} failed (rerun the job to "
@@ -168,11 +167,6 @@ def run_job(db: Database, video_dir: str | Path, refs_dir: str | Path, job_id: i
         return "failed"
     finally:
         beat.stop.set()
-
-
-def _count_present(p: dict, have: set) -> int:
-    return sum(1 for e in plan_episodes(p["agents"], p["tasks"], p["episodes"], p["steps"], p["seed"])
-               if e.key() in have)
 
 
 def run_worker(db: Database, video_dir: str | Path, refs_dir: str | Path, poll_s: float = 2.0, once: bool = False,

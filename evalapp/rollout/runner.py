@@ -2,10 +2,11 @@
 
 An :class:`EpisodeSpec` is one video to make: agent, task, episode index k, world seed and length.
 Episode k of a task uses the same world seed for every agent (:func:`world_seed`), so two videos of a
-judged pair can show the same world. :func:`run_unit` steps a batch of episodes of one agent in
-lockstep (GROOT then makes one batched forward per step), renders each frame once at the render size,
-encodes it (scaled into the serving format when the sizes differ) while the episode runs and registers each
-finished video with its programmatic rubric level and the actions that made it. An agent that fails an episode
+judged pair can show the same world. :func:`film_unit` steps a batch of episodes of one agent in
+lockstep (GROOT then makes one batched forward per step), renders each frame once at the render size and
+encodes it (scaled into the serving format when the sizes differ) while the episode runs;
+:func:`register_filmed` registers each finished video with its programmatic rubric level and the actions that
+made it. An agent that fails an episode
 (:class:`~evalapp.agents.failures.AgentFailed`: a python agent's bad action, a remote agent that stopped answering)
 fails that episode alone: its half video is thrown away, the unit's other episodes go on, and the failure is
 returned beside the videos.
@@ -236,13 +237,3 @@ def register_filmed(db: Database, video_dir: str | Path, spec: AgentSpec, filmed
         for f in videos:
             f.path.unlink(missing_ok=True)  # only left if registering failed half way
     return out
-
-
-def run_unit(spec: AgentSpec, episodes: Sequence[EpisodeSpec], db: Database, video_dir: str | Path,
-             size: tuple[int, int] = DEFAULT_SIZE, force: bool = False, references: Optional[References] = None,
-             should_stop: Optional[Callable[[], bool]] = None,
-             on_step: Optional[Callable[[int], None]] = None) -> UnitOutcome:
-    """Run ``episodes`` of one agent in lockstep and register their videos (:func:`film_unit`, then
-    :func:`register_filmed`). Returns the videos' dicts and the failed episodes'."""
-    filmed = film_unit(spec, episodes, video_dir, size, references, should_stop, on_step)
-    return register_filmed(db, video_dir, spec, filmed, size, force)

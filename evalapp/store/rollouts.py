@@ -17,13 +17,22 @@ from .trajectory import Trajectory
 from .video_actions import put_actions
 
 
-def rollout_keys(db: Database, agents: Sequence[str], tasks: Sequence[str]) -> set[tuple]:
-    """(agent, task, seed, episode) of the rollout videos already registered for these agents and tasks."""
+class PlanFacts(NamedTuple):
+    """What a rollout's plan needs of the database: which of its tasks the database has, and the (agent, task,
+    seed, episode) of its rollout videos already registered."""
+
+    tasks: set[str]
+    present: set[tuple]
+
+
+def rollout_plan_facts(db: Database, agents: Sequence[str], tasks: Sequence[str]) -> PlanFacts:
+    """:class:`PlanFacts` of these agents and tasks, in one read."""
     with db.session() as s:
+        known = set(s.scalars(select(Task.id).where(Task.id.in_(list(tasks)))))
         rows = s.execute(select(Agent.name, Video.task_id, Video.seed, Video.episode).join(Agent)
                          .where(Video.origin == "rollout", Agent.name.in_(list(agents)),
                                 Video.task_id.in_(list(tasks))))
-        return {tuple(r) for r in rows}
+        return PlanFacts(known, {tuple(r) for r in rows})
 
 
 def video_lengths(db: Database, tasks: Sequence[str], fmt: str) -> dict[str, dict[int, dict[str, int]]]:
