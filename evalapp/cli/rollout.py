@@ -100,7 +100,8 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
     action, a remote agent that stops answering) is named and not kept; the others go on; exit status 1.
     """
     from ..rollout.agents import AgentError, load_agent_file, resolve_agents, save_agent
-    from ..rollout.execute import run_rollout
+    from ..rollout.execute import make_references, plan_rollout, run_plan
+    from ..rollout.jobs import plan_length_warning
     from ..rollout.runner import resolve_tasks
     from ..rollout.video import parse_size
 
@@ -121,16 +122,15 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
         raise click.ClickException(f"--size: {e}") from None
     click.echo(f"rollout: {len(specs)} agents x {len(tasks)} tasks x {episodes} episodes of {steps} steps "
                f"rendered at {wh[0]}x{wh[1]}, {workers} worker{'s' if workers > 1 else ''}", err=True)
-    from ..rollout.jobs import length_warning
-
-    warning = length_warning(db, [s.name for s in specs], list(tasks), steps)
-    if warning:
-        click.echo(f"Warning: {warning}", err=True)
     bar = _Progress(quiet)
-    try:
-        summary = run_rollout(db, video_dir, refs, specs, tasks, episodes, steps, seed, workers=workers, size=wh,
-                              force=force, progress=bar, backend=_backend(backend), address=address)
-    except ValueError as e:  # e.g. a reference video that cannot be made
+    try:  # plan (one read of the store) -> references -> run and register
+        plan = plan_rollout(db, specs, tasks, episodes, steps, seed, wh, force)
+        warning = plan_length_warning(plan)
+        if warning:
+            click.echo(f"Warning: {warning}", err=True)
+        summary = run_plan(plan, db, video_dir, make_references(plan, refs), workers, _backend(backend), address,
+                           progress=bar)
+    except ValueError as e:  # e.g. tasks not in the database, a reference video that cannot be made
         raise click.ClickException(str(e)) from None
     finally:
         bar.close()

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 from ..store.rollouts import rollout_plan_facts
+from ..store.video_format import SERVING
 from .agents import KIND, AgentSpec, sees_reference
 from .backends import Filming, Unit, backend_for
 from .runner import EpisodeSpec, RolloutError, UnitOutcome, plan_episodes
@@ -66,13 +67,16 @@ class RolloutSummary:
 @dataclass(frozen=True)
 class RolloutPlan:
     """What a rollout films: the episodes of ``specs`` not present yet (``todo``, task-major), of ``planned`` in
-    all, rendered at ``size``; ``force``: present ones are remade (then ``todo`` is every planned episode)."""
+    all, ``steps`` frames each, rendered at ``size``; ``force``: present ones are remade (then ``todo`` is every
+    planned episode)."""
 
     specs: tuple[AgentSpec, ...]
     todo: tuple[EpisodeSpec, ...]
     planned: int
+    steps: int
     size: tuple[int, int] = DEFAULT_SIZE
     force: bool = False
+    lengths: dict = field(default_factory=dict, compare=False)  # the tasks' videos by length (store.video_lengths)
     started: float = field(default_factory=time.perf_counter, compare=False)  # when planning began
 
     @property
@@ -115,7 +119,7 @@ def plan_rollout(db: Database, specs: Sequence[AgentSpec], tasks: Sequence[str],
     would fail later: tasks not in the database, a kind that cannot run some of the tasks (scripted agents
     without experts)."""
     started = time.perf_counter()
-    facts = rollout_plan_facts(db, [s.name for s in specs], tasks)
+    facts = rollout_plan_facts(db, [s.name for s in specs], tasks, SERVING.key)
     missing = [t for t in tasks if t not in facts.tasks]
     if missing:
         raise RolloutError(f"tasks {', '.join(missing)} are not in the database; run `evalapp init` first")
@@ -126,8 +130,8 @@ def plan_rollout(db: Database, specs: Sequence[AgentSpec], tasks: Sequence[str],
             raise RolloutError(msg)
     plan = plan_episodes([s.name for s in specs], tasks, episodes, steps, seed)
     have = set() if force else facts.present
-    return RolloutPlan(tuple(specs), tuple(e for e in plan if e.key() not in have), len(plan), tuple(size), force,
-                       started)
+    return RolloutPlan(tuple(specs), tuple(e for e in plan if e.key() not in have), len(plan), steps, tuple(size),
+                       force, facts.lengths, started)
 
 
 def make_references(plan: RolloutPlan, refs_dir: str | Path) -> References:

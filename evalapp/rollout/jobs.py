@@ -25,7 +25,7 @@ from ..store.jobs import STALE_S, JobError, cancel_requested, claim_next, get_jo
 from ..store.rollouts import video_lengths
 from ..store.video_format import SERVING
 from .agents import AgentError, resolve_agents
-from .execute import make_references, plan_rollout, run_plan
+from .execute import RolloutPlan, make_references, plan_rollout, run_plan
 from .runner import RolloutError, resolve_tasks
 from .video import clean_stray, parse_size
 
@@ -71,11 +71,16 @@ def validate_params(db: Database, params: dict[str, Any]) -> dict[str, Any]:
 def judged_lengths(db: Database, tasks: list[str], agents: Optional[list[str]] = None) -> dict[str, int]:
     """task -> the length (frames) its videos by agents other than ``agents`` are judged at, for the tasks that
     have such videos (the rule of :func:`evalapp.arena.candidates.judged_length`)."""
+    return _judged(video_lengths(db, tasks, SERVING.key), agents)
+
+
+def _judged(lengths: dict[str, dict[int, dict[str, int]]], agents: Optional[list[str]]) -> dict[str, int]:
+    """:func:`judged_lengths` of :func:`~evalapp.store.rollouts.video_lengths`' rows."""
     from ..arena.candidates import judged_length
 
     skip = set(agents or ())
     out = {}
-    for task, by_length in video_lengths(db, tasks, SERVING.key).items():
+    for task, by_length in lengths.items():
         others = {n: {a: k for a, k in per.items() if a not in skip} for n, per in by_length.items()}
         others = {n: per for n, per in others.items() if per}
         if others:
@@ -88,7 +93,15 @@ def length_warning(db: Database, agents: list[str], tasks: list[str], steps: int
     they would be paired with ("" when they match): a study with the length rule ``pad`` (the default) or ``trim``
     serves such pairs at one length; one with ``equal`` never pairs them. The web form and `evalapp rollout` say
     the same sentence."""
-    lengths = judged_lengths(db, tasks, agents)
+    return _warning(judged_lengths(db, tasks, agents), steps)
+
+
+def plan_length_warning(plan: RolloutPlan) -> str:
+    """:func:`length_warning` of a rollout's plan (which read the lengths with the rest)."""
+    return _warning(_judged(plan.lengths, [s.name for s in plan.specs]), plan.steps)
+
+
+def _warning(lengths: dict[str, int], steps: int) -> str:
     off = {t: n for t, n in lengths.items() if n != steps}
     if not off:
         return ""

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from typing import NamedTuple, Optional, Sequence
 
 from sqlalchemy import func, or_, select
-from sqlalchemy.orm import aliased
+from sqlalchemy.orm import Session, aliased
 
 from .catalog import get_or_create_agent
 from .db import Database
@@ -18,33 +18,38 @@ from .video_actions import put_actions
 
 
 class PlanFacts(NamedTuple):
-    """What a rollout's plan needs of the database: which of its tasks the database has, and the (agent, task,
-    seed, episode) of its rollout videos already registered."""
+    """What a rollout's plan needs of the database: which of its tasks the database has, the (agent, task, seed,
+    episode) of its rollout videos already registered, and the lengths of its tasks' videos (:func:`video_lengths`)."""
 
     tasks: set[str]
     present: set[tuple]
+    lengths: dict[str, dict[int, dict[str, int]]]
 
 
-def rollout_plan_facts(db: Database, agents: Sequence[str], tasks: Sequence[str]) -> PlanFacts:
-    """:class:`PlanFacts` of these agents and tasks, in one read."""
+def rollout_plan_facts(db: Database, agents: Sequence[str], tasks: Sequence[str], fmt: str) -> PlanFacts:
+    """:class:`PlanFacts` of these agents and tasks (videos in the serving format ``fmt``), in one read."""
     with db.session() as s:
         known = set(s.scalars(select(Task.id).where(Task.id.in_(list(tasks)))))
         rows = s.execute(select(Agent.name, Video.task_id, Video.seed, Video.episode).join(Agent)
                          .where(Video.origin == "rollout", Agent.name.in_(list(agents)),
                                 Video.task_id.in_(list(tasks))))
-        return PlanFacts(known, {tuple(r) for r in rows})
+        return PlanFacts(known, {tuple(r) for r in rows}, _lengths(s, tasks, fmt))
 
 
 def video_lengths(db: Database, tasks: Sequence[str], fmt: str) -> dict[str, dict[int, dict[str, int]]]:
     """task -> frames -> agent name -> number of videos in the serving format ``fmt``, for these tasks: the
     lengths a new video of the task would be paired with."""
-    out: dict[str, dict[int, dict[str, int]]] = {}
     with db.session() as s:
-        rows = s.execute(select(Video.task_id, Video.frames, Agent.name, func.count(Video.id)).join(Agent)
-                         .where(Video.format == fmt, Video.task_id.in_(list(tasks)))
-                         .group_by(Video.task_id, Video.frames, Agent.name))
-        for task, frames, agent, n in rows:
-            out.setdefault(task, {}).setdefault(int(frames), {})[agent] = int(n)
+        return _lengths(s, tasks, fmt)
+
+
+def _lengths(s: Session, tasks: Sequence[str], fmt: str) -> dict[str, dict[int, dict[str, int]]]:
+    out: dict[str, dict[int, dict[str, int]]] = {}
+    rows = s.execute(select(Video.task_id, Video.frames, Agent.name, func.count(Video.id)).join(Agent)
+                     .where(Video.format == fmt, Video.task_id.in_(list(tasks)))
+                     .group_by(Video.task_id, Video.frames, Agent.name))
+    for task, frames, agent, n in rows:
+        out.setdefault(task, {}).setdefault(int(frames), {})[agent] = int(n)
     return out
 
 
