@@ -1,5 +1,5 @@
 """Every decimal option of every `evalapp` command (enumerated from the click group, the lazily loaded commands and
-the nested groups included) takes ASCII digits and one point only, through the one param type names.DecimalNumber
+the nested groups included) takes ASCII digits and one point only, through the one param type cli.params.DecimalNumber
 (click's FLOAT and FloatRange call float(), which reads "٠.٥" as 0.5, "1_0" as 10 and takes "nan")."""
 from __future__ import annotations
 

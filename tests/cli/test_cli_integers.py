@@ -1,5 +1,5 @@
 """Every integer option of every `evalapp` command (enumerated from the click group, the lazily loaded commands
-and the nested groups included) takes ASCII digits only, through the one param type names.WholeNumber (click's
+and the nested groups included) takes ASCII digits only, through the one param type cli.params.WholeNumber (click's
 INT and IntRange call int(), which reads "٣" as 3 and "1_0" as 10)."""
 from __future__ import annotations
 
