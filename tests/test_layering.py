@@ -128,7 +128,25 @@ def test_only_the_agents_step_a_world():
 
 def test_the_world_knows_nothing_of_agents():
     """evalapp/sim is an environment with MineRL's interface: it imports no agent, rollout, play, research or model
-    code (its commands, evalapp/sim/cli.py, are a front end like evalapp/cli, not the world)."""
+    code."""
     bad = _violations(["evalapp/sim"], ["evalapp.agents", "evalapp.rollout", "evalapp.play", "evalapp.research",
-                                        "groot"], ["evalapp/sim/cli.py"])
+                                        "groot"])
     assert not bad, "the world imports agents:\n" + "\n".join(bad)
+
+
+@pytest.mark.parametrize("rule,folders,banned,allowed", [
+    ("nothing imports the CLI: its one way in is the entry point", ["evalapp", "groot"], ["evalapp.cli"],
+     ["evalapp/cli/"]),
+    ("commands (click, argparse) live in evalapp/cli and groot/cli.py", ["evalapp", "groot"], ["click", "argparse"],
+     ["evalapp/cli/", "groot/cli.py"]),
+])
+def test_commands_live_in_the_cli(rule, folders, banned, allowed):
+    bad = _violations(folders, banned, allowed)
+    assert not bad, f"{rule}:\n" + "\n".join(bad)
+
+
+def test_the_entry_points_are_the_cli_modules():
+    import tomllib
+
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    assert scripts == {"evalapp": "evalapp.cli:main", "groot": "groot.cli:main"}

@@ -8,11 +8,12 @@ from typing import Optional
 import click
 
 from ..errors import InvalidInput
-from ..names import WholeNumber, decimal_number
 from ..agents.references import SEARCH_STEPS
+from ..names import decimal_number
 from ..research.dataset import DEFAULT_SIZE, SLIP_WINDOW
 from ..research.dataset import REGIMES as DATASET_REGIMES
 from ..research.evaluate import AGENTS, REGIMES, SWEEP
+from .params import WholeNumber
 
 
 def _pairs(text: str) -> tuple[tuple[str, str], ...]:

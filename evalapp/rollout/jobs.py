@@ -22,11 +22,11 @@ from ..clock import utcnow
 from ..names import whole_number
 from ..store.db import Database
 from ..store.jobs import STALE_S, JobError, cancel_requested, claim_next, get_job, list_jobs, request_cancel
-from ..store.rollouts import rollout_keys, video_lengths
+from ..store.rollouts import video_lengths
 from ..store.video_format import SERVING
 from ..agents.registry import AgentError, resolve_agents
-from .execute import run_rollout
-from .runner import RolloutError, plan_episodes, resolve_tasks
+from .execute import RolloutPlan, make_references, plan_rollout, run_plan
+from .runner import RolloutError, resolve_tasks
 from .video import clean_stray, parse_size
 
 __all__ = ["JobError", "validate_params", "create_job", "list_jobs", "get_job", "request_cancel", "cancel_requested",
@@ -71,11 +71,16 @@ def validate_params(db: Database, params: dict[str, Any]) -> dict[str, Any]:
 def judged_lengths(db: Database, tasks: list[str], agents: Optional[list[str]] = None) -> dict[str, int]:
     """task -> the length (frames) its videos by agents other than ``agents`` are judged at, for the tasks that
     have such videos (the rule of :func:`evalapp.arena.candidates.judged_length`)."""
+    return _judged(video_lengths(db, tasks, SERVING.key), agents)
+
+
+def _judged(lengths: dict[str, dict[int, dict[str, int]]], agents: Optional[list[str]]) -> dict[str, int]:
+    """:func:`judged_lengths` of :func:`~evalapp.store.rollouts.video_lengths`' rows."""
     from ..arena.candidates import judged_length
 
     skip = set(agents or ())
     out = {}
-    for task, by_length in video_lengths(db, tasks, SERVING.key).items():
+    for task, by_length in lengths.items():
         others = {n: {a: k for a, k in per.items() if a not in skip} for n, per in by_length.items()}
         others = {n: per for n, per in others.items() if per}
         if others:
@@ -88,7 +93,15 @@ def length_warning(db: Database, agents: list[str], tasks: list[str], steps: int
     they would be paired with ("" when they match): a study with the length rule ``pad`` (the default) or ``trim``
     serves such pairs at one length; one with ``equal`` never pairs them. The web form and `evalapp rollout` say
     the same sentence."""
-    lengths = judged_lengths(db, tasks, agents)
+    return _warning(judged_lengths(db, tasks, agents), steps)
+
+
+def plan_length_warning(plan: RolloutPlan) -> str:
+    """:func:`length_warning` of a rollout's plan (which read the lengths with the rest)."""
+    return _warning(_judged(plan.lengths, [s.name for s in plan.specs]), plan.steps)
+
+
+def _warning(lengths: dict[str, int], steps: int) -> str:
     off = {t: n for t, n in lengths.items() if n != steps}
     if not off:
         return ""
@@ -143,12 +156,11 @@ def run_job(db: Database, video_dir: str | Path, refs_dir: str | Path, job_id: i
     beat.start()
     try:
         specs = resolve_agents(db, p["agents"])
-        have = rollout_keys(db, p["agents"], p["tasks"])
-        job_table.set_job(db, job_id, done=0 if p.get("force") else _count_present(p, have))
-        summary = run_rollout(db, video_dir, refs_dir, specs, p["tasks"], p["episodes"], p["steps"], p["seed"],
-                              workers=p.get("workers", 1), size=parse_size(p["size"]), force=p.get("force", False),
-                              progress=lambda n, v: job_table.add_done(db, job_id, n) if n else None, job_id=job_id,
-                              backend=backend, address=address)
+        plan = plan_rollout(db, specs, p["tasks"], p["episodes"], p["steps"], p["seed"], parse_size(p["size"]),
+                            p.get("force", False))
+        job_table.set_job(db, job_id, done=plan.skipped)  # what a resumed job had made before counts as done
+        summary = run_plan(plan, db, video_dir, make_references(plan, refs_dir), p.get("workers", 1), backend,
+                           address, job_id, progress=lambda n, v: job_table.add_done(db, job_id, n) if n else None)
         status = "cancelled" if summary.cancelled else "done"
         # the other episodes' videos are stored: the job is done, and its error says which episodes are not
         error = (f"{len(summary.failed)} episode{'s' if len(summary.failed) != 1 else ''} failed (rerun the job to "
@@ -168,11 +180,6 @@ def run_job(db: Database, video_dir: str | Path, refs_dir: str | Path, job_id: i
         return "failed"
     finally:
         beat.stop.set()
-
-
-def _count_present(p: dict, have: set) -> int:
-    return sum(1 for e in plan_episodes(p["agents"], p["tasks"], p["episodes"], p["steps"], p["seed"])
-               if e.key() in have)
 
 
 def run_worker(db: Database, video_dir: str | Path, refs_dir: str | Path, poll_s: float = 2.0, once: bool = False,

@@ -41,10 +41,10 @@ _make_lock = threading.Lock()
 
 def registry() -> PlayRegistry:
     """The app's :class:`~evalapp.play.registry.PlayRegistry`, made on first use from the PLAY_* settings."""
-    from ..rollout.cli import references_dir
+    from ..agents.references import References
+    from ..config import references_dir
     from ..play.registry import PlayRegistry
     from ..play.session import PlaySettings
-    from ..agents.references import References
     from ..rollout.video import parse_size
 
     reg = current_app.extensions.get(EXTENSION)

@@ -1,5 +1,5 @@
 """Every integer option of every `evalapp` command (enumerated from the click group, the lazily loaded commands
-and the nested groups included) takes ASCII digits only, through the one param type names.WholeNumber (click's
+and the nested groups included) takes ASCII digits only, through the one param type cli.params.WholeNumber (click's
 INT and IntRange call int(), which reads "٣" as 3 and "1_0" as 10)."""
 from __future__ import annotations
 
@@ -8,7 +8,8 @@ import pytest
 from click.testing import CliRunner
 
 from evalapp.cli import main
-from evalapp.names import MAX_ID, WholeNumber
+from evalapp.cli.params import WholeNumber
+from evalapp.names import MAX_ID
 
 
 def _commands(group: click.Group, path: tuple[str, ...] = ()):

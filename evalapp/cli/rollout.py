@@ -1,48 +1,30 @@
-"""Click commands of the rollout package, registered by ``evalapp/cli.py``:
+"""The rollout commands (loaded by the ``evalapp`` group when asked for, ``LAZY_COMMANDS``):
 
 ``evalapp rollout``            make agents' videos on SkillForge tasks in the embedded world
 ``evalapp worker``             run the rollout jobs started from the admin page
 ``evalapp agents add``         register an agent (a GROOT checkpoint, a random agent with other settings ...)
 ``evalapp references ...``     list / make / import the reference and bias videos GROOT is conditioned on
 
-Thin wrappers: the work is in :mod:`evalapp.rollout.execute`, ``.jobs``, ``.agents`` and ``.references``.
+Thin wrappers: the work is in :mod:`evalapp.rollout.execute`, ``evalapp.rollout.jobs``, ``.agents`` and
+``.references``.
 """
 from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Any, Mapping, Optional
+from typing import Optional
 
 import click
 
 from ..agents.failures import AgentFailed
+from ..config import references_dir
 from ..errors import EvalappError
-from ..names import DecimalNumber, WholeNumber
 from ..agents.registry import KIND, RUNNABLE, AgentError
+from .instance import _cfg, _db
+from .params import DecimalNumber, KeyValue, WholeNumber
 
 
 BACKENDS = ["local", "embedded", "ray"]
-
-
-class KeyValue(click.ParamType):
-    """``KEY=VALUE`` -> (key, value), the value read as a TOML value (``64``, ``0.5``, ``true``, ``[32, 32]``,
-    ``"64"``), as in an agent settings file; anything TOML cannot read stays the text it is (``name=fast``)."""
-
-    name = "key=value"
-
-    def convert(self, value: object, param: Optional[click.Parameter], ctx: Optional[click.Context]) -> tuple:
-        if isinstance(value, tuple):
-            return value
-        key, sep, text = str(value).partition("=")
-        if not sep or not key.strip():
-            self.fail(f"expected KEY=VALUE, got {value!r}", param, ctx)
-        import tomllib
-
-        try:
-            parsed = tomllib.loads(f"v = {text}")["v"]
-        except tomllib.TOMLDecodeError:
-            parsed = text
-        return key.strip(), parsed
 
 
 def _backend(name: str) -> str:
@@ -51,15 +33,8 @@ def _backend(name: str) -> str:
 
 def _ctx_parts(ctx: click.Context):
     """(database, VIDEO_DIR, references folder) of this invocation's instance."""
-    from .. import cli as app_cli
-
-    db = app_cli._db(ctx)
-    cfg = app_cli._cfg(ctx)
-    return db, Path(cfg["VIDEO_DIR"]), references_dir(cfg)
-
-
-def references_dir(cfg: Mapping[str, Any]) -> Path:
-    return Path(cfg.get("REFERENCE_DIR") or Path(cfg["INSTANCE"]) / "references")
+    cfg = _cfg(ctx)
+    return _db(ctx), Path(cfg["VIDEO_DIR"]), references_dir(cfg)
 
 
 class _Progress:
@@ -125,9 +100,10 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
     action, a remote agent that stops answering) is named and not kept; the others go on; exit status 1.
     """
     from ..agents.registry import AgentError, load_agent_file, resolve_agents, save_agent
-    from .execute import run_rollout
-    from .runner import resolve_tasks
-    from .video import parse_size
+    from ..rollout.execute import make_references, plan_rollout, run_plan
+    from ..rollout.jobs import plan_length_warning
+    from ..rollout.runner import resolve_tasks
+    from ..rollout.video import parse_size
 
     db, video_dir, refs = _ctx_parts(ctx)
     try:
@@ -146,16 +122,15 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
         raise click.ClickException(f"--size: {e}") from None
     click.echo(f"rollout: {len(specs)} agents x {len(tasks)} tasks x {episodes} episodes of {steps} steps "
                f"rendered at {wh[0]}x{wh[1]}, {workers} worker{'s' if workers > 1 else ''}", err=True)
-    from .jobs import length_warning
-
-    warning = length_warning(db, [s.name for s in specs], list(tasks), steps)
-    if warning:
-        click.echo(f"Warning: {warning}", err=True)
     bar = _Progress(quiet)
-    try:
-        summary = run_rollout(db, video_dir, refs, specs, tasks, episodes, steps, seed, workers=workers, size=wh,
-                              force=force, progress=bar, backend=_backend(backend), address=address)
-    except ValueError as e:  # e.g. a reference video that cannot be made
+    try:  # plan (one read of the store) -> references -> run and register
+        plan = plan_rollout(db, specs, tasks, episodes, steps, seed, wh, force)
+        warning = plan_length_warning(plan)
+        if warning:
+            click.echo(f"Warning: {warning}", err=True)
+        summary = run_plan(plan, db, video_dir, make_references(plan, refs), workers, _backend(backend), address,
+                           progress=bar)
+    except ValueError as e:  # e.g. tasks not in the database, a reference video that cannot be made
         raise click.ClickException(str(e)) from None
     finally:
         bar.close()
@@ -176,7 +151,7 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
 def worker_cmd(ctx: click.Context, poll: float, once: bool, parent_pid: Optional[int], backend: str,
                address: Optional[str]) -> None:
     """Run rollout jobs started from the admin page (and resume those a stopped worker left running)."""
-    from .jobs import run_worker
+    from ..rollout.jobs import run_worker
 
     db, video_dir, refs = _ctx_parts(ctx)
     try:
@@ -277,7 +252,7 @@ def references_list_cmd(ctx: click.Context) -> None:
 def references_make_cmd(ctx: click.Context, tasks_text: str, force: bool) -> None:
     """Make the reference videos by the scripted experts (another biome or seed) and the bias video."""
     from ..agents.references import BIAS, References
-    from .runner import resolve_tasks
+    from ..rollout.runner import resolve_tasks
 
     _, _, folder = _ctx_parts(ctx)
     refs = References(folder)
