@@ -216,7 +216,7 @@ def test_the_jobs_page_offers_the_screen_tasks(admin):
 
 @pytest.mark.slow
 def test_a_job_on_a_screen_task_runs(app, admin):
-    form = {"agents": ["scripted", "random"], "tasks": "cut_stone", "episodes": "1", "steps": "40", "size": "160x90"}
+    form = {"agents": ["scripted", "random"], "tasks": "cut_stone", "episodes": "1", "steps": "40"}  # jobs render at the serving size
     assert admin.post("/admin/jobs", data={**form, "csrf_token": admin.csrf}).status_code == 303
     assert _worker(app) == 1
     job = admin.get("/admin/jobs.json").get_json()["jobs"][0]
