@@ -16,6 +16,7 @@ from gymnasium.utils.env_checker import check_env, data_equivalence
 
 import evalapp.sim.gym as skillforge_gym
 from evalapp.sim.tasks import SIM_TASK_IDS
+from evalapp.sim.tasks.groups import GROUP_STARTS, group_tasks
 
 ROOT = Path(__file__).resolve().parents[2]
 SMALL = (32, 32)  # the checks are about the interface, not the pictures
@@ -30,7 +31,13 @@ def test_every_task_is_registered():
     assert skillforge_gym.register_all() == skillforge_gym.ENV_IDS  # again: nothing changes, no warning
 
 
-@pytest.mark.parametrize("task", SIM_TASK_IDS)
+# check_env on one task of each group by default (the interface is one class; a group's tasks share a start), on all
+# 30 in the slow suite
+ONE_PER_GROUP = {group_tasks(g)[0] for g in GROUP_STARTS}
+
+
+@pytest.mark.parametrize("task", [t if t in ONE_PER_GROUP else pytest.param(t, marks=pytest.mark.slow)
+                                  for t in SIM_TASK_IDS])
 def test_check_env_passes_and_a_few_steps_stay_in_the_spaces(task):
     env = gymnasium.make(f"SkillForge/{task}-v0", size=SMALL, seed=11)
     with warnings.catch_warnings(record=True) as caught:
