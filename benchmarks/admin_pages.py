@@ -34,7 +34,7 @@ def populate(db, annotators: int, videos: int, judgments: int) -> str:
     from evalapp.clock import utcnow
     from evalapp.store.annotators import create_annotator, hash_token
     from evalapp.store.models import Agent, Annotator, Assignment, GoldPair, Judgment, Participant, Task, Video
-    from evalapp.store.video_format import SERVING
+    from evalapp.media.video_format import SERVING
 
     _, token = create_annotator(db, "boss", is_admin=True)
     now = utcnow()

@@ -89,7 +89,7 @@ def prepare(instance: Path, annotators: int, preload: int, scheduler: str = "uni
     from evalapp.store.studies import ensure_default_study
     from evalapp.store.models import Assignment, GoldPair, Judgment, Study, Task, Video, utcnow
     from evalapp.store.setup import init_db
-    from evalapp.store.videos import store_video
+    from evalapp.media.videos import store_video
 
     cfg = config.default_config(instance)
     video_dir = Path(cfg["VIDEO_DIR"])

@@ -1,6 +1,6 @@
 """What a padded or trimmed copy costs: the first request for a video served at another length waits for it.
 
-A pair of videos of different lengths is served at one length (evalapp/store/fitted.py): the first request for the
+A pair of videos of different lengths is served at one length (evalapp/media/fitted.py): the first request for the
 shorter (pad) or longer (trim) video writes a copy with the serving encoder; later requests read the file. This
 times that copy for a rollout-like video (the embedded world, 640x360) from its stored length to another.
 
@@ -27,8 +27,8 @@ def main() -> None:
 
     from evalapp.sim.actions import noop
     from evalapp.sim.env import make_env
-    from evalapp.store.fitted import fitted_video
-    from evalapp.store.video_format import FormatWriter
+    from evalapp.media.fitted import fitted_video
+    from evalapp.media.video_format import FormatWriter
 
     with tempfile.TemporaryDirectory() as tmp:
         src = Path(tmp) / "stored.mp4"

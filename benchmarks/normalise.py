@@ -39,8 +39,8 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=30.0)
     args = ap.parse_args()
 
-    from evalapp.store.video_format import SERVING, FormatWriter
-    from evalapp.store.videos import store_video
+    from evalapp.media.video_format import FormatWriter, SERVING
+    from evalapp.media.videos import store_video
     from tests.helpers.videos import encode
 
     d = Path(tempfile.mkdtemp(prefix="bench-normalise-"))

@@ -36,7 +36,7 @@ def main() -> None:
     from evalapp import create_app
     from evalapp.rollout.play import PlayRegistry, PlaySettings
     from evalapp.rollout.references import References
-    from evalapp.rollout.video import parse_size
+    from evalapp.media.writer import parse_size
     from evalapp.store.annotators import create_annotator
     from evalapp.store.setup import init_db
 

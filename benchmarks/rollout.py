@@ -61,7 +61,7 @@ def parts(args) -> None:
     import av  # noqa: F401
     import numpy as np
 
-    from evalapp.rollout.video import VideoWriter
+    from evalapp.media.writer import VideoWriter
     from evalapp.sim.env import make_env
 
     env = make_env("collect_wood", seed=1, render_size=args.size)
@@ -82,7 +82,7 @@ def parts(args) -> None:
 
 
 def main() -> None:
-    from evalapp.rollout.video import parse_size
+    from evalapp.media.writer import parse_size
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--steps", type=int, default=100)

@@ -104,7 +104,7 @@ def make_instance(instance, database):
     own Database. ``folder`` defaults to the test's ``instance`` folder (pass another for a second instance);
     ``settings`` override the app configuration (``instance_config``; ``DATABASE_URL`` defaults to the ``database``
     fixture's, a SQLite file in the folder or a fresh PostgreSQL database). Asked again for the same folder, it returns
-    the same instance. The area fixtures (``app``, the store's ``db``/``video_dir``, the rollout's ``inst``, the
+    the same instance. The area fixtures (``app``, ``db``/``video_dir``, the rollout's ``inst``, the
     web's ``empty_arena``) are thin wrappers; seeding agents, videos or annotators stays with the area."""
     made: dict[Path, tuple[tuple, Instance]] = {}
 
@@ -139,6 +139,18 @@ def make_instance(instance, database):
 def app(make_instance):
     """The Flask app on an initialised instance (flaskr style: the app fixture comes with its database ready)."""
     return make_instance(web=True).app
+
+
+@pytest.fixture
+def db(make_instance):
+    """The initialised instance's Database (a real SQLite file, or PostgreSQL), without the web app."""
+    return make_instance().db
+
+
+@pytest.fixture
+def video_dir(make_instance):
+    """The initialised instance's video store."""
+    return make_instance().video_dir
 
 
 @pytest.fixture

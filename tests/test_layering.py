@@ -47,7 +47,7 @@ def _violations(folders, banned, allowed_under=()):
 
 
 def test_the_import_reader_sees_relative_and_lazy_imports():
-    pkg = ROOT / "evalapp" / "rollout" / "video.py"
+    pkg = ROOT / "evalapp" / "media" / "writer.py"
     mods = {m for _, m in _imports(pkg)}
     assert "evalapp.store.rollouts" in mods  # "from ..store.rollouts import ..." resolved
     lazy = {m for _, m in _imports(ROOT / "evalapp" / "cli" / "instance.py")}

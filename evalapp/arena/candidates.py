@@ -1,6 +1,6 @@
 """The judgeable videos of a study (task -> agent -> video ids), built from the store's rows and cached per study.
 
-Judgeable: in the serving format (``Video.format`` is :data:`~evalapp.store.video_format.SERVING`'s key: a row
+Judgeable: in the serving format (``Video.format`` is :data:`~evalapp.media.video_format.SERVING`'s key: a row
 stored before the format, or outside the importer and rollouts, is never served). Videos of different lengths are
 paired by the study's length rule for the task (``evalapp.arena.lengths``): ``pad`` and ``trim`` serve both at one
 length, so every video counts; ``equal`` keeps only the task's *judged length*, the length that most of its agents
@@ -16,7 +16,7 @@ from typing import Any, Mapping, Optional
 
 from ..store import judging as sql
 from ..store.studies import StudyRow
-from ..store.video_format import SERVING
+from ..media.video_format import SERVING
 from .cache import ServingCache
 from .lengths import rule_for, serving_gaps
 

@@ -7,7 +7,7 @@ import json
 from typing import Optional
 
 from .. import errors
-from ..escape import csv_cell
+from ..formats.escape import csv_cell
 from ..store.db import Database
 from ..store.judgments import JudgmentRow
 from .leaderboards import judgment_rows

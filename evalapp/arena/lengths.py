@@ -9,7 +9,7 @@
 Why pad by default: an episode ends when it ends (a person presses Finish, a real Minecraft recording stops), and a
 rule that pairs only equal lengths serves nothing where two agents' videos never happen to match. The padded file is
 written by the serving format's one encoder, so two served files of a pair stay byte-for-byte alike outside the
-pictures (``evalapp.store.fitted``).
+pictures (``evalapp.media.fitted``).
 
 A study stores ``{"*": rule, task id: rule}`` (``Study.length_rules``; None is ``pad`` everywhere). Written on the
 command line as ``pad``, or ``pad,collect_wood=trim``.

@@ -13,7 +13,7 @@ import json
 from typing import Any
 
 from .. import errors
-from ..escape import csv_cell
+from ..formats.escape import csv_cell
 from ..store import crowd as crowd_rows
 from ..store import studies as study_rows
 from ..store.db import Database

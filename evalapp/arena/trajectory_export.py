@@ -14,7 +14,7 @@ from typing import Optional
 
 from ..errors import Conflict, InvalidInput
 from ..store.db import Database
-from ..store.minestudio_export import write_attempt
+from ..formats.minestudio_export import write_attempt
 from ..store.video_actions import rollout_videos
 
 RUN_ID = "evalapp-rollouts"

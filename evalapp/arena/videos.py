@@ -9,8 +9,8 @@ from typing import Optional
 from ..clock import as_utc
 from ..store import judging as sql
 from ..store.db import Database
-from ..store.fitted import fitted_video
-from ..store.videos import video_path
+from ..media.fitted import fitted_video
+from ..media.videos import video_path
 from .cache import serving_cache
 
 __all__ = ["VideoFile", "video_for_token", "stored_video_path"]

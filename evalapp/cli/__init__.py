@@ -21,7 +21,7 @@ from typing import Optional
 import click
 
 from ..errors import EvalappError
-from ..escape import terminal_text
+from ..formats.escape import terminal_text
 from . import data, play, results, serving, studies
 from .instance import Instance, _cfg, _db, _instance, login_link
 

@@ -54,7 +54,7 @@ def import_cmd(ctx: click.Context, path: Path, agent: Optional[str], task_id: Op
     the limits is rejected by name and the rest goes on. Exit status 1 when nothing could be stored
     and at least one file was rejected (or nothing was found at all).
     """
-    from ..store.importer import import_path
+    from ..arena.imports import import_path
 
     report = import_path(_db(ctx), _cfg(ctx)["VIDEO_DIR"], path, agent=agent, task_id=task_id,
                          transcode=not no_transcode, progress=say)

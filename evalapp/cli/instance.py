@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional
 
 import click
 
-from ..escape import terminal_text
+from ..formats.escape import terminal_text
 
 if TYPE_CHECKING:  # Flask and SQLAlchemy load when a command uses them, not for `evalapp --help`
     from flask import Flask
@@ -119,7 +119,7 @@ def login_link(url: str, token: str) -> str:
 
 def say(message: object, err: bool = False) -> None:
     """A message for the person at the terminal: names it quotes (files, studies, annotators) cannot carry a
-    control or bidirectional character to the screen (:func:`evalapp.escape.terminal_text`)."""
+    control or bidirectional character to the screen (:func:`evalapp.formats.escape.terminal_text`)."""
     click.echo(terminal_text(str(message)), err=err)
 
 

@@ -14,7 +14,7 @@ import csv
 import io
 import json
 
-from ..escape import csv_cell, latex_text, markdown_text
+from ..formats.escape import csv_cell, latex_text, markdown_text
 
 __all__ = ["FORMATS", "format_leaderboard", "footer", "COLUMNS", "STYLE_COLUMNS", "ESSENTIAL", "board_columns",
            "row_note", "parse_columns"]

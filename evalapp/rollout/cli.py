@@ -127,7 +127,7 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
     from .agents import AgentError, load_agent_file, resolve_agents, save_agent
     from .execute import run_rollout
     from .runner import resolve_tasks
-    from .video import parse_size
+    from ..media.writer import parse_size
 
     db, video_dir, refs = _ctx_parts(ctx)
     try:

@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional
 
-from ..store.video_format import SERVING
+from ..media.video_format import SERVING
 
 if TYPE_CHECKING:
     from ..store.db import Database

@@ -23,11 +23,11 @@ from ..names import whole_number
 from ..store.db import Database
 from ..store.jobs import STALE_S, JobError, cancel_requested, claim_next, get_job, list_jobs, request_cancel
 from ..store.rollouts import rollout_keys, video_lengths
-from ..store.video_format import SERVING
+from ..media.video_format import SERVING
 from .agents import AgentError, resolve_agents
 from .execute import run_rollout
 from .runner import RolloutError, plan_episodes, resolve_tasks
-from .video import clean_stray, parse_size
+from ..media.writer import clean_stray, parse_size
 
 __all__ = ["JobError", "validate_params", "create_job", "list_jobs", "get_job", "request_cancel", "cancel_requested",
            "claim_next", "run_job", "run_worker", "STALE_S"]

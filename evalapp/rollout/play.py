@@ -29,12 +29,12 @@ from typing import TYPE_CHECKING, Optional
 import numpy as np
 
 from ..errors import Conflict, EvalappError, Forbidden, Gone, InvalidInput, NotFound, Unavailable
-from ..store.trajectory import Trajectory, compact_action, sparse_rewards
+from ..formats.trajectory import Trajectory, compact_action, sparse_rewards
 from ..suggest import did_you_mean
 from .agents import HUMAN
 from .play_input import InputPost, LatestInput
 from .runner import world_seed
-from .video import FPS, VideoWriter, clean_stray, new_tmp_path, register_video
+from ..media.writer import FPS, VideoWriter, clean_stray, new_tmp_path, register_video
 
 if TYPE_CHECKING:
     from ..store.db import Database

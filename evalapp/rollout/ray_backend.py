@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any, Callable, Optional, Sequence
 
 from .agents import AgentSpec
 from .runner import EpisodeSpec, Failed, Filmed, RolloutError, UnitOutcome, film_unit, register_filmed
-from .video import new_tmp_path
+from ..media.writer import new_tmp_path
 
 if TYPE_CHECKING:
     from ..store.db import Database

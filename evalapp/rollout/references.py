@@ -24,7 +24,7 @@ from ..clock import utcnow
 from ..errors import InvalidInput
 from ..suggest import did_you_mean
 from .policies import stable_int
-from .video import VideoWriter, read_frames
+from ..media.writer import VideoWriter, read_frames
 
 if TYPE_CHECKING:
     from ..sim.env import SimEnv

@@ -19,11 +19,11 @@ from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 from ..agents.failures import AgentFailed
 from ..errors import InvalidInput
-from ..store.trajectory import Trajectory, compact_action, sparse_rewards
+from ..formats.trajectory import Trajectory, compact_action, sparse_rewards
 from ..suggest import did_you_mean
 from .agents import AgentSpec
 from .policies import make_policy, stable_int
-from .video import DEFAULT_SIZE, VideoWriter, new_tmp_path, register_video
+from ..media.writer import DEFAULT_SIZE, VideoWriter, new_tmp_path, register_video
 
 if TYPE_CHECKING:
     from ..store.db import Database

@@ -22,7 +22,7 @@ from .annotators import hash_token
 from .db import Database
 from .judging import reader
 from .models import Annotator, Assignment, Judgment, Participant, Study, Video
-from .video_format import SERVING
+from ..media.video_format import SERVING
 
 __all__ = ["ParticipantRow", "VoteRules", "Admission", "StudyFull", "TooManyNew", "participant_of", "find_participant", "add_participant", "mark",
            "study_done", "done_since", "vote_rules", "participants_of_study", "Watch", "watches"]

@@ -79,7 +79,7 @@ class Video(Base):
     episode: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)
     level: Mapped[Optional[int]] = mapped_column(Integer, nullable=True)  # programmatic rubric level, if known
     success: Mapped[Optional[bool]] = mapped_column(Boolean, nullable=True)
-    # the serving format the file was written in (store.video_format.SERVING.key); only rows whose format is the
+    # the serving format the file was written in (media.video_format.SERVING.key); only rows whose format is the
     # current one are served, so a file stored before (or by code that bypasses the encoder) never is
     format: Mapped[Optional[str]] = mapped_column(String(40), nullable=True, index=True)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
@@ -90,7 +90,7 @@ class Video(Base):
 
 
 class VideoActions(Base):
-    """The actions behind one video, one per step (``evalapp.store.trajectory``): a rollout's, or those of an
+    """The actions behind one video, one per step (``evalapp.formats.trajectory``): a rollout's, or those of an
     imported MineStudio recording. ``reset_frame``: the video opens with the frame before the first action."""
 
     __tablename__ = "video_actions"

@@ -15,8 +15,8 @@ from sqlalchemy import func, or_, select
 
 from .db import Database
 from .models import Video
-from .video_format import SERVING
-from .videos import VideoError, store_video, video_path
+from ..media.video_format import SERVING
+from ..media.videos import VideoError, store_video, video_path
 
 __all__ = ["ReformatReport", "unformatted_count", "reformat_videos"]
 

@@ -1,6 +1,6 @@
 """Rows that rollouts write and read: their video rows (one write transaction per finished video, so a killed run
 never leaves a half-registered one), the keys of what exists (so a rerun skips it), and the rubric levels the
-programmatic leaderboard compares. The files themselves are ``evalapp.rollout.video``'s business.
+programmatic leaderboard compares. The files themselves are ``evalapp.media.writer``'s business.
 """
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from sqlalchemy.orm import aliased
 from .catalog import get_or_create_agent
 from .db import Database
 from .models import Agent, Assignment, Judgment, Task, Video, VideoActions
-from .trajectory import Trajectory
+from ..formats.trajectory import Trajectory
 from .video_actions import put_actions
 
 

@@ -9,7 +9,7 @@ from sqlalchemy.orm import Session
 
 from .db import Database
 from .models import Agent, Task, Video, VideoActions
-from .trajectory import Trajectory
+from ..formats.trajectory import Trajectory
 
 
 def put_actions(s: Session, video_id: int, t: Trajectory) -> None:

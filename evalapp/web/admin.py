@@ -128,7 +128,7 @@ def stored_video(video_id: int) -> ResponseReturnValue:
 @bp.get("/admin/videos/<int:video_id>.jpg")
 @admin_required
 def video_poster(video_id: int) -> ResponseReturnValue:
-    from ..store.posters import poster_jpeg
+    from ..media.posters import poster_jpeg
 
     path = _stored_path(video_id)
     try:

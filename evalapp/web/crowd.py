@@ -19,7 +19,7 @@ from flask.typing import ResponseReturnValue
 from ..arena import crowd
 from ..store import studies as study_rows
 from ..store.judging import judgeable_videos, reader, task_rows
-from ..store.video_format import SERVING
+from ..media.video_format import SERVING
 from .addresses import address_key, client_address
 from .auth import current_user, login_required
 from .db import get_db

@@ -33,7 +33,7 @@ def _page(error: str | None = None, form: dict | None = None, status: int = 200,
     from ..rollout.agents import list_runnable
     from ..rollout.jobs import list_jobs
     from ..sim.tasks import SPECS, TASKS
-    from ..store.video_format import SERVING
+    from ..media.video_format import SERVING
 
     db = get_db()
     tasks = [{"id": t, "group": SPECS[t].group, "title": SPECS[t].title} for t in sorted(TASKS)]
@@ -152,7 +152,7 @@ def reference_video(key: str) -> ResponseReturnValue:
 def reference_poster(key: str) -> ResponseReturnValue:
     """The middle frame of a reference video: the poster its player shows before it is played."""
     from ..rollout.references import FRAMES
-    from ..store.posters import poster_jpeg
+    from ..media.posters import poster_jpeg
 
     refs = _refs()
     if key not in {r["key"] for r in refs.list()}:

@@ -43,7 +43,7 @@ def registry() -> PlayRegistry:
     from ..rollout.cli import references_dir
     from ..rollout.play import PlayRegistry, PlaySettings
     from ..rollout.references import References
-    from ..rollout.video import parse_size
+    from ..media.writer import parse_size
 
     reg = current_app.extensions.get(EXTENSION)
     if reg is None:
@@ -69,7 +69,7 @@ def episode_steps(task: str, mode: str = "video") -> tuple[int, str]:
     ``PLAY_STEPS`` set in the configuration, or a reference video (GROOT's 128-frame goal is cut from it), takes
     the configured length."""
     from ..store.judging import usual_frames
-    from ..store.video_format import SERVING
+    from ..media.video_format import SERVING
 
     steps = registry().settings.steps
     if mode == "video" and not current_app.config.get("PLAY_STEPS"):

@@ -52,8 +52,8 @@ def make_mp4(path: Path, seed: int, seconds: float = 1.5, fps: int = 10, size: i
 
 def serving_copy(src: Path, dst: Path) -> Path:
     """``src`` re-encoded into the serving format by the app's own normaliser (what the importer stores)."""
-    from evalapp.store.normalise import normalise
-    from evalapp.store.videos import probe
+    from evalapp.media.normalise import normalise
+    from evalapp.media.videos import probe
 
     normalise(src, dst, probe(src))
     return dst
@@ -75,8 +75,8 @@ class Arena:
         """Rows for ``pool`` files (serving-format copies, :func:`serving_copy`) copied into the store."""
         from evalapp.store.models import Video
         from evalapp.store.catalog import get_or_create_agent
-        from evalapp.store.video_format import SERVING
-        from evalapp.store.videos import probe
+        from evalapp.media.video_format import SERVING
+        from evalapp.media.videos import probe
         i = start
         with self.db.write() as s:
             for agent in agents:
@@ -105,7 +105,7 @@ class Arena:
     def import_videos(self, folder: Path, agents=AGENTS, tasks=TASKS, per=1, seed=1000, seconds=1.5):
         """Write <agent>/<task>/episode_<n>.mp4 files that name their agent in their metadata and
         import them with the real importer (probe, re-encode into the serving format, content-addressed store)."""
-        from evalapp.store.importer import import_path
+        from evalapp.arena.imports import import_path
         n = seed
         for agent in agents:
             for task in tasks:

@@ -16,7 +16,7 @@ from pathlib import Path
 import av
 import numpy as np
 
-W, H = 96, 64  # the smallest side at the import limit (evalapp.store.normalise.MIN_SIDE)
+W, H = 96, 64  # the smallest side at the import limit (evalapp.media.normalise.MIN_SIDE)
 MS_BUTTONS = ("attack", "back", "forward", "jump", "left", "right", "sneak", "sprint", "use", "drop", "inventory",
               *(f"hotbar.{i}" for i in range(1, 10)))
 

@@ -89,7 +89,7 @@ def test_a_played_reference_video_is_what_groots_next_rollout_is_conditioned_on(
     from evalapp.rollout.agents import bundled_groot_checkpoint
     from evalapp.rollout.policies import _GROOT_CACHE
     from evalapp.rollout.references import References
-    from evalapp.rollout.video import read_frames
+    from evalapp.media.writer import read_frames
 
     inst = make_instance(web=True, PLAY_SIZE="320x180")
     with playing(inst.app, tmp_path) as page:

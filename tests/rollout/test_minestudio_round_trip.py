@@ -10,7 +10,7 @@ import pytest
 
 from tests.helpers.rollout import SIZE, evalapp, rollout_rows
 
-from evalapp.rollout.video import VideoWriter, parse_size, read_frames
+from evalapp.media.writer import VideoWriter, parse_size, read_frames
 from evalapp.store.models import Video
 from evalapp.store.video_actions import trajectory_of
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import av
 import pytest
 
-from evalapp.store.video_format import SERVING
+from evalapp.media.video_format import SERVING
 from tests.helpers.rollout import SIZE, evalapp, make_clip, rollout_rows, store_files
 
 TASKS = "collect_wood,collect_dirt"
@@ -120,7 +120,7 @@ def test_killed_run_resumes_to_exactly_the_expected_set(inst):
 def test_clean_stray_removes_a_moved_but_unregistered_file(inst):
     """A run killed between moving its file into the store and committing the row leaves a journal: the next
     start removes the file (and the journal); a file that is registered stays."""
-    from evalapp.rollout.video import clean_stray
+    from evalapp.media.writer import clean_stray
 
     folder, db = inst
     video_dir = folder / "videos"

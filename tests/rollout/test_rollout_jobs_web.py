@@ -81,7 +81,7 @@ def test_a_job_of_another_length_is_queued_with_a_warning_and_a_wrong_size_refus
     """Two agents already have 1.5 s (30-frame) videos of collect_dirt: a 600-step job is queued with a warning
     (its videos are padded or trimmed against those, never paired under ``equal``), a size other than the serving
     size refused; the page proposes 30 steps."""
-    from evalapp.store.importer import import_path
+    from evalapp.arena.imports import import_path
     from tests.helpers.arena import make_mp4
 
     db = app.extensions["evalapp.db"]

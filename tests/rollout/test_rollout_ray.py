@@ -29,7 +29,7 @@ def local_ray():
 def _rollout(inst, backend: str, steps: int):
     from evalapp.rollout.agents import resolve_agents
     from evalapp.rollout.execute import run_rollout
-    from evalapp.rollout.video import parse_size
+    from evalapp.media.writer import parse_size
 
     return run_rollout(inst.db, inst.video_dir, inst.folder / "references", resolve_agents(inst.db, list(AGENTS)),
                        list(TASKS), EPISODES, steps, seed=3, size=parse_size(SIZE), backend=backend)
@@ -109,7 +109,7 @@ def test_the_jobs_worker_runs_a_job_on_ray(local_ray, make_instance):
 def test_on_ray_an_agent_that_fails_an_episode_fails_only_that_episode(local_ray, make_instance, tmp_path):
     from evalapp.rollout.agents import make_spec, resolve_agents, save_agent
     from evalapp.rollout.execute import run_rollout
-    from evalapp.rollout.video import parse_size
+    from evalapp.media.writer import parse_size
 
     inst = make_instance(tmp_path / "ray")
     root = Path(__file__).resolve().parents[2]

@@ -45,7 +45,7 @@ def test_up_makes_real_demo_rollouts_where_scripted_beats_random_on_each_task(tm
 
 def test_reference_made_by_the_expert_in_another_biome(tmp_path):
     from evalapp.rollout.references import FRAMES, References
-    from evalapp.rollout.video import read_frames
+    from evalapp.media.writer import read_frames
 
     refs = References(tmp_path / "refs", size=(320, 180))
     entry = refs.make("collect_wood")
@@ -65,7 +65,7 @@ def test_screen_tasks_references_and_dataset_reach_the_top_rung(tmp_path):
     must play on past success to the cooked mutton taken out."""
     from evalapp.rollout.dataset import make_dataset
     from evalapp.rollout.references import FRAMES, References
-    from evalapp.rollout.video import read_frames
+    from evalapp.media.writer import read_frames
     from evalapp.sim.tasks import TASKS
 
     refs = References(tmp_path / "refs", size=(128, 128))

@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 
 from evalapp.errors import InvalidInput
-from evalapp.escape import csv_cell, latex_text, markdown_text
+from evalapp.formats.escape import csv_cell, latex_text, markdown_text
 from evalapp.names import check_name, name_problem, whole_number
 from evalapp.store.catalog import get_or_create_agent, save_agent_settings
 
@@ -67,7 +67,7 @@ def test_agents_with_bad_names_are_not_created(db):
 
 
 def test_import_rejects_an_agent_folder_with_a_control_character(db, video_dir, tmp_path):
-    from evalapp.store.importer import import_path
+    from evalapp.arena.imports import import_path
     from tests.helpers.arena import make_mp4
 
     make_mp4(tmp_path / "in" / "bad\u202eagent" / "collect_wood" / "episode_0.mp4", seed=3)

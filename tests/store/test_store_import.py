@@ -5,7 +5,7 @@ import pytest
 from sqlalchemy import select
 from tests.helpers.videos import corrupt, decode, h264_with_metadata, opencv_mp4v
 
-from evalapp.store.importer import ImportFileError, import_path, parse_episode
+from evalapp.arena.imports import ImportFileError, import_path, parse_episode
 from evalapp.store.models import Agent, Video
 
 

@@ -8,10 +8,10 @@ from pathlib import Path
 import pytest
 from sqlalchemy import func, select
 
-from evalapp.store.importer import ImportFileError, import_path
+from evalapp.arena.imports import ImportFileError, import_path
 from evalapp.store.models import Video
-from evalapp.store.mp4_boxes import truncation
-from evalapp.store.videos import VideoError, probe
+from evalapp.media.mp4_boxes import truncation
+from evalapp.media.videos import VideoError, probe
 from tests.helpers.videos import corrupt, h264_with_metadata
 
 TASK = "GROOT/collect_wood"

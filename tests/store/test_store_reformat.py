@@ -7,10 +7,10 @@ from click.testing import CliRunner
 from sqlalchemy import select, update
 
 from evalapp.cli import main
-from evalapp.store.importer import import_path
+from evalapp.arena.imports import import_path
 from evalapp.store.models import Video
 from evalapp.store.reformat import reformat_videos, unformatted_count
-from evalapp.store.video_format import SERVING
+from evalapp.media.video_format import SERVING
 from tests.helpers.arena import make_mp4
 
 

@@ -9,7 +9,7 @@ import pytest
 from sqlalchemy import select
 
 from evalapp.store.models import Agent, Assignment, Video
-from evalapp.store.video_format import SERVING
+from evalapp.media.video_format import SERVING
 from tests.helpers.arena import AGENTS, bearer, make_mp4, signed_in
 from tests.helpers.videos import decode
 
@@ -188,7 +188,7 @@ def test_pairs_are_served_at_one_length_in_the_serving_format(empty_arena, tmp_p
     import shutil
 
     from evalapp.store.catalog import get_or_create_agent
-    from evalapp.store.importer import import_path
+    from evalapp.arena.imports import import_path
 
     arena = empty_arena
     arena.import_videos(tmp_path / "in", tasks=("collect_wood",), per=1)

@@ -17,7 +17,7 @@ from sqlalchemy import select
 
 from evalapp.clock import as_utc
 from evalapp.store.models import Agent, Assignment, Video
-from evalapp.store.video_format import SERVING
+from evalapp.media.video_format import SERVING
 from tests.helpers.arena import signed_in
 from tests.helpers.mp4 import VCL, samples, sei_units, skeleton, stream_facts
 from tests.helpers.videos import encode
@@ -145,7 +145,7 @@ def correlated(files: list[tuple[str, dict]]) -> dict[str, dict[str, set]]:
 
 def test_served_files_for_different_agents_differ_in_nothing_but_their_pictures(app, tmp_path):
     from evalapp.store.annotators import create_annotator
-    from evalapp.store.importer import import_path
+    from evalapp.arena.imports import import_path
 
     db = app.extensions["evalapp.db"]
     _rollouts(app)

@@ -16,7 +16,7 @@ LENGTHS = {"short": (41, 45, 50), "middle": (70, 80, 90), "long": (100, 110, 120
 
 def _import_nine(arena, folder):
     """9 recordings of collect_wood by 3 agents, 41 to 120 frames, through the real importer."""
-    from evalapp.store.importer import import_path
+    from evalapp.arena.imports import import_path
 
     for k, (agent, lengths) in enumerate(LENGTHS.items()):
         for e, n in enumerate(lengths):

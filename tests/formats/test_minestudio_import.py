@@ -12,7 +12,7 @@ from sqlalchemy import select
 from tests.helpers.minestudio import rewrite_manifest, steps, stored_step, v1_episode, v2_attempt
 from tests.helpers.rollout import evalapp, store_files
 
-from evalapp.store import info_codec
+from evalapp.formats import info_codec
 from evalapp.store.models import Agent, Video, VideoActions
 
 

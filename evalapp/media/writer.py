@@ -1,6 +1,6 @@
 """Writing rollout videos and putting them into the store without ever leaving half a file behind.
 
-Files: the serving format (:mod:`evalapp.store.video_format`: H.264 640x360, 20 fps, faststart MP4, the app's one
+Files: the serving format (:mod:`evalapp.media.video_format`: H.264 640x360, 20 fps, faststart MP4, the app's one
 set of x264 settings, no encoder tag, creation time or SEI). The world may be rendered at another size; its frames
 are scaled into the format, so every rollout video is served like every imported one. x264 runs with one thread
 and no lookahead: the same frames give the same bytes, which is what makes "same seed, same video" testable.
@@ -27,9 +27,9 @@ import numpy as np
 
 from ..store.db import Database
 from ..store.rollouts import path_in_use, record_rollout_video
-from ..store.trajectory import Trajectory
-from ..store.video_format import SERVING, FormatWriter
-from ..store.videos import probe, sha256_file
+from ..formats.trajectory import Trajectory
+from .video_format import FormatWriter, SERVING
+from .videos import probe, sha256_file
 
 FPS = SERVING.fps
 DEFAULT_SIZE = SERVING.size  # the render size that needs no scaling

@@ -8,10 +8,10 @@ import av
 import numpy as np
 import pytest
 
-from evalapp.store.importer import import_path
-from evalapp.store.normalise import MAX_SECONDS, MAX_SIDE, MIN_SIDE
-from evalapp.store.video_format import SERVING, FormatWriter
-from evalapp.store.videos import VideoError, store_video
+from evalapp.arena.imports import import_path
+from evalapp.media.normalise import MAX_SECONDS, MAX_SIDE, MIN_SIDE
+from evalapp.media.video_format import FormatWriter, SERVING
+from evalapp.media.videos import VideoError, store_video
 from tests.helpers.mp4 import sei_units, skeleton, stream_facts
 from tests.helpers.videos import encode
 
@@ -73,7 +73,7 @@ def test_a_4000x4000_file_is_refused_before_it_is_decoded(tmp_path, monkeypatch)
     for _ in range(2):
         w.write(np.zeros((4000, 4000, 3), np.uint8))
     w.release()
-    import evalapp.store.videos as videos
+    import evalapp.media.videos as videos
 
     def no_decoding(*a, **k):
         raise AssertionError("probe ran: the header check should have refused the file")

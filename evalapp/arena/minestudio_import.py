@@ -1,6 +1,6 @@
 """`evalapp import` of MineStudio v2 attempts: each ``manifest.json`` under the path is one video to import.
 
-The attempt is read and every hash checked first (:func:`evalapp.store.minestudio.read_attempt`); only then is
+The attempt is read and every hash checked first (:func:`evalapp.formats.minestudio.read_attempt`); only then is
 its video stored, with the actions, the policy as the agent (``--agent`` overrides), the task (``--task``
 overrides), the seed and the outcome (success; our own exports also carry the rubric level and episode). An
 attempt that fails a check is rejected by name, with the file and the problem, and nothing of it is stored.
@@ -14,11 +14,11 @@ from typing import Callable, Optional
 from sqlalchemy import select
 
 from ..suggest import did_you_mean
-from .db import Database
-from .importer import Candidate, ImportFileError, ImportReport, import_candidates
-from .minestudio import FORMAT, find_manifests, read_attempt
-from .models import Task
-from .trajectory import TrajectoryError
+from ..store.db import Database
+from .imports import Candidate, ImportFileError, ImportReport, import_candidates
+from ..formats.minestudio import FORMAT, find_manifests, read_attempt
+from ..store.models import Task
+from ..formats.trajectory import TrajectoryError
 
 
 def _claims_format(manifest: Path) -> bool:

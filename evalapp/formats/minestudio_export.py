@@ -2,7 +2,7 @@
 
 ``<run>/<attempt>/manifest.json`` + ``transitions.jsonl`` and ``<run>/videos/<attempt>.mp4`` (the stored bytes,
 copied), laid out and spelled as MineStudio's TrajectoryRecorder and VideoRecorder write them, so that
-:func:`evalapp.store.minestudio.read_attempt` reads back the same actions, task, policy, seed and outcome.
+:func:`evalapp.formats.minestudio.read_attempt` reads back the same actions, task, policy, seed and outcome.
 What MineStudio has and a rollout does not keep - the lossless observation files and the reset frame - is not
 invented: there is no ``reset.json`` and no ``next_observation``, which is why MineStudio's own reader, which
 needs them, does not load these attempts (docs/app-data.md says what is and is not kept).
@@ -16,7 +16,7 @@ from pathlib import Path
 from . import info_codec
 from .minestudio import ACTION_FORMAT, EVALAPP, EXTRA_BUTTONS, FORMAT, OBSERVATION_FORMAT, SCHEMA_VERSION, native_action
 from .trajectory import TrajectoryError
-from .video_actions import ActedVideo
+from ..store.video_actions import ActedVideo
 
 
 def _write_json(path: Path, value: object) -> None:

@@ -1,7 +1,7 @@
 """A stored video served at another length: padded (its last frame held, marked "episode ended") or trimmed.
 
 A pair of videos of different lengths is served at one length (``evalapp.arena.lengths``). The copy is made from the
-stored file by the serving format's one encoder (:class:`~evalapp.store.video_format.FormatWriter`), so the two files
+stored file by the serving format's one encoder (:class:`~evalapp.media.video_format.FormatWriter`), so the two files
 of a pair are alike byte for byte outside the coded pictures, as two stored videos of one length are. The mark on
 the held frames is drawn the same way on every agent's video: it says only that the episode ended.
 

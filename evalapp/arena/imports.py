@@ -7,9 +7,9 @@ rejected by name with the reason and the rest goes on. A file already imported f
 agent and task (same source SHA-256, or the same stored file after re-encoding) is skipped, so an
 import can be re-run after fixing a problem.
 
-MineStudio recordings (:mod:`evalapp.store.minestudio`): a v1 ``episode_<i>.mp4`` brings the actions of the
+MineStudio recordings (:mod:`evalapp.formats.minestudio`): a v1 ``episode_<i>.mp4`` brings the actions of the
 ``episode_<i>_action.json`` beside it; a folder holding v2 attempts (``manifest.json``) is imported attempt by
-attempt (:mod:`evalapp.store.minestudio_import`) with its policy as the agent, its task, seed and outcome. Pickle
+attempt (:mod:`evalapp.arena.minestudio_import`) with its policy as the agent, its task, seed and outcome. Pickle
 files are refused by name, never loaded.
 
 Exit rule (documented in docs/app-data.md): the import *fails* when at least one file was
@@ -30,15 +30,15 @@ from sqlalchemy.orm import InstrumentedAttribute
 from ..errors import InvalidInput
 from ..names import name_problem
 from ..suggest import did_you_mean
-from .catalog import get_or_create_agent
-from .db import Database
-from .import_walk import entry_problem, passed_over
-from .minestudio import PICKLE_SUFFIXES, Recording, pickle_refusal, read_v1_actions
-from .models import Agent, Task, Video
-from .normalise import check_header, output_frames
-from .trajectory import Trajectory, TrajectoryError
-from .video_actions import add_missing_actions, put_actions
-from .videos import VideoError, probe, sha256_file, store_video
+from ..store.catalog import get_or_create_agent
+from ..store.db import Database
+from ..formats.import_walk import entry_problem, passed_over
+from ..formats.minestudio import PICKLE_SUFFIXES, Recording, pickle_refusal, read_v1_actions
+from ..store.models import Agent, Task, Video
+from ..media.normalise import check_header, output_frames
+from ..formats.trajectory import Trajectory, TrajectoryError
+from ..store.video_actions import add_missing_actions, put_actions
+from ..media.videos import VideoError, probe, sha256_file, store_video
 
 IMPORTABLE = {".mp4", ".webm", ".mov"}
 EPISODE = re.compile(r"(?:^|[_\-])episode[_\-]?(\d+)$", re.IGNORECASE)
