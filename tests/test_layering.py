@@ -47,7 +47,7 @@ def _violations(folders, banned, allowed_under=()):
 
 
 def test_the_import_reader_sees_relative_and_lazy_imports():
-    pkg = ROOT / "evalapp" / "media" / "writer.py"
+    pkg = ROOT / "evalapp" / "rollout" / "register.py"
     mods = {m for _, m in _imports(pkg)}
     assert "evalapp.store.rollouts" in mods  # "from ..store.rollouts import ..." resolved
     lazy = {m for _, m in _imports(ROOT / "evalapp" / "cli" / "instance.py")}
@@ -69,3 +69,37 @@ def test_the_import_reader_sees_relative_and_lazy_imports():
 def test_layering(rule, folders, banned, allowed):
     bad = _violations(folders, banned, allowed)
     assert not bad, f"{rule}:\n" + "\n".join(bad)
+
+
+def test_the_store_imports_neither_the_world_nor_the_files():
+    """evalapp/store keeps rows: it imports neither the world (evalapp.sim) nor the files (evalapp.media, the
+    serving format and the content-addressed video store) nor the file formats (evalapp.formats), nor the layers
+    above it that step a world (agents, rollout) or answer a user (cli).
+
+    Where a query needs a media fact, the caller passes it in instead: the serving format's key
+    (``judgeable_videos(..., fmt)``, ``count_in_other_format(db, fmt)``) and frame rate (``vote_rules(..., fps)``),
+    and a stored file's place, hash and probe as the column values ``StoredVideo.columns()`` gives. Actions are
+    written from anything shaped like a Trajectory (``video_actions.Actions``) and read back as the store's own
+    ``ActionsRow``. So the store never learns a path layout or a codec, and a change of format is a media change."""
+    bad = _violations(["evalapp/store"], ["evalapp.sim", "evalapp.media", "evalapp.formats", "evalapp.agents",
+                                          "evalapp.rollout", "evalapp.cli", "groot"])
+    assert not bad, "the store imports the world, the files or a layer above:\n" + "\n".join(bad)
+
+
+def test_every_store_module_talks_sql():
+    """A module in evalapp/store imports SQLAlchemy, Alembic or the store's own models or engine (``db``): code
+    without SQL (files, formats, checks) lives in evalapp/media, evalapp/formats or evalapp/arena. Package
+    ``__init__`` files (a docstring) are not modules of their own."""
+    talks = ("sqlalchemy", "alembic", "evalapp.store.models", "evalapp.store.db")
+    silent = [path.relative_to(ROOT).as_posix() for path in sorted((ROOT / "evalapp" / "store").rglob("*.py"))
+              if path.name != "__init__.py"
+              and not any(mod == t or mod.startswith(t + ".") for _, mod in _imports(path) for t in talks)]
+    assert not silent, "store modules without SQL:\n" + "\n".join(silent)
+
+
+@pytest.mark.parametrize("folder", ["evalapp/media", "evalapp/formats"])
+def test_files_and_formats_talk_no_sql(folder):
+    """evalapp/media and evalapp/formats read and write files only: no SQL and nothing of the store (its rows come
+    in as arguments), no Flask, no rules of the arena."""
+    bad = _violations([folder], ["sqlalchemy", "alembic", "evalapp.store", "flask", "werkzeug", "evalapp.arena"])
+    assert not bad, f"{folder} imports SQL, the store, the web or the arena:\n" + "\n".join(bad)

@@ -7,40 +7,24 @@ attempt that fails a check is rejected by name, with the file and the problem, a
 """
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Callable, Optional
 
-from sqlalchemy import select
-
-from ..suggest import did_you_mean
-from ..store.db import Database
-from .imports import Candidate, ImportFileError, ImportReport, import_candidates
+from ..formats.import_layout import Candidate, ImportFileError, claims_format
 from ..formats.minestudio import FORMAT, find_manifests, read_attempt
-from ..store.models import Task
 from ..formats.trajectory import TrajectoryError
-
-
-def _claims_format(manifest: Path) -> bool:
-    """Whether a ``manifest.json`` says it is a MineStudio artifact (an unrelated one is left to the video import)."""
-    try:
-        head = json.loads(manifest.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-        return True  # unreadable: reported by read_attempt, with the reason
-    return isinstance(head, dict) and ("format" in head or "schema_version" in head)
-
-
-def is_v2(path: Path) -> bool:
-    return any(_claims_format(m) for m in find_manifests(path))
+from ..store.db import Database
+from ..store.imports import task_ids
+from ..suggest import did_you_mean
+from .import_files import ImportReport, import_candidates
 
 
 def import_attempts(db: Database, video_dir: str | Path, path: Path, agent: Optional[str] = None,
                     task_id: Optional[str] = None, transcode: bool = True, origin: str = "import",
                     progress: Optional[Callable[[str], None]] = None) -> ImportReport:
     root = path.parent if path.is_file() else path
-    manifests = [m for m in find_manifests(path) if _claims_format(m)]
-    with db.session() as s:
-        known_tasks = set(s.scalars(select(Task.id)))
+    manifests = [m for m in find_manifests(path) if claims_format(m)]
+    known_tasks = task_ids(db)
     report = ImportReport()
     candidates = []
     for m in manifests:

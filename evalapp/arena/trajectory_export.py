@@ -13,8 +13,9 @@ from pathlib import Path
 from typing import Optional
 
 from ..errors import Conflict, InvalidInput
-from ..store.db import Database
 from ..formats.minestudio_export import write_attempt
+from ..formats.trajectory import Trajectory
+from ..store.db import Database
 from ..store.video_actions import rollout_videos
 
 RUN_ID = "evalapp-rollouts"
@@ -42,12 +43,12 @@ def export_rollouts_minestudio(db: Database, video_dir: str | Path, out: str | P
     if run_dir.exists():
         raise Conflict(f"{run_dir} already exists: export to another --out folder or remove it first")
     videos = rollout_videos(db, agent=agent, task=task)
-    acted = [v for v in videos if v.trajectory is not None]
+    acted = [v for v in videos if v.actions is not None]
     if not acted:
         which = " ".join(x for x in (f"of agent {agent!r}" if agent else "", f"of task {task!r}" if task else "") if x)
         raise InvalidInput(f"no rollout videos {which + ' ' if which else ''}with actions to export"
                            + (f" ({len(videos)} without actions, made before actions were kept)" if videos else ""))
-    report = TrajectoryExport(run_dir, without_actions=[v.video_id for v in videos if v.trajectory is None])
+    report = TrajectoryExport(run_dir, without_actions=[v.video_id for v in videos if v.actions is None])
     tmp = out / f".{RUN_ID}.partial"
     if tmp.exists():
         shutil.rmtree(tmp)  # what an interrupted export of ours left
@@ -55,7 +56,7 @@ def export_rollouts_minestudio(db: Database, video_dir: str | Path, out: str | P
         tmp.mkdir(parents=True)
         for case_id, v in enumerate(acted):
             attempt_id = f"video-{v.video_id}"
-            write_attempt(tmp, RUN_ID, attempt_id, case_id, v, Path(video_dir) / v.path)
+            write_attempt(tmp, RUN_ID, attempt_id, case_id, v, Trajectory(*v.actions), Path(video_dir) / v.path)
             report.written.append(attempt_id)
         os.replace(tmp, run_dir)
     except OSError as e:  # a full disk, a folder we may not write, a stored file gone: said, not a traceback

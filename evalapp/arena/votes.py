@@ -12,6 +12,7 @@ from datetime import datetime
 from typing import Any, Optional
 
 from .. import errors
+from ..media.video_format import SERVING
 from ..store import crowd as sql
 from .crowd import day_start
 
@@ -143,7 +144,7 @@ def check_vote(conn: Any, assignment_id: int, annotator_id: int, outcome: str, w
                criteria: Any, reason: Any, now: datetime) -> dict[str, Any]:
     """The judgment's ``criteria`` and ``reason`` columns if the study's rules let this vote count; else TooEarly,
     QuotaMet, DailyCapMet or BadDetails (nothing stored)."""
-    rules = sql.vote_rules(conn, assignment_id)
+    rules = sql.vote_rules(conn, assignment_id, SERVING.fps)
     if outcome == "both_bad" and not rules.allow_both_bad:
         raise BadDetails("this study has no 'both bad' answer: the outcome must be left or right (or tie if allowed)")
     values = {"criteria": _criteria(rules, criteria), "reason": _reason(rules, reason)}

@@ -124,7 +124,7 @@ def videos_list_cmd(ctx: click.Context, fmt: str, agent: Optional[str], task_id:
 def videos_reformat_cmd(ctx: click.Context) -> None:
     """Re-encode every stored video that is not in the serving format (stored before it existed), so it is served
     again; ids, levels and judgments stay. Only videos in the one format are served (docs/app-data.md)."""
-    from ..store.reformat import reformat_videos
+    from ..arena.reformat import reformat_videos
 
     report = reformat_videos(_db(ctx), _cfg(ctx)["VIDEO_DIR"], progress=say)
     say(report.summary())

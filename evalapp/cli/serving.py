@@ -132,7 +132,7 @@ def up_cmd(ctx: click.Context, host: str, port: int, no_serve: bool) -> None:
     serve (with a worker for the rollout jobs started on /admin/jobs). (`make run`.)"""
     from ..rollout.demo import ensure_demo, start_worker, stop_worker
     from ..store.catalog import count_videos
-    from ..store.reformat import unformatted_count
+    from ..arena.reformat import unformatted_count
 
     inst = _instance(ctx)
     click.echo(run_init(inst))

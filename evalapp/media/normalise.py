@@ -23,7 +23,7 @@ from pathlib import Path
 import av
 
 from .video_format import SERVING, FormatWriter, fit_frame
-from .videos import Probe, VideoError
+from .probe import Probe, VideoError
 
 __all__ = ["MIN_SIDE", "MAX_SIDE", "MIN_SECONDS", "MAX_SECONDS", "check_header", "check_limits", "converts", "output_frames",
            "normalise"]
@@ -49,7 +49,7 @@ def _too_long(seconds: float, how: str = "") -> VideoError:
 
 def check_header(path: str | Path) -> None:
     """The limits on what the container declares, before a frame is decoded (so that a 4000x4000 or a two-hour
-    file costs nothing). A file that does not open is left to :func:`~.videos.probe`, which says why."""
+    file costs nothing). A file that does not open is left to :func:`~.probe.probe`, which says why."""
     try:
         with av.open(str(path), metadata_errors="replace") as c:
             if not c.streams.video:

@@ -1,9 +1,7 @@
 """The content-addressed video store: probe, re-encode into the serving format, store atomically.
 
 Why each step:
-- *probe by decoding* (PyAV): a file that opens but cannot be decoded would break the judging
-  page for whoever is served it, so every frame is decoded once at import; the frame count and
-  duration shown to admins are then the decoder's, not the container's guess.
+- *probe by decoding* (:mod:`.probe`): every frame is decoded once at import.
 - *limits, then re-encode* (:mod:`.normalise`): every stored file is in the one serving format
   (:mod:`.video_format`: H.264 640x360, 20 fps, the app's own encoder settings, no metadata, no
   SEI), so no byte of the container or the stream tells which tool - which agent - made it.
@@ -19,37 +17,16 @@ import hashlib
 import os
 import tempfile
 from dataclasses import dataclass
-from fractions import Fraction
 from pathlib import Path
 from typing import Optional
 
 import av
 
-from ..errors import InvalidInput
+from .normalise import check_header, check_limits, converts, normalise
+from .probe import Probe, VideoError, probe, short_reason
+from .video_format import SERVING
 
 VIDEO_EXTENSIONS = {".mp4", ".webm", ".mov", ".mkv", ".avi", ".m4v"}
-DEFAULT_FPS = 20  # Minecraft agents' videos (VPT/GROOT/MineStudio) are 20 fps
-
-
-class VideoError(InvalidInput, ValueError):
-    """A file that cannot be stored: not a video, undecodable, outside the limits, or (with transcode off) in
-    another format than the serving one."""
-
-
-@dataclass(frozen=True)
-class Probe:
-    """What the decoder saw in one video file."""
-
-    codec: str  # decoder name: "h264", "mpeg4", "vp9", ...
-    pix_fmt: str
-    width: int
-    height: int
-    frames: int  # decoded frames
-    duration_s: float  # from the decoded frames' timestamps (last pts + one frame)
-    fps: float
-    size_bytes: int
-    container: str  # demuxer name(s)
-    has_audio: bool
 
 
 @dataclass(frozen=True)
@@ -77,94 +54,6 @@ def sha256_file(path: str | Path, chunk: int = 1 << 20) -> str:
     return h.hexdigest()
 
 
-def probe(path: str | Path, decode_all: bool = True) -> Probe:
-    """Decode every frame of the first video stream; raises :class:`VideoError` naming the problem.
-
-    ``decode_all=False`` (for files this module just wrote) decodes the first frame only and counts
-    packets (one per video frame) for the frame count and duration.
-    """
-    path = Path(path)
-    try:
-        size = path.stat().st_size
-    except OSError as e:
-        raise VideoError(f"cannot read: {e.strerror or e}") from None
-    if size == 0:
-        raise VideoError("empty file")
-    if cut := _truncation(path):  # a cut-off MP4 decodes up to the cut: say why, not what it leads to
-        raise VideoError(cut)
-    try:
-        with av.open(str(path), metadata_errors="replace") as c:
-            if not c.streams.video:
-                raise VideoError("no video stream")
-            st = c.streams.video[0]
-            st.thread_type = "AUTO"  # frame + slice threads: several times faster on long H.264 files
-            cc = st.codec_context
-            frames, first, last = 0, None, None
-            width, height, pix_fmt = cc.width, cc.height, cc.format.name if cc.format else ""
-            if decode_all:
-                for frame in c.decode(st):
-                    frames += 1
-                    t = frame.time
-                    if t is not None:
-                        first = t if first is None else min(first, t)
-                        last = t if last is None else max(last, t)
-                    width, height, pix_fmt = frame.width, frame.height, frame.format.name
-            else:
-                decoded = False
-                for pkt in c.demux(st):
-                    if pkt.size == 0:
-                        continue
-                    frames += 1
-                    if pkt.pts is not None and pkt.time_base is not None:
-                        t = float(pkt.pts * pkt.time_base)
-                        first = t if first is None else min(first, t)
-                        last = t if last is None else max(last, t)
-                    if not decoded:
-                        for frame in pkt.decode():
-                            width, height, pix_fmt = frame.width, frame.height, frame.format.name
-                            decoded = True
-                if not decoded:  # the first frame may come out only when the decoder is flushed
-                    for frame in cc.decode(None):
-                        width, height, pix_fmt = frame.width, frame.height, frame.format.name
-                        decoded = True
-                        break
-                if not decoded:
-                    frames = 0
-            rate = st.average_rate or st.guessed_rate or Fraction(DEFAULT_FPS)
-            fps = float(rate) if rate else float(DEFAULT_FPS)
-            has_audio = bool(c.streams.audio)
-            container = c.format.name
-            codec = cc.name
-    except VideoError:
-        raise
-    except (av.error.FFmpegError, UnicodeDecodeError, ValueError) as e:
-        raise VideoError(f"not a decodable video ({_short(e)})") from None
-    if frames == 0:
-        raise VideoError("no decodable frames")
-    if width <= 0 or height <= 0:
-        raise VideoError("video has no size")
-    if first is not None and last is not None and frames > 1:
-        duration = (last - first) + 1.0 / fps
-    else:
-        duration = frames / fps
-    return Probe(codec=codec, pix_fmt=pix_fmt, width=width, height=height, frames=frames,
-                 duration_s=float(duration), fps=fps, size_bytes=size, container=container, has_audio=has_audio)
-
-
-def _truncation(path: Path) -> Optional[str]:
-    from .mp4_boxes import truncation
-
-    try:
-        return truncation(path)
-    except OSError as e:
-        raise VideoError(f"cannot read: {e.strerror or e}") from None
-
-
-def _short(e: Exception) -> str:
-    text = (getattr(e, "strerror", None) or str(e)).strip() or type(e).__name__
-    return text if len(text) < 200 else text[:197] + "..."
-
-
 def store_video(src: str | Path, video_dir: str | Path, transcode: bool = True,
                 source_probe: Optional[Probe] = None) -> StoredVideo:
     """Re-encode ``src`` into the serving format and put it into the store; returns where it went.
@@ -173,9 +62,6 @@ def store_video(src: str | Path, video_dir: str | Path, transcode: bool = True,
     (:func:`~.normalise.check_limits`), or with ``transcode=False`` is in another codec, size, frame rate or
     pixel format than the serving one. Nothing is left behind on failure.
     """
-    from .normalise import check_header, check_limits, converts, normalise
-    from .video_format import SERVING
-
     video_dir = Path(video_dir)
     if source_probe is None:
         check_header(src)
@@ -197,7 +83,7 @@ def store_video(src: str | Path, video_dir: str | Path, transcode: bool = True,
         except VideoError:
             raise
         except (av.error.FFmpegError, ValueError) as e:
-            raise VideoError(f"cannot re-encode ({_short(e)})") from None
+            raise VideoError(f"cannot re-encode ({short_reason(e)})") from None
         stored = probe(tmp, decode_all=False)  # what annotators get opens and decodes; its own size
         if stored.frames != written:  # an encoder that lost frames must not pass silently
             raise VideoError(f"the stored copy has {stored.frames} frames, {written} were written")

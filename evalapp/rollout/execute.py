@@ -3,7 +3,7 @@
 Workers are separate processes (``spawn``: a clean interpreter each, no forked numba/torch thread pools),
 each with ``cores // workers`` threads for the renderer and torch. Every process opens its own database
 connection and registers the videos it made, one transaction per video, so a run killed at any moment
-has registered only whole videos; :func:`~evalapp.media.writer.clean_stray` tidies the rest at the next
+has registered only whole videos; :func:`~evalapp.rollout.register.clean_stray` tidies the rest at the next
 start. Rerunning skips (agent, task, world seed, episode) already present; ``force`` remakes them.
 """
 from __future__ import annotations
@@ -21,7 +21,8 @@ from ..store.jobs import cancel_requested
 from ..store.rollouts import rollout_keys
 from .agents import KIND, AgentSpec, sees_reference
 from .runner import Cancelled, EpisodeSpec, RolloutError, plan_episodes, run_unit
-from ..media.writer import DEFAULT_SIZE, clean_stray
+from ..media.writer import DEFAULT_SIZE
+from .register import clean_stray
 
 if TYPE_CHECKING:
     from ..store.db import Database

@@ -27,7 +27,8 @@ from ..media.video_format import SERVING
 from .agents import AgentError, resolve_agents
 from .execute import run_rollout
 from .runner import RolloutError, plan_episodes, resolve_tasks
-from ..media.writer import clean_stray, parse_size
+from .register import clean_stray
+from ..media.writer import parse_size
 
 __all__ = ["JobError", "validate_params", "create_job", "list_jobs", "get_job", "request_cancel", "cancel_requested",
            "claim_next", "run_job", "run_worker", "STALE_S"]

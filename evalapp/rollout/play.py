@@ -34,7 +34,8 @@ from ..suggest import did_you_mean
 from .agents import HUMAN
 from .play_input import InputPost, LatestInput
 from .runner import world_seed
-from ..media.writer import FPS, VideoWriter, clean_stray, new_tmp_path, register_video
+from ..media.writer import FPS, VideoWriter, new_tmp_path
+from .register import clean_stray, register_video
 
 if TYPE_CHECKING:
     from ..store.db import Database

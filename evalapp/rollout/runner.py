@@ -23,7 +23,8 @@ from ..formats.trajectory import Trajectory, compact_action, sparse_rewards
 from ..suggest import did_you_mean
 from .agents import AgentSpec
 from .policies import make_policy, stable_int
-from ..media.writer import DEFAULT_SIZE, VideoWriter, new_tmp_path, register_video
+from ..media.writer import DEFAULT_SIZE, VideoWriter, new_tmp_path
+from .register import register_video
 
 if TYPE_CHECKING:
     from ..store.db import Database

@@ -22,7 +22,6 @@ from .annotators import hash_token
 from .db import Database
 from .judging import reader
 from .models import Annotator, Assignment, Judgment, Participant, Study, Video
-from ..media.video_format import SERVING
 
 __all__ = ["ParticipantRow", "VoteRules", "Admission", "StudyFull", "TooManyNew", "participant_of", "find_participant", "add_participant", "mark",
            "study_done", "done_since", "vote_rules", "participants_of_study", "Watch", "watches"]
@@ -197,12 +196,14 @@ def done_since(conn: Connection, annotator_id: int, study_id: int, since: dateti
     return int(conn.scalar(_Q_DONE_SINCE, {"annotator": annotator_id, "study": study_id, "since": since}) or 0)
 
 
-def vote_rules(conn: Connection, assignment_id: int) -> Optional[VoteRules]:
+def vote_rules(conn: Connection, assignment_id: int, fps: int) -> Optional[VoteRules]:
+    """The rules a vote on the assignment is checked by; ``fps``: the serving frame rate, which turns a pair's
+    trimmed length (frames) into the seconds to watch."""
     r = conn.execute(_Q_RULES, {"assignment": assignment_id}).first()
     if r is None:
         return None
     # a pair trimmed to a length is watched to that length; a padded side's held frames need no watching
-    served = r[11] / SERVING.fps if r[11] else float("inf")
+    served = r[11] / fps if r[11] else float("inf")
     return VoteRules(r[0], r[1], r[2], r[3], r[4], bool(r[5]), r[6], bool(r[7]), as_utc(r[8]),
                      min(float(r[9] or 0), served), min(float(r[10] or 0), served))
 

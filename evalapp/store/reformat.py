@@ -1,69 +1,40 @@
-"""Bring stored videos that are not in the serving format (rows made before it existed, or in an older one) into it.
+"""Rows of the videos stored in another format than the serving one, and pointing a row at its new file.
 
-Only rows in :data:`~.video_format.SERVING` are ever served (blinding: no byte but the pictures may tell agents
-apart), so an instance upgraded past the format migration serves nothing it stored before until its videos are
-re-encoded. Each video is re-encoded from its stored file, and its row points at the new file; its id, agent,
-task, world seed, level and judgments stay as they were. A file outside the limits is named and left unserved.
+The serving format's key is passed in (``Video.format``): the store keeps rows, :mod:`evalapp.media` knows the
+formats, and :mod:`evalapp.arena.reformat` re-encodes the files.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Callable, Optional
+from typing import Optional
 
 from sqlalchemy import func, or_, select
 
 from .db import Database
 from .models import Video
-from ..media.video_format import SERVING
-from ..media.videos import VideoError, store_video, video_path
 
-__all__ = ["ReformatReport", "unformatted_count", "reformat_videos"]
+__all__ = ["count_in_other_format", "videos_in_other_format", "set_video_file"]
 
 
-@dataclass
-class ReformatReport:
-    done: list[tuple[int, str]] = field(default_factory=list)  # (video id, "old path -> new path")
-    failed: list[tuple[int, str]] = field(default_factory=list)  # (video id, why)
-
-    def summary(self) -> str:
-        lines = [f"re-encoded {len(self.done)} videos into {SERVING.describe()}"
-                 + (f"; {len(self.failed)} left unserved" if self.failed else "")]
-        lines += [f"  video {vid}: NOT re-encoded: {why}" for vid, why in self.failed]
-        return "\n".join(lines)
+def _stale(fmt: str) -> object:
+    return or_(Video.format.is_(None), Video.format != fmt)
 
 
-def _stale() -> object:
-    return or_(Video.format.is_(None), Video.format != SERVING.key)
-
-
-def unformatted_count(db: Database) -> int:
-    """Stored videos that are not in the serving format (and so are not served)."""
+def count_in_other_format(db: Database, fmt: str) -> int:
+    """Stored videos whose format is not ``fmt`` (or unknown)."""
     with db.session() as s:
-        return int(s.scalar(select(func.count()).select_from(Video).where(_stale())) or 0)
+        return int(s.scalar(select(func.count()).select_from(Video).where(_stale(fmt))) or 0)
 
 
-def reformat_videos(db: Database, video_dir: str | Path,
-                    progress: Optional[Callable[[str], None]] = None) -> ReformatReport:
-    """Re-encode every video not in the serving format; a row changes only once its new file is in the store."""
-    video_dir = Path(video_dir)
-    report = ReformatReport()
+def videos_in_other_format(db: Database, fmt: str) -> list[tuple[int, Optional[str], str]]:
+    """(id, stored path, sha256) of the videos whose format is not ``fmt``, by id."""
     with db.session() as s:
-        rows = s.execute(select(Video.id, Video.path, Video.sha256).where(_stale()).order_by(Video.id)).all()
-    for vid, path, sha in rows:
-        src = video_dir / path if path else video_path(video_dir, sha)
-        try:
-            if not src.is_file():
-                raise VideoError(f"its stored file {src} is missing")
-            stored = store_video(src, video_dir)
-        except VideoError as e:
-            report.failed.append((vid, str(e)))
-            continue
-        with db.write() as s:
-            v = s.get(Video, vid)
-            for column, value in stored.columns().items():
-                setattr(v, column, value)
-        report.done.append((vid, f"{path or src.name} -> {stored.path}"))
-        if progress is not None:
-            progress(f"  video {vid}: re-encoded ({stored.probe.frames} frames)")
-    return report
+        return [tuple(r) for r in s.execute(select(Video.id, Video.path, Video.sha256).where(_stale(fmt))
+                                            .order_by(Video.id))]
+
+
+def set_video_file(db: Database, video_id: int, columns: dict) -> None:
+    """Point video ``video_id``'s row at another stored file (``columns``: the file's, as ``StoredVideo.columns()``)."""
+    with db.write() as s:
+        v = s.get(Video, video_id)
+        for column, value in columns.items():
+            setattr(v, column, value)

@@ -1,6 +1,6 @@
 """Rows that rollouts write and read: their video rows (one write transaction per finished video, so a killed run
 never leaves a half-registered one), the keys of what exists (so a rerun skips it), and the rubric levels the
-programmatic leaderboard compares. The files themselves are ``evalapp.media.writer``'s business.
+programmatic leaderboard compares. The files themselves are ``evalapp.rollout.register``'s business.
 """
 from __future__ import annotations
 
@@ -13,8 +13,7 @@ from sqlalchemy.orm import aliased
 from .catalog import get_or_create_agent
 from .db import Database
 from .models import Agent, Assignment, Judgment, Task, Video, VideoActions
-from ..formats.trajectory import Trajectory
-from .video_actions import put_actions
+from .video_actions import Actions, put_actions
 
 
 def rollout_keys(db: Database, agents: Sequence[str], tasks: Sequence[str]) -> set[tuple]:
@@ -58,7 +57,7 @@ class RolloutRow:
 def record_rollout_video(db: Database, *, sha: str, rel: str, agent: str, agent_kind: str, task: str, seed: int,
                          episode: int, level: Optional[int], success: Optional[bool], frames: int, fps: int,
                          size: tuple[int, int], size_bytes: int, force: bool,
-                         trajectory: Optional[Trajectory] = None, fmt: Optional[str] = None) -> RolloutRow:
+                         trajectory: Optional[Actions] = None, fmt: Optional[str] = None) -> RolloutRow:
     """Insert the row of a rollout video already moved to ``rel`` (origin "rollout"), and its actions
     (``trajectory``), in one write transaction.
 

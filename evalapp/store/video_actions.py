@@ -1,18 +1,51 @@
-"""Rows of ``video_actions``: the actions behind a video, written with its video row, read for exports and tests."""
+"""Rows of ``video_actions``: the actions behind a video, written with its video row, read for exports and tests.
+
+The store knows the rows, not the file formats: what it writes is anything shaped like
+:class:`evalapp.formats.trajectory.Trajectory` (:class:`Actions`), what it reads back is an :class:`ActionsRow`
+(``Trajectory(*row)`` is the trajectory; :func:`evalapp.arena.trajectories.trajectory_of` reads one).
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import NamedTuple, Optional, Protocol
 
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from .db import Database
 from .models import Agent, Task, Video, VideoActions
-from ..formats.trajectory import Trajectory
 
 
-def put_actions(s: Session, video_id: int, t: Trajectory) -> None:
+class Actions(Protocol):
+    """What is stored of a video's actions (a :class:`~evalapp.formats.trajectory.Trajectory` is one)."""
+
+    actions: tuple[dict, ...]
+    source: str
+    reset_frame: bool
+    total_reward: Optional[float]
+
+    @property
+    def steps(self) -> int: ...
+
+    @property
+    def sha256(self) -> str: ...
+
+    def frames_problem(self, frames: int, actions_file: str) -> Optional[str]: ...
+
+    def reward_list(self) -> Optional[list[list]]: ...
+
+
+class ActionsRow(NamedTuple):
+    """A ``video_actions`` row as read back, in the order of ``Trajectory``'s fields."""
+
+    actions: tuple[dict, ...]
+    source: str
+    reset_frame: bool
+    rewards: Optional[tuple[tuple[int, float], ...]]
+    total_reward: Optional[float]
+
+
+def put_actions(s: Session, video_id: int, t: Actions) -> None:
     """Store (or replace) the actions of video ``video_id``; call inside ``db.write()`` with the video's row."""
     row = s.get(VideoActions, video_id)
     if row is None:
@@ -23,7 +56,7 @@ def put_actions(s: Session, video_id: int, t: Trajectory) -> None:
     row.rewards, row.total_reward = t.reward_list(), t.total_reward
 
 
-def add_missing_actions(db: Database, video_id: int, t: Trajectory, actions_name: str) -> Optional[str]:
+def add_missing_actions(db: Database, video_id: int, t: Actions, actions_name: str) -> Optional[str]:
     """Give an already stored video the actions it lacks (a file imported before its actions were read). Actions
     already there are kept; actions that do not fit the video's frames are not added: the reason is returned."""
     with db.write() as s:
@@ -35,15 +68,15 @@ def add_missing_actions(db: Database, video_id: int, t: Trajectory, actions_name
         return problem
 
 
-def trajectory_of(db: Database, video_id: int) -> Optional[Trajectory]:
+def actions_of(db: Database, video_id: int) -> Optional[ActionsRow]:
     with db.session() as s:
         row = s.get(VideoActions, video_id)
-        return None if row is None else _trajectory(row)
+        return None if row is None else _row(row)
 
 
-def _trajectory(row: VideoActions) -> Trajectory:
+def _row(row: VideoActions) -> ActionsRow:
     rewards = None if row.rewards is None else tuple((int(t), float(r)) for t, r in row.rewards)
-    return Trajectory(tuple(row.actions), row.source, bool(row.reset_frame), rewards, row.total_reward)
+    return ActionsRow(tuple(row.actions), row.source, bool(row.reset_frame), rewards, row.total_reward)
 
 
 @dataclass(frozen=True)
@@ -63,7 +96,7 @@ class ActedVideo:
     success: Optional[bool]
     frames: int
     duration_s: float
-    trajectory: Optional[Trajectory]  # None: no actions were kept
+    actions: Optional[ActionsRow]  # None: no actions were kept
 
 
 def rollout_videos(db: Database, agent: Optional[str] = None, task: Optional[str] = None) -> list[ActedVideo]:
@@ -79,5 +112,5 @@ def rollout_videos(db: Database, agent: Optional[str] = None, task: Optional[str
         q = q.where(Video.task_id == task)
     with db.session() as s:
         return [ActedVideo(v.id, v.path, v.sha256, name, kind, v.task_id, title, v.seed, v.episode, v.level,
-                           v.success, v.frames, v.duration_s, None if row is None else _trajectory(row))
+                           v.success, v.frames, v.duration_s, None if row is None else _row(row))
                 for v, name, kind, title, row in s.execute(q)]

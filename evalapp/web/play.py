@@ -283,7 +283,7 @@ def resume(sid: str) -> ResponseReturnValue:
 @admin_required
 def actions(video_id: int) -> ResponseReturnValue:
     from ..errors import NotFound
-    from ..store.video_actions import trajectory_of
+    from ..arena.trajectories import trajectory_of
 
     t = trajectory_of(get_db(), video_id)
     if t is None:

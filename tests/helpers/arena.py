@@ -53,7 +53,7 @@ def make_mp4(path: Path, seed: int, seconds: float = 1.5, fps: int = 10, size: i
 def serving_copy(src: Path, dst: Path) -> Path:
     """``src`` re-encoded into the serving format by the app's own normaliser (what the importer stores)."""
     from evalapp.media.normalise import normalise
-    from evalapp.media.videos import probe
+    from evalapp.media.probe import probe
 
     normalise(src, dst, probe(src))
     return dst
@@ -76,7 +76,7 @@ class Arena:
         from evalapp.store.models import Video
         from evalapp.store.catalog import get_or_create_agent
         from evalapp.media.video_format import SERVING
-        from evalapp.media.videos import probe
+        from evalapp.media.probe import probe
         i = start
         with self.db.write() as s:
             for agent in agents:

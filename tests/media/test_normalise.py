@@ -11,7 +11,8 @@ import pytest
 from evalapp.arena.imports import import_path
 from evalapp.media.normalise import MAX_SECONDS, MAX_SIDE, MIN_SIDE
 from evalapp.media.video_format import FormatWriter, SERVING
-from evalapp.media.videos import VideoError, store_video
+from evalapp.media.probe import VideoError
+from evalapp.media.videos import store_video
 from tests.helpers.mp4 import sei_units, skeleton, stream_facts
 from tests.helpers.videos import encode
 

@@ -5,7 +5,8 @@ import pytest
 from tests.helpers.videos import corrupt, decode, h264_with_metadata, opencv_mp4v, vp9_webm
 
 from evalapp.media.video_format import SERVING
-from evalapp.media.videos import VideoError, probe, sha256_file, store_video
+from evalapp.media.probe import VideoError, probe
+from evalapp.media.videos import sha256_file, store_video
 
 
 def test_opencv_mp4v_is_transcoded_to_h264(tmp_path):

@@ -60,7 +60,7 @@ def test_an_episode_played_to_the_step_limit_is_a_human_rollout_video_of_episode
     inst, c, admin, _ = play()
     from evalapp.rollout.runner import world_seed
     from evalapp.sim.env import make_env
-    from evalapp.store.video_actions import trajectory_of
+    from evalapp.arena.trajectories import trajectory_of
 
     r = start(c, admin, episode=1)
     assert r.status_code == 201, r.get_json()

@@ -54,7 +54,7 @@ def play_a_while(page, seconds: float) -> float:
 
 def test_chromium_plays_collect_wood_into_a_human_video(make_instance, tmp_path):
     from evalapp.sim.env import make_env
-    from evalapp.store.video_actions import trajectory_of
+    from evalapp.arena.trajectories import trajectory_of
 
     inst = make_instance(web=True, PLAY_SIZE="320x180")
     with playing(inst.app, tmp_path) as page:

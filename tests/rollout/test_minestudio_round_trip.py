@@ -12,7 +12,7 @@ from tests.helpers.rollout import SIZE, evalapp, rollout_rows
 
 from evalapp.media.writer import VideoWriter, parse_size, read_frames
 from evalapp.store.models import Video
-from evalapp.store.video_actions import trajectory_of
+from evalapp.arena.trajectories import trajectory_of
 
 STEPS = 40
 

@@ -209,7 +209,7 @@ def test_remote_agent_served_by_agent_serve_makes_videos_with_levels(inst, tmp_p
         assert v["level"] is not None and v["frames"] == STEPS
         assert_h264(folder / "videos" / v["path"], STEPS)
     # the same policy, the same seed, the same world: a PNG frame and a raw one are the same pixels
-    from evalapp.store.video_actions import trajectory_of
+    from evalapp.arena.trajectories import trajectory_of
 
     acts = [trajectory_of(db, v["id"]).actions for v in sorted(rows, key=lambda v: v["agent"])]
     assert len(acts[0]) == STEPS and acts[0] == acts[1]
@@ -340,7 +340,7 @@ def test_a_python_agent_from_a_researchers_own_folder_by_a_settings_file(inst, t
     r = evalapp(folder, "rollout", "--agents", "walker", "--tasks", "collect_dirt", "--episodes", "1", "--steps", "10",
                 "--size", SIZE, "--quiet")
     assert r.exit_code == 0, r.output
-    from evalapp.store.video_actions import trajectory_of
+    from evalapp.arena.trajectories import trajectory_of
 
     (row,) = rollout_rows(db)
     steps = trajectory_of(db, row["id"]).actions

@@ -120,7 +120,7 @@ def test_killed_run_resumes_to_exactly_the_expected_set(inst):
 def test_clean_stray_removes_a_moved_but_unregistered_file(inst):
     """A run killed between moving its file into the store and committing the row leaves a journal: the next
     start removes the file (and the journal); a file that is registered stays."""
-    from evalapp.media.writer import clean_stray
+    from evalapp.rollout.register import clean_stray
 
     folder, db = inst
     video_dir = folder / "videos"

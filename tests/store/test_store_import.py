@@ -5,7 +5,8 @@ import pytest
 from sqlalchemy import select
 from tests.helpers.videos import corrupt, decode, h264_with_metadata, opencv_mp4v
 
-from evalapp.arena.imports import ImportFileError, import_path, parse_episode
+from evalapp.formats.import_layout import ImportFileError, parse_episode
+from evalapp.arena.imports import import_path
 from evalapp.store.models import Agent, Video
 
 

@@ -8,10 +8,11 @@ from pathlib import Path
 import pytest
 from sqlalchemy import func, select
 
-from evalapp.arena.imports import ImportFileError, import_path
+from evalapp.formats.import_layout import ImportFileError
+from evalapp.arena.imports import import_path
 from evalapp.store.models import Video
 from evalapp.media.mp4_boxes import truncation
-from evalapp.media.videos import VideoError, probe
+from evalapp.media.probe import VideoError, probe
 from tests.helpers.videos import corrupt, h264_with_metadata
 
 TASK = "GROOT/collect_wood"

@@ -9,7 +9,7 @@ from sqlalchemy import select, update
 from evalapp.cli import main
 from evalapp.arena.imports import import_path
 from evalapp.store.models import Video
-from evalapp.store.reformat import reformat_videos, unformatted_count
+from evalapp.arena.reformat import reformat_videos, unformatted_count
 from evalapp.media.video_format import SERVING
 from tests.helpers.arena import make_mp4
 
