@@ -12,28 +12,11 @@ from __future__ import annotations
 import hashlib
 import json
 from pathlib import Path
-from typing import Optional, Protocol
+from typing import Any
 
 from . import info_codec
 from .minestudio import ACTION_FORMAT, EVALAPP, EXTRA_BUTTONS, FORMAT, OBSERVATION_FORMAT, SCHEMA_VERSION, native_action
 from .trajectory import Trajectory, TrajectoryError
-
-
-class ExportedVideo(Protocol):
-    """What an attempt says of its video (the store's ``ActedVideo`` row is one)."""
-
-    video_id: int
-    sha256: str
-    agent: str
-    agent_kind: str
-    task: str
-    task_title: str
-    seed: Optional[int]
-    episode: Optional[int]
-    level: Optional[int]
-    success: Optional[bool]
-    frames: int
-    duration_s: float
 
 
 def _write_json(path: Path, value: object) -> None:
@@ -51,10 +34,11 @@ def _copy_checked(src: Path, dst: Path, sha256: str) -> None:
         raise TrajectoryError(f"stored video {src}: its bytes no longer hash to {sha256} (the store file changed)")
 
 
-def write_attempt(run_dir: Path, run_id: str, attempt_id: str, case_id: int, v: ExportedVideo, t: Trajectory,
+def write_attempt(run_dir: Path, run_id: str, attempt_id: str, case_id: int, v: Any, t: Trajectory,
                   video_file: Path) -> Path:
     """Write video ``v`` with its actions ``t`` as attempt ``attempt_id`` of run ``run_id`` in the folder
-    ``run_dir``; returns the attempt folder."""
+    ``run_dir``; returns the attempt folder. ``v`` is the store's row of the video (``ActedVideo``: its id and
+    hash, agent, task, seed, episode, outcome, frames and duration), passed in: formats know no store."""
     attempt = run_dir / attempt_id
     attempt.mkdir(parents=True)
     rewards = dict(t.rewards or ())
