@@ -37,7 +37,7 @@ def main() -> None:
     from evalapp.play.registry import PlayRegistry
     from evalapp.play.session import PlaySettings
     from evalapp.agents.references import References
-    from evalapp.rollout.video import parse_size
+    from evalapp.media.writer import parse_size
     from evalapp.store.annotators import create_annotator
     from evalapp.store.setup import init_db
 

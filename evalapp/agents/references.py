@@ -22,7 +22,7 @@ import numpy as np
 
 from ..clock import utcnow
 from ..errors import InvalidInput
-from ..rollout.video import VideoWriter, read_frames
+from ..media.writer import VideoWriter, read_frames
 from ..suggest import did_you_mean
 from .seeds import BIAS_SEED, reference_seed, shared_start_reference_seed, task_reference_seed
 

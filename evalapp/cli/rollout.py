@@ -103,7 +103,7 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
     from ..rollout.execute import make_references, plan_rollout, run_plan
     from ..rollout.jobs import plan_length_warning
     from ..rollout.runner import resolve_tasks
-    from ..rollout.video import parse_size
+    from ..media.writer import parse_size
 
     db, video_dir, refs = _ctx_parts(ctx)
     try:

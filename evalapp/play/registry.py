@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Optional
 
 from ..errors import Conflict, Forbidden, Gone, InvalidInput, Unavailable
-from ..rollout.video import clean_stray
+from ..rollout.register import clean_stray
 from .session import MODES, PlaySession, PlaySettings, check_task
 
 if TYPE_CHECKING:

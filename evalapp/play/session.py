@@ -13,7 +13,7 @@ episode becomes one of:
 
 Nothing half-written is ever stored: an episode left without contact pauses (the world waits for its player), can
 be resumed, and is discarded (its temp file removed) when it stays abandoned; a server restart loses the episode
-(its temp file is named with the dead pid, which :func:`evalapp.rollout.video.clean_stray` removes) and the page says so.
+(its temp file is named with the dead pid, which :func:`evalapp.rollout.register.clean_stray` removes) and the page says so.
 """
 from __future__ import annotations
 
@@ -29,12 +29,13 @@ from typing import TYPE_CHECKING, Optional
 import numpy as np
 
 from ..errors import Conflict, EvalappError, Gone, InvalidInput, NotFound
-from ..store.trajectory import Trajectory, compact_action, sparse_rewards
+from ..formats.trajectory import Trajectory, compact_action, sparse_rewards
 from ..suggest import did_you_mean
 from ..agents.episodes import step_world
 from ..agents.registry import HUMAN
 from ..agents.seeds import world_seed
-from ..rollout.video import FPS, VideoWriter, new_tmp_path, register_video
+from ..media.writer import FPS, VideoWriter, new_tmp_path
+from ..rollout.register import register_video
 from .input import InputPost, LatestInput
 
 if TYPE_CHECKING:

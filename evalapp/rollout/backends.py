@@ -6,7 +6,7 @@ every unit of one agent's episodes (:func:`~evalapp.rollout.runner.film_unit`), 
 Process pool: workers are separate processes (``spawn``: a clean interpreter each, no forked numba/torch thread
 pools), each with ``cores // workers`` threads for the renderer and torch; every process opens its own database
 connection and registers the videos it made, so a run killed at any moment has registered only whole videos
-(:func:`~evalapp.rollout.video.clean_stray` tidies the rest at the next start).
+(:func:`~evalapp.rollout.register.clean_stray` tidies the rest at the next start).
 
 Ray: each unit is a Ray task. It films its episodes on whatever node Ray gives it, into a temporary folder there,
 and returns the finished videos' bytes with what their rows need; the driver (the ``evalapp rollout`` or
@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any, Callable, Optional, Protocol, Sequence
 from ..store.jobs import cancel_requested
 from ..agents.registry import AgentSpec
 from .runner import Cancelled, EpisodeSpec, Failed, Filmed, RolloutError, UnitOutcome, film_unit, register_filmed
-from .video import new_tmp_path
+from ..media.writer import new_tmp_path
 
 if TYPE_CHECKING:
     from ..store.db import Database

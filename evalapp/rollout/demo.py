@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional
 
 from ..agents.registry import PAPER_AGENTS
-from ..store.video_format import SERVING
+from ..media.video_format import SERVING
 
 if TYPE_CHECKING:
     from ..store.db import Database

@@ -7,7 +7,7 @@
 3. run (:func:`run_plan`): a backend (:mod:`evalapp.rollout.backends`: here, worker processes, or Ray) films the
    plan's units (one agent's batch of episodes each);
 4. register: each unit's videos stored as it ends, one transaction per video, so a run killed at any moment has
-   registered only whole videos; :func:`~evalapp.rollout.video.clean_stray` tidies the rest when the next run
+   registered only whole videos; :func:`~evalapp.rollout.register.clean_stray` tidies the rest when the next run
    starts.
 
 :func:`run_rollout` is the four in one call.
@@ -20,11 +20,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 from ..store.rollouts import rollout_plan_facts
-from ..store.video_format import SERVING
+from ..media.video_format import SERVING
 from ..agents.registry import KIND, AgentSpec, sees_reference
 from .backends import Filming, Unit, backend_for
 from .runner import EpisodeSpec, RolloutError, UnitOutcome, plan_episodes
-from .video import DEFAULT_SIZE, clean_stray
+from ..media.writer import DEFAULT_SIZE
+from .register import clean_stray
 
 if TYPE_CHECKING:
     from ..store.db import Database

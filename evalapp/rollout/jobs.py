@@ -23,11 +23,12 @@ from ..names import whole_number
 from ..store.db import Database
 from ..store.jobs import STALE_S, JobError, cancel_requested, claim_next, get_job, list_jobs, request_cancel
 from ..store.rollouts import video_lengths
-from ..store.video_format import SERVING
+from ..media.video_format import SERVING
 from ..agents.registry import AgentError, resolve_agents
 from .execute import RolloutPlan, make_references, plan_rollout, run_plan
 from .runner import RolloutError, resolve_tasks
-from .video import clean_stray, parse_size
+from ..media.writer import parse_size
+from .register import clean_stray
 
 __all__ = ["JobError", "validate_params", "create_job", "list_jobs", "get_job", "request_cancel", "cancel_requested",
            "claim_next", "run_job", "run_worker", "STALE_S"]

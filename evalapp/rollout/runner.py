@@ -20,13 +20,14 @@ from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 from ..agents.failures import AgentFailed
 from ..errors import InvalidInput
-from ..store.trajectory import Trajectory, compact_action, sparse_rewards
+from ..formats.trajectory import Trajectory, compact_action, sparse_rewards
 from ..suggest import did_you_mean
 from ..agents.registry import AgentSpec
 from ..agents.episodes import Step, run_episodes
 from ..agents.policies import make_policy
 from ..agents.seeds import world_seed
-from .video import DEFAULT_SIZE, VideoWriter, new_tmp_path, register_video
+from ..media.writer import DEFAULT_SIZE, VideoWriter, new_tmp_path
+from .register import register_video
 
 if TYPE_CHECKING:
     from ..store.db import Database

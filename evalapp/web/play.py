@@ -45,7 +45,7 @@ def registry() -> PlayRegistry:
     from ..config import references_dir
     from ..play.registry import PlayRegistry
     from ..play.session import PlaySettings
-    from ..rollout.video import parse_size
+    from ..media.writer import parse_size
 
     reg = current_app.extensions.get(EXTENSION)
     if reg is None:
@@ -71,7 +71,7 @@ def episode_steps(task: str, mode: str = "video") -> tuple[int, str]:
     ``PLAY_STEPS`` set in the configuration, or a reference video (GROOT's 128-frame goal is cut from it), takes
     the configured length."""
     from ..store.judging import usual_frames
-    from ..store.video_format import SERVING
+    from ..media.video_format import SERVING
 
     steps = registry().settings.steps
     if mode == "video" and not current_app.config.get("PLAY_STEPS"):
@@ -285,7 +285,7 @@ def resume(sid: str) -> ResponseReturnValue:
 @admin_required
 def actions(video_id: int) -> ResponseReturnValue:
     from ..errors import NotFound
-    from ..store.video_actions import trajectory_of
+    from ..arena.trajectories import trajectory_of
 
     t = trajectory_of(get_db(), video_id)
     if t is None:

@@ -1,12 +1,7 @@
-"""Writing rollout videos and putting them into the store without ever leaving half a file behind.
-
-Files: the serving format (:mod:`evalapp.store.video_format`: H.264 640x360, 20 fps, faststart MP4, the app's one
-set of x264 settings, no encoder tag, creation time or SEI). The world may be rendered at another size; its frames
-are scaled into the format, so every rollout video is served like every imported one. x264 runs with one thread
-and no lookahead: the same frames give the same bytes, which is what makes "same seed, same video" testable.
+"""Putting rollout videos into the store without ever leaving half a file behind.
 
 Atomicity, in order:
-1. frames are encoded into ``VIDEO_DIR/.tmp/rollout-<pid>-<id>.mp4``;
+1. frames are encoded into ``VIDEO_DIR/.tmp/rollout-<pid>-<id>.mp4`` (:func:`evalapp.media.writer.new_tmp_path`);
 2. a journal ``.tmp/rollout-<pid>-<id>.pending`` names the final place ``<sha[:2]>/<sha>.mp4``;
 3. ``os.replace`` moves the file there; 4. one write transaction inserts the video row; 5. the journal goes.
 A process killed anywhere leaves only files named with its pid. :func:`clean_stray` (run at the start of
@@ -17,48 +12,19 @@ from __future__ import annotations
 
 import os
 import re
-import secrets
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
-import av
-import numpy as np
-
+from ..formats.trajectory import Trajectory
+from ..media.probe import probe
+from ..media.video_format import SERVING
+from ..media.videos import sha256_file
+from ..media.writer import FPS
 from ..store.db import Database
 from ..store.rollouts import path_in_use, record_rollout_video
-from ..store.trajectory import Trajectory
-from ..store.video_format import SERVING, FormatWriter
-from ..store.videos import probe, sha256_file
 
-FPS = SERVING.fps
-DEFAULT_SIZE = SERVING.size  # the render size that needs no scaling
-VideoWriter = FormatWriter  # rollouts (serving size) and reference videos (their own size) share the one encoder
-TMP_PREFIX = "rollout-"
 _TMP_NAME = re.compile(r"^rollout-(\d+)-[0-9a-f]+\.(mp4|pending)$")
-
-
-def parse_size(text: str) -> tuple[int, int]:
-    """"640x360" -> (640, 360); even sizes only (yuv420p needs them); ASCII digits only (re.ASCII: ``\\d`` would
-    take "٣٢٠x١٨٠", which int() reads as 320x180)."""
-    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", str(text), re.ASCII)
-    if not m:
-        raise ValueError(f"size must look like 640x360, got {text!r}")
-    w, h = int(m.group(1)), int(m.group(2))
-    if not (16 <= w <= 3840 and 16 <= h <= 2160) or w % 2 or h % 2:
-        raise ValueError(f"size must be even, between 16x16 and 3840x2160, got {w}x{h}")
-    return w, h
-
-
-def tmp_dir(video_dir: str | Path) -> Path:
-    d = Path(video_dir) / ".tmp"
-    d.mkdir(parents=True, exist_ok=True)
-    return d
-
-
-def new_tmp_path(video_dir: str | Path) -> Path:
-    """A fresh temp name carrying this process's pid (so that :func:`clean_stray` knows whose it is)."""
-    return tmp_dir(video_dir) / f"{TMP_PREFIX}{os.getpid()}-{secrets.token_hex(6)}.mp4"
 
 
 def _alive(pid: int) -> bool:
@@ -144,16 +110,3 @@ def register_video(db: Database, video_dir: str | Path, tmp: Path, agent: str, a
         if old_rel != rel and not path_in_use(db, old_rel):
             (video_dir / old_rel).unlink(missing_ok=True)
     return Registered(row.video_id, rel, row.action)
-
-
-def read_frames(path: str | Path, limit: Optional[int] = None) -> np.ndarray:
-    """Decode a video into (T, H, W, 3) uint8 RGB (at most ``limit`` frames)."""
-    frames = []
-    with av.open(str(path)) as c:
-        for frame in c.decode(video=0):
-            frames.append(frame.to_ndarray(format="rgb24"))
-            if limit is not None and len(frames) >= limit:
-                break
-    if not frames:
-        raise ValueError(f"{path}: no decodable video frames")
-    return np.stack(frames)

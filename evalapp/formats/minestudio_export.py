@@ -2,7 +2,7 @@
 
 ``<run>/<attempt>/manifest.json`` + ``transitions.jsonl`` and ``<run>/videos/<attempt>.mp4`` (the stored bytes,
 copied), laid out and spelled as MineStudio's TrajectoryRecorder and VideoRecorder write them, so that
-:func:`evalapp.store.minestudio.read_attempt` reads back the same actions, task, policy, seed and outcome.
+:func:`evalapp.formats.minestudio.read_attempt` reads back the same actions, task, policy, seed and outcome.
 What MineStudio has and a rollout does not keep - the lossless observation files and the reset frame - is not
 invented: there is no ``reset.json`` and no ``next_observation``, which is why MineStudio's own reader, which
 needs them, does not load these attempts (docs/app-data.md says what is and is not kept).
@@ -12,11 +12,11 @@ from __future__ import annotations
 import hashlib
 import json
 from pathlib import Path
+from typing import Any
 
 from . import info_codec
 from .minestudio import ACTION_FORMAT, EVALAPP, EXTRA_BUTTONS, FORMAT, OBSERVATION_FORMAT, SCHEMA_VERSION, native_action
-from .trajectory import TrajectoryError
-from .video_actions import ActedVideo
+from .trajectory import Trajectory, TrajectoryError
 
 
 def _write_json(path: Path, value: object) -> None:
@@ -34,11 +34,11 @@ def _copy_checked(src: Path, dst: Path, sha256: str) -> None:
         raise TrajectoryError(f"stored video {src}: its bytes no longer hash to {sha256} (the store file changed)")
 
 
-def write_attempt(run_dir: Path, run_id: str, attempt_id: str, case_id: int, v: ActedVideo, video_file: Path) -> Path:
-    """Write video ``v`` (which has actions) as attempt ``attempt_id`` of run ``run_id`` in the folder ``run_dir``;
-    returns the attempt folder."""
-    t = v.trajectory
-    assert t is not None, "only videos with actions are exported"
+def write_attempt(run_dir: Path, run_id: str, attempt_id: str, case_id: int, v: Any, t: Trajectory,
+                  video_file: Path) -> Path:
+    """Write video ``v`` with its actions ``t`` as attempt ``attempt_id`` of run ``run_id`` in the folder
+    ``run_dir``; returns the attempt folder. ``v`` is the store's row of the video (``ActedVideo``: its id and
+    hash, agent, task, seed, episode, outcome, frames and duration), passed in: formats know no store."""
     attempt = run_dir / attempt_id
     attempt.mkdir(parents=True)
     rewards = dict(t.rewards or ())
