@@ -8,5 +8,7 @@ No SQL and no Flask here: these modules call ``evalapp.store`` functions, which 
 ``judgments``    what a valid judgment is, recording one (``/api/judgments``); ``videos``: blinded video tokens
 ``studies``      what a study may be: its fields checked against the agents, tasks and schedulers that exist
 ``leaderboards`` the ratings of the judgments; ``exports``: the de-blinded record
+``programmatic`` the leaderboard of rubric levels (each pair of videos judged by its levels) and its agreement
+               with the human judgments
 ``quality``      annotator quality and gold pairs; ``overview``: the admin home page's counts
 """

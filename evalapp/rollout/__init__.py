@@ -8,6 +8,5 @@ Public API::
     from evalapp.rollout.execute import run_rollout, RolloutSummary
     from evalapp.rollout.jobs import create_job, list_jobs, get_job, request_cancel, claim_next, run_job, run_worker
     from evalapp.rollout.references import References
-    from evalapp.rollout.programmatic import programmatic_report
     from evalapp.rollout.demo import ensure_demo
 """

@@ -319,7 +319,7 @@ def tournament(diag: dict[str, dict], s: Settings, anchor: str = ANCHOR) -> dict
     """Level pairs of the agents on the same (task, world): win rates and the leaderboard (Elo anchored at
     ``anchor`` = 1500). ``diag[agent][(task, k)]`` = the agent's level on ``task`` when asked to do it."""
     from ..sim.tasks import SPECS
-    from .programmatic import level_leaderboard, level_pairs
+    from ..arena.programmatic import level_leaderboard, level_pairs
 
     names = sorted(diag)
     rows = []  # shaped like store.rollouts.level_videos: (id, agent, task, world seed, level, task group)

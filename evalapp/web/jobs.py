@@ -67,7 +67,7 @@ def _lengths(db: Database, tasks: list[str]) -> dict:
 def _programmatic():
     """The programmatic leaderboard (levels the scorer gave every rollout video), remembered until the videos
     change: with 100,000 videos its bootstrap took seconds on every visit of the page."""
-    from ..rollout.programmatic import programmatic_report
+    from ..arena.programmatic import programmatic_report
     from ..store.judging import reader, video_stamp
 
     db, anchor = get_db(), current_app.config.get("ANCHOR")

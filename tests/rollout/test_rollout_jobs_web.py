@@ -153,7 +153,7 @@ def test_cancel_and_resume_after_a_dead_worker(app, admin):
 
 def test_programmatic_board_and_agreement_by_hand(app):
     """Three agents, levels by hand: A > B on both seeds, C ties B on one, loses on the other."""
-    from evalapp.rollout.programmatic import programmatic_report
+    from evalapp.arena.programmatic import programmatic_report
     from evalapp.store.annotators import create_annotator
     from evalapp.store.catalog import get_or_create_agent
     from evalapp.store.studies import ensure_default_study

@@ -34,7 +34,7 @@ def test_up_makes_real_demo_rollouts_where_scripted_beats_random_on_each_task(tm
         scripted = [levels[("scripted", task, s)] for s in seeds]  # a KeyError: not filmed in the same worlds
         rand = [levels[("random", task, s)] for s in seeds]
         assert sum(scripted) > sum(rand), (task, seeds, scripted, rand)
-    from evalapp.rollout.programmatic import programmatic_report
+    from evalapp.arena.programmatic import programmatic_report
 
     anchor = programmatic_report(db)["leaderboard"]["anchor"]  # the first leaderboard: the paper's anchor, no note
     assert anchor["agent"] == "VPT(bc)" and anchor["note"] is None

@@ -15,7 +15,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..arena.lengths import level_at
+from .lengths import level_at
 from ..ratings.agreement import cohens_kappa, krippendorff_alpha_pairs, raw_agreement
 from ..ratings.leaderboard import build_leaderboard
 from ..store.db import Database
