@@ -3,7 +3,8 @@
 No SQL and no Flask here: these modules call ``evalapp.store`` functions, which return typed rows, and
 ``evalapp.ratings``, which takes arrays.
 
-``schedulers``   pair schedulers and the one registry of them; ``adaptive`` (balanced / active over videos)
+``schedulers``   the one registry of pair schedulers; ``pairs`` (what a scheduler sees, the uniform rule),
+               ``adaptive`` (balanced / active over videos)
 ``serving``      which pair an annotator judges next (``/api/next``), ``candidates`` and ``cache`` behind it
 ``judgments``    what a valid judgment is, recording one (``/api/judgments``); ``videos``: blinded video tokens
 ``studies``      what a study may be: its fields checked against the agents, tasks and schedulers that exist

@@ -25,7 +25,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from ..ratings.scheduling import SchedulerState
-from .schedulers import HistoryScheduler, PairChoice, PairContext, uniform_scheduler
+from .pairs import HistoryScheduler, PairChoice, PairContext, uniform_scheduler
 
 __all__ = ["SchedulerMemory", "RatingsScheduler"]
 

@@ -1,23 +1,17 @@
-"""Pair schedulers and the one registry of them.
+"""What a pair scheduler sees and decides, and the paper's rule.
 
-A *scheduler* is a plain function ``(PairContext) -> PairChoice | None``. ``uniform`` is the paper's rule (a task,
-two different agents with videos for it, one random video of each); ``balanced`` and ``active`` adapt the
-agent-level rules of ``evalapp.ratings.scheduling`` to videos (:class:`evalapp.arena.adaptive.RatingsScheduler`).
-Studies name their scheduler; :func:`get_scheduler` finds it, and an unknown name is an error that says what
-exists (a study's scheduler is checked when the study is saved, so serving never meets one).
+A *scheduler* is a plain function ``(PairContext) -> PairChoice | None``. ``uniform_scheduler`` is the paper's
+rule (a task, two different agents with videos for it, one random video of each); the adaptive ones
+(:class:`evalapp.arena.adaptive.RatingsScheduler`) fall back to it. The registry of named schedulers a study may
+give is :mod:`evalapp.arena.schedulers`.
 """
 from __future__ import annotations
 
 import random
-import threading
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
 
-from ..errors import NotFound
-from ..suggest import did_you_mean
-
-__all__ = ["PairChoice", "PairContext", "Scheduler", "HistoryScheduler", "uniform_scheduler", "UnknownScheduler",
-           "SCHEDULERS", "register_scheduler", "get_scheduler", "scheduler_names"]
+__all__ = ["PairChoice", "PairContext", "Scheduler", "HistoryScheduler", "uniform_scheduler"]
 
 
 @dataclass(frozen=True)
@@ -173,46 +167,3 @@ def uniform_scheduler(ctx: PairContext) -> Optional[PairChoice]:
             pair = ctx.pick_videos(t, owner[va], owner[vb]) or (va, vb)  # same seed first within the agent pair
             return ctx.place(t, *pair)
     return None
-
-
-# --------------------------------------------------------------------------- the registry
-
-class UnknownScheduler(NotFound, ValueError):
-    """No scheduler has this name; the message lists those that do."""
-
-
-SCHEDULERS: dict[str, Scheduler] = {"uniform": uniform_scheduler}
-_lock = threading.Lock()
-
-
-def register_scheduler(name: str, scheduler: Scheduler) -> None:
-    """Make ``scheduler`` available to studies whose ``scheduler`` is ``name``."""
-    with _lock:
-        SCHEDULERS[name] = scheduler
-
-
-def _adaptive_names() -> list[str]:
-    from ..ratings.scheduling import SCHEDULERS as RATING_SCHEDULERS
-
-    return list(RATING_SCHEDULERS)
-
-
-def scheduler_names() -> list[str]:
-    """Every name a study may give: ``uniform``, registered ones, and ``evalapp.ratings.scheduling``'s."""
-    return sorted(set(SCHEDULERS) | set(_adaptive_names()))
-
-
-def get_scheduler(name: Optional[str]) -> Scheduler:
-    """The scheduler called ``name`` (None: ``uniform``); :class:`UnknownScheduler` for a name none has."""
-    name = name or "uniform"
-    found = SCHEDULERS.get(name)
-    if found is not None:
-        return found
-    if name not in _adaptive_names():
-        known = scheduler_names()
-        raise UnknownScheduler(f"{name!r} is not a scheduler (one of {', '.join(known)}){did_you_mean(name, known)}")
-    from ..ratings.scheduling import get_scheduler as rating_rule
-    from .adaptive import RatingsScheduler
-
-    with _lock:
-        return SCHEDULERS.setdefault(name, RatingsScheduler(name, rating_rule(name)))

@@ -36,7 +36,8 @@ from ..store.studies import StudyRow
 from .cache import LeftCounts, SeenPairs, ServingCache, serving_cache
 from .candidates import Candidates, candidates, serving_report
 from .lengths import served_frames
-from .schedulers import HistoryScheduler, PairChoice, PairContext, Scheduler, get_scheduler
+from .pairs import HistoryScheduler, PairChoice, PairContext, Scheduler
+from .schedulers import get_scheduler
 
 __all__ = ["ServedPair", "NoStudy", "next_assignment", "warm_up", "count_judgments", "judging_status",
            "why_nothing"]

@@ -7,4 +7,4 @@ __all__ = ["ELO_ORDERS", "TIES_MODELS", "SCHEDULER_NAMES"]
 
 ELO_ORDERS = 100  # random orders for the Elo over orders (at least 100: the median and 95% range need them)
 TIES_MODELS = ("half", "davidson")  # how the BT column counts a tie (bradley_terry.bt_with_intervals)
-SCHEDULER_NAMES = ("active", "balanced", "uniform")  # the keys of scheduling.SCHEDULERS, sorted
+SCHEDULER_NAMES = ("active", "balanced", "uniform")  # the keys of scheduling.RULES, sorted

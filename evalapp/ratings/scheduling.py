@@ -33,7 +33,7 @@ from .bradley_terry import ALPHA
 from .elo import elo_win_probability, elo_win_probability_nb
 from .live import LiveRatings
 
-__all__ = ["SchedulerState", "uniform", "balanced", "active", "choose_pairs", "SCHEDULERS", "get_scheduler"]
+__all__ = ["SchedulerState", "uniform", "balanced", "active", "choose_pairs", "RULES", "get_rule"]
 
 
 class SchedulerState:
@@ -293,19 +293,21 @@ def active(state: SchedulerState, n: int, rng: np.random.Generator, floor: float
     return [_commit(state, int(e), pair_task, pair_left, rng) for e in picks]
 
 
-SCHEDULERS = {"uniform": uniform, "balanced": balanced, "active": active}
+# The rules by name, for the simulator; the arena's registry of the schedulers a study may name
+# (evalapp.arena.schedulers) serves the same names over videos.
+RULES = {"uniform": uniform, "balanced": balanced, "active": active}
 
 
-def get_scheduler(name: str) -> Callable[..., list[tuple[int, int, int]]]:
-    """The scheduler function by name, with a "did you mean" on a typo."""
+def get_rule(name: str) -> Callable[..., list[tuple[int, int, int]]]:
+    """The rule function by name, with a "did you mean" on a typo."""
     try:
-        return SCHEDULERS[name]
+        return RULES[name]
     except KeyError:
-        raise ValueError(f"unknown scheduler {name!r} (choose {', '.join(SCHEDULERS)}){did_you_mean(name, SCHEDULERS)}"
+        raise ValueError(f"unknown scheduler {name!r} (choose {', '.join(RULES)}){did_you_mean(name, RULES)}"
                          ) from None
 
 
 def choose_pairs(state: SchedulerState, n: int, rng: np.random.Generator,
                  scheduler: str = "active") -> list[tuple[int, int, int]]:
     """The next ``n`` assignments as [(task, left_agent, right_agent)] from the named scheduler."""
-    return get_scheduler(scheduler)(state, n, rng)
+    return get_rule(scheduler)(state, n, rng)

@@ -28,7 +28,7 @@ from scipy.stats import kendalltau
 from .bradley_terry import bt_with_intervals
 from .elo import anchor_shift, elo_win_probability
 from .minimums import PROVISIONAL_JUDGMENTS, PROVISIONAL_WIDTH, provisional
-from .scheduling import SchedulerState, get_scheduler
+from .scheduling import SchedulerState, get_rule
 
 __all__ = ["SimConfig", "StudyResult", "simulate_study", "simulate_studies", "compare_schedulers", "strengths_between",
            "reach_and_hold", "run_studies", "needed_ratios", "sim_anchor", "stability"]
@@ -105,7 +105,7 @@ def simulate_study(cfg: SimConfig, rng: np.random.Generator) -> StudyResult:
     T = int(cfg.n_tasks)
     state = SchedulerState(np.ones((T, K), dtype=bool), np.arange(T) % max(1, int(cfg.n_groups)),
                            refit_every=cfg.batch)
-    sched = get_scheduler(cfg.scheduler)
+    sched = get_rule(cfg.scheduler)
     iu, ju = np.triu_indices(K, 1)
     truth_sign = np.sign(s[iu] - s[ju])
     n_batches = -(-int(cfg.judgments) // int(cfg.batch))

@@ -47,7 +47,7 @@ def test_lazy_command_lines_are_the_commands_own():
 
 def test_the_choices_shown_without_numpy_are_the_registries():
     from evalapp.ratings.defaults import SCHEDULER_NAMES, TIES_MODELS
-    from evalapp.ratings.scheduling import SCHEDULERS
+    from evalapp.arena.schedulers import SCHEDULERS
 
     assert SCHEDULER_NAMES == tuple(sorted(SCHEDULERS))
     assert TIES_MODELS == ("half", "davidson")

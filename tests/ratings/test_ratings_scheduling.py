@@ -5,7 +5,7 @@ import pytest
 from evalapp.ratings.bradley_terry import aggregate_pairs, fit_bt
 from evalapp.ratings.elo import online_elo
 from evalapp.ratings.live import LiveRatings
-from evalapp.ratings.scheduling import SchedulerState, choose_pairs, get_scheduler
+from evalapp.ratings.scheduling import SchedulerState, choose_pairs, get_rule as get_scheduler
 from evalapp.ratings.trueskill_rating import trueskill_ratings
 
 TRUTH = np.linspace(1800, 1420, 7)

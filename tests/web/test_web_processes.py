@@ -49,7 +49,8 @@ def _replayed_fill(db, study_id: int, last_id: int) -> tuple[int, list]:
     ``last_id``."""
     from evalapp.arena.cache import ServingCache
     from evalapp.arena.candidates import candidates
-    from evalapp.arena.schedulers import PairContext, get_scheduler
+    from evalapp.arena.pairs import PairContext
+    from evalapp.arena.schedulers import get_scheduler
     from evalapp.store import judging as sql
     from evalapp.store.studies import study_by_name
 

@@ -5,19 +5,19 @@ import random
 
 import pytest
 
-from evalapp.arena import adaptive, schedulers
+from evalapp.arena import adaptive, pairs, schedulers
 from tests.helpers.arena import bearer
 
 
 def ctx(videos, seen=(), seed=0):
-    return schedulers.PairContext(1, 1, videos, {frozenset(p) for p in seen}, random.Random(seed))
+    return pairs.PairContext(1, 1, videos, {frozenset(p) for p in seen}, random.Random(seed))
 
 
 def test_uniform_picks_two_agents_of_one_task_and_randomises_sides():
     videos = {"t1": {1: (10, 11), 2: (20,)}, "t2": {1: (12,), 3: (30,)}}
     lefts, tasks = set(), set()
     for seed in range(40):
-        ch = schedulers.uniform_scheduler(ctx(videos, seed=seed))
+        ch = pairs.uniform_scheduler(ctx(videos, seed=seed))
         by_task = videos[ch.task_id]
         owner = {v: a for a, vs in by_task.items() for v in vs}
         assert owner[ch.left_video_id] != owner[ch.right_video_id]
@@ -30,10 +30,10 @@ def test_uniform_finds_the_last_unseen_pair_and_then_none():
     videos = {f"t{i}": {1: (i * 10,), 2: (i * 10 + 1,)} for i in range(30)}
     all_pairs = [(i * 10, i * 10 + 1) for i in range(30)]
     last = ctx(videos, seen=all_pairs[:-1], seed=3)
-    ch = schedulers.uniform_scheduler(last)
+    ch = pairs.uniform_scheduler(last)
     assert {ch.left_video_id, ch.right_video_id} == set(all_pairs[-1])
-    assert schedulers.uniform_scheduler(ctx(videos, seen=all_pairs)) is None
-    assert schedulers.uniform_scheduler(ctx({})) is None
+    assert pairs.uniform_scheduler(ctx(videos, seen=all_pairs)) is None
+    assert pairs.uniform_scheduler(ctx({})) is None
 
 
 def test_a_study_uses_its_registered_scheduler(arena):
@@ -43,7 +43,7 @@ def test_a_study_uses_its_registered_scheduler(arena):
         calls.append(sorted(c.videos))
         t = sorted(c.videos)[0]
         agents = sorted(c.videos[t])
-        return schedulers.PairChoice(t, c.videos[t][agents[0]][0], c.videos[t][agents[1]][0])
+        return pairs.PairChoice(t, c.videos[t][agents[0]][0], c.videos[t][agents[1]][0])
 
     schedulers.register_scheduler("test-first", first_task_only)
     try:
