@@ -27,7 +27,8 @@ from ..store.db import Database
 from ..store.judging import reader
 from ..store.studies import StudyRow
 from .crowd_settings import PROLIFIC_PARAMS
-from .serving import NoStudy, StudyClosed, find_study
+from .serving import find_study
+from .studies import NoStudy, StudyClosed
 
 __all__ = ["StudyRow", "ParticipantRow", "StudyFull", "TooManyNew", "ID_PATTERN", "CrowdError", "Gate", "params_of", "public_link",
            "link_ids", "peek_participant", "open_participant", "gate",
@@ -77,7 +78,7 @@ def public_link(db: Database, name: str, base: str) -> str:
     st = study_rows.find_study(db, name)
     if st is None:
         from .studies import get_study
-        get_study(db, name)  # NoSuchStudy, with a suggestion
+        get_study(db, name)  # NoStudy, with a suggestion
     if not st.public:
         raise CrowdError(f"the study {name!r} is not public: `evalapp study set {name} --public --quota N` first")
     query = urlencode({p: f"{{{{%{p}%}}}}" for p in params_of(st) if p}, safe="{}%")

@@ -15,7 +15,7 @@ from ..clock import as_utc, utcnow
 from ..store import judging as sql
 from ..store.db import Database
 from . import votes
-from .serving import StudyClosed
+from .studies import StudyClosed
 
 __all__ = ["OUTCOMES", "MAX_WATCHED_MS", "JudgingError", "NoAssignment", "NotYours", "Expired", "InvalidJudgment",
            "TooLateToUndo", "UNDO_S", "judgment_view", "submit_judgment", "undo_judgment"]

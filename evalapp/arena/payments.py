@@ -59,7 +59,7 @@ def _watch_rule(db: Database, st: study_rows.StudyRow, annotator_id: int) -> str
 def payment_records(db: Database, study: str) -> list[dict[str, Any]]:
     """The study's annotators (participants first seen first, then others who judged it), as JSON-ready dicts in
     :data:`PAYMENT_COLUMNS` order."""
-    st_dict = get_study(db, study)  # NoSuchStudy with a suggestion
+    st_dict = get_study(db, study)  # NoStudy with a suggestion
     st = study_rows.find_study(db, study)
     quality = {q["name"]: q for q in annotator_quality(db, study)["annotators"]}
     spent: dict[str, float] = {}

@@ -55,7 +55,7 @@ def add_gold_pair(db: Database, video_a_id: int, video_b_id: int, expected: str)
 def set_quality_fractions(db: Database, study: str, repeat_fraction: float | str | None = None,
                           gold_fraction: float | str | None = None) -> dict:
     """Set a study's share of repeated pairs and of gold pairs (each in [0, 1], together at most 1); the checks
-    are ``evalapp.arena.studies``' (NoSuchStudy for an unknown study, a StudyError naming the field)."""
+    are ``evalapp.arena.studies``' (NoStudy for an unknown study, a StudyError naming the field)."""
     fields = {k: v for k, v in (("repeat_fraction", repeat_fraction), ("gold_fraction", gold_fraction))
               if v is not None}
     d = update_study(db, study, **fields)

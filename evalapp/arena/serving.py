@@ -28,7 +28,6 @@ from datetime import datetime, timedelta
 from typing import Any, Optional
 
 from ..clock import as_utc, utcnow
-from ..errors import NotFound
 from ..store import judging as sql
 from ..store import studies as study_rows
 from ..store.db import Database
@@ -38,21 +37,12 @@ from .candidates import Candidates, candidates, serving_report
 from .lengths import served_frames
 from .pairs import HistoryScheduler, PairChoice, PairContext, Scheduler
 from .schedulers import get_scheduler
+from .studies import NoStudy, StudyClosed
 
-__all__ = ["ServedPair", "NoStudy", "next_assignment", "warm_up", "count_judgments", "judging_status",
+__all__ = ["ServedPair", "next_assignment", "warm_up", "count_judgments", "judging_status",
            "why_nothing"]
 
 count_judgments = sql.count_judgments
-
-
-class NoStudy(NotFound, LookupError):
-    """No study of that name, a closed one, or none open at all."""
-
-
-class StudyClosed(NoStudy):
-    """The study was closed (or a crowd study made private): nothing more is served or accepted in it (410)."""
-
-    status = 410
 
 
 @dataclass(frozen=True)

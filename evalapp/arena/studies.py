@@ -22,7 +22,7 @@ from .candidates import serving_report
 from .lengths import DEFAULT_RULE, LengthRuleError, describe_rules, parse_length_rules
 from .schedulers import scheduler_names
 
-__all__ = ["FIELDS", "StudyError", "StudyExists", "NoSuchStudy", "study_dict", "create_study", "update_study",
+__all__ = ["FIELDS", "StudyError", "StudyExists", "NoStudy", "StudyClosed", "study_dict", "create_study", "update_study",
            "get_study", "list_studies", "serving_status"]
 
 # the fields a study may be created or updated with (anything else is a programming error)
@@ -40,8 +40,14 @@ class StudyExists(StudyError, errors.Conflict):
     status = 409
 
 
-class NoSuchStudy(errors.NotFound, LookupError):
-    """No study has this name."""
+class NoStudy(errors.NotFound):
+    """No study of that name, or none open at all (404)."""
+
+
+class StudyClosed(NoStudy):
+    """The study was closed (or a crowd study made private): nothing more is served or accepted in it (410)."""
+
+    status = 410
 
 
 def _hint(word: str, options: Any) -> str:
@@ -183,12 +189,12 @@ def create_study(db: Database, name: str, **fields: Any) -> dict[str, Any]:
 def _find(db: Database, name: str) -> StudyRow:
     st = rows.find_study(db, name)
     if st is None:
-        raise NoSuchStudy(f"there is no study called {name!r}.{_hint(name, rows.study_names(db))}")
+        raise NoStudy(f"there is no study called {name!r}.{_hint(name, rows.study_names(db))}")
     return st
 
 
 def update_study(db: Database, name: str, **fields: Any) -> dict[str, Any]:
-    """Change the given fields of study ``name`` (:class:`NoSuchStudy` if there is none); its dict afterwards.
+    """Change the given fields of study ``name`` (:class:`NoStudy` if there is none); its dict afterwards.
 
     Judgments already made stay in the study. New pairs follow the new agents, tasks and scheduler
     from the next request on (the pair caches are keyed by the study's agents and tasks)."""

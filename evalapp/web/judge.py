@@ -17,7 +17,7 @@ from typing import Any
 from flask import Blueprint, abort, current_app, jsonify, redirect, render_template, request, send_file, url_for
 from flask.typing import ResponseReturnValue
 
-from ..arena import crowd, judgments, serving, videos
+from ..arena import crowd, judgments, serving, studies, videos
 from ..errors import InvalidInput
 from ..names import whole_number
 from .auth import current_user, login_required
@@ -61,7 +61,7 @@ def page() -> ResponseReturnValue:
     else:
         try:
             done = serving.judging_status(get_db(), current_user().id, g.study)["done"]
-        except serving.NoStudy:  # the page says so once it asks for a pair
+        except studies.NoStudy:  # the page says so once it asks for a pair
             done = serving.count_judgments(get_db(), current_user().id)
     return render_template("judge.html", done=done, quota=(g.progress or {}).get("quota"),
                            study=study or (g.study if g.progress else None))
