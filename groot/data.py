@@ -31,9 +31,10 @@ import cv2
 import numpy as np
 
 from . import actions as A
+from .errors import GrootError
 
 
-class EpisodeFormatError(ValueError):
+class EpisodeFormatError(GrootError):
     """An episode folder that does not follow the documented format (the message names the file)."""
 
 

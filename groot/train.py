@@ -27,6 +27,7 @@ import numpy as np
 import torch
 
 from . import actions as A
+from .errors import GrootError
 from .config import GrootConfig, get_preset
 from .model import Groot, bc_term, gaussian_kl, sample_goal
 
@@ -37,7 +38,7 @@ CHECKPOINT_FORMAT = "groot-checkpoint"
 CHECKPOINT_VERSION = 1
 
 
-class CheckpointError(ValueError):
+class CheckpointError(GrootError):
     """A file that is not a usable GROOT checkpoint (the message names the file and the problem)."""
 
 

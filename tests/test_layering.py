@@ -6,6 +6,7 @@ through arena and store functions.
 Imports are read with ``ast`` (relative ones resolved against the module's package), anywhere in a module - inside
 functions too, which is where a lazy import would hide."""
 import ast
+import builtins
 from pathlib import Path
 
 import pytest
@@ -69,3 +70,44 @@ def test_the_import_reader_sees_relative_and_lazy_imports():
 def test_layering(rule, folders, banned, allowed):
     bad = _violations(folders, banned, allowed)
     assert not bad, f"{rule}:\n" + "\n".join(bad)
+
+
+# --------------------------------------------------------------------------- errors: the project's base only
+
+BUILTIN_ERRORS = {name for name, obj in vars(builtins).items()
+                  if isinstance(obj, type) and issubclass(obj, BaseException)} - {"Exception", "BaseException"}
+PROJECT_BASES = {"EvalappError", "GrootError"}  # evalapp/errors.py, groot/errors.py
+
+
+def _class_bases():
+    """{class name: (set of its bases' names, "path:line")} of every class in evalapp/ and groot/ (a base written
+    ``errors.InvalidInput`` counts as ``InvalidInput``)."""
+    out = {}
+    for folder in ("evalapp", "groot"):
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+                if isinstance(node, ast.ClassDef):
+                    names = {b.attr if isinstance(b, ast.Attribute) else getattr(b, "id", "") for b in node.bases}
+                    known, _ = out.get(node.name, (set(), ""))
+                    out[node.name] = (known | names, f"{path.relative_to(ROOT).as_posix()}:{node.lineno}")
+    return out
+
+
+def _ancestors(name, bases, seen=None):
+    seen = set() if seen is None else seen
+    for base in bases.get(name, (set(), ""))[0]:
+        if base not in seen:
+            seen.add(base)
+            _ancestors(base, bases, seen)
+    return seen
+
+
+def test_errors_derive_from_the_project_base_only():
+    """No class is both a project error (EvalappError, GrootError) and a builtin exception (ValueError, KeyError...):
+    a caller catches the project's kind, never a builtin one by accident."""
+    bases = _class_bases()
+    assert {"InvalidInput", "NoStudy", "CheckpointError"} <= {n for n in bases if _ancestors(n, bases) & PROJECT_BASES}
+    bad = [f"{where} class {name} derives from {', '.join(sorted(_ancestors(name, bases) & BUILTIN_ERRORS))}"
+           for name, (_, where) in sorted(bases.items())
+           if _ancestors(name, bases) & PROJECT_BASES and _ancestors(name, bases) & BUILTIN_ERRORS]
+    assert not bad, "\n".join(bad)

@@ -34,7 +34,7 @@ MAX_INSTRUCTIONS = 20_000
 MAX_CRITERIA = 10
 
 
-class CrowdSettingError(errors.InvalidInput, ValueError):
+class CrowdSettingError(errors.InvalidInput):
     """A crowd setting that cannot be stored; the message names the field and what it accepts."""
 
 

@@ -22,7 +22,7 @@ EXPORT_COLUMNS = ["judgment_id", "assignment_id", "study", "task", "task_group",
 EXPORT_FORMATS = ("csv", "jsonl")
 
 
-class ExportError(errors.NotFound, ValueError):
+class ExportError(errors.NotFound):
     """An export format there is none of."""
 
 

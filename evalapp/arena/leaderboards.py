@@ -25,7 +25,7 @@ __all__ = ["LeaderboardError", "JudgmentArrays", "judgment_rows", "to_arrays", "
            "empty_leaderboard", "elo_over_time", "style_covariates_of", "seed_difficulty"]
 
 
-class LeaderboardError(errors.NotFound, ValueError):
+class LeaderboardError(errors.NotFound):
     """A filter that matches nothing known (unknown study or group); the message says what exists."""
 
 

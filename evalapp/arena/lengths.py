@@ -32,7 +32,7 @@ RULES = ("pad", "trim", "equal")
 DEFAULT_RULE = "pad"
 
 
-class LengthRuleError(errors.InvalidInput, ValueError):
+class LengthRuleError(errors.InvalidInput):
     """A length rule that is not pad, trim or equal, or names a task the instance does not have."""
 
 

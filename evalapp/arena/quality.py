@@ -24,7 +24,7 @@ GOLD_EXPECTED = ("a", "b", "tie")
 PAIR_LABELS = {"second better": 0, "tie": 1, "first better": 2}
 
 
-class GoldPairError(errors.InvalidInput, ValueError):
+class GoldPairError(errors.InvalidInput):
     """A gold pair the admin asked for that cannot be stored (unknown video, different tasks, duplicate...)."""
 
 

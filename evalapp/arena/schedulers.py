@@ -20,7 +20,7 @@ from .pairs import Scheduler, uniform_scheduler
 __all__ = ["UnknownScheduler", "RatingRule", "SCHEDULERS", "register_scheduler", "get_scheduler", "scheduler_names"]
 
 
-class UnknownScheduler(NotFound, ValueError):
+class UnknownScheduler(NotFound):
     """No scheduler has this name; the message lists those that do."""
 
 

@@ -32,7 +32,7 @@ DEFAULTS = {"agents": None, "tasks": None, "allow_ties": False, "ask_levels": Fa
             "repeat_fraction": 0.0, "gold_fraction": 0.0, "active": True, "length_rules": None, **CROWD_DEFAULTS}
 
 
-class StudyError(errors.InvalidInput, ValueError):
+class StudyError(errors.InvalidInput):
     """A study field that cannot be stored (the message names the field and says what is accepted)."""
 
 

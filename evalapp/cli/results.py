@@ -7,7 +7,6 @@ from typing import Optional
 
 import click
 
-from ..errors import EvalappError
 from ..names import WholeNumber
 from .instance import _cfg, _db, echo_or_write
 
@@ -52,8 +51,6 @@ def leaderboard_cmd(ctx: click.Context, study: Optional[str], group: Optional[st
                             bootstrap=bootstrap, include_excluded=include_excluded,
                             anchor_value=cfg.get("ANCHOR_RATING", 1500.0), elo_k=cfg.get("ELO_K", 8.0),
                             elo_orders=elo_orders, ties=ties, style_control=style_control)
-    except EvalappError:  # an unknown study or group: the group's one handler says so
-        raise
     except ValueError as e:  # the rating code refusing its input: say so in one line
         raise click.ClickException(f"cannot compute the leaderboard: {e}") from None
     if fmt == "json":
@@ -120,8 +117,6 @@ def plot_cmd(ctx: click.Context, out: Path, study: Optional[str], group: Optiona
 
     try:
         paths = write_plots(_db(ctx), out, study=study, group=group, anchor=_cfg(ctx).get("ANCHOR", "VPT(bc)"))
-    except EvalappError:  # an unknown study or group: the group's one handler says so
-        raise
     except OSError as e:
         raise click.ClickException(f"cannot write plots to {out}: {e.strerror or e}") from None
     except ValueError as e:

@@ -194,7 +194,7 @@ def sees_reference(spec: "AgentSpec") -> bool:
     return KIND[spec.kind].sees_reference(spec.settings)
 
 
-class AgentError(InvalidInput, ValueError):
+class AgentError(InvalidInput):
     """A bad agent definition or name; the message says what and where."""
 
 
@@ -268,8 +268,6 @@ def load_agent_file(path: str | Path) -> list[AgentSpec]:
         else:
             raise AgentError(f"{path}: an agent settings file must end in .toml or .json")
     except (ValueError, UnicodeDecodeError) as e:
-        if isinstance(e, AgentError):
-            raise
         raise AgentError(f"{path}: not valid {path.suffix[1:].upper()}: {e}") from None
     if isinstance(data, dict) and "agents" in data:
         entries = data["agents"]

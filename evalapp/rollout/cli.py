@@ -16,6 +16,8 @@ from typing import Any, Mapping, Optional
 import click
 
 from ..agents.failures import AgentFailed
+from groot.errors import GrootError
+
 from ..errors import EvalappError
 from ..names import DecimalNumber, WholeNumber
 from .agents import KIND, RUNNABLE, AgentError
@@ -141,8 +143,6 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
         tasks = resolve_tasks(tasks_text)
         wh = parse_size(size)
     except ValueError as e:  # parse_size's; the agent and task errors are EvalappErrors the group reports
-        if isinstance(e, EvalappError):
-            raise
         raise click.ClickException(f"--size: {e}") from None
     click.echo(f"rollout: {len(specs)} agents x {len(tasks)} tasks x {episodes} episodes of {steps} steps "
                f"rendered at {wh[0]}x{wh[1]}, {workers} worker{'s' if workers > 1 else ''}", err=True)
@@ -155,7 +155,7 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
     try:
         summary = run_rollout(db, video_dir, refs, specs, tasks, episodes, steps, seed, workers=workers, size=wh,
                               force=force, progress=bar, backend=_backend(backend), address=address)
-    except ValueError as e:  # e.g. a reference video that cannot be made
+    except (EvalappError, GrootError, ValueError) as e:  # e.g. a reference video that cannot be made
         raise click.ClickException(str(e)) from None
     finally:
         bar.close()

@@ -18,7 +18,7 @@ from ..sim.actions import BUTTONS, CAMERA_LIMIT, validate
 MAX_BATCH_KEYS = 64
 
 
-class BadInput(InvalidInput, ValueError):
+class BadInput(InvalidInput):
     """A malformed input post; the message says what is wrong. Nothing of it is applied."""
 
 

@@ -123,6 +123,7 @@ class GrootPolicy(Policy):
 
     def __init__(self, spec: AgentSpec, references: Optional[References] = None):
         from groot.agent import GrootAgent
+        from groot.errors import GrootError
 
         import torch
 
@@ -143,7 +144,7 @@ class GrootPolicy(Policy):
                 from .agents import AgentError
 
                 raise AgentError(f"agent {spec.name!r}: checkpoint {s['checkpoint']} not found") from None
-            except (ValueError, RuntimeError, KeyError, OSError) as e:
+            except (GrootError, ValueError, RuntimeError, KeyError, OSError) as e:
                 from .agents import AgentError
 
                 raise AgentError(f"agent {spec.name!r}: cannot load checkpoint {s['checkpoint']}: {e}") from None

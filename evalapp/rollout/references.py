@@ -37,7 +37,7 @@ BIAS = "bias"
 SEARCH_STEPS = 600  # the expert may take this long to show the task
 
 
-class ReferenceVideoError(InvalidInput, ValueError):
+class ReferenceVideoError(InvalidInput):
     """A reference video that cannot be made or imported; the message says why and what to do."""
 
 

@@ -30,7 +30,7 @@ if TYPE_CHECKING:
     from .references import References
 
 
-class RolloutError(InvalidInput, ValueError):
+class RolloutError(InvalidInput):
     """A rollout that cannot start (bad tasks, agents, sizes); the message says what to fix."""
 
 

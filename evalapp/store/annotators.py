@@ -34,19 +34,19 @@ __all__ = ["AnnotatorExists", "InvalidAnnotator", "NoSuchAnnotator", "AccessEnde
            "set_excluded", "video_tasks", "gold_pair_id", "insert_gold_pair", "list_gold_pairs"]
 
 
-class AnnotatorExists(Conflict, ValueError):
+class AnnotatorExists(Conflict):
     """An annotator with this name is already registered."""
 
 
-class InvalidAnnotator(InvalidInput, ValueError):
+class InvalidAnnotator(InvalidInput):
     """A name an annotator cannot have."""
 
 
-class NoSuchAnnotator(NotFound, LookupError):
+class NoSuchAnnotator(NotFound):
     """No annotator has this name or id (or, where an admin is asked for, it is not one)."""
 
 
-class AccessEnded(Conflict, ValueError):
+class AccessEnded(Conflict):
     """The annotator is disabled (``enable`` gives a new link) or removed (for good), so this cannot be done."""
 
 

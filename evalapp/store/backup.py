@@ -24,7 +24,7 @@ from sqlalchemy.exc import ArgumentError
 from ..errors import InvalidInput
 
 
-class BackupError(InvalidInput, ValueError):
+class BackupError(InvalidInput):
     """A backup that cannot be made; the message names the database or the file and the problem."""
 
 

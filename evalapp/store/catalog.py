@@ -31,7 +31,7 @@ def _agent_named(s: Session, name: str) -> Optional[Agent]:
     return agent
 
 
-class AgentConflict(Conflict, ValueError):
+class AgentConflict(Conflict):
     """An agent of that name exists with another kind or other settings."""
 
 

@@ -45,7 +45,7 @@ EPISODE = re.compile(r"(?:^|[_\-])episode[_\-]?(\d+)$", re.IGNORECASE)
 MAX_AGENT_NAME = 120
 
 
-class ImportFileError(InvalidInput, ValueError):
+class ImportFileError(InvalidInput):
     """The import as a whole cannot start (bad path, missing --agent/--task, unknown task for one file)."""
 
 

@@ -20,7 +20,7 @@ from .models import Job
 STALE_S = 30.0  # a running job whose heartbeat is older than this belonged to a worker that died
 
 
-class JobError(InvalidInput, ValueError):
+class JobError(InvalidInput):
     """Bad job parameters or an unknown job; the message is meant for the admin."""
 
 

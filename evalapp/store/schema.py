@@ -30,7 +30,7 @@ def alembic_config(db: Database) -> Config:
     return cfg
 
 
-class SchemaError(Unavailable, RuntimeError):
+class SchemaError(Unavailable):
     """A database whose tables were not made by these migrations and differ from the models."""
 
 

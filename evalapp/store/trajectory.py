@@ -22,7 +22,7 @@ from ..sim.actions import validate
 SOURCES = ("rollout", "play", "minestudio-v1", "minestudio-v2")  # play: a person on /play
 
 
-class TrajectoryError(InvalidInput, ValueError):
+class TrajectoryError(InvalidInput):
     """A trajectory file that cannot be read as it claims; the message names the file and the problem."""
 
 

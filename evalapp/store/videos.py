@@ -31,7 +31,7 @@ VIDEO_EXTENSIONS = {".mp4", ".webm", ".mov", ".mkv", ".avi", ".m4v"}
 DEFAULT_FPS = 20  # Minecraft agents' videos (VPT/GROOT/MineStudio) are 20 fps
 
 
-class VideoError(InvalidInput, ValueError):
+class VideoError(InvalidInput):
     """A file that cannot be stored: not a video, undecodable, outside the limits, or (with transcode off) in
     another format than the serving one."""
 
@@ -135,8 +135,6 @@ def probe(path: str | Path, decode_all: bool = True) -> Probe:
             has_audio = bool(c.streams.audio)
             container = c.format.name
             codec = cc.name
-    except VideoError:
-        raise
     except (av.error.FFmpegError, UnicodeDecodeError, ValueError) as e:
         raise VideoError(f"not a decodable video ({_short(e)})") from None
     if frames == 0:
@@ -194,8 +192,6 @@ def store_video(src: str | Path, video_dir: str | Path, transcode: bool = True,
     try:
         try:
             written = normalise(src, tmp, info)
-        except VideoError:
-            raise
         except (av.error.FFmpegError, ValueError) as e:
             raise VideoError(f"cannot re-encode ({_short(e)})") from None
         stored = probe(tmp, decode_all=False)  # what annotators get opens and decodes; its own size

@@ -24,7 +24,7 @@ _OPTIONAL_TEXT = ("precondition", "skill_assessed", "notes")
 _KNOWN_FIELDS = {"id", "group", "rubric", *_REQUIRED_TEXT, *_OPTIONAL_TEXT}
 
 
-class TaskFileError(InvalidInput, ValueError):
+class TaskFileError(InvalidInput):
     """A task file that cannot be used; the message names the file, the task and the field."""
 
     def __init__(self, file: str | Path, message: str, task: Optional[str] = None, field: Optional[str] = None):
@@ -37,7 +37,7 @@ class TaskFileError(InvalidInput, ValueError):
         super().__init__(f"{where}: {message}")
 
 
-class UnknownTaskError(NotFound, KeyError):
+class UnknownTaskError(NotFound):
     """An id that is not in the registry; the message carries the "did you mean" (``suggestions``: up to 3)."""
 
     def __init__(self, task_id: str, known: Iterable[str]):

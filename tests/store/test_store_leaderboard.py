@@ -9,7 +9,7 @@ import pytest
 import trueskill
 from tests.helpers.rows import add_judgments
 
-from evalapp.arena.exports import export_judgments
+from evalapp.arena.exports import ExportError, export_judgments
 from evalapp.arena.leaderboards import LeaderboardError, elo_over_time, judgment_rows, leaderboard, leaderboard_arrays
 
 G, S, V = "GROOT", "STEVE-1(visual)", "VPT(bc)"
@@ -123,5 +123,5 @@ def test_export_is_deblinded_and_in_judging_order(db):
     recs = [json.loads(x) for x in lines]
     assert [r["judgment_id"] for r in recs] == ids and recs[2]["outcome"] == "tie" and recs[2]["score_a"] == 0.5
     assert judgment_rows(db)[3].winner == V
-    with pytest.raises(ValueError):
+    with pytest.raises(ExportError):
         export_judgments(db, "xml")
