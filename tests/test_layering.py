@@ -111,3 +111,22 @@ def test_errors_derive_from_the_project_base_only():
            for name, (_, where) in sorted(bases.items())
            if _ancestors(name, bases) & PROJECT_BASES and _ancestors(name, bases) & BUILTIN_ERRORS]
     assert not bad, "\n".join(bad)
+
+
+# --------------------------------------------------------------------------- tests: shared pieces live in helpers
+
+def test_no_test_module_imports_a_test_module_and_helpers_import_no_tests():
+    """What two test modules share lives in tests/helpers/ (or a conftest.py): a test module imported by another
+    would run its tests' module-level code twice and tie two areas' tests together; helpers import only helpers."""
+    bad = []
+    for path in sorted((ROOT / "tests").rglob("*.py")):
+        rel = path.relative_to(ROOT).as_posix()
+        for line, mod in _imports(path):
+            parts = mod.split(".")
+            if parts[0] != "tests":
+                continue
+            if any(p.startswith("test_") for p in parts[1:]):
+                bad.append(f"{rel}:{line} imports the test module {mod}")
+            elif rel.startswith("tests/helpers/") and parts[1:2] != ["helpers"] and len(parts) > 1:
+                bad.append(f"{rel}:{line} (a helper) imports {mod}")
+    assert not bad, "\n".join(bad)

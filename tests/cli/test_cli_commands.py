@@ -4,42 +4,16 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 import sqlite3
 from pathlib import Path
 
 import numpy as np
-import pytest
-from click.testing import CliRunner
 
 from evalapp.cli import main
 from evalapp.store.db import Database
+from tests.helpers.cli import instance_db, run
 from tests.helpers.rows import add_judgments
 from tests.helpers.videos import corrupt, decode, encode, h264_with_metadata, opencv_mp4v
-
-
-@pytest.fixture
-def inst(tmp_path, monkeypatch, database):
-    """A bare instance folder; its database (the folder's SQLite file, or a fresh PostgreSQL database in
-    ``EVALAPP_DATABASE_URL``) is what the commands open."""
-    folder = tmp_path / "inst"
-    monkeypatch.setenv("EVALAPP_INSTANCE", str(folder))  # restored after the test, whatever --instance sets
-    database.use(folder)
-    return folder
-
-
-def run(*args, ok=True):
-    res = CliRunner().invoke(main, list(args), catch_exceptions=False)
-    assert "Traceback" not in res.output
-    if ok is True:
-        assert res.exit_code == 0, res.output
-    elif ok is False:
-        assert res.exit_code != 0, res.output
-    return res
-
-
-def _db(inst):
-    return Database(os.environ.get("EVALAPP_DATABASE_URL") or f"sqlite:///{inst / 'evalapp.db'}")
 
 
 def test_init_twice_and_bad_task_file(inst, tmp_path):
@@ -132,7 +106,7 @@ def test_import_list_and_errors(inst, tmp_path):
 
 def test_leaderboard_export_plot_backup(inst, tmp_path, database):
     run("init")
-    db = _db(inst)
+    db = instance_db(inst)
     seq = [("VPT(bc)", "GROOT", "right", "collect_wood"), ("STEVE-1(visual)", "VPT(bc)", "left", "build_pillar"),
            ("GROOT", "STEVE-1(visual)", "tie", "build_pillar"), ("GROOT", "VPT(bc)", "left", "collect_dirt"),
            ("STEVE-1(visual)", "GROOT", "right", "collect_wood")]
@@ -224,7 +198,7 @@ def test_annotator_add_prints_a_working_link(inst):
     link = [w for w in out.split() if w.startswith("http://") and "/login/" in w][0]
     assert link.startswith("http://127.0.0.1:5000/login/")
     assert "no running server of this instance found: the link assumes http://127.0.0.1:5000" in out
-    a = find_by_token(_db(inst), link.rsplit("/", 1)[1])
+    a = find_by_token(instance_db(inst), link.rsplit("/", 1)[1])
     assert a is not None and a.name == "alice" and a.is_admin
     assert "already exists" in run("annotator", "add", "alice", ok=False).output
 
@@ -236,8 +210,8 @@ def test_annotator_link_replaces_a_lost_link(inst):
     old = run("annotator", "add", "bob").output.split()[-1]
     new = run("annotator", "link", "bob", "--url", "https://arena.example.org").output.split()[-1]
     assert new.startswith("https://arena.example.org/login/")
-    assert find_by_token(_db(inst), old.rsplit("/", 1)[1]) is None          # the lost link no longer signs in
-    assert find_by_token(_db(inst), new.rsplit("/", 1)[1]).name == "bob"
+    assert find_by_token(instance_db(inst), old.rsplit("/", 1)[1]) is None          # the lost link no longer signs in
+    assert find_by_token(instance_db(inst), new.rsplit("/", 1)[1]).name == "bob"
     out = run("annotator", "link", "bobb", ok=False).output
     assert "no annotator named 'bobb'" in out and "annotator add bobb" in out
 
@@ -268,9 +242,9 @@ def test_up_makes_demo_data_once(inst, monkeypatch):
     assert len(json.loads(run("videos", "list", "--format", "json").output)) == len(vids)
     from evalapp.store.annotators import find_by_token, list_annotators
     second = [w for w in out.split() if "/login/" in w][0]
-    assert [a["name"] for a in list_annotators(_db(inst)) if a["is_admin"]] == ["admin"]
-    assert find_by_token(_db(inst), first.rsplit("/", 1)[1]) is None
-    assert find_by_token(_db(inst), second.rsplit("/", 1)[1]).is_admin
+    assert [a["name"] for a in list_annotators(instance_db(inst)) if a["is_admin"]] == ["admin"]
+    assert find_by_token(instance_db(inst), first.rsplit("/", 1)[1]) is None
+    assert find_by_token(instance_db(inst), second.rsplit("/", 1)[1]).is_admin
 
 
 def test_flask_runner_uses_the_apps_instance(app, runner, database):

@@ -9,12 +9,11 @@ from click.testing import CliRunner
 
 from evalapp.cli import main
 from evalapp.names import DecimalNumber
-
-from .test_cli_integers import _commands
+from tests.helpers.cli import commands
 
 
 def _decimal_options():
-    return [(path, p) for path, cmd in _commands(main) for p in cmd.params
+    return [(path, p) for path, cmd in commands(main) for p in cmd.params
             if isinstance(p.type, (DecimalNumber, click.types.FloatParamType))]
 
 

@@ -8,16 +8,16 @@ from pathlib import Path
 import pytest
 
 from evalapp.store.models import Agent
-from tests.cli.test_cli_commands import _db, inst, run  # noqa: F401 - inst is a fixture
+from tests.helpers.cli import instance_db, run
 from tests.helpers.rows import add_judgments, rename
 
 SEQ = [("VPT(bc)", "GROOT", "right", "collect_wood"), ("STEVE-1", "VPT(bc)", "left", "build_pillar"),
        ("GROOT", "STEVE-1", "left", "collect_dirt")]
 
 
-def test_plot_and_exports_with_hostile_stored_names(inst, tmp_path):  # noqa: F811
+def test_plot_and_exports_with_hostile_stored_names(inst, tmp_path):
     run("init")
-    db = _db(inst)
+    db = instance_db(inst)
     add_judgments(db, SEQ, annotator="@ann")
     rename(db, Agent, "GROOT", r"m$\bogus{$x")
     rename(db, Agent, "STEVE-1", "=1+1")
@@ -35,7 +35,7 @@ def test_plot_and_exports_with_hostile_stored_names(inst, tmp_path):  # noqa: F8
 
 
 @pytest.mark.parametrize("bad", ["a/b", "..", "tab\tx", "rtl\u202ex"])
-def test_bad_names_are_one_line_errors(inst, bad):  # noqa: F811
+def test_bad_names_are_one_line_errors(inst, bad):
     run("init")
     res = run("annotator", "add", bad, ok=False)
     assert res.exit_code == 1 and "annotator name cannot be" in res.output and "Traceback" not in res.output
@@ -48,7 +48,7 @@ def test_bad_names_are_one_line_errors(inst, bad):  # noqa: F811
 UNPRINTABLE = ("\u202e", "\u2066", "\x1b", "\r", "\x07", "\u200f")
 
 
-def test_no_cli_message_carries_a_control_or_bidi_character_to_the_terminal(inst, tmp_path):  # noqa: F811
+def test_no_cli_message_carries_a_control_or_bidi_character_to_the_terminal(inst, tmp_path):
     from tests.helpers.arena import make_mp4
 
     run("init")

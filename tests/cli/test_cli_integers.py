@@ -9,21 +9,12 @@ from click.testing import CliRunner
 
 from evalapp.cli import main
 from evalapp.names import MAX_ID, WholeNumber
-
-
-def _commands(group: click.Group, path: tuple[str, ...] = ()):
-    ctx = click.Context(group)
-    for name in group.list_commands(ctx):
-        cmd = group.get_command(ctx, name)
-        if isinstance(cmd, click.Group):
-            yield from _commands(cmd, path + (name,))
-        else:
-            yield path + (name,), cmd
+from tests.helpers.cli import commands
 
 
 def _integer_options():
     out = []
-    for path, cmd in _commands(main):
+    for path, cmd in commands(main):
         for p in cmd.params:
             if isinstance(p.type, (WholeNumber, click.types.IntParamType)):
                 out.append((path, p))

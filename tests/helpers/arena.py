@@ -154,3 +154,26 @@ def signed_in(app, token):
 
 def bearer(token):
     return {"Authorization": f"Bearer {token}"}
+
+
+def judge_some(arena, n=12):
+    """n judgments by one annotator over the API; the agent whose name sorts first always wins."""
+    from evalapp.store.models import Agent, Assignment, Video
+
+    _, token = arena.annotator("judge")
+    c = arena.app.test_client()
+    for _ in range(n):
+        pair = c.get("/api/next", headers=bearer(token)).get_json()
+        with arena.db.session() as s:
+            a = s.get(Assignment, pair["assignment"])
+            left = s.get(Agent, s.get(Video, a.left_video_id).agent_id).name
+            right = s.get(Agent, s.get(Video, a.right_video_id).agent_id).name
+        outcome = "left" if left < right else "right"
+        r = c.post("/api/judgments", json={"assignment": pair["assignment"], "outcome": outcome}, headers=bearer(token))
+        assert r.status_code == 201
+
+
+def signed_in_admin(arena):
+    """A test client of a new admin, signed in (:func:`signed_in`)."""
+    _, token = arena.annotator("boss", is_admin=True)
+    return signed_in(arena.app, token)

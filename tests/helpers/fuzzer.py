@@ -285,7 +285,7 @@ def build(arena: object, tmp: Path) -> Fuzzer:
     from evalapp.rollout.jobs import create_job
     from evalapp.store.models import Agent, Annotator
     from tests.helpers.rows import rename
-    from tests.web.test_web_admin import judge_some
+    from tests.helpers.arena import judge_some
 
     app = arena.app
     app.request_class = fuzz.RecordingRequest

@@ -1,5 +1,5 @@
 """Helpers for the rollout tests: the CLI run in-process, the rollout rows of a database, the files of a video
-store, a small imported clip."""
+store, a small imported clip, a stored video checked against the serving format, one pass of the jobs worker."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -49,3 +49,29 @@ def make_clip(path: Path, frames: int = 40, size=(160, 90), seed: int = 0) -> Pa
         for p in st.encode():
             out.mux(p)
     return path
+
+
+def assert_h264(path: Path, frames: int, size=None) -> None:
+    """Rendered at SIZE, stored in the serving format (``size``: the serving format's, unless given)."""
+    import av
+
+    from evalapp.store.video_format import SERVING
+
+    size = SERVING.size if size is None else size
+    data = path.read_bytes()
+    assert data.index(b"moov") < data.index(b"mdat"), "not faststart: the index must come first"
+    with av.open(str(path)) as c:
+        st = c.streams.video[0]
+        assert st.codec_context.name == "h264"
+        assert st.codec_context.pix_fmt == "yuv420p"
+        assert (st.codec_context.width, st.codec_context.height) == size
+        assert float(st.average_rate) == 20.0
+        assert sum(1 for _ in c.decode(st)) == frames
+
+
+def run_worker_once(app):
+    """Run the queued jobs of ``app``'s instance in this process (the worker's ``once`` pass)."""
+    from evalapp.rollout.cli import references_dir
+    from evalapp.rollout.jobs import run_worker
+
+    return run_worker(app.extensions["evalapp.db"], app.config["VIDEO_DIR"], references_dir(app.config), once=True)

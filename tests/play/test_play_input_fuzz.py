@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 
 from tests.helpers.fuzz import JSON_VALUES
-from tests.play.test_play import play, start  # noqa: F401  (the fixture)
+from tests.helpers.play import start
 
 HUGE = int("9" * 400)
 NUMBERS = (0, 1, -1, 0.5, 1.0, 180, 180.0001, -181, 1e308, -1e308, 10**19, HUGE, -HUGE, 2**53, 2**64)
@@ -37,7 +37,7 @@ def bodies(tab: str):
         yield raw.decode()[:40], '{"tab": "%s", "seq": 2, %s}' % (tab, raw.decode())
 
 
-def test_every_field_of_a_play_input_is_type_checked_and_bounded(play):  # noqa: F811
+def test_every_field_of_a_play_input_is_type_checked_and_bounded(play):
     inst, c, admin, _ = play(steps=10_000, PLAY_PAUSE_S=0.5)  # the world waits while no frame is asked for
     s = start(c, admin).get_json()
     sid, tab = s["session"], s["tab"]
@@ -57,7 +57,7 @@ def test_every_field_of_a_play_input_is_type_checked_and_bounded(play):  # noqa:
         assert r.status_code == 400 and "action" in r.get_json()["message"], (label, r.get_json())
 
 
-def test_ended_episodes_are_held_by_count_and_age_and_without_their_world(play):  # noqa: F811
+def test_ended_episodes_are_held_by_count_and_age_and_without_their_world(play):
     import dataclasses
 
     inst, c, admin, _ = play(steps=10_000, PLAY_KEEP_ENDED=2, PLAY_KEEP_ENDED_S=600)
@@ -80,7 +80,7 @@ def test_ended_episodes_are_held_by_count_and_age_and_without_their_world(play):
     assert reg().held() == (0, 1)  # the two kept are past the age: only the one that just ended stays
 
 
-def test_a_frame_request_holds_a_thread_at_most_one_step_and_few_wait_at_once(play):  # noqa: F811
+def test_a_frame_request_holds_a_thread_at_most_one_step_and_few_wait_at_once(play):
     import threading
     import time
 

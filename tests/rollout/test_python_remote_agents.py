@@ -16,8 +16,8 @@ from pathlib import Path
 import pytest
 import requests
 
-from tests.helpers.rollout import SIZE, evalapp, make_clip, rollout_rows, store_files
-from tests.rollout.test_rollout_cli import assert_h264
+from tests.helpers.arena import CSRF_META
+from tests.helpers.rollout import SIZE, assert_h264, evalapp, make_clip, rollout_rows, run_worker_once, store_files
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = "tests.rollout.agents.tiny_torch"
@@ -164,8 +164,6 @@ def test_a_batch_python_agent_loses_only_the_episode_it_got_wrong(inst):
 
 
 def test_python_agent_through_the_jobs_page_and_the_worker(app, tmp_path):
-    from tests.rollout.test_rollout_jobs_web import CSRF, _worker
-
     from evalapp.rollout.agents import make_spec, save_agent
     from evalapp.store.annotators import create_annotator
 
@@ -178,9 +176,9 @@ def test_python_agent_through_the_jobs_page_and_the_worker(app, tmp_path):
     page = c.get("/admin/jobs").get_data(as_text=True)
     assert "tiny" in page and "badkey" in page  # offered on the form
     form = {"agents": ["tiny", "badkey", "noop"], "tasks": "collect_dirt", "episodes": "1", "steps": str(STEPS),
-            "csrf_token": CSRF.search(page).group(1)}
+            "csrf_token": CSRF_META.search(page).group(1)}
     assert c.post("/admin/jobs", data=form).status_code == 303
-    assert _worker(app) == 1
+    assert run_worker_once(app) == 1
     job = c.get("/admin/jobs.json").get_json()["jobs"][0]
     assert (job["status"], job["done"], job["total"]) == ("done", 3, 3), job
     assert job["error"].startswith("1 episode failed (rerun the job to retry them): agent 'badkey' on collect_dirt "

@@ -8,26 +8,11 @@ import sys
 import time
 from pathlib import Path
 
-import av
 import pytest
 
-from evalapp.store.video_format import SERVING
-from tests.helpers.rollout import SIZE, evalapp, make_clip, rollout_rows, store_files
+from tests.helpers.rollout import SIZE, assert_h264, evalapp, make_clip, rollout_rows, store_files
 
 TASKS = "collect_wood,collect_dirt"
-
-
-def assert_h264(path: Path, frames: int, size=SERVING.size) -> None:
-    """Rendered at SIZE, stored in the serving format."""
-    data = path.read_bytes()
-    assert data.index(b"moov") < data.index(b"mdat"), "not faststart: the index must come first"
-    with av.open(str(path)) as c:
-        st = c.streams.video[0]
-        assert st.codec_context.name == "h264"
-        assert st.codec_context.pix_fmt == "yuv420p"
-        assert (st.codec_context.width, st.codec_context.height) == size
-        assert float(st.average_rate) == 20.0
-        assert sum(1 for _ in c.decode(st)) == frames
 
 
 def test_two_agents_two_tasks_two_episodes_then_rerun_creates_nothing(inst):

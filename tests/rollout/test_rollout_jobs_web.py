@@ -1,17 +1,14 @@
 """Rollout jobs from the admin page through the worker to judgeable videos; job life cycle; programmatic board."""
 from __future__ import annotations
 
-import re
 from datetime import datetime, timedelta, timezone
 from pathlib import Path
 
 import pytest
 from sqlalchemy import select
 
-from tests.helpers.rollout import rollout_rows
-
-CSRF = re.compile(r'<meta name="csrf-token" content="([^"]+)"')
-
+from tests.helpers.arena import CSRF_META
+from tests.helpers.rollout import rollout_rows, run_worker_once
 
 @pytest.fixture
 def admin(app):
@@ -23,15 +20,8 @@ def admin(app):
     assert c.get(f"/login/{token}").status_code == 302
     page = c.get("/admin/jobs")
     assert page.status_code == 200, page.get_data(as_text=True)[:500]
-    c.csrf = CSRF.search(page.get_data(as_text=True)).group(1)
+    c.csrf = CSRF_META.search(page.get_data(as_text=True)).group(1)
     return c
-
-
-def _worker(app):
-    from evalapp.rollout.cli import references_dir
-    from evalapp.rollout.jobs import run_worker
-
-    return run_worker(app.extensions["evalapp.db"], app.config["VIDEO_DIR"], references_dir(app.config), once=True)
 
 
 def test_job_from_admin_page_completes_and_its_videos_become_judgeable(app, admin):
@@ -42,7 +32,7 @@ def test_job_from_admin_page_completes_and_its_videos_become_judgeable(app, admi
     assert r.status_code == 303
     jobs = admin.get("/admin/jobs.json").get_json()["jobs"]
     assert [(j["status"], j["done"], j["total"]) for j in jobs] == [("queued", 0, 2)]
-    assert _worker(app) == 1
+    assert run_worker_once(app) == 1
     job = admin.get("/admin/jobs.json").get_json()["jobs"][0]
     assert (job["status"], job["done"], job["total"], job["error"]) == ("done", 2, 2, "")
     made = {v["id"] for v in rollout_rows(db)}
@@ -136,7 +126,7 @@ def test_cancel_and_resume_after_a_dead_worker(app, admin):
     assert claim_next(db) is None  # fresh heartbeat: nobody else takes it
     with db.write() as s:
         s.get(Job, job).heartbeat_at = datetime.now(timezone.utc) - timedelta(minutes=5)
-    assert _worker(app) == 1
+    assert run_worker_once(app) == 1
     assert get_job(db, job)["status"] == "done" and len(rollout_rows(db)) == 1
 
     # cancel while running: the worker stops at its next check and throws the half episode away
@@ -218,7 +208,7 @@ def test_the_jobs_page_offers_the_screen_tasks(admin):
 def test_a_job_on_a_screen_task_runs(app, admin):
     form = {"agents": ["scripted", "random"], "tasks": "cut_stone", "episodes": "1", "steps": "40", "size": "160x90"}
     assert admin.post("/admin/jobs", data={**form, "csrf_token": admin.csrf}).status_code == 303
-    assert _worker(app) == 1
+    assert run_worker_once(app) == 1
     job = admin.get("/admin/jobs.json").get_json()["jobs"][0]
     assert (job["status"], job["done"], job["total"], job["error"]) == ("done", 2, 2, "")
     rows = rollout_rows(app.extensions["evalapp.db"])

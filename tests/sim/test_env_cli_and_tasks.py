@@ -11,6 +11,7 @@ from click.testing import CliRunner
 
 from evalapp.sim.cli import sim_group
 from evalapp.sim.play import play
+from tests.helpers.sim import EXAMPLE_TASKS
 
 
 def test_record_writes_a_playable_h264_mp4_and_prints_json(tmp_path):
@@ -64,9 +65,6 @@ def test_bench_reports_both_paths():
     d = json.loads(r.output)
     for path in ("640x360", "128x128_fast"):
         assert d[f"steps_per_s_{path}"] > 0 and d[f"cpu_ms_per_step_{path}"] > 0
-
-
-EXAMPLE_TASKS = ("collect_dirt", "collect_wood")
 
 
 @pytest.mark.parametrize("task", EXAMPLE_TASKS)

@@ -17,9 +17,8 @@ from evalapp.sim.experts.build import aim_for_cell
 from evalapp.sim.items import ItemStack
 from evalapp.sim.tasks import get_task
 from evalapp.sim.tasks.build import find_gate
+from tests.helpers.sim import COLLECT_EXPLORE_BUILD_TASKS as TASK_IDS
 
-TASK_IDS = ("collect_grass", "collect_seagrass", "collect_wool", "run_and_explore", "climb_the_mountain",
-            "mine_horizontally", "travel_by_boat", "build_pillar", "dig_three_down_and_fill_one_up", "build_gate")
 SMALL = (32, 18)            # the scorers read state, not pixels: render as little as the env allows
 
 

@@ -10,9 +10,9 @@ from evalapp.sim.env import make_env
 from evalapp.sim.experts import make_expert
 from evalapp.sim.play import play
 from evalapp.sim.tasks import TASKS
+from tests.helpers.sim import (BUILD_TASKS, COLLECT_EXPLORE_BUILD_TASKS, EXAMPLE_TASKS, SCREEN_TASKS, SURVIVE_TASKS,
+                               TOOL_TASKS)
 
-SCREEN_TASKS = ("craft_the_crafting_table", "craft_ladders", "enchant_sword", "smelt_food", "cut_stone",
-                "explore_the_treasure")
 SIZE = (8, 8)                  # the tests read state, not pixels
 
 
@@ -98,11 +98,7 @@ def test_the_scorers_read_the_screen_events():
 
 
 def test_the_per_task_slow_checks_together_cover_all_30_tasks():
-    from tests.sim.test_env_cli_and_tasks import EXAMPLE_TASKS
-    from tests.sim.test_tasks_collect_explore_build import TASK_IDS
-    from tests.sim.test_tasks_tool_survive import MINE
-
-    groups = [EXAMPLE_TASKS, TASK_IDS, MINE, SCREEN_TASKS]
+    groups = [EXAMPLE_TASKS, COLLECT_EXPLORE_BUILD_TASKS, TOOL_TASKS, SURVIVE_TASKS, BUILD_TASKS, SCREEN_TASKS]
     assert sorted(t for g in groups for t in g) == sorted(TASKS) and len(TASKS) == 30
 
 

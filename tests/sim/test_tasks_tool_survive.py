@@ -20,10 +20,8 @@ from evalapp.sim.env import make_env
 from evalapp.sim.experts import EXPERTS
 from evalapp.sim.play import play
 from evalapp.sim.tasks import TASKS
+from tests.helpers.sim import BUILD_TASKS as BUILD, SURVIVE_TASKS as SURVIVE, TOOL_TASKS as TOOL
 
-TOOL = ("use_bow", "set_fires", "lead_animals", "carve_pumpkins", "use_trident")
-SURVIVE = ("hunt_animals", "combat_enemies", "use_shield", "plant_wheats", "sleep_on_the_bed")
-BUILD = ("build_obsidian", "build_snow_golems")
 MINE = TOOL + SURVIVE + BUILD
 SIZE = (8, 8)                  # the smallest frame the env renders: the tests read state, not pixels
 

@@ -6,24 +6,7 @@ import io
 import json
 import re
 
-from tests.helpers.arena import AGENTS, bearer, signed_in
-
-
-def judge_some(arena, n=12):
-    """n judgments by one annotator over the API; the agent whose name sorts first always wins."""
-    from evalapp.store.models import Agent, Assignment, Video
-
-    _, token = arena.annotator("judge")
-    c = arena.app.test_client()
-    for _ in range(n):
-        pair = c.get("/api/next", headers=bearer(token)).get_json()
-        with arena.db.session() as s:
-            a = s.get(Assignment, pair["assignment"])
-            left = s.get(Agent, s.get(Video, a.left_video_id).agent_id).name
-            right = s.get(Agent, s.get(Video, a.right_video_id).agent_id).name
-        outcome = "left" if left < right else "right"
-        r = c.post("/api/judgments", json={"assignment": pair["assignment"], "outcome": outcome}, headers=bearer(token))
-        assert r.status_code == 201
+from tests.helpers.arena import AGENTS, judge_some, signed_in
 
 
 def test_admin_home_lists_agents_tasks_annotators_and_adds_one(arena):

@@ -8,20 +8,14 @@ import io
 import pytest
 
 from evalapp.store.models import Agent, Annotator, Study
-from tests.helpers.arena import signed_in
+from tests.helpers.arena import judge_some, signed_in, signed_in_admin
 from tests.helpers.rows import rename
-from tests.web.test_web_admin import judge_some
 
 BIG = "9" * 25  # far beyond int64
 
 
-def _admin(arena):
-    _, token = arena.annotator("boss", is_admin=True)
-    return signed_in(arena.app, token)
-
-
 def test_unknown_study_is_404_on_every_download(arena):
-    c = _admin(arena)
+    c = signed_in_admin(arena)
     for url in ("/admin/export/judgments.csv?study=nope", "/admin/export/judgments.jsonl?study=nope",
                 "/leaderboard.csv?study=nope", "/leaderboard/plots/ratings.png?study=nope"):
         r = c.get(url)
@@ -30,21 +24,21 @@ def test_unknown_study_is_404_on_every_download(arena):
 
 @pytest.mark.parametrize("raw", [BIG, "9223372036854775808", "٣", "²"])
 def test_ids_beyond_int64_or_not_ascii_in_urls_are_404(arena, raw):
-    c = _admin(arena)
+    c = signed_in_admin(arena)
     for url in (f"/admin/annotators/{raw}/exclude", f"/admin/jobs/{raw}/cancel"):
         assert c.post(url, data={"csrf_token": c.csrf, "excluded": "1"}).status_code == 404, url
 
 
 @pytest.mark.parametrize("raw", ["²", "٣", "1²", BIG, "-1", " "])
 def test_gold_pair_ids_take_only_ascii_digits(arena, raw):
-    c = _admin(arena)
+    c = signed_in_admin(arena)
     r = c.post("/admin/gold", data={"csrf_token": c.csrf, "video_a": raw, "video_b": "1", "expected": "a"})
     assert r.status_code == 400 and "video_a" in r.get_data(as_text=True)
 
 
 @pytest.mark.parametrize("field", ["episodes", "steps", "seed"])
 def test_job_numbers_take_only_ascii_digits_and_start_nothing(arena, field):
-    c = _admin(arena)
+    c = signed_in_admin(arena)
     form = {"csrf_token": c.csrf, "agents": "noop", "tasks": "collect_wood", "episodes": "1", "steps": "10",
             "seed": "0", field: "٣"}
     r = c.post("/admin/jobs", data=form, headers={"Accept": "application/json"})
@@ -55,7 +49,7 @@ def test_job_numbers_take_only_ascii_digits_and_start_nothing(arena, field):
 def test_a_mathtext_agent_name_does_not_break_the_plots(arena):
     judge_some(arena, 8)
     rename(arena.db, Agent, "GROOT", r"m$\bogus{$x")  # stored before names were checked
-    c = _admin(arena)
+    c = signed_in_admin(arena)
     for name in ("ratings", "winrate", "history"):
         r = c.get(f"/leaderboard/plots/{name}.png")
         assert r.status_code == 200 and r.data[:8] == b"\x89PNG\r\n\x1a\n", name
@@ -67,7 +61,7 @@ def test_exports_neutralise_formulas_html_and_tex_in_names(arena):
     rename(arena.db, Agent, "GROOT", "=HYPERLINK(\"http://x\")")
     rename(arena.db, Agent, "STEVE-1", "<img src=x onerror=alert(1)>|@x")
     rename(arena.db, Annotator, "judge", "+cmd|' /C calc'!A0")
-    c = _admin(arena)
+    c = signed_in_admin(arena)
     rows = list(csv.DictReader(io.StringIO(c.get("/admin/export/judgments.csv").get_data(as_text=True))))
     cells = {v for r in rows for v in r.values()}
     assert "'=HYPERLINK(\"http://x\")" in cells and "'+cmd|' /C calc'!A0" in {r["annotator"] for r in rows}
@@ -85,7 +79,7 @@ def test_latex_anchor_comment_line_is_escaped(arena):
     judge_some(arena, 6)
     rename(arena.db, Agent, "VPT(bc)", "V%\n\\input{x}")
     arena.app.config["ANCHOR"] = "V%\n\\input{x}"
-    tex = _admin(arena).get("/leaderboard.latex").get_data(as_text=True)
+    tex = signed_in_admin(arena).get("/leaderboard.latex").get_data(as_text=True)
     anchor = [line for line in tex.splitlines() if line.startswith("% Anchor:")]
     assert anchor == [r"% Anchor: V\% \textbackslash{}input\{x\} = 1500"]
     assert not any(line.startswith("\\input") for line in tex.splitlines())
@@ -96,7 +90,7 @@ BAD_NAMES = ["a/b", "..", "a\\b", "nul\x00x", "two\nlines", "tab\tx", "rtl\u202e
 
 @pytest.mark.parametrize("bad", BAD_NAMES)
 def test_bad_annotator_and_study_names_are_400_and_store_nothing(arena, bad):
-    c = _admin(arena)
+    c = signed_in_admin(arena)
     r = c.post("/admin/annotators", data={"name": bad, "csrf_token": c.csrf})
     assert r.status_code == 400 and "annotator name cannot be" in r.get_data(as_text=True)
     r = c.post("/admin/studies", data={"name": bad, "csrf_token": c.csrf})
@@ -113,7 +107,7 @@ def test_names_already_stored_keep_working(arena):
     """The rule is for new names: an agent stored with a bidi control before it is still rated and exported."""
     judge_some(arena, 4)
     rename(arena.db, Agent, "GROOT", "GR\u202eOOT")
-    c = _admin(arena)
+    c = signed_in_admin(arena)
     assert c.get("/leaderboard").status_code == 200 and "GR\u202eOOT" in c.get("/leaderboard.csv").get_data(as_text=True)
 
 
@@ -123,7 +117,7 @@ def test_bodies_over_the_limit_are_413_before_anything_parses_them(arena):
     def big():
         return {"file": (io.BytesIO(b"\0" * (2 * 1024 * 1024)), "big.mp4")}
 
-    admin = _admin(arena)
+    admin = signed_in_admin(arena)
     _, token = arena.annotator("ann")
     ann, anon = signed_in(arena.app, token), arena.app.test_client()
     assert anon.post("/admin/annotators", data=b"a" * (2 * 1024 * 1024),

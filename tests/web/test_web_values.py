@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from tests.helpers.arena import bearer
-from tests.web.test_web_hardening import _admin
+from tests.helpers.arena import bearer, signed_in_admin
 
 NUL = "a%00b"
 URLS = [f"/admin/studies/{NUL}", f"/login/{NUL}", f"/v/{NUL}", f"/api/next?study={NUL}",
@@ -16,7 +15,7 @@ URLS = [f"/admin/studies/{NUL}", f"/login/{NUL}", f"/v/{NUL}", f"/api/next?study
 
 @pytest.mark.parametrize("url", URLS)
 def test_nul_bytes_and_huge_ids_are_4xx(arena, url):
-    c = _admin(arena)
+    c = signed_in_admin(arena)
     post = url.endswith(("/exclude", "/cancel", "/disable", "/quality"))
     r = c.post(url, data={"csrf_token": c.csrf}) if post else c.get(url)
     assert 400 <= r.status_code < 500, (url, r.status_code, r.get_data(as_text=True)[:300])

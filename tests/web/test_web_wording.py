@@ -5,8 +5,7 @@ from __future__ import annotations
 import re
 
 from evalapp.arena.studies import create_study
-from tests.helpers.arena import signed_in
-from tests.web.test_web_admin import judge_some
+from tests.helpers.arena import judge_some, signed_in
 
 
 def _text(html: str) -> str:
