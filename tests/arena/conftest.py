@@ -3,6 +3,7 @@ SQLite (or PostgreSQL) database, without Flask or HTTP. Videos are rows only (no
 test); annotators are made by the store's own function."""
 from __future__ import annotations
 
+import random
 import secrets
 from dataclasses import dataclass, field
 
@@ -58,6 +59,19 @@ class Domain:
     def served_agents(self, served) -> tuple[str, str]:
         left, right = self.served_videos(served)
         return self.agent_of[left], self.agent_of[right]
+
+    def judge(self, annotator_id: int, n: int, vote) -> list[tuple[int, int, str]]:
+        """Serve and judge ``n`` pairs; ``vote(left agent, right agent)`` gives each outcome. Returns
+        (left video, right video, outcome) of each."""
+        from evalapp.arena import judgments, serving
+
+        out = []
+        for k in range(n):
+            p = serving.next_assignment(self.db, annotator_id, rng=random.Random(k))
+            outcome = vote(*self.served_agents(p))
+            judgments.submit_judgment(self.db, annotator_id, p.assignment_id, outcome)
+            out.append((*self.served_videos(p), outcome))
+        return out
 
 
 @pytest.fixture
