@@ -34,6 +34,7 @@ from scipy.optimize import minimize
 
 from ._validate import check_judgments
 from .elo import anchor_shift, elo_win_probability
+from .newton import damped_newton
 
 __all__ = ["PairCounts", "aggregate_pairs", "fit_bt", "bootstrap_bt", "bt_with_intervals", "BTResult",
            "replicate_ranks", "predicted_win_matrix", "observed_win_matrix", "ALPHA", "bt_log_likelihood",
@@ -139,29 +140,21 @@ def bt_log_likelihood(ratings: ArrayLike, pc: PairCounts, position_effect: float
 def _newton_batch(theta: np.ndarray, X: np.ndarray, cnt: np.ndarray, s_cnt: np.ndarray, l2: float, K: int,
                   iters: int = 30, tol: float = 1e-10, max_step: float = 2.0) -> np.ndarray:
     """Batched damped Newton. theta: (R, P) start; cnt, s_cnt: (R, C). Returns (R, P)."""
-    R, P = theta.shape
+    P = theta.shape[1]
     C = X.shape[0]
     # H_r = X^T diag(w_r) X: (R, P*P) = w (R, C) @ XX (C, P*P)
     XX = (X[:, :, None] * X[:, None, :]).reshape(C, P * P)
     reg = l2 * np.eye(P)
     reg[:K, :K] += 1.0 / K
-    active = np.ones(R, dtype=bool)
-    for _ in range(iters):
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        th = theta[idx]
+
+    def grad_hess(idx: np.ndarray, th: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         z = th @ X.T  # (r, C)
         p = 0.5 * (1.0 + np.tanh(0.5 * z))
         c = cnt[idx]
         g = (c * p - s_cnt[idx]) @ X + th @ reg  # (r, P)
-        H = ((c * p * (1.0 - p)) @ XX).reshape(-1, P, P) + reg
-        step = np.linalg.solve(H, g[:, :, None])[:, :, 0]
-        big = np.abs(step).max(axis=1)
-        scale = np.minimum(1.0, max_step / np.maximum(big, 1e-300))
-        theta[idx] = th - step * scale[:, None]
-        active[idx] = big * scale > tol
-    return theta
+        return g, ((c * p * (1.0 - p)) @ XX).reshape(-1, P, P) + reg
+
+    return damped_newton(theta, grad_hess, iters, tol, max_step)
 
 
 def fit_bt(pc: PairCounts, position: bool = False, l2: float = 1e-3,

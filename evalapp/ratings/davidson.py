@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from .bradley_terry import ALPHA, PairCounts, _design
+from .newton import damped_newton
 
 __all__ = ["fit_davidson", "bootstrap_davidson", "davidson_probabilities", "davidson_log_likelihood"]
 
@@ -55,7 +56,7 @@ def _newton(theta: np.ndarray, X: np.ndarray, n: np.ndarray, w: np.ndarray, t: n
             iters: int = 50, tol: float = 1e-10, max_step: float = 2.0) -> np.ndarray:
     """Batched damped Newton on the negative log-likelihood. theta: (R, P + 1), last entry log nu; X: (C, P) pair
     design; n, w, t: (R, C) games, wins of i and ties per pair row. Returns (R, P + 1)."""
-    R, Q = theta.shape
+    Q = theta.shape[1]
     C, P = X.shape
     Xe = np.zeros((C, Q))
     Xe[:, :P] = X
@@ -70,12 +71,8 @@ def _newton(theta: np.ndarray, X: np.ndarray, n: np.ndarray, w: np.ndarray, t: n
     reg[:P, :P] = l2 * np.eye(P)
     reg[:K, :K] += 1.0 / K
     s_obs = (w - 0.5 * (n - t))  # sum of the statistic s = +1/2 (i won), -1/2 (j won), 0 (tie), times 2 / 2
-    active = np.ones(R, dtype=bool)
-    for _ in range(iters):
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        th = theta[idx]
+
+    def grad_hess(idx: np.ndarray, th: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         d = th[:, :P] @ X.T
         pw, pt, pl = davidson_probabilities(d, np.exp(th[:, P:]))
         nn = n[idx]
@@ -87,13 +84,9 @@ def _newton(theta: np.ndarray, X: np.ndarray, n: np.ndarray, w: np.ndarray, t: n
         g[:, :P] = -(s_obs[idx] - nn * es) @ X
         g[:, P] = -(t[idx] - nn * pt).sum(axis=1)
         g += th @ reg
-        H = ((nn * vs) @ XX + (nn * cst) @ XE + np.outer((nn * vt).sum(axis=1), EE)).reshape(-1, Q, Q) + reg
-        step = np.linalg.solve(H, g[:, :, None])[:, :, 0]
-        big = np.abs(step).max(axis=1)
-        scale = np.minimum(1.0, max_step / np.maximum(big, 1e-300))
-        theta[idx] = th - step * scale[:, None]
-        active[idx] = big * scale > tol
-    return theta
+        return g, ((nn * vs) @ XX + (nn * cst) @ XE + np.outer((nn * vt).sum(axis=1), EE)).reshape(-1, Q, Q) + reg
+
+    return damped_newton(theta, grad_hess, iters, tol, max_step)
 
 
 def _pair_rows(pc: PairCounts, count: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
