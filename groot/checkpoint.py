@@ -31,6 +31,7 @@ import torch
 
 from . import actions as A
 from .config import BUNDLED_WEIGHTS, GrootConfig
+from .errors import GrootError
 from .model import Groot
 
 CHECKPOINT_FORMAT = "groot-checkpoint"
@@ -45,7 +46,7 @@ BUNDLED_FILES = {name: WEIGHTS / file for name, file in BUNDLED_WEIGHTS.items()}
 BUNDLED = BUNDLED_FILES["bundled"]
 
 
-class CheckpointError(ValueError):
+class CheckpointError(GrootError):
     """A file that is not a usable GROOT checkpoint (the message names the file and the problem)."""
 
 

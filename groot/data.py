@@ -30,10 +30,11 @@ from typing import Optional, Sequence, Union
 import numpy as np
 
 from . import actions as A
+from .errors import GrootError
 from .frames import resize_frames
 
 
-class EpisodeFormatError(ValueError):
+class EpisodeFormatError(GrootError):
     """An episode folder that does not follow the documented format (the message names the file)."""
 
 

@@ -6,6 +6,7 @@ through arena and store functions.
 Imports are read with ``ast`` (relative ones resolved against the module's package), anywhere in a module - inside
 functions too, which is where a lazy import would hide."""
 import ast
+import builtins
 from pathlib import Path
 
 import pytest
@@ -74,7 +75,7 @@ def test_layering(rule, folders, banned, allowed):
 # groot's inference side: what GrootAgent needs to load a checkpoint and act. It imports no training code, neither
 # directly nor through another groot module (every groot module it imports is on this list too).
 GROOT_INFERENCE = ["groot/agent.py", "groot/model.py", "groot/backbone.py", "groot/config.py", "groot/actions.py",
-                   "groot/checkpoint.py", "groot/frames.py"]
+                   "groot/checkpoint.py", "groot/frames.py", "groot/errors.py"]
 GROOT_TRAINING = ["groot.train", "groot.losses", "groot.data", "groot.experiments"]
 
 
@@ -184,3 +185,63 @@ def test_files_and_formats_talk_no_sql(folder):
     in as arguments), no Flask, no rules of the arena."""
     bad = _violations([folder], ["sqlalchemy", "alembic", "evalapp.store", "flask", "werkzeug", "evalapp.arena"])
     assert not bad, f"{folder} imports SQL, the store, the web or the arena:\n" + "\n".join(bad)
+
+
+# --------------------------------------------------------------------------- errors: the project's base only
+
+BUILTIN_ERRORS = {name for name, obj in vars(builtins).items()
+                  if isinstance(obj, type) and issubclass(obj, BaseException)} - {"Exception", "BaseException"}
+PROJECT_BASES = {"EvalappError", "GrootError"}  # evalapp/errors.py, groot/errors.py
+
+
+def _class_bases():
+    """{class name: (set of its bases' names, "path:line")} of every class in evalapp/ and groot/ (a base written
+    ``errors.InvalidInput`` counts as ``InvalidInput``)."""
+    out = {}
+    for folder in ("evalapp", "groot"):
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+                if isinstance(node, ast.ClassDef):
+                    names = {b.attr if isinstance(b, ast.Attribute) else getattr(b, "id", "") for b in node.bases}
+                    known, _ = out.get(node.name, (set(), ""))
+                    out[node.name] = (known | names, f"{path.relative_to(ROOT).as_posix()}:{node.lineno}")
+    return out
+
+
+def _ancestors(name, bases, seen=None):
+    seen = set() if seen is None else seen
+    for base in bases.get(name, (set(), ""))[0]:
+        if base not in seen:
+            seen.add(base)
+            _ancestors(base, bases, seen)
+    return seen
+
+
+def test_errors_derive_from_the_project_base_only():
+    """No class is both a project error (EvalappError, GrootError) and a builtin exception (ValueError, KeyError...):
+    a caller catches the project's kind, never a builtin one by accident."""
+    bases = _class_bases()
+    assert {"InvalidInput", "NoStudy", "CheckpointError"} <= {n for n in bases if _ancestors(n, bases) & PROJECT_BASES}
+    bad = [f"{where} class {name} derives from {', '.join(sorted(_ancestors(name, bases) & BUILTIN_ERRORS))}"
+           for name, (_, where) in sorted(bases.items())
+           if _ancestors(name, bases) & PROJECT_BASES and _ancestors(name, bases) & BUILTIN_ERRORS]
+    assert not bad, "\n".join(bad)
+
+
+# --------------------------------------------------------------------------- tests: shared pieces live in helpers
+
+def test_no_test_module_imports_a_test_module_and_helpers_import_no_tests():
+    """What two test modules share lives in tests/helpers/ (or a conftest.py): a test module imported by another
+    would run its tests' module-level code twice and tie two areas' tests together; helpers import only helpers."""
+    bad = []
+    for path in sorted((ROOT / "tests").rglob("*.py")):
+        rel = path.relative_to(ROOT).as_posix()
+        for line, mod in _imports(path):
+            parts = mod.split(".")
+            if parts[0] != "tests":
+                continue
+            if any(p.startswith("test_") for p in parts[1:]):
+                bad.append(f"{rel}:{line} imports the test module {mod}")
+            elif rel.startswith("tests/helpers/") and parts[1:2] != ["helpers"] and len(parts) > 1:
+                bad.append(f"{rel}:{line} (a helper) imports {mod}")
+    assert not bad, "\n".join(bad)

@@ -219,6 +219,8 @@ class GrootPolicy(Policy):
     def __init__(self, spec: AgentSpec, references: Optional[References] = None):
         import torch
 
+        from groot.errors import GrootError
+
         from .registry import AgentError
 
         if references is None:
@@ -232,7 +234,7 @@ class GrootPolicy(Policy):
             self.agent = groot_agent(spec)
         except FileNotFoundError:
             raise AgentError(f"agent {spec.name!r}: checkpoint {s['checkpoint']} not found") from None
-        except (ValueError, RuntimeError, KeyError, OSError) as e:
+        except (GrootError, ValueError, RuntimeError, KeyError, OSError) as e:
             raise AgentError(f"agent {spec.name!r}: cannot load checkpoint {s['checkpoint']}: {e}") from None
         self.size = int(self.agent.config.image_size)
         self.spec = spec

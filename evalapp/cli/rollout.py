@@ -16,6 +16,8 @@ from typing import Optional
 
 import click
 
+from groot.errors import GrootError
+
 from ..agents.failures import AgentFailed
 from ..config import references_dir
 from ..errors import EvalappError
@@ -117,8 +119,6 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
         tasks = resolve_tasks(tasks_text)
         wh = parse_size(size)
     except ValueError as e:  # parse_size's; the agent and task errors are EvalappErrors the group reports
-        if isinstance(e, EvalappError):
-            raise
         raise click.ClickException(f"--size: {e}") from None
     click.echo(f"rollout: {len(specs)} agents x {len(tasks)} tasks x {episodes} episodes of {steps} steps "
                f"rendered at {wh[0]}x{wh[1]}, {workers} worker{'s' if workers > 1 else ''}", err=True)
@@ -130,7 +130,7 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
             click.echo(f"Warning: {warning}", err=True)
         summary = run_plan(plan, db, video_dir, make_references(plan, refs), workers, _backend(backend), address,
                            progress=bar)
-    except ValueError as e:  # e.g. tasks not in the database, a reference video that cannot be made
+    except (EvalappError, GrootError, ValueError) as e:  # e.g. tasks not in the database, a bad reference
         raise click.ClickException(str(e)) from None
     finally:
         bar.close()

@@ -22,7 +22,7 @@ IMPORTABLE = {".mp4", ".webm", ".mov"}
 EPISODE = re.compile(r"(?:^|[_\-])episode[_\-]?(\d+)$", re.IGNORECASE)
 
 
-class ImportFileError(InvalidInput, ValueError):
+class ImportFileError(InvalidInput):
     """The import as a whole cannot start (bad path, missing --agent/--task, unknown task for one file)."""
 
 

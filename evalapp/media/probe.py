@@ -17,7 +17,7 @@ from .mp4_boxes import truncation
 DEFAULT_FPS = 20  # Minecraft agents' videos (VPT/GROOT/MineStudio) are 20 fps
 
 
-class VideoError(InvalidInput, ValueError):
+class VideoError(InvalidInput):
     """A file that cannot be stored: not a video, undecodable, outside the limits, or (with transcode off) in
     another format than the serving one."""
 
@@ -96,8 +96,6 @@ def probe(path: str | Path, decode_all: bool = True) -> Probe:
             has_audio = bool(c.streams.audio)
             container = c.format.name
             codec = cc.name
-    except VideoError:
-        raise
     except (av.error.FFmpegError, UnicodeDecodeError, ValueError) as e:
         raise VideoError(f"not a decodable video ({short_reason(e)})") from None
     if frames == 0:

@@ -80,8 +80,6 @@ def store_video(src: str | Path, video_dir: str | Path, transcode: bool = True,
     try:
         try:
             written = normalise(src, tmp, info)
-        except VideoError:
-            raise
         except (av.error.FFmpegError, ValueError) as e:
             raise VideoError(f"cannot re-encode ({short_reason(e)})") from None
         stored = probe(tmp, decode_all=False)  # what annotators get opens and decodes; its own size

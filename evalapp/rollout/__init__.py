@@ -12,6 +12,6 @@ Public API::
     from evalapp.rollout.backends import backend_for, Inline, ProcessPool, Ray, Filming
     from evalapp.rollout.jobs import create_job, list_jobs, get_job, request_cancel, claim_next, run_job, run_worker
     from evalapp.agents.references import References
-    from evalapp.rollout.programmatic import programmatic_report
+    from evalapp.arena.programmatic import programmatic_report
     from evalapp.rollout.demo import ensure_demo
 """
