@@ -10,6 +10,7 @@ def test_the_reader_sees_lazy_and_relative_imports():
     files = file_graph()
     assert files.has_edge("evalapp.sim.env", "evalapp.sim.clock")  # "from .clock import Clock"
     assert files.has_edge("evalapp.sim.env", "evalapp.sim.fluids")  # "from . import fluids"
+    assert not files.has_edge("evalapp.rollout.execute", "evalapp.store.db")  # only under TYPE_CHECKING there
     assert nx.is_directed_acyclic_graph(nx.DiGraph([("a", "b")]))
     assert circles(nx.DiGraph([("a", "b"), ("b", "a"), ("b", "c")])) == [["a", "b"]]
     assert room("evalapp.store.models") == "evalapp.store" and room("evalapp.config") == "evalapp.config"

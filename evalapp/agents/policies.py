@@ -13,31 +13,21 @@ The world's own baselines (``scripted``, ``random``, ``noop``) are one *player* 
 """
 from __future__ import annotations
 
-import importlib
 from collections import OrderedDict
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable, Hashable, Optional, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Optional, Sequence
 
 import numpy as np
 
-from .registry import AgentSpec
+from .loaded import kept
 from .seeds import stable_int
 
 if TYPE_CHECKING:
     from ..sim.env import SimEnv
     from .references import References
+    from .registry import AgentSpec
 
 GROOT_MODELS = 4  # GROOT checkpoints kept loaded in one process (a worker's agents; evaluate-agents' three)
-
-
-def kept(cache: OrderedDict, key: Hashable, make: Callable[[], Any], limit: int) -> Any:
-    """``cache[key]``, made by ``make()`` when missing; the least recently used entries go past ``limit``."""
-    if key not in cache:
-        cache[key] = make()
-        while len(cache) > limit:
-            cache.popitem(last=False)
-    cache.move_to_end(key)
-    return cache[key]
 
 
 class Policy:
@@ -256,24 +246,3 @@ class GrootPolicy(Policy):
         povs = [{"pov": cv2.resize(o["pov"], (self.size, self.size), interpolation=cv2.INTER_LINEAR)}
                 for o in observations]
         return self.agent.act(povs)
-
-
-def make_policy(spec: AgentSpec, references: Optional[References] = None) -> Policy:
-    """The policy of ``spec``'s kind (``registry.KIND[kind].policy``, imported when first needed)."""
-    from .registry import KIND, AgentError
-
-    where = KIND[spec.kind].policy
-    if where is None:
-        raise AgentError(f"agent {spec.name!r} of kind {spec.kind!r} cannot act (videos only)")
-    module, attr = where.split(":")
-    return getattr(importlib.import_module(module), attr)(spec, references)
-
-
-def check_experts(tasks: Sequence[str]) -> Optional[str]:
-    """A message naming the tasks that have no scripted expert, or None."""
-    from ..sim.experts import EXPERTS
-
-    missing = [t for t in tasks if t not in EXPERTS]
-    if missing:
-        return (f"no scripted expert for {', '.join(missing)} (experts exist for: {', '.join(sorted(EXPERTS))})")
-    return None

@@ -104,7 +104,7 @@ class PythonPolicy:
         self.name, self.references, self.batch = spec.name, references, int(s["batch"])
         self.sees = bool(s["reference"])
         key = json.dumps([s["entry"], s["path"], s["options"], self.batch], sort_keys=True)
-        from .policies import kept
+        from .loaded import kept
 
         self.agent = kept(_AGENTS, key, lambda: make_agent(s["entry"], dict(s["options"]), s["path"], self.batch),
                           PYTHON_AGENTS)

@@ -22,6 +22,7 @@ from a settings file (TOML or JSON, one agent or a list under ``agents``) or fro
 from __future__ import annotations
 
 import copy
+import importlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +35,8 @@ from ..suggest import did_you_mean
 
 if TYPE_CHECKING:  # the store (SQLAlchemy) is imported by the functions that use it: `evalapp --help` lists
     from ..store.db import Database  # `agents add`'s kinds from this table without loading it
+    from .policies import Policy
+    from .references import References
 
 Setting = tuple[tuple[type, ...], Any, str]  # (accepted types, default, why)
 
@@ -84,10 +87,14 @@ def _groot_sees_reference(settings: dict) -> bool:
     return read_checkpoint(settings["checkpoint"])["config"]["conditioning"] != "none"
 
 
-def _cannot_script(tasks: Sequence[str]) -> Optional[str]:
-    from .policies import check_experts
+def check_experts(tasks: Sequence[str]) -> Optional[str]:
+    """A message naming the tasks that have no scripted expert, or None."""
+    from ..sim.experts import EXPERTS
 
-    return check_experts(tasks)
+    missing = [t for t in tasks if t not in EXPERTS]
+    if missing:
+        return (f"no scripted expert for {', '.join(missing)} (experts exist for: {', '.join(sorted(EXPERTS))})")
+    return None
 
 
 def _check_python(out: dict, say: Callable[[str], "AgentError"], base_dir: Optional[Path], check_files: bool) -> None:
@@ -120,7 +127,7 @@ KIND: dict[str, Kind] = {
          "device": ((str,), "cpu", "torch device")},
         "evalapp.agents.policies:GrootPolicy", _check_groot, lambda s: int(s.get("batch", 1)), _groot_sees_reference),
     "scripted": Kind("the embedded world's expert of each task", {}, "evalapp.agents.policies:ScriptedPolicy",
-                     cannot_run=_cannot_script),
+                     cannot_run=check_experts),
     "random": Kind(
         "seeded random buttons and camera turns: a floor every agent should beat",
         {"p_forward": ((int, float), 0.5, "probability of holding forward each step"),
@@ -379,3 +386,12 @@ def agent_listing(db: Database) -> list[dict]:
     for name, r in rows.items():
         r["files"] = settings.get(name, {}).get("checkpoint")
     return [rows[n] for n in sorted(rows)]
+
+
+def make_policy(spec: AgentSpec, references: Optional["References"] = None) -> "Policy":
+    """The policy of ``spec``'s kind (``KIND[kind].policy``, "module:callable", imported when first needed)."""
+    where = KIND[spec.kind].policy
+    if where is None:
+        raise AgentError(f"agent {spec.name!r} of kind {spec.kind!r} cannot act (videos only)")
+    module, attr = where.split(":")
+    return getattr(importlib.import_module(module), attr)(spec, references)

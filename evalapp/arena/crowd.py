@@ -14,12 +14,11 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from datetime import datetime, time, timezone
 from typing import Any, Mapping, Optional
 from urllib.parse import quote, urlencode
 
 from .. import errors
-from ..clock import utcnow
+from ..clock import day_start, utcnow
 from ..store import crowd as sql
 from ..store import studies as study_rows
 from ..store.crowd import ParticipantRow, StudyFull, TooManyNew
@@ -32,7 +31,7 @@ from .studies import NoStudy, StudyClosed
 
 __all__ = ["StudyRow", "ParticipantRow", "StudyFull", "TooManyNew", "ID_PATTERN", "CrowdError", "Gate", "params_of", "public_link",
            "link_ids", "peek_participant", "open_participant", "gate",
-           "day_start", "participant_for", "vote_options", "start", "completion_for"]
+           "participant_for", "vote_options", "start", "completion_for"]
 
 ID_PATTERN = re.compile(r"[A-Za-z0-9_-]{1,64}")  # Prolific ids are 24 hex digits; MTurk's upper-case alphanumerics
 
@@ -130,11 +129,6 @@ def open_participant(db: Database, name: str, args: Mapping[str, str], address_k
 
 def participant_for(db: Database, annotator_id: int) -> Optional[ParticipantRow]:
     return sql.participant_of(db, annotator_id)
-
-
-def day_start(now: datetime) -> datetime:
-    """Midnight UTC of ``now``'s day: a daily cap counts from there."""
-    return datetime.combine(now.astimezone(timezone.utc).date(), time(0), tzinfo=timezone.utc)
 
 
 def _completion(st: StudyRow) -> dict[str, str]:

@@ -12,9 +12,9 @@ from datetime import datetime
 from typing import Any, Optional
 
 from .. import errors
+from ..clock import day_start
 from ..media.video_format import SERVING
 from ..store import crowd as sql
-from .crowd import day_start
 
 __all__ = ["CRITERION_ANSWERS", "MAX_REASON", "MAX_RATE", "TooEarly", "QuotaMet", "DailyCapMet", "check_vote",
            "shortfall", "watch_record"]

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .bradley_terry import ALPHA, PairCounts, _design
+from .pair_counts import ALPHA, PairCounts, design_matrix
 from .newton import damped_newton
 
 __all__ = ["fit_davidson", "bootstrap_davidson", "davidson_probabilities", "davidson_log_likelihood"]
@@ -107,7 +107,7 @@ def fit_davidson(pc: PairCounts, position: bool = False, l2: float = 1e-3,
     if position and not pc.sided:
         raise ValueError("the position term needs sided counts (aggregate_pairs(..., left=...))")
     K = pc.n_agents
-    X = _design(pc, position)
+    X = design_matrix(pc, position)
     P = X.shape[1]
     starts, _ = _cells_by_pair(pc)
     n, w, t = _pair_rows(pc, pc.count, starts)
@@ -131,7 +131,7 @@ def bootstrap_davidson(pc: PairCounts, rounds: int, rng: np.random.Generator, po
     the position effect when fitted, and nu last.
     """
     K = pc.n_agents
-    X = _design(pc, position)
+    X = design_matrix(pc, position)
     P = X.shape[1]
     total = int(round(pc.total))
     if total == 0 or rounds <= 0:

@@ -27,7 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .bradley_terry import ALPHA, PairCounts, _design, aggregate_pairs, fit_bt
+from .bradley_terry import fit_bt
+from .pair_counts import ALPHA, PairCounts, aggregate_pairs, design_matrix
 
 __all__ = ["PairRobustness", "drop_to_swap", "ranking_robustness", "influence", "TIE"]
 
@@ -58,7 +59,7 @@ def influence(pc: PairCounts, ratings: ArrayLike, above: int, below: int, remove
     """float64[C]: the change of ratings[above] - ratings[below] (Elo points) when one judgment of each cell is
     dropped, to first order, at ``ratings`` (the fit with ``removed`` judgments already out)."""
     K = pc.n_agents
-    X = _design(pc, False)
+    X = design_matrix(pc, False)
     theta = np.asarray(ratings, dtype=np.float64) * ALPHA
     cnt = pc.count - (0.0 if removed is None else removed)
     p = 0.5 * (1.0 + np.tanh(0.5 * (X @ theta)))

@@ -47,7 +47,8 @@ from typing import TYPE_CHECKING, Callable, Optional, Sequence
 import numpy as np
 
 from ..agents.episodes import Step, run_episodes
-from ..agents.policies import groot_agent, make_policy
+from ..agents.policies import groot_agent
+from ..agents.registry import make_policy
 from ..agents.references import SEARCH_STEPS, make_bias, make_shared_start_reference, make_task_reference
 from ..agents.registry import PAPER_AGENTS, AgentSpec, builtin_spec
 from ..agents.seeds import evaluation_seed, stable_int, world_seed

@@ -24,7 +24,7 @@ from ..formats.trajectory import Trajectory, compact_action, sparse_rewards
 from ..suggest import did_you_mean
 from ..agents.registry import AgentSpec
 from ..agents.episodes import Step, run_episodes
-from ..agents.policies import make_policy
+from ..agents.registry import make_policy
 from ..agents.seeds import world_seed
 from ..media.writer import DEFAULT_SIZE, VideoWriter, new_tmp_path
 from .register import register_video

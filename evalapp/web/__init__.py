@@ -13,11 +13,9 @@ a header to a cross-site request on its own, so there is nothing to forge: those
 
 Bodies are bounded before anything reads them: ``MAX_CONTENT_LENGTH`` (1 MiB) for every route, so a large
 body, signed in or not, is a 413 instead of being parsed in full before the CSRF check. A view marked with
-:func:`upload_limit` takes more (``MAX_UPLOAD_BYTES``, 64 MiB), and only from a signed-in admin.
+:func:`~evalapp.web.uploads.upload_limit` takes more (``MAX_UPLOAD_BYTES``, 64 MiB), and only from a signed-in admin.
 """
 from __future__ import annotations
-
-from typing import Callable
 
 from flask import Flask, Response, abort, current_app, request
 from flask_wtf.csrf import CSRFProtect
@@ -39,12 +37,6 @@ class IdConverter(IntegerConverter):
     def __init__(self, url_map: object, *args: object, **kwargs: object) -> None:
         kwargs.setdefault("max", MAX_ID)
         super().__init__(url_map, *args, **kwargs)
-
-
-def upload_limit(view: Callable) -> Callable:
-    """Mark an admin view that takes an upload: its body may be up to ``MAX_UPLOAD_BYTES``."""
-    view.upload_limit = True
-    return view
 
 
 def init_app(app: Flask) -> None:

@@ -14,7 +14,7 @@ from flask.typing import ResponseReturnValue
 
 from ..arena.cache import Bounded
 from ..store.db import Database
-from . import upload_limit
+from .uploads import upload_limit
 from .auth import admin_required
 from .db import get_db
 

@@ -1,5 +1,6 @@
-"""The import graph of the project's own modules, read from the source with ``ast``: every import statement,
-at module level or inside a function (where a lazy import would hide), resolved to the file it loads."""
+"""The import graph of the project's own modules, read from the source with ``ast``: every import statement that
+runs, at module level or inside a function (where a lazy import would hide), resolved to the file it loads. Imports
+under ``if TYPE_CHECKING:`` are left out: they never run, they name types for annotations."""
 from __future__ import annotations
 
 import ast
@@ -25,7 +26,7 @@ def imported_names(name: str, path: Path, known: dict[str, Path]) -> Iterator[tu
     """(line, module) of each import in the module ``name``; ``from a import b`` names ``a.b`` when that is a
     module of ours, else ``a``."""
     package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
-    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+    for node in _run_time_nodes(ast.parse(path.read_text(), filename=str(path))):
         if isinstance(node, ast.Import):
             for alias in node.names:
                 yield node.lineno, alias.name
@@ -38,6 +39,24 @@ def imported_names(name: str, path: Path, known: dict[str, Path]) -> Iterator[tu
             for alias in node.names:
                 full = f"{mod}.{alias.name}"
                 yield node.lineno, full if full in known else mod
+
+
+def _type_checking(node: ast.AST) -> bool:
+    test = getattr(node, "test", None)
+    return isinstance(node, ast.If) and (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING"
+                                         or isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
+
+
+def _run_time_nodes(tree: ast.AST) -> Iterator[ast.AST]:
+    """Every node of ``tree`` but those in the body of an ``if TYPE_CHECKING:`` (its ``else`` runs)."""
+    todo = [tree]
+    while todo:
+        node = todo.pop()
+        yield node
+        if _type_checking(node):
+            todo.extend(node.orelse)
+            continue
+        todo.extend(ast.iter_child_nodes(node))
 
 
 def _own(mod: str, known: dict[str, Path]) -> str | None:

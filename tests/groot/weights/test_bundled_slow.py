@@ -52,7 +52,7 @@ def test_bundled_predicts_fresh_expert_episodes_better_than_an_untrained_model_o
 
 def test_default_groot_agent_uses_the_bundled_checkpoint_and_plays(bundled_path):
     from evalapp.agents.registry import make_spec
-    from evalapp.agents.policies import make_policy
+    from evalapp.agents.registry import make_policy
     from evalapp.agents.seeds import world_seed
     from evalapp.rollout.runner import EpisodeSpec
     from evalapp.sim.env import make_env
