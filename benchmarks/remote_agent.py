@@ -51,7 +51,7 @@ def measure(url: str, frame: str, size: tuple[int, int], steps: int, server_pid:
                                                                                                  float]:
     """(milliseconds per step, rollout CPU ms per step, server CPU ms per step) of a remote no-op agent."""
     from evalapp.agents.registry import make_spec
-    from evalapp.rollout.runner import EpisodeSpec
+    from evalapp.agents.filming import EpisodeSpec
     from evalapp.agents.remote import RemotePolicy
     from evalapp.sim.env import make_env
 

@@ -2,14 +2,16 @@
 
 Runs ``evalapp rollout --agents GROOT --tasks collect_wood --episodes 2 --steps 20 --workers 1`` in this process on a
 fresh instance (one worker: every call is seen) under ``sys.setprofile``, and keeps each call from one room of
-ours to another (a room is a sub-package, tests/helpers/import_graph.py). The per-step and per-episode repetition
-is folded: a (caller function, callee function) pair is kept once, at its first call. Printed:
+ours to another (a room is a sub-package, tests/helpers/import_graph.py; floors are the rooms' order in the import
+graph, the ground floor importing nothing of ours). The per-step and per-episode repetition is folded: a (caller
+function, callee function) pair is kept once, at its first call. Printed:
 
 - the flow: the rooms the calls of the rollout's own rooms (evalapp.cli, evalapp.rollout) enter, in order (groot
   counted as one room; the ground floor's single modules - config, clock, errors - are no stage);
-- *climbs*: calls into a room on a higher floor than the caller's (a callback that runs back up);
-- *returns*: the times the flow enters a room it had entered and left before (plan, references, run, register
-  each visit their rooms once when the flow runs one way).
+- *climbs*: calls into a room on a higher floor than the caller's (a callback, or a method of an object handed
+  down, that runs back up);
+- *returns*: calls into a room that is already on the call stack below the caller, i.e. the flow coming back to
+  a room it had left to go deeper (a room entered again after the call into it has returned is not one).
 
     .venv/bin/python benchmarks/rollout_flow.py
 """
@@ -34,11 +36,21 @@ def _module(frame) -> str | None:
     return name if name.split(".")[0] in ("evalapp", "groot") else None
 
 
-def trace_rollout(instance: Path) -> list[tuple[str, str, str, str]]:
-    """(caller room, caller function, callee room, callee function) of each first cross-room call."""
+def trace_rollout(instance: Path) -> list[tuple[str, str, str, str, bool]]:
+    """(caller room, caller function, callee room, callee function, whether the callee's room is on the stack
+    below the caller) of each first cross-room call."""
     from evalapp.cli import main
 
     seen, calls = set(), []
+
+    def rooms_below(frame) -> set:
+        out, f = set(), frame
+        while f is not None:
+            m = _module(f)
+            if m:
+                out.add(room(m))
+            f = f.f_back
+        return out
 
     def profile(frame, event, _arg):
         if event != "call":
@@ -54,7 +66,9 @@ def trace_rollout(instance: Path) -> list[tuple[str, str, str, str]]:
         key = (caller, back.f_code.co_qualname, callee, frame.f_code.co_qualname)
         if key not in seen:
             seen.add(key)
-            calls.append((rc, f"{caller}.{back.f_code.co_qualname}", re_, f"{callee}.{frame.f_code.co_qualname}"))
+            again = re_ in rooms_below(back.f_back)
+            calls.append((rc, f"{caller}.{back.f_code.co_qualname}", re_, f"{callee}.{frame.f_code.co_qualname}",
+                          again))
 
     runner = CliRunner()
     env = {"EVALAPP_INSTANCE": str(instance)}
@@ -90,11 +104,11 @@ def main() -> None:
         calls = trace_rollout(Path(tmp) / "instance")
     climbs = [c for c in calls if floor and floor.get(c[2], 0) > floor.get(c[0], 0)]
     flow = []
-    for rc, _f, re_, _g in calls:
+    for rc, _f, re_, _g, _again in calls:
         stage = _stage(re_)
         if rc in FLOW_ROOMS and stage and (not flow or flow[-1] != stage):
             flow.append(stage)
-    returns = [r for i, r in enumerate(flow) if r in flow[:i]]
+    returns = [c for c in calls if c[4]]
     print("floors:", "unknown (the rooms import in a loop)" if not floor else
           " | ".join(f"{k}: {', '.join(sorted(n for n, v in floor.items() if v == k))}"
                      for k in range(max(floor.values()) + 1)))
@@ -103,7 +117,9 @@ def main() -> None:
     print(f"climbs (calls into a higher floor): {len(climbs)}")
     for c in climbs:
         print(f"  {c[1]} -> {c[3]}")
-    print(f"returns to a room the flow had left: {len(returns)} ({', '.join(returns)})")
+    print(f"returns (calls into a room already on the stack): {len(returns)}")
+    for c in returns:
+        print(f"  {c[1]} -> {c[3]}")
 
 
 if __name__ == "__main__":

@@ -122,7 +122,7 @@ class PlaySession:
                  base_seed: int, mode: str, steps: Optional[int] = None):
         from ..sim.env import make_env
         from ..sim.tasks import TASKS
-        from ..rollout.runner import ARENA_START
+        from ..agents.filming import ARENA_START
 
         s = registry.settings
         self.registry, self.settings = registry, s

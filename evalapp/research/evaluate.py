@@ -52,7 +52,8 @@ from ..agents.registry import make_policy
 from ..agents.references import SEARCH_STEPS, make_bias, make_shared_start_reference, make_task_reference
 from ..agents.registry import PAPER_AGENTS, AgentSpec, builtin_spec
 from ..agents.seeds import evaluation_seed, stable_int, world_seed
-from ..rollout.runner import EpisodeSpec, RolloutError
+from ..agents.filming import EpisodeSpec
+from ..rollout.runner import RolloutError
 
 if TYPE_CHECKING:
     from groot.agent import GrootAgent
@@ -128,7 +129,7 @@ class Settings:
 
         if self.regime == "shared-start":
             return SimEnv(shared_start_task(task), seed=seed, render_size=FAST, max_steps=steps)
-        from ..rollout.runner import ARENA_START
+        from ..agents.filming import ARENA_START
 
         return make_env(task, seed=seed, render_size=FAST, max_steps=steps, start=ARENA_START)
 

@@ -7,7 +7,8 @@ Public API::
 
     from evalapp.agents.registry import AgentSpec, make_spec, load_agent_file, save_agent, get_agent, resolve_agents
     from evalapp.agents.seeds import world_seed
-    from evalapp.rollout.runner import EpisodeSpec, resolve_tasks, plan_episodes, film_unit
+    from evalapp.agents.filming import EpisodeSpec, film_unit
+    from evalapp.rollout.runner import resolve_tasks, plan_episodes, register_filmed
     from evalapp.rollout.execute import run_rollout, plan_rollout, make_references, run_plan, RolloutSummary
     from evalapp.rollout.backends import backend_for, Inline, ProcessPool, Ray, Filming
     from evalapp.rollout.jobs import create_job, list_jobs, get_job, request_cancel, claim_next, run_job, run_worker

@@ -1,6 +1,6 @@
 """Where a rollout's units are filmed: here, one after the other (:class:`Inline`); in worker processes here
 (:class:`ProcessPool`); or as Ray tasks on a cluster (:class:`Ray`). One interface, :meth:`Backend.run`: film
-every unit of one agent's episodes (:func:`~evalapp.rollout.runner.film_unit`), register its videos
+every unit of one agent's episodes (:func:`~evalapp.agents.filming.film_unit`), register its videos
 (:meth:`Filming.register`, one transaction per video) and hand each unit's outcome to ``account`` as it arrives.
 
 Process pool: workers are separate processes (``spawn``: a clean interpreter each, no forked numba/torch thread
@@ -29,7 +29,8 @@ from typing import TYPE_CHECKING, Any, Callable, Optional, Protocol, Sequence
 
 from ..store.jobs import cancel_requested
 from ..agents.registry import AgentSpec
-from .runner import Cancelled, EpisodeSpec, Failed, Filmed, RolloutError, UnitOutcome, film_unit, register_filmed
+from ..agents.filming import Cancelled, EpisodeSpec, Failed, Filmed, film_unit
+from .runner import RolloutError, UnitOutcome, register_filmed
 from ..media.writer import new_tmp_path
 
 if TYPE_CHECKING:

@@ -23,7 +23,8 @@ from ..store.rollouts import rollout_plan_facts
 from ..media.video_format import SERVING
 from ..agents.registry import KIND, AgentSpec, sees_reference
 from .backends import Filming, Unit, backend_for
-from .runner import EpisodeSpec, RolloutError, UnitOutcome, plan_episodes
+from ..agents.filming import EpisodeSpec
+from .runner import RolloutError, UnitOutcome, plan_episodes
 from ..media.writer import DEFAULT_SIZE
 from .register import clean_stray
 

@@ -31,7 +31,7 @@ def hold_forward(c, who, sid, tab, seq=1):
 def test_an_episode_played_to_the_step_limit_is_a_human_rollout_video_of_episode_k(play):
     inst, c, admin, _ = play()
     from evalapp.agents.seeds import world_seed
-    from evalapp.rollout.runner import ARENA_START
+    from evalapp.agents.filming import ARENA_START
     from evalapp.sim.env import make_env
     from evalapp.arena.trajectories import trajectory_of
 

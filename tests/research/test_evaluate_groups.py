@@ -51,7 +51,7 @@ def test_an_evaluation_episode_is_the_rollouts_episode_and_its_references_come_f
     from evalapp.research.evaluate import FAST, Settings
     from evalapp.agents.references import make_task_reference
     from evalapp.agents.seeds import world_seed
-    from evalapp.rollout.runner import ARENA_START
+    from evalapp.agents.filming import ARENA_START
     from evalapp.sim.env import make_env
     from evalapp.sim.tasks.groups import GROUP_STARTS
 
@@ -70,7 +70,7 @@ def test_the_rollout_films_each_task_from_its_group_start(tmp_path):
     the group start (the bow in slot 3 of the tool start; in use_bow's own start the bow is already in the hand)."""
     from evalapp.agents.registry import builtin_spec
     from evalapp.agents.seeds import world_seed
-    from evalapp.rollout.runner import EpisodeSpec, film_unit
+    from evalapp.agents.filming import EpisodeSpec, film_unit
 
     eps = [EpisodeSpec("scripted", t, 0, world_seed(0, t, 0), 3) for t in ("use_bow", "travel_by_boat")]
     filmed = film_unit(builtin_spec("scripted"), eps, tmp_path, size=(64, 64))

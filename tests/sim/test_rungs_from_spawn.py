@@ -43,7 +43,7 @@ def test_noop_reaches_rung_1_in_at_most_1_of_10_evaluation_worlds(task):
     assert sum(lv >= 1 for lv in levels) <= 1, levels
 
 
-# the rollouts play every task from its group start (evalapp.rollout.runner.ARENA_START): no rung there either
+# the rollouts play every task from its group start (evalapp.agents.filming.ARENA_START): no rung there either
 @pytest.mark.parametrize("task", ["collect_wood", "climb_the_mountain", "travel_by_boat", "use_shield"])
 def test_noop_gets_no_rung_from_the_group_starts(task):
     levels = noop_levels(task, steps=20, start="group")

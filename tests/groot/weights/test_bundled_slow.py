@@ -54,7 +54,7 @@ def test_default_groot_agent_uses_the_bundled_checkpoint_and_plays(bundled_path)
     from evalapp.agents.registry import make_spec
     from evalapp.agents.registry import make_policy
     from evalapp.agents.seeds import world_seed
-    from evalapp.rollout.runner import EpisodeSpec
+    from evalapp.agents.filming import EpisodeSpec
     from evalapp.sim.env import make_env
 
     spec = make_spec("GROOT", "groot", {"batch": 2})
