@@ -2,6 +2,10 @@
 agents' conditionings (GROOT: video, VPT(bc): none, STEVE-1(visual): last_frames), on group-start data.
 
 Run: .venv/bin/python benchmarks/groot_train_step.py [--threads N] [--batch-size 8] [--steps 5] [--data DIR] [--json]
+     [--frozen-backbone bundled:vpt-bc]
+``--frozen-backbone CKPT`` times each agent twice: training the whole model on the pixels, and with CKPT's backbone
+and spatial pool frozen and their embeddings cached (groot/features.py; the cache is made before the timed runs and
+its cost printed apart, as a data set's one-off cost).
 Without --data it first makes a small group-start data set (``evalapp dataset --regime groups``: one episode of
 each of the 30 tasks, 300 steps at 128x128) in a temporary folder. The step time is (time of a run of 1 + N steps
 - time of a run of 1 step) / N on the same loaded data set, so loading and model setup are not counted; the CPU
@@ -22,12 +26,13 @@ sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != os.path.dirna
 CONDITIONINGS = {"GROOT": "video", "VPT(bc)": "none", "STEVE-1(visual)": "last_frames"}
 
 
-def _timed_run(data: object, out: str, steps: int, conditioning: str, batch: int) -> tuple[float, float]:
+def _timed_run(data: object, out: str, steps: int, conditioning: str, batch: int,
+               frozen: str | None = None) -> tuple[float, float]:
     from groot.train import TrainArgs, train
 
     args = TrainArgs(data="-", out=out, preset="small", steps=steps, batch_size=batch, save_every=10**9,
                      log_every=10**9, seed=0, config_overrides={"conditioning": conditioning},
-                     bc_reduction="sum", goal_noise=0.0)
+                     bc_reduction="sum", goal_noise=0.0, frozen_backbone=frozen)
     w, c = time.perf_counter(), time.process_time()
     train(args, log=lambda m: None, dataset=data)
     return time.perf_counter() - w, time.process_time() - c
@@ -40,6 +45,8 @@ def main() -> int:
     ap.add_argument("--steps", type=int, default=5)
     ap.add_argument("--data", default=None)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--frozen-backbone", default=None, metavar="CKPT",
+                    help="also time training with this checkpoint's backbone frozen and its embeddings cached")
     args = ap.parse_args()
     import torch
 
@@ -58,23 +65,41 @@ def main() -> int:
     data = EpisodeDataset(data_dir, cfg.image_size, cfg.chunk)
     out = {"threads": args.threads, "batch_size": args.batch_size, "segments": len(data),
            "episodes": len(data.episodes), "made_data_s": None if made is None else made["seconds"], "agents": {}}
+    frozen = None
+    if args.frozen_backbone:
+        from groot.checkpoint import checkpoint_path, load_checkpoint
+        from groot.features import cache_features
+
+        frozen = str(checkpoint_path(args.frozen_backbone))
+        w, c = time.perf_counter(), time.process_time()
+        source, _ = load_checkpoint(frozen)
+        cache_features(source, [ep.path for ep in data.episodes], lambda i: data.episodes[i].frames())
+        frames = sum(len(ep.buttons) for ep in data.episodes)
+        out["cache"] = {"frames": frames, "s": round(time.perf_counter() - w, 2),
+                        "cpu_s": round(time.process_time() - c, 2)}
     load = os.getloadavg()[0]
+    modes = [("pixels", None)] + ([("frozen", frozen)] if frozen else [])
     for name, cond in CONDITIONINGS.items():
-        ckpt = os.path.join(tmp.name, f"{cond}.pt")
-        one = _timed_run(data, ckpt, 1, cond, args.batch_size)
-        os.remove(ckpt)
-        more = _timed_run(data, ckpt, 1 + args.steps, cond, args.batch_size)
-        os.remove(ckpt)
-        out["agents"][name] = {"conditioning": cond, "step_s": round((more[0] - one[0]) / args.steps, 3),
-                               "cpu_s": round((more[1] - one[1]) / args.steps, 3)}
+        for mode, source in modes:
+            ckpt = os.path.join(tmp.name, f"{cond}.pt")
+            one = _timed_run(data, ckpt, 1, cond, args.batch_size, source)
+            os.remove(ckpt)
+            more = _timed_run(data, ckpt, 1 + args.steps, cond, args.batch_size, source)
+            os.remove(ckpt)
+            key = name if mode == "pixels" else f"{name} frozen backbone"
+            out["agents"][key] = {"conditioning": cond, "step_s": round((more[0] - one[0]) / args.steps, 3),
+                                  "cpu_s": round((more[1] - one[1]) / args.steps, 3)}
     out["loadavg_1min"] = round(max(load, os.getloadavg()[0]), 2)
     if args.json:
         print(json.dumps(out))
     else:
         print(f"small preset, batch {args.batch_size} segments of {cfg.chunk} steps, {args.threads} torch thread(s), "
               f"{out['segments']} segments of {out['episodes']} group-start episodes, load {out['loadavg_1min']}:")
+        if "cache" in out:
+            print(f"  embedding cache of {out['cache']['frames']} frames: {out['cache']['s']:.1f} s "
+                  f"(CPU {out['cache']['cpu_s']:.1f} s), once per data set and backbone")
         for name, r in out["agents"].items():
-            print(f"  {name:<16} ({r['conditioning']:<11}) {r['step_s']:.2f} s / training step "
+            print(f"  {name:<32} ({r['conditioning']:<11}) {r['step_s']:.2f} s / training step "
                   f"(CPU {r['cpu_s']:.2f} s)")
     tmp.cleanup()
     return 0

@@ -65,6 +65,10 @@ def main() -> None:
 @click.option("--init-skip", "init_skip", multiple=True,
               help="With --init: leave tensors whose name contains this at their fresh init (repeatable; e.g. "
                    "_gate so the cross-attention gates start at --gate-init).")
+@click.option("--frozen-backbone", "frozen_backbone", default=None,
+              help="Copy this checkpoint's backbone and spatial pool (a path, or 'bundled', 'bundled:vpt-bc', ...) "
+                   "and freeze them: each frame is embedded once, cached beside its episode as x-<key>.npy, and "
+                   "read back, so a step skips the CNN (groot/features.py).")
 @click.option("--gate-init", default=None, type=float,
               help="Initial pre-tanh value of the cross-attention gates (default: the preset's, 0 = Flamingo's).")
 @click.option("--posterior-sigma-init", default=None, type=click.FloatRange(min=0, min_open=True),
@@ -82,6 +86,7 @@ def main() -> None:
 def train(data: Path, preset: str, out: Path, steps: int, batch_size: int, accumulate: int, lr: float, warmup: int,
           kl_weight: float, bc_reduction: str, free_bits: float, kl_warmup: int, goal_noise: float, start_weight: float,
           goal_source: str, conditioning: Optional[str], init: Optional[str], init_skip: tuple[str, ...],
+          frozen_backbone: Optional[str],
           gate_init: Optional[float], posterior_sigma_init: Optional[float], precision: str, device: str,
           keep_null: bool, resume: bool, save_every: int, log_every: int, seed: int, threads: Optional[int]) -> None:
     """Train GROOT (BC + KL) on a folder of episodes and write a self-describing checkpoint.
@@ -113,6 +118,7 @@ def train(data: Path, preset: str, out: Path, steps: int, batch_size: int, accum
                      free_bits=free_bits, kl_warmup=kl_warmup, goal_noise=goal_noise, start_weight=start_weight,
                      goal_source=goal_source, init=None if init is None else str(checkpoint_path(init)),
                      init_skip=tuple(init_skip), config_overrides=overrides or None, precision=precision,
+                     frozen_backbone=None if frozen_backbone is None else str(checkpoint_path(frozen_backbone)),
                      device=device, drop_null=not keep_null, resume=resume, save_every=save_every,
                      log_every=log_every, seed=seed)
     try:

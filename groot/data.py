@@ -22,8 +22,9 @@ the policy to idle); ``drop_null=False`` keeps them.
 """
 from __future__ import annotations
 
+import copy
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional, Sequence, Union
 
@@ -76,6 +77,7 @@ class Episode:
     cameras: np.ndarray   # (T,) int64 joint camera index per step
     keep: np.ndarray      # (K,) int64 step indices kept (null actions dropped, if asked)
     _frames: Optional[np.ndarray] = None
+    _features: dict = field(default_factory=dict)  # backbone key -> its cached embeddings (memory-mapped)
 
     @classmethod
     def open(cls, path: Path, drop_null: bool = True) -> "Episode":
@@ -124,6 +126,18 @@ class Episode:
             self._frames = np.load(npy, mmap_mode="r") if npy.is_file() else read_video(self.path / "video.mp4")
         return self._frames
 
+    def features(self, key: str) -> np.ndarray:
+        """(T, d) float16: the cached embeddings of a frozen backbone (groot/features.py), memory-mapped."""
+        if key not in self._features:
+            path = self.path / f"x-{key}.npy"
+            if not path.is_file():
+                raise EpisodeFormatError(f"{path}: no cached embeddings of backbone {key} (groot/features.py)")
+            x = np.load(path, mmap_mode="r")
+            if len(x) != len(self.buttons):
+                raise EpisodeFormatError(f"{path}: {len(x)} embeddings for {len(self.buttons)} steps")
+            self._features[key] = x
+        return self._features[key]
+
 
 class EpisodeDataset:
     """Segments of T steps over a folder of episodes, read lazily. ``dataset[i]`` -> dict of NumPy arrays:
@@ -131,11 +145,15 @@ class EpisodeDataset:
     frames (T, S, S, 3) uint8, button / camera (T,) int64 targets, prev_button / prev_camera (T,) int64
     (a_{t-1} among the kept steps; null at the episode start), first (T,) bool (segment start), start (T,) bool
     (the episode's first kept step: only in its first segment), mask (T,) bool.
+
+    ``features``: the key of a frozen backbone whose cached embeddings (groot/features.py) the items carry instead
+    of the pixels: x (T, d) float32 in place of frames, and goal_x in place of goal_frames.
     """
 
     def __init__(self, root: Union[str, Path], image_size: int, chunk: int = 128, drop_null: bool = True,
-                 min_steps: int = 2):
+                 min_steps: int = 2, features: Optional[str] = None):
         self.root, self.image_size, self.chunk = Path(root), image_size, chunk
+        self.features = features
         if not self.root.is_dir():
             raise EpisodeFormatError(f"{self.root}: not a directory of episode folders")
         folders = sorted(p for p in self.root.iterdir() if p.is_dir())
@@ -163,7 +181,7 @@ class EpisodeDataset:
         prev = ep.keep[start - 1:start + n - 1] if start > 0 else np.concatenate([[-1], idx[:-1]])
         prev_button = np.where(prev >= 0, ep.buttons[np.maximum(prev, 0)], A.NULL_BUTTON)
         prev_camera = np.where(prev >= 0, ep.cameras[np.maximum(prev, 0)], A.NULL_CAMERA)
-        frames = resize_frames(np.asarray(ep.frames()[idx]), self.image_size)
+        seen = self._seen(ep, idx)
 
         def pad(a: np.ndarray, value: int) -> np.ndarray:
             out = np.full((T,) + a.shape[1:], value, dtype=a.dtype)
@@ -177,10 +195,22 @@ class EpisodeDataset:
         mask = np.zeros(T, dtype=bool)
         mask[:n] = True
         return {
-            "frames": pad(frames, 0), "button": pad(ep.buttons[idx], A.NULL_BUTTON),
+            "x" if self.features else "frames": pad(seen, 0), "button": pad(ep.buttons[idx], A.NULL_BUTTON),
             "camera": pad(ep.cameras[idx], A.NULL_CAMERA), "prev_button": pad(prev_button, A.NULL_BUTTON),
             "prev_camera": pad(prev_camera, A.NULL_CAMERA), "first": first, "start": episode_start, "mask": mask,
         }
+
+    def with_features(self, key: Optional[str]) -> "EpisodeDataset":
+        """The same segments, their items carrying backbone ``key``'s cached embeddings (None: the pixels)."""
+        twin = copy.copy(self)
+        twin.features = key
+        return twin
+
+    def _seen(self, ep: Episode, idx: np.ndarray) -> np.ndarray:
+        """What the model is given of steps ``idx``: frames (n, S, S, 3) uint8, or their embeddings (n, d) float32."""
+        if self.features:
+            return np.asarray(ep.features(self.features)[idx], dtype=np.float32)
+        return resize_frames(np.asarray(ep.frames()[idx]), self.image_size)
 
     def batch(self, indices: Sequence[int]) -> dict:
         items = [self[i] for i in indices]
@@ -189,9 +219,9 @@ class EpisodeDataset:
     def goal_batch(self, indices: Sequence[int], rng: np.random.Generator, k: int) -> dict:
         """Hindsight-relabelled goals (STEVE-1): for each segment, the ``k`` kept frames ending at a step drawn
         uniformly from its own last step to the end of its episode, i.e. a state the episode went on to reach.
-        -> {"goal_frames" (B, k, S, S, 3) uint8, "goal_mask" (B, k) bool}; a window that would start before the
-        episode's first kept step is shorter, left-padded and masked."""
-        frames = np.zeros((len(indices), k, self.image_size, self.image_size, 3), dtype=np.uint8)
+        -> {"goal_frames" (B, k, S, S, 3) uint8 (with ``features``: "goal_x" (B, k, d) float32), "goal_mask" (B, k)
+        bool}; a window that would start before the episode's first kept step is shorter, left-padded and masked."""
+        frames = None
         mask = np.zeros((len(indices), k), dtype=bool)
         for row, i in enumerate(indices):
             e, start = self.segments[i]
@@ -199,9 +229,12 @@ class EpisodeDataset:
             last = min(start + self.chunk, len(ep.keep)) - 1  # position (in keep) of the segment's last step
             end = int(rng.integers(last, len(ep.keep)))        # the goal's last step: this one or a later one
             idx = ep.keep[max(0, end - k + 1):end + 1]
-            frames[row, k - len(idx):] = resize_frames(np.asarray(ep.frames()[idx]), self.image_size)
+            seen = self._seen(ep, idx)
+            if frames is None:
+                frames = np.zeros((len(indices), k) + seen.shape[1:], dtype=seen.dtype)
+            frames[row, k - len(idx):] = seen
             mask[row, k - len(idx):] = True
-        return {"goal_frames": frames, "goal_mask": mask}
+        return {"goal_x" if self.features else "goal_frames": frames, "goal_mask": mask}
 
 
 # ------------------------------------------------------------------------------------ synthetic episodes

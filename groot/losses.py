@@ -5,7 +5,8 @@ training's.
     terms = segment_loss(model, batch, generator, bc_reduction="mean", free_bits=0.0, goal_noise=1.0)
     loss = terms.total(bc_weight=1.0, kl_weight=0.01)
 
-``batch``: the keys of ``groot.data.EpisodeDataset.batch`` as tensors -- frames (B, T, H, W, 3) uint8; prev_button,
+``batch``: the keys of ``groot.data.EpisodeDataset.batch`` as tensors -- frames (B, T, H, W, 3) uint8 (or x (B, T, d),
+a frozen backbone's cached embeddings: groot/features.py); prev_button,
 prev_camera, button, camera (B, T) joint indices; first, mask (B, T) bool -- and, for STEVE-1(visual), goal_frames
 (B, K, H, W, 3) and goal_mask (B, K) from ``EpisodeDataset.goal_batch``.
 
@@ -68,6 +69,14 @@ def step_nll(button_logits: torch.Tensor, camera_logits: torch.Tensor, button: t
     return -lp_b * mask.float(), -lp_c * cam_on.float()
 
 
+def embedded(model: Groot, batch: dict, prefix: str = "") -> torch.Tensor:
+    """The state embeddings (B, T, d) of a batch's frames: ``x`` when it carries a frozen backbone's cached ones
+    (groot/features.py), else ``model.embed_frames`` of ``frames`` (``prefix`` "goal_": of the goal frames)."""
+    if f"{prefix}x" in batch:
+        return batch[f"{prefix}x"].float()
+    return model.embed_frames(batch[f"{prefix}frames"])
+
+
 def video_goal(model: Groot, x: torch.Tensor, mask: torch.Tensor, generator: Optional[torch.Generator],
                noise: float, sample: bool) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """GROOT's training goal from frame embeddings x (B, T, d): -> (goal (B, N, d), mu of q (B, N, d), KL per slot
@@ -123,16 +132,16 @@ def segment_loss(model: Groot, batch: dict, generator: Optional[torch.Generator]
     out: dict = {}
     kl_slots = None
     if goal_from is not None:  # another segment's goal: encoded before this segment's frames, as it always was
-        goal, _, kl_slots = video_goal(model, model.embed_frames(goal_from["frames"]), goal_from["mask"], generator,
+        goal, _, kl_slots = video_goal(model, embedded(model, goal_from), goal_from["mask"], generator,
                                        goal_noise, sample=True)
-    x = model.embed_frames(batch["frames"])  # (B, T, d)
+    x = embedded(model, batch)  # (B, T, d)
     if conditioning == "none":
         if goal is not None or "goal_frames" in batch:
             raise ValueError("an unconditioned policy (conditioning 'none') takes no goal")
     elif goal is None and conditioning == "last_frames":
-        if "goal_frames" not in batch:
+        if "goal_frames" not in batch and "goal_x" not in batch:
             raise ValueError("a 'last_frames' model trains on goal_frames (hindsight-relabelled goals)")
-        goal = model.embed_goal(batch["goal_frames"], batch.get("goal_mask"))
+        goal = model.encode(embedded(model, batch, "goal_"), batch.get("goal_mask"))[0]  # the encoder's mean
     elif goal is None:
         goal, out["goal_mu"], kl_slots = video_goal(model, x, mask, generator, goal_noise, sample=model.training)
     B = x.shape[0]

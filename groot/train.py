@@ -22,6 +22,7 @@ import torch
 
 from .checkpoint import CheckpointError, load_checkpoint, read_checkpoint, save_checkpoint
 from .config import get_preset
+from .features import FROZEN, cache_features, freeze_backbone
 from .losses import segment_loss
 from .model import Groot
 
@@ -75,6 +76,10 @@ class TrainArgs:
                                    # (e.g. a twin from a GROOT's trunk and heads); the rest keep their fresh init
     init_skip: tuple[str, ...] = ()  # ... except tensors whose name contains one of these (e.g. "_gate": the
                                    # cross-attention gates start at the config's gate_init, not at the source's)
+    frozen_backbone: Optional[str] = None  # a checkpoint whose backbone and spatial pool are copied in and frozen
+                                   # (a trained vision encoder, as the paper's pretrained EfficientNet-B0): each
+                                   # frame is embedded once and read back (groot/features.py), so a step skips the
+                                   # CNN, two thirds of its time on a CPU. A resumed run keeps its own frozen part
 
 
 def _names(names: Sequence[str], n: int = 4) -> str:
@@ -131,21 +136,24 @@ def make_optimizer(model: Groot, args: TrainArgs) -> torch.optim.AdamW:
     names = decay_parameter_names(model)
     decay, no_decay = [], []
     for name, p in model.named_parameters():
-        (decay if name in names else no_decay).append(p)
+        if p.requires_grad:  # a frozen backbone is not the optimizer's
+            (decay if name in names else no_decay).append(p)
     return torch.optim.AdamW([{"params": decay, "weight_decay": args.weight_decay},
                               {"params": no_decay, "weight_decay": 0.0}], lr=args.lr, betas=(0.9, 0.95))
 
 
-def init_from(model: Groot, path: Union[str, Path], skip: Sequence[str] = ()) -> dict:
+def init_from(model: Groot, path: Union[str, Path], skip: Sequence[str] = (), keep: Sequence[str] = ()) -> dict:
     """Copy into ``model`` every tensor of checkpoint ``path`` whose name and shape match, except names containing a
-    ``skip`` substring. Returns {"copied": n, "fresh": [names kept at their init], "dropped": [source names not
-    used]}: a twin made from a GROOT keeps its trunk and heads and drops (or re-initialises) the goal pathway."""
+    ``skip`` substring (and, given ``keep``, only names starting with one of its prefixes). Returns {"copied": n,
+    "fresh": [names kept at their init], "dropped": [source names not used]}: a twin made from a GROOT keeps its
+    trunk and heads and drops (or re-initialises) the goal pathway."""
     src = read_checkpoint(path)["model"]
     own = model.state_dict()
     copied, fresh = {}, []
     for name, tensor in own.items():
         s = src.get(name)
-        if s is not None and s.shape == tensor.shape and not any(k in name for k in skip):
+        wanted = not any(k in name for k in skip) and (not keep or name.startswith(tuple(keep)))
+        if s is not None and s.shape == tensor.shape and wanted:
             copied[name] = s.to(tensor.dtype)
         else:
             fresh.append(name)
@@ -223,7 +231,22 @@ def train(args: TrainArgs, log: Callable[[str], None] = print,
             r = init_from(model, args.init, args.init_skip)
             log(f"initialised {r['copied']} tensors from {args.init}; fresh: {_names(r['fresh'])}; "
                 f"not used: {_names(r['dropped'])}")
+        if args.frozen_backbone:
+            r = init_from(model, args.frozen_backbone, keep=FROZEN)
+            missing = [n for n in r["fresh"] if n.startswith(FROZEN)]
+            if missing:
+                raise ValueError(f"{args.frozen_backbone}: its backbone does not fit this model's "
+                                 f"({_names(missing)} differ in name or shape)")
+            log(f"backbone and pool ({r['copied']} tensors) from {args.frozen_backbone}, frozen")
     config = model.config
+    key = None
+    if args.frozen_backbone:
+        freeze_backbone(model)
+        if dataset is None:
+            dataset = EpisodeDataset(args.data, config.image_size, config.chunk, drop_null=args.drop_null)
+        episodes = dataset.episodes
+        key = cache_features(model, [ep.path for ep in episodes], lambda i: episodes[i].frames(), log)
+        dataset = dataset.with_features(key)
     if dataset is None:
         dataset = EpisodeDataset(args.data, config.image_size, config.chunk, drop_null=args.drop_null)
     log(f"{len(dataset)} segments of {config.chunk} steps from {len(dataset.episodes)} episodes; "
@@ -241,6 +264,8 @@ def train(args: TrainArgs, log: Callable[[str], None] = print,
     rng = np.random.default_rng(args.seed + start_step)
     gen = torch.Generator(device=device).manual_seed(args.seed + start_step)
     model.train()
+    if key is not None:
+        freeze_backbone(model)  # its BatchNorm keeps the statistics the cached embeddings were made with
     history: list[dict] = []
     t0 = time.perf_counter()
     step = start_step
