@@ -16,12 +16,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import tempfile
 import time
 
-# This folder holds a groot.py: drop it from the path so `import groot` finds the package.
-sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != os.path.dirname(os.path.abspath(__file__))]
 
 CONDITIONINGS = {"GROOT": "video", "VPT(bc)": "none", "STEVE-1(visual)": "last_frames"}
 

@@ -1,6 +1,6 @@
 """GROOT inference speed: per preset params, ms/step at batch 1 and 8, step-600 / step-10 ratio.
 
-Run: .venv/bin/python benchmarks/groot.py [--threads N] [--preset small] [--json]
+Run: .venv/bin/python benchmarks/groot_inference.py [--threads N] [--preset small] [--json]
 Targets (issue 4): ratio_600_10 <= 1.2 for every preset; the small preset >= 100 env steps/s at batch 8
 (8 * 1000 / step_ms_b8); the paper preset runs and its latency is printed. Each step is a full
 GrootAgent.act with the condition scale on (two branches). Exit status 1 when a target is missed.
@@ -14,9 +14,7 @@ import json
 import os
 import sys
 
-# This file is named groot.py: drop its own folder from the path so `import groot` finds the package.
-sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != os.path.dirname(os.path.abspath(__file__))]
-from groot.bench import bench_preset  # noqa: E402
+from groot.bench import bench_preset
 
 
 def main() -> int:
