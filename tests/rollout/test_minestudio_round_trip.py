@@ -25,6 +25,7 @@ def _rollout(folder):
 
 @pytest.mark.slow  # ~10 s: every episode is played a second time
 def test_stored_actions_replay_to_the_same_video(make_instance, tmp_path):
+    from evalapp.agents.filming import ARENA_START
     from evalapp.sim import make_env
 
     inst = make_instance()
@@ -32,7 +33,7 @@ def test_stored_actions_replay_to_the_same_video(make_instance, tmp_path):
     for v in rollout_rows(inst.db):
         t = trajectory_of(inst.db, v["id"])
         assert t is not None and t.steps == v["frames"] == STEPS and not t.reset_frame and t.source == "rollout"
-        env = make_env(v["task"], seed=v["seed"], render_size=parse_size(SIZE), max_steps=STEPS)
+        env = make_env(v["task"], seed=v["seed"], render_size=parse_size(SIZE), max_steps=STEPS, start=ARENA_START)
         env.reset()
         w = VideoWriter(tmp_path / f"replay-{v['id']}.mp4")  # rendered at SIZE, stored in the serving format
         total, info = 0.0, {}
