@@ -161,8 +161,8 @@ def test_the_store_imports_neither_the_world_nor_the_files():
     Where a query needs a media fact, the caller passes it in instead: the serving format's key
     (``judgeable_videos(..., fmt)``, ``count_in_other_format(db, fmt)``) and frame rate (``vote_rules(..., fps)``),
     and a stored file's place, hash and probe as the column values ``StoredVideo.columns()`` gives. Actions are
-    written from anything shaped like a Trajectory (``video_actions.Actions``) and read back as the store's own
-    ``ActionsRow``. So the store never learns a path layout or a codec, and a change of format is a media change."""
+    written as plain values (``video_actions.ActionsValues``) and read back as the store's own ``ActionsRow``. So
+    the store never learns a path layout or a codec, and a change of format is a media change."""
     bad = _violations(["evalapp/store"], ["evalapp.sim", "evalapp.media", "evalapp.formats", "evalapp.agents",
                                           "evalapp.rollout", "evalapp.cli", "groot"])
     assert not bad, "the store imports the world, the files or a layer above:\n" + "\n".join(bad)

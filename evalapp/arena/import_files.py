@@ -22,7 +22,8 @@ from ..media.videos import sha256_file, store_video
 from ..names import name_problem
 from ..store.db import Database
 from ..store.imports import add_imported_video, video_from_source, video_with_file
-from ..store.video_actions import add_missing_actions
+from ..store.video_actions import add_missing_actions, frames_without_actions
+from .trajectories import stored_actions
 from ..suggest import did_you_mean
 
 MAX_AGENT_NAME = 120
@@ -125,7 +126,8 @@ def import_file(db: Database, video_dir: str | Path, c: Candidate, transcode: bo
         return _skip(db, found, trajectory, actions_name)
     new, video_id = add_imported_video(db, stored.columns(), source_sha256=source_sha, agent=c.agent, task=c.task,
                                        name=c.label, origin=origin, episode=c.episode,
-                                       outcome=_outcome(c.recording), actions=trajectory)
+                                       outcome=_outcome(c.recording),
+                                       actions=None if trajectory is None else stored_actions(trajectory))
     return ("imported", (video_id, stored.action)) if new else ("skipped", video_id)
 
 
@@ -139,8 +141,14 @@ def _trajectory(c: Candidate) -> Optional[Trajectory]:
 
 def _skip(db: Database, video_id: int, trajectory: Optional[Trajectory], actions_name: str) -> tuple[str, object]:
     """An already stored video is kept as it is; it gains the actions it was imported without, if they fit."""
-    problem = None if trajectory is None else add_missing_actions(db, video_id, trajectory, actions_name)
-    return ("rejected", problem) if problem else ("skipped", video_id)
+    frames = None if trajectory is None else frames_without_actions(db, video_id)
+    if frames is None:  # nothing to add, or actions it has already (those are kept)
+        return "skipped", video_id
+    problem = trajectory.frames_problem(frames, actions_name)
+    if problem is None:
+        add_missing_actions(db, video_id, stored_actions(trajectory))
+        return "skipped", video_id
+    return "rejected", problem
 
 
 def _outcome(r: Optional[Recording]) -> dict:

@@ -10,7 +10,9 @@ Thin wrappers: the work is in :mod:`evalapp.rollout.execute`, ``evalapp.rollout.
 """
 from __future__ import annotations
 
+import queue
 import sys
+import threading
 from pathlib import Path
 from typing import Optional
 
@@ -40,12 +42,21 @@ def _ctx_parts(ctx: click.Context):
 
 
 class _Progress:
-    """A click progress bar (with ETA) over episodes, created once the plan is known."""
+    """A click progress bar (with ETA) over episodes, created once the plan is known. The rollout puts its reports
+    into ``events`` (a plain queue: the rollout's code never calls back into the command) and a thread of the
+    command's draws them; :meth:`close` draws what is left and ends the bar."""
 
     def __init__(self, quiet: bool):
         self.quiet, self.bar, self.frames = quiet, None, 0
+        self.events: queue.SimpleQueue = queue.SimpleQueue()
+        self._drawer = threading.Thread(target=self._draw, name="rollout-progress", daemon=True)
+        self._drawer.start()
 
-    def __call__(self, n: int, info: Optional[dict]) -> None:
+    def _draw(self) -> None:
+        while (report := self.events.get()) is not None:
+            self.show(*report)
+
+    def show(self, n: int, info: Optional[dict]) -> None:
         if n == 0 and info is not None and "todo" in info:
             if info["skipped"]:
                 click.echo(f"{info['skipped']} of {info['planned']} videos already present: skipped", err=True)
@@ -60,6 +71,8 @@ class _Progress:
             self.bar.update(n)
 
     def close(self) -> None:
+        self.events.put(None)
+        self._drawer.join()
         if self.bar is not None:
             self.bar.render_finish()
 
@@ -129,7 +142,7 @@ def rollout_cmd(ctx: click.Context, agents_text: str, agent_files: tuple[Path, .
         if warning:
             click.echo(f"Warning: {warning}", err=True)
         summary = run_plan(plan, db, video_dir, make_references(plan, refs), workers, _backend(backend), address,
-                           progress=bar)
+                           progress=bar.events.put)
     except (EvalappError, GrootError, ValueError) as e:  # e.g. tasks not in the database, a bad reference
         raise click.ClickException(str(e)) from None
     finally:

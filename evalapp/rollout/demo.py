@@ -50,7 +50,7 @@ def ensure_demo(db: Database, config: Mapping[str, Any], echo: Callable[[str], N
     from ..store.catalog import count_videos
     from ..agents.references import BIAS, References
     from ..agents.registry import resolve_agents
-    from .execute import plan_rollout, run_plan
+    from .execute import Progress, plan_rollout, run_plan
 
     if count_videos(db) > 0:
         return "videos present: no demo needed"
@@ -69,7 +69,8 @@ def ensure_demo(db: Database, config: Mapping[str, Any], echo: Callable[[str], N
     t0 = time.perf_counter()
     count = {"done": 0, "todo": 0}
 
-    def progress(n: int, video: Optional[dict]) -> None:
+    def progress(p: Progress) -> None:
+        n, video = p
         if n == 0 and video is not None:
             count["todo"] = video["todo"]
             echo(f"  filming {count['todo']} videos; the first ones load the models (can take a minute)")

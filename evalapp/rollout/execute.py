@@ -17,7 +17,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable, Optional, Sequence
+from typing import TYPE_CHECKING, Callable, NamedTuple, Optional, Sequence
 
 from ..store.rollouts import rollout_plan_facts
 from ..media.video_format import SERVING
@@ -32,7 +32,16 @@ if TYPE_CHECKING:
     from ..store.db import Database
     from ..agents.references import References
 
-Progress = Callable[[int, Optional[dict]], None]
+class Progress(NamedTuple):
+    """One report of a running rollout: ``n`` episodes just finished and ``info``, the video's dict or a failed
+    episode's (with ``error``); the first report, before any episode, is ``n`` 0 with ``{"todo", "skipped",
+    "planned"}``. A rollout hands its reports to a sink it is given (``queue.put``, a job's row, a log line)."""
+
+    n: int
+    info: Optional[dict]
+
+
+Sink = Callable[[Progress], object]
 
 
 @dataclass
@@ -148,25 +157,24 @@ def make_references(plan: RolloutPlan, refs_dir: str | Path) -> References:
 
 def run_plan(plan: RolloutPlan, db: Database, video_dir: str | Path, references: References, workers: int = 1,
              backend: str = "local", address: Optional[str] = None, job_id: Optional[int] = None,
-             progress: Optional[Progress] = None) -> RolloutSummary:
+             progress: Optional[Sink] = None) -> RolloutSummary:
     """Film and register the plan's episodes on ``backend`` (:func:`~evalapp.rollout.backends.backend_for`).
-    ``progress(n, video)`` is called once at the start with 0 and ``{"todo", "skipped", "planned"}``, then with
-    the number of episodes just finished and each video's dict, or a failed episode's (with ``error``). A cancel
-    of job ``job_id`` ends the run (``summary.cancelled``)."""
+    ``progress`` gets a :class:`Progress` once at the start, then one per finished or failed episode. A cancel of
+    job ``job_id`` ends the run (``summary.cancelled``)."""
     summary = RolloutSummary(planned=plan.planned, skipped=plan.skipped, cleaned=clean_stray(db, video_dir))
     work = plan.units()
     if progress is not None:
-        progress(0, {"todo": len(plan.todo), "skipped": summary.skipped, "planned": summary.planned})
+        progress(Progress(0, {"todo": len(plan.todo), "skipped": summary.skipped, "planned": summary.planned}))
 
     def account(got: UnitOutcome) -> None:
         for m in got.made:
             summary.made.append(m)
             if progress is not None:
-                progress(1, m)
+                progress(Progress(1, m))
         for f in got.failed:
             summary.failed.append(f)
             if progress is not None:
-                progress(1, f)
+                progress(Progress(1, f))
 
     filming = Filming(db, Path(video_dir), references, plan.size, plan.force, job_id)
     runner = backend_for(backend, workers, len(work), address)
@@ -177,7 +185,7 @@ def run_plan(plan: RolloutPlan, db: Database, video_dir: str | Path, references:
 
 def run_rollout(db: Database, video_dir: str | Path, refs_dir: str | Path, specs: Sequence[AgentSpec],
                 tasks: Sequence[str], episodes: int, steps: int, seed: int = 0, workers: int = 1,
-                size: tuple[int, int] = DEFAULT_SIZE, force: bool = False, progress: Optional[Progress] = None,
+                size: tuple[int, int] = DEFAULT_SIZE, force: bool = False, progress: Optional[Sink] = None,
                 job_id: Optional[int] = None, backend: str = "local", address: Optional[str] = None) -> RolloutSummary:
     """Make every missing video of ``specs`` x ``tasks`` x ``episodes``: plan, references, run and register
     (:func:`run_plan` says what ``progress`` hears). An episode its agent failed is in ``summary.failed``; the

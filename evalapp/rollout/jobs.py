@@ -161,7 +161,7 @@ def run_job(db: Database, video_dir: str | Path, refs_dir: str | Path, job_id: i
                             p.get("force", False))
         job_table.set_job(db, job_id, done=plan.skipped)  # what a resumed job had made before counts as done
         summary = run_plan(plan, db, video_dir, make_references(plan, refs_dir), p.get("workers", 1), backend,
-                           address, job_id, progress=lambda n, v: job_table.add_done(db, job_id, n) if n else None)
+                           address, job_id, progress=lambda p: job_table.add_done(db, job_id, p.n) if p.n else None)
         status = "cancelled" if summary.cancelled else "done"
         # the other episodes' videos are stored: the job is done, and its error says which episodes are not
         error = (f"{len(summary.failed)} episode{'s' if len(summary.failed) != 1 else ''} failed (rerun the job to "

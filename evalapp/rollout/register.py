@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
+from ..arena.trajectories import stored_actions
 from ..formats.trajectory import Trajectory
 from ..media.probe import probe
 from ..media.video_format import SERVING
@@ -104,7 +105,7 @@ def register_video(db: Database, video_dir: str | Path, tmp: Path, agent: str, a
     row = record_rollout_video(db, sha=sha, rel=rel, agent=agent, agent_kind=agent_kind, task=task, seed=seed,
                                episode=episode, level=level, success=success, frames=frames, fps=fps,
                                size=SERVING.size, size_bytes=final.stat().st_size, force=force, fmt=SERVING.key,
-                               trajectory=trajectory)
+                               trajectory=None if trajectory is None else stored_actions(trajectory))
     journal.unlink(missing_ok=True)
     for old_rel in row.dropped:  # a replaced video's file goes, unless another row still uses it
         if old_rel != rel and not path_in_use(db, old_rel):

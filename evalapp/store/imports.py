@@ -15,7 +15,7 @@ from sqlalchemy.orm import InstrumentedAttribute
 from .catalog import get_or_create_agent
 from .db import Database
 from .models import Agent, Task, Video
-from .video_actions import Actions, put_actions
+from .video_actions import ActionsValues, put_actions
 
 
 def task_ids(db: Database) -> set[str]:
@@ -41,7 +41,7 @@ def video_with_file(db: Database, agent: str, task: str, sha256: str) -> Optiona
 
 def add_imported_video(db: Database, columns: dict, *, source_sha256: str, agent: str, task: str, name: str,
                        origin: str, episode: Optional[int], outcome: dict,
-                       actions: Optional[Actions]) -> tuple[bool, int]:
+                       actions: Optional[ActionsValues]) -> tuple[bool, int]:
     """Insert the row of an imported video (its agent made if new) and its actions: (True, its id); or (False,
     the id of the same video stored by a concurrent import a moment ago)."""
     try:

@@ -13,7 +13,7 @@ from sqlalchemy.orm import Session, aliased
 from .catalog import get_or_create_agent
 from .db import Database
 from .models import Agent, Assignment, Judgment, Task, Video, VideoActions
-from .video_actions import Actions, put_actions
+from .video_actions import ActionsValues, put_actions
 
 
 class PlanFacts(NamedTuple):
@@ -71,7 +71,7 @@ class RolloutRow:
 def record_rollout_video(db: Database, *, sha: str, rel: str, agent: str, agent_kind: str, task: str, seed: int,
                          episode: int, level: Optional[int], success: Optional[bool], frames: int, fps: int,
                          size: tuple[int, int], size_bytes: int, force: bool,
-                         trajectory: Optional[Actions] = None, fmt: Optional[str] = None) -> RolloutRow:
+                         trajectory: Optional[ActionsValues] = None, fmt: Optional[str] = None) -> RolloutRow:
     """Insert the row of a rollout video already moved to ``rel`` (origin "rollout"), and its actions
     (``trajectory``), in one write transaction.
 

@@ -1,13 +1,13 @@
 """Rows of ``video_actions``: the actions behind a video, written with its video row, read for exports and tests.
 
-The store knows the rows, not the file formats: what it writes is anything shaped like
-:class:`evalapp.formats.trajectory.Trajectory` (:class:`Actions`), what it reads back is an :class:`ActionsRow`
+The store knows the rows, not the file formats: what it writes are plain values (:class:`ActionsValues`, made from a
+trajectory by :func:`evalapp.arena.trajectories.stored_actions`), what it reads back is an :class:`ActionsRow`
 (``Trajectory(*row)`` is the trajectory; :func:`evalapp.arena.trajectories.trajectory_of` reads one).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple, Optional, Protocol
+from typing import NamedTuple, Optional
 
 from sqlalchemy import select
 from sqlalchemy.orm import Session
@@ -16,23 +16,17 @@ from .db import Database
 from .models import Agent, Task, Video, VideoActions
 
 
-class Actions(Protocol):
-    """What is stored of a video's actions (a :class:`~evalapp.formats.trajectory.Trajectory` is one)."""
+class ActionsValues(NamedTuple):
+    """What a ``video_actions`` row stores, as plain values (the caller makes them from its trajectory:
+    :func:`evalapp.arena.trajectories.stored_actions`)."""
 
-    actions: tuple[dict, ...]
     source: str
+    steps: int
     reset_frame: bool
+    actions: tuple[dict, ...]
+    sha256: str
+    rewards: Optional[list[list]]
     total_reward: Optional[float]
-
-    @property
-    def steps(self) -> int: ...
-
-    @property
-    def sha256(self) -> str: ...
-
-    def frames_problem(self, frames: int, actions_file: str) -> Optional[str]: ...
-
-    def reward_list(self) -> Optional[list[list]]: ...
 
 
 class ActionsRow(NamedTuple):
@@ -45,27 +39,35 @@ class ActionsRow(NamedTuple):
     total_reward: Optional[float]
 
 
-def put_actions(s: Session, video_id: int, t: Actions) -> None:
+def put_actions(s: Session, video_id: int, v: ActionsValues) -> None:
     """Store (or replace) the actions of video ``video_id``; call inside ``db.write()`` with the video's row."""
     row = s.get(VideoActions, video_id)
     if row is None:
         row = VideoActions(video_id=video_id)
         s.add(row)
-    row.source, row.steps, row.reset_frame = t.source, t.steps, t.reset_frame
-    row.actions, row.actions_sha256 = [dict(a) for a in t.actions], t.sha256
-    row.rewards, row.total_reward = t.reward_list(), t.total_reward
+    row.source, row.steps, row.reset_frame = v.source, v.steps, v.reset_frame
+    row.actions, row.actions_sha256 = [dict(a) for a in v.actions], v.sha256
+    row.rewards, row.total_reward = v.rewards, v.total_reward
 
 
-def add_missing_actions(db: Database, video_id: int, t: Actions, actions_name: str) -> Optional[str]:
-    """Give an already stored video the actions it lacks (a file imported before its actions were read). Actions
-    already there are kept; actions that do not fit the video's frames are not added: the reason is returned."""
-    with db.write() as s:
+def frames_without_actions(db: Database, video_id: int) -> Optional[int]:
+    """The frame count of stored video ``video_id`` (what actions given to it must fit), or None when it has its
+    actions already."""
+    with db.session() as s:
         if s.get(VideoActions, video_id) is not None:
             return None
-        problem = t.frames_problem(s.get(Video, video_id).frames, actions_name)
-        if problem is None:
-            put_actions(s, video_id, t)
-        return problem
+        return s.get(Video, video_id).frames
+
+
+def add_missing_actions(db: Database, video_id: int, v: ActionsValues) -> bool:
+    """Give an already stored video the actions it lacks (a file imported before its actions were read); actions
+    already there are kept. Returns whether these were added. The caller checks first that they fit the video's
+    frames (:func:`frames_without_actions`)."""
+    with db.write() as s:
+        if s.get(VideoActions, video_id) is not None:
+            return False
+        put_actions(s, video_id, v)
+        return True
 
 
 def actions_of(db: Database, video_id: int) -> Optional[ActionsRow]:
