@@ -20,6 +20,8 @@ import time
 from datetime import timedelta
 from pathlib import Path
 
+from _stats import pct
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
@@ -78,11 +80,6 @@ def populate(db, annotators: int, videos: int, judgments: int) -> str:
         s.execute(insert(GoldPair), [{"video_a_id": 3 * k + 1, "video_b_id": 3 * k + 2, "expected": "a"}
                                      for k in range(500)])
     return token
-
-
-def pct(xs: list[float], p: float) -> float:
-    xs = sorted(xs)
-    return xs[min(len(xs) - 1, int(round(p / 100 * (len(xs) - 1))))]
 
 
 def main() -> int:

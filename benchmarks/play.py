@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 from _loopback import free_port, start_server, stop_server
+from _stats import pct
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -121,13 +122,6 @@ class Player(threading.Thread):
         self._post(c, f"/api/play/{sid}/discard", {"tab": tab})
 
 
-def percentile(xs: list[float], p: float) -> float:
-    if not xs:
-        return float("nan")
-    xs = sorted(xs)
-    return xs[min(len(xs) - 1, int(round(p / 100 * (len(xs) - 1))))]
-
-
 def bench(players: int, args: argparse.Namespace) -> dict:
     with tempfile.TemporaryDirectory(prefix="evalapp-play-bench-") as tmp:
         tokens = prepare(Path(tmp), players)
@@ -146,8 +140,8 @@ def bench(players: int, args: argparse.Namespace) -> dict:
             stop_server(server)
     lat = [x for p in ps for x in p.latencies]
     return {"players": players, "fps": [p.frames / args.seconds for p in ps],
-            "sps": [p.steps / args.seconds for p in ps], "p50": percentile(lat, 50),
-            "p95": percentile(lat, 95), "n": len(lat), "errors": [p.error for p in ps if p.error]}
+            "sps": [p.steps / args.seconds for p in ps], "p50": pct(lat, 50),
+            "p95": pct(lat, 95), "n": len(lat), "errors": [p.error for p in ps if p.error]}
 
 
 def main() -> int:

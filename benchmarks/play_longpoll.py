@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 from _loopback import free_port, start_server, stop_server
+from _stats import pct
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -73,11 +74,6 @@ def poller(port: int, headers: dict, sid: str, tab: str, after: str, stop: threa
         count[0] += 1
         if not after and r.status == 200:
             step = json.loads(r.getheader("X-Play"))["step"]
-
-
-def pct(xs: list[float], p: float) -> float:
-    xs = sorted(xs)
-    return xs[min(len(xs) - 1, int(round(p / 100 * (len(xs) - 1))))]
 
 
 def main() -> int:
