@@ -1,6 +1,6 @@
 """A static file's latency while one player's script long-polls frames far ahead (issue 35, item 5).
 
-The app runs in its own process under waitress with `evalapp serve`'s 8 threads and process settings. One player (admin, Bearer token)
+The app runs in its own process under waitress with `evalapp serve`'s 8 threads, thread shares and process settings. One player (admin, Bearer token)
 starts an episode of collect_wood; then ``--attackers`` threads each loop ``GET /api/play/<sid>/frame?after=
 999999999`` on a keep-alive connection of their own, while this process times ``GET /static/app.css`` (a fresh
 connection each, ``--requests`` of them). Four phases, each timed the same way: idle (no episode), one page-like
@@ -34,10 +34,11 @@ def serve(instance: str, port: int, size: str) -> None:
 
     from evalapp import create_app
     from evalapp.cli.serving import tune_for_serving
+    from evalapp.cli.thread_share import FairDispatcher
 
     app = create_app({"INSTANCE": instance, "PLAY_SIZE": size, "PLAY_STEPS": 1_000_000})
     tune_for_serving()  # as `evalapp serve` does: the GIL switch interval, the start-up objects frozen
-    waitress_serve(app, host="127.0.0.1", port=port, threads=8, ident="")
+    waitress_serve(app, host="127.0.0.1", port=port, threads=8, ident="", _dispatcher=FairDispatcher(8))
 
 
 def prepare(instance: Path) -> str:

@@ -49,6 +49,7 @@ def serve_app(app: Flask, host: str, port: int, threads: int = 8, reuse_port: bo
     import waitress
 
     from ..arena.serving import warm_up
+    from .thread_share import FairDispatcher
 
     # EVALAPP_LOG_LEVEL=INFO also shows each adaptive-scheduler queue fill (evalapp.arena.adaptive) on stderr
     logging.basicConfig(level=os.environ.get("EVALAPP_LOG_LEVEL", "WARNING").upper(),
@@ -74,7 +75,8 @@ def serve_app(app: Flask, host: str, port: int, threads: int = 8, reuse_port: bo
     proxied = {"clear_untrusted_proxy_headers": False} if app.config.get("TRUSTED_PROXIES") else {}
     record_server(app.config["INSTANCE"], base_url(host, port))  # the CLI's links use this address from now on
     try:
-        waitress.serve(app, threads=threads, ident="evalapp", max_request_body_size=largest + 1, **where, **proxied)
+        waitress.serve(app, threads=threads, ident="evalapp", max_request_body_size=largest + 1, **where, **proxied,
+                       _dispatcher=FairDispatcher(threads))
     finally:
         forget_server(app.config["INSTANCE"])
 
