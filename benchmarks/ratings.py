@@ -2,8 +2,8 @@
 
 Prints seconds and peak memory for online Elo, TrueSkill, one Bradley-Terry fit, BT with 1000 bootstrap rounds, the
 Elo over 100 random orders (numba, serial and parallel over orders), the Davidson ties model and the style-controlled
-BT with 1000 bootstrap rounds (sides random, 10% of the videos ending early at a whole second), each beside the plain
-figure of the same run (plain online Elo, plain BT + bootstrap) as a ratio.
+BT with 1000 bootstrap rounds (sides random, 10% of the videos ending early at a whole second; serial and parallel over
+rounds), each beside the plain figure of the same run (plain online Elo, plain BT + bootstrap) as a ratio.
 Targets (issue 6): BT + 1000 bootstrap <= 0.5 s, Elo <= 1 s, TrueSkill <= 60 s, peak memory <= 300 MB;
 (issue 33): Elo over 100 orders >= 20x FastChat's bootstrap of online Elo, style-controlled BT + 1000 bootstrap
 rounds <= 2 s.
@@ -179,11 +179,18 @@ def main():
     _, dt_boot, p = measure(f"BT + {args.rounds} bootstrap rounds", bt_boot, 0.5)
     peaks.append(p)
     cov = style_inputs(args.n, np.random.default_rng(3))
+    style_with_intervals(a[:1000], b[:1000], score[:1000], K, {k: v[:1000] for k, v in cov.items()}, rounds=8,
+                         parallel=True)  # compiled (cached on disk after the first run)
     res, dt_style, p = measure(f"style BT + {args.rounds} rounds", lambda: style_with_intervals(
-        a, b, score, K, cov, rng=np.random.default_rng(1), rounds=args.rounds, anchor_index=0), 2.0)
+        a, b, score, K, cov, rng=np.random.default_rng(1), rounds=args.rounds, anchor_index=0))
     peaks.append(p)
-    print(f"{'  -> style / plain BT + bootstrap':<34s} wall {dt_style / dt_boot:6.1f}x, CPU {CPU[-1] / CPU[-2]:.1f}x "
-          f"({res.cells:,} cells of (pair, outcome, covariates) against BT's {len(bt_cells.count):,})")
+    _, dt_style_par, p = measure(f"  same, parallel ({layer}, {numba.get_num_threads()} thr)",
+                                 lambda: style_with_intervals(a, b, score, K, cov, rng=np.random.default_rng(1),
+                                                              rounds=args.rounds, anchor_index=0, parallel=True), 2.0)
+    peaks.append(p)
+    print(f"{'  -> style / plain BT + bootstrap':<34s} serial {dt_style / dt_boot:6.1f}x, parallel "
+          f"{dt_style_par / dt_boot:6.1f}x (CPU {CPU[-2] / CPU[-3]:.1f}x, {CPU[-1] / CPU[-3]:.1f}x; {res.cells:,} "
+          f"cells of (pair, outcome, covariates) against BT's {len(bt_cells.count):,})")
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak traced memory of any step: {max(peaks) / 2**20:.1f} MiB (target <= 300 MB: "
           f"{'met' if max(peaks) <= 300e6 else 'MISSED'}); process max RSS {rss:.0f} MiB")

@@ -16,9 +16,9 @@ held at zero (the same side, the same length); Chatbot Arena's style-controlled 
 Judgments are aggregated into cells of (pair, outcome, covariate values) with every covariate taken to a grid
 (``GRID``: 0.01 for the continuous ones), so that a million judgments are a few thousand cells; a covariate that
 is zero in every judgment (no sides recorded, all lengths equal) is left out and named in ``not_fitted``.
-The point fit is damped Newton; the bootstrap is multinomial resampling of the cells (as BT's), each round fitted
-by chord iterations (the point fit's Hessian, fixed) warm-started from the point fit, with a full Newton finish for
-any round they do not settle. Every round is anchored on its own, as BT's (``bradley_terry.anchored_summary``).
+The point fit is damped Newton; the bootstrap is multinomial resampling of the cells (as BT's), each round refitted
+by damped Newton from the point fit (both compiled: ``style_kernel``). Every round is anchored on its own, as BT's
+(``bradley_terry.anchored_summary``).
 """
 from __future__ import annotations
 
@@ -28,7 +28,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._validate import check_judgments
-from .bradley_terry import ALPHA, _newton_batch, anchored_summary
+from .bradley_terry import ALPHA, anchored_summary
+from .style_kernel import Groups, bootstrap_rounds, newton_fit
 
 __all__ = ["STYLE_COVARIATES", "GRID", "StyleCounts", "StyleResult", "style_covariates", "aggregate_style",
            "fit_style", "bootstrap_style", "style_with_intervals"]
@@ -123,69 +124,32 @@ def aggregate_style(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int,
                        tuple(names), not_fitted)
 
 
-def _design(sc: StyleCounts) -> np.ndarray:
-    """float64[U, K + C]: +1 for i, -1 for j, then the covariates."""
-    U, K = sc.i.shape[0], sc.n_agents
-    X = np.zeros((U, K + sc.z.shape[1]))
-    rows = np.arange(U)
-    X[rows, sc.i] = 1.0
-    X[rows, sc.j] -= 1.0
-    X[:, K:] = sc.z
-    return X
-
-
-def _reg(P: int, K: int, l2: float) -> np.ndarray:
-    reg = l2 * np.eye(P)
-    reg[:K, :K] += 1.0 / K  # the mean-zero gauge of the ratings
-    return reg
+def _groups(sc: StyleCounts) -> Groups:
+    return Groups(sc.i, sc.j, sc.z, sc.score, sc.count)
 
 
 def fit_style(sc: StyleCounts, l2: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
     """(controlled ratings float64[K] Elo points, mean zero; coefficients float64[C] in natural logits)."""
     K = sc.n_agents
-    X = _design(sc)
-    theta = np.zeros((1, X.shape[1]))
+    theta = np.zeros(K + sc.z.shape[1])
     if sc.count.size:
-        theta = _newton_batch(theta, X, sc.count[None, :], (sc.count * sc.score)[None, :], l2, K, iters=100)
-    return theta[0, :K] / ALPHA, theta[0, K:]
+        theta = newton_fit(_groups(sc), K, theta, l2)
+    return theta[:K] / ALPHA, theta[K:]
 
 
 def bootstrap_style(sc: StyleCounts, rounds: int, rng: np.random.Generator, l2: float = 1e-3,
-                    point: tuple[np.ndarray, np.ndarray] | None = None, batch: int = 64,
-                    iters: int = 40, tol: float = 1e-7) -> np.ndarray:
-    """Style-controlled BT on ``rounds`` multinomial resamples of the cells. Returns float64[rounds, K + C]:
-    ratings (Elo points, each round mean zero) then coefficients (logits)."""
+                    point: tuple[np.ndarray, np.ndarray] | None = None, parallel: bool = False) -> np.ndarray:
+    """Style-controlled BT on ``rounds`` multinomial resamples of the cells, each refitted by damped Newton from the
+    point fit. Returns float64[rounds, K + C]: ratings (Elo points, each round mean zero) then coefficients
+    (logits). ``parallel``: the rounds on every core (not from the web's request threads: see elo.bootstrap_elo)."""
     K = sc.n_agents
-    X = _design(sc)
-    P = X.shape[1]
-    total = int(round(sc.count.sum()))
-    if total == 0 or rounds <= 0:
+    P = K + sc.z.shape[1]
+    if sc.count.sum() == 0 or rounds <= 0:
         return np.zeros((max(int(rounds), 0), P))
     r0, c0 = fit_style(sc, l2) if point is None else point
     theta0 = np.concatenate([np.asarray(r0) * ALPHA, np.asarray(c0)])
-    reg = _reg(P, K, l2)
-    p0 = 0.5 * (1.0 + np.tanh(0.5 * (X @ theta0)))
-    H0 = X.T @ (X * (sc.count * p0 * (1.0 - p0))[:, None]) + reg
-    H0inv = np.linalg.inv(H0)
-    pvals = sc.count / sc.count.sum()
-    out = np.empty((int(rounds), P))
-    for start in range(0, int(rounds), batch):
-        stop = min(int(rounds), start + batch)
-        cnt = rng.multinomial(total, pvals, size=stop - start).astype(np.float64)
-        s_cnt = cnt * sc.score
-        theta = np.repeat(theta0[None, :], stop - start, axis=0)
-        for _ in range(iters):  # chord: the point fit's Hessian for every round (they differ by O(1/sqrt(n)))
-            p = 0.5 * (1.0 + np.tanh(0.5 * (theta @ X.T)))
-            step = ((cnt * p - s_cnt) @ X + theta @ reg) @ H0inv
-            theta -= step
-            big = np.abs(step).max(axis=1)
-            if big.max() < tol:
-                break
-        slow = np.flatnonzero(~(big < tol))
-        if slow.size:  # small or separated resamples: finish with full Newton
-            theta[slow] = _newton_batch(theta[slow], X, cnt[slow], s_cnt[slow], l2, K, iters=100)
-        out[start:stop, :K] = theta[:, :K] / ALPHA
-        out[start:stop, K:] = theta[:, K:]
+    out = bootstrap_rounds(_groups(sc), K, theta0, rng, int(rounds), l2, parallel)
+    out[:, :K] /= ALPHA
     return out
 
 
@@ -212,12 +176,13 @@ class StyleResult:
 def style_with_intervals(a: ArrayLike, b: ArrayLike, score: ArrayLike, n_agents: int,
                          covariates: dict[str, ArrayLike], rng: np.random.Generator | None = None,
                          rounds: int = 1000, level: float = 0.95, anchor_index: int | None = None,
-                         anchor_value: float = 1500.0, l2: float = 1e-3) -> StyleResult:
-    """Aggregate, fit, bootstrap, anchor: the style-controlled column of a leaderboard in one call."""
+                         anchor_value: float = 1500.0, l2: float = 1e-3, parallel: bool = False) -> StyleResult:
+    """Aggregate, fit, bootstrap, anchor: the style-controlled column of a leaderboard in one call (``parallel``:
+    see ``bootstrap_style``)."""
     rng = np.random.default_rng(0) if rng is None else rng
     sc = aggregate_style(a, b, score, n_agents, covariates)
     r, coef = fit_style(sc, l2)
-    boot = bootstrap_style(sc, rounds, rng, l2, point=(r, coef))
+    boot = bootstrap_style(sc, rounds, rng, l2, point=(r, coef), parallel=parallel)
     K = n_agents
     games = (np.bincount(sc.i, weights=sc.count, minlength=K) + np.bincount(sc.j, weights=sc.count, minlength=K))
     ratings, lo, hi, rl, rh, anchored = anchored_summary(r, boot[:, :K], games, rounds, level, anchor_index,
