@@ -54,6 +54,7 @@ from ..agents.registry import PAPER_AGENTS, AgentSpec, builtin_spec
 from ..agents.seeds import evaluation_seed, stable_int, world_seed
 from ..agents.filming import EpisodeSpec
 from ..rollout.runner import RolloutError
+from .episode_cache import EpisodeCache
 
 if TYPE_CHECKING:
     from groot.agent import GrootAgent
@@ -146,6 +147,7 @@ class Run:
     seed: int
     episode: int
     reference: Optional[np.ndarray] = None
+    ref: str = ""   # which reference: "<task>/<index>" (a composed one "<a>+<b>/<index>"), for the episode cache
     levels: dict = field(default_factory=dict)
     slots: list = field(default_factory=list)  # the selected hotbar slot after each step
 
@@ -174,12 +176,32 @@ def shared_references(tasks: Sequence[str], n: int, ref_steps: int = SEARCH_STEP
 
 
 def play(spec: AgentSpec, runs: Sequence[Run], s: Settings, bias: Optional[np.ndarray] = None,
-         cond_scale: Optional[float] = None) -> None:
+         cond_scale: Optional[float] = None, cache: Optional[EpisodeCache] = None) -> None:
     """Play ``runs`` (batches of the agent's batch size) and fill each run's ``levels`` for every task its episode
-    shares a start with (``s.mates``). ``cond_scale`` overrides a groot-kind agent's own (0: no bias video)."""
-    batch = spec.batch if spec.kind == "groot" else len(runs)
-    for i in range(0, len(runs), max(1, batch)):
-        _play_batch(spec, runs[i:i + batch], s, bias, cond_scale)
+    shares a start with (``s.mates``). ``cond_scale`` overrides a groot-kind agent's own (0: no bias video).
+    ``cache``: episodes already played are taken from it, and each batch is written to it as it ends."""
+    keys = [_episode_key(spec, r, s, cond_scale, cache) for r in runs] if cache is not None else [None] * len(runs)
+    todo = []
+    for r, key in zip(runs, keys):
+        done = cache.get(key) if cache is not None else None
+        if done is None:
+            todo.append((r, key))
+        else:
+            r.levels, r.slots = dict(done["levels"]), list(done["slots"])
+    batch = spec.batch if spec.kind == "groot" else len(todo)
+    for i in range(0, len(todo), max(1, batch)):
+        part = todo[i:i + batch]
+        _play_batch(spec, [r for r, _ in part], s, bias, cond_scale)
+        if cache is not None:
+            for r, key in part:
+                cache.put(key, {"levels": r.levels, "slots": r.slots})
+
+
+def _episode_key(spec: AgentSpec, r: Run, s: Settings, cond_scale: Optional[float], cache: EpisodeCache) -> str:
+    lam = None if spec.kind != "groot" else float(spec.settings["cond_scale"] if cond_scale is None else cond_scale)
+    return cache.key(spec, {"regime": s.regime, "steps": s.steps, "ref_steps": s.ref_steps, "task": r.task,
+                            "seed": r.seed, "episode": r.episode, "reference": r.ref, "cond_scale": lam,
+                            "scored": list(s.mates(r.task))})
 
 
 def _play_batch(spec: AgentSpec, runs: Sequence[Run], s: Settings, bias: Optional[np.ndarray],
@@ -227,8 +249,8 @@ def _play_batch(spec: AgentSpec, runs: Sequence[Run], s: Settings, bias: Optiona
 
 
 # ---------------------------------------------------------------------------------------------- measuring
-def goal_runs(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray,
-              cond_scale: Optional[float] = None) -> dict[tuple[str, str, int], Run]:
+def goal_runs(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, cond_scale: Optional[float] = None,
+              cache: Optional[EpisodeCache] = None) -> dict[tuple[str, str, int], Run]:
     """{(reference task r, column task c, k): the episode given r's reference in c's k-th world}, for r sharing c's
     start; every such task scored. In the shared start every column has the same worlds, so (r, c, k) is one
     episode for all c. An agent that cannot see the reference (VPT(bc)) plays each world once and that episode
@@ -241,18 +263,19 @@ def goal_runs(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray,
             for r in s.mates(c):
                 who = r if conditioned else c if spec.kind != "groot" else s.mates(c)[0]
                 if (who, seed) not in played:
-                    played[(who, seed)] = Run(who, seed, k, refs[who][k % s.refs_per_task] if conditioned else None)
+                    played[(who, seed)] = Run(who, seed, k, refs[who][k % s.refs_per_task] if conditioned else None,
+                                              f"{who}/{k % s.refs_per_task}" if conditioned else "")
                 keys[(r, c, k)] = (who, seed)
     # batched by reference task, then world: the shared-start regime's batches stay those its figures came from
     todo = sorted(played.values(), key=lambda run: (s.tasks.index(run.task), run.episode, run.seed))
-    play(spec, todo, s, bias, cond_scale)
+    play(spec, todo, s, bias, cond_scale, cache)
     return {key: played[v] for key, v in keys.items()}
 
 
-def goal_following(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray,
-                   cond_scale: Optional[float] = None) -> dict[tuple[str, str, int], dict]:
+def goal_following(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, cond_scale: Optional[float] = None,
+                   cache: Optional[EpisodeCache] = None) -> dict[tuple[str, str, int], dict]:
     """Levels on every task sharing the start, of one episode per (reference r, column c, world k) (``goal_runs``)."""
-    return {key: run.levels for key, run in goal_runs(spec, s, refs, bias, cond_scale).items()}
+    return {key: run.levels for key, run in goal_runs(spec, s, refs, bias, cond_scale, cache).items()}
 
 
 def own_levels(levels: dict, s: Settings) -> dict[tuple[str, int], int]:
@@ -337,13 +360,14 @@ def tournament(diag: dict[str, dict], s: Settings, anchor: str = ANCHOR) -> dict
             "leaderboard": board["agents"]}
 
 
-def lambda_sweep(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, at_own: dict) -> dict:
+def lambda_sweep(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, at_own: dict,
+                 cache: Optional[EpisodeCache] = None) -> dict:
     """Mean level (over tasks and worlds, on the task asked for) for each lambda; ``at_own`` = the goal-following
     levels at the agent's own lambda (not replayed)."""
     own = float(spec.settings["cond_scale"])
     out = {}
     for lam in s.lambdas:
-        asked = own_levels(at_own if lam == own else goal_following(spec, s, refs, bias, cond_scale=lam), s)
+        asked = own_levels(at_own if lam == own else goal_following(spec, s, refs, bias, lam, cache), s)
         per_task = {t: round(float(np.mean([asked[(t, k)] for k in range(s.episodes)])), 3) for t in s.tasks}
         out[str(lam)] = {"mean": round(float(np.mean(list(per_task.values()))), 3), "per_task": per_task}
     return out
@@ -382,15 +406,16 @@ def compose(a: np.ndarray, b: np.ndarray, half: int = COMPOSE_HALF) -> np.ndarra
     return np.concatenate([active_frames(a)[-half:], active_frames(b)[-half:]])
 
 
-def composition(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, single: dict) -> list[dict]:
+def composition(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, single: dict,
+                cache: Optional[EpisodeCache] = None) -> list[dict]:
     """For each pair (a, b) (sharing a start): mean levels on a and on b given the composed reference, in a's
     worlds, beside a's and b's own references' there."""
     out = []
     for a, b in s.pairs():
         seeds = s.worlds(a)
-        runs = [Run(a, seeds[k], k, compose(refs[a][k % s.refs_per_task], refs[b][k % s.refs_per_task]))
-                for k in range(s.episodes)]
-        play(spec, runs, s, bias)
+        runs = [Run(a, seeds[k], k, compose(refs[a][k % s.refs_per_task], refs[b][k % s.refs_per_task]),
+                    f"{a}+{b}/{k % s.refs_per_task}") for k in range(s.episodes)]
+        play(spec, runs, s, bias, cache=cache)
 
         def mean(rows: list[dict], task: str) -> float:
             return round(float(np.mean([r[task] for r in rows])), 3)
@@ -491,6 +516,9 @@ def evaluate(specs: dict[str, AgentSpec], s: Settings, out: Optional[Path] = Non
     refs = shared_references(s.tasks, s.refs_per_task, s.ref_steps, None if out is None else out / "references.npz",
                              s.regime)
     bias = make_bias(FAST)[0]
+    cache = EpisodeCache(out)
+    if len(cache):
+        log(f"resuming: {len(cache)} episodes already played in {cache.path}")
     levels, tools = {}, {}
     for name, spec in specs.items():
         sees = spec.kind == "groot" and groot_agent(spec).conditioned
@@ -498,7 +526,7 @@ def evaluate(specs: dict[str, AgentSpec], s: Settings, out: Optional[Path] = Non
                 else f"{len(s.tasks)} tasks x")
         log(f"{name}: {what} {s.episodes} worlds, {s.steps} steps, scored on "
             + (f"{len(s.tasks)} rubrics" if s.regime == "shared-start" else "the rubrics of its group"))
-        runs = goal_runs(spec, s, refs, bias)
+        runs = goal_runs(spec, s, refs, bias, cache=cache)
         levels[name] = {key: run.levels for key, run in runs.items()}
         tools[name] = tool_choice(runs, s)
     seeds = ([evaluation_seed(s.base_seed, k) for k in range(s.episodes)] if s.regime == "shared-start"
@@ -524,10 +552,10 @@ def evaluate(specs: dict[str, AgentSpec], s: Settings, out: Optional[Path] = Non
             result.setdefault("goal_space", {})[name] = goal_space(spec, refs)
     if "GROOT" in specs:
         log(f"GROOT: condition scale sweep {', '.join(map(str, s.lambdas))}")
-        result["lambda_sweep"] = lambda_sweep(specs["GROOT"], s, refs, bias, levels["GROOT"])
+        result["lambda_sweep"] = lambda_sweep(specs["GROOT"], s, refs, bias, levels["GROOT"], cache)
         if s.pairs():
             log(f"GROOT: composed references {', '.join(f'{a}+{b}' for a, b in s.pairs())}")
-            result["composition"] = composition(specs["GROOT"], s, refs, bias, levels["GROOT"])
+            result["composition"] = composition(specs["GROOT"], s, refs, bias, levels["GROOT"], cache)
     result["claims"] = claims(result)
     result["seconds"] = round(time.perf_counter() - t0, 1)
     if out is not None:

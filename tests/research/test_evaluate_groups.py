@@ -80,3 +80,32 @@ def test_the_rollout_films_each_task_from_its_group_start(tmp_path):
     finally:
         for f in filmed:
             f.path.unlink(missing_ok=True)
+
+
+def test_a_rerun_on_the_same_out_resumes_from_the_episodes_played(run, tmp_path):
+    # every finished episode is in out/episodes.jsonl: a rerun plays none again and measures the same; an episode
+    # line cut short (an interruption while writing) is played again
+    import shutil
+
+    result, out = run
+    again = tmp_path / "out"
+    shutil.copytree(out, again)
+    lines = (again / "episodes.jsonl").read_text().splitlines()
+    assert len(lines) == len({json.loads(x)["key"] for x in lines}) > 0
+    (again / "episodes.jsonl").write_text("\n".join(lines[:-1]) + "\n" + lines[-1][:40])
+    r = evalapp(tmp_path / "inst", "evaluate-agents", "--tasks", ",".join(TASKS), "--episodes", "1", "--steps", "5",
+                "--refs-per-task", "1", "--ref-steps", "30", "--lambdas", "0", "--tv-steps", "5", "--out",
+                str(again), "--json")
+    assert r.exit_code == 0, r.output
+    assert f"resuming: {len(lines) - 1} episodes already played" in r.output
+    second = json.loads(r.stdout[r.stdout.index("{"):])
+    for k in ("goal_following", "tournament", "tool_choice", "lambda_sweep", "claims"):
+        assert second[k] == result[k], k
+    rows = (again / "episodes.jsonl").read_text().splitlines()
+    parsed = []
+    for x in rows:
+        try:
+            parsed.append(json.loads(x)["key"])
+        except ValueError:
+            assert x == lines[-1][:40]  # the cut line stays as it was, alone on its line
+    assert sorted(parsed) == sorted(json.loads(x)["key"] for x in lines)  # only the cut one played again
