@@ -250,17 +250,18 @@ def _play_batch(spec: AgentSpec, runs: Sequence[Run], s: Settings, bias: Optiona
 
 # ---------------------------------------------------------------------------------------------- measuring
 def goal_runs(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, cond_scale: Optional[float] = None,
-              cache: Optional[EpisodeCache] = None) -> dict[tuple[str, str, int], Run]:
+              cache: Optional[EpisodeCache] = None, own_only: bool = False) -> dict[tuple[str, str, int], Run]:
     """{(reference task r, column task c, k): the episode given r's reference in c's k-th world}, for r sharing c's
     start; every such task scored. In the shared start every column has the same worlds, so (r, c, k) is one
     episode for all c. An agent that cannot see the reference (VPT(bc)) plays each world once and that episode
-    stands for every row; scripted and random agents play each world with its column's task."""
+    stands for every row; scripted and random agents play each world with its column's task. ``own_only``: only
+    the diagonal (r = c), what the condition-scale sweep reads."""
     conditioned = spec.kind == "groot" and groot_agent(spec).conditioned
     played: dict[tuple[str, int], Run] = {}
     keys: dict[tuple[str, str, int], tuple[str, int]] = {}
     for c in s.tasks:
         for k, seed in enumerate(s.worlds(c)):
-            for r in s.mates(c):
+            for r in ((c,) if own_only else s.mates(c)):
                 who = r if conditioned else c if spec.kind != "groot" else s.mates(c)[0]
                 if (who, seed) not in played:
                     played[(who, seed)] = Run(who, seed, k, refs[who][k % s.refs_per_task] if conditioned else None,
@@ -273,9 +274,9 @@ def goal_runs(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, cond_s
 
 
 def goal_following(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, cond_scale: Optional[float] = None,
-                   cache: Optional[EpisodeCache] = None) -> dict[tuple[str, str, int], dict]:
+                   cache: Optional[EpisodeCache] = None, own_only: bool = False) -> dict[tuple[str, str, int], dict]:
     """Levels on every task sharing the start, of one episode per (reference r, column c, world k) (``goal_runs``)."""
-    return {key: run.levels for key, run in goal_runs(spec, s, refs, bias, cond_scale, cache).items()}
+    return {key: run.levels for key, run in goal_runs(spec, s, refs, bias, cond_scale, cache, own_only).items()}
 
 
 def own_levels(levels: dict, s: Settings) -> dict[tuple[str, int], int]:
@@ -367,7 +368,8 @@ def lambda_sweep(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, at_
     own = float(spec.settings["cond_scale"])
     out = {}
     for lam in s.lambdas:
-        asked = own_levels(at_own if lam == own else goal_following(spec, s, refs, bias, lam, cache), s)
+        asked = own_levels(at_own if lam == own else goal_following(spec, s, refs, bias, lam, cache, own_only=True),
+                           s)
         per_task = {t: round(float(np.mean([asked[(t, k)] for k in range(s.episodes)])), 3) for t in s.tasks}
         out[str(lam)] = {"mean": round(float(np.mean(list(per_task.values()))), 3), "per_task": per_task}
     return out
