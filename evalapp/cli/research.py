@@ -36,6 +36,20 @@ def _checkpoints(items: tuple[str, ...]) -> dict[str, str]:
     return out
 
 
+def _cond_scales(items: tuple[str, ...]) -> dict[str, float]:
+    out = {}
+    for item in items:
+        name, eq, value = item.partition("=")
+        try:
+            if not eq or not name:
+                raise InvalidInput("missing NAME=")
+            out[name] = decimal_number(value, "a condition scale", 0, 100)
+        except InvalidInput as e:
+            raise click.BadParameter(f"{item!r}: write NAME=LAMBDA, e.g. GROOT=1.0 ({e})",
+                                     param_hint="--cond-scale") from None
+    return out
+
+
 @click.command("evaluate-agents", epilog="Example: evalapp evaluate-agents --episodes 2 --tasks group:collect "
                "--steps 200 --out /tmp/eval")
 @click.option("--regime", type=click.Choice(REGIMES), default="groups", show_default=True,
@@ -60,17 +74,22 @@ def _checkpoints(items: tuple[str, ...]) -> dict[str, str]:
 @click.option("--agents", default=",".join(AGENTS), show_default=True, help="Built-in agents to evaluate.")
 @click.option("--checkpoint", "checkpoints", multiple=True,
               help="NAME=FILE: evaluate this checkpoint as agent NAME (e.g. GROOT=run.pt); repeatable.")
+@click.option("--cond-scale", "cond_scales", multiple=True,
+              help="NAME=LAMBDA: agent NAME's condition scale (e.g. GROOT=1.0, chosen on validation worlds for a new "
+                   "checkpoint); repeatable.")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Folder for evaluation.json, the figures and the reference cache.")
+              help="Folder for evaluation.json, the figures, the reference cache and the episodes played (a rerun "
+                   "with the same --out resumes).")
 @click.option("--json", "as_json", is_flag=True, help="Print the whole result as JSON.")
 @click.option("--threads", default=1, show_default=True, type=WholeNumber(1), help="torch CPU threads.")
 @click.option("--start-probe", is_flag=True,
               help="Only the start probe: a linear probe on the first frame and inventory of --episodes rollout "
                    "worlds per task tells each group's tasks apart how well (the groups of --tasks), from the group "
                    "starts and (to show that it can) from the tasks' own starts.")
-def evaluate_cmd(regime: str, tasks: str, episodes: int, steps: int, seed: int, refs_per_task: int, ref_steps: int, lambdas: str,
-                 compose: str, tv_steps: int, agents: str, checkpoints: tuple[str, ...], out: Optional[Path], as_json: bool,
-                 threads: int, start_probe: bool) -> None:
+def evaluate_cmd(regime: str, tasks: str, episodes: int, steps: int, seed: int, refs_per_task: int, ref_steps: int,
+                 lambdas: str, compose: str, tv_steps: int, agents: str, checkpoints: tuple[str, ...],
+                 cond_scales: tuple[str, ...], out: Optional[Path], as_json: bool, threads: int,
+                 start_probe: bool) -> None:
     """Goal-following matrices, programmatic tournament (Elo with VPT(bc) = 1500), condition-scale sweep, goal space
     and goal composition of the bundled agents, in worlds no training episode used: by default every task from its
     group start, as the rollouts play it; with --regime shared-start, the 10-task shared start."""
@@ -98,7 +117,8 @@ def evaluate_cmd(regime: str, tasks: str, episodes: int, steps: int, seed: int, 
                                  param_hint="--lambdas") from None
     settings = Settings(tuple(task_ids), episodes, steps, seed, refs_per_task, ref_steps, lams, _pairs(compose),
                         tv_steps, regime)
-    specs = resolve_specs([a.strip() for a in agents.split(",") if a.strip()], _checkpoints(checkpoints))
+    specs = resolve_specs([a.strip() for a in agents.split(",") if a.strip()], _checkpoints(checkpoints),
+                          _cond_scales(cond_scales))
     result = evaluate(specs, settings, out, log=lambda m: click.echo(m, err=True))
     if as_json:
         click.echo(json.dumps(result, indent=2))

@@ -100,6 +100,18 @@ def test_bad_options_are_one_line_errors(tmp_path):
     assert r.exit_code != 0 and "NAME=FILE" in r.output
     r = evalapp(tmp_path, "evaluate-agents", "--checkpoint", f"GROOT={tmp_path / 'none.pt'}", "--episodes", "1")
     assert r.exit_code != 0 and "none.pt not found" in r.output
+    for bad, says in (("GROOT", "NAME=LAMBDA"), ("GROOT=-1", "NAME=LAMBDA"), ("GROOT=x", "NAME=LAMBDA"),
+                      ("scripted=1", "no condition scale"), ("STEVE-1(visual)=1", "not among the evaluated")):
+        r = evalapp(tmp_path, "evaluate-agents", "--agents", "GROOT,scripted", "--cond-scale", bad, "--episodes", "1")
+        assert r.exit_code != 0 and says in r.output and "Traceback" not in r.output, (bad, r.output)
+
+
+def test_a_cond_scale_sets_the_agents_lambda():
+    from evalapp.research.evaluate import resolve_specs
+
+    specs = resolve_specs(["GROOT", "STEVE-1(visual)"], cond_scales={"GROOT": 1.25})
+    assert specs["GROOT"].settings["cond_scale"] == 1.25
+    assert specs["STEVE-1(visual)"].settings["cond_scale"] == 1.0  # its own, untouched
 
 
 def test_lambda_claim_takes_the_best_positive_lambda_not_the_largest():
