@@ -74,6 +74,9 @@ def _cond_scales(items: tuple[str, ...]) -> dict[str, float]:
 @click.option("--agents", default=",".join(AGENTS), show_default=True, help="Built-in agents to evaluate.")
 @click.option("--checkpoint", "checkpoints", multiple=True,
               help="NAME=FILE: evaluate this checkpoint as agent NAME (e.g. GROOT=run.pt); repeatable.")
+@click.option("--matrix", "matrix_agents", default=None,
+              help="Agents whose whole goal-following matrix is played (comma-separated; default: every groot-kind "
+                   "one); the others play their task's own reference only, which the tournament reads.")
 @click.option("--cond-scale", "cond_scales", multiple=True,
               help="NAME=LAMBDA: agent NAME's condition scale (e.g. GROOT=1.0, chosen on validation worlds for a new "
                    "checkpoint); repeatable.")
@@ -88,8 +91,8 @@ def _cond_scales(items: tuple[str, ...]) -> dict[str, float]:
                    "starts and (to show that it can) from the tasks' own starts.")
 def evaluate_cmd(regime: str, tasks: str, episodes: int, steps: int, seed: int, refs_per_task: int, ref_steps: int,
                  lambdas: str, compose: str, tv_steps: int, agents: str, checkpoints: tuple[str, ...],
-                 cond_scales: tuple[str, ...], out: Optional[Path], as_json: bool, threads: int,
-                 start_probe: bool) -> None:
+                 matrix_agents: Optional[str], cond_scales: tuple[str, ...], out: Optional[Path], as_json: bool,
+                 threads: int, start_probe: bool) -> None:
     """Goal-following matrices, programmatic tournament (Elo with VPT(bc) = 1500), condition-scale sweep, goal space
     and goal composition of the bundled agents, in worlds no training episode used: by default every task from its
     group start, as the rollouts play it; with --regime shared-start, the 10-task shared start."""
@@ -115,10 +118,13 @@ def evaluate_cmd(regime: str, tasks: str, episodes: int, steps: int, seed: int, 
     except InvalidInput as e:
         raise click.BadParameter(f"{lambdas!r}: a comma-separated list of numbers from 0 to 100 ({e})",
                                  param_hint="--lambdas") from None
+    names = [a.strip() for a in agents.split(",") if a.strip()]
+    matrix = None if matrix_agents is None else tuple(a.strip() for a in matrix_agents.split(",") if a.strip())
+    if matrix is not None and (bad := [a for a in matrix if a not in names]):
+        raise click.BadParameter(f"{', '.join(bad)}: not among --agents ({', '.join(names)})", param_hint="--matrix")
     settings = Settings(tuple(task_ids), episodes, steps, seed, refs_per_task, ref_steps, lams, _pairs(compose),
-                        tv_steps, regime)
-    specs = resolve_specs([a.strip() for a in agents.split(",") if a.strip()], _checkpoints(checkpoints),
-                          _cond_scales(cond_scales))
+                        tv_steps, regime, matrix)
+    specs = resolve_specs(names, _checkpoints(checkpoints), _cond_scales(cond_scales))
     result = evaluate(specs, settings, out, log=lambda m: click.echo(m, err=True))
     if as_json:
         click.echo(json.dumps(result, indent=2))

@@ -83,6 +83,9 @@ class Settings:
     compose: tuple[tuple[str, str], ...] = ()  # task pairs (default: consecutive pairs of ``tasks``)
     tv_steps: int = 100             # steps of the goal-TV measurement (issue 13's fast test: 100)
     regime: str = "groups"          # groups: the arena's group starts; shared-start: issue 13's
+    # the agents whose whole goal-following matrix is played (None: every groot-kind one); the others play the
+    # diagonal only (their task's own reference), which is all the tournament reads: a third of a held-out run
+    matrix_agents: Optional[tuple[str, ...]] = None
 
     def __post_init__(self) -> None:
         from ..sim.tasks import SIM_TASK_IDS
@@ -100,6 +103,9 @@ class Settings:
             raise RolloutError("episodes, steps, refs-per-task, ref-steps and tv-steps must each be at least 1")
         if any(a not in self.tasks or b not in self.tasks or a == b or b not in self.mates(a) for a, b in self.compose):
             raise RolloutError("each composed pair must be two different tasks of --tasks (of one group)")
+
+    def plays_matrix(self, agent: str) -> bool:
+        return self.matrix_agents is None or agent in self.matrix_agents
 
     def mates(self, task: str) -> tuple[str, ...]:
         """The evaluated tasks whose rubrics an episode of ``task`` is scored on: those that share its start."""
@@ -536,14 +542,14 @@ def evaluate(specs: dict[str, AgentSpec], s: Settings, out: Optional[Path] = Non
                 else f"{len(s.tasks)} tasks x")
         log(f"{name}: {what} {s.episodes} worlds, {s.steps} steps, scored on "
             + (f"{len(s.tasks)} rubrics" if s.regime == "shared-start" else "the rubrics of its group"))
-        runs = goal_runs(spec, s, refs, bias, cache=cache)
+        runs = goal_runs(spec, s, refs, bias, cache=cache, own_only=not s.plays_matrix(name))
         levels[name] = {key: run.levels for key, run in runs.items()}
         tools[name] = tool_choice(runs, s)
     seeds = ([evaluation_seed(s.base_seed, k) for k in range(s.episodes)] if s.regime == "shared-start"
              else {t: s.worlds(t) for t in s.tasks})
     result: dict = {"settings": {**asdict(s), "seeds": seeds}, "goal_following": {}, "tool_choice": tools}
     for name, lv in levels.items():
-        if specs[name].kind == "groot":
+        if specs[name].kind == "groot" and s.plays_matrix(name):
             result["goal_following"][name] = goal_matrices(lv, s)
     diag = {name: own_levels(lv, s) for name, lv in levels.items()}
     if len(diag) > 1:

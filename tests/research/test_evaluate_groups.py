@@ -109,3 +109,25 @@ def test_a_rerun_on_the_same_out_resumes_from_the_episodes_played(run, tmp_path)
         except ValueError:
             assert x == lines[-1][:40]  # the cut line stays as it was, alone on its line
     assert sorted(parsed) == sorted(json.loads(x)["key"] for x in lines)  # only the cut one played again
+
+
+def test_matrix_for_some_agents_only_plays_the_others_diagonal(run, tmp_path):
+    # --matrix GROOT: STEVE-1(visual) plays only its task's own reference (what the tournament reads): here every
+    # such episode is already in the full run's cache, so nothing is played and the tournament is the full run's
+    import shutil
+
+    result, out = run
+    again = tmp_path / "out"
+    shutil.copytree(out, again)
+    before = (again / "episodes.jsonl").read_text()
+    r = evalapp(tmp_path / "inst", "evaluate-agents", "--tasks", ",".join(TASKS), "--episodes", "1", "--steps", "5",
+                "--refs-per-task", "1", "--ref-steps", "30", "--lambdas", "0", "--tv-steps", "5", "--out",
+                str(again), "--matrix", "GROOT", "--json")
+    assert r.exit_code == 0, r.output
+    second = json.loads(r.stdout[r.stdout.index("{"):])
+    assert set(second["goal_following"]) == {"GROOT"} and second["settings"]["matrix_agents"] == ["GROOT"]
+    assert second["tournament"] == result["tournament"]
+    assert (again / "episodes.jsonl").read_text() == before
+    r = evalapp(tmp_path / "inst", "evaluate-agents", "--agents", "GROOT,VPT(bc)", "--matrix", "STEVE-1(visual)",
+                "--episodes", "1")
+    assert r.exit_code != 0 and "not among --agents" in r.output and "Traceback" not in r.output
