@@ -538,8 +538,8 @@ def evaluate(specs: dict[str, AgentSpec], s: Settings, out: Optional[Path] = Non
     levels, tools = {}, {}
     for name, spec in specs.items():
         sees = spec.kind == "groot" and groot_agent(spec).conditioned
-        what = (f"{len(s.tasks)} tasks' references x" if sees else "no reference," if spec.kind == "groot"
-                else f"{len(s.tasks)} tasks x")
+        what = ((f"{len(s.tasks)} tasks' references x" if s.plays_matrix(name) else "its task's own reference x")
+                if sees else "no reference," if spec.kind == "groot" else f"{len(s.tasks)} tasks x")
         log(f"{name}: {what} {s.episodes} worlds, {s.steps} steps, scored on "
             + (f"{len(s.tasks)} rubrics" if s.regime == "shared-start" else "the rubrics of its group"))
         runs = goal_runs(spec, s, refs, bias, cache=cache, own_only=not s.plays_matrix(name))
