@@ -20,6 +20,8 @@ first). Knows nothing of agents or videos: a thin layer over :class:`~evalapp.si
 """
 from __future__ import annotations
 
+import json
+
 import string
 from typing import Any, Optional
 
@@ -111,10 +113,12 @@ def gym_observation(obs: dict) -> dict:
 
 
 def _info(info: dict) -> dict:
-    """The world's info, ``gui`` only while a screen is open (a vector env stacks each key's values, and cannot
-    stack a None with a dict)."""
-    if info.get("gui") is None:
-        info.pop("gui", None)
+    """The world's info, ``gui`` only while a screen is open, as JSON text: a vector env stacks each key's values
+    across its envs and steps, and cannot stack a None with a dict, nor a dict whose entries change type (the
+    carried stack is None or a dict)."""
+    gui = info.pop("gui", None)
+    if gui is not None:
+        info["gui"] = json.dumps(gui)
     return info
 
 

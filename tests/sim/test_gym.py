@@ -139,3 +139,23 @@ def test_the_gymnasium_code_in_docs_sim_md_runs(tmp_path):
     assert re.search(r"episode 0: level \d of \d .*pov \(360, 640, 3\)", outputs[0]), outputs[0]
     assert "episode 1:" in outputs[0]
     assert "pov (2, 128, 128, 3)" in outputs[1], outputs[1]
+
+
+def test_a_vector_env_stacks_the_gui_info_whatever_its_entries_hold():
+    # the gui dict's entries change type (the carried stack is None or a dict); as a dict a vector env failed to
+    # stack it (AttributeError in gymnasium's _add_info, seen with random actions); as JSON text it stacks
+    import json
+
+    from gymnasium.vector import SyncVectorEnv
+
+    from evalapp.sim.gym import _info
+
+    envs = SyncVectorEnv([lambda: gymnasium.make("evalapp.sim.gym:SkillForge/collect_wood-v0", size=(32, 32))] * 2)
+    empty = {"screen": "inventory", "cursor": [0.5, 0.5], "carried": None}
+    holding = {"screen": "inventory", "cursor": [0.4, 0.6], "carried": {"item": "oak_log", "count": 1}}
+    merged = envs._add_info({}, _info({"step": 1, "gui": empty}), 0)
+    merged = envs._add_info(merged, _info({"step": 1, "gui": holding}), 1)
+    assert [json.loads(g) for g in merged["gui"]] == [empty, holding] and list(merged["_gui"]) == [True, True]
+    merged = envs._add_info({}, _info({"step": 2, "gui": None}), 0)
+    assert "gui" not in merged
+    envs.close()
