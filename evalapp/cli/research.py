@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional
 
 import click
 
@@ -26,28 +26,27 @@ def _pairs(text: str) -> tuple[tuple[str, str], ...]:
     return tuple(out)
 
 
-def _checkpoints(items: tuple[str, ...]) -> dict[str, str]:
+def _named(items: tuple[str, ...], flag: str, example: str, value: Callable[[str], object]) -> dict:
+    """NAME=VALUE options (``--checkpoint``, ``--cond-scale``): {name: value(text)}, a one-line error otherwise."""
     out = {}
     for item in items:
-        name, eq, path = item.partition("=")
-        if not eq or not name or not path:
-            raise click.BadParameter(f"{item!r}: write NAME=FILE, e.g. GROOT=run.pt", param_hint="--checkpoint")
-        out[name] = path
+        name, eq, text = item.partition("=")
+        try:
+            if not eq or not name or not text:
+                raise InvalidInput("missing NAME=")
+            out[name] = value(text)
+        except InvalidInput as e:
+            raise click.BadParameter(f"{item!r}: write {example} ({e})", param_hint=flag) from None
     return out
+
+
+def _checkpoints(items: tuple[str, ...]) -> dict[str, str]:
+    return _named(items, "--checkpoint", "NAME=FILE, e.g. GROOT=run.pt", str)
 
 
 def _cond_scales(items: tuple[str, ...]) -> dict[str, float]:
-    out = {}
-    for item in items:
-        name, eq, value = item.partition("=")
-        try:
-            if not eq or not name:
-                raise InvalidInput("missing NAME=")
-            out[name] = decimal_number(value, "a condition scale", 0, 100)
-        except InvalidInput as e:
-            raise click.BadParameter(f"{item!r}: write NAME=LAMBDA, e.g. GROOT=1.0 ({e})",
-                                     param_hint="--cond-scale") from None
-    return out
+    return _named(items, "--cond-scale", "NAME=LAMBDA, e.g. GROOT=1.0",
+                  lambda text: decimal_number(text, "a condition scale", 0, 100))
 
 
 @click.command("evaluate-agents", epilog="Example: evalapp evaluate-agents --episodes 2 --tasks group:collect "
