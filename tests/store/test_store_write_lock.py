@@ -61,14 +61,28 @@ def test_a_writer_waits_for_another_connections_lock_then_starts(sqlite_db):
 
 def test_a_writer_gives_up_after_the_busy_timeout_and_stores_nothing(sqlite_db, monkeypatch):
     monkeypatch.setattr(dbmod, "BUSY_TIMEOUT_MS", 300)
-    t, _ = hold_lock(db_path(sqlite_db), 2.0)
+    with sqlite_db.engine.connect() as conn:  # the pool's one connection, which write() checks out again
+        raw = conn.connection.driver_connection
+    statements: list[str] = []
+    raw.set_trace_callback(statements.append)
+    t, done = hold_lock(db_path(sqlite_db), 3.0)
     t0 = time.perf_counter()
     with pytest.raises(DatabaseUnavailable, match="locked"):
         with sqlite_db.write() as s:
             s.execute(text("INSERT INTO t (v) VALUES (2)"))
     waited = time.perf_counter() - t0
+    released_before_giving_up = "at" in done
     t.join()
-    assert 0.29 <= waited < 0.55  # about the timeout: not the whole hold, not SQLite's own timeout on top
+    raw.set_trace_callback(None)
+    # It gave up after its own timeout, while the other connection still held the lock (not after the whole hold);
+    # wall-clock upper bounds are left to benchmarks/sqlite_writers.py, a loaded test machine stretches them.
+    assert waited >= 0.29 and not released_before_giving_up
+    # Not SQLite's own timeout on top: every BEGIN ran with the busy timeout 0, restored only afterwards.
+    begins = [i for i, st in enumerate(statements) if st.startswith("BEGIN IMMEDIATE")]
+    assert len(begins) >= 2  # it polled
+    assert statements[: begins[0]] == ["PRAGMA busy_timeout=0"]
+    assert set(statements[begins[0] : begins[-1] + 1]) == {"BEGIN IMMEDIATE"}
+    assert statements[begins[-1] + 1 :] == ["PRAGMA busy_timeout=300"]
     with sqlite_db.engine.connect() as conn:
         assert conn.execute(text("SELECT v FROM t")).scalars().all() == [1]
         assert conn.execute(text("PRAGMA busy_timeout")).scalar() == 300  # restored on the pooled connection
