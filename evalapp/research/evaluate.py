@@ -207,7 +207,7 @@ def _episode_key(spec: AgentSpec, r: Run, s: Settings, cond_scale: Optional[floa
     lam = None if spec.kind != "groot" else float(spec.settings["cond_scale"] if cond_scale is None else cond_scale)
     return cache.key(spec, {"regime": s.regime, "steps": s.steps, "ref_steps": s.ref_steps, "task": r.task,
                             "seed": r.seed, "episode": r.episode, "reference": r.ref, "cond_scale": lam,
-                            "scored": list(s.mates(r.task))})
+                            "scored": sorted(s.mates(r.task))})  # sorted: the key is the same whatever --tasks' order
 
 
 def _play_batch(spec: AgentSpec, runs: Sequence[Run], s: Settings, bias: Optional[np.ndarray],
@@ -268,7 +268,9 @@ def goal_runs(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, cond_s
     for c in s.tasks:
         for k, seed in enumerate(s.worlds(c)):
             for r in ((c,) if own_only else s.mates(c)):
-                who = r if conditioned else c if spec.kind != "groot" else s.mates(c)[0]
+                # a goal-blind groot plays each world once, filed under the group's first task by name (not by
+                # --tasks' order, so that the episode cache finds it under any order)
+                who = r if conditioned else c if spec.kind != "groot" else min(s.mates(c))
                 if (who, seed) not in played:
                     played[(who, seed)] = Run(who, seed, k, refs[who][k % s.refs_per_task] if conditioned else None,
                                               f"{who}/{k % s.refs_per_task}" if conditioned else "")

@@ -111,6 +111,25 @@ def test_a_rerun_on_the_same_out_resumes_from_the_episodes_played(run, tmp_path)
     assert sorted(parsed) == sorted(json.loads(x)["key"] for x in lines)  # only the cut one played again
 
 
+def test_a_rerun_with_the_tasks_in_another_order_plays_nothing_again(run, tmp_path):
+    # an episode's key names the tasks it is scored on as a set, and a goal-blind agent's one episode per world under
+    # the group's first task by name: a run split by groups and merged with --tasks all finds every episode (the
+    # composed pairs are named, as their default is consecutive pairs of --tasks)
+    import shutil
+
+    result, out = run
+    again = tmp_path / "out"
+    shutil.copytree(out, again)
+    before = (again / "episodes.jsonl").read_text()
+    r = evalapp(tmp_path / "inst", "evaluate-agents", "--tasks", ",".join(reversed(TASKS)), "--episodes", "1",
+                "--steps", "5", "--refs-per-task", "1", "--ref-steps", "30", "--lambdas", "0", "--tv-steps", "5",
+                "--compose", "collect_wood+collect_dirt,use_bow+set_fires", "--out", str(again), "--json")
+    assert r.exit_code == 0, r.output
+    assert (again / "episodes.jsonl").read_text() == before
+    second = json.loads(r.stdout[r.stdout.index("{"):])
+    assert second["claims"] == result["claims"] and second["tournament"] == result["tournament"]
+
+
 def test_matrix_for_some_agents_only_plays_the_others_diagonal(run, tmp_path):
     # --matrix GROOT: STEVE-1(visual) plays only its task's own reference (what the tournament reads): here every
     # such episode is already in the full run's cache, so nothing is played and the tournament is the full run's
