@@ -10,10 +10,10 @@ import click
 from ..errors import InvalidInput
 from ..agents.references import SEARCH_STEPS
 from ..names import decimal_number
-from ..research.dataset import DEFAULT_SIZE, SLIP_WINDOW
+from ..research.dataset import DEFAULT_SIZE, MAX_NOISE_DEG, SLIP_WINDOW
 from ..research.dataset import REGIMES as DATASET_REGIMES
 from ..research.evaluate import AGENTS, REGIMES, SWEEP
-from .params import WholeNumber
+from .params import DecimalNumber, WholeNumber
 
 
 def _pairs(text: str) -> tuple[tuple[str, str], ...]:
@@ -214,8 +214,13 @@ def summary(result: dict) -> str:
               help=f"Shared-start experts: this many times in the first {SLIP_WINDOW} steps the selected hotbar slot "
                    "is changed behind the expert's back (recorded as a null action) and the expert selects its "
                    "own again: recoveries for the policy to learn.")
+@click.option("--camera-noise", "noise", default=0.0, show_default=True, type=DecimalNumber(0, MAX_NOISE_DEG),
+              help="Expert episodes: Gaussian camera noise (degrees, s.d. per axis) on the steps that only look, "
+                   "move the mouse or walk, executed by the world but not recorded (DART): the episode shows the "
+                   "expert correcting drift.")
 def dataset_cmd(out: Path, episodes_per_task: int, steps: int, seed: int, tasks: str, travel: Optional[int],
-                random_episodes: Optional[int], size: int, workers: int, regime: str, slips: int) -> None:
+                random_episodes: Optional[int], size: int, workers: int, regime: str, slips: int,
+                noise: float) -> None:
     """Make GROOT training episodes: scripted experts on every task with one, plus free travel and random play,
     in world seeds no evaluation episode uses."""
     from ..research.dataset import make_dataset
@@ -230,7 +235,7 @@ def dataset_cmd(out: Path, episodes_per_task: int, steps: int, seed: int, tasks:
 
     try:
         summary = make_dataset(out, task_ids, episodes_per_task, steps, seed, travel, random_episodes, workers,
-                               size, progress=progress, regime=regime, slips=slips)
+                               size, progress=progress, regime=regime, slips=slips, noise=noise)
     except (ValueError, OSError) as e:
         raise click.ClickException(str(e)) from None
     click.echo(json.dumps({k: v for k, v in summary.items() if k != "per_task"}))

@@ -27,6 +27,7 @@ from __future__ import annotations
 import json
 import os
 import time
+import zlib
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Optional, Sequence, Union
@@ -41,6 +42,9 @@ if TYPE_CHECKING:  # for annotations only: the functions import numpy and the si
 LINGER = 20                   # steps kept after an expert first reaches the top rung (then the episode stops)
 SLIP_WINDOW = 60              # a shared-start expert's tool slips happen in its first this many steps, where the
                               # tool is chosen (the choice only the goal can make)
+MAX_NOISE_DEG = 10.0          # camera noise is at most VPT's largest camera bin, per axis and step
+INTERACT_KEYS = ("attack", "use", "drop", "inventory", "ESC", "sneak", "swapHands", "pickItem")  # steps that act on the
+                              # world or a screen: no noise on those (a click lands where the expert aimed)
 TRAVEL_BIOMES = ("plains", "forest", "stone_shore", "village", "sea")
 REGIMES = ("per-task", "shared-start", "both", "groups")
 GROUPS = "groups"             # group-start episodes; seed namespace "group:<group>" (one seed per index and group)
@@ -62,16 +66,17 @@ class EpisodeJob:
     regime: str = "per-task"  # "shared-start": the task from evalapp.sim.tasks.shared's common start; "groups"
     slips: int = 0           # shared-start and group-start experts: tool slips (``run_episode``)
     group: Optional[str] = None  # groups regime: the group whose start the episode plays from
+    noise: float = 0.0       # expert episodes: camera noise (degrees, s.d.) executed but not recorded (``run_episode``)
 
 
 def plan_dataset(out: Path, tasks: Sequence[str], episodes_per_task: int, steps: int, seed: int,
                  travel: int, random_episodes: int, size: int = DEFAULT_SIZE,
-                 regime: str = "per-task", slips: int = 0) -> list[EpisodeJob]:
+                 regime: str = "per-task", slips: int = 0, noise: float = 0.0) -> list[EpisodeJob]:
     if regime not in REGIMES:
         raise ValueError(f"unknown regime {regime!r}: choose from {', '.join(REGIMES)}")
     jobs = []
     if regime == GROUPS:
-        return _plan_groups(out, tasks, episodes_per_task, steps, seed, travel, random_episodes, size, slips)
+        return _plan_groups(out, tasks, episodes_per_task, steps, seed, travel, random_episodes, size, slips, noise)
     if regime in (SHARED, "both"):
         from ..sim.tasks.shared import SHARED_BIOME, SHARED_START_TASKS
 
@@ -80,7 +85,7 @@ def plan_dataset(out: Path, tasks: Sequence[str], episodes_per_task: int, steps:
             s = dataset_seed(seed, SHARED, k)  # one world seed for episode k of every task: identical starts
             for t in shared:
                 jobs.append(EpisodeJob("expert", t, SHARED_BIOME, k, s, steps, size, str(out / f"shared_{t}_{k:03d}"),
-                                       SHARED, slips))
+                                       SHARED, slips, noise=noise))
         for kind, n in (("travel", travel), ("random", random_episodes)):
             for k in range(n):
                 jobs.append(EpisodeJob(kind, None, SHARED_BIOME, k, dataset_seed(seed, SHARED, k), steps, size,
@@ -90,7 +95,7 @@ def plan_dataset(out: Path, tasks: Sequence[str], episodes_per_task: int, steps:
     for t in tasks:
         for k in range(episodes_per_task):
             jobs.append(EpisodeJob("expert", t, None, k, dataset_seed(seed, t, k), steps, size,
-                                   str(out / f"{t}_{k:03d}")))
+                                   str(out / f"{t}_{k:03d}"), noise=noise))
     for kind, n in (("travel", travel), ("random", random_episodes)):
         for k in range(n):
             jobs.append(EpisodeJob(kind, None, TRAVEL_BIOMES[k % len(TRAVEL_BIOMES)], k,
@@ -99,7 +104,7 @@ def plan_dataset(out: Path, tasks: Sequence[str], episodes_per_task: int, steps:
 
 
 def _plan_groups(out: Path, tasks: Sequence[str], episodes_per_task: int, steps: int, seed: int, travel: int,
-                 random_episodes: int, size: int, slips: int) -> list[EpisodeJob]:
+                 random_episodes: int, size: int, slips: int, noise: float = 0.0) -> list[EpisodeJob]:
     from ..sim.tasks import SPECS
     from ..sim.tasks.groups import GROUP_STARTS
 
@@ -108,7 +113,7 @@ def _plan_groups(out: Path, tasks: Sequence[str], episodes_per_task: int, steps:
         for t in tasks:
             g = SPECS[t].group
             jobs.append(EpisodeJob("expert", t, GROUP_STARTS[g].biome, k, dataset_seed(seed, f"group:{g}", k), steps,
-                                   size, str(out / f"groups_{t}_{k:03d}"), GROUPS, slips, g))
+                                   size, str(out / f"groups_{t}_{k:03d}"), GROUPS, slips, g, noise))
     groups = list(GROUP_STARTS)
     for kind, n in (("travel", travel), ("random", random_episodes)):
         for k in range(n):
@@ -139,8 +144,6 @@ def _slip_steps(job: EpisodeJob) -> set:
     chosen is the one key press at the start, so a policy whose first choice goes wrong (or that later presses a
     stray hotbar key) lands in states no episode shows; each slip is one such state followed by the expert
     selecting its slot again. Seeded by the world seed and the task, apart from the expert's own draws."""
-    import zlib
-
     import numpy as np
 
     if job.slips <= 0 or job.kind != "expert" or job.regime not in (SHARED, GROUPS):
@@ -158,6 +161,21 @@ def _slip(env: SimEnv, rng: np.random.Generator) -> dict:
     a = noop()
     a[f"hotbar.{int(rng.choice([s for s in range(9) if s != held])) + 1}"] = 1
     return a
+
+
+def _noisy(a: dict, rng: np.random.Generator, sd: float) -> dict:
+    """DART (Laskey et al. 2017): the expert's action with Gaussian camera noise, for the world to execute while
+    the episode records the expert's own action, so that behaviour cloning sees the expert correct drift it did
+    not cause, from states a clean expert never visits. Only steps that move the camera (or the mouse, on a
+    screen) and walk are perturbed, and never two in a row, so that the expert's next move lands where it aims
+    (a cursor is on its widget within a pixel before the click); a step that clicks, uses or presses a key is
+    left as it is."""
+    import numpy as np
+
+    if any(int(a.get(k, 0)) for k in INTERACT_KEYS) or any(int(v) for k, v in a.items() if k.startswith("hotbar")):
+        return a
+    cam = np.asarray(a.get("camera", (0.0, 0.0)), dtype=np.float64)
+    return {**a, "camera": np.clip(cam + rng.normal(0.0, sd, 2), -MAX_NOISE_DEG, MAX_NOISE_DEG)}
 
 
 def run_episode(job: EpisodeJob) -> dict:
@@ -209,6 +227,8 @@ def run_episode(job: EpisodeJob) -> dict:
         kind_random({k: v[1] for k, v in SETTINGS["random"].items()}), rng, screen_rng)
     frames, actions, state = [], [], {}
     slips, slip_rng, slipped = _slip_steps(job), np.random.default_rng([job.seed, 3]), []
+    noise = job.noise if job.kind == "expert" else 0.0
+    noise_rng, noisy = np.random.default_rng([job.seed, 4, zlib.crc32(str(job.task).encode())]), [0, False]
     score = {"level": 0, "success": False, "top_at": None}
     scored = job.task is not None  # a shared-start travel episode's env carries a scorer that is not its own
 
@@ -227,6 +247,12 @@ def run_episode(job: EpisodeJob) -> dict:
         taken = noop() if slip else a  # a slip is recorded as the null action
         actions.append({k: (np.asarray(v, dtype=np.float64).tolist() if k == "camera" else int(v))
                         for k, v in taken.items()})
+        if noise and not slip and not noisy[1]:  # never two noisy steps running: the next one corrects
+            executed = _noisy(a, noise_rng, noise)
+            noisy[1] = executed is not a
+            noisy[0] += noisy[1]
+            return [executed]
+        noisy[1] = False
         return [a]
 
     def after(s: Step) -> bool:
@@ -245,6 +271,10 @@ def run_episode(job: EpisodeJob) -> dict:
     meta.pop("folder")
     if job.slips:
         meta["slipped_at"] = slipped
+    if noise:
+        meta["noisy_steps"] = noisy[0]
+    else:
+        meta.pop("noise")
     tmp = final.with_name(final.name + f".tmp{os.getpid()}")
     write_episode(tmp, np.stack(frames), actions, meta)
     if final.exists():
@@ -269,7 +299,7 @@ def make_dataset(out: Union[str, Path], tasks: Optional[Sequence[str]] = None, e
                  seed: int = 0, travel: Optional[int] = None, random_episodes: Optional[int] = None,
                  workers: int = 2, size: int = DEFAULT_SIZE,
                  progress: Optional[Callable[[dict], None]] = None, regime: str = "per-task",
-                 slips: int = 0) -> dict:
+                 slips: int = 0, noise: float = 0.0) -> dict:
     """Make the data set in ``out`` (resumable: finished episodes are kept). ``tasks`` defaults to every task
     of ``SIM_TASK_IDS`` that has a scripted expert; ``travel``/``random_episodes`` default to
     ``episodes_per_task * 2`` each. Returns a summary (episodes, frames, per-task success, bytes, seconds)."""
@@ -286,12 +316,15 @@ def make_dataset(out: Union[str, Path], tasks: Optional[Sequence[str]] = None, e
         raise ValueError(f"no scripted expert for {', '.join(bad)} (experts exist for: {', '.join(sorted(EXPERTS))})")
     if episodes_per_task < 0 or steps < 2 or workers < 1 or not 0 <= slips <= SLIP_WINDOW:
         raise ValueError(f"episodes-per-task must be >= 0, steps >= 2, workers >= 1, slips 0..{SLIP_WINDOW}")
+    if not 0 <= noise <= MAX_NOISE_DEG:
+        raise ValueError(f"camera noise must be 0..{MAX_NOISE_DEG:g} degrees, not {noise:g}")
     if slips and regime == "per-task":
         raise ValueError("--slips acts on shared- and group-start experts: use --regime shared-start, both or groups")
     travel = episodes_per_task * 2 if travel is None else travel
     random_episodes = episodes_per_task * 2 if random_episodes is None else random_episodes
     out.mkdir(parents=True, exist_ok=True)
-    jobs = plan_dataset(out, tasks, episodes_per_task, steps, seed, travel, random_episodes, size, regime, slips)
+    jobs = plan_dataset(out, tasks, episodes_per_task, steps, seed, travel, random_episodes, size, regime, slips,
+                        noise)
     if not jobs:
         raise ValueError(f"nothing to make: no task of {', '.join(tasks)} has a shared start")
     t0 = time.perf_counter()
@@ -326,6 +359,6 @@ def make_dataset(out: Union[str, Path], tasks: Optional[Sequence[str]] = None, e
     nbytes = sum(f.stat().st_size for f in out.rglob("*") if f.is_file())
     summary = {"out": str(out), "episodes": len(metas), "frames": sum(m["frames"] for m in metas),
                "bytes": nbytes, "seconds": round(time.perf_counter() - t0, 1), "seed": seed, "steps": steps,
-               "size": size, "regime": regime, "slips": slips, "per_task": per_task}
+               "size": size, "regime": regime, "slips": slips, "noise": noise, "per_task": per_task}
     (out / "dataset.json").write_text(json.dumps(summary, indent=2))
     return summary

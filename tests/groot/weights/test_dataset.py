@@ -163,3 +163,31 @@ def test_groups_regime_episodes_are_written_resumably_from_the_group_start(tmp_p
                          workers=1, size=32, regime="groups")
     assert again["per_task"] == first["per_task"] and again["seconds"] < first["seconds"]  # nothing replayed
     assert len(EpisodeDataset(tmp_path / "d", 32, 16).episodes) == 4
+
+
+def test_camera_noise_is_executed_not_recorded_and_the_expert_corrects_it(tmp_path):
+    from evalapp.research.dataset import make_dataset
+    from groot.data import Episode
+
+    common = dict(travel=1, random_episodes=0, workers=1, size=32, regime="groups")
+    tasks = ["craft_the_crafting_table", "collect_wood"]  # the mouse on a screen; the camera in the world
+    clean = make_dataset(tmp_path / "clean", tasks, 1, 600, 0, **common)
+    noisy = make_dataset(tmp_path / "noisy", tasks, 1, 600, 0, noise=3.0, **common)
+    assert clean["noise"] == 0.0 and noisy["noise"] == 3.0
+    for task in tasks:
+        a, b = (Episode.open(tmp_path / d / f"groups_{task}_000") for d in ("clean", "noisy"))
+        meta = json.loads((tmp_path / "noisy" / f"groups_{task}_000" / "meta.json").read_text())
+        assert "noise" not in json.loads((tmp_path / "clean" / f"groups_{task}_000" / "meta.json").read_text())
+        assert meta["noise"] == 3.0 and meta["noisy_steps"] > 5
+        assert meta["success"] and meta["level"] == meta["max_level"]  # the expert still gets to its top rung
+        fa, fb = a.frames(), b.frames()
+        assert (fa[0] == fb[0]).all() and not all((x == y).all() for x, y in zip(fa, fb))  # the noise moved the view
+        # what is recorded is the expert's answer to the drifted state: not the clean episode's actions
+        acts_a = (tmp_path / "clean" / f"groups_{task}_000" / "actions.jsonl").read_text()
+        acts_b = (tmp_path / "noisy" / f"groups_{task}_000" / "actions.jsonl").read_text()
+        assert acts_a != acts_b
+        # and never the noise itself: a step that clicks or presses a key is the expert's own, unperturbed one
+    travel = json.loads((tmp_path / "noisy" / "groups_travel_000" / "meta.json").read_text())
+    assert "noise" not in travel  # free travel and random play are not perturbed
+    with pytest.raises(ValueError, match="camera noise"):
+        make_dataset(tmp_path / "e", tasks, 1, 30, 0, noise=11.0, **common)
