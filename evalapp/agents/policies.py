@@ -187,14 +187,15 @@ _GROOT_CACHE: OrderedDict = OrderedDict()  # (checkpoint, device) -> GrootAgent,
 
 
 def groot_agent(spec: AgentSpec) -> Any:
-    """The GrootAgent of a groot-kind spec: one per checkpoint and device per process, reused for every batch (with
-    the temperature of the spec that loaded it)."""
+    """The GrootAgent of a groot-kind spec: one per checkpoint and device per process, reused for every batch, with
+    this spec's sampling temperature (two specs of one checkpoint may sample at two temperatures)."""
     from groot.agent import GrootAgent
 
     s = spec.settings
-    return kept(_GROOT_CACHE, (s["checkpoint"], s["device"]),
-                lambda: GrootAgent.load(s["checkpoint"], device=s["device"], temperature=s["temperature"]),
-                GROOT_MODELS)
+    agent = kept(_GROOT_CACHE, (s["checkpoint"], s["device"]),
+                 lambda: GrootAgent.load(s["checkpoint"], device=s["device"]), GROOT_MODELS)
+    agent.temperature = 1.0 if s["temperature"] is None else float(s["temperature"])
+    return agent
 
 
 class GrootPolicy(Policy):
@@ -231,6 +232,7 @@ class GrootPolicy(Policy):
         self.references = references  # callable task_id -> (T, H, W, 3) uint8; bias() -> (T, H, W, 3)
 
     def reset(self, envs: Sequence, episodes: Sequence) -> None:
+        self.agent = groot_agent(self.spec)  # the process's one model of this checkpoint, at this spec's temperature
         seed = stable_int(self.spec.name, *[f"{e.task}/{e.seed}" for e in episodes])
         if not self.agent.conditioned:  # VPT(bc): no reference, no bias video
             self.agent.reset(None, batch_size=len(episodes), seed=seed)

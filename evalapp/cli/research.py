@@ -49,6 +49,11 @@ def _cond_scales(items: tuple[str, ...]) -> dict[str, float]:
                   lambda text: decimal_number(text, "a condition scale", 0, 100))
 
 
+def _temperatures(items: tuple[str, ...]) -> dict[str, float]:
+    return _named(items, "--temperature", "NAME=T, e.g. GROOT=0.5",
+                  lambda text: decimal_number(text, "a sampling temperature", 0, 10))
+
+
 @click.command("evaluate-agents", epilog="Example: evalapp evaluate-agents --episodes 2 --tasks group:collect "
                "--steps 200 --out /tmp/eval")
 @click.option("--regime", type=click.Choice(REGIMES), default="groups", show_default=True,
@@ -79,6 +84,9 @@ def _cond_scales(items: tuple[str, ...]) -> dict[str, float]:
 @click.option("--cond-scale", "cond_scales", multiple=True,
               help="NAME=LAMBDA: agent NAME's condition scale (e.g. GROOT=1.0, chosen on validation worlds for a new "
                    "checkpoint); repeatable.")
+@click.option("--temperature", "temperatures", multiple=True,
+              help="NAME=T: agent NAME's sampling temperature on top of its checkpoint's own (0: the likeliest "
+                   "action; chosen on validation worlds, as the condition scale is); repeatable.")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for evaluation.json, the figures, the reference cache and the episodes played (a rerun "
                    "with the same --out resumes).")
@@ -90,8 +98,8 @@ def _cond_scales(items: tuple[str, ...]) -> dict[str, float]:
                    "starts and (to show that it can) from the tasks' own starts.")
 def evaluate_cmd(regime: str, tasks: str, episodes: int, steps: int, seed: int, refs_per_task: int, ref_steps: int,
                  lambdas: str, compose: str, tv_steps: int, agents: str, checkpoints: tuple[str, ...],
-                 matrix_agents: Optional[str], cond_scales: tuple[str, ...], out: Optional[Path], as_json: bool,
-                 threads: int, start_probe: bool) -> None:
+                 matrix_agents: Optional[str], cond_scales: tuple[str, ...], temperatures: tuple[str, ...],
+                 out: Optional[Path], as_json: bool, threads: int, start_probe: bool) -> None:
     """Goal-following matrices, programmatic tournament (Elo with VPT(bc) = 1500), condition-scale sweep, goal space
     and goal composition of the bundled agents, in worlds no training episode used: by default every task from its
     group start, as the rollouts play it; with --regime shared-start, the 10-task shared start."""
@@ -123,7 +131,7 @@ def evaluate_cmd(regime: str, tasks: str, episodes: int, steps: int, seed: int, 
         raise click.BadParameter(f"{', '.join(bad)}: not among --agents ({', '.join(names)})", param_hint="--matrix")
     settings = Settings(tuple(task_ids), episodes, steps, seed, refs_per_task, ref_steps, lams, _pairs(compose),
                         tv_steps, regime, matrix)
-    specs = resolve_specs(names, _checkpoints(checkpoints), _cond_scales(cond_scales))
+    specs = resolve_specs(names, _checkpoints(checkpoints), _cond_scales(cond_scales), _temperatures(temperatures))
     result = evaluate(specs, settings, out, log=lambda m: click.echo(m, err=True))
     if as_json:
         click.echo(json.dumps(result, indent=2))

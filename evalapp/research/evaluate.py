@@ -499,25 +499,29 @@ def claims(result: dict) -> dict:
 
 # ---------------------------------------------------------------------------------------------- the whole run
 def resolve_specs(names: Sequence[str], checkpoints: Optional[dict[str, str]] = None,
-                  cond_scales: Optional[dict[str, float]] = None) -> dict[str, AgentSpec]:
+                  cond_scales: Optional[dict[str, float]] = None,
+                  temperatures: Optional[dict[str, float]] = None) -> dict[str, AgentSpec]:
     """Built-in agents by name; ``checkpoints`` {name: file} swaps a groot-kind agent's checkpoint, ``cond_scales``
-    {name: lambda} its condition scale (chosen on validation worlds for a new checkpoint)."""
+    {name: lambda} its condition scale and ``temperatures`` {name: T} its sampling temperature (both chosen on
+    validation worlds for a new checkpoint; T = 0 takes the likeliest action)."""
     from ..suggest import did_you_mean
     from ..agents.registry import BUILTIN, make_spec
 
-    checkpoints, cond_scales = checkpoints or {}, cond_scales or {}
+    checkpoints, cond_scales, temperatures = checkpoints or {}, cond_scales or {}, temperatures or {}
+    overrides = (("--cond-scale", "cond_scale", "condition scale", cond_scales),
+                 ("--temperature", "temperature", "sampling temperature", temperatures))
     specs = {}
     for name in names:
         if name not in BUILTIN:
             raise RolloutError(f"unknown agent {name!r}{did_you_mean(name, AGENTS)}: the evaluation plays built-in "
                                f"agents ({', '.join(AGENTS)})")
         specs[name] = builtin_spec(name, checkpoints.get(name))
-        if name in cond_scales:
-            if specs[name].kind != "groot":
-                raise RolloutError(f"--cond-scale {name}=...: {name!r} is kind {specs[name].kind!r}, it has no "
-                                   "condition scale")
-            specs[name] = make_spec(name, "groot", {**specs[name].settings, "cond_scale": cond_scales[name]})
-    for flag, given in (("--checkpoint", checkpoints), ("--cond-scale", cond_scales)):
+        for flag, key, what, given in overrides:
+            if name in given:
+                if specs[name].kind != "groot":
+                    raise RolloutError(f"{flag} {name}=...: {name!r} is kind {specs[name].kind!r}, it has no {what}")
+                specs[name] = make_spec(name, "groot", {**specs[name].settings, key: given[name]})
+    for flag, given in (("--checkpoint", checkpoints), ("--cond-scale", cond_scales), ("--temperature", temperatures)):
         for name in given:
             if name not in specs:
                 raise RolloutError(f"{flag} {name}=...: {name!r} is not among the evaluated agents")

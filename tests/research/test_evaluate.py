@@ -141,3 +141,19 @@ def test_tool_choice_reads_the_slot_held_after_each_step(run):
     assert tc["scripted"]["per_task"] == {"collect_wood": 1.0, "collect_dirt": 1.0}
     assert tc["scripted"]["tool_tasks"] == 1.0  # collect_wood is the one task here with a tool
     assert all(0 <= v <= 1 for c in tc.values() for v in c["per_task"].values())
+
+
+def test_a_temperature_sets_the_agents_sampling_and_two_of_one_checkpoint_keep_their_own(tmp_path):
+    from evalapp.agents.policies import groot_agent
+    from evalapp.research.evaluate import resolve_specs
+
+    specs = resolve_specs(["GROOT", "VPT(bc)"], temperatures={"GROOT": 0.25})
+    assert specs["GROOT"].settings["temperature"] == 0.25 and specs["VPT(bc)"].settings["temperature"] is None
+    cold = groot_agent(specs["GROOT"])
+    assert cold.temperature == 0.25
+    warm = groot_agent(resolve_specs(["GROOT"])["GROOT"])  # the same checkpoint: one model in the process
+    assert warm is cold and warm.temperature == 1.0  # at the asking spec's temperature, not the first loader's
+    for bad, says in (("GROOT", "NAME=T"), ("GROOT=-1", "NAME=T"), ("GROOT=11", "NAME=T"),
+                      ("scripted=1", "no sampling temperature"), ("STEVE-1(visual)=1", "not among the evaluated")):
+        r = evalapp(tmp_path, "evaluate-agents", "--agents", "GROOT,scripted", "--temperature", bad, "--episodes", "1")
+        assert r.exit_code != 0 and says in r.output and "Traceback" not in r.output, (bad, r.output)
