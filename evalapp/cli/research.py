@@ -179,6 +179,9 @@ def summary(result: dict) -> str:
             vs = rates.get("GROOT", {}).get("VPT(bc)")
             if vs is not None:
                 lines.append(f"  GROOT against VPT(bc) in {group}: {vs}")
+    for name, f in result.get("level_fraction", {}).items():
+        lines.append(f"level as a share of the top rung, {name}: {f['mean']} ("
+                     + ", ".join(f"{g} {v}" for g, v in f["by_group"].items()) + ")")
     for lam, v in result.get("lambda_sweep", {}).items():
         lines.append(f"GROOT lambda {lam}: mean level {v['mean']}")
     for name, c in result.get("tool_choice", {}).items():

@@ -25,6 +25,8 @@ world) fills a whole row of the matrix.
                    given the task's reference), higher level wins, equal ties: win rates (and their
                    wins / ties / losses, ``head_to_head``) and Elo with VPT(bc) = 1500
                    (``programmatic.level_leaderboard``); claim: GROOT wins >= 70 % against VPT(bc)
+  level_fraction   per agent: the level on the task asked for as a share of its top rung, per task, per group and
+                   the mean over tasks; claim (groups regime, issue 31): GROOT's mean >= 0.45
   lambda_sweep     GROOT's mean level over the tasks for lambda in SWEEP; claim: the best lambda > 0 beats lambda = 0
   goal_space       the goal embeddings of every reference, projected by PCA, and a leave-one-out nearest-centroid
                    task accuracy (chance = 1 / tasks)
@@ -68,6 +70,7 @@ FAST = (128, 128)  # the small preset's input = the env's fast path
 COMPOSE_HALF = 64  # frames of each reference in a composed one (GROOT reads the first 128)
 WIN_RATE_CLAIM, DIAGONAL_CLAIM = 0.70, 0.75
 GROUP_DIAGONAL_CLAIM = 2 / 3    # issue 31: the diagonal best in >= 20 of the 30 columns
+LEVEL_FRACTION_CLAIM = 0.45     # issue 31: GROOT's mean level >= this share of the top rung (groups regime)
 REGIMES = ("groups", "shared-start")
 
 
@@ -292,6 +295,20 @@ def own_levels(levels: dict, s: Settings) -> dict[tuple[str, int], int]:
     return {(t, k): levels[(t, t, k)][t] for t in s.tasks for k in range(s.episodes)}
 
 
+def level_fraction(own: dict[tuple[str, int], int], s: Settings) -> dict:
+    """The level reached on the task asked for as a share of its top rung: per task (over its worlds), per group and
+    the mean over tasks (each task counts once, whatever its number of rungs)."""
+    from ..sim.tasks import SPECS, TASKS
+
+    per_task = {t: round(float(np.mean([own[(t, k)] for k in range(s.episodes)]) / TASKS[t].max_level), 3)
+                for t in s.tasks}
+    groups: dict[str, list[float]] = {}
+    for t, v in per_task.items():
+        groups.setdefault("shared-start" if s.regime == "shared-start" else SPECS[t].group, []).append(v)
+    return {"mean": round(float(np.mean(list(per_task.values()))), 3),
+            "by_group": {g: round(float(np.mean(v)), 3) for g, v in groups.items()}, "per_task": per_task}
+
+
 def tool_choice(runs: dict[tuple[str, str, int], Run], s: Settings) -> dict:
     """Per task asked for: the mean fraction of steps holding its tool; ``tool_tasks`` = the mean over the tasks
     whose tool is not in the slot the episode starts with (there the agent must press the right key)."""
@@ -477,7 +494,8 @@ def goal_tv(agent: GrootAgent, ref_a: np.ndarray, ref_b: np.ndarray, seed: int, 
 
 
 def claims(result: dict) -> dict:
-    """The issue's three claims, each with its value, threshold and whether it is met (None: not measured)."""
+    """The issues' claims (13's three; 31's level fraction in the groups regime), each with its value, threshold and
+    whether it is met (None: not measured)."""
     out = {}
     rates = result.get("tournament", {}).get("win_rates", {})
     wr = rates.get("GROOT", {}).get(ANCHOR)
@@ -488,6 +506,10 @@ def claims(result: dict) -> dict:
         share = GROUP_DIAGONAL_CLAIM if "groups" in m else DIAGONAL_CLAIM
         need = math.ceil(share * len(best) - 1e-9)
         out["diagonal"] = {"value": sum(best), "threshold": need, "of": len(best), "met": sum(best) >= need}
+    frac = result.get("level_fraction", {}).get("GROOT")
+    if frac is not None and result.get("settings", {}).get("regime", "groups") == "groups":
+        out["level_fraction"] = {"value": frac["mean"], "threshold": LEVEL_FRACTION_CLAIM,
+                                 "met": frac["mean"] >= LEVEL_FRACTION_CLAIM}
     sweep = result.get("lambda_sweep")
     if sweep and "0.0" in sweep and len(sweep) > 1:
         # the positive lambda with the highest mean level (the smallest such lambda on a tie)
@@ -558,6 +580,7 @@ def evaluate(specs: dict[str, AgentSpec], s: Settings, out: Optional[Path] = Non
         if specs[name].kind == "groot" and s.plays_matrix(name):
             result["goal_following"][name] = goal_matrices(lv, s)
     diag = {name: own_levels(lv, s) for name, lv in levels.items()}
+    result["level_fraction"] = {name: level_fraction(d, s) for name, d in diag.items()}
     if len(diag) > 1:
         result["tournament"] = tournament(diag, s)
     for name, spec in specs.items():

@@ -157,3 +157,21 @@ def test_a_temperature_sets_the_agents_sampling_and_two_of_one_checkpoint_keep_t
                       ("scripted=1", "no sampling temperature"), ("STEVE-1(visual)=1", "not among the evaluated")):
         r = evalapp(tmp_path, "evaluate-agents", "--agents", "GROOT,scripted", "--temperature", bad, "--episodes", "1")
         assert r.exit_code != 0 and says in r.output and "Traceback" not in r.output, (bad, r.output)
+
+
+def test_level_fraction_is_each_tasks_share_of_its_top_rung_and_its_claim():
+    """Hand-checked: collect_wood has 2 rungs above 0, collect_dirt 3, build_pillar 4."""
+    from evalapp.research.evaluate import Settings, claims, level_fraction
+
+    s = Settings(("collect_wood", "collect_dirt", "build_pillar"), episodes=2)
+    own = {("collect_wood", 0): 2, ("collect_wood", 1): 1, ("collect_dirt", 0): 0, ("collect_dirt", 1): 3,
+           ("build_pillar", 0): 1, ("build_pillar", 1): 1}
+    f = level_fraction(own, s)
+    assert f["per_task"] == {"collect_wood": 0.75, "collect_dirt": 0.5, "build_pillar": 0.25}
+    assert f["by_group"] == {"collect": 0.625, "build": 0.25}
+    assert f["mean"] == 0.5  # each task once: (0.75 + 0.5 + 0.25) / 3, not the pooled levels
+    c = claims({"settings": {"regime": "groups"}, "level_fraction": {"GROOT": f}})["level_fraction"]
+    assert c == {"value": 0.5, "threshold": 0.45, "met": True}
+    low = claims({"settings": {"regime": "groups"}, "level_fraction": {"GROOT": {**f, "mean": 0.449}}})
+    assert low["level_fraction"]["met"] is False
+    assert "level_fraction" not in claims({"settings": {"regime": "shared-start"}, "level_fraction": {"GROOT": f}})
