@@ -447,9 +447,18 @@ def composition(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, sing
         def mean(rows: list[dict], task: str) -> float:
             return round(float(np.mean([r[task] for r in rows])), 3)
 
+        # each single reference in a's worlds: from the matrix where it was played (without --matrix GROOT the
+        # agent plays its own reference only, so b's reference in a's worlds is played here, as the matrix would)
+        alone = {(ref, k): Run(ref, seeds[k], k, refs[ref][k % s.refs_per_task], f"{ref}/{k % s.refs_per_task}")
+                 for ref in (a, b) for k in range(s.episodes) if (ref, a, k) not in single}
+        play(spec, list(alone.values()), s, bias, cache=cache)
+
+        def given(ref: str, k: int) -> dict:
+            return single[(ref, a, k)] if (ref, a, k) in single else alone[(ref, k)].levels
+
         row = {"a": a, "b": b, "composed": {t: mean([r.levels for r in runs], t) for t in (a, b)}}
         for ref in (a, b):
-            row[f"given_{ref}"] = {t: mean([single[(ref, a, k)] for k in range(s.episodes)], t) for t in (a, b)}
+            row[f"given_{ref}"] = {t: mean([given(ref, k) for k in range(s.episodes)], t) for t in (a, b)}
         out.append(row)
     return out
 

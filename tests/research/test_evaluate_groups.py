@@ -150,3 +150,16 @@ def test_matrix_for_some_agents_only_plays_the_others_diagonal(run, tmp_path):
     r = evalapp(tmp_path / "inst", "evaluate-agents", "--agents", "GROOT,VPT(bc)", "--matrix", "STEVE-1(visual)",
                 "--episodes", "1")
     assert r.exit_code != 0 and "not among --agents" in r.output and "Traceback" not in r.output
+
+
+def test_composition_without_groots_matrix_plays_the_single_references_it_compares(run, tmp_path):
+    # --matrix without GROOT: GROOT plays its own reference only, so the composition's "given b alone, in a's
+    # worlds" was missing (a KeyError); it plays those episodes itself, the same ones the full matrix plays
+    result, _ = run
+    r = evalapp(tmp_path / "inst", "evaluate-agents", "--tasks", ",".join(TASKS), "--episodes", "1", "--steps", "5",
+                "--refs-per-task", "1", "--ref-steps", "30", "--lambdas", "0", "--tv-steps", "5", "--agents",
+                "GROOT,scripted", "--matrix", "scripted", "--out", str(tmp_path / "out"), "--json")
+    assert r.exit_code == 0 and "Traceback" not in r.output, r.output
+    second = json.loads(r.stdout[r.stdout.index("{"):])
+    assert "GROOT" not in second["goal_following"]
+    assert second["composition"] == result["composition"]  # common random numbers: the very same episodes
