@@ -453,12 +453,11 @@ def composition(spec: AgentSpec, s: Settings, refs: dict, bias: np.ndarray, sing
                  for ref in (a, b) for k in range(s.episodes) if (ref, a, k) not in single}
         play(spec, list(alone.values()), s, bias, cache=cache)
 
-        def given(ref: str, k: int) -> dict:
-            return single[(ref, a, k)] if (ref, a, k) in single else alone[(ref, k)].levels
-
+        given = {(ref, k): single[(ref, a, k)] if (ref, a, k) in single else alone[(ref, k)].levels
+                 for ref in (a, b) for k in range(s.episodes)}
         row = {"a": a, "b": b, "composed": {t: mean([r.levels for r in runs], t) for t in (a, b)}}
         for ref in (a, b):
-            row[f"given_{ref}"] = {t: mean([given(ref, k) for k in range(s.episodes)], t) for t in (a, b)}
+            row[f"given_{ref}"] = {t: mean([given[(ref, k)] for k in range(s.episodes)], t) for t in (a, b)}
         out.append(row)
     return out
 
