@@ -118,6 +118,14 @@ class Settings:
 
         return tuple(t for t in self.tasks if SPECS[t].group == SPECS[task].group)
 
+    def start_of(self, task: str) -> str:
+        """The name of the start ``task`` is played from: its group's, or "shared-start"."""
+        if self.regime == "shared-start":
+            return "shared-start"
+        from ..sim.tasks import SPECS
+
+        return SPECS[task].group
+
     def groups(self) -> list[tuple[str, ...]]:
         """The evaluated tasks by shared start, in order (one group in the shared-start regime)."""
         out: list[tuple[str, ...]] = []
@@ -298,13 +306,13 @@ def own_levels(levels: dict, s: Settings) -> dict[tuple[str, int], int]:
 def level_fraction(own: dict[tuple[str, int], int], s: Settings) -> dict:
     """The level reached on the task asked for as a share of its top rung: per task (over its worlds), per group and
     the mean over tasks (each task counts once, whatever its number of rungs)."""
-    from ..sim.tasks import SPECS, TASKS
+    from ..sim.tasks import TASKS
 
     per_task = {t: round(float(np.mean([own[(t, k)] for k in range(s.episodes)]) / TASKS[t].max_level), 3)
                 for t in s.tasks}
     groups: dict[str, list[float]] = {}
     for t, v in per_task.items():
-        groups.setdefault("shared-start" if s.regime == "shared-start" else SPECS[t].group, []).append(v)
+        groups.setdefault(s.start_of(t), []).append(v)
     return {"mean": round(float(np.mean(list(per_task.values()))), 3),
             "by_group": {g: round(float(np.mean(v)), 3) for g, v in groups.items()}, "per_task": per_task}
 
@@ -346,23 +354,20 @@ def goal_matrices(levels: dict, s: Settings) -> dict:
     best = {t: m["diagonal_best"][i] for m in mats.values() for i, t in enumerate(m["cols"])}
     if s.regime == "shared-start":
         return next(iter(mats.values()))
-    from ..sim.tasks import SPECS
-
-    return {"groups": {SPECS[first].group: m for first, m in mats.items()},
+    return {"groups": {s.start_of(first): m for first, m in mats.items()},
             "diagonal_best": [best[t] for t in s.tasks]}
 
 
 def tournament(diag: dict[str, dict], s: Settings, anchor: str = ANCHOR) -> dict:
     """Level pairs of the agents on the same (task, world): win rates and the leaderboard (Elo anchored at
     ``anchor`` = 1500). ``diag[agent][(task, k)]`` = the agent's level on ``task`` when asked to do it."""
-    from ..sim.tasks import SPECS
     from ..arena.programmatic import level_leaderboard, level_pairs
 
     names = sorted(diag)
     rows = []  # shaped like store.rollouts.level_videos: (id, agent, task, world seed, level, task group)
     for name in names:
         for (t, k), lv in sorted(diag[name].items()):
-            group = "shared-start" if s.regime == "shared-start" else SPECS[t].group
+            group = s.start_of(t)
             rows.append((len(rows), name, t, s.worlds(t)[k], lv, group))
     pairs, _ = level_pairs(rows, "seed")
     board = level_leaderboard(names, pairs, anchor=anchor, bootstrap=200, seed=s.base_seed)
