@@ -33,6 +33,14 @@ if TYPE_CHECKING:
 FRAMES = 128
 REF_SIZE = (640, 360)
 ALT_BIOME = {"plains": "forest", "forest": "plains"}
+
+
+def reference_biome(task: str) -> Optional[str]:
+    """The biome a task's generated references are filmed in first: its own start's biome swapped by ALT_BIOME
+    (the paper's "another biome"), or None where there is no variant (then the task's own biome is used)."""
+    from ..sim.tasks import get_task
+
+    return ALT_BIOME.get(get_task(task).precondition.biome)
 BIAS = "bias"
 SEARCH_STEPS = 600  # the expert may take this long to show the task
 
@@ -207,7 +215,7 @@ def make_task_reference(task: str, size: tuple[int, int] = REF_SIZE, index: Opti
                               f"`evalapp references import FILE --task {task}`")
     seed = reference_seed(task) if index is None else task_reference_seed(task, index)
     native = t.precondition.biome
-    alt = ALT_BIOME.get(native)
+    alt = reference_biome(task)
     if alt is not None:
         frames, level, success = _expert_clip(task, alt, seed, size, search_steps)
         if level > 0:

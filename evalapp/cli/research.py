@@ -220,7 +220,8 @@ def summary(result: dict) -> str:
 @click.option("--regime", default="per-task", show_default=True, type=click.Choice(DATASET_REGIMES),
               help="per-task: each task in its own world; shared-start: the shared-start tasks from identical "
                    "starts (same seed, biome, inventory); both; groups: every task from its group's start, as the "
-                   "arena plays it, with travel and random play from the six group starts.")
+                   "arena plays it, with travel and random play from the six group starts; reference-start: each task "
+                   "in its own world in the biome its generated references are filmed in.")
 @click.option("--slips", default=0, show_default=True, type=WholeNumber(0, SLIP_WINDOW),
               help=f"Shared-start experts: this many times in the first {SLIP_WINDOW} steps the selected hotbar slot "
                    "is changed behind the expert's back (recorded as a null action) and the expert selects its "

@@ -20,7 +20,10 @@ Regimes: ``per-task`` (each task in the world its own precondition builds: the f
 every task uses the same world seed, biome, inventory and animals, so only the goal tells them apart; free
 travel and random play start there too), ``both``, and ``groups`` (all 30 tasks, each from its group's start,
 evalapp/sim/tasks/groups.py, as the arena's rollouts play them: episode k of a group's five tasks shares one world
-seed; free travel and random play start from the six group starts in turn).
+seed; free travel and random play start from the six group starts in turn), and ``reference-start`` (each task from its own
+precondition in the biome its generated references are filmed in, ``agents.references.reference_biome``: the kind
+of video ``evaluate-agents``' groups regime gives GROOT as the goal, so the encoder has seen one in training;
+seed namespace "reference-start:<task>").
 """
 from __future__ import annotations
 
@@ -46,7 +49,8 @@ MAX_NOISE_DEG = 10.0          # camera noise is at most VPT's largest camera bin
 INTERACT_KEYS = ("attack", "use", "drop", "inventory", "ESC", "sneak", "swapHands", "pickItem")  # steps that act on the
                               # world or a screen: no noise on those (a click lands where the expert aimed)
 TRAVEL_BIOMES = ("plains", "forest", "stone_shore", "village", "sea")
-REGIMES = ("per-task", "shared-start", "both", "groups")
+REGIMES = ("per-task", "shared-start", "both", "groups", "reference-start")
+REFERENCE_START = "reference-start"
 GROUPS = "groups"             # group-start episodes; seed namespace "group:<group>" (one seed per index and group)
 DEFAULT_SIZE = 128            # groot's small preset input
 
@@ -92,10 +96,19 @@ def plan_dataset(out: Path, tasks: Sequence[str], episodes_per_task: int, steps:
                                        str(out / f"shared_{kind}_{k:03d}"), SHARED))
         if regime == SHARED:
             return jobs
-    for t in tasks:
-        for k in range(episodes_per_task):
-            jobs.append(EpisodeJob("expert", t, None, k, dataset_seed(seed, t, k), steps, size,
-                                   str(out / f"{t}_{k:03d}"), noise=noise))
+    if regime == REFERENCE_START:
+        from ..agents.references import reference_biome
+
+        for t in tasks:
+            for k in range(episodes_per_task):
+                jobs.append(EpisodeJob("expert", t, reference_biome(t), k,
+                                       dataset_seed(seed, f"{REFERENCE_START}:{t}", k), steps, size,
+                                       str(out / f"refstart_{t}_{k:03d}"), REFERENCE_START, noise=noise))
+    else:
+        for t in tasks:
+            for k in range(episodes_per_task):
+                jobs.append(EpisodeJob("expert", t, None, k, dataset_seed(seed, t, k), steps, size,
+                                       str(out / f"{t}_{k:03d}"), noise=noise))
     for kind, n in (("travel", travel), ("random", random_episodes)):
         for k in range(n):
             jobs.append(EpisodeJob(kind, None, TRAVEL_BIOMES[k % len(TRAVEL_BIOMES)], k,
@@ -212,6 +225,8 @@ def run_episode(job: EpisodeJob) -> dict:
                        max_steps=job.steps, start="group")
     else:
         env = make_env(job.task, seed=job.seed, render_size=(job.size, job.size), max_steps=job.steps, **where)
+        if job.regime == REFERENCE_START and job.biome:
+            env.biome = job.biome  # as references._expert_clip films it: the task's world in its variant biome
     obs, info = env.reset()
     rng = np.random.default_rng(job.seed)
     screen_rng = np.random.default_rng([job.seed, 1])
@@ -265,6 +280,11 @@ def run_episode(job: EpisodeJob) -> dict:
 
     _, (info,) = run_episodes([env], act, job.steps, [obs], [info], after)
     level, success = score["level"], score["success"]
+    if job.regime == REFERENCE_START and job.biome and level == 0:
+        from dataclasses import replace
+
+        # as references.make_task_reference: where the expert gets nowhere in the variant biome, the task's own
+        return run_episode(replace(job, biome=None))
     meta = {**asdict(job), "frames": len(frames), "level": level, "success": success,
             "max_level": int(info.get("max_level", 0) or 0) if scored else 0,
             "seconds": round(time.perf_counter() - t0, 2)}
@@ -318,7 +338,7 @@ def make_dataset(out: Union[str, Path], tasks: Optional[Sequence[str]] = None, e
         raise ValueError(f"episodes-per-task must be >= 0, steps >= 2, workers >= 1, slips 0..{SLIP_WINDOW}")
     if not 0 <= noise <= MAX_NOISE_DEG:
         raise ValueError(f"camera noise must be 0..{MAX_NOISE_DEG:g} degrees, not {noise:g}")
-    if slips and regime == "per-task":
+    if slips and regime in ("per-task", REFERENCE_START):
         raise ValueError("--slips acts on shared- and group-start experts: use --regime shared-start, both or groups")
     travel = episodes_per_task * 2 if travel is None else travel
     random_episodes = episodes_per_task * 2 if random_episodes is None else random_episodes

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 
@@ -191,3 +192,41 @@ def test_camera_noise_is_executed_not_recorded_and_the_expert_corrects_it(tmp_pa
     assert "noise" not in travel  # free travel and random play are not perturbed
     with pytest.raises(ValueError, match="camera noise"):
         make_dataset(tmp_path / "e", tasks, 1, 30, 0, noise=11.0, **common)
+
+
+def test_reference_start_regime_plays_each_task_in_its_own_world_in_its_references_biome(tmp_path):
+    from evalapp.agents.references import reference_biome
+    from evalapp.agents.seeds import eval_seeds as _eval_seeds
+    from evalapp.research.dataset import make_dataset, plan_dataset
+    from evalapp.sim.env import make_env
+
+    tasks = ["craft_ladders", "collect_wood", "collect_seagrass"]  # plains -> forest, forest -> plains, sea: none
+    jobs = plan_dataset(tmp_path, tasks, 3, 100, 0, travel=1, random_episodes=0, regime="reference-start")
+    experts = [j for j in jobs if j.kind == "expert"]
+    assert [j.biome for j in experts[::3]] == ["forest", "plains", None]
+    assert all(j.regime == "reference-start" for j in experts) and len({j.seed for j in jobs}) == len(jobs)
+    assert not {j.seed for j in jobs} & _eval_seeds()
+    per_task = {j.seed for j in plan_dataset(tmp_path, tasks, 3, 100, 0, 0, 0)}
+    assert not per_task & {j.seed for j in experts}  # its own seed namespace, not the per-task regime's worlds
+    with pytest.raises(ValueError, match="slips"):
+        make_dataset(tmp_path / "x", tasks, 1, 30, 0, 0, 0, workers=1, size=32, regime="reference-start", slips=1)
+
+    make_dataset(tmp_path / "d", ["craft_ladders"], 1, 30, 0, travel=0, random_episodes=0, workers=1, size=32,
+                 regime="reference-start")
+    folder = tmp_path / "d" / "refstart_craft_ladders_000"
+    meta = json.loads((folder / "meta.json").read_text())
+    assert meta["biome"] == reference_biome("craft_ladders") == "forest" and meta["task"] == "craft_ladders"
+    first = np.load(folder / "frames.npy", mmap_mode="r")[0]
+
+    def start_frame(biome):
+        env = make_env("craft_ladders", seed=meta["seed"], render_size=(32, 32), max_steps=30)
+        if biome:
+            env.biome = biome
+        return env.reset()[0]["pov"]
+
+    assert (first == start_frame("forest")).all() and not (first == start_frame(None)).all()
+    # where the expert gets nowhere in the variant biome, the episode is the task's own biome's, as its references
+    make_dataset(tmp_path / "d", ["build_obsidian"], 1, 40, 0, travel=0, random_episodes=0, workers=1, size=32,
+                 regime="reference-start")
+    meta = json.loads((tmp_path / "d" / "refstart_build_obsidian_000" / "meta.json").read_text())
+    assert meta["biome"] is None and meta["level"] >= 1
