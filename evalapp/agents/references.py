@@ -33,14 +33,6 @@ if TYPE_CHECKING:
 FRAMES = 128
 REF_SIZE = (640, 360)
 ALT_BIOME = {"plains": "forest", "forest": "plains"}
-
-
-def reference_biome(task: str) -> Optional[str]:
-    """The biome a task's generated references are filmed in first: its own start's biome swapped by ALT_BIOME
-    (the paper's "another biome"), or None where there is no variant (then the task's own biome is used)."""
-    from ..sim.tasks import get_task
-
-    return ALT_BIOME.get(get_task(task).precondition.biome)
 BIAS = "bias"
 SEARCH_STEPS = 600  # the expert may take this long to show the task
 
@@ -197,6 +189,14 @@ def _film_expert(env: SimEnv, expert: Expert, search_steps: int) -> tuple[np.nda
     best_level, best_clip, success = best["level"], best["clip"], best["success"]
     clip = best_clip if best_clip is not None else first
     return np.stack(clip), best_level, success
+
+
+def reference_biome(task: str) -> Optional[str]:
+    """The biome a task's generated references are filmed in first: its own start's biome swapped by ALT_BIOME
+    (the paper's "another biome"), or None where there is no variant (then the task's own biome is used)."""
+    from ..sim.tasks import get_task
+
+    return ALT_BIOME.get(get_task(task).precondition.biome)
 
 
 def make_task_reference(task: str, size: tuple[int, int] = REF_SIZE, index: Optional[int] = None,
