@@ -172,9 +172,9 @@ BUNDLED_AS = {"GROOT": "bundled", "VPT(bc)": "bundled:vpt-bc", "STEVE-1(visual)"
 BUNDLED_FILES = {name: BUNDLED_WEIGHTS[key] for name, key in BUNDLED_AS.items()}  # agent name -> file name
 # VPT(bc) has no goal input, so it gets no bias video either (its condition scale would change nothing). GROOT's
 # and STEVE-1(visual)'s condition scales were each chosen on validation worlds (evaluate-agents --seed 1
-# --episodes 5: GROOT best at 0.5, STEVE-1(visual) at 1.0; groot/weights/README.md), not on the base-seed-0 worlds
-# their claims are measured on.
-BUILTIN_SETTINGS = {"VPT(bc)": {"cond_scale": 0}, "GROOT": {"cond_scale": 0.5}, "STEVE-1(visual)": {"cond_scale": 1.0}}
+# --episodes 5: GROOT best at 0.5, STEVE-1(visual) at 0.5 (0.311 against 0.272 at 1.0); groot/weights/README.md),
+# not on the base-seed-0 worlds their claims are measured on.
+BUILTIN_SETTINGS = {"VPT(bc)": {"cond_scale": 0}, "GROOT": {"cond_scale": 0.5}, "STEVE-1(visual)": {"cond_scale": 0.5}}
 # the agents the demo set films and evaluate-agents measures: the bundled three and the two embedded baselines
 PAPER_AGENTS = ("GROOT", "STEVE-1(visual)", "VPT(bc)", "scripted", "random")
 HUMAN = "HUMAN"  # the agent of the episodes people play on /play: judged and ranked like any agent's videos

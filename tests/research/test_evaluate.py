@@ -111,7 +111,9 @@ def test_a_cond_scale_sets_the_agents_lambda():
 
     specs = resolve_specs(["GROOT", "STEVE-1(visual)"], cond_scales={"GROOT": 1.25})
     assert specs["GROOT"].settings["cond_scale"] == 1.25
-    assert specs["STEVE-1(visual)"].settings["cond_scale"] == 1.0  # its own, untouched
+    from evalapp.agents.registry import BUILTIN_SETTINGS
+
+    assert specs["STEVE-1(visual)"].settings["cond_scale"] == BUILTIN_SETTINGS["STEVE-1(visual)"]["cond_scale"]  # untouched
 
 
 def test_lambda_claim_takes_the_best_positive_lambda_not_the_largest():

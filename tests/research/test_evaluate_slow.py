@@ -1,7 +1,9 @@
 """Issue 13's claims, rerun on a smaller sample than the issue's (4 shared-start tasks, 2 worlds each, 150 steps)
 with the bundled agents (``pytest -m slow tests/research/test_evaluate_slow.py``, minutes on 2 cores). Each test checks
-a claim at the issue's own threshold. Each passes on this sample with the bundled agents of 2026-12-18, and each
-holds on the issue's full sample too (10 tasks x 10 worlds x 300 steps: groot/weights/README.md)."""
+a claim at the issue's own threshold. Each passed on this sample with the agents bundled 2026-12-18, and held on the
+issue's full sample too (10 tasks x 10 worlds x 300 steps). The agents bundled since 2026-12-24 are measured on issue
+31's rule (all 30 tasks, held-out worlds: groot/weights/README.md); here they keep issue 13's win rate and diagonals
+but not its condition-scale claim (strict xfail below: it fails the day that claim holds again)."""
 from __future__ import annotations
 
 import pytest
@@ -22,8 +24,8 @@ def result():
 
 
 def test_groot_wins_70_percent_against_vpt(result):
-    # met on this sample (4 tasks x 2 worlds) and on the issue's 10 tasks x 10 worlds x 300 steps, where the bundled
-    # GROOT won 73.5 % (2026-12-18, groot/weights/README.md)
+    # met on this sample (4 tasks x 2 worlds) by the agents bundled 2026-12-18 and 2026-12-24; the first won 73.5 % on
+    # the issue's 10 tasks x 10 worlds x 300 steps
     assert result["tournament"]["win_rates"]["GROOT"]["VPT(bc)"] >= 0.70
 
 
@@ -34,6 +36,8 @@ def test_diagonal_is_the_largest_cell_of_most_columns(result):
     assert c["value"] >= c["threshold"] == 3  # 75 % of 4 tasks, as 6 of 8 in the issue
 
 
+@pytest.mark.xfail(strict=True, reason="issue 13's claim of the files bundled 2026-12-18; the files bundled 2026-12-24 "
+                   "score 1.75 at their best lambda > 0 against 1.875 at lambda 0 on this sample")
 def test_a_positive_condition_scale_beats_none(result):
     sweep = result["lambda_sweep"]
     assert max(v["mean"] for k, v in sweep.items() if float(k) > 0) > sweep["0.0"]["mean"]

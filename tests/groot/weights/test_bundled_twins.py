@@ -8,7 +8,8 @@ import pytest
 
 TWINS = {"VPT(bc)": "none", "STEVE-1(visual)": "last_frames"}
 # the flags of a `groot train` command that name the agent rather than the recipe
-AGENT_FLAGS = ("--out", "--init", "--conditioning", "--goal-noise", "--gate-init", "--threads")
+# (--goal-source picks which video GROOT's encoder is shown: the twins have no such encoder to feed)
+AGENT_FLAGS = ("--out", "--init", "--conditioning", "--goal-noise", "--goal-source", "--gate-init", "--threads")
 
 
 def _recipe(command: str) -> dict:
@@ -52,17 +53,19 @@ def test_twin_checkpoint_describes_itself(name):
     ta = ckpt["train_args"]
     assert ta["config_overrides"]["conditioning"] == TWINS[name]
     assert ckpt["skillforge"]["data_command"].startswith("evalapp dataset")
-    # one recipe for all three: the same stages (the commands in each record, less what names the agent: its files,
-    # conditioning, goal noise, gates and threads) on top of a 1200-step run from fresh weights
+    # one recipe for all three: the same frozen backbone (one goal-blind stage 0 on top of the VPT(bc) before), then
+    # the same stages (the commands in each record, less what names the agent: its files, conditioning, goal noise and
+    # source, gates and threads), the first of them a 3000-step run from fresh weights on that backbone
     bundled = read_checkpoint(bundled_groot_checkpoint("GROOT"))
     assert ta["data"] == bundled["train_args"]["data"]
+    assert ta["frozen_backbone"] == bundled["train_args"]["frozen_backbone"]
+    assert ckpt["skillforge"]["backbone_stages"] == bundled["skillforge"]["backbone_stages"]
+    assert "--conditioning none" in bundled["skillforge"]["backbone_stages"][-1]  # no agent's backbone saw a goal
     for record in (ckpt["skillforge"], bundled["skillforge"]):
         first = record["stages"][0]
-        assert all(f in first for f in ("--steps 1200", "--lr 3e-4", "--warmup 100", "--seed 0")), first
-        assert "--init" not in first, first  # from fresh weights
-    assert [_recipe(c) for c in ckpt["skillforge"]["stages"][1:]] == \
-        [_recipe(c) for c in bundled["skillforge"]["stages"][1:]]
-    assert len(ckpt["skillforge"]["stages"]) >= 2
+        assert all(f in first for f in ("--steps 3000", "--lr 3e-4", "--warmup 100", "--seed 0", "--frozen-backbone")), first
+        assert "--init" not in first, first  # from fresh weights but the frozen backbone
+    assert [_recipe(c) for c in ckpt["skillforge"]["stages"]] == [_recipe(c) for c in bundled["skillforge"]["stages"]]
     same = ("steps", "batch_size", "lr", "warmup", "bc_reduction", "bc_weight", "drop_null", "seed", "start_weight")
     assert {k: ta[k] for k in same} == {k: bundled["train_args"][k] for k in same}
     assert ckpt["step"] == bundled["step"]
@@ -78,7 +81,7 @@ def test_twins_are_built_in_agents_that_act(name, tmp_path):
 
     spec = builtin_spec(name)
     assert spec.kind == "groot" and spec.settings["checkpoint"] == str(bundled_groot_checkpoint(name))
-    assert spec.settings["cond_scale"] == {"VPT(bc)": 0, "STEVE-1(visual)": 1.0}[name]  # chosen on validation
+    assert spec.settings["cond_scale"] == {"VPT(bc)": 0, "STEVE-1(visual)": 0.5}[name]  # chosen on validation worlds
     key = {"VPT(bc)": "bundled:vpt-bc", "STEVE-1(visual)": "bundled:steve1-visual"}[name]
     assert BUNDLED_FILES[key] == bundled_groot_checkpoint(name)
     agent = GrootAgent.load(key)

@@ -29,9 +29,9 @@ def _tv(agent_name, refs):
 
 
 def test_bundled_groot_actions_depend_on_the_reference(refs):
-    # measured 0.184 for the GROOT bundled last on 2026-12-18 (0.099, 0.093, 0.131 and 0.074 for the four before it;
-    # the first wave's, whose goal had collapsed: 1.4e-6)
-    assert _tv("GROOT", refs) >= 0.05
+    # issue 31's rule asks 0.1 of the files it ships; measured 0.391 for them (2026-12-24, at their lambda 0.5), 0.184
+    # for the shared-start GROOT before them, 1.4e-6 for the first wave's, whose goal had collapsed
+    assert _tv("GROOT", refs) >= 0.1
 
 
 def test_bundled_vpt_actions_do_not_depend_on_the_reference(refs):
